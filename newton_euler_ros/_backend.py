@@ -1,0 +1,82 @@
+"""Choose how the kernels of :mod:`newton_euler_ros._kernels` run.
+
+* ``plain``: the module itself on Python floats (always available).
+* ``compiled``: a second copy of the same source file, every function ``numba.njit``-ed
+  (optional extra ``jit``). Compiled code is cached on disk (``NUMBA_CACHE_DIR``, else
+  numba's default: ``__pycache__`` beside the source, or ``~/.cache/numba`` for a read-only
+  install). Set ``NEWTON_EULER_JIT=0`` to disable.
+"""
+from __future__ import annotations
+
+import importlib.util
+import os
+import sys
+import threading
+
+import numpy as np
+
+from . import _kernels
+
+__all__ = ["compiled", "jit_available", "warmup"]
+
+_FUNCTIONS = ("cross", "rot_t", "rot", "origin", "inertia_times", "rnea", "crba", "forward_kinematics",
+              "jacobian", "rnea_batch", "crba_batch")
+_lock = threading.Lock()
+_state = {"loaded": False, "module": None, "error": None}
+
+
+def _load():
+    if os.environ.get("NEWTON_EULER_JIT", "1").strip().lower() in ("0", "false", "off", "no"):
+        _state["error"] = "disabled by NEWTON_EULER_JIT=0"
+        return None
+    try:
+        import numba
+    except ImportError as exc:  # optional extra not installed
+        _state["error"] = f"numba not installed ({exc})"
+        return None
+    spec = importlib.util.spec_from_file_location("newton_euler_ros._kernels_compiled", _kernels.__file__)
+    mod = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = mod  # numba's on-disk cache re-imports the module by name
+    spec.loader.exec_module(mod)
+    for name in _FUNCTIONS:  # helpers first: the kernels resolve them as compiled globals
+        setattr(mod, name, numba.njit(cache=True, fastmath=False, error_model="numpy")(getattr(mod, name)))
+    return mod
+
+
+def compiled():
+    """The numba-compiled kernel module, or ``None`` when the JIT is unavailable/disabled."""
+    if not _state["loaded"]:
+        with _lock:
+            if not _state["loaded"]:
+                _state["module"] = _load()
+                _state["loaded"] = True
+    return _state["module"]
+
+
+def jit_available() -> bool:
+    return compiled() is not None
+
+
+def jit_status() -> str:
+    """Human-readable: which path the dynamics functions use."""
+    return "compiled (numba)" if compiled() is not None else f"plain Python ({_state['error']})"
+
+
+def warmup() -> None:
+    """Compile (or load from cache) every compiled kernel now, never during the first control call."""
+    mod = compiled()
+    if mod is None:
+        return
+    k = np.zeros((3, 23))
+    k[:, 0] = k[:, 4] = k[:, 8] = 1.0
+    k[1, 22] = 1.0
+    z = np.zeros(2)
+    ext = np.zeros(9)
+    mod.rnea(k, z + 1.0, z, z, z, z, ext, np.zeros(2))
+    mod.crba(k, z + 1.0, z, z, np.zeros((2, 2)))
+    frames = np.zeros((3, 12))
+    mod.forward_kinematics(k, z + 1.0, z, z, frames)
+    mod.jacobian(k, z + 1.0, z, z, z, frames, np.zeros((6, 2)), np.zeros((6, 2)))
+    zb = np.zeros((2, 2))
+    mod.rnea_batch(k, zb + 1.0, zb, zb, zb, zb, ext, np.zeros((2, 2)))
+    mod.crba_batch(k, zb + 1.0, zb, zb, np.zeros((2, 2, 2)))

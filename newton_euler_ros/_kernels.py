@@ -1,0 +1,452 @@
+"""The algorithms, written once in scalar arithmetic.
+
+Every function here uses only ``+ - *``, indexing and loops over joints, with the joint
+angles entering through precomputed ``c[i] = cos q_i`` and ``s[i] = sin q_i``. The same
+source therefore runs
+
+* on Python floats (the plain path),
+* compiled by numba (:mod:`newton_euler_ros._backend` loads a second copy of this module and
+  ``njit``-s every function in it: the compiled path),
+* on numpy arrays of shape ``(N,)`` per joint quantity (the vectorized batch path: each
+  "scalar" is a whole batch), and
+* on sympy expressions (:mod:`newton_euler_ros.symbolic`: the closed-form path).
+
+``K`` is :meth:`RobotModel.kernel_data` (or its nested-list form): rows ``0..n-1`` hold joint
+``i+1``'s fixed placement ``R`` (9, row-major) and ``p`` (3), the link's mass, centre of mass
+(3) and inertia-tensor entries ``xx yy zz xy xz yz`` (6), and the joint type (0 revolute,
+1 prismatic); row ``n`` holds the tool frame ``R``, ``p``. Equation names refer to
+``equations.md``.
+"""
+
+
+def cross(ax, ay, az, bx, by, bz):
+    """a × b."""
+    return ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx
+
+
+def rot_t(k, c, s, prismatic, x, y, z):
+    """``^{i}R_{i-1} v``: the transpose of joint i's rotation ``R0·RotZ(q)`` applied to v."""
+    u0 = k[0] * x + k[3] * y + k[6] * z
+    u1 = k[1] * x + k[4] * y + k[7] * z
+    u2 = k[2] * x + k[5] * y + k[8] * z
+    if prismatic:
+        return u0, u1, u2
+    return c * u0 + s * u1, c * u1 - s * u0, u2
+
+
+def rot(k, c, s, prismatic, x, y, z):
+    """``^{i-1}R_i v`` for joint i (``R0·RotZ(q)``; ``R0`` alone for prismatic and the tool)."""
+    if prismatic:
+        v0, v1 = x, y
+    else:
+        v0 = c * x - s * y
+        v1 = s * x + c * y
+    return (k[0] * v0 + k[1] * v1 + k[2] * z,
+            k[3] * v0 + k[4] * v1 + k[5] * z,
+            k[6] * v0 + k[7] * v1 + k[8] * z)
+
+
+def origin(k, q, prismatic):
+    """``^{i-1}P_i``: the fixed offset, plus ``R0·Ẑ q`` for a prismatic joint."""
+    if prismatic:
+        return k[9] + k[2] * q, k[10] + k[5] * q, k[11] + k[8] * q
+    return k[9], k[10], k[11]
+
+
+def inertia_times(k, x, y, z):
+    """``^{Ci}I_i · v`` with the link's tensor entries."""
+    return (k[16] * x + k[19] * y + k[20] * z,
+            k[19] * x + k[17] * y + k[21] * z,
+            k[20] * x + k[21] * y + k[18] * z)
+
+
+def rnea(K, c, s, q, qd, qdd, ext, tau):
+    """Recursive Newton-Euler inverse dynamics (equations.md, "Outward iterations",
+    "Newton and Euler equations for one link", "Inward iterations").
+
+    ``ext = [g0, g1, g2, fx, fy, fz, nx, ny, nz]``: gravity in {0} (entering as the base
+    acceleration ``^0v̇_0 = −g``) and Craig's ``f_{n+1}``, ``n_{n+1}`` in the tool frame.
+    Writes ``τ_i`` into ``tau[i]``.
+    """
+    n = len(q)
+    wx = 0.0 * ext[0]
+    wy = wx
+    wz = wx
+    dwx = wx
+    dwy = wx
+    dwz = wx
+    ax = -ext[0]
+    ay = -ext[1]
+    az = -ext[2]
+    forces = []
+    # ---- outward iterations, i = 0 .. n-1 (joint i+1)
+    for i in range(n):
+        k = K[i]
+        pr = k[22] > 0.5
+        ci = c[i]
+        si = s[i]
+        px, py, pz = origin(k, q[i], pr)
+        # ^iω̇_i × ^iP_{i+1} + ^iω_i × (^iω_i × ^iP_{i+1}) + ^iv̇_i   (in frame i)
+        t1 = cross(dwx, dwy, dwz, px, py, pz)
+        t2 = cross(wx, wy, wz, px, py, pz)
+        t3 = cross(wx, wy, wz, t2[0], t2[1], t2[2])
+        ax, ay, az = rot_t(k, ci, si, pr, t1[0] + t3[0] + ax, t1[1] + t3[1] + ay, t1[2] + t3[2] + az)
+        rwx, rwy, rwz = rot_t(k, ci, si, pr, wx, wy, wz)
+        rdx, rdy, rdz = rot_t(k, ci, si, pr, dwx, dwy, dwz)
+        if pr:
+            # ω, ω̇ carried over; v̇ += 2 ω × ḋ Ẑ + d̈ Ẑ
+            wx, wy, wz = rwx, rwy, rwz
+            dwx, dwy, dwz = rdx, rdy, rdz
+            ax = ax + 2.0 * wy * qd[i]
+            ay = ay - 2.0 * wx * qd[i]
+            az = az + qdd[i]
+        else:
+            # ω = R ω + θ̇ Ẑ ;  ω̇ = R ω̇ + (R ω) × θ̇ Ẑ + θ̈ Ẑ
+            wx, wy, wz = rwx, rwy, rwz + qd[i]
+            dwx = rdx + rwy * qd[i]
+            dwy = rdy - rwx * qd[i]
+            dwz = rdz + qdd[i]
+        # v̇_C = ω̇ × P_C + ω × (ω × P_C) + v̇ ;  F = m v̇_C ;  N = I ω̇ + ω × I ω
+        u1 = cross(dwx, dwy, dwz, k[13], k[14], k[15])
+        u2 = cross(wx, wy, wz, k[13], k[14], k[15])
+        u3 = cross(wx, wy, wz, u2[0], u2[1], u2[2])
+        m = k[12]
+        fx = m * (u1[0] + u3[0] + ax)
+        fy = m * (u1[1] + u3[1] + ay)
+        fz = m * (u1[2] + u3[2] + az)
+        iw = inertia_times(k, wx, wy, wz)
+        idw = inertia_times(k, dwx, dwy, dwz)
+        g = cross(wx, wy, wz, iw[0], iw[1], iw[2])
+        forces.append((fx, fy, fz, idw[0] + g[0], idw[1] + g[1], idw[2] + g[2]))
+    # ---- inward iterations, i = n-1 .. 0, starting from f_{n+1}, n_{n+1} in the tool frame
+    f0 = ext[3]
+    f1 = ext[4]
+    f2 = ext[5]
+    n0 = ext[6]
+    n1 = ext[7]
+    n2 = ext[8]
+    for j in range(n):
+        i = n - 1 - j
+        k = K[i]
+        kn = K[i + 1]
+        if i == n - 1:
+            nxt_pr = True  # the tool frame: fixed R, p
+            cn = 1.0
+            sn = 0.0
+            qn = 0.0
+        else:
+            nxt_pr = kn[22] > 0.5
+            cn = c[i + 1]
+            sn = s[i + 1]
+            qn = q[i + 1]
+        rf = rot(kn, cn, sn, nxt_pr, f0, f1, f2)
+        rn = rot(kn, cn, sn, nxt_pr, n0, n1, n2)
+        if i == n - 1:
+            px = kn[9]
+            py = kn[10]
+            pz = kn[11]
+        else:
+            px, py, pz = origin(kn, qn, nxt_pr)
+        fx, fy, fz, nx, ny, nz = forces[i]
+        a1 = cross(k[13], k[14], k[15], fx, fy, fz)
+        a2 = cross(px, py, pz, rf[0], rf[1], rf[2])
+        f0 = rf[0] + fx
+        f1 = rf[1] + fy
+        f2 = rf[2] + fz
+        n0 = nx + rn[0] + a1[0] + a2[0]
+        n1 = ny + rn[1] + a1[1] + a2[1]
+        n2 = nz + rn[2] + a1[2] + a2[2]
+        if k[22] > 0.5:
+            tau[i] = f2
+        else:
+            tau[i] = n2
+
+
+def crba(K, c, s, q, M):
+    """Composite-rigid-body mass matrix ``M(Θ)`` (O(n²)).
+
+    Composite bodies are accumulated tip to base with the parallel-axis theorem
+    (equations.md, "Inertia"); the force that a unit joint acceleration of joint i needs
+    (``Θ̇ = 0``, gravity off: column i of ``M``, equations.md "Structure") is then carried
+    inwards with the inward-iteration transforms ``f_j = R f``, ``n_j = R n + P × R f``.
+    Writes the full symmetric matrix into ``M[i][j]``.
+    """
+    n = len(q)
+    # composite body of links i..n in frame i: mass, first moment h = m·com, inertia about origin i
+    cm = 0.0
+    h0 = 0.0
+    h1 = 0.0
+    h2 = 0.0
+    Ixx = 0.0
+    Iyy = 0.0
+    Izz = 0.0
+    Ixy = 0.0
+    Ixz = 0.0
+    Iyz = 0.0
+    comp = []
+    for j in range(n):
+        i = n - 1 - j
+        k = K[i]
+        if j > 0:
+            # carry the composite of links i+2.. (frame i+1) into frame i
+            kn = K[i + 1]
+            pr = kn[22] > 0.5
+            cn = c[i + 1]
+            sn = s[i + 1]
+            px, py, pz = origin(kn, q[i + 1], pr)
+            r0 = rot(kn, cn, sn, pr, 1.0, 0.0, 0.0)
+            r1 = rot(kn, cn, sn, pr, 0.0, 1.0, 0.0)
+            r2 = rot(kn, cn, sn, pr, 0.0, 0.0, 1.0)
+            # rotated inertia R I Rᵀ, with R's columns r0, r1, r2
+            a0 = (Ixx * r0[0] + Ixy * r1[0] + Ixz * r2[0], Ixx * r0[1] + Ixy * r1[1] + Ixz * r2[1],
+                  Ixx * r0[2] + Ixy * r1[2] + Ixz * r2[2])
+            a1 = (Ixy * r0[0] + Iyy * r1[0] + Iyz * r2[0], Ixy * r0[1] + Iyy * r1[1] + Iyz * r2[1],
+                  Ixy * r0[2] + Iyy * r1[2] + Iyz * r2[2])
+            a2 = (Ixz * r0[0] + Iyz * r1[0] + Izz * r2[0], Ixz * r0[1] + Iyz * r1[1] + Izz * r2[1],
+                  Ixz * r0[2] + Iyz * r1[2] + Izz * r2[2])
+            # (R I Rᵀ)[a][b] = Σ_k r_k[a] · (I Rᵀ)[k][b] with (I Rᵀ)[k][b] = a_k[b]
+            rxx = r0[0] * a0[0] + r1[0] * a1[0] + r2[0] * a2[0]
+            ryy = r0[1] * a0[1] + r1[1] * a1[1] + r2[1] * a2[1]
+            rzz = r0[2] * a0[2] + r1[2] * a1[2] + r2[2] * a2[2]
+            rxy = r0[0] * a0[1] + r1[0] * a1[1] + r2[0] * a2[1]
+            rxz = r0[0] * a0[2] + r1[0] * a1[2] + r2[0] * a2[2]
+            ryz = r0[1] * a0[2] + r1[1] * a1[2] + r2[1] * a2[2]
+            g0 = r0[0] * h0 + r1[0] * h1 + r2[0] * h2
+            g1 = r0[1] * h0 + r1[1] * h1 + r2[1] * h2
+            g2 = r0[2] * h0 + r1[2] * h1 + r2[2] * h2
+            # shift the reference point by P: I += (2 P·h + m|P|²) I₃ − (P hᵀ + h Pᵀ + m P Pᵀ)
+            d = 2.0 * (px * g0 + py * g1 + pz * g2) + cm * (px * px + py * py + pz * pz)
+            Ixx = rxx + d - (2.0 * px * g0 + cm * px * px)
+            Iyy = ryy + d - (2.0 * py * g1 + cm * py * py)
+            Izz = rzz + d - (2.0 * pz * g2 + cm * pz * pz)
+            Ixy = rxy - (px * g1 + g0 * py + cm * px * py)
+            Ixz = rxz - (px * g2 + g0 * pz + cm * px * pz)
+            Iyz = ryz - (py * g2 + g1 * pz + cm * py * pz)
+            h0 = g0 + cm * px
+            h1 = g1 + cm * py
+            h2 = g2 + cm * pz
+        # add link i itself: inertia about origin i = ^CI + m (PcᵀPc I₃ − Pc Pcᵀ)
+        m = k[12]
+        x = k[13]
+        y = k[14]
+        z = k[15]
+        Ixx = Ixx + k[16] + m * (y * y + z * z)
+        Iyy = Iyy + k[17] + m * (x * x + z * z)
+        Izz = Izz + k[18] + m * (x * x + y * y)
+        Ixy = Ixy + k[19] - m * x * y
+        Ixz = Ixz + k[20] - m * x * z
+        Iyz = Iyz + k[21] - m * y * z
+        cm = cm + m
+        h0 = h0 + m * x
+        h1 = h1 + m * y
+        h2 = h2 + m * z
+        comp.append((cm, h0, h1, h2, Ixz, Iyz, Izz))
+    for j in range(n):
+        i = n - 1 - j
+        cm, h0, h1, h2, Ixz, Iyz, Izz = comp[j]
+        k = K[i]
+        if k[22] > 0.5:
+            # unit d̈: f = m Ẑ, n = h × Ẑ
+            f0 = 0.0 * cm
+            f1 = f0
+            f2 = cm
+            n0 = h1
+            n1 = -h0
+            n2 = f0
+            M[i][i] = f2
+        else:
+            # unit θ̈: f = Ẑ × h, n = I_o Ẑ
+            f0 = -h1
+            f1 = h0
+            f2 = 0.0 * cm
+            n0 = Ixz
+            n1 = Iyz
+            n2 = Izz
+            M[i][i] = n2
+        for b in range(i):
+            a = i - 1 - b  # carry from frame a+1 to frame a
+            kn = K[a + 1]
+            pr = kn[22] > 0.5
+            rf = rot(kn, c[a + 1], s[a + 1], pr, f0, f1, f2)
+            rn = rot(kn, c[a + 1], s[a + 1], pr, n0, n1, n2)
+            px, py, pz = origin(kn, q[a + 1], pr)
+            pxf = cross(px, py, pz, rf[0], rf[1], rf[2])
+            f0 = rf[0]
+            f1 = rf[1]
+            f2 = rf[2]
+            n0 = rn[0] + pxf[0]
+            n1 = rn[1] + pxf[1]
+            n2 = rn[2] + pxf[2]
+            if K[a][22] > 0.5:
+                M[a][i] = f2
+                M[i][a] = f2
+            else:
+                M[a][i] = n2
+                M[i][a] = n2
+
+
+def forward_kinematics(K, c, s, q, frames):
+    """Poses of joint frames {1..n} and the tool frame {n+1} in the base frame {0}.
+
+    ``frames[i] = [R (9, row-major), p (3)]`` as 12 entries, ``^0T_{i+1}``; ``frames[n]``
+    is the tool frame. Chains ``^0T_i = ^0T_{i-1} ^{i-1}T_i`` (equations.md, "Link frames").
+    """
+    n = len(q)
+    r00 = 1.0
+    r01 = 0.0
+    r02 = 0.0
+    r10 = 0.0
+    r11 = 1.0
+    r12 = 0.0
+    r20 = 0.0
+    r21 = 0.0
+    r22 = 1.0
+    t0 = 0.0
+    t1 = 0.0
+    t2 = 0.0
+    for i in range(n + 1):
+        k = K[i]
+        if i == n:
+            pr = True
+            ci = 1.0
+            si = 0.0
+            px = k[9]
+            py = k[10]
+            pz = k[11]
+        else:
+            pr = k[22] > 0.5
+            ci = c[i]
+            si = s[i]
+            px, py, pz = origin(k, q[i], pr)
+        t0 = t0 + r00 * px + r01 * py + r02 * pz
+        t1 = t1 + r10 * px + r11 * py + r12 * pz
+        t2 = t2 + r20 * px + r21 * py + r22 * pz
+        e0 = rot(k, ci, si, pr, 1.0, 0.0, 0.0)
+        e1 = rot(k, ci, si, pr, 0.0, 1.0, 0.0)
+        e2 = rot(k, ci, si, pr, 0.0, 0.0, 1.0)
+        # new R = R_prev · R_local, R_local columns e0, e1, e2
+        n00 = r00 * e0[0] + r01 * e0[1] + r02 * e0[2]
+        n10 = r10 * e0[0] + r11 * e0[1] + r12 * e0[2]
+        n20 = r20 * e0[0] + r21 * e0[1] + r22 * e0[2]
+        n01 = r00 * e1[0] + r01 * e1[1] + r02 * e1[2]
+        n11 = r10 * e1[0] + r11 * e1[1] + r12 * e1[2]
+        n21 = r20 * e1[0] + r21 * e1[1] + r22 * e1[2]
+        n02 = r00 * e2[0] + r01 * e2[1] + r02 * e2[2]
+        n12 = r10 * e2[0] + r11 * e2[1] + r12 * e2[2]
+        n22 = r20 * e2[0] + r21 * e2[1] + r22 * e2[2]
+        r00 = n00
+        r01 = n01
+        r02 = n02
+        r10 = n10
+        r11 = n11
+        r12 = n12
+        r20 = n20
+        r21 = n21
+        r22 = n22
+        f = frames[i]
+        f[0] = r00
+        f[1] = r01
+        f[2] = r02
+        f[3] = r10
+        f[4] = r11
+        f[5] = r12
+        f[6] = r20
+        f[7] = r21
+        f[8] = r22
+        f[9] = t0
+        f[10] = t1
+        f[11] = t2
+
+
+def jacobian(K, c, s, q, qd, frames, J, Jdot):
+    """Geometric Jacobian of the tool frame in the base frame, and its time derivative.
+
+    Column i: revolute ``[z_i × (p_T − p_i); z_i]``, prismatic ``[z_i; 0]`` (linear rows
+    first), with ``z_i``, ``p_i`` of joint frame {i} from :func:`forward_kinematics`
+    (``frames`` filled). ``Jdot = dJ/dt`` along ``qd``: ``ż_i = ω_i × z_i``,
+    ``d/dt (p_T − p_i) = v_T − v_i``.
+    """
+    n = len(q)
+    tx = frames[n][9]
+    ty = frames[n][10]
+    tz = frames[n][11]
+    for i in range(n):
+        f = frames[i]
+        zx = f[2]
+        zy = f[5]
+        zz = f[8]
+        if K[i][22] > 0.5:
+            J[0][i] = zx
+            J[1][i] = zy
+            J[2][i] = zz
+            J[3][i] = 0.0 * zx
+            J[4][i] = 0.0 * zx
+            J[5][i] = 0.0 * zx
+        else:
+            v = cross(zx, zy, zz, tx - f[9], ty - f[10], tz - f[11])
+            J[0][i] = v[0]
+            J[1][i] = v[1]
+            J[2][i] = v[2]
+            J[3][i] = zx
+            J[4][i] = zy
+            J[5][i] = zz
+    # velocities: ω_i, v_i of each joint frame origin, v_T of the tool origin
+    wx = 0.0 * tx
+    wy = wx
+    wz = wx
+    for i in range(n):
+        f = frames[i]
+        zx = f[2]
+        zy = f[5]
+        zz = f[8]
+        if K[i][22] <= 0.5:
+            wx = wx + zx * qd[i]
+            wy = wy + zy * qd[i]
+            wz = wz + zz * qd[i]
+        # ż_i = ω_i × z_i (ω_i of frame i; joint i's own rate is along z_i and drops out)
+        dz = cross(wx, wy, wz, zx, zy, zz)
+        # v_T − v_i = Σ_{k>=i} J_v[:, k] qd_k − Σ ... : velocity of tool relative to origin i
+        # equals ω_i × (p_T − p_i) + Σ_{k>i} contributions; compute directly:
+        rx = 0.0 * tx
+        ry = rx
+        rz = rx
+        for kk in range(i + 1, n):
+            rx = rx + J[0][kk] * qd[kk]
+            ry = ry + J[1][kk] * qd[kk]
+            rz = rz + J[2][kk] * qd[kk]
+        # frames beyond i move the tool relative to origin i; frame i itself rotates with ω_i
+        wr = cross(wx, wy, wz, tx - f[9], ty - f[10], tz - f[11])
+        # J_v columns k>i already contain z_k × (p_T − p_k) = motion of p_T due to joint k,
+        # which is also the motion relative to origin i; add the rigid rotation ω_i × (p_T − p_i)
+        # minus the part of it that belongs to joints k>i (already in J_v): ω_i excludes them.
+        dvx = rx + wr[0]
+        dvy = ry + wr[1]
+        dvz = rz + wr[2]
+        if K[i][22] > 0.5:
+            Jdot[0][i] = dz[0]
+            Jdot[1][i] = dz[1]
+            Jdot[2][i] = dz[2]
+            Jdot[3][i] = 0.0 * tx
+            Jdot[4][i] = 0.0 * tx
+            Jdot[5][i] = 0.0 * tx
+        else:
+            a = cross(dz[0], dz[1], dz[2], tx - f[9], ty - f[10], tz - f[11])
+            b = cross(zx, zy, zz, dvx, dvy, dvz)
+            Jdot[0][i] = a[0] + b[0]
+            Jdot[1][i] = a[1] + b[1]
+            Jdot[2][i] = a[2] + b[2]
+            Jdot[3][i] = dz[0]
+            Jdot[4][i] = dz[1]
+            Jdot[5][i] = dz[2]
+
+
+def rnea_batch(K, c, s, q, qd, qdd, ext, tau):
+    """:func:`rnea` for every row of ``(N, n)`` inputs (the compiled batch loop)."""
+    for b in range(q.shape[0]):
+        rnea(K, c[b], s[b], q[b], qd[b], qdd[b], ext, tau[b])
+
+
+def crba_batch(K, c, s, q, M):
+    """:func:`crba` for every row of ``(N, n)`` inputs into ``M`` of shape ``(N, n, n)``."""
+    for b in range(q.shape[0]):
+        crba(K, c[b], s[b], q[b], M[b])

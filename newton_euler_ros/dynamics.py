@@ -1,0 +1,399 @@
+"""Public dynamics API: the reference's equations of motion for a :class:`RobotModel`.
+
+Units: joint positions [rad | m], velocities [rad/s | m/s], accelerations [rad/s² | m/s²],
+torques/forces [N·m | N] (revolute | prismatic), in the model's joint order
+(``model.joint_names``). Equation names refer to ``equations.md``.
+
+Every dynamics function accepts one state (arrays of shape ``(n,)``, lists too) or a batch
+(shape ``(N, n)``) and returns the matching shape. Wrong shapes or non-finite values raise
+``ValueError`` naming the argument and the joint.
+
+Structure (equations.md, "Structure of the equations")::
+
+    τ = M(Θ) Θ̈ + V(Θ, Θ̇) + G(Θ) + F(Θ, Θ̇) + Jᵀ(Θ) F_contact
+"""
+from __future__ import annotations
+
+import math
+from typing import Sequence
+
+import numpy as np
+
+from . import _backend, _kernels
+from .model import RobotModel
+
+__all__ = [
+    "inverse_dynamics",
+    "gravity_torques",
+    "velocity_torques",
+    "mass_matrix",
+    "friction_torques",
+    "contact_torques",
+    "coriolis_centrifugal",
+    "forward_dynamics",
+    "forward_kinematics",
+    "jacobian",
+    "jacobian_derivative",
+    "cartesian_dynamics",
+    "kinetic_energy",
+    "potential_energy",
+    "warmup",
+    "jit_status",
+]
+
+warmup = _backend.warmup
+jit_status = _backend.jit_status
+_ZERO3 = (0.0, 0.0, 0.0)
+
+
+# ---------------------------------------------------------------------------- input checks
+def _array(model: RobotModel, name: str, x, *, batch_ok: bool = True) -> np.ndarray:
+    try:
+        a = np.asarray(x, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name}: expected numbers, got {type(x).__name__}") from None
+    n = model.dof
+    if a.ndim == 1 and a.shape[0] == n:
+        pass
+    elif batch_ok and a.ndim == 2 and a.shape[1] == n:
+        pass
+    else:
+        want = f"({n},)" + (f" or (N, {n})" if batch_ok else "")
+        raise ValueError(f"{name}: expected shape {want} for joints {list(model.joint_names)}, got {a.shape}")
+    if not np.isfinite(a).all():
+        bad = np.argwhere(~np.isfinite(a))[0]
+        joint = model.joint_names[int(bad[-1])]
+        where = f" (sample {int(bad[0])})" if a.ndim == 2 else ""
+        raise ValueError(f"{name}: non-finite value for joint {joint!r}{where}")
+    return a
+
+
+def _state(model: RobotModel, **arrays) -> list[np.ndarray]:
+    out = [_array(model, k, v) for k, v in arrays.items()]
+    shapes = {a.shape for a in out}
+    if len(shapes) > 1:
+        raise ValueError(f"{', '.join(arrays)}: shapes differ {[a.shape for a in out]}")
+    return out
+
+
+def _contact(model: RobotModel, contact) -> tuple[np.ndarray, np.ndarray]:
+    if contact is None:
+        return model.contact.force, model.contact.torque
+    try:
+        force, torque = contact
+        f = np.asarray(force, dtype=float).reshape(3)
+        t = np.asarray(torque, dtype=float).reshape(3)
+    except (TypeError, ValueError):
+        raise ValueError("contact: expected (force[3], torque[3]) in the tool frame") from None
+    if not (np.isfinite(f).all() and np.isfinite(t).all()):
+        raise ValueError("contact: non-finite value")
+    return f, t
+
+
+def _ext(gravity, force, torque) -> np.ndarray:
+    ext = np.empty(9)
+    ext[0:3] = gravity
+    ext[3:6] = force
+    ext[6:9] = torque
+    return ext
+
+
+# ---------------------------------------------------------------------------- kernel calls
+def _rnea(model: RobotModel, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, ext: np.ndarray) -> np.ndarray:
+    jit = _backend.compiled()
+    if q.ndim == 1:
+        if jit is not None:
+            tau = np.empty(model.dof)
+            jit.rnea(model.kernel_data(), np.cos(q), np.sin(q), q, qd, qdd, ext, tau)
+            return tau
+        ql = q.tolist()
+        tau = [0.0] * model.dof
+        _kernels.rnea(model.kernel_rows(), [math.cos(x) for x in ql], [math.sin(x) for x in ql], ql,
+                      qd.tolist(), qdd.tolist(), ext.tolist(), tau)
+        return np.array(tau)
+    if jit is not None:
+        tau = np.empty(q.shape)
+        jit.rnea_batch(model.kernel_data(), np.cos(q), np.sin(q), np.ascontiguousarray(q),
+                       np.ascontiguousarray(qd), np.ascontiguousarray(qdd), ext, tau)
+        return tau
+    # vectorized: every per-joint quantity is a length-N array (joints along axis 0)
+    qt = q.T
+    tau = np.empty((model.dof, q.shape[0]))
+    _kernels.rnea(model.kernel_rows(), np.cos(qt), np.sin(qt), qt, qd.T, qdd.T, ext.tolist(), tau)
+    return tau.T.copy()
+
+
+def _crba(model: RobotModel, q: np.ndarray) -> np.ndarray:
+    jit = _backend.compiled()
+    n = model.dof
+    if q.ndim == 1:
+        if jit is not None:
+            m = np.empty((n, n))
+            jit.crba(model.kernel_data(), np.cos(q), np.sin(q), q, m)
+            return m
+        ql = q.tolist()
+        m = [[0.0] * n for _ in range(n)]
+        _kernels.crba(model.kernel_rows(), [math.cos(x) for x in ql], [math.sin(x) for x in ql], ql, m)
+        return np.array(m)
+    if jit is not None:
+        m = np.empty((q.shape[0], n, n))
+        jit.crba_batch(model.kernel_data(), np.cos(q), np.sin(q), np.ascontiguousarray(q), m)
+        return m
+    qt = q.T
+    m = np.empty((n, n, q.shape[0]))
+    _kernels.crba(model.kernel_rows(), np.cos(qt), np.sin(qt), qt, m)
+    return np.moveaxis(m, 2, 0).copy()
+
+
+# ---------------------------------------------------------------------------- dynamics
+def inverse_dynamics(model: RobotModel, q, qd, qdd, *, gravity: bool = True, friction: bool = True,
+                     contact=None) -> np.ndarray:
+    """Joint torques ``τ`` for a motion (the control problem): recursive Newton-Euler.
+
+    Outward iterations (ω, ω̇, v̇ per link), Newton ``F = m v̇_C`` and Euler
+    ``N = I ω̇ + ω × I ω`` per link, inward iterations (f, n, τ = nᵀẐ or fᵀẐ), exactly as
+    equations.md. Gravity enters as the base acceleration ``^0v̇_0 = −g`` (``gravity=False``
+    drops it). The payload is part of the last link. ``contact = (force, torque)``: Craig's
+    ``f_{n+1}``, ``n_{n+1}`` (what the end effector exerts on the environment, tool frame,
+    moment about the tool origin) overriding the model's contact wrench. ``friction`` adds
+    :func:`friction_torques` (``qdd`` drives its breakaway look-ahead).
+
+    ``q, qd, qdd``: shape ``(n,)`` or ``(N, n)``. Returns ``τ`` of the same shape.
+    """
+    q, qd, qdd = _state(model, q=q, qd=qd, qdd=qdd)
+    force, torque = _contact(model, contact)
+    tau = _rnea(model, q, qd, qdd, _ext(model.gravity if gravity else _ZERO3, force, torque))
+    if friction and not model.friction.is_zero:
+        tau += _friction(model, qd, qdd)
+    return tau
+
+
+def gravity_torques(model: RobotModel, q) -> np.ndarray:
+    """``G(Θ)``: RNEA with ``Θ̇ = Θ̈ = 0`` and gravity on, payload included, no contact, no friction."""
+    (q,) = _state(model, q=q)
+    z = np.zeros_like(q)
+    return _rnea(model, q, z, z, _ext(model.gravity, _ZERO3, _ZERO3))
+
+
+def velocity_torques(model: RobotModel, q, qd) -> np.ndarray:
+    """``V(Θ, Θ̇)``: Coriolis and centrifugal torques, RNEA with ``Θ̈ = 0`` and gravity off."""
+    q, qd = _state(model, q=q, qd=qd)
+    return _rnea(model, q, qd, np.zeros_like(q), _ext(_ZERO3, _ZERO3, _ZERO3))
+
+
+def contact_torques(model: RobotModel, q, contact=None) -> np.ndarray:
+    """Joint torques that hold the contact wrench: ``τ = Jᵀ F`` (tool-frame J, F = [f; n])."""
+    (q,) = _state(model, q=q)
+    force, torque = _contact(model, contact)
+    z = np.zeros_like(q)
+    return _rnea(model, q, z, z, _ext(_ZERO3, force, torque))
+
+
+def mass_matrix(model: RobotModel, q) -> np.ndarray:
+    """``M(Θ)``, n×n symmetric positive definite, by the composite-rigid-body method.
+
+    Column j equals RNEA with ``Θ̇ = 0``, gravity off, ``Θ̈ = e_j`` (equations.md); the
+    tests check both. ``q`` of shape ``(N, n)`` gives ``(N, n, n)``.
+    """
+    (q,) = _state(model, q=q)
+    return _crba(model, q)
+
+
+def _friction(model: RobotModel, qd: np.ndarray, qdd) -> np.ndarray:
+    f = model.friction
+    vt = f.velocity_threshold
+    u = qd if (qdd is None or f.breakaway_lookahead == 0.0) else qd + f.breakaway_lookahead * qdd
+    moving = np.abs(qd) > vt
+    coulomb = np.where(moving, f.coulomb * np.sign(qd), f.static * np.clip(u / vt, -1.0, 1.0))
+    return coulomb + f.viscous * qd
+
+
+def friction_torques(model: RobotModel, q, qd, qdd=None) -> np.ndarray:
+    """Joint friction ``F(Θ, Θ̇)`` (equations.md, "Friction"): viscous + Coulomb + static.
+
+    * ``|θ̇| > velocity_threshold``: ``τ_f = c·sgn(θ̇) + v·θ̇`` (dynamic Coulomb level c).
+    * ``|θ̇| ≤ velocity_threshold``: ``τ_f = s·clip(u / velocity_threshold, −1, 1) + v·θ̇``
+      with the static (breakaway) level s and ``u = θ̇ + breakaway_lookahead·θ̈`` (``θ̈``
+      when given, else ``u = θ̇``).
+
+    Zero-velocity rule: inside the band the torque is a linear ramp through zero, so velocity
+    noise around ``θ̇ = 0`` gives a proportionally small torque instead of a ±c sign flip
+    (no chatter). A look-ahead > 0 lets a commanded acceleration from rest apply the breakaway
+    torque before the joint moves. ``q`` is accepted for the general ``F(Θ, Θ̇)`` signature.
+    """
+    if qdd is None:
+        q, qd = _state(model, q=q, qd=qd)
+    else:
+        q, qd, qdd = _state(model, q=q, qd=qd, qdd=qdd)
+    return _friction(model, qd, qdd)
+
+
+def coriolis_centrifugal(model: RobotModel, q) -> tuple[np.ndarray, np.ndarray]:
+    """``(B(Θ), C(Θ))`` of the configuration-space form ``V = B [Θ̇Θ̇] + C [Θ̇²]``.
+
+    ``[Θ̇Θ̇] = [θ̇1θ̇2, θ̇1θ̇3, …, θ̇_{n−1}θ̇_n]`` (that order), so ``B`` is n × n(n−1)/2 and
+    ``C`` is n × n. V is quadratic in Θ̇: ``C[:, j] = V(e_j)``, and
+    ``B[:, (j,k)] = V(e_j + e_k) − V(e_j) − V(e_k)``.
+    """
+    q = _array(model, "q", q, batch_ok=False)
+    n = model.dof
+    eye = np.eye(n)
+    qs = np.tile(q, (n, 1))
+    c = velocity_torques(model, qs, eye).T
+    pairs = [(j, k) for j in range(n) for k in range(j + 1, n)]
+    if not pairs:
+        return np.zeros((n, 0)), c
+    sums = np.array([eye[j] + eye[k] for j, k in pairs])
+    v = velocity_torques(model, np.tile(q, (len(pairs), 1)), sums).T
+    b = np.stack([v[:, p] - c[:, j] - c[:, k] for p, (j, k) in enumerate(pairs)], axis=1)
+    return b, c
+
+
+def forward_dynamics(model: RobotModel, q, qd, tau, *, contact=None, friction: bool = True) -> np.ndarray:
+    """``Θ̈`` from ``τ`` (the simulation problem): solves ``M Θ̈ = τ − (V + G + F + Jᵀ F_c)``.
+
+    Uses a Cholesky solve with ``M`` (never its inverse). Batches of shape ``(N, n)`` work.
+    """
+    q, qd, tau = _state(model, q=q, qd=qd, tau=tau)
+    bias = inverse_dynamics(model, q, qd, np.zeros_like(q), contact=contact, friction=friction)
+    m = _crba(model, q)
+    rhs = tau - bias
+    chol = np.linalg.cholesky(m)
+    if q.ndim == 1:
+        y = np.linalg.solve(chol, rhs)
+        return np.linalg.solve(chol.T, y)
+    y = np.linalg.solve(chol, rhs[..., None])
+    return np.linalg.solve(np.swapaxes(chol, 1, 2), y)[..., 0]
+
+
+# ---------------------------------------------------------------------------- kinematics
+def _frames(model: RobotModel, q: np.ndarray) -> np.ndarray:
+    frames = np.zeros((model.dof + 1, 12))
+    jit = _backend.compiled()
+    if jit is not None:
+        jit.forward_kinematics(model.kernel_data(), np.cos(q), np.sin(q), q, frames)
+    else:
+        rows = frames.tolist()
+        ql = q.tolist()
+        _kernels.forward_kinematics(model.kernel_rows(), [math.cos(x) for x in ql], [math.sin(x) for x in ql],
+                                    ql, rows)
+        frames = np.array(rows)
+    return frames
+
+
+def forward_kinematics(model: RobotModel, q) -> np.ndarray:
+    """``^0T_i`` for joint frames {1..n} and the tool frame: array of shape ``(n+1, 4, 4)``."""
+    q = _array(model, "q", q, batch_ok=False)
+    f = _frames(model, q)
+    t = np.zeros((model.dof + 1, 4, 4))
+    t[:, :3, :3] = f[:, :9].reshape(-1, 3, 3)
+    t[:, :3, 3] = f[:, 9:12]
+    t[:, 3, 3] = 1.0
+    return t
+
+
+def _jacobians(model: RobotModel, q: np.ndarray, qd: np.ndarray, frame: str):
+    if frame not in ("tool", "base"):
+        raise ValueError(f"frame: expected 'tool' or 'base', got {frame!r}")
+    n = model.dof
+    f = _frames(model, q)
+    jit = _backend.compiled()
+    if jit is not None:
+        j = np.zeros((6, n))
+        jd = np.zeros((6, n))
+        jit.jacobian(model.kernel_data(), np.cos(q), np.sin(q), q, qd, f, j, jd)
+    else:
+        jl = [[0.0] * n for _ in range(6)]
+        jdl = [[0.0] * n for _ in range(6)]
+        ql = q.tolist()
+        _kernels.jacobian(model.kernel_rows(), [math.cos(x) for x in ql], [math.sin(x) for x in ql], ql,
+                          qd.tolist(), f.tolist(), jl, jdl)
+        j, jd = np.array(jl), np.array(jdl)
+    if frame == "base":
+        return j, jd
+    # tool frame: J_T = diag(Rᵀ, Rᵀ) J_0 ;  J̇_T = diag(Rᵀ, Rᵀ) (J̇_0 − [ω_T]× J_0)
+    r = f[n, :9].reshape(3, 3)
+    w = j[3:] @ qd
+    wx = np.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]])
+    jt = np.vstack([r.T @ j[:3], r.T @ j[3:]])
+    jdt = np.vstack([r.T @ (jd[:3] - wx @ j[:3]), r.T @ (jd[3:] - wx @ j[3:])])
+    return jt, jdt
+
+
+def jacobian(model: RobotModel, q, frame: str = "tool") -> np.ndarray:
+    """Geometric Jacobian of the tool frame origin, 6×n, linear rows first.
+
+    ``frame="tool"``: components in the tool frame {n+1} (``Ẋ = J Θ̇`` as the reference writes
+    it for Cartesian dynamics); ``frame="base"``: components in the base frame {0}.
+    """
+    q = _array(model, "q", q, batch_ok=False)
+    return _jacobians(model, q, np.zeros_like(q), frame)[0]
+
+
+def jacobian_derivative(model: RobotModel, q, qd, frame: str = "tool") -> np.ndarray:
+    """``J̇ = dJ/dt`` along ``Θ̇`` (same frame convention as :func:`jacobian`), so that
+    ``Ẍ = J Θ̈ + J̇ Θ̇`` (equations.md, "Cartesian space")."""
+    q = _array(model, "q", q, batch_ok=False)
+    qd = _array(model, "qd", qd, batch_ok=False)
+    return _jacobians(model, q, qd, frame)[1]
+
+
+def cartesian_dynamics(model: RobotModel, q, qd, *, form: str = "force", frame: str = "tool",
+                       rows: Sequence[int] | None = None, rcond: float = 1e-9):
+    """Cartesian-space dynamics ``(M_X, V_X, G_X)`` (equations.md, "Cartesian space").
+
+    ``form="torque"``: ``τ = M_X Ẍ + V_X + G_X`` with ``M_X = M J⁻¹``,
+    ``V_X = V − M J⁻¹ J̇ Θ̇``, ``G_X = G``.
+    ``form="force"``: ``F = M_X Ẍ + V_X + G_X`` with ``M_X = J⁻ᵀ M J⁻¹``,
+    ``V_X = J⁻ᵀ (V − M J⁻¹ J̇ Θ̇)``, ``G_X = J⁻ᵀ G``.
+
+    ``rows`` selects task rows of the 6×n Jacobian (e.g. ``(0, 1)`` for planar x, y); the
+    selected Jacobian must be square and non-singular (``ValueError`` otherwise, with its
+    shape or condition number).
+    """
+    if form not in ("force", "torque"):
+        raise ValueError(f"form: expected 'force' or 'torque', got {form!r}")
+    q = _array(model, "q", q, batch_ok=False)
+    qd = _array(model, "qd", qd, batch_ok=False)
+    j, jd = _jacobians(model, q, qd, frame)
+    if rows is not None:
+        rows = list(rows)
+        if any(not (0 <= r < 6) for r in rows) or len(set(rows)) != len(rows):
+            raise ValueError(f"rows: expected distinct indices in 0..5, got {rows}")
+        j, jd = j[rows], jd[rows]
+    if j.shape[0] != j.shape[1]:
+        raise ValueError(f"cartesian_dynamics: Jacobian is {j.shape[0]}x{j.shape[1]}, not square; "
+                         "select task rows with rows=...")
+    sv = np.linalg.svd(j, compute_uv=False)
+    if sv[-1] <= rcond * max(sv[0], 1.0):
+        raise ValueError(f"cartesian_dynamics: Jacobian is singular at this configuration "
+                         f"(smallest singular value {sv[-1]:.3g})")
+    m = _crba(model, q)
+    v = velocity_torques(model, q, qd)
+    g = gravity_torques(model, q)
+    m_jinv = np.linalg.solve(j.T, m.T).T  # M J⁻¹
+    vx = v - m_jinv @ (jd @ qd)
+    if form == "torque":
+        return m_jinv, vx, g
+    jit = np.linalg.inv(j).T  # J⁻ᵀ, J square and well conditioned here
+    return jit @ m_jinv, jit @ vx, jit @ g
+
+
+# ---------------------------------------------------------------------------- energy
+def kinetic_energy(model: RobotModel, q, qd) -> float:
+    """``½ Θ̇ᵀ M(Θ) Θ̇`` [J]."""
+    q, qd = _state(model, q=q, qd=qd)
+    m = _crba(model, q)
+    return 0.5 * np.einsum("...i,...ij,...j->...", qd, m, qd)
+
+
+def potential_energy(model: RobotModel, q) -> float:
+    """``−Σ m_i gᵀ ^0P_{Ci}`` [J], payload included (zero at the base origin)."""
+    q = _array(model, "q", q, batch_ok=False)
+    t = forward_kinematics(model, q)
+    k = model.kernel_data()
+    e = 0.0
+    for i in range(model.dof):
+        p = t[i, :3, :3] @ k[i, 13:16] + t[i, :3, 3]
+        e -= k[i, 12] * float(model.gravity @ p)
+    return e
