@@ -110,11 +110,11 @@
     #   G  = [-62.6111, 107.815, -53.7063, 76.0364, 71.923, 76.686]
     #   Tc = [[0.395,-0.435], [0.126,-0.071], [0.132,-0.105],
     #         [11.2e-3,-16.9e-3], [9.26e-3,-14.5e-3], [3.96e-3,-10.5e-3]]
-    # (rounded to 6 decimals). RTB models no stiction: static = 0.
+    # (rounded to 6 decimals). RTB models no stiction: static is left out, so it defaults to
+    # the Coulomb level (friction then ramps linearly through zero inside the velocity band).
     friction:
       viscous: [5.801822, 9.496869, 3.980426, 0.411645, 0.427283, 0.215823]
       coulomb: [25.983607, 10.619777, 6.364197, 1.068311, 0.854445, 0.55444]
-      static: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
       velocity_threshold: 0.001       # library default (a modelling choice, not a published number)
     payload: {mass: 0.0, com: [0.0, 0.0, 0.0], inertia: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]}
     contact: {force: [0.0, 0.0, 0.0], torque: [0.0, 0.0, 0.0]}

@@ -177,10 +177,15 @@ def model_from_parameters(params: Mapping[str, Any]) -> RobotModel:
 
 
 def friction_from_section(sec: Mapping[str, Any], n: int) -> Friction:
-    """:class:`Friction` from a ``friction`` section (missing lists are zeros)."""
+    """:class:`Friction` from a ``friction`` section.
+
+    Missing ``viscous``/``coulomb`` lists are zeros; a missing ``static`` list equals
+    ``coulomb`` (no breakaway peak: the torque is then continuous in velocity).
+    """
     vals = {}
     for k in ("viscous", "coulomb", "static"):
-        v = _finite_vec(f"friction.{k}", _list(sec.get(k, [0.0] * n)))
+        default = vals["coulomb"] if k == "static" else [0.0] * n  # static defaults to the Coulomb level
+        v = _finite_vec(f"friction.{k}", _list(sec.get(k, default)))
         if v.size != n:
             raise ModelError(f"friction.{k}", f"expected {n} values (one per joint), got {v.size}")
         vals[k] = v
