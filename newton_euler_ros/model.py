@@ -297,6 +297,9 @@ class RobotModel:
     def with_friction(self, viscous=None, coulomb=None, static=None, velocity_threshold=None,
                       breakaway_lookahead=None) -> "RobotModel":
         """A new model with the given friction coefficients replaced (others kept)."""
+        for key, value in (("viscous", viscous), ("coulomb", coulomb), ("static", static)):
+            if value is not None and np.size(value) != self.dof:
+                raise ModelError(f"friction.{key}", f"expected {self.dof} values (one per joint), got {np.size(value)}")
         f = self.friction
         new = Friction(
             f.viscous if viscous is None else viscous,

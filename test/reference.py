@@ -1,0 +1,140 @@
+"""Reference-library builders: a :class:`RobotModel` as a Pinocchio model and as a KDL chain.
+
+Both builders read ``model.joints`` (fixed placement ``(R, p)`` of joint frame {i} in {i-1},
+then a rotation about / translation along the local ``Ẑ``), never the DH rows, so a
+cross-check against them does not depend on the DH conversion. Used by the dynamics tests,
+the URDF tests and the benchmarks.
+
+Conventions of the reference libraries (and how ours map onto them)
+------------------------------------------------------------------
+* Pinocchio joint frames coincide with our joint frames {i}; the tool frame {n+1} is an
+  ``OP_FRAME`` on the last joint. Our ``jacobian(frame="tool")`` is Pinocchio's frame
+  Jacobian in ``LOCAL``; ``frame="base"`` (tool-origin velocity, base-frame components) is
+  ``LOCAL_WORLD_ALIGNED``.
+* Pinocchio's ``fext[i]`` is the wrench applied ON the body of joint i, expressed in joint
+  frame i about its origin. Craig's ``f_{n+1}``, ``n_{n+1}`` are what the robot exerts ON the
+  environment, in the tool frame about the tool origin: negate, then transform tool -> joint n
+  (:func:`pinocchio_fext`).
+* KDL: a segment is "joint about/along the z axis of its root frame, then the fixed tip
+  frame"; a segment's inertia and external wrench are expressed in its tip frame. Segment i's
+  tip is joint frame {i+1} before its motion (the tool frame for the last segment), so link
+  inertias are moved into it and the contact wrench acts on the last segment directly. KDL's
+  ``ChainIdSolver_RNE`` external wrenches are, like Pinocchio's, wrenches ON the segments.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+TOOL_FRAME = "tool"
+
+
+# ---------------------------------------------------------------------------- Pinocchio
+def pinocchio_model(model):
+    """``(pin.Model, pin.Data, tool_frame_id)`` of ``model`` (payload and gravity included).
+
+    Joint i: ``JointModelRZ`` / ``JointModelPZ`` at ``SE3(joint.rotation, joint.translation)``
+    with ``pin.Inertia(mass, com, inertia)`` (inertia about the com, joint-frame axes). The
+    payload is a second body on the last joint, placed at the tool frame; the tool frame is an
+    ``OP_FRAME`` named ``"tool"``. ``model.contact`` is *not* included: pass
+    :func:`pinocchio_fext` to ``pin.rnea``/``pin.aba``.
+    """
+    import pinocchio as pin
+
+    pm = pin.Model()
+    pm.name = model.name
+    parent = 0
+    for j in model.joints:
+        jm = pin.JointModelPZ() if j.is_prismatic else pin.JointModelRZ()
+        jid = pm.addJoint(parent, jm, pin.SE3(np.array(j.rotation), np.array(j.translation)), j.name)
+        pm.appendBodyToJoint(jid, pin.Inertia(j.mass, np.array(j.com), np.array(j.inertia)), pin.SE3.Identity())
+        parent = jid
+    tool = pin.SE3(np.array(model.tool_rotation), np.array(model.tool_translation))
+    pay = model.payload
+    if pay.mass > 0.0 or np.any(pay.inertia):
+        pm.appendBodyToJoint(parent, pin.Inertia(pay.mass, np.array(pay.com), np.array(pay.inertia)), tool)
+    frame_id = pm.addFrame(pin.Frame(TOOL_FRAME, parent, pm.getFrameId(model.joints[-1].name), tool,
+                                     pin.FrameType.OP_FRAME))
+    pm.gravity = pin.Motion(np.concatenate([np.asarray(model.gravity, dtype=float), np.zeros(3)]))
+    return pm, pm.createData(), frame_id
+
+
+def pinocchio_fext(model, pin_model, force, torque):
+    """Pinocchio ``fext`` (one ``pin.Force`` per joint, universe first) for a Craig contact.
+
+    ``force``, ``torque``: ``f_{n+1}``, ``n_{n+1}`` exerted BY the end effector ON the
+    environment, tool frame, moment about the tool origin. Returns the reaction on the last
+    body, ``-(f, n)``, moved into joint frame n.
+    """
+    import pinocchio as pin
+
+    fext = [pin.Force.Zero() for _ in range(pin_model.njoints)]
+    tool = pin.SE3(np.array(model.tool_rotation), np.array(model.tool_translation))
+    on_robot = pin.Force(-np.asarray(force, dtype=float), -np.asarray(torque, dtype=float))
+    fext[pin_model.njoints - 1] = tool.act(on_robot)
+    return fext
+
+
+# ---------------------------------------------------------------------------- KDL
+def _kdl_frame(rotation, translation):
+    import PyKDL as kdl
+
+    r = np.asarray(rotation, dtype=float)
+    return kdl.Frame(kdl.Rotation(*r.reshape(9).tolist()), kdl.Vector(*np.asarray(translation, dtype=float).tolist()))
+
+
+def _kdl_inertia(mass, com, inertia):
+    """``KDL.RigidBodyInertia`` about the frame origin, from (mass, com, tensor about the com)."""
+    import PyKDL as kdl
+
+    i = np.asarray(inertia, dtype=float)
+    rot = kdl.RotationalInertia(i[0, 0], i[1, 1], i[2, 2], i[0, 1], i[0, 2], i[1, 2])
+    return kdl.RigidBodyInertia(float(mass), kdl.Vector(*np.asarray(com, dtype=float).tolist()), rot)
+
+
+def kdl_chain(model):
+    """A ``PyKDL.Chain`` of ``model`` (payload included; gravity is given to the solvers).
+
+    Segment 0: fixed joint, tip = placement of joint frame {1}. Segment i (joint i):
+    ``Joint.RotZ`` / ``Joint.TransZ`` about/along the z axis of joint frame {i}, tip = placement
+    of joint frame {i+1} in {i}, or the tool frame for the last joint; the link inertia, given
+    in {i}, is moved into that tip frame (``tip⁻¹ * I``). The payload (tool frame) is added to
+    the last segment. So the chain has ``n + 1`` segments and ``n`` joints, and the last
+    segment's tip frame is the tool frame (where the contact wrench acts).
+    """
+    import PyKDL as kdl
+
+    chain = kdl.Chain()
+    joints = model.joints
+    chain.addSegment(kdl.Segment("base", kdl.Joint("base_fixed", kdl.Joint.Fixed),
+                                 _kdl_frame(joints[0].rotation, joints[0].translation)))
+    n = len(joints)
+    for i, j in enumerate(joints):
+        if i + 1 < n:
+            tip = _kdl_frame(joints[i + 1].rotation, joints[i + 1].translation)
+        else:
+            tip = _kdl_frame(model.tool_rotation, model.tool_translation)
+        link = tip.Inverse() * _kdl_inertia(j.mass, j.com, j.inertia)
+        if i + 1 == n:
+            pay = model.payload
+            link = link + _kdl_inertia(pay.mass, pay.com, pay.inertia)
+        jtype = kdl.Joint.TransZ if j.is_prismatic else kdl.Joint.RotZ
+        chain.addSegment(kdl.Segment(j.name, kdl.Joint(j.name, jtype), tip, link))
+    return chain
+
+
+def kdl_array(values):
+    """``PyKDL.JntArray`` from a sequence of floats."""
+    import PyKDL as kdl
+
+    values = np.asarray(values, dtype=float).reshape(-1)
+    a = kdl.JntArray(values.size)
+    for k, v in enumerate(values):
+        a[k] = float(v)
+    return a
+
+
+def kdl_to_numpy(x, rows=None, cols=None):
+    """``JntArray`` -> 1-D array, ``JntSpaceInertiaMatrix``/``Jacobian`` -> 2-D array."""
+    if cols is None:
+        return np.array([x[k] for k in range(x.rows())])
+    return np.array([[x[r, c] for c in range(cols)] for r in range(rows)])
