@@ -686,8 +686,10 @@ def test_fuzz_random_valid_and_malformed_inputs_and_parameter_sets():
             assert all(np.isfinite(m.data).all() for m in probe.received[topic(t)])
         # every received message was rejected (counted by reason) or produced one output
         t0 = time.monotonic()
-        assert probe.wait_for(lambda: any(t > t0 for t, _ in diags), 3)
-        arr = [m for t, m in diags if t > t0][-1]
+        # /diagnostics is shared: the module's other node publishes there too
+        mine = lambda: [m for t, m in diags if t > t0 and any(s.name == f"{name}: input" for s in m.status)]  # noqa: E731
+        assert probe.wait_for(lambda: bool(mine()), 3)
+        arr = mine()[-1]
         inp = {kv.key: kv.value for s in arr.status if s.name == f"{name}: input" for kv in s.values}
         rejected = {k[len("rejected."):]: int(v) for k, v in inp.items()
                     if k.startswith("rejected.") and k != "rejected.total"}
