@@ -4,7 +4,8 @@
 * ``compiled``: a second copy of the same source file, every function ``numba.njit``-ed
   (optional extra ``jit``). Compiled code is cached on disk (``NUMBA_CACHE_DIR``, else
   numba's default: ``__pycache__`` beside the source, or ``~/.cache/numba`` for a read-only
-  install). Set ``NEWTON_EULER_JIT=0`` to disable.
+  install; with no writable location at all it compiles in memory, in every process's
+  ``warmup()``). Set ``NEWTON_EULER_JIT=0`` to disable.
 """
 from __future__ import annotations
 
@@ -20,9 +21,9 @@ from . import _kernels
 __all__ = ["compiled", "jit_available", "warmup"]
 
 _FUNCTIONS = ("cross", "rot_t", "rot", "origin", "inertia_times", "rnea", "crba", "forward_kinematics",
-              "jacobian", "rnea_batch", "crba_batch")
+              "jacobian", "rnea_batch", "crba_batch", "_finite", "_trig")
 _lock = threading.Lock()
-_state = {"loaded": False, "module": None, "error": None}
+_state = {"loaded": False, "module": None, "error": None, "uncached": None}
 
 
 def _load():
@@ -34,12 +35,38 @@ def _load():
     except ImportError as exc:  # optional extra not installed
         _state["error"] = f"numba not installed ({exc})"
         return None
+    try:
+        return _compile(numba, cache=True)
+    except RuntimeError as exc:  # no writable cache location (read-only install and read-only HOME)
+        if "cannot cache" not in str(exc):
+            raise
+        _state["uncached"] = ("not cached: no writable cache folder (__pycache__ beside the package, "
+                              "~/.cache/numba); set NUMBA_CACHE_DIR, else every process compiles in warmup()")
+        return _compile(numba, cache=False)
+
+
+def _compile(numba, cache: bool):
     spec = importlib.util.spec_from_file_location("newton_euler_ros._kernels_compiled", _kernels.__file__)
     mod = importlib.util.module_from_spec(spec)
     sys.modules[spec.name] = mod  # numba's on-disk cache re-imports the module by name
     spec.loader.exec_module(mod)
     for name in _FUNCTIONS:  # helpers first: the kernels resolve them as compiled globals
-        setattr(mod, name, numba.njit(cache=True, fastmath=False, error_model="numpy")(getattr(mod, name)))
+        setattr(mod, name, numba.njit(cache=cache, fastmath=False, error_model="numpy")(getattr(mod, name)))
+    # single-call entry points: explicit signatures (compiled or loaded from the cache now, and
+    # no type dispatch per call). Inputs are typed as read-only any-layout float64 arrays, so
+    # writable, read-only and strided arrays all match; anything else (lists, ints, (N, n))
+    # raises TypeError and the caller takes its general path. The caller allocates the output
+    # (cheaper than returning a numba-allocated array).
+    t = numba.types
+    pack = t.Array(t.float64, 2, "C", readonly=True)
+    vec = t.Array(t.float64, 1, "A", readonly=True)
+    entries = {
+        "rnea_entry": t.boolean(pack, t.intp, vec, vec, vec, t.float64[::1]),
+        "gravity_entry": t.boolean(pack, vec, t.float64[::1]),
+        "crba_entry": t.boolean(pack, vec, t.float64[:, ::1]),
+    }
+    for name, sig in entries.items():
+        setattr(mod, name, numba.njit(sig, cache=cache, fastmath=False, error_model="numpy")(getattr(mod, name)))
     return mod
 
 
@@ -59,7 +86,9 @@ def jit_available() -> bool:
 
 def jit_status() -> str:
     """Human-readable: which path the dynamics functions use."""
-    return "compiled (numba)" if compiled() is not None else f"plain Python ({_state['error']})"
+    if compiled() is None:
+        return f"plain Python ({_state['error']})"
+    return "compiled (numba)" + (f", {_state['uncached']}" if _state["uncached"] else "")
 
 
 def warmup() -> None:
@@ -72,6 +101,13 @@ def warmup() -> None:
     k[1, 22] = 1.0
     z = np.zeros(2)
     ext = np.zeros(9)
+    p = np.zeros((3 + mod.PACK_EXTRA, 23))
+    p[:3] = k
+    p.setflags(write=False)
+    mod.rnea_entry(p, 1, z, z, z, np.empty(2))
+    mod.gravity_entry(p, z, np.empty(2))
+    mod.crba_entry(p, z, np.empty((2, 2)))
+    k.setflags(write=False)  # as RobotModel.kernel_data(): the types the dynamics functions pass
     mod.rnea(k, z + 1.0, z, z, z, z, ext, np.zeros(2))
     mod.crba(k, z + 1.0, z, z, np.zeros((2, 2)))
     frames = np.zeros((3, 12))

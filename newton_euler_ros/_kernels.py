@@ -16,7 +16,15 @@ source therefore runs
 (3) and inertia-tensor entries ``xx yy zz xy xz yz`` (6), and the joint type (0 revolute,
 1 prismatic); row ``n`` holds the tool frame ``R``, ``p``. Equation names refer to
 ``equations.md``.
+
+The ``*_entry`` functions at the end are not algorithms: they are the compiled single-call
+entry points (input check, ``cos``/``sin``, then one kernel call into a caller-allocated
+output), kept in this file so that numba's on-disk cache of them is invalidated with the
+kernels (numba does not track changes in functions of other files).
 """
+import math
+
+import numpy as np
 
 
 def cross(ax, ay, az, bx, by, bz):
@@ -450,3 +458,72 @@ def crba_batch(K, c, s, q, M):
     """:func:`crba` for every row of ``(N, n)`` inputs into ``M`` of shape ``(N, n, n)``."""
     for b in range(q.shape[0]):
         crba(K, c[b], s[b], q[b], M[b])
+
+
+# ---------------------------------------------------------------------------- compiled entry points
+#: rows of a model pack (``dynamics._pack``) after the ``n + 1`` kernel_data rows, each an
+#: ``ext`` vector (columns 0..8): inverse dynamics with gravity, inverse dynamics without
+#: gravity (both with the model's contact wrench), gravity torques (gravity only)
+PACK_ID = 1
+PACK_ID_NO_GRAVITY = 2
+PACK_GRAVITY = 3
+PACK_EXTRA = 3
+
+
+def _finite(q):
+    for i in range(q.shape[0]):
+        if not math.isfinite(q[i]):
+            return False
+    return True
+
+
+def _trig(q, cs):
+    """``cs[0] = cos q``, ``cs[1] = sin q``; False (and nothing computed) if any ``q`` is non-finite."""
+    if not _finite(q):
+        return False
+    for i in range(q.shape[0]):
+        cs[0, i] = math.cos(q[i])
+        cs[1, i] = math.sin(q[i])
+    return True
+
+
+def rnea_entry(P, e, q, qd, qdd, tau):
+    """One :func:`rnea` call into ``tau`` for a model pack ``P`` and its ``ext`` row ``n + e``.
+
+    Returns False (``tau`` untouched) when a length is not ``n`` or a value is non-finite: the
+    caller then runs its own checks, which name the argument and the joint.
+    """
+    n = q.shape[0]
+    if (P.shape[0] != n + 1 + PACK_EXTRA or qd.shape[0] != n or qdd.shape[0] != n or tau.shape[0] != n
+            or e < 1 or e > PACK_EXTRA or not (_finite(qd) and _finite(qdd))):
+        return False
+    cs = np.empty((2, n))
+    if not _trig(q, cs):
+        return False
+    rnea(P, cs[0], cs[1], q, qd, qdd, P[n + e], tau)
+    return True
+
+
+def gravity_entry(P, q, tau):
+    """``G(Θ)`` into ``tau``: :func:`rnea` with ``Θ̇ = Θ̈ = 0`` and the pack's gravity row
+    (returns False as :func:`rnea_entry` does)."""
+    n = q.shape[0]
+    if P.shape[0] != n + 1 + PACK_EXTRA or tau.shape[0] != n:
+        return False
+    cs = np.zeros((3, n))
+    if not _trig(q, cs):
+        return False
+    rnea(P, cs[0], cs[1], q, cs[2], cs[2], P[n + PACK_GRAVITY], tau)
+    return True
+
+
+def crba_entry(P, q, M):
+    """One :func:`crba` call into ``M`` (n×n; returns False as :func:`rnea_entry` does)."""
+    n = q.shape[0]
+    if P.shape[0] != n + 1 + PACK_EXTRA or M.shape[0] != n or M.shape[1] != n:
+        return False
+    cs = np.empty((2, n))
+    if not _trig(q, cs):
+        return False
+    crba(P, cs[0], cs[1], q, M)
+    return True

@@ -44,6 +44,7 @@ __all__ = [
 warmup = _backend.warmup
 jit_status = _backend.jit_status
 _ZERO3 = (0.0, 0.0, 0.0)
+_NDARRAY = np.ndarray
 
 
 # ---------------------------------------------------------------------------- input checks
@@ -96,6 +97,24 @@ def _ext(gravity, force, torque) -> np.ndarray:
     ext[3:6] = force
     ext[6:9] = torque
     return ext
+
+
+def _pack(model: RobotModel) -> tuple:
+    """Per-model constants of the compiled single-call path, cached on the (immutable) model:
+    ``(P, friction_nonzero, n, (n, n))`` with ``P`` = :meth:`RobotModel.kernel_data` rows followed by the
+    ``ext`` rows of ``_kernels.PACK_*`` (read-only)."""
+    n = model.dof
+    k = model.kernel_data()
+    force, torque = model.contact.force, model.contact.torque
+    p = np.zeros((n + 1 + _kernels.PACK_EXTRA, k.shape[1]))
+    p[:n + 1] = k
+    p[n + _kernels.PACK_ID, :9] = _ext(model.gravity, force, torque)
+    p[n + _kernels.PACK_ID_NO_GRAVITY, :9] = _ext(_ZERO3, force, torque)
+    p[n + _kernels.PACK_GRAVITY, :9] = _ext(model.gravity, _ZERO3, _ZERO3)
+    p.setflags(write=False)
+    pack = (p, not model.friction.is_zero, n, (n, n))
+    object.__setattr__(model, "_ne_pack", pack)
+    return pack
 
 
 # ---------------------------------------------------------------------------- kernel calls
@@ -160,16 +179,47 @@ def inverse_dynamics(model: RobotModel, q, qd, qdd, *, gravity: bool = True, fri
 
     ``q, qd, qdd``: shape ``(n,)`` or ``(N, n)``. Returns ``τ`` of the same shape.
     """
+    jit = _backend.compiled()
+    # fast path: one compiled call, checks included. Only 1-D arrays try it (the compiled entry
+    # rejects other array types with a TypeError that costs ~50 us; lists go straight below).
+    if (jit is not None and contact is None and type(q) is _NDARRAY and type(qd) is _NDARRAY
+            and type(qdd) is _NDARRAY and q.ndim == 1):
+        try:
+            pack = model._ne_pack
+        except AttributeError:
+            pack = _pack(model)
+        tau = np.empty(pack[2])
+        try:
+            ok = jit.rnea_entry(pack[0], 1 if gravity else 2, q, qd, qdd, tau)
+        except TypeError:  # not 1-D float arrays: the general path below
+            ok = False
+        if ok:
+            if friction and pack[1]:
+                tau += _friction(model, qd, qdd)
+            return tau
     q, qd, qdd = _state(model, q=q, qd=qd, qdd=qdd)
     force, torque = _contact(model, contact)
     tau = _rnea(model, q, qd, qdd, _ext(model.gravity if gravity else _ZERO3, force, torque))
-    if friction and not model.friction.is_zero:
+    if friction and (getattr(model, "_ne_pack", None) or _pack(model))[1]:  # cached: friction.is_zero costs ~5 us
         tau += _friction(model, qd, qdd)
     return tau
 
 
 def gravity_torques(model: RobotModel, q) -> np.ndarray:
     """``G(Θ)``: RNEA with ``Θ̇ = Θ̈ = 0`` and gravity on, payload included, no contact, no friction."""
+    jit = _backend.compiled()
+    if jit is not None and type(q) is _NDARRAY and q.ndim == 1:  # fast path (see inverse_dynamics)
+        try:
+            pack = model._ne_pack
+        except AttributeError:
+            pack = _pack(model)
+        tau = np.empty(pack[2])
+        try:
+            ok = jit.gravity_entry(pack[0], q, tau)
+        except TypeError:
+            ok = False
+        if ok:
+            return tau
     (q,) = _state(model, q=q)
     z = np.zeros_like(q)
     return _rnea(model, q, z, z, _ext(model.gravity, _ZERO3, _ZERO3))
@@ -195,6 +245,19 @@ def mass_matrix(model: RobotModel, q) -> np.ndarray:
     Column j equals RNEA with ``Θ̇ = 0``, gravity off, ``Θ̈ = e_j`` (equations.md); the
     tests check both. ``q`` of shape ``(N, n)`` gives ``(N, n, n)``.
     """
+    jit = _backend.compiled()
+    if jit is not None and type(q) is _NDARRAY and q.ndim == 1:  # fast path (see inverse_dynamics)
+        try:
+            pack = model._ne_pack
+        except AttributeError:
+            pack = _pack(model)
+        m = np.empty(pack[3])
+        try:
+            ok = jit.crba_entry(pack[0], q, m)
+        except TypeError:
+            ok = False
+        if ok:
+            return m
     (q,) = _state(model, q=q)
     return _crba(model, q)
 

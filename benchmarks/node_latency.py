@@ -1,0 +1,404 @@
+#!/usr/bin/env python3
+"""Node latency (issue 5, target 3): the inverse-dynamics node against a bare rclpy echo node.
+
+Both run as subprocesses: ``newton_euler_ros.inverse_dynamics_node`` on the embedded Panda
+(7-DoF, every output on: feedforward, effort command, gravity compensation, mass matrix) and
+``benchmarks/echo_node.py`` (JointState in -> JointState out, nothing computed). This process
+publishes ``joint_states`` (header stamp = publish time) and receives ``~/feedforward``; the
+latency of a message is receipt time minus its stamp. Blocks alternate between the two nodes
+(echo, node, echo, node ...) so that load drifts hit both alike:
+
+* 1 kHz, 2 x 2.5 s per node: p50 / p99 / max latency, and the CPU use of the node process
+  (``/proc/<pid>/stat`` utime + stime over the block);
+* 2 kHz, 2 x 1.5 s per node: messages lost (published, never answered).
+
+Also reported: time from starting the node process to its first ``~/feedforward``.
+Run alone: ``bash scripts/ros_env.sh .venv/bin/python benchmarks/node_latency.py``.
+"""
+from __future__ import annotations
+
+import os
+import re
+import shutil
+import signal
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+
+HERE = Path(__file__).resolve().parent
+ROOT = HERE.parent
+NODE_MODULE = "newton_euler_ros.inverse_dynamics_node"
+JOINTS = [f"panda_joint{i}" for i in range(1, 8)]
+
+
+def node_available() -> bool:
+    return (ROOT / "newton_euler_ros" / "inverse_dynamics_node.py").is_file()
+
+
+def cpu_ticks(pid: int) -> int:
+    """utime + stime of a process, in clock ticks."""
+    with open(f"/proc/{pid}/stat") as f:
+        fields = f.read().rsplit(")", 1)[1].split()
+    return int(fields[11]) + int(fields[12])  # fields 14, 15 of stat(5)
+
+
+class Bench:
+    def __init__(self):
+        import rclpy
+        from rclpy.executors import SingleThreadedExecutor
+        from rclpy.qos import QoSProfile
+        from sensor_msgs.msg import JointState
+
+        self.rclpy = rclpy
+        self.JointState = JointState
+        rclpy.init()
+        self.node = rclpy.create_node("latency_bench")
+        # the harness's own receiver: rclpy's EventsExecutor costs about half of what the
+        # SingleThreadedExecutor does per wake-up (spun with a timeout: spin() without one hangs)
+        self.ex = SingleThreadedExecutor()
+        if os.environ.get("NE_BENCH_EXECUTOR", "events") == "events":
+            try:
+                from rclpy.experimental.events_executor import EventsExecutor
+
+                self.ex = EventsExecutor()
+            except ImportError:
+                pass
+        self.executor_name = type(self.ex).__name__
+        self.ex.add_node(self.node)
+        qos = QoSProfile(depth=100)
+        self.pubs = {"echo": self.node.create_publisher(JointState, "/bench/js_echo", 10),
+                     "node": self.node.create_publisher(JointState, "/bench/js_node", 10)}
+        self.recv = {"echo": {}, "node": {}}
+        self.node.create_subscription(JointState, "/echo/feedforward", lambda m: self._on("echo", m), qos)
+        self.node.create_subscription(JointState, "/inverse_dynamics/feedforward", lambda m: self._on("node", m), qos)
+        self.msg = JointState()
+        self.msg.name = JOINTS
+        self.rng = np.random.default_rng(0)
+        # receipts are taken by a thread that only spins; the main thread only publishes (sleeping
+        # between messages), so the harness never delays a publish behind a receipt or vice versa
+        sys.setswitchinterval(1e-4)
+        self._running = True
+        self._thread = threading.Thread(target=self._spin, daemon=True)
+        self._thread.start()
+
+    def _spin(self):
+        while self._running:
+            try:
+                self.ex.spin_once(timeout_sec=0.05)
+            except Exception:  # noqa: BLE001 - shutdown races
+                if self._running:
+                    raise
+
+    def _on(self, key, msg):
+        t = time.time_ns()
+        self.recv[key][msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec] = t
+
+    def publish(self, key) -> int:
+        msg = self.msg
+        msg.position = self.rng.uniform(-1.0, 1.0, 7).tolist()
+        msg.velocity = self.rng.uniform(-0.5, 0.5, 7).tolist()
+        t = time.time_ns()
+        msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(t, 1_000_000_000)
+        self.pubs[key].publish(msg)
+        return t
+
+    def spin_for(self, seconds: float):
+        time.sleep(seconds)  # the receiver thread spins meanwhile
+
+    def wait_first(self, key, timeout: float) -> float | None:
+        """Publish at 20 Hz until ``key`` answers; seconds waited, or None."""
+        t0 = time.monotonic()
+        while time.monotonic() - t0 < timeout:
+            self.publish(key)
+            self.spin_for(0.05)
+            if self.recv[key]:
+                return time.monotonic() - t0
+        return None
+
+    def block(self, key, rate: float, duration: float, pid: int) -> dict:
+        """Publish to ``key`` at ``rate`` for ``duration`` s; latencies [s] and CPU use of ``pid``."""
+        self.recv[key].clear()
+        sent = []
+        period = 1.0 / rate
+        c0, w0 = cpu_ticks(pid), time.monotonic()
+        t_next = w0
+        end = w0 + duration
+        while True:
+            now = time.monotonic()
+            if now >= end:
+                break
+            if now >= t_next:
+                sent.append(self.publish(key))
+                t_next += period
+                if now - t_next > period:  # fell behind (machine busy): do not burst
+                    t_next = now + period
+            else:
+                time.sleep(t_next - now)
+        c1, w1 = cpu_ticks(pid), time.monotonic()
+        self.spin_for(0.3)  # drain answers still in flight
+        got = dict(self.recv[key])
+        lat = np.array([got[s] - s for s in sent if s in got], dtype=float) * 1e-9
+        return {"sent": len(sent), "received": int(lat.size), "lat": lat,
+                "cpu": (c1 - c0) / os.sysconf("SC_CLK_TCK") / (w1 - w0), "rate": len(sent) / (w1 - w0)}
+
+    def close(self):
+        self._running = False
+        self._thread.join(timeout=2.0)
+        self.node.destroy_node()
+        self.rclpy.try_shutdown()
+
+
+def ready_time(log: Path, t0: float) -> float | None:
+    """Seconds from launch to the process's ``ready`` log line (rclpy log stamps are wall-clock)."""
+    for line in log.read_text(errors="replace").splitlines():
+        m = re.match(r"\[INFO\] \[(\d+\.\d+)\] \[[^\]]+\]: ready$", line.strip())
+        if m:
+            return float(m.group(1)) - t0
+    return None
+
+
+def callback_profile(n: int = 2000) -> list:
+    """Per-message cost of the node's callback, in this process (rclpy initialised, no DDS peers):
+    ``[(part, microseconds)]``. Reads node internals; returns ``[]`` if they changed shape."""
+    import timeit
+
+    from newton_euler_ros import dynamics, node_logic
+    from newton_euler_ros.inverse_dynamics_node import InverseDynamicsNode
+    from sensor_msgs.msg import JointState
+
+    node = InverseDynamicsNode(node_name="latency_profile")
+    try:
+        core, logic = node.core, node.core.logic
+        msg = JointState()
+        msg.name = JOINTS
+        rng = np.random.default_rng(1)
+        msg.position = rng.uniform(-1, 1, 7).tolist()
+        msg.velocity = rng.uniform(-1, 1, 7).tolist()
+
+        def stamp():
+            msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(time.time_ns(), 1_000_000_000)
+
+        def full():
+            stamp()
+            core._on_joint_state(msg)
+
+        def logic_only():
+            stamp()
+            logic.on_joint_state(msg.name, msg.position, msg.velocity, time.time(), time.monotonic())
+
+        full()
+        out = logic.last
+        q, qd = np.array(msg.position), np.array(msg.velocity)
+        m = logic.model
+        parts = [("whole callback (`_on_joint_state`)", full),
+                 ("- logic (`InverseDynamicsLogic.on_joint_state`)", logic_only),
+                 ("- publishing the 4 outputs (`_publish`)", lambda: core._publish(out, msg.header.stamp)),
+                 ("-- in the logic: dynamics (inverse_dynamics + gravity_torques + mass_matrix)",
+                  lambda: (dynamics.inverse_dynamics(m, q, qd, np.zeros(7)), dynamics.gravity_torques(m, q),
+                           dynamics.mass_matrix(m, q)))]
+        if hasattr(node_logic, "mass_matrix_stats"):
+            mm = dynamics.mass_matrix(m, q)
+            parts.append(("-- in the logic: `mass_matrix_stats` (eigenvalues, every message)",
+                          lambda: node_logic.mass_matrix_stats(mm)))
+        if hasattr(logic, "merger"):
+            parts.append(("-- in the logic: joint-state merge/validation (`merger.update`)",
+                          lambda: logic.merger.update(msg.name, msg.position, msg.velocity, time.time(),
+                                                      time.monotonic())))
+        res = []
+        for label, f in parts:
+            f()
+            res.append((label, 1e6 * min(timeit.repeat(f, number=n // 4, repeat=4)) / (n // 4)))
+        return res
+    except Exception:  # noqa: BLE001 - a profile of someone else's internals: best effort
+        return []
+    finally:
+        node.destroy_node()
+
+
+VARIANTS = (
+    ("bare echo (the baseline above)", []),
+    ("echo + 5 idle publishers, 5 idle subscriptions, a timer (the node's entity count)", ["--extra", "5"]),
+    ("same, entities created with `use_default_callbacks=False` (no QoS-event waitables)",
+     ["--extra", "5", "--no-event-handlers"]),
+    ("same entities (with event handlers), spun by `EventsExecutor`", ["--extra", "5", "--events"]),
+)
+
+
+def executor_variants(bench, logdir: Path) -> list:
+    """What rclpy itself costs: the echo node with more entities / other settings (1 kHz, 2 kHz)."""
+    rows = []
+    for label, extra in VARIANTS:
+        cmd = [sys.executable, str(HERE / "echo_node.py"), *extra, "--ros-args", "-r", "joint_states:=/bench/js_echo"]
+        proc = start(cmd, open(logdir / "variant.log", "w"))
+        try:
+            bench.recv["echo"].clear()
+            if bench.wait_first("echo", 30.0) is None:
+                rows.append([label, "no answer", "", "", ""])
+                continue
+            bench.spin_for(0.5)
+            a = bench.block("echo", 1000.0, 2.0, proc.pid)
+            b = bench.block("echo", 2000.0, 1.5, proc.pid)
+            lat = a["lat"]
+            rows.append([label, f"{a['cpu'] / max(a['rate'], 1.0) * 1e6:.0f}",
+                         f"{1e3 * np.percentile(lat, 50):.3f}" if lat.size else "n/a",
+                         f"{1e3 * np.percentile(lat, 99):.3f}" if lat.size else "n/a",
+                         f"{b['sent'] - b['received']} of {b['sent']}"])
+        finally:
+            stop(proc)
+    return rows
+
+
+def start(cmd, log) -> subprocess.Popen:
+    return subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, cwd=str(ROOT), start_new_session=True)
+
+
+def stop(proc: subprocess.Popen):
+    if proc.poll() is None:
+        proc.send_signal(signal.SIGINT)
+        try:
+            proc.wait(timeout=5)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait()
+
+
+def measure(quick: bool = False) -> dict:
+    """Run the whole measurement; returns the raw results (or ``{"error": ...}``)."""
+    if not node_available():
+        return {"error": "node not available (newton_euler_ros/inverse_dynamics_node.py does not exist)"}
+    logdir = Path(tempfile.mkdtemp(prefix="ne_lat_"))
+    procs = {}
+    bench = None
+    try:
+        bench = Bench()
+        t_start = {}
+        for key, cmd in (("echo", [sys.executable, str(HERE / "echo_node.py"), "--ros-args", "-r",
+                                   "joint_states:=/bench/js_echo"]),
+                         ("node", [sys.executable, "-m", NODE_MODULE, "--ros-args", "-r",
+                                   "joint_states:=/bench/js_node"])):
+            t_start[key] = (time.monotonic(), time.time())
+            procs[key] = start(cmd, open(logdir / f"{key}.log", "w"))
+        first = {}
+        for key in ("echo", "node"):
+            w = bench.wait_first(key, 60.0)
+            if w is None:
+                log = (logdir / f"{key}.log").read_text()[-1500:]
+                return {"error": f"{key} never answered within 60 s (exit {procs[key].poll()}): {log}"}
+            first[key] = (time.monotonic() - t_start[key][0], ready_time(logdir / f"{key}.log", t_start[key][1]))
+        bench.spin_for(1.0)  # let both settle (first-message effects, discovery traffic)
+        res = {k: {"1k": [], "2k": []} for k in ("echo", "node")}
+        d1, d2 = (1.0, 0.75) if quick else (2.5, 1.5)
+        for _ in range(2):
+            for key in ("echo", "node"):
+                res[key]["1k"].append(bench.block(key, 1000.0, d1, procs[key].pid))
+                bench.spin_for(0.2)
+        for _ in range(2):
+            for key in ("echo", "node"):
+                res[key]["2k"].append(bench.block(key, 2000.0, d2, procs[key].pid))
+                bench.spin_for(0.2)
+        out = {"first": first}
+        try:
+            out["profile"] = callback_profile()
+        except Exception:  # noqa: BLE001
+            out["profile"] = []
+        stop(procs.pop("echo"))
+        stop(procs.pop("node"))
+        out["variants"] = [] if quick else executor_variants(bench, logdir)
+        for key in ("echo", "node"):
+            b1, b2 = res[key]["1k"], res[key]["2k"]
+            lat = np.concatenate([b["lat"] for b in b1])
+            out[key] = {
+                "p50": float(np.percentile(lat, 50)) if lat.size else float("nan"),
+                "p99": float(np.percentile(lat, 99)) if lat.size else float("nan"),
+                "max": float(lat.max()) if lat.size else float("nan"),
+                "sent1k": sum(b["sent"] for b in b1), "recv1k": sum(b["received"] for b in b1),
+                "rate1k": float(np.mean([b["rate"] for b in b1])),
+                "cpu1k": float(np.mean([b["cpu"] for b in b1])),
+                "sent2k": sum(b["sent"] for b in b2), "recv2k": sum(b["received"] for b in b2),
+                "rate2k": float(np.mean([b["rate"] for b in b2])),
+                "cpu2k": float(np.mean([b["cpu"] for b in b2])),
+            }
+        return out
+    except Exception as exc:  # noqa: BLE001
+        import traceback
+
+        return {"error": f"{type(exc).__name__}: {exc}\n{traceback.format_exc()[-1500:]}"}
+    finally:
+        for p in procs.values():
+            stop(p)
+        if bench is not None:
+            bench.close()
+        shutil.rmtree(logdir, ignore_errors=True)
+
+
+def section(rep, quick: bool = False):
+    """Add the node-latency section and target-3 rows to a ``run.Report``."""
+    r = measure(quick)
+    rep.add("## Node latency (publish `joint_states` -> `~/feedforward` received), Panda, all outputs on", "")
+    if "error" in r:
+        rep.add(f"Not measured: {r['error']}", "")
+        rep.add(*_table(["case", "p50 [ms]", "p99 [ms]"], [["node not available", "n/a", "n/a"]]), "")
+        rep.target("3. node p99 / echo p99 at 1 kHz", "n/a (node not available)" if "not available" in r["error"]
+                   else "n/a (error)", "<= 1.2x", None)
+        rep.target("3. node lost messages at 2 kHz <= echo's", "n/a", "<= echo", None)
+        return
+    e, n = r["echo"], r["node"]
+    rows = []
+    for label, x, key in (("bare rclpy echo node", e, "echo"), ("inverse_dynamics node", n, "node")):
+        rows.append([label, f"{1e3 * x['p50']:.3f}", f"{1e3 * x['p99']:.3f}", f"{1e3 * x['max']:.2f}",
+                     f"{x['recv1k']}/{x['sent1k']} ({x['rate1k']:.0f} Hz)", f"{100 * x['cpu1k']:.0f} %",
+                     f"{x['sent2k'] - x['recv2k']} of {x['sent2k']} ({x['rate2k']:.0f} Hz)", f"{100 * x['cpu2k']:.0f} %",
+                     _fmt_first(r["first"][key])])
+    rep.add(*_table(["process", "p50 [ms]", "p99 [ms]", "max [ms]", "answered at 1 kHz", "CPU at 1 kHz",
+                     "lost at 2 kHz", "CPU at 2 kHz", "start -> ready / first output [s]"], rows))
+    q = n["p99"] / e["p99"]
+    lost_n, lost_e = n["sent2k"] - n["recv2k"], e["sent2k"] - e["recv2k"]
+    rep.add("", "CPU: share of one core used by the node process (utime + stime from `/proc/<pid>/stat`) while it is "
+            "fed; the benchmark process, which publishes and receives, runs on the other core. Both nodes use "
+            "`SingleThreadedExecutor` and a `sensor_data` (best-effort) `joint_states` subscription; the "
+            "inverse-dynamics node also publishes effort command, gravity compensation and mass matrix per message. "
+            "Start -> ready: launch to the process's `ready` log line (model loaded, JIT cache loaded, entities "
+            "created); first output additionally waits for DDS discovery (the harness publishes at 20 Hz until "
+            "the first answer).", "")
+    if r.get("profile"):
+        per_msg = {k: x["cpu1k"] / max(x["rate1k"], 1.0) * 1e6 for k, x in (("echo", e), ("node", n))}
+        rep.add(f"Profile: CPU per message at 1 kHz (from the CPU column): echo {per_msg['echo']:.0f} us, node "
+                f"{per_msg['node']:.0f} us. The node's callback, timed in the benchmark process (no DDS peers, so the "
+                "publish times are lower bounds):", "")
+        rep.add(*_table(["part", "us per message"], [[a, f"{b:.1f}"] for a, b in r["profile"]]), "")
+        rep.add("The rest of the node's CPU per message is rclpy's `SingleThreadedExecutor` (wait-set rebuild in "
+                "Python over every subscription, publisher/subscription event handler, timer and service of the node, "
+                "then take and deserialize), which the echo node pays too, with fewer entities.", "")
+    if r.get("variants"):
+        rep.add("What rclpy costs per message (echo-node variants, same harness, 1 kHz for 2 s, 2 kHz for 1.5 s):", "")
+        rep.add(*_table(["echo variant", "CPU per message [us]", "p50 [ms]", "p99 [ms]", "lost at 2 kHz"],
+                        r["variants"]), "")
+    rep.target("3. node p99 / echo p99 at 1 kHz", f"{q:.2f}x ({1e3 * n['p99']:.3f} / {1e3 * e['p99']:.3f} ms)",
+               "<= 1.2x", q <= 1.2)
+    rep.target("3. node lost messages at 2 kHz <= echo's", f"{lost_n} vs {lost_e}", "<= echo", lost_n <= lost_e)
+
+
+def _fmt_first(x) -> str:
+    first, ready = x
+    return f"{'?' if ready is None else f'{ready:.2f}'} / {first:.2f}"
+
+
+def _table(header, rows):
+    lines = ["| " + " | ".join(header) + " |", "|" + "|".join("---" for _ in header) + "|"]
+    return lines + ["| " + " | ".join(str(c) for c in r) + " |" for r in rows]
+
+
+if __name__ == "__main__":
+    class _Rep:
+        def add(self, *lines):
+            print("\n".join(lines))
+
+        def target(self, *a):
+            print("target:", *a)
+
+    section(_Rep(), quick="--quick" in sys.argv)
