@@ -203,7 +203,7 @@ def callback_profile(n: int = 2000) -> list:
                            dynamics.mass_matrix(m, q)))]
         if hasattr(node_logic, "mass_matrix_stats"):
             mm = dynamics.mass_matrix(m, q)
-            parts.append(("-- in the logic: `mass_matrix_stats` (eigenvalues, every message)",
+            parts.append(("-- not per message: `mass_matrix_stats` (eigenvalues, computed when diagnostics read them)",
                           lambda: node_logic.mass_matrix_stats(mm)))
         if hasattr(logic, "merger"):
             parts.append(("-- in the logic: joint-state merge/validation (`merger.update`)",
@@ -359,8 +359,9 @@ def section(rep, quick: bool = False):
     q = n["p99"] / e["p99"]
     lost_n, lost_e = n["sent2k"] - n["recv2k"], e["sent2k"] - e["recv2k"]
     rep.add("", "CPU: share of one core used by the node process (utime + stime from `/proc/<pid>/stat`) while it is "
-            "fed; the benchmark process, which publishes and receives, runs on the other core. Both nodes use "
-            "`SingleThreadedExecutor` and a `sensor_data` (best-effort) `joint_states` subscription; the "
+            "fed; the benchmark process, which publishes and receives, runs on the other core. Both nodes use a "
+            "`sensor_data` (best-effort) `joint_states` subscription; the echo node spins rclpy's default "
+            "`SingleThreadedExecutor`, the inverse-dynamics node `EventsExecutor` (`spin_once` loop). The "
             "inverse-dynamics node also publishes effort command, gravity compensation and mass matrix per message. "
             "Start -> ready: launch to the process's `ready` log line (model loaded, JIT cache loaded, entities "
             "created); first output additionally waits for DDS discovery (the harness publishes at 20 Hz until "
@@ -371,9 +372,10 @@ def section(rep, quick: bool = False):
                 f"{per_msg['node']:.0f} us. The node's callback, timed in the benchmark process (no DDS peers, so the "
                 "publish times are lower bounds):", "")
         rep.add(*_table(["part", "us per message"], [[a, f"{b:.1f}"] for a, b in r["profile"]]), "")
-        rep.add("The rest of the node's CPU per message is rclpy's `SingleThreadedExecutor` (wait-set rebuild in "
-                "Python over every subscription, publisher/subscription event handler, timer and service of the node, "
-                "then take and deserialize), which the echo node pays too, with fewer entities.", "")
+        rep.add("The rest of the node's CPU per message is rclpy and Fast DDS: the executor's wake-up, take and "
+                "deserialize, and the DDS threads (shared-memory receive, context switches). The echo node pays this "
+                "too; its `SingleThreadedExecutor` rebuilds the wait set in Python over every entity on each wake-up, "
+                "the node's `EventsExecutor` does not (see the variants below).", "")
     if r.get("variants"):
         rep.add("What rclpy costs per message (echo-node variants, same harness, 1 kHz for 2 s, 2 kHz for 1.5 s):", "")
         rep.add(*_table(["echo variant", "CPU per message [us]", "p50 [ms]", "p99 [ms]", "lost at 2 kHz"],

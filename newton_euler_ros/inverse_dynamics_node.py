@@ -9,10 +9,12 @@ Run: ``ros2 run newton_euler_ros inverse_dynamics_node --ros-args --params-file 
 """
 from __future__ import annotations
 
+import struct
 import sys
 import time
 from typing import Any
 
+import numpy as np
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import WrenchStamped
@@ -20,8 +22,10 @@ from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
+from rclpy.publisher import Publisher
 from rclpy.qos import (DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy,
                        qos_profile_sensor_data)
+from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension, String
 from trajectory_msgs.msg import JointTrajectory
@@ -47,6 +51,98 @@ def _plain(value: Any) -> Any:
     return value
 
 
+def _joint_state(stamp, names: list, effort) -> JointState:
+    js = JointState()
+    js.header.stamp = stamp
+    js.name = names
+    js.effort = effort
+    return js
+
+
+def _mass_matrix_msg(n: int, data) -> Float64MultiArray:
+    msg = Float64MultiArray()
+    msg.layout.dim = [MultiArrayDimension(label="rows", size=n, stride=n * n),
+                      MultiArrayDimension(label="cols", size=n, stride=n)]
+    msg.data = data
+    return msg
+
+
+_STAMP = struct.Struct("<iI")
+_U32 = struct.Struct("<I")
+
+
+class _Cdr:
+    """A little-endian CDR (XCDR1) body: what rmw_fastrtps puts after the encapsulation header."""
+
+    def __init__(self):
+        self.b = bytearray()
+
+    def align(self, k: int) -> "_Cdr":
+        self.b += bytes(-len(self.b) % k)
+        return self
+
+    def u32(self, v: int) -> "_Cdr":
+        self.align(4).b += _U32.pack(v)
+        return self
+
+    def string(self, text: str) -> "_Cdr":
+        data = text.encode()
+        self.u32(len(data) + 1).b += data + b"\0"
+        return self
+
+
+_CDR_LE = b"\x00\x01\x00\x00"  # encapsulation: plain CDR, little endian
+
+
+class _Wire:
+    """The per-message outputs as serialized (CDR) bytes for ``Publisher.publish(bytes)``.
+
+    Converting a message object to C and serializing it costs more than the rest of the
+    callback; here the constant part (joint names, matrix layout) is encoded once per
+    joint-name set and each message only joins it with the stamp and the float64 data.
+    Checked when built: rclpy must deserialize the bytes into exactly the messages the object
+    path publishes; ``ok`` is False (publish message objects instead) if not, or on a
+    big-endian machine.
+    """
+
+    def __init__(self, names: tuple):
+        self.names = names
+        n = len(names)
+        body = _Cdr()
+        body.b += bytes(8)                    # header.stamp (sec, nanosec): filled per message
+        body.string("")                       # header.frame_id
+        body.u32(n)
+        for name in names:
+            body.string(name)
+        body.u32(0).u32(0).u32(n).align(8)    # position [], velocity [], effort: n float64
+        self._js_mid = bytes(body.b[8:])
+        self.effort_head = _CDR_LE + bytes(_Cdr().u32(0).u32(0).u32(n).align(8).b)  # no dims, offset 0
+        mm = _Cdr().u32(2)
+        mm.string("rows").u32(n).u32(n * n).string("cols").u32(n).u32(n)
+        self.mass_head = _CDR_LE + bytes(mm.u32(0).u32(n * n).align(8).b)
+        try:
+            self.ok = sys.byteorder == "little" and self._check(n)
+        except Exception:  # noqa: BLE001 - any surprise: publish message objects
+            self.ok = False
+
+    def joint_state(self, stamp, effort: bytes) -> bytes:
+        """JointState: header.stamp ``stamp``, name = the joint names, effort (float64 bytes)."""
+        return b"".join((_CDR_LE, _STAMP.pack(stamp.sec, stamp.nanosec), self._js_mid, effort))
+
+    def _check(self, n: int) -> bool:
+        stamp = JointState().header.stamp
+        stamp.sec, stamp.nanosec = 1_700_000_123, 456_789_012
+        v = np.linspace(-3.0, 5.0, n)
+        m = np.arange(n * n, dtype=float).reshape(n, n) / 7.0
+        names = list(self.names)
+        return (deserialize_message(self.joint_state(stamp, v.tobytes()), JointState)
+                == _joint_state(stamp, names, v.tolist())
+                and deserialize_message(self.effort_head + v.tobytes(), Float64MultiArray)
+                == Float64MultiArray(data=v.tolist())
+                and deserialize_message(self.mass_head + m.tobytes(), Float64MultiArray)
+                == _mass_matrix_msg(n, m.reshape(-1).tolist()))
+
+
 class InverseDynamicsCore:
     """The ROS plumbing shared by the plain node and the lifecycle node.
 
@@ -63,6 +159,8 @@ class InverseDynamicsCore:
         self._pubs: dict = {}
         self._timer = None
         self._pending = None
+        self._wire: _Wire | None = None
+        self.callback_error: Exception | None = None
         self.flat = self._declare()
         node.add_on_set_parameters_callback(self._on_set_parameters)
         node.add_post_set_parameters_callback(self._post_set_parameters)
@@ -130,15 +228,16 @@ class InverseDynamicsCore:
         st = logic.settings
         js_qos = qos_profile_sensor_data if st.joint_states_qos == "sensor_data" else QoSProfile(depth=10)
         self._subs = [
-            node.create_subscription(JointState, "joint_states", self._on_joint_state, js_qos),
-            node.create_subscription(Float64MultiArray, "~/desired_accelerations", self._on_accelerations, 10),
-            node.create_subscription(JointTrajectory, "~/reference", self._on_reference, 10),
-            node.create_subscription(WrenchStamped, "~/contact_wrench", self._on_wrench, 10),
+            node.create_subscription(JointState, "joint_states", self._cb(self._on_joint_state), js_qos),
+            node.create_subscription(Float64MultiArray, "~/desired_accelerations", self._cb(self._on_accelerations), 10),
+            node.create_subscription(JointTrajectory, "~/reference", self._cb(self._on_reference), 10),
+            node.create_subscription(WrenchStamped, "~/contact_wrench", self._cb(self._on_wrench), 10),
         ]
         if st.source == "urdf" and not st.robot_description:
             latched = QoSProfile(depth=1, history=HistoryPolicy.KEEP_LAST, reliability=ReliabilityPolicy.RELIABLE,
                                  durability=DurabilityPolicy.TRANSIENT_LOCAL)
-            self._subs.append(node.create_subscription(String, "robot_description", self._on_description, latched))
+            self._subs.append(node.create_subscription(String, "robot_description", self._cb(self._on_description),
+                                                       latched))
             self.log.info("robot.source: urdf, waiting for the robot_description topic")
         self._pubs = {
             "feedforward": node.create_publisher(JointState, "~/feedforward", 10),
@@ -147,7 +246,7 @@ class InverseDynamicsCore:
             "mass_matrix": node.create_publisher(Float64MultiArray, "~/mass_matrix", 10),
             "diagnostics": node.create_publisher(DiagnosticArray, "/diagnostics", 10),
         }
-        self._timer = node.create_timer(st.diagnostics_period, self._publish_diagnostics)
+        self._timer = node.create_timer(st.diagnostics_period, self._cb(self._publish_diagnostics))
         dynamics.warmup()  # numba JIT (cached on disk) now, not on the first control message
         if logic.model is not None:
             self._log_model("model loaded")
@@ -174,6 +273,22 @@ class InverseDynamicsCore:
             self.log.info(f"model: {n}")
 
     # ------------------------------------------------------------------ inputs
+    def _cb(self, fn):
+        """``fn`` as an executor callback. An error raised after shutdown began (a signal shut
+        the context down mid-callback, e.g. "publisher's context is invalid" under a flood) is
+        the shutdown, not a crash: dropped. Any other error is kept in ``callback_error`` for
+        :func:`spin_until_shutdown` to raise, as ``SingleThreadedExecutor.spin`` would (the
+        EventsExecutor only logs callback errors)."""
+        def callback(*args):
+            try:
+                fn(*args)
+            except KeyboardInterrupt as exc:
+                self.callback_error = exc
+            except Exception as exc:
+                if self.node.context.ok():
+                    self.callback_error = exc
+        return callback
+
     def _rejected(self, exc: Rejected, now: float) -> None:
         ok, suppressed = self.logic.limiter.allow(exc.reason, now)
         if ok:
@@ -224,29 +339,38 @@ class InverseDynamicsCore:
     # ------------------------------------------------------------------ outputs
     def _publish(self, out, stamp) -> None:
         st = self.logic.settings
-        names = list(self.logic.model.joint_names)
+        names = self.logic.merger.names  # the model's joint names (a new tuple when they change)
+        w = self._wire
+        if w is None or w.names is not names:
+            w = self._wire = _Wire(names)
+            # serialized bytes only to rclpy publishers (stand-ins in tests get message objects)
+            w.ok = w.ok and all(isinstance(p, Publisher) for p in self._pubs.values())
+        if not w.ok:
+            self._publish_messages(out, stamp, list(names))
+            return
+        pubs = self._pubs
+        tau = out.tau.tobytes()
+        if st.publish_feedforward:
+            pubs["feedforward"].publish(w.joint_state(stamp, tau))
+        if st.publish_effort_command:
+            pubs["effort_command"].publish(w.effort_head + tau)
+        if st.publish_gravity_compensation:
+            pubs["gravity"].publish(w.joint_state(stamp, out.gravity.tobytes()))
+        if st.publish_mass_matrix and out.mass_matrix is not None:
+            pubs["mass_matrix"].publish(w.mass_head + out.mass_matrix.tobytes())
+
+    def _publish_messages(self, out, stamp, names: list) -> None:
+        """The same outputs as message objects (where :class:`_Wire` found its bytes wrong)."""
+        st = self.logic.settings
         tau = out.tau.tolist()
         if st.publish_feedforward:
-            js = JointState()
-            js.header.stamp = stamp
-            js.name = names
-            js.effort = tau
-            self._pubs["feedforward"].publish(js)
+            self._pubs["feedforward"].publish(_joint_state(stamp, names, tau))
         if st.publish_effort_command:
             self._pubs["effort_command"].publish(Float64MultiArray(data=tau))
         if st.publish_gravity_compensation:
-            js = JointState()
-            js.header.stamp = stamp
-            js.name = names
-            js.effort = out.gravity.tolist()
-            self._pubs["gravity"].publish(js)
+            self._pubs["gravity"].publish(_joint_state(stamp, names, out.gravity.tolist()))
         if st.publish_mass_matrix and out.mass_matrix is not None:
-            n = len(names)
-            msg = Float64MultiArray()
-            msg.layout.dim = [MultiArrayDimension(label="rows", size=n, stride=n * n),
-                              MultiArrayDimension(label="cols", size=n, stride=n)]
-            msg.data = out.mass_matrix.reshape(-1).tolist()
-            self._pubs["mass_matrix"].publish(msg)
+            self._pubs["mass_matrix"].publish(_mass_matrix_msg(len(names), out.mass_matrix.reshape(-1).tolist()))
 
     def _publish_diagnostics(self) -> None:
         if not self.active or self.logic is None:
@@ -275,21 +399,69 @@ class InverseDynamicsNode(Node):
         self.get_logger().info("ready")
 
 
+def _make_executor():
+    """rclpy's EventsExecutor (about half the CPU per message of the SingleThreadedExecutor,
+    whose per-wake-up wait-set rebuild grows with the node's entity count); the
+    SingleThreadedExecutor where it is missing or ``NEWTON_EULER_EXECUTOR=single``."""
+    import os
+
+    if os.environ.get("NEWTON_EULER_EXECUTOR", "events") != "single":
+        try:
+            from rclpy.experimental.events_executor import EventsExecutor
+
+            return EventsExecutor()
+        except ImportError:
+            pass
+    return SingleThreadedExecutor()
+
+
 def spin_until_shutdown(node) -> None:
-    """Spin until SIGINT/SIGTERM (rclpy's handlers shut the context down); no traceback."""
-    executor = SingleThreadedExecutor()
+    """Spin until SIGINT/SIGTERM (rclpy's handlers shut the context down); no traceback.
+
+    ``spin_once`` with a timeout in a loop: ``EventsExecutor.spin()`` without one does not
+    return on shutdown in these rclpy wheels. Shutdown wakes the executor, the timeout bounds it.
+    """
+    executor = _make_executor()
     executor.add_node(node)
+    context = node.context
+    core = getattr(node, "core", None)
+    _SPINNING[0] = True
     try:
-        executor.spin()
+        while context.ok():
+            executor.spin_once(timeout_sec=0.2)
+            if core is not None and core.callback_error is not None:
+                raise core.callback_error
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except Exception:
+        # a signal shut the context down while a callback was running (e.g. mid-publish under
+        # a flood: "publisher's context is invalid"): that is a shutdown, not a crash
+        if context.ok():
+            raise
     finally:
+        _SPINNING[0] = False
         executor.shutdown(timeout_sec=0.2)
+
+
+_SPINNING = [False]
+
+
+def _on_sigint(signum, frame):
+    """Python's SIGINT handler under rclpy's (which chains to it and shuts the context down):
+    KeyboardInterrupt as usual, except while spinning, where the shutdown ends the spin loop.
+    (Raised inside the EventsExecutor, a KeyboardInterrupt would only be logged as a callback
+    error.)"""
+    if not _SPINNING[0]:
+        raise KeyboardInterrupt
 
 
 def run(factory, args=None) -> int:
     """``rclpy.init`` -> node -> spin -> clean shutdown; exit code 0, 1 for a bad configuration."""
+    import signal
+
     try:
+        if signal.getsignal(signal.SIGINT) is signal.default_int_handler:
+            signal.signal(signal.SIGINT, _on_sigint)  # before rclpy.init, whose handler chains to it
         try:
             rclpy.init(args=args)
         except Exception as exc:  # e.g. malformed --ros-args

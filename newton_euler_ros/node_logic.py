@@ -254,6 +254,20 @@ def _stamp_ok(stamp: float) -> bool:
     return stamp > 0.0
 
 
+def _sum_finite(values) -> bool:
+    """True only if every value is finite (a finite sum has no NaN/Inf terms); False means
+    "do the exact check" (the sum of finite values may overflow; values numpy converts)."""
+    try:
+        return math.isfinite(sum(values))
+    except (TypeError, ValueError, OverflowError):
+        return False
+
+
+def _msg_rows(src, n: int) -> np.ndarray:
+    """Message rows of the selected values (``src`` ``None``: all ``n`` rows in order)."""
+    return np.arange(n) if src is None else src
+
+
 class JointStateMerger:
     """Merges JointState messages into q, qd in the model's joint order, by name.
 
@@ -275,18 +289,73 @@ class JointStateMerger:
         self.received = np.full(n, -np.inf)   # monotonic receive time per joint
         self.stamp = np.zeros(n)              # last accepted header stamp per joint
         self.without_velocity = 0             # accepted messages that had no velocity array
+        # per-message fast path (same results): the name checks and index mapping are cached
+        # per name tuple; upper bound of every stamp in self.stamp; min(self.received)
+        self._plans: dict[tuple, tuple] = {}
+        self._max_stamp = 0.0
+        self._oldest = -math.inf
+        self._complete = n == 0
 
     def update(self, names: Sequence[str], position: Sequence[float], velocity: Sequence[float],
                stamp: float, now: float, state_timeout: float = math.inf) -> None:
-        names = list(names)
-        if not names:
+        key = tuple(names)
+        n = len(key)
+        plan = self._plans.get(key)
+        if plan is None and not n:
             raise Rejected("joint_states.empty", "name: empty")
-        if len(position) != len(names):
+        if len(position) != n:
             raise Rejected("joint_states.length_mismatch",
-                           f"position: {len(position)} values for {len(names)} names")
-        if len(velocity) not in (0, len(names)):
+                           f"position: {len(position)} values for {n} names")
+        if len(velocity) not in (0, n):
             raise Rejected("joint_states.length_mismatch",
-                           f"velocity: {len(velocity)} values for {len(names)} names")
+                           f"velocity: {len(velocity)} values for {n} names")
+        if plan is None:
+            plan = self._plan(key)
+        idx, src, sel, covers_all = plan
+        pos = np.asarray(position, dtype=float)
+        if src is not None:
+            pos = pos[src]
+        # sum() finite => every value finite; else the exact check (NaN among unknown joints is fine)
+        if not _sum_finite(position) and not np.isfinite(pos).all():
+            bad = key[int(_msg_rows(src, n)[np.argmax(~np.isfinite(pos))])]
+            raise Rejected("joint_states.non_finite", f"position of {bad!r} is not finite")
+        if len(velocity):
+            vel = np.asarray(velocity, dtype=float)
+            if src is not None:
+                vel = vel[src]
+            if not _sum_finite(velocity) and not np.isfinite(vel).all():
+                bad = key[int(_msg_rows(src, n)[np.argmax(~np.isfinite(vel))])]
+                raise Rejected("joint_states.non_finite", f"velocity of {bad!r} is not finite")
+        else:
+            vel = 0.0
+        stamped = _stamp_ok(stamp)
+        if stamped and stamp < self._max_stamp:  # else no joint has a newer stamp
+            # a joint that went stale forgets its last stamp (a restarted source recovers)
+            fresh = (now - self.received[idx]) <= state_timeout
+            back = fresh & (self.stamp[idx] > stamp)
+            if back.any():
+                j = self.names[int(idx[np.argmax(back)])]
+                raise Rejected("joint_states.stamp_backwards",
+                               f"header.stamp {stamp:.9f} s is older than {self.stamp[idx][back].max():.9f} s "
+                               f"accepted for {j!r}")
+        self.q[sel] = pos
+        self.qd[sel] = vel
+        if not self._complete:
+            self.seen[sel] = True
+            self._complete = bool(self.seen.all())
+        self.received[sel] = now
+        self._oldest = now if covers_all else float(self.received.min())
+        if stamped:
+            self.stamp[sel] = stamp
+            if stamp > self._max_stamp:
+                self._max_stamp = stamp
+        if not len(velocity):
+            self.without_velocity += 1
+
+    def _plan(self, key: tuple) -> tuple:
+        """The checks that depend on the names only, and the mapping (cached per name tuple):
+        ``(model indices, message rows or None when they are 0..n-1, target index, all joints?)``."""
+        names = list(key)
         if len(set(names)) != len(names):
             dup = sorted({x for x in names if names.count(x) > 1})
             raise Rejected("joint_states.duplicate_name", f"name: {dup} given twice")
@@ -296,38 +365,23 @@ class JointStateMerger:
                            f"name: none of the model joints {list(self.names)} in {names[:8]}")
         idx = np.fromiter((i for i, _ in rows), dtype=int, count=len(rows))
         src = np.fromiter((k for _, k in rows), dtype=int, count=len(rows))
-        pos = np.asarray(position, dtype=float)[src]
-        if not np.isfinite(pos).all():
-            bad = names[int(src[np.argmax(~np.isfinite(pos))])]
-            raise Rejected("joint_states.non_finite", f"position of {bad!r} is not finite")
-        if len(velocity):
-            vel = np.asarray(velocity, dtype=float)[src]
-            if not np.isfinite(vel).all():
-                bad = names[int(src[np.argmax(~np.isfinite(vel))])]
-                raise Rejected("joint_states.non_finite", f"velocity of {bad!r} is not finite")
-        else:
-            vel = np.zeros(len(rows))
-        if _stamp_ok(stamp):
-            # a joint that went stale forgets its last stamp (a restarted source recovers)
-            fresh = (now - self.received[idx]) <= state_timeout
-            back = fresh & (self.stamp[idx] > stamp)
-            if back.any():
-                j = self.names[int(idx[np.argmax(back)])]
-                raise Rejected("joint_states.stamp_backwards",
-                               f"header.stamp {stamp:.9f} s is older than {self.stamp[idx][back].max():.9f} s "
-                               f"accepted for {j!r}")
-        self.q[idx] = pos
-        self.qd[idx] = vel
-        self.seen[idx] = True
-        self.received[idx] = now
-        if _stamp_ok(stamp):
-            self.stamp[idx] = stamp
-        if not len(velocity):
-            self.without_velocity += 1
+        if len(rows) == len(names):
+            src = None  # every name is a model joint: rows are 0..n-1
+        in_order = len(rows) == len(self.names) and src is None and key == self.names
+        sel = slice(None) if in_order else idx
+        plan = (idx, src, sel, len(rows) == len(self.names))
+        if len(self._plans) >= 64:  # many different name lists (fuzzing): do not grow without bound
+            self._plans.clear()
+        self._plans[key] = plan
+        return plan
+
+    def is_stale(self, now: float, timeout: float) -> bool:
+        """``bool(self.stale(now, timeout))``, without building the list."""
+        return now - self._oldest > timeout
 
     @property
     def complete(self) -> bool:
-        return bool(self.seen.all())
+        return self._complete
 
     def missing(self) -> list[str]:
         return [n for n, s in zip(self.names, self.seen) if not s]
@@ -496,7 +550,9 @@ class InverseDynamicsLogic:
         self.reference: tuple[tuple, float] | None = None
         self.wrench: tuple[tuple, float, float] | None = None  # (f, t), now, stamp
         self.last: Outputs | None = None
-        self.last_mass_stats: MassMatrixStats | None = None
+        self._last_mass: np.ndarray | None = None          # last computed M(q)
+        self._mass_stats: MassMatrixStats | None = None    # its statistics, computed when asked
+        self._per_model = (None, None, None)               # (model, effort limits, zeros(dof))
         self.exceed_counts = None
         self.max_effort_ratio = None
         self.outputs = 0
@@ -504,6 +560,13 @@ class InverseDynamicsLogic:
         self._mass_counter = 0
         self.limiter = RateLimiter(1.0)
         self._reset_effort_stats()
+
+    @property
+    def last_mass_stats(self) -> MassMatrixStats | None:
+        """Statistics of the last computed M(q); computed when read (diagnostics), not per message."""
+        if self._mass_stats is None and self._last_mass is not None:
+            self._mass_stats = mass_matrix_stats(self._last_mass)
+        return self._mass_stats
 
     # -- bookkeeping
     def _reset_effort_stats(self):
@@ -587,17 +650,20 @@ class InverseDynamicsLogic:
         st = self.settings
         self._guard(self.merger.update, names, position, velocity, stamp, now, st.state_timeout)
         m = self.merger
-        if not m.complete or m.stale(now, st.state_timeout):
+        if not m.complete or m.is_stale(now, st.state_timeout):
             return None
         model = self.model
-        q, qd = m.q.copy(), m.qd.copy()
+        pm = self._per_model
+        if pm[0] is not model:
+            pm = self._per_model = (model, model.effort_limits, np.zeros(model.dof))  # zeros: never written
+        q, qd = m.q, m.qd  # read only below (the dynamics functions do not keep them)
         mode = "measured"
         if self._fresh(self.reference, now):
             qf, qdf, qddf = self.reference[0]
             mode = "reference"
         else:
             qf, qdf = q, qd
-            qddf = self.accel[0] if self._fresh(self.accel, now) else np.zeros(model.dof)
+            qddf = self.accel[0] if self._fresh(self.accel, now) else pm[2]
         contact, csrc = None, "parameters"
         if self._fresh(self.wrench, now):
             contact, csrc = self.wrench[0], "topic"
@@ -605,16 +671,18 @@ class InverseDynamicsLogic:
         grav = dynamics.gravity_torques(model, q)
         mass = None
         self._mass_counter += 1
-        if self._mass_counter >= st.mass_matrix_decimation or self.last_mass_stats is None:
+        if self._mass_counter >= st.mass_matrix_decimation or self._last_mass is None:
             self._mass_counter = 0
             mass = dynamics.mass_matrix(model, q)
-        if not (np.isfinite(tau).all() and np.isfinite(grav).all() and (mass is None or np.isfinite(mass).all())):
+        # a finite sum => all finite; else the exact check (the sum may overflow)
+        total = tau.sum() + grav.sum() + (0.0 if mass is None else mass.sum())
+        if not math.isfinite(total) and not (np.isfinite(tau).all() and np.isfinite(grav).all()
+                                             and (mass is None or np.isfinite(mass).all())):
             self.reject(Rejected("output.non_finite", "computed torques not finite (not published)"))
             return None
         if mass is not None:
-            self.last_mass_stats = mass_matrix_stats(mass)
-        limits = model.effort_limits
-        ratio = np.abs(tau) / limits
+            self._last_mass, self._mass_stats = mass, None
+        ratio = np.abs(tau) / pm[1]
         self.exceed_counts += ratio > 1.0
         np.maximum(self.max_effort_ratio, ratio, out=self.max_effort_ratio)
         out = Outputs(tau, grav, mass if st.publish_mass_matrix else None, mode, csrc)
