@@ -9,12 +9,10 @@ Run: ``ros2 run newton_euler_ros inverse_dynamics_node --ros-args --params-file 
 """
 from __future__ import annotations
 
-import struct
 import sys
 import time
 from typing import Any
 
-import numpy as np
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import WrenchStamped
@@ -22,10 +20,8 @@ from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from rclpy.publisher import Publisher
 from rclpy.qos import (DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy,
                        qos_profile_sensor_data)
-from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension, String
 from trajectory_msgs.msg import JointTrajectory
@@ -67,82 +63,6 @@ def _mass_matrix_msg(n: int, data) -> Float64MultiArray:
     return msg
 
 
-_STAMP = struct.Struct("<iI")
-_U32 = struct.Struct("<I")
-
-
-class _Cdr:
-    """A little-endian CDR (XCDR1) body: what rmw_fastrtps puts after the encapsulation header."""
-
-    def __init__(self):
-        self.b = bytearray()
-
-    def align(self, k: int) -> "_Cdr":
-        self.b += bytes(-len(self.b) % k)
-        return self
-
-    def u32(self, v: int) -> "_Cdr":
-        self.align(4).b += _U32.pack(v)
-        return self
-
-    def string(self, text: str) -> "_Cdr":
-        data = text.encode()
-        self.u32(len(data) + 1).b += data + b"\0"
-        return self
-
-
-_CDR_LE = b"\x00\x01\x00\x00"  # encapsulation: plain CDR, little endian
-
-
-class _Wire:
-    """The per-message outputs as serialized (CDR) bytes for ``Publisher.publish(bytes)``.
-
-    Converting a message object to C and serializing it costs more than the rest of the
-    callback; here the constant part (joint names, matrix layout) is encoded once per
-    joint-name set and each message only joins it with the stamp and the float64 data.
-    Checked when built: rclpy must deserialize the bytes into exactly the messages the object
-    path publishes; ``ok`` is False (publish message objects instead) if not, or on a
-    big-endian machine.
-    """
-
-    def __init__(self, names: tuple):
-        self.names = names
-        n = len(names)
-        body = _Cdr()
-        body.b += bytes(8)                    # header.stamp (sec, nanosec): filled per message
-        body.string("")                       # header.frame_id
-        body.u32(n)
-        for name in names:
-            body.string(name)
-        body.u32(0).u32(0).u32(n).align(8)    # position [], velocity [], effort: n float64
-        self._js_mid = bytes(body.b[8:])
-        self.effort_head = _CDR_LE + bytes(_Cdr().u32(0).u32(0).u32(n).align(8).b)  # no dims, offset 0
-        mm = _Cdr().u32(2)
-        mm.string("rows").u32(n).u32(n * n).string("cols").u32(n).u32(n)
-        self.mass_head = _CDR_LE + bytes(mm.u32(0).u32(n * n).align(8).b)
-        try:
-            self.ok = sys.byteorder == "little" and self._check(n)
-        except Exception:  # noqa: BLE001 - any surprise: publish message objects
-            self.ok = False
-
-    def joint_state(self, stamp, effort: bytes) -> bytes:
-        """JointState: header.stamp ``stamp``, name = the joint names, effort (float64 bytes)."""
-        return b"".join((_CDR_LE, _STAMP.pack(stamp.sec, stamp.nanosec), self._js_mid, effort))
-
-    def _check(self, n: int) -> bool:
-        stamp = JointState().header.stamp
-        stamp.sec, stamp.nanosec = 1_700_000_123, 456_789_012
-        v = np.linspace(-3.0, 5.0, n)
-        m = np.arange(n * n, dtype=float).reshape(n, n) / 7.0
-        names = list(self.names)
-        return (deserialize_message(self.joint_state(stamp, v.tobytes()), JointState)
-                == _joint_state(stamp, names, v.tolist())
-                and deserialize_message(self.effort_head + v.tobytes(), Float64MultiArray)
-                == Float64MultiArray(data=v.tolist())
-                and deserialize_message(self.mass_head + m.tobytes(), Float64MultiArray)
-                == _mass_matrix_msg(n, m.reshape(-1).tolist()))
-
-
 class InverseDynamicsCore:
     """The ROS plumbing shared by the plain node and the lifecycle node.
 
@@ -159,7 +79,6 @@ class InverseDynamicsCore:
         self._pubs: dict = {}
         self._timer = None
         self._pending = None
-        self._wire: _Wire | None = None
         self.callback_error: Exception | None = None
         self.flat = self._declare()
         node.add_on_set_parameters_callback(self._on_set_parameters)
@@ -339,29 +258,7 @@ class InverseDynamicsCore:
     # ------------------------------------------------------------------ outputs
     def _publish(self, out, stamp) -> None:
         st = self.logic.settings
-        names = self.logic.merger.names  # the model's joint names (a new tuple when they change)
-        w = self._wire
-        if w is None or w.names is not names:
-            w = self._wire = _Wire(names)
-            # serialized bytes only to rclpy publishers (stand-ins in tests get message objects)
-            w.ok = w.ok and all(isinstance(p, Publisher) for p in self._pubs.values())
-        if not w.ok:
-            self._publish_messages(out, stamp, list(names))
-            return
-        pubs = self._pubs
-        tau = out.tau.tobytes()
-        if st.publish_feedforward:
-            pubs["feedforward"].publish(w.joint_state(stamp, tau))
-        if st.publish_effort_command:
-            pubs["effort_command"].publish(w.effort_head + tau)
-        if st.publish_gravity_compensation:
-            pubs["gravity"].publish(w.joint_state(stamp, out.gravity.tobytes()))
-        if st.publish_mass_matrix and out.mass_matrix is not None:
-            pubs["mass_matrix"].publish(w.mass_head + out.mass_matrix.tobytes())
-
-    def _publish_messages(self, out, stamp, names: list) -> None:
-        """The same outputs as message objects (where :class:`_Wire` found its bytes wrong)."""
-        st = self.logic.settings
+        names = list(self.logic.merger.names)  # the model's joint names
         tau = out.tau.tolist()
         if st.publish_feedforward:
             self._pubs["feedforward"].publish(_joint_state(stamp, names, tau))
