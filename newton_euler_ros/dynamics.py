@@ -117,27 +117,6 @@ def _pack(model: RobotModel) -> tuple:
     return pack
 
 
-def _compiled_single(model: RobotModel, entry: str, shape: int, *args):
-    """One call of a compiled single-call entry point (``_kernels.*_entry``: checks, cos/sin
-    and the kernel in one compiled call). Returns ``(output or None, pack)``; ``None`` when the
-    JIT is off, the arguments are not 1-D float64 arrays (numba's TypeError) or the entry found
-    a bad length or value — the caller then takes the general path, whose checks name the
-    argument and joint. Callers pass only ndarrays: numba rejecting a list costs ~50 us."""
-    jit = _backend.compiled()
-    if jit is None:
-        return None, None
-    try:
-        pack = model._ne_pack
-    except AttributeError:
-        pack = _pack(model)
-    out = np.empty(pack[shape])
-    try:
-        ok = getattr(jit, entry)(pack[0], *args, out)
-    except TypeError:
-        return None, pack
-    return (out if ok else None), pack
-
-
 # ---------------------------------------------------------------------------- kernel calls
 def _rnea(model: RobotModel, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, ext: np.ndarray) -> np.ndarray:
     jit = _backend.compiled()
@@ -200,10 +179,21 @@ def inverse_dynamics(model: RobotModel, q, qd, qdd, *, gravity: bool = True, fri
 
     ``q, qd, qdd``: shape ``(n,)`` or ``(N, n)``. Returns ``τ`` of the same shape.
     """
-    if (contact is None and type(q) is _NDARRAY and type(qd) is _NDARRAY and type(qdd) is _NDARRAY
-            and q.ndim == 1):
-        tau, pack = _compiled_single(model, "rnea_entry", 2, 1 if gravity else 2, q, qd, qdd)
-        if tau is not None:
+    jit = _backend.compiled()
+    # fast path: one compiled call, checks included. Only 1-D arrays try it (the compiled entry
+    # rejects other array types with a TypeError that costs ~50 us; lists go straight below).
+    if (jit is not None and contact is None and type(q) is _NDARRAY and type(qd) is _NDARRAY
+            and type(qdd) is _NDARRAY and q.ndim == 1):
+        try:
+            pack = model._ne_pack
+        except AttributeError:
+            pack = _pack(model)
+        tau = np.empty(pack[2])
+        try:
+            ok = jit.rnea_entry(pack[0], 1 if gravity else 2, q, qd, qdd, tau)
+        except TypeError:  # not 1-D float arrays: the general path below
+            ok = False
+        if ok:
             if friction and pack[1]:
                 tau += _friction(model, qd, qdd)
             return tau
@@ -217,9 +207,18 @@ def inverse_dynamics(model: RobotModel, q, qd, qdd, *, gravity: bool = True, fri
 
 def gravity_torques(model: RobotModel, q) -> np.ndarray:
     """``G(Θ)``: RNEA with ``Θ̇ = Θ̈ = 0`` and gravity on, payload included, no contact, no friction."""
-    if type(q) is _NDARRAY and q.ndim == 1:
-        tau = _compiled_single(model, "gravity_entry", 2, q)[0]
-        if tau is not None:
+    jit = _backend.compiled()
+    if jit is not None and type(q) is _NDARRAY and q.ndim == 1:  # fast path (see inverse_dynamics)
+        try:
+            pack = model._ne_pack
+        except AttributeError:
+            pack = _pack(model)
+        tau = np.empty(pack[2])
+        try:
+            ok = jit.gravity_entry(pack[0], q, tau)
+        except TypeError:
+            ok = False
+        if ok:
             return tau
     (q,) = _state(model, q=q)
     z = np.zeros_like(q)
@@ -246,9 +245,18 @@ def mass_matrix(model: RobotModel, q) -> np.ndarray:
     Column j equals RNEA with ``Θ̇ = 0``, gravity off, ``Θ̈ = e_j`` (equations.md); the
     tests check both. ``q`` of shape ``(N, n)`` gives ``(N, n, n)``.
     """
-    if type(q) is _NDARRAY and q.ndim == 1:
-        m = _compiled_single(model, "crba_entry", 3, q)[0]
-        if m is not None:
+    jit = _backend.compiled()
+    if jit is not None and type(q) is _NDARRAY and q.ndim == 1:  # fast path (see inverse_dynamics)
+        try:
+            pack = model._ne_pack
+        except AttributeError:
+            pack = _pack(model)
+        m = np.empty(pack[3])
+        try:
+            ok = jit.crba_entry(pack[0], q, m)
+        except TypeError:
+            ok = False
+        if ok:
             return m
     (q,) = _state(model, q=q)
     return _crba(model, q)
