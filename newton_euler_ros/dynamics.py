@@ -182,6 +182,9 @@ def inverse_dynamics(model: RobotModel, q, qd, qdd, *, gravity: bool = True, fri
     jit = _backend.compiled()
     # fast path: one compiled call, checks included. Only 1-D arrays try it (the compiled entry
     # rejects other array types with a TypeError that costs ~50 us; lists go straight below).
+    # Written out here and in gravity_torques / mass_matrix on purpose: a shared helper call
+    # doubles the Python wrapper's cost (0.3 -> 0.6 us, measured with make bench) and G(q) is
+    # held to 2x Pinocchio's 0.7 us.
     if (jit is not None and contact is None and type(q) is _NDARRAY and type(qd) is _NDARRAY
             and type(qdd) is _NDARRAY and q.ndim == 1):
         try:
