@@ -138,3 +138,28 @@ def kdl_to_numpy(x, rows=None, cols=None):
     if cols is None:
         return np.array([x[k] for k in range(x.rows())])
     return np.array([[x[r, c] for c in range(cols)] for r in range(rows)])
+
+
+class MaxDiff:
+    """Asserts ``max |ours - ref| <= tol`` per check and remembers the worst value per label
+    (``"<robot> <quantity>"``), for the summary the cross-check modules print."""
+
+    def __init__(self, library: str, tol: float = 1e-9):
+        self.library = library
+        self.tol = tol
+        self.worst: dict = {}
+
+    def check(self, label: str, ours, ref) -> None:
+        diff = float(np.max(np.abs(np.asarray(ours) - np.asarray(ref))))
+        self.worst[label] = max(diff, self.worst.get(label, 0.0))
+        assert diff <= self.tol, f"{label}: max abs difference {diff:.3g}"
+
+    def report(self) -> None:
+        worst = {}
+        for key, value in self.worst.items():
+            robot, quantity = key.split(" ", 1)
+            if value >= worst.get(quantity, (-1.0, ""))[0]:
+                worst[quantity] = (value, robot)
+        print(f"\nmax abs difference vs {self.library} (worst robot):")
+        for quantity, (value, robot) in sorted(worst.items()):
+            print(f"  {quantity:38s} {value:.3g}  ({robot})")

@@ -69,6 +69,13 @@ class NodeProcess:
             return None, time.monotonic() - t0
         return rc, time.monotonic() - t0
 
+    def finish(self, sig=signal.SIGINT) -> tuple[int | None, str]:
+        """Stop with ``sig`` and clean up; return (exit code, everything the process printed)."""
+        rc, _ = self.stop(sig)
+        out = self.output()
+        self.close()
+        return rc, out
+
     def close(self):
         self.stop()
         try:

@@ -96,7 +96,5 @@ def test_installed_executable_runs_like_ros2_run(installed):
         np.testing.assert_allclose(ff.effort, dynamics.inverse_dynamics(model, q, qd, [0, 0]), rtol=0, atol=1e-12)
     finally:
         probe.close()
-        rc, _ = proc.stop()
-        out = proc.output()
-        proc.close()
+        rc, out = proc.finish()
     assert rc == 0 and "Traceback" not in out, out

@@ -13,7 +13,7 @@ import pytest
 
 from conftest import SHIPPED, load
 from newton_euler_ros import dynamics as dyn
-from reference import kdl_array, kdl_chain, kdl_to_numpy
+from reference import MaxDiff, kdl_array, kdl_chain, kdl_to_numpy
 
 try:
     import PyKDL as kdl
@@ -23,7 +23,7 @@ except ImportError as exc:  # pragma: no cover - the venv links Debian's python3
 TOL = 1e-9
 PAYLOAD = dict(mass=2.2, com=[0.03, -0.01, 0.06], inertia=[0.012, 0.018, 0.01, 0.001, -0.002, 0.0015])
 CONTACT = ([4.0, -3.0, 7.5], [0.6, 0.2, -0.9])
-MAX_DIFF = {}
+DIFFS = MaxDiff("KDL", TOL)
 
 
 @pytest.fixture(scope="module", params=[(n, v) for n in SHIPPED for v in ("bare", "loaded")],
@@ -48,20 +48,10 @@ def case(request):
 @pytest.fixture(scope="module", autouse=True)
 def report():
     yield
-    worst = {}
-    for key, value in MAX_DIFF.items():
-        robot, quantity = key.split(" ", 1)
-        if value >= worst.get(quantity, (-1.0, ""))[0]:
-            worst[quantity] = (value, robot)
-    print("\nmax abs difference vs KDL (worst robot):")
-    for quantity, (value, robot) in sorted(worst.items()):
-        print(f"  {quantity:30s} {value:.3g}  ({robot})")
+    DIFFS.report()
 
 
-def _check(label, ours, ref):
-    diff = float(np.max(np.abs(np.asarray(ours) - np.asarray(ref))))
-    MAX_DIFF[label] = max(diff, MAX_DIFF.get(label, 0.0))
-    assert diff <= TOL, f"{label}: max abs difference {diff:.3g}"
+_check = DIFFS.check
 
 
 def _gravity(model):

@@ -136,9 +136,7 @@ def ros():
         yield s
     finally:
         probe.close()
-        rc, _ = proc.stop()
-        out = proc.output()
-        proc.close()
+        rc, out = proc.finish()
         assert rc == 0, out
         assert "Traceback" not in out, out
 
@@ -452,9 +450,7 @@ def test_urdf_source_from_parameter(tmp_path):
         np.testing.assert_allclose(ff.effort, tau - np.array(VISCOUS) * qd, rtol=0, atol=1e-9)
     finally:
         probe.close()
-        rc, _ = proc.stop()
-        out = proc.output()
-        proc.close()
+        rc, out = proc.finish()
     assert rc == 0 and "Traceback" not in out, out
 
 
@@ -495,9 +491,7 @@ def test_urdf_source_from_latched_topic_and_bad_description(tmp_path):
     finally:
         probe.close()
         probe0.close()
-        rc, _ = proc.stop()
-        out = proc.output()
-        proc.close()
+        rc, out = proc.finish()
     assert rc == 0 and "Traceback" not in out, out
 
 
@@ -709,7 +703,5 @@ def test_fuzz_random_valid_and_malformed_inputs_and_parameter_sets():
         assert accepted_sets and rejected_sets
     finally:
         probe.close()
-        rc, _ = proc.stop()
-        out = proc.output()
-        proc.close()
+        rc, out = proc.finish()
     assert rc == 0 and "Traceback" not in out, out

@@ -12,7 +12,7 @@ import pytest
 
 from conftest import SHIPPED, load
 from newton_euler_ros import dynamics as dyn
-from reference import pinocchio_fext, pinocchio_model
+from reference import MaxDiff, pinocchio_fext, pinocchio_model
 
 pin = pytest.importorskip("pinocchio")
 
@@ -20,7 +20,7 @@ TOL = 1e-9
 PAYLOAD = dict(mass=2.2, com=[0.03, -0.01, 0.06], inertia=[0.012, 0.018, 0.01, 0.001, -0.002, 0.0015])
 CONTACT = ([4.0, -3.0, 7.5], [0.6, 0.2, -0.9])
 VARIANTS = ("bare", "loaded")
-MAX_DIFF = {}
+DIFFS = MaxDiff("Pinocchio", TOL)
 
 
 def _model(name, variant):
@@ -51,20 +51,10 @@ def case(request):
 @pytest.fixture(scope="module", autouse=True)
 def report():
     yield
-    worst = {}
-    for key, value in MAX_DIFF.items():
-        robot, quantity = key.split(" ", 1)
-        if value >= worst.get(quantity, (-1.0, ""))[0]:
-            worst[quantity] = (value, robot)
-    print("\nmax abs difference vs Pinocchio (worst robot):")
-    for quantity, (value, robot) in sorted(worst.items()):
-        print(f"  {quantity:38s} {value:.3g}  ({robot})")
+    DIFFS.report()
 
 
-def _check(label, ours, ref):
-    diff = float(np.max(np.abs(np.asarray(ours) - np.asarray(ref))))
-    MAX_DIFF[label] = max(diff, MAX_DIFF.get(label, 0.0))
-    assert diff <= TOL, f"{label}: max abs difference {diff:.3g}"
+_check = DIFFS.check
 
 
 def test_model_has_same_mass_and_dof(case):
