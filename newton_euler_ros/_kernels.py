@@ -149,12 +149,7 @@ def rnea(K, c, s, q, qd, qdd, ext, tau):
             qn = q[i + 1]
         rf = rot(kn, cn, sn, nxt_pr, f0, f1, f2)
         rn = rot(kn, cn, sn, nxt_pr, n0, n1, n2)
-        if i == n - 1:
-            px = kn[9]
-            py = kn[10]
-            pz = kn[11]
-        else:
-            px, py, pz = origin(kn, qn, nxt_pr)
+        px, py, pz = origin(kn, qn, nxt_pr)
         fx, fy, fz, nx, ny, nz = forces[i]
         a1 = cross(k[13], k[14], k[15], fx, fy, fz)
         a2 = cross(px, py, pz, rf[0], rf[1], rf[2])
@@ -398,7 +393,18 @@ def jacobian(K, c, s, q, qd, frames, J, Jdot):
             J[3][i] = zx
             J[4][i] = zy
             J[5][i] = zz
-    # velocities: ω_i, v_i of each joint frame origin, v_T of the tool origin
+    # Σ_{k>i} J_v[:, k] θ̇_k for every i (one backward pass): the tool's motion due to the
+    # joints after i, stored in after[n - 1 - i]
+    rx = 0.0 * tx
+    ry = rx
+    rz = rx
+    after = []
+    for j in range(n):
+        i = n - 1 - j
+        after.append((rx, ry, rz))
+        rx = rx + J[0][i] * qd[i]
+        ry = ry + J[1][i] * qd[i]
+        rz = rz + J[2][i] * qd[i]
     wx = 0.0 * tx
     wy = wx
     wz = wx
@@ -407,29 +413,18 @@ def jacobian(K, c, s, q, qd, frames, J, Jdot):
         zx = f[2]
         zy = f[5]
         zz = f[8]
-        if K[i][22] <= 0.5:
+        if K[i][22] <= 0.5:  # ω_i = Σ_{k<=i, revolute} z_k θ̇_k
             wx = wx + zx * qd[i]
             wy = wy + zy * qd[i]
             wz = wz + zz * qd[i]
-        # ż_i = ω_i × z_i (ω_i of frame i; joint i's own rate is along z_i and drops out)
+        # ż_i = ω_i × z_i (joint i's own rate is along z_i and drops out)
         dz = cross(wx, wy, wz, zx, zy, zz)
-        # v_T − v_i = Σ_{k>=i} J_v[:, k] qd_k − Σ ... : velocity of tool relative to origin i
-        # equals ω_i × (p_T − p_i) + Σ_{k>i} contributions; compute directly:
-        rx = 0.0 * tx
-        ry = rx
-        rz = rx
-        for kk in range(i + 1, n):
-            rx = rx + J[0][kk] * qd[kk]
-            ry = ry + J[1][kk] * qd[kk]
-            rz = rz + J[2][kk] * qd[kk]
-        # frames beyond i move the tool relative to origin i; frame i itself rotates with ω_i
+        # v_T − v_i = ω_i × (p_T − p_i) + Σ_{k>i} J_v[:, k] θ̇_k
         wr = cross(wx, wy, wz, tx - f[9], ty - f[10], tz - f[11])
-        # J_v columns k>i already contain z_k × (p_T − p_k) = motion of p_T due to joint k,
-        # which is also the motion relative to origin i; add the rigid rotation ω_i × (p_T − p_i)
-        # minus the part of it that belongs to joints k>i (already in J_v): ω_i excludes them.
-        dvx = rx + wr[0]
-        dvy = ry + wr[1]
-        dvz = rz + wr[2]
+        ra = after[n - 1 - i]
+        dvx = ra[0] + wr[0]
+        dvy = ra[1] + wr[1]
+        dvz = ra[2] + wr[2]
         if K[i][22] > 0.5:
             Jdot[0][i] = dz[0]
             Jdot[1][i] = dz[1]
