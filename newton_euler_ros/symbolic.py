@@ -551,22 +551,26 @@ def _header(cf: ClosedForm) -> list[str]:
     return lines
 
 
+def _rows(cf: ClosedForm, quantities, extra):
+    """Per block ``(label, latex_label, substitutions, [(index, expr)])``: the entries as they
+    are when simplified, else through ``sympy.cse`` (common subexpressions x0, x1, ... first)."""
+    for lab, llab, ent in _blocks(cf, quantities, extra):
+        if cf.simplified:
+            yield lab, llab, [], ent
+        else:
+            subs, red = sp.cse([e for _, e in ent])
+            yield lab, llab, subs, [(idx, e) for (idx, _), e in zip(ent, red)]
+
+
 def to_text(cf: ClosedForm, quantities: Sequence[str] = ("tau",), extra=None) -> str:
     """Plain text of ``quantities`` (names of :data:`QUANTITIES`) and ``extra`` matrices
     (``(label, latex_label, Matrix)`` triples, e.g. the Cartesian ``M_X``)."""
     pr = _TextPrinter(cf)
     lines = _header(cf)
-    for lab, _, ent in _blocks(cf, quantities, extra):
+    for lab, _, subs, ent in _rows(cf, quantities, extra):
         lines.append("")
-        if cf.simplified:
-            for idx, e in ent:
-                lines.append(f"{lab}[{idx}] = {pr.doprint(e)}")
-        else:
-            subs, red = sp.cse([e for _, e in ent])
-            for s, e in subs:
-                lines.append(f"  {s} = {pr.doprint(e)}")
-            for (idx, _), e in zip(ent, red):
-                lines.append(f"{lab}[{idx}] = {pr.doprint(e)}")
+        lines += [f"  {s} = {pr.doprint(e)}" for s, e in subs]
+        lines += [f"{lab}[{idx}] = {pr.doprint(e)}" for idx, e in ent]
     return "\n".join(lines) + "\n"
 
 
@@ -574,16 +578,9 @@ def to_latex(cf: ClosedForm, quantities: Sequence[str] = ("tau",), extra=None) -
     """LaTeX ``align*`` of ``quantities`` and ``extra`` matrices (see :func:`to_text`)."""
     pr = _LatexPrinter(cf)
     rows = []
-    for _, llab, ent in _blocks(cf, quantities, extra):
-        if cf.simplified:
-            for idx, e in ent:
-                rows.append(f"{llab}_{{{idx}}} &= {pr.doprint(e)}")
-        else:
-            subs, red = sp.cse([e for _, e in ent])
-            for s, e in subs:
-                rows.append(f"{pr.doprint(s)} &= {pr.doprint(e)}")
-            for (idx, _), e in zip(ent, red):
-                rows.append(f"{llab}_{{{idx}}} &= {pr.doprint(e)}")
+    for _, llab, subs, ent in _rows(cf, quantities, extra):
+        rows += [f"{pr.doprint(s)} &= {pr.doprint(e)}" for s, e in subs]
+        rows += [f"{llab}_{{{idx}}} &= {pr.doprint(e)}" for idx, e in ent]
     return "\\begin{align*}\n" + " \\\\\n".join(rows) + "\n\\end{align*}\n"
 
 
