@@ -12,23 +12,16 @@ import numpy as np
 import pytest
 
 from conftest import ROOT, load
+from worked_example import closed_tau
 from newton_euler_ros import cli, dynamics
 from newton_euler_ros.trajectory_io import (TrajectoryError, differentiate, example_trajectory, read_trajectory,
                                             torque_breakdown)
 
-L1, L2, M1, M2, G = 1.0, 0.8, 2.0, 1.5, 9.81
 
 
 def worked_example_tau(q, qd, qdd):
-    """equations.md, worked example, τ1 and τ2 (vectorized over samples)."""
-    t1, t2 = q.T
-    d1, d2 = qd.T
-    a1, a2 = qdd.T
-    c1, c2, s2, c12 = np.cos(t1), np.cos(t2), np.sin(t2), np.cos(t1 + t2)
-    tau1 = (M2 * L2**2 * (a1 + a2) + M2 * L1 * L2 * c2 * (2 * a1 + a2) + (M1 + M2) * L1**2 * a1
-            - M2 * L1 * L2 * s2 * d2**2 - 2 * M2 * L1 * L2 * s2 * d1 * d2 + M2 * L2 * G * c12 + (M1 + M2) * L1 * G * c1)
-    tau2 = M2 * L1 * L2 * c2 * a1 + M2 * L1 * L2 * s2 * d1**2 + M2 * L2 * G * c12 + M2 * L2**2 * (a1 + a2)
-    return np.stack([tau1, tau2], axis=1)
+    """equations.md, worked example, τ1 and τ2 for each sample of (N, 2) arrays."""
+    return np.array([closed_tau(*s) for s in zip(q, qd, qdd)])
 
 
 def read_csv(path):

@@ -17,6 +17,7 @@ from newton_euler_ros.model import RobotModel
 from newton_euler_ros.parameters import flatten, load_params_file, nest
 
 from conftest import CONFIG_DIR
+from worked_example import M1, closed_G, closed_M, closed_tau
 from ros_helpers import NodeProcess, Probe, joint_state, stamp_of, unique_name
 
 pytestmark = pytest.mark.ros
@@ -32,24 +33,14 @@ from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy  # noqa: E
 TIMEOUT = 0.4
 M2 = 2.5                       # -p robot.joint2.mass:=2.5 (the file says 1.5)
 VISCOUS = [0.5, 0.25]          # -p friction.viscous:=[0.5,0.25] (the file says zeros)
-L1, L2, M1, G = 1.0, 0.8, 2.0, 9.81
 NAMES = ["joint1", "joint2"]
 
 
 def closed_form(q, qd, qdd, m2=M2):
-    """equations.md, worked example (planar RR, point masses), plus viscous friction."""
-    t1, t2 = q
-    d1, d2 = qd
-    a1, a2 = qdd
-    c1, c2, s2, c12 = math.cos(t1), math.cos(t2), math.sin(t2), math.cos(t1 + t2)
-    tau1 = (m2 * L2**2 * (a1 + a2) + m2 * L1 * L2 * c2 * (2 * a1 + a2) + (M1 + m2) * L1**2 * a1
-            - m2 * L1 * L2 * s2 * d2**2 - 2 * m2 * L1 * L2 * s2 * d1 * d2 + m2 * L2 * G * c12 + (M1 + m2) * L1 * G * c1)
-    tau2 = m2 * L1 * L2 * c2 * a1 + m2 * L1 * L2 * s2 * d1**2 + m2 * L2 * G * c12 + m2 * L2**2 * (a1 + a2)
-    grav = [m2 * L2 * G * c12 + (M1 + m2) * L1 * G * c1, m2 * L2 * G * c12]
-    mass = [[m2 * L2**2 + 2 * m2 * L1 * L2 * c2 + (M1 + m2) * L1**2, m2 * L2**2 + m2 * L1 * L2 * c2],
-            [m2 * L2**2 + m2 * L1 * L2 * c2, m2 * L2**2]]
-    tau = np.array([tau1, tau2]) + np.array(VISCOUS) * np.asarray(qd)
-    return tau, np.array(grav), np.array(mass)
+    """equations.md, worked example (planar RR, point masses), plus viscous friction:
+    (tau, G, M) for the node started with ``-p robot.joint2.mass`` / ``friction.viscous``."""
+    tau = closed_tau(q, qd, qdd, m2=m2) + np.array(VISCOUS) * np.asarray(qd)
+    return tau, closed_G(q, m2=m2), closed_M(q, m2=m2)
 
 
 def library_model():

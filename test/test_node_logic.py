@@ -17,6 +17,7 @@ from newton_euler_ros.node_logic import (ERROR, OK, REJECTION_REASONS, WARN, Inv
 from newton_euler_ros.parameters import flatten, load_params_file
 
 from conftest import CONFIG_DIR
+from worked_example import closed_tau
 
 NAN = float("nan")
 
@@ -37,18 +38,6 @@ def rr():
     return RobotModel.from_yaml(CONFIG_DIR / "planar_rr.yaml")
 
 
-def closed_form(q, qd, qdd, l1=1.0, l2=0.8, m1=2.0, m2=1.5, g=9.81):
-    t1, t2 = q
-    d1, d2 = qd
-    a1, a2 = qdd
-    c1, c2, s2, c12 = math.cos(t1), math.cos(t2), math.sin(t2), math.cos(t1 + t2)
-    tau1 = (m2 * l2**2 * (a1 + a2) + m2 * l1 * l2 * c2 * (2 * a1 + a2) + (m1 + m2) * l1**2 * a1
-            - m2 * l1 * l2 * s2 * d2**2 - 2 * m2 * l1 * l2 * s2 * d1 * d2 + m2 * l2 * g * c12 + (m1 + m2) * l1 * g * c1)
-    tau2 = m2 * l1 * l2 * c2 * a1 + m2 * l1 * l2 * s2 * d1**2 + m2 * l2 * g * c12 + m2 * l2**2 * (a1 + a2)
-    return np.array([tau1, tau2])
-
-
-# ----------------------------------------------------------------------------- merger
 def test_merger_maps_by_name_and_merges_partial_messages():
     m = JointStateMerger(["a", "b", "c"])
     m.update(["c", "x", "a"], [3.0, 99.0, 1.0], [0.3, NAN, 0.1], 0.0, now=0.0)   # NaN on an unused joint
@@ -131,7 +120,7 @@ def test_outputs_equal_library_and_closed_form(logic, rr):
     logic.on_accelerations(qdd, now=0.0)
     out = logic.on_joint_state(["joint2", "joint1"], [q[1], q[0]], [qd[1], qd[0]], 1.0, now=0.1)
     np.testing.assert_allclose(out.tau, dynamics.inverse_dynamics(rr, q, qd, qdd), rtol=0, atol=1e-13)
-    np.testing.assert_allclose(out.tau, closed_form(q, qd, qdd), rtol=0, atol=1e-9)
+    np.testing.assert_allclose(out.tau, closed_tau(q, qd, qdd), rtol=0, atol=1e-9)
     np.testing.assert_allclose(out.gravity, dynamics.gravity_torques(rr, q), rtol=0, atol=1e-13)
     np.testing.assert_allclose(out.mass_matrix, dynamics.mass_matrix(rr, q), rtol=0, atol=1e-13)
     assert out.mode == "measured" and out.contact == "parameters"
@@ -302,7 +291,7 @@ def test_urdf_source_waits_then_builds_and_keeps_model_on_bad_description():
     lg.on_description(RR_URDF)
     q, qd = [0.3, 0.6], [0.2, -0.4]
     out = lg.on_joint_state(["joint1", "joint2"], q, qd, 0.0, now=0.1)
-    np.testing.assert_allclose(out.tau, closed_form(q, qd, [0, 0]), rtol=0, atol=1e-9)
+    np.testing.assert_allclose(out.tau, closed_tau(q, qd, [0, 0]), rtol=0, atol=1e-9)
     model = lg.model
     with pytest.raises(Rejected, match="robot_description.invalid"):
         lg.on_description("<robot name='x'><link name='base'/></robot>")
