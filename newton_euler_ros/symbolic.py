@@ -111,6 +111,16 @@ def _symbolic_inputs(model: RobotModel, parameters: str, tie_lengths: bool, fric
     values: dict = {}
     sym = parameters == "symbols"
     length = _Namer("l", values)
+
+    def param(name: str, v: float, keep_zero: bool = False, **assumptions):
+        """The symbol ``name`` standing for ``v`` (recorded in ``values``); an exact 0 for a
+        zero value unless ``keep_zero``."""
+        if abs(v) < _EPS and not keep_zero:
+            return sp.Integer(0)
+        s = sp.Symbol(name, **assumptions)
+        values[s] = float(v)
+        return s
+
     K = []
     for i, row in enumerate(rows):
         k = [_clean(v) for v in row[:9]]  # rotation: numeric
@@ -121,21 +131,10 @@ def _symbolic_inputs(model: RobotModel, parameters: str, tie_lengths: bool, fric
         if i < n:
             idx = i + 1
             if sym:
-                mass = row[12]
-                if abs(mass) < _EPS:
-                    k.append(sp.Integer(0))
-                else:
-                    ms = sp.Symbol(f"m{idx}", positive=True)
-                    values[ms] = mass
-                    k.append(ms)
+                k.append(param(f"m{idx}", row[12], positive=True))
                 k += [length(v, tie_lengths) for v in row[13:16]]
-                for name, v in zip(("xx", "yy", "zz", "xy", "xz", "yz"), row[16:22]):
-                    if abs(v) < _EPS:
-                        k.append(sp.Integer(0))
-                    else:
-                        s = sp.Symbol(f"I{name}{idx}", real=True)
-                        values[s] = v
-                        k.append(s)
+                k += [param(f"I{name}{idx}", v, real=True)
+                      for name, v in zip(("xx", "yy", "zz", "xy", "xz", "yz"), row[16:22])]
             else:
                 k += [_clean(v) for v in row[12:22]]
             k.append(float(row[22]))  # joint type stays a plain number (the kernels branch on it)
@@ -148,14 +147,7 @@ def _symbolic_inputs(model: RobotModel, parameters: str, tie_lengths: bool, fric
             values[gs] = nz[0]
             g = [sp.Integer(0) if abs(x) < _EPS else (gs if x > 0 else -gs) for x in grav]
         else:
-            g = []
-            for axis, x in zip("xyz", grav):
-                if abs(x) < _EPS:
-                    g.append(sp.Integer(0))
-                else:
-                    s = sp.Symbol(f"g_{axis}", real=True)
-                    values[s] = float(x)
-                    g.append(s)
+            g = [param(f"g_{axis}", x, real=True) for axis, x in zip("xyz", grav)]
     else:
         g = [_clean(x) for x in grav]
     contact = [_clean(x) for x in model.contact.force] + [_clean(x) for x in model.contact.torque]
@@ -164,12 +156,7 @@ def _symbolic_inputs(model: RobotModel, parameters: str, tie_lengths: bool, fric
     for i in range(n):
         for arr, name, out in ((fr.viscous, "fv", fv), (fr.coulomb, "fc", fc)):
             v = float(arr[i])
-            if sym and (friction_symbols or abs(v) > _EPS):
-                s = sp.Symbol(f"{name}{i + 1}", nonnegative=True)
-                values[s] = v
-                out.append(s)
-            else:
-                out.append(_clean(v))
+            out.append(param(f"{name}{i + 1}", v, keep_zero=friction_symbols, nonnegative=True) if sym else _clean(v))
     return K, g, contact, fv, fc, values
 
 
