@@ -140,6 +140,23 @@ def kdl_to_numpy(x, rows=None, cols=None):
     return np.array([[x[r, c] for c in range(cols)] for r in range(rows)])
 
 
+def random_states(model, seed: str, count: int):
+    """``count`` random states ``(q, qd, qdd)``, each ``(count, n)``, seeded by the text ``seed``:
+    angles in [−π, π] rad, prismatic extensions in [0.3, 1.2] m, velocities in [−2, 2],
+    accelerations in [−5, 5] (rad or m, per s and s²)."""
+    import zlib
+
+    rng = np.random.default_rng(zlib.crc32(seed.encode()))
+    n = model.dof
+    q = rng.uniform(-np.pi, np.pi, (count, n))
+    qd = rng.uniform(-2.0, 2.0, (count, n))
+    qdd = rng.uniform(-5.0, 5.0, (count, n))
+    for k, j in enumerate(model.joints):
+        if j.is_prismatic:
+            q[:, k] = rng.uniform(0.3, 1.2, count)
+    return q, qd, qdd
+
+
 class MaxDiff:
     """Asserts ``max |ours - ref| <= tol`` per check and remembers the worst value per label
     (``"<robot> <quantity>"``), for the summary the cross-check modules print."""

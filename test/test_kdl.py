@@ -6,14 +6,13 @@ The KDL chain is built from ``model.joints`` (test/reference.py). KDL's external
 wrenches ON the segments in their tip frames: the contact enters as ``-(f, n)`` on the last
 segment, whose tip frame is the tool frame. Gravity is given to the solvers as a vector.
 """
-import zlib
 
 import numpy as np
 import pytest
 
 from conftest import SHIPPED, load
 from newton_euler_ros import dynamics as dyn
-from reference import MaxDiff, kdl_array, kdl_chain, kdl_to_numpy
+from reference import MaxDiff, kdl_array, kdl_chain, kdl_to_numpy, random_states
 
 try:
     import PyKDL as kdl
@@ -36,12 +35,7 @@ def case(request):
         model = model.with_payload(**PAYLOAD).with_contact(*CONTACT)
     chain = kdl_chain(model)
     assert chain.getNrOfJoints() == model.dof and chain.getNrOfSegments() == model.dof + 1
-    rng = np.random.default_rng(zlib.crc32(f"kdl-{name}-{variant}".encode()))
-    n = model.dof
-    q, qd, qdd = rng.uniform(-np.pi, np.pi, (10, n)), rng.uniform(-2.0, 2.0, (10, n)), rng.uniform(-5.0, 5.0, (10, n))
-    for k, j in enumerate(model.joints):
-        if j.is_prismatic:
-            q[:, k] = rng.uniform(0.3, 1.2, 10)
+    q, qd, qdd = random_states(model, f"kdl-{name}-{variant}", 10)
     return model, chain, q, qd, qdd, f"{name}-{variant}"
 
 

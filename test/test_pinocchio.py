@@ -5,14 +5,13 @@ The Pinocchio model is built from ``model.joints`` (test/reference.py), so the c
 depend on the DH conversion. Friction is off (Pinocchio has no joint friction model).
 Tolerance: max abs difference <= 1e-9 (observed ~1e-13; run with ``-s`` to print).
 """
-import zlib
 
 import numpy as np
 import pytest
 
 from conftest import SHIPPED, load
 from newton_euler_ros import dynamics as dyn
-from reference import MaxDiff, pinocchio_fext, pinocchio_model
+from reference import MaxDiff, pinocchio_fext, pinocchio_model, random_states
 
 pin = pytest.importorskip("pinocchio")
 
@@ -37,14 +36,7 @@ def case(request):
     model = _model(name, variant)
     pm, pd, fid = pinocchio_model(model)
     fext = pinocchio_fext(model, pm, model.contact.force, model.contact.torque)
-    rng = np.random.default_rng(zlib.crc32(f"{name}-{variant}".encode()))
-    n = model.dof
-    q = rng.uniform(-np.pi, np.pi, (12, n))
-    qd = rng.uniform(-2.0, 2.0, (12, n))
-    qdd = rng.uniform(-5.0, 5.0, (12, n))
-    for k, j in enumerate(model.joints):
-        if j.is_prismatic:
-            q[:, k] = rng.uniform(0.3, 1.2, 12)  # an extension [m]
+    q, qd, qdd = random_states(model, f"{name}-{variant}", 12)
     return model, pm, pd, fid, fext, q, qd, qdd, f"{name}-{variant}"
 
 
