@@ -263,6 +263,19 @@ def _sum_finite(values) -> bool:
         return False
 
 
+def _model_entries(values, field: str, key: tuple, src, n: int) -> np.ndarray:
+    """The message's ``field`` values of the model joints it carries (``src`` selects them;
+    ``None``: all, in order); :class:`Rejected` naming the joint if one of those is not finite."""
+    arr = np.asarray(values, dtype=float)
+    if src is not None:
+        arr = arr[src]
+    # sum() finite => every value finite; else the exact check (NaN among unknown joints is fine)
+    if not _sum_finite(values) and not np.isfinite(arr).all():
+        bad = key[int(_msg_rows(src, n)[np.argmax(~np.isfinite(arr))])]
+        raise Rejected("joint_states.non_finite", f"{field} of {bad!r} is not finite")
+    return arr
+
+
 def _msg_rows(src, n: int) -> np.ndarray:
     """Message rows of the selected values (``src`` ``None``: all ``n`` rows in order)."""
     return np.arange(n) if src is None else src
@@ -312,22 +325,8 @@ class JointStateMerger:
         if plan is None:
             plan = self._plan(key)
         idx, src, sel, covers_all = plan
-        pos = np.asarray(position, dtype=float)
-        if src is not None:
-            pos = pos[src]
-        # sum() finite => every value finite; else the exact check (NaN among unknown joints is fine)
-        if not _sum_finite(position) and not np.isfinite(pos).all():
-            bad = key[int(_msg_rows(src, n)[np.argmax(~np.isfinite(pos))])]
-            raise Rejected("joint_states.non_finite", f"position of {bad!r} is not finite")
-        if len(velocity):
-            vel = np.asarray(velocity, dtype=float)
-            if src is not None:
-                vel = vel[src]
-            if not _sum_finite(velocity) and not np.isfinite(vel).all():
-                bad = key[int(_msg_rows(src, n)[np.argmax(~np.isfinite(vel))])]
-                raise Rejected("joint_states.non_finite", f"velocity of {bad!r} is not finite")
-        else:
-            vel = 0.0
+        pos = _model_entries(position, "position", key, src, n)
+        vel = _model_entries(velocity, "velocity", key, src, n) if len(velocity) else 0.0
         stamped = _stamp_ok(stamp)
         if stamped and stamp < self._max_stamp:  # else no joint has a newer stamp
             # a joint that went stale forgets its last stamp (a restarted source recovers)
