@@ -42,7 +42,7 @@ test: venv
 	$(RUN) $(PY) -m pytest -q -p no:cacheprovider test
 
 demo: venv
-	$(RUN) $(PY) -m newton_euler_ros.demo $(DEMO_ARGS)
+	$(RUN) $(PY) -m newton_euler_ros.node.ros.demo $(DEMO_ARGS)
 
 bench: venv
 	$(RUN) $(PY) benchmarks/run.py

@@ -29,9 +29,9 @@ setup(
     license="Apache-2.0",
     entry_points={
         "console_scripts": [
-            "inverse_dynamics_node = newton_euler_ros.inverse_dynamics_node:main",
-            "inverse_dynamics_lifecycle_node = newton_euler_ros.lifecycle_node:main",
-            "trajectory_demo = newton_euler_ros.trajectory_demo:main",
+            "inverse_dynamics_node = newton_euler_ros.node.ros.inverse_dynamics_node:main",
+            "inverse_dynamics_lifecycle_node = newton_euler_ros.node.ros.lifecycle_node:main",
+            "trajectory_demo = newton_euler_ros.node.ros.trajectory_demo:main",
             "newton_euler = newton_euler_ros.cli:main",
         ],
     },

@@ -96,12 +96,12 @@ def warmup() -> None:
     mod = compiled()
     if mod is None:
         return
-    k = np.zeros((3, 23))
-    k[:, 0] = k[:, 4] = k[:, 8] = 1.0
-    k[1, 22] = 1.0
+    k = np.zeros((3, mod.KERNEL_WIDTH))
+    k[:, mod.R00] = k[:, mod.R11] = k[:, mod.R22] = 1.0
+    k[1, mod.PRISMATIC] = 1.0
     z = np.zeros(2)
-    ext = np.zeros(9)
-    p = np.zeros((3 + mod.PACK_EXTRA, 23))
+    ext = np.zeros(mod.EXT_WIDTH)
+    p = np.zeros((3 + mod.PACK_EXTRA, mod.KERNEL_WIDTH))
     p[:3] = k
     p.setflags(write=False)
     mod.rnea_entry(p, 1, z, z, z, np.empty(2))
@@ -110,7 +110,7 @@ def warmup() -> None:
     k.setflags(write=False)  # as RobotModel.kernel_data(): the types the dynamics functions pass
     mod.rnea(k, z + 1.0, z, z, z, z, ext, np.zeros(2))
     mod.crba(k, z + 1.0, z, z, np.zeros((2, 2)))
-    frames = np.zeros((3, 12))
+    frames = np.zeros((3, mod.FRAME_WIDTH))
     mod.forward_kinematics(k, z + 1.0, z, z, frames)
     mod.jacobian(k, z + 1.0, z, z, z, frames, np.zeros((6, 2)), np.zeros((6, 2)))
     zb = np.zeros((2, 2))

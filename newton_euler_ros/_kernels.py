@@ -11,11 +11,10 @@ source therefore runs
   "scalar" is a whole batch), and
 * on sympy expressions (:mod:`newton_euler_ros.symbolic`: the closed-form path).
 
-``K`` is :meth:`RobotModel.kernel_data` (or its nested-list form): rows ``0..n-1`` hold joint
-``i+1``'s fixed placement ``R`` (9, row-major) and ``p`` (3), the link's mass, centre of mass
-(3) and inertia-tensor entries ``xx yy zz xy xz yz`` (6), and the joint type (0 revolute,
-1 prismatic); row ``n`` holds the tool frame ``R``, ``p``. Equation names refer to
-``equations.md``.
+``K`` is :attr:`RobotModel.kernel_data` (or its nested-list form): row ``i < n`` describes
+joint ``i+1`` and the link it moves, row ``n`` the tool frame. The columns are named by the
+constants below (numba freezes module globals into the compiled code, so a name costs no
+more than a literal index). Equation numbers (§) refer to ``doc/equations.md``.
 
 The ``*_entry`` functions at the end are not algorithms: they are the compiled single-call
 entry points (input check, ``cos``/``sin``, then one kernel call into a caller-allocated
@@ -26,6 +25,26 @@ import math
 
 import numpy as np
 
+# ---------------------------------------------------------------------------- packed columns
+#: joint row: ``^{i-1}R_i`` at ``q_i = 0``, row-major (the tool row: ``^nR_{n+1}``)
+R00, R01, R02, R10, R11, R12, R20, R21, R22 = range(9)
+#: joint row: ``^{i-1}P_i`` at ``q_i = 0`` [m] (the tool row: ``^nP_{n+1}``)
+PX, PY, PZ = 9, 10, 11
+#: link mass [kg], centre of mass ``^iP_Ci`` [m], inertia about the centre of mass, axes of {i}
+MASS = 12
+CX, CY, CZ = 13, 14, 15
+IXX, IYY, IZZ, IXY, IXZ, IYZ = 16, 17, 18, 19, 20, 21
+#: 1.0 for a prismatic joint, 0.0 for a revolute one (compared with ``> 0.5``)
+PRISMATIC = 22
+#: number of columns of a kernel row
+KERNEL_WIDTH = 23
+#: entries of a frame row of :func:`forward_kinematics`: ``R`` (R00..R22) then the origin
+FRAME_WIDTH = 12
+#: columns of an ``ext`` vector: gravity in {0} [m/s²], then Craig's ``f_{n+1}`` [N] and
+#: ``n_{n+1}`` [N·m] in the tool frame
+G_X, G_Y, G_Z, F_X, F_Y, F_Z, N_X, N_Y, N_Z = range(9)
+EXT_WIDTH = 9
+
 
 def cross(ax, ay, az, bx, by, bz):
     """a × b."""
@@ -34,9 +53,9 @@ def cross(ax, ay, az, bx, by, bz):
 
 def rot_t(k, c, s, prismatic, x, y, z):
     """``^{i}R_{i-1} v``: the transpose of joint i's rotation ``R0·RotZ(q)`` applied to v."""
-    u0 = k[0] * x + k[3] * y + k[6] * z
-    u1 = k[1] * x + k[4] * y + k[7] * z
-    u2 = k[2] * x + k[5] * y + k[8] * z
+    u0 = k[R00] * x + k[R10] * y + k[R20] * z
+    u1 = k[R01] * x + k[R11] * y + k[R21] * z
+    u2 = k[R02] * x + k[R12] * y + k[R22] * z
     if prismatic:
         return u0, u1, u2
     return c * u0 + s * u1, c * u1 - s * u0, u2
@@ -49,48 +68,47 @@ def rot(k, c, s, prismatic, x, y, z):
     else:
         v0 = c * x - s * y
         v1 = s * x + c * y
-    return (k[0] * v0 + k[1] * v1 + k[2] * z,
-            k[3] * v0 + k[4] * v1 + k[5] * z,
-            k[6] * v0 + k[7] * v1 + k[8] * z)
+    return (k[R00] * v0 + k[R01] * v1 + k[R02] * z,
+            k[R10] * v0 + k[R11] * v1 + k[R12] * z,
+            k[R20] * v0 + k[R21] * v1 + k[R22] * z)
 
 
 def origin(k, q, prismatic):
     """``^{i-1}P_i``: the fixed offset, plus ``R0·Ẑ q`` for a prismatic joint."""
     if prismatic:
-        return k[9] + k[2] * q, k[10] + k[5] * q, k[11] + k[8] * q
-    return k[9], k[10], k[11]
+        return k[PX] + k[R02] * q, k[PY] + k[R12] * q, k[PZ] + k[R22] * q
+    return k[PX], k[PY], k[PZ]
 
 
 def inertia_times(k, x, y, z):
     """``^{Ci}I_i · v`` with the link's tensor entries."""
-    return (k[16] * x + k[19] * y + k[20] * z,
-            k[19] * x + k[17] * y + k[21] * z,
-            k[20] * x + k[21] * y + k[18] * z)
+    return (k[IXX] * x + k[IXY] * y + k[IXZ] * z,
+            k[IXY] * x + k[IYY] * y + k[IYZ] * z,
+            k[IXZ] * x + k[IYZ] * y + k[IZZ] * z)
 
 
 def rnea(K, c, s, q, qd, qdd, ext, tau):
-    """Recursive Newton-Euler inverse dynamics (equations.md, "Outward iterations",
-    "Newton and Euler equations for one link", "Inward iterations").
+    """Recursive Newton-Euler inverse dynamics (doc/equations.md §3-§5).
 
     ``ext = [g0, g1, g2, fx, fy, fz, nx, ny, nz]``: gravity in {0} (entering as the base
     acceleration ``^0v̇_0 = −g``) and Craig's ``f_{n+1}``, ``n_{n+1}`` in the tool frame.
     Writes ``τ_i`` into ``tau[i]``.
     """
     n = len(q)
-    wx = 0.0 * ext[0]
+    wx = 0.0 * ext[G_X]
     wy = wx
     wz = wx
     dwx = wx
     dwy = wx
     dwz = wx
-    ax = -ext[0]
-    ay = -ext[1]
-    az = -ext[2]
+    ax = -ext[G_X]
+    ay = -ext[G_Y]
+    az = -ext[G_Z]
     forces = []
     # ---- outward iterations, i = 0 .. n-1 (joint i+1)
     for i in range(n):
         k = K[i]
-        pr = k[22] > 0.5
+        pr = k[PRISMATIC] > 0.5
         ci = c[i]
         si = s[i]
         px, py, pz = origin(k, q[i], pr)
@@ -115,10 +133,10 @@ def rnea(K, c, s, q, qd, qdd, ext, tau):
             dwy = rdy - rwx * qd[i]
             dwz = rdz + qdd[i]
         # v̇_C = ω̇ × P_C + ω × (ω × P_C) + v̇ ;  F = m v̇_C ;  N = I ω̇ + ω × I ω
-        u1 = cross(dwx, dwy, dwz, k[13], k[14], k[15])
-        u2 = cross(wx, wy, wz, k[13], k[14], k[15])
+        u1 = cross(dwx, dwy, dwz, k[CX], k[CY], k[CZ])
+        u2 = cross(wx, wy, wz, k[CX], k[CY], k[CZ])
         u3 = cross(wx, wy, wz, u2[0], u2[1], u2[2])
-        m = k[12]
+        m = k[MASS]
         fx = m * (u1[0] + u3[0] + ax)
         fy = m * (u1[1] + u3[1] + ay)
         fz = m * (u1[2] + u3[2] + az)
@@ -127,12 +145,12 @@ def rnea(K, c, s, q, qd, qdd, ext, tau):
         g = cross(wx, wy, wz, iw[0], iw[1], iw[2])
         forces.append((fx, fy, fz, idw[0] + g[0], idw[1] + g[1], idw[2] + g[2]))
     # ---- inward iterations, i = n-1 .. 0, starting from f_{n+1}, n_{n+1} in the tool frame
-    f0 = ext[3]
-    f1 = ext[4]
-    f2 = ext[5]
-    n0 = ext[6]
-    n1 = ext[7]
-    n2 = ext[8]
+    f0 = ext[F_X]
+    f1 = ext[F_Y]
+    f2 = ext[F_Z]
+    n0 = ext[N_X]
+    n1 = ext[N_Y]
+    n2 = ext[N_Z]
     for j in range(n):
         i = n - 1 - j
         k = K[i]
@@ -143,7 +161,7 @@ def rnea(K, c, s, q, qd, qdd, ext, tau):
             sn = 0.0
             qn = 0.0
         else:
-            nxt_pr = kn[22] > 0.5
+            nxt_pr = kn[PRISMATIC] > 0.5
             cn = c[i + 1]
             sn = s[i + 1]
             qn = q[i + 1]
@@ -151,7 +169,7 @@ def rnea(K, c, s, q, qd, qdd, ext, tau):
         rn = rot(kn, cn, sn, nxt_pr, n0, n1, n2)
         px, py, pz = origin(kn, qn, nxt_pr)
         fx, fy, fz, nx, ny, nz = forces[i]
-        a1 = cross(k[13], k[14], k[15], fx, fy, fz)
+        a1 = cross(k[CX], k[CY], k[CZ], fx, fy, fz)
         a2 = cross(px, py, pz, rf[0], rf[1], rf[2])
         f0 = rf[0] + fx
         f1 = rf[1] + fy
@@ -159,7 +177,7 @@ def rnea(K, c, s, q, qd, qdd, ext, tau):
         n0 = nx + rn[0] + a1[0] + a2[0]
         n1 = ny + rn[1] + a1[1] + a2[1]
         n2 = nz + rn[2] + a1[2] + a2[2]
-        if k[22] > 0.5:
+        if k[PRISMATIC] > 0.5:
             tau[i] = f2
         else:
             tau[i] = n2
@@ -193,7 +211,7 @@ def crba(K, c, s, q, M):
         if j > 0:
             # carry the composite of links i+2.. (frame i+1) into frame i
             kn = K[i + 1]
-            pr = kn[22] > 0.5
+            pr = kn[PRISMATIC] > 0.5
             cn = c[i + 1]
             sn = s[i + 1]
             px, py, pz = origin(kn, q[i + 1], pr)
@@ -229,16 +247,16 @@ def crba(K, c, s, q, M):
             h1 = g1 + cm * py
             h2 = g2 + cm * pz
         # add link i itself: inertia about origin i = ^CI + m (PcᵀPc I₃ − Pc Pcᵀ)
-        m = k[12]
-        x = k[13]
-        y = k[14]
-        z = k[15]
-        Ixx = Ixx + k[16] + m * (y * y + z * z)
-        Iyy = Iyy + k[17] + m * (x * x + z * z)
-        Izz = Izz + k[18] + m * (x * x + y * y)
-        Ixy = Ixy + k[19] - m * x * y
-        Ixz = Ixz + k[20] - m * x * z
-        Iyz = Iyz + k[21] - m * y * z
+        m = k[MASS]
+        x = k[CX]
+        y = k[CY]
+        z = k[CZ]
+        Ixx = Ixx + k[IXX] + m * (y * y + z * z)
+        Iyy = Iyy + k[IYY] + m * (x * x + z * z)
+        Izz = Izz + k[IZZ] + m * (x * x + y * y)
+        Ixy = Ixy + k[IXY] - m * x * y
+        Ixz = Ixz + k[IXZ] - m * x * z
+        Iyz = Iyz + k[IYZ] - m * y * z
         cm = cm + m
         h0 = h0 + m * x
         h1 = h1 + m * y
@@ -248,7 +266,7 @@ def crba(K, c, s, q, M):
         i = n - 1 - j
         cm, h0, h1, h2, Ixz, Iyz, Izz = comp[j]
         k = K[i]
-        if k[22] > 0.5:
+        if k[PRISMATIC] > 0.5:
             # unit d̈: f = m Ẑ, n = h × Ẑ
             f0 = 0.0 * cm
             f1 = f0
@@ -269,7 +287,7 @@ def crba(K, c, s, q, M):
         for b in range(i):
             a = i - 1 - b  # carry from frame a+1 to frame a
             kn = K[a + 1]
-            pr = kn[22] > 0.5
+            pr = kn[PRISMATIC] > 0.5
             rf = rot(kn, c[a + 1], s[a + 1], pr, f0, f1, f2)
             rn = rot(kn, c[a + 1], s[a + 1], pr, n0, n1, n2)
             px, py, pz = origin(kn, q[a + 1], pr)
@@ -280,7 +298,7 @@ def crba(K, c, s, q, M):
             n0 = rn[0] + pxf[0]
             n1 = rn[1] + pxf[1]
             n2 = rn[2] + pxf[2]
-            if K[a][22] > 0.5:
+            if K[a][PRISMATIC] > 0.5:
                 M[a][i] = f2
                 M[i][a] = f2
             else:
@@ -313,11 +331,11 @@ def forward_kinematics(K, c, s, q, frames):
             pr = True
             ci = 1.0
             si = 0.0
-            px = k[9]
-            py = k[10]
-            pz = k[11]
+            px = k[PX]
+            py = k[PY]
+            pz = k[PZ]
         else:
-            pr = k[22] > 0.5
+            pr = k[PRISMATIC] > 0.5
             ci = c[i]
             si = s[i]
             px, py, pz = origin(k, q[i], pr)
@@ -347,18 +365,18 @@ def forward_kinematics(K, c, s, q, frames):
         r21 = n21
         r22 = n22
         f = frames[i]
-        f[0] = r00
-        f[1] = r01
-        f[2] = r02
-        f[3] = r10
-        f[4] = r11
-        f[5] = r12
-        f[6] = r20
-        f[7] = r21
-        f[8] = r22
-        f[9] = t0
-        f[10] = t1
-        f[11] = t2
+        f[R00] = r00
+        f[R01] = r01
+        f[R02] = r02
+        f[R10] = r10
+        f[R11] = r11
+        f[R12] = r12
+        f[R20] = r20
+        f[R21] = r21
+        f[R22] = r22
+        f[PX] = t0
+        f[PY] = t1
+        f[PZ] = t2
 
 
 def jacobian(K, c, s, q, qd, frames, J, Jdot):
@@ -370,15 +388,15 @@ def jacobian(K, c, s, q, qd, frames, J, Jdot):
     ``d/dt (p_T − p_i) = v_T − v_i``.
     """
     n = len(q)
-    tx = frames[n][9]
-    ty = frames[n][10]
-    tz = frames[n][11]
+    tx = frames[n][PX]
+    ty = frames[n][PY]
+    tz = frames[n][PZ]
     for i in range(n):
         f = frames[i]
-        zx = f[2]
-        zy = f[5]
-        zz = f[8]
-        if K[i][22] > 0.5:
+        zx = f[R02]
+        zy = f[R12]
+        zz = f[R22]
+        if K[i][PRISMATIC] > 0.5:
             J[0][i] = zx
             J[1][i] = zy
             J[2][i] = zz
@@ -386,7 +404,7 @@ def jacobian(K, c, s, q, qd, frames, J, Jdot):
             J[4][i] = 0.0 * zx
             J[5][i] = 0.0 * zx
         else:
-            v = cross(zx, zy, zz, tx - f[9], ty - f[10], tz - f[11])
+            v = cross(zx, zy, zz, tx - f[PX], ty - f[PY], tz - f[PZ])
             J[0][i] = v[0]
             J[1][i] = v[1]
             J[2][i] = v[2]
@@ -410,22 +428,22 @@ def jacobian(K, c, s, q, qd, frames, J, Jdot):
     wz = wx
     for i in range(n):
         f = frames[i]
-        zx = f[2]
-        zy = f[5]
-        zz = f[8]
-        if K[i][22] <= 0.5:  # ω_i = Σ_{k<=i, revolute} z_k θ̇_k
+        zx = f[R02]
+        zy = f[R12]
+        zz = f[R22]
+        if K[i][PRISMATIC] <= 0.5:  # ω_i = Σ_{k<=i, revolute} z_k θ̇_k
             wx = wx + zx * qd[i]
             wy = wy + zy * qd[i]
             wz = wz + zz * qd[i]
         # ż_i = ω_i × z_i (joint i's own rate is along z_i and drops out)
         dz = cross(wx, wy, wz, zx, zy, zz)
         # v_T − v_i = ω_i × (p_T − p_i) + Σ_{k>i} J_v[:, k] θ̇_k
-        wr = cross(wx, wy, wz, tx - f[9], ty - f[10], tz - f[11])
+        wr = cross(wx, wy, wz, tx - f[PX], ty - f[PY], tz - f[PZ])
         ra = after[n - 1 - i]
         dvx = ra[0] + wr[0]
         dvy = ra[1] + wr[1]
         dvz = ra[2] + wr[2]
-        if K[i][22] > 0.5:
+        if K[i][PRISMATIC] > 0.5:
             Jdot[0][i] = dz[0]
             Jdot[1][i] = dz[1]
             Jdot[2][i] = dz[2]
@@ -433,7 +451,7 @@ def jacobian(K, c, s, q, qd, frames, J, Jdot):
             Jdot[4][i] = 0.0 * tx
             Jdot[5][i] = 0.0 * tx
         else:
-            a = cross(dz[0], dz[1], dz[2], tx - f[9], ty - f[10], tz - f[11])
+            a = cross(dz[0], dz[1], dz[2], tx - f[PX], ty - f[PY], tz - f[PZ])
             b = cross(zx, zy, zz, dvx, dvy, dvz)
             Jdot[0][i] = a[0] + b[0]
             Jdot[1][i] = a[1] + b[1]
@@ -456,9 +474,9 @@ def crba_batch(K, c, s, q, M):
 
 
 # ---------------------------------------------------------------------------- compiled entry points
-#: rows of a model pack (``dynamics._pack``) after the ``n + 1`` kernel_data rows, each an
-#: ``ext`` vector (columns 0..8): inverse dynamics with gravity, inverse dynamics without
-#: gravity (both with the model's contact wrench), gravity torques (gravity only)
+#: rows of a model pack (:attr:`RobotModel.kernel_pack`) after the ``n + 1`` kernel rows,
+#: each an ``ext`` vector (columns G_X..N_Z): inverse dynamics with gravity, inverse dynamics
+#: without gravity (both with the model's contact wrench), gravity torques (gravity only)
 PACK_ID = 1
 PACK_ID_NO_GRAVITY = 2
 PACK_GRAVITY = 3

@@ -45,6 +45,8 @@ warmup = _backend.warmup
 jit_status = _backend.jit_status
 _ZERO3 = (0.0, 0.0, 0.0)
 _NDARRAY = np.ndarray
+_ID = _kernels.PACK_ID
+_ID_NO_GRAVITY = _kernels.PACK_ID_NO_GRAVITY
 
 
 # ---------------------------------------------------------------------------- input checks
@@ -92,29 +94,11 @@ def _contact(model: RobotModel, contact) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _ext(gravity, force, torque) -> np.ndarray:
-    ext = np.empty(9)
-    ext[0:3] = gravity
-    ext[3:6] = force
-    ext[6:9] = torque
+    ext = np.empty(_kernels.EXT_WIDTH)
+    ext[_kernels.G_X:_kernels.G_Z + 1] = gravity
+    ext[_kernels.F_X:_kernels.F_Z + 1] = force
+    ext[_kernels.N_X:_kernels.N_Z + 1] = torque
     return ext
-
-
-def _pack(model: RobotModel) -> tuple:
-    """Per-model constants of the compiled single-call path, cached on the (immutable) model:
-    ``(P, friction_nonzero, n, (n, n))`` with ``P`` = :meth:`RobotModel.kernel_data` rows followed by the
-    ``ext`` rows of ``_kernels.PACK_*`` (read-only)."""
-    n = model.dof
-    k = model.kernel_data()
-    force, torque = model.contact.force, model.contact.torque
-    p = np.zeros((n + 1 + _kernels.PACK_EXTRA, k.shape[1]))
-    p[:n + 1] = k
-    p[n + _kernels.PACK_ID, :9] = _ext(model.gravity, force, torque)
-    p[n + _kernels.PACK_ID_NO_GRAVITY, :9] = _ext(_ZERO3, force, torque)
-    p[n + _kernels.PACK_GRAVITY, :9] = _ext(model.gravity, _ZERO3, _ZERO3)
-    p.setflags(write=False)
-    pack = (p, not model.friction.is_zero, n, (n, n))
-    object.__setattr__(model, "_ne_pack", pack)
-    return pack
 
 
 # ---------------------------------------------------------------------------- kernel calls
@@ -187,23 +171,20 @@ def inverse_dynamics(model: RobotModel, q, qd, qdd, *, gravity: bool = True, fri
     # held to 2x Pinocchio's 0.7 us.
     if (jit is not None and contact is None and type(q) is _NDARRAY and type(qd) is _NDARRAY
             and type(qdd) is _NDARRAY and q.ndim == 1):
+        pack = model.kernel_pack
+        tau = np.empty(pack.dof)
         try:
-            pack = model._ne_pack
-        except AttributeError:
-            pack = _pack(model)
-        tau = np.empty(pack[2])
-        try:
-            ok = jit.rnea_entry(pack[0], 1 if gravity else 2, q, qd, qdd, tau)
+            ok = jit.rnea_entry(pack.data, _ID if gravity else _ID_NO_GRAVITY, q, qd, qdd, tau)
         except TypeError:  # not 1-D float arrays: the general path below
             ok = False
         if ok:
-            if friction and pack[1]:
+            if friction and pack.has_friction:
                 tau += _friction(model, qd, qdd)
             return tau
     q, qd, qdd = _state(model, q=q, qd=qd, qdd=qdd)
     force, torque = _contact(model, contact)
     tau = _rnea(model, q, qd, qdd, _ext(model.gravity if gravity else _ZERO3, force, torque))
-    if friction and (getattr(model, "_ne_pack", None) or _pack(model))[1]:  # cached: friction.is_zero costs ~5 us
+    if friction and model.kernel_pack.has_friction:
         tau += _friction(model, qd, qdd)
     return tau
 
@@ -212,13 +193,10 @@ def gravity_torques(model: RobotModel, q) -> np.ndarray:
     """``G(Θ)``: RNEA with ``Θ̇ = Θ̈ = 0`` and gravity on, payload included, no contact, no friction."""
     jit = _backend.compiled()
     if jit is not None and type(q) is _NDARRAY and q.ndim == 1:  # fast path (see inverse_dynamics)
+        pack = model.kernel_pack
+        tau = np.empty(pack.dof)
         try:
-            pack = model._ne_pack
-        except AttributeError:
-            pack = _pack(model)
-        tau = np.empty(pack[2])
-        try:
-            ok = jit.gravity_entry(pack[0], q, tau)
+            ok = jit.gravity_entry(pack.data, q, tau)
         except TypeError:
             ok = False
         if ok:
@@ -250,13 +228,10 @@ def mass_matrix(model: RobotModel, q) -> np.ndarray:
     """
     jit = _backend.compiled()
     if jit is not None and type(q) is _NDARRAY and q.ndim == 1:  # fast path (see inverse_dynamics)
+        pack = model.kernel_pack
+        m = np.empty(pack.square)
         try:
-            pack = model._ne_pack
-        except AttributeError:
-            pack = _pack(model)
-        m = np.empty(pack[3])
-        try:
-            ok = jit.crba_entry(pack[0], q, m)
+            ok = jit.crba_entry(pack.data, q, m)
         except TypeError:
             ok = False
         if ok:
@@ -334,7 +309,7 @@ def forward_dynamics(model: RobotModel, q, qd, tau, *, contact=None, friction: b
 
 # ---------------------------------------------------------------------------- kinematics
 def _frames(model: RobotModel, q: np.ndarray) -> np.ndarray:
-    frames = np.zeros((model.dof + 1, 12))
+    frames = np.zeros((model.dof + 1, _kernels.FRAME_WIDTH))
     jit = _backend.compiled()
     if jit is not None:
         jit.forward_kinematics(model.kernel_data(), np.cos(q), np.sin(q), q, frames)
@@ -352,8 +327,8 @@ def forward_kinematics(model: RobotModel, q) -> np.ndarray:
     q = _array(model, "q", q, batch_ok=False)
     f = _frames(model, q)
     t = np.zeros((model.dof + 1, 4, 4))
-    t[:, :3, :3] = f[:, :9].reshape(-1, 3, 3)
-    t[:, :3, 3] = f[:, 9:12]
+    t[:, :3, :3] = f[:, _kernels.R00:_kernels.R22 + 1].reshape(-1, 3, 3)
+    t[:, :3, 3] = f[:, _kernels.PX:_kernels.PZ + 1]
     t[:, 3, 3] = 1.0
     return t
 
@@ -378,7 +353,7 @@ def _jacobians(model: RobotModel, q: np.ndarray, qd: np.ndarray, frame: str):
     if frame == "base":
         return j, jd
     # tool frame: J_T = diag(Rᵀ, Rᵀ) J_0 ;  J̇_T = diag(Rᵀ, Rᵀ) (J̇_0 − [ω_T]× J_0)
-    r = f[n, :9].reshape(3, 3)
+    r = f[n, _kernels.R00:_kernels.R22 + 1].reshape(3, 3)
     w = j[3:] @ qd
     wx = np.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]])
     jt = np.vstack([r.T @ j[:3], r.T @ j[3:]])
@@ -460,6 +435,6 @@ def potential_energy(model: RobotModel, q) -> float:
     k = model.kernel_data()
     e = 0.0
     for i in range(model.dof):
-        p = t[i, :3, :3] @ k[i, 13:16] + t[i, :3, 3]
-        e -= k[i, 12] * float(model.gravity @ p)
+        p = t[i, :3, :3] @ k[i, _kernels.CX:_kernels.CZ + 1] + t[i, :3, 3]
+        e -= k[i, _kernels.MASS] * float(model.gravity @ p)
     return e

@@ -21,13 +21,17 @@ Frames and units
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
+import typing
 from dataclasses import dataclass, field
 from typing import Any, Mapping, Sequence
 
 import numpy as np
 
+from . import _kernels as _k
 from . import inertia as _inertia
+from ._kernels import KERNEL_WIDTH
 from .transforms import modified_dh_placement, rpy_matrix, standard_dh_parts
 
 __all__ = ["ModelError", "Joint", "Friction", "Payload", "Contact", "RobotModel", "KERNEL_WIDTH"]
@@ -36,8 +40,6 @@ REVOLUTE = "revolute"
 PRISMATIC = "prismatic"
 JOINT_TYPES = (REVOLUTE, PRISMATIC)
 
-#: columns of the per-joint rows handed to the kernels (see :meth:`RobotModel.kernel_data`)
-KERNEL_WIDTH = 23
 
 
 class ModelError(ValueError):
@@ -263,7 +265,6 @@ class RobotModel:
                     warnings.append(msg)
         set_(self, "warnings", tuple(warnings))
         set_(self, "notes", tuple(self.notes))
-        set_(self, "_kernel", None)
 
     # ------------------------------------------------------------------ properties
     @property
@@ -337,35 +338,56 @@ class RobotModel:
     def kernel_data(self) -> np.ndarray:
         """The model packed for the algorithms: an ``(n+1, KERNEL_WIDTH)`` read-only array.
 
-        Row i < n (joint i+1 in the reference's numbering): ``R`` (9, row-major), ``p`` (3),
-        mass, com (3), inertia tensor entries ``[xx, yy, zz, xy, xz, yz]`` (6), type
-        (0 revolute, 1 prismatic); the payload is merged into the last link. Row n: the tool
-        frame ``R`` (9) and ``p`` (3).
+        Row i < n (joint i+1 in Craig's numbering): placement, mass, centre of mass, inertia
+        about the centre of mass and joint type, in the columns named in
+        :mod:`newton_euler_ros._kernels`; the payload is merged into the last link. Row n: the
+        tool frame's ``R`` and ``p``.
         """
-        if self._kernel is None:
-            n = self.dof
-            k = np.zeros((n + 1, KERNEL_WIDTH))
-            for i, j in enumerate(self.joints):
-                k[i, 0:9] = j.rotation.reshape(9)
-                k[i, 9:12] = j.translation
-                k[i, 12] = j.mass
-                k[i, 13:16] = j.com
-                k[i, 16:22] = _inertia.entries(j.inertia)
-                k[i, 22] = 1.0 if j.is_prismatic else 0.0
-            m, c, ic = self.effective_last_link()
-            k[n - 1, 12] = m
-            k[n - 1, 13:16] = c
-            k[n - 1, 16:22] = _inertia.entries(ic)
-            k[n, 0:9] = self.tool_rotation.reshape(9)
-            k[n, 9:12] = self.tool_translation
-            k.setflags(write=False)
-            object.__setattr__(self, "_kernel", (k, k.tolist()))
-        return self._kernel[0]
+        return self._kernel_tables[0]
 
     def kernel_rows(self) -> list:
         """:meth:`kernel_data` as nested Python lists (fast element access from Python)."""
-        self.kernel_data()
-        return self._kernel[1]
+        return self._kernel_tables[1]
+
+    @functools.cached_property
+    def _kernel_tables(self) -> tuple[np.ndarray, list]:
+        # cached_property stores into the instance __dict__, bypassing the frozen __setattr__:
+        # the model's fields never change, this is derived data computed once
+        n = self.dof
+        k = np.zeros((n + 1, KERNEL_WIDTH))
+        for i, j in enumerate(self.joints):
+            k[i, _k.R00:_k.R22 + 1] = j.rotation.reshape(9)
+            k[i, _k.PX:_k.PZ + 1] = j.translation
+            k[i, _k.MASS] = j.mass
+            k[i, _k.CX:_k.CZ + 1] = j.com
+            k[i, _k.IXX:_k.IYZ + 1] = _inertia.entries(j.inertia)
+            k[i, _k.PRISMATIC] = 1.0 if j.is_prismatic else 0.0
+        m, c, ic = self.effective_last_link()
+        k[n - 1, _k.MASS] = m
+        k[n - 1, _k.CX:_k.CZ + 1] = c
+        k[n - 1, _k.IXX:_k.IYZ + 1] = _inertia.entries(ic)
+        k[n, _k.R00:_k.R22 + 1] = self.tool_rotation.reshape(9)
+        k[n, _k.PX:_k.PZ + 1] = self.tool_translation
+        k.setflags(write=False)
+        return k, k.tolist()
+
+    @functools.cached_property
+    def kernel_pack(self) -> "KernelPack":
+        """Per-model constants of the compiled single-call path (:class:`KernelPack`)."""
+        n = self.dof
+        k = self.kernel_data()
+        pack = np.zeros((n + 1 + _k.PACK_EXTRA, KERNEL_WIDTH))
+        pack[:n + 1] = k
+        force, torque = self.contact.force, self.contact.torque
+        zero = np.zeros(3)
+        for row, (gravity, f, t) in ((_k.PACK_ID, (self.gravity, force, torque)),
+                                     (_k.PACK_ID_NO_GRAVITY, (zero, force, torque)),
+                                     (_k.PACK_GRAVITY, (self.gravity, zero, zero))):
+            pack[n + row, _k.G_X:_k.G_Z + 1] = gravity
+            pack[n + row, _k.F_X:_k.F_Z + 1] = f
+            pack[n + row, _k.N_X:_k.N_Z + 1] = t
+        pack.setflags(write=False)
+        return KernelPack(pack, not self.friction.is_zero, n, (n, n))
 
     # ------------------------------------------------------------------ reporting
     def summary(self) -> dict:
@@ -420,6 +442,18 @@ class RobotModel:
         from .urdf import model_to_urdf
 
         return model_to_urdf(self)
+
+
+class KernelPack(typing.NamedTuple):
+    """What the compiled single-call entry points need of a model, computed once per model."""
+
+    #: kernel rows, then the ``ext`` rows ``_kernels.PACK_*`` (read-only)
+    data: np.ndarray
+    #: True if any friction coefficient is non-zero (``Friction.is_zero`` costs ~5 us a call)
+    has_friction: bool
+    dof: int
+    #: ``(n, n)``, the shape of M (a prebuilt tuple saves its construction per call)
+    square: tuple
 
 
 def _payload_tensor(inertia) -> np.ndarray:

@@ -23,8 +23,8 @@ from .model import (
 )
 from . import inertia as _inertia
 
-__all__ = ["flatten", "nest", "model_from_parameters", "load_params_file", "MODEL_SECTIONS",
-           "ROBOT_KEYS", "JOINT_KEYS"]
+__all__ = ["flatten", "nest", "model_from_parameters", "model_from_node_parameters",
+           "default_robot_parameters", "load_params_file", "MODEL_SECTIONS", "ROBOT_KEYS", "JOINT_KEYS"]
 
 MODEL_SECTIONS = ("robot", "friction", "payload", "contact")
 ROBOT_KEYS = {"name", "convention", "joints", "gravity", "tool", "source", "root_link", "tip_link",
@@ -232,3 +232,82 @@ def load_params_file(path, node_name: str | None = None) -> dict[str, Any]:
     if not merged:
         raise ModelError(str(path), f"no parameters for node {node_name!r} (entries: {sorted(entries)})")
     return nest(merged)
+
+
+# ---------------------------------------------------------------------------- node parameters
+def default_robot_parameters() -> tuple[dict[str, Any], str]:
+    """Flat parameters of the embedded default robot (the shipped Panda config) and its path."""
+    from .configs import DEFAULT_ROBOT, config_path
+
+    path = config_path(DEFAULT_ROBOT)
+    return flatten(load_params_file(path)), str(path)
+
+
+def _model_keys(flat: Mapping[str, Any]) -> dict[str, Any]:
+    return {k: v for k, v in flat.items() if k.split('.', 1)[0] in MODEL_SECTIONS}
+
+
+def _plain_list(v):
+    return list(v) if not isinstance(v, (str, bytes)) else v
+
+
+def model_from_node_parameters(flat: Mapping[str, Any], description: str | None = None) -> RobotModel:
+    """The model a node's flat parameters describe (``robot.source: parameters`` or ``urdf``).
+
+    ``description``: URDF text (for ``urdf``; else the ``robot_description`` parameter).
+    Raises :class:`ModelError` naming the parameter; for ``urdf`` without any description yet,
+    ``ModelError("robot_description", "not set ...")``.
+    """
+    params = _model_keys(flat)
+    if flat.get('robot.source', 'parameters') != 'urdf':
+        return model_from_parameters(params)
+    xml = description if description else flat.get('robot_description', '')
+    if not xml:
+        raise ModelError('robot_description', 'not set (waiting for the robot_description topic)')
+    return _with_overrides(_urdf_model(flat, xml), params)
+
+
+def _urdf_model(flat: Mapping[str, Any], xml: str) -> RobotModel:
+    root, tip = flat.get('robot.root_link', ''), flat.get('robot.tip_link', '')
+    if not isinstance(root, str) or not root:
+        raise ModelError('robot.root_link', 'required with robot.source: urdf')
+    if not isinstance(tip, str) or not tip:
+        raise ModelError('robot.tip_link', 'required with robot.source: urdf')
+    locked = {}
+    for k, v in flat.items():
+        if k.startswith('robot.locked_joints.'):
+            locked[k[len('robot.locked_joints.'):]] = _finite_float(k, v)
+    gravity = flat.get('robot.gravity', [0.0, 0.0, -9.81])
+    try:
+        return RobotModel.from_urdf(xml, root, tip, locked_joints=locked or None,
+                                    gravity=_plain_list(gravity))
+    except ModelError:
+        raise
+    except Exception as exc:  # a loader bug or an unexpected parse error: still a clear rejection
+        raise ModelError('robot_description', f'{type(exc).__name__}: {exc}') from None
+
+
+def _subsection(params: Mapping[str, Any], section: str, allowed: set[str]) -> dict[str, Any]:
+    sub = {k.split('.', 1)[1]: v for k, v in params.items() if k.startswith(section + '.')}
+    for k in sub:
+        if k not in allowed:
+            raise ModelError(f'{section}.{k}', f"unknown key (allowed: {', '.join(sorted(allowed))})")
+    return sub
+
+
+def _with_overrides(model: RobotModel, params: Mapping[str, Any]) -> RobotModel:
+    """Explicit friction/payload/contact parameters override the URDF's values."""
+    fr = _subsection(params, 'friction', FRICTION_KEYS)
+    if fr:
+        model = model.with_friction(**{k: (_plain_list(v) if k in ('viscous', 'coulomb', 'static')
+                                           else v) for k, v in fr.items()})
+    pay = _subsection(params, 'payload', PAYLOAD_KEYS)
+    if pay:
+        p = model.payload
+        model = model.with_payload(pay.get('mass', p.mass), _plain_list(pay.get('com', p.com)),
+                                   _plain_list(pay.get('inertia', _inertia.entries(p.inertia))))
+    con = _subsection(params, 'contact', CONTACT_KEYS)
+    if con:
+        model = model.with_contact(_plain_list(con.get('force', model.contact.force)),
+                                   _plain_list(con.get('torque', model.contact.torque)))
+    return model

@@ -1,8 +1,9 @@
-"""Shared test setup: an isolated ROS 2 environment and the shipped models.
+"""Shared test setup: an isolated ROS 2 environment, and ``test/`` on ``sys.path``.
 
 ``make test`` runs pytest through ``scripts/ros_env.sh`` (own ROS_DOMAIN_ID, discovery on
 localhost only, ROS_LOG_DIR/HOME in a temporary folder); the defaults below give the same
-isolation when pytest is started directly.
+isolation when pytest is started directly. Tests import their shared code from the
+``helpers`` package (``test/helpers``), never from this file.
 """
 import os
 import sys
@@ -11,32 +12,28 @@ from pathlib import Path
 
 import pytest
 
-ROOT = Path(__file__).resolve().parent.parent
-if str(ROOT) not in sys.path:
-    sys.path.insert(0, str(ROOT))
+HERE = Path(__file__).resolve().parent
+for path in (HERE.parent, HERE):  # the package under test, and the helpers package
+    if str(path) not in sys.path:
+        sys.path.insert(0, str(path))
 
-_tmp = tempfile.mkdtemp(prefix="ner_test_")
-os.environ.setdefault("ROS_DOMAIN_ID", str(10 + os.getpid() % 90))
-os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
-os.environ.setdefault("ROS_LOG_DIR", os.path.join(_tmp, "log"))
-os.makedirs(os.environ["ROS_LOG_DIR"], exist_ok=True)
-
-CONFIG_DIR = ROOT / "config"
-SHIPPED = ("planar_rr", "puma560", "panda", "stanford")
+_tmp = tempfile.mkdtemp(prefix='ner_test_')
+os.environ.setdefault('ROS_DOMAIN_ID', str(10 + os.getpid() % 90))
+os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+os.environ.setdefault('ROS_LOG_DIR', os.path.join(_tmp, 'log'))
+os.makedirs(os.environ['ROS_LOG_DIR'], exist_ok=True)
 
 
-@pytest.fixture(scope="session")
+@pytest.fixture(scope='session')
 def config_dir():
+    from helpers import CONFIG_DIR
+
     return CONFIG_DIR
 
 
-def load(name):
-    from newton_euler_ros.model import RobotModel
-
-    return RobotModel.from_yaml(CONFIG_DIR / f"{name}.yaml")
-
-
-@pytest.fixture(scope="session", params=SHIPPED)
+@pytest.fixture(scope='session', params=('planar_rr', 'puma560', 'panda', 'stanford'))
 def shipped_model(request):
     """Each shipped config, as a RobotModel."""
+    from helpers import load
+
     return load(request.param)

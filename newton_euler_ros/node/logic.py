@@ -1,0 +1,287 @@
+"""What the inverse-dynamics node does, without ROS: :class:`InverseDynamicsLogic`.
+
+The rclpy nodes (:mod:`newton_euler_ros.node.ros`) only convert messages and parameters into
+calls of :class:`InverseDynamicsLogic` and its results back into messages. Everything that
+decides something lives in this package and is tested without ROS
+(``test/unit/test_node_logic.py``):
+
+* :mod:`.settings` -- the settings table and its validation;
+* :mod:`.inputs` -- the joint-state merger and the validation of every input message, with a
+  reason for every rejection (counted by ``<input>.<reason>``);
+* this module -- the state machine: inputs in, outputs out; parameter sets -> a new model and
+  new settings, validated first and swapped as one object (:meth:`InverseDynamicsLogic.
+  propose` / :meth:`InverseDynamicsLogic.apply`); the model itself is built by
+  :func:`newton_euler_ros.parameters.model_from_node_parameters`;
+* :mod:`.diagnostics` -- statistics and ``/diagnostics``.
+
+Times: ``now`` arguments are monotonic seconds (freshness, rates); ``stamp`` arguments are
+message header stamps in seconds (``0`` = not stamped).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any, Mapping
+
+import numpy as np
+
+from .. import dynamics
+from ..model import ModelError, RobotModel
+from ..parameters import MODEL_SECTIONS, model_from_node_parameters
+from .diagnostics import RateCounter, RateLimiter, diagnostics, mass_matrix_stats, MassMatrixStats
+from .inputs import (JointStateMerger, Rejected, stamp_ok, validate_accelerations,
+                     validate_reference, validate_wrench)
+from .settings import (READONLY_SETTINGS, ROS_PARAMETERS, WRITABLE_SECTIONS, WRITABLE_SETTINGS,
+                       Settings, settings_from_parameters)
+
+__all__ = ['InverseDynamicsLogic', 'Outputs', 'Proposal']
+
+
+@dataclass(frozen=True)
+class Outputs:
+    """Everything published for one joint_states message (all finite)."""
+
+    tau: np.ndarray                 # feed-forward, model order [N·m | N]
+    gravity: np.ndarray             # G(q) measured, payload included
+    mass_matrix: np.ndarray | None  # M(q) measured (every mass_matrix_decimation-th message)
+    mode: str                       # "measured" | "reference"
+    contact: str                    # "parameters" | "topic"
+
+
+@dataclass(frozen=True)
+class Proposal:
+    """A validated parameter set: the complete new state, swapped in one assignment."""
+
+    flat: dict
+    settings: Settings
+    model: RobotModel | None
+    description: str | None
+
+
+class InverseDynamicsLogic:
+    """The node's state machine: inputs in, outputs and diagnostics out (no ROS)."""
+
+    INPUTS = ("joint_states", "desired_accelerations", "reference", "contact_wrench", "robot_description")
+
+    def __init__(self, flat: Mapping[str, Any], *, description: str | None = None):
+        """Build from flat parameters; raises :class:`ModelError` for a bad configuration.
+
+        With ``robot.source: urdf`` and no description yet, the logic starts without a model
+        (:attr:`model` is ``None``) and waits for :meth:`on_description`.
+        """
+        self.flat = dict(flat)
+        self.settings = settings_from_parameters(self.flat)
+        self.description = description
+        self.model: RobotModel | None = None
+        self.merger: JointStateMerger | None = None
+        try:
+            self.model = model_from_node_parameters(self.flat, description)
+        except ModelError as exc:
+            if not (self.settings.source == "urdf" and exc.key == "robot_description"
+                    and not (description or self.flat.get("robot_description"))):
+                raise
+        if self.model is not None:
+            self.merger = JointStateMerger(self.model.joint_names)
+        self.rejections: dict[str, int] = {}
+        self.last_rejection: dict[str, str] = {}
+        self.rates = {k: RateCounter() for k in self.INPUTS + ("outputs",)}
+        self.accel: tuple[np.ndarray, float] | None = None
+        self.reference: tuple[tuple, float] | None = None
+        self.wrench: tuple[tuple, float, float] | None = None  # (f, t), now, stamp
+        self.last: Outputs | None = None
+        self._last_mass: np.ndarray | None = None          # last computed M(q)
+        self._mass_stats: MassMatrixStats | None = None    # its statistics, computed when asked
+        self._per_model = (None, None, None)               # (model, effort limits, zeros(dof))
+        self.exceed_counts = None
+        self.max_effort_ratio = None
+        self.outputs = 0
+        self.model_generation = 1 if self.model is not None else 0
+        self._mass_counter = 0
+        self.limiter = RateLimiter(1.0)
+        self._reset_effort_stats()
+
+    @property
+    def last_mass_stats(self) -> MassMatrixStats | None:
+        """Statistics of the last computed M(q); computed when read (diagnostics), not per message."""
+        if self._mass_stats is None and self._last_mass is not None:
+            self._mass_stats = mass_matrix_stats(self._last_mass)
+        return self._mass_stats
+
+    # -- bookkeeping
+    def _reset_effort_stats(self):
+        n = self.model.dof if self.model is not None else 0
+        self.exceed_counts = np.zeros(n, dtype=int)
+        self.max_effort_ratio = np.zeros(n)
+
+    def reject(self, exc: Rejected) -> None:
+        self.rejections[exc.reason] = self.rejections.get(exc.reason, 0) + 1
+        self.last_rejection[exc.reason] = exc.detail
+
+    @property
+    def rejected_total(self) -> int:
+        return sum(self.rejections.values())
+
+    def _set_model(self, model: RobotModel) -> None:
+        old = self.model
+        self.model = model
+        self.model_generation += 1
+        if old is None or old.joint_names != model.joint_names:
+            self.merger = JointStateMerger(model.joint_names)
+            self.accel = None
+            self.reference = None
+            self._reset_effort_stats()
+
+    # -- inputs (each raises Rejected after counting it)
+    def _guard(self, fn, *args):
+        try:
+            return fn(*args)
+        except Rejected as exc:
+            self.reject(exc)
+            raise
+
+    def on_accelerations(self, data, now: float) -> None:
+        self.rates["desired_accelerations"].tick()
+        if self.model is None:
+            return
+        a = self._guard(validate_accelerations, data, self.model.dof)
+        self.accel = (a, now)
+
+    def on_reference(self, joint_names, points, now: float) -> None:
+        self.rates["reference"].tick()
+        if self.model is None:
+            return
+        ref = self._guard(validate_reference, joint_names, points, self.model.joint_names)
+        self.reference = (ref, now)
+
+    def on_wrench(self, force, torque, frame_id: str, stamp: float, now: float) -> None:
+        self.rates["contact_wrench"].tick()
+        f, t = self._guard(validate_wrench, force, torque, frame_id, self.settings.effective_contact_frame)
+        if self.wrench is not None and stamp_ok(stamp) and now - self.wrench[1] <= self.settings.state_timeout \
+                and self.wrench[2] > stamp:
+            exc = Rejected("contact_wrench.stamp_backwards",
+                           f"header.stamp {stamp:.9f} s is older than the last accepted {self.wrench[2]:.9f} s")
+            self.reject(exc)
+            raise exc
+        self.wrench = ((f, t), now, stamp)
+
+    def on_description(self, xml: str) -> RobotModel:
+        """A new URDF (topic): rebuild and swap, or raise :class:`Rejected` keeping the old model."""
+        self.rates["robot_description"].tick()
+        try:
+            model = model_from_node_parameters(self.flat, xml)
+        except ModelError as exc:
+            rej = Rejected("robot_description.invalid", str(exc))
+            self.reject(rej)
+            raise rej from None
+        self.description = xml
+        self._set_model(model)
+        return model
+
+    def fresh(self, item, now) -> bool:
+        """True if the (value, received) pair ``item`` is younger than ``state_timeout``."""
+        return item is not None and now - item[1] <= self.settings.state_timeout
+
+    def on_joint_state(self, names, position, velocity, stamp: float, now: float) -> Outputs | None:
+        """Merge a JointState; return the outputs to publish, or ``None`` (state incomplete,
+        stale or no model yet). Raises :class:`Rejected` for a bad message."""
+        self.rates["joint_states"].tick()
+        if self.model is None:
+            return None
+        st = self.settings
+        self._guard(self.merger.update, names, position, velocity, stamp, now, st.state_timeout)
+        m = self.merger
+        if not m.complete or m.is_stale(now, st.state_timeout):
+            return None
+        model = self.model
+        pm = self._per_model
+        if pm[0] is not model:
+            pm = self._per_model = (model, model.effort_limits, np.zeros(model.dof))  # zeros: never written
+        q, qd = m.q, m.qd  # read only below (the dynamics functions do not keep them)
+        mode = "measured"
+        if self.fresh(self.reference, now):
+            qf, qdf, qddf = self.reference[0]
+            mode = "reference"
+        else:
+            qf, qdf = q, qd
+            qddf = self.accel[0] if self.fresh(self.accel, now) else pm[2]
+        contact, csrc = None, "parameters"
+        if self.fresh(self.wrench, now):
+            contact, csrc = self.wrench[0], "topic"
+        tau = dynamics.inverse_dynamics(model, qf, qdf, qddf, contact=contact)
+        grav = dynamics.gravity_torques(model, q)
+        mass = None
+        self._mass_counter += 1
+        if self._mass_counter >= st.mass_matrix_decimation or self._last_mass is None:
+            self._mass_counter = 0
+            mass = dynamics.mass_matrix(model, q)
+        # a finite sum => all finite; else the exact check (the sum may overflow)
+        total = tau.sum() + grav.sum() + (0.0 if mass is None else mass.sum())
+        if not math.isfinite(total) and not (np.isfinite(tau).all() and np.isfinite(grav).all()
+                                             and (mass is None or np.isfinite(mass).all())):
+            self.reject(Rejected("output.non_finite", "computed torques not finite (not published)"))
+            return None
+        if mass is not None:
+            self._last_mass, self._mass_stats = mass, None
+        ratio = np.abs(tau) / pm[1]
+        self.exceed_counts += ratio > 1.0
+        np.maximum(self.max_effort_ratio, ratio, out=self.max_effort_ratio)
+        out = Outputs(tau, grav, mass if st.publish_mass_matrix else None, mode, csrc)
+        self.last = out
+        self.outputs += 1
+        self.rates["outputs"].tick()
+        return out
+
+    # -- parameters
+    def propose(self, changes: Mapping[str, Any], *, structure_writable: bool = False) -> Proposal:
+        """Validate a set of parameter changes; the new model is built before anything changes.
+
+        Raises :class:`ModelError` naming the parameter. ``structure_writable``: allow
+        ``robot.*`` (an unconfigured lifecycle node).
+        """
+        for name, value in changes.items():
+            section = name.split(".", 1)[0]
+            if value is None:
+                raise ModelError(name, "parameters cannot be undeclared")
+            if name in ROS_PARAMETERS:
+                continue
+            if section == "robot":
+                if not structure_writable:
+                    raise ModelError(name, "read-only at runtime: the robot structure is fixed while the node "
+                                           "runs (restart it with another params file); friction.*, payload.*, "
+                                           "contact.* are writable")
+            elif section in WRITABLE_SECTIONS:
+                if "." not in name:
+                    raise ModelError(name, "expected a key like friction.viscous")
+            elif name in READONLY_SETTINGS:
+                raise ModelError(name, "read-only at runtime (fixed when the node starts)")
+            elif name not in WRITABLE_SETTINGS:
+                raise ModelError(name, "unknown parameter (not a node setting nor in robot/friction/payload/contact)")
+        flat = dict(self.flat)
+        flat.update({k: (list(v) if isinstance(v, (list, tuple)) or hasattr(v, "typecode") else v)
+                     for k, v in changes.items()})
+        settings = settings_from_parameters(flat)
+        description = self.description
+        if "robot_description" in changes and settings.source == "urdf":
+            description = changes["robot_description"] or description
+        model_changed = any(k.split(".", 1)[0] in MODEL_SECTIONS or k == "robot_description" for k in changes)
+        model = self.model
+        if model_changed:
+            try:
+                model = model_from_node_parameters(flat, description)
+            except ModelError as exc:
+                if not (settings.source == "urdf" and exc.key == "robot_description" and not description):
+                    raise
+                model = None
+        return Proposal(flat, settings, model, description)
+
+    def apply(self, p: Proposal) -> None:
+        self.flat = p.flat
+        self.settings = p.settings
+        self.description = p.description
+        if p.model is not None and p.model is not self.model:
+            self._set_model(p.model)
+
+    # -- diagnostics
+    def diagnostics(self, now: float) -> list[tuple[str, int, str, dict]]:
+        """``[(name, level, message, {key: value-string})]`` for a DiagnosticArray."""
+        return diagnostics(self, now)

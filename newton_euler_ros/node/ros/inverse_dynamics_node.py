@@ -1,0 +1,42 @@
+"""ROS 2 node ``inverse_dynamics``: JointState (+ desired accelerations) -> feed-forward torques.
+
+A thin adapter around :class:`~newton_euler_ros.node.ros.core.InverseDynamicsCore`; topics,
+parameters, units and frames: ``doc/node.md``.
+
+Run: ``ros2 run newton_euler_ros inverse_dynamics_node --ros-args --params-file panda.yaml``
+(without a params file it starts on the embedded default robot, the shipped Panda config).
+"""
+from __future__ import annotations
+
+import sys
+
+from rclpy.node import Node
+
+from ...model import ModelError
+from .core import NODE_NAME, InverseDynamicsCore
+from .spin import run
+
+__all__ = ["InverseDynamicsNode", "main"]
+
+
+class InverseDynamicsNode(Node):
+    """The plain (unmanaged) node: configured and active from the start."""
+
+    def __init__(self, node_name: str = NODE_NAME, **kwargs):
+        super().__init__(node_name, allow_undeclared_parameters=True,
+                         automatically_declare_parameters_from_overrides=False, **kwargs)
+        self.core = InverseDynamicsCore(self)
+        error = self.core.configure()
+        if error is not None:
+            raise ModelError("configuration", error)
+        self.core.active = True
+        self.get_logger().info("ready")
+
+
+def main(args=None) -> int:
+    return run(InverseDynamicsNode, args)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
+

@@ -1,0 +1,213 @@
+"""Helpers for the real-DDS node tests: start/stop node processes, a probe node.
+
+Every test gives its node a name of its own (``unique_name``), so topics never collide; the
+ROS environment (domain id, localhost discovery, log dir) comes from ``scripts/ros_env.sh``
+or ``test/conftest.py``.
+"""
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+from collections import defaultdict
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[2]
+PYTHON = sys.executable
+_counter = [0]
+
+
+def unique_name(prefix: str) -> str:
+    _counter[0] += 1
+    return f"{prefix}_{os.getpid()}_{_counter[0]}"
+
+
+class NodeProcess:
+    """A node started as a subprocess; output goes to a file (no pipe can fill up)."""
+
+    def __init__(self, argv: list[str], *, env: dict | None = None, cwd: str | None = None):
+        self.log = tempfile.NamedTemporaryFile(prefix="ner_node_", suffix=".log", delete=False)
+        self.argv = argv
+        self.proc = subprocess.Popen(argv, stdout=self.log, stderr=subprocess.STDOUT, env=env, cwd=cwd,
+                                     start_new_session=True)
+
+    @classmethod
+    def module(cls, module: str, name: str, *ros_args: str, **kw) -> "NodeProcess":
+        """``python -m newton_euler_ros.node.ros.<module> --ros-args -r __node:=<name> <ros_args>``."""
+        return cls([PYTHON, "-m", f"newton_euler_ros.node.ros.{module}", "--ros-args", "-r", f"__node:={name}", *ros_args], **kw)
+
+    def output(self) -> str:
+        return Path(self.log.name).read_text(errors="replace")
+
+    def wait_for_output(self, text: str, timeout: float = 20.0) -> bool:
+        end = time.monotonic() + timeout
+        while time.monotonic() < end:
+            if text in self.output():
+                return True
+            if self.proc.poll() is not None:
+                return text in self.output()
+            time.sleep(0.05)
+        return False
+
+    def alive(self) -> bool:
+        return self.proc.poll() is None
+
+    def stop(self, sig=signal.SIGINT, timeout: float = 5.0) -> tuple[int | None, float]:
+        """Send ``sig``; return (exit code, seconds until exit). Kills it if it does not end."""
+        if self.proc.poll() is not None:
+            return self.proc.returncode, 0.0
+        t0 = time.monotonic()
+        self.proc.send_signal(sig)
+        try:
+            rc = self.proc.wait(timeout)
+        except subprocess.TimeoutExpired:
+            self.proc.kill()
+            self.proc.wait(5)
+            return None, time.monotonic() - t0
+        return rc, time.monotonic() - t0
+
+    def finish(self, sig=signal.SIGINT) -> tuple[int | None, str]:
+        """Stop with ``sig`` and clean up; return (exit code, everything the process printed)."""
+        rc, _ = self.stop(sig)
+        out = self.output()
+        self.close()
+        return rc, out
+
+    def close(self):
+        self.stop()
+        try:
+            os.unlink(self.log.name)
+        except OSError:
+            pass
+
+
+class Probe:
+    """A test-side rclpy node in its own context: publish, collect, call services."""
+
+    def __init__(self, name: str):
+        import rclpy
+        from rclpy.executors import SingleThreadedExecutor
+        from rclpy.signals import SignalHandlerOptions
+
+        self.context = rclpy.Context()
+        rclpy.init(context=self.context, signal_handler_options=SignalHandlerOptions.NO)
+        self.node = rclpy.create_node(name, context=self.context)
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor.add_node(self.node)
+        self.received: dict[str, list] = defaultdict(list)
+        self._pubs = {}
+
+    def subscribe(self, topic: str, msg_type, qos=10):
+        self.node.create_subscription(msg_type, topic, lambda m, t=topic: self.received[t].append(m), qos)
+
+    def publisher(self, topic: str, msg_type, qos=10):
+        key = (topic, msg_type)
+        if key not in self._pubs:
+            self._pubs[key] = self.node.create_publisher(msg_type, topic, qos)
+        return self._pubs[key]
+
+    def publish(self, topic: str, msg, qos=10):
+        self.publisher(topic, type(msg), qos).publish(msg)
+
+    def spin_for(self, seconds: float):
+        end = time.monotonic() + seconds
+        while time.monotonic() < end:
+            self.executor.spin_once(timeout_sec=min(0.02, max(0.0, end - time.monotonic())))
+
+    def wait_for(self, predicate, timeout: float = 5.0) -> bool:
+        end = time.monotonic() + timeout
+        while time.monotonic() < end:
+            if predicate():
+                return True
+            self.executor.spin_once(timeout_sec=0.02)
+        return bool(predicate())
+
+    def wait_connected(self, topic: str, msg_type, timeout: float = 10.0, qos=10) -> bool:
+        """Wait until the node subscribed to ``topic`` is matched with our publisher."""
+        pub = self.publisher(topic, msg_type, qos)
+        return self.wait_for(lambda: pub.get_subscription_count() > 0, timeout)
+
+    def call(self, srv_type, name: str, request, timeout: float = 5.0):
+        client = self.node.create_client(srv_type, name)
+        try:
+            if not client.wait_for_service(timeout_sec=timeout):
+                raise TimeoutError(f"service {name} not available")
+            future = client.call_async(request)
+            if not self.wait_for(future.done, timeout):
+                raise TimeoutError(f"service {name} did not answer")
+            return future.result()
+        finally:
+            self.node.destroy_client(client)
+
+    def set_parameters(self, node: str, params: dict, *, atomic: bool = True):
+        """Through the node's real ``~/set_parameters[_atomically]`` service, like ``ros2 param set``."""
+        from rcl_interfaces.srv import SetParameters, SetParametersAtomically
+        from rclpy.parameter import Parameter
+
+        msgs = [Parameter(k, value=v).to_parameter_msg() for k, v in params.items()]
+        if atomic:
+            req = SetParametersAtomically.Request(parameters=msgs)
+            return self.call(SetParametersAtomically, f"/{node}/set_parameters_atomically", req).result
+        req = SetParameters.Request(parameters=msgs)
+        return self.call(SetParameters, f"/{node}/set_parameters", req).results
+
+    def close(self):
+        import rclpy
+
+        self.executor.shutdown(timeout_sec=1.0)
+        self.node.destroy_node()
+        rclpy.try_shutdown(context=self.context)
+
+
+def joint_state(names, q, qd=None, stamp: float | None = None):
+    from sensor_msgs.msg import JointState
+
+    msg = JointState()
+    msg.name = list(names)
+    msg.position = [float(x) for x in q]
+    msg.velocity = [float(x) for x in qd] if qd is not None else []
+    if stamp is not None:
+        msg.header.stamp.sec = int(stamp)
+        msg.header.stamp.nanosec = int(round((stamp - int(stamp)) * 1e9))
+    return msg
+
+
+def stamp_of(msg) -> float:
+    return msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
+
+
+def fastdds_segments() -> set[str]:
+    """Fast DDS shared-memory files in /dev/shm (port lock files excluded)."""
+    try:
+        return {f for f in os.listdir("/dev/shm") if f.startswith("fastrtps_") and "port" not in f}
+    except OSError:
+        return set()
+
+
+def segments_of(pid: int) -> set[str]:
+    """Fast DDS shared-memory files (port files excluded) process ``pid`` has mapped."""
+    try:
+        maps = Path(f"/proc/{pid}/maps").read_text()
+    except OSError:
+        return set()
+    return {Path(line.split()[-1]).name for line in maps.splitlines()
+            if "/dev/shm/fastrtps_" in line and "port" not in line}
+
+
+def mapped_by_live_process(files: set[str]) -> set[str]:
+    """Those of ``files`` some running process still maps (so they are not leftovers)."""
+    live = set()
+    for pid in os.listdir("/proc"):
+        if not pid.isdigit():
+            continue
+        try:
+            maps = Path(f"/proc/{pid}/maps").read_text()
+        except OSError:
+            continue
+        for f in files:
+            if f in maps:
+                live.add(f)
+    return live
