@@ -12,10 +12,12 @@ each); ``--no-event-handlers`` creates every publisher/subscription with
 ``use_default_callbacks=False`` (no QoS-event waitable per entity); ``--events`` spins rclpy's
 EventsExecutor (``spin_once`` with a timeout, in a loop).
 """
+
 import argparse
 
 import rclpy
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.executors import ExternalShutdownException
+from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import qos_profile_sensor_data
 from sensor_msgs.msg import JointState
@@ -24,21 +26,24 @@ from std_msgs.msg import Float64MultiArray
 
 class Echo(Node):
     def __init__(self, extra: int = 0, event_handlers: bool = True):
-        super().__init__("echo")
+        super().__init__('echo')
         pkw, skw = {}, {}
         if not event_handlers:
-            from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks
+            from rclpy.event_handler import PublisherEventCallbacks
+            from rclpy.event_handler import SubscriptionEventCallbacks
 
-            pkw = {"event_callbacks": PublisherEventCallbacks(use_default_callbacks=False)}
-            skw = {"event_callbacks": SubscriptionEventCallbacks(use_default_callbacks=False)}
-        self.pub = self.create_publisher(JointState, "~/feedforward", 10, **pkw)
-        self.create_subscription(JointState, "joint_states", self.on_msg, qos_profile_sensor_data, **skw)
+            pkw = {'event_callbacks': PublisherEventCallbacks(use_default_callbacks=False)}
+            skw = {'event_callbacks': SubscriptionEventCallbacks(use_default_callbacks=False)}
+        self.pub = self.create_publisher(JointState, '~/feedforward', 10, **pkw)
+        self.create_subscription(
+            JointState, 'joint_states', self.on_msg, qos_profile_sensor_data, **skw
+        )
         for i in range(extra):
-            self.create_publisher(Float64MultiArray, f"~/idle_out{i}", 10, **pkw)
-            self.create_subscription(Float64MultiArray, f"~/idle_in{i}", lambda m: None, 10, **skw)
+            self.create_publisher(Float64MultiArray, f'~/idle_out{i}', 10, **pkw)
+            self.create_subscription(Float64MultiArray, f'~/idle_in{i}', lambda m: None, 10, **skw)
         if extra:
             self.create_timer(1.0, lambda: None)
-        self.get_logger().info("ready")
+        self.get_logger().info('ready')
 
     def on_msg(self, msg):
         out = JointState()
@@ -50,9 +55,9 @@ class Echo(Node):
 
 def main():
     ap = argparse.ArgumentParser()
-    ap.add_argument("--extra", type=int, default=0)
-    ap.add_argument("--no-event-handlers", action="store_true")
-    ap.add_argument("--events", action="store_true")
+    ap.add_argument('--extra', type=int, default=0)
+    ap.add_argument('--no-event-handlers', action='store_true')
+    ap.add_argument('--events', action='store_true')
     args, ros_args = ap.parse_known_args()
     rclpy.init(args=ros_args)
     node = Echo(args.extra, not args.no_event_handlers)
@@ -76,5 +81,5 @@ def main():
         rclpy.try_shutdown()
 
 
-if __name__ == "__main__":
+if __name__ == '__main__':
     main()

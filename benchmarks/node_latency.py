@@ -19,9 +19,11 @@ latency of a message is receipt time minus its stamp. Blocks alternate between t
 Also reported: time from starting the node process to its first ``~/feedforward``.
 Run alone: ``bash scripts/ros_env.sh .venv/bin/python benchmarks/node_latency.py``.
 """
+
 from __future__ import annotations
 
 import os
+from pathlib import Path
 import re
 import shutil
 import signal
@@ -30,18 +32,17 @@ import sys
 import tempfile
 import threading
 import time
-from pathlib import Path
 
 import numpy as np
 
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
-NODE_MODULE = "newton_euler_ros.inverse_dynamics_node"
-JOINTS = [f"panda_joint{i}" for i in range(1, 8)]
+NODE_MODULE = 'newton_euler_ros.inverse_dynamics_node'
+JOINTS = [f'panda_joint{i}' for i in range(1, 8)]
 
 
 def node_available() -> bool:
-    return (ROOT / "newton_euler_ros" / "inverse_dynamics_node.py").is_file()
+    return (ROOT / 'newton_euler_ros' / 'inverse_dynamics_node.py').is_file()
 
 
 def more_lost_p(node_blocks: list[int], echo_blocks: list[int]) -> float:
@@ -67,8 +68,8 @@ def more_lost_p(node_blocks: list[int], echo_blocks: list[int]) -> float:
 
 def cpu_ticks(pid: int) -> int:
     """utime + stime of a process, in clock ticks."""
-    with open(f"/proc/{pid}/stat") as f:
-        fields = f.read().rsplit(")", 1)[1].split()
+    with open(f'/proc/{pid}/stat') as f:
+        fields = f.read().rsplit(')', 1)[1].split()
     return int(fields[11]) + int(fields[12])  # fields 14, 15 of stat(5)
 
 
@@ -82,11 +83,11 @@ class Bench:
         self.rclpy = rclpy
         self.JointState = JointState
         rclpy.init()
-        self.node = rclpy.create_node("latency_bench")
+        self.node = rclpy.create_node('latency_bench')
         # the harness's own receiver: rclpy's EventsExecutor costs about half of what the
         # SingleThreadedExecutor does per wake-up (spun with a timeout: spin() without one hangs)
         self.ex = SingleThreadedExecutor()
-        if os.environ.get("NE_BENCH_EXECUTOR", "events") == "events":
+        if os.environ.get('NE_BENCH_EXECUTOR', 'events') == 'events':
             try:
                 from rclpy.experimental.events_executor import EventsExecutor
 
@@ -96,11 +97,17 @@ class Bench:
         self.executor_name = type(self.ex).__name__
         self.ex.add_node(self.node)
         qos = QoSProfile(depth=100)
-        self.pubs = {"echo": self.node.create_publisher(JointState, "/bench/js_echo", 10),
-                     "node": self.node.create_publisher(JointState, "/bench/js_node", 10)}
-        self.recv = {"echo": {}, "node": {}}
-        self.node.create_subscription(JointState, "/echo/feedforward", lambda m: self._on("echo", m), qos)
-        self.node.create_subscription(JointState, "/inverse_dynamics/feedforward", lambda m: self._on("node", m), qos)
+        self.pubs = {
+            'echo': self.node.create_publisher(JointState, '/bench/js_echo', 10),
+            'node': self.node.create_publisher(JointState, '/bench/js_node', 10),
+        }
+        self.recv = {'echo': {}, 'node': {}}
+        self.node.create_subscription(
+            JointState, '/echo/feedforward', lambda m: self._on('echo', m), qos
+        )
+        self.node.create_subscription(
+            JointState, '/inverse_dynamics/feedforward', lambda m: self._on('node', m), qos
+        )
         self.msg = JointState()
         self.msg.name = JOINTS
         self.rng = np.random.default_rng(0)
@@ -168,8 +175,13 @@ class Bench:
         self.spin_for(0.3)  # drain answers still in flight
         got = dict(self.recv[key])
         lat = np.array([got[s] - s for s in sent if s in got], dtype=float) * 1e-9
-        return {"sent": len(sent), "received": int(lat.size), "lat": lat,
-                "cpu": (c1 - c0) / os.sysconf("SC_CLK_TCK") / (w1 - w0), "rate": len(sent) / (w1 - w0)}
+        return {
+            'sent': len(sent),
+            'received': int(lat.size),
+            'lat': lat,
+            'cpu': (c1 - c0) / os.sysconf('SC_CLK_TCK') / (w1 - w0),
+            'rate': len(sent) / (w1 - w0),
+        }
 
     def close(self):
         self._running = False
@@ -180,8 +192,8 @@ class Bench:
 
 def ready_time(log: Path, t0: float) -> float | None:
     """Seconds from launch to the process's ``ready`` log line (rclpy log stamps are wall-clock)."""
-    for line in log.read_text(errors="replace").splitlines():
-        m = re.match(r"\[INFO\] \[(\d+\.\d+)\] \[[^\]]+\]: ready$", line.strip())
+    for line in log.read_text(errors='replace').splitlines():
+        m = re.match(r'\[INFO\] \[(\d+\.\d+)\] \[[^\]]+\]: ready$', line.strip())
         if m:
             return float(m.group(1)) - t0
     return None
@@ -192,11 +204,12 @@ def callback_profile(n: int = 2000) -> list:
     ``[(part, microseconds)]``. Reads node internals; returns ``[]`` if they changed shape."""
     import timeit
 
-    from newton_euler_ros import dynamics, node_logic
+    from newton_euler_ros import dynamics
+    from newton_euler_ros import node_logic
     from newton_euler_ros.inverse_dynamics_node import InverseDynamicsNode
     from sensor_msgs.msg import JointState
 
-    node = InverseDynamicsNode(node_name="latency_profile")
+    node = InverseDynamicsNode(node_name='latency_profile')
     try:
         core, logic = node.core, node.core.logic
         msg = JointState()
@@ -214,26 +227,47 @@ def callback_profile(n: int = 2000) -> list:
 
         def logic_only():
             stamp()
-            logic.on_joint_state(msg.name, msg.position, msg.velocity, time.time(), time.monotonic())
+            logic.on_joint_state(
+                msg.name, msg.position, msg.velocity, time.time(), time.monotonic()
+            )
 
         full()
         out = logic.last
         q, qd = np.array(msg.position), np.array(msg.velocity)
         m = logic.model
-        parts = [("whole callback (`_on_joint_state`)", full),
-                 ("- logic (`InverseDynamicsLogic.on_joint_state`)", logic_only),
-                 ("- publishing the 4 outputs (`_publish`)", lambda: core._publish(out, msg.header.stamp)),
-                 ("-- in the logic: dynamics (inverse_dynamics + gravity_torques + mass_matrix)",
-                  lambda: (dynamics.inverse_dynamics(m, q, qd, np.zeros(7)), dynamics.gravity_torques(m, q),
-                           dynamics.mass_matrix(m, q)))]
-        if hasattr(node_logic, "mass_matrix_stats"):
+        parts = [
+            ('whole callback (`_on_joint_state`)', full),
+            ('- logic (`InverseDynamicsLogic.on_joint_state`)', logic_only),
+            (
+                '- publishing the 4 outputs (`_publish`)',
+                lambda: core._publish(out, msg.header.stamp),
+            ),
+            (
+                '-- in the logic: dynamics (inverse_dynamics + gravity_torques + mass_matrix)',
+                lambda: (
+                    dynamics.inverse_dynamics(m, q, qd, np.zeros(7)),
+                    dynamics.gravity_torques(m, q),
+                    dynamics.mass_matrix(m, q),
+                ),
+            ),
+        ]
+        if hasattr(node_logic, 'mass_matrix_stats'):
             mm = dynamics.mass_matrix(m, q)
-            parts.append(("-- not per message: `mass_matrix_stats` (eigenvalues, computed when diagnostics read them)",
-                          lambda: node_logic.mass_matrix_stats(mm)))
-        if hasattr(logic, "merger"):
-            parts.append(("-- in the logic: joint-state merge/validation (`merger.update`)",
-                          lambda: logic.merger.update(msg.name, msg.position, msg.velocity, time.time(),
-                                                      time.monotonic())))
+            parts.append(
+                (
+                    '-- not per message: `mass_matrix_stats` (eigenvalues, computed when diagnostics read them)',
+                    lambda: node_logic.mass_matrix_stats(mm),
+                )
+            )
+        if hasattr(logic, 'merger'):
+            parts.append(
+                (
+                    '-- in the logic: joint-state merge/validation (`merger.update`)',
+                    lambda: logic.merger.update(
+                        msg.name, msg.position, msg.velocity, time.time(), time.monotonic()
+                    ),
+                )
+            )
         res = []
         for label, f in parts:
             f()
@@ -246,11 +280,19 @@ def callback_profile(n: int = 2000) -> list:
 
 
 VARIANTS = (
-    ("bare echo (the baseline above)", []),
-    ("echo + 5 idle publishers, 5 idle subscriptions, a timer (the node's entity count)", ["--extra", "5"]),
-    ("same, entities created with `use_default_callbacks=False` (no QoS-event waitables)",
-     ["--extra", "5", "--no-event-handlers"]),
-    ("same entities (with event handlers), spun by `EventsExecutor`", ["--extra", "5", "--events"]),
+    ('bare echo (the baseline above)', []),
+    (
+        "echo + 5 idle publishers, 5 idle subscriptions, a timer (the node's entity count)",
+        ['--extra', '5'],
+    ),
+    (
+        'same, entities created with `use_default_callbacks=False` (no QoS-event waitables)',
+        ['--extra', '5', '--no-event-handlers'],
+    ),
+    (
+        'same entities (with event handlers), spun by `EventsExecutor`',
+        ['--extra', '5', '--events'],
+    ),
 )
 
 
@@ -258,28 +300,42 @@ def executor_variants(bench, logdir: Path) -> list:
     """What rclpy itself costs: the echo node with more entities / other settings (1 kHz, 2 kHz)."""
     rows = []
     for label, extra in VARIANTS:
-        cmd = [sys.executable, str(HERE / "echo_node.py"), *extra, "--ros-args", "-r", "joint_states:=/bench/js_echo"]
-        proc = start(cmd, open(logdir / "variant.log", "w"))
+        cmd = [
+            sys.executable,
+            str(HERE / 'echo_node.py'),
+            *extra,
+            '--ros-args',
+            '-r',
+            'joint_states:=/bench/js_echo',
+        ]
+        proc = start(cmd, open(logdir / 'variant.log', 'w'))
         try:
-            bench.recv["echo"].clear()
-            if bench.wait_first("echo", 30.0) is None:
-                rows.append([label, "no answer", "", "", ""])
+            bench.recv['echo'].clear()
+            if bench.wait_first('echo', 30.0) is None:
+                rows.append([label, 'no answer', '', '', ''])
                 continue
             bench.spin_for(0.5)
-            a = bench.block("echo", 1000.0, 2.0, proc.pid)
-            b = bench.block("echo", 2000.0, 1.5, proc.pid)
-            lat = a["lat"]
-            rows.append([label, f"{a['cpu'] / max(a['rate'], 1.0) * 1e6:.0f}",
-                         f"{1e3 * np.percentile(lat, 50):.3f}" if lat.size else "n/a",
-                         f"{1e3 * np.percentile(lat, 99):.3f}" if lat.size else "n/a",
-                         f"{b['sent'] - b['received']} of {b['sent']}"])
+            a = bench.block('echo', 1000.0, 2.0, proc.pid)
+            b = bench.block('echo', 2000.0, 1.5, proc.pid)
+            lat = a['lat']
+            rows.append(
+                [
+                    label,
+                    f"{a['cpu'] / max(a['rate'], 1.0) * 1e6:.0f}",
+                    f'{1e3 * np.percentile(lat, 50):.3f}' if lat.size else 'n/a',
+                    f'{1e3 * np.percentile(lat, 99):.3f}' if lat.size else 'n/a',
+                    f"{b['sent'] - b['received']} of {b['sent']}",
+                ]
+            )
         finally:
             stop(proc)
     return rows
 
 
 def start(cmd, log) -> subprocess.Popen:
-    return subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, cwd=str(ROOT), start_new_session=True)
+    return subprocess.Popen(
+        cmd, stdout=log, stderr=subprocess.STDOUT, cwd=str(ROOT), start_new_session=True
+    )
 
 
 def stop(proc: subprocess.Popen):
@@ -295,65 +351,93 @@ def stop(proc: subprocess.Popen):
 def measure(quick: bool = False) -> dict:
     """Run the whole measurement; returns the raw results (or ``{"error": ...}``)."""
     if not node_available():
-        return {"error": "node not available (newton_euler_ros/inverse_dynamics_node.py does not exist)"}
-    logdir = Path(tempfile.mkdtemp(prefix="ne_lat_"))
+        return {
+            'error': 'node not available (newton_euler_ros/inverse_dynamics_node.py does not exist)'
+        }
+    logdir = Path(tempfile.mkdtemp(prefix='ne_lat_'))
     procs = {}
     bench = None
     try:
         bench = Bench()
         t_start = {}
-        for key, cmd in (("echo", [sys.executable, str(HERE / "echo_node.py"), "--ros-args", "-r",
-                                   "joint_states:=/bench/js_echo"]),
-                         ("node", [sys.executable, "-m", NODE_MODULE, "--ros-args", "-r",
-                                   "joint_states:=/bench/js_node"])):
+        for key, cmd in (
+            (
+                'echo',
+                [
+                    sys.executable,
+                    str(HERE / 'echo_node.py'),
+                    '--ros-args',
+                    '-r',
+                    'joint_states:=/bench/js_echo',
+                ],
+            ),
+            (
+                'node',
+                [
+                    sys.executable,
+                    '-m',
+                    NODE_MODULE,
+                    '--ros-args',
+                    '-r',
+                    'joint_states:=/bench/js_node',
+                ],
+            ),
+        ):
             t_start[key] = (time.monotonic(), time.time())
-            procs[key] = start(cmd, open(logdir / f"{key}.log", "w"))
+            procs[key] = start(cmd, open(logdir / f'{key}.log', 'w'))
         first = {}
-        for key in ("echo", "node"):
+        for key in ('echo', 'node'):
             w = bench.wait_first(key, 60.0)
             if w is None:
-                log = (logdir / f"{key}.log").read_text()[-1500:]
-                return {"error": f"{key} never answered within 60 s (exit {procs[key].poll()}): {log}"}
-            first[key] = (time.monotonic() - t_start[key][0], ready_time(logdir / f"{key}.log", t_start[key][1]))
+                log = (logdir / f'{key}.log').read_text()[-1500:]
+                return {
+                    'error': f'{key} never answered within 60 s (exit {procs[key].poll()}): {log}'
+                }
+            first[key] = (
+                time.monotonic() - t_start[key][0],
+                ready_time(logdir / f'{key}.log', t_start[key][1]),
+            )
         bench.spin_for(1.0)  # let both settle (first-message effects, discovery traffic)
-        res = {k: {"1k": [], "2k": []} for k in ("echo", "node")}
+        res = {k: {'1k': [], '2k': []} for k in ('echo', 'node')}
         d1, d2, n2 = (1.0, 0.75, 2) if quick else (2.5, 1.5, 8)
         for _ in range(2):
-            for key in ("echo", "node"):
-                res[key]["1k"].append(bench.block(key, 1000.0, d1, procs[key].pid))
+            for key in ('echo', 'node'):
+                res[key]['1k'].append(bench.block(key, 1000.0, d1, procs[key].pid))
                 bench.spin_for(0.2)
         for _ in range(n2):
-            for key in ("echo", "node"):
-                res[key]["2k"].append(bench.block(key, 2000.0, d2, procs[key].pid))
+            for key in ('echo', 'node'):
+                res[key]['2k'].append(bench.block(key, 2000.0, d2, procs[key].pid))
                 bench.spin_for(0.2)
-        out = {"first": first}
+        out = {'first': first}
         try:
-            out["profile"] = callback_profile()
+            out['profile'] = callback_profile()
         except Exception:  # noqa: BLE001
-            out["profile"] = []
-        stop(procs.pop("echo"))
-        stop(procs.pop("node"))
-        out["variants"] = [] if quick else executor_variants(bench, logdir)
-        for key in ("echo", "node"):
-            b1, b2 = res[key]["1k"], res[key]["2k"]
-            lat = np.concatenate([b["lat"] for b in b1])
+            out['profile'] = []
+        stop(procs.pop('echo'))
+        stop(procs.pop('node'))
+        out['variants'] = [] if quick else executor_variants(bench, logdir)
+        for key in ('echo', 'node'):
+            b1, b2 = res[key]['1k'], res[key]['2k']
+            lat = np.concatenate([b['lat'] for b in b1])
             out[key] = {
-                "p50": float(np.percentile(lat, 50)) if lat.size else float("nan"),
-                "p99": float(np.percentile(lat, 99)) if lat.size else float("nan"),
-                "max": float(lat.max()) if lat.size else float("nan"),
-                "sent1k": sum(b["sent"] for b in b1), "recv1k": sum(b["received"] for b in b1),
-                "rate1k": float(np.mean([b["rate"] for b in b1])),
-                "cpu1k": float(np.mean([b["cpu"] for b in b1])),
-                "sent2k": sum(b["sent"] for b in b2), "recv2k": sum(b["received"] for b in b2),
-                "rate2k": float(np.mean([b["rate"] for b in b2])),
-                "cpu2k": float(np.mean([b["cpu"] for b in b2])),
-                "lost2k_blocks": [b["sent"] - b["received"] for b in b2],
+                'p50': float(np.percentile(lat, 50)) if lat.size else float('nan'),
+                'p99': float(np.percentile(lat, 99)) if lat.size else float('nan'),
+                'max': float(lat.max()) if lat.size else float('nan'),
+                'sent1k': sum(b['sent'] for b in b1),
+                'recv1k': sum(b['received'] for b in b1),
+                'rate1k': float(np.mean([b['rate'] for b in b1])),
+                'cpu1k': float(np.mean([b['cpu'] for b in b1])),
+                'sent2k': sum(b['sent'] for b in b2),
+                'recv2k': sum(b['received'] for b in b2),
+                'rate2k': float(np.mean([b['rate'] for b in b2])),
+                'cpu2k': float(np.mean([b['cpu'] for b in b2])),
+                'lost2k_blocks': [b['sent'] - b['received'] for b in b2],
             }
         return out
     except Exception as exc:  # noqa: BLE001
         import traceback
 
-        return {"error": f"{type(exc).__name__}: {exc}\n{traceback.format_exc()[-1500:]}"}
+        return {'error': f'{type(exc).__name__}: {exc}\n{traceback.format_exc()[-1500:]}'}
     finally:
         for p in procs.values():
             stop(p)
@@ -365,58 +449,125 @@ def measure(quick: bool = False) -> dict:
 def section(rep, quick: bool = False):
     """Add the node-latency section and target-3 rows to a ``run.Report``."""
     r = measure(quick)
-    rep.add("## Node latency (publish `joint_states` -> `~/feedforward` received), Panda, all outputs on", "")
-    if "error" in r:
-        rep.add(f"Not measured: {r['error']}", "")
-        rep.add(*_table(["case", "p50 [ms]", "p99 [ms]"], [["node not available", "n/a", "n/a"]]), "")
-        rep.target("3. node p99 / echo p99 at 1 kHz", "n/a (node not available)" if "not available" in r["error"]
-                   else "n/a (error)", "<= 1.2x", None)
-        rep.target("3. node lost messages at 2 kHz <= echo's", "n/a", "<= echo", None)
+    rep.add(
+        '## Node latency (publish `joint_states` -> `~/feedforward` received), Panda, all outputs on',
+        '',
+    )
+    if 'error' in r:
+        rep.add(f"Not measured: {r['error']}", '')
+        rep.add(
+            *_table(['case', 'p50 [ms]', 'p99 [ms]'], [['node not available', 'n/a', 'n/a']]), ''
+        )
+        rep.target(
+            '3. node p99 / echo p99 at 1 kHz',
+            'n/a (node not available)' if 'not available' in r['error'] else 'n/a (error)',
+            '<= 1.2x',
+            None,
+        )
+        rep.target("3. node lost messages at 2 kHz <= echo's", 'n/a', '<= echo', None)
         return
-    e, n = r["echo"], r["node"]
+    e, n = r['echo'], r['node']
     rows = []
-    for label, x, key in (("bare rclpy echo node", e, "echo"), ("inverse_dynamics node", n, "node")):
-        rows.append([label, f"{1e3 * x['p50']:.3f}", f"{1e3 * x['p99']:.3f}", f"{1e3 * x['max']:.2f}",
-                     f"{x['recv1k']}/{x['sent1k']} ({x['rate1k']:.0f} Hz)", f"{100 * x['cpu1k']:.0f} %",
-                     f"{x['sent2k'] - x['recv2k']} of {x['sent2k']} ({x['rate2k']:.0f} Hz)", f"{100 * x['cpu2k']:.0f} %",
-                     _fmt_first(r["first"][key])])
-    rep.add(*_table(["process", "p50 [ms]", "p99 [ms]", "max [ms]", "answered at 1 kHz", "CPU at 1 kHz",
-                     "lost at 2 kHz", "CPU at 2 kHz", "start -> ready / first output [s]"], rows))
-    q = n["p99"] / e["p99"]
-    lost_n, lost_e = n["sent2k"] - n["recv2k"], e["sent2k"] - e["recv2k"]
-    rep.add("", "CPU: share of one core used by the node process (utime + stime from `/proc/<pid>/stat`) while it is "
-            "fed; the benchmark process, which publishes and receives, runs on the other core. Both nodes use a "
-            "`sensor_data` (best-effort) `joint_states` subscription; the echo node spins rclpy's default "
-            "`SingleThreadedExecutor`, the inverse-dynamics node `EventsExecutor` (`spin_once` loop). The "
-            "inverse-dynamics node also publishes effort command, gravity compensation and mass matrix per message. "
-            "Start -> ready: launch to the process's `ready` log line (model loaded, JIT cache loaded, entities "
-            "created); first output additionally waits for DDS discovery (the harness publishes at 20 Hz until "
-            "the first answer).", "")
-    if r.get("profile"):
-        per_msg = {k: x["cpu1k"] / max(x["rate1k"], 1.0) * 1e6 for k, x in (("echo", e), ("node", n))}
-        rep.add(f"Profile: CPU per message at 1 kHz (from the CPU column): echo {per_msg['echo']:.0f} us, node "
-                f"{per_msg['node']:.0f} us. The node's callback, timed in the benchmark process (no DDS peers, so the "
-                "publish times are lower bounds):", "")
-        rep.add(*_table(["part", "us per message"], [[a, f"{b:.1f}"] for a, b in r["profile"]]), "")
-        rep.add("The rest of the node's CPU per message is rclpy and Fast DDS: the executor's wake-up, take and "
-                "deserialize, and the DDS threads (shared-memory receive, context switches). The echo node pays this "
-                "too; its `SingleThreadedExecutor` rebuilds the wait set in Python over every entity on each wake-up, "
-                "the node's `EventsExecutor` does not (see the variants below).", "")
-    if r.get("variants"):
-        rep.add("What rclpy costs per message (echo-node variants, same harness, 1 kHz for 2 s, 2 kHz for 1.5 s):", "")
-        rep.add(*_table(["echo variant", "CPU per message [us]", "p50 [ms]", "p99 [ms]", "lost at 2 kHz"],
-                        r["variants"]), "")
-    rep.target("3. node p99 / echo p99 at 1 kHz", f"{q:.2f}x ({1e3 * n['p99']:.3f} / {1e3 * e['p99']:.3f} ms)",
-               "<= 1.2x", q <= 1.2)
-    pval = more_lost_p(n["lost2k_blocks"], e["lost2k_blocks"])
-    rep.add(f"Lost at 2 kHz in {len(n['lost2k_blocks'])} alternating blocks (echo, node, echo, node, ...): node "
-            f"{n['lost2k_blocks']}, echo {e['lost2k_blocks']}. Both lose messages in bursts, when the machine "
-            "stalls a process for longer than the depth-5 best-effort queue covers (2.5 ms at 2 kHz); a bare "
-            "count over a few seconds ranks the two by chance. One-sided paired sign-flip permutation test "
-            f"(block pairs) that the node loses more: p = {pval:.2f} (< 0.05 would mean it does).", "")
-    rep.target("3. node lost messages at 2 kHz <= echo's", f"{lost_n} vs {lost_e} of {n['sent2k']} each; "
-               f"more than echo: p = {pval:.2f}", "<= echo (not more at p < 0.05)",
-               lost_n <= lost_e or pval >= 0.05)
+    for label, x, key in (
+        ('bare rclpy echo node', e, 'echo'),
+        ('inverse_dynamics node', n, 'node'),
+    ):
+        rows.append(
+            [
+                label,
+                f"{1e3 * x['p50']:.3f}",
+                f"{1e3 * x['p99']:.3f}",
+                f"{1e3 * x['max']:.2f}",
+                f"{x['recv1k']}/{x['sent1k']} ({x['rate1k']:.0f} Hz)",
+                f"{100 * x['cpu1k']:.0f} %",
+                f"{x['sent2k'] - x['recv2k']} of {x['sent2k']} ({x['rate2k']:.0f} Hz)",
+                f"{100 * x['cpu2k']:.0f} %",
+                _fmt_first(r['first'][key]),
+            ]
+        )
+    rep.add(
+        *_table(
+            [
+                'process',
+                'p50 [ms]',
+                'p99 [ms]',
+                'max [ms]',
+                'answered at 1 kHz',
+                'CPU at 1 kHz',
+                'lost at 2 kHz',
+                'CPU at 2 kHz',
+                'start -> ready / first output [s]',
+            ],
+            rows,
+        )
+    )
+    q = n['p99'] / e['p99']
+    lost_n, lost_e = n['sent2k'] - n['recv2k'], e['sent2k'] - e['recv2k']
+    rep.add(
+        '',
+        'CPU: share of one core used by the node process (utime + stime from `/proc/<pid>/stat`) while it is '
+        'fed; the benchmark process, which publishes and receives, runs on the other core. Both nodes use a '
+        "`sensor_data` (best-effort) `joint_states` subscription; the echo node spins rclpy's default "
+        '`SingleThreadedExecutor`, the inverse-dynamics node `EventsExecutor` (`spin_once` loop). The '
+        'inverse-dynamics node also publishes effort command, gravity compensation and mass matrix per message. '
+        "Start -> ready: launch to the process's `ready` log line (model loaded, JIT cache loaded, entities "
+        'created); first output additionally waits for DDS discovery (the harness publishes at 20 Hz until '
+        'the first answer).',
+        '',
+    )
+    if r.get('profile'):
+        per_msg = {
+            k: x['cpu1k'] / max(x['rate1k'], 1.0) * 1e6 for k, x in (('echo', e), ('node', n))
+        }
+        rep.add(
+            f"Profile: CPU per message at 1 kHz (from the CPU column): echo {per_msg['echo']:.0f} us, node "
+            f"{per_msg['node']:.0f} us. The node's callback, timed in the benchmark process (no DDS peers, so the "
+            'publish times are lower bounds):',
+            '',
+        )
+        rep.add(
+            *_table(['part', 'us per message'], [[a, f'{b:.1f}'] for a, b in r['profile']]), ''
+        )
+        rep.add(
+            "The rest of the node's CPU per message is rclpy and Fast DDS: the executor's wake-up, take and "
+            'deserialize, and the DDS threads (shared-memory receive, context switches). The echo node pays this '
+            'too; its `SingleThreadedExecutor` rebuilds the wait set in Python over every entity on each wake-up, '
+            "the node's `EventsExecutor` does not (see the variants below).",
+            '',
+        )
+    if r.get('variants'):
+        rep.add(
+            'What rclpy costs per message (echo-node variants, same harness, 1 kHz for 2 s, 2 kHz for 1.5 s):',
+            '',
+        )
+        rep.add(
+            *_table(
+                ['echo variant', 'CPU per message [us]', 'p50 [ms]', 'p99 [ms]', 'lost at 2 kHz'],
+                r['variants'],
+            ),
+            '',
+        )
+    rep.target(
+        '3. node p99 / echo p99 at 1 kHz',
+        f"{q:.2f}x ({1e3 * n['p99']:.3f} / {1e3 * e['p99']:.3f} ms)",
+        '<= 1.2x',
+        q <= 1.2,
+    )
+    pval = more_lost_p(n['lost2k_blocks'], e['lost2k_blocks'])
+    rep.add(
+        f"Lost at 2 kHz in {len(n['lost2k_blocks'])} alternating blocks (echo, node, echo, node, ...): node "
+        f"{n['lost2k_blocks']}, echo {e['lost2k_blocks']}. Both lose messages in bursts, when the machine "
+        'stalls a process for longer than the depth-5 best-effort queue covers (2.5 ms at 2 kHz); a bare '
+        'count over a few seconds ranks the two by chance. One-sided paired sign-flip permutation test '
+        f'(block pairs) that the node loses more: p = {pval:.2f} (< 0.05 would mean it does).',
+        '',
+    )
+    rep.target(
+        "3. node lost messages at 2 kHz <= echo's",
+        f"{lost_n} vs {lost_e} of {n['sent2k']} each; " f'more than echo: p = {pval:.2f}',
+        '<= echo (not more at p < 0.05)',
+        lost_n <= lost_e or pval >= 0.05,
+    )
 
 
 def _fmt_first(x) -> str:
@@ -425,16 +576,17 @@ def _fmt_first(x) -> str:
 
 
 def _table(header, rows):
-    lines = ["| " + " | ".join(header) + " |", "|" + "|".join("---" for _ in header) + "|"]
-    return lines + ["| " + " | ".join(str(c) for c in r) + " |" for r in rows]
+    lines = ['| ' + ' | '.join(header) + ' |', '|' + '|'.join('---' for _ in header) + '|']
+    return lines + ['| ' + ' | '.join(str(c) for c in r) + ' |' for r in rows]
 
 
-if __name__ == "__main__":
+if __name__ == '__main__':
+
     class _Rep:
         def add(self, *lines):
-            print("\n".join(lines))
+            print('\n'.join(lines))
 
         def target(self, *a):
-            print("target:", *a)
+            print('target:', *a)
 
-    section(_Rep(), quick="--quick" in sys.argv)
+    section(_Rep(), quick='--quick' in sys.argv)

@@ -15,11 +15,13 @@ that cannot run says why, and the exit status is 0.
 Options: ``--quick`` (fewer rounds, for a smoke test), ``--no-node``, ``--out PATH``.
 Internal: ``--worker plain|startup`` (run in subprocesses).
 """
+
 from __future__ import annotations
 
 import argparse
 import json
 import os
+from pathlib import Path
 import platform
 import shutil
 import subprocess
@@ -28,7 +30,6 @@ import tempfile
 import time
 import timeit
 import traceback
-from pathlib import Path
 
 import numpy as np
 
@@ -37,13 +38,13 @@ ROOT = HERE.parent
 # test/reference.py (Pinocchio / KDL builders) and node_latency.py; the package itself comes from the
 # installed (editable) distribution or PYTHONPATH, never from a path added here (the read-only check
 # runs a copy through PYTHONPATH)
-for p in (str(ROOT / "test"), str(HERE)):
+for p in (str(ROOT / 'test'), str(HERE)):
     if p not in sys.path:
         sys.path.append(p)
 
 N_BATCH = 10_000
 SIZES = (2, 3, 5, 7, 10, 15, 20, 25, 30)
-TARGETS = {"inverse_dynamics": 2.0, "gravity_torques": 2.0, "mass_matrix": 3.0}
+TARGETS = {'inverse_dynamics': 2.0, 'gravity_torques': 2.0, 'mass_matrix': 3.0}
 
 
 # ---------------------------------------------------------------------------- timing
@@ -79,19 +80,19 @@ def ratio(a, b) -> float:
 
 
 def us(x) -> str:
-    return "n/a" if x is None else f"{1e6 * x:.2f}"
+    return 'n/a' if x is None else f'{1e6 * x:.2f}'
 
 
 def load_avg() -> str:
     try:
-        return " / ".join(f"{x:.2f}" for x in os.getloadavg())
+        return ' / '.join(f'{x:.2f}' for x in os.getloadavg())
     except OSError:
-        return "n/a"
+        return 'n/a'
 
 
 def table(header, rows) -> list[str]:
-    lines = ["| " + " | ".join(header) + " |", "|" + "|".join("---" for _ in header) + "|"]
-    lines += ["| " + " | ".join(str(c) for c in r) + " |" for r in rows]
+    lines = ['| ' + ' | '.join(header) + ' |', '|' + '|'.join('---' for _ in header) + '|']
+    lines += ['| ' + ' | '.join(str(c) for c in r) + ' |' for r in rows]
     return lines
 
 
@@ -100,13 +101,14 @@ def panda():
     from newton_euler_ros import configs
     from newton_euler_ros.model import RobotModel
 
-    return RobotModel.from_yaml(configs.config_path("panda"))
+    return RobotModel.from_yaml(configs.config_path('panda'))
 
 
 def random_chain(n: int, seed: int = 0):
     """A random serial chain of ``n`` joints (every 4th prismatic), physically valid inertias."""
     from newton_euler_ros import inertia
-    from newton_euler_ros.model import Joint, RobotModel
+    from newton_euler_ros.model import Joint
+    from newton_euler_ros.model import RobotModel
     from newton_euler_ros.transforms import rpy_matrix
 
     rng = np.random.default_rng(seed + 1000 * n)
@@ -115,16 +117,30 @@ def random_chain(n: int, seed: int = 0):
         m = rng.uniform(0.5, 3.0)
         r = rpy_matrix(rng.uniform(-np.pi, np.pi, 3))
         box = inertia.box(m, *rng.uniform(0.05, 0.3, 3))
-        joints.append(Joint(name=f"j{i + 1}", type="prismatic" if i % 4 == 3 else "revolute",
-                            rotation=rpy_matrix(rng.uniform(-np.pi, np.pi, 3)), translation=rng.uniform(-0.2, 0.2, 3),
-                            mass=m, com=rng.uniform(-0.05, 0.05, 3), inertia=r @ box @ r.T))
-    return RobotModel(joints=tuple(joints), name=f"random{n}", tool_translation=np.array([0.0, 0.0, 0.1]))
+        joints.append(
+            Joint(
+                name=f'j{i + 1}',
+                type='prismatic' if i % 4 == 3 else 'revolute',
+                rotation=rpy_matrix(rng.uniform(-np.pi, np.pi, 3)),
+                translation=rng.uniform(-0.2, 0.2, 3),
+                mass=m,
+                com=rng.uniform(-0.05, 0.05, 3),
+                inertia=r @ box @ r.T,
+            )
+        )
+    return RobotModel(
+        joints=tuple(joints), name=f'random{n}', tool_translation=np.array([0.0, 0.0, 0.1])
+    )
 
 
 def state(n: int, seed: int = 1, count: int | None = None):
     rng = np.random.default_rng(seed)
     shape = (n,) if count is None else (count, n)
-    return rng.uniform(-1.5, 1.5, shape), rng.uniform(-1.0, 1.0, shape), rng.uniform(-2.0, 2.0, shape)
+    return (
+        rng.uniform(-1.5, 1.5, shape),
+        rng.uniform(-1.0, 1.0, shape),
+        rng.uniform(-2.0, 2.0, shape),
+    )
 
 
 # ---------------------------------------------------------------------------- workers (subprocesses)
@@ -134,25 +150,36 @@ def worker_plain(rounds: int) -> dict:
 
     m = panda()
     q, qd, qdd = state(m.dof)
-    single = interleaved({
-        "inverse_dynamics": lambda: dyn.inverse_dynamics(m, q, qd, qdd),
-        "gravity_torques": lambda: dyn.gravity_torques(m, q),
-        "mass_matrix": lambda: dyn.mass_matrix(m, q),
-    }, rounds)
+    single = interleaved(
+        {
+            'inverse_dynamics': lambda: dyn.inverse_dynamics(m, q, qd, qdd),
+            'gravity_torques': lambda: dyn.gravity_torques(m, q),
+            'mass_matrix': lambda: dyn.mass_matrix(m, q),
+        },
+        rounds,
+    )
     Q, QD, QDD = state(m.dof, 2, N_BATCH)
-    batch = interleaved({
-        "inverse_dynamics": lambda: dyn.inverse_dynamics(m, Q, QD, QDD),
-        "gravity_torques": lambda: dyn.gravity_torques(m, Q),
-        "mass_matrix": lambda: dyn.mass_matrix(m, Q),
-    }, max(2, rounds // 3), 0.0)
-    return {"status": dyn.jit_status(), "single": {k: med(v) for k, v in single.items()},
-            "batch": {k: N_BATCH / med(v) for k, v in batch.items()}}
+    batch = interleaved(
+        {
+            'inverse_dynamics': lambda: dyn.inverse_dynamics(m, Q, QD, QDD),
+            'gravity_torques': lambda: dyn.gravity_torques(m, Q),
+            'mass_matrix': lambda: dyn.mass_matrix(m, Q),
+        },
+        max(2, rounds // 3),
+        0.0,
+    )
+    return {
+        'status': dyn.jit_status(),
+        'single': {k: med(v) for k, v in single.items()},
+        'batch': {k: N_BATCH / med(v) for k, v in batch.items()},
+    }
 
 
 def worker_startup() -> dict:
     """Import + model load + warmup + first call, timed from inside the process."""
     t0 = time.perf_counter()
     from newton_euler_ros import dynamics as dyn
+
     t1 = time.perf_counter()
     m = panda()
     t2 = time.perf_counter()
@@ -170,29 +197,45 @@ def worker_startup() -> dict:
     t5 = time.perf_counter()
     import numba
 
-    return {"import": t1 - t0, "model": t2 - t1, "warmup": t3 - t2, "first_calls": t4 - t3, "second_calls": t5 - t4,
-            "status": dyn.jit_status(), "cache_dir": numba.config.CACHE_DIR or "(default)",
-            "kernels_file": dyn._kernels.__file__}
+    return {
+        'import': t1 - t0,
+        'model': t2 - t1,
+        'warmup': t3 - t2,
+        'first_calls': t4 - t3,
+        'second_calls': t5 - t4,
+        'status': dyn.jit_status(),
+        'cache_dir': numba.config.CACHE_DIR or '(default)',
+        'kernels_file': dyn._kernels.__file__,
+    }
 
 
-def run_worker(mode: str, env_extra: dict | None = None, env_drop=(), timeout: float = 300.0, python_path=None,
-               prefix=(), args=()) -> tuple[dict | None, float, str]:
+def run_worker(
+    mode: str,
+    env_extra: dict | None = None,
+    env_drop=(),
+    timeout: float = 300.0,
+    python_path=None,
+    prefix=(),
+    args=(),
+) -> tuple[dict | None, float, str]:
     """Run ``run.py --worker mode`` in a fresh interpreter: (its JSON, wall seconds to its output, stderr)."""
     env = dict(os.environ)
     for k in env_drop:
         env.pop(k, None)
     env.update(env_extra or {})
     if python_path is not None:
-        env["PYTHONPATH"] = python_path + os.pathsep + env.get("PYTHONPATH", "")
-    cmd = [*prefix, sys.executable, str(HERE / "run.py"), "--worker", mode, *args]
-    errf = tempfile.TemporaryFile(mode="w+")
+        env['PYTHONPATH'] = python_path + os.pathsep + env.get('PYTHONPATH', '')
+    cmd = [*prefix, sys.executable, str(HERE / 'run.py'), '--worker', mode, *args]
+    errf = tempfile.TemporaryFile(mode='w+')
     t0 = time.perf_counter()
     # cwd: a neutral folder, so that the package is imported from the install (or PYTHONPATH)
-    proc = subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, stderr=errf, text=True, cwd=tempfile.gettempdir())
+    proc = subprocess.Popen(
+        cmd, env=env, stdout=subprocess.PIPE, stderr=errf, text=True, cwd=tempfile.gettempdir()
+    )
     info, wall, other = None, None, []
     try:
         for line in proc.stdout:  # the time of the JSON line: "first output" of the process
-            if line.startswith("{") and info is None:
+            if line.startswith('{') and info is None:
                 wall = time.perf_counter() - t0
                 try:
                     info = json.loads(line)
@@ -205,7 +248,7 @@ def run_worker(mode: str, env_extra: dict | None = None, env_drop=(), timeout: f
         proc.kill()
         proc.wait()
     errf.seek(0)
-    err = errf.read()[-2000:] + "".join(other)[-500:]
+    err = errf.read()[-2000:] + ''.join(other)[-500:]
     errf.close()
     return info, (wall if wall is not None else time.perf_counter() - t0), err
 
@@ -222,33 +265,40 @@ class Report:
             print(line, flush=True)
 
     def target(self, name, measured, limit, ok):
-        self.targets.append((name, measured, limit, "PASS" if ok else ("n/a" if ok is None else "FAIL")))
+        self.targets.append(
+            (name, measured, limit, 'PASS' if ok else ('n/a' if ok is None else 'FAIL'))
+        )
 
 
 def section_machine(rep: Report):
     import numba
     import pinocchio as pin
 
-    cpu = "unknown"
+    cpu = 'unknown'
     try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                cpu = line.split(":", 1)[1].strip()
+        for line in Path('/proc/cpuinfo').read_text().splitlines():
+            if line.startswith('model name'):
+                cpu = line.split(':', 1)[1].strip()
                 break
     except OSError:
         pass
     try:
         import PyKDL  # noqa: F401
-        kdl = "PyKDL (Debian python3-pykdl)"
+
+        kdl = 'PyKDL (Debian python3-pykdl)'
     except ImportError:
-        kdl = "not available"
-    rep.add("## Machine", "",
-            f"- CPU: {cpu}, {os.cpu_count()} logical cores; {platform.system()} {platform.release()}",
-            f"- Python {platform.python_version()}, numpy {np.__version__}, numba {numba.__version__}, "
-            f"Pinocchio {pin.__version__}, KDL: {kdl}",
-            f"- OPENBLAS_CORETYPE={os.environ.get('OPENBLAS_CORETYPE', '(unset)')}; "
-            f"load average at start (1/5/15 min): {load_avg()}",
-            f"- date: {time.strftime('%Y-%m-%d %H:%M:%S %Z')}", "")
+        kdl = 'not available'
+    rep.add(
+        '## Machine',
+        '',
+        f'- CPU: {cpu}, {os.cpu_count()} logical cores; {platform.system()} {platform.release()}',
+        f'- Python {platform.python_version()}, numpy {np.__version__}, numba {numba.__version__}, '
+        f'Pinocchio {pin.__version__}, KDL: {kdl}',
+        f"- OPENBLAS_CORETYPE={os.environ.get('OPENBLAS_CORETYPE', '(unset)')}; "
+        f'load average at start (1/5/15 min): {load_avg()}',
+        f"- date: {time.strftime('%Y-%m-%d %H:%M:%S %Z')}",
+        '',
+    )
 
 
 def section_single(rep: Report, rounds: int, plain: dict | None):
@@ -261,12 +311,12 @@ def section_single(rep: Report, rounds: int, plain: dict | None):
     pm, pd, _ = pinocchio_model(m)
     q, qd, qdd = state(m.dof)
     cases = {
-        "ours inverse_dynamics": lambda: dyn.inverse_dynamics(m, q, qd, qdd),
-        "pin rnea": lambda: pin.rnea(pm, pd, q, qd, qdd),
-        "ours gravity_torques": lambda: dyn.gravity_torques(m, q),
-        "pin computeGeneralizedGravity": lambda: pin.computeGeneralizedGravity(pm, pd, q),
-        "ours mass_matrix": lambda: dyn.mass_matrix(m, q),
-        "pin crba": lambda: pin.crba(pm, pd, q),
+        'ours inverse_dynamics': lambda: dyn.inverse_dynamics(m, q, qd, qdd),
+        'pin rnea': lambda: pin.rnea(pm, pd, q, qd, qdd),
+        'ours gravity_torques': lambda: dyn.gravity_torques(m, q),
+        'pin computeGeneralizedGravity': lambda: pin.computeGeneralizedGravity(pm, pd, q),
+        'ours mass_matrix': lambda: dyn.mass_matrix(m, q),
+        'pin crba': lambda: pin.crba(pm, pd, q),
     }
     kdl_ok = False
     try:
@@ -311,19 +361,23 @@ def section_single(rep: Report, rounds: int, plain: dict | None):
         assert np.allclose(rne_conv(), dyn.inverse_dynamics(m, q, qd, qdd), atol=1e-9)
         assert np.allclose(grav_conv(), dyn.gravity_torques(m, q), atol=1e-9)
         assert np.allclose(mass_conv(), dyn.mass_matrix(m, q), atol=1e-9)
-        cases.update({
-            "kdl CartToJnt": lambda: rne.CartToJnt(jq, jqd, jqdd, wrenches, jt),
-            "kdl CartToJnt+conv": rne_conv,
-            "kdl JntToGravity": lambda: dp.JntToGravity(jq, jg),
-            "kdl JntToGravity+conv": grav_conv,
-            "kdl JntToMass": lambda: dp.JntToMass(jq, jm),
-            "kdl JntToMass+conv": mass_conv,
-        })
+        cases.update(
+            {
+                'kdl CartToJnt': lambda: rne.CartToJnt(jq, jqd, jqdd, wrenches, jt),
+                'kdl CartToJnt+conv': rne_conv,
+                'kdl JntToGravity': lambda: dp.JntToGravity(jq, jg),
+                'kdl JntToGravity+conv': grav_conv,
+                'kdl JntToMass': lambda: dp.JntToMass(jq, jm),
+                'kdl JntToMass+conv': mass_conv,
+            }
+        )
         kdl_ok = True
     except Exception as exc:  # noqa: BLE001 - KDL is optional
-        kdl_err = f"{type(exc).__name__}: {exc}"
+        kdl_err = f'{type(exc).__name__}: {exc}'
     # sanity: the compared results agree
-    assert np.allclose(dyn.inverse_dynamics(m, q, qd, qdd), pin.rnea(pm, pd, q, qd, qdd), atol=1e-10)
+    assert np.allclose(
+        dyn.inverse_dynamics(m, q, qd, qdd), pin.rnea(pm, pd, q, qd, qdd), atol=1e-10
+    )
     # profile: the compiled entry points called directly (what the public functions add is the Python wrapper)
     from newton_euler_ros import _backend
     import numba
@@ -334,49 +388,103 @@ def section_single(rep: Report, rounds: int, plain: dict | None):
     empty = numba.njit(lambda p, e, a, b, c, o: True)
     empty(pack, 1, q, qd, qdd, out)
     if jit is not None:
-        cases.update({
-            "entry rnea_entry": lambda: jit.rnea_entry(pack, 1, q, qd, qdd, out),
-            "entry gravity_entry": lambda: jit.gravity_entry(pack, q, out),
-            "entry crba_entry": lambda: jit.crba_entry(pack, q, mout),
-            "numba call, empty function": lambda: empty(pack, 1, q, qd, qdd, out),
-            "np.empty(7)": lambda: np.empty(7),
-        })
+        cases.update(
+            {
+                'entry rnea_entry': lambda: jit.rnea_entry(pack, 1, q, qd, qdd, out),
+                'entry gravity_entry': lambda: jit.gravity_entry(pack, q, out),
+                'entry crba_entry': lambda: jit.crba_entry(pack, q, mout),
+                'numba call, empty function': lambda: empty(pack, 1, q, qd, qdd, out),
+                'np.empty(7)': lambda: np.empty(7),
+            }
+        )
     t = interleaved(cases, rounds)
     rows = []
-    names = [("inverse_dynamics", "pin rnea", "CartToJnt"), ("gravity_torques", "pin computeGeneralizedGravity", "JntToGravity"),
-             ("mass_matrix", "pin crba", "JntToMass")]
+    names = [
+        ('inverse_dynamics', 'pin rnea', 'CartToJnt'),
+        ('gravity_torques', 'pin computeGeneralizedGravity', 'JntToGravity'),
+        ('mass_matrix', 'pin crba', 'JntToMass'),
+    ]
     for ours, ref, kname in names:
-        r = ratio(t[f"ours {ours}"], t[ref])
+        r = ratio(t[f'ours {ours}'], t[ref])
         lim = TARGETS[ours]
-        kd = us(med(t[f"kdl {kname}"])) if kdl_ok else "n/a"
-        kc = us(med(t[f"kdl {kname}+conv"])) if kdl_ok else "n/a"
-        pl = us(plain["single"][ours]) if plain else "n/a"
-        rows.append([f"`{ours}`", us(med(t[f"ours {ours}"])), f"{us(med(t[ref]))} (`{ref[4:]}`)", f"{kd} / {kc}",
-                     f"{r:.2f}x", f"<= {lim:g}x", "PASS" if r <= lim else "FAIL", pl])
-        rep.target(f"1. `{ours}` single call / Pinocchio", f"{r:.2f}x", f"<= {lim:g}x", r <= lim)
-    rep.add(f"## Single call, Panda (7-DoF), microseconds per call ({rounds} interleaved rounds, median)", "")
-    rep.add(*table(["function", "ours (JIT)", "Pinocchio", "KDL / KDL with numpy conversion", "ours / Pinocchio",
-                    "target", "result", "ours, plain path (NEWTON_EULER_JIT=0)"], rows))
-    rep.add("",
-            "Ours is the public API (input checks included: shapes, finiteness) called with float64 numpy arrays. "
-            "`pin.crba` fills only the upper triangle; ours returns the full symmetric matrix. KDL: `ChainIdSolver_RNE."
-            "CartToJnt`, `ChainDynParam.JntToGravity` / `JntToMass` on pre-filled `JntArray`s, and the same including "
-            "numpy -> `JntArray` -> numpy conversion. "
-            + ("" if kdl_ok else f"KDL not measured: {kdl_err}. ")
-            + (f"The plain path ran in a subprocess with NEWTON_EULER_JIT=0 ({plain['status']})." if plain else
-               "The plain-path subprocess did not run."), "")
+        kd = us(med(t[f'kdl {kname}'])) if kdl_ok else 'n/a'
+        kc = us(med(t[f'kdl {kname}+conv'])) if kdl_ok else 'n/a'
+        pl = us(plain['single'][ours]) if plain else 'n/a'
+        rows.append(
+            [
+                f'`{ours}`',
+                us(med(t[f'ours {ours}'])),
+                f'{us(med(t[ref]))} (`{ref[4:]}`)',
+                f'{kd} / {kc}',
+                f'{r:.2f}x',
+                f'<= {lim:g}x',
+                'PASS' if r <= lim else 'FAIL',
+                pl,
+            ]
+        )
+        rep.target(f'1. `{ours}` single call / Pinocchio', f'{r:.2f}x', f'<= {lim:g}x', r <= lim)
+    rep.add(
+        f'## Single call, Panda (7-DoF), microseconds per call ({rounds} interleaved rounds, median)',
+        '',
+    )
+    rep.add(
+        *table(
+            [
+                'function',
+                'ours (JIT)',
+                'Pinocchio',
+                'KDL / KDL with numpy conversion',
+                'ours / Pinocchio',
+                'target',
+                'result',
+                'ours, plain path (NEWTON_EULER_JIT=0)',
+            ],
+            rows,
+        )
+    )
+    rep.add(
+        '',
+        'Ours is the public API (input checks included: shapes, finiteness) called with float64 numpy arrays. '
+        '`pin.crba` fills only the upper triangle; ours returns the full symmetric matrix. KDL: `ChainIdSolver_RNE.'
+        'CartToJnt`, `ChainDynParam.JntToGravity` / `JntToMass` on pre-filled `JntArray`s, and the same including '
+        'numpy -> `JntArray` -> numpy conversion. '
+        + ('' if kdl_ok else f'KDL not measured: {kdl_err}. ')
+        + (
+            f"The plain path ran in a subprocess with NEWTON_EULER_JIT=0 ({plain['status']})."
+            if plain
+            else 'The plain-path subprocess did not run.'
+        ),
+        '',
+    )
     if jit is not None:
         prof = []
-        for ours, entry in (("inverse_dynamics", "rnea_entry"), ("gravity_torques", "gravity_entry"),
-                            ("mass_matrix", "crba_entry")):
-            a, b = med(t[f"ours {ours}"]), med(t[f"entry {entry}"])
-            prof.append([f"`{ours}`", us(a), f"{us(b)} (`_kernels.{entry}`)", us(a - b)])
-        rep.add("Where the time goes (same run): the public function, its compiled entry point called directly "
-                "(numba dispatch + finiteness/shape checks + cos/sin + kernel), and the difference (Python wrapper: "
-                f"model-constant lookup, output allocation, type guard). For scale: a numba call of an empty function "
-                f"with the same 6 arguments costs {us(med(t['numba call, empty function']))} us, `np.empty(7)` "
-                f"{us(med(t['np.empty(7)']))} us.", "")
-        rep.add(*table(["function", "public API [us]", "compiled entry alone [us]", "Python wrapper [us]"], prof), "")
+        for ours, entry in (
+            ('inverse_dynamics', 'rnea_entry'),
+            ('gravity_torques', 'gravity_entry'),
+            ('mass_matrix', 'crba_entry'),
+        ):
+            a, b = med(t[f'ours {ours}']), med(t[f'entry {entry}'])
+            prof.append([f'`{ours}`', us(a), f'{us(b)} (`_kernels.{entry}`)', us(a - b)])
+        rep.add(
+            'Where the time goes (same run): the public function, its compiled entry point called directly '
+            '(numba dispatch + finiteness/shape checks + cos/sin + kernel), and the difference (Python wrapper: '
+            f'model-constant lookup, output allocation, type guard). For scale: a numba call of an empty function '
+            f"with the same 6 arguments costs {us(med(t['numba call, empty function']))} us, `np.empty(7)` "
+            f"{us(med(t['np.empty(7)']))} us.",
+            '',
+        )
+        rep.add(
+            *table(
+                [
+                    'function',
+                    'public API [us]',
+                    'compiled entry alone [us]',
+                    'Python wrapper [us]',
+                ],
+                prof,
+            ),
+            '',
+        )
     return t
 
 
@@ -390,41 +498,74 @@ def section_batch(rep: Report, rounds: int, plain: dict | None):
     Q, QD, QDD = state(m.dof, 2, N_BATCH)
     pool = pin.ModelPool(pm, 1)
     qt, qdt, qddt = (np.ascontiguousarray(x.T) for x in (Q, QD, QDD))  # pin wants (nq, N)
-    tau_f = np.zeros((m.dof, N_BATCH), order="F")
+    tau_f = np.zeros((m.dof, N_BATCH), order='F')
     qtf, qdtf, qddtf = (np.asfortranarray(x.T) for x in (Q, QD, QDD))
     ref = pin.rneaInParallel(1, pool, qt, qdt, qddt)
     assert np.allclose(dyn.inverse_dynamics(m, Q, QD, QDD), np.asarray(ref).T, atol=1e-9)
     cases = {
-        "inverse_dynamics": lambda: dyn.inverse_dynamics(m, Q, QD, QDD),
-        "gravity_torques": lambda: dyn.gravity_torques(m, Q),
-        "mass_matrix": lambda: dyn.mass_matrix(m, Q),
-        "pin rneaInParallel": lambda: pin.rneaInParallel(1, pool, qt, qdt, qddt),
-        "pin rneaInParallel (out)": lambda: pin.rneaInParallel(1, pool, qtf, qdtf, qddtf, tau_f),
-        "pin gravity loop": lambda: [pin.computeGeneralizedGravity(pm, pd, x) for x in Q],
-        "pin crba loop": lambda: [pin.crba(pm, pd, x) for x in Q],
+        'inverse_dynamics': lambda: dyn.inverse_dynamics(m, Q, QD, QDD),
+        'gravity_torques': lambda: dyn.gravity_torques(m, Q),
+        'mass_matrix': lambda: dyn.mass_matrix(m, Q),
+        'pin rneaInParallel': lambda: pin.rneaInParallel(1, pool, qt, qdt, qddt),
+        'pin rneaInParallel (out)': lambda: pin.rneaInParallel(1, pool, qtf, qdtf, qddtf, tau_f),
+        'pin gravity loop': lambda: [pin.computeGeneralizedGravity(pm, pd, x) for x in Q],
+        'pin crba loop': lambda: [pin.crba(pm, pd, x) for x in Q],
     }
     t = interleaved(cases, max(3, rounds // 3), 0.0)
-    pin_best = min(med(t["pin rneaInParallel"]), med(t["pin rneaInParallel (out)"]))
+    pin_best = min(med(t['pin rneaInParallel']), med(t['pin rneaInParallel (out)']))
     pin_rate = N_BATCH / pin_best
     rows = []
-    for name, ref_name in (("inverse_dynamics", "pin rneaInParallel"), ("gravity_torques", "pin gravity loop"),
-                           ("mass_matrix", "pin crba loop")):
+    for name, ref_name in (
+        ('inverse_dynamics', 'pin rneaInParallel'),
+        ('gravity_torques', 'pin gravity loop'),
+        ('mass_matrix', 'pin crba loop'),
+    ):
         rate = N_BATCH / med(t[name])
         ok = rate >= pin_rate
-        same = N_BATCH / med(t[ref_name]) if ref_name != "pin rneaInParallel" else pin_rate
-        rows.append([f"`{name}`", f"{rate / 1e6:.2f}", f"{pin_rate / 1e6:.2f}", f"{same / 1e6:.2f} ({ref_name[4:]})",
-                     f"{rate / pin_rate:.2f}x", ">= 1x", "PASS" if ok else "FAIL",
-                     f"{plain['batch'][name] / 1e6:.2f}" if plain else "n/a"])
-        rep.target(f"2. `{name}` batch N={N_BATCH:,} / rneaInParallel(1 thread)", f"{rate / pin_rate:.2f}x", ">= 1x", ok)
-    rep.add(f"## Batch, Panda, N = {N_BATCH:,} samples, million samples per second", "")
-    rep.add(*table(["function", "ours (JIT)", "Pinocchio `rneaInParallel(1, ...)`", "Pinocchio, same function",
-                    "ours / rneaInParallel", "target", "result", "ours, plain path (numpy vectorized)"], rows))
-    rep.add("",
-            "Ours: the public functions on `(N, 7)` arrays (checks included), returning `(N, 7)` / `(N, 7, 7)`. "
-            "Pinocchio has a batch API only for RNEA (and ABA): `rneaInParallel(num_threads=1, ModelPool, q, v, a[, tau])` "
-            "with `(nq, N)` arrays (best of the allocating and the `tau=` variant); for gravity and the mass matrix the "
-            "'same function' column is a Python loop over `computeGeneralizedGravity` / `crba` calls. The target "
-            "compares every function with `rneaInParallel`, as issue 5 states it.", "")
+        same = N_BATCH / med(t[ref_name]) if ref_name != 'pin rneaInParallel' else pin_rate
+        rows.append(
+            [
+                f'`{name}`',
+                f'{rate / 1e6:.2f}',
+                f'{pin_rate / 1e6:.2f}',
+                f'{same / 1e6:.2f} ({ref_name[4:]})',
+                f'{rate / pin_rate:.2f}x',
+                '>= 1x',
+                'PASS' if ok else 'FAIL',
+                f"{plain['batch'][name] / 1e6:.2f}" if plain else 'n/a',
+            ]
+        )
+        rep.target(
+            f'2. `{name}` batch N={N_BATCH:,} / rneaInParallel(1 thread)',
+            f'{rate / pin_rate:.2f}x',
+            '>= 1x',
+            ok,
+        )
+    rep.add(f'## Batch, Panda, N = {N_BATCH:,} samples, million samples per second', '')
+    rep.add(
+        *table(
+            [
+                'function',
+                'ours (JIT)',
+                'Pinocchio `rneaInParallel(1, ...)`',
+                'Pinocchio, same function',
+                'ours / rneaInParallel',
+                'target',
+                'result',
+                'ours, plain path (numpy vectorized)',
+            ],
+            rows,
+        )
+    )
+    rep.add(
+        '',
+        'Ours: the public functions on `(N, 7)` arrays (checks included), returning `(N, 7)` / `(N, 7, 7)`. '
+        'Pinocchio has a batch API only for RNEA (and ABA): `rneaInParallel(num_threads=1, ModelPool, q, v, a[, tau])` '
+        'with `(nq, N)` arrays (best of the allocating and the `tau=` variant); for gravity and the mass matrix the '
+        "'same function' column is a Python loop over `computeGeneralizedGravity` / `crba` calls. The target "
+        'compares every function with `rneaInParallel`, as issue 5 states it.',
+        '',
+    )
 
 
 def section_scaling(rep: Report, rounds: int):
@@ -437,25 +578,61 @@ def section_scaling(rep: Report, rounds: int):
         m = random_chain(n)
         pm, pd, _ = pinocchio_model(m)
         q, qd, qdd = state(n, 3)
-        assert np.allclose(dyn.inverse_dynamics(m, q, qd, qdd), pin.rnea(pm, pd, q, qd, qdd), atol=1e-9)
-        cases.update({
-            (n, "id"): lambda m=m, q=q, qd=qd, qdd=qdd: dyn.inverse_dynamics(m, q, qd, qdd),
-            (n, "rnea"): lambda pm=pm, pd=pd, q=q, qd=qd, qdd=qdd: pin.rnea(pm, pd, q, qd, qdd),
-            (n, "mm"): lambda m=m, q=q: dyn.mass_matrix(m, q),
-            (n, "crba"): lambda pm=pm, pd=pd, q=q: pin.crba(pm, pd, q),
-        })
+        assert np.allclose(
+            dyn.inverse_dynamics(m, q, qd, qdd), pin.rnea(pm, pd, q, qd, qdd), atol=1e-9
+        )
+        cases.update(
+            {
+                (n, 'id'): lambda m=m, q=q, qd=qd, qdd=qdd: dyn.inverse_dynamics(m, q, qd, qdd),
+                (n, 'rnea'): lambda pm=pm, pd=pd, q=q, qd=qd, qdd=qdd: pin.rnea(
+                    pm, pd, q, qd, qdd
+                ),
+                (n, 'mm'): lambda m=m, q=q: dyn.mass_matrix(m, q),
+                (n, 'crba'): lambda pm=pm, pd=pd, q=q: pin.crba(pm, pd, q),
+            }
+        )
     t = interleaved(cases, rounds, 1e-3)
     res = {k: min(v) for k, v in t.items()}  # best round: the least disturbed by other load
-    rows = [[n, us(res[n, "id"]), us(res[n, "rnea"]), f"{res[n, 'id'] / res[n, 'rnea']:.2f}",
-             us(res[n, "mm"]), us(res[n, "crba"]), f"{res[n, 'mm'] / res[n, 'crba']:.2f}"] for n in SIZES]
-    rep.add(f"## Growth with the number of joints (random chains, every 4th joint prismatic), us per call "
-            f"(best of {rounds} interleaved rounds)", "")
-    rep.add(*table(["n", "ours inverse_dynamics", "pin rnea", "ratio", "ours mass_matrix", "pin crba", "ratio"], rows))
+    rows = [
+        [
+            n,
+            us(res[n, 'id']),
+            us(res[n, 'rnea']),
+            f"{res[n, 'id'] / res[n, 'rnea']:.2f}",
+            us(res[n, 'mm']),
+            us(res[n, 'crba']),
+            f"{res[n, 'mm'] / res[n, 'crba']:.2f}",
+        ]
+        for n in SIZES
+    ]
+    rep.add(
+        f'## Growth with the number of joints (random chains, every 4th joint prismatic), us per call '
+        f'(best of {rounds} interleaved rounds)',
+        '',
+    )
+    rep.add(
+        *table(
+            [
+                'n',
+                'ours inverse_dynamics',
+                'pin rnea',
+                'ratio',
+                'ours mass_matrix',
+                'pin crba',
+                'ratio',
+            ],
+            rows,
+        )
+    )
     ns = np.array(SIZES, dtype=float)
     fits = []
     growth = {}
-    for key, label in (("id", "ours inverse_dynamics"), ("rnea", "pin rnea"), ("mm", "ours mass_matrix"),
-                       ("crba", "pin crba")):
+    for key, label in (
+        ('id', 'ours inverse_dynamics'),
+        ('rnea', 'pin rnea'),
+        ('mm', 'ours mass_matrix'),
+        ('crba', 'pin crba'),
+    ):
         y = np.array([res[n, key] for n in SIZES]) * 1e6
         c2, c1, c0 = np.polyfit(ns, y, 2)
         lin = np.polyfit(ns, y, 1)
@@ -463,58 +640,108 @@ def section_scaling(rep: Report, rounds: int):
         # growth exponent of the time above the n = 2 call, between n = 15 and n = 30
         e = float(np.log((y[-1] - y[0]) / (y[SIZES.index(15)] - y[0])) / np.log(28.0 / 13.0))
         growth[key] = (e, r2, c2 * 900 / y[-1])
-        fits.append([label, f"{c0:.2f} + {c1:.3f} n + {c2:.4f} n^2", f"{100 * c2 * 900 / y[-1]:.0f} %",
-                     f"{r2:.4f}", f"{e:.2f}"])
-    rep.add("", "Least-squares fits t(n) [us] over n = 2..30, the share of the n^2 term in t(30), the R^2 of a "
-            "straight line, and the growth exponent of (t(n) - t(2)) between n = 15 and 30 (1 = linear, 2 = quadratic):",
-            "")
-    rep.add(*table(["function", "fit t(n)", "n^2 share at n=30", "R^2 linear fit", "exponent 15..30"], fits))
-    e, r2, share = growth["id"]
-    em = growth["mm"][0]
-    rep.add("", f"Ours: RNEA grows with exponent {e:.2f} (linear fit R^2 {r2:.3f}, n^2 term {100 * share:.0f} % of "
-            f"t(30)): {'O(n)' if e < 1.3 else 'NOT clearly O(n) in this run (noise? see the table)'}; the composite-"
-            f"rigid-body mass matrix grows with exponent {em:.2f}: O(n^2) (n(n-1)/2 force transformations after an "
-            "O(n) composite-inertia pass), with the O(n) part and the fixed call overhead still a large share below "
-            "30 joints. The fixed cost per call (~1 us: numba dispatch, output allocation, checks) is why the ratio "
-            "to Pinocchio is highest for small n.", "")
-    rep.target("RNEA cost O(n) (growth exponent, n = 15..30)", f"{e:.2f}", "~1 (< 1.3)", e < 1.3)
+        fits.append(
+            [
+                label,
+                f'{c0:.2f} + {c1:.3f} n + {c2:.4f} n^2',
+                f'{100 * c2 * 900 / y[-1]:.0f} %',
+                f'{r2:.4f}',
+                f'{e:.2f}',
+            ]
+        )
+    rep.add(
+        '',
+        'Least-squares fits t(n) [us] over n = 2..30, the share of the n^2 term in t(30), the R^2 of a '
+        'straight line, and the growth exponent of (t(n) - t(2)) between n = 15 and 30 (1 = linear, 2 = quadratic):',
+        '',
+    )
+    rep.add(
+        *table(
+            ['function', 'fit t(n)', 'n^2 share at n=30', 'R^2 linear fit', 'exponent 15..30'],
+            fits,
+        )
+    )
+    e, r2, share = growth['id']
+    em = growth['mm'][0]
+    rep.add(
+        '',
+        f'Ours: RNEA grows with exponent {e:.2f} (linear fit R^2 {r2:.3f}, n^2 term {100 * share:.0f} % of '
+        f"t(30)): {'O(n)' if e < 1.3 else 'NOT clearly O(n) in this run (noise? see the table)'}; the composite-"
+        f'rigid-body mass matrix grows with exponent {em:.2f}: O(n^2) (n(n-1)/2 force transformations after an '
+        'O(n) composite-inertia pass), with the O(n) part and the fixed call overhead still a large share below '
+        '30 joints. The fixed cost per call (~1 us: numba dispatch, output allocation, checks) is why the ratio '
+        'to Pinocchio is highest for small n.',
+        '',
+    )
+    rep.target('RNEA cost O(n) (growth exponent, n = 15..30)', f'{e:.2f}', '~1 (< 1.3)', e < 1.3)
 
 
 def section_startup(rep: Report):
     rows = []
     # warm cache (the cache this process uses: NUMBA_CACHE_DIR from scripts/ros_env.sh, else the default)
-    run_worker("startup")  # make sure the cache is populated
+    run_worker('startup')  # make sure the cache is populated
     warm = []
     for _ in range(3):
-        info, wall, err = run_worker("startup")
+        info, wall, err = run_worker('startup')
         if info:
             warm.append((wall, info))
     if warm:
         wall, info = sorted(warm, key=lambda x: x[0])[len(warm) // 2]
-        rows.append(["warm cache (`" + info["cache_dir"] + "`)", f"{wall:.3f}", f"{info['import']:.3f}",
-                     f"{info['model']:.3f}", f"{info['warmup']:.3f}", f"{1e3 * info['first_calls']:.2f}",
-                     f"{1e3 * info['second_calls']:.3f}"])
-        rep.target("4. startup to first output (warm cache)", f"{wall:.2f} s", "< 1 s", wall < 1.0)
+        rows.append(
+            [
+                'warm cache (`' + info['cache_dir'] + '`)',
+                f'{wall:.3f}',
+                f"{info['import']:.3f}",
+                f"{info['model']:.3f}",
+                f"{info['warmup']:.3f}",
+                f"{1e3 * info['first_calls']:.2f}",
+                f"{1e3 * info['second_calls']:.3f}",
+            ]
+        )
+        rep.target('4. startup to first output (warm cache)', f'{wall:.2f} s', '< 1 s', wall < 1.0)
     else:
-        rep.target("4. startup to first output (warm cache)", "error", "< 1 s", None)
-    cold_dir = tempfile.mkdtemp(prefix="nb_cold_")
+        rep.target('4. startup to first output (warm cache)', 'error', '< 1 s', None)
+    cold_dir = tempfile.mkdtemp(prefix='nb_cold_')
     try:
-        info, wall, err = run_worker("startup", {"NUMBA_CACHE_DIR": cold_dir})
-        size = sum(f.stat().st_size for f in Path(cold_dir).rglob("*") if f.is_file())
+        info, wall, err = run_worker('startup', {'NUMBA_CACHE_DIR': cold_dir})
+        size = sum(f.stat().st_size for f in Path(cold_dir).rglob('*') if f.is_file())
         if info:
-            rows.append([f"cold cache (empty NUMBA_CACHE_DIR; writes {size / 1e6:.1f} MB)", f"{wall:.3f}",
-                         f"{info['import']:.3f}", f"{info['model']:.3f}", f"{info['warmup']:.3f}",
-                         f"{1e3 * info['first_calls']:.2f}", f"{1e3 * info['second_calls']:.3f}"])
+            rows.append(
+                [
+                    f'cold cache (empty NUMBA_CACHE_DIR; writes {size / 1e6:.1f} MB)',
+                    f'{wall:.3f}',
+                    f"{info['import']:.3f}",
+                    f"{info['model']:.3f}",
+                    f"{info['warmup']:.3f}",
+                    f"{1e3 * info['first_calls']:.2f}",
+                    f"{1e3 * info['second_calls']:.3f}",
+                ]
+            )
         else:
-            rows.append(["cold cache", "error", err[-200:], "", "", "", ""])
+            rows.append(['cold cache', 'error', err[-200:], '', '', '', ''])
     finally:
         shutil.rmtree(cold_dir, ignore_errors=True)
     ro_rows, ro_text = readonly_install()
     rows += ro_rows
-    rep.add("## Startup (fresh interpreter: import + Panda model + `warmup()` + first calls), seconds", "")
-    rep.add(*table(["case", "process start -> first output", "import", "model load", "warmup (compile / load cache)",
-                    "first 3 calls [ms]", "next 3 calls [ms]"], rows))
-    rep.add("", ro_text, "")
+    rep.add(
+        '## Startup (fresh interpreter: import + Panda model + `warmup()` + first calls), seconds',
+        '',
+    )
+    rep.add(
+        *table(
+            [
+                'case',
+                'process start -> first output',
+                'import',
+                'model load',
+                'warmup (compile / load cache)',
+                'first 3 calls [ms]',
+                'next 3 calls [ms]',
+            ],
+            rows,
+        )
+    )
+    rep.add('', ro_text, '')
 
 
 def readonly_install() -> tuple[list, str]:
@@ -523,69 +750,122 @@ def readonly_install() -> tuple[list, str]:
     As root, permission bits do not stop writes: the runs drop CAP_DAC_OVERRIDE (setpriv), so the
     read-only folder is really read-only for them.
     """
-    base = Path(tempfile.mkdtemp(prefix="ne_ro_"))
+    base = Path(tempfile.mkdtemp(prefix='ne_ro_'))
     rows = []
     try:
-        site = base / "site"
-        home = base / "home"
+        site = base / 'site'
+        home = base / 'home'
         home.mkdir()
-        shutil.copytree(ROOT / "newton_euler_ros", site / "newton_euler_ros",
-                        ignore=shutil.ignore_patterns("__pycache__", "*.pyc"))
-        shutil.copytree(ROOT / "config", site / "config")
-        subprocess.run(["chmod", "-R", "a-w", str(site)], check=True)
+        shutil.copytree(
+            ROOT / 'newton_euler_ros',
+            site / 'newton_euler_ros',
+            ignore=shutil.ignore_patterns('__pycache__', '*.pyc'),
+        )
+        shutil.copytree(ROOT / 'config', site / 'config')
+        subprocess.run(['chmod', '-R', 'a-w', str(site)], check=True)
         prefix = ()
-        if os.geteuid() == 0 and shutil.which("setpriv"):
-            caps = "-dac_override,-dac_read_search,-fowner"
-            prefix = ("setpriv", f"--inh-caps={caps}", f"--bounding-set={caps}")
-        env = {"HOME": str(home), "XDG_CACHE_HOME": str(home / ".cache")}
+        if os.geteuid() == 0 and shutil.which('setpriv'):
+            caps = '-dac_override,-dac_read_search,-fowner'
+            prefix = ('setpriv', f'--inh-caps={caps}', f'--bounding-set={caps}')
+        env = {'HOME': str(home), 'XDG_CACHE_HOME': str(home / '.cache')}
         out = []
-        for label in ("read-only install, 1st run (empty user cache)", "read-only install, 2nd run"):
-            info, wall, err = run_worker("startup", env, env_drop=("NUMBA_CACHE_DIR",), python_path=str(site),
-                                         prefix=prefix)
-            if info and not info["kernels_file"].startswith(str(site)):
+        for label in (
+            'read-only install, 1st run (empty user cache)',
+            'read-only install, 2nd run',
+        ):
+            info, wall, err = run_worker(
+                'startup', env, env_drop=('NUMBA_CACHE_DIR',), python_path=str(site), prefix=prefix
+            )
+            if info and not info['kernels_file'].startswith(str(site)):
                 info, err = None, f"imported {info['kernels_file']}, not the read-only copy"
             out.append((label, info, wall, err))
             if info:
-                rows.append([label, f"{wall:.3f}", f"{info['import']:.3f}", f"{info['model']:.3f}",
-                             f"{info['warmup']:.3f}", f"{1e3 * info['first_calls']:.2f}",
-                             f"{1e3 * info['second_calls']:.3f}"])
+                rows.append(
+                    [
+                        label,
+                        f'{wall:.3f}',
+                        f"{info['import']:.3f}",
+                        f"{info['model']:.3f}",
+                        f"{info['warmup']:.3f}",
+                        f"{1e3 * info['first_calls']:.2f}",
+                        f"{1e3 * info['second_calls']:.3f}",
+                    ]
+                )
             else:
-                rows.append([label, "error", err.strip().splitlines()[-1][:200] if err.strip() else "?", "", "", "", ""])
-        in_pkg = [p for p in (site / "newton_euler_ros").rglob("*") if p.suffix in (".nbi", ".nbc")]
-        user = sorted({str(p.parent.relative_to(home)) for p in home.rglob("*.nbi")})
+                rows.append(
+                    [
+                        label,
+                        'error',
+                        err.strip().splitlines()[-1][:200] if err.strip() else '?',
+                        '',
+                        '',
+                        '',
+                        '',
+                    ]
+                )
+        in_pkg = [
+            p for p in (site / 'newton_euler_ros').rglob('*') if p.suffix in ('.nbi', '.nbc')
+        ]
+        user = sorted({str(p.parent.relative_to(home)) for p in home.rglob('*.nbi')})
         ok = all(o[1] for o in out)
         # nothing writable at all: read-only install and read-only HOME
-        home2 = base / "home_ro"
+        home2 = base / 'home_ro'
         home2.mkdir()
         home2.chmod(0o555)
-        env2 = {"HOME": str(home2), "XDG_CACHE_HOME": str(home2 / ".cache")}
-        info, wall, err = run_worker("startup", env2, env_drop=("NUMBA_CACHE_DIR",), python_path=str(site),
-                                     prefix=prefix)
-        label = "read-only install and read-only HOME (no cache possible)"
+        env2 = {'HOME': str(home2), 'XDG_CACHE_HOME': str(home2 / '.cache')}
+        info, wall, err = run_worker(
+            'startup', env2, env_drop=('NUMBA_CACHE_DIR',), python_path=str(site), prefix=prefix
+        )
+        label = 'read-only install and read-only HOME (no cache possible)'
         if info:
-            rows.append([label, f"{wall:.3f}", f"{info['import']:.3f}", f"{info['model']:.3f}", f"{info['warmup']:.3f}",
-                         f"{1e3 * info['first_calls']:.2f}", f"{1e3 * info['second_calls']:.3f}"])
+            rows.append(
+                [
+                    label,
+                    f'{wall:.3f}',
+                    f"{info['import']:.3f}",
+                    f"{info['model']:.3f}",
+                    f"{info['warmup']:.3f}",
+                    f"{1e3 * info['first_calls']:.2f}",
+                    f"{1e3 * info['second_calls']:.3f}",
+                ]
+            )
             nocache = f" With HOME read-only too, numba has no cache location: the JIT still works ({info['status']})."
         else:
-            rows.append([label, "error", err.strip().splitlines()[-1][:200] if err.strip() else "?", "", "", "", ""])
-            nocache = " With HOME read-only too: FAILED, see the table."
-        text = ("Read-only install (package copied to a folder made read-only with `chmod -R a-w`, run "
-                + ("without CAP_DAC_OVERRIDE so that root cannot write it, " if prefix else "")
-                + "NUMBA_CACHE_DIR unset, HOME a fresh writable folder): "
-                + (f"works; numba finds `__pycache__` beside `_kernels.py` not writable and caches in the user "
-                   f"cache folder `~/{user[0] if user else '?'}` ({len(user)} folder(s), {len(in_pkg)} cache files "
-                   f"inside the package); the 2nd run loads from there." if ok else "FAILED, see the table.")
-                + nocache)
+            rows.append(
+                [
+                    label,
+                    'error',
+                    err.strip().splitlines()[-1][:200] if err.strip() else '?',
+                    '',
+                    '',
+                    '',
+                    '',
+                ]
+            )
+            nocache = ' With HOME read-only too: FAILED, see the table.'
+        text = (
+            'Read-only install (package copied to a folder made read-only with `chmod -R a-w`, run '
+            + ('without CAP_DAC_OVERRIDE so that root cannot write it, ' if prefix else '')
+            + 'NUMBA_CACHE_DIR unset, HOME a fresh writable folder): '
+            + (
+                f'works; numba finds `__pycache__` beside `_kernels.py` not writable and caches in the user '
+                f"cache folder `~/{user[0] if user else '?'}` ({len(user)} folder(s), {len(in_pkg)} cache files "
+                f'inside the package); the 2nd run loads from there.'
+                if ok
+                else 'FAILED, see the table.'
+            )
+            + nocache
+        )
         return rows, text
     except Exception as exc:  # noqa: BLE001
-        return rows, f"Read-only install check failed: {type(exc).__name__}: {exc}"
+        return rows, f'Read-only install check failed: {type(exc).__name__}: {exc}'
     finally:
-        subprocess.run(["chmod", "-R", "u+w", str(base)], check=False)
+        subprocess.run(['chmod', '-R', 'u+w', str(base)], check=False)
         shutil.rmtree(base, ignore_errors=True)
 
 
 def du(path: Path) -> int:
-    return sum(f.stat().st_size for f in path.rglob("*") if f.is_file() and not f.is_symlink())
+    return sum(f.stat().st_size for f in path.rglob('*') if f.is_file() and not f.is_symlink())
 
 
 def section_jit_cost(rep: Report):
@@ -594,87 +874,117 @@ def section_jit_cost(rep: Report):
 
     nb = Path(numba.__file__).parent
     ll = Path(llvmlite.__file__).parent
-    cache = os.environ.get("NUMBA_CACHE_DIR")
+    cache = os.environ.get('NUMBA_CACHE_DIR')
     csize = du(Path(cache)) if cache and Path(cache).is_dir() else None
-    rep.add("## What the JIT costs", "",
-            f"- install size: numba {numba.__version__} {du(nb) / 1e6:.0f} MB + llvmlite {llvmlite.__version__} "
-            f"{du(ll) / 1e6:.0f} MB (site-packages)",
-            f"- on-disk cache: {csize / 1e6:.1f} MB in `{cache}`" if csize is not None else
-            "- on-disk cache: numba default (`__pycache__` beside `_kernels.py`, else `~/.cache/numba`)",
-            "- first-compile time: the 'cold cache' row above (once per machine and kernel version; the cache is "
-            "invalidated when `_kernels.py` changes)", "")
+    rep.add(
+        '## What the JIT costs',
+        '',
+        f'- install size: numba {numba.__version__} {du(nb) / 1e6:.0f} MB + llvmlite {llvmlite.__version__} '
+        f'{du(ll) / 1e6:.0f} MB (site-packages)',
+        (
+            f'- on-disk cache: {csize / 1e6:.1f} MB in `{cache}`'
+            if csize is not None
+            else '- on-disk cache: numba default (`__pycache__` beside `_kernels.py`, else `~/.cache/numba`)'
+        ),
+        "- first-compile time: the 'cold cache' row above (once per machine and kernel version; the cache is "
+        'invalidated when `_kernels.py` changes)',
+        '',
+    )
 
 
 def section_node(rep: Report, quick: bool):
     try:
         import node_latency
     except Exception as exc:  # noqa: BLE001
-        rep.add("## Node latency", "", f"node latency benchmark not importable: {exc}", "")
-        rep.target("3. node p99 / echo p99 at 1 kHz", "n/a", "<= 1.2x", None)
-        rep.target("3. node lost messages at 2 kHz <= echo", "n/a", "<=", None)
+        rep.add('## Node latency', '', f'node latency benchmark not importable: {exc}', '')
+        rep.target('3. node p99 / echo p99 at 1 kHz', 'n/a', '<= 1.2x', None)
+        rep.target('3. node lost messages at 2 kHz <= echo', 'n/a', '<=', None)
         return
     node_latency.section(rep, quick=quick)
 
 
 def main() -> int:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--worker", choices=("plain", "startup"))
-    ap.add_argument("--rounds", type=int, default=15)
-    ap.add_argument("--quick", action="store_true")
-    ap.add_argument("--no-node", action="store_true")
-    ap.add_argument("--out", default=str(HERE / "results.md"))
+    ap = argparse.ArgumentParser(description=__doc__.split('\n')[0])
+    ap.add_argument('--worker', choices=('plain', 'startup'))
+    ap.add_argument('--rounds', type=int, default=15)
+    ap.add_argument('--quick', action='store_true')
+    ap.add_argument('--no-node', action='store_true')
+    ap.add_argument('--out', default=str(HERE / 'results.md'))
     args = ap.parse_args()
     if args.quick:
         args.rounds = 4
-    if args.worker == "plain":
+    if args.worker == 'plain':
         print(json.dumps(worker_plain(max(3, args.rounds // 2))))
         return 0
-    if args.worker == "startup":
+    if args.worker == 'startup':
         print(json.dumps(worker_startup()))
         return 0
 
     rep = Report()
     t_start = time.time()
-    rep.add("# Benchmark results (`make bench`)", "",
-            "Generated by `benchmarks/run.py`; reproduce with `make bench`. Issue 5 targets; ratios measured in "
-            "one run on the machine below.", "")
-    sections = [("machine", lambda: section_machine(rep))]
+    rep.add(
+        '# Benchmark results (`make bench`)',
+        '',
+        'Generated by `benchmarks/run.py`; reproduce with `make bench`. Issue 5 targets; ratios measured in '
+        'one run on the machine below.',
+        '',
+    )
+    sections = [('machine', lambda: section_machine(rep))]
     plain = {}
 
     def run_plain():
-        info, _, err = run_worker("plain", {"NEWTON_EULER_JIT": "0"}, args=("--rounds", str(args.rounds)))
+        info, _, err = run_worker(
+            'plain', {'NEWTON_EULER_JIT': '0'}, args=('--rounds', str(args.rounds))
+        )
         if info is None:
-            rep.add(f"(plain-path subprocess failed: {err[-300:]})", "")
-        plain["v"] = info
+            rep.add(f'(plain-path subprocess failed: {err[-300:]})', '')
+        plain['v'] = info
 
     sections += [
-        ("plain path (subprocess)", run_plain),
-        ("single calls", lambda: section_single(rep, args.rounds, plain.get("v"))),
-        ("batch", lambda: section_batch(rep, args.rounds, plain.get("v"))),
-        ("growth with n", lambda: section_scaling(rep, max(3, args.rounds // 2))),
+        ('plain path (subprocess)', run_plain),
+        ('single calls', lambda: section_single(rep, args.rounds, plain.get('v'))),
+        ('batch', lambda: section_batch(rep, args.rounds, plain.get('v'))),
+        ('growth with n', lambda: section_scaling(rep, max(3, args.rounds // 2))),
     ]
     if not args.no_node:
-        sections.append(("node latency", lambda: section_node(rep, args.quick)))
-    sections += [("startup", lambda: section_startup(rep)), ("jit cost", lambda: section_jit_cost(rep))]
+        sections.append(('node latency', lambda: section_node(rep, args.quick)))
+    sections += [
+        ('startup', lambda: section_startup(rep)),
+        ('jit cost', lambda: section_jit_cost(rep)),
+    ]
     for name, fn in sections:
         try:
             fn()
         except Exception:  # noqa: BLE001 - a benchmark never fails the build
-            rep.add(f"**section {name} failed:**", "", "```", traceback.format_exc().rstrip(), "```", "")
-    summary = ["## Targets (issue 5)", ""] + table(["target", "measured", "limit", "result"], rep.targets) + [
-        "", f"Load average at the end (1/5/15 min): {load_avg()}; the benchmark took {time.time() - t_start:.0f} s.", ""]
+            rep.add(
+                f'**section {name} failed:**',
+                '',
+                '```',
+                traceback.format_exc().rstrip(),
+                '```',
+                '',
+            )
+    summary = (
+        ['## Targets (issue 5)', '']
+        + table(['target', 'measured', 'limit', 'result'], rep.targets)
+        + [
+            '',
+            f'Load average at the end (1/5/15 min): {load_avg()}; the benchmark took {time.time() - t_start:.0f} s.',
+            '',
+        ]
+    )
     for line in summary:
         print(line)
     lines = rep.lines[:4] + summary + rep.lines[4:]
     try:
-        Path(args.out).write_text("\n".join(lines) + "\n")
-        print(f"written to {args.out}")
+        Path(args.out).write_text('\n'.join(lines) + '\n')
+        print(f'written to {args.out}')
     except OSError as exc:
-        print(f"could not write {args.out}: {exc}")
+        print(f'could not write {args.out}: {exc}')
     return 0
 
 
-if __name__ == "__main__":
+if __name__ == '__main__':
     try:
         sys.exit(main())
     except SystemExit:

@@ -4,4 +4,4 @@ The dynamics library (``model``, ``inertia``, ``dynamics``, loaders) is ROS-free
 without rclpy; the ROS 2 nodes are thin adapters around it.
 """
 
-__version__ = "0.1.0"
+__version__ = '0.1.0'

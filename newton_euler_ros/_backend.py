@@ -7,6 +7,7 @@
   install; with no writable location at all it compiles in memory, in every process's
   ``warmup()``). Set ``NEWTON_EULER_JIT=0`` to disable.
 """
+
 from __future__ import annotations
 
 import importlib.util
@@ -18,66 +19,93 @@ import numpy as np
 
 from . import _kernels
 
-__all__ = ["compiled", "jit_available", "warmup"]
+__all__ = ['compiled', 'jit_available', 'warmup']
 
-_FUNCTIONS = ("cross", "rot_t", "rot", "origin", "inertia_times", "rnea", "crba", "forward_kinematics",
-              "jacobian", "rnea_batch", "crba_batch", "_finite", "_trig")
+_FUNCTIONS = (
+    'cross',
+    'rot_t',
+    'rot',
+    'origin',
+    'inertia_times',
+    'rnea',
+    'crba',
+    'forward_kinematics',
+    'jacobian',
+    'rnea_batch',
+    'crba_batch',
+    '_finite',
+    '_trig',
+)
 _lock = threading.Lock()
-_state = {"loaded": False, "module": None, "error": None, "uncached": None}
+_state = {'loaded': False, 'module': None, 'error': None, 'uncached': None}
 
 
 def _load():
-    if os.environ.get("NEWTON_EULER_JIT", "1").strip().lower() in ("0", "false", "off", "no"):
-        _state["error"] = "disabled by NEWTON_EULER_JIT=0"
+    if os.environ.get('NEWTON_EULER_JIT', '1').strip().lower() in ('0', 'false', 'off', 'no'):
+        _state['error'] = 'disabled by NEWTON_EULER_JIT=0'
         return None
     try:
         import numba
     except ImportError as exc:  # optional extra not installed
-        _state["error"] = f"numba not installed ({exc})"
+        _state['error'] = f'numba not installed ({exc})'
         return None
     try:
         return _compile(numba, cache=True)
-    except RuntimeError as exc:  # no writable cache location (read-only install and read-only HOME)
-        if "cannot cache" not in str(exc):
+    except (
+        RuntimeError
+    ) as exc:  # no writable cache location (read-only install and read-only HOME)
+        if 'cannot cache' not in str(exc):
             raise
-        _state["uncached"] = ("not cached: no writable cache folder (__pycache__ beside the package, "
-                              "~/.cache/numba); set NUMBA_CACHE_DIR, else every process compiles in warmup()")
+        _state['uncached'] = (
+            'not cached: no writable cache folder (__pycache__ beside the package, '
+            '~/.cache/numba); set NUMBA_CACHE_DIR, else every process compiles in warmup()'
+        )
         return _compile(numba, cache=False)
 
 
 def _compile(numba, cache: bool):
-    spec = importlib.util.spec_from_file_location("newton_euler_ros._kernels_compiled", _kernels.__file__)
+    spec = importlib.util.spec_from_file_location(
+        'newton_euler_ros._kernels_compiled', _kernels.__file__
+    )
     mod = importlib.util.module_from_spec(spec)
     sys.modules[spec.name] = mod  # numba's on-disk cache re-imports the module by name
     spec.loader.exec_module(mod)
     for name in _FUNCTIONS:  # helpers first: the kernels resolve them as compiled globals
-        setattr(mod, name, numba.njit(cache=cache, fastmath=False, error_model="numpy")(getattr(mod, name)))
+        setattr(
+            mod,
+            name,
+            numba.njit(cache=cache, fastmath=False, error_model='numpy')(getattr(mod, name)),
+        )
     # single-call entry points: explicit signatures (compiled or loaded from the cache now, and
     # no type dispatch per call). Inputs are typed as read-only any-layout float64 arrays, so
     # writable, read-only and strided arrays all match; anything else (lists, ints, (N, n))
     # raises TypeError and the caller takes its general path. The caller allocates the output
     # (cheaper than returning a numba-allocated array).
     t = numba.types
-    pack = t.Array(t.float64, 2, "C", readonly=True)
-    vec = t.Array(t.float64, 1, "A", readonly=True)
+    pack = t.Array(t.float64, 2, 'C', readonly=True)
+    vec = t.Array(t.float64, 1, 'A', readonly=True)
     entries = {
-        "rnea_entry": t.boolean(pack, t.intp, vec, vec, vec, t.float64[::1]),
-        "gravity_entry": t.boolean(pack, vec, t.float64[::1]),
-        "crba_entry": t.boolean(pack, vec, t.float64[:, ::1]),
+        'rnea_entry': t.boolean(pack, t.intp, vec, vec, vec, t.float64[::1]),
+        'gravity_entry': t.boolean(pack, vec, t.float64[::1]),
+        'crba_entry': t.boolean(pack, vec, t.float64[:, ::1]),
     }
     for name, sig in entries.items():
-        setattr(mod, name, numba.njit(sig, cache=cache, fastmath=False, error_model="numpy")(getattr(mod, name)))
+        setattr(
+            mod,
+            name,
+            numba.njit(sig, cache=cache, fastmath=False, error_model='numpy')(getattr(mod, name)),
+        )
     return mod
 
 
 def compiled():
     """The numba-compiled kernel module, or ``None`` when the JIT is unavailable/disabled."""
-    if not _state["loaded"]:
+    if not _state['loaded']:
         with _lock:
-            if not _state["loaded"]:
-                _state["module"] = _load()
-                _state["loaded"] = True
-    return _state["module"]
+            if not _state['loaded']:
+                _state['module'] = _load()
+                _state['loaded'] = True
+    return _state['module']
 
 
 def jit_available() -> bool:
@@ -88,7 +116,7 @@ def jit_status() -> str:
     """Human-readable: which path the dynamics functions use."""
     if compiled() is None:
         return f"plain Python ({_state['error']})"
-    return "compiled (numba)" + (f", {_state['uncached']}" if _state["uncached"] else "")
+    return 'compiled (numba)' + (f", {_state['uncached']}" if _state['uncached'] else '')
 
 
 def warmup() -> None:

@@ -21,6 +21,7 @@ entry points (input check, ``cos``/``sin``, then one kernel call into a caller-a
 output), kept in this file so that numba's on-disk cache of them is invalidated with the
 kernels (numba does not track changes in functions of other files).
 """
+
 import math
 
 import numpy as np
@@ -68,9 +69,11 @@ def rot(k, c, s, prismatic, x, y, z):
     else:
         v0 = c * x - s * y
         v1 = s * x + c * y
-    return (k[R00] * v0 + k[R01] * v1 + k[R02] * z,
-            k[R10] * v0 + k[R11] * v1 + k[R12] * z,
-            k[R20] * v0 + k[R21] * v1 + k[R22] * z)
+    return (
+        k[R00] * v0 + k[R01] * v1 + k[R02] * z,
+        k[R10] * v0 + k[R11] * v1 + k[R12] * z,
+        k[R20] * v0 + k[R21] * v1 + k[R22] * z,
+    )
 
 
 def origin(k, q, prismatic):
@@ -82,9 +85,11 @@ def origin(k, q, prismatic):
 
 def inertia_times(k, x, y, z):
     """``^{Ci}I_i · v`` with the link's tensor entries."""
-    return (k[IXX] * x + k[IXY] * y + k[IXZ] * z,
-            k[IXY] * x + k[IYY] * y + k[IYZ] * z,
-            k[IXZ] * x + k[IYZ] * y + k[IZZ] * z)
+    return (
+        k[IXX] * x + k[IXY] * y + k[IXZ] * z,
+        k[IXY] * x + k[IYY] * y + k[IYZ] * z,
+        k[IXZ] * x + k[IYZ] * y + k[IZZ] * z,
+    )
 
 
 def rnea(K, c, s, q, qd, qdd, ext, tau):
@@ -116,7 +121,9 @@ def rnea(K, c, s, q, qd, qdd, ext, tau):
         t1 = cross(dwx, dwy, dwz, px, py, pz)
         t2 = cross(wx, wy, wz, px, py, pz)
         t3 = cross(wx, wy, wz, t2[0], t2[1], t2[2])
-        ax, ay, az = rot_t(k, ci, si, pr, t1[0] + t3[0] + ax, t1[1] + t3[1] + ay, t1[2] + t3[2] + az)
+        ax, ay, az = rot_t(
+            k, ci, si, pr, t1[0] + t3[0] + ax, t1[1] + t3[1] + ay, t1[2] + t3[2] + az
+        )
         rwx, rwy, rwz = rot_t(k, ci, si, pr, wx, wy, wz)
         rdx, rdy, rdz = rot_t(k, ci, si, pr, dwx, dwy, dwz)
         if pr:
@@ -219,12 +226,21 @@ def crba(K, c, s, q, M):
             r1 = rot(kn, cn, sn, pr, 0.0, 1.0, 0.0)
             r2 = rot(kn, cn, sn, pr, 0.0, 0.0, 1.0)
             # rotated inertia R I Rᵀ, with R's columns r0, r1, r2
-            a0 = (Ixx * r0[0] + Ixy * r1[0] + Ixz * r2[0], Ixx * r0[1] + Ixy * r1[1] + Ixz * r2[1],
-                  Ixx * r0[2] + Ixy * r1[2] + Ixz * r2[2])
-            a1 = (Ixy * r0[0] + Iyy * r1[0] + Iyz * r2[0], Ixy * r0[1] + Iyy * r1[1] + Iyz * r2[1],
-                  Ixy * r0[2] + Iyy * r1[2] + Iyz * r2[2])
-            a2 = (Ixz * r0[0] + Iyz * r1[0] + Izz * r2[0], Ixz * r0[1] + Iyz * r1[1] + Izz * r2[1],
-                  Ixz * r0[2] + Iyz * r1[2] + Izz * r2[2])
+            a0 = (
+                Ixx * r0[0] + Ixy * r1[0] + Ixz * r2[0],
+                Ixx * r0[1] + Ixy * r1[1] + Ixz * r2[1],
+                Ixx * r0[2] + Ixy * r1[2] + Ixz * r2[2],
+            )
+            a1 = (
+                Ixy * r0[0] + Iyy * r1[0] + Iyz * r2[0],
+                Ixy * r0[1] + Iyy * r1[1] + Iyz * r2[1],
+                Ixy * r0[2] + Iyy * r1[2] + Iyz * r2[2],
+            )
+            a2 = (
+                Ixz * r0[0] + Iyz * r1[0] + Izz * r2[0],
+                Ixz * r0[1] + Iyz * r1[1] + Izz * r2[1],
+                Ixz * r0[2] + Iyz * r1[2] + Izz * r2[2],
+            )
             # (R I Rᵀ)[a][b] = Σ_k r_k[a] · (I Rᵀ)[k][b] with (I Rᵀ)[k][b] = a_k[b]
             rxx = r0[0] * a0[0] + r1[0] * a1[0] + r2[0] * a2[0]
             ryy = r0[1] * a0[1] + r1[1] * a1[1] + r2[1] * a2[1]
@@ -507,8 +523,15 @@ def rnea_entry(P, e, q, qd, qdd, tau):
     caller then runs its own checks, which name the argument and the joint.
     """
     n = q.shape[0]
-    if (P.shape[0] != n + 1 + PACK_EXTRA or qd.shape[0] != n or qdd.shape[0] != n or tau.shape[0] != n
-            or e < 1 or e > PACK_EXTRA or not (_finite(qd) and _finite(qdd))):
+    if (
+        P.shape[0] != n + 1 + PACK_EXTRA
+        or qd.shape[0] != n
+        or qdd.shape[0] != n
+        or tau.shape[0] != n
+        or e < 1
+        or e > PACK_EXTRA
+        or not (_finite(qd) and _finite(qdd))
+    ):
         return False
     cs = np.empty((2, n))
     if not _trig(q, cs):

@@ -14,13 +14,14 @@ Subcommands::
 Exit codes: 0 success; 1 ``torques --strict`` and an effort limit is exceeded; 2 bad
 input (unreadable config, malformed CSV, missing optional extra), with the reason on stderr.
 """
+
 from __future__ import annotations
 
 import argparse
 import json
+from pathlib import Path
 import sys
 import time
-from pathlib import Path
 
 import numpy as np
 
@@ -28,7 +29,7 @@ from . import __version__
 
 EXIT_LIMIT = 1
 EXIT_INPUT = 2
-_AXES = {"x": 0, "y": 1, "z": 2, "rx": 3, "ry": 4, "rz": 5}
+_AXES = {'x': 0, 'y': 1, 'z': 2, 'rx': 3, 'ry': 4, 'rz': 5}
 
 
 class CliError(Exception):
@@ -36,28 +37,31 @@ class CliError(Exception):
 
 
 def _err(msg: str) -> None:
-    print(f"newton_euler: error: {msg}", file=sys.stderr)
+    print(f'newton_euler: error: {msg}', file=sys.stderr)
 
 
 def load_model(config: str):
     """A RobotModel from a params-file path or a shipped robot name."""
     from .configs import config_path
-    from .model import ModelError, RobotModel
+    from .model import ModelError
+    from .model import RobotModel
 
     p = Path(config)
     if not p.is_file():
-        if p.suffix == ".yaml" and (p.parent != Path(".") or p.exists()):
-            raise CliError(f"--config: no such file {config!r}")
+        if p.suffix == '.yaml' and (p.parent != Path('.') or p.exists()):
+            raise CliError(f'--config: no such file {config!r}')
         try:
             p = config_path(config)
         except FileNotFoundError as exc:
-            raise CliError(f"--config: {config!r} is neither a file nor a shipped robot ({exc})") from None
+            raise CliError(
+                f'--config: {config!r} is neither a file nor a shipped robot ({exc})'
+            ) from None
     try:
         return RobotModel.from_yaml(p)
     except ModelError as exc:
-        raise CliError(f"--config {p}: {exc}") from None
+        raise CliError(f'--config {p}: {exc}') from None
     except (OSError, ValueError) as exc:
-        raise CliError(f"--config {p}: {exc}") from None
+        raise CliError(f'--config {p}: {exc}') from None
 
 
 # ---------------------------------------------------------------------------- info
@@ -75,44 +79,58 @@ def cmd_info(args) -> int:
         out.update(mass_matrix_home=m.tolist(), gravity_home=g.tolist(), jit=jit)
         print(json.dumps(out, indent=2))
         return 0
-    print(f"robot: {model.name} ({n} joints), total mass {model.total_mass:.4g} kg "
-          f"(payload {model.payload.mass:g} kg)")
-    print(f"gravity [m/s²] (base frame): {model.gravity.tolist()}")
+    print(
+        f'robot: {model.name} ({n} joints), total mass {model.total_mass:.4g} kg '
+        f'(payload {model.payload.mass:g} kg)'
+    )
+    print(f'gravity [m/s²] (base frame): {model.gravity.tolist()}')
     print(f"{'joint':<16} {'type':<10} {'mass [kg]':>10} {'effort limit':>14}")
     for j in model.joints:
-        unit = "N" if j.is_prismatic else "N·m"
-        lim = f"{j.effort_limit:g} {unit}" if j.effort_limit > 0 else "unknown"
-        print(f"{j.name:<16} {j.type:<10} {j.mass:>10.4g} {lim:>14}")
+        unit = 'N' if j.is_prismatic else 'N·m'
+        lim = f'{j.effort_limit:g} {unit}' if j.effort_limit > 0 else 'unknown'
+        print(f'{j.name:<16} {j.type:<10} {j.mass:>10.4g} {lim:>14}')
     fr = model.friction
-    print("friction: " + ("none" if fr.is_zero else
-                          f"viscous {fr.viscous.tolist()}, coulomb {fr.coulomb.tolist()}, static {fr.static.tolist()}"))
+    print(
+        'friction: '
+        + (
+            'none'
+            if fr.is_zero
+            else f'viscous {fr.viscous.tolist()}, coulomb {fr.coulomb.tolist()}, static {fr.static.tolist()}'
+        )
+    )
     with np.printoptions(precision=4, suppress=True, linewidth=120):
-        print("M(q = 0) [kg·m² | kg]:")
+        print('M(q = 0) [kg·m² | kg]:')
         print(m)
-        print(f"G(q = 0) [N·m | N]: {g}")
+        print(f'G(q = 0) [N·m | N]: {g}')
         ev = np.linalg.eigvalsh(m)
-        print(f"M(q = 0) eigenvalues: {ev} (condition number {ev[-1] / ev[0]:.3g})")
-    print("warnings: " + ("none" if not model.warnings else ""))
+        print(f'M(q = 0) eigenvalues: {ev} (condition number {ev[-1] / ev[0]:.3g})')
+    print('warnings: ' + ('none' if not model.warnings else ''))
     for w in model.warnings:
-        print(f"  - {w}")
+        print(f'  - {w}')
     for note in model.notes:
-        print(f"note: {note}")
-    print(f"kernels: {jit}")
+        print(f'note: {note}')
+    print(f'kernels: {jit}')
     return 0
 
 
 # ---------------------------------------------------------------------------- example-trajectory
 def cmd_example(args) -> int:
-    from .trajectory_io import example_trajectory, write_trajectory
+    from .trajectory_io import example_trajectory
+    from .trajectory_io import write_trajectory
 
     model = load_model(args.config)
     try:
-        traj = example_trajectory(model, duration=args.duration, rate=args.rate, amplitude=args.amplitude)
+        traj = example_trajectory(
+            model, duration=args.duration, rate=args.rate, amplitude=args.amplitude
+        )
     except ValueError as exc:
         raise CliError(str(exc)) from None
     write_trajectory(args.out, traj, derivatives=not args.positions_only)
-    print(f"wrote {args.out}: {len(traj)} samples over {traj.t[-1]:g} s for joints {list(model.joint_names)}"
-          + (" (positions only)" if args.positions_only else ""), file=sys.stderr)
+    print(
+        f'wrote {args.out}: {len(traj)} samples over {traj.t[-1]:g} s for joints {list(model.joint_names)}'
+        + (' (positions only)' if args.positions_only else ''),
+        file=sys.stderr,
+    )
     return 0
 
 
@@ -123,32 +141,45 @@ def _progress(quiet: bool, total: int):
     t0 = time.monotonic()
 
     def report(done, n):
-        print(f"torques: {done}/{n} samples ({100.0 * done / n:.0f} %), {time.monotonic() - t0:.1f} s",
-              file=sys.stderr, flush=True)
+        print(
+            f'torques: {done}/{n} samples ({100.0 * done / n:.0f} %), {time.monotonic() - t0:.1f} s',
+            file=sys.stderr,
+            flush=True,
+        )
+
     return report
 
 
 def cmd_torques(args) -> int:
-    from .trajectory_io import TrajectoryError, read_trajectory, torque_breakdown, write_torques
+    from .trajectory_io import read_trajectory
+    from .trajectory_io import torque_breakdown
+    from .trajectory_io import TrajectoryError
+    from .trajectory_io import write_torques
 
     model = load_model(args.config)
     if args.plot:
         try:
             from . import plotting
         except ImportError as exc:
-            raise CliError(f"--plot: {exc}") from None
+            raise CliError(f'--plot: {exc}') from None
     try:
-        traj = read_trajectory(args.trajectory, model.joint_names, allow_extra_columns=args.allow_extra_columns)
+        traj = read_trajectory(
+            args.trajectory, model.joint_names, allow_extra_columns=args.allow_extra_columns
+        )
     except TrajectoryError as exc:
-        raise CliError(f"--trajectory {args.trajectory}: {exc}") from None
+        raise CliError(f'--trajectory {args.trajectory}: {exc}') from None
     if traj.differentiated and not args.quiet:
-        print(f"differentiated numerically (np.gradient, 2nd order): {', '.join(traj.differentiated)}",
-              file=sys.stderr)
-    parts = torque_breakdown(model, traj.q, traj.qd, traj.qdd, progress=_progress(args.quiet, len(traj)))
+        print(
+            f"differentiated numerically (np.gradient, 2nd order): {', '.join(traj.differentiated)}",
+            file=sys.stderr,
+        )
+    parts = torque_breakdown(
+        model, traj.q, traj.qd, traj.qdd, progress=_progress(args.quiet, len(traj))
+    )
     if args.out:
         write_torques(args.out, traj.t, model.joint_names, parts)
     limits = model.effort_limits
-    tot = parts["total"]
+    tot = parts['total']
     peak = np.max(np.abs(tot), axis=0)
     exceeded = []
     lines = [f"{'joint':<16} {'peak |tau|':>12} {'limit':>10} {'use':>7}  samples over limit"]
@@ -156,19 +187,27 @@ def cmd_torques(args) -> int:
         over = int(np.sum(np.abs(tot[:, i]) > limits[i]))
         if over:
             exceeded.append(j)
-        lim = f"{limits[i]:g}" if np.isfinite(limits[i]) else "-"
-        use = f"{100 * peak[i] / limits[i]:.0f} %" if np.isfinite(limits[i]) else "-"
-        lines.append(f"{j:<16} {peak[i]:>12.4g} {lim:>10} {use:>7}  {over}")
+        lim = f'{limits[i]:g}' if np.isfinite(limits[i]) else '-'
+        use = f'{100 * peak[i] / limits[i]:.0f} %' if np.isfinite(limits[i]) else '-'
+        lines.append(f'{j:<16} {peak[i]:>12.4g} {lim:>10} {use:>7}  {over}')
     if not args.quiet:
-        print("\n".join(lines), file=sys.stderr)
+        print('\n'.join(lines), file=sys.stderr)
     if args.plot:
-        title = (f"{model.name}: feed-forward torques over {Path(args.trajectory).name} "
-                 f"({len(traj)} samples, {traj.t[-1] - traj.t[0]:.3g} s)")
-        fig = plotting.plot_torques(traj.t, parts, model.joint_names, joint_types=model.joint_types,
-                                    limits=limits, title=title)
+        title = (
+            f'{model.name}: feed-forward torques over {Path(args.trajectory).name} '
+            f'({len(traj)} samples, {traj.t[-1] - traj.t[0]:.3g} s)'
+        )
+        fig = plotting.plot_torques(
+            traj.t,
+            parts,
+            model.joint_names,
+            joint_types=model.joint_types,
+            limits=limits,
+            title=title,
+        )
         plotting.save_figure(fig, args.plot)
         if not args.quiet:
-            print(f"wrote {args.plot}", file=sys.stderr)
+            print(f'wrote {args.plot}', file=sys.stderr)
     if exceeded:
         if not args.quiet:
             print(f"effort limit exceeded on: {', '.join(exceeded)}", file=sys.stderr)
@@ -180,11 +219,13 @@ def cmd_torques(args) -> int:
 # ---------------------------------------------------------------------------- closed-form
 def _rows(spec: str):
     try:
-        rows = [_AXES[x.strip()] for x in spec.split(",") if x.strip()]
+        rows = [_AXES[x.strip()] for x in spec.split(',') if x.strip()]
     except KeyError as exc:
-        raise CliError(f"--cartesian: unknown task axis {exc.args[0]!r} (use x, y, z, rx, ry, rz)") from None
+        raise CliError(
+            f'--cartesian: unknown task axis {exc.args[0]!r} (use x, y, z, rx, ry, rz)'
+        ) from None
     if not rows:
-        raise CliError("--cartesian: no task axes given (e.g. x,y)")
+        raise CliError('--cartesian: no task axes given (e.g. x,y)')
     return rows
 
 
@@ -192,23 +233,27 @@ def cmd_closed_form(args) -> int:
     try:
         from . import symbolic
     except ImportError as exc:
-        raise CliError(f"closed-form: {exc}") from None
+        raise CliError(f'closed-form: {exc}') from None
     model = load_model(args.config)
-    quantities = [q.strip() for q in args.quantities.split(",") if q.strip()]
+    quantities = [q.strip() for q in args.quantities.split(',') if q.strip()]
     bad = [q for q in quantities if q not in symbolic.QUANTITIES]
     if bad:
-        raise CliError(f"--quantities: unknown {bad} (choose from {list(symbolic.QUANTITIES)})")
-    simplify = None if args.simplify == "auto" else args.simplify == "yes"
+        raise CliError(f'--quantities: unknown {bad} (choose from {list(symbolic.QUANTITIES)})')
+    simplify = None if args.simplify == 'auto' else args.simplify == 'yes'
     t0 = time.monotonic()
     try:
-        cf = symbolic.closed_form(model, parameters="numeric" if args.numeric else "symbols", simplify=simplify)
+        cf = symbolic.closed_form(
+            model, parameters='numeric' if args.numeric else 'symbols', simplify=simplify
+        )
         extra = []
         if args.cartesian:
             mx, vx, gx = cf.cartesian(form=args.form, frame=args.frame, rows=_rows(args.cartesian))
-            extra = [("M_X", "M_X", mx), ("V_X", "V_X", vx), ("G_X", "G_X", gx)]
+            extra = [('M_X', 'M_X', mx), ('V_X', 'V_X', vx), ('G_X', 'G_X', gx)]
         if args.python:
             if args.cartesian:
-                raise CliError("--python: exports the joint-space functions only; drop --cartesian")
+                raise CliError(
+                    '--python: exports the joint-space functions only; drop --cartesian'
+                )
             text = cf.python_source(quantities)
         elif args.latex:
             text = cf.latex(quantities, extra)
@@ -218,7 +263,7 @@ def cmd_closed_form(args) -> int:
         raise CliError(str(exc)) from None
     if args.out:
         Path(args.out).write_text(text)
-        print(f"wrote {args.out} ({time.monotonic() - t0:.1f} s)", file=sys.stderr)
+        print(f'wrote {args.out} ({time.monotonic() - t0:.1f} s)', file=sys.stderr)
     else:
         sys.stdout.write(text)
     return 0
@@ -226,49 +271,90 @@ def cmd_closed_form(args) -> int:
 
 # ---------------------------------------------------------------------------- main
 def build_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="newton_euler", description="Offline Newton-Euler dynamics tools (ROS-free).")
-    p.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
-    sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
-    cfg = {"required": True, "help": "params file path or shipped robot name (planar_rr, puma560, panda, stanford)"}
+    p = argparse.ArgumentParser(
+        prog='newton_euler', description='Offline Newton-Euler dynamics tools (ROS-free).'
+    )
+    p.add_argument('--version', action='version', version=f'%(prog)s {__version__}')
+    sub = p.add_subparsers(dest='command', required=True, metavar='COMMAND')
+    cfg = {
+        'required': True,
+        'help': 'params file path or shipped robot name (planar_rr, puma560, panda, stanford)',
+    }
 
-    s = sub.add_parser("info", help="dof, masses, limits, warnings, M at home, JIT status")
-    s.add_argument("--config", **cfg)
-    s.add_argument("--json", action="store_true", help="machine-readable output")
+    s = sub.add_parser('info', help='dof, masses, limits, warnings, M at home, JIT status')
+    s.add_argument('--config', **cfg)
+    s.add_argument('--json', action='store_true', help='machine-readable output')
     s.set_defaults(func=cmd_info)
 
-    s = sub.add_parser("example-trajectory", help="write a demo trajectory CSV (out-and-back minimum-jerk)")
-    s.add_argument("--config", **cfg)
-    s.add_argument("--out", required=True, help="CSV to write")
-    s.add_argument("--duration", type=float, default=4.0, help="seconds (default 4)")
-    s.add_argument("--rate", type=float, default=100.0, help="samples per second (default 100)")
-    s.add_argument("--amplitude", type=float, default=1.0, help="joint excursion [rad] (default 1)")
-    s.add_argument("--positions-only", action="store_true", help="omit qd_/qdd_ columns")
+    s = sub.add_parser(
+        'example-trajectory', help='write a demo trajectory CSV (out-and-back minimum-jerk)'
+    )
+    s.add_argument('--config', **cfg)
+    s.add_argument('--out', required=True, help='CSV to write')
+    s.add_argument('--duration', type=float, default=4.0, help='seconds (default 4)')
+    s.add_argument('--rate', type=float, default=100.0, help='samples per second (default 100)')
+    s.add_argument(
+        '--amplitude', type=float, default=1.0, help='joint excursion [rad] (default 1)'
+    )
+    s.add_argument('--positions-only', action='store_true', help='omit qd_/qdd_ columns')
     s.set_defaults(func=cmd_example)
 
-    s = sub.add_parser("torques", help="feed-forward torques over a trajectory CSV, split into parts")
-    s.add_argument("--config", **cfg)
-    s.add_argument("--trajectory", required=True, help="CSV: t, q_<joint>[, qd_<joint>, qdd_<joint>]")
-    s.add_argument("--out", help="torques CSV to write")
-    s.add_argument("--plot", help="PNG (or any matplotlib format) to write")
-    s.add_argument("--allow-extra-columns", action="store_true", help="ignore columns that are not t/q/qd/qdd")
-    s.add_argument("--strict", action="store_true", help="exit 1 when an effort limit is exceeded")
-    s.add_argument("--quiet", action="store_true", help="nothing on stderr (no summary, progress or limit warning)")
+    s = sub.add_parser(
+        'torques', help='feed-forward torques over a trajectory CSV, split into parts'
+    )
+    s.add_argument('--config', **cfg)
+    s.add_argument(
+        '--trajectory', required=True, help='CSV: t, q_<joint>[, qd_<joint>, qdd_<joint>]'
+    )
+    s.add_argument('--out', help='torques CSV to write')
+    s.add_argument('--plot', help='PNG (or any matplotlib format) to write')
+    s.add_argument(
+        '--allow-extra-columns', action='store_true', help='ignore columns that are not t/q/qd/qdd'
+    )
+    s.add_argument('--strict', action='store_true', help='exit 1 when an effort limit is exceeded')
+    s.add_argument(
+        '--quiet',
+        action='store_true',
+        help='nothing on stderr (no summary, progress or limit warning)',
+    )
     s.set_defaults(func=cmd_torques)
 
-    s = sub.add_parser("closed-form", help="closed-form equations of motion (sympy)")
-    s.add_argument("--config", **cfg)
+    s = sub.add_parser('closed-form', help='closed-form equations of motion (sympy)')
+    s.add_argument('--config', **cfg)
     fmt = s.add_mutually_exclusive_group()
-    fmt.add_argument("--latex", action="store_true", help="LaTeX align* output")
-    fmt.add_argument("--python", action="store_true", help="a Python module evaluating the closed form")
-    s.add_argument("--quantities", default="tau,M,V,G,B,C",
-                   help="comma-separated subset of tau,M,V,G,B,C,F (default tau,M,V,G,B,C)")
-    s.add_argument("--numeric", action="store_true", help="keep the config's numbers instead of parameter symbols")
-    s.add_argument("--simplify", choices=("auto", "yes", "no"), default="auto",
-                   help="trig simplification (auto: only for dof <= 3)")
-    s.add_argument("--cartesian", metavar="AXES", help="also M_X, V_X, G_X for task axes, e.g. x,y (dof <= 3)")
-    s.add_argument("--form", choices=("force", "torque"), default="force", help="Cartesian form (default force)")
-    s.add_argument("--frame", choices=("tool", "base"), default="tool", help="Cartesian frame (default tool)")
-    s.add_argument("--out", help="file to write instead of stdout")
+    fmt.add_argument('--latex', action='store_true', help='LaTeX align* output')
+    fmt.add_argument(
+        '--python', action='store_true', help='a Python module evaluating the closed form'
+    )
+    s.add_argument(
+        '--quantities',
+        default='tau,M,V,G,B,C',
+        help='comma-separated subset of tau,M,V,G,B,C,F (default tau,M,V,G,B,C)',
+    )
+    s.add_argument(
+        '--numeric',
+        action='store_true',
+        help="keep the config's numbers instead of parameter symbols",
+    )
+    s.add_argument(
+        '--simplify',
+        choices=('auto', 'yes', 'no'),
+        default='auto',
+        help='trig simplification (auto: only for dof <= 3)',
+    )
+    s.add_argument(
+        '--cartesian', metavar='AXES', help='also M_X, V_X, G_X for task axes, e.g. x,y (dof <= 3)'
+    )
+    s.add_argument(
+        '--form',
+        choices=('force', 'torque'),
+        default='force',
+        help='Cartesian form (default force)',
+    )
+    s.add_argument(
+        '--frame', choices=('tool', 'base'), default='tool', help='Cartesian frame (default tool)'
+    )
+    s.add_argument('--out', help='file to write instead of stdout')
     s.set_defaults(func=cmd_closed_form)
     return p
 
@@ -282,9 +368,9 @@ def main(argv=None) -> int:
         _err(str(exc))
         return EXIT_INPUT
     except KeyboardInterrupt:
-        _err("interrupted")
+        _err('interrupted')
         return 130
 
 
-if __name__ == "__main__":
+if __name__ == '__main__':
     sys.exit(main())

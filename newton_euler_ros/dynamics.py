@@ -12,6 +12,7 @@ Structure (equations.md, "Structure of the equations")::
 
     τ = M(Θ) Θ̈ + V(Θ, Θ̇) + G(Θ) + F(Θ, Θ̇) + Jᵀ(Θ) F_contact
 """
+
 from __future__ import annotations
 
 import math
@@ -19,26 +20,27 @@ from typing import Sequence
 
 import numpy as np
 
-from . import _backend, _kernels
+from . import _backend
+from . import _kernels
 from .model import RobotModel
 
 __all__ = [
-    "inverse_dynamics",
-    "gravity_torques",
-    "velocity_torques",
-    "mass_matrix",
-    "friction_torques",
-    "contact_torques",
-    "coriolis_centrifugal",
-    "forward_dynamics",
-    "forward_kinematics",
-    "jacobian",
-    "jacobian_derivative",
-    "cartesian_dynamics",
-    "kinetic_energy",
-    "potential_energy",
-    "warmup",
-    "jit_status",
+    'inverse_dynamics',
+    'gravity_torques',
+    'velocity_torques',
+    'mass_matrix',
+    'friction_torques',
+    'contact_torques',
+    'coriolis_centrifugal',
+    'forward_dynamics',
+    'forward_kinematics',
+    'jacobian',
+    'jacobian_derivative',
+    'cartesian_dynamics',
+    'kinetic_energy',
+    'potential_energy',
+    'warmup',
+    'jit_status',
 ]
 
 warmup = _backend.warmup
@@ -54,20 +56,22 @@ def _array(model: RobotModel, name: str, x, *, batch_ok: bool = True) -> np.ndar
     try:
         a = np.asarray(x, dtype=float)
     except (TypeError, ValueError):
-        raise ValueError(f"{name}: expected numbers, got {type(x).__name__}") from None
+        raise ValueError(f'{name}: expected numbers, got {type(x).__name__}') from None
     n = model.dof
     if a.ndim == 1 and a.shape[0] == n:
         pass
     elif batch_ok and a.ndim == 2 and a.shape[1] == n:
         pass
     else:
-        want = f"({n},)" + (f" or (N, {n})" if batch_ok else "")
-        raise ValueError(f"{name}: expected shape {want} for joints {list(model.joint_names)}, got {a.shape}")
+        want = f'({n},)' + (f' or (N, {n})' if batch_ok else '')
+        raise ValueError(
+            f'{name}: expected shape {want} for joints {list(model.joint_names)}, got {a.shape}'
+        )
     if not np.isfinite(a).all():
         bad = np.argwhere(~np.isfinite(a))[0]
         joint = model.joint_names[int(bad[-1])]
-        where = f" (sample {int(bad[0])})" if a.ndim == 2 else ""
-        raise ValueError(f"{name}: non-finite value for joint {joint!r}{where}")
+        where = f' (sample {int(bad[0])})' if a.ndim == 2 else ''
+        raise ValueError(f'{name}: non-finite value for joint {joint!r}{where}')
     return a
 
 
@@ -87,22 +91,24 @@ def _contact(model: RobotModel, contact) -> tuple[np.ndarray, np.ndarray]:
         f = np.asarray(force, dtype=float).reshape(3)
         t = np.asarray(torque, dtype=float).reshape(3)
     except (TypeError, ValueError):
-        raise ValueError("contact: expected (force[3], torque[3]) in the tool frame") from None
+        raise ValueError('contact: expected (force[3], torque[3]) in the tool frame') from None
     if not (np.isfinite(f).all() and np.isfinite(t).all()):
-        raise ValueError("contact: non-finite value")
+        raise ValueError('contact: non-finite value')
     return f, t
 
 
 def _ext(gravity, force, torque) -> np.ndarray:
     ext = np.empty(_kernels.EXT_WIDTH)
-    ext[_kernels.G_X:_kernels.G_Z + 1] = gravity
-    ext[_kernels.F_X:_kernels.F_Z + 1] = force
-    ext[_kernels.N_X:_kernels.N_Z + 1] = torque
+    ext[_kernels.G_X : _kernels.G_Z + 1] = gravity
+    ext[_kernels.F_X : _kernels.F_Z + 1] = force
+    ext[_kernels.N_X : _kernels.N_Z + 1] = torque
     return ext
 
 
 # ---------------------------------------------------------------------------- kernel calls
-def _rnea(model: RobotModel, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, ext: np.ndarray) -> np.ndarray:
+def _rnea(
+    model: RobotModel, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, ext: np.ndarray
+) -> np.ndarray:
     jit = _backend.compiled()
     if q.ndim == 1:
         if jit is not None:
@@ -111,13 +117,29 @@ def _rnea(model: RobotModel, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, ext
             return tau
         ql = q.tolist()
         tau = [0.0] * model.dof
-        _kernels.rnea(model.kernel_rows(), [math.cos(x) for x in ql], [math.sin(x) for x in ql], ql,
-                      qd.tolist(), qdd.tolist(), ext.tolist(), tau)
+        _kernels.rnea(
+            model.kernel_rows(),
+            [math.cos(x) for x in ql],
+            [math.sin(x) for x in ql],
+            ql,
+            qd.tolist(),
+            qdd.tolist(),
+            ext.tolist(),
+            tau,
+        )
         return np.array(tau)
     if jit is not None:
         tau = np.empty(q.shape)
-        jit.rnea_batch(model.kernel_data(), np.cos(q), np.sin(q), np.ascontiguousarray(q),
-                       np.ascontiguousarray(qd), np.ascontiguousarray(qdd), ext, tau)
+        jit.rnea_batch(
+            model.kernel_data(),
+            np.cos(q),
+            np.sin(q),
+            np.ascontiguousarray(q),
+            np.ascontiguousarray(qd),
+            np.ascontiguousarray(qdd),
+            ext,
+            tau,
+        )
         return tau
     # vectorized: every per-joint quantity is a length-N array (joints along axis 0)
     qt = q.T
@@ -136,7 +158,9 @@ def _crba(model: RobotModel, q: np.ndarray) -> np.ndarray:
             return m
         ql = q.tolist()
         m = [[0.0] * n for _ in range(n)]
-        _kernels.crba(model.kernel_rows(), [math.cos(x) for x in ql], [math.sin(x) for x in ql], ql, m)
+        _kernels.crba(
+            model.kernel_rows(), [math.cos(x) for x in ql], [math.sin(x) for x in ql], ql, m
+        )
         return np.array(m)
     if jit is not None:
         m = np.empty((q.shape[0], n, n))
@@ -149,8 +173,9 @@ def _crba(model: RobotModel, q: np.ndarray) -> np.ndarray:
 
 
 # ---------------------------------------------------------------------------- dynamics
-def inverse_dynamics(model: RobotModel, q, qd, qdd, *, gravity: bool = True, friction: bool = True,
-                     contact=None) -> np.ndarray:
+def inverse_dynamics(
+    model: RobotModel, q, qd, qdd, *, gravity: bool = True, friction: bool = True, contact=None
+) -> np.ndarray:
     """Joint torques ``τ`` for a motion (the control problem): recursive Newton-Euler.
 
     Outward iterations (ω, ω̇, v̇ per link), Newton ``F = m v̇_C`` and Euler
@@ -169,8 +194,14 @@ def inverse_dynamics(model: RobotModel, q, qd, qdd, *, gravity: bool = True, fri
     # Written out here and in gravity_torques / mass_matrix on purpose: a shared helper call
     # doubles the Python wrapper's cost (0.3 -> 0.6 us, measured with make bench) and G(q) is
     # held to 2x Pinocchio's 0.7 us.
-    if (jit is not None and contact is None and type(q) is _NDARRAY and type(qd) is _NDARRAY
-            and type(qdd) is _NDARRAY and q.ndim == 1):
+    if (
+        jit is not None
+        and contact is None
+        and type(q) is _NDARRAY
+        and type(qd) is _NDARRAY
+        and type(qdd) is _NDARRAY
+        and q.ndim == 1
+    ):
         pack = model.kernel_pack
         tau = np.empty(pack.dof)
         try:
@@ -276,7 +307,7 @@ def coriolis_centrifugal(model: RobotModel, q) -> tuple[np.ndarray, np.ndarray]:
     ``C`` is n × n. V is quadratic in Θ̇: ``C[:, j] = V(e_j)``, and
     ``B[:, (j,k)] = V(e_j + e_k) − V(e_j) − V(e_k)``.
     """
-    q = _array(model, "q", q, batch_ok=False)
+    q = _array(model, 'q', q, batch_ok=False)
     n = model.dof
     eye = np.eye(n)
     qs = np.tile(q, (n, 1))
@@ -290,7 +321,9 @@ def coriolis_centrifugal(model: RobotModel, q) -> tuple[np.ndarray, np.ndarray]:
     return b, c
 
 
-def forward_dynamics(model: RobotModel, q, qd, tau, *, contact=None, friction: bool = True) -> np.ndarray:
+def forward_dynamics(
+    model: RobotModel, q, qd, tau, *, contact=None, friction: bool = True
+) -> np.ndarray:
     """``Θ̈`` from ``τ`` (the simulation problem): solves ``M Θ̈ = τ − (V + G + F + Jᵀ F_c)``.
 
     Uses a Cholesky solve with ``M`` (never its inverse). Batches of shape ``(N, n)`` work.
@@ -316,25 +349,26 @@ def _frames(model: RobotModel, q: np.ndarray) -> np.ndarray:
     else:
         rows = frames.tolist()
         ql = q.tolist()
-        _kernels.forward_kinematics(model.kernel_rows(), [math.cos(x) for x in ql], [math.sin(x) for x in ql],
-                                    ql, rows)
+        _kernels.forward_kinematics(
+            model.kernel_rows(), [math.cos(x) for x in ql], [math.sin(x) for x in ql], ql, rows
+        )
         frames = np.array(rows)
     return frames
 
 
 def forward_kinematics(model: RobotModel, q) -> np.ndarray:
     """``^0T_i`` for joint frames {1..n} and the tool frame: array of shape ``(n+1, 4, 4)``."""
-    q = _array(model, "q", q, batch_ok=False)
+    q = _array(model, 'q', q, batch_ok=False)
     f = _frames(model, q)
     t = np.zeros((model.dof + 1, 4, 4))
-    t[:, :3, :3] = f[:, _kernels.R00:_kernels.R22 + 1].reshape(-1, 3, 3)
-    t[:, :3, 3] = f[:, _kernels.PX:_kernels.PZ + 1]
+    t[:, :3, :3] = f[:, _kernels.R00 : _kernels.R22 + 1].reshape(-1, 3, 3)
+    t[:, :3, 3] = f[:, _kernels.PX : _kernels.PZ + 1]
     t[:, 3, 3] = 1.0
     return t
 
 
 def _jacobians(model: RobotModel, q: np.ndarray, qd: np.ndarray, frame: str):
-    if frame not in ("tool", "base"):
+    if frame not in ('tool', 'base'):
         raise ValueError(f"frame: expected 'tool' or 'base', got {frame!r}")
     n = model.dof
     f = _frames(model, q)
@@ -347,13 +381,21 @@ def _jacobians(model: RobotModel, q: np.ndarray, qd: np.ndarray, frame: str):
         jl = [[0.0] * n for _ in range(6)]
         jdl = [[0.0] * n for _ in range(6)]
         ql = q.tolist()
-        _kernels.jacobian(model.kernel_rows(), [math.cos(x) for x in ql], [math.sin(x) for x in ql], ql,
-                          qd.tolist(), f.tolist(), jl, jdl)
+        _kernels.jacobian(
+            model.kernel_rows(),
+            [math.cos(x) for x in ql],
+            [math.sin(x) for x in ql],
+            ql,
+            qd.tolist(),
+            f.tolist(),
+            jl,
+            jdl,
+        )
         j, jd = np.array(jl), np.array(jdl)
-    if frame == "base":
+    if frame == 'base':
         return j, jd
     # tool frame: J_T = diag(Rᵀ, Rᵀ) J_0 ;  J̇_T = diag(Rᵀ, Rᵀ) (J̇_0 − [ω_T]× J_0)
-    r = f[n, _kernels.R00:_kernels.R22 + 1].reshape(3, 3)
+    r = f[n, _kernels.R00 : _kernels.R22 + 1].reshape(3, 3)
     w = j[3:] @ qd
     wx = np.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]])
     jt = np.vstack([r.T @ j[:3], r.T @ j[3:]])
@@ -361,26 +403,34 @@ def _jacobians(model: RobotModel, q: np.ndarray, qd: np.ndarray, frame: str):
     return jt, jdt
 
 
-def jacobian(model: RobotModel, q, frame: str = "tool") -> np.ndarray:
+def jacobian(model: RobotModel, q, frame: str = 'tool') -> np.ndarray:
     """Geometric Jacobian of the tool frame origin, 6×n, linear rows first.
 
     ``frame="tool"``: components in the tool frame {n+1} (``Ẋ = J Θ̇`` as the reference writes
     it for Cartesian dynamics); ``frame="base"``: components in the base frame {0}.
     """
-    q = _array(model, "q", q, batch_ok=False)
+    q = _array(model, 'q', q, batch_ok=False)
     return _jacobians(model, q, np.zeros_like(q), frame)[0]
 
 
-def jacobian_derivative(model: RobotModel, q, qd, frame: str = "tool") -> np.ndarray:
+def jacobian_derivative(model: RobotModel, q, qd, frame: str = 'tool') -> np.ndarray:
     """``J̇ = dJ/dt`` along ``Θ̇`` (same frame convention as :func:`jacobian`), so that
     ``Ẍ = J Θ̈ + J̇ Θ̇`` (equations.md, "Cartesian space")."""
-    q = _array(model, "q", q, batch_ok=False)
-    qd = _array(model, "qd", qd, batch_ok=False)
+    q = _array(model, 'q', q, batch_ok=False)
+    qd = _array(model, 'qd', qd, batch_ok=False)
     return _jacobians(model, q, qd, frame)[1]
 
 
-def cartesian_dynamics(model: RobotModel, q, qd, *, form: str = "force", frame: str = "tool",
-                       rows: Sequence[int] | None = None, rcond: float = 1e-9):
+def cartesian_dynamics(
+    model: RobotModel,
+    q,
+    qd,
+    *,
+    form: str = 'force',
+    frame: str = 'tool',
+    rows: Sequence[int] | None = None,
+    rcond: float = 1e-9,
+):
     """Cartesian-space dynamics ``(M_X, V_X, G_X)`` (equations.md, "Cartesian space").
 
     ``form="torque"``: ``τ = M_X Ẍ + V_X + G_X`` with ``M_X = M J⁻¹``,
@@ -392,29 +442,33 @@ def cartesian_dynamics(model: RobotModel, q, qd, *, form: str = "force", frame: 
     selected Jacobian must be square and non-singular (``ValueError`` otherwise, with its
     shape or condition number).
     """
-    if form not in ("force", "torque"):
+    if form not in ('force', 'torque'):
         raise ValueError(f"form: expected 'force' or 'torque', got {form!r}")
-    q = _array(model, "q", q, batch_ok=False)
-    qd = _array(model, "qd", qd, batch_ok=False)
+    q = _array(model, 'q', q, batch_ok=False)
+    qd = _array(model, 'qd', qd, batch_ok=False)
     j, jd = _jacobians(model, q, qd, frame)
     if rows is not None:
         rows = list(rows)
         if any(not (0 <= r < 6) for r in rows) or len(set(rows)) != len(rows):
-            raise ValueError(f"rows: expected distinct indices in 0..5, got {rows}")
+            raise ValueError(f'rows: expected distinct indices in 0..5, got {rows}')
         j, jd = j[rows], jd[rows]
     if j.shape[0] != j.shape[1]:
-        raise ValueError(f"cartesian_dynamics: Jacobian is {j.shape[0]}x{j.shape[1]}, not square; "
-                         "select task rows with rows=...")
+        raise ValueError(
+            f'cartesian_dynamics: Jacobian is {j.shape[0]}x{j.shape[1]}, not square; '
+            'select task rows with rows=...'
+        )
     sv = np.linalg.svd(j, compute_uv=False)
     if sv[-1] <= rcond * max(sv[0], 1.0):
-        raise ValueError(f"cartesian_dynamics: Jacobian is singular at this configuration "
-                         f"(smallest singular value {sv[-1]:.3g})")
+        raise ValueError(
+            f'cartesian_dynamics: Jacobian is singular at this configuration '
+            f'(smallest singular value {sv[-1]:.3g})'
+        )
     m = _crba(model, q)
     v = velocity_torques(model, q, qd)
     g = gravity_torques(model, q)
     m_jinv = np.linalg.solve(j.T, m.T).T  # M J⁻¹
     vx = v - m_jinv @ (jd @ qd)
-    if form == "torque":
+    if form == 'torque':
         return m_jinv, vx, g
     jit = np.linalg.inv(j).T  # J⁻ᵀ, J square and well conditioned here
     return jit @ m_jinv, jit @ vx, jit @ g
@@ -425,16 +479,16 @@ def kinetic_energy(model: RobotModel, q, qd) -> float:
     """``½ Θ̇ᵀ M(Θ) Θ̇`` [J]."""
     q, qd = _state(model, q=q, qd=qd)
     m = _crba(model, q)
-    return 0.5 * np.einsum("...i,...ij,...j->...", qd, m, qd)
+    return 0.5 * np.einsum('...i,...ij,...j->...', qd, m, qd)
 
 
 def potential_energy(model: RobotModel, q) -> float:
     """``−Σ m_i gᵀ ^0P_{Ci}`` [J], payload included (zero at the base origin)."""
-    q = _array(model, "q", q, batch_ok=False)
+    q = _array(model, 'q', q, batch_ok=False)
     t = forward_kinematics(model, q)
     k = model.kernel_data()
     e = 0.0
     for i in range(model.dof):
-        p = t[i, :3, :3] @ k[i, _kernels.CX:_kernels.CZ + 1] + t[i, :3, 3]
+        p = t[i, :3, :3] @ k[i, _kernels.CX : _kernels.CZ + 1] + t[i, :3, 3]
         e -= k[i, _kernels.MASS] * float(model.gravity @ p)
     return e

@@ -14,6 +14,7 @@ Conventions used throughout the package:
   the reference's product of inertia). :func:`tensor` and :func:`entries` convert.
 * Units: kg·m².
 """
+
 from __future__ import annotations
 
 from typing import Iterable, Sequence
@@ -21,17 +22,17 @@ from typing import Iterable, Sequence
 import numpy as np
 
 __all__ = [
-    "tensor",
-    "entries",
-    "parallel_axis",
-    "parallel_axis_inverse",
-    "rotate",
-    "principal_axes",
-    "box",
-    "box_corner",
-    "combine",
-    "check",
-    "triangle_violations",
+    'tensor',
+    'entries',
+    'parallel_axis',
+    'parallel_axis_inverse',
+    'rotate',
+    'principal_axes',
+    'box',
+    'box_corner',
+    'combine',
+    'check',
+    'triangle_violations',
 ]
 
 
@@ -45,7 +46,9 @@ def tensor(six: Sequence[float]) -> np.ndarray:
     if a.shape == (3, 3):
         return a.copy()
     if a.shape != (6,):
-        raise ValueError(f"inertia: expected 6 entries [Ixx, Iyy, Izz, Ixy, Ixz, Iyz], got shape {a.shape}")
+        raise ValueError(
+            f'inertia: expected 6 entries [Ixx, Iyy, Izz, Ixy, Ixz, Iyz], got shape {a.shape}'
+        )
     xx, yy, zz, xy, xz, yz = a
     return np.array([[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]])
 
@@ -53,7 +56,14 @@ def tensor(six: Sequence[float]) -> np.ndarray:
 def entries(inertia: np.ndarray) -> list[float]:
     """The six entries ``[Ixx, Iyy, Izz, Ixy, Ixz, Iyz]`` of a 3x3 tensor (inverse of :func:`tensor`)."""
     i = np.asarray(inertia, dtype=float)
-    return [float(i[0, 0]), float(i[1, 1]), float(i[2, 2]), float(i[0, 1]), float(i[0, 2]), float(i[1, 2])]
+    return [
+        float(i[0, 0]),
+        float(i[1, 1]),
+        float(i[2, 2]),
+        float(i[0, 1]),
+        float(i[0, 2]),
+        float(i[1, 2]),
+    ]
 
 
 def _shift(mass: float, p: np.ndarray) -> np.ndarray:
@@ -99,15 +109,17 @@ def box(mass: float, w: float, l: float, h: float) -> np.ndarray:
     ``w`` along x, ``l`` along y, ``h`` along z (equations.md worked example).
     """
     m = float(mass)
-    return np.diag([m / 12.0 * (l * l + h * h), m / 12.0 * (w * w + h * h), m / 12.0 * (l * l + w * w)])
+    return np.diag(
+        [m / 12.0 * (l * l + h * h), m / 12.0 * (w * w + h * h), m / 12.0 * (l * l + w * w)]
+    )
 
 
 def box_corner(mass: float, w: float, l: float, h: float) -> np.ndarray:
     """Uniform box about a corner at the origin, edges along +x, +y, +z (equations.md)::
 
-        [[ m/3 (l²+h²), -m/4 w l,    -m/4 h w   ],
-         [ -m/4 w l,    m/3 (w²+h²), -m/4 h l   ],
-         [ -m/4 h w,    -m/4 h l,    m/3 (l²+w²)]]
+    [[ m/3 (l²+h²), -m/4 w l,    -m/4 h w   ],
+     [ -m/4 w l,    m/3 (w²+h²), -m/4 h l   ],
+     [ -m/4 h w,    -m/4 h l,    m/3 (l²+w²)]]
     """
     m = float(mass)
     return np.array(
@@ -119,7 +131,9 @@ def box_corner(mass: float, w: float, l: float, h: float) -> np.ndarray:
     )
 
 
-def combine(bodies: Iterable[tuple[float, Sequence[float], np.ndarray]]) -> tuple[float, np.ndarray, np.ndarray]:
+def combine(
+    bodies: Iterable[tuple[float, Sequence[float], np.ndarray]],
+) -> tuple[float, np.ndarray, np.ndarray]:
     """Merge rigid bodies ``(mass, com, inertia_about_com)`` given in one frame into one body.
 
     Returns ``(mass, com, inertia_about_com)`` of the union, exact by the parallel-axis theorem.
@@ -142,13 +156,13 @@ def triangle_violations(inertia, tol: float = 1e-12) -> list[str]:
     a, b, c = moments
     scale = max(1.0, abs(a) + abs(b) + abs(c))
     bad = []
-    for x, y, z, name in ((a, b, c, "I1+I2<I3"), (b, c, a, "I2+I3<I1"), (a, c, b, "I1+I3<I2")):
+    for x, y, z, name in ((a, b, c, 'I1+I2<I3'), (b, c, a, 'I2+I3<I1'), (a, c, b, 'I1+I3<I2')):
         if x + y < z - tol * scale:
-            bad.append(f"{name} (principal moments {a:.6g}, {b:.6g}, {c:.6g})")
+            bad.append(f'{name} (principal moments {a:.6g}, {b:.6g}, {c:.6g})')
     return bad
 
 
-def check(inertia, *, name: str = "inertia", tol: float = 1e-10) -> tuple[np.ndarray, list[str]]:
+def check(inertia, *, name: str = 'inertia', tol: float = 1e-10) -> tuple[np.ndarray, list[str]]:
     """Validate a tensor: finite, symmetric, positive semi-definite.
 
     Returns ``(tensor, warnings)``; triangle-inequality violations (found in some published
@@ -156,11 +170,13 @@ def check(inertia, *, name: str = "inertia", tol: float = 1e-10) -> tuple[np.nda
     """
     i = tensor(inertia)
     if not np.all(np.isfinite(i)):
-        raise ValueError(f"{name}: non-finite entry")
+        raise ValueError(f'{name}: non-finite entry')
     scale = max(1.0, float(np.max(np.abs(i))))
     if np.max(np.abs(i - i.T)) > tol * scale:
-        raise ValueError(f"{name}: not symmetric")
+        raise ValueError(f'{name}: not symmetric')
     moments = np.linalg.eigvalsh(i)
     if moments[0] < -tol * scale:
-        raise ValueError(f"{name}: not positive semi-definite (principal moments {moments.tolist()})")
-    return i, [f"{name}: triangle inequality violated: {v}" for v in triangle_violations(i, tol)]
+        raise ValueError(
+            f'{name}: not positive semi-definite (principal moments {moments.tolist()})'
+        )
+    return i, [f'{name}: triangle inequality violated: {v}' for v in triangle_violations(i, tol)]

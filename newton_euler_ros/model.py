@@ -18,13 +18,15 @@ Frames and units
   = ^nP_{n+1}``. Payload and contact are expressed in it.
 * ``gravity``: gravity vector in the base frame {0} [m/s²] (e.g. ``[0, 0, -9.81]``).
 """
+
 from __future__ import annotations
 
 import dataclasses
+from dataclasses import dataclass
+from dataclasses import field
 import functools
 import math
 import typing
-from dataclasses import dataclass, field
 from typing import Any, Mapping, Sequence
 
 import numpy as np
@@ -32,14 +34,15 @@ import numpy as np
 from . import _kernels as _k
 from . import inertia as _inertia
 from ._kernels import KERNEL_WIDTH
-from .transforms import modified_dh_placement, rpy_matrix, standard_dh_parts
+from .transforms import modified_dh_placement
+from .transforms import rpy_matrix
+from .transforms import standard_dh_parts
 
-__all__ = ["ModelError", "Joint", "Friction", "Payload", "Contact", "RobotModel", "KERNEL_WIDTH"]
+__all__ = ['ModelError', 'Joint', 'Friction', 'Payload', 'Contact', 'RobotModel', 'KERNEL_WIDTH']
 
-REVOLUTE = "revolute"
-PRISMATIC = "prismatic"
+REVOLUTE = 'revolute'
+PRISMATIC = 'prismatic'
 JOINT_TYPES = (REVOLUTE, PRISMATIC)
-
 
 
 class ModelError(ValueError):
@@ -48,7 +51,7 @@ class ModelError(ValueError):
     def __init__(self, key: str, reason: str):
         self.key = key
         self.reason = reason
-        super().__init__(f"{key}: {reason}")
+        super().__init__(f'{key}: {reason}')
 
 
 def _ro(a) -> np.ndarray:
@@ -59,33 +62,33 @@ def _ro(a) -> np.ndarray:
 
 def _finite_vec(key: str, value, n: int | None = None) -> np.ndarray:
     if isinstance(value, (str, bytes)) or isinstance(value, Mapping):
-        raise ModelError(key, f"expected a list of numbers, got {type(value).__name__}")
+        raise ModelError(key, f'expected a list of numbers, got {type(value).__name__}')
     try:
         arr = np.array(value, dtype=float).reshape(-1)
     except (TypeError, ValueError):
-        raise ModelError(key, f"expected a list of numbers, got {value!r}") from None
+        raise ModelError(key, f'expected a list of numbers, got {value!r}') from None
     if n is not None and arr.shape != (n,):
-        raise ModelError(key, f"expected {n} values, got {arr.size}")
+        raise ModelError(key, f'expected {n} values, got {arr.size}')
     if not np.all(np.isfinite(arr)):
-        raise ModelError(key, "non-finite value")
+        raise ModelError(key, 'non-finite value')
     return arr
 
 
 def _finite_float(key: str, value) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
-        raise ModelError(key, f"expected a number, got {value!r}")
+        raise ModelError(key, f'expected a number, got {value!r}')
     v = float(value)
     if not math.isfinite(v):
-        raise ModelError(key, "non-finite value")
+        raise ModelError(key, 'non-finite value')
     return v
 
 
 def _rotation(key: str, value) -> np.ndarray:
     r = np.array(value, dtype=float)
     if r.shape != (3, 3) or not np.all(np.isfinite(r)):
-        raise ModelError(key, "expected a finite 3x3 rotation matrix")
+        raise ModelError(key, 'expected a finite 3x3 rotation matrix')
     if np.max(np.abs(r @ r.T - np.eye(3))) > 1e-9 or np.linalg.det(r) < 0.0:
-        raise ModelError(key, "not a proper rotation (R Rᵀ ≠ I or det < 0)")
+        raise ModelError(key, 'not a proper rotation (R Rᵀ ≠ I or det < 0)')
     return r
 
 
@@ -103,36 +106,40 @@ class Joint:
     effort_limit: float = 0.0  #: [N·m or N]; 0 = unknown
 
     def __post_init__(self):
-        key = f"robot.{self.name}"
+        key = f'robot.{self.name}'
         if not isinstance(self.name, str) or not self.name:
-            raise ModelError("robot.joints", f"joint name must be a non-empty string, got {self.name!r}")
+            raise ModelError(
+                'robot.joints', f'joint name must be a non-empty string, got {self.name!r}'
+            )
         if self.type not in JOINT_TYPES:
-            raise ModelError(f"{key}.type", f"unknown joint type {self.type!r} (expected revolute or prismatic)")
+            raise ModelError(
+                f'{key}.type', f'unknown joint type {self.type!r} (expected revolute or prismatic)'
+            )
         set_ = object.__setattr__
-        set_(self, "rotation", _ro(_rotation(f"{key}.rotation", self.rotation)))
-        set_(self, "translation", _ro(_finite_vec(f"{key}.translation", self.translation, 3)))
-        mass = _finite_float(f"{key}.mass", self.mass)
+        set_(self, 'rotation', _ro(_rotation(f'{key}.rotation', self.rotation)))
+        set_(self, 'translation', _ro(_finite_vec(f'{key}.translation', self.translation, 3)))
+        mass = _finite_float(f'{key}.mass', self.mass)
         if mass < 0.0:
-            raise ModelError(f"{key}.mass", f"negative mass {mass}")
-        set_(self, "mass", mass)
-        set_(self, "com", _ro(_finite_vec(f"{key}.com", self.com, 3)))
+            raise ModelError(f'{key}.mass', f'negative mass {mass}')
+        set_(self, 'mass', mass)
+        set_(self, 'com', _ro(_finite_vec(f'{key}.com', self.com, 3)))
         try:
-            tensor, _ = _inertia.check(self.inertia, name=f"{key}.inertia")
+            tensor, _ = _inertia.check(self.inertia, name=f'{key}.inertia')
         except ModelError:
             raise
         except ValueError as exc:
-            raise ModelError(f"{key}.inertia", str(exc).split(": ", 1)[-1]) from None
-        set_(self, "inertia", _ro(tensor))
-        limit = _finite_float(f"{key}.effort_limit", self.effort_limit)
+            raise ModelError(f'{key}.inertia', str(exc).split(': ', 1)[-1]) from None
+        set_(self, 'inertia', _ro(tensor))
+        limit = _finite_float(f'{key}.effort_limit', self.effort_limit)
         if limit < 0.0:
-            raise ModelError(f"{key}.effort_limit", f"negative limit {limit}")
-        set_(self, "effort_limit", limit)
+            raise ModelError(f'{key}.effort_limit', f'negative limit {limit}')
+        set_(self, 'effort_limit', limit)
 
     @property
     def is_prismatic(self) -> bool:
         return self.type == PRISMATIC
 
-    def replace(self, **changes) -> "Joint":
+    def replace(self, **changes) -> 'Joint':
         return dataclasses.replace(self, **changes)
 
 
@@ -155,22 +162,22 @@ class Friction:
     def __post_init__(self):
         set_ = object.__setattr__
         n = np.asarray(self.viscous).size
-        for name in ("viscous", "coulomb", "static"):
-            v = _finite_vec(f"friction.{name}", getattr(self, name), n)
+        for name in ('viscous', 'coulomb', 'static'):
+            v = _finite_vec(f'friction.{name}', getattr(self, name), n)
             if np.any(v < 0.0):
-                raise ModelError(f"friction.{name}", "coefficients must be >= 0")
+                raise ModelError(f'friction.{name}', 'coefficients must be >= 0')
             set_(self, name, _ro(v))
-        vt = _finite_float("friction.velocity_threshold", self.velocity_threshold)
+        vt = _finite_float('friction.velocity_threshold', self.velocity_threshold)
         if vt <= 0.0:
-            raise ModelError("friction.velocity_threshold", "must be > 0")
-        set_(self, "velocity_threshold", vt)
-        la = _finite_float("friction.breakaway_lookahead", self.breakaway_lookahead)
+            raise ModelError('friction.velocity_threshold', 'must be > 0')
+        set_(self, 'velocity_threshold', vt)
+        la = _finite_float('friction.breakaway_lookahead', self.breakaway_lookahead)
         if la < 0.0:
-            raise ModelError("friction.breakaway_lookahead", "must be >= 0")
-        set_(self, "breakaway_lookahead", la)
+            raise ModelError('friction.breakaway_lookahead', 'must be >= 0')
+        set_(self, 'breakaway_lookahead', la)
 
     @classmethod
-    def zero(cls, n: int) -> "Friction":
+    def zero(cls, n: int) -> 'Friction':
         return cls(np.zeros(n), np.zeros(n), np.zeros(n))
 
     @property
@@ -188,16 +195,16 @@ class Payload:
 
     def __post_init__(self):
         set_ = object.__setattr__
-        m = _finite_float("payload.mass", self.mass)
+        m = _finite_float('payload.mass', self.mass)
         if m < 0.0:
-            raise ModelError("payload.mass", f"negative mass {m}")
-        set_(self, "mass", m)
-        set_(self, "com", _ro(_finite_vec("payload.com", self.com, 3)))
+            raise ModelError('payload.mass', f'negative mass {m}')
+        set_(self, 'mass', m)
+        set_(self, 'com', _ro(_finite_vec('payload.com', self.com, 3)))
         try:
-            tensor, _ = _inertia.check(self.inertia, name="payload.inertia")
+            tensor, _ = _inertia.check(self.inertia, name='payload.inertia')
         except ValueError as exc:
-            raise ModelError("payload.inertia", str(exc).split(": ", 1)[-1]) from None
-        set_(self, "inertia", _ro(tensor))
+            raise ModelError('payload.inertia', str(exc).split(': ', 1)[-1]) from None
+        set_(self, 'inertia', _ro(tensor))
 
 
 @dataclass(frozen=True, eq=False)
@@ -209,8 +216,8 @@ class Contact:
     torque: np.ndarray = field(default_factory=lambda: np.zeros(3))
 
     def __post_init__(self):
-        object.__setattr__(self, "force", _ro(_finite_vec("contact.force", self.force, 3)))
-        object.__setattr__(self, "torque", _ro(_finite_vec("contact.torque", self.torque, 3)))
+        object.__setattr__(self, 'force', _ro(_finite_vec('contact.force', self.force, 3)))
+        object.__setattr__(self, 'torque', _ro(_finite_vec('contact.torque', self.torque, 3)))
 
 
 @dataclass(frozen=True, eq=False)
@@ -222,7 +229,7 @@ class RobotModel:
     """
 
     joints: tuple
-    name: str = "robot"
+    name: str = 'robot'
     tool_rotation: np.ndarray = field(default_factory=lambda: np.eye(3))
     tool_translation: np.ndarray = field(default_factory=lambda: np.zeros(3))
     gravity: np.ndarray = field(default_factory=lambda: np.array([0.0, 0.0, -9.81]))
@@ -240,31 +247,36 @@ class RobotModel:
         set_ = object.__setattr__
         joints = tuple(self.joints)
         if not joints:
-            raise ModelError("robot.joints", "a robot needs at least one joint")
+            raise ModelError('robot.joints', 'a robot needs at least one joint')
         for j in joints:
             if not isinstance(j, Joint):
-                raise ModelError("robot.joints", f"expected Joint objects, got {type(j).__name__}")
+                raise ModelError('robot.joints', f'expected Joint objects, got {type(j).__name__}')
         names = [j.name for j in joints]
         dup = sorted({x for x in names if names.count(x) > 1})
         if dup:
-            raise ModelError("robot.joints", f"duplicate joint names {dup}")
-        set_(self, "joints", joints)
-        set_(self, "tool_rotation", _ro(_rotation("robot.tool.rpy", self.tool_rotation)))
-        set_(self, "tool_translation", _ro(_finite_vec("robot.tool.xyz", self.tool_translation, 3)))
-        set_(self, "gravity", _ro(_finite_vec("robot.gravity", self.gravity, 3)))
+            raise ModelError('robot.joints', f'duplicate joint names {dup}')
+        set_(self, 'joints', joints)
+        set_(self, 'tool_rotation', _ro(_rotation('robot.tool.rpy', self.tool_rotation)))
+        set_(
+            self, 'tool_translation', _ro(_finite_vec('robot.tool.xyz', self.tool_translation, 3))
+        )
+        set_(self, 'gravity', _ro(_finite_vec('robot.gravity', self.gravity, 3)))
         n = len(joints)
         friction = self.friction if self.friction is not None else Friction.zero(n)
         if friction.viscous.size != n:
-            raise ModelError("friction.viscous", f"expected {n} values (one per joint), got {friction.viscous.size}")
-        set_(self, "friction", friction)
+            raise ModelError(
+                'friction.viscous',
+                f'expected {n} values (one per joint), got {friction.viscous.size}',
+            )
+        set_(self, 'friction', friction)
         warnings = list(self.warnings)
         for j in joints:
             for w in _inertia.triangle_violations(j.inertia):
-                msg = f"robot.{j.name}.inertia: triangle inequality violated: {w}"
+                msg = f'robot.{j.name}.inertia: triangle inequality violated: {w}'
                 if msg not in warnings:
                     warnings.append(msg)
-        set_(self, "warnings", tuple(warnings))
-        set_(self, "notes", tuple(self.notes))
+        set_(self, 'warnings', tuple(warnings))
+        set_(self, 'notes', tuple(self.notes))
 
     # ------------------------------------------------------------------ properties
     @property
@@ -295,12 +307,21 @@ class RobotModel:
         return self.joint_names.index(joint_name)
 
     # ------------------------------------------------------------------ new models
-    def with_friction(self, viscous=None, coulomb=None, static=None, velocity_threshold=None,
-                      breakaway_lookahead=None) -> "RobotModel":
+    def with_friction(
+        self,
+        viscous=None,
+        coulomb=None,
+        static=None,
+        velocity_threshold=None,
+        breakaway_lookahead=None,
+    ) -> 'RobotModel':
         """A new model with the given friction coefficients replaced (others kept)."""
-        for key, value in (("viscous", viscous), ("coulomb", coulomb), ("static", static)):
+        for key, value in (('viscous', viscous), ('coulomb', coulomb), ('static', static)):
             if value is not None and np.size(value) != self.dof:
-                raise ModelError(f"friction.{key}", f"expected {self.dof} values (one per joint), got {np.size(value)}")
+                raise ModelError(
+                    f'friction.{key}',
+                    f'expected {self.dof} values (one per joint), got {np.size(value)}',
+                )
         f = self.friction
         new = Friction(
             f.viscous if viscous is None else viscous,
@@ -310,18 +331,21 @@ class RobotModel:
             f.breakaway_lookahead if breakaway_lookahead is None else breakaway_lookahead,
         )
         if new.viscous.size != self.dof:
-            raise ModelError("friction.viscous", f"expected {self.dof} values (one per joint), got {new.viscous.size}")
+            raise ModelError(
+                'friction.viscous',
+                f'expected {self.dof} values (one per joint), got {new.viscous.size}',
+            )
         return dataclasses.replace(self, friction=new)
 
-    def with_payload(self, mass=0.0, com=(0.0, 0.0, 0.0), inertia=(0.0,) * 6) -> "RobotModel":
+    def with_payload(self, mass=0.0, com=(0.0, 0.0, 0.0), inertia=(0.0,) * 6) -> 'RobotModel':
         """A new model carrying a rigid payload fixed to the tool frame (com, inertia in tool axes)."""
         return dataclasses.replace(self, payload=Payload(mass, com, _payload_tensor(inertia)))
 
-    def with_contact(self, force=(0.0, 0.0, 0.0), torque=(0.0, 0.0, 0.0)) -> "RobotModel":
+    def with_contact(self, force=(0.0, 0.0, 0.0), torque=(0.0, 0.0, 0.0)) -> 'RobotModel':
         """A new model whose end effector exerts ``force``/``torque`` on the environment (tool frame)."""
         return dataclasses.replace(self, contact=Contact(force, torque))
 
-    def with_gravity(self, gravity) -> "RobotModel":
+    def with_gravity(self, gravity) -> 'RobotModel':
         """A new model with another gravity vector (base frame, m/s²)."""
         return dataclasses.replace(self, gravity=gravity)
 
@@ -356,36 +380,38 @@ class RobotModel:
         n = self.dof
         k = np.zeros((n + 1, KERNEL_WIDTH))
         for i, j in enumerate(self.joints):
-            k[i, _k.R00:_k.R22 + 1] = j.rotation.reshape(9)
-            k[i, _k.PX:_k.PZ + 1] = j.translation
+            k[i, _k.R00 : _k.R22 + 1] = j.rotation.reshape(9)
+            k[i, _k.PX : _k.PZ + 1] = j.translation
             k[i, _k.MASS] = j.mass
-            k[i, _k.CX:_k.CZ + 1] = j.com
-            k[i, _k.IXX:_k.IYZ + 1] = _inertia.entries(j.inertia)
+            k[i, _k.CX : _k.CZ + 1] = j.com
+            k[i, _k.IXX : _k.IYZ + 1] = _inertia.entries(j.inertia)
             k[i, _k.PRISMATIC] = 1.0 if j.is_prismatic else 0.0
         m, c, ic = self.effective_last_link()
         k[n - 1, _k.MASS] = m
-        k[n - 1, _k.CX:_k.CZ + 1] = c
-        k[n - 1, _k.IXX:_k.IYZ + 1] = _inertia.entries(ic)
-        k[n, _k.R00:_k.R22 + 1] = self.tool_rotation.reshape(9)
-        k[n, _k.PX:_k.PZ + 1] = self.tool_translation
+        k[n - 1, _k.CX : _k.CZ + 1] = c
+        k[n - 1, _k.IXX : _k.IYZ + 1] = _inertia.entries(ic)
+        k[n, _k.R00 : _k.R22 + 1] = self.tool_rotation.reshape(9)
+        k[n, _k.PX : _k.PZ + 1] = self.tool_translation
         k.setflags(write=False)
         return k, k.tolist()
 
     @functools.cached_property
-    def kernel_pack(self) -> "KernelPack":
+    def kernel_pack(self) -> 'KernelPack':
         """Per-model constants of the compiled single-call path (:class:`KernelPack`)."""
         n = self.dof
         k = self.kernel_data()
         pack = np.zeros((n + 1 + _k.PACK_EXTRA, KERNEL_WIDTH))
-        pack[:n + 1] = k
+        pack[: n + 1] = k
         force, torque = self.contact.force, self.contact.torque
         zero = np.zeros(3)
-        for row, (gravity, f, t) in ((_k.PACK_ID, (self.gravity, force, torque)),
-                                     (_k.PACK_ID_NO_GRAVITY, (zero, force, torque)),
-                                     (_k.PACK_GRAVITY, (self.gravity, zero, zero))):
-            pack[n + row, _k.G_X:_k.G_Z + 1] = gravity
-            pack[n + row, _k.F_X:_k.F_Z + 1] = f
-            pack[n + row, _k.N_X:_k.N_Z + 1] = t
+        for row, (gravity, f, t) in (
+            (_k.PACK_ID, (self.gravity, force, torque)),
+            (_k.PACK_ID_NO_GRAVITY, (zero, force, torque)),
+            (_k.PACK_GRAVITY, (self.gravity, zero, zero)),
+        ):
+            pack[n + row, _k.G_X : _k.G_Z + 1] = gravity
+            pack[n + row, _k.F_X : _k.F_Z + 1] = f
+            pack[n + row, _k.N_X : _k.N_Z + 1] = t
         pack.setflags(write=False)
         return KernelPack(pack, not self.friction.is_zero, n, (n, n))
 
@@ -393,25 +419,25 @@ class RobotModel:
     def summary(self) -> dict:
         """Plain-data description for logs, diagnostics and ``newton_euler info``."""
         return {
-            "name": self.name,
-            "dof": self.dof,
-            "joints": list(self.joint_names),
-            "types": list(self.joint_types),
-            "link_masses": [j.mass for j in self.joints],
-            "payload_mass": self.payload.mass,
-            "total_mass": self.total_mass,
-            "gravity": self.gravity.tolist(),
-            "effort_limits": [j.effort_limit for j in self.joints],
-            "warnings": list(self.warnings),
-            "notes": list(self.notes),
+            'name': self.name,
+            'dof': self.dof,
+            'joints': list(self.joint_names),
+            'types': list(self.joint_types),
+            'link_masses': [j.mass for j in self.joints],
+            'payload_mass': self.payload.mass,
+            'total_mass': self.total_mass,
+            'gravity': self.gravity.tolist(),
+            'effort_limits': [j.effort_limit for j in self.joints],
+            'warnings': list(self.warnings),
+            'notes': list(self.notes),
         }
 
     def __repr__(self) -> str:
-        return f"RobotModel(name={self.name!r}, dof={self.dof}, joints={list(self.joint_names)})"
+        return f'RobotModel(name={self.name!r}, dof={self.dof}, joints={list(self.joint_names)})'
 
     # ------------------------------------------------------------------ loaders
     @classmethod
-    def from_parameters(cls, params: Mapping[str, Any]) -> "RobotModel":
+    def from_parameters(cls, params: Mapping[str, Any]) -> 'RobotModel':
         """Build a model from the dict a ROS params file holds under ``ros__parameters``.
 
         Nested dicts and dotted keys (``{"robot.joint1.mass": 1.0}``) are both accepted, and may
@@ -423,19 +449,28 @@ class RobotModel:
         return model_from_parameters(params)
 
     @classmethod
-    def from_yaml(cls, path, node_name: str | None = None) -> "RobotModel":
+    def from_yaml(cls, path, node_name: str | None = None) -> 'RobotModel':
         """Read a ROS 2 params file (``/**`` or a node name) and build the model."""
         from .parameters import load_params_file
 
         return cls.from_parameters(load_params_file(path, node_name))
 
     @classmethod
-    def from_urdf(cls, urdf_xml: str, root_link: str, tip_link: str, *, locked_joints=None,
-                  gravity=(0.0, 0.0, -9.81)) -> "RobotModel":
+    def from_urdf(
+        cls,
+        urdf_xml: str,
+        root_link: str,
+        tip_link: str,
+        *,
+        locked_joints=None,
+        gravity=(0.0, 0.0, -9.81),
+    ) -> 'RobotModel':
         """Build the chain ``root_link`` → ``tip_link`` of a URDF (see :mod:`newton_euler_ros.urdf`)."""
         from .urdf import model_from_urdf
 
-        return model_from_urdf(urdf_xml, root_link, tip_link, locked_joints=locked_joints, gravity=gravity)
+        return model_from_urdf(
+            urdf_xml, root_link, tip_link, locked_joints=locked_joints, gravity=gravity
+        )
 
     def to_urdf(self) -> str:
         """URDF text of this chain (fixed base ``base_link``, one link per joint, tool link)."""
@@ -460,7 +495,7 @@ def _payload_tensor(inertia) -> np.ndarray:
     try:
         return _inertia.tensor(inertia)
     except ValueError as exc:
-        raise ModelError("payload.inertia", str(exc).split(": ", 1)[-1]) from None
+        raise ModelError('payload.inertia', str(exc).split(': ', 1)[-1]) from None
 
 
 def joints_from_dh(convention: str, links: Sequence[Mapping[str, Any]], tool_xyz, tool_rpy):
@@ -472,21 +507,43 @@ def joints_from_dh(convention: str, links: Sequence[Mapping[str, Any]], tool_xyz
     tool_r = rpy_matrix(tool_rpy)
     tool_p = np.asarray(tool_xyz, dtype=float)
     joints = []
-    if convention == "modified":
+    if convention == 'modified':
         for row in links:
-            r, p = modified_dh_placement(row["a"], row["alpha"], row["d"], row["theta"])
-            joints.append(Joint(row["name"], row["type"], r, p, row["mass"], row["com"],
-                                row["inertia"], row.get("effort_limit", 0.0)))
+            r, p = modified_dh_placement(row['a'], row['alpha'], row['d'], row['theta'])
+            joints.append(
+                Joint(
+                    row['name'],
+                    row['type'],
+                    r,
+                    p,
+                    row['mass'],
+                    row['com'],
+                    row['inertia'],
+                    row.get('effort_limit', 0.0),
+                )
+            )
         return joints, tool_r, tool_p
-    if convention == "standard":
+    if convention == 'standard':
         prev_r, prev_p = np.eye(3), np.zeros(3)
         for row in links:
             # joint frame {i} = DH frame {i-1} moved by joint i: placement = previous link part
-            fr, fp = standard_dh_parts(row["a"], row["alpha"], row["d"], row["theta"])
-            com = fr @ np.asarray(row["com"], dtype=float) + fp
-            inertia = fr @ _inertia.tensor(row["inertia"]) @ fr.T
-            joints.append(Joint(row["name"], row["type"], prev_r, prev_p, row["mass"], com,
-                                inertia, row.get("effort_limit", 0.0)))
+            fr, fp = standard_dh_parts(row['a'], row['alpha'], row['d'], row['theta'])
+            com = fr @ np.asarray(row['com'], dtype=float) + fp
+            inertia = fr @ _inertia.tensor(row['inertia']) @ fr.T
+            joints.append(
+                Joint(
+                    row['name'],
+                    row['type'],
+                    prev_r,
+                    prev_p,
+                    row['mass'],
+                    com,
+                    inertia,
+                    row.get('effort_limit', 0.0),
+                )
+            )
             prev_r, prev_p = fr, fp
         return joints, prev_r @ tool_r, prev_r @ tool_p + prev_p
-    raise ModelError("robot.convention", f"unknown convention {convention!r} (expected modified or standard)")
+    raise ModelError(
+        'robot.convention', f'unknown convention {convention!r} (expected modified or standard)'
+    )

@@ -3,6 +3,7 @@
 ROS-free: takes the plain dict a params file holds under ``ros__parameters`` (nested or with
 dotted keys), as rclpy parameters or ``yaml.safe_load`` produce it.
 """
+
 from __future__ import annotations
 
 from pathlib import Path
@@ -10,41 +11,58 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from .model import (
-    JOINT_TYPES,
-    Contact,
-    Friction,
-    ModelError,
-    Payload,
-    RobotModel,
-    _finite_float,
-    _finite_vec,
-    joints_from_dh,
-)
 from . import inertia as _inertia
+from .model import _finite_float
+from .model import _finite_vec
+from .model import Contact
+from .model import Friction
+from .model import JOINT_TYPES
+from .model import joints_from_dh
+from .model import ModelError
+from .model import Payload
+from .model import RobotModel
 
-__all__ = ["flatten", "nest", "model_from_parameters", "model_from_node_parameters",
-           "default_robot_parameters", "load_params_file", "MODEL_SECTIONS", "ROBOT_KEYS", "JOINT_KEYS"]
+__all__ = [
+    'flatten',
+    'nest',
+    'model_from_parameters',
+    'model_from_node_parameters',
+    'default_robot_parameters',
+    'load_params_file',
+    'MODEL_SECTIONS',
+    'ROBOT_KEYS',
+    'JOINT_KEYS',
+]
 
-MODEL_SECTIONS = ("robot", "friction", "payload", "contact")
-ROBOT_KEYS = {"name", "convention", "joints", "gravity", "tool", "source", "root_link", "tip_link",
-              "locked_joints", "description"}
-JOINT_KEYS = {"type", "a", "alpha", "d", "theta", "mass", "com", "inertia", "effort_limit"}
-FRICTION_KEYS = {"viscous", "coulomb", "static", "velocity_threshold", "breakaway_lookahead"}
-PAYLOAD_KEYS = {"mass", "com", "inertia"}
-CONTACT_KEYS = {"force", "torque"}
+MODEL_SECTIONS = ('robot', 'friction', 'payload', 'contact')
+ROBOT_KEYS = {
+    'name',
+    'convention',
+    'joints',
+    'gravity',
+    'tool',
+    'source',
+    'root_link',
+    'tip_link',
+    'locked_joints',
+    'description',
+}
+JOINT_KEYS = {'type', 'a', 'alpha', 'd', 'theta', 'mass', 'com', 'inertia', 'effort_limit'}
+FRICTION_KEYS = {'viscous', 'coulomb', 'static', 'velocity_threshold', 'breakaway_lookahead'}
+PAYLOAD_KEYS = {'mass', 'com', 'inertia'}
+CONTACT_KEYS = {'force', 'torque'}
 
 
-def flatten(params: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
+def flatten(params: Mapping[str, Any], prefix: str = '') -> dict[str, Any]:
     """``{"a": {"b": 1}, "c.d": 2}`` -> ``{"a.b": 1, "c.d": 2}`` (lists are values, not nested)."""
     out: dict[str, Any] = {}
     for key, value in params.items():
-        full = f"{prefix}{key}"
+        full = f'{prefix}{key}'
         if isinstance(value, Mapping):
-            out.update(flatten(value, full + "."))
+            out.update(flatten(value, full + '.'))
         else:
             if full in out:
-                raise ModelError(full, "given twice (nested and dotted)")
+                raise ModelError(full, 'given twice (nested and dotted)')
             out[full] = value
     return out
 
@@ -54,7 +72,7 @@ def nest(flat: Mapping[str, Any]) -> dict[str, Any]:
     out: dict[str, Any] = {}
     for key, value in flat.items():
         node = out
-        parts = key.split(".")
+        parts = key.split('.')
         for p in parts[:-1]:
             nxt = node.setdefault(p, {})
             if not isinstance(nxt, dict):
@@ -78,102 +96,133 @@ def _list(value) -> list:
 def _section(tree: Mapping[str, Any], name: str, allowed: set[str]) -> dict[str, Any]:
     sec = tree.get(name, {})
     if not isinstance(sec, Mapping):
-        raise ModelError(name, "expected a section (mapping)")
+        raise ModelError(name, 'expected a section (mapping)')
     unknown = sorted(set(sec) - allowed)
     if unknown:
-        raise ModelError(f"{name}.{unknown[0]}", f"unknown key (allowed: {', '.join(sorted(allowed))})")
+        raise ModelError(
+            f'{name}.{unknown[0]}', f"unknown key (allowed: {', '.join(sorted(allowed))})"
+        )
     return dict(sec)
 
 
 def _string(key: str, value) -> str:
     if not isinstance(value, str) or not value:
-        raise ModelError(key, f"expected a non-empty string, got {value!r}")
+        raise ModelError(key, f'expected a non-empty string, got {value!r}')
     return value
 
 
 def model_from_parameters(params: Mapping[str, Any]) -> RobotModel:
     """Build a :class:`RobotModel` from a ``ros__parameters`` dict (schema in README)."""
     if not isinstance(params, Mapping):
-        raise ModelError("ros__parameters", f"expected a mapping, got {type(params).__name__}")
-    flat = {k: v for k, v in flatten(params).items() if k.split(".", 1)[0] in MODEL_SECTIONS}
+        raise ModelError('ros__parameters', f'expected a mapping, got {type(params).__name__}')
+    flat = {k: v for k, v in flatten(params).items() if k.split('.', 1)[0] in MODEL_SECTIONS}
     tree = nest(flat)
-    robot = tree.get("robot")
+    robot = tree.get('robot')
     if not isinstance(robot, Mapping):
-        raise ModelError("robot", "missing robot section")
-    source = robot.get("source", "parameters")
-    if source == "urdf":
-        raise ModelError("robot.source", "urdf: build the model with RobotModel.from_urdf (the node does this)")
-    if source != "parameters":
-        raise ModelError("robot.source", f"unknown source {source!r} (expected parameters or urdf)")
-    if "joints" not in robot:
-        raise ModelError("robot.joints", "missing: list the joint names base to tip")
-    names = [_string("robot.joints", n) for n in _list(robot["joints"])]
+        raise ModelError('robot', 'missing robot section')
+    source = robot.get('source', 'parameters')
+    if source == 'urdf':
+        raise ModelError(
+            'robot.source', 'urdf: build the model with RobotModel.from_urdf (the node does this)'
+        )
+    if source != 'parameters':
+        raise ModelError(
+            'robot.source', f'unknown source {source!r} (expected parameters or urdf)'
+        )
+    if 'joints' not in robot:
+        raise ModelError('robot.joints', 'missing: list the joint names base to tip')
+    names = [_string('robot.joints', n) for n in _list(robot['joints'])]
     if not names:
-        raise ModelError("robot.joints", "empty list")
+        raise ModelError('robot.joints', 'empty list')
     if len(set(names)) != len(names):
-        raise ModelError("robot.joints", f"duplicate joint names in {names}")
+        raise ModelError('robot.joints', f'duplicate joint names in {names}')
     clash = sorted(set(names) & ROBOT_KEYS)
     if clash:
-        raise ModelError(f"robot.{clash[0]}", "a joint may not be named like a robot key")
+        raise ModelError(f'robot.{clash[0]}', 'a joint may not be named like a robot key')
     for key in robot:
         if key not in ROBOT_KEYS and key not in names:
-            raise ModelError(f"robot.{key}", "unknown key: neither a robot setting nor a joint listed in robot.joints")
-    convention = robot.get("convention", "modified")
-    if convention not in ("modified", "standard"):
-        raise ModelError("robot.convention", f"unknown convention {convention!r} (expected modified or standard)")
+            raise ModelError(
+                f'robot.{key}',
+                'unknown key: neither a robot setting nor a joint listed in robot.joints',
+            )
+    convention = robot.get('convention', 'modified')
+    if convention not in ('modified', 'standard'):
+        raise ModelError(
+            'robot.convention',
+            f'unknown convention {convention!r} (expected modified or standard)',
+        )
     links = []
     for name in names:
-        key = f"robot.{name}"
+        key = f'robot.{name}'
         sec = robot.get(name)
         if not isinstance(sec, Mapping):
-            raise ModelError(key, "missing joint section")
+            raise ModelError(key, 'missing joint section')
         unknown = sorted(set(sec) - JOINT_KEYS)
         if unknown:
-            raise ModelError(f"{key}.{unknown[0]}", f"unknown key (allowed: {', '.join(sorted(JOINT_KEYS))})")
-        jtype = sec.get("type", "revolute")
+            raise ModelError(
+                f'{key}.{unknown[0]}', f"unknown key (allowed: {', '.join(sorted(JOINT_KEYS))})"
+            )
+        jtype = sec.get('type', 'revolute')
         if jtype not in JOINT_TYPES:
-            raise ModelError(f"{key}.type", f"unknown joint type {jtype!r} (expected revolute or prismatic)")
-        row = {"name": name, "type": jtype}
-        for k in ("a", "alpha", "d", "theta", "mass", "effort_limit"):
-            row[k] = _finite_float(f"{key}.{k}", sec.get(k, 0.0))
-        if row["mass"] < 0.0:
-            raise ModelError(f"{key}.mass", f"negative mass {row['mass']}")
-        if row["effort_limit"] < 0.0:
-            raise ModelError(f"{key}.effort_limit", f"negative limit {row['effort_limit']}")
-        row["com"] = _finite_vec(f"{key}.com", _list(sec.get("com", [0.0] * 3)), 3)
-        six = _finite_vec(f"{key}.inertia", _list(sec.get("inertia", [0.0] * 6)), 6)
+            raise ModelError(
+                f'{key}.type', f'unknown joint type {jtype!r} (expected revolute or prismatic)'
+            )
+        row = {'name': name, 'type': jtype}
+        for k in ('a', 'alpha', 'd', 'theta', 'mass', 'effort_limit'):
+            row[k] = _finite_float(f'{key}.{k}', sec.get(k, 0.0))
+        if row['mass'] < 0.0:
+            raise ModelError(f'{key}.mass', f"negative mass {row['mass']}")
+        if row['effort_limit'] < 0.0:
+            raise ModelError(f'{key}.effort_limit', f"negative limit {row['effort_limit']}")
+        row['com'] = _finite_vec(f'{key}.com', _list(sec.get('com', [0.0] * 3)), 3)
+        six = _finite_vec(f'{key}.inertia', _list(sec.get('inertia', [0.0] * 6)), 6)
         try:
-            row["inertia"], _ = _inertia.check(six, name=f"{key}.inertia")
+            row['inertia'], _ = _inertia.check(six, name=f'{key}.inertia')
         except ValueError as exc:
-            raise ModelError(f"{key}.inertia", str(exc).split(": ", 1)[-1]) from None
+            raise ModelError(f'{key}.inertia', str(exc).split(': ', 1)[-1]) from None
         links.append(row)
-    tool = robot.get("tool", {})
+    tool = robot.get('tool', {})
     if not isinstance(tool, Mapping):
-        raise ModelError("robot.tool", "expected {xyz: [..], rpy: [..]}")
-    unknown = sorted(set(tool) - {"xyz", "rpy"})
+        raise ModelError('robot.tool', 'expected {xyz: [..], rpy: [..]}')
+    unknown = sorted(set(tool) - {'xyz', 'rpy'})
     if unknown:
-        raise ModelError(f"robot.tool.{unknown[0]}", "unknown key (allowed: rpy, xyz)")
-    tool_xyz = _finite_vec("robot.tool.xyz", _list(tool.get("xyz", [0.0] * 3)), 3)
-    tool_rpy = _finite_vec("robot.tool.rpy", _list(tool.get("rpy", [0.0] * 3)), 3)
+        raise ModelError(f'robot.tool.{unknown[0]}', 'unknown key (allowed: rpy, xyz)')
+    tool_xyz = _finite_vec('robot.tool.xyz', _list(tool.get('xyz', [0.0] * 3)), 3)
+    tool_rpy = _finite_vec('robot.tool.rpy', _list(tool.get('rpy', [0.0] * 3)), 3)
     joints, tool_r, tool_p = joints_from_dh(convention, links, tool_xyz, tool_rpy)
-    gravity = _finite_vec("robot.gravity", _list(robot.get("gravity", [0.0, 0.0, -9.81])), 3)
+    gravity = _finite_vec('robot.gravity', _list(robot.get('gravity', [0.0, 0.0, -9.81])), 3)
     n = len(names)
-    friction = friction_from_section(_section(tree, "friction", FRICTION_KEYS), n)
-    pay = _section(tree, "payload", PAYLOAD_KEYS)
-    payload = Payload(_finite_float("payload.mass", pay.get("mass", 0.0)),
-                      _finite_vec("payload.com", _list(pay.get("com", [0.0] * 3)), 3),
-                      _inertia.tensor(_finite_vec("payload.inertia", _list(pay.get("inertia", [0.0] * 6)), 6)))
-    con = _section(tree, "contact", CONTACT_KEYS)
-    contact = Contact(_finite_vec("contact.force", _list(con.get("force", [0.0] * 3)), 3),
-                      _finite_vec("contact.torque", _list(con.get("torque", [0.0] * 3)), 3))
+    friction = friction_from_section(_section(tree, 'friction', FRICTION_KEYS), n)
+    pay = _section(tree, 'payload', PAYLOAD_KEYS)
+    payload = Payload(
+        _finite_float('payload.mass', pay.get('mass', 0.0)),
+        _finite_vec('payload.com', _list(pay.get('com', [0.0] * 3)), 3),
+        _inertia.tensor(_finite_vec('payload.inertia', _list(pay.get('inertia', [0.0] * 6)), 6)),
+    )
+    con = _section(tree, 'contact', CONTACT_KEYS)
+    contact = Contact(
+        _finite_vec('contact.force', _list(con.get('force', [0.0] * 3)), 3),
+        _finite_vec('contact.torque', _list(con.get('torque', [0.0] * 3)), 3),
+    )
     description = {
-        "convention": convention,
-        "links": [{k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in row.items()} for row in links],
-        "tool": {"xyz": tool_xyz.tolist(), "rpy": tool_rpy.tolist()},
+        'convention': convention,
+        'links': [
+            {k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in row.items()}
+            for row in links
+        ],
+        'tool': {'xyz': tool_xyz.tolist(), 'rpy': tool_rpy.tolist()},
     }
-    return RobotModel(joints=tuple(joints), name=str(robot.get("name", "robot")), tool_rotation=tool_r,
-                      tool_translation=tool_p, gravity=gravity, friction=friction, payload=payload,
-                      contact=contact, description=description)
+    return RobotModel(
+        joints=tuple(joints),
+        name=str(robot.get('name', 'robot')),
+        tool_rotation=tool_r,
+        tool_translation=tool_p,
+        gravity=gravity,
+        friction=friction,
+        payload=payload,
+        contact=contact,
+        description=description,
+    )
 
 
 def friction_from_section(sec: Mapping[str, Any], n: int) -> Friction:
@@ -183,15 +232,21 @@ def friction_from_section(sec: Mapping[str, Any], n: int) -> Friction:
     ``coulomb`` (no breakaway peak: the torque is then continuous in velocity).
     """
     vals = {}
-    for k in ("viscous", "coulomb", "static"):
-        default = vals["coulomb"] if k == "static" else [0.0] * n  # static defaults to the Coulomb level
-        v = _finite_vec(f"friction.{k}", _list(sec.get(k, default)))
+    for k in ('viscous', 'coulomb', 'static'):
+        default = (
+            vals['coulomb'] if k == 'static' else [0.0] * n
+        )  # static defaults to the Coulomb level
+        v = _finite_vec(f'friction.{k}', _list(sec.get(k, default)))
         if v.size != n:
-            raise ModelError(f"friction.{k}", f"expected {n} values (one per joint), got {v.size}")
+            raise ModelError(f'friction.{k}', f'expected {n} values (one per joint), got {v.size}')
         vals[k] = v
-    return Friction(vals["viscous"], vals["coulomb"], vals["static"],
-                    _finite_float("friction.velocity_threshold", sec.get("velocity_threshold", 1e-3)),
-                    _finite_float("friction.breakaway_lookahead", sec.get("breakaway_lookahead", 0.0)))
+    return Friction(
+        vals['viscous'],
+        vals['coulomb'],
+        vals['static'],
+        _finite_float('friction.velocity_threshold', sec.get('velocity_threshold', 1e-3)),
+        _finite_float('friction.breakaway_lookahead', sec.get('breakaway_lookahead', 0.0)),
+    )
 
 
 def load_params_file(path, node_name: str | None = None) -> dict[str, Any]:
@@ -207,37 +262,47 @@ def load_params_file(path, node_name: str | None = None) -> dict[str, Any]:
     try:
         data = yaml.safe_load(p.read_text())
     except OSError as exc:
-        raise ModelError(str(path), f"cannot read params file: {exc.strerror}") from None
+        raise ModelError(str(path), f'cannot read params file: {exc.strerror}') from None
     except yaml.YAMLError as exc:
-        raise ModelError(str(path), f"not valid YAML: {exc}") from None
+        raise ModelError(str(path), f'not valid YAML: {exc}') from None
     if not isinstance(data, Mapping):
-        raise ModelError(str(path), "not a ROS 2 params file (expected '<node>: {ros__parameters: ...}')")
-    entries = {k: v.get("ros__parameters") for k, v in data.items()
-               if isinstance(v, Mapping) and isinstance(v.get("ros__parameters"), Mapping)}
+        raise ModelError(
+            str(path), "not a ROS 2 params file (expected '<node>: {ros__parameters: ...}')"
+        )
+    entries = {
+        k: v.get('ros__parameters')
+        for k, v in data.items()
+        if isinstance(v, Mapping) and isinstance(v.get('ros__parameters'), Mapping)
+    }
     if not entries:
         raise ModelError(str(path), "no 'ros__parameters' section found")
     merged: dict[str, Any] = {}
-    for wildcard in ("/**", "**"):
+    for wildcard in ('/**', '**'):
         if wildcard in entries:
             merged.update(flatten(entries[wildcard]))
     specific = None
     if node_name is not None:
         for k in entries:
-            if k.lstrip("/") == node_name.lstrip("/") or k.rsplit("/", 1)[-1] == node_name.lstrip("/"):
+            if k.lstrip('/') == node_name.lstrip('/') or k.rsplit('/', 1)[-1] == node_name.lstrip(
+                '/'
+            ):
                 specific = k
     elif not merged:
         specific = next(iter(entries))
     if specific is not None:
         merged.update(flatten(entries[specific]))
     if not merged:
-        raise ModelError(str(path), f"no parameters for node {node_name!r} (entries: {sorted(entries)})")
+        raise ModelError(
+            str(path), f'no parameters for node {node_name!r} (entries: {sorted(entries)})'
+        )
     return nest(merged)
 
 
 # ---------------------------------------------------------------------------- node parameters
 def default_robot_parameters() -> tuple[dict[str, Any], str]:
     """Flat parameters of the embedded default robot (the shipped Panda config) and its path."""
-    from .configs import DEFAULT_ROBOT, config_path
+    from .configs import config_path
+    from .configs import DEFAULT_ROBOT
 
     path = config_path(DEFAULT_ROBOT)
     return flatten(load_params_file(path)), str(path)
@@ -251,7 +316,9 @@ def _plain_list(v):
     return list(v) if not isinstance(v, (str, bytes)) else v
 
 
-def model_from_node_parameters(flat: Mapping[str, Any], description: str | None = None) -> RobotModel:
+def model_from_node_parameters(
+    flat: Mapping[str, Any], description: str | None = None
+) -> RobotModel:
     """The model a node's flat parameters describe (``robot.source: parameters`` or ``urdf``).
 
     ``description``: URDF text (for ``urdf``; else the ``robot_description`` parameter).
@@ -276,11 +343,12 @@ def _urdf_model(flat: Mapping[str, Any], xml: str) -> RobotModel:
     locked = {}
     for k, v in flat.items():
         if k.startswith('robot.locked_joints.'):
-            locked[k[len('robot.locked_joints.'):]] = _finite_float(k, v)
+            locked[k[len('robot.locked_joints.') :]] = _finite_float(k, v)
     gravity = flat.get('robot.gravity', [0.0, 0.0, -9.81])
     try:
-        return RobotModel.from_urdf(xml, root, tip, locked_joints=locked or None,
-                                    gravity=_plain_list(gravity))
+        return RobotModel.from_urdf(
+            xml, root, tip, locked_joints=locked or None, gravity=_plain_list(gravity)
+        )
     except ModelError:
         raise
     except Exception as exc:  # a loader bug or an unexpected parse error: still a clear rejection
@@ -291,7 +359,9 @@ def _subsection(params: Mapping[str, Any], section: str, allowed: set[str]) -> d
     sub = {k.split('.', 1)[1]: v for k, v in params.items() if k.startswith(section + '.')}
     for k in sub:
         if k not in allowed:
-            raise ModelError(f'{section}.{k}', f"unknown key (allowed: {', '.join(sorted(allowed))})")
+            raise ModelError(
+                f'{section}.{k}', f"unknown key (allowed: {', '.join(sorted(allowed))})"
+            )
     return sub
 
 
@@ -299,15 +369,24 @@ def _with_overrides(model: RobotModel, params: Mapping[str, Any]) -> RobotModel:
     """Explicit friction/payload/contact parameters override the URDF's values."""
     fr = _subsection(params, 'friction', FRICTION_KEYS)
     if fr:
-        model = model.with_friction(**{k: (_plain_list(v) if k in ('viscous', 'coulomb', 'static')
-                                           else v) for k, v in fr.items()})
+        model = model.with_friction(
+            **{
+                k: (_plain_list(v) if k in ('viscous', 'coulomb', 'static') else v)
+                for k, v in fr.items()
+            }
+        )
     pay = _subsection(params, 'payload', PAYLOAD_KEYS)
     if pay:
         p = model.payload
-        model = model.with_payload(pay.get('mass', p.mass), _plain_list(pay.get('com', p.com)),
-                                   _plain_list(pay.get('inertia', _inertia.entries(p.inertia))))
+        model = model.with_payload(
+            pay.get('mass', p.mass),
+            _plain_list(pay.get('com', p.com)),
+            _plain_list(pay.get('inertia', _inertia.entries(p.inertia))),
+        )
     con = _subsection(params, 'contact', CONTACT_KEYS)
     if con:
-        model = model.with_contact(_plain_list(con.get('force', model.contact.force)),
-                                   _plain_list(con.get('torque', model.contact.torque)))
+        model = model.with_contact(
+            _plain_list(con.get('force', model.contact.force)),
+            _plain_list(con.get('torque', model.contact.torque)),
+        )
     return model

@@ -39,10 +39,11 @@ Exports: :meth:`ClosedForm.text` (``c12``/``s2`` notation), :meth:`ClosedForm.la
 ``tau``, ``mass_matrix``, ``velocity``, ``gravity``, ``coriolis``, ``centrifugal``,
 ``friction`` functions; :meth:`ClosedForm.compile` executes it.
 """
+
 from __future__ import annotations
 
-import types
 from functools import cached_property
+import types
 from typing import Sequence
 
 try:
@@ -53,13 +54,21 @@ try:
 except ImportError as exc:  # optional extra
     raise ImportError(
         "newton_euler_ros.symbolic needs the optional extra 'symbolic' (sympy): "
-        "pip install 'newton_euler_ros[symbolic]' (or apt install python3-sympy)") from exc
+        "pip install 'newton_euler_ros[symbolic]' (or apt install python3-sympy)"
+    ) from exc
 
 
 from . import _kernels
 from .model import RobotModel
 
-__all__ = ["SIMPLIFY_MAX_DOF", "CARTESIAN_MAX_DOF", "ClosedForm", "closed_form", "to_text", "to_latex"]
+__all__ = [
+    'SIMPLIFY_MAX_DOF',
+    'CARTESIAN_MAX_DOF',
+    'ClosedForm',
+    'closed_form',
+    'to_text',
+    'to_latex',
+]
 
 #: entries are trig-simplified only up to this many joints (see the module docstring)
 SIMPLIFY_MAX_DOF = 3
@@ -67,7 +76,7 @@ SIMPLIFY_MAX_DOF = 3
 CARTESIAN_MAX_DOF = 3
 
 _EPS = 1e-12
-QUANTITIES = ("tau", "M", "V", "G", "B", "C", "F")
+QUANTITIES = ('tau', 'M', 'V', 'G', 'B', 'C', 'F')
 
 
 def _clean(v: float):
@@ -96,21 +105,23 @@ class _Namer:
             for val, sym in self.seen:
                 if abs(val - a) <= _EPS * max(1.0, a):
                     return sym if v > 0 else -sym
-        sym = sp.Symbol(f"{self.prefix}{len(self.seen) + 1}", positive=True)
+        sym = sp.Symbol(f'{self.prefix}{len(self.seen) + 1}', positive=True)
         self.seen.append((a, sym))
         self.values[sym] = a
         return sym if v > 0 else -sym
 
 
-def _symbolic_inputs(model: RobotModel, parameters: str, tie_lengths: bool, friction_symbols: bool):
+def _symbolic_inputs(
+    model: RobotModel, parameters: str, tie_lengths: bool, friction_symbols: bool
+):
     """Kernel rows, ``ext`` (gravity, contact), friction coefficients and the symbol values."""
-    if parameters not in ("symbols", "numeric"):
+    if parameters not in ('symbols', 'numeric'):
         raise ValueError(f"parameters: expected 'symbols' or 'numeric', got {parameters!r}")
     rows = model.kernel_rows()
     n = model.dof
     values: dict = {}
-    sym = parameters == "symbols"
-    length = _Namer("l", values)
+    sym = parameters == 'symbols'
+    length = _Namer('l', values)
 
     def param(name: str, v: float, keep_zero: bool = False, **assumptions):
         """The symbol ``name`` standing for ``v`` (recorded in ``values``); an exact 0 for a
@@ -131,10 +142,12 @@ def _symbolic_inputs(model: RobotModel, parameters: str, tie_lengths: bool, fric
         if i < n:
             idx = i + 1
             if sym:
-                k.append(param(f"m{idx}", row[12], positive=True))
+                k.append(param(f'm{idx}', row[12], positive=True))
                 k += [length(v, tie_lengths) for v in row[13:16]]
-                k += [param(f"I{name}{idx}", v, real=True)
-                      for name, v in zip(("xx", "yy", "zz", "xy", "xz", "yz"), row[16:22])]
+                k += [
+                    param(f'I{name}{idx}', v, real=True)
+                    for name, v in zip(('xx', 'yy', 'zz', 'xy', 'xz', 'yz'), row[16:22])
+                ]
             else:
                 k += [_clean(v) for v in row[12:22]]
             k.append(float(row[22]))  # joint type stays a plain number (the kernels branch on it)
@@ -143,20 +156,24 @@ def _symbolic_inputs(model: RobotModel, parameters: str, tie_lengths: bool, fric
     if sym:
         nz = [abs(x) for x in grav if abs(x) > _EPS]
         if nz and max(nz) - min(nz) <= _EPS * max(nz):
-            gs = sp.Symbol("g", positive=True)
+            gs = sp.Symbol('g', positive=True)
             values[gs] = nz[0]
             g = [sp.Integer(0) if abs(x) < _EPS else (gs if x > 0 else -gs) for x in grav]
         else:
-            g = [param(f"g_{axis}", x, real=True) for axis, x in zip("xyz", grav)]
+            g = [param(f'g_{axis}', x, real=True) for axis, x in zip('xyz', grav)]
     else:
         g = [_clean(x) for x in grav]
     contact = [_clean(x) for x in model.contact.force] + [_clean(x) for x in model.contact.torque]
     fr = model.friction
     fv, fc = [], []
     for i in range(n):
-        for arr, name, out in ((fr.viscous, "fv", fv), (fr.coulomb, "fc", fc)):
+        for arr, name, out in ((fr.viscous, 'fv', fv), (fr.coulomb, 'fc', fc)):
             v = float(arr[i])
-            out.append(param(f"{name}{i + 1}", v, keep_zero=friction_symbols, nonnegative=True) if sym else _clean(v))
+            out.append(
+                param(f'{name}{i + 1}', v, keep_zero=friction_symbols, nonnegative=True)
+                if sym
+                else _clean(v)
+            )
     return K, g, contact, fv, fc, values
 
 
@@ -172,7 +189,7 @@ def _simplify(expr, dyn: Sequence, trig: dict):
     out = sp.Integer(0)
     for mon, coef in poly.terms():
         c = sp.factor(sp.trigsimp(coef))
-        out += c * sp.Mul(*[v ** p for v, p in zip(dyn, mon)])
+        out += c * sp.Mul(*[v**p for v, p in zip(dyn, mon)])
     return out
 
 
@@ -207,13 +224,13 @@ def _simplify_rational(expr, dyn: Sequence, trig: dict):
         return sp.Integer(0)
     num, den = sp.fraction(e)
     present = num.free_symbols | den.free_symbols
-    cs = [c for c in trig if c.name.startswith("c") and c in present]
-    ss = {c: sp.Symbol("s" + c.name[1:], real=True) for c in cs}
-    idents = [c ** 2 + ss[c] ** 2 - 1 for c in cs]
+    cs = [c for c in trig if c.name.startswith('c') and c in present]
+    ss = {c: sp.Symbol('s' + c.name[1:], real=True) for c in cs}
+    idents = [c**2 + ss[c] ** 2 - 1 for c in cs]
     if idents:
         gens = sorted(present | set(ss.values()), key=lambda x: (x not in cs, x.name))
-        _, num = sp.reduced(sp.expand(num), idents, *gens, order="lex")
-        _, den = sp.reduced(sp.expand(den), idents, *gens, order="lex")
+        _, num = sp.reduced(sp.expand(num), idents, *gens, order='lex')
+        _, den = sp.reduced(sp.expand(den), idents, *gens, order='lex')
         num, den = sp.fraction(sp.cancel(num / den))
     groups: dict = {}
     for term in sp.Add.make_args(sp.expand(num)):
@@ -235,38 +252,55 @@ class ClosedForm:
     every parameter symbol (the config's numbers).
     """
 
-    def __init__(self, model: RobotModel, parameters: str = "symbols", simplify: bool | None = None, *,
-                 tie_lengths: bool = True, friction_symbols: bool = False):
+    def __init__(
+        self,
+        model: RobotModel,
+        parameters: str = 'symbols',
+        simplify: bool | None = None,
+        *,
+        tie_lengths: bool = True,
+        friction_symbols: bool = False,
+    ):
         n = model.dof
         if simplify is None:
             simplify = n <= SIMPLIFY_MAX_DOF
         if simplify and n > SIMPLIFY_MAX_DOF:
-            raise ValueError(f"simplify: limited to dof <= {SIMPLIFY_MAX_DOF} (this model has {n} joints; "
-                             "expanded expressions grow too large), use simplify=False")
+            raise ValueError(
+                f'simplify: limited to dof <= {SIMPLIFY_MAX_DOF} (this model has {n} joints; '
+                'expanded expressions grow too large), use simplify=False'
+            )
         self.model = model
         self.n = n
         self.parameters = parameters
         self.simplified = bool(simplify)
         self.joint_names = model.joint_names
         self.prismatic = tuple(j.is_prismatic for j in model.joints)
-        self.q = sp.symbols(f"q1:{n + 1}", real=True)
-        self.qd = sp.symbols(f"qd1:{n + 1}", real=True)
-        self.qdd = sp.symbols(f"qdd1:{n + 1}", real=True)
-        self._c = [sp.Integer(1) if self.prismatic[i] else sp.Symbol(f"c{i + 1}", real=True) for i in range(n)]
-        self._s = [sp.Integer(0) if self.prismatic[i] else sp.Symbol(f"s{i + 1}", real=True) for i in range(n)]
+        self.q = sp.symbols(f'q1:{n + 1}', real=True)
+        self.qd = sp.symbols(f'qd1:{n + 1}', real=True)
+        self.qdd = sp.symbols(f'qdd1:{n + 1}', real=True)
+        self._c = [
+            sp.Integer(1) if self.prismatic[i] else sp.Symbol(f'c{i + 1}', real=True)
+            for i in range(n)
+        ]
+        self._s = [
+            sp.Integer(0) if self.prismatic[i] else sp.Symbol(f's{i + 1}', real=True)
+            for i in range(n)
+        ]
         self.trig = {}
         for i in range(n):
             if not self.prismatic[i]:
                 self.trig[self._c[i]] = sp.cos(self.q[i])
                 self.trig[self._s[i]] = sp.sin(self.q[i])
-        (self._K, self._g, self._contact, self._fv, self._fc,
-         self.values) = _symbolic_inputs(model, parameters, tie_lengths, friction_symbols)
+        self._K, self._g, self._contact, self._fv, self._fc, self.values = _symbolic_inputs(
+            model, parameters, tie_lengths, friction_symbols
+        )
         self._zero = [sp.Integer(0)] * n
 
     # ------------------------------------------------------------------ kernel calls
     def _rnea(self, qd, qdd, gravity: bool, contact: bool):
         ext = (list(self._g) if gravity else [sp.Integer(0)] * 3) + (
-            list(self._contact) if contact else [sp.Integer(0)] * 6)
+            list(self._contact) if contact else [sp.Integer(0)] * 6
+        )
         tau = [sp.Integer(0)] * self.n
         _kernels.rnea(self._K, self._c, self._s, list(self.q), list(qd), list(qdd), ext, tau)
         return tau
@@ -280,7 +314,9 @@ class ClosedForm:
     @cached_property
     def F(self) -> sp.Matrix:
         """Friction ``f_c sgn(θ̇) + f_v θ̇`` per joint (n×1)."""
-        return sp.Matrix([self._fc[i] * sp.sign(self.qd[i]) + self._fv[i] * self.qd[i] for i in range(self.n)])
+        return sp.Matrix(
+            [self._fc[i] * sp.sign(self.qd[i]) + self._fv[i] * self.qd[i] for i in range(self.n)]
+        )
 
     @cached_property
     def rigid_tau(self) -> sp.Matrix:
@@ -348,7 +384,7 @@ class ClosedForm:
         return [(j, k) for j in range(self.n) for k in range(j + 1, self.n)]
 
     def _unit_v(self, j, raw=False):
-        cache = self.__dict__.setdefault("_unit_cache", {})
+        cache = self.__dict__.setdefault('_unit_cache', {})
         if j not in cache:
             e = [sp.Integer(0)] * self.n
             e[j] = sp.Integer(1)
@@ -357,14 +393,14 @@ class ClosedForm:
 
     def quantity(self, name: str) -> sp.Matrix:
         if name not in QUANTITIES:
-            raise ValueError(f"quantity: expected one of {list(QUANTITIES)}, got {name!r}")
+            raise ValueError(f'quantity: expected one of {list(QUANTITIES)}, got {name!r}')
         return getattr(self, name)
 
     # ------------------------------------------------------------------ kinematics / Cartesian
-    def jacobians(self, frame: str = "tool", simplify: bool | None = None):
+    def jacobians(self, frame: str = 'tool', simplify: bool | None = None):
         """Symbolic geometric Jacobian ``J`` (6×n, linear rows first) and ``J̇`` of the tool frame,
         components in ``frame`` ('tool' or 'base'), from the kinematics kernels."""
-        if frame not in ("tool", "base"):
+        if frame not in ('tool', 'base'):
             raise ValueError(f"frame: expected 'tool' or 'base', got {frame!r}")
         n = self.n
         frames = [[sp.Integer(0)] * 12 for _ in range(n + 1)]
@@ -374,45 +410,55 @@ class ClosedForm:
         Jd = [[sp.Integer(0)] * n for _ in range(6)]
         _kernels.jacobian(self._K, self._c, self._s, q, list(self.qd), frames, J, Jd)
         J, Jd = sp.Matrix(J), sp.Matrix(Jd)
-        if frame == "tool":
+        if frame == 'tool':
             # J_T = diag(Rᵀ, Rᵀ) J_0 ;  J̇_T = diag(Rᵀ, Rᵀ) (J̇_0 − [ω_T]× J_0)   (as dynamics.jacobian)
             r = sp.Matrix(3, 3, frames[n][:9])
             w = J[3:, :] * sp.Matrix(self.qd)
             wx = sp.Matrix([[0, -w[2], w[1]], [w[2], 0, -w[0]], [-w[1], w[0], 0]])
             jt = sp.Matrix.vstack(r.T * J[:3, :], r.T * J[3:, :])
-            jdt = sp.Matrix.vstack(r.T * (Jd[:3, :] - wx * J[:3, :]), r.T * (Jd[3:, :] - wx * J[3:, :]))
+            jdt = sp.Matrix.vstack(
+                r.T * (Jd[:3, :] - wx * J[:3, :]), r.T * (Jd[3:, :] - wx * J[3:, :])
+            )
             J, Jd = jt, jdt
         if self.simplified if simplify is None else simplify:
             J = J.applyfunc(lambda e: _simplify_rational(e, [], self.trig))
             Jd = Jd.applyfunc(lambda e: _simplify_rational(e, list(self.qd), self.trig))
         return J, Jd
 
-    def cartesian(self, form: str = "force", frame: str = "tool", rows: Sequence[int] | None = None):
+    def cartesian(
+        self, form: str = 'force', frame: str = 'tool', rows: Sequence[int] | None = None
+    ):
         """``(M_X, V_X, G_X)`` (equations.md, "Cartesian space"); ``rows`` select task rows of the
         6×n Jacobian so that it is square (e.g. ``(0, 1)``: planar x, y)."""
-        if form not in ("force", "torque"):
+        if form not in ('force', 'torque'):
             raise ValueError(f"form: expected 'force' or 'torque', got {form!r}")
         if self.n > CARTESIAN_MAX_DOF:
-            raise ValueError(f"cartesian: the symbolic J⁻¹ is limited to dof <= {CARTESIAN_MAX_DOF} "
-                             f"(this model has {self.n} joints)")
+            raise ValueError(
+                f'cartesian: the symbolic J⁻¹ is limited to dof <= {CARTESIAN_MAX_DOF} '
+                f'(this model has {self.n} joints)'
+            )
         J, Jd = self.jacobians(frame, simplify=False)
         if rows is not None:
             rows = list(rows)
             J, Jd = J.extract(rows, list(range(self.n))), Jd.extract(rows, list(range(self.n)))
         if J.shape[0] != J.shape[1]:
-            raise ValueError(f"cartesian: Jacobian is {J.shape[0]}x{J.shape[1]}, not square; select rows=...")
+            raise ValueError(
+                f'cartesian: Jacobian is {J.shape[0]}x{J.shape[1]}, not square; select rows=...'
+            )
         Jinv = J.inv()
         qd = sp.Matrix(self.qd)
         mjinv = self._raw_M * Jinv
         vx = self._raw_V - mjinv * Jd * qd
-        if form == "torque":
+        if form == 'torque':
             out = (mjinv, vx, self._raw_G)
         else:
             jit = Jinv.T
             out = (jit * mjinv, jit * vx, jit * self._raw_G)
         if self.simplified:
-            out = tuple(m.applyfunc(lambda e: _simplify_rational(e, d, self.trig))
-                        for m, d in zip(out, ([], list(self.qd), [])))
+            out = tuple(
+                m.applyfunc(lambda e: _simplify_rational(e, d, self.trig))
+                for m, d in zip(out, ([], list(self.qd), []))
+            )
         return out
 
     # ------------------------------------------------------------------ numbers
@@ -421,11 +467,11 @@ class ClosedForm:
         return expr.xreplace({k: sp.Float(v) for k, v in self.values.items()})
 
     # ------------------------------------------------------------------ export
-    def text(self, quantities: Sequence[str] = ("tau",), extra=None) -> str:
+    def text(self, quantities: Sequence[str] = ('tau',), extra=None) -> str:
         """Plain text, ``c12``/``s2`` notation (``q1, qd1, qdd1`` = θ1, θ̇1, θ̈1)."""
         return to_text(self, quantities, extra)
 
-    def latex(self, quantities: Sequence[str] = ("tau",), extra=None) -> str:
+    def latex(self, quantities: Sequence[str] = ('tau',), extra=None) -> str:
         """LaTeX (``align*``), ``c_{12}`` notation, ``θ, \\dot θ, \\ddot θ`` (``d`` for prismatic)."""
         return to_latex(self, quantities, extra)
 
@@ -437,11 +483,13 @@ class ClosedForm:
         """Execute :meth:`python_source`; returns a namespace with the generated functions."""
         src = self.python_source(quantities)
         ns: dict = {}
-        exec(compile(src, f"<closed form of {self.model.name}>", "exec"), ns)
-        return types.SimpleNamespace(**{k: v for k, v in ns.items() if not k.startswith("__")})
+        exec(compile(src, f'<closed form of {self.model.name}>', 'exec'), ns)
+        return types.SimpleNamespace(**{k: v for k, v in ns.items() if not k.startswith('__')})
 
 
-def closed_form(model: RobotModel, parameters: str = "symbols", simplify: bool | None = None, **kw) -> ClosedForm:
+def closed_form(
+    model: RobotModel, parameters: str = 'symbols', simplify: bool | None = None, **kw
+) -> ClosedForm:
     """:class:`ClosedForm` of ``model`` (``parameters``: 'symbols' or 'numeric'; ``simplify``
     defaults to ``dof <= SIMPLIFY_MAX_DOF``)."""
     return ClosedForm(model, parameters, simplify, **kw)
@@ -460,7 +508,7 @@ def _angle_indices(arg, cf: ClosedForm):
     idx.sort()
     if len(set(idx)) != len(idx):
         return None
-    return ("" if max(idx) < 10 else ",").join(str(i) for i in idx)
+    return ('' if max(idx) < 10 else ',').join(str(i) for i in idx)
 
 
 class _TextPrinter(StrPrinter):
@@ -472,23 +520,23 @@ class _TextPrinter(StrPrinter):
         ix = _angle_indices(expr.args[0], self.cf)
         if ix is None:
             return StrPrinter._print_Function(self, expr)
-        return f"{letter}{ix}"
+        return f'{letter}{ix}'
 
     def _print_cos(self, expr):
-        return self._trig("c", expr)
+        return self._trig('c', expr)
 
     def _print_sin(self, expr):
-        return self._trig("s", expr)
+        return self._trig('s', expr)
 
 
 class _LatexPrinter(LatexPrinter):
     def __init__(self, cf, settings=None):
         names = {}
         for i in range(cf.n):
-            base = "d" if cf.prismatic[i] else r"\theta"
-            names[cf.q[i]] = f"{base}_{{{i + 1}}}"
-            names[cf.qd[i]] = rf"\dot{{{base}}}_{{{i + 1}}}"
-            names[cf.qdd[i]] = rf"\ddot{{{base}}}_{{{i + 1}}}"
+            base = 'd' if cf.prismatic[i] else r'\theta'
+            names[cf.q[i]] = f'{base}_{{{i + 1}}}'
+            names[cf.qd[i]] = rf'\dot{{{base}}}_{{{i + 1}}}'
+            names[cf.qdd[i]] = rf'\ddot{{{base}}}_{{{i + 1}}}'
         super().__init__(dict(settings or {}, symbol_names=names))
         self.cf = cf
 
@@ -497,44 +545,50 @@ class _LatexPrinter(LatexPrinter):
         if ix is None:
             fn = LatexPrinter._print_Function
             return fn(self, expr, exp) if exp is not None else fn(self, expr)
-        s = f"{letter}_{{{ix}}}"
-        return f"{s}^{{{exp}}}" if exp is not None else s
+        s = f'{letter}_{{{ix}}}'
+        return f'{s}^{{{exp}}}' if exp is not None else s
 
     def _print_cos(self, expr, exp=None):
-        return self._trig("c", expr, exp)
+        return self._trig('c', expr, exp)
 
     def _print_sin(self, expr, exp=None):
-        return self._trig("s", expr, exp)
+        return self._trig('s', expr, exp)
 
 
-_LABELS = {"tau": "tau", "M": "M", "V": "V", "G": "G", "B": "B", "C": "C", "F": "F"}
-_LATEX_LABELS = {"tau": r"\tau", "M": "M", "V": "V", "G": "G", "B": "B", "C": "C", "F": "F"}
+_LABELS = {'tau': 'tau', 'M': 'M', 'V': 'V', 'G': 'G', 'B': 'B', 'C': 'C', 'F': 'F'}
+_LATEX_LABELS = {'tau': r'\tau', 'M': 'M', 'V': 'V', 'G': 'G', 'B': 'B', 'C': 'C', 'F': 'F'}
 
 
 def _blocks(cf: ClosedForm, quantities, extra):
     """(text label, latex label, [(index, expr)]) per quantity, then the ``extra`` matrices."""
     out = []
-    items = [(_LABELS[q], _LATEX_LABELS[q], cf.quantity(q)) for q in quantities] + list(extra or [])
+    items = [(_LABELS[q], _LATEX_LABELS[q], cf.quantity(q)) for q in quantities] + list(
+        extra or []
+    )
     for lab, llab, m in items:
         ent = []
-        vector = lab in ("tau", "V", "G", "F", "V_X", "G_X")
+        vector = lab in ('tau', 'V', 'G', 'F', 'V_X', 'G_X')
         for i in range(m.rows):
             for j in range(m.cols):
-                ent.append((f"{i + 1}" if vector else f"{i + 1},{j + 1}", m[i, j]))
+                ent.append((f'{i + 1}' if vector else f'{i + 1},{j + 1}', m[i, j]))
         if ent:
             out.append((lab, llab, ent))
     return out
 
 
 def _header(cf: ClosedForm) -> list[str]:
-    lines = [f"closed form of {cf.model.name} ({cf.n} joints: {', '.join(cf.joint_names)})",
-             "notation: q_i = joint i position, qd_i, qdd_i its velocity, acceleration; "
-             "c1 = cos(q1), s12 = sin(q1 + q2)"]
+    lines = [
+        f"closed form of {cf.model.name} ({cf.n} joints: {', '.join(cf.joint_names)})",
+        'notation: q_i = joint i position, qd_i, qdd_i its velocity, acceleration; '
+        'c1 = cos(q1), s12 = sin(q1 + q2)',
+    ]
     if cf.values:
-        lines.append("parameters: " + ", ".join(f"{k} = {v:g}" for k, v in cf.values.items()))
+        lines.append('parameters: ' + ', '.join(f'{k} = {v:g}' for k, v in cf.values.items()))
     if not cf.simplified:
-        lines.append(f"(not simplified: dof > {SIMPLIFY_MAX_DOF} or simplify=False; "
-                     "common subexpressions x0, x1, ... shown)")
+        lines.append(
+            f'(not simplified: dof > {SIMPLIFY_MAX_DOF} or simplify=False; '
+            'common subexpressions x0, x1, ... shown)'
+        )
     return lines
 
 
@@ -549,26 +603,26 @@ def _rows(cf: ClosedForm, quantities, extra):
             yield lab, llab, subs, [(idx, e) for (idx, _), e in zip(ent, red)]
 
 
-def to_text(cf: ClosedForm, quantities: Sequence[str] = ("tau",), extra=None) -> str:
+def to_text(cf: ClosedForm, quantities: Sequence[str] = ('tau',), extra=None) -> str:
     """Plain text of ``quantities`` (names of :data:`QUANTITIES`) and ``extra`` matrices
     (``(label, latex_label, Matrix)`` triples, e.g. the Cartesian ``M_X``)."""
     pr = _TextPrinter(cf)
     lines = _header(cf)
     for lab, _, subs, ent in _rows(cf, quantities, extra):
-        lines.append("")
-        lines += [f"  {s} = {pr.doprint(e)}" for s, e in subs]
-        lines += [f"{lab}[{idx}] = {pr.doprint(e)}" for idx, e in ent]
-    return "\n".join(lines) + "\n"
+        lines.append('')
+        lines += [f'  {s} = {pr.doprint(e)}' for s, e in subs]
+        lines += [f'{lab}[{idx}] = {pr.doprint(e)}' for idx, e in ent]
+    return '\n'.join(lines) + '\n'
 
 
-def to_latex(cf: ClosedForm, quantities: Sequence[str] = ("tau",), extra=None) -> str:
+def to_latex(cf: ClosedForm, quantities: Sequence[str] = ('tau',), extra=None) -> str:
     """LaTeX ``align*`` of ``quantities`` and ``extra`` matrices (see :func:`to_text`)."""
     pr = _LatexPrinter(cf)
     rows = []
     for _, llab, subs, ent in _rows(cf, quantities, extra):
-        rows += [f"{pr.doprint(s)} &= {pr.doprint(e)}" for s, e in subs]
-        rows += [f"{llab}_{{{idx}}} &= {pr.doprint(e)}" for idx, e in ent]
-    return "\\begin{align*}\n" + " \\\\\n".join(rows) + "\n\\end{align*}\n"
+        rows += [f'{pr.doprint(s)} &= {pr.doprint(e)}' for s, e in subs]
+        rows += [f'{llab}_{{{idx}}} &= {pr.doprint(e)}' for idx, e in ent]
+    return '\\begin{align*}\n' + ' \\\\\n'.join(rows) + '\n\\end{align*}\n'
 
 
 # ---------------------------------------------------------------------------- code generation
@@ -578,63 +632,63 @@ class _CodePrinter(PythonCodePrinter):
 
 
 _SIGNATURES = {
-    "tau": ("tau", "q, qd, qdd", "joint torques tau = M qdd + V + G + F (+ contact), list of n"),
-    "M": ("mass_matrix", "q", "mass matrix M(q), n x n nested list"),
-    "V": ("velocity", "q, qd", "Coriolis + centrifugal torques V(q, qd), list of n"),
-    "G": ("gravity", "q", "gravity torques G(q), list of n"),
-    "B": ("coriolis", "q", "Coriolis matrix B(q), n x n(n-1)/2 nested list"),
-    "C": ("centrifugal", "q", "centrifugal matrix C(q), n x n nested list"),
-    "F": ("friction", "qd", "friction torques F(qd) = fc sgn(qd) + fv qd, list of n"),
+    'tau': ('tau', 'q, qd, qdd', 'joint torques tau = M qdd + V + G + F (+ contact), list of n'),
+    'M': ('mass_matrix', 'q', 'mass matrix M(q), n x n nested list'),
+    'V': ('velocity', 'q, qd', 'Coriolis + centrifugal torques V(q, qd), list of n'),
+    'G': ('gravity', 'q', 'gravity torques G(q), list of n'),
+    'B': ('coriolis', 'q', 'Coriolis matrix B(q), n x n(n-1)/2 nested list'),
+    'C': ('centrifugal', 'q', 'centrifugal matrix C(q), n x n nested list'),
+    'F': ('friction', 'qd', 'friction torques F(qd) = fc sgn(qd) + fv qd, list of n'),
 }
 
 
 def _python_source(cf: ClosedForm, quantities: Sequence[str]) -> str:
-    pr = _CodePrinter({"fully_qualified_modules": True, "standard": "python3"})
+    pr = _CodePrinter({'fully_qualified_modules': True, 'standard': 'python3'})
     n = cf.n
     params = list(cf.values)
-    kw = "".join(f", {p.name}={float(cf.values[p])!r}" for p in params)
+    kw = ''.join(f', {p.name}={float(cf.values[p])!r}' for p in params)
     lines = [
         f'"""Closed-form dynamics of {cf.model.name}, generated by newton_euler_ros.symbolic '
         f'(sympy {sp.__version__}).',
-        "",
-        f"Joint order: {list(cf.joint_names)}. Units: SI (rad, m, N·m, N).",
-        "Keyword arguments are the model parameters; defaults are the config values.",
-        f"Simplified: {cf.simplified}.",
+        '',
+        f'Joint order: {list(cf.joint_names)}. Units: SI (rad, m, N·m, N).',
+        'Keyword arguments are the model parameters; defaults are the config values.',
+        f'Simplified: {cf.simplified}.',
         '"""',
-        "import math",
-        "",
+        'import math',
+        '',
     ]
     for name in quantities:
         fname, args, doc = _SIGNATURES[name]
         m = cf.quantity(name)
         exprs = list(m)
-        subs, red = sp.cse(exprs, symbols=sp.numbered_symbols("_x"))
+        subs, red = sp.cse(exprs, symbols=sp.numbered_symbols('_x'))
         used = set()
         for e in list(red) + [e for _, e in subs]:
             used |= e.free_symbols
-        lines.append(f"def {fname}({args}{kw}):")
+        lines.append(f'def {fname}({args}{kw}):')
         lines.append(f'    """{doc}."""')
-        for vec in args.split(", "):
-            syms = {"q": cf.q, "qd": cf.qd, "qdd": cf.qdd}[vec]
+        for vec in args.split(', '):
+            syms = {'q': cf.q, 'qd': cf.qd, 'qdd': cf.qdd}[vec]
             lines.append(f"    {', '.join(s.name for s in syms)}{',' if n == 1 else ''} = {vec}")
         for i in range(n):
             if cf.prismatic[i]:
                 continue
             if cf._c[i] in used:
-                lines.append(f"    c{i + 1} = math.cos(q{i + 1})")
+                lines.append(f'    c{i + 1} = math.cos(q{i + 1})')
             if cf._s[i] in used:
-                lines.append(f"    s{i + 1} = math.sin(q{i + 1})")
+                lines.append(f'    s{i + 1} = math.sin(q{i + 1})')
         for s, e in subs:
-            lines.append(f"    {s.name} = {pr.doprint(e)}")
+            lines.append(f'    {s.name} = {pr.doprint(e)}')
         vals = [pr.doprint(e) for e in red]
-        if name in ("tau", "V", "G", "F"):
+        if name in ('tau', 'V', 'G', 'F'):
             lines.append(f"    return [{', '.join(vals)}]")
         else:
-            rows = [", ".join(vals[i * m.cols:(i + 1) * m.cols]) for i in range(m.rows)]
-            lines.append("    return [" + ", ".join(f"[{r}]" for r in rows) + "]")
-        lines.append("")
-        lines.append("")
-    return "\n".join(lines).rstrip() + "\n"
+            rows = [', '.join(vals[i * m.cols : (i + 1) * m.cols]) for i in range(m.rows)]
+            lines.append('    return [' + ', '.join(f'[{r}]' for r in rows) + ']')
+        lines.append('')
+        lines.append('')
+    return '\n'.join(lines).rstrip() + '\n'
 
 
 def numeric_values(cf: ClosedForm) -> dict:

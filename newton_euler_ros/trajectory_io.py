@@ -24,12 +24,14 @@ and its parts ``inertial_<joint>`` (M(Θ)Θ̈), ``velocity_<joint>`` (V(Θ,Θ̇)
 centrifugal), ``gravity_<joint>`` (G(Θ)), ``friction_<joint>`` (F(Θ̇)) and, when the model
 has a contact wrench, ``contact_<joint>`` (Jᵀ F); the parts add up to the total.
 """
+
 from __future__ import annotations
 
 import csv
+from dataclasses import dataclass
+from dataclasses import field
 import io
 import math
-from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable
 
@@ -38,12 +40,21 @@ import numpy as np
 from . import dynamics
 from .model import RobotModel
 
-__all__ = ["TrajectoryError", "Trajectory", "read_trajectory", "write_trajectory", "differentiate",
-           "torque_breakdown", "write_torques", "example_trajectory", "PARTS"]
+__all__ = [
+    'TrajectoryError',
+    'Trajectory',
+    'read_trajectory',
+    'write_trajectory',
+    'differentiate',
+    'torque_breakdown',
+    'write_torques',
+    'example_trajectory',
+    'PARTS',
+]
 
 #: the parts of the feed-forward torque, in output and plot order
-PARTS = ("inertial", "velocity", "gravity", "friction", "contact")
-TIME_COLUMNS = ("t", "time")
+PARTS = ('inertial', 'velocity', 'gravity', 'friction', 'contact')
+TIME_COLUMNS = ('t', 'time')
 
 
 class TrajectoryError(ValueError):
@@ -69,7 +80,9 @@ class Trajectory:
 def differentiate(t: np.ndarray, x: np.ndarray) -> np.ndarray:
     """``dx/dt`` along axis 0: second-order central differences inside, second-order one-sided
     differences at both ends (``numpy.gradient(..., edge_order=2)``; non-uniform ``t`` allowed)."""
-    return np.gradient(np.asarray(x, dtype=float), np.asarray(t, dtype=float), axis=0, edge_order=2)
+    return np.gradient(
+        np.asarray(x, dtype=float), np.asarray(t, dtype=float), axis=0, edge_order=2
+    )
 
 
 def _classify(header: list[str], joints: tuple, allow_extra: bool):
@@ -77,39 +90,46 @@ def _classify(header: list[str], joints: tuple, allow_extra: bool):
     out = []
     seen: dict = {}
     for col in header:
-        if col == "":
-            raise TrajectoryError(f"header: empty column name (column {len(out) + 1})")
+        if col == '':
+            raise TrajectoryError(f'header: empty column name (column {len(out) + 1})')
         if col in TIME_COLUMNS:
-            key = ("t", None)
+            key = ('t', None)
         elif col in joints:
-            key = ("q", col)
+            key = ('q', col)
         else:
             key = None
-            for prefix, kind in (("qdd_", "qdd"), ("qd_", "qd"), ("q_", "q")):
+            for prefix, kind in (('qdd_', 'qdd'), ('qd_', 'qd'), ('q_', 'q')):
                 if col.startswith(prefix):
-                    name = col[len(prefix):]
+                    name = col[len(prefix) :]
                     if name not in joints:
-                        raise TrajectoryError(f"column {col!r}: unknown joint {name!r} "
-                                              f"(model joints: {list(joints)})")
+                        raise TrajectoryError(
+                            f'column {col!r}: unknown joint {name!r} '
+                            f'(model joints: {list(joints)})'
+                        )
                     key = (kind, name)
                     break
             if key is None:
                 if allow_extra:
                     out.append(None)
                     continue
-                raise TrajectoryError(f"column {col!r}: not 't', a joint name or q_/qd_/qdd_<joint> "
-                                      f"(model joints: {list(joints)}); unknown joint or extra column "
-                                      "(allow extra columns to ignore it)")
+                raise TrajectoryError(
+                    f"column {col!r}: not 't', a joint name or q_/qd_/qdd_<joint> "
+                    f'(model joints: {list(joints)}); unknown joint or extra column '
+                    '(allow extra columns to ignore it)'
+                )
         if key in seen:
-            raise TrajectoryError(f"column {col!r}: duplicates column {seen[key]!r}")
+            raise TrajectoryError(f'column {col!r}: duplicates column {seen[key]!r}')
         seen[key] = col
         out.append(key)
-    if ("t", None) not in seen:
+    if ('t', None) not in seen:
         raise TrajectoryError("missing column 't' (time in seconds)")
-    missing = [j for j in joints if ("q", j) not in seen]
+    missing = [j for j in joints if ('q', j) not in seen]
     if missing:
-        raise TrajectoryError("missing column(s) " + ", ".join(f"'q_{j}'" for j in missing)
-                              + f" (position of joint(s) {missing}; bare joint names are accepted too)")
+        raise TrajectoryError(
+            'missing column(s) '
+            + ', '.join(f"'q_{j}'" for j in missing)
+            + f' (position of joint(s) {missing}; bare joint names are accepted too)'
+        )
     return out
 
 
@@ -120,25 +140,30 @@ def read_trajectory(source, joint_names, *, allow_extra_columns: bool = False) -
         try:
             text = Path(source).read_text()
         except OSError as exc:
-            raise TrajectoryError(f"trajectory: cannot read {str(source)!r}: {exc.strerror or exc}") from None
+            raise TrajectoryError(
+                f'trajectory: cannot read {str(source)!r}: {exc.strerror or exc}'
+            ) from None
     else:
         text = source.read()
-    lines = [(i + 1, ln) for i, ln in enumerate(text.splitlines())
-             if ln.strip() and not ln.lstrip().startswith("#")]
+    lines = [
+        (i + 1, ln)
+        for i, ln in enumerate(text.splitlines())
+        if ln.strip() and not ln.lstrip().startswith('#')
+    ]
     if not lines:
-        raise TrajectoryError("trajectory: empty file (expected a header row)")
-    rows = list(csv.reader(io.StringIO("\n".join(ln for _, ln in lines))))
+        raise TrajectoryError('trajectory: empty file (expected a header row)')
+    rows = list(csv.reader(io.StringIO('\n'.join(ln for _, ln in lines))))
     header = [h.strip() for h in rows[0]]
     keys = _classify(header, joints, allow_extra_columns)
     data = rows[1:]
     if not data:
-        raise TrajectoryError("trajectory: no data rows after the header")
+        raise TrajectoryError('trajectory: no data rows after the header')
     arr = np.empty((len(data), len(header)))
     for r, row in enumerate(data):
         line = lines[r + 1][0]
-        where = f"row {r + 1} (line {line})"
+        where = f'row {r + 1} (line {line})'
         if len(row) != len(header):
-            raise TrajectoryError(f"{where}: expected {len(header)} fields, got {len(row)}")
+            raise TrajectoryError(f'{where}: expected {len(header)} fields, got {len(row)}')
         for c, cell in enumerate(row):
             if keys[c] is None:
                 arr[r, c] = 0.0
@@ -147,63 +172,76 @@ def read_trajectory(source, joint_names, *, allow_extra_columns: bool = False) -
             try:
                 v = float(cell)
             except ValueError:
-                raise TrajectoryError(f"{where}, column {header[c]!r}: not a number: {cell!r}") from None
+                raise TrajectoryError(
+                    f'{where}, column {header[c]!r}: not a number: {cell!r}'
+                ) from None
             if not math.isfinite(v):
-                raise TrajectoryError(f"{where}, column {header[c]!r}: non-finite value {cell!r}")
+                raise TrajectoryError(f'{where}, column {header[c]!r}: non-finite value {cell!r}')
             arr[r, c] = v
     col = {k: i for i, k in enumerate(keys) if k is not None}
-    t = arr[:, col[("t", None)]].copy()
+    t = arr[:, col[('t', None)]].copy()
     dt = np.diff(t)
     bad = np.flatnonzero(dt <= 0.0)
     if bad.size:
         r = int(bad[0]) + 1  # 0-based index of the offending row
-        raise TrajectoryError(f"row {r + 1} (line {lines[r + 1][0]}), column {header[col[('t', None)]]!r}: "
-                              f"time {t[r]:g} is not after the previous row's {t[r - 1]:g} "
-                              "(time must increase strictly)")
+        raise TrajectoryError(
+            f"row {r + 1} (line {lines[r + 1][0]}), column {header[col[('t', None)]]!r}: "
+            f"time {t[r]:g} is not after the previous row's {t[r - 1]:g} "
+            '(time must increase strictly)'
+        )
     n, N = len(joints), len(data)
     q = np.empty((N, n))
     qd = np.empty((N, n))
     qdd = np.empty((N, n))
     derived = []
-    need = [j for j in joints if ("qd", j) not in col or ("qdd", j) not in col]
+    need = [j for j in joints if ('qd', j) not in col or ('qdd', j) not in col]
     if need and N < 3:
-        raise TrajectoryError(f"trajectory: {N} row(s) are too few to differentiate q for joint(s) {need} "
-                              "(need at least 3 rows, or give qd_/qdd_ columns)")
+        raise TrajectoryError(
+            f'trajectory: {N} row(s) are too few to differentiate q for joint(s) {need} '
+            '(need at least 3 rows, or give qd_/qdd_ columns)'
+        )
     for i, j in enumerate(joints):
-        q[:, i] = arr[:, col[("q", j)]]
-        if ("qd", j) in col:
-            qd[:, i] = arr[:, col[("qd", j)]]
+        q[:, i] = arr[:, col[('q', j)]]
+        if ('qd', j) in col:
+            qd[:, i] = arr[:, col[('qd', j)]]
         else:
             qd[:, i] = differentiate(t, q[:, i])
-            derived.append(f"qd_{j}")
-        if ("qdd", j) in col:
-            qdd[:, i] = arr[:, col[("qdd", j)]]
+            derived.append(f'qd_{j}')
+        if ('qdd', j) in col:
+            qdd[:, i] = arr[:, col[('qdd', j)]]
         else:
             qdd[:, i] = differentiate(t, qd[:, i])
-            derived.append(f"qdd_{j}")
+            derived.append(f'qdd_{j}')
     return Trajectory(joints, t, q, qd, qdd, derived)
 
 
 def _write_csv(path, header: list[str], columns: np.ndarray) -> None:
-    with open(path, "w", newline="") as fh:
+    with open(path, 'w', newline='') as fh:
         w = csv.writer(fh)
         w.writerow(header)
         for row in columns:
-            w.writerow([f"{v + 0.0:.10g}" for v in row])  # + 0.0: no "-0"
+            w.writerow([f'{v + 0.0:.10g}' for v in row])  # + 0.0: no "-0"
 
 
 def write_trajectory(path, traj: Trajectory, *, derivatives: bool = True) -> None:
     """Write ``t, q_<joint>...`` (and ``qd_``, ``qdd_`` columns when ``derivatives``)."""
-    header = ["t"] + [f"q_{j}" for j in traj.joint_names]
+    header = ['t'] + [f'q_{j}' for j in traj.joint_names]
     cols = [traj.t[:, None], traj.q]
     if derivatives:
-        header += [f"qd_{j}" for j in traj.joint_names] + [f"qdd_{j}" for j in traj.joint_names]
+        header += [f'qd_{j}' for j in traj.joint_names] + [f'qdd_{j}' for j in traj.joint_names]
         cols += [traj.qd, traj.qdd]
     _write_csv(path, header, np.hstack(cols))
 
 
-def torque_breakdown(model: RobotModel, q, qd, qdd, *, chunk: int = 2000,
-                     progress: Callable[[int, int], None] | None = None) -> dict:
+def torque_breakdown(
+    model: RobotModel,
+    q,
+    qd,
+    qdd,
+    *,
+    chunk: int = 2000,
+    progress: Callable[[int, int], None] | None = None,
+) -> dict:
     """Feed-forward torque over a trajectory and its parts (arrays of shape (N, n)).
 
     Keys: ``total`` (:func:`~newton_euler_ros.dynamics.inverse_dynamics`), ``inertial``
@@ -216,19 +254,19 @@ def torque_breakdown(model: RobotModel, q, qd, qdd, *, chunk: int = 2000,
     qd = np.atleast_2d(np.asarray(qd, dtype=float))
     qdd = np.atleast_2d(np.asarray(qdd, dtype=float))
     N = q.shape[0]
-    out = {k: np.zeros_like(q) for k in ("total",) + PARTS}
+    out = {k: np.zeros_like(q) for k in ('total',) + PARTS}
     has_contact = bool(np.any(model.contact.force) or np.any(model.contact.torque))
     for a in range(0, N, max(1, int(chunk))):
         b = min(N, a + chunk)
         s = slice(a, b)
-        out["total"][s] = dynamics.inverse_dynamics(model, q[s], qd[s], qdd[s])
+        out['total'][s] = dynamics.inverse_dynamics(model, q[s], qd[s], qdd[s])
         m = dynamics.mass_matrix(model, q[s])
-        out["inertial"][s] = np.einsum("bij,bj->bi", m, qdd[s])
-        out["velocity"][s] = dynamics.velocity_torques(model, q[s], qd[s])
-        out["gravity"][s] = dynamics.gravity_torques(model, q[s])
-        out["friction"][s] = dynamics.friction_torques(model, q[s], qd[s], qdd[s])
+        out['inertial'][s] = np.einsum('bij,bj->bi', m, qdd[s])
+        out['velocity'][s] = dynamics.velocity_torques(model, q[s], qd[s])
+        out['gravity'][s] = dynamics.gravity_torques(model, q[s])
+        out['friction'][s] = dynamics.friction_torques(model, q[s], qd[s], qdd[s])
         if has_contact:
-            out["contact"][s] = dynamics.contact_torques(model, q[s])
+            out['contact'][s] = dynamics.contact_torques(model, q[s])
         if progress is not None:
             progress(b, N)
     return out
@@ -237,8 +275,8 @@ def torque_breakdown(model: RobotModel, q, qd, qdd, *, chunk: int = 2000,
 def write_torques(path, t, joint_names, parts: dict) -> None:
     """Write the :func:`torque_breakdown` result (see the module docstring for the columns)."""
     names = list(joint_names)
-    keys = ["total"] + [p for p in PARTS if p != "contact" or np.any(parts.get("contact", 0.0))]
-    header = ["t"]
+    keys = ['total'] + [p for p in PARTS if p != 'contact' or np.any(parts.get('contact', 0.0))]
+    header = ['t']
     cols = [np.asarray(t, dtype=float)[:, None]]
     for k in keys:
         header += [f"{'tau' if k == 'total' else k}_{j}" for j in names]
@@ -248,33 +286,46 @@ def write_torques(path, t, joint_names, parts: dict) -> None:
 
 def _quintic(x: np.ndarray):
     """Minimum-jerk blend s(x), x in [0, 1], with its first and second derivatives."""
-    s = 10 * x ** 3 - 15 * x ** 4 + 6 * x ** 5
-    ds = 30 * x ** 2 - 60 * x ** 3 + 30 * x ** 4
-    dds = 60 * x - 180 * x ** 2 + 120 * x ** 3
+    s = 10 * x**3 - 15 * x**4 + 6 * x**5
+    ds = 30 * x**2 - 60 * x**3 + 30 * x**4
+    dds = 60 * x - 180 * x**2 + 120 * x**3
     return s, ds, dds
 
 
-def example_trajectory(model: RobotModel, *, duration: float = 4.0, rate: float = 100.0,
-                       amplitude: float = 1.0, start=None) -> Trajectory:
+def example_trajectory(
+    model: RobotModel,
+    *,
+    duration: float = 4.0,
+    rate: float = 100.0,
+    amplitude: float = 1.0,
+    start=None,
+) -> Trajectory:
     """A demo motion: every joint goes out and back with minimum-jerk (quintic) blends, starting
     and ending at rest at ``start`` (default all zeros). Revolute joints move ``±amplitude`` rad
     (alternating sign, decreasing towards the wrist), prismatic joints ``±0.1·amplitude`` m.
     ``qd``, ``qdd`` are exact (analytic), not differentiated."""
     if not (duration > 0.0 and math.isfinite(duration)):
-        raise ValueError(f"duration: must be a positive number of seconds, got {duration}")
+        raise ValueError(f'duration: must be a positive number of seconds, got {duration}')
     if not (rate > 0.0 and math.isfinite(rate)):
-        raise ValueError(f"rate: must be a positive sample rate in Hz, got {rate}")
+        raise ValueError(f'rate: must be a positive sample rate in Hz, got {rate}')
     n = model.dof
     N = max(3, int(round(duration * rate)) + 1)
     t = np.linspace(0.0, duration, N)
     q0 = np.zeros(n) if start is None else np.asarray(start, dtype=float).reshape(n)
-    amp = np.array([(0.1 if j.is_prismatic else 1.0) * amplitude * (1.0 - 0.5 * i / max(1, n - 1))
-                    * (1 if i % 2 == 0 else -1) for i, j in enumerate(model.joints)])
+    amp = np.array(
+        [
+            (0.1 if j.is_prismatic else 1.0)
+            * amplitude
+            * (1.0 - 0.5 * i / max(1, n - 1))
+            * (1 if i % 2 == 0 else -1)
+            for i, j in enumerate(model.joints)
+        ]
+    )
     half = duration / 2.0
     x = np.where(t <= half, t / half, (duration - t) / half)
     sign = np.where(t <= half, 1.0, -1.0)  # dx/dt
     s, ds, dds = _quintic(np.clip(x, 0.0, 1.0))
     q = q0 + s[:, None] * amp
     qd = (ds * sign / half)[:, None] * amp
-    qdd = (dds / half ** 2)[:, None] * amp
+    qdd = (dds / half**2)[:, None] * amp
     return Trajectory(model.joint_names, t, q, qd, qdd, [])

@@ -5,6 +5,7 @@ Every joint of a :class:`~newton_euler_ros.model.RobotModel` is stored as a *fix
 motion: a rotation about (revolute) or translation along (prismatic) the local ``Ẑ`` axis of {i}.
 Craig's modified DH, standard DH and URDF joints all reduce to this form.
 """
+
 from __future__ import annotations
 
 import math
@@ -12,15 +13,15 @@ import math
 import numpy as np
 
 __all__ = [
-    "rot_x",
-    "rot_y",
-    "rot_z",
-    "rpy_matrix",
-    "matrix_rpy",
-    "homogeneous",
-    "modified_dh_placement",
-    "standard_dh_parts",
-    "align_z",
+    'rot_x',
+    'rot_y',
+    'rot_z',
+    'rpy_matrix',
+    'matrix_rpy',
+    'homogeneous',
+    'modified_dh_placement',
+    'standard_dh_parts',
+    'align_z',
 ]
 
 
@@ -65,7 +66,9 @@ def homogeneous(rotation, translation) -> np.ndarray:
     return t
 
 
-def modified_dh_placement(a: float, alpha: float, d: float, theta: float) -> tuple[np.ndarray, np.ndarray]:
+def modified_dh_placement(
+    a: float, alpha: float, d: float, theta: float
+) -> tuple[np.ndarray, np.ndarray]:
     """Fixed part of Craig's ``^{i-1}T_i = RotX(alpha) TransX(a) RotZ(theta) TransZ(d)``.
 
     Returns ``(R, p)`` with ``R = RotX(alpha) RotZ(theta)`` and
@@ -77,7 +80,9 @@ def modified_dh_placement(a: float, alpha: float, d: float, theta: float) -> tup
     return rot_x(alpha) @ rot_z(theta), np.array([a, -sa * d, ca * d])
 
 
-def standard_dh_parts(a: float, alpha: float, d: float, theta: float) -> tuple[np.ndarray, np.ndarray]:
+def standard_dh_parts(
+    a: float, alpha: float, d: float, theta: float
+) -> tuple[np.ndarray, np.ndarray]:
     """Fixed part ``RotZ(theta) TransZ(d) TransX(a) RotX(alpha)`` of a standard DH link.
 
     In standard DH the joint moves about ``z_{i-1}`` *before* this part; the model therefore

@@ -43,6 +43,7 @@ joint frame {i} (inertial in that frame), joint origins from ``Joint.rotation`` 
 (payload and contact are run-time parameters and are not written; URDF has a single friction
 value, so the static level comes back equal to Coulomb).
 """
+
 from __future__ import annotations
 
 import math
@@ -53,12 +54,19 @@ from xml.sax.saxutils import quoteattr
 import numpy as np
 
 from . import inertia as _inertia
-from .model import PRISMATIC, REVOLUTE, Friction, Joint, ModelError, RobotModel
-from .transforms import align_z, matrix_rpy, rpy_matrix
+from .model import Friction
+from .model import Joint
+from .model import ModelError
+from .model import PRISMATIC
+from .model import REVOLUTE
+from .model import RobotModel
+from .transforms import align_z
+from .transforms import matrix_rpy
+from .transforms import rpy_matrix
 
-__all__ = ["model_from_urdf", "model_to_urdf", "parse_urdf"]
+__all__ = ['model_from_urdf', 'model_to_urdf', 'parse_urdf']
 
-MOVABLE = ("revolute", "continuous", "prismatic")
+MOVABLE = ('revolute', 'continuous', 'prismatic')
 _PARSE_LOCK = threading.Lock()
 
 
@@ -70,9 +78,9 @@ def parse_urdf(urdf_xml: str):
     messages (unknown tags/attributes). Raises ``ModelError("robot_description", ...)``.
     """
     if isinstance(urdf_xml, bytes):
-        urdf_xml = urdf_xml.decode("utf-8")
+        urdf_xml = urdf_xml.decode('utf-8')
     if not isinstance(urdf_xml, str) or not urdf_xml.strip():
-        raise ModelError("robot_description", "empty URDF text")
+        raise ModelError('robot_description', 'empty URDF text')
     from urdf_parser_py import urdf as _urdf
     from urdf_parser_py.xml_reflection import core as _core
 
@@ -81,9 +89,11 @@ def parse_urdf(urdf_xml: str):
         saved = _core.on_error
         _core.on_error = messages.append
         try:
-            robot = _urdf.URDF.from_xml_string(urdf_xml.encode("utf-8"))
+            robot = _urdf.URDF.from_xml_string(urdf_xml.encode('utf-8'))
         except Exception as exc:  # the parser raises many types (lxml, Assertion, Value, Key...)
-            raise ModelError("robot_description", f"cannot parse URDF: {type(exc).__name__}: {exc}") from None
+            raise ModelError(
+                'robot_description', f'cannot parse URDF: {type(exc).__name__}: {exc}'
+            ) from None
         finally:
             _core.on_error = saved
     return robot, messages
@@ -99,12 +109,14 @@ def _pose(origin) -> tuple[np.ndarray, np.ndarray]:
 
 def _axis(joint) -> np.ndarray:
     a = np.array(joint.axis if joint.axis is not None else (1.0, 0.0, 0.0), dtype=float)
-    key = f"urdf.joint.{joint.name}"
+    key = f'urdf.joint.{joint.name}'
     if a.shape != (3,) or not np.all(np.isfinite(a)):
-        raise ModelError(key, f"joint {joint.name!r}: <axis xyz> must be 3 finite numbers, got {joint.axis!r}")
+        raise ModelError(
+            key, f'joint {joint.name!r}: <axis xyz> must be 3 finite numbers, got {joint.axis!r}'
+        )
     norm = float(np.linalg.norm(a))
     if norm < 1e-12:
-        raise ModelError(key, f"joint {joint.name!r}: <axis xyz> is the zero vector")
+        raise ModelError(key, f'joint {joint.name!r}: <axis xyz> is the zero vector')
     return a / norm
 
 
@@ -113,27 +125,31 @@ def _link_body(link) -> tuple[float, np.ndarray, np.ndarray]:
     inertial = link.inertial
     if inertial is None:
         return 0.0, np.zeros(3), np.zeros((3, 3))
-    key = f"urdf.link.{link.name}"
+    key = f'urdf.link.{link.name}'
     mass = float(inertial.mass if inertial.mass is not None else 0.0)
     if not math.isfinite(mass) or mass < 0.0:
-        raise ModelError(f"{key}.mass", f"link {link.name!r}: mass must be finite and >= 0, got {mass}")
+        raise ModelError(
+            f'{key}.mass', f'link {link.name!r}: mass must be finite and >= 0, got {mass}'
+        )
     r, p = _pose(inertial.origin)
     i = inertial.inertia
     six = [0.0] * 6 if i is None else [i.ixx, i.iyy, i.izz, i.ixy, i.ixz, i.iyz]
     try:
-        local, _ = _inertia.check(six, name=f"{key}.inertia")
+        local, _ = _inertia.check(six, name=f'{key}.inertia')
     except ValueError as exc:
-        raise ModelError(f"{key}.inertia", f"link {link.name!r}: {str(exc).split(': ', 1)[-1]}") from None
+        raise ModelError(
+            f'{key}.inertia', f"link {link.name!r}: {str(exc).split(': ', 1)[-1]}"
+        ) from None
     return mass, p, r @ local @ r.T
 
 
 def _moved(joint, position: float) -> tuple[np.ndarray, np.ndarray]:
     """Child link frame in the parent link frame for a (locked) joint at ``position``."""
     r0, p0 = _pose(joint.origin)
-    if joint.type == "fixed" or position == 0.0:
+    if joint.type == 'fixed' or position == 0.0:
         return r0, p0
     a = _axis(joint)
-    if joint.type == "prismatic":
+    if joint.type == 'prismatic':
         return r0, p0 + r0 @ (a * position)
     kx = np.array([[0.0, -a[2], a[1]], [a[2], 0.0, -a[0]], [-a[1], a[0], 0.0]])
     rot = np.eye(3) + math.sin(position) * kx + (1.0 - math.cos(position)) * (kx @ kx)
@@ -148,23 +164,26 @@ class _Tree:
         self.links = {}
         for link in robot.links:
             if link.name in self.links:
-                raise ModelError(f"urdf.link.{link.name}", f"link {link.name!r} is defined twice")
+                raise ModelError(f'urdf.link.{link.name}', f'link {link.name!r} is defined twice')
             self.links[link.name] = link
         self.joints = {}
         self.parent_joint = {}  # child link -> joint
         self.children = {}  # link -> [joints]
         for j in robot.joints:
-            key = f"urdf.joint.{j.name}"
+            key = f'urdf.joint.{j.name}'
             if j.name in self.joints:
-                raise ModelError(key, f"joint {j.name!r} is defined twice")
+                raise ModelError(key, f'joint {j.name!r} is defined twice')
             self.joints[j.name] = j
-            for role, link in (("parent", j.parent), ("child", j.child)):
+            for role, link in (('parent', j.parent), ('child', j.child)):
                 if link not in self.links:
-                    raise ModelError(key, f"joint {j.name!r}: {role} link {link!r} does not exist")
+                    raise ModelError(key, f'joint {j.name!r}: {role} link {link!r} does not exist')
             if j.child in self.parent_joint:
                 other = self.parent_joint[j.child].name
-                raise ModelError(key, f"closed loop: link {j.child!r} is the child of joints {other!r} and "
-                                      f"{j.name!r} (a URDF must be a tree)")
+                raise ModelError(
+                    key,
+                    f'closed loop: link {j.child!r} is the child of joints {other!r} and '
+                    f'{j.name!r} (a URDF must be a tree)',
+                )
             self.parent_joint[j.child] = j
             self.children.setdefault(j.parent, []).append(j)
         # a cycle without a double parent: a chain of parents that never reaches a root
@@ -173,22 +192,26 @@ class _Tree:
             link = start
             while link in self.parent_joint:
                 if link in seen:
-                    raise ModelError(f"urdf.joint.{self.parent_joint[link].name}",
-                                     f"closed loop through link {link!r} (a URDF must be a tree)")
+                    raise ModelError(
+                        f'urdf.joint.{self.parent_joint[link].name}',
+                        f'closed loop through link {link!r} (a URDF must be a tree)',
+                    )
                 seen.add(link)
                 link = self.parent_joint[link].parent
 
     def path(self, root: str, tip: str) -> list:
         """Joints from root to tip (tip must lie below root)."""
-        for key, name in (("robot.root_link", root), ("robot.tip_link", tip)):
+        for key, name in (('robot.root_link', root), ('robot.tip_link', tip)):
             if not isinstance(name, str) or name not in self.links:
-                raise ModelError(key, f"link {name!r} is not in the URDF (links: {sorted(self.links)})")
+                raise ModelError(
+                    key, f'link {name!r} is not in the URDF (links: {sorted(self.links)})'
+                )
         joints = []
         link = tip
         while link != root:
             j = self.parent_joint.get(link)
             if j is None:
-                raise ModelError("robot.tip_link", f"link {tip!r} is not below root link {root!r}")
+                raise ModelError('robot.tip_link', f'link {tip!r} is not below root link {root!r}')
             joints.append(j)
             link = j.parent
         joints.reverse()
@@ -199,28 +222,41 @@ def _locked_positions(tree: _Tree, chain_names: set, locked_joints) -> dict:
     given = {}
     if locked_joints:
         if not isinstance(locked_joints, Mapping):
-            raise ModelError("robot.locked_joints", f"expected a mapping joint name -> position, "
-                                                    f"got {type(locked_joints).__name__}")
+            raise ModelError(
+                'robot.locked_joints',
+                f'expected a mapping joint name -> position, '
+                f'got {type(locked_joints).__name__}',
+            )
         for name, value in locked_joints.items():
-            key = f"robot.locked_joints.{name}"
+            key = f'robot.locked_joints.{name}'
             j = tree.joints.get(name)
             if j is None:
-                raise ModelError(key, f"joint {name!r} is not in the URDF")
+                raise ModelError(key, f'joint {name!r} is not in the URDF')
             if name in chain_names:
-                raise ModelError(key, f"joint {name!r} is on the chain between root and tip; it cannot be locked")
+                raise ModelError(
+                    key,
+                    f'joint {name!r} is on the chain between root and tip; it cannot be locked',
+                )
             if j.type not in MOVABLE:
-                raise ModelError(key, f"joint {name!r} is {j.type}; only revolute, continuous and prismatic "
-                                      "joints can be locked at a position")
-            if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)) \
-                    or not math.isfinite(float(value)):
-                raise ModelError(key, f"expected a finite number, got {value!r}")
+                raise ModelError(
+                    key,
+                    f'joint {name!r} is {j.type}; only revolute, continuous and prismatic '
+                    'joints can be locked at a position',
+                )
+            if (
+                isinstance(value, bool)
+                or not isinstance(value, (int, float, np.integer, np.floating))
+                or not math.isfinite(float(value))
+            ):
+                raise ModelError(key, f'expected a finite number, got {value!r}')
             given[name] = float(value)
     return given
 
 
 # ---------------------------------------------------------------------------- URDF -> model
-def model_from_urdf(urdf_xml: str, root_link: str, tip_link: str, *, locked_joints=None,
-                    gravity=(0.0, 0.0, -9.81)) -> RobotModel:
+def model_from_urdf(
+    urdf_xml: str, root_link: str, tip_link: str, *, locked_joints=None, gravity=(0.0, 0.0, -9.81)
+) -> RobotModel:
     """Build the serial chain ``root_link`` → ``tip_link`` of a URDF (see the module docstring).
 
     ``locked_joints``: positions [rad | m] for off-chain movable joints (others are locked
@@ -234,17 +270,25 @@ def model_from_urdf(urdf_xml: str, root_link: str, tip_link: str, *, locked_join
 
     notes: list[str] = []
     for j in path:
-        key = f"urdf.joint.{j.name}"
+        key = f'urdf.joint.{j.name}'
         if j.type in MOVABLE and j.mimic is not None:
-            raise ModelError(key, f"joint {j.name!r} mimics {j.mimic.joint!r} and lies between root "
-                                  f"{root_link!r} and tip {tip_link!r}: coupled joints are not supported "
-                                  "(lock it off the chain or choose another tip)")
-        if j.type not in MOVABLE and j.type != "fixed":
-            raise ModelError(key, f"joint {j.name!r} of type {j.type!r} between root and tip: only revolute, "
-                                  "continuous, prismatic and fixed joints are supported on the chain")
+            raise ModelError(
+                key,
+                f'joint {j.name!r} mimics {j.mimic.joint!r} and lies between root '
+                f'{root_link!r} and tip {tip_link!r}: coupled joints are not supported '
+                '(lock it off the chain or choose another tip)',
+            )
+        if j.type not in MOVABLE and j.type != 'fixed':
+            raise ModelError(
+                key,
+                f'joint {j.name!r} of type {j.type!r} between root and tip: only revolute, '
+                'continuous, prismatic and fixed joints are supported on the chain',
+            )
     movable = [j for j in path if j.type in MOVABLE]
     if not movable:
-        raise ModelError("robot.tip_link", f"no movable joint between root {root_link!r} and tip {tip_link!r}")
+        raise ModelError(
+            'robot.tip_link', f'no movable joint between root {root_link!r} and tip {tip_link!r}'
+        )
 
     # positions of locked joints: explicit, else mimic of a locked leader, else 0
     locked_at: dict = {}
@@ -254,8 +298,12 @@ def model_from_urdf(urdf_xml: str, root_link: str, tip_link: str, *, locked_join
             return locked_at[j.name]
         if j.name in given:
             value = given[j.name]
-        elif j.mimic is not None and j.mimic.joint in tree.joints and j.mimic.joint not in chain_names \
-                and j.mimic.joint != j.name:
+        elif (
+            j.mimic is not None
+            and j.mimic.joint in tree.joints
+            and j.mimic.joint not in chain_names
+            and j.mimic.joint != j.name
+        ):
             leader = tree.joints[j.mimic.joint]
             locked_at[j.name] = 0.0  # guards mimic cycles
             mult = 1.0 if j.mimic.multiplier is None else float(j.mimic.multiplier)
@@ -264,8 +312,10 @@ def model_from_urdf(urdf_xml: str, root_link: str, tip_link: str, *, locked_join
         else:
             value = 0.0
             if j.mimic is not None and j.mimic.joint in chain_names:
-                notes.append(f"joint {j.name!r} mimics chain joint {j.mimic.joint!r} but is off the chain: "
-                             f"locked at 0")
+                notes.append(
+                    f'joint {j.name!r} mimics chain joint {j.mimic.joint!r} but is off the chain: '
+                    f'locked at 0'
+                )
         locked_at[j.name] = value
         return value
 
@@ -279,19 +329,19 @@ def model_from_urdf(urdf_xml: str, root_link: str, tip_link: str, *, locked_join
         m, c, i = _link_body(tree.links[link_name])
         bodies[seg].append((m, r @ c + p, r @ i @ r.T))
         if how:
-            members[seg].append(f"{link_name!r} ({how}, {m:g} kg)")
+            members[seg].append(f'{link_name!r} ({how}, {m:g} kg)')
         for cj in tree.children.get(link_name, []):
             if cj.name == skip:
                 continue
-            if cj.type == "fixed":
-                why = f"fixed joint {cj.name!r}"
+            if cj.type == 'fixed':
+                why = f'fixed joint {cj.name!r}'
                 pos = 0.0
             elif cj.type in MOVABLE:
                 pos = position_of(cj)
-                why = f"joint {cj.name!r} locked at {pos:g}"
+                why = f'joint {cj.name!r} locked at {pos:g}'
             else:  # floating / planar off the chain: locked at its origin
                 pos = 0.0
-                why = f"{cj.type} joint {cj.name!r} locked at its origin"
+                why = f'{cj.type} joint {cj.name!r} locked at its origin'
             rj, pj = _moved(cj, pos)
             attach(cj.child, seg, r @ rj, r @ pj + p, None, why)
 
@@ -300,15 +350,15 @@ def model_from_urdf(urdf_xml: str, root_link: str, tip_link: str, *, locked_join
     seg = 0
     placements = []
     link = root_link
-    how = ""
+    how = ''
     for j in path:
         attach(link, seg, r, p, j.name, how)
-        if j.type == "fixed":
+        if j.type == 'fixed':
             r0, p0 = _pose(j.origin)
             r, p = r @ r0, r @ p0 + p
-            how = f"chain fixed joint {j.name!r}"
+            how = f'chain fixed joint {j.name!r}'
         else:
-            how = ""
+            how = ''
             r0, p0 = _pose(j.origin)
             a = align_z(_axis(j))
             placements.append((r @ r0 @ a, r @ p0 + p))
@@ -326,105 +376,138 @@ def model_from_urdf(urdf_xml: str, root_link: str, tip_link: str, *, locked_join
         if j.limit is not None and j.limit.effort is not None:
             effort = float(j.limit.effort)
             if not math.isfinite(effort) or effort < 0.0:
-                raise ModelError(f"urdf.joint.{j.name}.limit.effort",
-                                 f"joint {j.name!r}: effort limit must be finite and >= 0, got {effort}")
-        joints.append(Joint(j.name, PRISMATIC if j.type == "prismatic" else REVOLUTE, jr, jp, m, c, i, effort))
+                raise ModelError(
+                    f'urdf.joint.{j.name}.limit.effort',
+                    f'joint {j.name!r}: effort limit must be finite and >= 0, got {effort}',
+                )
+        joints.append(
+            Joint(
+                j.name, PRISMATIC if j.type == 'prismatic' else REVOLUTE, jr, jp, m, c, i, effort
+            )
+        )
         dyn = j.dynamics
         dv = float(dyn.damping) if dyn is not None and dyn.damping is not None else 0.0
         dc = float(dyn.friction) if dyn is not None and dyn.friction is not None else 0.0
-        for what, v in (("damping", dv), ("friction", dc)):
+        for what, v in (('damping', dv), ('friction', dc)):
             if not math.isfinite(v) or v < 0.0:
-                raise ModelError(f"urdf.joint.{j.name}.dynamics.{what}",
-                                 f"joint {j.name!r}: <dynamics {what}> must be finite and >= 0, got {v}")
+                raise ModelError(
+                    f'urdf.joint.{j.name}.dynamics.{what}',
+                    f'joint {j.name!r}: <dynamics {what}> must be finite and >= 0, got {v}',
+                )
         damping.append(dv)
         coulomb.append(dc)
         merged = [x for x in members[k + 1]]
         if merged:
-            notes.append(f"merged into the link of joint {j.name!r}: " + ", ".join(merged))
+            notes.append(f'merged into the link of joint {j.name!r}: ' + ', '.join(merged))
 
     base_mass = sum(b[0] for b in bodies[0])
-    notes.insert(0, f"root link {root_link!r} is the fixed base: its inertia and that of the links rigidly "
-                    f"fixed to it are ignored ({base_mass:g} kg"
-                    + (": " + ", ".join(members[0]) if members[0] else "") + ")")
+    notes.insert(
+        0,
+        f'root link {root_link!r} is the fixed base: its inertia and that of the links rigidly '
+        f'fixed to it are ignored ({base_mass:g} kg'
+        + (': ' + ', '.join(members[0]) if members[0] else '')
+        + ')',
+    )
     for name, v in sorted(locked_at.items()):
-        notes.append(f"off-chain joint {name!r} locked at {v:g}")
+        notes.append(f'off-chain joint {name!r} locked at {v:g}')
     for name in given:
         if name not in locked_at:
-            notes.append(f"locked joint {name!r} does not hang from the chain: ignored")
+            notes.append(f'locked joint {name!r} does not hang from the chain: ignored')
     if messages:
-        notes.append(f"URDF parser ignored {len(messages)} unknown element(s)/attribute(s)")
+        notes.append(f'URDF parser ignored {len(messages)} unknown element(s)/attribute(s)')
 
     friction = None
     if any(damping) or any(coulomb):
         friction = Friction(damping, coulomb, coulomb)
     description = {
-        "source": "urdf",
-        "robot_name": robot.name,
-        "root_link": root_link,
-        "tip_link": tip_link,
-        "joints": [j.name for j in movable],
-        "locked_joints": dict(sorted(locked_at.items())),
-        "fixed_joints": [j.name for j in path if j.type == "fixed"],
-        "parser_messages": list(messages),
+        'source': 'urdf',
+        'robot_name': robot.name,
+        'root_link': root_link,
+        'tip_link': tip_link,
+        'joints': [j.name for j in movable],
+        'locked_joints': dict(sorted(locked_at.items())),
+        'fixed_joints': [j.name for j in path if j.type == 'fixed'],
+        'parser_messages': list(messages),
     }
-    return RobotModel(tuple(joints), name=robot.name or "robot", tool_rotation=tool_r, tool_translation=tool_p,
-                      gravity=gravity, friction=friction, description=description, notes=tuple(notes))
+    return RobotModel(
+        tuple(joints),
+        name=robot.name or 'robot',
+        tool_rotation=tool_r,
+        tool_translation=tool_p,
+        gravity=gravity,
+        friction=friction,
+        description=description,
+        notes=tuple(notes),
+    )
 
 
 # ---------------------------------------------------------------------------- model -> URDF
 def _num(x) -> str:
     v = float(x)
     if v == 0.0:
-        return "0"
+        return '0'
     return repr(v)
 
 
 def _vec(v) -> str:
-    return " ".join(_num(x) for x in v)
+    return ' '.join(_num(x) for x in v)
 
 
 def model_to_urdf(model: RobotModel) -> str:
     """URDF text of ``model`` (see the module docstring): ``base_link`` → ``<joint>_link`` … → ``tool0``."""
     q = quoteattr
-    out = ['<?xml version="1.0"?>',
-           f"<!-- generated by newton_euler_ros from RobotModel {model.name!r}: link <joint>_link is joint frame "
-           "{i} (z = joint axis); effort 0 = unknown; payload and contact are not included -->",
-           f"<robot name={q(model.name)}>",
-           '  <link name="base_link"/>']
-    parent = "base_link"
+    out = [
+        '<?xml version="1.0"?>',
+        f'<!-- generated by newton_euler_ros from RobotModel {model.name!r}: link <joint>_link is joint frame '
+        '{i} (z = joint axis); effort 0 = unknown; payload and contact are not included -->',
+        f'<robot name={q(model.name)}>',
+        '  <link name="base_link"/>',
+    ]
+    parent = 'base_link'
     f = model.friction
     for k, j in enumerate(model.joints):
-        link = f"{j.name}_link"
-        out.append(f"  <link name={q(link)}>")
+        link = f'{j.name}_link'
+        out.append(f'  <link name={q(link)}>')
         if j.mass > 0.0 or np.any(j.inertia):
             e = _inertia.entries(j.inertia)
-            out += ["    <inertial>",
-                    f'      <origin xyz="{_vec(j.com)}" rpy="0 0 0"/>',
-                    f'      <mass value="{_num(j.mass)}"/>',
-                    f'      <inertia ixx="{_num(e[0])}" iyy="{_num(e[1])}" izz="{_num(e[2])}" '
-                    f'ixy="{_num(e[3])}" ixz="{_num(e[4])}" iyz="{_num(e[5])}"/>',
-                    "    </inertial>"]
-        out.append("  </link>")
-        jtype = "prismatic" if j.is_prismatic else "continuous"
-        out += [f"  <joint name={q(j.name)} type={q(jtype)}>",
-                f"    <parent link={q(parent)}/>",
-                f"    <child link={q(link)}/>",
-                f'    <origin xyz="{_vec(j.translation)}" rpy="{_vec(matrix_rpy(j.rotation))}"/>',
-                '    <axis xyz="0 0 1"/>']
+            out += [
+                '    <inertial>',
+                f'      <origin xyz="{_vec(j.com)}" rpy="0 0 0"/>',
+                f'      <mass value="{_num(j.mass)}"/>',
+                f'      <inertia ixx="{_num(e[0])}" iyy="{_num(e[1])}" izz="{_num(e[2])}" '
+                f'ixy="{_num(e[3])}" ixz="{_num(e[4])}" iyz="{_num(e[5])}"/>',
+                '    </inertial>',
+            ]
+        out.append('  </link>')
+        jtype = 'prismatic' if j.is_prismatic else 'continuous'
+        out += [
+            f'  <joint name={q(j.name)} type={q(jtype)}>',
+            f'    <parent link={q(parent)}/>',
+            f'    <child link={q(link)}/>',
+            f'    <origin xyz="{_vec(j.translation)}" rpy="{_vec(matrix_rpy(j.rotation))}"/>',
+            '    <axis xyz="0 0 1"/>',
+        ]
         if j.is_prismatic:
             # URDF requires a range for prismatic joints; the model has none (placeholder for sliders)
-            out.append(f'    <limit effort="{_num(j.effort_limit)}" velocity="0" lower="-1" upper="1"/>')
+            out.append(
+                f'    <limit effort="{_num(j.effort_limit)}" velocity="0" lower="-1" upper="1"/>'
+            )
         elif j.effort_limit > 0.0:
             out.append(f'    <limit effort="{_num(j.effort_limit)}" velocity="0"/>')
         if f.viscous[k] or f.coulomb[k]:
-            out.append(f'    <dynamics damping="{_num(f.viscous[k])}" friction="{_num(f.coulomb[k])}"/>')
-        out.append("  </joint>")
+            out.append(
+                f'    <dynamics damping="{_num(f.viscous[k])}" friction="{_num(f.coulomb[k])}"/>'
+            )
+        out.append('  </joint>')
         parent = link
-    out += ['  <link name="tool0"/>',
-            '  <joint name="tool0_joint" type="fixed">',
-            f"    <parent link={q(parent)}/>",
-            '    <child link="tool0"/>',
-            f'    <origin xyz="{_vec(model.tool_translation)}" rpy="{_vec(matrix_rpy(model.tool_rotation))}"/>',
-            "  </joint>",
-            "</robot>", ""]
-    return "\n".join(out)
+    out += [
+        '  <link name="tool0"/>',
+        '  <joint name="tool0_joint" type="fixed">',
+        f'    <parent link={q(parent)}/>',
+        '    <child link="tool0"/>',
+        f'    <origin xyz="{_vec(model.tool_translation)}" rpy="{_vec(matrix_rpy(model.tool_rotation))}"/>',
+        '  </joint>',
+        '</robot>',
+        '',
+    ]
+    return '\n'.join(out)

@@ -5,10 +5,11 @@ localhost only, ROS_LOG_DIR/HOME in a temporary folder); the defaults below give
 isolation when pytest is started directly. Tests import their shared code from the
 ``helpers`` package (``test/helpers``), never from this file.
 """
+
 import os
+from pathlib import Path
 import sys
 import tempfile
-from pathlib import Path
 
 import pytest
 

@@ -4,17 +4,26 @@
 InverseDynamicsLogic` into ``[(name, level, message, {key: value})]`` statuses; the rclpy
 adapter only wraps them in a DiagnosticArray.
 """
+
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
+import math
 
 import numpy as np
 
 from .. import dynamics
 
-__all__ = ['OK', 'WARN', 'ERROR', 'MassMatrixStats', 'mass_matrix_stats', 'RateLimiter',
-           'RateCounter', 'diagnostics']
+__all__ = [
+    'OK',
+    'WARN',
+    'ERROR',
+    'MassMatrixStats',
+    'mass_matrix_stats',
+    'RateLimiter',
+    'RateCounter',
+    'diagnostics',
+]
 
 OK, WARN, ERROR = 0, 1, 2
 
@@ -32,7 +41,6 @@ def mass_matrix_stats(m: np.ndarray) -> MassMatrixStats:
     lo, hi = float(ev[0]), float(ev[-1])
     cond = hi / lo if lo > 0.0 else math.inf
     return MassMatrixStats(cond, lo, hi, lo > 0.0)
-
 
 
 class RateLimiter:
@@ -73,16 +81,29 @@ class RateCounter:
         return self.rate
 
 
-
 def diagnostics(logic, now: float) -> list[tuple[str, int, str, dict]]:
     """``[(name, level, message, {key: value-string})]`` for a DiagnosticArray."""
     rates = {k: r.sample(now) for k, r in logic.rates.items()}
     if logic.model is None:
-        return [('model', ERROR, 'no model yet: waiting for robot_description',
-                 {'source': logic.settings.source, 'rejected.robot_description.invalid':
-                  str(logic.rejections.get('robot_description.invalid', 0))})]
-    return [input_status(logic, now, rates), mass_matrix_status(logic.last_mass_stats),
-            model_status(logic), effort_limit_status(logic)]
+        return [
+            (
+                'model',
+                ERROR,
+                'no model yet: waiting for robot_description',
+                {
+                    'source': logic.settings.source,
+                    'rejected.robot_description.invalid': str(
+                        logic.rejections.get('robot_description.invalid', 0)
+                    ),
+                },
+            )
+        ]
+    return [
+        input_status(logic, now, rates),
+        mass_matrix_status(logic.last_mass_stats),
+        model_status(logic),
+        effort_limit_status(logic),
+    ]
 
 
 def input_status(logic, now: float, rates: dict) -> tuple:
@@ -107,8 +128,9 @@ def input_status(logic, now: float, rates: dict) -> tuple:
         values[f'rejected.{k}'] = str(logic.rejections[k])
         values[f'last_rejection.{k}'] = logic.last_rejection[k]
     if stale:
-        level, msg = ERROR, (f'stale joint_states (> {st.state_timeout} s) for {stale}: '
-                             'not publishing torques')
+        level, msg = ERROR, (
+            f'stale joint_states (> {st.state_timeout} s) for {stale}: ' 'not publishing torques'
+        )
     elif missing and m.seen.any():
         level, msg = WARN, f'waiting for joints {missing}'
     elif missing:
@@ -124,10 +146,12 @@ def mass_matrix_status(s: MassMatrixStats | None) -> tuple:
     """Conditioning of the last M(q)."""
     if s is None:
         return 'mass_matrix', WARN, 'not computed yet', {}
-    values = {'condition_number': f'{s.condition_number:.6g}',
-              'min_eigenvalue': f'{s.min_eigenvalue:.6g}',
-              'max_eigenvalue': f'{s.max_eigenvalue:.6g}',
-              'positive_definite': str(s.positive_definite)}
+    values = {
+        'condition_number': f'{s.condition_number:.6g}',
+        'min_eigenvalue': f'{s.min_eigenvalue:.6g}',
+        'max_eigenvalue': f'{s.max_eigenvalue:.6g}',
+        'positive_definite': str(s.positive_definite),
+    }
     if s.positive_definite:
         return 'mass_matrix', OK, 'positive definite', values
     return 'mass_matrix', ERROR, 'NOT positive definite', values
@@ -136,17 +160,27 @@ def mass_matrix_status(s: MassMatrixStats | None) -> tuple:
 def model_status(logic) -> tuple:
     """The running model: name, joints, masses, generation, warnings and notes."""
     model = logic.model
-    values = {'name': model.name, 'source': logic.settings.source, 'dof': str(model.dof),
-              'joints': ','.join(model.joint_names), 'total_mass_kg': f'{model.total_mass:.6g}',
-              'payload_mass_kg': f'{model.payload.mass:.6g}',
-              'generation': str(logic.model_generation), 'jit': dynamics.jit_status(),
-              'warnings': str(len(model.warnings))}
+    values = {
+        'name': model.name,
+        'source': logic.settings.source,
+        'dof': str(model.dof),
+        'joints': ','.join(model.joint_names),
+        'total_mass_kg': f'{model.total_mass:.6g}',
+        'payload_mass_kg': f'{model.payload.mass:.6g}',
+        'generation': str(logic.model_generation),
+        'jit': dynamics.jit_status(),
+        'warnings': str(len(model.warnings)),
+    }
     for i, w in enumerate(model.warnings):
         values[f'warning.{i}'] = w
     for i, nt in enumerate(model.notes):
         values[f'note.{i}'] = nt
-    return ('model', WARN if model.warnings else OK,
-            f'{model.name}: {model.dof} joints, {model.total_mass:.3f} kg', values)
+    return (
+        'model',
+        WARN if model.warnings else OK,
+        f'{model.name}: {model.dof} joints, {model.total_mass:.3f} kg',
+        values,
+    )
 
 
 def effort_limit_status(logic) -> tuple:
@@ -163,8 +197,11 @@ def effort_limit_status(logic) -> tuple:
             values[f'{j}.max_ratio'] = f'{logic.max_effort_ratio[i]:.4g}'
             values[f'{j}.exceeded'] = str(int(logic.exceed_counts[i]))
     cur = logic.last.tau if logic.last is not None else None
-    over = [j for i, j in enumerate(model.joint_names)
-            if cur is not None and known[i] and abs(cur[i]) > limits[i]]
+    over = [
+        j
+        for i, j in enumerate(model.joint_names)
+        if cur is not None and known[i] and abs(cur[i]) > limits[i]
+    ]
     if over:
         return 'effort_limits', WARN, f'feed-forward above the effort limit for {over}', values
     return 'effort_limits', OK, 'within limits', values

@@ -8,6 +8,7 @@
 Times: ``now`` arguments are monotonic seconds (freshness); ``stamp`` arguments are message
 header stamps in seconds (``0`` = not stamped; only used to reject stamps going backwards).
 """
+
 from __future__ import annotations
 
 import math
@@ -15,30 +16,37 @@ from typing import Any, Sequence
 
 import numpy as np
 
-__all__ = ['Rejected', 'REJECTION_REASONS', 'JointStateMerger', 'validate_accelerations',
-           'validate_reference', 'validate_wrench', 'stamp_ok']
+__all__ = [
+    'Rejected',
+    'REJECTION_REASONS',
+    'JointStateMerger',
+    'validate_accelerations',
+    'validate_reference',
+    'validate_wrench',
+    'stamp_ok',
+]
 
 #: every rejection the node counts, ``<input>.<reason>`` -> what it means (README "Failure behaviour")
 REJECTION_REASONS = {
-    "joint_states.empty": "no names in the message",
-    "joint_states.length_mismatch": "position (or non-empty velocity) length differs from name length",
-    "joint_states.duplicate_name": "a joint name appears twice",
-    "joint_states.no_model_joints": "none of the model's joints in the message",
-    "joint_states.non_finite": "NaN/Inf in position or velocity of a model joint",
-    "joint_states.stamp_backwards": "header stamp older than the last accepted one for a joint",
-    "desired_accelerations.wrong_length": "length differs from the model's dof",
-    "desired_accelerations.non_finite": "NaN/Inf value",
-    "reference.no_points": "JointTrajectory without points",
-    "reference.duplicate_name": "a joint name appears twice",
-    "reference.unknown_name": "a joint the model does not have",
-    "reference.missing_joints": "not every model joint named",
-    "reference.length_mismatch": "positions/velocities/accelerations of points[0] do not match joint_names",
-    "reference.non_finite": "NaN/Inf in points[0]",
-    "contact_wrench.non_finite": "NaN/Inf in force or torque",
-    "contact_wrench.wrong_frame": "header.frame_id is neither empty nor the contact frame",
-    "contact_wrench.stamp_backwards": "header stamp older than the last accepted wrench",
-    "robot_description.invalid": "URDF could not be turned into a model (the old model keeps running)",
-    "output.non_finite": "a computed output was not finite (nothing published)",
+    'joint_states.empty': 'no names in the message',
+    'joint_states.length_mismatch': 'position (or non-empty velocity) length differs from name length',
+    'joint_states.duplicate_name': 'a joint name appears twice',
+    'joint_states.no_model_joints': "none of the model's joints in the message",
+    'joint_states.non_finite': 'NaN/Inf in position or velocity of a model joint',
+    'joint_states.stamp_backwards': 'header stamp older than the last accepted one for a joint',
+    'desired_accelerations.wrong_length': "length differs from the model's dof",
+    'desired_accelerations.non_finite': 'NaN/Inf value',
+    'reference.no_points': 'JointTrajectory without points',
+    'reference.duplicate_name': 'a joint name appears twice',
+    'reference.unknown_name': 'a joint the model does not have',
+    'reference.missing_joints': 'not every model joint named',
+    'reference.length_mismatch': 'positions/velocities/accelerations of points[0] do not match joint_names',
+    'reference.non_finite': 'NaN/Inf in points[0]',
+    'contact_wrench.non_finite': 'NaN/Inf in force or torque',
+    'contact_wrench.wrong_frame': 'header.frame_id is neither empty nor the contact frame',
+    'contact_wrench.stamp_backwards': 'header stamp older than the last accepted wrench',
+    'robot_description.invalid': 'URDF could not be turned into a model (the old model keeps running)',
+    'output.non_finite': 'a computed output was not finite (nothing published)',
 }
 
 
@@ -48,7 +56,7 @@ class Rejected(Exception):
     def __init__(self, reason: str, detail: str):
         self.reason = reason
         self.detail = detail
-        super().__init__(f"{reason}: {detail}")
+        super().__init__(f'{reason}: {detail}')
 
 
 def stamp_ok(stamp: float) -> bool:
@@ -73,7 +81,7 @@ def _model_entries(values, field: str, key: tuple, src, n: int) -> np.ndarray:
     # sum() finite => every value finite; else the exact check (NaN among unknown joints is fine)
     if not _sum_finite(values) and not np.isfinite(arr).all():
         bad = key[int(_msg_rows(src, n)[np.argmax(~np.isfinite(arr))])]
-        raise Rejected("joint_states.non_finite", f"{field} of {bad!r} is not finite")
+        raise Rejected('joint_states.non_finite', f'{field} of {bad!r} is not finite')
     return arr
 
 
@@ -100,9 +108,9 @@ class JointStateMerger:
         self.q = np.zeros(n)
         self.qd = np.zeros(n)
         self.seen = np.zeros(n, dtype=bool)
-        self.received = np.full(n, -np.inf)   # monotonic receive time per joint
-        self.stamp = np.zeros(n)              # last accepted header stamp per joint
-        self.without_velocity = 0             # accepted messages that had no velocity array
+        self.received = np.full(n, -np.inf)  # monotonic receive time per joint
+        self.stamp = np.zeros(n)  # last accepted header stamp per joint
+        self.without_velocity = 0  # accepted messages that had no velocity array
         # per-message fast path (same results): the name checks and index mapping are cached
         # per name tuple; upper bound of every stamp in self.stamp; min(self.received)
         self._plans: dict[tuple, tuple] = {}
@@ -110,24 +118,33 @@ class JointStateMerger:
         self._oldest = -math.inf
         self._complete = n == 0
 
-    def update(self, names: Sequence[str], position: Sequence[float], velocity: Sequence[float],
-               stamp: float, now: float, state_timeout: float = math.inf) -> None:
+    def update(
+        self,
+        names: Sequence[str],
+        position: Sequence[float],
+        velocity: Sequence[float],
+        stamp: float,
+        now: float,
+        state_timeout: float = math.inf,
+    ) -> None:
         key = tuple(names)
         n = len(key)
         plan = self._plans.get(key)
         if plan is None and not n:
-            raise Rejected("joint_states.empty", "name: empty")
+            raise Rejected('joint_states.empty', 'name: empty')
         if len(position) != n:
-            raise Rejected("joint_states.length_mismatch",
-                           f"position: {len(position)} values for {n} names")
+            raise Rejected(
+                'joint_states.length_mismatch', f'position: {len(position)} values for {n} names'
+            )
         if len(velocity) not in (0, n):
-            raise Rejected("joint_states.length_mismatch",
-                           f"velocity: {len(velocity)} values for {n} names")
+            raise Rejected(
+                'joint_states.length_mismatch', f'velocity: {len(velocity)} values for {n} names'
+            )
         if plan is None:
             plan = self._plan(key)
         idx, src, sel, covers_all = plan
-        pos = _model_entries(position, "position", key, src, n)
-        vel = _model_entries(velocity, "velocity", key, src, n) if len(velocity) else 0.0
+        pos = _model_entries(position, 'position', key, src, n)
+        vel = _model_entries(velocity, 'velocity', key, src, n) if len(velocity) else 0.0
         stamped = stamp_ok(stamp)
         if stamped and stamp < self._max_stamp:  # else no joint has a newer stamp
             # a joint that went stale forgets its last stamp (a restarted source recovers)
@@ -135,9 +152,11 @@ class JointStateMerger:
             back = fresh & (self.stamp[idx] > stamp)
             if back.any():
                 j = self.names[int(idx[np.argmax(back)])]
-                raise Rejected("joint_states.stamp_backwards",
-                               f"header.stamp {stamp:.9f} s is older than {self.stamp[idx][back].max():.9f} s "
-                               f"accepted for {j!r}")
+                raise Rejected(
+                    'joint_states.stamp_backwards',
+                    f'header.stamp {stamp:.9f} s is older than {self.stamp[idx][back].max():.9f} s '
+                    f'accepted for {j!r}',
+                )
         self.q[sel] = pos
         self.qd[sel] = vel
         if not self._complete:
@@ -154,15 +173,18 @@ class JointStateMerger:
 
     def _plan(self, key: tuple) -> tuple:
         """The checks that depend on the names only, and the mapping (cached per name tuple):
-        ``(model indices, message rows or None when they are 0..n-1, target index, all joints?)``."""
+        ``(model indices, message rows or None when they are 0..n-1, target index, all joints?)``.
+        """
         names = list(key)
         if len(set(names)) != len(names):
             dup = sorted({x for x in names if names.count(x) > 1})
-            raise Rejected("joint_states.duplicate_name", f"name: {dup} given twice")
+            raise Rejected('joint_states.duplicate_name', f'name: {dup} given twice')
         rows = [(self.index[nm], k) for k, nm in enumerate(names) if nm in self.index]
         if not rows:
-            raise Rejected("joint_states.no_model_joints",
-                           f"name: none of the model joints {list(self.names)} in {names[:8]}")
+            raise Rejected(
+                'joint_states.no_model_joints',
+                f'name: none of the model joints {list(self.names)} in {names[:8]}',
+            )
         idx = np.fromiter((i for i, _ in rows), dtype=int, count=len(rows))
         src = np.fromiter((k for _, k in rows), dtype=int, count=len(rows))
         if len(rows) == len(names):
@@ -170,7 +192,9 @@ class JointStateMerger:
         in_order = len(rows) == len(self.names) and src is None and key == self.names
         sel = slice(None) if in_order else idx
         plan = (idx, src, sel, len(rows) == len(self.names))
-        if len(self._plans) >= 64:  # many different name lists (fuzzing): do not grow without bound
+        if (
+            len(self._plans) >= 64
+        ):  # many different name lists (fuzzing): do not grow without bound
             self._plans.clear()
         self._plans[key] = plan
         return plan
@@ -194,14 +218,21 @@ class JointStateMerger:
 def validate_accelerations(data: Sequence[float], n: int) -> np.ndarray:
     a = np.asarray(data, dtype=float).reshape(-1)
     if a.size != n:
-        raise Rejected("desired_accelerations.wrong_length",
-                       f"data: {a.size} values, the model has {n} joints (model order)")
+        raise Rejected(
+            'desired_accelerations.wrong_length',
+            f'data: {a.size} values, the model has {n} joints (model order)',
+        )
     if not np.isfinite(a).all():
-        raise Rejected("desired_accelerations.non_finite", f"data[{int(np.argmax(~np.isfinite(a)))}] is not finite")
+        raise Rejected(
+            'desired_accelerations.non_finite',
+            f'data[{int(np.argmax(~np.isfinite(a)))}] is not finite',
+        )
     return a
 
 
-def validate_reference(joint_names: Sequence[str], points: Sequence[Any], model_names: Sequence[str]):
+def validate_reference(
+    joint_names: Sequence[str], points: Sequence[Any], model_names: Sequence[str]
+):
     """``(q_d, qd_d, qdd_d)`` in model order from a JointTrajectory's ``points[0]``.
 
     ``points`` items need ``positions``, ``velocities``, ``accelerations`` (empty velocity or
@@ -209,39 +240,51 @@ def validate_reference(joint_names: Sequence[str], points: Sequence[Any], model_
     """
     names = list(joint_names)
     if not points:
-        raise Rejected("reference.no_points", "points: empty")
+        raise Rejected('reference.no_points', 'points: empty')
     if len(set(names)) != len(names):
-        raise Rejected("reference.duplicate_name", f"joint_names: {sorted({x for x in names if names.count(x) > 1})}")
+        raise Rejected(
+            'reference.duplicate_name',
+            f'joint_names: {sorted({x for x in names if names.count(x) > 1})}',
+        )
     index = {nm: i for i, nm in enumerate(model_names)}
     unknown = [nm for nm in names if nm not in index]
     if unknown:
-        raise Rejected("reference.unknown_name", f"joint_names: {unknown} not in the model")
+        raise Rejected('reference.unknown_name', f'joint_names: {unknown} not in the model')
     missing = [nm for nm in model_names if nm not in set(names)]
     if missing:
-        raise Rejected("reference.missing_joints", f"joint_names: {missing} missing")
+        raise Rejected('reference.missing_joints', f'joint_names: {missing} missing')
     p = points[0]
     order = [names.index(nm) for nm in model_names]
     out = []
-    for fld, required in (("positions", True), ("velocities", False), ("accelerations", False)):
+    for fld, required in (('positions', True), ('velocities', False), ('accelerations', False)):
         v = np.asarray(getattr(p, fld), dtype=float).reshape(-1)
         if v.size == 0 and not required:
             out.append(np.zeros(len(model_names)))
             continue
         if v.size != len(names):
-            raise Rejected("reference.length_mismatch", f"points[0].{fld}: {v.size} values for {len(names)} joint_names")
+            raise Rejected(
+                'reference.length_mismatch',
+                f'points[0].{fld}: {v.size} values for {len(names)} joint_names',
+            )
         if not np.isfinite(v).all():
-            raise Rejected("reference.non_finite", f"points[0].{fld}[{int(np.argmax(~np.isfinite(v)))}] is not finite")
+            raise Rejected(
+                'reference.non_finite',
+                f'points[0].{fld}[{int(np.argmax(~np.isfinite(v)))}] is not finite',
+            )
         out.append(v[order])
     return tuple(out)
 
 
-def validate_wrench(force: Sequence[float], torque: Sequence[float], frame_id: str, contact_frame: str):
+def validate_wrench(
+    force: Sequence[float], torque: Sequence[float], frame_id: str, contact_frame: str
+):
     f = np.asarray(force, dtype=float).reshape(3)
     t = np.asarray(torque, dtype=float).reshape(3)
     if not (np.isfinite(f).all() and np.isfinite(t).all()):
-        raise Rejected("contact_wrench.non_finite", "wrench.force/torque: non-finite value")
-    if frame_id not in ("", contact_frame):
-        raise Rejected("contact_wrench.wrong_frame",
-                       f"header.frame_id {frame_id!r}: expected {contact_frame!r} (the tool frame) or empty")
+        raise Rejected('contact_wrench.non_finite', 'wrench.force/torque: non-finite value')
+    if frame_id not in ('', contact_frame):
+        raise Rejected(
+            'contact_wrench.wrong_frame',
+            f'header.frame_id {frame_id!r}: expected {contact_frame!r} (the tool frame) or empty',
+        )
     return f, t
-

@@ -17,22 +17,37 @@ decides something lives in this package and is tested without ROS
 Times: ``now`` arguments are monotonic seconds (freshness, rates); ``stamp`` arguments are
 message header stamps in seconds (``0`` = not stamped).
 """
+
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
+import math
 from typing import Any, Mapping
 
 import numpy as np
 
+from .diagnostics import diagnostics
+from .diagnostics import mass_matrix_stats
+from .diagnostics import MassMatrixStats
+from .diagnostics import RateCounter
+from .diagnostics import RateLimiter
+from .inputs import JointStateMerger
+from .inputs import Rejected
+from .inputs import stamp_ok
+from .inputs import validate_accelerations
+from .inputs import validate_reference
+from .inputs import validate_wrench
+from .settings import READONLY_SETTINGS
+from .settings import ROS_PARAMETERS
+from .settings import Settings
+from .settings import settings_from_parameters
+from .settings import WRITABLE_SECTIONS
+from .settings import WRITABLE_SETTINGS
 from .. import dynamics
-from ..model import ModelError, RobotModel
-from ..parameters import MODEL_SECTIONS, model_from_node_parameters
-from .diagnostics import RateCounter, RateLimiter, diagnostics, mass_matrix_stats, MassMatrixStats
-from .inputs import (JointStateMerger, Rejected, stamp_ok, validate_accelerations,
-                     validate_reference, validate_wrench)
-from .settings import (READONLY_SETTINGS, ROS_PARAMETERS, WRITABLE_SECTIONS, WRITABLE_SETTINGS,
-                       Settings, settings_from_parameters)
+from ..model import ModelError
+from ..model import RobotModel
+from ..parameters import model_from_node_parameters
+from ..parameters import MODEL_SECTIONS
 
 __all__ = ['InverseDynamicsLogic', 'Outputs', 'Proposal']
 
@@ -41,11 +56,11 @@ __all__ = ['InverseDynamicsLogic', 'Outputs', 'Proposal']
 class Outputs:
     """Everything published for one joint_states message (all finite)."""
 
-    tau: np.ndarray                 # feed-forward, model order [N·m | N]
-    gravity: np.ndarray             # G(q) measured, payload included
+    tau: np.ndarray  # feed-forward, model order [N·m | N]
+    gravity: np.ndarray  # G(q) measured, payload included
     mass_matrix: np.ndarray | None  # M(q) measured (every mass_matrix_decimation-th message)
-    mode: str                       # "measured" | "reference"
-    contact: str                    # "parameters" | "topic"
+    mode: str  # "measured" | "reference"
+    contact: str  # "parameters" | "topic"
 
 
 @dataclass(frozen=True)
@@ -61,7 +76,13 @@ class Proposal:
 class InverseDynamicsLogic:
     """The node's state machine: inputs in, outputs and diagnostics out (no ROS)."""
 
-    INPUTS = ("joint_states", "desired_accelerations", "reference", "contact_wrench", "robot_description")
+    INPUTS = (
+        'joint_states',
+        'desired_accelerations',
+        'reference',
+        'contact_wrench',
+        'robot_description',
+    )
 
     def __init__(self, flat: Mapping[str, Any], *, description: str | None = None):
         """Build from flat parameters; raises :class:`ModelError` for a bad configuration.
@@ -77,21 +98,24 @@ class InverseDynamicsLogic:
         try:
             self.model = model_from_node_parameters(self.flat, description)
         except ModelError as exc:
-            if not (self.settings.source == "urdf" and exc.key == "robot_description"
-                    and not (description or self.flat.get("robot_description"))):
+            if not (
+                self.settings.source == 'urdf'
+                and exc.key == 'robot_description'
+                and not (description or self.flat.get('robot_description'))
+            ):
                 raise
         if self.model is not None:
             self.merger = JointStateMerger(self.model.joint_names)
         self.rejections: dict[str, int] = {}
         self.last_rejection: dict[str, str] = {}
-        self.rates = {k: RateCounter() for k in self.INPUTS + ("outputs",)}
+        self.rates = {k: RateCounter() for k in self.INPUTS + ('outputs',)}
         self.accel: tuple[np.ndarray, float] | None = None
         self.reference: tuple[tuple, float] | None = None
         self.wrench: tuple[tuple, float, float] | None = None  # (f, t), now, stamp
         self.last: Outputs | None = None
-        self._last_mass: np.ndarray | None = None          # last computed M(q)
-        self._mass_stats: MassMatrixStats | None = None    # its statistics, computed when asked
-        self._per_model = (None, None, None)               # (model, effort limits, zeros(dof))
+        self._last_mass: np.ndarray | None = None  # last computed M(q)
+        self._mass_stats: MassMatrixStats | None = None  # its statistics, computed when asked
+        self._per_model = (None, None, None)  # (model, effort limits, zeros(dof))
         self.exceed_counts = None
         self.max_effort_ratio = None
         self.outputs = 0
@@ -140,37 +164,45 @@ class InverseDynamicsLogic:
             raise
 
     def on_accelerations(self, data, now: float) -> None:
-        self.rates["desired_accelerations"].tick()
+        self.rates['desired_accelerations'].tick()
         if self.model is None:
             return
         a = self._guard(validate_accelerations, data, self.model.dof)
         self.accel = (a, now)
 
     def on_reference(self, joint_names, points, now: float) -> None:
-        self.rates["reference"].tick()
+        self.rates['reference'].tick()
         if self.model is None:
             return
         ref = self._guard(validate_reference, joint_names, points, self.model.joint_names)
         self.reference = (ref, now)
 
     def on_wrench(self, force, torque, frame_id: str, stamp: float, now: float) -> None:
-        self.rates["contact_wrench"].tick()
-        f, t = self._guard(validate_wrench, force, torque, frame_id, self.settings.effective_contact_frame)
-        if self.wrench is not None and stamp_ok(stamp) and now - self.wrench[1] <= self.settings.state_timeout \
-                and self.wrench[2] > stamp:
-            exc = Rejected("contact_wrench.stamp_backwards",
-                           f"header.stamp {stamp:.9f} s is older than the last accepted {self.wrench[2]:.9f} s")
+        self.rates['contact_wrench'].tick()
+        f, t = self._guard(
+            validate_wrench, force, torque, frame_id, self.settings.effective_contact_frame
+        )
+        if (
+            self.wrench is not None
+            and stamp_ok(stamp)
+            and now - self.wrench[1] <= self.settings.state_timeout
+            and self.wrench[2] > stamp
+        ):
+            exc = Rejected(
+                'contact_wrench.stamp_backwards',
+                f'header.stamp {stamp:.9f} s is older than the last accepted {self.wrench[2]:.9f} s',
+            )
             self.reject(exc)
             raise exc
         self.wrench = ((f, t), now, stamp)
 
     def on_description(self, xml: str) -> RobotModel:
         """A new URDF (topic): rebuild and swap, or raise :class:`Rejected` keeping the old model."""
-        self.rates["robot_description"].tick()
+        self.rates['robot_description'].tick()
         try:
             model = model_from_node_parameters(self.flat, xml)
         except ModelError as exc:
-            rej = Rejected("robot_description.invalid", str(exc))
+            rej = Rejected('robot_description.invalid', str(exc))
             self.reject(rej)
             raise rej from None
         self.description = xml
@@ -181,10 +213,12 @@ class InverseDynamicsLogic:
         """True if the (value, received) pair ``item`` is younger than ``state_timeout``."""
         return item is not None and now - item[1] <= self.settings.state_timeout
 
-    def on_joint_state(self, names, position, velocity, stamp: float, now: float) -> Outputs | None:
+    def on_joint_state(
+        self, names, position, velocity, stamp: float, now: float
+    ) -> Outputs | None:
         """Merge a JointState; return the outputs to publish, or ``None`` (state incomplete,
         stale or no model yet). Raises :class:`Rejected` for a bad message."""
-        self.rates["joint_states"].tick()
+        self.rates['joint_states'].tick()
         if self.model is None:
             return None
         st = self.settings
@@ -195,18 +229,22 @@ class InverseDynamicsLogic:
         model = self.model
         pm = self._per_model
         if pm[0] is not model:
-            pm = self._per_model = (model, model.effort_limits, np.zeros(model.dof))  # zeros: never written
+            pm = self._per_model = (
+                model,
+                model.effort_limits,
+                np.zeros(model.dof),
+            )  # zeros: never written
         q, qd = m.q, m.qd  # read only below (the dynamics functions do not keep them)
-        mode = "measured"
+        mode = 'measured'
         if self.fresh(self.reference, now):
             qf, qdf, qddf = self.reference[0]
-            mode = "reference"
+            mode = 'reference'
         else:
             qf, qdf = q, qd
             qddf = self.accel[0] if self.fresh(self.accel, now) else pm[2]
-        contact, csrc = None, "parameters"
+        contact, csrc = None, 'parameters'
         if self.fresh(self.wrench, now):
-            contact, csrc = self.wrench[0], "topic"
+            contact, csrc = self.wrench[0], 'topic'
         tau = dynamics.inverse_dynamics(model, qf, qdf, qddf, contact=contact)
         grav = dynamics.gravity_torques(model, q)
         mass = None
@@ -216,9 +254,14 @@ class InverseDynamicsLogic:
             mass = dynamics.mass_matrix(model, q)
         # a finite sum => all finite; else the exact check (the sum may overflow)
         total = tau.sum() + grav.sum() + (0.0 if mass is None else mass.sum())
-        if not math.isfinite(total) and not (np.isfinite(tau).all() and np.isfinite(grav).all()
-                                             and (mass is None or np.isfinite(mass).all())):
-            self.reject(Rejected("output.non_finite", "computed torques not finite (not published)"))
+        if not math.isfinite(total) and not (
+            np.isfinite(tau).all()
+            and np.isfinite(grav).all()
+            and (mass is None or np.isfinite(mass).all())
+        ):
+            self.reject(
+                Rejected('output.non_finite', 'computed torques not finite (not published)')
+            )
             return None
         if mass is not None:
             self._last_mass, self._mass_stats = mass, None
@@ -228,7 +271,7 @@ class InverseDynamicsLogic:
         out = Outputs(tau, grav, mass if st.publish_mass_matrix else None, mode, csrc)
         self.last = out
         self.outputs += 1
-        self.rates["outputs"].tick()
+        self.rates['outputs'].tick()
         return out
 
     # -- parameters
@@ -239,37 +282,53 @@ class InverseDynamicsLogic:
         ``robot.*`` (an unconfigured lifecycle node).
         """
         for name, value in changes.items():
-            section = name.split(".", 1)[0]
+            section = name.split('.', 1)[0]
             if value is None:
-                raise ModelError(name, "parameters cannot be undeclared")
+                raise ModelError(name, 'parameters cannot be undeclared')
             if name in ROS_PARAMETERS:
                 continue
-            if section == "robot":
+            if section == 'robot':
                 if not structure_writable:
-                    raise ModelError(name, "read-only at runtime: the robot structure is fixed while the node "
-                                           "runs (restart it with another params file); friction.*, payload.*, "
-                                           "contact.* are writable")
+                    raise ModelError(
+                        name,
+                        'read-only at runtime: the robot structure is fixed while the node '
+                        'runs (restart it with another params file); friction.*, payload.*, '
+                        'contact.* are writable',
+                    )
             elif section in WRITABLE_SECTIONS:
-                if "." not in name:
-                    raise ModelError(name, "expected a key like friction.viscous")
+                if '.' not in name:
+                    raise ModelError(name, 'expected a key like friction.viscous')
             elif name in READONLY_SETTINGS:
-                raise ModelError(name, "read-only at runtime (fixed when the node starts)")
+                raise ModelError(name, 'read-only at runtime (fixed when the node starts)')
             elif name not in WRITABLE_SETTINGS:
-                raise ModelError(name, "unknown parameter (not a node setting nor in robot/friction/payload/contact)")
+                raise ModelError(
+                    name,
+                    'unknown parameter (not a node setting nor in robot/friction/payload/contact)',
+                )
         flat = dict(self.flat)
-        flat.update({k: (list(v) if isinstance(v, (list, tuple)) or hasattr(v, "typecode") else v)
-                     for k, v in changes.items()})
+        flat.update(
+            {
+                k: (list(v) if isinstance(v, (list, tuple)) or hasattr(v, 'typecode') else v)
+                for k, v in changes.items()
+            }
+        )
         settings = settings_from_parameters(flat)
         description = self.description
-        if "robot_description" in changes and settings.source == "urdf":
-            description = changes["robot_description"] or description
-        model_changed = any(k.split(".", 1)[0] in MODEL_SECTIONS or k == "robot_description" for k in changes)
+        if 'robot_description' in changes and settings.source == 'urdf':
+            description = changes['robot_description'] or description
+        model_changed = any(
+            k.split('.', 1)[0] in MODEL_SECTIONS or k == 'robot_description' for k in changes
+        )
         model = self.model
         if model_changed:
             try:
                 model = model_from_node_parameters(flat, description)
             except ModelError as exc:
-                if not (settings.source == "urdf" and exc.key == "robot_description" and not description):
+                if not (
+                    settings.source == 'urdf'
+                    and exc.key == 'robot_description'
+                    and not description
+                ):
                     raise
                 model = None
         return Proposal(flat, settings, model, description)

@@ -11,18 +11,26 @@ The robot model's own parameters (``robot.*``, ``friction.*``, ``payload.*``, ``
 are the schema of :mod:`newton_euler_ros.parameters`; the ``robot.*`` keys listed here are the
 ones the node itself reads (source and chain ends of a URDF robot).
 """
+
 from __future__ import annotations
 
 import dataclasses
-import math
 from dataclasses import dataclass
+import math
 from typing import Any, Mapping
 
 from ..model import ModelError
 
 __all__ = [
-    'Setting', 'SETTINGS', 'Settings', 'SETTINGS_DEFAULTS', 'WRITABLE_SETTINGS',
-    'READONLY_SETTINGS', 'ROS_PARAMETERS', 'WRITABLE_SECTIONS', 'settings_from_parameters',
+    'Setting',
+    'SETTINGS',
+    'Settings',
+    'SETTINGS_DEFAULTS',
+    'WRITABLE_SETTINGS',
+    'READONLY_SETTINGS',
+    'ROS_PARAMETERS',
+    'WRITABLE_SECTIONS',
+    'settings_from_parameters',
 ]
 
 
@@ -30,15 +38,15 @@ __all__ = [
 class Setting:
     """One node setting (a row of :data:`SETTINGS`)."""
 
-    name: str                       #: ROS parameter name
+    name: str  #: ROS parameter name
     default: Any
-    kind: type                      #: bool, int, float or str
-    writable: bool                  #: accepted by a running node (SetParameters)
-    description: str                #: one line, units in brackets
-    minimum: float | None = None    #: numeric range, inclusive unless exclusive_minimum
+    kind: type  #: bool, int, float or str
+    writable: bool  #: accepted by a running node (SetParameters)
+    description: str  #: one line, units in brackets
+    minimum: float | None = None  #: numeric range, inclusive unless exclusive_minimum
     maximum: float | None = None
     exclusive_minimum: bool = False
-    choices: tuple = ()             #: allowed strings (empty: any)
+    choices: tuple = ()  #: allowed strings (empty: any)
 
     @property
     def field(self) -> str:
@@ -60,11 +68,19 @@ class Setting:
             return value
         if kind is int:
             if isinstance(value, bool) or not isinstance(value, int) or not self._in_range(value):
-                raise ModelError(self.name, f'expected an integer {self._range_text()}, got {value!r}')
+                raise ModelError(
+                    self.name, f'expected an integer {self._range_text()}, got {value!r}'
+                )
             return value
-        if (isinstance(value, bool) or not isinstance(value, (int, float))
-                or not math.isfinite(float(value)) or not self._in_range(float(value))):
-            raise ModelError(self.name, f'expected a finite number {self._range_text()}, got {value!r}')
+        if (
+            isinstance(value, bool)
+            or not isinstance(value, (int, float))
+            or not math.isfinite(float(value))
+            or not self._in_range(float(value))
+        ):
+            raise ModelError(
+                self.name, f'expected a finite number {self._range_text()}, got {value!r}'
+            )
         return float(value)
 
     def _in_range(self, v) -> bool:
@@ -84,42 +100,83 @@ class Setting:
 
 #: every node setting, in the order of the README table
 SETTINGS: tuple[Setting, ...] = (
-    Setting('state_timeout', 0.5, float, True,
-            '[s] a joint not updated for longer is stale (no torques); desired accelerations, '
-            'reference and contact wrench expire after it too', minimum=0.0, exclusive_minimum=True),
+    Setting(
+        'state_timeout',
+        0.5,
+        float,
+        True,
+        '[s] a joint not updated for longer is stale (no torques); desired accelerations, '
+        'reference and contact wrench expire after it too',
+        minimum=0.0,
+        exclusive_minimum=True,
+    ),
     Setting('publish_feedforward', True, bool, True, 'publish ~/feedforward'),
     Setting('publish_effort_command', True, bool, True, 'publish ~/effort_command'),
     Setting('publish_gravity_compensation', True, bool, True, 'publish ~/gravity_compensation'),
     Setting('publish_mass_matrix', True, bool, True, 'publish ~/mass_matrix'),
-    Setting('mass_matrix_decimation', 1, int, True,
-            'publish M(q) (and refresh its diagnostics) every k-th joint_states message',
-            minimum=1),
-    Setting('diagnostics_period', 1.0, float, False, '[s] period of /diagnostics',
-            minimum=0.0, exclusive_minimum=True),
-    Setting('joint_states_qos', 'sensor_data', str, False,
-            'QoS of joint_states: sensor_data (best effort, depth 5) or reliable (depth 10)',
-            choices=('sensor_data', 'reliable')),
-    Setting('contact_frame', '', str, True,
-            "frame_id accepted on ~/contact_wrench besides ''; empty: robot.tip_link (URDF) "
-            'or tool'),
-    Setting('robot_description', '', str, True,
-            'URDF text (robot.source: urdf); used instead of the robot_description topic'),
-    Setting('robot.source', 'parameters', str, False,
-            'where the robot comes from: parameters (DH schema) or urdf',
-            choices=('parameters', 'urdf')),
+    Setting(
+        'mass_matrix_decimation',
+        1,
+        int,
+        True,
+        'publish M(q) (and refresh its diagnostics) every k-th joint_states message',
+        minimum=1,
+    ),
+    Setting(
+        'diagnostics_period',
+        1.0,
+        float,
+        False,
+        '[s] period of /diagnostics',
+        minimum=0.0,
+        exclusive_minimum=True,
+    ),
+    Setting(
+        'joint_states_qos',
+        'sensor_data',
+        str,
+        False,
+        'QoS of joint_states: sensor_data (best effort, depth 5) or reliable (depth 10)',
+        choices=('sensor_data', 'reliable'),
+    ),
+    Setting(
+        'contact_frame',
+        '',
+        str,
+        True,
+        "frame_id accepted on ~/contact_wrench besides ''; empty: robot.tip_link (URDF) "
+        'or tool',
+    ),
+    Setting(
+        'robot_description',
+        '',
+        str,
+        True,
+        'URDF text (robot.source: urdf); used instead of the robot_description topic',
+    ),
+    Setting(
+        'robot.source',
+        'parameters',
+        str,
+        False,
+        'where the robot comes from: parameters (DH schema) or urdf',
+        choices=('parameters', 'urdf'),
+    ),
     Setting('robot.root_link', '', str, False, 'URDF source: first link of the chain'),
     Setting('robot.tip_link', '', str, False, 'URDF source: last link of the chain (tool frame)'),
 )
 _BY_NAME = {s.name: s for s in SETTINGS}
 
 #: defaults of the settings the node declares itself (``robot.*`` comes with the robot)
-SETTINGS_DEFAULTS: dict[str, Any] = {s.name: s.default for s in SETTINGS
-                                     if not s.name.startswith('robot.')}
+SETTINGS_DEFAULTS: dict[str, Any] = {
+    s.name: s.default for s in SETTINGS if not s.name.startswith('robot.')
+}
 #: node settings a running node accepts through SetParameters
 WRITABLE_SETTINGS = frozenset(s.name for s in SETTINGS if s.writable)
 #: node settings fixed at start (they shape subscriptions and timers)
-READONLY_SETTINGS = frozenset(s.name for s in SETTINGS
-                              if not s.writable and not s.name.startswith('robot.'))
+READONLY_SETTINGS = frozenset(
+    s.name for s in SETTINGS if not s.writable and not s.name.startswith('robot.')
+)
 #: parameters rclpy itself declares
 ROS_PARAMETERS = frozenset({'use_sim_time', 'start_type_description_service'})
 #: model sections a running node accepts changes of
@@ -139,10 +196,12 @@ Settings = dataclasses.make_dataclass(
     [(s.field, s.kind, dataclasses.field(default=s.default)) for s in SETTINGS]
     + [('locked_joints', Mapping[str, float], dataclasses.field(default_factory=dict))],
     frozen=True,
-    namespace={'effective_contact_frame': property(_effective_contact_frame),
-               '__module__': __name__,
-               '__doc__': 'Validated node settings, one field per row of SETTINGS '
-                          '(+ locked_joints: URDF joint name -> position [rad or m]).'},
+    namespace={
+        'effective_contact_frame': property(_effective_contact_frame),
+        '__module__': __name__,
+        '__doc__': 'Validated node settings, one field per row of SETTINGS '
+        '(+ locked_joints: URDF joint name -> position [rad or m]).',
+    },
 )
 
 
@@ -150,10 +209,13 @@ def _locked_joints(flat: Mapping[str, Any]) -> dict[str, float]:
     locked = {}
     for key, value in flat.items():
         if key.startswith(_LOCKED_PREFIX):
-            if (isinstance(value, bool) or not isinstance(value, (int, float))
-                    or not math.isfinite(float(value))):
+            if (
+                isinstance(value, bool)
+                or not isinstance(value, (int, float))
+                or not math.isfinite(float(value))
+            ):
                 raise ModelError(key, f'expected a finite joint position, got {value!r}')
-            locked[key[len(_LOCKED_PREFIX):]] = float(value)
+            locked[key[len(_LOCKED_PREFIX) :]] = float(value)
     return locked
 
 

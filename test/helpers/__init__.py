@@ -5,6 +5,7 @@ Sub-modules: :mod:`helpers.reference` (Pinocchio/KDL models of a RobotModel, ran
 :mod:`helpers.strategies` (hypothesis strategies for random robots),
 :mod:`helpers.worked_example` (closed forms of the planar RR arm).
 """
+
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[2]

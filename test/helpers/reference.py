@@ -21,11 +21,12 @@ Conventions of the reference libraries (and how ours map onto them)
   inertias are moved into it and the contact wrench acts on the last segment directly. KDL's
   ``ChainIdSolver_RNE`` external wrenches are, like Pinocchio's, wrenches ON the segments.
 """
+
 from __future__ import annotations
 
 import numpy as np
 
-TOOL_FRAME = "tool"
+TOOL_FRAME = 'tool'
 
 
 # ---------------------------------------------------------------------------- Pinocchio
@@ -45,15 +46,24 @@ def pinocchio_model(model):
     parent = 0
     for j in model.joints:
         jm = pin.JointModelPZ() if j.is_prismatic else pin.JointModelRZ()
-        jid = pm.addJoint(parent, jm, pin.SE3(np.array(j.rotation), np.array(j.translation)), j.name)
-        pm.appendBodyToJoint(jid, pin.Inertia(j.mass, np.array(j.com), np.array(j.inertia)), pin.SE3.Identity())
+        jid = pm.addJoint(
+            parent, jm, pin.SE3(np.array(j.rotation), np.array(j.translation)), j.name
+        )
+        pm.appendBodyToJoint(
+            jid, pin.Inertia(j.mass, np.array(j.com), np.array(j.inertia)), pin.SE3.Identity()
+        )
         parent = jid
     tool = pin.SE3(np.array(model.tool_rotation), np.array(model.tool_translation))
     pay = model.payload
     if pay.mass > 0.0 or np.any(pay.inertia):
-        pm.appendBodyToJoint(parent, pin.Inertia(pay.mass, np.array(pay.com), np.array(pay.inertia)), tool)
-    frame_id = pm.addFrame(pin.Frame(TOOL_FRAME, parent, pm.getFrameId(model.joints[-1].name), tool,
-                                     pin.FrameType.OP_FRAME))
+        pm.appendBodyToJoint(
+            parent, pin.Inertia(pay.mass, np.array(pay.com), np.array(pay.inertia)), tool
+        )
+    frame_id = pm.addFrame(
+        pin.Frame(
+            TOOL_FRAME, parent, pm.getFrameId(model.joints[-1].name), tool, pin.FrameType.OP_FRAME
+        )
+    )
     pm.gravity = pin.Motion(np.concatenate([np.asarray(model.gravity, dtype=float), np.zeros(3)]))
     return pm, pm.createData(), frame_id
 
@@ -79,7 +89,10 @@ def _kdl_frame(rotation, translation):
     import PyKDL as kdl
 
     r = np.asarray(rotation, dtype=float)
-    return kdl.Frame(kdl.Rotation(*r.reshape(9).tolist()), kdl.Vector(*np.asarray(translation, dtype=float).tolist()))
+    return kdl.Frame(
+        kdl.Rotation(*r.reshape(9).tolist()),
+        kdl.Vector(*np.asarray(translation, dtype=float).tolist()),
+    )
 
 
 def _kdl_inertia(mass, com, inertia):
@@ -88,7 +101,9 @@ def _kdl_inertia(mass, com, inertia):
 
     i = np.asarray(inertia, dtype=float)
     rot = kdl.RotationalInertia(i[0, 0], i[1, 1], i[2, 2], i[0, 1], i[0, 2], i[1, 2])
-    return kdl.RigidBodyInertia(float(mass), kdl.Vector(*np.asarray(com, dtype=float).tolist()), rot)
+    return kdl.RigidBodyInertia(
+        float(mass), kdl.Vector(*np.asarray(com, dtype=float).tolist()), rot
+    )
 
 
 def kdl_chain(model):
@@ -105,8 +120,13 @@ def kdl_chain(model):
 
     chain = kdl.Chain()
     joints = model.joints
-    chain.addSegment(kdl.Segment("base", kdl.Joint("base_fixed", kdl.Joint.Fixed),
-                                 _kdl_frame(joints[0].rotation, joints[0].translation)))
+    chain.addSegment(
+        kdl.Segment(
+            'base',
+            kdl.Joint('base_fixed', kdl.Joint.Fixed),
+            _kdl_frame(joints[0].rotation, joints[0].translation),
+        )
+    )
     n = len(joints)
     for i, j in enumerate(joints):
         if i + 1 < n:
@@ -169,14 +189,14 @@ class MaxDiff:
     def check(self, label: str, ours, ref) -> None:
         diff = float(np.max(np.abs(np.asarray(ours) - np.asarray(ref))))
         self.worst[label] = max(diff, self.worst.get(label, 0.0))
-        assert diff <= self.tol, f"{label}: max abs difference {diff:.3g}"
+        assert diff <= self.tol, f'{label}: max abs difference {diff:.3g}'
 
     def report(self) -> None:
         worst = {}
         for key, value in self.worst.items():
-            robot, quantity = key.split(" ", 1)
-            if value >= worst.get(quantity, (-1.0, ""))[0]:
+            robot, quantity = key.split(' ', 1)
+            if value >= worst.get(quantity, (-1.0, ''))[0]:
                 worst[quantity] = (value, robot)
-        print(f"\nmax abs difference vs {self.library} (worst robot):")
+        print(f'\nmax abs difference vs {self.library} (worst robot):')
         for quantity, (value, robot) in sorted(worst.items()):
-            print(f"  {quantity:38s} {value:.3g}  ({robot})")
+            print(f'  {quantity:38s} {value:.3g}  ({robot})')

@@ -4,16 +4,17 @@ Every test gives its node a name of its own (``unique_name``), so topics never c
 ROS environment (domain id, localhost discovery, log dir) comes from ``scripts/ros_env.sh``
 or ``test/conftest.py``.
 """
+
 from __future__ import annotations
 
+from collections import defaultdict
 import os
+from pathlib import Path
 import signal
 import subprocess
 import sys
 import tempfile
 import time
-from collections import defaultdict
-from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[2]
 PYTHON = sys.executable
@@ -22,25 +23,42 @@ _counter = [0]
 
 def unique_name(prefix: str) -> str:
     _counter[0] += 1
-    return f"{prefix}_{os.getpid()}_{_counter[0]}"
+    return f'{prefix}_{os.getpid()}_{_counter[0]}'
 
 
 class NodeProcess:
     """A node started as a subprocess; output goes to a file (no pipe can fill up)."""
 
     def __init__(self, argv: list[str], *, env: dict | None = None, cwd: str | None = None):
-        self.log = tempfile.NamedTemporaryFile(prefix="ner_node_", suffix=".log", delete=False)
+        self.log = tempfile.NamedTemporaryFile(prefix='ner_node_', suffix='.log', delete=False)
         self.argv = argv
-        self.proc = subprocess.Popen(argv, stdout=self.log, stderr=subprocess.STDOUT, env=env, cwd=cwd,
-                                     start_new_session=True)
+        self.proc = subprocess.Popen(
+            argv,
+            stdout=self.log,
+            stderr=subprocess.STDOUT,
+            env=env,
+            cwd=cwd,
+            start_new_session=True,
+        )
 
     @classmethod
-    def module(cls, module: str, name: str, *ros_args: str, **kw) -> "NodeProcess":
+    def module(cls, module: str, name: str, *ros_args: str, **kw) -> 'NodeProcess':
         """``python -m newton_euler_ros.node.ros.<module> --ros-args -r __node:=<name> <ros_args>``."""
-        return cls([PYTHON, "-m", f"newton_euler_ros.node.ros.{module}", "--ros-args", "-r", f"__node:={name}", *ros_args], **kw)
+        return cls(
+            [
+                PYTHON,
+                '-m',
+                f'newton_euler_ros.node.ros.{module}',
+                '--ros-args',
+                '-r',
+                f'__node:={name}',
+                *ros_args,
+            ],
+            **kw,
+        )
 
     def output(self) -> str:
-        return Path(self.log.name).read_text(errors="replace")
+        return Path(self.log.name).read_text(errors='replace')
 
     def wait_for_output(self, text: str, timeout: float = 20.0) -> bool:
         end = time.monotonic() + timeout
@@ -101,7 +119,9 @@ class Probe:
         self._pubs = {}
 
     def subscribe(self, topic: str, msg_type, qos=10):
-        self.node.create_subscription(msg_type, topic, lambda m, t=topic: self.received[t].append(m), qos)
+        self.node.create_subscription(
+            msg_type, topic, lambda m, t=topic: self.received[t].append(m), qos
+        )
 
     def publisher(self, topic: str, msg_type, qos=10):
         key = (topic, msg_type)
@@ -134,25 +154,28 @@ class Probe:
         client = self.node.create_client(srv_type, name)
         try:
             if not client.wait_for_service(timeout_sec=timeout):
-                raise TimeoutError(f"service {name} not available")
+                raise TimeoutError(f'service {name} not available')
             future = client.call_async(request)
             if not self.wait_for(future.done, timeout):
-                raise TimeoutError(f"service {name} did not answer")
+                raise TimeoutError(f'service {name} did not answer')
             return future.result()
         finally:
             self.node.destroy_client(client)
 
     def set_parameters(self, node: str, params: dict, *, atomic: bool = True):
         """Through the node's real ``~/set_parameters[_atomically]`` service, like ``ros2 param set``."""
-        from rcl_interfaces.srv import SetParameters, SetParametersAtomically
+        from rcl_interfaces.srv import SetParameters
+        from rcl_interfaces.srv import SetParametersAtomically
         from rclpy.parameter import Parameter
 
         msgs = [Parameter(k, value=v).to_parameter_msg() for k, v in params.items()]
         if atomic:
             req = SetParametersAtomically.Request(parameters=msgs)
-            return self.call(SetParametersAtomically, f"/{node}/set_parameters_atomically", req).result
+            return self.call(
+                SetParametersAtomically, f'/{node}/set_parameters_atomically', req
+            ).result
         req = SetParameters.Request(parameters=msgs)
-        return self.call(SetParameters, f"/{node}/set_parameters", req).results
+        return self.call(SetParameters, f'/{node}/set_parameters', req).results
 
     def close(self):
         import rclpy
@@ -182,7 +205,7 @@ def stamp_of(msg) -> float:
 def fastdds_segments() -> set[str]:
     """Fast DDS shared-memory files in /dev/shm (port lock files excluded)."""
     try:
-        return {f for f in os.listdir("/dev/shm") if f.startswith("fastrtps_") and "port" not in f}
+        return {f for f in os.listdir('/dev/shm') if f.startswith('fastrtps_') and 'port' not in f}
     except OSError:
         return set()
 
@@ -190,21 +213,24 @@ def fastdds_segments() -> set[str]:
 def segments_of(pid: int) -> set[str]:
     """Fast DDS shared-memory files (port files excluded) process ``pid`` has mapped."""
     try:
-        maps = Path(f"/proc/{pid}/maps").read_text()
+        maps = Path(f'/proc/{pid}/maps').read_text()
     except OSError:
         return set()
-    return {Path(line.split()[-1]).name for line in maps.splitlines()
-            if "/dev/shm/fastrtps_" in line and "port" not in line}
+    return {
+        Path(line.split()[-1]).name
+        for line in maps.splitlines()
+        if '/dev/shm/fastrtps_' in line and 'port' not in line
+    }
 
 
 def mapped_by_live_process(files: set[str]) -> set[str]:
     """Those of ``files`` some running process still maps (so they are not leftovers)."""
     live = set()
-    for pid in os.listdir("/proc"):
+    for pid in os.listdir('/proc'):
         if not pid.isdigit():
             continue
         try:
-            maps = Path(f"/proc/{pid}/maps").read_text()
+            maps = Path(f'/proc/{pid}/maps').read_text()
         except OSError:
             continue
         for f in files:

@@ -5,19 +5,27 @@ standard DH rows; masses in [0.1, 10] kg, physically valid inertias ``R diag(I1,
 with the principal moments meeting the triangle inequality, random com, tool frame, gravity,
 payload and friction.
 """
+
 import math
 import os
 
-import numpy as np
-from hypothesis import HealthCheck, settings
+from hypothesis import HealthCheck
+from hypothesis import settings
 from hypothesis import strategies as st
-
-from newton_euler_ros.model import Joint, RobotModel
-from newton_euler_ros.transforms import rot_x, rot_y, rot_z
+from newton_euler_ros.model import Joint
+from newton_euler_ros.model import RobotModel
+from newton_euler_ros.transforms import rot_x
+from newton_euler_ros.transforms import rot_y
+from newton_euler_ros.transforms import rot_z
+import numpy as np
 
 #: NER_HYPOTHESIS_EXAMPLES=1000 for a longer search; no example database (no .hypothesis/ folder)
-SETTINGS = settings(max_examples=int(os.environ.get("NER_HYPOTHESIS_EXAMPLES", "40")), deadline=None,
-                    database=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
+SETTINGS = settings(
+    max_examples=int(os.environ.get('NER_HYPOTHESIS_EXAMPLES', '40')),
+    deadline=None,
+    database=None,
+    suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large],
+)
 
 unit = st.floats(-1.0, 1.0, allow_nan=False)
 angle = st.floats(-math.pi, math.pi, allow_nan=False)
@@ -42,41 +50,86 @@ def inertias(draw):
 
 @st.composite
 def links(draw):
-    return dict(mass=draw(st.floats(0.1, 10.0)), com=[draw(length) for _ in range(3)], inertia=draw(inertias()),
-                type=draw(st.sampled_from(["revolute", "revolute", "prismatic"])))
+    return dict(
+        mass=draw(st.floats(0.1, 10.0)),
+        com=[draw(length) for _ in range(3)],
+        inertia=draw(inertias()),
+        type=draw(st.sampled_from(['revolute', 'revolute', 'prismatic'])),
+    )
 
 
 def _six(t):
-    return [float(t[0, 0]), float(t[1, 1]), float(t[2, 2]), float(t[0, 1]), float(t[0, 2]), float(t[1, 2])]
+    return [
+        float(t[0, 0]),
+        float(t[1, 1]),
+        float(t[2, 2]),
+        float(t[0, 1]),
+        float(t[0, 2]),
+        float(t[1, 2]),
+    ]
 
 
 @st.composite
 def robots(draw, max_joints=12):
     n = draw(st.integers(1, max_joints))
-    kind = draw(st.sampled_from(["placement", "modified", "standard"]))
+    kind = draw(st.sampled_from(['placement', 'modified', 'standard']))
     bodies = [draw(links()) for _ in range(n)]
-    names = [f"j{i}" for i in range(n)]
+    names = [f'j{i}' for i in range(n)]
     gravity = [draw(st.floats(-10.0, 10.0)) for _ in range(3)]
-    if kind == "placement":
-        joints = tuple(Joint(name, b["type"], draw(rotations()), [draw(length) for _ in range(3)], b["mass"], b["com"],
-                             b["inertia"]) for name, b in zip(names, bodies))
-        model = RobotModel(joints=joints, tool_rotation=draw(rotations()),
-                           tool_translation=[draw(length) for _ in range(3)], gravity=gravity)
+    if kind == 'placement':
+        joints = tuple(
+            Joint(
+                name,
+                b['type'],
+                draw(rotations()),
+                [draw(length) for _ in range(3)],
+                b['mass'],
+                b['com'],
+                b['inertia'],
+            )
+            for name, b in zip(names, bodies)
+        )
+        model = RobotModel(
+            joints=joints,
+            tool_rotation=draw(rotations()),
+            tool_translation=[draw(length) for _ in range(3)],
+            gravity=gravity,
+        )
     else:
-        robot = {"convention": kind, "joints": names, "gravity": gravity,
-                 "tool": {"xyz": [draw(length) for _ in range(3)], "rpy": [draw(angle) for _ in range(3)]}}
+        robot = {
+            'convention': kind,
+            'joints': names,
+            'gravity': gravity,
+            'tool': {
+                'xyz': [draw(length) for _ in range(3)],
+                'rpy': [draw(angle) for _ in range(3)],
+            },
+        }
         for name, b in zip(names, bodies):
-            robot[name] = dict(type=b["type"], a=draw(length), alpha=draw(angle), d=draw(length), theta=draw(angle),
-                               mass=b["mass"], com=b["com"], inertia=_six(b["inertia"]))
-        model = RobotModel.from_parameters({"robot": robot})
+            robot[name] = dict(
+                type=b['type'],
+                a=draw(length),
+                alpha=draw(angle),
+                d=draw(length),
+                theta=draw(angle),
+                mass=b['mass'],
+                com=b['com'],
+                inertia=_six(b['inertia']),
+            )
+        model = RobotModel.from_parameters({'robot': robot})
     if draw(st.booleans()):
-        model = model.with_payload(mass=draw(st.floats(0.0, 5.0)), com=[draw(length) for _ in range(3)],
-                                   inertia=_six(draw(inertias())))
+        model = model.with_payload(
+            mass=draw(st.floats(0.0, 5.0)),
+            com=[draw(length) for _ in range(3)],
+            inertia=_six(draw(inertias())),
+        )
     if draw(st.booleans()):
-        model = model.with_friction(viscous=[draw(st.floats(0.0, 2.0)) for _ in range(n)],
-                                    coulomb=[draw(st.floats(0.0, 2.0)) for _ in range(n)],
-                                    static=[draw(st.floats(0.0, 3.0)) for _ in range(n)],
-                                    velocity_threshold=draw(st.floats(1e-4, 0.1)))
+        model = model.with_friction(
+            viscous=[draw(st.floats(0.0, 2.0)) for _ in range(n)],
+            coulomb=[draw(st.floats(0.0, 2.0)) for _ in range(n)],
+            static=[draw(st.floats(0.0, 3.0)) for _ in range(n)],
+            velocity_threshold=draw(st.floats(1e-4, 0.1)),
+        )
     return model
 
 

@@ -8,18 +8,22 @@ inequality, random com, tool frame, gravity, payload and friction.
 Properties: M symmetric positive definite; τ = M Θ̈ + V + G + F; forward(inverse) round
 trip; B/C reproduce V; and agreement with Pinocchio on the same random robot.
 """
+
 import math
 import os
 
-import numpy as np
-import pytest
-from hypothesis import HealthCheck, given, settings
+from helpers.strategies import robot_and_state
+from helpers.strategies import robots
+from helpers.strategies import SETTINGS
+from hypothesis import given
+from hypothesis import HealthCheck
+from hypothesis import settings
 from hypothesis import strategies as st
-
 from newton_euler_ros import dynamics as dyn
 from newton_euler_ros.model import RobotModel
+import numpy as np
+import pytest
 
-from helpers.strategies import SETTINGS, robot_and_state, robots
 
 def _scale(*arrays):
     return 1.0 + max(float(np.max(np.abs(a))) if np.size(a) else 0.0 for a in arrays)
@@ -41,9 +45,15 @@ def test_mass_matrix_symmetric_positive_definite(case):
 def test_tau_is_M_qdd_plus_V_plus_G_plus_F(case):
     model, q, qd, qdd = case
     tau = dyn.inverse_dynamics(model, q, qd, qdd)
-    m, v, g = dyn.mass_matrix(model, q), dyn.velocity_torques(model, q, qd), dyn.gravity_torques(model, q)
+    m, v, g = (
+        dyn.mass_matrix(model, q),
+        dyn.velocity_torques(model, q, qd),
+        dyn.gravity_torques(model, q),
+    )
     f = dyn.friction_torques(model, q, qd, qdd)
-    np.testing.assert_allclose(tau, m @ qdd + v + g + f, rtol=0, atol=1e-11 * _scale(m @ qdd, v, g, f))
+    np.testing.assert_allclose(
+        tau, m @ qdd + v + g + f, rtol=0, atol=1e-11 * _scale(m @ qdd, v, g, f)
+    )
 
 
 @SETTINGS
@@ -57,7 +67,9 @@ def test_forward_of_inverse_round_trip(case):
     tol = 1e-13 * np.linalg.cond(m) * _scale(qdd)
     np.testing.assert_allclose(back, qdd, rtol=0, atol=max(tol, 1e-10))
     # and the residual in torque space is at round-off
-    np.testing.assert_allclose(dyn.inverse_dynamics(model, q, qd, back), tau, rtol=0, atol=1e-10 * _scale(tau))
+    np.testing.assert_allclose(
+        dyn.inverse_dynamics(model, q, qd, back), tau, rtol=0, atol=1e-10 * _scale(tau)
+    )
 
 
 @SETTINGS
@@ -69,14 +81,17 @@ def test_B_and_C_reproduce_V(case):
     assert b.shape == (n, n * (n - 1) // 2) and c.shape == (n, n)
     pairs = np.array([qd[j] * qd[k] for j in range(n) for k in range(j + 1, n)])
     v = dyn.velocity_torques(model, q, qd)
-    np.testing.assert_allclose(b @ pairs + c @ qd**2, v, rtol=0, atol=1e-11 * _scale(v, b, c) * _scale(qd) ** 2)
+    np.testing.assert_allclose(
+        b @ pairs + c @ qd**2, v, rtol=0, atol=1e-11 * _scale(v, b, c) * _scale(qd) ** 2
+    )
 
 
 @SETTINGS
 @given(robot_and_state())
 def test_random_robots_agree_with_pinocchio(case):
-    pin = pytest.importorskip("pinocchio")
-    from helpers.reference import pinocchio_fext, pinocchio_model
+    pin = pytest.importorskip('pinocchio')
+    from helpers.reference import pinocchio_fext
+    from helpers.reference import pinocchio_model
 
     model, q, qd, qdd = case
     model = model.with_contact([1.0, -2.0, 3.0], [0.3, 0.2, -0.1])
@@ -85,12 +100,20 @@ def test_random_robots_agree_with_pinocchio(case):
     ref = pin.rnea(pm, pd, q, qd, qdd, fext)
     tau = dyn.inverse_dynamics(model, q, qd, qdd, friction=False)
     np.testing.assert_allclose(tau, ref, rtol=0, atol=1e-10 * _scale(ref))
-    mp = np.asarray(pin.crba(pm, pd, q)).reshape(model.dof, model.dof)  # eigenpy: 1x1 -> (1,) or scalar
-    np.testing.assert_allclose(dyn.mass_matrix(model, q), np.triu(mp) + np.triu(mp, 1).T, rtol=0, atol=1e-11 * _scale(mp))
+    mp = np.asarray(pin.crba(pm, pd, q)).reshape(
+        model.dof, model.dof
+    )  # eigenpy: 1x1 -> (1,) or scalar
+    np.testing.assert_allclose(
+        dyn.mass_matrix(model, q), np.triu(mp) + np.triu(mp, 1).T, rtol=0, atol=1e-11 * _scale(mp)
+    )
     pin.computeJointJacobians(pm, pd, q)
     pin.updateFramePlacements(pm, pd)
-    np.testing.assert_allclose(dyn.jacobian(model, q, "tool"), pin.getFrameJacobian(pm, pd, fid, pin.LOCAL).reshape(6, model.dof),
-                               rtol=0, atol=1e-12 * model.dof * 10)
+    np.testing.assert_allclose(
+        dyn.jacobian(model, q, 'tool'),
+        pin.getFrameJacobian(pm, pd, fid, pin.LOCAL).reshape(6, model.dof),
+        rtol=0,
+        atol=1e-12 * model.dof * 10,
+    )
 
 
 @SETTINGS
@@ -100,4 +123,6 @@ def test_batches_equal_single_calls(case, count):
     qs = np.array([q + 0.1 * k for k in range(count)])
     tau = dyn.inverse_dynamics(model, qs, np.tile(qd, (count, 1)), np.tile(qdd, (count, 1)))
     for k in range(count):
-        np.testing.assert_allclose(tau[k], dyn.inverse_dynamics(model, qs[k], qd, qdd), rtol=0, atol=1e-12 * _scale(tau))
+        np.testing.assert_allclose(
+            tau[k], dyn.inverse_dynamics(model, qs[k], qd, qdd), rtol=0, atol=1e-12 * _scale(tau)
+        )

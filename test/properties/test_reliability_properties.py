@@ -17,32 +17,41 @@ through :class:`~newton_euler_ros.node.logic.InverseDynamicsLogic` exactly as th
 * every reason of ``REJECTION_REASONS`` can actually happen and is counted, and README's
   "Failure behaviour" section documents each of them.
 """
+
 from __future__ import annotations
 
 import math
 import os
-import re
 from pathlib import Path
+import re
 from types import SimpleNamespace
 
+from helpers.strategies import _six
+from helpers.strategies import inertias
+from hypothesis import given
+from hypothesis import HealthCheck
+from hypothesis import settings
+from hypothesis import strategies as st
+from newton_euler_ros import dynamics
+from newton_euler_ros.model import ModelError
+from newton_euler_ros.model import RobotModel
+from newton_euler_ros.node import InverseDynamicsLogic
+from newton_euler_ros.node import Rejected
+from newton_euler_ros.node import REJECTION_REASONS
+from newton_euler_ros.parameters import nest
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings
-from hypothesis import strategies as st
-
-from newton_euler_ros import dynamics
-from newton_euler_ros.model import ModelError, RobotModel
-from newton_euler_ros.node import REJECTION_REASONS, InverseDynamicsLogic, Rejected
-from newton_euler_ros.parameters import nest
-
-from helpers.strategies import inertias, _six
 
 ROOT = Path(__file__).resolve().parents[2]
-SETTINGS = settings(max_examples=int(os.environ.get("NER_HYPOTHESIS_EXAMPLES", "30")), deadline=None,
-                    database=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
-NAN, INF = float("nan"), float("inf")
+SETTINGS = settings(
+    max_examples=int(os.environ.get('NER_HYPOTHESIS_EXAMPLES', '30')),
+    deadline=None,
+    database=None,
+    suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large],
+)
+NAN, INF = float('nan'), float('inf')
 BAD = st.sampled_from([NAN, INF, -INF])
-TIMEOUT = 100.0          # state_timeout: freshness never interferes unless a test wants it
+TIMEOUT = 100.0  # state_timeout: freshness never interferes unless a test wants it
 
 angle = st.floats(-math.pi, math.pi)
 length = st.floats(-0.6, 0.6)
@@ -52,38 +61,68 @@ length = st.floats(-0.6, 0.6)
 def robot_params(draw, max_joints=7):
     """Flat node parameters of a random valid robot (and its joint names)."""
     n = draw(st.integers(1, max_joints))
-    stems = draw(st.lists(st.from_regex(r"[a-z][a-z0-9]{0,6}", fullmatch=True), min_size=n, max_size=n))
-    names = [f"{s}_{i}" for i, s in enumerate(stems)]
-    order = draw(st.permutations(range(n)))          # model order is not alphabetical
+    stems = draw(
+        st.lists(st.from_regex(r'[a-z][a-z0-9]{0,6}', fullmatch=True), min_size=n, max_size=n)
+    )
+    names = [f'{s}_{i}' for i, s in enumerate(stems)]
+    order = draw(st.permutations(range(n)))  # model order is not alphabetical
     names = [names[i] for i in order]
-    flat = {"robot.name": "random", "robot.convention": draw(st.sampled_from(["modified", "standard"])),
-            "robot.joints": names, "robot.gravity": [draw(st.floats(-10, 10)) for _ in range(3)],
-            "robot.tool.xyz": [draw(length) for _ in range(3)], "robot.tool.rpy": [draw(angle) for _ in range(3)],
-            "state_timeout": TIMEOUT}
+    flat = {
+        'robot.name': 'random',
+        'robot.convention': draw(st.sampled_from(['modified', 'standard'])),
+        'robot.joints': names,
+        'robot.gravity': [draw(st.floats(-10, 10)) for _ in range(3)],
+        'robot.tool.xyz': [draw(length) for _ in range(3)],
+        'robot.tool.rpy': [draw(angle) for _ in range(3)],
+        'state_timeout': TIMEOUT,
+    }
     for j in names:
-        flat.update({f"robot.{j}.type": draw(st.sampled_from(["revolute", "revolute", "prismatic"])),
-                     f"robot.{j}.a": draw(length), f"robot.{j}.alpha": draw(angle), f"robot.{j}.d": draw(length),
-                     f"robot.{j}.theta": draw(angle), f"robot.{j}.mass": draw(st.floats(0.1, 10.0)),
-                     f"robot.{j}.com": [draw(length) for _ in range(3)],
-                     f"robot.{j}.inertia": _six(draw(inertias()))})
+        flat.update(
+            {
+                f'robot.{j}.type': draw(st.sampled_from(['revolute', 'revolute', 'prismatic'])),
+                f'robot.{j}.a': draw(length),
+                f'robot.{j}.alpha': draw(angle),
+                f'robot.{j}.d': draw(length),
+                f'robot.{j}.theta': draw(angle),
+                f'robot.{j}.mass': draw(st.floats(0.1, 10.0)),
+                f'robot.{j}.com': [draw(length) for _ in range(3)],
+                f'robot.{j}.inertia': _six(draw(inertias())),
+            }
+        )
     if draw(st.booleans()):
-        flat.update({"friction.viscous": [draw(st.floats(0, 2)) for _ in range(n)],
-                     "friction.coulomb": [draw(st.floats(0, 2)) for _ in range(n)]})
+        flat.update(
+            {
+                'friction.viscous': [draw(st.floats(0, 2)) for _ in range(n)],
+                'friction.coulomb': [draw(st.floats(0, 2)) for _ in range(n)],
+            }
+        )
     if draw(st.booleans()):
-        flat.update({"payload.mass": draw(st.floats(0, 5)), "payload.com": [draw(length) for _ in range(3)]})
+        flat.update(
+            {
+                'payload.mass': draw(st.floats(0, 5)),
+                'payload.com': [draw(length) for _ in range(3)],
+            }
+        )
     return flat
 
 
 def library_model(flat) -> RobotModel:
     """The model the library builds from the same parameters (independently of node_logic)."""
-    return RobotModel.from_parameters(nest({k: v for k, v in flat.items() if k.split(".")[0] in
-                                            ("robot", "friction", "payload", "contact")}))
+    return RobotModel.from_parameters(
+        nest(
+            {
+                k: v
+                for k, v in flat.items()
+                if k.split('.')[0] in ('robot', 'friction', 'payload', 'contact')
+            }
+        )
+    )
 
 
 @st.composite
 def case(draw, max_joints=7):
     flat = draw(robot_params(max_joints))
-    n = len(flat["robot.joints"])
+    n = len(flat['robot.joints'])
     vec = lambda lo, hi: np.array([draw(st.floats(lo, hi)) for _ in range(n)])  # noqa: E731
     return flat, vec(-math.pi, math.pi), vec(-3.0, 3.0), vec(-5.0, 5.0)
 
@@ -94,7 +133,11 @@ def messages(draw, names, q, qd, *, allow_partial=True, extras_bad=True):
     unknown joints mixed in: [(names, position, velocity)]."""
     n = len(names)
     perm = draw(st.permutations(range(n)))
-    cuts = sorted(draw(st.sets(st.integers(1, n - 1), max_size=min(3, n - 1)))) if allow_partial and n > 1 else []
+    cuts = (
+        sorted(draw(st.sets(st.integers(1, n - 1), max_size=min(3, n - 1))))
+        if allow_partial and n > 1
+        else []
+    )
     chunks = [perm[a:b] for a, b in zip([0] + cuts, cuts + [n])]
     out = []
     for chunk in chunks:
@@ -102,8 +145,13 @@ def messages(draw, names, q, qd, *, allow_partial=True, extras_bad=True):
         rows = [(names[i], float(q[i]), float(qd[i])) for i in chunk]
         for k in range(draw(st.integers(0, 3))):
             v = draw(BAD) if extras_bad and draw(st.booleans()) else draw(st.floats(-1, 1))
-            rows.insert(draw(st.integers(0, len(rows))), (f"unknown_{k}", v, draw(BAD) if extras_bad else 0.0))
-        out.append(([r[0] for r in rows], [r[1] for r in rows], [] if no_vel else [r[2] for r in rows]))
+            rows.insert(
+                draw(st.integers(0, len(rows))),
+                (f'unknown_{k}', v, draw(BAD) if extras_bad else 0.0),
+            )
+        out.append(
+            ([r[0] for r in rows], [r[1] for r in rows], [] if no_vel else [r[2] for r in rows])
+        )
     return out
 
 
@@ -115,14 +163,25 @@ def feed(logic, msgs, stamp, now):
 
 
 def outputs_bytes(out):
-    return (out.tau.tobytes(), out.gravity.tobytes(),
-            None if out.mass_matrix is None else out.mass_matrix.tobytes(), out.mode, out.contact)
+    return (
+        out.tau.tobytes(),
+        out.gravity.tobytes(),
+        None if out.mass_matrix is None else out.mass_matrix.tobytes(),
+        out.mode,
+        out.contact,
+    )
 
 
 def merger_bytes(logic):
     m = logic.merger
-    return (m.q.tobytes(), m.qd.tobytes(), m.seen.tobytes(), m.received.tobytes(), m.stamp.tobytes(),
-            m.without_velocity)
+    return (
+        m.q.tobytes(),
+        m.qd.tobytes(),
+        m.seen.tobytes(),
+        m.received.tobytes(),
+        m.stamp.tobytes(),
+        m.without_velocity,
+    )
 
 
 # ----------------------------------------------------------------------------- name order
@@ -130,7 +189,7 @@ def merger_bytes(logic):
 @given(case(), st.data())
 def test_tau_invariant_to_name_order_partial_messages_and_unknown_joints(c, data):
     flat, q, qd, qdd = c
-    names = flat["robot.joints"]
+    names = flat['robot.joints']
     logic = InverseDynamicsLogic(flat)
     model = library_model(flat)
     use_acc = data.draw(st.booleans())
@@ -138,12 +197,18 @@ def test_tau_invariant_to_name_order_partial_messages_and_unknown_joints(c, data
         logic.on_accelerations(list(qdd), now=0.0)
     msgs = data.draw(messages(names, q, qd))
     out = feed(logic, msgs, 1.0, 0.1)
-    assert out is not None                          # complete after the last part
+    assert out is not None  # complete after the last part
     acc = qdd if use_acc else np.zeros(len(names))
     scale = 1.0 + float(np.max(np.abs(dynamics.inverse_dynamics(model, q, qd, acc))))
-    np.testing.assert_allclose(out.tau, dynamics.inverse_dynamics(model, q, qd, acc), rtol=0, atol=1e-10 * scale)
-    np.testing.assert_allclose(out.gravity, dynamics.gravity_torques(model, q), rtol=0, atol=1e-10 * scale)
-    np.testing.assert_allclose(out.mass_matrix, dynamics.mass_matrix(model, q), rtol=0, atol=1e-10 * scale)
+    np.testing.assert_allclose(
+        out.tau, dynamics.inverse_dynamics(model, q, qd, acc), rtol=0, atol=1e-10 * scale
+    )
+    np.testing.assert_allclose(
+        out.gravity, dynamics.gravity_torques(model, q), rtol=0, atol=1e-10 * scale
+    )
+    np.testing.assert_allclose(
+        out.mass_matrix, dynamics.mass_matrix(model, q), rtol=0, atol=1e-10 * scale
+    )
     # the same state in model order, one message: bit-identical outputs
     ref = InverseDynamicsLogic(flat)
     if use_acc:
@@ -158,32 +223,36 @@ def _malformed_joint_state(draw, names, q, qd, stamp):
     """A malformed JointState for a model with ``names`` and the reason it must get."""
     n = len(names)
     nm, pos, vel = list(names), [float(x) for x in q], [float(x) for x in qd]
-    kind = draw(st.sampled_from(["pos_nan", "vel_nan", "pos_len", "vel_len", "dup", "empty", "unknown", "back"]))
+    kind = draw(
+        st.sampled_from(
+            ['pos_nan', 'vel_nan', 'pos_len', 'vel_len', 'dup', 'empty', 'unknown', 'back']
+        )
+    )
     st_ = stamp
-    if kind == "pos_nan":
+    if kind == 'pos_nan':
         pos[draw(st.integers(0, n - 1))] = draw(BAD)
-        reason = "joint_states.non_finite"
-    elif kind == "vel_nan":
+        reason = 'joint_states.non_finite'
+    elif kind == 'vel_nan':
         vel[draw(st.integers(0, n - 1))] = draw(BAD)
-        reason = "joint_states.non_finite"
-    elif kind == "pos_len":
+        reason = 'joint_states.non_finite'
+    elif kind == 'pos_len':
         pos = pos + [0.0] if draw(st.booleans()) else pos[:-1]
-        reason = "joint_states.length_mismatch"
-    elif kind == "vel_len":
+        reason = 'joint_states.length_mismatch'
+    elif kind == 'vel_len':
         vel = vel + [0.0]
-        reason = "joint_states.length_mismatch"
-    elif kind == "dup":
+        reason = 'joint_states.length_mismatch'
+    elif kind == 'dup':
         nm, pos, vel = nm + [nm[0]], pos + [0.0], vel + [0.0]
-        reason = "joint_states.duplicate_name"
-    elif kind == "empty":
+        reason = 'joint_states.duplicate_name'
+    elif kind == 'empty':
         nm, pos, vel = [], [], []
-        reason = "joint_states.empty"
-    elif kind == "unknown":
-        nm = [f"other_{i}" for i in range(n)]
-        reason = "joint_states.no_model_joints"
+        reason = 'joint_states.empty'
+    elif kind == 'unknown':
+        nm = [f'other_{i}' for i in range(n)]
+        reason = 'joint_states.no_model_joints'
     else:
-        st_ = stamp - draw(st.floats(1e-3, 0.9 * stamp))   # still stamped (> 0)
-        reason = "joint_states.stamp_backwards"
+        st_ = stamp - draw(st.floats(1e-3, 0.9 * stamp))  # still stamped (> 0)
+        reason = 'joint_states.stamp_backwards'
     perm = draw(st.permutations(range(len(nm))))
     if len(pos) == len(nm) and len(vel) in (0, len(nm)):
         nm, pos = [nm[i] for i in perm], [pos[i] for i in perm]
@@ -201,39 +270,58 @@ def _malformed_other(draw, names):
     kind = draw(st.integers(0, 9))
     good = [0.1] * n
     if kind == 0:
-        return "on_accelerations", ([0.0] * (n + draw(st.sampled_from([-n, 1, 2]))),), \
-            "desired_accelerations.wrong_length"
+        return (
+            'on_accelerations',
+            ([0.0] * (n + draw(st.sampled_from([-n, 1, 2]))),),
+            'desired_accelerations.wrong_length',
+        )
     if kind == 1:
         a = list(good)
         a[draw(st.integers(0, n - 1))] = draw(BAD)
-        return "on_accelerations", (a,), "desired_accelerations.non_finite"
+        return 'on_accelerations', (a,), 'desired_accelerations.non_finite'
     if kind == 2:
-        return "on_reference", (list(names), []), "reference.no_points"
+        return 'on_reference', (list(names), []), 'reference.no_points'
     if kind == 3:
-        return "on_reference", (list(names) + [names[0]], [_point(good + [0.0])]), "reference.duplicate_name"
+        return (
+            'on_reference',
+            (list(names) + [names[0]], [_point(good + [0.0])]),
+            'reference.duplicate_name',
+        )
     if kind == 4:
-        return "on_reference", (list(names) + ["nope"], [_point(good + [0.0])]), "reference.unknown_name"
+        return (
+            'on_reference',
+            (list(names) + ['nope'], [_point(good + [0.0])]),
+            'reference.unknown_name',
+        )
     if kind == 5 and n > 1:
-        return "on_reference", (list(names[1:]), [_point(good[1:])]), "reference.missing_joints"
+        return 'on_reference', (list(names[1:]), [_point(good[1:])]), 'reference.missing_joints'
     if kind == 6:
-        return "on_reference", (list(names), [_point(good + [0.0])]), "reference.length_mismatch"
+        return 'on_reference', (list(names), [_point(good + [0.0])]), 'reference.length_mismatch'
     if kind in (5, 7):
         p = [list(good), list(good), list(good)]
         p[draw(st.integers(0, 2))][draw(st.integers(0, n - 1))] = draw(BAD)
-        return "on_reference", (list(names), [_point(*p)]), "reference.non_finite"
+        return 'on_reference', (list(names), [_point(*p)]), 'reference.non_finite'
     if kind == 8:
         w = [0.0] * 6
         w[draw(st.integers(0, 5))] = draw(BAD)
-        return "on_wrench", (w[:3], w[3:], "", 0.0), "contact_wrench.non_finite"
-    return "on_wrench", ((1.0, 2.0, 3.0), (0.0, 0.0, 0.0), draw(st.sampled_from(["world", "base_link", "x"])), 0.0), \
-        "contact_wrench.wrong_frame"
+        return 'on_wrench', (w[:3], w[3:], '', 0.0), 'contact_wrench.non_finite'
+    return (
+        'on_wrench',
+        (
+            (1.0, 2.0, 3.0),
+            (0.0, 0.0, 0.0),
+            draw(st.sampled_from(['world', 'base_link', 'x'])),
+            0.0,
+        ),
+        'contact_wrench.wrong_frame',
+    )
 
 
 @SETTINGS
 @given(case(), st.data())
 def test_rejected_message_leaves_state_and_outputs_bit_identical(c, data):
     flat, q, qd, qdd = c
-    names = flat["robot.joints"]
+    names = flat['robot.joints']
     logic = InverseDynamicsLogic(flat)
     logic.on_accelerations(list(qdd), now=0.0)
     before = logic.on_joint_state(names, list(q), list(qd), 10.0, 0.1)
@@ -265,30 +353,30 @@ def parameter_sets(draw, n):
     """(changes, valid?): random sets mixing good changes with at most one bad one."""
     good = {}
     if draw(st.booleans()):
-        good["payload.mass"] = draw(st.floats(0.0, 3.0))
-        good["payload.com"] = [draw(length) for _ in range(3)]
+        good['payload.mass'] = draw(st.floats(0.0, 3.0))
+        good['payload.com'] = [draw(length) for _ in range(3)]
     if draw(st.booleans()):
-        good["friction.viscous"] = [draw(st.floats(0.0, 1.0)) for _ in range(n)]
+        good['friction.viscous'] = [draw(st.floats(0.0, 1.0)) for _ in range(n)]
     if draw(st.booleans()):
-        good["contact.force"] = [draw(st.floats(-5.0, 5.0)) for _ in range(3)]
+        good['contact.force'] = [draw(st.floats(-5.0, 5.0)) for _ in range(3)]
     if draw(st.booleans()):
-        good["state_timeout"] = draw(st.floats(1.0, 200.0))
+        good['state_timeout'] = draw(st.floats(1.0, 200.0))
     bad_options = [
-        ("payload.mass", -draw(st.floats(0.01, 3.0))),
-        ("payload.mass", draw(BAD)),
-        ("friction.viscous", [0.1] * (n + 1)),
-        ("friction.viscous", [draw(BAD)] * n),
-        ("friction.coulomb", [-1.0] * n),
-        ("contact.force", [0.0, draw(BAD), 0.0]),
-        ("payload.inertia", [0.1, 0.1, 0.1, 0.5, 0.0, 0.0]),
+        ('payload.mass', -draw(st.floats(0.01, 3.0))),
+        ('payload.mass', draw(BAD)),
+        ('friction.viscous', [0.1] * (n + 1)),
+        ('friction.viscous', [draw(BAD)] * n),
+        ('friction.coulomb', [-1.0] * n),
+        ('contact.force', [0.0, draw(BAD), 0.0]),
+        ('payload.inertia', [0.1, 0.1, 0.1, 0.5, 0.0, 0.0]),
         (f"robot.{draw(st.sampled_from(['joints', 'gravity', 'name']))}", [0.0, 0.0, 1.0]),
-        ("state_timeout", draw(st.sampled_from([0.0, -1.0, NAN, INF]))),
-        ("mass_matrix_decimation", 0),
-        ("joint_states_qos", "reliable"),
-        ("diagnostics_period", 2.0),
-        ("no_such_setting", True),
-        ("friction.nope", 1.0),
-        ("publish_feedforward", "yes"),
+        ('state_timeout', draw(st.sampled_from([0.0, -1.0, NAN, INF]))),
+        ('mass_matrix_decimation', 0),
+        ('joint_states_qos', 'reliable'),
+        ('diagnostics_period', 2.0),
+        ('no_such_setting', True),
+        ('friction.nope', 1.0),
+        ('publish_feedforward', 'yes'),
     ]
     if not good or draw(st.booleans()):
         k, v = draw(st.sampled_from(bad_options))
@@ -302,7 +390,7 @@ def parameter_sets(draw, n):
 @given(case(), st.data())
 def test_rejected_parameter_set_leaves_outputs_bit_identical(c, data):
     flat, q, qd, qdd = c
-    names = flat["robot.joints"]
+    names = flat['robot.joints']
     n = len(names)
     logic = InverseDynamicsLogic(flat)
     before = logic.on_joint_state(names, list(q), list(qd), 10.0, 0.1)
@@ -316,15 +404,15 @@ def test_rejected_parameter_set_leaves_outputs_bit_identical(c, data):
         assert outputs_bytes(after) == outputs_bytes(before)
         return
     p = logic.propose(changes)
-    assert logic.model is model                       # nothing changed before apply
+    assert logic.model is model  # nothing changed before apply
     logic.apply(p)
     new_flat = dict(flat0, **changes)
     expect = library_model(new_flat)
     after = logic.on_joint_state(names, list(q), list(qd), 10.0, 0.2)
     tau = dynamics.inverse_dynamics(expect, q, qd, np.zeros(n))
     np.testing.assert_allclose(after.tau, tau, rtol=0, atol=1e-10 * (1 + np.max(np.abs(tau))))
-    if "state_timeout" in changes:
-        assert logic.settings.state_timeout == changes["state_timeout"]
+    if 'state_timeout' in changes:
+        assert logic.settings.state_timeout == changes['state_timeout']
 
 
 # ----------------------------------------------------------------------------- non-finite values
@@ -332,32 +420,32 @@ def test_rejected_parameter_set_leaves_outputs_bit_identical(c, data):
 @given(case(), st.data())
 def test_non_finite_where_the_model_needs_it_always_rejected(c, data):
     flat, q, qd, qdd = c
-    names = flat["robot.joints"]
+    names = flat['robot.joints']
     n = len(names)
     logic = InverseDynamicsLogic(flat)
-    (nm, pos, vel), = data.draw(messages(names, q, qd, allow_partial=False))
-    model_rows = [k for k, x in enumerate(nm) if not x.startswith("unknown_")]
-    field = data.draw(st.sampled_from(["position", "velocity"] if vel else ["position"]))
+    ((nm, pos, vel),) = data.draw(messages(names, q, qd, allow_partial=False))
+    model_rows = [k for k, x in enumerate(nm) if not x.startswith('unknown_')]
+    field = data.draw(st.sampled_from(['position', 'velocity'] if vel else ['position']))
     k = data.draw(st.sampled_from(model_rows))
-    (pos if field == "position" else vel)[k] = data.draw(BAD)
+    (pos if field == 'position' else vel)[k] = data.draw(BAD)
     with pytest.raises(Rejected) as exc:
         logic.on_joint_state(nm, pos, vel, 1.0, 0.1)
-    assert exc.value.reason == "joint_states.non_finite" and nm[k] in exc.value.detail
-    assert logic.rejections == {"joint_states.non_finite": 1}
+    assert exc.value.reason == 'joint_states.non_finite' and nm[k] in exc.value.detail
+    assert logic.rejections == {'joint_states.non_finite': 1}
     assert not logic.merger.seen.any() and logic.last is None
     # desired accelerations, reference, wrench
     a = list(qdd)
     a[data.draw(st.integers(0, n - 1))] = data.draw(BAD)
-    with pytest.raises(Rejected, match="desired_accelerations.non_finite"):
+    with pytest.raises(Rejected, match='desired_accelerations.non_finite'):
         logic.on_accelerations(a, now=0.1)
     pts = [list(q), list(qd), list(qdd)]
     pts[data.draw(st.integers(0, 2))][data.draw(st.integers(0, n - 1))] = data.draw(BAD)
-    with pytest.raises(Rejected, match="reference.non_finite"):
+    with pytest.raises(Rejected, match='reference.non_finite'):
         logic.on_reference(names, [_point(*pts)], now=0.1)
     w = [0.5] * 6
     w[data.draw(st.integers(0, 5))] = data.draw(BAD)
-    with pytest.raises(Rejected, match="contact_wrench.non_finite"):
-        logic.on_wrench(w[:3], w[3:], "", 0.0, now=0.1)
+    with pytest.raises(Rejected, match='contact_wrench.non_finite'):
+        logic.on_wrench(w[:3], w[3:], '', 0.0, now=0.1)
     assert logic.accel is None and logic.reference is None and logic.wrench is None
     assert logic.rejected_total == 4
 
@@ -376,7 +464,7 @@ class _Log:
         self.lines = []
 
     def info(self, m):
-        self.lines.append(("info", m))
+        self.lines.append(('info', m))
 
     warning = error = info
 
@@ -394,7 +482,7 @@ class FakeNode:
         return self.log
 
     def get_name(self):
-        return "fake"
+        return 'fake'
 
     def has_parameter(self, name):
         return name in self.declared
@@ -417,32 +505,38 @@ class FakeNode:
         return object()
 
 
-@pytest.fixture(scope="module")
+@pytest.fixture(scope='module')
 def ros_msgs():
-    pytest.importorskip("rclpy")
-    from sensor_msgs.msg import JointState
+    pytest.importorskip('rclpy')
     from newton_euler_ros.node.ros.core import InverseDynamicsCore
+    from sensor_msgs.msg import JointState
 
     return JointState, InverseDynamicsCore
 
 
-@settings(max_examples=20, deadline=None, database=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(
+    max_examples=20, deadline=None, database=None, suppress_health_check=[HealthCheck.too_slow]
+)
 @given(case(max_joints=6), st.data())
 def test_nan_effort_is_never_a_reason_to_reject(ros_msgs, c, data):
     JointState, Core = ros_msgs
     flat, q, qd, _ = c
-    names = flat["robot.joints"]
+    names = flat['robot.joints']
     node = FakeNode(flat)
     core = Core(node)
     assert core.configure() is None
     core.active = True
-    (nm, pos, vel), = data.draw(messages(names, q, qd, allow_partial=False))
-    msg = JointState(name=nm, position=pos, velocity=vel,
-                     effort=[data.draw(st.sampled_from([NAN, INF, -INF, 1.0])) for _ in nm])
+    ((nm, pos, vel),) = data.draw(messages(names, q, qd, allow_partial=False))
+    msg = JointState(
+        name=nm,
+        position=pos,
+        velocity=vel,
+        effort=[data.draw(st.sampled_from([NAN, INF, -INF, 1.0])) for _ in nm],
+    )
     msg.header.stamp.sec = 5
     core._on_joint_state(msg)
     assert core.logic.rejections == {}
-    ff = [m for t, m in node.published if t == "~/feedforward"]
+    ff = [m for t, m in node.published if t == '~/feedforward']
     assert len(ff) == 1 and list(ff[0].name) == list(names)
     model = library_model(flat)
     vel_used = qd if vel else np.zeros(len(names))
@@ -450,14 +544,14 @@ def test_nan_effort_is_never_a_reason_to_reject(ros_msgs, c, data):
     np.testing.assert_allclose(ff[0].effort, tau, rtol=0, atol=1e-10 * (1 + np.max(np.abs(tau))))
     # the same message with NaN in a position the model needs: nothing published at all
     node.published.clear()
-    k = data.draw(st.sampled_from([i for i, x in enumerate(nm) if not x.startswith("unknown_")]))
+    k = data.draw(st.sampled_from([i for i, x in enumerate(nm) if not x.startswith('unknown_')]))
     bad = list(pos)
     bad[k] = NAN
     msg.position = bad
     msg.header.stamp.sec = 6
     core._on_joint_state(msg)
-    assert node.published == [] and core.logic.rejections == {"joint_states.non_finite": 1}
-    assert any("joint_states.non_finite" in line for _, line in node.log.lines)
+    assert node.published == [] and core.logic.rejections == {'joint_states.non_finite': 1}
+    assert any('joint_states.non_finite' in line for _, line in node.log.lines)
 
 
 # ----------------------------------------------------------------------------- every reason
@@ -479,63 +573,99 @@ RR_URDF = """<?xml version="1.0"?>
 def test_every_rejection_reason_happens_and_is_counted():
     """Each reason in REJECTION_REASONS, triggered through the logic's public inputs; nothing
     is published for any of them and diagnostics list each count."""
-    pytest.importorskip("urdf_parser_py")
-    logic = InverseDynamicsLogic({"robot.source": "urdf", "robot.root_link": "base", "robot.tip_link": "l2",
-                                  "robot_description": RR_URDF, "state_timeout": 1.0})
-    J = ["joint1", "joint2"]
+    pytest.importorskip('urdf_parser_py')
+    logic = InverseDynamicsLogic(
+        {
+            'robot.source': 'urdf',
+            'robot.root_link': 'base',
+            'robot.tip_link': 'l2',
+            'robot_description': RR_URDF,
+            'state_timeout': 1.0,
+        }
+    )
+    J = ['joint1', 'joint2']
     P = _point
     ok = logic.on_joint_state(J, [0.1, 0.2], [0.0, 0.0], 5.0, 0.0)
     assert ok is not None
     cases = [
-        (lambda: logic.on_joint_state([], [], [], 6.0, 0.1), "joint_states.empty"),
-        (lambda: logic.on_joint_state(J, [0.1], [], 6.0, 0.1), "joint_states.length_mismatch"),
-        (lambda: logic.on_joint_state(["joint1", "joint1"], [0.1, 0.1], [], 6.0, 0.1), "joint_states.duplicate_name"),
-        (lambda: logic.on_joint_state(["wheel"], [0.1], [NAN], 6.0, 0.1), "joint_states.no_model_joints"),
-        (lambda: logic.on_joint_state(J, [0.1, INF], [], 6.0, 0.1), "joint_states.non_finite"),
-        (lambda: logic.on_joint_state(J, [0.1, 0.2], [], 4.0, 0.1), "joint_states.stamp_backwards"),
-        (lambda: logic.on_accelerations([1.0], 0.1), "desired_accelerations.wrong_length"),
-        (lambda: logic.on_accelerations([1.0, NAN], 0.1), "desired_accelerations.non_finite"),
-        (lambda: logic.on_reference(J, [], 0.1), "reference.no_points"),
-        (lambda: logic.on_reference(["joint1", "joint1"], [P([0, 0])], 0.1), "reference.duplicate_name"),
-        (lambda: logic.on_reference(["joint1", "x"], [P([0, 0])], 0.1), "reference.unknown_name"),
-        (lambda: logic.on_reference(["joint1"], [P([0])], 0.1), "reference.missing_joints"),
-        (lambda: logic.on_reference(J, [P([0, 0], [0])], 0.1), "reference.length_mismatch"),
-        (lambda: logic.on_reference(J, [P([0, 0], [], [0, NAN])], 0.1), "reference.non_finite"),
-        (lambda: logic.on_wrench((NAN, 0, 0), (0, 0, 0), "", 3.0, 0.1), "contact_wrench.non_finite"),
-        (lambda: logic.on_wrench((1, 0, 0), (0, 0, 0), "world", 3.0, 0.1), "contact_wrench.wrong_frame"),
-        (lambda: (logic.on_wrench((1, 0, 0), (0, 0, 0), "l2", 3.0, 0.1),
-                  logic.on_wrench((1, 0, 0), (0, 0, 0), "", 2.0, 0.1)), "contact_wrench.stamp_backwards"),
-        (lambda: logic.on_description("<robot name='broken'><link name='base'/></robot>"),
-         "robot_description.invalid"),
+        (lambda: logic.on_joint_state([], [], [], 6.0, 0.1), 'joint_states.empty'),
+        (lambda: logic.on_joint_state(J, [0.1], [], 6.0, 0.1), 'joint_states.length_mismatch'),
+        (
+            lambda: logic.on_joint_state(['joint1', 'joint1'], [0.1, 0.1], [], 6.0, 0.1),
+            'joint_states.duplicate_name',
+        ),
+        (
+            lambda: logic.on_joint_state(['wheel'], [0.1], [NAN], 6.0, 0.1),
+            'joint_states.no_model_joints',
+        ),
+        (lambda: logic.on_joint_state(J, [0.1, INF], [], 6.0, 0.1), 'joint_states.non_finite'),
+        (
+            lambda: logic.on_joint_state(J, [0.1, 0.2], [], 4.0, 0.1),
+            'joint_states.stamp_backwards',
+        ),
+        (lambda: logic.on_accelerations([1.0], 0.1), 'desired_accelerations.wrong_length'),
+        (lambda: logic.on_accelerations([1.0, NAN], 0.1), 'desired_accelerations.non_finite'),
+        (lambda: logic.on_reference(J, [], 0.1), 'reference.no_points'),
+        (
+            lambda: logic.on_reference(['joint1', 'joint1'], [P([0, 0])], 0.1),
+            'reference.duplicate_name',
+        ),
+        (lambda: logic.on_reference(['joint1', 'x'], [P([0, 0])], 0.1), 'reference.unknown_name'),
+        (lambda: logic.on_reference(['joint1'], [P([0])], 0.1), 'reference.missing_joints'),
+        (lambda: logic.on_reference(J, [P([0, 0], [0])], 0.1), 'reference.length_mismatch'),
+        (lambda: logic.on_reference(J, [P([0, 0], [], [0, NAN])], 0.1), 'reference.non_finite'),
+        (
+            lambda: logic.on_wrench((NAN, 0, 0), (0, 0, 0), '', 3.0, 0.1),
+            'contact_wrench.non_finite',
+        ),
+        (
+            lambda: logic.on_wrench((1, 0, 0), (0, 0, 0), 'world', 3.0, 0.1),
+            'contact_wrench.wrong_frame',
+        ),
+        (
+            lambda: (
+                logic.on_wrench((1, 0, 0), (0, 0, 0), 'l2', 3.0, 0.1),
+                logic.on_wrench((1, 0, 0), (0, 0, 0), '', 2.0, 0.1),
+            ),
+            'contact_wrench.stamp_backwards',
+        ),
+        (
+            lambda: logic.on_description("<robot name='broken'><link name='base'/></robot>"),
+            'robot_description.invalid',
+        ),
     ]
     for fn, reason in cases:
         with pytest.raises(Rejected) as exc:
             fn()
         assert exc.value.reason == reason, (reason, exc.value)
-    assert logic.model.name == "rr"             # the bad description left the model running
+    assert logic.model.name == 'rr'  # the bad description left the model running
     # a valid message whose torques overflow: the last guard, nothing returned
     n_out = logic.outputs
     assert logic.on_joint_state(J, [0.1, 0.2], [1e160, 1e160], 7.0, 0.2) is None
     assert logic.outputs == n_out and logic.last is ok
-    assert set(logic.rejections) == set(REJECTION_REASONS), set(REJECTION_REASONS) ^ set(logic.rejections)
+    assert set(logic.rejections) == set(REJECTION_REASONS), set(REJECTION_REASONS) ^ set(
+        logic.rejections
+    )
     assert all(v == 1 for v in logic.rejections.values()), logic.rejections
-    values = {n: v for n, _, _, v in logic.diagnostics(now=0.2)}["input"]
+    values = {n: v for n, _, _, v in logic.diagnostics(now=0.2)}['input']
     for reason in REJECTION_REASONS:
-        assert values[f"rejected.{reason}"] == "1" and values[f"last_rejection.{reason}"]
-    assert values["rejected.total"] == str(len(REJECTION_REASONS))
+        assert values[f'rejected.{reason}'] == '1' and values[f'last_rejection.{reason}']
+    assert values['rejected.total'] == str(len(REJECTION_REASONS))
 
 
 def test_readme_failure_section_lists_every_rejection_reason():
-    text = (ROOT / "README.md").read_text()
-    section = re.search(r"<!-- SECTION:failure -->(.*?)<!-- /SECTION:failure -->", text, re.S).group(1)
+    text = (ROOT / 'README.md').read_text()
+    section = re.search(
+        r'<!-- SECTION:failure -->(.*?)<!-- /SECTION:failure -->', text, re.S
+    ).group(1)
     rows = {}
     for line in section.splitlines():
-        if line.startswith("| `"):
-            cells = [c.strip() for c in line.strip("|").split("|")]
-            rows[cells[0].strip("`")] = cells
+        if line.startswith('| `'):
+            cells = [c.strip() for c in line.strip('|').split('|')]
+            rows[cells[0].strip('`')] = cells
     documented = set(rows)
     assert documented == set(REJECTION_REASONS), documented ^ set(REJECTION_REASONS)
     for reason, cells in rows.items():
-        assert len(cells) == 3 and cells[1] and cells[2], reason   # when / what the node does
-    for topic in ("Stale input", "Parameters", "Shutdown", "Lifecycle", "Flood"):
-        assert f"**{topic}" in section, topic
+        assert len(cells) == 3 and cells[1] and cells[2], reason  # when / what the node does
+    for topic in ('Stale input', 'Parameters', 'Shutdown', 'Lifecycle', 'Flood'):
+        assert f'**{topic}' in section, topic

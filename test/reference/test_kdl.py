@@ -7,39 +7,50 @@ wrenches ON the segments in their tip frames: the contact enters as ``-(f, n)`` 
 segment, whose tip frame is the tool frame. Gravity is given to the solvers as a vector.
 """
 
+from helpers import load
+from helpers import SHIPPED
+from helpers.reference import kdl_array
+from helpers.reference import kdl_chain
+from helpers.reference import kdl_to_numpy
+from helpers.reference import MaxDiff
+from helpers.reference import random_states
+from newton_euler_ros import dynamics as dyn
 import numpy as np
 import pytest
-
-from helpers import SHIPPED, load
-from newton_euler_ros import dynamics as dyn
-from helpers.reference import MaxDiff, kdl_array, kdl_chain, kdl_to_numpy, random_states
 
 try:
     import PyKDL as kdl
 except ImportError as exc:  # pragma: no cover - the venv links Debian's python3-pykdl
-    pytest.skip(f"PyKDL not importable ({exc}); run `make kdl`", allow_module_level=True)
+    pytest.skip(f'PyKDL not importable ({exc}); run `make kdl`', allow_module_level=True)
 
 TOL = 1e-9
-PAYLOAD = dict(mass=2.2, com=[0.03, -0.01, 0.06], inertia=[0.012, 0.018, 0.01, 0.001, -0.002, 0.0015])
+PAYLOAD = dict(
+    mass=2.2, com=[0.03, -0.01, 0.06], inertia=[0.012, 0.018, 0.01, 0.001, -0.002, 0.0015]
+)
 CONTACT = ([4.0, -3.0, 7.5], [0.6, 0.2, -0.9])
-DIFFS = MaxDiff("KDL", TOL)
+DIFFS = MaxDiff('KDL', TOL)
 
 
-@pytest.fixture(scope="module", params=[(n, v) for n in SHIPPED for v in ("bare", "loaded")],
-                ids=lambda p: f"{p[0]}-{p[1]}")
+@pytest.fixture(
+    scope='module',
+    params=[(n, v) for n in SHIPPED for v in ('bare', 'loaded')],
+    ids=lambda p: f'{p[0]}-{p[1]}',
+)
 def case(request):
     name, variant = request.param
     model = load(name)
-    model = model.with_friction(viscous=[0.0] * model.dof, coulomb=[0.0] * model.dof, static=[0.0] * model.dof)
-    if variant == "loaded":
+    model = model.with_friction(
+        viscous=[0.0] * model.dof, coulomb=[0.0] * model.dof, static=[0.0] * model.dof
+    )
+    if variant == 'loaded':
         model = model.with_payload(**PAYLOAD).with_contact(*CONTACT)
     chain = kdl_chain(model)
     assert chain.getNrOfJoints() == model.dof and chain.getNrOfSegments() == model.dof + 1
-    q, qd, qdd = random_states(model, f"kdl-{name}-{variant}", 10)
-    return model, chain, q, qd, qdd, f"{name}-{variant}"
+    q, qd, qdd = random_states(model, f'kdl-{name}-{variant}', 10)
+    return model, chain, q, qd, qdd, f'{name}-{variant}'
 
 
-@pytest.fixture(scope="module", autouse=True)
+@pytest.fixture(scope='module', autouse=True)
 def report():
     yield
     DIFFS.report()
@@ -57,11 +68,13 @@ def test_rne_inverse_dynamics_with_contact(case):
     solver = kdl.ChainIdSolver_RNE(chain, _gravity(model))
     wrenches = [kdl.Wrench() for _ in range(chain.getNrOfSegments())]
     f, n = model.contact.force, model.contact.torque
-    wrenches[-1] = kdl.Wrench(kdl.Vector(*(-f).tolist()), kdl.Vector(*(-n).tolist()))  # ON the robot
+    wrenches[-1] = kdl.Wrench(
+        kdl.Vector(*(-f).tolist()), kdl.Vector(*(-n).tolist())
+    )  # ON the robot
     out = kdl.JntArray(model.dof)
     for x, v, a in zip(q, qd, qdd):
         assert solver.CartToJnt(kdl_array(x), kdl_array(v), kdl_array(a), wrenches, out) >= 0
-        _check(f"{tag} ChainIdSolver_RNE", dyn.inverse_dynamics(model, x, v, a), kdl_to_numpy(out))
+        _check(f'{tag} ChainIdSolver_RNE', dyn.inverse_dynamics(model, x, v, a), kdl_to_numpy(out))
 
 
 def test_dynparam_mass_gravity_coriolis(case):
@@ -73,11 +86,11 @@ def test_dynparam_mass_gravity_coriolis(case):
     c = kdl.JntArray(n)
     for x, v in zip(q, qd):
         assert param.JntToMass(kdl_array(x), h) >= 0
-        _check(f"{tag} ChainDynParam mass", dyn.mass_matrix(model, x), kdl_to_numpy(h, n, n))
+        _check(f'{tag} ChainDynParam mass', dyn.mass_matrix(model, x), kdl_to_numpy(h, n, n))
         assert param.JntToGravity(kdl_array(x), g) >= 0
-        _check(f"{tag} ChainDynParam gravity", dyn.gravity_torques(model, x), kdl_to_numpy(g))
+        _check(f'{tag} ChainDynParam gravity', dyn.gravity_torques(model, x), kdl_to_numpy(g))
         assert param.JntToCoriolis(kdl_array(x), kdl_array(v), c) >= 0
-        _check(f"{tag} ChainDynParam coriolis", dyn.velocity_torques(model, x, v), kdl_to_numpy(c))
+        _check(f'{tag} ChainDynParam coriolis', dyn.velocity_torques(model, x, v), kdl_to_numpy(c))
 
 
 def test_jacobian_and_forward_kinematics(case):
@@ -91,7 +104,9 @@ def test_jacobian_and_forward_kinematics(case):
     frame = kdl.Frame()
     for x in q:
         assert jac_solver.JntToJac(kdl_array(x), jac) >= 0
-        _check(f"{tag} jacobian (base)", dyn.jacobian(model, x, frame="base"), kdl_to_numpy(jac, 6, n))
+        _check(
+            f'{tag} jacobian (base)', dyn.jacobian(model, x, frame='base'), kdl_to_numpy(jac, 6, n)
+        )
         assert fk.JntToCart(kdl_array(x), frame) >= 0
         t = np.array([[frame.M[r, c] for c in range(3)] + [frame.p[r]] for r in range(3)])
-        _check(f"{tag} tool pose", dyn.forward_kinematics(model, x)[-1][:3], t)
+        _check(f'{tag} tool pose', dyn.forward_kinematics(model, x)[-1][:3], t)

@@ -6,41 +6,53 @@ depend on the DH conversion. Friction is off (Pinocchio has no joint friction mo
 Tolerance: max abs difference <= 1e-9 (observed ~1e-13; run with ``-s`` to print).
 """
 
+from helpers import load
+from helpers import SHIPPED
+from helpers.reference import MaxDiff
+from helpers.reference import pinocchio_fext
+from helpers.reference import pinocchio_model
+from helpers.reference import random_states
+from newton_euler_ros import dynamics as dyn
 import numpy as np
 import pytest
 
-from helpers import SHIPPED, load
-from newton_euler_ros import dynamics as dyn
-from helpers.reference import MaxDiff, pinocchio_fext, pinocchio_model, random_states
-
-pin = pytest.importorskip("pinocchio")
+pin = pytest.importorskip('pinocchio')
 
 TOL = 1e-9
-PAYLOAD = dict(mass=2.2, com=[0.03, -0.01, 0.06], inertia=[0.012, 0.018, 0.01, 0.001, -0.002, 0.0015])
+PAYLOAD = dict(
+    mass=2.2, com=[0.03, -0.01, 0.06], inertia=[0.012, 0.018, 0.01, 0.001, -0.002, 0.0015]
+)
 CONTACT = ([4.0, -3.0, 7.5], [0.6, 0.2, -0.9])
-VARIANTS = ("bare", "loaded")
-DIFFS = MaxDiff("Pinocchio", TOL)
+VARIANTS = ('bare', 'loaded')
+DIFFS = MaxDiff('Pinocchio', TOL)
 
 
 def _model(name, variant):
-    m = load(name).with_friction(viscous=[0.0] * load(name).dof, coulomb=[0.0] * load(name).dof,
-                                 static=[0.0] * load(name).dof)
-    if variant == "loaded":
+    m = load(name).with_friction(
+        viscous=[0.0] * load(name).dof,
+        coulomb=[0.0] * load(name).dof,
+        static=[0.0] * load(name).dof,
+    )
+    if variant == 'loaded':
         m = m.with_payload(**PAYLOAD).with_contact(*CONTACT)
     return m
 
 
-@pytest.fixture(scope="module", params=[(n, v) for n in SHIPPED for v in VARIANTS], ids=lambda p: f"{p[0]}-{p[1]}")
+@pytest.fixture(
+    scope='module',
+    params=[(n, v) for n in SHIPPED for v in VARIANTS],
+    ids=lambda p: f'{p[0]}-{p[1]}',
+)
 def case(request):
     name, variant = request.param
     model = _model(name, variant)
     pm, pd, fid = pinocchio_model(model)
     fext = pinocchio_fext(model, pm, model.contact.force, model.contact.torque)
-    q, qd, qdd = random_states(model, f"{name}-{variant}", 12)
-    return model, pm, pd, fid, fext, q, qd, qdd, f"{name}-{variant}"
+    q, qd, qdd = random_states(model, f'{name}-{variant}', 12)
+    return model, pm, pd, fid, fext, q, qd, qdd, f'{name}-{variant}'
 
 
-@pytest.fixture(scope="module", autouse=True)
+@pytest.fixture(scope='module', autouse=True)
 def report():
     yield
     DIFFS.report()
@@ -58,9 +70,14 @@ def test_model_has_same_mass_and_dof(case):
 def test_inverse_dynamics(case):
     model, pm, pd, fid, fext, q, qd, qdd, tag = case
     for x, v, a in zip(q, qd, qdd):
-        _check(f"{tag} rnea", dyn.inverse_dynamics(model, x, v, a), pin.rnea(pm, pd, x, v, a, fext))
-    _check(f"{tag} rnea batch", dyn.inverse_dynamics(model, q, qd, qdd),
-           [pin.rnea(pm, pd, x, v, a, fext) for x, v, a in zip(q, qd, qdd)])
+        _check(
+            f'{tag} rnea', dyn.inverse_dynamics(model, x, v, a), pin.rnea(pm, pd, x, v, a, fext)
+        )
+    _check(
+        f'{tag} rnea batch',
+        dyn.inverse_dynamics(model, q, qd, qdd),
+        [pin.rnea(pm, pd, x, v, a, fext) for x, v, a in zip(q, qd, qdd)],
+    )
 
 
 def test_gravity_velocity_and_contact_terms(case):
@@ -68,10 +85,22 @@ def test_gravity_velocity_and_contact_terms(case):
     n = model.dof
     for x, v in zip(q, qd):
         g = pin.computeGeneralizedGravity(pm, pd, x)
-        _check(f"{tag} gravity", dyn.gravity_torques(model, x), g)
-        _check(f"{tag} velocity (nle - g)", dyn.velocity_torques(model, x, v), pin.nonLinearEffects(pm, pd, x, v) - g)
-        _check(f"{tag} coriolis matrix", dyn.velocity_torques(model, x, v), pin.computeCoriolisMatrix(pm, pd, x, v) @ v)
-        _check(f"{tag} contact", dyn.contact_torques(model, x), pin.rnea(pm, pd, x, np.zeros(n), np.zeros(n), fext) - g)
+        _check(f'{tag} gravity', dyn.gravity_torques(model, x), g)
+        _check(
+            f'{tag} velocity (nle - g)',
+            dyn.velocity_torques(model, x, v),
+            pin.nonLinearEffects(pm, pd, x, v) - g,
+        )
+        _check(
+            f'{tag} coriolis matrix',
+            dyn.velocity_torques(model, x, v),
+            pin.computeCoriolisMatrix(pm, pd, x, v) @ v,
+        )
+        _check(
+            f'{tag} contact',
+            dyn.contact_torques(model, x),
+            pin.rnea(pm, pd, x, np.zeros(n), np.zeros(n), fext) - g,
+        )
 
 
 def test_mass_matrix(case):
@@ -79,7 +108,7 @@ def test_mass_matrix(case):
     for x in q:
         m = pin.crba(pm, pd, x)
         m = np.triu(m) + np.triu(m, 1).T  # Pinocchio fills the upper triangle
-        _check(f"{tag} mass matrix", dyn.mass_matrix(model, x), m)
+        _check(f'{tag} mass matrix', dyn.mass_matrix(model, x), m)
 
 
 def test_jacobians_tool_and_base(case):
@@ -87,16 +116,28 @@ def test_jacobians_tool_and_base(case):
     for x, v in zip(q, qd):
         pin.computeJointJacobians(pm, pd, x)
         pin.updateFramePlacements(pm, pd)
-        _check(f"{tag} jacobian tool (LOCAL)", dyn.jacobian(model, x, frame="tool"),
-               pin.getFrameJacobian(pm, pd, fid, pin.LOCAL))
-        _check(f"{tag} jacobian base (LOCAL_WORLD_ALIGNED)", dyn.jacobian(model, x, frame="base"),
-               pin.getFrameJacobian(pm, pd, fid, pin.LOCAL_WORLD_ALIGNED))
+        _check(
+            f'{tag} jacobian tool (LOCAL)',
+            dyn.jacobian(model, x, frame='tool'),
+            pin.getFrameJacobian(pm, pd, fid, pin.LOCAL),
+        )
+        _check(
+            f'{tag} jacobian base (LOCAL_WORLD_ALIGNED)',
+            dyn.jacobian(model, x, frame='base'),
+            pin.getFrameJacobian(pm, pd, fid, pin.LOCAL_WORLD_ALIGNED),
+        )
         pin.computeJointJacobiansTimeVariation(pm, pd, x, v)
         pin.updateFramePlacements(pm, pd)
-        _check(f"{tag} jacobian dot tool (LOCAL)", dyn.jacobian_derivative(model, x, v, frame="tool"),
-               pin.getFrameJacobianTimeVariation(pm, pd, fid, pin.LOCAL))
-        _check(f"{tag} jacobian dot base (LWA)", dyn.jacobian_derivative(model, x, v, frame="base"),
-               pin.getFrameJacobianTimeVariation(pm, pd, fid, pin.LOCAL_WORLD_ALIGNED))
+        _check(
+            f'{tag} jacobian dot tool (LOCAL)',
+            dyn.jacobian_derivative(model, x, v, frame='tool'),
+            pin.getFrameJacobianTimeVariation(pm, pd, fid, pin.LOCAL),
+        )
+        _check(
+            f'{tag} jacobian dot base (LWA)',
+            dyn.jacobian_derivative(model, x, v, frame='base'),
+            pin.getFrameJacobianTimeVariation(pm, pd, fid, pin.LOCAL_WORLD_ALIGNED),
+        )
 
 
 def test_forward_kinematics(case):
@@ -104,9 +145,9 @@ def test_forward_kinematics(case):
     for x in q:
         pin.framesForwardKinematics(pm, pd, x)
         t = dyn.forward_kinematics(model, x)
-        _check(f"{tag} tool pose", t[-1], pd.oMf[fid].homogeneous)
+        _check(f'{tag} tool pose', t[-1], pd.oMf[fid].homogeneous)
         for i in range(model.dof):
-            _check(f"{tag} joint poses", t[i], pd.oMi[i + 1].homogeneous)
+            _check(f'{tag} joint poses', t[i], pd.oMi[i + 1].homogeneous)
 
 
 def test_forward_dynamics_aba(case):
@@ -117,12 +158,20 @@ def test_forward_dynamics_aba(case):
     for x, v, a in zip(q, qd, qdd):
         tau = pin.rnea(pm, pd, x, v, a, fext).copy()
         ours = dyn.forward_dynamics(model, x, v, tau)
-        _check(f"{tag} aba", ours, pin.aba(pm, pd, x, v, tau, fext))
-        _check(f"{tag} forward(pin.rnea) = qdd", ours, a)
+        _check(f'{tag} aba', ours, pin.aba(pm, pd, x, v, tau, fext))
+        _check(f'{tag} forward(pin.rnea) = qdd', ours, a)
 
 
 def test_energies(case):
     model, pm, pd, fid, fext, q, qd, qdd, tag = case
     for x, v in zip(q, qd):
-        _check(f"{tag} kinetic energy", dyn.kinetic_energy(model, x, v), pin.computeKineticEnergy(pm, pd, x, v))
-        _check(f"{tag} potential energy", dyn.potential_energy(model, x), pin.computePotentialEnergy(pm, pd, x))
+        _check(
+            f'{tag} kinetic energy',
+            dyn.kinetic_energy(model, x, v),
+            pin.computeKineticEnergy(pm, pd, x, v),
+        )
+        _check(
+            f'{tag} potential energy',
+            dyn.potential_energy(model, x),
+            pin.computePotentialEnergy(pm, pd, x),
+        )

@@ -17,6 +17,7 @@ can be checked); the node rejected nothing of the valid flood (``effort`` is NaN
 ``-m soak`` (``make soak``): 60 s at 10 kHz with 20 % malformed joint_states and malformed
 accelerations / references / wrenches mixed in; rejections counted by reason.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -29,8 +30,8 @@ import time
 import numpy as np
 
 #: the flood's joint_states name order: reversed model order plus two gripper joints
-PANDA = tuple(f"panda_joint{i}" for i in range(1, 8))
-EXTRA = ("panda_finger_joint1", "panda_finger_joint2")
+PANDA = tuple(f'panda_joint{i}' for i in range(1, 8))
+EXTRA = ('panda_finger_joint1', 'panda_finger_joint2')
 Q0 = np.array([0.1, -0.7, 0.2, -2.2, 0.1, 1.6, 0.7])
 
 
@@ -50,43 +51,49 @@ def _stamp_parts(t: float) -> tuple[int, int]:
 def publisher_main(argv=None) -> int:
     """The flooding process: publish ``rate`` JointStates/s for ``duration`` s, report JSON."""
     ap = argparse.ArgumentParser()
-    ap.add_argument("--publish", required=True, help="node name (topics /<name>/...)")
-    ap.add_argument("--rate", type=float, default=10_000.0)
-    ap.add_argument("--duration", type=float, default=10.0)
-    ap.add_argument("--malformed", type=float, default=0.0, help="fraction of malformed joint_states")
-    ap.add_argument("--seed", type=int, default=6)
+    ap.add_argument('--publish', required=True, help='node name (topics /<name>/...)')
+    ap.add_argument('--rate', type=float, default=10_000.0)
+    ap.add_argument('--duration', type=float, default=10.0)
+    ap.add_argument(
+        '--malformed', type=float, default=0.0, help='fraction of malformed joint_states'
+    )
+    ap.add_argument('--seed', type=int, default=6)
     a = ap.parse_args(argv)
 
-    import rclpy
     from geometry_msgs.msg import WrenchStamped
+    import rclpy
     from rclpy.qos import qos_profile_sensor_data
     from sensor_msgs.msg import JointState
     from std_msgs.msg import Float64MultiArray
     from trajectory_msgs.msg import JointTrajectory
 
     rclpy.init()
-    node = rclpy.create_node(f"flood_pub_{os.getpid()}")
-    ns = f"/{a.publish}"
-    pub = node.create_publisher(JointState, f"{ns}/joint_states", qos_profile_sensor_data)
+    node = rclpy.create_node(f'flood_pub_{os.getpid()}')
+    ns = f'/{a.publish}'
+    pub = node.create_publisher(JointState, f'{ns}/joint_states', qos_profile_sensor_data)
     others = {
-        "desired_accelerations": node.create_publisher(Float64MultiArray, f"{ns}/desired_accelerations", 10),
-        "reference": node.create_publisher(JointTrajectory, f"{ns}/reference", 10),
-        "contact_wrench": node.create_publisher(WrenchStamped, f"{ns}/contact_wrench", 10),
+        'desired_accelerations': node.create_publisher(
+            Float64MultiArray, f'{ns}/desired_accelerations', 10
+        ),
+        'reference': node.create_publisher(JointTrajectory, f'{ns}/reference', 10),
+        'contact_wrench': node.create_publisher(WrenchStamped, f'{ns}/contact_wrench', 10),
     }
     rng = np.random.default_rng(a.seed)
     names = list(reversed(PANDA)) + list(EXTRA)
     nan9 = [math.nan] * 9
     msg = JointState()
     msg.name = names
-    msg.effort = nan9                  # real drivers: effort NaN; never a reason to reject
+    msg.effort = nan9  # real drivers: effort NaN; never a reason to reject
     malformed: dict[str, int] = {}
     end = time.monotonic() + 15.0
     while pub.get_subscription_count() == 0 and time.monotonic() < end:
         time.sleep(0.01)
     if a.malformed:
-        while time.monotonic() < end and any(p.get_subscription_count() == 0 for p in others.values()):
+        while time.monotonic() < end and any(
+            p.get_subscription_count() == 0 for p in others.values()
+        ):
             time.sleep(0.01)
-    print("FLOOD START", flush=True)
+    print('FLOOD START', flush=True)
 
     def bad_js(k: int):
         kind = k % 6
@@ -98,41 +105,55 @@ def publisher_main(argv=None) -> int:
         m.position = [float(x) for x in q]
         m.velocity = [float(x) for x in qd]
         if kind == 0:
-            m.position[int(rng.integers(0, 7))] = float(rng.choice([math.nan, math.inf, -math.inf]))
-            r = "joint_states.non_finite"
+            m.position[int(rng.integers(0, 7))] = float(
+                rng.choice([math.nan, math.inf, -math.inf])
+            )
+            r = 'joint_states.non_finite'
         elif kind == 1:
             m.velocity = m.velocity[:3]
-            r = "joint_states.length_mismatch"
+            r = 'joint_states.length_mismatch'
         elif kind == 2:
             m.name = list(PANDA[:6]) + [PANDA[0]]
-            r = "joint_states.duplicate_name"
+            r = 'joint_states.duplicate_name'
         elif kind == 3:
-            m.name = ["wheel_left", "wheel_right"]
+            m.name = ['wheel_left', 'wheel_right']
             m.position, m.velocity = [0.0, 0.0], [math.nan, math.nan]
-            r = "joint_states.no_model_joints"
+            r = 'joint_states.no_model_joints'
         elif kind == 4:
             m.name, m.position, m.velocity = [], [], []
-            r = "joint_states.empty"
+            r = 'joint_states.empty'
         else:
             m.header.stamp.sec, m.header.stamp.nanosec = _stamp_parts(t - 100.0)
-            r = "joint_states.stamp_backwards"
+            r = 'joint_states.stamp_backwards'
         malformed[r] = malformed.get(r, 0) + 1
         return m
 
     def bad_other(k: int):
         kind = k % 4
         if kind == 0:
-            r, topic, m = "desired_accelerations.wrong_length", "desired_accelerations", Float64MultiArray(data=[1.0] * 3)
+            r, topic, m = (
+                'desired_accelerations.wrong_length',
+                'desired_accelerations',
+                Float64MultiArray(data=[1.0] * 3),
+            )
         elif kind == 1:
             d = [0.0] * 7
             d[3] = math.nan
-            r, topic, m = "desired_accelerations.non_finite", "desired_accelerations", Float64MultiArray(data=d)
+            r, topic, m = (
+                'desired_accelerations.non_finite',
+                'desired_accelerations',
+                Float64MultiArray(data=d),
+            )
         elif kind == 2:
-            r, topic, m = "reference.no_points", "reference", JointTrajectory(joint_names=list(PANDA))
+            r, topic, m = (
+                'reference.no_points',
+                'reference',
+                JointTrajectory(joint_names=list(PANDA)),
+            )
         else:
             m = WrenchStamped()
             m.wrench.force.x = math.inf
-            r, topic = "contact_wrench.non_finite", "contact_wrench"
+            r, topic = 'contact_wrench.non_finite', 'contact_wrench'
         malformed[r] = malformed.get(r, 0) + 1
         others[topic].publish(m)
 
@@ -167,32 +188,48 @@ def publisher_main(argv=None) -> int:
                 time.sleep(ahead)
         elapsed = time.perf_counter() - t0
     finally:
-        print(json.dumps({"sent": sent, "elapsed": elapsed, "rate": sent / elapsed, "last_wall": last_wall,
-                          "malformed": malformed}), flush=True)
+        print(
+            json.dumps(
+                {
+                    'sent': sent,
+                    'elapsed': elapsed,
+                    'rate': sent / elapsed,
+                    'last_wall': last_wall,
+                    'malformed': malformed,
+                }
+            ),
+            flush=True,
+        )
         node.destroy_node()
         rclpy.try_shutdown()
     return 0
 
 
-if __name__ == "__main__" and "--publish" in sys.argv:
+if __name__ == '__main__' and '--publish' in sys.argv:
     sys.exit(publisher_main())
-
-# ----------------------------------------------------------------------------- the test
-import pytest  # noqa: E402
-
-from newton_euler_ros import dynamics  # noqa: E402
-from newton_euler_ros.configs import config_path  # noqa: E402
-from newton_euler_ros.model import RobotModel  # noqa: E402
-
-from helpers.ros import (PYTHON, NodeProcess, Probe, fastdds_segments, mapped_by_live_process,  # noqa: E402
-                         segments_of, stamp_of, unique_name)
 
 import signal  # noqa: E402
 
+from helpers.ros import fastdds_segments
+from helpers.ros import mapped_by_live_process  # noqa: E402
+from helpers.ros import NodeProcess
+from helpers.ros import Probe
+from helpers.ros import PYTHON
+from helpers.ros import segments_of
+from helpers.ros import stamp_of
+from helpers.ros import unique_name
+from newton_euler_ros import dynamics  # noqa: E402
+from newton_euler_ros.configs import config_path  # noqa: E402
+from newton_euler_ros.model import RobotModel  # noqa: E402
+# ----------------------------------------------------------------------------- the test
+import pytest  # noqa: E402
+
 pytestmark = pytest.mark.ros
-rclpy = pytest.importorskip("rclpy")
+rclpy = pytest.importorskip('rclpy')
 from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
-from rclpy.qos import QoSProfile, ReliabilityPolicy, qos_profile_sensor_data  # noqa: E402
+from rclpy.qos import qos_profile_sensor_data  # noqa: E402
+from rclpy.qos import QoSProfile
+from rclpy.qos import ReliabilityPolicy
 from sensor_msgs.msg import JointState  # noqa: E402
 from std_msgs.msg import Float64MultiArray  # noqa: E402
 
@@ -204,11 +241,11 @@ NORMAL_HZ = 200.0
 
 def rss(pid: int) -> int:
     """Resident set size of ``pid`` in bytes (VmRSS)."""
-    with open(f"/proc/{pid}/status") as f:
+    with open(f'/proc/{pid}/status') as f:
         for line in f:
-            if line.startswith("VmRSS:"):
+            if line.startswith('VmRSS:'):
                 return int(line.split()[1]) * 1024
-    raise RuntimeError("no VmRSS")
+    raise RuntimeError('no VmRSS')
 
 
 class Latency:
@@ -217,14 +254,14 @@ class Latency:
 
     def __init__(self, probe: Probe, name: str):
         self.probe, self.name = probe, name
-        self.sent: dict[tuple[int, int], float] = {}       # stamp -> wall time sent
-        self.latency: dict[tuple[int, int], float] = {}    # stamp -> seconds
-        self.flood_outputs: list = []                     # feedforward for the flood's messages
+        self.sent: dict[tuple[int, int], float] = {}  # stamp -> wall time sent
+        self.latency: dict[tuple[int, int], float] = {}  # stamp -> seconds
+        self.flood_outputs: list = []  # feedforward for the flood's messages
         self.all_outputs = 0
         self.non_finite = 0
         self.normal_last = None
-        probe.node.create_subscription(JointState, f"/{name}/feedforward", self._on_ff, KEEP_200)
-        self.pub = probe.publisher(f"/{name}/joint_states", JointState, qos_profile_sensor_data)
+        probe.node.create_subscription(JointState, f'/{name}/feedforward', self._on_ff, KEEP_200)
+        self.pub = probe.publisher(f'/{name}/joint_states', JointState, qos_profile_sensor_data)
 
     def _on_ff(self, m):
         now = time.time()
@@ -264,7 +301,7 @@ class Latency:
                 if rem <= 0:
                     break
                 ex.spin_once(timeout_sec=rem)
-        self.probe.spin_for(0.3)   # late arrivals
+        self.probe.spin_for(0.3)  # late arrivals
         return [(self.sent[key], self.latency.get(key)) for key in keys]
 
 
@@ -277,33 +314,45 @@ def _diag_input(diags, name, after):
     for t, m in reversed(diags):
         if t > after:
             for s in m.status:
-                if s.name == f"{name}: input":
+                if s.name == f'{name}: input':
                     return {kv.key: kv.value for kv in s.values}
     return None
 
 
 def run_flood(rate: float, duration: float, malformed: float):
-    name = unique_name("idn_flood")
-    node = NodeProcess.module("inverse_dynamics_node", name, "-p", "diagnostics_period:=0.5",
-                              "-r", f"joint_states:=/{name}/joint_states")
+    name = unique_name('idn_flood')
+    node = NodeProcess.module(
+        'inverse_dynamics_node',
+        name,
+        '-p',
+        'diagnostics_period:=0.5',
+        '-r',
+        f'joint_states:=/{name}/joint_states',
+    )
     probe = None
     flood = None
     report = {}
     try:
-        assert node.wait_for_output("ready", 60), node.output()
+        assert node.wait_for_output('ready', 60), node.output()
         assert "embedded default robot 'panda'" in node.output()
         pid = node.proc.pid
-        model = RobotModel.from_yaml(config_path("panda"))
-        probe = Probe(unique_name("flood_probe"))
+        model = RobotModel.from_yaml(config_path('panda'))
+        probe = Probe(unique_name('flood_probe'))
         lat = Latency(probe, name)
-        for t, typ in (("gravity_compensation", JointState), ("effort_command", Float64MultiArray),
-                       ("mass_matrix", Float64MultiArray)):
-            probe.subscribe(f"/{name}/{t}", typ, KEEP_200)
+        for t, typ in (
+            ('gravity_compensation', JointState),
+            ('effort_command', Float64MultiArray),
+            ('mass_matrix', Float64MultiArray),
+        ):
+            probe.subscribe(f'/{name}/{t}', typ, KEEP_200)
         diags = []
-        probe.node.create_subscription(DiagnosticArray, "/diagnostics",
-                                       lambda m: diags.append((time.monotonic(), m)), 50)
-        assert probe.wait_connected(f"/{name}/joint_states", JointState, qos=qos_profile_sensor_data)
-        assert probe.wait_for(lambda: probe.node.count_publishers(f"/{name}/feedforward") > 0, 10)
+        probe.node.create_subscription(
+            DiagnosticArray, '/diagnostics', lambda m: diags.append((time.monotonic(), m)), 50
+        )
+        assert probe.wait_connected(
+            f'/{name}/joint_states', JointState, qos=qos_profile_sensor_data
+        )
+        assert probe.wait_for(lambda: probe.node.count_publishers(f'/{name}/feedforward') > 0, 10)
 
         # warm-up (discovery, JIT), then the baseline band at the normal rate
         warm = lat.run(1.0)
@@ -317,16 +366,30 @@ def run_flood(rate: float, duration: float, malformed: float):
             base_ratios.append(round(base_ratio, 3))
             if base_ratio > 0.9:
                 break
-        assert base_ratio > 0.9, f"normal-rate messages answered in 3 baseline attempts: {base_ratios}"
+        assert (
+            base_ratio > 0.9
+        ), f'normal-rate messages answered in 3 baseline attempts: {base_ratios}'
         b_med, b_p90 = float(np.median(base_lat)), float(np.percentile(base_lat, 90))
         # the value for a normal-rate input equals the library's
         expect0 = dynamics.inverse_dynamics(model, Q0, np.zeros(7), np.zeros(7))
         rss_before = rss(pid)
 
         # the flood, from another process
-        flood = NodeProcess([PYTHON, os.path.abspath(__file__), "--publish", name, "--rate", str(rate),
-                             "--duration", str(duration), "--malformed", str(malformed)])
-        assert flood.wait_for_output("FLOOD START", 30), flood.output()
+        flood = NodeProcess(
+            [
+                PYTHON,
+                os.path.abspath(__file__),
+                '--publish',
+                name,
+                '--rate',
+                str(rate),
+                '--duration',
+                str(duration),
+                '--malformed',
+                str(malformed),
+            ]
+        )
+        assert flood.wait_for_output('FLOOD START', 30), flood.output()
         rss_peak = rss_before
         t_flood = time.monotonic()
         while flood.alive() and time.monotonic() - t_flood < duration + 30:
@@ -338,11 +401,11 @@ def run_flood(rate: float, duration: float, malformed: float):
         assert node.alive(), node.output()[-3000:]
 
         # after the flood: normal rate again; the window 1..3 s after the last flood message
-        probe.spin_for(0.2)   # take the flood's outputs queued in the probe first (its own backlog)
-        post = lat.run(max(0.5, res["last_wall"] + 3.2 - time.time()))
+        probe.spin_for(0.2)  # take the flood's outputs queued in the probe first (its own backlog)
+        post = lat.run(max(0.5, res['last_wall'] + 3.2 - time.time()))
         rss_after = rss(pid)
         rss_peak = max(rss_peak, rss_after)
-        post_lat_all = [(t - res["last_wall"], x) for t, x in post]
+        post_lat_all = [(t - res['last_wall'], x) for t, x in post]
         window = [(t, x) for t, x in post_lat_all if 1.0 <= t <= 3.0]
         w_lat, w_ratio = _band(window)
         bins = {}
@@ -352,34 +415,49 @@ def run_flood(rate: float, duration: float, malformed: float):
         # (messages queued during the flood) shows up as 100s of ms or as no answer at all
         thr_med, thr_p90 = 3.0 * b_med + 0.010, 3.0 * b_p90 + 0.020
         first_post = post_lat_all[0][0]
-        recovered = next((round(k * 0.1, 1) for k, xs in sorted(bins.items())
-                          if sum(x is not None for x in xs) >= 0.8 * len(xs)
-                          and np.median([x for x in xs if x is not None]) <= thr_med), None)
+        recovered = next(
+            (
+                round(k * 0.1, 1)
+                for k, xs in sorted(bins.items())
+                if sum(x is not None for x in xs) >= 0.8 * len(xs)
+                and np.median([x for x in xs if x is not None]) <= thr_med
+            ),
+            None,
+        )
         # diagnostics after everything: what the node received, output and rejected
         t_d = time.monotonic()
         assert probe.wait_for(lambda: _diag_input(diags, name, t_d) is not None, 3)
         inp = _diag_input(diags, name, t_d)
         report = dict(
-            achieved_rate_hz=round(res["rate"], 1), sent=res["sent"], elapsed_s=round(res["elapsed"], 2),
-            node_received=int(inp["joint_states.received"]), node_outputs=int(inp["outputs.total"]),
-            node_received_during_flood=int(inp["joint_states.received"]) - len(lat.sent),
-            rejected={k[9:]: int(v) for k, v in inp.items() if k.startswith("rejected.")},
-            rss_before_mb=round(rss_before / MB, 2), rss_peak_growth_mb=round((rss_peak - rss_before) / MB, 2),
+            achieved_rate_hz=round(res['rate'], 1),
+            sent=res['sent'],
+            elapsed_s=round(res['elapsed'], 2),
+            node_received=int(inp['joint_states.received']),
+            node_outputs=int(inp['outputs.total']),
+            node_received_during_flood=int(inp['joint_states.received']) - len(lat.sent),
+            rejected={k[9:]: int(v) for k, v in inp.items() if k.startswith('rejected.')},
+            rss_before_mb=round(rss_before / MB, 2),
+            rss_peak_growth_mb=round((rss_peak - rss_before) / MB, 2),
             rss_growth_mb=round((rss_after - rss_before) / MB, 2),
             baseline_ms=dict(median=round(b_med * 1e3, 3), p90=round(b_p90 * 1e3, 3)),
             baseline_answered=base_ratios,
-            after_1_3s_ms=dict(median=round(float(np.median(w_lat)) * 1e3, 3) if len(w_lat) else None,
-                               p90=round(float(np.percentile(w_lat, 90)) * 1e3, 3) if len(w_lat) else None,
-                               answered=round(w_ratio, 3)),
-            post_starts_after_s=round(first_post, 3), recovered_after_s=recovered, flood_outputs_checked=len(lat.flood_outputs),
-            malformed_sent=res["malformed"])
-        print("flood:", json.dumps(report))
+            after_1_3s_ms=dict(
+                median=round(float(np.median(w_lat)) * 1e3, 3) if len(w_lat) else None,
+                p90=round(float(np.percentile(w_lat, 90)) * 1e3, 3) if len(w_lat) else None,
+                answered=round(w_ratio, 3),
+            ),
+            post_starts_after_s=round(first_post, 3),
+            recovered_after_s=recovered,
+            flood_outputs_checked=len(lat.flood_outputs),
+            malformed_sent=res['malformed'],
+        )
+        print('flood:', json.dumps(report))
 
         # --- assertions
         assert node.alive(), node.output()[-3000:]
-        assert res["rate"] > 0.5 * rate, f"the flood only reached {res['rate']:.0f} Hz"
+        assert res['rate'] > 0.5 * rate, f"the flood only reached {res['rate']:.0f} Hz"
         # it really was flooded: far more than the normal rate arrived and was processed
-        assert report["node_received_during_flood"] > 0.5 * NORMAL_HZ * duration, report
+        assert report['node_received_during_flood'] > 0.5 * NORMAL_HZ * duration, report
         assert rss_after - rss_before < 10 * MB, report
         assert recovered is not None and recovered <= 1.0, report
         # answered in the 2 s window from 1 s after the flood: > 85 % leaves room for one stall
@@ -392,34 +470,51 @@ def run_flood(rate: float, duration: float, malformed: float):
         for m in lat.flood_outputs:
             assert list(m.name) == list(PANDA)
             q, qd = flood_state(stamp_of(m))
-            np.testing.assert_allclose(m.effort, dynamics.inverse_dynamics(model, q, qd, np.zeros(7)),
-                                       rtol=1e-12, atol=1e-9)
+            np.testing.assert_allclose(
+                m.effort,
+                dynamics.inverse_dynamics(model, q, qd, np.zeros(7)),
+                rtol=1e-12,
+                atol=1e-9,
+            )
         done = [k for k in lat.latency]
         assert done
-        for t, typ_field in (("gravity_compensation", "effort"), ("effort_command", "data"),
-                             ("mass_matrix", "data")):
-            msgs = probe.received[f"/{name}/{t}"]
+        for t, typ_field in (
+            ('gravity_compensation', 'effort'),
+            ('effort_command', 'data'),
+            ('mass_matrix', 'data'),
+        ):
+            msgs = probe.received[f'/{name}/{t}']
             assert msgs, t
             assert all(np.isfinite(getattr(m, typ_field)).all() for m in msgs), t
-        grav = [m for m in probe.received[f"/{name}/gravity_compensation"]
-                if (m.header.stamp.sec, m.header.stamp.nanosec) not in lat.sent]
+        grav = [
+            m
+            for m in probe.received[f'/{name}/gravity_compensation']
+            if (m.header.stamp.sec, m.header.stamp.nanosec) not in lat.sent
+        ]
         for m in grav[:200]:
             q, _ = flood_state(stamp_of(m))
-            np.testing.assert_allclose(m.effort, dynamics.gravity_torques(model, q), rtol=1e-12, atol=1e-9)
+            np.testing.assert_allclose(
+                m.effort, dynamics.gravity_torques(model, q), rtol=1e-12, atol=1e-9
+            )
         # the normal-rate outputs (fixed q) equal the library's value: checked on the last one
-        last_normal = [m for m in probe.received[f"/{name}/gravity_compensation"]
-                       if (m.header.stamp.sec, m.header.stamp.nanosec) in lat.sent]
+        last_normal = [
+            m
+            for m in probe.received[f'/{name}/gravity_compensation']
+            if (m.header.stamp.sec, m.header.stamp.nanosec) in lat.sent
+        ]
         assert last_normal
-        np.testing.assert_allclose(last_normal[-1].effort, dynamics.gravity_torques(model, Q0), rtol=0, atol=1e-12)
+        np.testing.assert_allclose(
+            last_normal[-1].effort, dynamics.gravity_torques(model, Q0), rtol=0, atol=1e-12
+        )
         np.testing.assert_allclose(lat.normal_last.effort, expect0, rtol=0, atol=1e-12)
         # rejections: none for the valid flood; for the soak each counted (at most what was sent)
-        rejected = {k: v for k, v in report["rejected"].items() if k != "total"}
+        rejected = {k: v for k, v in report['rejected'].items() if k != 'total'}
         if not malformed:
             assert rejected == {}, rejected
         else:
-            for reason, n in res["malformed"].items():
+            for reason, n in res['malformed'].items():
                 assert 0 < rejected.get(reason, 0) <= n, (reason, rejected.get(reason), n)
-            assert set(rejected) <= set(res["malformed"]), rejected
+            assert set(rejected) <= set(res['malformed']), rejected
         return report
     finally:
         if flood is not None:
@@ -430,7 +525,7 @@ def run_flood(rate: float, duration: float, malformed: float):
         out = node.output()
         node.close()
         assert rc == 0, out[-3000:]
-        assert "Traceback" not in out, out[-3000:]
+        assert 'Traceback' not in out, out[-3000:]
 
 
 def test_flood_10khz_10s():
@@ -442,35 +537,47 @@ def test_flood_soak_60s_mixed_malformed():
     run_flood(10_000.0, 60.0, 0.2)
 
 
-@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
+@pytest.mark.parametrize('sig', [signal.SIGINT, signal.SIGTERM], ids=['SIGINT', 'SIGTERM'])
 def test_signal_during_flood_ends_node_cleanly(sig):
     """Shutdown under load: SIGINT/SIGTERM in the middle of a 10 kHz flood still end the node
     within 1 s, exit 0, no traceback, none of its Fast DDS segments left behind."""
-    name = unique_name("idn_flood_sig")
-    node = NodeProcess.module("inverse_dynamics_node", name, "-r", f"joint_states:=/{name}/joint_states")
+    name = unique_name('idn_flood_sig')
+    node = NodeProcess.module(
+        'inverse_dynamics_node', name, '-r', f'joint_states:=/{name}/joint_states'
+    )
     flood = None
     try:
-        assert node.wait_for_output("ready", 60), node.output()
-        flood = NodeProcess([PYTHON, os.path.abspath(__file__), "--publish", name, "--rate", "10000",
-                             "--duration", "4"])
-        assert flood.wait_for_output("FLOOD START", 30), flood.output()
+        assert node.wait_for_output('ready', 60), node.output()
+        flood = NodeProcess(
+            [
+                PYTHON,
+                os.path.abspath(__file__),
+                '--publish',
+                name,
+                '--rate',
+                '10000',
+                '--duration',
+                '4',
+            ]
+        )
+        assert flood.wait_for_output('FLOOD START', 30), flood.output()
         time.sleep(1.5)
         assert node.alive() and flood.alive()
         own = segments_of(node.proc.pid)
         rc, elapsed = node.stop(sig, timeout=5.0)
         out = node.output()
-        assert flood.proc.wait(20) == 0, flood.output()   # the publisher does not care
+        assert flood.proc.wait(20) == 0, flood.output()  # the publisher does not care
     finally:
         if flood is not None:
             flood.close()
         node.close()
     assert rc == 0, out[-3000:]
-    assert elapsed < 1.0, f"took {elapsed:.2f} s"
-    assert "Traceback" not in out and "Exception" not in out, out[-3000:]
-    assert own, "the node mapped no Fast DDS shared-memory segment"
+    assert elapsed < 1.0, f'took {elapsed:.2f} s'
+    assert 'Traceback' not in out and 'Exception' not in out, out[-3000:]
+    assert own, 'the node mapped no Fast DDS shared-memory segment'
     new = own & fastdds_segments()
     leftovers = new - mapped_by_live_process(new)
-    assert not leftovers, f"Fast DDS segments left behind: {sorted(leftovers)}"
+    assert not leftovers, f'Fast DDS segments left behind: {sorted(leftovers)}'
 
 
 _SHUTDOWN_IN_CALLBACK = r"""
@@ -494,14 +601,21 @@ print("clean shutdown")
 """
 
 
-@pytest.mark.parametrize("executor", ["events", "single"])
+@pytest.mark.parametrize('executor', ['events', 'single'])
 def test_context_shut_down_inside_a_callback_is_a_clean_shutdown(executor):
     """The race behind a traceback seen once with SIGTERM during the flood, made deterministic:
     the context is shut down while a callback publishes -> spin_until_shutdown returns."""
     import subprocess
 
     env = dict(os.environ, NEWTON_EULER_EXECUTOR=executor)
-    res = subprocess.run([PYTHON, "-c", _SHUTDOWN_IN_CALLBACK % os.getpid()], capture_output=True, text=True,
-                         timeout=60, env=env)
+    res = subprocess.run(
+        [PYTHON, '-c', _SHUTDOWN_IN_CALLBACK % os.getpid()],
+        capture_output=True,
+        text=True,
+        timeout=60,
+        env=env,
+    )
     assert res.returncode == 0, res.stdout + res.stderr
-    assert "clean shutdown" in res.stdout and "Traceback" not in res.stderr, res.stdout + res.stderr
+    assert 'clean shutdown' in res.stdout and 'Traceback' not in res.stderr, (
+        res.stdout + res.stderr
+    )

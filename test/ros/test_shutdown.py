@@ -1,58 +1,71 @@
 """SIGINT and SIGTERM end a running node within 1 s, exit 0, no traceback, no Fast DDS
 shared-memory segments of its own left behind. The node runs without a params file, so this
 also checks the embedded default robot (Panda) it starts on."""
+
 from __future__ import annotations
 
 import signal
 import time
 
+from helpers.ros import fastdds_segments
+from helpers.ros import joint_state
+from helpers.ros import mapped_by_live_process
+from helpers.ros import NodeProcess
+from helpers.ros import Probe
+from helpers.ros import segments_of
+from helpers.ros import stamp_of
+from helpers.ros import unique_name
+from newton_euler_ros import dynamics
+from newton_euler_ros.configs import config_path
+from newton_euler_ros.model import RobotModel
 import numpy as np
 import pytest
 
-from newton_euler_ros import dynamics
-from newton_euler_ros.model import RobotModel
-from newton_euler_ros.configs import config_path
-
-from helpers.ros import (NodeProcess, Probe, fastdds_segments, joint_state, mapped_by_live_process, segments_of,
-                         stamp_of, unique_name)
-
 pytestmark = pytest.mark.ros
-rclpy = pytest.importorskip("rclpy")
+rclpy = pytest.importorskip('rclpy')
 from sensor_msgs.msg import JointState  # noqa: E402
 
 
-@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
-@pytest.mark.parametrize("module", ["inverse_dynamics_node", "lifecycle_node"])
+@pytest.mark.parametrize('sig', [signal.SIGINT, signal.SIGTERM], ids=['SIGINT', 'SIGTERM'])
+@pytest.mark.parametrize('module', ['inverse_dynamics_node', 'lifecycle_node'])
 def test_signal_ends_node_cleanly(sig, module):
-    name = unique_name(f"idn_sig{int(sig)}")
-    proc = NodeProcess.module(module, name, "-r", f"joint_states:=/{name}/joint_states")
+    name = unique_name(f'idn_sig{int(sig)}')
+    proc = NodeProcess.module(module, name, '-r', f'joint_states:=/{name}/joint_states')
     probe = None
     try:
-        ready = "ready" if module == "inverse_dynamics_node" else "unconfigured"
+        ready = 'ready' if module == 'inverse_dynamics_node' else 'unconfigured'
         assert proc.wait_for_output(ready, 30), proc.output()
         assert "embedded default robot 'panda'" in proc.output()
-        if module == "inverse_dynamics_node" and sig == signal.SIGINT:
+        if module == 'inverse_dynamics_node' and sig == signal.SIGINT:
             # the default robot computes the Panda's torques
-            probe = Probe(unique_name("sig_probe"))
-            probe.subscribe(f"/{name}/feedforward", JointState)
-            model = RobotModel.from_yaml(config_path("panda"))
+            probe = Probe(unique_name('sig_probe'))
+            probe.subscribe(f'/{name}/feedforward', JointState)
+            model = RobotModel.from_yaml(config_path('panda'))
             q = np.array([0.1, -0.7, 0.2, -2.2, 0.1, 1.6, 0.7])
             stamp = 50.0
-            assert probe.wait_connected(f"/{name}/joint_states", JointState)
+            assert probe.wait_connected(f'/{name}/joint_states', JointState)
 
             def got():
-                probe.publish(f"/{name}/joint_states", joint_state(model.joint_names, q, np.zeros(7), stamp))
+                probe.publish(
+                    f'/{name}/joint_states', joint_state(model.joint_names, q, np.zeros(7), stamp)
+                )
                 probe.spin_for(0.1)
-                return any(abs(stamp_of(m) - stamp) < 1e-9 for m in probe.received[f"/{name}/feedforward"])
+                return any(
+                    abs(stamp_of(m) - stamp) < 1e-9 for m in probe.received[f'/{name}/feedforward']
+                )
 
             assert probe.wait_for(got, 10), proc.output()
-            ff = [m for m in probe.received[f"/{name}/feedforward"]][-1]
+            ff = [m for m in probe.received[f'/{name}/feedforward']][-1]
             assert list(ff.name) == list(model.joint_names)
-            np.testing.assert_allclose(ff.effort, dynamics.inverse_dynamics(model, q, np.zeros(7), np.zeros(7)),
-                                       rtol=0, atol=1e-12)
+            np.testing.assert_allclose(
+                ff.effort,
+                dynamics.inverse_dynamics(model, q, np.zeros(7), np.zeros(7)),
+                rtol=0,
+                atol=1e-12,
+            )
             probe.close()
             probe = None
-        own = segments_of(proc.proc.pid)   # the node's own segments (not other processes')
+        own = segments_of(proc.proc.pid)  # the node's own segments (not other processes')
         time.sleep(0.2)
         rc, elapsed = proc.stop(sig, timeout=5.0)
         out = proc.output()
@@ -61,23 +74,29 @@ def test_signal_ends_node_cleanly(sig, module):
             probe.close()
         proc.close()
     assert rc == 0, out
-    assert elapsed < 1.0, f"took {elapsed:.2f} s"
-    assert "Traceback" not in out and "Exception" not in out, out
+    assert elapsed < 1.0, f'took {elapsed:.2f} s'
+    assert 'Traceback' not in out and 'Exception' not in out, out
     # its own shared-memory segments are gone (files still mapped by a live process are others')
-    assert own, "the node mapped no Fast DDS shared-memory segment (shm transport off?)"
+    assert own, 'the node mapped no Fast DDS shared-memory segment (shm transport off?)'
     new = own & fastdds_segments()
     leftovers = new - mapped_by_live_process(new)
-    assert not leftovers, f"Fast DDS segments left behind: {sorted(leftovers)}"
+    assert not leftovers, f'Fast DDS segments left behind: {sorted(leftovers)}'
 
 
 def test_bad_configuration_exits_1_with_reason(config_dir):
-    proc = NodeProcess.module("inverse_dynamics_node", unique_name("idn_bad"), "--params-file",
-                              str(config_dir / "planar_rr.yaml"), "-p", "robot.joint1.mass:=-1.0")
+    proc = NodeProcess.module(
+        'inverse_dynamics_node',
+        unique_name('idn_bad'),
+        '--params-file',
+        str(config_dir / 'planar_rr.yaml'),
+        '-p',
+        'robot.joint1.mass:=-1.0',
+    )
     try:
         rc = proc.proc.wait(30)
         out = proc.output()
     finally:
         proc.close()
     assert rc == 1, out
-    assert "invalid configuration: robot.joint1.mass: negative mass" in out, out
-    assert "Traceback" not in out, out
+    assert 'invalid configuration: robot.joint1.mass: negative mass' in out, out
+    assert 'Traceback' not in out, out

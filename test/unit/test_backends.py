@@ -4,39 +4,55 @@ plain-Python path (floats) and the vectorized numpy batch path (plain path, ``(N
 The plain path is selected in-process by making ``_backend.compiled()`` return ``None`` (what
 ``NEWTON_EULER_JIT=0`` does), and once in a real subprocess with ``NEWTON_EULER_JIT=0``.
 """
+
 import json
 import os
 import subprocess
 import sys
 
+from helpers import load
+from helpers import ROOT
+from helpers import SHIPPED
+from newton_euler_ros import _backend
+from newton_euler_ros import _kernels
+from newton_euler_ros import dynamics as dyn
 import numpy as np
 import pytest
 
-from helpers import ROOT, SHIPPED, load
-from newton_euler_ros import _backend, _kernels
-from newton_euler_ros import dynamics as dyn
-
 TOL = 1e-12
-PAYLOAD = dict(mass=1.3, com=[0.01, -0.02, 0.05], inertia=[0.011, 0.02, 0.015, 0.001, -0.0005, 0.002])
+PAYLOAD = dict(
+    mass=1.3, com=[0.01, -0.02, 0.05], inertia=[0.011, 0.02, 0.015, 0.001, -0.0005, 0.002]
+)
 CONTACT = ([3.0, -2.0, 5.0], [0.4, -0.5, 0.6])
 
 jit = _backend.compiled()
-needs_jit = pytest.mark.skipif(jit is None, reason=f"numba path unavailable: {_backend.jit_status()}")
+needs_jit = pytest.mark.skipif(
+    jit is None, reason=f'numba path unavailable: {_backend.jit_status()}'
+)
 
 
-@pytest.fixture(scope="module", params=SHIPPED)
+@pytest.fixture(scope='module', params=SHIPPED)
 def model(request):
     # friction with a look-ahead, payload and contact: every term of every path is exercised
     m = load(request.param).with_payload(**PAYLOAD).with_contact(*CONTACT)
     n = m.dof
-    return m.with_friction(viscous=np.linspace(0.1, 0.5, n), coulomb=np.linspace(1.0, 0.2, n),
-                           static=np.linspace(1.5, 0.3, n), velocity_threshold=0.05, breakaway_lookahead=0.01)
+    return m.with_friction(
+        viscous=np.linspace(0.1, 0.5, n),
+        coulomb=np.linspace(1.0, 0.2, n),
+        static=np.linspace(1.5, 0.3, n),
+        velocity_threshold=0.05,
+        breakaway_lookahead=0.01,
+    )
 
 
 def _states(model, count=6, seed=1):
     rng = np.random.default_rng(seed)
     n = model.dof
-    q, qd, qdd = rng.uniform(-2, 2, (count, n)), rng.uniform(-2, 2, (count, n)), rng.uniform(-4, 4, (count, n))
+    q, qd, qdd = (
+        rng.uniform(-2, 2, (count, n)),
+        rng.uniform(-2, 2, (count, n)),
+        rng.uniform(-4, 4, (count, n)),
+    )
     qd[0, 0] = 0.01  # inside the friction band
     return q, qd, qdd
 
@@ -45,25 +61,35 @@ def evaluate(model, q, qd, qdd):
     """Every public function at every state, single calls and batches (a dict of arrays)."""
     out = {}
     single = {
-        "inverse_dynamics": lambda a, b, c: dyn.inverse_dynamics(model, a, b, c),
-        "inverse_dynamics_no_gravity": lambda a, b, c: dyn.inverse_dynamics(model, a, b, c, gravity=False),
-        "inverse_dynamics_no_friction": lambda a, b, c: dyn.inverse_dynamics(model, a, b, c, friction=False),
-        "inverse_dynamics_contact": lambda a, b, c: dyn.inverse_dynamics(model, a, b, c, contact=([1, 0, 0], [0, 0, 1])),
-        "gravity_torques": lambda a, b, c: dyn.gravity_torques(model, a),
-        "velocity_torques": lambda a, b, c: dyn.velocity_torques(model, a, b),
-        "mass_matrix": lambda a, b, c: dyn.mass_matrix(model, a),
-        "contact_torques": lambda a, b, c: dyn.contact_torques(model, a),
-        "friction_torques": lambda a, b, c: dyn.friction_torques(model, a, b, c),
-        "forward_dynamics": lambda a, b, c: dyn.forward_dynamics(model, a, b, 10 * c),
-        "forward_kinematics": lambda a, b, c: dyn.forward_kinematics(model, a),
-        "jacobian_tool": lambda a, b, c: dyn.jacobian(model, a, frame="tool"),
-        "jacobian_base": lambda a, b, c: dyn.jacobian(model, a, frame="base"),
-        "jacobian_derivative_tool": lambda a, b, c: dyn.jacobian_derivative(model, a, b, frame="tool"),
-        "jacobian_derivative_base": lambda a, b, c: dyn.jacobian_derivative(model, a, b, frame="base"),
-        "coriolis_B": lambda a, b, c: dyn.coriolis_centrifugal(model, a)[0],
-        "coriolis_C": lambda a, b, c: dyn.coriolis_centrifugal(model, a)[1],
-        "kinetic_energy": lambda a, b, c: dyn.kinetic_energy(model, a, b),
-        "potential_energy": lambda a, b, c: dyn.potential_energy(model, a),
+        'inverse_dynamics': lambda a, b, c: dyn.inverse_dynamics(model, a, b, c),
+        'inverse_dynamics_no_gravity': lambda a, b, c: dyn.inverse_dynamics(
+            model, a, b, c, gravity=False
+        ),
+        'inverse_dynamics_no_friction': lambda a, b, c: dyn.inverse_dynamics(
+            model, a, b, c, friction=False
+        ),
+        'inverse_dynamics_contact': lambda a, b, c: dyn.inverse_dynamics(
+            model, a, b, c, contact=([1, 0, 0], [0, 0, 1])
+        ),
+        'gravity_torques': lambda a, b, c: dyn.gravity_torques(model, a),
+        'velocity_torques': lambda a, b, c: dyn.velocity_torques(model, a, b),
+        'mass_matrix': lambda a, b, c: dyn.mass_matrix(model, a),
+        'contact_torques': lambda a, b, c: dyn.contact_torques(model, a),
+        'friction_torques': lambda a, b, c: dyn.friction_torques(model, a, b, c),
+        'forward_dynamics': lambda a, b, c: dyn.forward_dynamics(model, a, b, 10 * c),
+        'forward_kinematics': lambda a, b, c: dyn.forward_kinematics(model, a),
+        'jacobian_tool': lambda a, b, c: dyn.jacobian(model, a, frame='tool'),
+        'jacobian_base': lambda a, b, c: dyn.jacobian(model, a, frame='base'),
+        'jacobian_derivative_tool': lambda a, b, c: dyn.jacobian_derivative(
+            model, a, b, frame='tool'
+        ),
+        'jacobian_derivative_base': lambda a, b, c: dyn.jacobian_derivative(
+            model, a, b, frame='base'
+        ),
+        'coriolis_B': lambda a, b, c: dyn.coriolis_centrifugal(model, a)[0],
+        'coriolis_C': lambda a, b, c: dyn.coriolis_centrifugal(model, a)[1],
+        'kinetic_energy': lambda a, b, c: dyn.kinetic_energy(model, a, b),
+        'potential_energy': lambda a, b, c: dyn.potential_energy(model, a),
     }
     for name, f in single.items():
         out[name] = np.array([f(a, b, c) for a, b, c in zip(q, qd, qdd)])
@@ -71,34 +97,40 @@ def evaluate(model, q, qd, qdd):
     ro = q.copy()
     ro.setflags(write=False)
     wide = np.repeat(q, 2, axis=1)[:, ::2]  # non-contiguous rows
-    out["inverse_dynamics_lists"] = np.array([dyn.inverse_dynamics(model, a.tolist(), b.tolist(), c.tolist())
-                                              for a, b, c in zip(q, qd, qdd)])
-    out["inverse_dynamics_readonly"] = np.array([dyn.inverse_dynamics(model, a, b, c) for a, b, c in zip(ro, qd, qdd)])
-    out["mass_matrix_strided"] = np.array([dyn.mass_matrix(model, a) for a in wide])
-    out["gravity_torques_strided"] = np.array([dyn.gravity_torques(model, a) for a in wide])
+    out['inverse_dynamics_lists'] = np.array(
+        [
+            dyn.inverse_dynamics(model, a.tolist(), b.tolist(), c.tolist())
+            for a, b, c in zip(q, qd, qdd)
+        ]
+    )
+    out['inverse_dynamics_readonly'] = np.array(
+        [dyn.inverse_dynamics(model, a, b, c) for a, b, c in zip(ro, qd, qdd)]
+    )
+    out['mass_matrix_strided'] = np.array([dyn.mass_matrix(model, a) for a in wide])
+    out['gravity_torques_strided'] = np.array([dyn.gravity_torques(model, a) for a in wide])
     batch = {
-        "inverse_dynamics": dyn.inverse_dynamics(model, q, qd, qdd),
-        "inverse_dynamics_no_gravity": dyn.inverse_dynamics(model, q, qd, qdd, gravity=False),
-        "gravity_torques": dyn.gravity_torques(model, q),
-        "velocity_torques": dyn.velocity_torques(model, q, qd),
-        "mass_matrix": dyn.mass_matrix(model, q),
-        "contact_torques": dyn.contact_torques(model, q),
-        "forward_dynamics": dyn.forward_dynamics(model, q, qd, 10 * qdd),
-        "kinetic_energy": dyn.kinetic_energy(model, q, qd),
+        'inverse_dynamics': dyn.inverse_dynamics(model, q, qd, qdd),
+        'inverse_dynamics_no_gravity': dyn.inverse_dynamics(model, q, qd, qdd, gravity=False),
+        'gravity_torques': dyn.gravity_torques(model, q),
+        'velocity_torques': dyn.velocity_torques(model, q, qd),
+        'mass_matrix': dyn.mass_matrix(model, q),
+        'contact_torques': dyn.contact_torques(model, q),
+        'forward_dynamics': dyn.forward_dynamics(model, q, qd, 10 * qdd),
+        'kinetic_energy': dyn.kinetic_energy(model, q, qd),
     }
     for name, value in batch.items():
-        out[f"batch_{name}"] = value
+        out[f'batch_{name}'] = value
     return out
 
 
 def _counting(mp):
     """Wrap the plain kernels so a test can see which path ran."""
-    calls = {"n": 0}
-    for name in ("rnea", "crba", "forward_kinematics", "jacobian"):
+    calls = {'n': 0}
+    for name in ('rnea', 'crba', 'forward_kinematics', 'jacobian'):
         original = getattr(_kernels, name)
 
         def wrapper(*args, _f=original):
-            calls["n"] += 1
+            calls['n'] += 1
             return _f(*args)
 
         mp.setattr(_kernels, name, wrapper)
@@ -107,10 +139,10 @@ def _counting(mp):
 
 def _plain_results(model, *state):
     with pytest.MonkeyPatch.context() as mp:
-        mp.setattr(_backend, "compiled", lambda: None)
+        mp.setattr(_backend, 'compiled', lambda: None)
         calls = _counting(mp)
         out = evaluate(model, *state)
-        assert calls["n"] > 0  # the plain kernels really ran
+        assert calls['n'] > 0  # the plain kernels really ran
         return out
 
 
@@ -118,7 +150,7 @@ def _compiled_results(model, *state):
     with pytest.MonkeyPatch.context() as mp:
         calls = _counting(mp)
         out = evaluate(model, *state)
-        assert calls["n"] == 0  # the compiled copy never calls the Python kernels
+        assert calls['n'] == 0  # the compiled copy never calls the Python kernels
         return out
 
 
@@ -130,7 +162,7 @@ def _compare(a, b, what):
         assert x.shape == y.shape, key
         diff = float(np.max(np.abs(x - y))) if x.size else 0.0
         scale = max(1.0, float(np.max(np.abs(y)))) if y.size else 1.0
-        assert diff <= TOL * scale, f"{what}: {key} differs by {diff:.3g}"
+        assert diff <= TOL * scale, f'{what}: {key} differs by {diff:.3g}'
         worst = max(worst, diff / scale)
     return worst
 
@@ -140,26 +172,44 @@ def test_compiled_and_plain_paths_agree(model):
     state = _states(model)
     compiled = _compiled_results(model, *state)
     plain_ = _plain_results(model, *state)
-    worst = _compare(compiled, plain_, "compiled vs plain")
-    print(f"\n{model.name}: compiled vs plain max relative difference {worst:.3g}")
+    worst = _compare(compiled, plain_, 'compiled vs plain')
+    print(f'\n{model.name}: compiled vs plain max relative difference {worst:.3g}')
 
 
 def test_vectorized_batch_equals_plain_single_calls(model):
     """Plain path only: the numpy-vectorized kernels on (N, n) equal the float kernels row by row."""
     state = _states(model, seed=2)
     res = _plain_results(model, *state)
-    for name in ("inverse_dynamics", "inverse_dynamics_no_gravity", "gravity_torques", "velocity_torques",
-                 "mass_matrix", "contact_torques", "forward_dynamics", "kinetic_energy"):
-        np.testing.assert_allclose(res[f"batch_{name}"], res[name], rtol=0,
-                                   atol=TOL * max(1.0, np.abs(res[name]).max()), err_msg=name)
+    for name in (
+        'inverse_dynamics',
+        'inverse_dynamics_no_gravity',
+        'gravity_torques',
+        'velocity_torques',
+        'mass_matrix',
+        'contact_torques',
+        'forward_dynamics',
+        'kinetic_energy',
+    ):
+        np.testing.assert_allclose(
+            res[f'batch_{name}'],
+            res[name],
+            rtol=0,
+            atol=TOL * max(1.0, np.abs(res[name]).max()),
+            err_msg=name,
+        )
 
 
 @needs_jit
 def test_compiled_batch_equals_compiled_single_calls(model):
     res = evaluate(model, *_states(model, seed=3))
-    for name in ("inverse_dynamics", "gravity_torques", "mass_matrix", "forward_dynamics"):
-        np.testing.assert_allclose(res[f"batch_{name}"], res[name], rtol=0,
-                                   atol=TOL * max(1.0, np.abs(res[name]).max()), err_msg=name)
+    for name in ('inverse_dynamics', 'gravity_torques', 'mass_matrix', 'forward_dynamics'):
+        np.testing.assert_allclose(
+            res[f'batch_{name}'],
+            res[name],
+            rtol=0,
+            atol=TOL * max(1.0, np.abs(res[name]).max()),
+            err_msg=name,
+        )
 
 
 @needs_jit
@@ -172,7 +222,9 @@ def test_kernel_functions_directly(model):
     c, s = np.cos(q), np.sin(q)
     ext = np.array([0.0, 0.0, -9.81, 1.0, 2.0, 3.0, 0.1, 0.2, 0.3])
     tau_p = [0.0] * n
-    _kernels.rnea(rows, c.tolist(), s.tolist(), q.tolist(), qd.tolist(), qdd.tolist(), ext.tolist(), tau_p)
+    _kernels.rnea(
+        rows, c.tolist(), s.tolist(), q.tolist(), qd.tolist(), qdd.tolist(), ext.tolist(), tau_p
+    )
     tau_c = np.empty(n)
     jit.rnea(k, c, s, q, qd, qdd, ext, tau_c)
     np.testing.assert_allclose(tau_c, tau_p, rtol=0, atol=TOL * max(1.0, np.abs(tau_c).max()))
@@ -186,29 +238,35 @@ def test_kernel_functions_directly(model):
 def test_jit_status_and_disable_flag_in_a_subprocess():
     """NEWTON_EULER_JIT=0 really selects the plain path, and it gives the compiled numbers."""
     code = (
-        "import json, sys, numpy as np\n"
+        'import json, sys, numpy as np\n'
         "sys.path.insert(0, 'test')\n"
-        "from helpers import load\n"
-        "from newton_euler_ros import dynamics as dyn, _backend\n"
+        'from helpers import load\n'
+        'from newton_euler_ros import dynamics as dyn, _backend\n'
         "m = load('panda').with_payload(mass=1.3, com=[0.01, -0.02, 0.05]).with_contact([3, -2, 5], [0.4, -0.5, 0.6])\n"
-        "rng = np.random.default_rng(9)\n"
-        "q, qd, qdd = rng.uniform(-2, 2, (3, 7))\n"
+        'rng = np.random.default_rng(9)\n'
+        'q, qd, qdd = rng.uniform(-2, 2, (3, 7))\n'
         "print(json.dumps({'status': dyn.jit_status(), 'compiled': _backend.compiled() is not None,\n"
         "  'tau': dyn.inverse_dynamics(m, q, qd, qdd).tolist(), 'M': dyn.mass_matrix(m, q).tolist(),\n"
         "  'G': dyn.gravity_torques(m, q).tolist(), 'J': dyn.jacobian_derivative(m, q, qd).tolist()}))\n"
     )
     results = {}
-    for flag in ("0", "1"):
+    for flag in ('0', '1'):
         env = dict(os.environ, NEWTON_EULER_JIT=flag)
-        proc = subprocess.run([sys.executable, "-c", code], cwd=ROOT, env=env, capture_output=True, text=True,
-                              timeout=120)
+        proc = subprocess.run(
+            [sys.executable, '-c', code],
+            cwd=ROOT,
+            env=env,
+            capture_output=True,
+            text=True,
+            timeout=120,
+        )
         assert proc.returncode == 0, proc.stderr
         results[flag] = json.loads(proc.stdout.strip().splitlines()[-1])
-    assert results["0"]["compiled"] is False and "NEWTON_EULER_JIT=0" in results["0"]["status"]
+    assert results['0']['compiled'] is False and 'NEWTON_EULER_JIT=0' in results['0']['status']
     if jit is not None:
-        assert results["1"]["compiled"] is True and results["1"]["status"] == "compiled (numba)"
-    for key in ("tau", "M", "G", "J"):
-        np.testing.assert_allclose(results["0"][key], results["1"][key], rtol=0, atol=TOL * 100)
+        assert results['1']['compiled'] is True and results['1']['status'] == 'compiled (numba)'
+    for key in ('tau', 'M', 'G', 'J'):
+        np.testing.assert_allclose(results['0'][key], results['1'][key], rtol=0, atol=TOL * 100)
 
 
 def test_plain_path_validates_input_like_the_compiled_path(model):
@@ -217,16 +275,24 @@ def test_plain_path_validates_input_like_the_compiled_path(model):
     bad = z.copy()
     bad[-1] = np.nan
     with pytest.MonkeyPatch.context() as mp:
-        mp.setattr(_backend, "compiled", lambda: None)
-        with pytest.raises(ValueError, match=rf"q: non-finite value for joint '{model.joint_names[-1]}'"):
+        mp.setattr(_backend, 'compiled', lambda: None)
+        with pytest.raises(
+            ValueError, match=rf"q: non-finite value for joint '{model.joint_names[-1]}'"
+        ):
             dyn.inverse_dynamics(model, bad, z, z)
-        with pytest.raises(ValueError, match=r"qd: expected shape"):
+        with pytest.raises(ValueError, match=r'qd: expected shape'):
             dyn.inverse_dynamics(model, z, np.zeros(n + 1), z)
-    with pytest.raises(ValueError, match=rf"q: non-finite value for joint '{model.joint_names[-1]}'"):
+    with pytest.raises(
+        ValueError, match=rf"q: non-finite value for joint '{model.joint_names[-1]}'"
+    ):
         dyn.inverse_dynamics(model, bad, z, z)
-    with pytest.raises(ValueError, match=rf"q: non-finite value for joint '{model.joint_names[-1]}'"):
+    with pytest.raises(
+        ValueError, match=rf"q: non-finite value for joint '{model.joint_names[-1]}'"
+    ):
         dyn.mass_matrix(model, bad)
-    with pytest.raises(ValueError, match=rf"q: non-finite value for joint '{model.joint_names[-1]}'"):
+    with pytest.raises(
+        ValueError, match=rf"q: non-finite value for joint '{model.joint_names[-1]}'"
+    ):
         dyn.gravity_torques(model, bad)
-    with pytest.raises(ValueError, match=r"qdd: expected shape"):
+    with pytest.raises(ValueError, match=r'qdd: expected shape'):
         dyn.inverse_dynamics(model, z, z, np.zeros(n - 1))

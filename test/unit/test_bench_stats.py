@@ -3,12 +3,13 @@
 ``benchmarks/node_latency.more_lost_p``: a one-sided paired sign-flip permutation test over
 alternating block pairs (node, echo). Checked against enumerations done by hand.
 """
-import sys
+
 from pathlib import Path
+import sys
 
 import pytest
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "benchmarks"))
+sys.path.insert(0, str(Path(__file__).resolve().parents[2] / 'benchmarks'))
 from node_latency import more_lost_p  # noqa: E402
 
 

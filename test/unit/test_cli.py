@@ -4,19 +4,23 @@ Round trips run in-process through ``cli.main(argv)`` on small generated traject
 planar arm's torques are checked against equations.md's worked example (an independent
 closed form), not only against the library.
 """
+
 import csv
 import subprocess
 import sys
 
+from helpers import load
+from helpers import ROOT
+from helpers.worked_example import closed_tau
+from newton_euler_ros import cli
+from newton_euler_ros import dynamics
+from newton_euler_ros.trajectory_io import differentiate
+from newton_euler_ros.trajectory_io import example_trajectory
+from newton_euler_ros.trajectory_io import read_trajectory
+from newton_euler_ros.trajectory_io import torque_breakdown
+from newton_euler_ros.trajectory_io import TrajectoryError
 import numpy as np
 import pytest
-
-from helpers import ROOT, load
-from helpers.worked_example import closed_tau
-from newton_euler_ros import cli, dynamics
-from newton_euler_ros.trajectory_io import (TrajectoryError, differentiate, example_trajectory, read_trajectory,
-                                            torque_breakdown)
-
 
 
 def worked_example_tau(q, qd, qdd):
@@ -38,76 +42,109 @@ def run(capsys, *argv):
 
 # ---------------------------------------------------------------------------- info
 def test_info_planar(capsys):
-    rc, out, err = run(capsys, "info", "--config", "planar_rr")
+    rc, out, err = run(capsys, 'info', '--config', 'planar_rr')
     assert rc == 0, err
-    assert "planar_rr (2 joints)" in out and "total mass 3.5 kg" in out
+    assert 'planar_rr (2 joints)' in out and 'total mass 3.5 kg' in out
     # M11(q=0) = m2 l2² + 2 m2 l1 l2 + (m1+m2) l1² = 6.86, M22 = m2 l2² = 0.96
-    assert "6.86" in out and "0.96" in out
-    assert "kernels:" in out and "warnings: none" in out
+    assert '6.86' in out and '0.96' in out
+    assert 'kernels:' in out and 'warnings: none' in out
 
 
 def test_info_json_by_path(capsys, config_dir):
-    rc, out, _ = run(capsys, "info", "--config", str(config_dir / "stanford.yaml"), "--json")
+    rc, out, _ = run(capsys, 'info', '--config', str(config_dir / 'stanford.yaml'), '--json')
     import json
+
     data = json.loads(out)
-    assert rc == 0 and data["dof"] == 6 and data["types"][2] == "prismatic"
-    np.testing.assert_allclose(data["mass_matrix_home"], dynamics.mass_matrix(load("stanford"), np.zeros(6)))
+    assert rc == 0 and data['dof'] == 6 and data['types'][2] == 'prismatic'
+    np.testing.assert_allclose(
+        data['mass_matrix_home'], dynamics.mass_matrix(load('stanford'), np.zeros(6))
+    )
 
 
 def test_bad_config(capsys):
-    rc, _, err = run(capsys, "info", "--config", "no_such_robot")
-    assert rc == 2 and "no_such_robot" in err and "panda" in err
+    rc, _, err = run(capsys, 'info', '--config', 'no_such_robot')
+    assert rc == 2 and 'no_such_robot' in err and 'panda' in err
 
 
 def test_non_plot_commands_work_without_matplotlib_and_sympy(tmp_path):
-    code = ("import sys; sys.modules['matplotlib'] = None; sys.modules['sympy'] = None\n"
-            "from newton_euler_ros.cli import main\n"
-            f"rc = main(['example-trajectory', '--config', 'planar_rr', '--out', {str(tmp_path / 't.csv')!r}, '--rate', '20'])\n"
-            f"rc += main(['torques', '--config', 'planar_rr', '--trajectory', {str(tmp_path / 't.csv')!r},"
-            f" '--out', {str(tmp_path / 'o.csv')!r}])\n"
-            "rc += main(['info', '--config', 'planar_rr'])\n"
-            f"rc2 = main(['torques', '--config', 'planar_rr', '--trajectory', {str(tmp_path / 't.csv')!r},"
-            f" '--plot', {str(tmp_path / 'p.png')!r}])\n"
-            "rc3 = main(['closed-form', '--config', 'planar_rr'])\n"
-            "print('RC', rc, rc2, rc3)\n")
-    p = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, timeout=120,
-                       env={"NEWTON_EULER_JIT": "0", "PATH": "/usr/bin:/bin"})
-    assert "RC 0 2 2" in p.stdout, p.stdout + p.stderr
+    code = (
+        "import sys; sys.modules['matplotlib'] = None; sys.modules['sympy'] = None\n"
+        'from newton_euler_ros.cli import main\n'
+        f"rc = main(['example-trajectory', '--config', 'planar_rr', '--out', {str(tmp_path / 't.csv')!r}, '--rate', '20'])\n"
+        f"rc += main(['torques', '--config', 'planar_rr', '--trajectory', {str(tmp_path / 't.csv')!r},"
+        f" '--out', {str(tmp_path / 'o.csv')!r}])\n"
+        "rc += main(['info', '--config', 'planar_rr'])\n"
+        f"rc2 = main(['torques', '--config', 'planar_rr', '--trajectory', {str(tmp_path / 't.csv')!r},"
+        f" '--plot', {str(tmp_path / 'p.png')!r}])\n"
+        "rc3 = main(['closed-form', '--config', 'planar_rr'])\n"
+        "print('RC', rc, rc2, rc3)\n"
+    )
+    p = subprocess.run(
+        [sys.executable, '-c', code],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=120,
+        env={'NEWTON_EULER_JIT': '0', 'PATH': '/usr/bin:/bin'},
+    )
+    assert 'RC 0 2 2' in p.stdout, p.stdout + p.stderr
     assert "optional extra 'plot'" in p.stderr and "optional extra 'symbolic'" in p.stderr
-    assert (tmp_path / "o.csv").is_file() and not (tmp_path / "p.png").exists()
+    assert (tmp_path / 'o.csv').is_file() and not (tmp_path / 'p.png').exists()
 
 
 # ---------------------------------------------------------------------------- torques round trips
 def test_torques_round_trip_matches_worked_example(capsys, tmp_path):
-    traj, out = tmp_path / "traj.csv", tmp_path / "tau.csv"
-    rc, _, err = run(capsys, "example-trajectory", "--config", "planar_rr", "--out", str(traj), "--rate", "50")
+    traj, out = tmp_path / 'traj.csv', tmp_path / 'tau.csv'
+    rc, _, err = run(
+        capsys, 'example-trajectory', '--config', 'planar_rr', '--out', str(traj), '--rate', '50'
+    )
     assert rc == 0, err
-    rc, _, err = run(capsys, "torques", "--config", "planar_rr", "--trajectory", str(traj), "--out", str(out))
+    rc, _, err = run(
+        capsys, 'torques', '--config', 'planar_rr', '--trajectory', str(traj), '--out', str(out)
+    )
     assert rc == 0, err
     th, td = read_csv(traj)
     oh, od = read_csv(out)
-    assert oh[:3] == ["t", "tau_joint1", "tau_joint2"]
-    assert oh == ["t"] + [f"{p}_{j}" for p in ("tau", "inertial", "velocity", "gravity", "friction")
-                          for j in ("joint1", "joint2")]
+    assert oh[:3] == ['t', 'tau_joint1', 'tau_joint2']
+    assert oh == ['t'] + [
+        f'{p}_{j}'
+        for p in ('tau', 'inertial', 'velocity', 'gravity', 'friction')
+        for j in ('joint1', 'joint2')
+    ]
     np.testing.assert_array_equal(od[:, 0], td[:, 0])
     q, qd, qdd = td[:, 1:3], td[:, 3:5], td[:, 5:7]
     assert np.ptp(q) > 1.0 and np.max(np.abs(qd)) > 0.5  # a real motion
     np.testing.assert_allclose(od[:, 1:3], worked_example_tau(q, qd, qdd), rtol=1e-8, atol=1e-8)
     # parts: inertial + velocity + gravity + friction = total; gravity part = G alone
-    np.testing.assert_allclose(od[:, 3:5] + od[:, 5:7] + od[:, 7:9] + od[:, 9:11], od[:, 1:3], atol=1e-8)
-    np.testing.assert_allclose(od[:, 7:9], dynamics.gravity_torques(load("planar_rr"), q), atol=1e-8)
-    assert "samples over limit" in err
+    np.testing.assert_allclose(
+        od[:, 3:5] + od[:, 5:7] + od[:, 7:9] + od[:, 9:11], od[:, 1:3], atol=1e-8
+    )
+    np.testing.assert_allclose(
+        od[:, 7:9], dynamics.gravity_torques(load('planar_rr'), q), atol=1e-8
+    )
+    assert 'samples over limit' in err
 
 
 def test_missing_derivatives_are_differentiated(capsys, tmp_path):
-    traj, out = tmp_path / "traj.csv", tmp_path / "tau.csv"
-    run(capsys, "example-trajectory", "--config", "planar_rr", "--out", str(traj), "--rate", "400",
-        "--positions-only")
+    traj, out = tmp_path / 'traj.csv', tmp_path / 'tau.csv'
+    run(
+        capsys,
+        'example-trajectory',
+        '--config',
+        'planar_rr',
+        '--out',
+        str(traj),
+        '--rate',
+        '400',
+        '--positions-only',
+    )
     h, _ = read_csv(traj)
-    assert h == ["t", "q_joint1", "q_joint2"]
-    rc, _, err = run(capsys, "torques", "--config", "planar_rr", "--trajectory", str(traj), "--out", str(out))
-    assert rc == 0 and "differentiated numerically" in err and "qdd_joint2" in err
-    exact = example_trajectory(load("planar_rr"), rate=400.0)
+    assert h == ['t', 'q_joint1', 'q_joint2']
+    rc, _, err = run(
+        capsys, 'torques', '--config', 'planar_rr', '--trajectory', str(traj), '--out', str(out)
+    )
+    assert rc == 0 and 'differentiated numerically' in err and 'qdd_joint2' in err
+    exact = example_trajectory(load('planar_rr'), rate=400.0)
     _, od = read_csv(out)
     want = worked_example_tau(exact.q, exact.qd, exact.qdd)
     # second-order differences at h = 2.5 ms: agreement to ~1e-3 of the torque range
@@ -129,119 +166,175 @@ def test_differentiate_is_second_order_including_edges():
 
 
 def test_bare_joint_names_and_extra_columns(tmp_path):
-    p = tmp_path / "t.csv"
-    p.write_text("# comment line\ntime,joint1,joint2,qd_joint1,qd_joint2,qdd_joint1,qdd_joint2,note\n"
-                 "0.0,0.1,0.2,0,0,0,0,1\n0.5,0.1,0.2,0,0,0,0,2\n")
+    p = tmp_path / 't.csv'
+    p.write_text(
+        '# comment line\ntime,joint1,joint2,qd_joint1,qd_joint2,qdd_joint1,qdd_joint2,note\n'
+        '0.0,0.1,0.2,0,0,0,0,1\n0.5,0.1,0.2,0,0,0,0,2\n'
+    )
     with pytest.raises(TrajectoryError, match="'note'"):
-        read_trajectory(p, ("joint1", "joint2"))
-    tr = read_trajectory(p, ("joint1", "joint2"), allow_extra_columns=True)
+        read_trajectory(p, ('joint1', 'joint2'))
+    tr = read_trajectory(p, ('joint1', 'joint2'), allow_extra_columns=True)
     np.testing.assert_array_equal(tr.q, [[0.1, 0.2], [0.1, 0.2]])
     assert tr.differentiated == [] and len(tr) == 2
 
 
 BAD = {
-    "missing": ("t,q_joint1\n0,0\n0.1,0\n0.2,0\n", ["'q_joint2'", "missing"]),
-    "no_time": ("q_joint1,q_joint2\n0,0\n", ["missing column 't'"]),
-    "unknown_joint": ("t,q_joint1,q_joint2,qd_elbow\n0,0,0,0\n", ["'qd_elbow'", "unknown joint 'elbow'"]),
-    "non_monotonic": ("t,q_joint1,q_joint2\n0,0,0\n0.1,0,0\n0.1,0,0\n0.3,0,0\n",
-                      ["row 3 (line 4)", "not after", "'t'"]),
-    "nan": ("t,q_joint1,q_joint2\n0,0,0\n0.1,nan,0\n0.2,0,0\n", ["row 2 (line 3)", "'q_joint1'", "non-finite"]),
-    "text": ("t,q_joint1,q_joint2\n0,0,0\n0.1,0,abc\n0.2,0,0\n", ["row 2", "'q_joint2'", "not a number"]),
-    "ragged": ("t,q_joint1,q_joint2\n0,0,0\n0.1,0\n", ["row 2 (line 3)", "expected 3 fields, got 2"]),
-    "duplicate": ("t,q_joint1,joint1,q_joint2\n0,0,0,0\n", ["'joint1'", "duplicates"]),
-    "empty": ("", ["empty file"]),
-    "header_only": ("t,q_joint1,q_joint2\n", ["no data rows"]),
-    "too_short": ("t,q_joint1,q_joint2\n0,0,0\n0.1,0,0\n", ["too few", "at least 3"]),
+    'missing': ('t,q_joint1\n0,0\n0.1,0\n0.2,0\n', ["'q_joint2'", 'missing']),
+    'no_time': ('q_joint1,q_joint2\n0,0\n', ["missing column 't'"]),
+    'unknown_joint': (
+        't,q_joint1,q_joint2,qd_elbow\n0,0,0,0\n',
+        ["'qd_elbow'", "unknown joint 'elbow'"],
+    ),
+    'non_monotonic': (
+        't,q_joint1,q_joint2\n0,0,0\n0.1,0,0\n0.1,0,0\n0.3,0,0\n',
+        ['row 3 (line 4)', 'not after', "'t'"],
+    ),
+    'nan': (
+        't,q_joint1,q_joint2\n0,0,0\n0.1,nan,0\n0.2,0,0\n',
+        ['row 2 (line 3)', "'q_joint1'", 'non-finite'],
+    ),
+    'text': (
+        't,q_joint1,q_joint2\n0,0,0\n0.1,0,abc\n0.2,0,0\n',
+        ['row 2', "'q_joint2'", 'not a number'],
+    ),
+    'ragged': (
+        't,q_joint1,q_joint2\n0,0,0\n0.1,0\n',
+        ['row 2 (line 3)', 'expected 3 fields, got 2'],
+    ),
+    'duplicate': ('t,q_joint1,joint1,q_joint2\n0,0,0,0\n', ["'joint1'", 'duplicates']),
+    'empty': ('', ['empty file']),
+    'header_only': ('t,q_joint1,q_joint2\n', ['no data rows']),
+    'too_short': ('t,q_joint1,q_joint2\n0,0,0\n0.1,0,0\n', ['too few', 'at least 3']),
 }
 
 
-@pytest.mark.parametrize("case", sorted(BAD))
+@pytest.mark.parametrize('case', sorted(BAD))
 def test_malformed_csv_exit_2_with_reason(capsys, tmp_path, case):
     text, needles = BAD[case]
-    p = tmp_path / f"{case}.csv"
+    p = tmp_path / f'{case}.csv'
     p.write_text(text)
-    out = tmp_path / "out.csv"
-    rc, _, err = run(capsys, "torques", "--config", "planar_rr", "--trajectory", str(p), "--out", str(out))
+    out = tmp_path / 'out.csv'
+    rc, _, err = run(
+        capsys, 'torques', '--config', 'planar_rr', '--trajectory', str(p), '--out', str(out)
+    )
     assert rc == 2
-    assert err.startswith("newton_euler: error: --trajectory")
+    assert err.startswith('newton_euler: error: --trajectory')
     for needle in needles:
         assert needle in err, (needle, err)
     assert not out.exists()
 
 
 def test_progress_on_long_trajectory_and_strict_limits(capsys, tmp_path):
-    traj = tmp_path / "long.csv"
-    run(capsys, "example-trajectory", "--config", "panda", "--out", str(traj), "--duration", "1.2",
-        "--amplitude", "1.3", "--rate", "5000")
-    rc, _, err = run(capsys, "torques", "--config", "panda", "--trajectory", str(traj), "--strict")
-    assert "torques: 2000/6001 samples" in err and "torques: 6001/6001 samples (100 %)" in err
+    traj = tmp_path / 'long.csv'
+    run(
+        capsys,
+        'example-trajectory',
+        '--config',
+        'panda',
+        '--out',
+        str(traj),
+        '--duration',
+        '1.2',
+        '--amplitude',
+        '1.3',
+        '--rate',
+        '5000',
+    )
+    rc, _, err = run(capsys, 'torques', '--config', 'panda', '--trajectory', str(traj), '--strict')
+    assert 'torques: 2000/6001 samples' in err and 'torques: 6001/6001 samples (100 %)' in err
     # this fast motion needs > 87 N·m on panda_joint2: --strict turns the exceedance into exit 1
-    assert rc == 1 and "effort limit exceeded on: panda_joint2" in err
-    rc, _, err = run(capsys, "torques", "--config", "panda", "--trajectory", str(traj), "--quiet")
-    assert rc == 0 and err == ""
+    assert rc == 1 and 'effort limit exceeded on: panda_joint2' in err
+    rc, _, err = run(capsys, 'torques', '--config', 'panda', '--trajectory', str(traj), '--quiet')
+    assert rc == 0 and err == ''
 
 
 def test_breakdown_with_contact_and_friction_adds_up():
-    model = load("puma560").with_contact(force=[5.0, -3.0, 10.0], torque=[0.2, 0.0, -0.5])
+    model = load('puma560').with_contact(force=[5.0, -3.0, 10.0], torque=[0.2, 0.0, -0.5])
     tr = example_trajectory(model, duration=1.0, rate=30.0)
     parts = torque_breakdown(model, tr.q, tr.qd, tr.qdd, chunk=7)
-    assert np.any(parts["contact"]) and np.any(parts["friction"])
-    total = sum(parts[k] for k in ("inertial", "velocity", "gravity", "friction", "contact"))
-    np.testing.assert_allclose(total, parts["total"], atol=1e-9)
-    np.testing.assert_allclose(parts["total"], dynamics.inverse_dynamics(model, tr.q, tr.qd, tr.qdd), atol=1e-12)
+    assert np.any(parts['contact']) and np.any(parts['friction'])
+    total = sum(parts[k] for k in ('inertial', 'velocity', 'gravity', 'friction', 'contact'))
+    np.testing.assert_allclose(total, parts['total'], atol=1e-9)
+    np.testing.assert_allclose(
+        parts['total'], dynamics.inverse_dynamics(model, tr.q, tr.qd, tr.qdd), atol=1e-12
+    )
 
 
 # ---------------------------------------------------------------------------- plot
 def test_plot_panels_and_exceedances(tmp_path):
-    plotting = pytest.importorskip("newton_euler_ros.plotting")
-    model = load("panda")
+    plotting = pytest.importorskip('newton_euler_ros.plotting')
+    model = load('panda')
     tr = example_trajectory(model, duration=1.2, amplitude=1.3, rate=50.0)
     parts = torque_breakdown(model, tr.q, tr.qd, tr.qdd)
-    fig = plotting.plot_torques(tr.t, parts, model.joint_names, joint_types=model.joint_types,
-                                limits=model.effort_limits, title="panda test")
+    fig = plotting.plot_torques(
+        tr.t,
+        parts,
+        model.joint_names,
+        joint_types=model.joint_types,
+        limits=model.effort_limits,
+        title='panda test',
+    )
     assert len(fig.axes) == 7
-    titles = [ax.get_title(loc="left") for ax in fig.axes]
+    titles = [ax.get_title(loc='left') for ax in fig.axes]
     assert all(t.startswith(j) for t, j in zip(titles, model.joint_names))
-    assert "EXCEEDED" in titles[1] and not any("EXCEEDED" in t for t in titles[2:])
-    assert fig.axes[0].get_ylabel() == "τ [N·m]" and fig.axes[-1].get_xlabel() == "time [s]"
+    assert 'EXCEEDED' in titles[1] and not any('EXCEEDED' in t for t in titles[2:])
+    assert fig.axes[0].get_ylabel() == 'τ [N·m]' and fig.axes[-1].get_xlabel() == 'time [s]'
     legend = [t.get_text() for t in fig.legends[0].get_texts()]
-    assert legend[0] == "total feed-forward τ" and "effort limit ±τ_max" in legend
-    assert any(x.startswith("inertial") for x in legend) and any(x.startswith("gravity") for x in legend)
-    assert any(x.startswith("velocity") for x in legend) and any(x.startswith("friction") for x in legend)
-    png = tmp_path / "p.png"
+    assert legend[0] == 'total feed-forward τ' and 'effort limit ±τ_max' in legend
+    assert any(x.startswith('inertial') for x in legend) and any(
+        x.startswith('gravity') for x in legend
+    )
+    assert any(x.startswith('velocity') for x in legend) and any(
+        x.startswith('friction') for x in legend
+    )
+    png = tmp_path / 'p.png'
     plotting.save_figure(fig, png)
-    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and png.stat().st_size > 30_000
+    assert png.read_bytes()[:8] == b'\x89PNG\r\n\x1a\n' and png.stat().st_size > 30_000
 
 
 def test_cli_plot_prismatic_units(capsys, tmp_path):
-    pytest.importorskip("matplotlib")
-    traj, png = tmp_path / "t.csv", tmp_path / "s.png"
-    run(capsys, "example-trajectory", "--config", "stanford", "--out", str(traj), "--rate", "20")
-    rc, _, err = run(capsys, "torques", "--config", "stanford", "--trajectory", str(traj), "--plot", str(png))
+    pytest.importorskip('matplotlib')
+    traj, png = tmp_path / 't.csv', tmp_path / 's.png'
+    run(capsys, 'example-trajectory', '--config', 'stanford', '--out', str(traj), '--rate', '20')
+    rc, _, err = run(
+        capsys, 'torques', '--config', 'stanford', '--trajectory', str(traj), '--plot', str(png)
+    )
     assert rc == 0, err
     import matplotlib.image
+
     img = matplotlib.image.imread(png)
     assert img.shape[0] > 500 and img.shape[1] > 1000 and img.std() > 0.05
 
 
 # ---------------------------------------------------------------------------- closed-form
 def test_closed_form_text_latex_python(capsys, tmp_path):
-    pytest.importorskip("sympy")
-    rc, out, _ = run(capsys, "closed-form", "--config", "planar_rr")
+    pytest.importorskip('sympy')
+    rc, out, _ = run(capsys, 'closed-form', '--config', 'planar_rr')
     assert rc == 0
-    assert "tau[2] = g*l2*m2*c12 + l1*l2*m2*qd1**2*s2 + l2**2*m2*qdd2 + l2*m2*qdd1*(l1*c2 + l2)" in out
-    assert "B[1,1] = -2*l1*l2*m2*s2" in out and "C[2,1] = l1*l2*m2*s2" in out
-    rc, out, _ = run(capsys, "closed-form", "--config", "planar_rr", "--cartesian", "x,y", "--quantities", "G")
-    assert rc == 0 and "M_X[1,1] = m1/s2**2 + m2" in out and "G_X[1] = g*m1*c1/s2 + g*m2*s12" in out
-    rc, out, _ = run(capsys, "closed-form", "--config", "planar_rr", "--latex", "--quantities", "tau")
-    assert rc == 0 and out.startswith("\\begin{align*}") and "c_{12}" in out
-    gen = tmp_path / "planar_closed_form.py"
-    rc, _, _ = run(capsys, "closed-form", "--config", "planar_rr", "--python", "--out", str(gen))
+    assert (
+        'tau[2] = g*l2*m2*c12 + l1*l2*m2*qd1**2*s2 + l2**2*m2*qdd2 + l2*m2*qdd1*(l1*c2 + l2)'
+        in out
+    )
+    assert 'B[1,1] = -2*l1*l2*m2*s2' in out and 'C[2,1] = l1*l2*m2*s2' in out
+    rc, out, _ = run(
+        capsys, 'closed-form', '--config', 'planar_rr', '--cartesian', 'x,y', '--quantities', 'G'
+    )
+    assert (
+        rc == 0 and 'M_X[1,1] = m1/s2**2 + m2' in out and 'G_X[1] = g*m1*c1/s2 + g*m2*s12' in out
+    )
+    rc, out, _ = run(
+        capsys, 'closed-form', '--config', 'planar_rr', '--latex', '--quantities', 'tau'
+    )
+    assert rc == 0 and out.startswith('\\begin{align*}') and 'c_{12}' in out
+    gen = tmp_path / 'planar_closed_form.py'
+    rc, _, _ = run(capsys, 'closed-form', '--config', 'planar_rr', '--python', '--out', str(gen))
     ns = {}
     exec(gen.read_text(), ns)
     q, qd, qdd = np.array([[0.3, -1.2]]), np.array([[1.1, -0.4]]), np.array([[2.0, 0.7]])
-    np.testing.assert_allclose(ns["tau"](q[0], qd[0], qdd[0]), worked_example_tau(q, qd, qdd)[0], rtol=1e-12)
-    rc, _, err = run(capsys, "closed-form", "--config", "planar_rr", "--quantities", "tau,X")
+    np.testing.assert_allclose(
+        ns['tau'](q[0], qd[0], qdd[0]), worked_example_tau(q, qd, qdd)[0], rtol=1e-12
+    )
+    rc, _, err = run(capsys, 'closed-form', '--config', 'planar_rr', '--quantities', 'tau,X')
     assert rc == 2 and "'X'" in err
-    rc, _, err = run(capsys, "closed-form", "--config", "planar_rr", "--cartesian", "x,w")
+    rc, _, err = run(capsys, 'closed-form', '--config', 'planar_rr', '--cartesian', 'x,w')
     assert rc == 2 and "'w'" in err

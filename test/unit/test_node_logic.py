@@ -1,29 +1,40 @@
 """The node's logic without ROS: name mapping, validation with reasons, parameter sets,
 output assembly, staleness, diagnostics (newton_euler_ros.node.logic)."""
+
 from __future__ import annotations
 
 import math
 from types import SimpleNamespace
 
+from helpers import CONFIG_DIR
+from helpers.worked_example import closed_tau
+from newton_euler_ros import dynamics
+from newton_euler_ros.model import ModelError
+from newton_euler_ros.model import RobotModel
+from newton_euler_ros.node import ERROR
+from newton_euler_ros.node import InverseDynamicsLogic
+from newton_euler_ros.node import JointStateMerger
+from newton_euler_ros.node import mass_matrix_stats
+from newton_euler_ros.node import OK
+from newton_euler_ros.node import RateLimiter
+from newton_euler_ros.node import Rejected
+from newton_euler_ros.node import REJECTION_REASONS
+from newton_euler_ros.node import settings_from_parameters
+from newton_euler_ros.node import validate_reference
+from newton_euler_ros.node import validate_wrench
+from newton_euler_ros.node import WARN
+from newton_euler_ros.parameters import default_robot_parameters
+from newton_euler_ros.parameters import flatten
+from newton_euler_ros.parameters import load_params_file
+from newton_euler_ros.parameters import model_from_node_parameters as build_model
 import numpy as np
 import pytest
 
-from newton_euler_ros import dynamics
-from newton_euler_ros.model import ModelError, RobotModel
-from newton_euler_ros.node import (ERROR, OK, REJECTION_REASONS, WARN, InverseDynamicsLogic,
-                                   JointStateMerger, RateLimiter, Rejected, mass_matrix_stats,
-                                   settings_from_parameters, validate_reference, validate_wrench)
-from newton_euler_ros.parameters import (default_robot_parameters, flatten, load_params_file,
-                                         model_from_node_parameters as build_model)
-
-from helpers import CONFIG_DIR
-from helpers.worked_example import closed_tau
-
-NAN = float("nan")
+NAN = float('nan')
 
 
-def flat_of(name="planar_rr", **changes):
-    flat = flatten(load_params_file(CONFIG_DIR / f"{name}.yaml"))
+def flat_of(name='planar_rr', **changes):
+    flat = flatten(load_params_file(CONFIG_DIR / f'{name}.yaml'))
     flat.update(changes)
     return flat
 
@@ -35,47 +46,54 @@ def logic():
 
 @pytest.fixture
 def rr():
-    return RobotModel.from_yaml(CONFIG_DIR / "planar_rr.yaml")
+    return RobotModel.from_yaml(CONFIG_DIR / 'planar_rr.yaml')
 
 
 def test_merger_maps_by_name_and_merges_partial_messages():
-    m = JointStateMerger(["a", "b", "c"])
-    m.update(["c", "x", "a"], [3.0, 99.0, 1.0], [0.3, NAN, 0.1], 0.0, now=0.0)   # NaN on an unused joint
-    assert not m.complete and m.missing() == ["b"]
-    m.update(["b"], [2.0], [], 0.0, now=0.1)                                     # no velocity: qd = 0
+    m = JointStateMerger(['a', 'b', 'c'])
+    m.update(
+        ['c', 'x', 'a'], [3.0, 99.0, 1.0], [0.3, NAN, 0.1], 0.0, now=0.0
+    )  # NaN on an unused joint
+    assert not m.complete and m.missing() == ['b']
+    m.update(['b'], [2.0], [], 0.0, now=0.1)  # no velocity: qd = 0
     assert m.complete
     np.testing.assert_array_equal(m.q, [1.0, 2.0, 3.0])
     np.testing.assert_array_equal(m.qd, [0.1, 0.0, 0.3])
     assert m.without_velocity == 1
-    assert m.stale(0.55, 0.5) == ["a", "c"] and m.stale(0.55, 1.0) == []
+    assert m.stale(0.55, 0.5) == ['a', 'c'] and m.stale(0.55, 1.0) == []
 
 
-@pytest.mark.parametrize("names, pos, vel, reason", [
-    ([], [], [], "joint_states.empty"),
-    (["a", "b"], [1.0], [], "joint_states.length_mismatch"),
-    (["a", "b"], [1.0, 2.0], [1.0], "joint_states.length_mismatch"),
-    (["a", "a"], [1.0, 2.0], [], "joint_states.duplicate_name"),
-    (["x", "y"], [1.0, 2.0], [], "joint_states.no_model_joints"),
-    (["a", "b"], [1.0, math.inf], [], "joint_states.non_finite"),
-    (["a", "b"], [1.0, 2.0], [NAN, 0.0], "joint_states.non_finite"),
-])
+@pytest.mark.parametrize(
+    'names, pos, vel, reason',
+    [
+        ([], [], [], 'joint_states.empty'),
+        (['a', 'b'], [1.0], [], 'joint_states.length_mismatch'),
+        (['a', 'b'], [1.0, 2.0], [1.0], 'joint_states.length_mismatch'),
+        (['a', 'a'], [1.0, 2.0], [], 'joint_states.duplicate_name'),
+        (['x', 'y'], [1.0, 2.0], [], 'joint_states.no_model_joints'),
+        (['a', 'b'], [1.0, math.inf], [], 'joint_states.non_finite'),
+        (['a', 'b'], [1.0, 2.0], [NAN, 0.0], 'joint_states.non_finite'),
+    ],
+)
 def test_merger_rejects_whole_message_with_reason(names, pos, vel, reason):
-    m = JointStateMerger(["a", "b"])
-    m.update(["a", "b"], [0.5, 0.6], [0.0, 0.0], 0.0, now=0.0)
+    m = JointStateMerger(['a', 'b'])
+    m.update(['a', 'b'], [0.5, 0.6], [0.0, 0.0], 0.0, now=0.0)
     with pytest.raises(Rejected) as exc:
         m.update(names, pos, vel, 0.0, now=0.1)
     assert exc.value.reason == reason and reason in REJECTION_REASONS
-    np.testing.assert_array_equal(m.q, [0.5, 0.6])   # nothing half-applied
+    np.testing.assert_array_equal(m.q, [0.5, 0.6])  # nothing half-applied
 
 
 def test_merger_stamp_backwards_rejected_until_stale():
-    m = JointStateMerger(["a"])
-    m.update(["a"], [1.0], [], 10.0, now=0.0, state_timeout=0.5)
-    with pytest.raises(Rejected, match="stamp_backwards"):
-        m.update(["a"], [2.0], [], 9.0, now=0.1, state_timeout=0.5)
-    m.update(["a"], [2.0], [], 10.0, now=0.2, state_timeout=0.5)       # equal stamp is fine
-    m.update(["a"], [3.0], [], 0.0, now=0.3, state_timeout=0.5)        # unstamped: not checked
-    m.update(["a"], [4.0], [], 1.0, now=5.0, state_timeout=0.5)        # after going stale: a restarted clock
+    m = JointStateMerger(['a'])
+    m.update(['a'], [1.0], [], 10.0, now=0.0, state_timeout=0.5)
+    with pytest.raises(Rejected, match='stamp_backwards'):
+        m.update(['a'], [2.0], [], 9.0, now=0.1, state_timeout=0.5)
+    m.update(['a'], [2.0], [], 10.0, now=0.2, state_timeout=0.5)  # equal stamp is fine
+    m.update(['a'], [3.0], [], 0.0, now=0.3, state_timeout=0.5)  # unstamped: not checked
+    m.update(
+        ['a'], [4.0], [], 1.0, now=5.0, state_timeout=0.5
+    )  # after going stale: a restarted clock
     assert m.q[0] == 4.0
 
 
@@ -85,179 +103,211 @@ def _point(p, v=(), a=()):
 
 
 def test_reference_by_name_and_rejections():
-    q, qd, qdd = validate_reference(["b", "a"], [_point([2.0, 1.0], [0.2, 0.1])], ["a", "b"])
+    q, qd, qdd = validate_reference(['b', 'a'], [_point([2.0, 1.0], [0.2, 0.1])], ['a', 'b'])
     np.testing.assert_array_equal(q, [1.0, 2.0])
     np.testing.assert_array_equal(qd, [0.1, 0.2])
     np.testing.assert_array_equal(qdd, [0.0, 0.0])
     cases = [
-        ((["a", "b"], []), "reference.no_points"),
-        ((["a", "a"], [_point([1, 2])]), "reference.duplicate_name"),
-        ((["a", "z"], [_point([1, 2])]), "reference.unknown_name"),
-        ((["a"], [_point([1])]), "reference.missing_joints"),
-        ((["a", "b"], [_point([1])]), "reference.length_mismatch"),
-        ((["a", "b"], [_point([1, 2], [0, 0], [0])]), "reference.length_mismatch"),
-        ((["a", "b"], [_point([1, NAN])]), "reference.non_finite"),
+        ((['a', 'b'], []), 'reference.no_points'),
+        ((['a', 'a'], [_point([1, 2])]), 'reference.duplicate_name'),
+        ((['a', 'z'], [_point([1, 2])]), 'reference.unknown_name'),
+        ((['a'], [_point([1])]), 'reference.missing_joints'),
+        ((['a', 'b'], [_point([1])]), 'reference.length_mismatch'),
+        ((['a', 'b'], [_point([1, 2], [0, 0], [0])]), 'reference.length_mismatch'),
+        ((['a', 'b'], [_point([1, NAN])]), 'reference.non_finite'),
     ]
     for (names, points), reason in cases:
         with pytest.raises(Rejected) as exc:
-            validate_reference(names, points, ["a", "b"])
+            validate_reference(names, points, ['a', 'b'])
         assert exc.value.reason == reason
 
 
 def test_wrench_frame_and_finiteness():
-    f, t = validate_wrench((1, 2, 3), (4, 5, 6), "", "tool")
+    f, t = validate_wrench((1, 2, 3), (4, 5, 6), '', 'tool')
     np.testing.assert_array_equal(np.r_[f, t], [1, 2, 3, 4, 5, 6])
-    validate_wrench((1, 2, 3), (4, 5, 6), "tool", "tool")
-    with pytest.raises(Rejected, match="wrong_frame"):
-        validate_wrench((1, 2, 3), (4, 5, 6), "base_link", "tool")
-    with pytest.raises(Rejected, match="non_finite"):
-        validate_wrench((1, NAN, 3), (4, 5, 6), "", "tool")
+    validate_wrench((1, 2, 3), (4, 5, 6), 'tool', 'tool')
+    with pytest.raises(Rejected, match='wrong_frame'):
+        validate_wrench((1, 2, 3), (4, 5, 6), 'base_link', 'tool')
+    with pytest.raises(Rejected, match='non_finite'):
+        validate_wrench((1, NAN, 3), (4, 5, 6), '', 'tool')
 
 
 # ----------------------------------------------------------------------------- outputs
 def test_outputs_equal_library_and_closed_form(logic, rr):
     q, qd, qdd = [0.3, -0.8], [1.2, 0.4], [0.5, -1.5]
     logic.on_accelerations(qdd, now=0.0)
-    out = logic.on_joint_state(["joint2", "joint1"], [q[1], q[0]], [qd[1], qd[0]], 1.0, now=0.1)
-    np.testing.assert_allclose(out.tau, dynamics.inverse_dynamics(rr, q, qd, qdd), rtol=0, atol=1e-13)
+    out = logic.on_joint_state(['joint2', 'joint1'], [q[1], q[0]], [qd[1], qd[0]], 1.0, now=0.1)
+    np.testing.assert_allclose(
+        out.tau, dynamics.inverse_dynamics(rr, q, qd, qdd), rtol=0, atol=1e-13
+    )
     np.testing.assert_allclose(out.tau, closed_tau(q, qd, qdd), rtol=0, atol=1e-9)
     np.testing.assert_allclose(out.gravity, dynamics.gravity_torques(rr, q), rtol=0, atol=1e-13)
     np.testing.assert_allclose(out.mass_matrix, dynamics.mass_matrix(rr, q), rtol=0, atol=1e-13)
-    assert out.mode == "measured" and out.contact == "parameters"
+    assert out.mode == 'measured' and out.contact == 'parameters'
     # desired accelerations expire after state_timeout
-    out = logic.on_joint_state(["joint1", "joint2"], q, qd, 1.1, now=0.6)
-    np.testing.assert_allclose(out.tau, dynamics.inverse_dynamics(rr, q, qd, [0, 0]), rtol=0, atol=1e-13)
+    out = logic.on_joint_state(['joint1', 'joint2'], q, qd, 1.1, now=0.6)
+    np.testing.assert_allclose(
+        out.tau, dynamics.inverse_dynamics(rr, q, qd, [0, 0]), rtol=0, atol=1e-13
+    )
 
 
 def test_reference_mode_and_contact(logic, rr):
-    logic.on_joint_state(["joint1", "joint2"], [0.0, 0.0], [0.0, 0.0], 0.0, now=0.0)
-    logic.on_reference(["joint1", "joint2"], [_point([1.0, 0.5], [0.1, 0.2], [0.3, 0.4])], now=0.0)
-    logic.on_wrench((1.0, 2.0, 0.0), (0.0, 0.0, 0.3), "", 0.0, now=0.0)
-    out = logic.on_joint_state(["joint1", "joint2"], [0.2, 0.1], [0.0, 0.0], 0.0, now=0.1)
+    logic.on_joint_state(['joint1', 'joint2'], [0.0, 0.0], [0.0, 0.0], 0.0, now=0.0)
+    logic.on_reference(['joint1', 'joint2'], [_point([1.0, 0.5], [0.1, 0.2], [0.3, 0.4])], now=0.0)
+    logic.on_wrench((1.0, 2.0, 0.0), (0.0, 0.0, 0.3), '', 0.0, now=0.0)
+    out = logic.on_joint_state(['joint1', 'joint2'], [0.2, 0.1], [0.0, 0.0], 0.0, now=0.1)
     c = ((1.0, 2.0, 0.0), (0.0, 0.0, 0.3))
-    np.testing.assert_allclose(out.tau, dynamics.inverse_dynamics(rr, [1.0, 0.5], [0.1, 0.2], [0.3, 0.4], contact=c),
-                               rtol=0, atol=1e-13)
-    np.testing.assert_allclose(out.gravity, dynamics.gravity_torques(rr, [0.2, 0.1]), rtol=0, atol=1e-13)
-    assert out.mode == "reference" and out.contact == "topic"
+    np.testing.assert_allclose(
+        out.tau,
+        dynamics.inverse_dynamics(rr, [1.0, 0.5], [0.1, 0.2], [0.3, 0.4], contact=c),
+        rtol=0,
+        atol=1e-13,
+    )
+    np.testing.assert_allclose(
+        out.gravity, dynamics.gravity_torques(rr, [0.2, 0.1]), rtol=0, atol=1e-13
+    )
+    assert out.mode == 'reference' and out.contact == 'topic'
 
 
 def test_stale_state_publishes_nothing_and_recovers(logic):
-    assert logic.on_joint_state(["joint1", "joint2"], [0.0, 0.0], [], 0.0, now=0.0) is not None
-    assert logic.on_joint_state(["joint1"], [0.1], [], 0.0, now=1.0) is None         # joint2 stale
+    assert logic.on_joint_state(['joint1', 'joint2'], [0.0, 0.0], [], 0.0, now=0.0) is not None
+    assert logic.on_joint_state(['joint1'], [0.1], [], 0.0, now=1.0) is None  # joint2 stale
     diag = {n: (lvl, msg) for n, lvl, msg, _ in logic.diagnostics(now=1.0)}
-    assert diag["input"][0] == ERROR and "joint2" in diag["input"][1]
-    assert logic.on_joint_state(["joint2"], [0.1], [], 0.0, now=1.1) is not None      # recovered
-    assert {n: lvl for n, lvl, _, _ in logic.diagnostics(now=1.1)}["input"] == OK
+    assert diag['input'][0] == ERROR and 'joint2' in diag['input'][1]
+    assert logic.on_joint_state(['joint2'], [0.1], [], 0.0, now=1.1) is not None  # recovered
+    assert {n: lvl for n, lvl, _, _ in logic.diagnostics(now=1.1)}['input'] == OK
 
 
 def test_rejections_counted_by_reason(logic):
     for _ in range(3):
         with pytest.raises(Rejected):
-            logic.on_joint_state(["joint1", "joint2"], [NAN, 0.0], [], 0.0, now=0.0)
+            logic.on_joint_state(['joint1', 'joint2'], [NAN, 0.0], [], 0.0, now=0.0)
     with pytest.raises(Rejected):
         logic.on_accelerations([1.0], now=0.0)
     with pytest.raises(Rejected):
-        logic.on_wrench((0, 0, 0), (0, 0, 0), "world", 0.0, now=0.0)
-    assert logic.rejections == {"joint_states.non_finite": 3, "desired_accelerations.wrong_length": 1,
-                                "contact_wrench.wrong_frame": 1}
-    values = {n: v for n, _, _, v in logic.diagnostics(now=0.0)}["input"]
-    assert values["rejected.joint_states.non_finite"] == "3" and values["rejected.total"] == "5"
-    assert "joint1" in values["last_rejection.joint_states.non_finite"]
+        logic.on_wrench((0, 0, 0), (0, 0, 0), 'world', 0.0, now=0.0)
+    assert logic.rejections == {
+        'joint_states.non_finite': 3,
+        'desired_accelerations.wrong_length': 1,
+        'contact_wrench.wrong_frame': 1,
+    }
+    values = {n: v for n, _, _, v in logic.diagnostics(now=0.0)}['input']
+    assert values['rejected.joint_states.non_finite'] == '3' and values['rejected.total'] == '5'
+    assert 'joint1' in values['last_rejection.joint_states.non_finite']
 
 
 def test_rate_limiter():
     r = RateLimiter(1.0)
-    assert r.allow("x", 0.0) == (True, 0)
-    assert r.allow("x", 0.5) == (False, 0)
-    assert r.allow("y", 0.5) == (True, 0)
-    assert r.allow("x", 0.6) == (False, 0)
-    assert r.allow("x", 1.1) == (True, 2)
+    assert r.allow('x', 0.0) == (True, 0)
+    assert r.allow('x', 0.5) == (False, 0)
+    assert r.allow('y', 0.5) == (True, 0)
+    assert r.allow('x', 0.6) == (False, 0)
+    assert r.allow('x', 1.1) == (True, 2)
 
 
 def test_mass_matrix_stats_and_diagnostics(logic, rr):
     q = [0.4, 1.0]
-    logic.on_joint_state(["joint1", "joint2"], q, [], 0.0, now=0.0)
+    logic.on_joint_state(['joint1', 'joint2'], q, [], 0.0, now=0.0)
     m = dynamics.mass_matrix(rr, q)
     s = mass_matrix_stats(m)
-    assert s.positive_definite and s.condition_number == pytest.approx(np.linalg.cond(m), rel=1e-12)
+    assert s.positive_definite and s.condition_number == pytest.approx(
+        np.linalg.cond(m), rel=1e-12
+    )
     d = {n: (lvl, msg, v) for n, lvl, msg, v in logic.diagnostics(now=0.0)}
-    assert d["mass_matrix"][2]["positive_definite"] == "True"
-    assert float(d["mass_matrix"][2]["condition_number"]) == pytest.approx(np.linalg.cond(m), rel=1e-5)
-    assert d["model"][2]["dof"] == "2" and float(d["model"][2]["total_mass_kg"]) == pytest.approx(3.5)
+    assert d['mass_matrix'][2]['positive_definite'] == 'True'
+    assert float(d['mass_matrix'][2]['condition_number']) == pytest.approx(
+        np.linalg.cond(m), rel=1e-5
+    )
+    assert d['model'][2]['dof'] == '2' and float(d['model'][2]['total_mass_kg']) == pytest.approx(
+        3.5
+    )
     assert not mass_matrix_stats(np.diag([1.0, -1.0])).positive_definite
 
 
 def test_effort_limit_exceedance():
-    lg = InverseDynamicsLogic(flatten(load_params_file(CONFIG_DIR / "panda.yaml")))
+    lg = InverseDynamicsLogic(flatten(load_params_file(CONFIG_DIR / 'panda.yaml')))
     model = lg.model
     q = np.zeros(7)
     big = np.zeros(7)
-    big[4] = 1000.0    # joint 5 (12 N·m limit) accelerating hard
+    big[4] = 1000.0  # joint 5 (12 N·m limit) accelerating hard
     lg.on_accelerations(big, now=0.0)
     out = lg.on_joint_state(model.joint_names, q, [], 0.0, now=0.0)
     assert abs(out.tau[4]) > 12.0
-    lvl, msg, v = {n: (a, b, c) for n, a, b, c in lg.diagnostics(now=0.0)}["effort_limits"]
-    assert lvl == WARN and "panda_joint5" in msg and v["panda_joint5.exceeded"] == "1"
+    lvl, msg, v = {n: (a, b, c) for n, a, b, c in lg.diagnostics(now=0.0)}['effort_limits']
+    assert lvl == WARN and 'panda_joint5' in msg and v['panda_joint5.exceeded'] == '1'
 
 
 # ----------------------------------------------------------------------------- parameters
 def test_parameter_set_builds_new_model_atomically(logic, rr):
     q = [0.5, 0.5]
-    before = logic.on_joint_state(["joint1", "joint2"], q, [], 0.0, now=0.0).tau
+    before = logic.on_joint_state(['joint1', 'joint2'], q, [], 0.0, now=0.0).tau
     old_model = logic.model
-    p = logic.propose({"payload.mass": 1.0, "payload.com": [0.1, 0.0, 0.0], "friction.viscous": [0.3, 0.3]})
-    assert logic.model is old_model                   # nothing changed before apply
+    p = logic.propose(
+        {'payload.mass': 1.0, 'payload.com': [0.1, 0.0, 0.0], 'friction.viscous': [0.3, 0.3]}
+    )
+    assert logic.model is old_model  # nothing changed before apply
     logic.apply(p)
     expect = rr.with_payload(1.0, [0.1, 0.0, 0.0]).with_friction(viscous=[0.3, 0.3])
-    out = logic.on_joint_state(["joint1", "joint2"], q, [0.2, 0.2], 0.0, now=0.1).tau
-    np.testing.assert_allclose(out, dynamics.inverse_dynamics(expect, q, [0.2, 0.2], [0, 0]), rtol=0, atol=1e-13)
+    out = logic.on_joint_state(['joint1', 'joint2'], q, [0.2, 0.2], 0.0, now=0.1).tau
+    np.testing.assert_allclose(
+        out, dynamics.inverse_dynamics(expect, q, [0.2, 0.2], [0, 0]), rtol=0, atol=1e-13
+    )
     assert not np.allclose(before, out)
 
 
-@pytest.mark.parametrize("changes, key", [
-    ({"robot.joint1.mass": 1.0}, "robot.joint1.mass"),
-    ({"payload.mass": -2.0}, "payload.mass"),
-    ({"payload.mass": 1.0, "payload.inertia": [1, 1, 1, 2, 0, 0]}, "payload.inertia"),
-    ({"friction.viscous": [0.1]}, "friction.viscous"),
-    ({"friction.static": [0.1, -0.1]}, "friction.static"),
-    ({"contact.force": [1.0, NAN, 0.0]}, "contact.force"),
-    ({"friction.nope": 1.0}, "friction.nope"),
-    ({"state_timeout": 0.0}, "state_timeout"),
-    ({"mass_matrix_decimation": 0}, "mass_matrix_decimation"),
-    ({"joint_states_qos": "reliable"}, "joint_states_qos"),
-    ({"typo_setting": True}, "typo_setting"),
-])
+@pytest.mark.parametrize(
+    'changes, key',
+    [
+        ({'robot.joint1.mass': 1.0}, 'robot.joint1.mass'),
+        ({'payload.mass': -2.0}, 'payload.mass'),
+        ({'payload.mass': 1.0, 'payload.inertia': [1, 1, 1, 2, 0, 0]}, 'payload.inertia'),
+        ({'friction.viscous': [0.1]}, 'friction.viscous'),
+        ({'friction.static': [0.1, -0.1]}, 'friction.static'),
+        ({'contact.force': [1.0, NAN, 0.0]}, 'contact.force'),
+        ({'friction.nope': 1.0}, 'friction.nope'),
+        ({'state_timeout': 0.0}, 'state_timeout'),
+        ({'mass_matrix_decimation': 0}, 'mass_matrix_decimation'),
+        ({'joint_states_qos': 'reliable'}, 'joint_states_qos'),
+        ({'typo_setting': True}, 'typo_setting'),
+    ],
+)
 def test_rejected_parameter_set_changes_nothing(logic, changes, key):
     q = [0.7, -0.2]
-    before = logic.on_joint_state(["joint1", "joint2"], q, [0.1, 0.1], 0.0, now=0.0).tau
+    before = logic.on_joint_state(['joint1', 'joint2'], q, [0.1, 0.1], 0.0, now=0.0).tau
     model, settings, flat = logic.model, logic.settings, dict(logic.flat)
     with pytest.raises(ModelError) as exc:
         logic.propose(changes)
     assert exc.value.key == key or key in str(exc.value)
     assert logic.model is model and logic.settings is settings and logic.flat == flat
-    after = logic.on_joint_state(["joint1", "joint2"], q, [0.1, 0.1], 0.0, now=0.1).tau
+    after = logic.on_joint_state(['joint1', 'joint2'], q, [0.1, 0.1], 0.0, now=0.1).tau
     assert after.tobytes() == before.tobytes()
 
 
 def test_structure_writable_when_unconfigured(logic):
-    p = logic.propose({"robot.joint1.mass": 4.0}, structure_writable=True)
+    p = logic.propose({'robot.joint1.mass': 4.0}, structure_writable=True)
     assert p.model.joints[0].mass == 4.0
 
 
 def test_settings_parsing():
-    s = settings_from_parameters({"state_timeout": 2, "robot.source": "urdf", "robot.tip_link": "tool0",
-                                  "robot.locked_joints.finger": 0.01})
-    assert s.state_timeout == 2.0 and s.effective_contact_frame == "tool0"
-    assert dict(s.locked_joints) == {"finger": 0.01}
-    with pytest.raises(ModelError, match="robot.source"):
-        settings_from_parameters({"robot.source": "sdf"})
-    with pytest.raises(ModelError, match="publish_feedforward"):
-        settings_from_parameters({"publish_feedforward": "yes"})
+    s = settings_from_parameters(
+        {
+            'state_timeout': 2,
+            'robot.source': 'urdf',
+            'robot.tip_link': 'tool0',
+            'robot.locked_joints.finger': 0.01,
+        }
+    )
+    assert s.state_timeout == 2.0 and s.effective_contact_frame == 'tool0'
+    assert dict(s.locked_joints) == {'finger': 0.01}
+    with pytest.raises(ModelError, match='robot.source'):
+        settings_from_parameters({'robot.source': 'sdf'})
+    with pytest.raises(ModelError, match='publish_feedforward'):
+        settings_from_parameters({'publish_feedforward': 'yes'})
 
 
 def test_default_robot_is_panda():
     flat, path = default_robot_parameters()
-    assert path.endswith("panda.yaml")
+    assert path.endswith('panda.yaml')
     assert build_model(flat).dof == 7
 
 
@@ -276,51 +326,63 @@ RR_URDF = """<robot name="rr">
 
 
 def _urdf_flat(**extra):
-    flat = {"robot.source": "urdf", "robot.root_link": "base", "robot.tip_link": "link2",
-            "robot.gravity": [0.0, -9.81, 0.0]}
+    flat = {
+        'robot.source': 'urdf',
+        'robot.root_link': 'base',
+        'robot.tip_link': 'link2',
+        'robot.gravity': [0.0, -9.81, 0.0],
+    }
     flat.update(extra)
     return flat
 
 
 def test_urdf_source_waits_then_builds_and_keeps_model_on_bad_description():
-    pytest.importorskip("urdf_parser_py")
+    pytest.importorskip('urdf_parser_py')
     lg = InverseDynamicsLogic(_urdf_flat())
     assert lg.model is None
-    assert lg.on_joint_state(["joint1"], [0.0], [], 0.0, now=0.0) is None
-    assert {n: lvl for n, lvl, _, _ in lg.diagnostics(0.0)}["model"] == ERROR
+    assert lg.on_joint_state(['joint1'], [0.0], [], 0.0, now=0.0) is None
+    assert {n: lvl for n, lvl, _, _ in lg.diagnostics(0.0)}['model'] == ERROR
     lg.on_description(RR_URDF)
     q, qd = [0.3, 0.6], [0.2, -0.4]
-    out = lg.on_joint_state(["joint1", "joint2"], q, qd, 0.0, now=0.1)
+    out = lg.on_joint_state(['joint1', 'joint2'], q, qd, 0.0, now=0.1)
     np.testing.assert_allclose(out.tau, closed_tau(q, qd, [0, 0]), rtol=0, atol=1e-9)
     model = lg.model
-    with pytest.raises(Rejected, match="robot_description.invalid"):
+    with pytest.raises(Rejected, match='robot_description.invalid'):
         lg.on_description("<robot name='x'><link name='base'/></robot>")
-    assert lg.model is model and lg.rejections["robot_description.invalid"] == 1
+    assert lg.model is model and lg.rejections['robot_description.invalid'] == 1
     # explicit friction/payload parameters override the URDF's
-    p = lg.propose({"friction.viscous": [1.0, 2.0], "payload.mass": 0.5})
+    p = lg.propose({'friction.viscous': [1.0, 2.0], 'payload.mass': 0.5})
     lg.apply(p)
     expect = model.with_friction(viscous=[1.0, 2.0]).with_payload(0.5)
-    out = lg.on_joint_state(["joint1", "joint2"], q, qd, 0.0, now=0.2)
-    np.testing.assert_allclose(out.tau, dynamics.inverse_dynamics(expect, q, qd, [0, 0]), rtol=0, atol=1e-12)
+    out = lg.on_joint_state(['joint1', 'joint2'], q, qd, 0.0, now=0.2)
+    np.testing.assert_allclose(
+        out.tau, dynamics.inverse_dynamics(expect, q, qd, [0, 0]), rtol=0, atol=1e-12
+    )
 
 
 def test_urdf_source_requires_links():
-    with pytest.raises(ModelError, match="robot.tip_link"):
-        build_model({"robot.source": "urdf", "robot.root_link": "base", "robot_description": RR_URDF})
+    with pytest.raises(ModelError, match='robot.tip_link'):
+        build_model(
+            {'robot.source': 'urdf', 'robot.root_link': 'base', 'robot_description': RR_URDF}
+        )
 
 
 def test_mass_matrix_decimation():
     lg = InverseDynamicsLogic(flat_of(mass_matrix_decimation=3))
-    got = [lg.on_joint_state(["joint1", "joint2"], [0.1 * k, 0.2], [], 0.0, now=0.01 * k).mass_matrix is not None
-           for k in range(7)]
+    got = [
+        lg.on_joint_state(['joint1', 'joint2'], [0.1 * k, 0.2], [], 0.0, now=0.01 * k).mass_matrix
+        is not None
+        for k in range(7)
+    ]
     assert got == [True, False, False, True, False, False, True]
 
 
 def test_trajectory_demo_is_smooth_and_consistent():
     from newton_euler_ros.configs import config_path
-    from newton_euler_ros.node.ros.trajectory_demo import PANDA_READY, Trajectory
+    from newton_euler_ros.node.ros.trajectory_demo import PANDA_READY
+    from newton_euler_ros.node.ros.trajectory_demo import Trajectory
 
-    model = RobotModel.from_yaml(config_path("panda"))
+    model = RobotModel.from_yaml(config_path('panda'))
     tr = Trajectory(model)
     h = 1e-5
     for t in (0.0, 0.37, 2.1):

@@ -1,16 +1,42 @@
 """The dynamics library, the node logic and the CLI import and run without rclpy or any
 ROS message package (the node is the only rclpy user)."""
+
 import subprocess
 import sys
 import textwrap
 
 from helpers import ROOT
 
-LIBRARY = ["model", "parameters", "inertia", "transforms", "dynamics", "_kernels", "_backend", "urdf",
-           "symbolic", "configs", "node", "node.settings", "node.inputs", "node.logic",
-           "node.diagnostics", "cli", "trajectory_io"]
-ROS_PACKAGES = ["rclpy", "sensor_msgs", "std_msgs", "geometry_msgs", "trajectory_msgs", "diagnostic_msgs",
-                "rcl_interfaces", "lifecycle_msgs", "builtin_interfaces"]
+LIBRARY = [
+    'model',
+    'parameters',
+    'inertia',
+    'transforms',
+    'dynamics',
+    '_kernels',
+    '_backend',
+    'urdf',
+    'symbolic',
+    'configs',
+    'node',
+    'node.settings',
+    'node.inputs',
+    'node.logic',
+    'node.diagnostics',
+    'cli',
+    'trajectory_io',
+]
+ROS_PACKAGES = [
+    'rclpy',
+    'sensor_msgs',
+    'std_msgs',
+    'geometry_msgs',
+    'trajectory_msgs',
+    'diagnostic_msgs',
+    'rcl_interfaces',
+    'lifecycle_msgs',
+    'builtin_interfaces',
+]
 
 
 def test_library_imports_and_computes_with_ros_blocked():
@@ -29,9 +55,13 @@ def test_library_imports_and_computes_with_ros_blocked():
         loaded = sorted(k for k in sys.modules if k.split(".")[0] in {ROS_PACKAGES!r} and sys.modules[k] is not None)
         print(loaded)
     """)
-    out = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, timeout=120)
+    out = subprocess.run(
+        [sys.executable, '-c', code], cwd=ROOT, capture_output=True, text=True, timeout=120
+    )
     assert out.returncode == 0, out.stderr
     lines = out.stdout.strip().splitlines()
     # G(0) of the worked example: [m2 l2 g + (m1+m2) l1 g, m2 l2 g] with l1=1, l2=0.8, m1=2, m2=1.5, g=9.81
-    assert lines[0] == str([round(1.5 * 0.8 * 9.81 + 3.5 * 1.0 * 9.81, 6), round(1.5 * 0.8 * 9.81, 6)])
-    assert lines[1] == "[]"
+    assert lines[0] == str(
+        [round(1.5 * 0.8 * 9.81 + 3.5 * 1.0 * 9.81, 6), round(1.5 * 0.8 * 9.81, 6)]
+    )
+    assert lines[1] == '[]'

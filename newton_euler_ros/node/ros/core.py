@@ -4,30 +4,40 @@ Messages and parameters go into :class:`~newton_euler_ros.node.logic.InverseDyna
 (ROS-free: model, validation, statistics); its results become messages. Topics, parameters,
 units and frames: ``doc/node.md``.
 """
+
 from __future__ import annotations
 
 import time
 from typing import Any
 
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from diagnostic_msgs.msg import DiagnosticArray
+from diagnostic_msgs.msg import DiagnosticStatus
+from diagnostic_msgs.msg import KeyValue
 from geometry_msgs.msg import WrenchStamped
-from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
+from rcl_interfaces.msg import ParameterDescriptor
+from rcl_interfaces.msg import SetParametersResult
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from rclpy.qos import (DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy,
-                       qos_profile_sensor_data)
+from rclpy.qos import DurabilityPolicy
+from rclpy.qos import HistoryPolicy
+from rclpy.qos import qos_profile_sensor_data
+from rclpy.qos import QoSProfile
+from rclpy.qos import ReliabilityPolicy
 from sensor_msgs.msg import JointState
-from std_msgs.msg import Float64MultiArray, MultiArrayDimension, String
+from std_msgs.msg import Float64MultiArray
+from std_msgs.msg import MultiArrayDimension
+from std_msgs.msg import String
 from trajectory_msgs.msg import JointTrajectory
 
+from ..inputs import Rejected
+from ..logic import InverseDynamicsLogic
+from ..settings import ROS_PARAMETERS
+from ..settings import SETTINGS_DEFAULTS
 from ... import dynamics
 from ...model import ModelError
 from ...parameters import default_robot_parameters
-from ..inputs import Rejected
-from ..logic import InverseDynamicsLogic
-from ..settings import ROS_PARAMETERS, SETTINGS_DEFAULTS
 
-NODE_NAME = "inverse_dynamics"
+NODE_NAME = 'inverse_dynamics'
 _LEVELS = {0: DiagnosticStatus.OK, 1: DiagnosticStatus.WARN, 2: DiagnosticStatus.ERROR}
 _DYNAMIC = dict(dynamic_typing=True)
 
@@ -38,7 +48,7 @@ def _stamp_s(stamp) -> float:
 
 def _plain(value: Any) -> Any:
     """rclpy parameter values (array.array for numeric arrays) -> plain Python values."""
-    if hasattr(value, "typecode"):
+    if hasattr(value, 'typecode'):
         return list(value)
     return value
 
@@ -53,8 +63,10 @@ def _joint_state(stamp, names: list, effort) -> JointState:
 
 def _mass_matrix_msg(n: int, data) -> Float64MultiArray:
     msg = Float64MultiArray()
-    msg.layout.dim = [MultiArrayDimension(label="rows", size=n, stride=n * n),
-                      MultiArrayDimension(label="cols", size=n, stride=n)]
+    msg.layout.dim = [
+        MultiArrayDimension(label='rows', size=n, stride=n * n),
+        MultiArrayDimension(label='cols', size=n, stride=n),
+    ]
     msg.data = data
     return msg
 
@@ -83,16 +95,21 @@ class InverseDynamicsCore:
     # ------------------------------------------------------------------ parameters
     def _declare(self) -> dict:
         node = self.node
-        overrides = {name: _plain(p.value) for name, p in node._parameter_overrides.items()
-                     if name not in ROS_PARAMETERS}
+        overrides = {
+            name: _plain(p.value)
+            for name, p in node._parameter_overrides.items()
+            if name not in ROS_PARAMETERS
+        }
         flat = dict(overrides)
         self.default_robot = None
-        if not any(k.startswith("robot.") for k in overrides):
+        if not any(k.startswith('robot.') for k in overrides):
             defaults, path = default_robot_parameters()
             self.default_robot = path
             flat = {**defaults, **overrides}
-            self.log.info(f"no robot.* parameters given: starting on the embedded default robot "
-                          f"'{defaults.get('robot.name', 'panda')}' ({path}); pass --params-file to use yours")
+            self.log.info(
+                f'no robot.* parameters given: starting on the embedded default robot '
+                f"'{defaults.get('robot.name', 'panda')}' ({path}); pass --params-file to use yours"
+            )
         for k, v in SETTINGS_DEFAULTS.items():
             flat.setdefault(k, v)
         for name, value in flat.items():
@@ -104,19 +121,22 @@ class InverseDynamicsCore:
         return flat
 
     def _on_set_parameters(self, params: list[Parameter]) -> SetParametersResult:
-        changes = {p.name: (None if p.type_ == Parameter.Type.NOT_SET else _plain(p.value)) for p in params}
+        changes = {
+            p.name: (None if p.type_ == Parameter.Type.NOT_SET else _plain(p.value))
+            for p in params
+        }
         changes = {k: v for k, v in changes.items() if k not in ROS_PARAMETERS}
         if not changes:
             return SetParametersResult(successful=True)
         if self.logic is None:  # unconfigured lifecycle node: anything goes, configure validates
-            self._pending = ("flat", changes)
+            self._pending = ('flat', changes)
             return SetParametersResult(successful=True)
         try:
             proposal = self.logic.propose(changes)
         except ModelError as exc:
-            self.log.warning(f"parameter change rejected: {exc}")
+            self.log.warning(f'parameter change rejected: {exc}')
             return SetParametersResult(successful=False, reason=str(exc))
-        self._pending = ("proposal", proposal)
+        self._pending = ('proposal', proposal)
         return SetParametersResult(successful=True)
 
     def _post_set_parameters(self, params: list[Parameter]) -> None:
@@ -124,7 +144,7 @@ class InverseDynamicsCore:
         if pending is None:
             return
         kind, value = pending
-        if kind == "flat":
+        if kind == 'flat':
             self.flat.update(value)
             return
         self.logic.apply(value)  # one assignment each: the next message sees the whole change
@@ -141,30 +161,49 @@ class InverseDynamicsCore:
         node = self.node
         self.logic = logic
         st = logic.settings
-        js_qos = qos_profile_sensor_data if st.joint_states_qos == "sensor_data" else QoSProfile(depth=10)
+        js_qos = (
+            qos_profile_sensor_data
+            if st.joint_states_qos == 'sensor_data'
+            else QoSProfile(depth=10)
+        )
         self._subs = [
-            node.create_subscription(JointState, "joint_states", self._cb(self._on_joint_state), js_qos),
-            node.create_subscription(Float64MultiArray, "~/desired_accelerations", self._cb(self._on_accelerations), 10),
-            node.create_subscription(JointTrajectory, "~/reference", self._cb(self._on_reference), 10),
-            node.create_subscription(WrenchStamped, "~/contact_wrench", self._cb(self._on_wrench), 10),
+            node.create_subscription(
+                JointState, 'joint_states', self._cb(self._on_joint_state), js_qos
+            ),
+            node.create_subscription(
+                Float64MultiArray, '~/desired_accelerations', self._cb(self._on_accelerations), 10
+            ),
+            node.create_subscription(
+                JointTrajectory, '~/reference', self._cb(self._on_reference), 10
+            ),
+            node.create_subscription(
+                WrenchStamped, '~/contact_wrench', self._cb(self._on_wrench), 10
+            ),
         ]
-        if st.source == "urdf" and not st.robot_description:
-            latched = QoSProfile(depth=1, history=HistoryPolicy.KEEP_LAST, reliability=ReliabilityPolicy.RELIABLE,
-                                 durability=DurabilityPolicy.TRANSIENT_LOCAL)
-            self._subs.append(node.create_subscription(String, "robot_description", self._cb(self._on_description),
-                                                       latched))
-            self.log.info("robot.source: urdf, waiting for the robot_description topic")
+        if st.source == 'urdf' and not st.robot_description:
+            latched = QoSProfile(
+                depth=1,
+                history=HistoryPolicy.KEEP_LAST,
+                reliability=ReliabilityPolicy.RELIABLE,
+                durability=DurabilityPolicy.TRANSIENT_LOCAL,
+            )
+            self._subs.append(
+                node.create_subscription(
+                    String, 'robot_description', self._cb(self._on_description), latched
+                )
+            )
+            self.log.info('robot.source: urdf, waiting for the robot_description topic')
         self._pubs = {
-            "feedforward": node.create_publisher(JointState, "~/feedforward", 10),
-            "effort_command": node.create_publisher(Float64MultiArray, "~/effort_command", 10),
-            "gravity": node.create_publisher(JointState, "~/gravity_compensation", 10),
-            "mass_matrix": node.create_publisher(Float64MultiArray, "~/mass_matrix", 10),
-            "diagnostics": node.create_publisher(DiagnosticArray, "/diagnostics", 10),
+            'feedforward': node.create_publisher(JointState, '~/feedforward', 10),
+            'effort_command': node.create_publisher(Float64MultiArray, '~/effort_command', 10),
+            'gravity': node.create_publisher(JointState, '~/gravity_compensation', 10),
+            'mass_matrix': node.create_publisher(Float64MultiArray, '~/mass_matrix', 10),
+            'diagnostics': node.create_publisher(DiagnosticArray, '/diagnostics', 10),
         }
         self._timer = node.create_timer(st.diagnostics_period, self._cb(self._publish_diagnostics))
         dynamics.warmup()  # numba JIT (cached on disk) now, not on the first control message
         if logic.model is not None:
-            self._log_model("model loaded")
+            self._log_model('model loaded')
         return None
 
     def cleanup(self) -> None:
@@ -180,12 +219,14 @@ class InverseDynamicsCore:
     def _log_model(self, what: str) -> None:
         m = self.logic.model
         s = m.summary()
-        self.log.info(f"{what}: '{s['name']}' ({self.logic.settings.source}), {m.dof} joints "
-                      f"{list(m.joint_names)}, total mass {m.total_mass:.4g} kg, dynamics {dynamics.jit_status()}")
+        self.log.info(
+            f"{what}: '{s['name']}' ({self.logic.settings.source}), {m.dof} joints "
+            f'{list(m.joint_names)}, total mass {m.total_mass:.4g} kg, dynamics {dynamics.jit_status()}'
+        )
         for w in m.warnings:
-            self.log.warning(f"model: {w}")
+            self.log.warning(f'model: {w}')
         for n in m.notes:
-            self.log.info(f"model: {n}")
+            self.log.info(f'model: {n}')
 
     # ------------------------------------------------------------------ inputs
     def _cb(self, fn):
@@ -194,6 +235,7 @@ class InverseDynamicsCore:
         the shutdown, not a crash: dropped. Any other error is kept in ``callback_error`` for
         :func:`spin_until_shutdown` to raise, as ``SingleThreadedExecutor.spin`` would (the
         EventsExecutor only logs callback errors)."""
+
         def callback(*args):
             try:
                 fn(*args)
@@ -202,18 +244,23 @@ class InverseDynamicsCore:
             except Exception as exc:
                 if self.node.context.ok():
                     self.callback_error = exc
+
         return callback
 
     def _rejected(self, exc: Rejected, now: float) -> None:
         ok, suppressed = self.logic.limiter.allow(exc.reason, now)
         if ok:
-            more = f" (+{suppressed} more since the last report)" if suppressed else ""
-            self.log.warning(f"rejected {exc.reason.split('.')[0]} message ({exc.reason}): {exc.detail}{more}")
+            more = f' (+{suppressed} more since the last report)' if suppressed else ''
+            self.log.warning(
+                f"rejected {exc.reason.split('.')[0]} message ({exc.reason}): {exc.detail}{more}"
+            )
 
     def _on_joint_state(self, msg: JointState) -> None:
         now = time.monotonic()
         try:
-            out = self.logic.on_joint_state(msg.name, msg.position, msg.velocity, _stamp_s(msg.header.stamp), now)
+            out = self.logic.on_joint_state(
+                msg.name, msg.position, msg.velocity, _stamp_s(msg.header.stamp), now
+            )
         except Rejected as exc:
             self._rejected(exc, now)
             return
@@ -238,8 +285,13 @@ class InverseDynamicsCore:
         now = time.monotonic()
         w = msg.wrench
         try:
-            self.logic.on_wrench((w.force.x, w.force.y, w.force.z), (w.torque.x, w.torque.y, w.torque.z),
-                                 msg.header.frame_id, _stamp_s(msg.header.stamp), now)
+            self.logic.on_wrench(
+                (w.force.x, w.force.y, w.force.z),
+                (w.torque.x, w.torque.y, w.torque.z),
+                msg.header.frame_id,
+                _stamp_s(msg.header.stamp),
+                now,
+            )
         except Rejected as exc:
             self._rejected(exc, now)
 
@@ -247,9 +299,9 @@ class InverseDynamicsCore:
         try:
             self.logic.on_description(msg.data)
         except Rejected as exc:
-            self.log.error(f"robot_description rejected, keeping the running model: {exc.detail}")
+            self.log.error(f'robot_description rejected, keeping the running model: {exc.detail}')
             return
-        self._log_model("model built from robot_description")
+        self._log_model('model built from robot_description')
 
     # ------------------------------------------------------------------ outputs
     def _publish(self, out, stamp) -> None:
@@ -257,23 +309,30 @@ class InverseDynamicsCore:
         names = list(self.logic.merger.names)  # the model's joint names
         tau = out.tau.tolist()
         if st.publish_feedforward:
-            self._pubs["feedforward"].publish(_joint_state(stamp, names, tau))
+            self._pubs['feedforward'].publish(_joint_state(stamp, names, tau))
         if st.publish_effort_command:
-            self._pubs["effort_command"].publish(Float64MultiArray(data=tau))
+            self._pubs['effort_command'].publish(Float64MultiArray(data=tau))
         if st.publish_gravity_compensation:
-            self._pubs["gravity"].publish(_joint_state(stamp, names, out.gravity.tolist()))
+            self._pubs['gravity'].publish(_joint_state(stamp, names, out.gravity.tolist()))
         if st.publish_mass_matrix and out.mass_matrix is not None:
-            self._pubs["mass_matrix"].publish(_mass_matrix_msg(len(names), out.mass_matrix.reshape(-1).tolist()))
+            self._pubs['mass_matrix'].publish(
+                _mass_matrix_msg(len(names), out.mass_matrix.reshape(-1).tolist())
+            )
 
     def _publish_diagnostics(self) -> None:
         if not self.active or self.logic is None:
             return
         arr = DiagnosticArray()
         arr.header.stamp = self.node.get_clock().now().to_msg()
-        hw = self.logic.model.name if self.logic.model is not None else "unknown"
+        hw = self.logic.model.name if self.logic.model is not None else 'unknown'
         for name, level, message, values in self.logic.diagnostics(time.monotonic()):
-            arr.status.append(DiagnosticStatus(
-                level=_LEVELS[level], name=f"{self.node.get_name()}: {name}", message=message, hardware_id=hw,
-                values=[KeyValue(key=k, value=v) for k, v in values.items()]))
-        self._pubs["diagnostics"].publish(arr)
-
+            arr.status.append(
+                DiagnosticStatus(
+                    level=_LEVELS[level],
+                    name=f'{self.node.get_name()}: {name}',
+                    message=message,
+                    hardware_id=hw,
+                    values=[KeyValue(key=k, value=v) for k, v in values.items()],
+                )
+            )
+        self._pubs['diagnostics'].publish(arr)

@@ -7,16 +7,17 @@ header stamp -> feed-forward received here).
 
     python -m newton_euler_ros.node.ros.demo [--duration 6] [--rate 250] [--robot panda] [--print-hz 3]
 """
+
 from __future__ import annotations
 
 import argparse
 import os
+from pathlib import Path
 import signal
 import subprocess
 import sys
 import tempfile
 import time
-from pathlib import Path
 
 import numpy as np
 
@@ -39,7 +40,7 @@ def _stop(proc, timeout=3.0):
 def _wait_for(path: Path, text: str, proc, timeout: float) -> bool:
     end = time.monotonic() + timeout
     while time.monotonic() < end:
-        if text in path.read_text(errors="replace"):
+        if text in path.read_text(errors='replace'):
             return True
         if proc.poll() is not None:
             return False
@@ -48,16 +49,28 @@ def _wait_for(path: Path, text: str, proc, timeout: float) -> bool:
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(prog="newton_euler_ros.node.ros.demo", description=__doc__.split("\n\n")[0])
-    parser.add_argument("--duration", type=float, default=6.0, help="seconds of streaming (default 6)")
-    parser.add_argument("--rate", type=float, default=250.0, help="trajectory rate [Hz] (default 250)")
-    parser.add_argument("--robot", default=None, help="shipped robot for node and trajectory (default: the "
-                                                       "node's embedded default robot, Panda)")
-    parser.add_argument("--print-hz", type=float, default=3.0, help="table refreshes per second (default 3)")
+    parser = argparse.ArgumentParser(
+        prog='newton_euler_ros.node.ros.demo', description=__doc__.split('\n\n')[0]
+    )
+    parser.add_argument(
+        '--duration', type=float, default=6.0, help='seconds of streaming (default 6)'
+    )
+    parser.add_argument(
+        '--rate', type=float, default=250.0, help='trajectory rate [Hz] (default 250)'
+    )
+    parser.add_argument(
+        '--robot',
+        default=None,
+        help='shipped robot for node and trajectory (default: the '
+        "node's embedded default robot, Panda)",
+    )
+    parser.add_argument(
+        '--print-hz', type=float, default=3.0, help='table refreshes per second (default 3)'
+    )
     args = parser.parse_args(argv)
 
-    import rclpy
     from diagnostic_msgs.msg import DiagnosticArray
+    import rclpy
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.qos import qos_profile_sensor_data
     from rclpy.signals import SignalHandlerOptions
@@ -66,136 +79,179 @@ def main(argv=None) -> int:
 
     from ...configs import config_path
 
-    tmp = Path(tempfile.mkdtemp(prefix="ner_demo_"))
-    node_log, traj_log = tmp / "node.log", tmp / "trajectory.log"
-    node_argv = [sys.executable, "-m", "newton_euler_ros.node.ros.inverse_dynamics_node", "--ros-args",
-                 "-p", "diagnostics_period:=0.5"]
+    tmp = Path(tempfile.mkdtemp(prefix='ner_demo_'))
+    node_log, traj_log = tmp / 'node.log', tmp / 'trajectory.log'
+    node_argv = [
+        sys.executable,
+        '-m',
+        'newton_euler_ros.node.ros.inverse_dynamics_node',
+        '--ros-args',
+        '-p',
+        'diagnostics_period:=0.5',
+    ]
     if args.robot:
-        node_argv += ["--params-file", str(config_path(args.robot))]
-    robot = args.robot or "panda"
-    print(f"demo: starting inverse_dynamics_node ({'embedded default robot' if not args.robot else robot}) "
-          f"and trajectory_demo at {args.rate:g} Hz for {args.duration:g} s", flush=True)
-    with open(node_log, "w") as nl, open(traj_log, "w") as tl:
+        node_argv += ['--params-file', str(config_path(args.robot))]
+    robot = args.robot or 'panda'
+    print(
+        f"demo: starting inverse_dynamics_node ({'embedded default robot' if not args.robot else robot}) "
+        f'and trajectory_demo at {args.rate:g} Hz for {args.duration:g} s',
+        flush=True,
+    )
+    with open(node_log, 'w') as nl, open(traj_log, 'w') as tl:
         node_proc = _start(node_argv, nl)
         traj_proc = None
         rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
-        probe = rclpy.create_node(f"newton_euler_demo_{os.getpid()}")
+        probe = rclpy.create_node(f'newton_euler_demo_{os.getpid()}')
         ex = SingleThreadedExecutor()
         ex.add_node(probe)
-        data = {"ff": [], "g": None, "cond": None, "js": 0, "gn": 0, "mm": 0, "lat": [], "diag": 0, "level": {}}
+        data = {
+            'ff': [],
+            'g': None,
+            'cond': None,
+            'js': 0,
+            'gn': 0,
+            'mm': 0,
+            'lat': [],
+            'diag': 0,
+            'level': {},
+        }
 
         def on_ff(m):
-            data["lat"].append(time.time() - (m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec))
-            data["ff"].append(m)
+            data['lat'].append(time.time() - (m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec))
+            data['ff'].append(m)
 
         def on_g(m):
-            data["g"] = m
-            data["gn"] += 1
+            data['g'] = m
+            data['gn'] += 1
 
         def on_mm(m):
             n = m.layout.dim[0].size
-            data["cond"] = float(np.linalg.cond(np.reshape(m.data, (n, n))))
-            data["mm"] += 1
+            data['cond'] = float(np.linalg.cond(np.reshape(m.data, (n, n))))
+            data['mm'] += 1
 
         def on_js(m):
-            data["js"] += 1
-            data["q"] = dict(zip(m.name, m.position))
+            data['js'] += 1
+            data['q'] = dict(zip(m.name, m.position))
 
         def on_diag(m):
-            data["diag"] += 1
+            data['diag'] += 1
             for s in m.status:
-                if s.name.startswith("inverse_dynamics:"):
-                    data["level"][s.name.split(": ", 1)[1]] = (s.level[0] if isinstance(s.level, bytes) else s.level,
-                                                               s.message)
+                if s.name.startswith('inverse_dynamics:'):
+                    data['level'][s.name.split(': ', 1)[1]] = (
+                        s.level[0] if isinstance(s.level, bytes) else s.level,
+                        s.message,
+                    )
 
-        probe.create_subscription(JointState, "/inverse_dynamics/feedforward", on_ff, 50)
-        probe.create_subscription(JointState, "/inverse_dynamics/gravity_compensation", on_g, 50)
-        probe.create_subscription(Float64MultiArray, "/inverse_dynamics/mass_matrix", on_mm, 50)
-        probe.create_subscription(JointState, "/joint_states", on_js, qos_profile_sensor_data)
-        probe.create_subscription(DiagnosticArray, "/diagnostics", on_diag, 10)
+        probe.create_subscription(JointState, '/inverse_dynamics/feedforward', on_ff, 50)
+        probe.create_subscription(JointState, '/inverse_dynamics/gravity_compensation', on_g, 50)
+        probe.create_subscription(Float64MultiArray, '/inverse_dynamics/mass_matrix', on_mm, 50)
+        probe.create_subscription(JointState, '/joint_states', on_js, qos_profile_sensor_data)
+        probe.create_subscription(DiagnosticArray, '/diagnostics', on_diag, 10)
         rc = 1
         try:
-            if not _wait_for(node_log, "ready", node_proc, 60):
-                print("demo: the node did not start:\n" + node_log.read_text(), file=sys.stderr)
+            if not _wait_for(node_log, 'ready', node_proc, 60):
+                print('demo: the node did not start:\n' + node_log.read_text(), file=sys.stderr)
                 return 1
-            traj_proc = _start([sys.executable, "-m", "newton_euler_ros.node.ros.trajectory_demo", "--robot", robot,
-                                "--rate", str(args.rate)], tl)
+            traj_proc = _start(
+                [
+                    sys.executable,
+                    '-m',
+                    'newton_euler_ros.node.ros.trajectory_demo',
+                    '--robot',
+                    robot,
+                    '--rate',
+                    str(args.rate),
+                ],
+                tl,
+            )
             t_start = None
-            t_end = time.monotonic() + args.duration + 10.0   # start-up allowance
+            t_end = time.monotonic() + args.duration + 10.0  # start-up allowance
             next_print = 0.0
             tty = sys.stdout.isatty()
             lines_printed = 0
             while time.monotonic() < t_end:
                 ex.spin_once(timeout_sec=0.01)
                 now = time.monotonic()
-                if t_start is None and data["ff"]:
+                if t_start is None and data['ff']:
                     t_start = now
                     t_end = now + args.duration
-                    data["lat"].clear()
-                    data["js"] = data["gn"] = data["mm"] = 0
-                    data["ff"] = data["ff"][-1:]
-                if t_start is not None and now >= next_print and data["ff"]:
+                    data['lat'].clear()
+                    data['js'] = data['gn'] = data['mm'] = 0
+                    data['ff'] = data['ff'][-1:]
+                if t_start is not None and now >= next_print and data['ff']:
                     next_print = now + 1.0 / args.print_hz
                     table = _table(data, now - t_start)
                     if tty and lines_printed:
-                        sys.stdout.write(f"\x1b[{lines_printed}F\x1b[J")
-                    sys.stdout.write(table + "\n")
+                        sys.stdout.write(f'\x1b[{lines_printed}F\x1b[J')
+                    sys.stdout.write(table + '\n')
                     sys.stdout.flush()
-                    lines_printed = table.count("\n") + 1
-                    data["ff"] = data["ff"][-1:]
+                    lines_printed = table.count('\n') + 1
+                    data['ff'] = data['ff'][-1:]
             elapsed = (time.monotonic() - t_start) if t_start else 0.0
-            ok = t_start is not None and data["gn"] > 0
+            ok = t_start is not None and data['gn'] > 0
             print(_summary(data, elapsed, args.rate))
-            for name, (lvl, msg) in sorted(data["level"].items()):
-                print(f"  diagnostics {name:<14} {['OK', 'WARN', 'ERROR', 'STALE'][min(int(lvl), 3)]:<5} {msg}")
+            for name, (lvl, msg) in sorted(data['level'].items()):
+                print(
+                    f"  diagnostics {name:<14} {['OK', 'WARN', 'ERROR', 'STALE'][min(int(lvl), 3)]:<5} {msg}"
+                )
             rc = 0 if ok else 1
             if not ok:
-                print("demo: no torques received\n" + node_log.read_text()[-3000:], file=sys.stderr)
+                print(
+                    'demo: no torques received\n' + node_log.read_text()[-3000:], file=sys.stderr
+                )
         except KeyboardInterrupt:
             rc = 0
         finally:
             codes = {}
             if traj_proc is not None:
-                codes["trajectory_demo"] = _stop(traj_proc)
-            codes["inverse_dynamics_node"] = _stop(node_proc)
+                codes['trajectory_demo'] = _stop(traj_proc)
+            codes['inverse_dynamics_node'] = _stop(node_proc)
             ex.shutdown(timeout_sec=0.5)
             probe.destroy_node()
             rclpy.try_shutdown()
         bad = {k: v for k, v in codes.items() if v != 0}
-        print("demo: stopped " + ", ".join(f"{k} (exit {v})" for k, v in codes.items()))
+        print('demo: stopped ' + ', '.join(f'{k} (exit {v})' for k, v in codes.items()))
         if bad:
-            print(f"demo: unclean exit {bad}\n" + node_log.read_text()[-2000:], file=sys.stderr)
+            print(f'demo: unclean exit {bad}\n' + node_log.read_text()[-2000:], file=sys.stderr)
             rc = 1
     return rc
 
 
 def _table(data, t) -> str:
-    ff = data["ff"][-1]
-    g = data["g"]
+    ff = data['ff'][-1]
+    g = data['g']
     gmap = dict(zip(g.name, g.effort)) if g is not None else {}
-    q = data.get("q", {})
-    rows = [f"t = {t:5.2f} s    cond(M) = {data['cond'] or float('nan'):10.2f}    "
-            f"feed-forward messages received: {len(data['lat'])}",
-            f"  {'joint':<14} {'q [rad]':>10} {'tau_ff [N·m]':>14} {'G(q) [N·m]':>12}"]
+    q = data.get('q', {})
+    rows = [
+        f"t = {t:5.2f} s    cond(M) = {data['cond'] or float('nan'):10.2f}    "
+        f"feed-forward messages received: {len(data['lat'])}",
+        f"  {'joint':<14} {'q [rad]':>10} {'tau_ff [N·m]':>14} {'G(q) [N·m]':>12}",
+    ]
     for name, tau in zip(ff.name, ff.effort):
-        rows.append(f"  {name:<14} {q.get(name, float('nan')):>10.4f} {tau:>14.4f} {gmap.get(name, float('nan')):>12.4f}")
-    return "\n".join(rows)
+        rows.append(
+            f"  {name:<14} {q.get(name, float('nan')):>10.4f} {tau:>14.4f} {gmap.get(name, float('nan')):>12.4f}"
+        )
+    return '\n'.join(rows)
 
 
 def _summary(data, elapsed, rate) -> str:
-    lat = np.array(data["lat"]) * 1e3
+    lat = np.array(data['lat']) * 1e3
     e = max(elapsed, 1e-9)
-    out = [f"summary over {elapsed:.2f} s (trajectory at {rate:g} Hz):",
-           f"  joint_states seen here   {data['js'] / e:8.1f} Hz",
-           f"  feedforward received     {len(lat) / e:8.1f} Hz",
-           f"  gravity_compensation     {data['gn'] / e:8.1f} Hz",
-           f"  mass_matrix              {data['mm'] / e:8.1f} Hz"]
+    out = [
+        f'summary over {elapsed:.2f} s (trajectory at {rate:g} Hz):',
+        f"  joint_states seen here   {data['js'] / e:8.1f} Hz",
+        f'  feedforward received     {len(lat) / e:8.1f} Hz',
+        f"  gravity_compensation     {data['gn'] / e:8.1f} Hz",
+        f"  mass_matrix              {data['mm'] / e:8.1f} Hz",
+    ]
     if lat.size:
-        out.append(f"  end-to-end latency (joint_states stamp -> feedforward here) [ms]: "
-                   f"mean {lat.mean():.2f}  p50 {np.percentile(lat, 50):.2f}  p95 {np.percentile(lat, 95):.2f}  "
-                   f"p99 {np.percentile(lat, 99):.2f}  max {lat.max():.2f}  (n={lat.size})")
-    return "\n".join(out)
+        out.append(
+            f'  end-to-end latency (joint_states stamp -> feedforward here) [ms]: '
+            f'mean {lat.mean():.2f}  p50 {np.percentile(lat, 50):.2f}  p95 {np.percentile(lat, 95):.2f}  '
+            f'p99 {np.percentile(lat, 99):.2f}  max {lat.max():.2f}  (n={lat.size})'
+        )
+    return '\n'.join(out)
 
 
-if __name__ == "__main__":
+if __name__ == '__main__':
     sys.exit(main())

@@ -6,37 +6,42 @@ parameters, units and frames: ``doc/node.md``.
 Run: ``ros2 run newton_euler_ros inverse_dynamics_node --ros-args --params-file panda.yaml``
 (without a params file it starts on the embedded default robot, the shipped Panda config).
 """
+
 from __future__ import annotations
 
 import sys
 
 from rclpy.node import Node
 
-from ...model import ModelError
-from .core import NODE_NAME, InverseDynamicsCore
+from .core import InverseDynamicsCore
+from .core import NODE_NAME
 from .spin import run
+from ...model import ModelError
 
-__all__ = ["InverseDynamicsNode", "main"]
+__all__ = ['InverseDynamicsNode', 'main']
 
 
 class InverseDynamicsNode(Node):
     """The plain (unmanaged) node: configured and active from the start."""
 
     def __init__(self, node_name: str = NODE_NAME, **kwargs):
-        super().__init__(node_name, allow_undeclared_parameters=True,
-                         automatically_declare_parameters_from_overrides=False, **kwargs)
+        super().__init__(
+            node_name,
+            allow_undeclared_parameters=True,
+            automatically_declare_parameters_from_overrides=False,
+            **kwargs,
+        )
         self.core = InverseDynamicsCore(self)
         error = self.core.configure()
         if error is not None:
-            raise ModelError("configuration", error)
+            raise ModelError('configuration', error)
         self.core.active = True
-        self.get_logger().info("ready")
+        self.get_logger().info('ready')
 
 
 def main(args=None) -> int:
     return run(InverseDynamicsNode, args)
 
 
-if __name__ == "__main__":
+if __name__ == '__main__':
     sys.exit(main())
-

@@ -10,44 +10,52 @@ uses the same :class:`~newton_euler_ros.node.ros.core.InverseDynamicsCore`):
   while inactive, so the first output after activation uses the current state.
 * ``deactivate``: stops publishing. ``cleanup``: drops the model, subscriptions, publishers.
 """
+
 from __future__ import annotations
 
 import sys
 
-from rclpy.lifecycle import LifecycleNode, State, TransitionCallbackReturn
+from rclpy.lifecycle import LifecycleNode
+from rclpy.lifecycle import State
+from rclpy.lifecycle import TransitionCallbackReturn
 
-from .core import NODE_NAME, InverseDynamicsCore
+from .core import InverseDynamicsCore
+from .core import NODE_NAME
 from .spin import run
 
 
 class InverseDynamicsLifecycleNode(LifecycleNode):
     def __init__(self, node_name: str = NODE_NAME, **kwargs):
-        super().__init__(node_name, allow_undeclared_parameters=True,
-                         automatically_declare_parameters_from_overrides=False, **kwargs)
+        super().__init__(
+            node_name,
+            allow_undeclared_parameters=True,
+            automatically_declare_parameters_from_overrides=False,
+            **kwargs,
+        )
         self.core = InverseDynamicsCore(self)
-        self.get_logger().info("unconfigured: waiting for the configure transition")
+        self.get_logger().info('unconfigured: waiting for the configure transition')
 
     def on_configure(self, state: State) -> TransitionCallbackReturn:
         error = self.core.configure()
         if error is not None:
-            self.get_logger().error(f"configure failed: {error}")
+            self.get_logger().error(f'configure failed: {error}')
             return TransitionCallbackReturn.FAILURE
-        self.get_logger().info("configured")
+        self.get_logger().info('configured')
         return TransitionCallbackReturn.SUCCESS
 
     def on_activate(self, state: State) -> TransitionCallbackReturn:
         self.core.active = True
-        self.get_logger().info("active: publishing")
+        self.get_logger().info('active: publishing')
         return TransitionCallbackReturn.SUCCESS
 
     def on_deactivate(self, state: State) -> TransitionCallbackReturn:
         self.core.active = False
-        self.get_logger().info("inactive: not publishing")
+        self.get_logger().info('inactive: not publishing')
         return TransitionCallbackReturn.SUCCESS
 
     def on_cleanup(self, state: State) -> TransitionCallbackReturn:
         self.core.cleanup()
-        self.get_logger().info("cleaned up: unconfigured")
+        self.get_logger().info('cleaned up: unconfigured')
         return TransitionCallbackReturn.SUCCESS
 
     def on_shutdown(self, state: State) -> TransitionCallbackReturn:
@@ -63,5 +71,5 @@ def main(args=None) -> int:
     return run(InverseDynamicsLifecycleNode, args)
 
 
-if __name__ == "__main__":
+if __name__ == '__main__':
     sys.exit(main())

@@ -1,4 +1,5 @@
 """Spinning a node until SIGINT/SIGTERM, and the process entry point :func:`run`."""
+
 from __future__ import annotations
 
 import os
@@ -6,16 +7,18 @@ import signal
 import sys
 
 import rclpy
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.executors import ExternalShutdownException
+from rclpy.executors import SingleThreadedExecutor
 
-from ...model import ModelError
 from .core import NODE_NAME
+from ...model import ModelError
+
 
 def _make_executor():
     """rclpy's EventsExecutor (about half the CPU per message of the SingleThreadedExecutor,
     whose per-wake-up wait-set rebuild grows with the node's entity count); the
     SingleThreadedExecutor where it is missing or ``NEWTON_EULER_EXECUTOR=single``."""
-    if os.environ.get("NEWTON_EULER_EXECUTOR", "events") != "single":
+    if os.environ.get('NEWTON_EULER_EXECUTOR', 'events') != 'single':
         try:
             from rclpy.experimental.events_executor import EventsExecutor
 
@@ -34,7 +37,7 @@ def spin_until_shutdown(node) -> None:
     executor = _make_executor()
     executor.add_node(node)
     context = node.context
-    core = getattr(node, "core", None)
+    core = getattr(node, 'core', None)
     _SPINNING[0] = True
     try:
         while context.ok():
@@ -69,11 +72,13 @@ def run(factory, args=None) -> int:
     """``rclpy.init`` -> node -> spin -> clean shutdown; exit code 0, 1 for a bad configuration."""
     try:
         if signal.getsignal(signal.SIGINT) is signal.default_int_handler:
-            signal.signal(signal.SIGINT, _on_sigint)  # before rclpy.init, whose handler chains to it
+            signal.signal(
+                signal.SIGINT, _on_sigint
+            )  # before rclpy.init, whose handler chains to it
         try:
             rclpy.init(args=args)
         except Exception as exc:  # e.g. malformed --ros-args
-            print(f"[{NODE_NAME}] cannot start: {exc}", file=sys.stderr, flush=True)
+            print(f'[{NODE_NAME}] cannot start: {exc}', file=sys.stderr, flush=True)
             return 2
         node = None
         rc = 0
@@ -81,8 +86,8 @@ def run(factory, args=None) -> int:
             node = factory()
             spin_until_shutdown(node)
         except ModelError as exc:
-            reason = exc.reason if exc.key == "configuration" else str(exc)
-            print(f"[{NODE_NAME}] invalid configuration: {reason}", file=sys.stderr, flush=True)
+            reason = exc.reason if exc.key == 'configuration' else str(exc)
+            print(f'[{NODE_NAME}] invalid configuration: {reason}', file=sys.stderr, flush=True)
             rc = 1
         except (KeyboardInterrupt, ExternalShutdownException):
             pass
@@ -93,4 +98,3 @@ def run(factory, args=None) -> int:
         return rc
     except KeyboardInterrupt:  # signal during startup, before rclpy's handlers exist
         return 0
-

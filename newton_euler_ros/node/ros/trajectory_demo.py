@@ -9,6 +9,7 @@ std_msgs/Float64MultiArray on ``desired_accelerations`` (remap it onto the node'
 
     trajectory_demo [--robot panda|<params.yaml>] [--rate 250] [--duration 0 (forever)]
 """
+
 from __future__ import annotations
 
 import argparse
@@ -25,8 +26,8 @@ class Trajectory:
     def __init__(self, model):
         n = model.dof
         self.names = list(model.joint_names)
-        prismatic = np.array([t == "prismatic" for t in model.joint_types])
-        self.center = np.array(PANDA_READY) if model.name == "panda" and n == 7 else np.zeros(n)
+        prismatic = np.array([t == 'prismatic' for t in model.joint_types])
+        self.center = np.array(PANDA_READY) if model.name == 'panda' and n == 7 else np.zeros(n)
         self.center = np.where(prismatic, 0.1, self.center)
         self.amp = np.where(prismatic, 0.05, 0.4)
         self.omega = 2 * math.pi * np.linspace(0.15, 0.35, n)
@@ -46,24 +47,34 @@ def _load_model(robot: str):
     from ...configs import config_path
     from ...model import RobotModel
 
-    path = Path(robot) if robot.endswith(".yaml") else config_path(robot)
+    path = Path(robot) if robot.endswith('.yaml') else config_path(robot)
     return RobotModel.from_yaml(path)
 
 
 def main(argv=None) -> int:
     import rclpy
-    from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+    from rclpy.executors import ExternalShutdownException
+    from rclpy.executors import SingleThreadedExecutor
     from rclpy.node import Node
     from rclpy.utilities import remove_ros_args
     from sensor_msgs.msg import JointState
     from std_msgs.msg import Float64MultiArray
 
     argv = sys.argv if argv is None else argv
-    parser = argparse.ArgumentParser(prog="trajectory_demo", description=__doc__.split("\n\n")[0])
-    parser.add_argument("--robot", default="panda", help="shipped robot name or a params file (default panda)")
-    parser.add_argument("--rate", type=float, default=250.0, help="publish rate [Hz] (default 250)")
-    parser.add_argument("--duration", type=float, default=0.0, help="stop after this many seconds (0: run until ^C)")
-    parser.add_argument("--accel-topic", default="/inverse_dynamics/desired_accelerations")
+    parser = argparse.ArgumentParser(prog='trajectory_demo', description=__doc__.split('\n\n')[0])
+    parser.add_argument(
+        '--robot', default='panda', help='shipped robot name or a params file (default panda)'
+    )
+    parser.add_argument(
+        '--rate', type=float, default=250.0, help='publish rate [Hz] (default 250)'
+    )
+    parser.add_argument(
+        '--duration',
+        type=float,
+        default=0.0,
+        help='stop after this many seconds (0: run until ^C)',
+    )
+    parser.add_argument('--accel-topic', default='/inverse_dynamics/desired_accelerations')
     args = parser.parse_args(remove_ros_args(argv)[1:])
     model = _load_model(args.robot)
     traj = Trajectory(model)
@@ -71,8 +82,8 @@ def main(argv=None) -> int:
         rclpy.init(args=argv)
     except KeyboardInterrupt:
         return 0
-    node = Node("trajectory_demo")
-    js_pub = node.create_publisher(JointState, "joint_states", 10)
+    node = Node('trajectory_demo')
+    js_pub = node.create_publisher(JointState, 'joint_states', 10)
     acc_pub = node.create_publisher(Float64MultiArray, args.accel_topic, 10)
     t0 = time.monotonic()
     sent = [0]
@@ -93,7 +104,9 @@ def main(argv=None) -> int:
         sent[0] += 1
 
     node.create_timer(1.0 / args.rate, tick)
-    node.get_logger().info(f"publishing a {model.dof}-joint trajectory for '{model.name}' at {args.rate:g} Hz")
+    node.get_logger().info(
+        f"publishing a {model.dof}-joint trajectory for '{model.name}' at {args.rate:g} Hz"
+    )
     executor = SingleThreadedExecutor()
     executor.add_node(node)
     try:
@@ -102,13 +115,16 @@ def main(argv=None) -> int:
         pass
     finally:
         elapsed = time.monotonic() - t0
-        print(f"trajectory_demo: sent {sent[0]} joint_states in {elapsed:.1f} s "
-              f"({sent[0] / max(elapsed, 1e-9):.0f} Hz)", flush=True)
+        print(
+            f'trajectory_demo: sent {sent[0]} joint_states in {elapsed:.1f} s '
+            f'({sent[0] / max(elapsed, 1e-9):.0f} Hz)',
+            flush=True,
+        )
         executor.shutdown(timeout_sec=0.2)
         node.destroy_node()
         rclpy.try_shutdown()
     return 0
 
 
-if __name__ == "__main__":
+if __name__ == '__main__':
     sys.exit(main())
