@@ -1,7 +1,6 @@
-# Planar RR arm of the reference worked example
-# (/work/shared/reference/equations.md, "Worked example: planar RR arm, point
-# masses at the link tips"; the two-link RR planar manipulator of the lecture
-# notes newton-euler-lecture.txt, Craig, Introduction to Robotics, ch. 6).
+# Planar RR arm of the worked example (doc/equations.md §10: planar RR arm, point
+# masses at the link tips; the two-link RR planar manipulator of Craig,
+# Introduction to Robotics, ch. 6).
 #
 # Point masses m1, m2 at the distal ends of links l1, l2, zero inertia,
 # gravity along -Y0. Modified DH (Craig): a_{i-1} of joint 2 is l1, the tool

@@ -1,8 +1,9 @@
 """The inverse-dynamics node over real DDS: topics, name mapping, parameters, reconfiguration,
 reference mode, contact wrench, diagnostics, stale input, robot.source: urdf.
 
-One node process on planar_rr (params file + ``-p`` overrides) serves most tests; the tests
-run in file order and each one leaves no fresh latched input behind (state_timeout 0.4 s).
+One node process on planar_rr (params file + ``-p`` overrides) serves most tests. Before each
+test the ``ros`` fixture waits until every latched input of earlier tests has expired
+(state_timeout 0.4 s) and restores the runtime parameters, so the tests run in any order.
 """
 
 from __future__ import annotations
@@ -129,8 +130,7 @@ class Session:
         }
 
 
-@pytest.fixture(scope='module')
-def ros():
+def _start_session():
     name = unique_name('idn')
     proc = NodeProcess.module(
         'inverse_dynamics_node',
@@ -174,15 +174,55 @@ def ros():
             and probe.node.count_publishers(s.topic('feedforward')) > 0,
             10,
         )
+    except BaseException:
+        probe.close()
+        proc.finish()
+        raise
+    return s
+
+
+def _end_session(s):
+    s.probe.close()
+    rc, out = s.proc.finish()
+    assert rc == 0, out
+    assert 'Traceback' not in out, out
+
+
+#: the runtime parameters the tests may change, at their start values
+BASELINE = {'payload.mass': 0.0, 'payload.com': [0.0, 0.0, 0.0], 'friction.viscous': VISCOUS,
+            'contact.force': [0.0, 0.0, 0.0], 'contact.torque': [0.0, 0.0, 0.0]}
+
+
+@pytest.fixture(scope='module')
+def ros_node():
+    s = _start_session()
+    try:
         yield s
     finally:
-        probe.close()
-        rc, out = proc.finish()
-        assert rc == 0, out
-        assert 'Traceback' not in out, out
+        _end_session(s)
 
 
-def test_state_complete_only_after_every_joint(ros):
+@pytest.fixture()
+def ros(ros_node):
+    """The shared node in its start state: earlier latched inputs expired, parameters reset."""
+    ros_node.probe.spin_for(TIMEOUT + 0.1)
+    res = ros_node.probe.set_parameters(ros_node.name, BASELINE)
+    assert res.successful, res.reason
+    return ros_node
+
+
+@pytest.fixture()
+def fresh_ros():
+    """A node of its own, that has seen no joint state yet."""
+    s = _start_session()
+    try:
+        yield s
+    finally:
+        _end_session(s)
+
+
+def test_state_complete_only_after_every_joint(fresh_ros):
+    ros = fresh_ros
     """A JointState with joint1 only gives nothing; joint2 (another message) completes it."""
 
     def joint1_seen():
@@ -412,6 +452,8 @@ def test_rejected_inputs_counted_in_diagnostics(ros):
     )  # backwards
     p.publish(ros.topic('desired_accelerations'), Float64MultiArray(data=[1.0, 2.0, 3.0]))
     p.publish(ros.topic('reference'), JointTrajectory(joint_names=NAMES))
+    assert p.wait_connected(ros.topic('contact_wrench'), WrenchStamped)
+    p.publish(ros.topic('contact_wrench'), _wrench((1.0, 0.0, 0.0), frame='base_link'))
     # nothing derived from a rejected message is published
     nan_stamp = ros.stamp + 0.005
     p.publish(
@@ -441,7 +483,10 @@ def test_rejected_inputs_counted_in_diagnostics(ros):
         == 1
     )
     assert count(inp, 'reference.no_points') - count(before, 'reference.no_points') == 1
-    assert count(inp, 'contact_wrench.wrong_frame') >= 1  # from the contact test
+    assert (
+        count(inp, 'contact_wrench.wrong_frame') - count(before, 'contact_wrench.wrong_frame')
+        == 1
+    )
     assert '3 values' in inp['last_rejection.desired_accelerations.wrong_length']
     assert 'rejected' in ros.proc.output()  # rate-limited warning in the log
 
@@ -486,6 +531,10 @@ def test_stale_input_stops_torques_and_recovers(ros):
 
 
 def test_every_published_value_finite(ros):
+    ros.send_state(NAMES, [0.3, -0.2], [0.1, 0.4], accel=[1.0, -1.0])
+    ros.send_state(NAMES, [float('nan'), 0.0], [0.0, 0.0], timeout=0.2)  # rejected
+    ros.send_state(NAMES, [1e3, -1e3], [50.0, -50.0])
+    ros.probe.spin_for(0.2)
     for t in ('feedforward', 'gravity_compensation'):
         msgs = ros.probe.received[ros.topic(t)]
         assert msgs
