@@ -14,7 +14,7 @@ through :class:`~newton_euler_ros.node.logic.InverseDynamicsLogic` exactly as th
 * NaN/Inf injected anywhere the model needs a value is always rejected with the
   ``non_finite`` reason; NaN in ``effort`` (checked through the node's real message adapter
   with a stand-in for the rclpy node) never is;
-* every reason of ``REJECTION_REASONS`` can actually happen and is counted, and README's
+* every reason of ``REJECTION_REASONS`` can actually happen and is counted, and doc/failure_behaviour.md's
   "Failure behaviour" section documents each of them.
 """
 
@@ -653,8 +653,8 @@ def test_every_rejection_reason_happens_and_is_counted():
     assert values['rejected.total'] == str(len(REJECTION_REASONS))
 
 
-def test_readme_failure_section_lists_every_rejection_reason():
-    text = (ROOT / 'README.md').read_text()
+def test_failure_doc_lists_every_rejection_reason():
+    text = (ROOT / 'doc' / 'failure_behaviour.md').read_text()
     section = re.search(
         r'<!-- SECTION:failure -->(.*?)<!-- /SECTION:failure -->', text, re.S
     ).group(1)

@@ -482,29 +482,29 @@ def test_standard_dh_spatial_chain_matches_hand_built_modified_equivalent():
         )
 
 
-# ---------------------------------------------------------------------------- README
-def _readme_block(section, lang):
+# ---------------------------------------------------------------------------- README and docs
+def _doc_block(doc, section, lang):
     import re
 
-    text = (CONFIG_DIR.parent / 'README.md').read_text()
+    text = (CONFIG_DIR.parent / doc).read_text()
     body = text.split(f'<!-- SECTION:{section} -->', 1)[1].split(
         f'<!-- /SECTION:{section} -->', 1
     )[0]
     blocks = re.findall(rf'```{lang}\n(.*?)```', body, re.S)
-    assert blocks, f'no {lang} block in README section {section}'
+    assert blocks, f'no {lang} block in {doc} section {section}'
     return blocks[0]
 
 
 def test_readme_library_example_runs_and_prints_what_it_says(capsys):
-    code = _readme_block('library', 'python')
+    code = _doc_block('README.md', 'library', 'python')
     exec(compile(code, 'README.md:library', 'exec'), {})
     printed = capsys.readouterr().out.strip()
     expected = [line[2:].strip() for line in code.splitlines() if line.startswith('# [')]
     assert printed == expected[0]
 
 
-def test_readme_schema_example_loads(tmp_path):
+def test_schema_doc_example_loads(tmp_path):
     path = tmp_path / 'schema.yaml'
-    path.write_text(_readme_block('schema', 'yaml'))
+    path.write_text(_doc_block('doc/robot_schema.md', 'schema', 'yaml'))
     m = RobotModel.from_yaml(path)
     same_model(m, load('planar_rr'))
