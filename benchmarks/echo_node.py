@@ -1,5 +1,6 @@
 #!/usr/bin/env python3
-"""A bare rclpy echo node, the baseline of the node-latency benchmark.
+"""
+A bare rclpy echo node, the baseline of the node-latency benchmark.
 
 Subscribes ``joint_states`` with the same QoS as the inverse-dynamics node (``sensor_data``)
 and publishes ``~/feedforward`` (sensor_msgs/JointState, header stamp copied, ``effort`` =

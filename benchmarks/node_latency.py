@@ -1,5 +1,6 @@
 #!/usr/bin/env python3
-"""Node latency (issue 5, target 3): the inverse-dynamics node against a bare rclpy echo node.
+"""
+Node latency (issue 5, target 3): the inverse-dynamics node against a bare rclpy echo node.
 
 Both run as subprocesses: ``newton_euler_ros.inverse_dynamics_node`` on the embedded Panda
 (7-DoF, every output on: feedforward, effort command, gravity compensation, mass matrix) and
@@ -46,7 +47,8 @@ def node_available() -> bool:
 
 
 def more_lost_p(node_blocks: list[int], echo_blocks: list[int]) -> float:
-    """One-sided paired sign-flip (permutation) test that the node loses more than the echo node.
+    """
+    One-sided paired sign-flip (permutation) test that the node loses more than the echo node.
 
     The blocks alternate in time (echo, node, echo, node, ...), so block ``i`` of each forms a
     pair run under the same machine conditions. Losses come in bursts, so the unit is the block,
@@ -200,8 +202,10 @@ def ready_time(log: Path, t0: float) -> float | None:
 
 
 def callback_profile(n: int = 2000) -> list:
-    """Per-message cost of the node's callback, in this process (rclpy initialised, no DDS peers):
-    ``[(part, microseconds)]``. Reads node internals; returns ``[]`` if they changed shape."""
+    """
+    Per-message cost of the node's callback, in this process (rclpy initialised, no DDS peers):
+    ``[(part, microseconds)]``. Reads node internals; returns ``[]`` if they changed shape.
+    """
     import timeit
 
     from newton_euler_ros import dynamics

@@ -1,5 +1,6 @@
 #!/usr/bin/env python3
-"""``make bench``: performance of newton_euler_ros against Pinocchio (and KDL), issue 5.
+"""
+``make bench``: performance of newton_euler_ros against Pinocchio (and KDL), issue 5.
 
 Prints a markdown report and writes the same text to ``benchmarks/results.md``. Sections:
 single calls on the Panda (ours, Pinocchio, KDL, ratio, target, pass/fail, and the plain
@@ -745,7 +746,8 @@ def section_startup(rep: Report):
 
 
 def readonly_install() -> tuple[list, str]:
-    """Copy the package to a read-only folder and run it with NUMBA_CACHE_DIR unset and a fresh HOME.
+    """
+    Copy the package to a read-only folder and run it with NUMBA_CACHE_DIR unset and a fresh HOME.
 
     As root, permission bits do not stop writes: the runs drop CAP_DAC_OVERRIDE (setpriv), so the
     read-only folder is really read-only for them.

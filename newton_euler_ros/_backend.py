@@ -1,4 +1,5 @@
-"""Choose how the kernels of :mod:`newton_euler_ros._kernels` run.
+"""
+Choose how the kernels of :mod:`newton_euler_ros._kernels` run.
 
 * ``plain``: the module itself on Python floats (always available).
 * ``compiled``: a second copy of the same source file, every function ``numba.njit``-ed

@@ -1,4 +1,5 @@
-"""The algorithms, written once in scalar arithmetic.
+"""
+The algorithms, written once in scalar arithmetic.
 
 Every function here uses only ``+ - *``, indexing and loops over joints, with the joint
 angles entering through precomputed ``c[i] = cos q_i`` and ``s[i] = sin q_i``. The same
@@ -93,7 +94,8 @@ def inertia_times(k, x, y, z):
 
 
 def rnea(K, c, s, q, qd, qdd, ext, tau):
-    """Recursive Newton-Euler inverse dynamics (doc/equations.md §3-§5).
+    """
+    Recursive Newton-Euler inverse dynamics (doc/equations.md §3-§5).
 
     ``ext = [g0, g1, g2, fx, fy, fz, nx, ny, nz]``: gravity in {0} (entering as the base
     acceleration ``^0v̇_0 = −g``) and Craig's ``f_{n+1}``, ``n_{n+1}`` in the tool frame.
@@ -191,7 +193,8 @@ def rnea(K, c, s, q, qd, qdd, ext, tau):
 
 
 def crba(K, c, s, q, M):
-    """Composite-rigid-body mass matrix ``M(Θ)`` (O(n²)).
+    """
+    Composite-rigid-body mass matrix ``M(Θ)`` (O(n²)).
 
     Composite bodies are accumulated tip to base with the parallel-axis theorem
     (equations.md, "Inertia"); the force that a unit joint acceleration of joint i needs
@@ -323,7 +326,8 @@ def crba(K, c, s, q, M):
 
 
 def forward_kinematics(K, c, s, q, frames):
-    """Poses of joint frames {1..n} and the tool frame {n+1} in the base frame {0}.
+    """
+    Poses of joint frames {1..n} and the tool frame {n+1} in the base frame {0}.
 
     ``frames[i] = [R (9, row-major), p (3)]`` as 12 entries, ``^0T_{i+1}``; ``frames[n]``
     is the tool frame. Chains ``^0T_i = ^0T_{i-1} ^{i-1}T_i`` (equations.md, "Link frames").
@@ -396,7 +400,8 @@ def forward_kinematics(K, c, s, q, frames):
 
 
 def jacobian(K, c, s, q, qd, frames, J, Jdot):
-    """Geometric Jacobian of the tool frame in the base frame, and its time derivative.
+    """
+    Geometric Jacobian of the tool frame in the base frame, and its time derivative.
 
     Column i: revolute ``[z_i × (p_T − p_i); z_i]``, prismatic ``[z_i; 0]`` (linear rows
     first), with ``z_i``, ``p_i`` of joint frame {i} from :func:`forward_kinematics`
@@ -517,7 +522,8 @@ def _trig(q, cs):
 
 
 def rnea_entry(P, e, q, qd, qdd, tau):
-    """One :func:`rnea` call into ``tau`` for a model pack ``P`` and its ``ext`` row ``n + e``.
+    """
+    One :func:`rnea` call into ``tau`` for a model pack ``P`` and its ``ext`` row ``n + e``.
 
     Returns False (``tau`` untouched) when a length is not ``n`` or a value is non-finite: the
     caller then runs its own checks, which name the argument and the joint.
@@ -541,8 +547,10 @@ def rnea_entry(P, e, q, qd, qdd, tau):
 
 
 def gravity_entry(P, q, tau):
-    """``G(Θ)`` into ``tau``: :func:`rnea` with ``Θ̇ = Θ̈ = 0`` and the pack's gravity row
-    (returns False as :func:`rnea_entry` does)."""
+    """
+    ``G(Θ)`` into ``tau``: :func:`rnea` with ``Θ̇ = Θ̈ = 0`` and the pack's gravity row
+    (returns False as :func:`rnea_entry` does).
+    """
     n = q.shape[0]
     if P.shape[0] != n + 1 + PACK_EXTRA or tau.shape[0] != n:
         return False

@@ -1,4 +1,5 @@
-"""``newton_euler``: offline dynamics tools (ROS-free).
+"""
+``newton_euler``: offline dynamics tools (ROS-free).
 
 Subcommands::
 

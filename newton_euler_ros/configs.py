@@ -1,4 +1,5 @@
-"""Locate the shipped robot configs (``config/*.yaml``).
+"""
+Locate the shipped robot configs (``config/*.yaml``).
 
 Installed with colcon they live in ``share/newton_euler_ros/config`` (found through the ament
 index, or ``AMENT_PREFIX_PATH``); from a source checkout or an editable install, in the

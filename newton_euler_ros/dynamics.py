@@ -1,4 +1,5 @@
-"""Public dynamics API: the reference's equations of motion for a :class:`RobotModel`.
+"""
+Public dynamics API: the reference's equations of motion for a :class:`RobotModel`.
 
 Units: joint positions [rad | m], velocities [rad/s | m/s], accelerations [rad/s² | m/s²],
 torques/forces [N·m | N] (revolute | prismatic), in the model's joint order
@@ -176,7 +177,8 @@ def _crba(model: RobotModel, q: np.ndarray) -> np.ndarray:
 def inverse_dynamics(
     model: RobotModel, q, qd, qdd, *, gravity: bool = True, friction: bool = True, contact=None
 ) -> np.ndarray:
-    """Joint torques ``τ`` for a motion (the control problem): recursive Newton-Euler.
+    """
+    Joint torques ``τ`` for a motion (the control problem): recursive Newton-Euler.
 
     Outward iterations (ω, ω̇, v̇ per link), Newton ``F = m v̇_C`` and Euler
     ``N = I ω̇ + ω × I ω`` per link, inward iterations (f, n, τ = nᵀẐ or fᵀẐ), exactly as
@@ -252,7 +254,8 @@ def contact_torques(model: RobotModel, q, contact=None) -> np.ndarray:
 
 
 def mass_matrix(model: RobotModel, q) -> np.ndarray:
-    """``M(Θ)``, n×n symmetric positive definite, by the composite-rigid-body method.
+    """
+    ``M(Θ)``, n×n symmetric positive definite, by the composite-rigid-body method.
 
     Column j equals RNEA with ``Θ̇ = 0``, gravity off, ``Θ̈ = e_j`` (equations.md); the
     tests check both. ``q`` of shape ``(N, n)`` gives ``(N, n, n)``.
@@ -281,7 +284,8 @@ def _friction(model: RobotModel, qd: np.ndarray, qdd) -> np.ndarray:
 
 
 def friction_torques(model: RobotModel, q, qd, qdd=None) -> np.ndarray:
-    """Joint friction ``F(Θ, Θ̇)`` (equations.md, "Friction"): viscous + Coulomb + static.
+    """
+    Joint friction ``F(Θ, Θ̇)`` (equations.md, "Friction"): viscous + Coulomb + static.
 
     * ``|θ̇| > velocity_threshold``: ``τ_f = c·sgn(θ̇) + v·θ̇`` (dynamic Coulomb level c).
     * ``|θ̇| ≤ velocity_threshold``: ``τ_f = s·clip(u / velocity_threshold, −1, 1) + v·θ̇``
@@ -301,7 +305,8 @@ def friction_torques(model: RobotModel, q, qd, qdd=None) -> np.ndarray:
 
 
 def coriolis_centrifugal(model: RobotModel, q) -> tuple[np.ndarray, np.ndarray]:
-    """``(B(Θ), C(Θ))`` of the configuration-space form ``V = B [Θ̇Θ̇] + C [Θ̇²]``.
+    """
+    ``(B(Θ), C(Θ))`` of the configuration-space form ``V = B [Θ̇Θ̇] + C [Θ̇²]``.
 
     ``[Θ̇Θ̇] = [θ̇1θ̇2, θ̇1θ̇3, …, θ̇_{n−1}θ̇_n]`` (that order), so ``B`` is n × n(n−1)/2 and
     ``C`` is n × n. V is quadratic in Θ̇: ``C[:, j] = V(e_j)``, and
@@ -324,7 +329,8 @@ def coriolis_centrifugal(model: RobotModel, q) -> tuple[np.ndarray, np.ndarray]:
 def forward_dynamics(
     model: RobotModel, q, qd, tau, *, contact=None, friction: bool = True
 ) -> np.ndarray:
-    """``Θ̈`` from ``τ`` (the simulation problem): solves ``M Θ̈ = τ − (V + G + F + Jᵀ F_c)``.
+    """
+    ``Θ̈`` from ``τ`` (the simulation problem): solves ``M Θ̈ = τ − (V + G + F + Jᵀ F_c)``.
 
     Uses a Cholesky solve with ``M`` (never its inverse). Batches of shape ``(N, n)`` work.
     """
@@ -404,7 +410,8 @@ def _jacobians(model: RobotModel, q: np.ndarray, qd: np.ndarray, frame: str):
 
 
 def jacobian(model: RobotModel, q, frame: str = 'tool') -> np.ndarray:
-    """Geometric Jacobian of the tool frame origin, 6×n, linear rows first.
+    """
+    Geometric Jacobian of the tool frame origin, 6×n, linear rows first.
 
     ``frame="tool"``: components in the tool frame {n+1} (``Ẋ = J Θ̇`` as the reference writes
     it for Cartesian dynamics); ``frame="base"``: components in the base frame {0}.
@@ -414,8 +421,10 @@ def jacobian(model: RobotModel, q, frame: str = 'tool') -> np.ndarray:
 
 
 def jacobian_derivative(model: RobotModel, q, qd, frame: str = 'tool') -> np.ndarray:
-    """``J̇ = dJ/dt`` along ``Θ̇`` (same frame convention as :func:`jacobian`), so that
-    ``Ẍ = J Θ̈ + J̇ Θ̇`` (equations.md, "Cartesian space")."""
+    """
+    ``J̇ = dJ/dt`` along ``Θ̇`` (same frame convention as :func:`jacobian`), so that
+    ``Ẍ = J Θ̈ + J̇ Θ̇`` (equations.md, "Cartesian space").
+    """
     q = _array(model, 'q', q, batch_ok=False)
     qd = _array(model, 'qd', qd, batch_ok=False)
     return _jacobians(model, q, qd, frame)[1]
@@ -431,7 +440,8 @@ def cartesian_dynamics(
     rows: Sequence[int] | None = None,
     rcond: float = 1e-9,
 ):
-    """Cartesian-space dynamics ``(M_X, V_X, G_X)`` (equations.md, "Cartesian space").
+    """
+    Cartesian-space dynamics ``(M_X, V_X, G_X)`` (equations.md, "Cartesian space").
 
     ``form="torque"``: ``τ = M_X Ẍ + V_X + G_X`` with ``M_X = M J⁻¹``,
     ``V_X = V − M J⁻¹ J̇ Θ̇``, ``G_X = G``.

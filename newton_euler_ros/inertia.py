@@ -1,4 +1,5 @@
-"""Inertia tensors: the reference's mass-distribution tools (equations.md, "Inertia").
+"""
+Inertia tensors: the reference's mass-distribution tools (equations.md, "Inertia").
 
 Conventions used throughout the package:
 
@@ -37,7 +38,8 @@ __all__ = [
 
 
 def tensor(six: Sequence[float]) -> np.ndarray:
-    """3x3 inertia tensor from its six entries ``[Ixx, Iyy, Izz, Ixy, Ixz, Iyz]``.
+    """
+    3x3 inertia tensor from its six entries ``[Ixx, Iyy, Izz, Ixy, Ixz, Iyz]``.
 
     The entries are matrix elements (URDF sign convention): ``tensor(e)[0, 1] == e[3]``.
     A 3x3 input is returned (as a float array) unchanged.
@@ -72,7 +74,8 @@ def _shift(mass: float, p: np.ndarray) -> np.ndarray:
 
 
 def parallel_axis(inertia_com, mass: float, p) -> np.ndarray:
-    """Parallel-axis theorem: ``^AI = ^CI + m (PᵀP·I₃ − P Pᵀ)`` (equations.md, "Inertia").
+    """
+    Parallel-axis theorem: ``^AI = ^CI + m (PᵀP·I₃ − P Pᵀ)`` (equations.md, "Inertia").
 
     ``inertia_com`` is the tensor about the centre of mass (3x3 or six entries), ``p`` the
     centre of mass expressed in {A}, whose axes are parallel to those of {C}.
@@ -92,7 +95,8 @@ def rotate(inertia, rotation) -> np.ndarray:
 
 
 def principal_axes(inertia) -> tuple[np.ndarray, np.ndarray]:
-    """Principal moments (ascending) and principal axes (columns, right-handed) of a tensor.
+    """
+    Principal moments (ascending) and principal axes (columns, right-handed) of a tensor.
 
     ``axes.T @ I @ axes == diag(moments)``: the eigen-decomposition the reference describes.
     """
@@ -104,7 +108,8 @@ def principal_axes(inertia) -> tuple[np.ndarray, np.ndarray]:
 
 
 def box(mass: float, w: float, l: float, h: float) -> np.ndarray:
-    """Uniform box about its centre: ``diag(m/12 (l²+h²), m/12 (w²+h²), m/12 (l²+w²))``.
+    """
+    Uniform box about its centre: ``diag(m/12 (l²+h²), m/12 (w²+h²), m/12 (l²+w²))``.
 
     ``w`` along x, ``l`` along y, ``h`` along z (equations.md worked example).
     """
@@ -115,7 +120,8 @@ def box(mass: float, w: float, l: float, h: float) -> np.ndarray:
 
 
 def box_corner(mass: float, w: float, l: float, h: float) -> np.ndarray:
-    """Uniform box about a corner at the origin, edges along +x, +y, +z (equations.md)::
+    """
+    Uniform box about a corner at the origin, edges along +x, +y, +z (equations.md).
 
     [[ m/3 (l²+h²), -m/4 w l,    -m/4 h w   ],
      [ -m/4 w l,    m/3 (w²+h²), -m/4 h l   ],
@@ -134,7 +140,8 @@ def box_corner(mass: float, w: float, l: float, h: float) -> np.ndarray:
 def combine(
     bodies: Iterable[tuple[float, Sequence[float], np.ndarray]],
 ) -> tuple[float, np.ndarray, np.ndarray]:
-    """Merge rigid bodies ``(mass, com, inertia_about_com)`` given in one frame into one body.
+    """
+    Merge rigid bodies ``(mass, com, inertia_about_com)`` given in one frame into one body.
 
     Returns ``(mass, com, inertia_about_com)`` of the union, exact by the parallel-axis theorem.
     A union of zero total mass returns a zero body at the origin.
@@ -163,7 +170,8 @@ def triangle_violations(inertia, tol: float = 1e-12) -> list[str]:
 
 
 def check(inertia, *, name: str = 'inertia', tol: float = 1e-10) -> tuple[np.ndarray, list[str]]:
-    """Validate a tensor: finite, symmetric, positive semi-definite.
+    """
+    Validate a tensor: finite, symmetric, positive semi-definite.
 
     Returns ``(tensor, warnings)``; triangle-inequality violations (found in some published
     tables) are warnings, not errors. Raises ``ValueError`` naming ``name`` otherwise.

@@ -1,4 +1,5 @@
-"""The constant robot model: joints, link inertias, tool frame, friction, payload, contact.
+"""
+The constant robot model: joints, link inertias, tool frame, friction, payload, contact.
 
 A :class:`RobotModel` is immutable. Changing friction, payload, contact or gravity returns a
 new model (``with_friction``, ``with_payload``, ``with_contact``, ``with_gravity``), so a
@@ -145,7 +146,8 @@ class Joint:
 
 @dataclass(frozen=True, eq=False)
 class Friction:
-    """Per-joint friction, added to the rigid-body torque (equations.md, "Friction").
+    """
+    Per-joint friction, added to the rigid-body torque (equations.md, "Friction").
 
     ``tau_f = coulomb·sgn(qd) + viscous·qd`` when ``|qd| > velocity_threshold``; inside the
     band the Coulomb term is replaced by ``static·clip(u/velocity_threshold, -1, 1)`` with
@@ -209,8 +211,10 @@ class Payload:
 
 @dataclass(frozen=True, eq=False)
 class Contact:
-    """Craig's ``f_{n+1}``, ``n_{n+1}``: the force [N] and moment [N·m] the end effector exerts
-    on the environment, in the tool frame, moment about the tool-frame origin."""
+    """
+    Craig's ``f_{n+1}``, ``n_{n+1}``: the force [N] and moment [N·m] the end effector exerts
+    on the environment, in the tool frame, moment about the tool-frame origin.
+    """
 
     force: np.ndarray = field(default_factory=lambda: np.zeros(3))
     torque: np.ndarray = field(default_factory=lambda: np.zeros(3))
@@ -222,7 +226,8 @@ class Contact:
 
 @dataclass(frozen=True, eq=False)
 class RobotModel:
-    """An immutable serial-chain robot (see the module docstring for frames and units).
+    """
+    An immutable serial-chain robot (see the module docstring for frames and units).
 
     Build it with :meth:`from_parameters`, :meth:`from_yaml` or :meth:`from_urdf`, or directly
     from :class:`Joint` objects.
@@ -360,7 +365,8 @@ class RobotModel:
         return _inertia.combine([(last.mass, last.com, last.inertia), pay])
 
     def kernel_data(self) -> np.ndarray:
-        """The model packed for the algorithms: an ``(n+1, KERNEL_WIDTH)`` read-only array.
+        """
+        The model packed for the algorithms: an ``(n+1, KERNEL_WIDTH)`` read-only array.
 
         Row i < n (joint i+1 in Craig's numbering): placement, mass, centre of mass, inertia
         about the centre of mass and joint type, in the columns named in
@@ -438,7 +444,8 @@ class RobotModel:
     # ------------------------------------------------------------------ loaders
     @classmethod
     def from_parameters(cls, params: Mapping[str, Any]) -> 'RobotModel':
-        """Build a model from the dict a ROS params file holds under ``ros__parameters``.
+        """
+        Build a model from the dict a ROS params file holds under ``ros__parameters``.
 
         Nested dicts and dotted keys (``{"robot.joint1.mass": 1.0}``) are both accepted, and may
         be mixed. Keys outside ``robot``, ``friction``, ``payload`` and ``contact`` (node
@@ -499,7 +506,8 @@ def _payload_tensor(inertia) -> np.ndarray:
 
 
 def joints_from_dh(convention: str, links: Sequence[Mapping[str, Any]], tool_xyz, tool_rpy):
-    """Joints and tool placement from DH rows (dicts with name, type, a, alpha, d, theta,
+    """
+    Joints and tool placement from DH rows (dicts with name, type, a, alpha, d, theta,
     mass, com, inertia, effort_limit; com/inertia in DH link frame {i}).
 
     Returns ``(joints, tool_rotation, tool_translation)`` in joint-frame form.

@@ -1,4 +1,5 @@
-"""The ROS parameter schema (README "Parameter schema") <-> :class:`RobotModel`.
+"""
+The ROS parameter schema (README "Parameter schema") <-> :class:`RobotModel`.
 
 ROS-free: takes the plain dict a params file holds under ``ros__parameters`` (nested or with
 dotted keys), as rclpy parameters or ``yaml.safe_load`` produce it.
@@ -226,7 +227,8 @@ def model_from_parameters(params: Mapping[str, Any]) -> RobotModel:
 
 
 def friction_from_section(sec: Mapping[str, Any], n: int) -> Friction:
-    """:class:`Friction` from a ``friction`` section.
+    """
+    :class:`Friction` from a ``friction`` section.
 
     Missing ``viscous``/``coulomb`` lists are zeros; a missing ``static`` list equals
     ``coulomb`` (no breakaway peak: the torque is then continuous in velocity).
@@ -250,7 +252,8 @@ def friction_from_section(sec: Mapping[str, Any], n: int) -> Friction:
 
 
 def load_params_file(path, node_name: str | None = None) -> dict[str, Any]:
-    """The ``ros__parameters`` dict of a ROS 2 params file.
+    """
+    The ``ros__parameters`` dict of a ROS 2 params file.
 
     Takes the entry for ``node_name`` (with or without leading slash / namespace), else
     ``/**``, else the only entry; wildcard entries are merged under a specific one, as
@@ -319,7 +322,8 @@ def _plain_list(v):
 def model_from_node_parameters(
     flat: Mapping[str, Any], description: str | None = None
 ) -> RobotModel:
-    """The model a node's flat parameters describe (``robot.source: parameters`` or ``urdf``).
+    """
+    The model a node's flat parameters describe (``robot.source: parameters`` or ``urdf``).
 
     ``description``: URDF text (for ``urdf``; else the ``robot_description`` parameter).
     Raises :class:`ModelError` naming the parameter; for ``urdf`` without any description yet,

@@ -1,4 +1,5 @@
-"""Torque plots over a trajectory (optional extra ``plot``: matplotlib).
+"""
+Torque plots over a trajectory (optional extra ``plot``: matplotlib).
 
 :func:`plot_torques` draws one panel per joint: the total feed-forward torque (thick black)
 and its parts — inertial ``M(Θ)Θ̈``, velocity ``V(Θ,Θ̇)`` (Coriolis + centrifugal),
@@ -52,8 +53,12 @@ def plot_torques(
     title: str = '',
     ncols: int | None = None,
 ) -> Figure:
-    """One panel per joint (see the module docstring). ``parts``: :func:`torque_breakdown`
-    output; ``limits``: effort limits per joint (``inf``/0/None = unknown)."""
+    """
+    One panel per joint (see the module docstring).
+
+    ``parts``: :func:`torque_breakdown`
+    output; ``limits``: effort limits per joint (``inf``/0/None = unknown).
+    """
     t = np.asarray(t, dtype=float)
     names = list(joint_names)
     n = len(names)

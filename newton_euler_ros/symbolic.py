@@ -1,4 +1,5 @@
-"""Closed-form equations of motion: the kernels of :mod:`newton_euler_ros._kernels` run on sympy.
+"""
+Closed-form equations of motion: the kernels of :mod:`newton_euler_ros._kernels` run on sympy.
 
 The numeric library and this module share ONE implementation of the iterations: the
 scalar-arithmetic functions ``_kernels.rnea``, ``_kernels.crba``, ``_kernels.forward_kinematics``
@@ -124,8 +125,10 @@ def _symbolic_inputs(
     length = _Namer('l', values)
 
     def param(name: str, v: float, keep_zero: bool = False, **assumptions):
-        """The symbol ``name`` standing for ``v`` (recorded in ``values``); an exact 0 for a
-        zero value unless ``keep_zero``."""
+        """
+        The symbol ``name`` standing for ``v`` (recorded in ``values``); an exact 0 for a
+        zero value unless ``keep_zero``.
+        """
         if abs(v) < _EPS and not keep_zero:
             return sp.Integer(0)
         s = sp.Symbol(name, **assumptions)
@@ -178,8 +181,10 @@ def _symbolic_inputs(
 
 
 def _simplify(expr, dyn: Sequence, trig: dict):
-    """Expand, split into monomials of the dynamic variables ``dyn`` (θ̇, θ̈), trigsimp each
-    coefficient (combining ``c1 c2 − s1 s2`` into ``cos(θ1+θ2)``) and factor it."""
+    """
+    Expand, split into monomials of the dynamic variables ``dyn`` (θ̇, θ̈), trigsimp each
+    coefficient (combining ``c1 c2 − s1 s2`` into ``cos(θ1+θ2)``) and factor it.
+    """
     e = sp.expand(_integer_floats(expr)).xreplace(trig)
     if e == 0:
         return sp.Integer(0)
@@ -194,8 +199,10 @@ def _simplify(expr, dyn: Sequence, trig: dict):
 
 
 def _integer_floats(expr):
-    """``2.0 → 2`` (kernel constants such as ``2.0 *`` and ``1.0``) so that symbolic results
-    are exact. Rebuilds the expression DAG once per distinct node."""
+    """
+    ``2.0 → 2`` (kernel constants such as ``2.0 *`` and ``1.0``) so that symbolic results
+    are exact. Rebuilds the expression DAG once per distinct node.
+    """
     memo: dict = {}
 
     def rec(e):  # keyed by id (hash(Float(2.0)) == hash(Integer(2)))
@@ -215,10 +222,12 @@ def _integer_floats(expr):
 
 
 def _simplify_rational(expr, dyn: Sequence, trig: dict):
-    """For Cartesian entries, rational in ``c_i, s_i``: reduce the numerator modulo
+    """
+    For Cartesian entries, rational in ``c_i, s_i``: reduce the numerator modulo
     ``c_i² + s_i² = 1`` (Gröbner reduction, ``c_i² → 1 − s_i²``), split it into terms over
     their own reduced denominators (``m2 + m1/s2²`` rather than one fraction), then simplify
-    every group like :func:`_simplify`."""
+    every group like :func:`_simplify`.
+    """
     e = sp.cancel(sp.together(sp.expand(_integer_floats(expr))))
     if e == 0:
         return sp.Integer(0)
@@ -244,7 +253,8 @@ def _simplify_rational(expr, dyn: Sequence, trig: dict):
 
 
 class ClosedForm:
-    """Closed-form dynamics of one model (quantities computed lazily, then cached).
+    """
+    Closed-form dynamics of one model (quantities computed lazily, then cached).
 
     ``q, qd, qdd``: the joint symbols (``q1..qn``, ``qd1..``, ``qdd1..``). Expressions use the
     symbols ``c1, s1, ...`` for ``cos q_i, sin q_i`` when unsimplified, and ``sympy.cos``/``sin``
@@ -398,8 +408,10 @@ class ClosedForm:
 
     # ------------------------------------------------------------------ kinematics / Cartesian
     def jacobians(self, frame: str = 'tool', simplify: bool | None = None):
-        """Symbolic geometric Jacobian ``J`` (6×n, linear rows first) and ``J̇`` of the tool frame,
-        components in ``frame`` ('tool' or 'base'), from the kinematics kernels."""
+        """
+        Symbolic geometric Jacobian ``J`` (6×n, linear rows first) and ``J̇`` of the tool frame,
+        components in ``frame`` ('tool' or 'base'), from the kinematics kernels.
+        """
         if frame not in ('tool', 'base'):
             raise ValueError(f"frame: expected 'tool' or 'base', got {frame!r}")
         n = self.n
@@ -428,8 +440,10 @@ class ClosedForm:
     def cartesian(
         self, form: str = 'force', frame: str = 'tool', rows: Sequence[int] | None = None
     ):
-        """``(M_X, V_X, G_X)`` (equations.md, "Cartesian space"); ``rows`` select task rows of the
-        6×n Jacobian so that it is square (e.g. ``(0, 1)``: planar x, y)."""
+        """
+        ``(M_X, V_X, G_X)`` (equations.md, "Cartesian space"); ``rows`` select task rows of the
+        6×n Jacobian so that it is square (e.g. ``(0, 1)``: planar x, y).
+        """
         if form not in ('force', 'torque'):
             raise ValueError(f"form: expected 'force' or 'torque', got {form!r}")
         if self.n > CARTESIAN_MAX_DOF:
@@ -490,8 +504,10 @@ class ClosedForm:
 def closed_form(
     model: RobotModel, parameters: str = 'symbols', simplify: bool | None = None, **kw
 ) -> ClosedForm:
-    """:class:`ClosedForm` of ``model`` (``parameters``: 'symbols' or 'numeric'; ``simplify``
-    defaults to ``dof <= SIMPLIFY_MAX_DOF``)."""
+    """
+    :class:`ClosedForm` of ``model`` (``parameters``: 'symbols' or 'numeric'; ``simplify``
+    defaults to ``dof <= SIMPLIFY_MAX_DOF``).
+    """
     return ClosedForm(model, parameters, simplify, **kw)
 
 
@@ -593,8 +609,10 @@ def _header(cf: ClosedForm) -> list[str]:
 
 
 def _rows(cf: ClosedForm, quantities, extra):
-    """Per block ``(label, latex_label, substitutions, [(index, expr)])``: the entries as they
-    are when simplified, else through ``sympy.cse`` (common subexpressions x0, x1, ... first)."""
+    """
+    Per block ``(label, latex_label, substitutions, [(index, expr)])``: the entries as they
+    are when simplified, else through ``sympy.cse`` (common subexpressions x0, x1, ... first).
+    """
     for lab, llab, ent in _blocks(cf, quantities, extra):
         if cf.simplified:
             yield lab, llab, [], ent
@@ -604,8 +622,10 @@ def _rows(cf: ClosedForm, quantities, extra):
 
 
 def to_text(cf: ClosedForm, quantities: Sequence[str] = ('tau',), extra=None) -> str:
-    """Plain text of ``quantities`` (names of :data:`QUANTITIES`) and ``extra`` matrices
-    (``(label, latex_label, Matrix)`` triples, e.g. the Cartesian ``M_X``)."""
+    """
+    Plain text of ``quantities`` (names of :data:`QUANTITIES`) and ``extra`` matrices
+    (``(label, latex_label, Matrix)`` triples, e.g. the Cartesian ``M_X``).
+    """
     pr = _TextPrinter(cf)
     lines = _header(cf)
     for lab, _, subs, ent in _rows(cf, quantities, extra):

@@ -1,4 +1,5 @@
-"""Joint trajectories as CSV, and the feed-forward torque breakdown over a trajectory.
+"""
+Joint trajectories as CSV, and the feed-forward torque breakdown over a trajectory.
 
 CSV format (one header row, comma separated; blank lines and lines starting with ``#`` are
 skipped)::
@@ -78,8 +79,10 @@ class Trajectory:
 
 
 def differentiate(t: np.ndarray, x: np.ndarray) -> np.ndarray:
-    """``dx/dt`` along axis 0: second-order central differences inside, second-order one-sided
-    differences at both ends (``numpy.gradient(..., edge_order=2)``; non-uniform ``t`` allowed)."""
+    """
+    ``dx/dt`` along axis 0: second-order central differences inside, second-order one-sided
+    differences at both ends (``numpy.gradient(..., edge_order=2)``; non-uniform ``t`` allowed).
+    """
     return np.gradient(
         np.asarray(x, dtype=float), np.asarray(t, dtype=float), axis=0, edge_order=2
     )
@@ -242,7 +245,8 @@ def torque_breakdown(
     chunk: int = 2000,
     progress: Callable[[int, int], None] | None = None,
 ) -> dict:
-    """Feed-forward torque over a trajectory and its parts (arrays of shape (N, n)).
+    """
+    Feed-forward torque over a trajectory and its parts (arrays of shape (N, n)).
 
     Keys: ``total`` (:func:`~newton_euler_ros.dynamics.inverse_dynamics`), ``inertial``
     (``M(Θ)Θ̈``, CRBA), ``velocity`` (``V(Θ,Θ̇)``), ``gravity`` (``G(Θ)``), ``friction``
@@ -300,10 +304,12 @@ def example_trajectory(
     amplitude: float = 1.0,
     start=None,
 ) -> Trajectory:
-    """A demo motion: every joint goes out and back with minimum-jerk (quintic) blends, starting
+    """
+    A demo motion: every joint goes out and back with minimum-jerk (quintic) blends, starting
     and ending at rest at ``start`` (default all zeros). Revolute joints move ``±amplitude`` rad
     (alternating sign, decreasing towards the wrist), prismatic joints ``±0.1·amplitude`` m.
-    ``qd``, ``qdd`` are exact (analytic), not differentiated."""
+    ``qd``, ``qdd`` are exact (analytic), not differentiated.
+    """
     if not (duration > 0.0 and math.isfinite(duration)):
         raise ValueError(f'duration: must be a positive number of seconds, got {duration}')
     if not (rate > 0.0 and math.isfinite(rate)):

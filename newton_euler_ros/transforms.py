@@ -1,4 +1,5 @@
-"""Rotations and link-frame placements (equations.md, "Link frames").
+"""
+Rotations and link-frame placements (equations.md, "Link frames").
 
 Every joint of a :class:`~newton_euler_ros.model.RobotModel` is stored as a *fixed placement*
 ``(R, p)`` of its joint frame {i} in the previous frame {i-1} at ``q = 0``, followed by the joint
@@ -69,7 +70,8 @@ def homogeneous(rotation, translation) -> np.ndarray:
 def modified_dh_placement(
     a: float, alpha: float, d: float, theta: float
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Fixed part of Craig's ``^{i-1}T_i = RotX(alpha) TransX(a) RotZ(theta) TransZ(d)``.
+    """
+    Fixed part of Craig's ``^{i-1}T_i = RotX(alpha) TransX(a) RotZ(theta) TransZ(d)``.
 
     Returns ``(R, p)`` with ``R = RotX(alpha) RotZ(theta)`` and
     ``p = [a, -sin(alpha) d, cos(alpha) d]`` (equations.md); the joint variable is then a
@@ -83,7 +85,8 @@ def modified_dh_placement(
 def standard_dh_parts(
     a: float, alpha: float, d: float, theta: float
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Fixed part ``RotZ(theta) TransZ(d) TransX(a) RotX(alpha)`` of a standard DH link.
+    """
+    Fixed part ``RotZ(theta) TransZ(d) TransX(a) RotX(alpha)`` of a standard DH link.
 
     In standard DH the joint moves about ``z_{i-1}`` *before* this part; the model therefore
     places joint frame {i} at DH frame {i-1} (rotated by the joint) and carries this part
@@ -95,7 +98,8 @@ def standard_dh_parts(
 
 
 def align_z(axis) -> np.ndarray:
-    """A rotation ``R`` with ``R @ [0, 0, 1] == axis`` (unit), the identity for ``+z``.
+    """
+    A rotation ``R`` with ``R @ [0, 0, 1] == axis`` (unit), the identity for ``+z``.
 
     Used to turn a URDF joint about an arbitrary ``<axis>`` into a motion about ``Ẑ``.
     """

@@ -1,4 +1,5 @@
-"""URDF in and out: the serial chain ``root_link`` → ``tip_link`` of a URDF as a :class:`RobotModel`.
+"""
+URDF in and out: the serial chain ``root_link`` → ``tip_link`` of a URDF as a :class:`RobotModel`.
 
 Reading (:func:`model_from_urdf`)
 --------------------------------
@@ -72,7 +73,8 @@ _PARSE_LOCK = threading.Lock()
 
 # ---------------------------------------------------------------------------- parsing
 def parse_urdf(urdf_xml: str):
-    """Parse URDF text with urdf_parser_py, without its stderr chatter.
+    """
+    Parse URDF text with urdf_parser_py, without its stderr chatter.
 
     Returns ``(robot, messages)``: the ``urdf_parser_py.urdf.Robot`` and the parser's
     messages (unknown tags/attributes). Raises ``ModelError("robot_description", ...)``.
@@ -257,7 +259,8 @@ def _locked_positions(tree: _Tree, chain_names: set, locked_joints) -> dict:
 def model_from_urdf(
     urdf_xml: str, root_link: str, tip_link: str, *, locked_joints=None, gravity=(0.0, 0.0, -9.81)
 ) -> RobotModel:
-    """Build the serial chain ``root_link`` → ``tip_link`` of a URDF (see the module docstring).
+    """
+    Build the serial chain ``root_link`` → ``tip_link`` of a URDF (see the module docstring).
 
     ``locked_joints``: positions [rad | m] for off-chain movable joints (others are locked
     at 0). ``gravity``: gravity vector in the ``root_link`` frame [m/s²].
@@ -324,8 +327,10 @@ def model_from_urdf(
     members: list[list] = [[] for _ in range(len(movable) + 1)]
 
     def attach(link_name: str, seg: int, r: np.ndarray, p: np.ndarray, skip: str | None, how: str):
-        """Add link ``link_name`` (frame (r, p) in the segment frame) and everything hanging
-        from it, except the child joint ``skip`` (the next chain joint)."""
+        """
+        Add link ``link_name`` (frame (r, p) in the segment frame) and everything hanging
+        from it, except the child joint ``skip`` (the next chain joint).
+        """
         m, c, i = _link_body(tree.links[link_name])
         bodies[seg].append((m, r @ c + p, r @ i @ r.T))
         if how:

@@ -1,4 +1,5 @@
-"""Shared test setup: an isolated ROS 2 environment, and ``test/`` on ``sys.path``.
+"""
+Shared test setup: an isolated ROS 2 environment, and ``test/`` on ``sys.path``.
 
 ``make test`` runs pytest through ``scripts/ros_env.sh`` (own ROS_DOMAIN_ID, discovery on
 localhost only, ROS_LOG_DIR/HOME in a temporary folder); the defaults below give the same

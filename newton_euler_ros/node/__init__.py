@@ -1,4 +1,5 @@
-"""The inverse-dynamics node, ROS-free: settings, input validation, logic, diagnostics.
+"""
+The inverse-dynamics node, ROS-free: settings, input validation, logic, diagnostics.
 
 Only :mod:`newton_euler_ros.node.ros` imports rclpy. The names below are the public API of
 the node logic (each defined in the module named in its docstring).

@@ -1,4 +1,5 @@
-"""Statistics and ``/diagnostics`` of the node, without ROS.
+"""
+Statistics and ``/diagnostics`` of the node, without ROS.
 
 :func:`diagnostics` turns the state of an :class:`~newton_euler_ros.node.logic.
 InverseDynamicsLogic` into ``[(name, level, message, {key: value})]`` statuses; the rclpy

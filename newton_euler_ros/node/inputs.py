@@ -1,4 +1,5 @@
-"""Input messages of the node, without ROS: validation with a reason, and the joint-state merger.
+"""
+Input messages of the node, without ROS: validation with a reason, and the joint-state merger.
 
 * :class:`JointStateMerger` -- JointState (by *name*) -> q, qd in model order; partial and
   reordered messages are merged; the state is complete once every model joint was seen.
@@ -64,8 +65,10 @@ def stamp_ok(stamp: float) -> bool:
 
 
 def _sum_finite(values) -> bool:
-    """True only if every value is finite (a finite sum has no NaN/Inf terms); False means
-    "do the exact check" (the sum of finite values may overflow; values numpy converts)."""
+    """
+    True only if every value is finite (a finite sum has no NaN/Inf terms); False means
+    "do the exact check" (the sum of finite values may overflow; values numpy converts).
+    """
     try:
         return math.isfinite(sum(values))
     except (TypeError, ValueError, OverflowError):
@@ -73,8 +76,10 @@ def _sum_finite(values) -> bool:
 
 
 def _model_entries(values, field: str, key: tuple, src, n: int) -> np.ndarray:
-    """The message's ``field`` values of the model joints it carries (``src`` selects them;
-    ``None``: all, in order); :class:`Rejected` naming the joint if one of those is not finite."""
+    """
+    The message's ``field`` values of the model joints it carries (``src`` selects them;
+    ``None``: all, in order); :class:`Rejected` naming the joint if one of those is not finite.
+    """
     arr = np.asarray(values, dtype=float)
     if src is not None:
         arr = arr[src]
@@ -91,7 +96,8 @@ def _msg_rows(src, n: int) -> np.ndarray:
 
 
 class JointStateMerger:
-    """Merges JointState messages into q, qd in the model's joint order, by name.
+    """
+    Merges JointState messages into q, qd in the model's joint order, by name.
 
     * names not in the model are ignored (other sources share ``joint_states``), but a message
       with none of the model's joints is rejected (``no_model_joints``);
@@ -172,7 +178,8 @@ class JointStateMerger:
             self.without_velocity += 1
 
     def _plan(self, key: tuple) -> tuple:
-        """The checks that depend on the names only, and the mapping (cached per name tuple):
+        """
+        The checks that depend on the names only, and the mapping (cached per name tuple):
         ``(model indices, message rows or None when they are 0..n-1, target index, all joints?)``.
         """
         names = list(key)
@@ -233,7 +240,8 @@ def validate_accelerations(data: Sequence[float], n: int) -> np.ndarray:
 def validate_reference(
     joint_names: Sequence[str], points: Sequence[Any], model_names: Sequence[str]
 ):
-    """``(q_d, qd_d, qdd_d)`` in model order from a JointTrajectory's ``points[0]``.
+    """
+    ``(q_d, qd_d, qdd_d)`` in model order from a JointTrajectory's ``points[0]``.
 
     ``points`` items need ``positions``, ``velocities``, ``accelerations`` (empty velocity or
     acceleration arrays mean zero).

@@ -1,4 +1,5 @@
-"""What the inverse-dynamics node does, without ROS: :class:`InverseDynamicsLogic`.
+"""
+What the inverse-dynamics node does, without ROS: :class:`InverseDynamicsLogic`.
 
 The rclpy nodes (:mod:`newton_euler_ros.node.ros`) only convert messages and parameters into
 calls of :class:`InverseDynamicsLogic` and its results back into messages. Everything that
@@ -85,7 +86,8 @@ class InverseDynamicsLogic:
     )
 
     def __init__(self, flat: Mapping[str, Any], *, description: str | None = None):
-        """Build from flat parameters; raises :class:`ModelError` for a bad configuration.
+        """
+        Build from flat parameters; raises :class:`ModelError` for a bad configuration.
 
         With ``robot.source: urdf`` and no description yet, the logic starts without a model
         (:attr:`model` is ``None``) and waits for :meth:`on_description`.
@@ -216,8 +218,10 @@ class InverseDynamicsLogic:
     def on_joint_state(
         self, names, position, velocity, stamp: float, now: float
     ) -> Outputs | None:
-        """Merge a JointState; return the outputs to publish, or ``None`` (state incomplete,
-        stale or no model yet). Raises :class:`Rejected` for a bad message."""
+        """
+        Merge a JointState; return the outputs to publish, or ``None`` (state incomplete,
+        stale or no model yet). Raises :class:`Rejected` for a bad message.
+        """
         self.rates['joint_states'].tick()
         if self.model is None:
             return None
@@ -276,7 +280,8 @@ class InverseDynamicsLogic:
 
     # -- parameters
     def propose(self, changes: Mapping[str, Any], *, structure_writable: bool = False) -> Proposal:
-        """Validate a set of parameter changes; the new model is built before anything changes.
+        """
+        Validate a set of parameter changes; the new model is built before anything changes.
 
         Raises :class:`ModelError` naming the parameter. ``structure_writable``: allow
         ``robot.*`` (an unconfigured lifecycle node).

@@ -1,4 +1,5 @@
-"""The node's settings: one table, everything else generated from it.
+"""
+The node's settings: one table, everything else generated from it.
 
 :data:`SETTINGS` lists every node setting once (ROS parameter name, default, type, whether a
 running node accepts a change, a one-line description with units, range or choices). From it

@@ -1,4 +1,5 @@
-"""Code shared by the tests: paths, the shipped models.
+"""
+Code shared by the tests: paths, the shipped models.
 
 Sub-modules: :mod:`helpers.reference` (Pinocchio/KDL models of a RobotModel, random states),
 :mod:`helpers.ros` (node processes and a probe node for the real-DDS tests),

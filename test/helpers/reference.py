@@ -1,4 +1,5 @@
-"""Reference-library builders: a :class:`RobotModel` as a Pinocchio model and as a KDL chain.
+"""
+Reference-library builders: a :class:`RobotModel` as a Pinocchio model and as a KDL chain.
 
 Both builders read ``model.joints`` (fixed placement ``(R, p)`` of joint frame {i} in {i-1},
 then a rotation about / translation along the local ``Ẑ``), never the DH rows, so a
@@ -31,7 +32,8 @@ TOOL_FRAME = 'tool'
 
 # ---------------------------------------------------------------------------- Pinocchio
 def pinocchio_model(model):
-    """``(pin.Model, pin.Data, tool_frame_id)`` of ``model`` (payload and gravity included).
+    """
+    ``(pin.Model, pin.Data, tool_frame_id)`` of ``model`` (payload and gravity included).
 
     Joint i: ``JointModelRZ`` / ``JointModelPZ`` at ``SE3(joint.rotation, joint.translation)``
     with ``pin.Inertia(mass, com, inertia)`` (inertia about the com, joint-frame axes). The
@@ -69,7 +71,8 @@ def pinocchio_model(model):
 
 
 def pinocchio_fext(model, pin_model, force, torque):
-    """Pinocchio ``fext`` (one ``pin.Force`` per joint, universe first) for a Craig contact.
+    """
+    Pinocchio ``fext`` (one ``pin.Force`` per joint, universe first) for a Craig contact.
 
     ``force``, ``torque``: ``f_{n+1}``, ``n_{n+1}`` exerted BY the end effector ON the
     environment, tool frame, moment about the tool origin. Returns the reaction on the last
@@ -107,7 +110,8 @@ def _kdl_inertia(mass, com, inertia):
 
 
 def kdl_chain(model):
-    """A ``PyKDL.Chain`` of ``model`` (payload included; gravity is given to the solvers).
+    """
+    A ``PyKDL.Chain`` of ``model`` (payload included; gravity is given to the solvers).
 
     Segment 0: fixed joint, tip = placement of joint frame {1}. Segment i (joint i):
     ``Joint.RotZ`` / ``Joint.TransZ`` about/along the z axis of joint frame {i}, tip = placement
@@ -161,9 +165,11 @@ def kdl_to_numpy(x, rows=None, cols=None):
 
 
 def random_states(model, seed: str, count: int):
-    """``count`` random states ``(q, qd, qdd)``, each ``(count, n)``, seeded by the text ``seed``:
+    """
+    ``count`` random states ``(q, qd, qdd)``, each ``(count, n)``, seeded by the text ``seed``:
     angles in [−π, π] rad, prismatic extensions in [0.3, 1.2] m, velocities in [−2, 2],
-    accelerations in [−5, 5] (rad or m, per s and s²)."""
+    accelerations in [−5, 5] (rad or m, per s and s²).
+    """
     import zlib
 
     rng = np.random.default_rng(zlib.crc32(seed.encode()))
@@ -178,8 +184,10 @@ def random_states(model, seed: str, count: int):
 
 
 class MaxDiff:
-    """Asserts ``max |ours - ref| <= tol`` per check and remembers the worst value per label
-    (``"<robot> <quantity>"``), for the summary the cross-check modules print."""
+    """
+    Asserts ``max |ours - ref| <= tol`` per check and remembers the worst value per label
+    (``"<robot> <quantity>"``), for the summary the cross-check modules print.
+    """
 
     def __init__(self, library: str, tol: float = 1e-9):
         self.library = library

@@ -1,4 +1,5 @@
-"""Helpers for the real-DDS node tests: start/stop node processes, a probe node.
+"""
+Helpers for the real-DDS node tests: start/stop node processes, a probe node.
 
 Every test gives its node a name of its own (``unique_name``), so topics never collide; the
 ROS environment (domain id, localhost discovery, log dir) comes from ``scripts/ros_env.sh``

@@ -1,4 +1,5 @@
-"""Hypothesis strategies: random valid robots (1 to 12 joints) and states.
+"""
+Hypothesis strategies: random valid robots (1 to 12 joints) and states.
 
 Robots are described by random placements (``Joint`` objects), random modified DH or random
 standard DH rows; masses in [0.1, 10] kg, physically valid inertias ``R diag(I1, I2, I3) Rᵀ``

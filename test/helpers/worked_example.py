@@ -1,4 +1,5 @@
-"""The closed forms of the worked example of equations.md ("Worked example: planar RR arm,
+"""
+The closed forms of the worked example of equations.md ("Worked example: planar RR arm,
 point masses at the link tips"), numerically: the one copy the tests compare the library and
 the node against (the symbolic tests compare sympy expressions, ``test_symbolic.py``).
 

@@ -1,4 +1,5 @@
-"""Property-based tests (hypothesis) on random valid robots and states (issue 6).
+"""
+Property-based tests (hypothesis) on random valid robots and states (issue 6).
 
 Robots: 1 to 12 joints, revolute and prismatic, described by random placements (``Joint``
 objects), random modified DH or random standard DH rows; masses in [0.1, 10] kg, physically

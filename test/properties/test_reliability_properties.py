@@ -1,4 +1,5 @@
-"""Property-based reliability tests (hypothesis) on the node's logic, without ROS (issue 6).
+"""
+Property-based reliability tests (hypothesis) on the node's logic, without ROS (issue 6).
 
 Random valid robots given as *parameters* (1 to 7 joints, random joint names, modified or
 standard DH, revolute and prismatic, physically valid inertias, friction, payload), driven
@@ -129,8 +130,10 @@ def case(draw, max_joints=7):
 
 @st.composite
 def messages(draw, names, q, qd, *, allow_partial=True, extras_bad=True):
-    """The state (names, q, qd) as 1..n JointState-like messages in random order, each with
-    unknown joints mixed in: [(names, position, velocity)]."""
+    """
+    The state (names, q, qd) as 1..n JointState-like messages in random order, each with
+    unknown joints mixed in: [(names, position, velocity)].
+    """
     n = len(names)
     perm = draw(st.permutations(range(n)))
     cuts = (
@@ -571,8 +574,10 @@ RR_URDF = """<?xml version="1.0"?>
 
 
 def test_every_rejection_reason_happens_and_is_counted():
-    """Each reason in REJECTION_REASONS, triggered through the logic's public inputs; nothing
-    is published for any of them and diagnostics list each count."""
+    """
+    Each reason in REJECTION_REASONS, triggered through the logic's public inputs; nothing
+    is published for any of them and diagnostics list each count.
+    """
     pytest.importorskip('urdf_parser_py')
     logic = InverseDynamicsLogic(
         {

@@ -1,4 +1,5 @@
-"""Cross-check against Orocos KDL (PyKDL) on every shipped config, with and without a payload
+"""
+Cross-check against Orocos KDL (PyKDL) on every shipped config, with and without a payload
 and a contact wrench: ChainIdSolver_RNE torques, ChainDynParam mass matrix / gravity /
 Coriolis, the Jacobian and the forward kinematics. Tolerance 1e-9 (observed ~1e-13).
 
@@ -94,8 +95,10 @@ def test_dynparam_mass_gravity_coriolis(case):
 
 
 def test_jacobian_and_forward_kinematics(case):
-    """KDL's ChainJntToJacSolver: reference point at the end effector, base-frame components,
-    rows [v; ω] -- our ``frame="base"`` Jacobian."""
+    """
+    KDL's ChainJntToJacSolver: reference point at the end effector, base-frame components,
+    rows [v; ω] -- our ``frame="base"`` Jacobian.
+    """
     model, chain, q, qd, qdd, tag = case
     n = model.dof
     jac_solver = kdl.ChainJntToJacSolver(chain)

@@ -1,4 +1,5 @@
-"""Cross-check against Pinocchio on every shipped config, with and without a payload and a
+"""
+Cross-check against Pinocchio on every shipped config, with and without a payload and a
 contact wrench, at seeded random states (Stanford has a prismatic joint).
 
 The Pinocchio model is built from ``model.joints`` (test/reference.py), so the check does not
@@ -151,9 +152,11 @@ def test_forward_kinematics(case):
 
 
 def test_forward_dynamics_aba(case):
-    """pin.aba on the torques (from pin.rnea) of a random motion; the accelerations stay of
+    """
+    pin.aba on the torques (from pin.rnea) of a random motion; the accelerations stay of
     order 1 (random torques on the Puma/Stanford wrists would give |θ̈| ~ 1e3-1e4 and only
-    relative agreement would be meaningful)."""
+    relative agreement would be meaningful).
+    """
     model, pm, pd, fid, fext, q, qd, qdd, tag = case
     for x, v, a in zip(q, qd, qdd):
         tau = pin.rnea(pm, pd, x, v, a, fext).copy()

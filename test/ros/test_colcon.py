@@ -1,7 +1,9 @@
-"""The ``ros2 run`` contract: ``colcon build`` of the package into a temporary folder, then the
+"""
+The ``ros2 run`` contract: ``colcon build`` of the package into a temporary folder, then the
 installed ``lib/newton_euler_ros/inverse_dynamics_node`` (what ``ros2 run`` execs) started with
 the installed ``share/newton_euler_ros/config/planar_rr.yaml``; it must publish the library's
-torques from the *installed* copy of the package."""
+torques from the *installed* copy of the package.
+"""
 
 from __future__ import annotations
 

@@ -1,4 +1,5 @@
-"""Flood (issue 6): joint_states at 10 kHz for 10 s from another process.
+"""
+Flood (issue 6): joint_states at 10 kHz for 10 s from another process.
 
 The node (embedded default robot, the Panda; every output on) runs as a subprocess; a second
 subprocess (this file run as a script: ``python test/test_flood.py --publish ...``) floods
@@ -249,8 +250,10 @@ def rss(pid: int) -> int:
 
 
 class Latency:
-    """Publishes model-order JointStates at a normal rate, stamped with the wall clock;
-    records the latency stamp -> feedforward receipt for each one that comes back."""
+    """
+    Publishes model-order JointStates at a normal rate, stamped with the wall clock;
+    records the latency stamp -> feedforward receipt for each one that comes back.
+    """
 
     def __init__(self, probe: Probe, name: str):
         self.probe, self.name = probe, name
@@ -539,8 +542,10 @@ def test_flood_soak_60s_mixed_malformed():
 
 @pytest.mark.parametrize('sig', [signal.SIGINT, signal.SIGTERM], ids=['SIGINT', 'SIGTERM'])
 def test_signal_during_flood_ends_node_cleanly(sig):
-    """Shutdown under load: SIGINT/SIGTERM in the middle of a 10 kHz flood still end the node
-    within 1 s, exit 0, no traceback, none of its Fast DDS segments left behind."""
+    """
+    Shutdown under load: SIGINT/SIGTERM in the middle of a 10 kHz flood still end the node
+    within 1 s, exit 0, no traceback, none of its Fast DDS segments left behind.
+    """
     name = unique_name('idn_flood_sig')
     node = NodeProcess.module(
         'inverse_dynamics_node', name, '-r', f'joint_states:=/{name}/joint_states'
@@ -603,8 +608,10 @@ print("clean shutdown")
 
 @pytest.mark.parametrize('executor', ['events', 'single'])
 def test_context_shut_down_inside_a_callback_is_a_clean_shutdown(executor):
-    """The race behind a traceback seen once with SIGTERM during the flood, made deterministic:
-    the context is shut down while a callback publishes -> spin_until_shutdown returns."""
+    """
+    The race behind a traceback seen once with SIGTERM during the flood, made deterministic:
+    the context is shut down while a callback publishes -> spin_until_shutdown returns.
+    """
     import subprocess
 
     env = dict(os.environ, NEWTON_EULER_EXECUTOR=executor)

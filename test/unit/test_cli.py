@@ -1,4 +1,5 @@
-"""The ``newton_euler`` CLI, trajectory CSV I/O and the torque plot.
+"""
+The ``newton_euler`` CLI, trajectory CSV I/O and the torque plot.
 
 Round trips run in-process through ``cli.main(argv)`` on small generated trajectories; the
 planar arm's torques are checked against equations.md's worked example (an independent

@@ -1,5 +1,7 @@
-"""Identities of the equations of motion (equations.md, "Structure of the equations",
-"Cartesian space") on every shipped config, plus input validation, batches and friction."""
+"""
+Identities of the equations of motion (equations.md, "Structure of the equations",
+"Cartesian space") on every shipped config, plus input validation, batches and friction.
+"""
 
 import math
 
@@ -279,9 +281,11 @@ def _rk4(model, q, qd, dt, steps):
 
 @pytest.mark.parametrize('name', SHIPPED)
 def test_energy_conserved_in_frictionless_free_motion(name):
-    """RK4, dt = 1 ms, 2 s of free motion under gravity (no friction, no contact, a payload):
+    """
+    RK4, dt = 1 ms, 2 s of free motion under gravity (no friction, no contact, a payload):
     the drift of the total energy stays below 1e-6 of the energy exchanged between kinetic
-    and potential (and does not grow)."""
+    and potential (and does not grow).
+    """
     model = load(name).with_payload(**PAYLOAD)
     rng = np.random.default_rng(13)
     q0, qd0 = rng.uniform(-1.0, 1.0, model.dof), rng.uniform(-0.5, 0.5, model.dof)
@@ -501,8 +505,10 @@ def _rtb_cases():
     'name,k,case', _rtb_cases(), ids=lambda x: x if isinstance(x, str) else None
 )
 def test_inverse_dynamics_matches_robotics_toolbox_rne(name, k, case):
-    """test/data/rtb_reference.json: RTB DHRobot.rne (gravity [0, 0, −9.81], no friction, no
-    motor inertia) on puma560, stanford and panda. Absolute 1e-9 on torques up to ~1e2 N·m."""
+    """
+    test/data/rtb_reference.json: RTB DHRobot.rne (gravity [0, 0, −9.81], no friction, no
+    motor inertia) on puma560, stanford and panda. Absolute 1e-9 on torques up to ~1e2 N·m.
+    """
     model = load(name).with_gravity([0.0, 0.0, -9.81])
     tau = dyn.inverse_dynamics(
         model,

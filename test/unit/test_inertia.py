@@ -1,5 +1,7 @@
-"""Inertia tools (equations.md, "Inertia"): box and box-corner example, parallel-axis theorem
-and its inverse, principal axes, combine(), entry/sign convention and validation."""
+"""
+Inertia tools (equations.md, "Inertia"): box and box-corner example, parallel-axis theorem
+and its inverse, principal axes, combine(), entry/sign convention and validation.
+"""
 
 from newton_euler_ros import inertia
 from newton_euler_ros.transforms import rot_x

@@ -1,5 +1,7 @@
-"""The node's logic without ROS: name mapping, validation with reasons, parameter sets,
-output assembly, staleness, diagnostics (newton_euler_ros.node.logic)."""
+"""
+The node's logic without ROS: name mapping, validation with reasons, parameter sets,
+output assembly, staleness, diagnostics (newton_euler_ros.node.logic).
+"""
 
 from __future__ import annotations
 

@@ -1,5 +1,7 @@
-"""The parameter schema (README "Parameter schema"): loaders, validation errors naming the key,
-warnings, immutable ``with_*`` updates, and standard vs modified DH giving the same dynamics."""
+"""
+The parameter schema (README "Parameter schema"): loaders, validation errors naming the key,
+warnings, immutable ``with_*`` updates, and standard vs modified DH giving the same dynamics.
+"""
 
 import copy
 import math
@@ -342,9 +344,11 @@ def test_with_methods_validate_their_arguments():
 
 # ---------------------------------------------------------------------------- DH conventions
 def _planar(convention, l1=1.0, l2=0.8, m1=2.0, m2=1.5):
-    """A 2-link planar arm with distributed links (rod-like inertia with products) in either
+    """
+    A 2-link planar arm with distributed links (rod-like inertia with products) in either
     DH convention. Standard DH: frame {i} sits at the distal end of link i; modified: at the
-    proximal end (joint i)."""
+    proximal end (joint i).
+    """
     i1 = [0.01, 0.2, 0.21, 0.003, 0.0, 0.0]
     i2 = [0.02, 0.1, 0.11, -0.002, 0.001, 0.0]
     if convention == 'modified':
@@ -393,12 +397,14 @@ def test_standard_and_modified_dh_give_the_same_dynamics():
 
 
 def test_standard_dh_spatial_chain_matches_hand_built_modified_equivalent():
-    """A spatial 3-joint standard-DH arm (alpha ≠ 0, d ≠ 0, theta offsets, one prismatic joint)
+    """
+    A spatial 3-joint standard-DH arm (alpha ≠ 0, d ≠ 0, theta offsets, one prismatic joint)
     equals the same arm written link by link in Craig's modified DH: the standard row
     (θ_i, d_i, a_i, α_i) becomes the modified row (α_{i-1}, a_{i-1}) = (α_{i-1}, a_{i-1}) of the
     previous standard row, and the standard link frame {i} is the modified frame {i+1} at
     q_{i+1} = 0 -- here checked through the tool pose and the dynamics with the link bodies
-    expressed in the frames each convention uses."""
+    expressed in the frames each convention uses.
+    """
     std_rows = [
         dict(type='revolute', a=0.1, alpha=math.pi / 2, d=0.4, theta=0.2),
         dict(type='prismatic', a=0.05, alpha=-math.pi / 2, d=0.0, theta=-math.pi / 2),

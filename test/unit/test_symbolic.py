@@ -1,4 +1,5 @@
-"""Closed form (newton_euler_ros.symbolic): the worked example of equations.md reproduced
+"""
+Closed form (newton_euler_ros.symbolic): the worked example of equations.md reproduced
 symbolically, and the generated Python functions against the numeric library on every
 shipped config.
 

@@ -1,4 +1,5 @@
-"""URDF loading and writing (issue 4): exact against Pinocchio, round trips, error paths.
+"""
+URDF loading and writing (issue 4): exact against Pinocchio, round trips, error paths.
 
 Pinocchio is the reference: ``pin.buildModelFromXML`` parses the same URDF (it also merges
 fixed-joint bodies into their parent joint), ``pin.buildReducedModel`` locks the off-chain

@@ -1,4 +1,5 @@
-"""The ROS plumbing shared by the plain and the lifecycle node: :class:`InverseDynamicsCore`.
+"""
+The ROS plumbing shared by the plain and the lifecycle node: :class:`InverseDynamicsCore`.
 
 Messages and parameters go into :class:`~newton_euler_ros.node.logic.InverseDynamicsLogic`
 (ROS-free: model, validation, statistics); its results become messages. Topics, parameters,
@@ -72,7 +73,8 @@ def _mass_matrix_msg(n: int, data) -> Float64MultiArray:
 
 
 class InverseDynamicsCore:
-    """The ROS plumbing shared by the plain node and the lifecycle node.
+    """
+    The ROS plumbing shared by the plain node and the lifecycle node.
 
     ``declare`` (in the constructor) -> ``configure`` (model, subscriptions, publishers) ->
     ``active = True`` (publishing) ... ``cleanup``.
@@ -230,11 +232,15 @@ class InverseDynamicsCore:
 
     # ------------------------------------------------------------------ inputs
     def _cb(self, fn):
-        """``fn`` as an executor callback. An error raised after shutdown began (a signal shut
+        """
+        ``fn`` as an executor callback.
+
+        An error raised after shutdown began (a signal shut
         the context down mid-callback, e.g. "publisher's context is invalid" under a flood) is
         the shutdown, not a crash: dropped. Any other error is kept in ``callback_error`` for
         :func:`spin_until_shutdown` to raise, as ``SingleThreadedExecutor.spin`` would (the
-        EventsExecutor only logs callback errors)."""
+        EventsExecutor only logs callback errors).
+        """
 
         def callback(*args):
             try:

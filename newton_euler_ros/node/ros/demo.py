@@ -1,4 +1,5 @@
-"""``make demo``: the node on the embedded default robot (Panda), fed by ``trajectory_demo``.
+"""
+``make demo``: the node on the embedded default robot (Panda), fed by ``trajectory_demo``.
 
 Starts both as subprocesses, listens to the node's outputs and prints a live table (per
 joint: position, feed-forward torque, gravity torque; mass-matrix condition number) a few

@@ -1,4 +1,5 @@
-"""ROS 2 node ``inverse_dynamics``: JointState (+ desired accelerations) -> feed-forward torques.
+"""
+ROS 2 node ``inverse_dynamics``: JointState (+ desired accelerations) -> feed-forward torques.
 
 A thin adapter around :class:`~newton_euler_ros.node.ros.core.InverseDynamicsCore`; topics,
 parameters, units and frames: ``doc/node.md``.

@@ -1,4 +1,5 @@
-"""Managed (lifecycle) variant ``inverse_dynamics_lifecycle_node``.
+"""
+Managed (lifecycle) variant ``inverse_dynamics_lifecycle_node``.
 
 Same parameters, topics and behaviour as :mod:`newton_euler_ros.node.ros.inverse_dynamics_node` (it
 uses the same :class:`~newton_euler_ros.node.ros.core.InverseDynamicsCore`):

@@ -15,9 +15,11 @@ from ...model import ModelError
 
 
 def _make_executor():
-    """rclpy's EventsExecutor (about half the CPU per message of the SingleThreadedExecutor,
+    """
+    rclpy's EventsExecutor (about half the CPU per message of the SingleThreadedExecutor,
     whose per-wake-up wait-set rebuild grows with the node's entity count); the
-    SingleThreadedExecutor where it is missing or ``NEWTON_EULER_EXECUTOR=single``."""
+    SingleThreadedExecutor where it is missing or ``NEWTON_EULER_EXECUTOR=single``.
+    """
     if os.environ.get('NEWTON_EULER_EXECUTOR', 'events') != 'single':
         try:
             from rclpy.experimental.events_executor import EventsExecutor
@@ -29,7 +31,8 @@ def _make_executor():
 
 
 def spin_until_shutdown(node) -> None:
-    """Spin until SIGINT/SIGTERM (rclpy's handlers shut the context down); no traceback.
+    """
+    Spin until SIGINT/SIGTERM (rclpy's handlers shut the context down); no traceback.
 
     ``spin_once`` with a timeout in a loop: ``EventsExecutor.spin()`` without one does not
     return on shutdown in these rclpy wheels. Shutdown wakes the executor, the timeout bounds it.
@@ -60,10 +63,12 @@ _SPINNING = [False]
 
 
 def _on_sigint(signum, frame):
-    """Python's SIGINT handler under rclpy's (which chains to it and shuts the context down):
+    """
+    Python's SIGINT handler under rclpy's (which chains to it and shuts the context down):
     KeyboardInterrupt as usual, except while spinning, where the shutdown ends the spin loop.
     (Raised inside the EventsExecutor, a KeyboardInterrupt would only be logged as a callback
-    error.)"""
+    error.)
+    """
     if not _SPINNING[0]:
         raise KeyboardInterrupt
 

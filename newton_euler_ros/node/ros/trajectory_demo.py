@@ -1,4 +1,5 @@
-"""``trajectory_demo``: a smooth joint trajectory as ``joint_states`` + desired accelerations.
+"""
+``trajectory_demo``: a smooth joint trajectory as ``joint_states`` + desired accelerations.
 
 Every joint follows ``q_i(t) = c_i + A_i sin(w_i t + phi_i)`` around a safe centre pose (the
 Panda's "ready" pose for the Panda, zeros otherwise), amplitude 0.4 rad (0.05 m for
