@@ -15,7 +15,8 @@ source therefore runs
 ``K`` is :attr:`RobotModel.kernel_data` (or its nested-list form): row ``i < n`` describes
 joint ``i+1`` and the link it moves, row ``n`` the tool frame. The columns are named by the
 constants below (numba freezes module globals into the compiled code, so a name costs no
-more than a literal index). Equation numbers (§) refer to ``doc/equations.md``.
+more than a literal index). Sections cited as ``doc/equations.md §N`` are those of
+the package's own equation document.
 
 The ``*_entry`` functions at the end are not algorithms: they are the compiled single-call
 entry points (input check, ``cos``/``sin``, then one kernel call into a caller-allocated
@@ -197,8 +198,8 @@ def crba(K, c, s, q, M):
     Composite-rigid-body mass matrix ``M(Θ)`` (O(n²)).
 
     Composite bodies are accumulated tip to base with the parallel-axis theorem
-    (equations.md, "Inertia"); the force that a unit joint acceleration of joint i needs
-    (``Θ̇ = 0``, gravity off: column i of ``M``, equations.md "Structure") is then carried
+    (doc/equations.md §2.2); the force that a unit joint acceleration of joint i needs
+    (``Θ̇ = 0``, gravity off: column i of ``M``, doc/equations.md §6.2) is then carried
     inwards with the inward-iteration transforms ``f_j = R f``, ``n_j = R n + P × R f``.
     Writes the full symmetric matrix into ``M[i][j]``.
     """
@@ -330,7 +331,7 @@ def forward_kinematics(K, c, s, q, frames):
     Poses of joint frames {1..n} and the tool frame {n+1} in the base frame {0}.
 
     ``frames[i] = [R (9, row-major), p (3)]`` as 12 entries, ``^0T_{i+1}``; ``frames[n]``
-    is the tool frame. Chains ``^0T_i = ^0T_{i-1} ^{i-1}T_i`` (equations.md, "Link frames").
+    is the tool frame. Chains ``^0T_i = ^0T_{i-1} ^{i-1}T_i`` (doc/equations.md §1.2).
     """
     n = len(q)
     r00 = 1.0

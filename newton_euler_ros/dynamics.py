@@ -3,13 +3,14 @@ Public dynamics API: the reference's equations of motion for a :class:`RobotMode
 
 Units: joint positions [rad | m], velocities [rad/s | m/s], accelerations [rad/s² | m/s²],
 torques/forces [N·m | N] (revolute | prismatic), in the model's joint order
-(``model.joint_names``). Equation names refer to ``equations.md``.
+(``model.joint_names``). Sections cited as ``doc/equations.md §N`` are those of the
+package's own equation document.
 
 Every dynamics function accepts one state (arrays of shape ``(n,)``, lists too) or a batch
 (shape ``(N, n)``) and returns the matching shape. Wrong shapes or non-finite values raise
 ``ValueError`` naming the argument and the joint.
 
-Structure (equations.md, "Structure of the equations")::
+Structure (doc/equations.md §6)::
 
     τ = M(Θ) Θ̈ + V(Θ, Θ̇) + G(Θ) + F(Θ, Θ̇) + Jᵀ(Θ) F_contact
 """
@@ -182,7 +183,7 @@ def inverse_dynamics(
 
     Outward iterations (ω, ω̇, v̇ per link), Newton ``F = m v̇_C`` and Euler
     ``N = I ω̇ + ω × I ω`` per link, inward iterations (f, n, τ = nᵀẐ or fᵀẐ), exactly as
-    equations.md. Gravity enters as the base acceleration ``^0v̇_0 = −g`` (``gravity=False``
+    doc/equations.md §4 and §5. Gravity enters as the base acceleration ``^0v̇_0 = −g`` (``gravity=False``
     drops it). The payload is part of the last link. ``contact = (force, torque)``: Craig's
     ``f_{n+1}``, ``n_{n+1}`` (what the end effector exerts on the environment, tool frame,
     moment about the tool origin) overriding the model's contact wrench. ``friction`` adds
@@ -257,7 +258,7 @@ def mass_matrix(model: RobotModel, q) -> np.ndarray:
     """
     ``M(Θ)``, n×n symmetric positive definite, by the composite-rigid-body method.
 
-    Column j equals RNEA with ``Θ̇ = 0``, gravity off, ``Θ̈ = e_j`` (equations.md); the
+    Column j equals RNEA with ``Θ̇ = 0``, gravity off, ``Θ̈ = e_j`` (doc/equations.md §6.2); the
     tests check both. ``q`` of shape ``(N, n)`` gives ``(N, n, n)``.
     """
     jit = _backend.compiled()
@@ -285,7 +286,7 @@ def _friction(model: RobotModel, qd: np.ndarray, qdd) -> np.ndarray:
 
 def friction_torques(model: RobotModel, q, qd, qdd=None) -> np.ndarray:
     """
-    Joint friction ``F(Θ, Θ̇)`` (equations.md, "Friction"): viscous + Coulomb + static.
+    Joint friction ``F(Θ, Θ̇)`` (doc/equations.md §9): viscous + Coulomb + static.
 
     * ``|θ̇| > velocity_threshold``: ``τ_f = c·sgn(θ̇) + v·θ̇`` (dynamic Coulomb level c).
     * ``|θ̇| ≤ velocity_threshold``: ``τ_f = s·clip(u / velocity_threshold, −1, 1) + v·θ̇``
@@ -423,7 +424,7 @@ def jacobian(model: RobotModel, q, frame: str = 'tool') -> np.ndarray:
 def jacobian_derivative(model: RobotModel, q, qd, frame: str = 'tool') -> np.ndarray:
     """
     ``J̇ = dJ/dt`` along ``Θ̇`` (same frame convention as :func:`jacobian`), so that
-    ``Ẍ = J Θ̈ + J̇ Θ̇`` (equations.md, "Cartesian space").
+    ``Ẍ = J Θ̈ + J̇ Θ̇`` (doc/equations.md §7.3, §8).
     """
     q = _array(model, 'q', q, batch_ok=False)
     qd = _array(model, 'qd', qd, batch_ok=False)
@@ -441,7 +442,7 @@ def cartesian_dynamics(
     rcond: float = 1e-9,
 ):
     """
-    Cartesian-space dynamics ``(M_X, V_X, G_X)`` (equations.md, "Cartesian space").
+    Cartesian-space dynamics ``(M_X, V_X, G_X)`` (doc/equations.md §8).
 
     ``form="torque"``: ``τ = M_X Ẍ + V_X + G_X`` with ``M_X = M J⁻¹``,
     ``V_X = V − M J⁻¹ J̇ Θ̇``, ``G_X = G``.

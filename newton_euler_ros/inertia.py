@@ -1,9 +1,9 @@
 """
-Inertia tensors: the reference's mass-distribution tools (equations.md, "Inertia").
+Inertia tensors: the reference's mass-distribution tools (doc/equations.md §2).
 
 Conventions used throughout the package:
 
-* An inertia *tensor* is the 3x3 matrix ``^AI`` of equations.md::
+* An inertia *tensor* is the 3x3 matrix ``^AI`` of doc/equations.md §2.1::
 
       ^AI = [[ Ixx, -Ixy, -Ixz],
              [-Ixy,  Iyy, -Iyz],
@@ -75,7 +75,7 @@ def _shift(mass: float, p: np.ndarray) -> np.ndarray:
 
 def parallel_axis(inertia_com, mass: float, p) -> np.ndarray:
     """
-    Parallel-axis theorem: ``^AI = ^CI + m (PᵀP·I₃ − P Pᵀ)`` (equations.md, "Inertia").
+    Parallel-axis theorem: ``^AI = ^CI + m (PᵀP·I₃ − P Pᵀ)`` (doc/equations.md §2.2).
 
     ``inertia_com`` is the tensor about the centre of mass (3x3 or six entries), ``p`` the
     centre of mass expressed in {A}, whose axes are parallel to those of {C}.
@@ -111,7 +111,7 @@ def box(mass: float, w: float, l: float, h: float) -> np.ndarray:
     """
     Uniform box about its centre: ``diag(m/12 (l²+h²), m/12 (w²+h²), m/12 (l²+w²))``.
 
-    ``w`` along x, ``l`` along y, ``h`` along z (equations.md worked example).
+    ``w`` along x, ``l`` along y, ``h`` along z (doc/equations.md §2.4).
     """
     m = float(mass)
     return np.diag(
@@ -121,7 +121,9 @@ def box(mass: float, w: float, l: float, h: float) -> np.ndarray:
 
 def box_corner(mass: float, w: float, l: float, h: float) -> np.ndarray:
     """
-    Uniform box about a corner at the origin, edges along +x, +y, +z (equations.md).
+    Uniform box about a corner at the origin, edges along +x, +y, +z.
+
+    The tensor (doc/equations.md §2.4)::
 
     [[ m/3 (l²+h²), -m/4 w l,    -m/4 h w   ],
      [ -m/4 w l,    m/3 (w²+h²), -m/4 h l   ],

@@ -147,7 +147,7 @@ class Joint:
 @dataclass(frozen=True, eq=False)
 class Friction:
     """
-    Per-joint friction, added to the rigid-body torque (equations.md, "Friction").
+    Per-joint friction, added to the rigid-body torque (doc/equations.md §9).
 
     ``tau_f = coulomb·sgn(qd) + viscous·qd`` when ``|qd| > velocity_threshold``; inside the
     band the Coulomb term is replaced by ``static·clip(u/velocity_threshold, -1, 1)`` with

@@ -4,7 +4,7 @@ Closed-form equations of motion: the kernels of :mod:`newton_euler_ros._kernels`
 The numeric library and this module share ONE implementation of the iterations: the
 scalar-arithmetic functions ``_kernels.rnea``, ``_kernels.crba``, ``_kernels.forward_kinematics``
 and ``_kernels.jacobian`` are called here with sympy symbols in place of floats (``c_i``,
-``s_i`` stand for ``cos θ_i``, ``sin θ_i``). Nothing of equations.md is re-derived.
+``s_i`` stand for ``cos θ_i``, ``sin θ_i``). Nothing of doc/equations.md §4–§8 is re-derived.
 
 * ``τ``: RNEA on symbols (gravity and the model's contact wrench on, plus friction).
 * ``M(Θ)``: CRBA on symbols. ``V(Θ, Θ̇)``: RNEA with ``Θ̈ = 0``, gravity off.
@@ -14,7 +14,7 @@ and ``_kernels.jacobian`` are called here with sympy symbols in place of floats 
   construction as :func:`newton_euler_ros.dynamics.coriolis_centrifugal`.
 * ``F(Θ̇)``: friction ``f_c sgn(θ̇) + f_v θ̇`` (the moving branch of
   :func:`~newton_euler_ros.dynamics.friction_torques`; the static band is not modelled).
-* Cartesian ``M_X, V_X, G_X`` (equations.md "Cartesian space", force or torque form) from
+* Cartesian ``M_X, V_X, G_X`` (doc/equations.md §8, force or torque form) from
   the symbolic Jacobian and ``J̇`` in the tool or base frame.
 
 Parameters: ``parameters="symbols"`` (default) replaces link parameters by symbols whose
@@ -441,7 +441,7 @@ class ClosedForm:
         self, form: str = 'force', frame: str = 'tool', rows: Sequence[int] | None = None
     ):
         """
-        ``(M_X, V_X, G_X)`` (equations.md, "Cartesian space"); ``rows`` select task rows of the
+        ``(M_X, V_X, G_X)`` (doc/equations.md §8); ``rows`` select task rows of the
         6×n Jacobian so that it is square (e.g. ``(0, 1)``: planar x, y).
         """
         if form not in ('force', 'torque'):

@@ -1,5 +1,5 @@
 """
-Rotations and link-frame placements (equations.md, "Link frames").
+Rotations and link-frame placements (doc/equations.md §1).
 
 Every joint of a :class:`~newton_euler_ros.model.RobotModel` is stored as a *fixed placement*
 ``(R, p)`` of its joint frame {i} in the previous frame {i-1} at ``q = 0``, followed by the joint
@@ -74,7 +74,7 @@ def modified_dh_placement(
     Fixed part of Craig's ``^{i-1}T_i = RotX(alpha) TransX(a) RotZ(theta) TransZ(d)``.
 
     Returns ``(R, p)`` with ``R = RotX(alpha) RotZ(theta)`` and
-    ``p = [a, -sin(alpha) d, cos(alpha) d]`` (equations.md); the joint variable is then a
+    ``p = [a, -sin(alpha) d, cos(alpha) d]`` (doc/equations.md §1.2); the joint variable is then a
     rotation about / translation along the local ``Ẑ`` of {i} (``RotZ`` and ``TransZ``
     commute, so ``d`` and ``theta`` may be placed before the motion).
     """
