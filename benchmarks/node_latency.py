@@ -203,8 +203,10 @@ def ready_time(log: Path, t0: float) -> float | None:
 
 def callback_profile(n: int = 2000) -> list:
     """
-    Per-message cost of the node's callback, in this process (rclpy initialised, no DDS peers):
-    ``[(part, microseconds)]``. Reads node internals; returns ``[]`` if they changed shape.
+    Measure the per-message cost of the node's callback, in this process.
+
+    Runs with rclpy initialised and no DDS peers: ``[(part, microseconds)]``. Reads node
+    internals; returns ``[]`` if they changed shape.
     """
     import timeit
 

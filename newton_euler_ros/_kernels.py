@@ -549,8 +549,10 @@ def rnea_entry(P, e, q, qd, qdd, tau):
 
 def gravity_entry(P, q, tau):
     """
-    ``G(Θ)`` into ``tau``: :func:`rnea` with ``Θ̇ = Θ̈ = 0`` and the pack's gravity row
-    (returns False as :func:`rnea_entry` does).
+    Write ``G(Θ)`` into ``tau``.
+
+    :func:`rnea` with ``Θ̇ = Θ̈ = 0`` and the pack's gravity row (returns False as
+    :func:`rnea_entry` does).
     """
     n = q.shape[0]
     if P.shape[0] != n + 1 + PACK_EXTRA or tau.shape[0] != n:

@@ -423,8 +423,9 @@ def jacobian(model: RobotModel, q, frame: str = 'tool') -> np.ndarray:
 
 def jacobian_derivative(model: RobotModel, q, qd, frame: str = 'tool') -> np.ndarray:
     """
-    ``J̇ = dJ/dt`` along ``Θ̇`` (same frame convention as :func:`jacobian`), so that
-    ``Ẍ = J Θ̈ + J̇ Θ̇`` (doc/equations.md §7.3, §8).
+    Return ``J̇ = dJ/dt`` along ``Θ̇`` (same frame convention as :func:`jacobian`).
+
+    So that ``Ẍ = J Θ̈ + J̇ Θ̇`` (doc/equations.md §7.3, §8).
     """
     q = _array(model, 'q', q, batch_ok=False)
     qd = _array(model, 'qd', qd, batch_ok=False)

@@ -212,8 +212,10 @@ class Payload:
 @dataclass(frozen=True, eq=False)
 class Contact:
     """
-    Craig's ``f_{n+1}``, ``n_{n+1}``: the force [N] and moment [N·m] the end effector exerts
-    on the environment, in the tool frame, moment about the tool-frame origin.
+    Craig's ``f_{n+1}``, ``n_{n+1}``: the end effector's wrench on the environment.
+
+    The force [N] and moment [N·m] the end effector exerts on the environment, in the tool
+    frame, moment about the tool-frame origin.
     """
 
     force: np.ndarray = field(default_factory=lambda: np.zeros(3))
@@ -507,8 +509,10 @@ def _payload_tensor(inertia) -> np.ndarray:
 
 def joints_from_dh(convention: str, links: Sequence[Mapping[str, Any]], tool_xyz, tool_rpy):
     """
-    Joints and tool placement from DH rows (dicts with name, type, a, alpha, d, theta,
-    mass, com, inertia, effort_limit; com/inertia in DH link frame {i}).
+    Build the joints and tool placement from DH rows.
+
+    The rows are dicts with name, type, a, alpha, d, theta, mass, com, inertia, effort_limit;
+    com/inertia in DH link frame {i}.
 
     Returns ``(joints, tool_rotation, tool_translation)`` in joint-frame form.
     """

@@ -126,8 +126,9 @@ def _symbolic_inputs(
 
     def param(name: str, v: float, keep_zero: bool = False, **assumptions):
         """
-        The symbol ``name`` standing for ``v`` (recorded in ``values``); an exact 0 for a
-        zero value unless ``keep_zero``.
+        Return the symbol ``name`` standing for ``v`` (recorded in ``values``).
+
+        An exact 0 for a zero value unless ``keep_zero``.
         """
         if abs(v) < _EPS and not keep_zero:
             return sp.Integer(0)
@@ -182,8 +183,10 @@ def _symbolic_inputs(
 
 def _simplify(expr, dyn: Sequence, trig: dict):
     """
-    Expand, split into monomials of the dynamic variables ``dyn`` (θ̇, θ̈), trigsimp each
-    coefficient (combining ``c1 c2 − s1 s2`` into ``cos(θ1+θ2)``) and factor it.
+    Expand, trigsimp and factor ``expr`` monomial by monomial.
+
+    Splits into monomials of the dynamic variables ``dyn`` (θ̇, θ̈), trigsimps each
+    coefficient (combining ``c1 c2 − s1 s2`` into ``cos(θ1+θ2)``) and factors it.
     """
     e = sp.expand(_integer_floats(expr)).xreplace(trig)
     if e == 0:
@@ -200,8 +203,9 @@ def _simplify(expr, dyn: Sequence, trig: dict):
 
 def _integer_floats(expr):
     """
-    ``2.0 → 2`` (kernel constants such as ``2.0 *`` and ``1.0``) so that symbolic results
-    are exact. Rebuilds the expression DAG once per distinct node.
+    Turn ``2.0 → 2`` (kernel constants such as ``2.0 *`` and ``1.0``).
+
+    So that symbolic results are exact. Rebuilds the expression DAG once per distinct node.
     """
     memo: dict = {}
 
@@ -223,10 +227,11 @@ def _integer_floats(expr):
 
 def _simplify_rational(expr, dyn: Sequence, trig: dict):
     """
-    For Cartesian entries, rational in ``c_i, s_i``: reduce the numerator modulo
-    ``c_i² + s_i² = 1`` (Gröbner reduction, ``c_i² → 1 − s_i²``), split it into terms over
-    their own reduced denominators (``m2 + m1/s2²`` rather than one fraction), then simplify
-    every group like :func:`_simplify`.
+    Simplify a Cartesian entry, rational in ``c_i, s_i``.
+
+    Reduces the numerator modulo ``c_i² + s_i² = 1`` (Gröbner reduction, ``c_i² → 1 − s_i²``),
+    splits it into terms over their own reduced denominators (``m2 + m1/s2²`` rather than one
+    fraction), then simplifies every group like :func:`_simplify`.
     """
     e = sp.cancel(sp.together(sp.expand(_integer_floats(expr))))
     if e == 0:
@@ -409,8 +414,9 @@ class ClosedForm:
     # ------------------------------------------------------------------ kinematics / Cartesian
     def jacobians(self, frame: str = 'tool', simplify: bool | None = None):
         """
-        Symbolic geometric Jacobian ``J`` (6×n, linear rows first) and ``J̇`` of the tool frame,
-        components in ``frame`` ('tool' or 'base'), from the kinematics kernels.
+        Symbolic geometric Jacobian ``J`` (6×n, linear rows first) and ``J̇`` of the tool frame.
+
+        Components in ``frame`` ('tool' or 'base'), from the kinematics kernels.
         """
         if frame not in ('tool', 'base'):
             raise ValueError(f"frame: expected 'tool' or 'base', got {frame!r}")
@@ -441,8 +447,10 @@ class ClosedForm:
         self, form: str = 'force', frame: str = 'tool', rows: Sequence[int] | None = None
     ):
         """
-        ``(M_X, V_X, G_X)`` (doc/equations.md §8); ``rows`` select task rows of the
-        6×n Jacobian so that it is square (e.g. ``(0, 1)``: planar x, y).
+        Cartesian-space dynamics ``(M_X, V_X, G_X)`` (doc/equations.md §8).
+
+        ``rows`` select task rows of the 6×n Jacobian so that it is square (e.g. ``(0, 1)``:
+        planar x, y).
         """
         if form not in ('force', 'torque'):
             raise ValueError(f"form: expected 'force' or 'torque', got {form!r}")
@@ -505,8 +513,10 @@ def closed_form(
     model: RobotModel, parameters: str = 'symbols', simplify: bool | None = None, **kw
 ) -> ClosedForm:
     """
-    :class:`ClosedForm` of ``model`` (``parameters``: 'symbols' or 'numeric'; ``simplify``
-    defaults to ``dof <= SIMPLIFY_MAX_DOF``).
+    Return the :class:`ClosedForm` of ``model``.
+
+    ``parameters``: 'symbols' or 'numeric'; ``simplify`` defaults to
+    ``dof <= SIMPLIFY_MAX_DOF``.
     """
     return ClosedForm(model, parameters, simplify, **kw)
 
@@ -610,8 +620,10 @@ def _header(cf: ClosedForm) -> list[str]:
 
 def _rows(cf: ClosedForm, quantities, extra):
     """
-    Per block ``(label, latex_label, substitutions, [(index, expr)])``: the entries as they
-    are when simplified, else through ``sympy.cse`` (common subexpressions x0, x1, ... first).
+    Yield per block ``(label, latex_label, substitutions, [(index, expr)])``.
+
+    The entries as they are when simplified, else through ``sympy.cse`` (common
+    subexpressions x0, x1, ... first).
     """
     for lab, llab, ent in _blocks(cf, quantities, extra):
         if cf.simplified:
@@ -623,8 +635,9 @@ def _rows(cf: ClosedForm, quantities, extra):
 
 def to_text(cf: ClosedForm, quantities: Sequence[str] = ('tau',), extra=None) -> str:
     """
-    Plain text of ``quantities`` (names of :data:`QUANTITIES`) and ``extra`` matrices
-    (``(label, latex_label, Matrix)`` triples, e.g. the Cartesian ``M_X``).
+    Plain text of ``quantities`` (names of :data:`QUANTITIES`) and ``extra`` matrices.
+
+    ``extra``: ``(label, latex_label, Matrix)`` triples, e.g. the Cartesian ``M_X``.
     """
     pr = _TextPrinter(cf)
     lines = _header(cf)

@@ -80,8 +80,10 @@ class Trajectory:
 
 def differentiate(t: np.ndarray, x: np.ndarray) -> np.ndarray:
     """
-    ``dx/dt`` along axis 0: second-order central differences inside, second-order one-sided
-    differences at both ends (``numpy.gradient(..., edge_order=2)``; non-uniform ``t`` allowed).
+    Return ``dx/dt`` along axis 0.
+
+    Second-order central differences inside, second-order one-sided differences at both ends
+    (``numpy.gradient(..., edge_order=2)``; non-uniform ``t`` allowed).
     """
     return np.gradient(
         np.asarray(x, dtype=float), np.asarray(t, dtype=float), axis=0, edge_order=2
@@ -305,10 +307,11 @@ def example_trajectory(
     start=None,
 ) -> Trajectory:
     """
-    A demo motion: every joint goes out and back with minimum-jerk (quintic) blends, starting
-    and ending at rest at ``start`` (default all zeros). Revolute joints move ``±amplitude`` rad
-    (alternating sign, decreasing towards the wrist), prismatic joints ``±0.1·amplitude`` m.
-    ``qd``, ``qdd`` are exact (analytic), not differentiated.
+    Return a demo motion that starts and ends at rest at ``start`` (default all zeros).
+
+    Every joint goes out and back with minimum-jerk (quintic) blends. Revolute joints move
+    ``±amplitude`` rad (alternating sign, decreasing towards the wrist), prismatic joints
+    ``±0.1·amplitude`` m. ``qd``, ``qdd`` are exact (analytic), not differentiated.
     """
     if not (duration > 0.0 and math.isfinite(duration)):
         raise ValueError(f'duration: must be a positive number of seconds, got {duration}')

@@ -328,8 +328,10 @@ def model_from_urdf(
 
     def attach(link_name: str, seg: int, r: np.ndarray, p: np.ndarray, skip: str | None, how: str):
         """
-        Add link ``link_name`` (frame (r, p) in the segment frame) and everything hanging
-        from it, except the child joint ``skip`` (the next chain joint).
+        Add link ``link_name`` (frame (r, p) in the segment frame) and what hangs from it.
+
+        Everything hanging from it is added too, except the child joint ``skip`` (the next chain
+        joint).
         """
         m, c, i = _link_body(tree.links[link_name])
         bodies[seg].append((m, r @ c + p, r @ i @ r.T))

@@ -66,8 +66,10 @@ def stamp_ok(stamp: float) -> bool:
 
 def _sum_finite(values) -> bool:
     """
-    True only if every value is finite (a finite sum has no NaN/Inf terms); False means
-    "do the exact check" (the sum of finite values may overflow; values numpy converts).
+    Return True only if every value is finite (a finite sum has no NaN/Inf terms).
+
+    False means "do the exact check" (the sum of finite values may overflow; values numpy
+    converts).
     """
     try:
         return math.isfinite(sum(values))
@@ -77,8 +79,10 @@ def _sum_finite(values) -> bool:
 
 def _model_entries(values, field: str, key: tuple, src, n: int) -> np.ndarray:
     """
-    The message's ``field`` values of the model joints it carries (``src`` selects them;
-    ``None``: all, in order); :class:`Rejected` naming the joint if one of those is not finite.
+    Return the message's ``field`` values of the model joints it carries.
+
+    ``src`` selects them (``None``: all, in order); :class:`Rejected` naming the joint if one
+    of those is not finite.
     """
     arr = np.asarray(values, dtype=float)
     if src is not None:
@@ -179,8 +183,10 @@ class JointStateMerger:
 
     def _plan(self, key: tuple) -> tuple:
         """
-        The checks that depend on the names only, and the mapping (cached per name tuple):
-        ``(model indices, message rows or None when they are 0..n-1, target index, all joints?)``.
+        Run the checks that depend on the names only; return the mapping.
+
+        Cached per name tuple: ``(model indices, message rows or None when they are 0..n-1,
+        target index, all joints?)``.
         """
         names = list(key)
         if len(set(names)) != len(names):

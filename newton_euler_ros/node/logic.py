@@ -219,8 +219,10 @@ class InverseDynamicsLogic:
         self, names, position, velocity, stamp: float, now: float
     ) -> Outputs | None:
         """
-        Merge a JointState; return the outputs to publish, or ``None`` (state incomplete,
-        stale or no model yet). Raises :class:`Rejected` for a bad message.
+        Merge a JointState; return the outputs to publish, or ``None``.
+
+        ``None``: state incomplete, stale or no model yet. Raises :class:`Rejected` for a bad
+        message.
         """
         self.rates['joint_states'].tick()
         if self.model is None:

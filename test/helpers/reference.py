@@ -166,9 +166,10 @@ def kdl_to_numpy(x, rows=None, cols=None):
 
 def random_states(model, seed: str, count: int):
     """
-    ``count`` random states ``(q, qd, qdd)``, each ``(count, n)``, seeded by the text ``seed``:
-    angles in [−π, π] rad, prismatic extensions in [0.3, 1.2] m, velocities in [−2, 2],
-    accelerations in [−5, 5] (rad or m, per s and s²).
+    Return ``count`` random states ``(q, qd, qdd)``, each ``(count, n)``.
+
+    Seeded by the text ``seed``: angles in [−π, π] rad, prismatic extensions in [0.3, 1.2] m,
+    velocities in [−2, 2], accelerations in [−5, 5] (rad or m, per s and s²).
     """
     import zlib
 
@@ -185,8 +186,9 @@ def random_states(model, seed: str, count: int):
 
 class MaxDiff:
     """
-    Asserts ``max |ours - ref| <= tol`` per check and remembers the worst value per label
-    (``"<robot> <quantity>"``), for the summary the cross-check modules print.
+    Assert ``max |ours - ref| <= tol`` per check and remember the worst value per label.
+
+    Labels are ``"<robot> <quantity>"``, for the summary the cross-check modules print.
     """
 
     def __init__(self, library: str, tol: float = 1e-9):

@@ -1,7 +1,8 @@
 """
-The closed forms of the worked example of equations.md ("Worked example: planar RR arm,
-point masses at the link tips"), numerically: the one copy the tests compare the library and
-the node against (the symbolic tests compare sympy expressions, ``test_symbolic.py``).
+Closed forms of the worked example (doc/equations.md §10), numerically.
+
+The planar RR arm, point masses at the link tips: the one copy the tests compare the library
+and the node against (the symbolic tests compare sympy expressions, ``test_symbolic.py``).
 
 config/planar_rr.yaml: l1 = 1.0 m, l2 = 0.8 m, m1 = 2.0 kg, m2 = 1.5 kg, g = 9.81 m/s² along
 −Y0, tool frame {3} at the tip of link 2 (orientation of {2}). Single states (shape (2,)).

@@ -131,8 +131,9 @@ def case(draw, max_joints=7):
 @st.composite
 def messages(draw, names, q, qd, *, allow_partial=True, extras_bad=True):
     """
-    The state (names, q, qd) as 1..n JointState-like messages in random order, each with
-    unknown joints mixed in: [(names, position, velocity)].
+    Draw the state (names, q, qd) as 1..n JointState-like messages in random order.
+
+    Each has unknown joints mixed in: [(names, position, velocity)].
     """
     n = len(names)
     perm = draw(st.permutations(range(n)))
@@ -575,8 +576,9 @@ RR_URDF = """<?xml version="1.0"?>
 
 def test_every_rejection_reason_happens_and_is_counted():
     """
-    Each reason in REJECTION_REASONS, triggered through the logic's public inputs; nothing
-    is published for any of them and diagnostics list each count.
+    Trigger each reason in REJECTION_REASONS through the logic's public inputs.
+
+    Nothing is published for any of them and diagnostics list each count.
     """
     pytest.importorskip('urdf_parser_py')
     logic = InverseDynamicsLogic(

@@ -1,7 +1,9 @@
 """
-Cross-check against Orocos KDL (PyKDL) on every shipped config, with and without a payload
-and a contact wrench: ChainIdSolver_RNE torques, ChainDynParam mass matrix / gravity /
-Coriolis, the Jacobian and the forward kinematics. Tolerance 1e-9 (observed ~1e-13).
+Cross-check against Orocos KDL (PyKDL) on every shipped config.
+
+With and without a payload and a contact wrench: ChainIdSolver_RNE torques, ChainDynParam
+mass matrix / gravity / Coriolis, the Jacobian and the forward kinematics. Tolerance 1e-9
+(observed ~1e-13).
 
 The KDL chain is built from ``model.joints`` (test/reference.py). KDL's external wrenches are
 wrenches ON the segments in their tip frames: the contact enters as ``-(f, n)`` on the last
@@ -96,8 +98,10 @@ def test_dynparam_mass_gravity_coriolis(case):
 
 def test_jacobian_and_forward_kinematics(case):
     """
-    KDL's ChainJntToJacSolver: reference point at the end effector, base-frame components,
-    rows [v; ω] -- our ``frame="base"`` Jacobian.
+    Compare with KDL's ChainJntToJacSolver.
+
+    Reference point at the end effector, base-frame components, rows [v; ω] -- our
+    ``frame="base"`` Jacobian.
     """
     model, chain, q, qd, qdd, tag = case
     n = model.dof

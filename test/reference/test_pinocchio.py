@@ -1,6 +1,8 @@
 """
-Cross-check against Pinocchio on every shipped config, with and without a payload and a
-contact wrench, at seeded random states (Stanford has a prismatic joint).
+Cross-check against Pinocchio on every shipped config.
+
+With and without a payload and a contact wrench, at seeded random states (Stanford has a
+prismatic joint).
 
 The Pinocchio model is built from ``model.joints`` (test/reference.py), so the check does not
 depend on the DH conversion. Friction is off (Pinocchio has no joint friction model).
@@ -153,9 +155,10 @@ def test_forward_kinematics(case):
 
 def test_forward_dynamics_aba(case):
     """
-    pin.aba on the torques (from pin.rnea) of a random motion; the accelerations stay of
-    order 1 (random torques on the Puma/Stanford wrists would give |θ̈| ~ 1e3-1e4 and only
-    relative agreement would be meaningful).
+    Check pin.aba on the torques (from pin.rnea) of a random motion.
+
+    The accelerations stay of order 1 (random torques on the Puma/Stanford wrists would give
+    |θ̈| ~ 1e3-1e4 and only relative agreement would be meaningful).
     """
     model, pm, pd, fid, fext, q, qd, qdd, tag = case
     for x, v, a in zip(q, qd, qdd):

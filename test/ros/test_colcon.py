@@ -1,8 +1,9 @@
 """
-The ``ros2 run`` contract: ``colcon build`` of the package into a temporary folder, then the
-installed ``lib/newton_euler_ros/inverse_dynamics_node`` (what ``ros2 run`` execs) started with
-the installed ``share/newton_euler_ros/config/planar_rr.yaml``; it must publish the library's
-torques from the *installed* copy of the package.
+The ``ros2 run`` contract, through ``colcon build`` into a temporary folder.
+
+The installed ``lib/newton_euler_ros/inverse_dynamics_node`` (what ``ros2 run`` execs) is
+started with the installed ``share/newton_euler_ros/config/planar_rr.yaml``; it must publish
+the library's torques from the *installed* copy of the package.
 """
 
 from __future__ import annotations

@@ -251,8 +251,9 @@ def rss(pid: int) -> int:
 
 class Latency:
     """
-    Publishes model-order JointStates at a normal rate, stamped with the wall clock;
-    records the latency stamp -> feedforward receipt for each one that comes back.
+    Publish model-order JointStates at a normal rate, stamped with the wall clock.
+
+    Records the latency stamp -> feedforward receipt for each one that comes back.
     """
 
     def __init__(self, probe: Probe, name: str):
@@ -543,8 +544,9 @@ def test_flood_soak_60s_mixed_malformed():
 @pytest.mark.parametrize('sig', [signal.SIGINT, signal.SIGTERM], ids=['SIGINT', 'SIGTERM'])
 def test_signal_during_flood_ends_node_cleanly(sig):
     """
-    Shutdown under load: SIGINT/SIGTERM in the middle of a 10 kHz flood still end the node
-    within 1 s, exit 0, no traceback, none of its Fast DDS segments left behind.
+    Shutdown under load: SIGINT/SIGTERM in the middle of a 10 kHz flood still end the node.
+
+    Within 1 s, exit 0, no traceback, none of its Fast DDS segments left behind.
     """
     name = unique_name('idn_flood_sig')
     node = NodeProcess.module(
@@ -609,8 +611,9 @@ print("clean shutdown")
 @pytest.mark.parametrize('executor', ['events', 'single'])
 def test_context_shut_down_inside_a_callback_is_a_clean_shutdown(executor):
     """
-    The race behind a traceback seen once with SIGTERM during the flood, made deterministic:
-    the context is shut down while a callback publishes -> spin_until_shutdown returns.
+    The race behind a traceback seen once with SIGTERM during the flood, made deterministic.
+
+    The context is shut down while a callback publishes -> spin_until_shutdown returns.
     """
     import subprocess
 

@@ -1,6 +1,8 @@
 """
-The managed node over real DDS: configure fails on a bad config and stays unconfigured,
-configure/activate/deactivate/cleanup do what they say, SIGINT ends it cleanly.
+The managed node over real DDS.
+
+Configure fails on a bad config and stays unconfigured, configure/activate/deactivate/cleanup
+do what they say, SIGINT ends it cleanly.
 """
 
 from __future__ import annotations

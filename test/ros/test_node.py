@@ -1,6 +1,8 @@
 """
-The inverse-dynamics node over real DDS: topics, name mapping, parameters, reconfiguration,
-reference mode, contact wrench, diagnostics, stale input, robot.source: urdf.
+The inverse-dynamics node over real DDS.
+
+Topics, name mapping, parameters, reconfiguration, reference mode, contact wrench,
+diagnostics, stale input, robot.source: urdf.
 
 One node process on planar_rr (params file + ``-p`` overrides) serves most tests. Before each
 test the ``ros`` fixture waits until every latched input of earlier tests has expired
@@ -52,8 +54,10 @@ NAMES = ['joint1', 'joint2']
 
 def closed_form(q, qd, qdd, m2=M2):
     """
-    equations.md, worked example (planar RR, point masses), plus viscous friction:
-    (tau, G, M) for the node started with ``-p robot.joint2.mass`` / ``friction.viscous``.
+    Return the worked example (doc/equations.md §10) plus viscous friction.
+
+    Planar RR, point masses: (tau, G, M) for the node started with ``-p robot.joint2.mass`` /
+    ``friction.viscous``.
     """
     tau = closed_tau(q, qd, qdd, m2=m2) + np.array(VISCOUS) * np.asarray(qd)
     return tau, closed_G(q, m2=m2), closed_M(q, m2=m2)
@@ -111,8 +115,9 @@ class Session:
 
     def latest_diagnostics(self, after: float, timeout=3.0):
         """
-        A DiagnosticArray from our node received after monotonic time ``after``, as
-        {short status name: (level, message, {key: value})}.
+        Return a DiagnosticArray from our node received after monotonic time ``after``.
+
+        As {short status name: (level, message, {key: value})}.
         """
         box = []
 
@@ -605,8 +610,9 @@ def _urdf_session(name, params_file, extra=()):
 
 def _ff(probe, name, q, qd, stamp, timeout=5.0):
     """
-    Publish the state (again every 0.25 s: the first message after discovery may be lost)
-    until the feedforward with its stamp arrives.
+    Publish the state until the feedforward with its stamp arrives.
+
+    Again every 0.25 s: the first message after discovery may be lost.
     """
     box = []
 
@@ -731,11 +737,13 @@ def test_demo_runs_and_summarizes():
 # ------------------------------------------------------------------------ fuzz (issue 6)
 def test_fuzz_random_valid_and_malformed_inputs_and_parameter_sets():
     """
-    ~2000 JointStates (valid and malformed mixed), malformed accelerations / references /
-    wrenches, random parameter sets through the service: the node stays alive, everything it
-    publishes is finite, every output for a valid input equals the library's value for the
-    model in force, nothing is published for a malformed input, and every message the node
-    received is either counted as rejected or produced exactly one output.
+    Send ~2000 JointStates (valid and malformed mixed) and more; the node holds.
+
+    Also malformed accelerations / references / wrenches, random parameter sets through the
+    service: the node stays alive, everything it publishes is finite, every output for a valid
+    input equals the library's value for the model in force, nothing is published for a
+    malformed input, and every message the node received is either counted as rejected or
+    produced exactly one output.
     """
     rng = np.random.default_rng(20261213)
     name = unique_name('idn_fuzz')

@@ -1,7 +1,9 @@
 """
-SIGINT and SIGTERM end a running node within 1 s, exit 0, no traceback, no Fast DDS
-shared-memory segments of its own left behind. The node runs without a params file, so this
-also checks the embedded default robot (Panda) it starts on.
+SIGINT and SIGTERM end a running node within 1 s.
+
+Exit 0, no traceback, no Fast DDS shared-memory segments of its own left behind. The node
+runs without a params file, so this also checks the embedded default robot (Panda) it starts
+on.
 """
 
 from __future__ import annotations

@@ -1,6 +1,8 @@
 """
-The three ways the single kernel source runs agree to 1e-12: the numba-compiled path, the
-plain-Python path (floats) and the vectorized numpy batch path (plain path, ``(N, n)`` input).
+The three ways the single kernel source runs agree to 1e-12.
+
+The numba-compiled path, the plain-Python path (floats) and the vectorized numpy batch path
+(plain path, ``(N, n)`` input).
 
 The plain path is selected in-process by making ``_backend.compiled()`` return ``None`` (what
 ``NEWTON_EULER_JIT=0`` does), and once in a real subprocess with ``NEWTON_EULER_JIT=0``.

@@ -1,6 +1,7 @@
 """
-Identities of the equations of motion (equations.md, "Structure of the equations",
-"Cartesian space") on every shipped config, plus input validation, batches and friction.
+Identities of the equations of motion (doc/equations.md §6, §8).
+
+On every shipped config, plus input validation, batches and friction.
 """
 
 import math
@@ -282,9 +283,10 @@ def _rk4(model, q, qd, dt, steps):
 @pytest.mark.parametrize('name', SHIPPED)
 def test_energy_conserved_in_frictionless_free_motion(name):
     """
-    RK4, dt = 1 ms, 2 s of free motion under gravity (no friction, no contact, a payload):
-    the drift of the total energy stays below 1e-6 of the energy exchanged between kinetic
-    and potential (and does not grow).
+    Integrate with RK4, dt = 1 ms, 2 s of free motion under gravity.
+
+    No friction, no contact, a payload: the drift of the total energy stays below 1e-6 of the
+    energy exchanged between kinetic and potential (and does not grow).
     """
     model = load(name).with_payload(**PAYLOAD)
     rng = np.random.default_rng(13)
@@ -506,8 +508,10 @@ def _rtb_cases():
 )
 def test_inverse_dynamics_matches_robotics_toolbox_rne(name, k, case):
     """
-    test/data/rtb_reference.json: RTB DHRobot.rne (gravity [0, 0, −9.81], no friction, no
-    motor inertia) on puma560, stanford and panda. Absolute 1e-9 on torques up to ~1e2 N·m.
+    Compare with test/data/rtb_reference.json: RTB DHRobot.rne.
+
+    Gravity [0, 0, −9.81], no friction, no motor inertia, on puma560, stanford and panda.
+    Absolute 1e-9 on torques up to ~1e2 N·m.
     """
     model = load(name).with_gravity([0.0, 0.0, -9.81])
     tau = dyn.inverse_dynamics(

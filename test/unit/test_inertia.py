@@ -1,6 +1,8 @@
 """
-Inertia tools (equations.md, "Inertia"): box and box-corner example, parallel-axis theorem
-and its inverse, principal axes, combine(), entry/sign convention and validation.
+Inertia tools (doc/equations.md §2).
+
+Box and box-corner example, parallel-axis theorem and its inverse, principal axes,
+combine(), entry/sign convention and validation.
 """
 
 from newton_euler_ros import inertia

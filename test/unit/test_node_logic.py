@@ -1,6 +1,8 @@
 """
-The node's logic without ROS: name mapping, validation with reasons, parameter sets,
-output assembly, staleness, diagnostics (newton_euler_ros.node.logic).
+The node's logic without ROS (newton_euler_ros.node.logic).
+
+Name mapping, validation with reasons, parameter sets, output assembly, staleness,
+diagnostics.
 """
 
 from __future__ import annotations

@@ -1,6 +1,8 @@
 """
-The parameter schema (README "Parameter schema"): loaders, validation errors naming the key,
-warnings, immutable ``with_*`` updates, and standard vs modified DH giving the same dynamics.
+The parameter schema (README "Parameter schema").
+
+Loaders, validation errors naming the key, warnings, immutable ``with_*`` updates, and
+standard vs modified DH giving the same dynamics.
 """
 
 import copy
@@ -345,9 +347,10 @@ def test_with_methods_validate_their_arguments():
 # ---------------------------------------------------------------------------- DH conventions
 def _planar(convention, l1=1.0, l2=0.8, m1=2.0, m2=1.5):
     """
-    A 2-link planar arm with distributed links (rod-like inertia with products) in either
-    DH convention. Standard DH: frame {i} sits at the distal end of link i; modified: at the
-    proximal end (joint i).
+    Return a 2-link planar arm with distributed links in either DH convention.
+
+    Rod-like inertia with products. Standard DH: frame {i} sits at the distal end of link i;
+    modified: at the proximal end (joint i).
     """
     i1 = [0.01, 0.2, 0.21, 0.003, 0.0, 0.0]
     i2 = [0.02, 0.1, 0.11, -0.002, 0.001, 0.0]
@@ -398,12 +401,13 @@ def test_standard_and_modified_dh_give_the_same_dynamics():
 
 def test_standard_dh_spatial_chain_matches_hand_built_modified_equivalent():
     """
-    A spatial 3-joint standard-DH arm (alpha ≠ 0, d ≠ 0, theta offsets, one prismatic joint)
-    equals the same arm written link by link in Craig's modified DH: the standard row
-    (θ_i, d_i, a_i, α_i) becomes the modified row (α_{i-1}, a_{i-1}) = (α_{i-1}, a_{i-1}) of the
-    previous standard row, and the standard link frame {i} is the modified frame {i+1} at
-    q_{i+1} = 0 -- here checked through the tool pose and the dynamics with the link bodies
-    expressed in the frames each convention uses.
+    A spatial 3-joint standard-DH arm equals the same arm in Craig's modified DH.
+
+    The arm has alpha ≠ 0, d ≠ 0, theta offsets and one prismatic joint; written link by link
+    in modified DH, the standard row (θ_i, d_i, a_i, α_i) becomes the modified row
+    (α_{i-1}, a_{i-1}) = (α_{i-1}, a_{i-1}) of the previous standard row, and the standard link
+    frame {i} is the modified frame {i+1} at q_{i+1} = 0 -- here checked through the tool pose
+    and the dynamics with the link bodies expressed in the frames each convention uses.
     """
     std_rows = [
         dict(type='revolute', a=0.1, alpha=math.pi / 2, d=0.4, theta=0.2),

@@ -1,6 +1,8 @@
 """
-The dynamics library, the node logic and the CLI import and run without rclpy or any
-ROS message package (the node is the only rclpy user).
+The dynamics library, the node logic and the CLI run without ROS.
+
+They import and run without rclpy or any ROS message package (the node is the only rclpy
+user).
 """
 
 import subprocess

@@ -1,7 +1,8 @@
 """
-Closed form (newton_euler_ros.symbolic): the worked example of equations.md reproduced
-symbolically, and the generated Python functions against the numeric library on every
-shipped config.
+Closed form (newton_euler_ros.symbolic) against its references.
+
+The worked example of doc/equations.md §10 reproduced symbolically, and the generated
+Python functions against the numeric library on every shipped config.
 
 Cost cap: trig simplification only for dof <= 3 (planar_rr here); the 6/7-joint configs are
 generated unsimplified with config numbers (each ~3-6 s) and exported through cse; B and C

@@ -1,6 +1,8 @@
 """
-The worked example of equations.md ("Worked example: planar RR arm, point masses at the
-link tips") against the library, closed form by closed form, at seeded random states.
+The worked example of doc/equations.md §10 against the library.
+
+The planar RR arm, point masses at the link tips, closed form by closed form, at seeded
+random states.
 
 config/planar_rr.yaml: l1 = 1.0 m, l2 = 0.8 m, m1 = 2.0 kg, m2 = 1.5 kg, g = 9.81 m/s² along
 −Y0, tool frame {3} at the tip of link 2 (orientation of {2}).
@@ -101,8 +103,9 @@ def test_cartesian_dynamics_force_form(arm):
 
 def test_cartesian_dynamics_torque_form(arm):
     """
-    Torque form of equations.md built from the closed forms: M_X = M J⁻¹,
-    V_X = V − M J⁻¹ J̇ Θ̇, G_X = G.
+    Torque form of doc/equations.md §10.7 built from the closed forms.
+
+    M_X = M J⁻¹, V_X = V − M J⁻¹ J̇ Θ̇, G_X = G.
     """
     for q, qd, _ in _states(6, singular_margin=0.2):
         mx, vx, gx = dyn.cartesian_dynamics(arm, q, qd, form='torque', frame='tool', rows=(0, 1))

@@ -16,9 +16,11 @@ from ...model import ModelError
 
 def _make_executor():
     """
-    rclpy's EventsExecutor (about half the CPU per message of the SingleThreadedExecutor,
-    whose per-wake-up wait-set rebuild grows with the node's entity count); the
-    SingleThreadedExecutor where it is missing or ``NEWTON_EULER_EXECUTOR=single``.
+    Return rclpy's EventsExecutor, or the SingleThreadedExecutor.
+
+    The EventsExecutor costs about half the CPU per message of the SingleThreadedExecutor,
+    whose per-wake-up wait-set rebuild grows with the node's entity count; the
+    SingleThreadedExecutor is used where it is missing or ``NEWTON_EULER_EXECUTOR=single``.
     """
     if os.environ.get('NEWTON_EULER_EXECUTOR', 'events') != 'single':
         try:
@@ -64,7 +66,8 @@ _SPINNING = [False]
 
 def _on_sigint(signum, frame):
     """
-    Python's SIGINT handler under rclpy's (which chains to it and shuts the context down):
+    Python's SIGINT handler under rclpy's (which chains to it and shuts the context down).
+
     KeyboardInterrupt as usual, except while spinning, where the shutdown ends the spin loop.
     (Raised inside the EventsExecutor, a KeyboardInterrupt would only be logged as a callback
     error.)
