@@ -69,7 +69,7 @@ def more_lost_p(node_blocks: list[int], echo_blocks: list[int]) -> float:
 
 
 def cpu_ticks(pid: int) -> int:
-    """utime + stime of a process, in clock ticks."""
+    """Return utime + stime of a process, in clock ticks."""
     with open(f'/proc/{pid}/stat') as f:
         fields = f.read().rsplit(')', 1)[1].split()
     return int(fields[11]) + int(fields[12])  # fields 14, 15 of stat(5)
@@ -303,7 +303,11 @@ VARIANTS = (
 
 
 def executor_variants(bench, logdir: Path) -> list:
-    """What rclpy itself costs: the echo node with more entities / other settings (1 kHz, 2 kHz)."""
+    """
+    Measure what rclpy itself costs.
+
+    The echo node with more entities / other settings (1 kHz, 2 kHz).
+    """
     rows = []
     for label, extra in VARIANTS:
         cmd = [

@@ -55,7 +55,7 @@ def best_of(f, number: int, repeat: int = 3) -> float:
 
 
 def calibrate(f, target_s: float = 2e-3) -> int:
-    """Calls per measurement so that one measurement takes about ``target_s``."""
+    """Return the calls per measurement so that one measurement takes about ``target_s``."""
     f()
     t = best_of(f, 10, 2)
     return max(1, int(target_s / max(t, 1e-9)))
@@ -106,7 +106,11 @@ def panda():
 
 
 def random_chain(n: int, seed: int = 0):
-    """A random serial chain of ``n`` joints (every 4th prismatic), physically valid inertias."""
+    """
+    Return a random serial chain of ``n`` joints, physically valid inertias.
+
+    Every 4th joint is prismatic.
+    """
     from newton_euler_ros import inertia
     from newton_euler_ros.model import Joint
     from newton_euler_ros.model import RobotModel

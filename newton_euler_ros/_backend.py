@@ -100,7 +100,11 @@ def _compile(numba, cache: bool):
 
 
 def compiled():
-    """The numba-compiled kernel module, or ``None`` when the JIT is unavailable/disabled."""
+    """
+    Return the numba-compiled kernel module.
+
+    ``None`` when the JIT is unavailable/disabled.
+    """
     if not _state['loaded']:
         with _lock:
             if not _state['loaded']:

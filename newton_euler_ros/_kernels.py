@@ -50,7 +50,7 @@ EXT_WIDTH = 9
 
 
 def cross(ax, ay, az, bx, by, bz):
-    """a × b."""
+    """Return a × b."""
     return ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx
 
 

@@ -42,7 +42,7 @@ def _err(msg: str) -> None:
 
 
 def load_model(config: str):
-    """A RobotModel from a params-file path or a shipped robot name."""
+    """Load a RobotModel from a params-file path or a shipped robot name."""
     from .configs import config_path
     from .model import ModelError
     from .model import RobotModel

@@ -29,7 +29,7 @@ def _candidates():
 
 
 def config_dir() -> Path:
-    """The folder holding the shipped configs."""
+    """Return the folder holding the shipped configs."""
     for c in _candidates():
         if (c / f'{DEFAULT_ROBOT}.yaml').is_file():
             return c

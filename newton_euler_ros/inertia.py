@@ -56,7 +56,11 @@ def tensor(six: Sequence[float]) -> np.ndarray:
 
 
 def entries(inertia: np.ndarray) -> list[float]:
-    """The six entries ``[Ixx, Iyy, Izz, Ixy, Ixz, Iyz]`` of a 3x3 tensor (inverse of :func:`tensor`)."""
+    """
+    Return the six entries ``[Ixx, Iyy, Izz, Ixy, Ixz, Iyz]`` of a 3x3 tensor.
+
+    The inverse of :func:`tensor`.
+    """
     i = np.asarray(inertia, dtype=float)
     return [
         float(i[0, 0]),
@@ -160,7 +164,11 @@ def combine(
 
 
 def triangle_violations(inertia, tol: float = 1e-12) -> list[str]:
-    """The triangle inequalities ``Ixx+Iyy ≥ Izz`` (and permutations) that the principal moments break."""
+    """
+    Return the triangle inequalities that the principal moments break.
+
+    ``Ixx+Iyy ≥ Izz`` and permutations.
+    """
     moments, _ = principal_axes(inertia)
     a, b, c = moments
     scale = max(1.0, abs(a) + abs(b) + abs(c))

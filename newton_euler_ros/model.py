@@ -288,7 +288,7 @@ class RobotModel:
     # ------------------------------------------------------------------ properties
     @property
     def dof(self) -> int:
-        """Number of joints n."""
+        """Return the number of joints n."""
         return len(self.joints)
 
     @property
@@ -322,7 +322,7 @@ class RobotModel:
         velocity_threshold=None,
         breakaway_lookahead=None,
     ) -> 'RobotModel':
-        """A new model with the given friction coefficients replaced (others kept)."""
+        """Return a new model with the given friction coefficients replaced (others kept)."""
         for key, value in (('viscous', viscous), ('coulomb', coulomb), ('static', static)):
             if value is not None and np.size(value) != self.dof:
                 raise ModelError(
@@ -345,15 +345,23 @@ class RobotModel:
         return dataclasses.replace(self, friction=new)
 
     def with_payload(self, mass=0.0, com=(0.0, 0.0, 0.0), inertia=(0.0,) * 6) -> 'RobotModel':
-        """A new model carrying a rigid payload fixed to the tool frame (com, inertia in tool axes)."""
+        """
+        Return a new model carrying a rigid payload fixed to the tool frame.
+
+        ``com``, ``inertia`` in tool axes.
+        """
         return dataclasses.replace(self, payload=Payload(mass, com, _payload_tensor(inertia)))
 
     def with_contact(self, force=(0.0, 0.0, 0.0), torque=(0.0, 0.0, 0.0)) -> 'RobotModel':
-        """A new model whose end effector exerts ``force``/``torque`` on the environment (tool frame)."""
+        """
+        Return a new model whose end effector exerts ``force``/``torque`` on the environment.
+
+        Both in the tool frame.
+        """
         return dataclasses.replace(self, contact=Contact(force, torque))
 
     def with_gravity(self, gravity) -> 'RobotModel':
-        """A new model with another gravity vector (base frame, m/s²)."""
+        """Return a new model with another gravity vector (base frame, m/s²)."""
         return dataclasses.replace(self, gravity=gravity)
 
     # ------------------------------------------------------------------ kernel data
@@ -368,7 +376,7 @@ class RobotModel:
 
     def kernel_data(self) -> np.ndarray:
         """
-        The model packed for the algorithms: an ``(n+1, KERNEL_WIDTH)`` read-only array.
+        Return the model packed for the algorithms: an ``(n+1, KERNEL_WIDTH)`` read-only array.
 
         Row i < n (joint i+1 in Craig's numbering): placement, mass, centre of mass, inertia
         about the centre of mass and joint type, in the columns named in

@@ -55,7 +55,11 @@ CONTACT_KEYS = {'force', 'torque'}
 
 
 def flatten(params: Mapping[str, Any], prefix: str = '') -> dict[str, Any]:
-    """``{"a": {"b": 1}, "c.d": 2}`` -> ``{"a.b": 1, "c.d": 2}`` (lists are values, not nested)."""
+    """
+    Flatten nested keys: ``{"a": {"b": 1}, "c.d": 2}`` -> ``{"a.b": 1, "c.d": 2}``.
+
+    Lists are values, not nested.
+    """
     out: dict[str, Any] = {}
     for key, value in params.items():
         full = f'{prefix}{key}'
@@ -253,7 +257,7 @@ def friction_from_section(sec: Mapping[str, Any], n: int) -> Friction:
 
 def load_params_file(path, node_name: str | None = None) -> dict[str, Any]:
     """
-    The ``ros__parameters`` dict of a ROS 2 params file.
+    Return the ``ros__parameters`` dict of a ROS 2 params file.
 
     Takes the entry for ``node_name`` (with or without leading slash / namespace), else
     ``/**``, else the only entry; wildcard entries are merged under a specific one, as
@@ -323,7 +327,7 @@ def model_from_node_parameters(
     flat: Mapping[str, Any], description: str | None = None
 ) -> RobotModel:
     """
-    The model a node's flat parameters describe (``robot.source: parameters`` or ``urdf``).
+    Build the model a node's flat parameters describe (``robot.source: parameters`` or ``urdf``).
 
     ``description``: URDF text (for ``urdf``; else the ``robot_description`` parameter).
     Raises :class:`ModelError` naming the parameter; for ``urdf`` without any description yet,

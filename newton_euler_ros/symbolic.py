@@ -81,7 +81,7 @@ QUANTITIES = ('tau', 'M', 'V', 'G', 'B', 'C', 'F')
 
 
 def _clean(v: float):
-    """A config number as an exact sympy value where it is 0 or ±1 (rotation entries)."""
+    """Return a config number as an exact sympy value where it is 0 or ±1 (rotation entries)."""
     v = float(v)
     if abs(v) < _EPS:
         return sp.Integer(0)
@@ -494,11 +494,15 @@ class ClosedForm:
         return to_text(self, quantities, extra)
 
     def latex(self, quantities: Sequence[str] = ('tau',), extra=None) -> str:
-        """LaTeX (``align*``), ``c_{12}`` notation, ``θ, \\dot θ, \\ddot θ`` (``d`` for prismatic)."""
+        r"""
+        Return LaTeX (``align*``) of the closed form.
+
+        ``c_{12}`` notation, ``θ, \dot θ, \ddot θ`` (``d`` for prismatic).
+        """
         return to_latex(self, quantities, extra)
 
     def python_source(self, quantities: Sequence[str] = QUANTITIES) -> str:
-        """A standalone Python module evaluating the closed form (see the module docstring)."""
+        """Return a standalone Python module evaluating the closed form (see the module doc)."""
         return _python_source(self, quantities)
 
     def compile(self, quantities: Sequence[str] = QUANTITIES) -> types.SimpleNamespace:
@@ -649,7 +653,7 @@ def to_text(cf: ClosedForm, quantities: Sequence[str] = ('tau',), extra=None) ->
 
 
 def to_latex(cf: ClosedForm, quantities: Sequence[str] = ('tau',), extra=None) -> str:
-    """LaTeX ``align*`` of ``quantities`` and ``extra`` matrices (see :func:`to_text`)."""
+    """Return LaTeX ``align*`` of ``quantities`` and ``extra`` matrices (see :func:`to_text`)."""
     pr = _LatexPrinter(cf)
     rows = []
     for _, llab, subs, ent in _rows(cf, quantities, extra):

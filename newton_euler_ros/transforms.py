@@ -71,7 +71,7 @@ def modified_dh_placement(
     a: float, alpha: float, d: float, theta: float
 ) -> tuple[np.ndarray, np.ndarray]:
     """
-    Fixed part of Craig's ``^{i-1}T_i = RotX(alpha) TransX(a) RotZ(theta) TransZ(d)``.
+    Return the fixed part of Craig's ``^{i-1}T_i = RotX(alpha) TransX(a) RotZ(theta) TransZ(d)``.
 
     Returns ``(R, p)`` with ``R = RotX(alpha) RotZ(theta)`` and
     ``p = [a, -sin(alpha) d, cos(alpha) d]`` (doc/equations.md §1.2); the joint variable is then a
@@ -86,7 +86,7 @@ def standard_dh_parts(
     a: float, alpha: float, d: float, theta: float
 ) -> tuple[np.ndarray, np.ndarray]:
     """
-    Fixed part ``RotZ(theta) TransZ(d) TransX(a) RotX(alpha)`` of a standard DH link.
+    Return the fixed part ``RotZ(theta) TransZ(d) TransX(a) RotX(alpha)`` of a standard DH link.
 
     In standard DH the joint moves about ``z_{i-1}`` *before* this part; the model therefore
     places joint frame {i} at DH frame {i-1} (rotated by the joint) and carries this part
@@ -99,7 +99,7 @@ def standard_dh_parts(
 
 def align_z(axis) -> np.ndarray:
     """
-    A rotation ``R`` with ``R @ [0, 0, 1] == axis`` (unit), the identity for ``+z``.
+    Return a rotation ``R`` with ``R @ [0, 0, 1] == axis`` (unit), the identity for ``+z``.
 
     Used to turn a URDF joint about an arbitrary ``<axis>`` into a motion about ``Ẑ``.
     """

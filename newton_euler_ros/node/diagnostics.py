@@ -159,7 +159,7 @@ def mass_matrix_status(s: MassMatrixStats | None) -> tuple:
 
 
 def model_status(logic) -> tuple:
-    """The running model: name, joints, masses, generation, warnings and notes."""
+    """Report the running model: name, joints, masses, generation, warnings and notes."""
     model = logic.model
     values = {
         'name': model.name,

@@ -199,7 +199,11 @@ class InverseDynamicsLogic:
         self.wrench = ((f, t), now, stamp)
 
     def on_description(self, xml: str) -> RobotModel:
-        """A new URDF (topic): rebuild and swap, or raise :class:`Rejected` keeping the old model."""
+        """
+        Take a new URDF (topic): rebuild and swap.
+
+        Raises :class:`Rejected` keeping the old model.
+        """
         self.rates['robot_description'].tick()
         try:
             model = model_from_node_parameters(self.flat, xml)
@@ -212,7 +216,7 @@ class InverseDynamicsLogic:
         return model
 
     def fresh(self, item, now) -> bool:
-        """True if the (value, received) pair ``item`` is younger than ``state_timeout``."""
+        """Return True if the (value, received) pair ``item`` is younger than ``state_timeout``."""
         return item is not None and now - item[1] <= self.settings.state_timeout
 
     def on_joint_state(

@@ -227,5 +227,5 @@ def settings_from_parameters(flat: Mapping[str, Any]) -> Settings:
 
 
 def setting(name: str) -> Setting | None:
-    """The table row of ``name`` (``None``: not a node setting)."""
+    """Return the table row of ``name`` (``None``: not a node setting)."""
     return _BY_NAME.get(name)

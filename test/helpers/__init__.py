@@ -15,7 +15,7 @@ SHIPPED = ('planar_rr', 'puma560', 'panda', 'stanford')
 
 
 def load(name):
-    """The shipped config ``name`` as a RobotModel."""
+    """Load the shipped config ``name`` as a RobotModel."""
     from newton_euler_ros.model import RobotModel
 
     return RobotModel.from_yaml(CONFIG_DIR / f'{name}.yaml')

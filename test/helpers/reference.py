@@ -111,7 +111,7 @@ def _kdl_inertia(mass, com, inertia):
 
 def kdl_chain(model):
     """
-    A ``PyKDL.Chain`` of ``model`` (payload included; gravity is given to the solvers).
+    Build a ``PyKDL.Chain`` of ``model`` (payload included; gravity is given to the solvers).
 
     Segment 0: fixed joint, tip = placement of joint frame {1}. Segment i (joint i):
     ``Joint.RotZ`` / ``Joint.TransZ`` about/along the z axis of joint frame {i}, tip = placement

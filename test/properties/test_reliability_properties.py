@@ -108,7 +108,11 @@ def robot_params(draw, max_joints=7):
 
 
 def library_model(flat) -> RobotModel:
-    """The model the library builds from the same parameters (independently of node_logic)."""
+    """
+    Return the model the library builds from the same parameters.
+
+    Independently of node_logic.
+    """
     return RobotModel.from_parameters(
         nest(
             {
@@ -224,7 +228,7 @@ def test_tau_invariant_to_name_order_partial_messages_and_unknown_joints(c, data
 
 # ----------------------------------------------------------------------------- rejected messages
 def _malformed_joint_state(draw, names, q, qd, stamp):
-    """A malformed JointState for a model with ``names`` and the reason it must get."""
+    """Draw a malformed JointState for a model with ``names`` and the reason it must get."""
     n = len(names)
     nm, pos, vel = list(names), [float(x) for x in q], [float(x) for x in qd]
     kind = draw(
@@ -269,7 +273,7 @@ def _point(p, v=(), a=()):
 
 
 def _malformed_other(draw, names):
-    """A malformed acceleration / reference / wrench: (method name, args, reason)."""
+    """Draw a malformed acceleration / reference / wrench: (method name, args, reason)."""
     n = len(names)
     kind = draw(st.integers(0, 9))
     good = [0.1] * n
@@ -354,7 +358,7 @@ def test_rejected_message_leaves_state_and_outputs_bit_identical(c, data):
 # ----------------------------------------------------------------------------- parameter sets
 @st.composite
 def parameter_sets(draw, n):
-    """(changes, valid?): random sets mixing good changes with at most one bad one."""
+    """Draw (changes, valid?): random sets mixing good changes with at most one bad one."""
     good = {}
     if draw(st.booleans()):
         good['payload.mass'] = draw(st.floats(0.0, 3.0))

@@ -64,7 +64,7 @@ def installed(tmp_path_factory):
 
 
 def _env_after_sourcing(install: Path) -> dict:
-    """The environment after ``export AMENT_PREFIX_PATH=$VIRTUAL_ENV; . install/setup.sh``."""
+    """Return the env after ``export AMENT_PREFIX_PATH=$VIRTUAL_ENV; . install/setup.sh``."""
     script = f'export AMENT_PREFIX_PATH="{sys.prefix}"; . "{install}/setup.sh" && env -0'
     env = dict(os.environ, VIRTUAL_ENV=sys.prefix)
     out = subprocess.run(

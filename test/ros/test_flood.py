@@ -50,7 +50,7 @@ def _stamp_parts(t: float) -> tuple[int, int]:
 
 # ----------------------------------------------------------------------------- publisher process
 def publisher_main(argv=None) -> int:
-    """The flooding process: publish ``rate`` JointStates/s for ``duration`` s, report JSON."""
+    """Run the flooding process: publish ``rate`` JointStates/s for ``duration`` s, report JSON."""
     ap = argparse.ArgumentParser()
     ap.add_argument('--publish', required=True, help='node name (topics /<name>/...)')
     ap.add_argument('--rate', type=float, default=10_000.0)

@@ -214,7 +214,11 @@ def ros_node():
 
 @pytest.fixture()
 def ros(ros_node):
-    """The shared node in its start state: earlier latched inputs expired, parameters reset."""
+    """
+    Return the shared node in its start state.
+
+    Earlier latched inputs expired, parameters reset.
+    """
     ros_node.probe.spin_for(TIMEOUT + 0.1)
     res = ros_node.probe.set_parameters(ros_node.name, BASELINE)
     assert res.successful, res.reason
@@ -223,7 +227,7 @@ def ros(ros_node):
 
 @pytest.fixture()
 def fresh_ros():
-    """A node of its own, that has seen no joint state yet."""
+    """Yield a node of its own, that has seen no joint state yet."""
     s = _start_session()
     try:
         yield s
@@ -555,7 +559,7 @@ def test_every_published_value_finite(ros):
 
 # ------------------------------------------------------------------------ robot.source: urdf
 def rr_urdf(m2=1.5):
-    """The planar RR arm of equations.md as a URDF (point masses at the link tips)."""
+    """Return the planar RR arm of doc/equations.md §10 as a URDF (point masses at the tips)."""
     zero = 'ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"'
     return f"""<?xml version="1.0"?>
 <robot name="rr_urdf">

@@ -207,7 +207,7 @@ def test_jacobian_and_derivative_against_finite_differences(loaded):
 
 
 def _merged_by_hand(model):
-    """The payload merged into the last link with combine(), as a payload-free model."""
+    """Return the payload merged into the last link with combine(), as a payload-free model."""
     last = model.joints[-1]
     r, p = model.tool_rotation, model.tool_translation
     pay = model.payload

@@ -23,7 +23,7 @@ PLANAR = CONFIG_DIR / 'planar_rr.yaml'
 
 @pytest.fixture
 def params():
-    """The planar arm's ros__parameters as a nested dict (fresh copy per test)."""
+    """Return the planar arm's ros__parameters as a nested dict (fresh copy per test)."""
     return copy.deepcopy(load_params_file(PLANAR))
 
 

@@ -135,7 +135,7 @@ def _random_states(model, rng, count=6):
 
 
 def assert_matches_pinocchio(model, ref, rng, payload=True):
-    """tau (payload + contact), G, M, tool-frame J and tool pose against Pinocchio."""
+    """Check tau (payload + contact), G, M, tool-frame J and tool pose against Pinocchio."""
     m = model.with_payload(**PAYLOAD).with_contact(**CONTACT) if payload else model
     worst = 0.0
     for q, qd, qdd in _random_states(model, rng):

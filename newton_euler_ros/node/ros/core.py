@@ -48,7 +48,7 @@ def _stamp_s(stamp) -> float:
 
 
 def _plain(value: Any) -> Any:
-    """rclpy parameter values (array.array for numeric arrays) -> plain Python values."""
+    """Convert rclpy parameter values (array.array for numeric arrays) to plain Python values."""
     if hasattr(value, 'typecode'):
         return list(value)
     return value
