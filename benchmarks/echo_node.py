@@ -26,6 +26,7 @@ from std_msgs.msg import Float64MultiArray
 
 
 class Echo(Node):
+
     def __init__(self, extra: int = 0, event_handlers: bool = True):
         super().__init__('echo')
         pkw, skw = {}, {}

@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
 """
-Node latency (issue 5, target 3): the inverse-dynamics node against a bare rclpy echo node.
+Node latency: the inverse-dynamics node against a bare rclpy echo node.
 
 Both run as subprocesses: ``newton_euler_ros.inverse_dynamics_node`` on the embedded Panda
 (7-DoF, every output on: feedforward, effort command, gravity compensation, mass matrix) and
@@ -76,6 +76,7 @@ def cpu_ticks(pid: int) -> int:
 
 
 class Bench:
+
     def __init__(self):
         import rclpy
         from rclpy.executors import SingleThreadedExecutor
@@ -593,6 +594,7 @@ def _table(header, rows):
 if __name__ == '__main__':
 
     class _Rep:
+
         def add(self, *lines):
             print('\n'.join(lines))
 

@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
 """
-``make bench``: performance of newton_euler_ros against Pinocchio (and KDL), issue 5.
+``make bench``: performance of newton_euler_ros against Pinocchio (and KDL).
 
 Prints a markdown report and writes the same text to ``benchmarks/results.md``. Sections:
 single calls on the Panda (ours, Pinocchio, KDL, ratio, target, pass/fail, and the plain
@@ -260,6 +260,7 @@ def run_worker(
 
 # ---------------------------------------------------------------------------- sections
 class Report:
+
     def __init__(self):
         self.lines: list[str] = []
         self.targets: list[tuple] = []  # (target, measured, limit, pass)

@@ -101,9 +101,9 @@ def _contact(model: RobotModel, contact) -> tuple[np.ndarray, np.ndarray]:
 
 def _ext(gravity, force, torque) -> np.ndarray:
     ext = np.empty(_kernels.EXT_WIDTH)
-    ext[_kernels.G_X : _kernels.G_Z + 1] = gravity
-    ext[_kernels.F_X : _kernels.F_Z + 1] = force
-    ext[_kernels.N_X : _kernels.N_Z + 1] = torque
+    ext[_kernels.G_X:_kernels.G_Z + 1] = gravity
+    ext[_kernels.F_X:_kernels.F_Z + 1] = force
+    ext[_kernels.N_X:_kernels.N_Z + 1] = torque
     return ext
 
 
@@ -368,8 +368,8 @@ def forward_kinematics(model: RobotModel, q) -> np.ndarray:
     q = _array(model, 'q', q, batch_ok=False)
     f = _frames(model, q)
     t = np.zeros((model.dof + 1, 4, 4))
-    t[:, :3, :3] = f[:, _kernels.R00 : _kernels.R22 + 1].reshape(-1, 3, 3)
-    t[:, :3, 3] = f[:, _kernels.PX : _kernels.PZ + 1]
+    t[:, :3, :3] = f[:, _kernels.R00:_kernels.R22 + 1].reshape(-1, 3, 3)
+    t[:, :3, 3] = f[:, _kernels.PX:_kernels.PZ + 1]
     t[:, 3, 3] = 1.0
     return t
 
@@ -402,7 +402,7 @@ def _jacobians(model: RobotModel, q: np.ndarray, qd: np.ndarray, frame: str):
     if frame == 'base':
         return j, jd
     # tool frame: J_T = diag(Rᵀ, Rᵀ) J_0 ;  J̇_T = diag(Rᵀ, Rᵀ) (J̇_0 − [ω_T]× J_0)
-    r = f[n, _kernels.R00 : _kernels.R22 + 1].reshape(3, 3)
+    r = f[n, _kernels.R00:_kernels.R22 + 1].reshape(3, 3)
     w = j[3:] @ qd
     wx = np.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]])
     jt = np.vstack([r.T @ j[:3], r.T @ j[3:]])
@@ -501,6 +501,6 @@ def potential_energy(model: RobotModel, q) -> float:
     k = model.kernel_data()
     e = 0.0
     for i in range(model.dof):
-        p = t[i, :3, :3] @ k[i, _kernels.CX : _kernels.CZ + 1] + t[i, :3, 3]
+        p = t[i, :3, :3] @ k[i, _kernels.CX:_kernels.CZ + 1] + t[i, :3, 3]
         e -= k[i, _kernels.MASS] * float(model.gravity @ p)
     return e

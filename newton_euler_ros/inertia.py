@@ -111,34 +111,34 @@ def principal_axes(inertia) -> tuple[np.ndarray, np.ndarray]:
     return moments, axes
 
 
-def box(mass: float, w: float, l: float, h: float) -> np.ndarray:
+def box(mass: float, width: float, length: float, height: float) -> np.ndarray:
     """
     Uniform box about its centre: ``diag(m/12 (l²+h²), m/12 (w²+h²), m/12 (l²+w²))``.
 
-    ``w`` along x, ``l`` along y, ``h`` along z (doc/equations.md §2.4).
+    Width ``w`` along x, length ``l`` along y, height ``h`` along z (doc/equations.md §2.4).
     """
     m = float(mass)
-    return np.diag(
-        [m / 12.0 * (l * l + h * h), m / 12.0 * (w * w + h * h), m / 12.0 * (l * l + w * w)]
-    )
+    w2, l2, h2 = width * width, length * length, height * height
+    return np.diag([m / 12.0 * (l2 + h2), m / 12.0 * (w2 + h2), m / 12.0 * (l2 + w2)])
 
 
-def box_corner(mass: float, w: float, l: float, h: float) -> np.ndarray:
+def box_corner(mass: float, width: float, length: float, height: float) -> np.ndarray:
     """
     Uniform box about a corner at the origin, edges along +x, +y, +z.
 
-    The tensor (doc/equations.md §2.4)::
+    With width ``w``, length ``l``, height ``h``, the tensor is (doc/equations.md §2.4)::
 
     [[ m/3 (l²+h²), -m/4 w l,    -m/4 h w   ],
      [ -m/4 w l,    m/3 (w²+h²), -m/4 h l   ],
      [ -m/4 h w,    -m/4 h l,    m/3 (l²+w²)]]
     """
     m = float(mass)
+    w, h = width, height
     return np.array(
         [
-            [m / 3.0 * (l * l + h * h), -m / 4.0 * w * l, -m / 4.0 * h * w],
-            [-m / 4.0 * w * l, m / 3.0 * (w * w + h * h), -m / 4.0 * h * l],
-            [-m / 4.0 * h * w, -m / 4.0 * h * l, m / 3.0 * (l * l + w * w)],
+            [m / 3.0 * (length * length + h * h), -m / 4.0 * w * length, -m / 4.0 * h * w],
+            [-m / 4.0 * w * length, m / 3.0 * (w * w + h * h), -m / 4.0 * h * length],
+            [-m / 4.0 * h * w, -m / 4.0 * h * length, m / 3.0 * (length * length + w * w)],
         ]
     )
 

@@ -98,7 +98,7 @@ class Joint:
     """One joint and the link it moves (see the module docstring for frames and units)."""
 
     name: str
-    type: str = REVOLUTE
+    type: str = REVOLUTE  # noqa: A003 (public API field, as in URDF <joint type>)
     rotation: np.ndarray = field(default_factory=lambda: np.eye(3))
     translation: np.ndarray = field(default_factory=lambda: np.zeros(3))
     mass: float = 0.0
@@ -396,18 +396,18 @@ class RobotModel:
         n = self.dof
         k = np.zeros((n + 1, KERNEL_WIDTH))
         for i, j in enumerate(self.joints):
-            k[i, _k.R00 : _k.R22 + 1] = j.rotation.reshape(9)
-            k[i, _k.PX : _k.PZ + 1] = j.translation
+            k[i, _k.R00:_k.R22 + 1] = j.rotation.reshape(9)
+            k[i, _k.PX:_k.PZ + 1] = j.translation
             k[i, _k.MASS] = j.mass
-            k[i, _k.CX : _k.CZ + 1] = j.com
-            k[i, _k.IXX : _k.IYZ + 1] = _inertia.entries(j.inertia)
+            k[i, _k.CX:_k.CZ + 1] = j.com
+            k[i, _k.IXX:_k.IYZ + 1] = _inertia.entries(j.inertia)
             k[i, _k.PRISMATIC] = 1.0 if j.is_prismatic else 0.0
         m, c, ic = self.effective_last_link()
         k[n - 1, _k.MASS] = m
-        k[n - 1, _k.CX : _k.CZ + 1] = c
-        k[n - 1, _k.IXX : _k.IYZ + 1] = _inertia.entries(ic)
-        k[n, _k.R00 : _k.R22 + 1] = self.tool_rotation.reshape(9)
-        k[n, _k.PX : _k.PZ + 1] = self.tool_translation
+        k[n - 1, _k.CX:_k.CZ + 1] = c
+        k[n - 1, _k.IXX:_k.IYZ + 1] = _inertia.entries(ic)
+        k[n, _k.R00:_k.R22 + 1] = self.tool_rotation.reshape(9)
+        k[n, _k.PX:_k.PZ + 1] = self.tool_translation
         k.setflags(write=False)
         return k, k.tolist()
 
@@ -425,9 +425,9 @@ class RobotModel:
             (_k.PACK_ID_NO_GRAVITY, (zero, force, torque)),
             (_k.PACK_GRAVITY, (self.gravity, zero, zero)),
         ):
-            pack[n + row, _k.G_X : _k.G_Z + 1] = gravity
-            pack[n + row, _k.F_X : _k.F_Z + 1] = f
-            pack[n + row, _k.N_X : _k.N_Z + 1] = t
+            pack[n + row, _k.G_X:_k.G_Z + 1] = gravity
+            pack[n + row, _k.F_X:_k.F_Z + 1] = f
+            pack[n + row, _k.N_X:_k.N_Z + 1] = t
         pack.setflags(write=False)
         return KernelPack(pack, not self.friction.is_zero, n, (n, n))
 

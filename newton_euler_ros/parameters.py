@@ -351,7 +351,7 @@ def _urdf_model(flat: Mapping[str, Any], xml: str) -> RobotModel:
     locked = {}
     for k, v in flat.items():
         if k.startswith('robot.locked_joints.'):
-            locked[k[len('robot.locked_joints.') :]] = _finite_float(k, v)
+            locked[k[len('robot.locked_joints.'):]] = _finite_float(k, v)
     gravity = flat.get('robot.gravity', [0.0, 0.0, -9.81])
     try:
         return RobotModel.from_urdf(

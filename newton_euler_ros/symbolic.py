@@ -505,7 +505,9 @@ class ClosedForm:
         """Return a standalone Python module evaluating the closed form (see the module doc)."""
         return _python_source(self, quantities)
 
-    def compile(self, quantities: Sequence[str] = QUANTITIES) -> types.SimpleNamespace:
+    def compile(  # noqa: A003 (public API name: compile the generated source)
+        self, quantities: Sequence[str] = QUANTITIES
+    ) -> types.SimpleNamespace:
         """Execute :meth:`python_source`; returns a namespace with the generated functions."""
         src = self.python_source(quantities)
         ns: dict = {}
@@ -542,6 +544,7 @@ def _angle_indices(arg, cf: ClosedForm):
 
 
 class _TextPrinter(StrPrinter):
+
     def __init__(self, cf, settings=None):
         super().__init__(settings or {})
         self.cf = cf
@@ -560,6 +563,7 @@ class _TextPrinter(StrPrinter):
 
 
 class _LatexPrinter(LatexPrinter):
+
     def __init__(self, cf, settings=None):
         names = {}
         for i in range(cf.n):
@@ -664,6 +668,7 @@ def to_latex(cf: ClosedForm, quantities: Sequence[str] = ('tau',), extra=None) -
 
 # ---------------------------------------------------------------------------- code generation
 class _CodePrinter(PythonCodePrinter):
+
     def _print_Symbol(self, expr):
         return expr.name
 
@@ -721,7 +726,7 @@ def _python_source(cf: ClosedForm, quantities: Sequence[str]) -> str:
         if name in ('tau', 'V', 'G', 'F'):
             lines.append(f"    return [{', '.join(vals)}]")
         else:
-            rows = [', '.join(vals[i * m.cols : (i + 1) * m.cols]) for i in range(m.rows)]
+            rows = [', '.join(vals[i * m.cols:(i + 1) * m.cols]) for i in range(m.rows)]
             lines.append('    return [' + ', '.join(f'[{r}]' for r in rows) + ']')
         lines.append('')
         lines.append('')

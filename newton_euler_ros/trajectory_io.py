@@ -105,7 +105,7 @@ def _classify(header: list[str], joints: tuple, allow_extra: bool):
             key = None
             for prefix, kind in (('qdd_', 'qdd'), ('qd_', 'qd'), ('q_', 'q')):
                 if col.startswith(prefix):
-                    name = col[len(prefix) :]
+                    name = col[len(prefix):]
                     if name not in joints:
                         raise TrajectoryError(
                             f'column {col!r}: unknown joint {name!r} '

@@ -403,7 +403,7 @@ def model_from_urdf(
                 )
         damping.append(dv)
         coulomb.append(dc)
-        merged = [x for x in members[k + 1]]
+        merged = list(members[k + 1])
         if merged:
             notes.append(f'merged into the link of joint {j.name!r}: ' + ', '.join(merged))
 

@@ -216,7 +216,7 @@ def _locked_joints(flat: Mapping[str, Any]) -> dict[str, float]:
                 or not math.isfinite(float(value))
             ):
                 raise ModelError(key, f'expected a finite joint position, got {value!r}')
-            locked[key[len(_LOCKED_PREFIX) :]] = float(value)
+            locked[key[len(_LOCKED_PREFIX):]] = float(value)
     return locked
 
 

@@ -51,12 +51,12 @@ def inertias(draw):
 
 @st.composite
 def links(draw):
-    return dict(
-        mass=draw(st.floats(0.1, 10.0)),
-        com=[draw(length) for _ in range(3)],
-        inertia=draw(inertias()),
-        type=draw(st.sampled_from(['revolute', 'revolute', 'prismatic'])),
-    )
+    return {
+        'mass': draw(st.floats(0.1, 10.0)),
+        'com': [draw(length) for _ in range(3)],
+        'inertia': draw(inertias()),
+        'type': draw(st.sampled_from(['revolute', 'revolute', 'prismatic'])),
+    }
 
 
 def _six(t):
@@ -107,16 +107,16 @@ def robots(draw, max_joints=12):
             },
         }
         for name, b in zip(names, bodies):
-            robot[name] = dict(
-                type=b['type'],
-                a=draw(length),
-                alpha=draw(angle),
-                d=draw(length),
-                theta=draw(angle),
-                mass=b['mass'],
-                com=b['com'],
-                inertia=_six(b['inertia']),
-            )
+            robot[name] = {
+                'type': b['type'],
+                'a': draw(length),
+                'alpha': draw(angle),
+                'd': draw(length),
+                'theta': draw(angle),
+                'mass': b['mass'],
+                'com': b['com'],
+                'inertia': _six(b['inertia']),
+            }
         model = RobotModel.from_parameters({'robot': robot})
     if draw(st.booleans()):
         model = model.with_payload(

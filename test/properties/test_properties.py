@@ -1,5 +1,5 @@
 """
-Property-based tests (hypothesis) on random valid robots and states (issue 6).
+Property-based tests (hypothesis) on random valid robots and states.
 
 Robots: 1 to 12 joints, revolute and prismatic, described by random placements (``Joint``
 objects), random modified DH or random standard DH rows; masses in [0.1, 10] kg, physically
@@ -10,18 +10,11 @@ Properties: M symmetric positive definite; τ = M Θ̈ + V + G + F; forward(inve
 trip; B/C reproduce V; and agreement with Pinocchio on the same random robot.
 """
 
-import math
-import os
-
 from helpers.strategies import robot_and_state
-from helpers.strategies import robots
 from helpers.strategies import SETTINGS
 from hypothesis import given
-from hypothesis import HealthCheck
-from hypothesis import settings
 from hypothesis import strategies as st
 from newton_euler_ros import dynamics as dyn
-from newton_euler_ros.model import RobotModel
 import numpy as np
 import pytest
 

@@ -1,5 +1,5 @@
 """
-Property-based reliability tests (hypothesis) on the node's logic, without ROS (issue 6).
+Property-based reliability tests (hypothesis) on the node's logic, without ROS.
 
 Random valid robots given as *parameters* (1 to 7 joints, random joint names, modified or
 standard DH, revolute and prismatic, physically valid inertias, friction, payload), driven
@@ -460,6 +460,7 @@ def test_non_finite_where_the_model_needs_it_always_rejected(c, data):
 
 # -- NaN in effort: through the node's real message adapter (InverseDynamicsCore)
 class _Pub:
+
     def __init__(self, box, topic):
         self.box, self.topic = box, topic
 
@@ -468,6 +469,7 @@ class _Pub:
 
 
 class _Log:
+
     def __init__(self):
         self.lines = []
 

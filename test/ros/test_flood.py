@@ -1,5 +1,5 @@
 """
-Flood (issue 6): joint_states at 10 kHz for 10 s from another process.
+Flood: joint_states at 10 kHz for 10 s from another process.
 
 The node (embedded default robot, the Panda; every output on) runs as a subprocess; a second
 subprocess (this file run as a script: ``python test/test_flood.py --publish ...``) floods
@@ -432,29 +432,29 @@ def run_flood(rate: float, duration: float, malformed: float):
         t_d = time.monotonic()
         assert probe.wait_for(lambda: _diag_input(diags, name, t_d) is not None, 3)
         inp = _diag_input(diags, name, t_d)
-        report = dict(
-            achieved_rate_hz=round(res['rate'], 1),
-            sent=res['sent'],
-            elapsed_s=round(res['elapsed'], 2),
-            node_received=int(inp['joint_states.received']),
-            node_outputs=int(inp['outputs.total']),
-            node_received_during_flood=int(inp['joint_states.received']) - len(lat.sent),
-            rejected={k[9:]: int(v) for k, v in inp.items() if k.startswith('rejected.')},
-            rss_before_mb=round(rss_before / MB, 2),
-            rss_peak_growth_mb=round((rss_peak - rss_before) / MB, 2),
-            rss_growth_mb=round((rss_after - rss_before) / MB, 2),
-            baseline_ms=dict(median=round(b_med * 1e3, 3), p90=round(b_p90 * 1e3, 3)),
-            baseline_answered=base_ratios,
-            after_1_3s_ms=dict(
-                median=round(float(np.median(w_lat)) * 1e3, 3) if len(w_lat) else None,
-                p90=round(float(np.percentile(w_lat, 90)) * 1e3, 3) if len(w_lat) else None,
-                answered=round(w_ratio, 3),
-            ),
-            post_starts_after_s=round(first_post, 3),
-            recovered_after_s=recovered,
-            flood_outputs_checked=len(lat.flood_outputs),
-            malformed_sent=res['malformed'],
-        )
+        report = {
+            'achieved_rate_hz': round(res['rate'], 1),
+            'sent': res['sent'],
+            'elapsed_s': round(res['elapsed'], 2),
+            'node_received': int(inp['joint_states.received']),
+            'node_outputs': int(inp['outputs.total']),
+            'node_received_during_flood': int(inp['joint_states.received']) - len(lat.sent),
+            'rejected': {k[9:]: int(v) for k, v in inp.items() if k.startswith('rejected.')},
+            'rss_before_mb': round(rss_before / MB, 2),
+            'rss_peak_growth_mb': round((rss_peak - rss_before) / MB, 2),
+            'rss_growth_mb': round((rss_after - rss_before) / MB, 2),
+            'baseline_ms': {'median': round(b_med * 1e3, 3), 'p90': round(b_p90 * 1e3, 3)},
+            'baseline_answered': base_ratios,
+            'after_1_3s_ms': {
+                'median': round(float(np.median(w_lat)) * 1e3, 3) if len(w_lat) else None,
+                'p90': round(float(np.percentile(w_lat, 90)) * 1e3, 3) if len(w_lat) else None,
+                'answered': round(w_ratio, 3),
+            },
+            'post_starts_after_s': round(first_post, 3),
+            'recovered_after_s': recovered,
+            'flood_outputs_checked': len(lat.flood_outputs),
+            'malformed_sent': res['malformed'],
+        }
         print('flood:', json.dumps(report))
 
         # --- assertions
@@ -480,7 +480,7 @@ def run_flood(rate: float, duration: float, malformed: float):
                 rtol=1e-12,
                 atol=1e-9,
             )
-        done = [k for k in lat.latency]
+        done = list(lat.latency)
         assert done
         for t, typ_field in (
             ('gravity_compensation', 'effort'),

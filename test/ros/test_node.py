@@ -75,6 +75,7 @@ def _level(level) -> int:
 
 
 class Session:
+
     def __init__(self, probe, proc, name):
         self.probe, self.proc, self.name = probe, proc, name
         self.stamp = 1000.0
@@ -738,7 +739,7 @@ def test_demo_runs_and_summarizes():
     assert 'inverse_dynamics_node (exit 0)' in out and 'trajectory_demo (exit 0)' in out
 
 
-# ------------------------------------------------------------------------ fuzz (issue 6)
+# ------------------------------------------------------------------------------------ fuzz
 def test_fuzz_random_valid_and_malformed_inputs_and_parameter_sets():
     """
     Send ~2000 JointStates (valid and malformed mixed) and more; the node holds.
@@ -944,16 +945,21 @@ def test_fuzz_random_valid_and_malformed_inputs_and_parameter_sets():
         # every received message was rejected (counted by reason) or produced one output
         t0 = time.monotonic()
         # /diagnostics is shared: the module's other node publishes there too
-        mine = lambda: [
-            m for t, m in diags if t > t0 and any(s.name == f'{name}: input' for s in m.status)
-        ]  # noqa: E731
+
+        def mine():
+            return [
+                m
+                for t, m in diags
+                if t > t0 and any(s.name == f'{name}: input' for s in m.status)
+            ]
+
         assert probe.wait_for(lambda: bool(mine()), 3)
         arr = mine()[-1]
         inp = {
             kv.key: kv.value for s in arr.status if s.name == f'{name}: input' for kv in s.values
         }
         rejected = {
-            k[len('rejected.') :]: int(v)
+            k[len('rejected.'):]: int(v)
             for k, v in inp.items()
             if k.startswith('rejected.') and k != 'rejected.total'
         }

@@ -59,7 +59,7 @@ def test_signal_ends_node_cleanly(sig, module):
                 )
 
             assert probe.wait_for(got, 10), proc.output()
-            ff = [m for m in probe.received[f'/{name}/feedforward']][-1]
+            ff = list(probe.received[f'/{name}/feedforward'])[-1]
             assert list(ff.name) == list(model.joint_names)
             np.testing.assert_allclose(
                 ff.effort,

@@ -23,9 +23,9 @@ import numpy as np
 import pytest
 
 TOL = 1e-12
-PAYLOAD = dict(
-    mass=1.3, com=[0.01, -0.02, 0.05], inertia=[0.011, 0.02, 0.015, 0.001, -0.0005, 0.002]
-)
+PAYLOAD = {
+    'mass': 1.3, 'com': [0.01, -0.02, 0.05], 'inertia': [0.011, 0.02, 0.015, 0.001, -0.0005, 0.002]
+}
 CONTACT = ([3.0, -2.0, 5.0], [0.4, -0.5, 0.6])
 
 jit = _backend.compiled()

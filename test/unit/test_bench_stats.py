@@ -1,5 +1,5 @@
 """
-The statistic `make bench` ranks the 2 kHz message losses by (issue 5, target 3).
+The statistic by which `make bench` ranks the 2 kHz message losses.
 
 ``benchmarks/node_latency.more_lost_p``: a one-sided paired sign-flip permutation test over
 alternating block pairs (node, echo). Checked against enumerations done by hand.

@@ -355,12 +355,12 @@ def _planar(convention, l1=1.0, l2=0.8, m1=2.0, m2=1.5):
     i1 = [0.01, 0.2, 0.21, 0.003, 0.0, 0.0]
     i2 = [0.02, 0.1, 0.11, -0.002, 0.001, 0.0]
     if convention == 'modified':
-        j1 = dict(a=0.0, com=[l1 / 2, 0.01, 0.0])
-        j2 = dict(a=l1, com=[l2 / 2, -0.02, 0.03])
+        j1 = {'a': 0.0, 'com': [l1 / 2, 0.01, 0.0]}
+        j2 = {'a': l1, 'com': [l2 / 2, -0.02, 0.03]}
         tool = [l2, 0.0, 0.0]
     else:
-        j1 = dict(a=l1, com=[l1 / 2 - l1, 0.01, 0.0])
-        j2 = dict(a=l2, com=[l2 / 2 - l2, -0.02, 0.03])
+        j1 = {'a': l1, 'com': [l1 / 2 - l1, 0.01, 0.0]}
+        j2 = {'a': l2, 'com': [l2 / 2 - l2, -0.02, 0.03]}
         tool = [0.0, 0.0, 0.0]
     return RobotModel.from_parameters(
         {
@@ -410,9 +410,9 @@ def test_standard_dh_spatial_chain_matches_hand_built_modified_equivalent():
     and the dynamics with the link bodies expressed in the frames each convention uses.
     """
     std_rows = [
-        dict(type='revolute', a=0.1, alpha=math.pi / 2, d=0.4, theta=0.2),
-        dict(type='prismatic', a=0.05, alpha=-math.pi / 2, d=0.0, theta=-math.pi / 2),
-        dict(type='revolute', a=0.3, alpha=0.3, d=0.1, theta=0.0),
+        {'type': 'revolute', 'a': 0.1, 'alpha': math.pi / 2, 'd': 0.4, 'theta': 0.2},
+        {'type': 'prismatic', 'a': 0.05, 'alpha': -math.pi / 2, 'd': 0.0, 'theta': -math.pi / 2},
+        {'type': 'revolute', 'a': 0.3, 'alpha': 0.3, 'd': 0.1, 'theta': 0.0},
     ]
     masses = [3.0, 2.0, 1.0]
     coms_std = [[0.0, -0.1, 0.05], [0.02, 0.0, -0.2], [-0.15, 0.01, 0.0]]  # in standard {i}
@@ -446,18 +446,18 @@ def test_standard_dh_spatial_chain_matches_hand_built_modified_equivalent():
         # body in modified {i}: first TransZ(d) RotZ(θ) are the modified d_i, theta_i, the rest is fr, fp
         from newton_euler_ros.inertia import tensor
 
-        mod_joints[n] = dict(
-            type=r['type'],
-            a=prev_a,
-            alpha=prev_alpha,
-            d=r['d'],
-            theta=r['theta'],
-            mass=m,
-            com=(fr @ np.array(c) + fp).tolist(),
-            inertia=(lambda t: [t[0, 0], t[1, 1], t[2, 2], t[0, 1], t[0, 2], t[1, 2]])(
+        mod_joints[n] = {
+            'type': r['type'],
+            'a': prev_a,
+            'alpha': prev_alpha,
+            'd': r['d'],
+            'theta': r['theta'],
+            'mass': m,
+            'com': (fr @ np.array(c) + fp).tolist(),
+            'inertia': (lambda t: [t[0, 0], t[1, 1], t[2, 2], t[0, 1], t[0, 2], t[1, 2]])(
                 fr @ tensor(i) @ fr.T
             ),
-        )
+        }
         prev_a, prev_alpha = r['a'], r['alpha']
     rot_x_rpy = [prev_alpha, 0.0, 0.0]
     mod = RobotModel.from_parameters(

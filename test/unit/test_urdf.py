@@ -1,5 +1,5 @@
 """
-URDF loading and writing (issue 4): exact against Pinocchio, round trips, error paths.
+URDF loading and writing: exact against Pinocchio, round trips, error paths.
 
 Pinocchio is the reference: ``pin.buildModelFromXML`` parses the same URDF (it also merges
 fixed-joint bodies into their parent joint), ``pin.buildReducedModel`` locks the off-chain
@@ -31,10 +31,10 @@ from newton_euler_ros.transforms import rpy_matrix  # noqa: E402
 
 HERE = Path(__file__).resolve().parents[1] / 'urdf'
 TOL = 1e-9
-PAYLOAD = dict(
-    mass=0.8, com=[0.01, -0.02, 0.05], inertia=[0.004, 0.005, 0.003, 0.0004, -0.0002, 0.0001]
-)
-CONTACT = dict(force=[3.0, -5.0, 12.0], torque=[0.4, 0.7, -0.3])
+PAYLOAD = {
+    'mass': 0.8, 'com': [0.01, -0.02, 0.05], 'inertia': [0.004, 0.005, 0.003, 0.0004, -0.0002, 0.0001]
+}
+CONTACT = {'force': [3.0, -5.0, 12.0], 'torque': [0.4, 0.7, -0.3]}
 
 
 def text(name):

@@ -40,7 +40,7 @@ from ...parameters import default_robot_parameters
 
 NODE_NAME = 'inverse_dynamics'
 _LEVELS = {0: DiagnosticStatus.OK, 1: DiagnosticStatus.WARN, 2: DiagnosticStatus.ERROR}
-_DYNAMIC = dict(dynamic_typing=True)
+_DYNAMIC = {'dynamic_typing': True}
 
 
 def _stamp_s(stamp) -> float:

@@ -26,6 +26,7 @@ from .spin import run
 
 
 class InverseDynamicsLifecycleNode(LifecycleNode):
+
     def __init__(self, node_name: str = NODE_NAME, **kwargs):
         super().__init__(
             node_name,

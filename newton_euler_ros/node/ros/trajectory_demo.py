@@ -24,6 +24,7 @@ PANDA_READY = [0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785]
 
 
 class Trajectory:
+
     def __init__(self, model):
         n = model.dof
         self.names = list(model.joint_names)
