@@ -23,7 +23,9 @@ pin = pytest.importorskip('pinocchio')
 
 TOL = 1e-9
 PAYLOAD = {
-    'mass': 2.2, 'com': [0.03, -0.01, 0.06], 'inertia': [0.012, 0.018, 0.01, 0.001, -0.002, 0.0015]
+    'mass': 2.2,
+    'com': [0.03, -0.01, 0.06],
+    'inertia': [0.012, 0.018, 0.01, 0.001, -0.002, 0.0015],
 }
 CONTACT = ([4.0, -3.0, 7.5], [0.6, 0.2, -0.9])
 VARIANTS = ('bare', 'loaded')

@@ -24,10 +24,9 @@ from newton_euler_ros import dynamics
 from newton_euler_ros.model import RobotModel
 import numpy as np
 import pytest
+from sensor_msgs.msg import JointState
 
 pytestmark = pytest.mark.ros
-rclpy = pytest.importorskip('rclpy')
-from sensor_msgs.msg import JointState  # noqa: E402
 
 
 def _colcon():

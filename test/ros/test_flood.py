@@ -209,30 +209,31 @@ def publisher_main(argv=None) -> int:
 if __name__ == '__main__' and '--publish' in sys.argv:
     sys.exit(publisher_main())
 
-import signal  # noqa: E402
+# ----------------------------------------------------------------------------- the test
+# Imported only here: the publisher process (this file run as a script, above) must start fast
+# and has neither ``test/`` on its path nor a use for the test's imports.
+import signal  # noqa: E402, I100
 
-from helpers.ros import fastdds_segments
+from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402, I100
+from helpers.ros import fastdds_segments  # noqa: E402
 from helpers.ros import mapped_by_live_process  # noqa: E402
-from helpers.ros import NodeProcess
-from helpers.ros import Probe
-from helpers.ros import PYTHON
-from helpers.ros import segments_of
-from helpers.ros import stamp_of
-from helpers.ros import unique_name
+from helpers.ros import NodeProcess  # noqa: E402
+from helpers.ros import Probe  # noqa: E402
+from helpers.ros import PYTHON  # noqa: E402
+from helpers.ros import segments_of  # noqa: E402
+from helpers.ros import stamp_of  # noqa: E402
+from helpers.ros import unique_name  # noqa: E402
 from newton_euler_ros import dynamics  # noqa: E402
 from newton_euler_ros.configs import config_path  # noqa: E402
 from newton_euler_ros.model import RobotModel  # noqa: E402
-# ----------------------------------------------------------------------------- the test
 import pytest  # noqa: E402
-
-pytestmark = pytest.mark.ros
-rclpy = pytest.importorskip('rclpy')
-from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
 from rclpy.qos import qos_profile_sensor_data  # noqa: E402
-from rclpy.qos import QoSProfile
-from rclpy.qos import ReliabilityPolicy
+from rclpy.qos import QoSProfile  # noqa: E402
+from rclpy.qos import ReliabilityPolicy  # noqa: E402
 from sensor_msgs.msg import JointState  # noqa: E402
 from std_msgs.msg import Float64MultiArray  # noqa: E402
+
+pytestmark = pytest.mark.ros
 
 MB = 1024 * 1024
 #: the probe's output subscriptions: best effort (no back-pressure on the node), the last 200 kept

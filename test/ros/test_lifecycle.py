@@ -13,18 +13,17 @@ from helpers.ros import NodeProcess
 from helpers.ros import Probe
 from helpers.ros import stamp_of
 from helpers.ros import unique_name
+from lifecycle_msgs.msg import State
+from lifecycle_msgs.msg import Transition
+from lifecycle_msgs.srv import ChangeState
+from lifecycle_msgs.srv import GetState
 from newton_euler_ros import dynamics
 from newton_euler_ros.model import RobotModel
 import numpy as np
 import pytest
+from sensor_msgs.msg import JointState
 
 pytestmark = pytest.mark.ros
-rclpy = pytest.importorskip('rclpy')
-from lifecycle_msgs.msg import State  # noqa: E402
-from lifecycle_msgs.msg import Transition
-from lifecycle_msgs.srv import ChangeState  # noqa: E402
-from lifecycle_msgs.srv import GetState
-from sensor_msgs.msg import JointState  # noqa: E402
 
 NAMES = ['joint1', 'joint2']
 

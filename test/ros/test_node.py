@@ -14,6 +14,8 @@ from __future__ import annotations
 import math
 import time
 
+from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import WrenchStamped
 from helpers import CONFIG_DIR
 from helpers.ros import joint_state
 from helpers.ros import NodeProcess
@@ -31,20 +33,16 @@ from newton_euler_ros.parameters import load_params_file
 from newton_euler_ros.parameters import nest
 import numpy as np
 import pytest
-
-pytestmark = pytest.mark.ros
-
-rclpy = pytest.importorskip('rclpy')
-from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
-from geometry_msgs.msg import WrenchStamped  # noqa: E402
-from rclpy.qos import DurabilityPolicy  # noqa: E402
+from rclpy.qos import DurabilityPolicy
 from rclpy.qos import QoSProfile
 from rclpy.qos import ReliabilityPolicy
-from sensor_msgs.msg import JointState  # noqa: E402
-from std_msgs.msg import Float64MultiArray  # noqa: E402
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray
 from std_msgs.msg import String
-from trajectory_msgs.msg import JointTrajectory  # noqa: E402
+from trajectory_msgs.msg import JointTrajectory
 from trajectory_msgs.msg import JointTrajectoryPoint
+
+pytestmark = pytest.mark.ros
 
 TIMEOUT = 0.4
 M2 = 2.5  # -p robot.joint2.mass:=2.5 (the file says 1.5)

@@ -24,10 +24,9 @@ from newton_euler_ros.configs import config_path
 from newton_euler_ros.model import RobotModel
 import numpy as np
 import pytest
+from sensor_msgs.msg import JointState
 
 pytestmark = pytest.mark.ros
-rclpy = pytest.importorskip('rclpy')
-from sensor_msgs.msg import JointState  # noqa: E402
 
 
 @pytest.mark.parametrize('sig', [signal.SIGINT, signal.SIGTERM], ids=['SIGINT', 'SIGTERM'])

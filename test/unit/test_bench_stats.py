@@ -11,7 +11,7 @@ import sys
 import pytest
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[2] / 'benchmarks'))
-from node_latency import more_lost_p  # noqa: E402
+from node_latency import more_lost_p  # noqa: E402, I100 (benchmarks/ is put on the path first)
 
 
 def test_consistent_excess_is_significant():

@@ -12,17 +12,16 @@ are generated for dof <= 6 only (the Panda's 28 extra RNEA runs are skipped here
 import subprocess
 import sys
 
+from helpers import load
+from helpers import ROOT
+from helpers import SHIPPED
+from newton_euler_ros import dynamics
+from newton_euler_ros.model import RobotModel
 import numpy as np
 import pytest
 
 sp = pytest.importorskip('sympy')
-
-from helpers import load  # noqa: E402
-from helpers import ROOT
-from helpers import SHIPPED
-from newton_euler_ros import dynamics  # noqa: E402
-from newton_euler_ros import symbolic  # noqa: E402
-from newton_euler_ros.model import RobotModel  # noqa: E402
+symbolic = pytest.importorskip('newton_euler_ros.symbolic')  # needs sympy: after the skip
 
 
 def _zero(expr) -> bool:

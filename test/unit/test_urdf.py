@@ -17,22 +17,23 @@ joints at the positions our loader reports. Conventions bridged here:
 
 from pathlib import Path
 
+from helpers import load
+from helpers import SHIPPED
+from newton_euler_ros import dynamics as dyn
+from newton_euler_ros.model import ModelError
+from newton_euler_ros.model import RobotModel
+from newton_euler_ros.transforms import rpy_matrix
 import numpy as np
 import pytest
 
 pin = pytest.importorskip('pinocchio')
 
-from helpers import load  # noqa: E402
-from helpers import SHIPPED
-from newton_euler_ros import dynamics as dyn  # noqa: E402
-from newton_euler_ros.model import ModelError  # noqa: E402
-from newton_euler_ros.model import RobotModel
-from newton_euler_ros.transforms import rpy_matrix  # noqa: E402
-
 HERE = Path(__file__).resolve().parents[1] / 'urdf'
 TOL = 1e-9
 PAYLOAD = {
-    'mass': 0.8, 'com': [0.01, -0.02, 0.05], 'inertia': [0.004, 0.005, 0.003, 0.0004, -0.0002, 0.0001]
+    'mass': 0.8,
+    'com': [0.01, -0.02, 0.05],
+    'inertia': [0.004, 0.005, 0.003, 0.0004, -0.0002, 0.0001],
 }
 CONTACT = {'force': [3.0, -5.0, 12.0], 'torque': [0.4, 0.7, -0.3]}
 
