@@ -262,7 +262,8 @@ def callback_profile(n: int = 2000) -> list:
             mm = dynamics.mass_matrix(m, q)
             parts.append(
                 (
-                    '-- not per message: `mass_matrix_stats` (eigenvalues, computed when diagnostics read them)',
+                    '-- not per message: `mass_matrix_stats` (eigenvalues, computed when '
+                    'diagnostics read them)',
                     lambda: node_logic.mass_matrix_stats(mm),
                 )
             )
@@ -363,7 +364,8 @@ def measure(quick: bool = False) -> dict:
     """Run the whole measurement; returns the raw results (or ``{"error": ...}``)."""
     if not node_available():
         return {
-            'error': 'node not available (newton_euler_ros/inverse_dynamics_node.py does not exist)'
+            'error': 'node not available (newton_euler_ros/inverse_dynamics_node.py does not '
+                     'exist)'
         }
     logdir = Path(tempfile.mkdtemp(prefix='ne_lat_'))
     procs = {}
@@ -461,7 +463,8 @@ def section(rep, quick: bool = False):
     """Add the node-latency section and target-3 rows to a ``run.Report``."""
     r = measure(quick)
     rep.add(
-        '## Node latency (publish `joint_states` -> `~/feedforward` received), Panda, all outputs on',
+        '## Node latency (publish `joint_states` -> `~/feedforward` received), Panda, all '
+        'outputs on',
         '',
     )
     if 'error' in r:
@@ -516,13 +519,20 @@ def section(rep, quick: bool = False):
     lost_n, lost_e = n['sent2k'] - n['recv2k'], e['sent2k'] - e['recv2k']
     rep.add(
         '',
-        'CPU: share of one core used by the node process (utime + stime from `/proc/<pid>/stat`) while it is '
-        'fed; the benchmark process, which publishes and receives, runs on the other core. Both nodes use a '
-        "`sensor_data` (best-effort) `joint_states` subscription; the echo node spins rclpy's default "
-        '`SingleThreadedExecutor`, the inverse-dynamics node `EventsExecutor` (`spin_once` loop). The '
-        'inverse-dynamics node also publishes effort command, gravity compensation and mass matrix per message. '
-        "Start -> ready: launch to the process's `ready` log line (model loaded, JIT cache loaded, entities "
-        'created); first output additionally waits for DDS discovery (the harness publishes at 20 Hz until '
+        'CPU: share of one core used by the node process (utime + stime from `/proc/<pid>/stat`) '
+        'while it is '
+        'fed; the benchmark process, which publishes and receives, runs on the other core. Both '
+        'nodes use a '
+        "`sensor_data` (best-effort) `joint_states` subscription; the echo node spins rclpy's "
+        'default '
+        '`SingleThreadedExecutor`, the inverse-dynamics node `EventsExecutor` (`spin_once` '
+        'loop). The '
+        'inverse-dynamics node also publishes effort command, gravity compensation and mass '
+        'matrix per message. '
+        "Start -> ready: launch to the process's `ready` log line (model loaded, JIT cache "
+        'loaded, entities '
+        'created); first output additionally waits for DDS discovery (the harness publishes at '
+        '20 Hz until '
         'the first answer).',
         '',
     )
@@ -531,8 +541,10 @@ def section(rep, quick: bool = False):
             k: x['cpu1k'] / max(x['rate1k'], 1.0) * 1e6 for k, x in (('echo', e), ('node', n))
         }
         rep.add(
-            f"Profile: CPU per message at 1 kHz (from the CPU column): echo {per_msg['echo']:.0f} us, node "
-            f"{per_msg['node']:.0f} us. The node's callback, timed in the benchmark process (no DDS peers, so the "
+            'Profile: CPU per message at 1 kHz (from the CPU column): echo '
+            f"{per_msg['echo']:.0f} us, node "
+            f"{per_msg['node']:.0f} us. The node's callback, timed in the benchmark process (no "
+            'DDS peers, so the '
             'publish times are lower bounds):',
             '',
         )
@@ -540,15 +552,19 @@ def section(rep, quick: bool = False):
             *_table(['part', 'us per message'], [[a, f'{b:.1f}'] for a, b in r['profile']]), ''
         )
         rep.add(
-            "The rest of the node's CPU per message is rclpy and Fast DDS: the executor's wake-up, take and "
-            'deserialize, and the DDS threads (shared-memory receive, context switches). The echo node pays this '
-            'too; its `SingleThreadedExecutor` rebuilds the wait set in Python over every entity on each wake-up, '
+            "The rest of the node's CPU per message is rclpy and Fast DDS: the executor's "
+            'wake-up, take and '
+            'deserialize, and the DDS threads (shared-memory receive, context switches). The '
+            'echo node pays this '
+            'too; its `SingleThreadedExecutor` rebuilds the wait set in Python over every entity '
+            'on each wake-up, '
             "the node's `EventsExecutor` does not (see the variants below).",
             '',
         )
     if r.get('variants'):
         rep.add(
-            'What rclpy costs per message (echo-node variants, same harness, 1 kHz for 2 s, 2 kHz for 1.5 s):',
+            'What rclpy costs per message (echo-node variants, same harness, 1 kHz for 2 s, 2 '
+            'kHz for 1.5 s):',
             '',
         )
         rep.add(
@@ -566,10 +582,14 @@ def section(rep, quick: bool = False):
     )
     pval = more_lost_p(n['lost2k_blocks'], e['lost2k_blocks'])
     rep.add(
-        f"Lost at 2 kHz in {len(n['lost2k_blocks'])} alternating blocks (echo, node, echo, node, ...): node "
-        f"{n['lost2k_blocks']}, echo {e['lost2k_blocks']}. Both lose messages in bursts, when the machine "
-        'stalls a process for longer than the depth-5 best-effort queue covers (2.5 ms at 2 kHz); a bare '
-        'count over a few seconds ranks the two by chance. One-sided paired sign-flip permutation test '
+        f"Lost at 2 kHz in {len(n['lost2k_blocks'])} alternating blocks (echo, node, echo, node, "
+        '...): node '
+        f"{n['lost2k_blocks']}, echo {e['lost2k_blocks']}. Both lose messages in bursts, when "
+        'the machine '
+        'stalls a process for longer than the depth-5 best-effort queue covers (2.5 ms at 2 '
+        'kHz); a bare '
+        'count over a few seconds ranks the two by chance. One-sided paired sign-flip '
+        'permutation test '
         f'(block pairs) that the node loses more: p = {pval:.2f} (< 0.05 would mean it does).',
         '',
     )

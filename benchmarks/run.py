@@ -298,7 +298,8 @@ def section_machine(rep: Report):
         '## Machine',
         '',
         f'- CPU: {cpu}, {os.cpu_count()} logical cores; {platform.system()} {platform.release()}',
-        f'- Python {platform.python_version()}, numpy {np.__version__}, numba {numba.__version__}, '
+        f'- Python {platform.python_version()}, numpy {np.__version__}, numba '
+        f'{numba.__version__}, '
         f'Pinocchio {pin.__version__}, KDL: {kdl}',
         f"- OPENBLAS_CORETYPE={os.environ.get('OPENBLAS_CORETYPE', '(unset)')}; "
         f'load average at start (1/5/15 min): {load_avg()}',
@@ -430,7 +431,8 @@ def section_single(rep: Report, rounds: int, plain: dict | None):
         )
         rep.target(f'1. `{ours}` single call / Pinocchio', f'{r:.2f}x', f'<= {lim:g}x', r <= lim)
     rep.add(
-        f'## Single call, Panda (7-DoF), microseconds per call ({rounds} interleaved rounds, median)',
+        f'## Single call, Panda (7-DoF), microseconds per call ({rounds} interleaved rounds, '
+        'median)',
         '',
     )
     rep.add(
@@ -450,9 +452,12 @@ def section_single(rep: Report, rounds: int, plain: dict | None):
     )
     rep.add(
         '',
-        'Ours is the public API (input checks included: shapes, finiteness) called with float64 numpy arrays. '
-        '`pin.crba` fills only the upper triangle; ours returns the full symmetric matrix. KDL: `ChainIdSolver_RNE.'
-        'CartToJnt`, `ChainDynParam.JntToGravity` / `JntToMass` on pre-filled `JntArray`s, and the same including '
+        'Ours is the public API (input checks included: shapes, finiteness) called with float64 '
+        'numpy arrays. '
+        '`pin.crba` fills only the upper triangle; ours returns the full symmetric matrix. KDL: '
+        '`ChainIdSolver_RNE.'
+        'CartToJnt`, `ChainDynParam.JntToGravity` / `JntToMass` on pre-filled `JntArray`s, and '
+        'the same including '
         'numpy -> `JntArray` -> numpy conversion. '
         + ('' if kdl_ok else f'KDL not measured: {kdl_err}. ')
         + (
@@ -472,10 +477,14 @@ def section_single(rep: Report, rounds: int, plain: dict | None):
             a, b = med(t[f'ours {ours}']), med(t[f'entry {entry}'])
             prof.append([f'`{ours}`', us(a), f'{us(b)} (`_kernels.{entry}`)', us(a - b)])
         rep.add(
-            'Where the time goes (same run): the public function, its compiled entry point called directly '
-            '(numba dispatch + finiteness/shape checks + cos/sin + kernel), and the difference (Python wrapper: '
-            f'model-constant lookup, output allocation, type guard). For scale: a numba call of an empty function '
-            f"with the same 6 arguments costs {us(med(t['numba call, empty function']))} us, `np.empty(7)` "
+            'Where the time goes (same run): the public function, its compiled entry point '
+            'called directly '
+            '(numba dispatch + finiteness/shape checks + cos/sin + kernel), and the difference '
+            '(Python wrapper: '
+            'model-constant lookup, output allocation, type guard). For scale: a numba call of '
+            'an empty function '
+            f"with the same 6 arguments costs {us(med(t['numba call, empty function']))} us, "
+            '`np.empty(7)` '
             f"{us(med(t['np.empty(7)']))} us.",
             '',
         )
@@ -565,10 +574,14 @@ def section_batch(rep: Report, rounds: int, plain: dict | None):
     )
     rep.add(
         '',
-        'Ours: the public functions on `(N, 7)` arrays (checks included), returning `(N, 7)` / `(N, 7, 7)`. '
-        'Pinocchio has a batch API only for RNEA (and ABA): `rneaInParallel(num_threads=1, ModelPool, q, v, a[, tau])` '
-        'with `(nq, N)` arrays (best of the allocating and the `tau=` variant); for gravity and the mass matrix the '
-        "'same function' column is a Python loop over `computeGeneralizedGravity` / `crba` calls. The target "
+        'Ours: the public functions on `(N, 7)` arrays (checks included), returning `(N, 7)` / '
+        '`(N, 7, 7)`. '
+        'Pinocchio has a batch API only for RNEA (and ABA): `rneaInParallel(num_threads=1, '
+        'ModelPool, q, v, a[, tau])` '
+        'with `(nq, N)` arrays (best of the allocating and the `tau=` variant); for gravity and '
+        'the mass matrix the '
+        "'same function' column is a Python loop over `computeGeneralizedGravity` / `crba` "
+        'calls. The target '
         'compares every function with `rneaInParallel`, as issue 5 states it.',
         '',
     )
@@ -612,7 +625,8 @@ def section_scaling(rep: Report, rounds: int):
         for n in SIZES
     ]
     rep.add(
-        f'## Growth with the number of joints (random chains, every 4th joint prismatic), us per call '
+        '## Growth with the number of joints (random chains, every 4th joint prismatic), us per '
+        'call '
         f'(best of {rounds} interleaved rounds)',
         '',
     )
@@ -657,8 +671,10 @@ def section_scaling(rep: Report, rounds: int):
         )
     rep.add(
         '',
-        'Least-squares fits t(n) [us] over n = 2..30, the share of the n^2 term in t(30), the R^2 of a '
-        'straight line, and the growth exponent of (t(n) - t(2)) between n = 15 and 30 (1 = linear, 2 = quadratic):',
+        'Least-squares fits t(n) [us] over n = 2..30, the share of the n^2 term in t(30), the '
+        'R^2 of a '
+        'straight line, and the growth exponent of (t(n) - t(2)) between n = 15 and 30 (1 = '
+        'linear, 2 = quadratic):',
         '',
     )
     rep.add(
@@ -671,11 +687,15 @@ def section_scaling(rep: Report, rounds: int):
     em = growth['mm'][0]
     rep.add(
         '',
-        f'Ours: RNEA grows with exponent {e:.2f} (linear fit R^2 {r2:.3f}, n^2 term {100 * share:.0f} % of '
+        f'Ours: RNEA grows with exponent {e:.2f} (linear fit R^2 {r2:.3f}, n^2 term '
+        f'{100 * share:.0f} % of '
         f"t(30)): {'O(n)' if e < 1.3 else 'NOT clearly O(n) in this run (noise? see the table)'}; the composite-"
-        f'rigid-body mass matrix grows with exponent {em:.2f}: O(n^2) (n(n-1)/2 force transformations after an '
-        'O(n) composite-inertia pass), with the O(n) part and the fixed call overhead still a large share below '
-        '30 joints. The fixed cost per call (~1 us: numba dispatch, output allocation, checks) is why the ratio '
+        f'rigid-body mass matrix grows with exponent {em:.2f}: O(n^2) (n(n-1)/2 force '
+        'transformations after an '
+        'O(n) composite-inertia pass), with the O(n) part and the fixed call overhead still a '
+        'large share below '
+        '30 joints. The fixed cost per call (~1 us: numba dispatch, output allocation, checks) '
+        'is why the ratio '
         'to Pinocchio is highest for small n.',
         '',
     )
@@ -851,12 +871,15 @@ def readonly_install() -> tuple[list, str]:
             )
             nocache = ' With HOME read-only too: FAILED, see the table.'
         text = (
-            'Read-only install (package copied to a folder made read-only with `chmod -R a-w`, run '
+            'Read-only install (package copied to a folder made read-only with `chmod -R a-w`, '
+            'run '
             + ('without CAP_DAC_OVERRIDE so that root cannot write it, ' if prefix else '')
             + 'NUMBA_CACHE_DIR unset, HOME a fresh writable folder): '
             + (
-                f'works; numba finds `__pycache__` beside `_kernels.py` not writable and caches in the user '
-                f"cache folder `~/{user[0] if user else '?'}` ({len(user)} folder(s), {len(in_pkg)} cache files "
+                'works; numba finds `__pycache__` beside `_kernels.py` not writable and caches '
+                'in the user '
+                f"cache folder `~/{user[0] if user else '?'}` ({len(user)} folder(s), "
+                f'{len(in_pkg)} cache files '
                 f'inside the package); the 2nd run loads from there.'
                 if ok
                 else 'FAILED, see the table.'
@@ -886,14 +909,17 @@ def section_jit_cost(rep: Report):
     rep.add(
         '## What the JIT costs',
         '',
-        f'- install size: numba {numba.__version__} {du(nb) / 1e6:.0f} MB + llvmlite {llvmlite.__version__} '
+        f'- install size: numba {numba.__version__} {du(nb) / 1e6:.0f} MB + llvmlite '
+        f'{llvmlite.__version__} '
         f'{du(ll) / 1e6:.0f} MB (site-packages)',
         (
             f'- on-disk cache: {csize / 1e6:.1f} MB in `{cache}`'
             if csize is not None
-            else '- on-disk cache: numba default (`__pycache__` beside `_kernels.py`, else `~/.cache/numba`)'
+            else '- on-disk cache: numba default (`__pycache__` beside `_kernels.py`, else '
+                 '`~/.cache/numba`)'
         ),
-        "- first-compile time: the 'cold cache' row above (once per machine and kernel version; the cache is "
+        "- first-compile time: the 'cold cache' row above (once per machine and kernel version; "
+        'the cache is '
         'invalidated when `_kernels.py` changes)',
         '',
     )
@@ -932,7 +958,8 @@ def main() -> int:
     rep.add(
         '# Benchmark results (`make bench`)',
         '',
-        'Generated by `benchmarks/run.py`; reproduce with `make bench`. Issue 5 targets; ratios measured in '
+        'Generated by `benchmarks/run.py`; reproduce with `make bench`. Issue 5 targets; ratios '
+        'measured in '
         'one run on the machine below.',
         '',
     )
@@ -976,7 +1003,8 @@ def main() -> int:
         + table(['target', 'measured', 'limit', 'result'], rep.targets)
         + [
             '',
-            f'Load average at the end (1/5/15 min): {load_avg()}; the benchmark took {time.time() - t_start:.0f} s.',
+            f'Load average at the end (1/5/15 min): {load_avg()}; the benchmark took '
+            f'{time.time() - t_start:.0f} s.',
             '',
         ]
     )

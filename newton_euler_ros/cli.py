@@ -96,7 +96,10 @@ def cmd_info(args) -> int:
         + (
             'none'
             if fr.is_zero
-            else f'viscous {fr.viscous.tolist()}, coulomb {fr.coulomb.tolist()}, static {fr.static.tolist()}'
+            else (
+                f'viscous {fr.viscous.tolist()}, coulomb {fr.coulomb.tolist()}, '
+                f'static {fr.static.tolist()}'
+            )
         )
     )
     with np.printoptions(precision=4, suppress=True, linewidth=120):
@@ -128,7 +131,8 @@ def cmd_example(args) -> int:
         raise CliError(str(exc)) from None
     write_trajectory(args.out, traj, derivatives=not args.positions_only)
     print(
-        f'wrote {args.out}: {len(traj)} samples over {traj.t[-1]:g} s for joints {list(model.joint_names)}'
+        f'wrote {args.out}: {len(traj)} samples over {traj.t[-1]:g} s for joints '
+        f'{list(model.joint_names)}'
         + (' (positions only)' if args.positions_only else ''),
         file=sys.stderr,
     )
@@ -143,7 +147,8 @@ def _progress(quiet: bool, total: int):
 
     def report(done, n):
         print(
-            f'torques: {done}/{n} samples ({100.0 * done / n:.0f} %), {time.monotonic() - t0:.1f} s',
+            f'torques: {done}/{n} samples ({100.0 * done / n:.0f} %), '
+            f'{time.monotonic() - t0:.1f} s',
             file=sys.stderr,
             flush=True,
         )
@@ -171,7 +176,8 @@ def cmd_torques(args) -> int:
         raise CliError(f'--trajectory {args.trajectory}: {exc}') from None
     if traj.differentiated and not args.quiet:
         print(
-            f"differentiated numerically (np.gradient, 2nd order): {', '.join(traj.differentiated)}",
+            'differentiated numerically (np.gradient, 2nd order): '
+            f"{', '.join(traj.differentiated)}",
             file=sys.stderr,
         )
     parts = torque_breakdown(

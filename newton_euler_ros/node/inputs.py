@@ -27,10 +27,13 @@ __all__ = [
     'stamp_ok',
 ]
 
-#: every rejection the node counts, ``<input>.<reason>`` -> what it means (README "Failure behaviour")
+#: every rejection the node counts, ``<input>.<reason>`` -> what it means
+#: (README "Failure behaviour")
 REJECTION_REASONS = {
     'joint_states.empty': 'no names in the message',
-    'joint_states.length_mismatch': 'position (or non-empty velocity) length differs from name length',
+    'joint_states.length_mismatch': (
+        'position (or non-empty velocity) length differs from name length'
+    ),
     'joint_states.duplicate_name': 'a joint name appears twice',
     'joint_states.no_model_joints': "none of the model's joints in the message",
     'joint_states.non_finite': 'NaN/Inf in position or velocity of a model joint',
@@ -41,12 +44,16 @@ REJECTION_REASONS = {
     'reference.duplicate_name': 'a joint name appears twice',
     'reference.unknown_name': 'a joint the model does not have',
     'reference.missing_joints': 'not every model joint named',
-    'reference.length_mismatch': 'positions/velocities/accelerations of points[0] do not match joint_names',
+    'reference.length_mismatch': (
+        'positions/velocities/accelerations of points[0] do not match joint_names'
+    ),
     'reference.non_finite': 'NaN/Inf in points[0]',
     'contact_wrench.non_finite': 'NaN/Inf in force or torque',
     'contact_wrench.wrong_frame': 'header.frame_id is neither empty nor the contact frame',
     'contact_wrench.stamp_backwards': 'header stamp older than the last accepted wrench',
-    'robot_description.invalid': 'URDF could not be turned into a model (the old model keeps running)',
+    'robot_description.invalid': (
+        'URDF could not be turned into a model (the old model keeps running)'
+    ),
     'output.non_finite': 'a computed output was not finite (nothing published)',
 }
 
@@ -164,8 +171,8 @@ class JointStateMerger:
                 j = self.names[int(idx[np.argmax(back)])]
                 raise Rejected(
                     'joint_states.stamp_backwards',
-                    f'header.stamp {stamp:.9f} s is older than {self.stamp[idx][back].max():.9f} s '
-                    f'accepted for {j!r}',
+                    f'header.stamp {stamp:.9f} s is older than '
+                    f'{self.stamp[idx][back].max():.9f} s accepted for {j!r}',
                 )
         self.q[sel] = pos
         self.qd[sel] = vel

@@ -192,7 +192,8 @@ class InverseDynamicsLogic:
         ):
             exc = Rejected(
                 'contact_wrench.stamp_backwards',
-                f'header.stamp {stamp:.9f} s is older than the last accepted {self.wrench[2]:.9f} s',
+                f'header.stamp {stamp:.9f} s is older than the last accepted '
+                f'{self.wrench[2]:.9f} s',
             )
             self.reject(exc)
             raise exc

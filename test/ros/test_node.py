@@ -964,8 +964,10 @@ def test_fuzz_random_valid_and_malformed_inputs_and_parameter_sets():
         js_rejected = sum(v for k, v in rejected.items() if k.startswith('joint_states.'))
         print(
             f'fuzz: sent {sent}, malformed {sent_bad}; node received '
-            f"{ {t: inp[t + '.received'] for t in sent} }, rejected {rejected}, outputs {inp['outputs.total']}, "
-            f'valid sent {len(expected)}, outputs here {len(ffs)}; parameter sets {accepted_sets} accepted, '
+            f"{ {t: inp[t + '.received'] for t in sent} }, rejected {rejected}, outputs "
+            f"{inp['outputs.total']}, "
+            f'valid sent {len(expected)}, outputs here {len(ffs)}; parameter sets '
+            f'{accepted_sets} accepted, '
             f'{rejected_sets} rejected'
         )
         assert int(inp['joint_states.received']) == js_rejected + int(inp['outputs.total'])

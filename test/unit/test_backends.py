@@ -247,12 +247,16 @@ def test_jit_status_and_disable_flag_in_a_subprocess():
         "sys.path.insert(0, 'test')\n"
         'from helpers import load\n'
         'from newton_euler_ros import dynamics as dyn, _backend\n'
-        "m = load('panda').with_payload(mass=1.3, com=[0.01, -0.02, 0.05]).with_contact([3, -2, 5], [0.4, -0.5, 0.6])\n"
+        "m = load('panda').with_payload(mass=1.3, com=[0.01, -0.02, 0.05])"
+        '.with_contact([3, -2, 5], [0.4, -0.5, 0.6])\n'
         'rng = np.random.default_rng(9)\n'
         'q, qd, qdd = rng.uniform(-2, 2, (3, 7))\n'
-        "print(json.dumps({'status': dyn.jit_status(), 'compiled': _backend.compiled() is not None,\n"
-        "  'tau': dyn.inverse_dynamics(m, q, qd, qdd).tolist(), 'M': dyn.mass_matrix(m, q).tolist(),\n"
-        "  'G': dyn.gravity_torques(m, q).tolist(), 'J': dyn.jacobian_derivative(m, q, qd).tolist()}))\n"
+        "print(json.dumps({'status': dyn.jit_status(),\n"
+        "  'compiled': _backend.compiled() is not None,\n"
+        "  'tau': dyn.inverse_dynamics(m, q, qd, qdd).tolist(),\n"
+        "  'M': dyn.mass_matrix(m, q).tolist(),\n"
+        "  'G': dyn.gravity_torques(m, q).tolist(),\n"
+        "  'J': dyn.jacobian_derivative(m, q, qd).tolist()}))\n"
     )
     results = {}
     for flag in ('0', '1'):

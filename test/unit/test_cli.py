@@ -71,11 +71,14 @@ def test_non_plot_commands_work_without_matplotlib_and_sympy(tmp_path):
     code = (
         "import sys; sys.modules['matplotlib'] = None; sys.modules['sympy'] = None\n"
         'from newton_euler_ros.cli import main\n'
-        f"rc = main(['example-trajectory', '--config', 'planar_rr', '--out', {str(tmp_path / 't.csv')!r}, '--rate', '20'])\n"
-        f"rc += main(['torques', '--config', 'planar_rr', '--trajectory', {str(tmp_path / 't.csv')!r},"
+        "rc = main(['example-trajectory', '--config', 'planar_rr',"
+        f" '--out', {str(tmp_path / 't.csv')!r}, '--rate', '20'])\n"
+        "rc += main(['torques', '--config', 'planar_rr',"
+        f" '--trajectory', {str(tmp_path / 't.csv')!r},"
         f" '--out', {str(tmp_path / 'o.csv')!r}])\n"
         "rc += main(['info', '--config', 'planar_rr'])\n"
-        f"rc2 = main(['torques', '--config', 'planar_rr', '--trajectory', {str(tmp_path / 't.csv')!r},"
+        "rc2 = main(['torques', '--config', 'planar_rr',"
+        f" '--trajectory', {str(tmp_path / 't.csv')!r},"
         f" '--plot', {str(tmp_path / 'p.png')!r}])\n"
         "rc3 = main(['closed-form', '--config', 'planar_rr'])\n"
         "print('RC', rc, rc2, rc3)\n"

@@ -110,7 +110,8 @@ class InverseDynamicsCore:
             flat = {**defaults, **overrides}
             self.log.info(
                 f'no robot.* parameters given: starting on the embedded default robot '
-                f"'{defaults.get('robot.name', 'panda')}' ({path}); pass --params-file to use yours"
+                f"'{defaults.get('robot.name', 'panda')}' ({path}); "
+                'pass --params-file to use yours'
             )
         for k, v in SETTINGS_DEFAULTS.items():
             flat.setdefault(k, v)
@@ -223,7 +224,8 @@ class InverseDynamicsCore:
         s = m.summary()
         self.log.info(
             f"{what}: '{s['name']}' ({self.logic.settings.source}), {m.dof} joints "
-            f'{list(m.joint_names)}, total mass {m.total_mass:.4g} kg, dynamics {dynamics.jit_status()}'
+            f'{list(m.joint_names)}, total mass {m.total_mass:.4g} kg, dynamics '
+            f'{dynamics.jit_status()}'
         )
         for w in m.warnings:
             self.log.warning(f'model: {w}')

@@ -94,7 +94,8 @@ def main(argv=None) -> int:
         node_argv += ['--params-file', str(config_path(args.robot))]
     robot = args.robot or 'panda'
     print(
-        f"demo: starting inverse_dynamics_node ({'embedded default robot' if not args.robot else robot}) "
+        'demo: starting inverse_dynamics_node '
+        f"({'embedded default robot' if not args.robot else robot}) "
         f'and trajectory_demo at {args.rate:g} Hz for {args.duration:g} s',
         flush=True,
     )
@@ -193,7 +194,8 @@ def main(argv=None) -> int:
             print(_summary(data, elapsed, args.rate))
             for name, (lvl, msg) in sorted(data['level'].items()):
                 print(
-                    f"  diagnostics {name:<14} {['OK', 'WARN', 'ERROR', 'STALE'][min(int(lvl), 3)]:<5} {msg}"
+                    f'  diagnostics {name:<14} '
+                    f"{['OK', 'WARN', 'ERROR', 'STALE'][min(int(lvl), 3)]:<5} {msg}"
                 )
             rc = 0 if ok else 1
             if not ok:
@@ -230,7 +232,8 @@ def _table(data, t) -> str:
     ]
     for name, tau in zip(ff.name, ff.effort):
         rows.append(
-            f"  {name:<14} {q.get(name, float('nan')):>10.4f} {tau:>14.4f} {gmap.get(name, float('nan')):>12.4f}"
+            f"  {name:<14} {q.get(name, float('nan')):>10.4f} {tau:>14.4f} "
+            f"{gmap.get(name, float('nan')):>12.4f}"
         )
     return '\n'.join(rows)
 
@@ -248,7 +251,8 @@ def _summary(data, elapsed, rate) -> str:
     if lat.size:
         out.append(
             f'  end-to-end latency (joint_states stamp -> feedforward here) [ms]: '
-            f'mean {lat.mean():.2f}  p50 {np.percentile(lat, 50):.2f}  p95 {np.percentile(lat, 95):.2f}  '
+            f'mean {lat.mean():.2f}  p50 {np.percentile(lat, 50):.2f}  p95 '
+            f'{np.percentile(lat, 95):.2f}  '
             f'p99 {np.percentile(lat, 99):.2f}  max {lat.max():.2f}  (n={lat.size})'
         )
     return '\n'.join(out)
