@@ -156,7 +156,11 @@ class Bench:
         return None
 
     def block(self, key, rate: float, duration: float, pid: int) -> dict:
-        """Publish to ``key`` at ``rate`` for ``duration`` s; latencies [s] and CPU use of ``pid``."""
+        """
+        Publish to ``key`` at ``rate`` for ``duration`` s; return the latencies.
+
+        Latencies [s] and CPU use of ``pid``.
+        """
         self.recv[key].clear()
         sent = []
         period = 1.0 / rate
@@ -194,7 +198,11 @@ class Bench:
 
 
 def ready_time(log: Path, t0: float) -> float | None:
-    """Seconds from launch to the process's ``ready`` log line (rclpy log stamps are wall-clock)."""
+    """
+    Return the seconds from launch to the process's ``ready`` log line.
+
+    rclpy log stamps are wall-clock.
+    """
     for line in log.read_text(errors='replace').splitlines():
         m = re.match(r'\[INFO\] \[(\d+\.\d+)\] \[[^\]]+\]: ready$', line.strip())
         if m:

@@ -36,8 +36,10 @@ import numpy as np
 
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
-# test/reference.py (Pinocchio / KDL builders) and node_latency.py; the package itself comes from the
-# installed (editable) distribution or PYTHONPATH, never from a path added here (the read-only check
+# test/reference.py (Pinocchio / KDL builders) and node_latency.py; the package itself comes
+# from the
+# installed (editable) distribution or PYTHONPATH, never from a path added here (the
+# read-only check
 # runs a copy through PYTHONPATH)
 for p in (str(ROOT / 'test'), str(HERE)):
     if p not in sys.path:
@@ -148,7 +150,7 @@ def state(n: int, seed: int = 1, count: int | None = None):
     )
 
 
-# ---------------------------------------------------------------------------- workers (subprocesses)
+# ------------------------------------------------------------------------ workers (subprocesses)
 def worker_plain(rounds: int) -> dict:
     """NEWTON_EULER_JIT=0: single calls and one batch on the plain (vectorized numpy) path."""
     from newton_euler_ros import dynamics as dyn
@@ -223,7 +225,11 @@ def run_worker(
     prefix=(),
     args=(),
 ) -> tuple[dict | None, float, str]:
-    """Run ``run.py --worker mode`` in a fresh interpreter: (its JSON, wall seconds to its output, stderr)."""
+    """
+    Run ``run.py --worker mode`` in a fresh interpreter.
+
+    Returns (its JSON, wall seconds to its output, stderr).
+    """
     env = dict(os.environ)
     for k in env_drop:
         env.pop(k, None)
@@ -385,7 +391,8 @@ def section_single(rep: Report, rounds: int, plain: dict | None):
     assert np.allclose(
         dyn.inverse_dynamics(m, q, qd, qdd), pin.rnea(pm, pd, q, qd, qdd), atol=1e-10
     )
-    # profile: the compiled entry points called directly (what the public functions add is the Python wrapper)
+    # profile: the compiled entry points called directly (what the public functions add is the
+    # Python wrapper)
     from newton_euler_ros import _backend
     import numba
 
@@ -689,7 +696,9 @@ def section_scaling(rep: Report, rounds: int):
         '',
         f'Ours: RNEA grows with exponent {e:.2f} (linear fit R^2 {r2:.3f}, n^2 term '
         f'{100 * share:.0f} % of '
-        f"t(30)): {'O(n)' if e < 1.3 else 'NOT clearly O(n) in this run (noise? see the table)'}; the composite-"
+        't(30)): '
+        f"{'O(n)' if e < 1.3 else 'NOT clearly O(n) in this run (noise? see the table)'}; "
+        'the composite-'
         f'rigid-body mass matrix grows with exponent {em:.2f}: O(n^2) (n(n-1)/2 force '
         'transformations after an '
         'O(n) composite-inertia pass), with the O(n) part and the fixed call overhead still a '
@@ -704,7 +713,8 @@ def section_scaling(rep: Report, rounds: int):
 
 def section_startup(rep: Report):
     rows = []
-    # warm cache (the cache this process uses: NUMBA_CACHE_DIR from scripts/ros_env.sh, else the default)
+    # warm cache (the cache this process uses: NUMBA_CACHE_DIR from scripts/ros_env.sh,
+    # else the default)
     run_worker('startup')  # make sure the cache is populated
     warm = []
     for _ in range(3):
@@ -856,7 +866,10 @@ def readonly_install() -> tuple[list, str]:
                     f"{1e3 * info['second_calls']:.3f}",
                 ]
             )
-            nocache = f" With HOME read-only too, numba has no cache location: the JIT still works ({info['status']})."
+            nocache = (
+                ' With HOME read-only too, numba has no cache location: the JIT still works '
+                f"({info['status']})."
+            )
         else:
             rows.append(
                 [

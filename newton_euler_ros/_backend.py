@@ -125,7 +125,11 @@ def jit_status() -> str:
 
 
 def warmup() -> None:
-    """Compile (or load from cache) every compiled kernel now, never during the first control call."""
+    """
+    Compile (or load from cache) every compiled kernel now.
+
+    Never during the first control call.
+    """
     mod = compiled()
     if mod is None:
         return

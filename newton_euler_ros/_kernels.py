@@ -495,7 +495,7 @@ def crba_batch(K, c, s, q, M):
         crba(K, c[b], s[b], q[b], M[b])
 
 
-# ---------------------------------------------------------------------------- compiled entry points
+# ------------------------------------------------------------------------ compiled entry points
 #: rows of a model pack (:attr:`RobotModel.kernel_pack`) after the ``n + 1`` kernel rows,
 #: each an ``ext`` vector (columns G_X..N_Z): inverse dynamics with gravity, inverse dynamics
 #: without gravity (both with the model's contact wrench), gravity torques (gravity only)
@@ -513,7 +513,11 @@ def _finite(q):
 
 
 def _trig(q, cs):
-    """``cs[0] = cos q``, ``cs[1] = sin q``; False (and nothing computed) if any ``q`` is non-finite."""
+    """
+    ``cs[0] = cos q``, ``cs[1] = sin q``.
+
+    False (and nothing computed) if any ``q`` is non-finite.
+    """
     if not _finite(q):
         return False
     for i in range(q.shape[0]):

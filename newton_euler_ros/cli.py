@@ -3,7 +3,7 @@
 
 Subcommands::
 
-    newton_euler info --config panda                       # dof, masses, limits, warnings, M at home, JIT
+    newton_euler info --config panda       # dof, masses, limits, warnings, M at home, JIT
     newton_euler example-trajectory --config panda --out traj.csv
     newton_euler torques --config panda --trajectory traj.csv --out torques.csv --plot torques.png
     newton_euler closed-form --config planar_rr [--latex | --python] [--cartesian x,y]

@@ -183,7 +183,8 @@ def inverse_dynamics(
 
     Outward iterations (ω, ω̇, v̇ per link), Newton ``F = m v̇_C`` and Euler
     ``N = I ω̇ + ω × I ω`` per link, inward iterations (f, n, τ = nᵀẐ or fᵀẐ), exactly as
-    doc/equations.md §4 and §5. Gravity enters as the base acceleration ``^0v̇_0 = −g`` (``gravity=False``
+    doc/equations.md §4 and §5. Gravity enters as the base acceleration
+    ``^0v̇_0 = −g`` (``gravity=False``
     drops it). The payload is part of the last link. ``contact = (force, torque)``: Craig's
     ``f_{n+1}``, ``n_{n+1}`` (what the end effector exerts on the environment, tool frame,
     moment about the tool origin) overriding the model's contact wrench. ``friction`` adds
@@ -224,7 +225,11 @@ def inverse_dynamics(
 
 
 def gravity_torques(model: RobotModel, q) -> np.ndarray:
-    """``G(Θ)``: RNEA with ``Θ̇ = Θ̈ = 0`` and gravity on, payload included, no contact, no friction."""
+    """
+    ``G(Θ)``: RNEA with ``Θ̇ = Θ̈ = 0`` and gravity on.
+
+    Payload included, no contact, no friction.
+    """
     jit = _backend.compiled()
     if jit is not None and type(q) is _NDARRAY and q.ndim == 1:  # fast path (see inverse_dynamics)
         pack = model.kernel_pack

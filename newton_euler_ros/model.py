@@ -189,7 +189,11 @@ class Friction:
 
 @dataclass(frozen=True, eq=False)
 class Payload:
-    """Rigid body fixed to the tool frame: mass [kg], com [m] and inertia about the com, tool axes."""
+    """
+    Rigid body fixed to the tool frame: mass [kg], com [m], inertia about the com.
+
+    All in tool axes.
+    """
 
     mass: float = 0.0
     com: np.ndarray = field(default_factory=lambda: np.zeros(3))
@@ -482,7 +486,11 @@ class RobotModel:
         locked_joints=None,
         gravity=(0.0, 0.0, -9.81),
     ) -> 'RobotModel':
-        """Build the chain ``root_link`` → ``tip_link`` of a URDF (see :mod:`newton_euler_ros.urdf`)."""
+        """
+        Build the chain ``root_link`` → ``tip_link`` of a URDF.
+
+        See :mod:`newton_euler_ros.urdf`.
+        """
         from .urdf import model_from_urdf
 
         return model_from_urdf(

@@ -340,7 +340,11 @@ class ClosedForm:
 
     @cached_property
     def tau(self) -> sp.Matrix:
-        """``τ = M Θ̈ + V + G + F`` (+ the model's contact wrench): what ``inverse_dynamics`` returns."""
+        """
+        ``τ = M Θ̈ + V + G + F`` (+ the model's contact wrench).
+
+        What ``inverse_dynamics`` returns.
+        """
         return self.rigid_tau + self.F
 
     @cached_property
@@ -429,7 +433,8 @@ class ClosedForm:
         _kernels.jacobian(self._K, self._c, self._s, q, list(self.qd), frames, J, Jd)
         J, Jd = sp.Matrix(J), sp.Matrix(Jd)
         if frame == 'tool':
-            # J_T = diag(Rᵀ, Rᵀ) J_0 ;  J̇_T = diag(Rᵀ, Rᵀ) (J̇_0 − [ω_T]× J_0)   (as dynamics.jacobian)
+            # J_T = diag(Rᵀ, Rᵀ) J_0 ;  J̇_T = diag(Rᵀ, Rᵀ) (J̇_0 − [ω_T]× J_0)
+            # (as dynamics.jacobian)
             r = sp.Matrix(3, 3, frames[n][:9])
             w = J[3:, :] * sp.Matrix(self.qd)
             wx = sp.Matrix([[0, -w[2], w[1]], [w[2], 0, -w[0]], [-w[1], w[0], 0]])

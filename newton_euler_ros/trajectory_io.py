@@ -64,7 +64,11 @@ class TrajectoryError(ValueError):
 
 @dataclass
 class Trajectory:
-    """Samples of a joint trajectory: ``t`` (N,), ``q``, ``qd``, ``qdd`` (N, n) in model joint order."""
+    """
+    Samples of a joint trajectory.
+
+    ``t`` (N,), ``q``, ``qd``, ``qdd`` (N, n) in model joint order.
+    """
 
     joint_names: tuple
     t: np.ndarray

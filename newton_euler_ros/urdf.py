@@ -461,7 +461,11 @@ def _vec(v) -> str:
 
 
 def model_to_urdf(model: RobotModel) -> str:
-    """URDF text of ``model`` (see the module docstring): ``base_link`` → ``<joint>_link`` … → ``tool0``."""
+    """
+    Return the URDF text of ``model`` (see the module docstring).
+
+    ``base_link`` → ``<joint>_link`` … → ``tool0``.
+    """
     q = quoteattr
     out = [
         '<?xml version="1.0"?>',
@@ -496,7 +500,8 @@ def model_to_urdf(model: RobotModel) -> str:
             '    <axis xyz="0 0 1"/>',
         ]
         if j.is_prismatic:
-            # URDF requires a range for prismatic joints; the model has none (placeholder for sliders)
+            # URDF requires a range for prismatic joints; the model has none
+            # (placeholder for sliders)
             out.append(
                 f'    <limit effort="{_num(j.effort_limit)}" velocity="0" lower="-1" upper="1"/>'
             )

@@ -128,7 +128,11 @@ class InverseDynamicsLogic:
 
     @property
     def last_mass_stats(self) -> MassMatrixStats | None:
-        """Statistics of the last computed M(q); computed when read (diagnostics), not per message."""
+        """
+        Return statistics of the last computed M(q).
+
+        Computed when read (diagnostics), not per message.
+        """
         if self._mass_stats is None and self._last_mass is not None:
             self._mass_stats = mass_matrix_stats(self._last_mass)
         return self._mass_stats

@@ -44,7 +44,11 @@ class NodeProcess:
 
     @classmethod
     def module(cls, module: str, name: str, *ros_args: str, **kw) -> 'NodeProcess':
-        """``python -m newton_euler_ros.node.ros.<module> --ros-args -r __node:=<name> <ros_args>``."""
+        """
+        Start the node module.
+
+        ``python -m newton_euler_ros.node.ros.<module> --ros-args -r __node:=<name> <ros_args>``.
+        """
         return cls(
             [
                 PYTHON,
@@ -164,7 +168,11 @@ class Probe:
             self.node.destroy_client(client)
 
     def set_parameters(self, node: str, params: dict, *, atomic: bool = True):
-        """Through the node's real ``~/set_parameters[_atomically]`` service, like ``ros2 param set``."""
+        """
+        Set parameters through the node's real ``~/set_parameters[_atomically]`` service.
+
+        Like ``ros2 param set``.
+        """
         from rcl_interfaces.srv import SetParameters
         from rcl_interfaces.srv import SetParametersAtomically
         from rclpy.parameter import Parameter

@@ -577,7 +577,7 @@ RR_URDF = """<?xml version="1.0"?>
   <link name="l2"><inertial><origin xyz="0.8 0 0"/><mass value="1.5"/>
     <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/></inertial></link>
 </robot>
-"""
+"""  # noqa: E501 (URDF elements kept on one line)
 
 
 def test_every_rejection_reason_happens_and_is_counted():

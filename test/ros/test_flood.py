@@ -598,8 +598,8 @@ node = rclpy.create_node("shutdown_in_callback_%d")
 pub = node.create_publisher(String, "~/out", 10)
 
 def tick():
-    rclpy.shutdown()                     # what rclpy's SIGINT/SIGTERM handler does, from its thread
-    pub.publish(String(data="late"))     # the callback was still publishing: RCLError
+    rclpy.shutdown()  # what rclpy's SIGINT/SIGTERM handler does, from its thread
+    pub.publish(String(data="late"))  # the callback was still publishing: RCLError
 
 node.create_timer(0.05, tick)
 spin_until_shutdown(node)

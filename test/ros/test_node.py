@@ -574,7 +574,7 @@ def rr_urdf(m2=1.5):
   </joint>
   <link name="link2"><inertial><origin xyz="0.8 0 0"/><mass value="{m2}"/><inertia {zero}/></inertial></link>
 </robot>
-"""
+"""  # noqa: E501 (URDF elements kept on one line)
 
 
 def _urdf_params(tmp_path, description=None):
@@ -710,7 +710,11 @@ def test_urdf_source_from_latched_topic_and_bad_description(tmp_path):
 
 
 def test_demo_runs_and_summarizes():
-    """``make demo`` in short: node on the default robot + trajectory source, table, summary, exit 0."""
+    """
+    ``make demo`` in short: node on the default robot + trajectory source.
+
+    Table, summary, exit 0.
+    """
     import subprocess
     import sys
 

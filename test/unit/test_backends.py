@@ -182,7 +182,11 @@ def test_compiled_and_plain_paths_agree(model):
 
 
 def test_vectorized_batch_equals_plain_single_calls(model):
-    """Plain path only: the numpy-vectorized kernels on (N, n) equal the float kernels row by row."""
+    """
+    Plain path only: the numpy-vectorized kernels on (N, n) equal the float kernels.
+
+    Row by row.
+    """
     state = _states(model, seed=2)
     res = _plain_results(model, *state)
     for name in (

@@ -326,7 +326,7 @@ RR_URDF = """<robot name="rr">
     <axis xyz="0 0 1"/><limit effort="20" lower="-3" upper="3" velocity="2"/></joint>
   <link name="link2"><inertial><origin xyz="0.8 0 0"/><mass value="1.5"/>
     <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/></inertial></link>
-</robot>"""
+</robot>"""  # noqa: E501 (URDF elements kept on one line)
 
 
 def _urdf_flat(**extra):

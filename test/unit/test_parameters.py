@@ -435,7 +435,8 @@ def test_standard_dh_spatial_chain_matches_hand_built_modified_equivalent():
     )
     # modified DH: joint i moves about z_{i-1}^std; frame {i}^mod = standard {i-1} rotated by q_i,
     # the standard link part RotZ(θ) TransZ(d) TransX(a) RotX(α) splits into modified rows:
-    # {i}^mod: alpha_{i-1} = α_{i-1}, a_{i-1} = a_{i-1}, theta_i = θ_i, d_i = d_i (with α_0 = a_0 = 0),
+    # {i}^mod: alpha_{i-1} = α_{i-1}, a_{i-1} = a_{i-1}, theta_i = θ_i, d_i = d_i
+    # (with α_0 = a_0 = 0),
     # and link i's body lives in standard {i} = modified {i+1} at q = 0 (tool for the last).
     from newton_euler_ros.transforms import standard_dh_parts
 
@@ -443,7 +444,8 @@ def test_standard_dh_spatial_chain_matches_hand_built_modified_equivalent():
     prev_a, prev_alpha = 0.0, 0.0
     for n, r, m, c, i in zip(names, std_rows, masses, coms_std, inertias):
         fr, fp = standard_dh_parts(r['a'], r['alpha'], 0.0, 0.0)  # TransX(a) RotX(α) part only
-        # body in modified {i}: first TransZ(d) RotZ(θ) are the modified d_i, theta_i, the rest is fr, fp
+        # body in modified {i}: first TransZ(d) RotZ(θ) are the modified d_i, theta_i,
+        # the rest is fr, fp
         from newton_euler_ros.inertia import tensor
 
         mod_joints[n] = {

@@ -56,7 +56,8 @@ def test_library_imports_and_computes_with_ros_blocked():
         from newton_euler_ros import dynamics
         m = RobotModel.from_yaml(config_path("planar_rr"))
         print(dynamics.gravity_torques(m, [0.0, 0.0]).round(6).tolist())
-        loaded = sorted(k for k in sys.modules if k.split(".")[0] in {ROS_PACKAGES!r} and sys.modules[k] is not None)
+        loaded = sorted(k for k in sys.modules
+                        if k.split(".")[0] in {ROS_PACKAGES!r} and sys.modules[k] is not None)
         print(loaded)
     """)
     out = subprocess.run(
@@ -64,7 +65,8 @@ def test_library_imports_and_computes_with_ros_blocked():
     )
     assert out.returncode == 0, out.stderr
     lines = out.stdout.strip().splitlines()
-    # G(0) of the worked example: [m2 l2 g + (m1+m2) l1 g, m2 l2 g] with l1=1, l2=0.8, m1=2, m2=1.5, g=9.81
+    # G(0) of the worked example: [m2 l2 g + (m1+m2) l1 g, m2 l2 g]
+    # with l1=1, l2=0.8, m1=2, m2=1.5, g=9.81
     assert lines[0] == str(
         [round(1.5 * 0.8 * 9.81 + 3.5 * 1.0 * 9.81, 6), round(1.5 * 0.8 * 9.81, 6)]
     )

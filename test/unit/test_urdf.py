@@ -233,7 +233,7 @@ def test_link_inertia_exact_by_hand():
         <limit effort="7" lower="-1" upper="1" velocity="1"/></joint>
       <link name="l"><inertial><origin xyz="0.1 -0.2 0.3" rpy="{rpy[0]} {rpy[1]} {rpy[2]}"/>
         <mass value="2"/><inertia ixx="0.3" iyy="0.2" izz="0.1" ixy="0.01" ixz="0" iyz="0"/></inertial></link>
-    </robot>"""
+    </robot>"""  # noqa: E501 (URDF elements kept on one line)
     m = RobotModel.from_urdf(xml, 'b', 'l')
     j = m.joints[0]
     # joint z axis = <axis> in the parent frame (after the origin rotation)
@@ -370,7 +370,7 @@ def test_cycle_without_root_is_an_error():
     xml = """<robot name="c"><link name="a"/><link name="b"/>
       <joint name="ab" type="revolute"><parent link="a"/><child link="b"/><limit effort="1" velocity="1"/></joint>
       <joint name="ba" type="revolute"><parent link="b"/><child link="a"/><limit effort="1" velocity="1"/></joint>
-      </robot>"""
+      </robot>"""  # noqa: E501 (URDF elements kept on one line)
     e = _err(xml, 'a', 'b')
     assert e.key.startswith('urdf.joint.') and 'closed loop' in e.reason
 

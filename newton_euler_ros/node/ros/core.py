@@ -156,7 +156,11 @@ class InverseDynamicsCore:
 
     # ------------------------------------------------------------------ lifecycle
     def configure(self) -> str | None:
-        """Build the model and the ROS entities; returns an error text (nothing created) or None."""
+        """
+        Build the model and the ROS entities.
+
+        Returns an error text (nothing created) or None.
+        """
         try:
             logic = InverseDynamicsLogic(self.flat)
         except ModelError as exc:

@@ -6,7 +6,8 @@ joint: position, feed-forward torque, gravity torque; mass-matrix condition numb
 times per second, then stops everything and prints rates and end-to-end latency (joint_states
 header stamp -> feed-forward received here).
 
-    python -m newton_euler_ros.node.ros.demo [--duration 6] [--rate 250] [--robot panda] [--print-hz 3]
+    python -m newton_euler_ros.node.ros.demo [--duration 6] [--rate 250]
+        [--robot panda] [--print-hz 3]
 """
 
 from __future__ import annotations
