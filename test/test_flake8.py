@@ -1,0 +1,13 @@
+"""ROS 2's flake8 rules (ament_flake8) on the whole package, as ``ros2 pkg create`` sets up."""
+
+from ament_flake8.main import main_with_errors
+import pytest
+
+
+@pytest.mark.flake8
+@pytest.mark.linter
+def test_flake8():
+    rc, errors = main_with_errors(argv=[])
+    assert rc == 0, \
+        'Found %d code style errors / warnings:\n' % len(errors) + \
+        '\n'.join(errors)
