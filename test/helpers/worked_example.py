@@ -19,7 +19,7 @@ def trig(q):
 
 
 def closed_tau(q, qd, qdd, m2=M2):
-    """τ1, τ2 (equations.md, worked example); ``m2`` for a node started with another mass."""
+    """τ1, τ2 (doc/equations.md §10.3); ``m2`` for a node started with another mass."""
     c1, s1, c2, s2, c12, s12 = trig(q)
     d1, d2 = qd
     a1, a2 = qdd

@@ -2,7 +2,7 @@
 The ``newton_euler`` CLI, trajectory CSV I/O and the torque plot.
 
 Round trips run in-process through ``cli.main(argv)`` on small generated trajectories; the
-planar arm's torques are checked against equations.md's worked example (an independent
+planar arm's torques are checked against the worked example of doc/equations.md §10 (an independent
 closed form), not only against the library.
 """
 
@@ -25,7 +25,7 @@ import pytest
 
 
 def worked_example_tau(q, qd, qdd):
-    """equations.md, worked example, τ1 and τ2 for each sample of (N, 2) arrays."""
+    """Return τ1 and τ2 of doc/equations.md §10.3 for each sample of (N, 2) arrays."""
     return np.array([closed_tau(*s) for s in zip(q, qd, qdd)])
 
 

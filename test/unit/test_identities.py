@@ -145,7 +145,7 @@ def test_forward_of_inverse_is_identity(loaded):
 
 
 def test_contact_wrench_maps_through_jacobian_transpose(loaded):
-    """τ = Jᵀ F (equations.md "Cartesian space"), tool-frame J, F = [f; n] in the tool frame."""
+    """τ = Jᵀ F (doc/equations.md §8), tool-frame J, F = [f; n] in the tool frame."""
     rng = np.random.default_rng(7)
     for q, qd, qdd in zip(*states(loaded, 10, 7)):
         f, n = rng.normal(size=3) * 10, rng.normal(size=3)

@@ -35,7 +35,7 @@ def planar():
 
 @pytest.fixture(scope='module')
 def ref(planar):
-    """equations.md's worked example written out with the closed form's own symbols."""
+    """Return the worked example of doc/equations.md §10 in the closed form's own symbols."""
     sym = {s.name: s for s in planar.values}
     assert set(sym) == {'l1', 'l2', 'm1', 'm2', 'g'}
     l1, l2, m1, m2, g = (sym[k] for k in ('l1', 'l2', 'm1', 'm2', 'g'))
