@@ -1,5 +1,6 @@
 #!/usr/bin/env python3
-"""A bare rclpy echo node, the baseline of the node-latency benchmark.
+"""
+A bare rclpy echo node, the baseline of the node-latency benchmark.
 
 Subscribes ``joint_states`` with the same QoS as the inverse-dynamics node (``sensor_data``)
 and publishes ``~/feedforward`` (sensor_msgs/JointState, header stamp copied, ``effort`` =
@@ -25,6 +26,7 @@ from std_msgs.msg import Float64MultiArray
 
 
 class Echo(Node):
+
     def __init__(self, extra: int = 0, event_handlers: bool = True):
         super().__init__('echo')
         pkw, skw = {}, {}

@@ -1,5 +1,6 @@
 #!/usr/bin/env python3
-"""Node latency (issue 5, target 3): the inverse-dynamics node against a bare rclpy echo node.
+"""
+Node latency: the inverse-dynamics node against a bare rclpy echo node.
 
 Both run as subprocesses: ``newton_euler_ros.inverse_dynamics_node`` on the embedded Panda
 (7-DoF, every output on: feedforward, effort command, gravity compensation, mass matrix) and
@@ -46,7 +47,8 @@ def node_available() -> bool:
 
 
 def more_lost_p(node_blocks: list[int], echo_blocks: list[int]) -> float:
-    """One-sided paired sign-flip (permutation) test that the node loses more than the echo node.
+    """
+    One-sided paired sign-flip (permutation) test that the node loses more than the echo node.
 
     The blocks alternate in time (echo, node, echo, node, ...), so block ``i`` of each forms a
     pair run under the same machine conditions. Losses come in bursts, so the unit is the block,
@@ -67,13 +69,14 @@ def more_lost_p(node_blocks: list[int], echo_blocks: list[int]) -> float:
 
 
 def cpu_ticks(pid: int) -> int:
-    """utime + stime of a process, in clock ticks."""
+    """Return utime + stime of a process, in clock ticks."""
     with open(f'/proc/{pid}/stat') as f:
         fields = f.read().rsplit(')', 1)[1].split()
     return int(fields[11]) + int(fields[12])  # fields 14, 15 of stat(5)
 
 
 class Bench:
+
     def __init__(self):
         import rclpy
         from rclpy.executors import SingleThreadedExecutor
@@ -153,7 +156,11 @@ class Bench:
         return None
 
     def block(self, key, rate: float, duration: float, pid: int) -> dict:
-        """Publish to ``key`` at ``rate`` for ``duration`` s; latencies [s] and CPU use of ``pid``."""
+        """
+        Publish to ``key`` at ``rate`` for ``duration`` s; return the latencies.
+
+        Latencies [s] and CPU use of ``pid``.
+        """
         self.recv[key].clear()
         sent = []
         period = 1.0 / rate
@@ -191,7 +198,11 @@ class Bench:
 
 
 def ready_time(log: Path, t0: float) -> float | None:
-    """Seconds from launch to the process's ``ready`` log line (rclpy log stamps are wall-clock)."""
+    """
+    Return the seconds from launch to the process's ``ready`` log line.
+
+    rclpy log stamps are wall-clock.
+    """
     for line in log.read_text(errors='replace').splitlines():
         m = re.match(r'\[INFO\] \[(\d+\.\d+)\] \[[^\]]+\]: ready$', line.strip())
         if m:
@@ -200,8 +211,12 @@ def ready_time(log: Path, t0: float) -> float | None:
 
 
 def callback_profile(n: int = 2000) -> list:
-    """Per-message cost of the node's callback, in this process (rclpy initialised, no DDS peers):
-    ``[(part, microseconds)]``. Reads node internals; returns ``[]`` if they changed shape."""
+    """
+    Measure the per-message cost of the node's callback, in this process.
+
+    Runs with rclpy initialised and no DDS peers: ``[(part, microseconds)]``. Reads node
+    internals; returns ``[]`` if they changed shape.
+    """
     import timeit
 
     from newton_euler_ros import dynamics
@@ -255,7 +270,8 @@ def callback_profile(n: int = 2000) -> list:
             mm = dynamics.mass_matrix(m, q)
             parts.append(
                 (
-                    '-- not per message: `mass_matrix_stats` (eigenvalues, computed when diagnostics read them)',
+                    '-- not per message: `mass_matrix_stats` (eigenvalues, computed when '
+                    'diagnostics read them)',
                     lambda: node_logic.mass_matrix_stats(mm),
                 )
             )
@@ -297,7 +313,11 @@ VARIANTS = (
 
 
 def executor_variants(bench, logdir: Path) -> list:
-    """What rclpy itself costs: the echo node with more entities / other settings (1 kHz, 2 kHz)."""
+    """
+    Measure what rclpy itself costs.
+
+    The echo node with more entities / other settings (1 kHz, 2 kHz).
+    """
     rows = []
     for label, extra in VARIANTS:
         cmd = [
@@ -352,7 +372,8 @@ def measure(quick: bool = False) -> dict:
     """Run the whole measurement; returns the raw results (or ``{"error": ...}``)."""
     if not node_available():
         return {
-            'error': 'node not available (newton_euler_ros/inverse_dynamics_node.py does not exist)'
+            'error': 'node not available (newton_euler_ros/inverse_dynamics_node.py does not '
+                     'exist)'
         }
     logdir = Path(tempfile.mkdtemp(prefix='ne_lat_'))
     procs = {}
@@ -450,7 +471,8 @@ def section(rep, quick: bool = False):
     """Add the node-latency section and target-3 rows to a ``run.Report``."""
     r = measure(quick)
     rep.add(
-        '## Node latency (publish `joint_states` -> `~/feedforward` received), Panda, all outputs on',
+        '## Node latency (publish `joint_states` -> `~/feedforward` received), Panda, all '
+        'outputs on',
         '',
     )
     if 'error' in r:
@@ -505,13 +527,20 @@ def section(rep, quick: bool = False):
     lost_n, lost_e = n['sent2k'] - n['recv2k'], e['sent2k'] - e['recv2k']
     rep.add(
         '',
-        'CPU: share of one core used by the node process (utime + stime from `/proc/<pid>/stat`) while it is '
-        'fed; the benchmark process, which publishes and receives, runs on the other core. Both nodes use a '
-        "`sensor_data` (best-effort) `joint_states` subscription; the echo node spins rclpy's default "
-        '`SingleThreadedExecutor`, the inverse-dynamics node `EventsExecutor` (`spin_once` loop). The '
-        'inverse-dynamics node also publishes effort command, gravity compensation and mass matrix per message. '
-        "Start -> ready: launch to the process's `ready` log line (model loaded, JIT cache loaded, entities "
-        'created); first output additionally waits for DDS discovery (the harness publishes at 20 Hz until '
+        'CPU: share of one core used by the node process (utime + stime from `/proc/<pid>/stat`) '
+        'while it is '
+        'fed; the benchmark process, which publishes and receives, runs on the other core. Both '
+        'nodes use a '
+        "`sensor_data` (best-effort) `joint_states` subscription; the echo node spins rclpy's "
+        'default '
+        '`SingleThreadedExecutor`, the inverse-dynamics node `EventsExecutor` (`spin_once` '
+        'loop). The '
+        'inverse-dynamics node also publishes effort command, gravity compensation and mass '
+        'matrix per message. '
+        "Start -> ready: launch to the process's `ready` log line (model loaded, JIT cache "
+        'loaded, entities '
+        'created); first output additionally waits for DDS discovery (the harness publishes at '
+        '20 Hz until '
         'the first answer).',
         '',
     )
@@ -520,8 +549,10 @@ def section(rep, quick: bool = False):
             k: x['cpu1k'] / max(x['rate1k'], 1.0) * 1e6 for k, x in (('echo', e), ('node', n))
         }
         rep.add(
-            f"Profile: CPU per message at 1 kHz (from the CPU column): echo {per_msg['echo']:.0f} us, node "
-            f"{per_msg['node']:.0f} us. The node's callback, timed in the benchmark process (no DDS peers, so the "
+            'Profile: CPU per message at 1 kHz (from the CPU column): echo '
+            f"{per_msg['echo']:.0f} us, node "
+            f"{per_msg['node']:.0f} us. The node's callback, timed in the benchmark process (no "
+            'DDS peers, so the '
             'publish times are lower bounds):',
             '',
         )
@@ -529,15 +560,19 @@ def section(rep, quick: bool = False):
             *_table(['part', 'us per message'], [[a, f'{b:.1f}'] for a, b in r['profile']]), ''
         )
         rep.add(
-            "The rest of the node's CPU per message is rclpy and Fast DDS: the executor's wake-up, take and "
-            'deserialize, and the DDS threads (shared-memory receive, context switches). The echo node pays this '
-            'too; its `SingleThreadedExecutor` rebuilds the wait set in Python over every entity on each wake-up, '
+            "The rest of the node's CPU per message is rclpy and Fast DDS: the executor's "
+            'wake-up, take and '
+            'deserialize, and the DDS threads (shared-memory receive, context switches). The '
+            'echo node pays this '
+            'too; its `SingleThreadedExecutor` rebuilds the wait set in Python over every entity '
+            'on each wake-up, '
             "the node's `EventsExecutor` does not (see the variants below).",
             '',
         )
     if r.get('variants'):
         rep.add(
-            'What rclpy costs per message (echo-node variants, same harness, 1 kHz for 2 s, 2 kHz for 1.5 s):',
+            'What rclpy costs per message (echo-node variants, same harness, 1 kHz for 2 s, 2 '
+            'kHz for 1.5 s):',
             '',
         )
         rep.add(
@@ -555,10 +590,14 @@ def section(rep, quick: bool = False):
     )
     pval = more_lost_p(n['lost2k_blocks'], e['lost2k_blocks'])
     rep.add(
-        f"Lost at 2 kHz in {len(n['lost2k_blocks'])} alternating blocks (echo, node, echo, node, ...): node "
-        f"{n['lost2k_blocks']}, echo {e['lost2k_blocks']}. Both lose messages in bursts, when the machine "
-        'stalls a process for longer than the depth-5 best-effort queue covers (2.5 ms at 2 kHz); a bare '
-        'count over a few seconds ranks the two by chance. One-sided paired sign-flip permutation test '
+        f"Lost at 2 kHz in {len(n['lost2k_blocks'])} alternating blocks (echo, node, echo, node, "
+        '...): node '
+        f"{n['lost2k_blocks']}, echo {e['lost2k_blocks']}. Both lose messages in bursts, when "
+        'the machine '
+        'stalls a process for longer than the depth-5 best-effort queue covers (2.5 ms at 2 '
+        'kHz); a bare '
+        'count over a few seconds ranks the two by chance. One-sided paired sign-flip '
+        'permutation test '
         f'(block pairs) that the node loses more: p = {pval:.2f} (< 0.05 would mean it does).',
         '',
     )
@@ -583,6 +622,7 @@ def _table(header, rows):
 if __name__ == '__main__':
 
     class _Rep:
+
         def add(self, *lines):
             print('\n'.join(lines))
 

@@ -1,5 +1,6 @@
 #!/usr/bin/env python3
-"""``make bench``: performance of newton_euler_ros against Pinocchio (and KDL), issue 5.
+"""
+``make bench``: performance of newton_euler_ros against Pinocchio (and KDL).
 
 Prints a markdown report and writes the same text to ``benchmarks/results.md``. Sections:
 single calls on the Panda (ours, Pinocchio, KDL, ratio, target, pass/fail, and the plain
@@ -35,8 +36,10 @@ import numpy as np
 
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
-# test/reference.py (Pinocchio / KDL builders) and node_latency.py; the package itself comes from the
-# installed (editable) distribution or PYTHONPATH, never from a path added here (the read-only check
+# test/reference.py (Pinocchio / KDL builders) and node_latency.py; the package itself comes
+# from the
+# installed (editable) distribution or PYTHONPATH, never from a path added here (the
+# read-only check
 # runs a copy through PYTHONPATH)
 for p in (str(ROOT / 'test'), str(HERE)):
     if p not in sys.path:
@@ -54,7 +57,7 @@ def best_of(f, number: int, repeat: int = 3) -> float:
 
 
 def calibrate(f, target_s: float = 2e-3) -> int:
-    """Calls per measurement so that one measurement takes about ``target_s``."""
+    """Return the calls per measurement so that one measurement takes about ``target_s``."""
     f()
     t = best_of(f, 10, 2)
     return max(1, int(target_s / max(t, 1e-9)))
@@ -105,7 +108,11 @@ def panda():
 
 
 def random_chain(n: int, seed: int = 0):
-    """A random serial chain of ``n`` joints (every 4th prismatic), physically valid inertias."""
+    """
+    Return a random serial chain of ``n`` joints, physically valid inertias.
+
+    Every 4th joint is prismatic.
+    """
     from newton_euler_ros import inertia
     from newton_euler_ros.model import Joint
     from newton_euler_ros.model import RobotModel
@@ -143,7 +150,7 @@ def state(n: int, seed: int = 1, count: int | None = None):
     )
 
 
-# ---------------------------------------------------------------------------- workers (subprocesses)
+# ------------------------------------------------------------------------ workers (subprocesses)
 def worker_plain(rounds: int) -> dict:
     """NEWTON_EULER_JIT=0: single calls and one batch on the plain (vectorized numpy) path."""
     from newton_euler_ros import dynamics as dyn
@@ -218,7 +225,11 @@ def run_worker(
     prefix=(),
     args=(),
 ) -> tuple[dict | None, float, str]:
-    """Run ``run.py --worker mode`` in a fresh interpreter: (its JSON, wall seconds to its output, stderr)."""
+    """
+    Run ``run.py --worker mode`` in a fresh interpreter.
+
+    Returns (its JSON, wall seconds to its output, stderr).
+    """
     env = dict(os.environ)
     for k in env_drop:
         env.pop(k, None)
@@ -255,6 +266,7 @@ def run_worker(
 
 # ---------------------------------------------------------------------------- sections
 class Report:
+
     def __init__(self):
         self.lines: list[str] = []
         self.targets: list[tuple] = []  # (target, measured, limit, pass)
@@ -292,7 +304,8 @@ def section_machine(rep: Report):
         '## Machine',
         '',
         f'- CPU: {cpu}, {os.cpu_count()} logical cores; {platform.system()} {platform.release()}',
-        f'- Python {platform.python_version()}, numpy {np.__version__}, numba {numba.__version__}, '
+        f'- Python {platform.python_version()}, numpy {np.__version__}, numba '
+        f'{numba.__version__}, '
         f'Pinocchio {pin.__version__}, KDL: {kdl}',
         f"- OPENBLAS_CORETYPE={os.environ.get('OPENBLAS_CORETYPE', '(unset)')}; "
         f'load average at start (1/5/15 min): {load_avg()}',
@@ -378,7 +391,8 @@ def section_single(rep: Report, rounds: int, plain: dict | None):
     assert np.allclose(
         dyn.inverse_dynamics(m, q, qd, qdd), pin.rnea(pm, pd, q, qd, qdd), atol=1e-10
     )
-    # profile: the compiled entry points called directly (what the public functions add is the Python wrapper)
+    # profile: the compiled entry points called directly (what the public functions add is the
+    # Python wrapper)
     from newton_euler_ros import _backend
     import numba
 
@@ -424,7 +438,8 @@ def section_single(rep: Report, rounds: int, plain: dict | None):
         )
         rep.target(f'1. `{ours}` single call / Pinocchio', f'{r:.2f}x', f'<= {lim:g}x', r <= lim)
     rep.add(
-        f'## Single call, Panda (7-DoF), microseconds per call ({rounds} interleaved rounds, median)',
+        f'## Single call, Panda (7-DoF), microseconds per call ({rounds} interleaved rounds, '
+        'median)',
         '',
     )
     rep.add(
@@ -444,9 +459,12 @@ def section_single(rep: Report, rounds: int, plain: dict | None):
     )
     rep.add(
         '',
-        'Ours is the public API (input checks included: shapes, finiteness) called with float64 numpy arrays. '
-        '`pin.crba` fills only the upper triangle; ours returns the full symmetric matrix. KDL: `ChainIdSolver_RNE.'
-        'CartToJnt`, `ChainDynParam.JntToGravity` / `JntToMass` on pre-filled `JntArray`s, and the same including '
+        'Ours is the public API (input checks included: shapes, finiteness) called with float64 '
+        'numpy arrays. '
+        '`pin.crba` fills only the upper triangle; ours returns the full symmetric matrix. KDL: '
+        '`ChainIdSolver_RNE.'
+        'CartToJnt`, `ChainDynParam.JntToGravity` / `JntToMass` on pre-filled `JntArray`s, and '
+        'the same including '
         'numpy -> `JntArray` -> numpy conversion. '
         + ('' if kdl_ok else f'KDL not measured: {kdl_err}. ')
         + (
@@ -466,10 +484,14 @@ def section_single(rep: Report, rounds: int, plain: dict | None):
             a, b = med(t[f'ours {ours}']), med(t[f'entry {entry}'])
             prof.append([f'`{ours}`', us(a), f'{us(b)} (`_kernels.{entry}`)', us(a - b)])
         rep.add(
-            'Where the time goes (same run): the public function, its compiled entry point called directly '
-            '(numba dispatch + finiteness/shape checks + cos/sin + kernel), and the difference (Python wrapper: '
-            f'model-constant lookup, output allocation, type guard). For scale: a numba call of an empty function '
-            f"with the same 6 arguments costs {us(med(t['numba call, empty function']))} us, `np.empty(7)` "
+            'Where the time goes (same run): the public function, its compiled entry point '
+            'called directly '
+            '(numba dispatch + finiteness/shape checks + cos/sin + kernel), and the difference '
+            '(Python wrapper: '
+            'model-constant lookup, output allocation, type guard). For scale: a numba call of '
+            'an empty function '
+            f"with the same 6 arguments costs {us(med(t['numba call, empty function']))} us, "
+            '`np.empty(7)` '
             f"{us(med(t['np.empty(7)']))} us.",
             '',
         )
@@ -559,10 +581,14 @@ def section_batch(rep: Report, rounds: int, plain: dict | None):
     )
     rep.add(
         '',
-        'Ours: the public functions on `(N, 7)` arrays (checks included), returning `(N, 7)` / `(N, 7, 7)`. '
-        'Pinocchio has a batch API only for RNEA (and ABA): `rneaInParallel(num_threads=1, ModelPool, q, v, a[, tau])` '
-        'with `(nq, N)` arrays (best of the allocating and the `tau=` variant); for gravity and the mass matrix the '
-        "'same function' column is a Python loop over `computeGeneralizedGravity` / `crba` calls. The target "
+        'Ours: the public functions on `(N, 7)` arrays (checks included), returning `(N, 7)` / '
+        '`(N, 7, 7)`. '
+        'Pinocchio has a batch API only for RNEA (and ABA): `rneaInParallel(num_threads=1, '
+        'ModelPool, q, v, a[, tau])` '
+        'with `(nq, N)` arrays (best of the allocating and the `tau=` variant); for gravity and '
+        'the mass matrix the '
+        "'same function' column is a Python loop over `computeGeneralizedGravity` / `crba` "
+        'calls. The target '
         'compares every function with `rneaInParallel`, as issue 5 states it.',
         '',
     )
@@ -606,7 +632,8 @@ def section_scaling(rep: Report, rounds: int):
         for n in SIZES
     ]
     rep.add(
-        f'## Growth with the number of joints (random chains, every 4th joint prismatic), us per call '
+        '## Growth with the number of joints (random chains, every 4th joint prismatic), us per '
+        'call '
         f'(best of {rounds} interleaved rounds)',
         '',
     )
@@ -651,8 +678,10 @@ def section_scaling(rep: Report, rounds: int):
         )
     rep.add(
         '',
-        'Least-squares fits t(n) [us] over n = 2..30, the share of the n^2 term in t(30), the R^2 of a '
-        'straight line, and the growth exponent of (t(n) - t(2)) between n = 15 and 30 (1 = linear, 2 = quadratic):',
+        'Least-squares fits t(n) [us] over n = 2..30, the share of the n^2 term in t(30), the '
+        'R^2 of a '
+        'straight line, and the growth exponent of (t(n) - t(2)) between n = 15 and 30 (1 = '
+        'linear, 2 = quadratic):',
         '',
     )
     rep.add(
@@ -665,11 +694,17 @@ def section_scaling(rep: Report, rounds: int):
     em = growth['mm'][0]
     rep.add(
         '',
-        f'Ours: RNEA grows with exponent {e:.2f} (linear fit R^2 {r2:.3f}, n^2 term {100 * share:.0f} % of '
-        f"t(30)): {'O(n)' if e < 1.3 else 'NOT clearly O(n) in this run (noise? see the table)'}; the composite-"
-        f'rigid-body mass matrix grows with exponent {em:.2f}: O(n^2) (n(n-1)/2 force transformations after an '
-        'O(n) composite-inertia pass), with the O(n) part and the fixed call overhead still a large share below '
-        '30 joints. The fixed cost per call (~1 us: numba dispatch, output allocation, checks) is why the ratio '
+        f'Ours: RNEA grows with exponent {e:.2f} (linear fit R^2 {r2:.3f}, n^2 term '
+        f'{100 * share:.0f} % of '
+        't(30)): '
+        f"{'O(n)' if e < 1.3 else 'NOT clearly O(n) in this run (noise? see the table)'}; "
+        'the composite-'
+        f'rigid-body mass matrix grows with exponent {em:.2f}: O(n^2) (n(n-1)/2 force '
+        'transformations after an '
+        'O(n) composite-inertia pass), with the O(n) part and the fixed call overhead still a '
+        'large share below '
+        '30 joints. The fixed cost per call (~1 us: numba dispatch, output allocation, checks) '
+        'is why the ratio '
         'to Pinocchio is highest for small n.',
         '',
     )
@@ -678,7 +713,8 @@ def section_scaling(rep: Report, rounds: int):
 
 def section_startup(rep: Report):
     rows = []
-    # warm cache (the cache this process uses: NUMBA_CACHE_DIR from scripts/ros_env.sh, else the default)
+    # warm cache (the cache this process uses: NUMBA_CACHE_DIR from scripts/ros_env.sh,
+    # else the default)
     run_worker('startup')  # make sure the cache is populated
     warm = []
     for _ in range(3):
@@ -745,7 +781,8 @@ def section_startup(rep: Report):
 
 
 def readonly_install() -> tuple[list, str]:
-    """Copy the package to a read-only folder and run it with NUMBA_CACHE_DIR unset and a fresh HOME.
+    """
+    Copy the package to a read-only folder and run it with NUMBA_CACHE_DIR unset and a fresh HOME.
 
     As root, permission bits do not stop writes: the runs drop CAP_DAC_OVERRIDE (setpriv), so the
     read-only folder is really read-only for them.
@@ -829,7 +866,10 @@ def readonly_install() -> tuple[list, str]:
                     f"{1e3 * info['second_calls']:.3f}",
                 ]
             )
-            nocache = f" With HOME read-only too, numba has no cache location: the JIT still works ({info['status']})."
+            nocache = (
+                ' With HOME read-only too, numba has no cache location: the JIT still works '
+                f"({info['status']})."
+            )
         else:
             rows.append(
                 [
@@ -844,12 +884,15 @@ def readonly_install() -> tuple[list, str]:
             )
             nocache = ' With HOME read-only too: FAILED, see the table.'
         text = (
-            'Read-only install (package copied to a folder made read-only with `chmod -R a-w`, run '
+            'Read-only install (package copied to a folder made read-only with `chmod -R a-w`, '
+            'run '
             + ('without CAP_DAC_OVERRIDE so that root cannot write it, ' if prefix else '')
             + 'NUMBA_CACHE_DIR unset, HOME a fresh writable folder): '
             + (
-                f'works; numba finds `__pycache__` beside `_kernels.py` not writable and caches in the user '
-                f"cache folder `~/{user[0] if user else '?'}` ({len(user)} folder(s), {len(in_pkg)} cache files "
+                'works; numba finds `__pycache__` beside `_kernels.py` not writable and caches '
+                'in the user '
+                f"cache folder `~/{user[0] if user else '?'}` ({len(user)} folder(s), "
+                f'{len(in_pkg)} cache files '
                 f'inside the package); the 2nd run loads from there.'
                 if ok
                 else 'FAILED, see the table.'
@@ -879,14 +922,17 @@ def section_jit_cost(rep: Report):
     rep.add(
         '## What the JIT costs',
         '',
-        f'- install size: numba {numba.__version__} {du(nb) / 1e6:.0f} MB + llvmlite {llvmlite.__version__} '
+        f'- install size: numba {numba.__version__} {du(nb) / 1e6:.0f} MB + llvmlite '
+        f'{llvmlite.__version__} '
         f'{du(ll) / 1e6:.0f} MB (site-packages)',
         (
             f'- on-disk cache: {csize / 1e6:.1f} MB in `{cache}`'
             if csize is not None
-            else '- on-disk cache: numba default (`__pycache__` beside `_kernels.py`, else `~/.cache/numba`)'
+            else '- on-disk cache: numba default (`__pycache__` beside `_kernels.py`, else '
+                 '`~/.cache/numba`)'
         ),
-        "- first-compile time: the 'cold cache' row above (once per machine and kernel version; the cache is "
+        "- first-compile time: the 'cold cache' row above (once per machine and kernel version; "
+        'the cache is '
         'invalidated when `_kernels.py` changes)',
         '',
     )
@@ -925,7 +971,8 @@ def main() -> int:
     rep.add(
         '# Benchmark results (`make bench`)',
         '',
-        'Generated by `benchmarks/run.py`; reproduce with `make bench`. Issue 5 targets; ratios measured in '
+        'Generated by `benchmarks/run.py`; reproduce with `make bench`. Issue 5 targets; ratios '
+        'measured in '
         'one run on the machine below.',
         '',
     )
@@ -969,7 +1016,8 @@ def main() -> int:
         + table(['target', 'measured', 'limit', 'result'], rep.targets)
         + [
             '',
-            f'Load average at the end (1/5/15 min): {load_avg()}; the benchmark took {time.time() - t_start:.0f} s.',
+            f'Load average at the end (1/5/15 min): {load_avg()}; the benchmark took '
+            f'{time.time() - t_start:.0f} s.',
             '',
         ]
     )

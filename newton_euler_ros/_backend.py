@@ -1,4 +1,5 @@
-"""Choose how the kernels of :mod:`newton_euler_ros._kernels` run.
+"""
+Choose how the kernels of :mod:`newton_euler_ros._kernels` run.
 
 * ``plain``: the module itself on Python floats (always available).
 * ``compiled``: a second copy of the same source file, every function ``numba.njit``-ed
@@ -99,7 +100,11 @@ def _compile(numba, cache: bool):
 
 
 def compiled():
-    """The numba-compiled kernel module, or ``None`` when the JIT is unavailable/disabled."""
+    """
+    Return the numba-compiled kernel module.
+
+    ``None`` when the JIT is unavailable/disabled.
+    """
     if not _state['loaded']:
         with _lock:
             if not _state['loaded']:
@@ -120,7 +125,11 @@ def jit_status() -> str:
 
 
 def warmup() -> None:
-    """Compile (or load from cache) every compiled kernel now, never during the first control call."""
+    """
+    Compile (or load from cache) every compiled kernel now.
+
+    Never during the first control call.
+    """
     mod = compiled()
     if mod is None:
         return

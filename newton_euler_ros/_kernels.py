@@ -1,4 +1,5 @@
-"""The algorithms, written once in scalar arithmetic.
+"""
+The algorithms, written once in scalar arithmetic.
 
 Every function here uses only ``+ - *``, indexing and loops over joints, with the joint
 angles entering through precomputed ``c[i] = cos q_i`` and ``s[i] = sin q_i``. The same
@@ -14,7 +15,8 @@ source therefore runs
 ``K`` is :attr:`RobotModel.kernel_data` (or its nested-list form): row ``i < n`` describes
 joint ``i+1`` and the link it moves, row ``n`` the tool frame. The columns are named by the
 constants below (numba freezes module globals into the compiled code, so a name costs no
-more than a literal index). Equation numbers (§) refer to ``doc/equations.md``.
+more than a literal index). Sections cited as ``doc/equations.md §N`` are those of
+the package's own equation document.
 
 The ``*_entry`` functions at the end are not algorithms: they are the compiled single-call
 entry points (input check, ``cos``/``sin``, then one kernel call into a caller-allocated
@@ -48,7 +50,7 @@ EXT_WIDTH = 9
 
 
 def cross(ax, ay, az, bx, by, bz):
-    """a × b."""
+    """Return a × b."""
     return ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx
 
 
@@ -93,7 +95,8 @@ def inertia_times(k, x, y, z):
 
 
 def rnea(K, c, s, q, qd, qdd, ext, tau):
-    """Recursive Newton-Euler inverse dynamics (doc/equations.md §3-§5).
+    """
+    Recursive Newton-Euler inverse dynamics (doc/equations.md §3-§5).
 
     ``ext = [g0, g1, g2, fx, fy, fz, nx, ny, nz]``: gravity in {0} (entering as the base
     acceleration ``^0v̇_0 = −g``) and Craig's ``f_{n+1}``, ``n_{n+1}`` in the tool frame.
@@ -191,11 +194,12 @@ def rnea(K, c, s, q, qd, qdd, ext, tau):
 
 
 def crba(K, c, s, q, M):
-    """Composite-rigid-body mass matrix ``M(Θ)`` (O(n²)).
+    """
+    Composite-rigid-body mass matrix ``M(Θ)`` (O(n²)).
 
     Composite bodies are accumulated tip to base with the parallel-axis theorem
-    (equations.md, "Inertia"); the force that a unit joint acceleration of joint i needs
-    (``Θ̇ = 0``, gravity off: column i of ``M``, equations.md "Structure") is then carried
+    (doc/equations.md §2.2); the force that a unit joint acceleration of joint i needs
+    (``Θ̇ = 0``, gravity off: column i of ``M``, doc/equations.md §6.2) is then carried
     inwards with the inward-iteration transforms ``f_j = R f``, ``n_j = R n + P × R f``.
     Writes the full symmetric matrix into ``M[i][j]``.
     """
@@ -323,10 +327,11 @@ def crba(K, c, s, q, M):
 
 
 def forward_kinematics(K, c, s, q, frames):
-    """Poses of joint frames {1..n} and the tool frame {n+1} in the base frame {0}.
+    """
+    Poses of joint frames {1..n} and the tool frame {n+1} in the base frame {0}.
 
     ``frames[i] = [R (9, row-major), p (3)]`` as 12 entries, ``^0T_{i+1}``; ``frames[n]``
-    is the tool frame. Chains ``^0T_i = ^0T_{i-1} ^{i-1}T_i`` (equations.md, "Link frames").
+    is the tool frame. Chains ``^0T_i = ^0T_{i-1} ^{i-1}T_i`` (doc/equations.md §1.2).
     """
     n = len(q)
     r00 = 1.0
@@ -396,7 +401,8 @@ def forward_kinematics(K, c, s, q, frames):
 
 
 def jacobian(K, c, s, q, qd, frames, J, Jdot):
-    """Geometric Jacobian of the tool frame in the base frame, and its time derivative.
+    """
+    Geometric Jacobian of the tool frame in the base frame, and its time derivative.
 
     Column i: revolute ``[z_i × (p_T − p_i); z_i]``, prismatic ``[z_i; 0]`` (linear rows
     first), with ``z_i``, ``p_i`` of joint frame {i} from :func:`forward_kinematics`
@@ -489,7 +495,7 @@ def crba_batch(K, c, s, q, M):
         crba(K, c[b], s[b], q[b], M[b])
 
 
-# ---------------------------------------------------------------------------- compiled entry points
+# ------------------------------------------------------------------------ compiled entry points
 #: rows of a model pack (:attr:`RobotModel.kernel_pack`) after the ``n + 1`` kernel rows,
 #: each an ``ext`` vector (columns G_X..N_Z): inverse dynamics with gravity, inverse dynamics
 #: without gravity (both with the model's contact wrench), gravity torques (gravity only)
@@ -507,7 +513,11 @@ def _finite(q):
 
 
 def _trig(q, cs):
-    """``cs[0] = cos q``, ``cs[1] = sin q``; False (and nothing computed) if any ``q`` is non-finite."""
+    """
+    ``cs[0] = cos q``, ``cs[1] = sin q``.
+
+    False (and nothing computed) if any ``q`` is non-finite.
+    """
     if not _finite(q):
         return False
     for i in range(q.shape[0]):
@@ -517,7 +527,8 @@ def _trig(q, cs):
 
 
 def rnea_entry(P, e, q, qd, qdd, tau):
-    """One :func:`rnea` call into ``tau`` for a model pack ``P`` and its ``ext`` row ``n + e``.
+    """
+    One :func:`rnea` call into ``tau`` for a model pack ``P`` and its ``ext`` row ``n + e``.
 
     Returns False (``tau`` untouched) when a length is not ``n`` or a value is non-finite: the
     caller then runs its own checks, which name the argument and the joint.
@@ -541,8 +552,12 @@ def rnea_entry(P, e, q, qd, qdd, tau):
 
 
 def gravity_entry(P, q, tau):
-    """``G(Θ)`` into ``tau``: :func:`rnea` with ``Θ̇ = Θ̈ = 0`` and the pack's gravity row
-    (returns False as :func:`rnea_entry` does)."""
+    """
+    Write ``G(Θ)`` into ``tau``.
+
+    :func:`rnea` with ``Θ̇ = Θ̈ = 0`` and the pack's gravity row (returns False as
+    :func:`rnea_entry` does).
+    """
     n = q.shape[0]
     if P.shape[0] != n + 1 + PACK_EXTRA or tau.shape[0] != n:
         return False

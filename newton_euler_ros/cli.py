@@ -1,8 +1,9 @@
-"""``newton_euler``: offline dynamics tools (ROS-free).
+"""
+``newton_euler``: offline dynamics tools (ROS-free).
 
 Subcommands::
 
-    newton_euler info --config panda                       # dof, masses, limits, warnings, M at home, JIT
+    newton_euler info --config panda       # dof, masses, limits, warnings, M at home, JIT
     newton_euler example-trajectory --config panda --out traj.csv
     newton_euler torques --config panda --trajectory traj.csv --out torques.csv --plot torques.png
     newton_euler closed-form --config planar_rr [--latex | --python] [--cartesian x,y]
@@ -41,7 +42,7 @@ def _err(msg: str) -> None:
 
 
 def load_model(config: str):
-    """A RobotModel from a params-file path or a shipped robot name."""
+    """Load a RobotModel from a params-file path or a shipped robot name."""
     from .configs import config_path
     from .model import ModelError
     from .model import RobotModel
@@ -95,7 +96,10 @@ def cmd_info(args) -> int:
         + (
             'none'
             if fr.is_zero
-            else f'viscous {fr.viscous.tolist()}, coulomb {fr.coulomb.tolist()}, static {fr.static.tolist()}'
+            else (
+                f'viscous {fr.viscous.tolist()}, coulomb {fr.coulomb.tolist()}, '
+                f'static {fr.static.tolist()}'
+            )
         )
     )
     with np.printoptions(precision=4, suppress=True, linewidth=120):
@@ -127,7 +131,8 @@ def cmd_example(args) -> int:
         raise CliError(str(exc)) from None
     write_trajectory(args.out, traj, derivatives=not args.positions_only)
     print(
-        f'wrote {args.out}: {len(traj)} samples over {traj.t[-1]:g} s for joints {list(model.joint_names)}'
+        f'wrote {args.out}: {len(traj)} samples over {traj.t[-1]:g} s for joints '
+        f'{list(model.joint_names)}'
         + (' (positions only)' if args.positions_only else ''),
         file=sys.stderr,
     )
@@ -142,7 +147,8 @@ def _progress(quiet: bool, total: int):
 
     def report(done, n):
         print(
-            f'torques: {done}/{n} samples ({100.0 * done / n:.0f} %), {time.monotonic() - t0:.1f} s',
+            f'torques: {done}/{n} samples ({100.0 * done / n:.0f} %), '
+            f'{time.monotonic() - t0:.1f} s',
             file=sys.stderr,
             flush=True,
         )
@@ -170,7 +176,8 @@ def cmd_torques(args) -> int:
         raise CliError(f'--trajectory {args.trajectory}: {exc}') from None
     if traj.differentiated and not args.quiet:
         print(
-            f"differentiated numerically (np.gradient, 2nd order): {', '.join(traj.differentiated)}",
+            'differentiated numerically (np.gradient, 2nd order): '
+            f"{', '.join(traj.differentiated)}",
             file=sys.stderr,
         )
     parts = torque_breakdown(

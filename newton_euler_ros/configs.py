@@ -1,4 +1,5 @@
-"""Locate the shipped robot configs (``config/*.yaml``).
+"""
+Locate the shipped robot configs (``config/*.yaml``).
 
 Installed with colcon they live in ``share/newton_euler_ros/config`` (found through the ament
 index, or ``AMENT_PREFIX_PATH``); from a source checkout or an editable install, in the
@@ -28,7 +29,7 @@ def _candidates():
 
 
 def config_dir() -> Path:
-    """The folder holding the shipped configs."""
+    """Return the folder holding the shipped configs."""
     for c in _candidates():
         if (c / f'{DEFAULT_ROBOT}.yaml').is_file():
             return c

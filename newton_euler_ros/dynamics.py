@@ -1,14 +1,16 @@
-"""Public dynamics API: the reference's equations of motion for a :class:`RobotModel`.
+"""
+Public dynamics API: the reference's equations of motion for a :class:`RobotModel`.
 
 Units: joint positions [rad | m], velocities [rad/s | m/s], accelerations [rad/s² | m/s²],
 torques/forces [N·m | N] (revolute | prismatic), in the model's joint order
-(``model.joint_names``). Equation names refer to ``equations.md``.
+(``model.joint_names``). Sections cited as ``doc/equations.md §N`` are those of the
+package's own equation document.
 
 Every dynamics function accepts one state (arrays of shape ``(n,)``, lists too) or a batch
 (shape ``(N, n)``) and returns the matching shape. Wrong shapes or non-finite values raise
 ``ValueError`` naming the argument and the joint.
 
-Structure (equations.md, "Structure of the equations")::
+Structure (doc/equations.md §6)::
 
     τ = M(Θ) Θ̈ + V(Θ, Θ̇) + G(Θ) + F(Θ, Θ̇) + Jᵀ(Θ) F_contact
 """
@@ -99,9 +101,9 @@ def _contact(model: RobotModel, contact) -> tuple[np.ndarray, np.ndarray]:
 
 def _ext(gravity, force, torque) -> np.ndarray:
     ext = np.empty(_kernels.EXT_WIDTH)
-    ext[_kernels.G_X : _kernels.G_Z + 1] = gravity
-    ext[_kernels.F_X : _kernels.F_Z + 1] = force
-    ext[_kernels.N_X : _kernels.N_Z + 1] = torque
+    ext[_kernels.G_X:_kernels.G_Z + 1] = gravity
+    ext[_kernels.F_X:_kernels.F_Z + 1] = force
+    ext[_kernels.N_X:_kernels.N_Z + 1] = torque
     return ext
 
 
@@ -176,11 +178,13 @@ def _crba(model: RobotModel, q: np.ndarray) -> np.ndarray:
 def inverse_dynamics(
     model: RobotModel, q, qd, qdd, *, gravity: bool = True, friction: bool = True, contact=None
 ) -> np.ndarray:
-    """Joint torques ``τ`` for a motion (the control problem): recursive Newton-Euler.
+    """
+    Joint torques ``τ`` for a motion (the control problem): recursive Newton-Euler.
 
     Outward iterations (ω, ω̇, v̇ per link), Newton ``F = m v̇_C`` and Euler
     ``N = I ω̇ + ω × I ω`` per link, inward iterations (f, n, τ = nᵀẐ or fᵀẐ), exactly as
-    equations.md. Gravity enters as the base acceleration ``^0v̇_0 = −g`` (``gravity=False``
+    doc/equations.md §4 and §5. Gravity enters as the base acceleration
+    ``^0v̇_0 = −g`` (``gravity=False``
     drops it). The payload is part of the last link. ``contact = (force, torque)``: Craig's
     ``f_{n+1}``, ``n_{n+1}`` (what the end effector exerts on the environment, tool frame,
     moment about the tool origin) overriding the model's contact wrench. ``friction`` adds
@@ -221,7 +225,11 @@ def inverse_dynamics(
 
 
 def gravity_torques(model: RobotModel, q) -> np.ndarray:
-    """``G(Θ)``: RNEA with ``Θ̇ = Θ̈ = 0`` and gravity on, payload included, no contact, no friction."""
+    """
+    ``G(Θ)``: RNEA with ``Θ̇ = Θ̈ = 0`` and gravity on.
+
+    Payload included, no contact, no friction.
+    """
     jit = _backend.compiled()
     if jit is not None and type(q) is _NDARRAY and q.ndim == 1:  # fast path (see inverse_dynamics)
         pack = model.kernel_pack
@@ -252,9 +260,10 @@ def contact_torques(model: RobotModel, q, contact=None) -> np.ndarray:
 
 
 def mass_matrix(model: RobotModel, q) -> np.ndarray:
-    """``M(Θ)``, n×n symmetric positive definite, by the composite-rigid-body method.
+    """
+    ``M(Θ)``, n×n symmetric positive definite, by the composite-rigid-body method.
 
-    Column j equals RNEA with ``Θ̇ = 0``, gravity off, ``Θ̈ = e_j`` (equations.md); the
+    Column j equals RNEA with ``Θ̇ = 0``, gravity off, ``Θ̈ = e_j`` (doc/equations.md §6.2); the
     tests check both. ``q`` of shape ``(N, n)`` gives ``(N, n, n)``.
     """
     jit = _backend.compiled()
@@ -281,7 +290,8 @@ def _friction(model: RobotModel, qd: np.ndarray, qdd) -> np.ndarray:
 
 
 def friction_torques(model: RobotModel, q, qd, qdd=None) -> np.ndarray:
-    """Joint friction ``F(Θ, Θ̇)`` (equations.md, "Friction"): viscous + Coulomb + static.
+    """
+    Joint friction ``F(Θ, Θ̇)`` (doc/equations.md §9): viscous + Coulomb + static.
 
     * ``|θ̇| > velocity_threshold``: ``τ_f = c·sgn(θ̇) + v·θ̇`` (dynamic Coulomb level c).
     * ``|θ̇| ≤ velocity_threshold``: ``τ_f = s·clip(u / velocity_threshold, −1, 1) + v·θ̇``
@@ -301,7 +311,8 @@ def friction_torques(model: RobotModel, q, qd, qdd=None) -> np.ndarray:
 
 
 def coriolis_centrifugal(model: RobotModel, q) -> tuple[np.ndarray, np.ndarray]:
-    """``(B(Θ), C(Θ))`` of the configuration-space form ``V = B [Θ̇Θ̇] + C [Θ̇²]``.
+    """
+    ``(B(Θ), C(Θ))`` of the configuration-space form ``V = B [Θ̇Θ̇] + C [Θ̇²]``.
 
     ``[Θ̇Θ̇] = [θ̇1θ̇2, θ̇1θ̇3, …, θ̇_{n−1}θ̇_n]`` (that order), so ``B`` is n × n(n−1)/2 and
     ``C`` is n × n. V is quadratic in Θ̇: ``C[:, j] = V(e_j)``, and
@@ -324,7 +335,8 @@ def coriolis_centrifugal(model: RobotModel, q) -> tuple[np.ndarray, np.ndarray]:
 def forward_dynamics(
     model: RobotModel, q, qd, tau, *, contact=None, friction: bool = True
 ) -> np.ndarray:
-    """``Θ̈`` from ``τ`` (the simulation problem): solves ``M Θ̈ = τ − (V + G + F + Jᵀ F_c)``.
+    """
+    ``Θ̈`` from ``τ`` (the simulation problem): solves ``M Θ̈ = τ − (V + G + F + Jᵀ F_c)``.
 
     Uses a Cholesky solve with ``M`` (never its inverse). Batches of shape ``(N, n)`` work.
     """
@@ -361,8 +373,8 @@ def forward_kinematics(model: RobotModel, q) -> np.ndarray:
     q = _array(model, 'q', q, batch_ok=False)
     f = _frames(model, q)
     t = np.zeros((model.dof + 1, 4, 4))
-    t[:, :3, :3] = f[:, _kernels.R00 : _kernels.R22 + 1].reshape(-1, 3, 3)
-    t[:, :3, 3] = f[:, _kernels.PX : _kernels.PZ + 1]
+    t[:, :3, :3] = f[:, _kernels.R00:_kernels.R22 + 1].reshape(-1, 3, 3)
+    t[:, :3, 3] = f[:, _kernels.PX:_kernels.PZ + 1]
     t[:, 3, 3] = 1.0
     return t
 
@@ -395,7 +407,7 @@ def _jacobians(model: RobotModel, q: np.ndarray, qd: np.ndarray, frame: str):
     if frame == 'base':
         return j, jd
     # tool frame: J_T = diag(Rᵀ, Rᵀ) J_0 ;  J̇_T = diag(Rᵀ, Rᵀ) (J̇_0 − [ω_T]× J_0)
-    r = f[n, _kernels.R00 : _kernels.R22 + 1].reshape(3, 3)
+    r = f[n, _kernels.R00:_kernels.R22 + 1].reshape(3, 3)
     w = j[3:] @ qd
     wx = np.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]])
     jt = np.vstack([r.T @ j[:3], r.T @ j[3:]])
@@ -404,7 +416,8 @@ def _jacobians(model: RobotModel, q: np.ndarray, qd: np.ndarray, frame: str):
 
 
 def jacobian(model: RobotModel, q, frame: str = 'tool') -> np.ndarray:
-    """Geometric Jacobian of the tool frame origin, 6×n, linear rows first.
+    """
+    Geometric Jacobian of the tool frame origin, 6×n, linear rows first.
 
     ``frame="tool"``: components in the tool frame {n+1} (``Ẋ = J Θ̇`` as the reference writes
     it for Cartesian dynamics); ``frame="base"``: components in the base frame {0}.
@@ -414,8 +427,11 @@ def jacobian(model: RobotModel, q, frame: str = 'tool') -> np.ndarray:
 
 
 def jacobian_derivative(model: RobotModel, q, qd, frame: str = 'tool') -> np.ndarray:
-    """``J̇ = dJ/dt`` along ``Θ̇`` (same frame convention as :func:`jacobian`), so that
-    ``Ẍ = J Θ̈ + J̇ Θ̇`` (equations.md, "Cartesian space")."""
+    """
+    Return ``J̇ = dJ/dt`` along ``Θ̇`` (same frame convention as :func:`jacobian`).
+
+    So that ``Ẍ = J Θ̈ + J̇ Θ̇`` (doc/equations.md §7.3, §8).
+    """
     q = _array(model, 'q', q, batch_ok=False)
     qd = _array(model, 'qd', qd, batch_ok=False)
     return _jacobians(model, q, qd, frame)[1]
@@ -431,7 +447,8 @@ def cartesian_dynamics(
     rows: Sequence[int] | None = None,
     rcond: float = 1e-9,
 ):
-    """Cartesian-space dynamics ``(M_X, V_X, G_X)`` (equations.md, "Cartesian space").
+    """
+    Cartesian-space dynamics ``(M_X, V_X, G_X)`` (doc/equations.md §8).
 
     ``form="torque"``: ``τ = M_X Ẍ + V_X + G_X`` with ``M_X = M J⁻¹``,
     ``V_X = V − M J⁻¹ J̇ Θ̇``, ``G_X = G``.
@@ -489,6 +506,6 @@ def potential_energy(model: RobotModel, q) -> float:
     k = model.kernel_data()
     e = 0.0
     for i in range(model.dof):
-        p = t[i, :3, :3] @ k[i, _kernels.CX : _kernels.CZ + 1] + t[i, :3, 3]
+        p = t[i, :3, :3] @ k[i, _kernels.CX:_kernels.CZ + 1] + t[i, :3, 3]
         e -= k[i, _kernels.MASS] * float(model.gravity @ p)
     return e

@@ -1,8 +1,9 @@
-"""Inertia tensors: the reference's mass-distribution tools (equations.md, "Inertia").
+"""
+Inertia tensors: the reference's mass-distribution tools (doc/equations.md §2).
 
 Conventions used throughout the package:
 
-* An inertia *tensor* is the 3x3 matrix ``^AI`` of equations.md::
+* An inertia *tensor* is the 3x3 matrix ``^AI`` of doc/equations.md §2.1::
 
       ^AI = [[ Ixx, -Ixy, -Ixz],
              [-Ixy,  Iyy, -Iyz],
@@ -37,7 +38,8 @@ __all__ = [
 
 
 def tensor(six: Sequence[float]) -> np.ndarray:
-    """3x3 inertia tensor from its six entries ``[Ixx, Iyy, Izz, Ixy, Ixz, Iyz]``.
+    """
+    3x3 inertia tensor from its six entries ``[Ixx, Iyy, Izz, Ixy, Ixz, Iyz]``.
 
     The entries are matrix elements (URDF sign convention): ``tensor(e)[0, 1] == e[3]``.
     A 3x3 input is returned (as a float array) unchanged.
@@ -54,7 +56,11 @@ def tensor(six: Sequence[float]) -> np.ndarray:
 
 
 def entries(inertia: np.ndarray) -> list[float]:
-    """The six entries ``[Ixx, Iyy, Izz, Ixy, Ixz, Iyz]`` of a 3x3 tensor (inverse of :func:`tensor`)."""
+    """
+    Return the six entries ``[Ixx, Iyy, Izz, Ixy, Ixz, Iyz]`` of a 3x3 tensor.
+
+    The inverse of :func:`tensor`.
+    """
     i = np.asarray(inertia, dtype=float)
     return [
         float(i[0, 0]),
@@ -72,7 +78,8 @@ def _shift(mass: float, p: np.ndarray) -> np.ndarray:
 
 
 def parallel_axis(inertia_com, mass: float, p) -> np.ndarray:
-    """Parallel-axis theorem: ``^AI = ^CI + m (PᵀP·I₃ − P Pᵀ)`` (equations.md, "Inertia").
+    """
+    Parallel-axis theorem: ``^AI = ^CI + m (PᵀP·I₃ − P Pᵀ)`` (doc/equations.md §2.2).
 
     ``inertia_com`` is the tensor about the centre of mass (3x3 or six entries), ``p`` the
     centre of mass expressed in {A}, whose axes are parallel to those of {C}.
@@ -92,7 +99,8 @@ def rotate(inertia, rotation) -> np.ndarray:
 
 
 def principal_axes(inertia) -> tuple[np.ndarray, np.ndarray]:
-    """Principal moments (ascending) and principal axes (columns, right-handed) of a tensor.
+    """
+    Principal moments (ascending) and principal axes (columns, right-handed) of a tensor.
 
     ``axes.T @ I @ axes == diag(moments)``: the eigen-decomposition the reference describes.
     """
@@ -103,30 +111,34 @@ def principal_axes(inertia) -> tuple[np.ndarray, np.ndarray]:
     return moments, axes
 
 
-def box(mass: float, w: float, l: float, h: float) -> np.ndarray:
-    """Uniform box about its centre: ``diag(m/12 (l²+h²), m/12 (w²+h²), m/12 (l²+w²))``.
+def box(mass: float, width: float, length: float, height: float) -> np.ndarray:
+    """
+    Uniform box about its centre: ``diag(m/12 (l²+h²), m/12 (w²+h²), m/12 (l²+w²))``.
 
-    ``w`` along x, ``l`` along y, ``h`` along z (equations.md worked example).
+    Width ``w`` along x, length ``l`` along y, height ``h`` along z (doc/equations.md §2.4).
     """
     m = float(mass)
-    return np.diag(
-        [m / 12.0 * (l * l + h * h), m / 12.0 * (w * w + h * h), m / 12.0 * (l * l + w * w)]
-    )
+    w2, l2, h2 = width * width, length * length, height * height
+    return np.diag([m / 12.0 * (l2 + h2), m / 12.0 * (w2 + h2), m / 12.0 * (l2 + w2)])
 
 
-def box_corner(mass: float, w: float, l: float, h: float) -> np.ndarray:
-    """Uniform box about a corner at the origin, edges along +x, +y, +z (equations.md)::
+def box_corner(mass: float, width: float, length: float, height: float) -> np.ndarray:
+    """
+    Uniform box about a corner at the origin, edges along +x, +y, +z.
+
+    With width ``w``, length ``l``, height ``h``, the tensor is (doc/equations.md §2.4)::
 
     [[ m/3 (l²+h²), -m/4 w l,    -m/4 h w   ],
      [ -m/4 w l,    m/3 (w²+h²), -m/4 h l   ],
      [ -m/4 h w,    -m/4 h l,    m/3 (l²+w²)]]
     """
     m = float(mass)
+    w, h = width, height
     return np.array(
         [
-            [m / 3.0 * (l * l + h * h), -m / 4.0 * w * l, -m / 4.0 * h * w],
-            [-m / 4.0 * w * l, m / 3.0 * (w * w + h * h), -m / 4.0 * h * l],
-            [-m / 4.0 * h * w, -m / 4.0 * h * l, m / 3.0 * (l * l + w * w)],
+            [m / 3.0 * (length * length + h * h), -m / 4.0 * w * length, -m / 4.0 * h * w],
+            [-m / 4.0 * w * length, m / 3.0 * (w * w + h * h), -m / 4.0 * h * length],
+            [-m / 4.0 * h * w, -m / 4.0 * h * length, m / 3.0 * (length * length + w * w)],
         ]
     )
 
@@ -134,7 +146,8 @@ def box_corner(mass: float, w: float, l: float, h: float) -> np.ndarray:
 def combine(
     bodies: Iterable[tuple[float, Sequence[float], np.ndarray]],
 ) -> tuple[float, np.ndarray, np.ndarray]:
-    """Merge rigid bodies ``(mass, com, inertia_about_com)`` given in one frame into one body.
+    """
+    Merge rigid bodies ``(mass, com, inertia_about_com)`` given in one frame into one body.
 
     Returns ``(mass, com, inertia_about_com)`` of the union, exact by the parallel-axis theorem.
     A union of zero total mass returns a zero body at the origin.
@@ -151,7 +164,11 @@ def combine(
 
 
 def triangle_violations(inertia, tol: float = 1e-12) -> list[str]:
-    """The triangle inequalities ``Ixx+Iyy ≥ Izz`` (and permutations) that the principal moments break."""
+    """
+    Return the triangle inequalities that the principal moments break.
+
+    ``Ixx+Iyy ≥ Izz`` and permutations.
+    """
     moments, _ = principal_axes(inertia)
     a, b, c = moments
     scale = max(1.0, abs(a) + abs(b) + abs(c))
@@ -163,7 +180,8 @@ def triangle_violations(inertia, tol: float = 1e-12) -> list[str]:
 
 
 def check(inertia, *, name: str = 'inertia', tol: float = 1e-10) -> tuple[np.ndarray, list[str]]:
-    """Validate a tensor: finite, symmetric, positive semi-definite.
+    """
+    Validate a tensor: finite, symmetric, positive semi-definite.
 
     Returns ``(tensor, warnings)``; triangle-inequality violations (found in some published
     tables) are warnings, not errors. Raises ``ValueError`` naming ``name`` otherwise.

@@ -1,4 +1,5 @@
-"""The constant robot model: joints, link inertias, tool frame, friction, payload, contact.
+"""
+The constant robot model: joints, link inertias, tool frame, friction, payload, contact.
 
 A :class:`RobotModel` is immutable. Changing friction, payload, contact or gravity returns a
 new model (``with_friction``, ``with_payload``, ``with_contact``, ``with_gravity``), so a
@@ -97,7 +98,7 @@ class Joint:
     """One joint and the link it moves (see the module docstring for frames and units)."""
 
     name: str
-    type: str = REVOLUTE
+    type: str = REVOLUTE  # noqa: A003 (public API field, as in URDF <joint type>)
     rotation: np.ndarray = field(default_factory=lambda: np.eye(3))
     translation: np.ndarray = field(default_factory=lambda: np.zeros(3))
     mass: float = 0.0
@@ -145,7 +146,8 @@ class Joint:
 
 @dataclass(frozen=True, eq=False)
 class Friction:
-    """Per-joint friction, added to the rigid-body torque (equations.md, "Friction").
+    """
+    Per-joint friction, added to the rigid-body torque (doc/equations.md §9).
 
     ``tau_f = coulomb·sgn(qd) + viscous·qd`` when ``|qd| > velocity_threshold``; inside the
     band the Coulomb term is replaced by ``static·clip(u/velocity_threshold, -1, 1)`` with
@@ -187,7 +189,11 @@ class Friction:
 
 @dataclass(frozen=True, eq=False)
 class Payload:
-    """Rigid body fixed to the tool frame: mass [kg], com [m] and inertia about the com, tool axes."""
+    """
+    Rigid body fixed to the tool frame: mass [kg], com [m], inertia about the com.
+
+    All in tool axes.
+    """
 
     mass: float = 0.0
     com: np.ndarray = field(default_factory=lambda: np.zeros(3))
@@ -209,8 +215,12 @@ class Payload:
 
 @dataclass(frozen=True, eq=False)
 class Contact:
-    """Craig's ``f_{n+1}``, ``n_{n+1}``: the force [N] and moment [N·m] the end effector exerts
-    on the environment, in the tool frame, moment about the tool-frame origin."""
+    """
+    Craig's ``f_{n+1}``, ``n_{n+1}``: the end effector's wrench on the environment.
+
+    The force [N] and moment [N·m] the end effector exerts on the environment, in the tool
+    frame, moment about the tool-frame origin.
+    """
 
     force: np.ndarray = field(default_factory=lambda: np.zeros(3))
     torque: np.ndarray = field(default_factory=lambda: np.zeros(3))
@@ -222,7 +232,8 @@ class Contact:
 
 @dataclass(frozen=True, eq=False)
 class RobotModel:
-    """An immutable serial-chain robot (see the module docstring for frames and units).
+    """
+    An immutable serial-chain robot (see the module docstring for frames and units).
 
     Build it with :meth:`from_parameters`, :meth:`from_yaml` or :meth:`from_urdf`, or directly
     from :class:`Joint` objects.
@@ -281,7 +292,7 @@ class RobotModel:
     # ------------------------------------------------------------------ properties
     @property
     def dof(self) -> int:
-        """Number of joints n."""
+        """Return the number of joints n."""
         return len(self.joints)
 
     @property
@@ -315,7 +326,7 @@ class RobotModel:
         velocity_threshold=None,
         breakaway_lookahead=None,
     ) -> 'RobotModel':
-        """A new model with the given friction coefficients replaced (others kept)."""
+        """Return a new model with the given friction coefficients replaced (others kept)."""
         for key, value in (('viscous', viscous), ('coulomb', coulomb), ('static', static)):
             if value is not None and np.size(value) != self.dof:
                 raise ModelError(
@@ -338,15 +349,23 @@ class RobotModel:
         return dataclasses.replace(self, friction=new)
 
     def with_payload(self, mass=0.0, com=(0.0, 0.0, 0.0), inertia=(0.0,) * 6) -> 'RobotModel':
-        """A new model carrying a rigid payload fixed to the tool frame (com, inertia in tool axes)."""
+        """
+        Return a new model carrying a rigid payload fixed to the tool frame.
+
+        ``com``, ``inertia`` in tool axes.
+        """
         return dataclasses.replace(self, payload=Payload(mass, com, _payload_tensor(inertia)))
 
     def with_contact(self, force=(0.0, 0.0, 0.0), torque=(0.0, 0.0, 0.0)) -> 'RobotModel':
-        """A new model whose end effector exerts ``force``/``torque`` on the environment (tool frame)."""
+        """
+        Return a new model whose end effector exerts ``force``/``torque`` on the environment.
+
+        Both in the tool frame.
+        """
         return dataclasses.replace(self, contact=Contact(force, torque))
 
     def with_gravity(self, gravity) -> 'RobotModel':
-        """A new model with another gravity vector (base frame, m/s²)."""
+        """Return a new model with another gravity vector (base frame, m/s²)."""
         return dataclasses.replace(self, gravity=gravity)
 
     # ------------------------------------------------------------------ kernel data
@@ -360,7 +379,8 @@ class RobotModel:
         return _inertia.combine([(last.mass, last.com, last.inertia), pay])
 
     def kernel_data(self) -> np.ndarray:
-        """The model packed for the algorithms: an ``(n+1, KERNEL_WIDTH)`` read-only array.
+        """
+        Return the model packed for the algorithms: an ``(n+1, KERNEL_WIDTH)`` read-only array.
 
         Row i < n (joint i+1 in Craig's numbering): placement, mass, centre of mass, inertia
         about the centre of mass and joint type, in the columns named in
@@ -380,18 +400,18 @@ class RobotModel:
         n = self.dof
         k = np.zeros((n + 1, KERNEL_WIDTH))
         for i, j in enumerate(self.joints):
-            k[i, _k.R00 : _k.R22 + 1] = j.rotation.reshape(9)
-            k[i, _k.PX : _k.PZ + 1] = j.translation
+            k[i, _k.R00:_k.R22 + 1] = j.rotation.reshape(9)
+            k[i, _k.PX:_k.PZ + 1] = j.translation
             k[i, _k.MASS] = j.mass
-            k[i, _k.CX : _k.CZ + 1] = j.com
-            k[i, _k.IXX : _k.IYZ + 1] = _inertia.entries(j.inertia)
+            k[i, _k.CX:_k.CZ + 1] = j.com
+            k[i, _k.IXX:_k.IYZ + 1] = _inertia.entries(j.inertia)
             k[i, _k.PRISMATIC] = 1.0 if j.is_prismatic else 0.0
         m, c, ic = self.effective_last_link()
         k[n - 1, _k.MASS] = m
-        k[n - 1, _k.CX : _k.CZ + 1] = c
-        k[n - 1, _k.IXX : _k.IYZ + 1] = _inertia.entries(ic)
-        k[n, _k.R00 : _k.R22 + 1] = self.tool_rotation.reshape(9)
-        k[n, _k.PX : _k.PZ + 1] = self.tool_translation
+        k[n - 1, _k.CX:_k.CZ + 1] = c
+        k[n - 1, _k.IXX:_k.IYZ + 1] = _inertia.entries(ic)
+        k[n, _k.R00:_k.R22 + 1] = self.tool_rotation.reshape(9)
+        k[n, _k.PX:_k.PZ + 1] = self.tool_translation
         k.setflags(write=False)
         return k, k.tolist()
 
@@ -409,9 +429,9 @@ class RobotModel:
             (_k.PACK_ID_NO_GRAVITY, (zero, force, torque)),
             (_k.PACK_GRAVITY, (self.gravity, zero, zero)),
         ):
-            pack[n + row, _k.G_X : _k.G_Z + 1] = gravity
-            pack[n + row, _k.F_X : _k.F_Z + 1] = f
-            pack[n + row, _k.N_X : _k.N_Z + 1] = t
+            pack[n + row, _k.G_X:_k.G_Z + 1] = gravity
+            pack[n + row, _k.F_X:_k.F_Z + 1] = f
+            pack[n + row, _k.N_X:_k.N_Z + 1] = t
         pack.setflags(write=False)
         return KernelPack(pack, not self.friction.is_zero, n, (n, n))
 
@@ -438,7 +458,8 @@ class RobotModel:
     # ------------------------------------------------------------------ loaders
     @classmethod
     def from_parameters(cls, params: Mapping[str, Any]) -> 'RobotModel':
-        """Build a model from the dict a ROS params file holds under ``ros__parameters``.
+        """
+        Build a model from the dict a ROS params file holds under ``ros__parameters``.
 
         Nested dicts and dotted keys (``{"robot.joint1.mass": 1.0}``) are both accepted, and may
         be mixed. Keys outside ``robot``, ``friction``, ``payload`` and ``contact`` (node
@@ -465,7 +486,11 @@ class RobotModel:
         locked_joints=None,
         gravity=(0.0, 0.0, -9.81),
     ) -> 'RobotModel':
-        """Build the chain ``root_link`` → ``tip_link`` of a URDF (see :mod:`newton_euler_ros.urdf`)."""
+        """
+        Build the chain ``root_link`` → ``tip_link`` of a URDF.
+
+        See :mod:`newton_euler_ros.urdf`.
+        """
         from .urdf import model_from_urdf
 
         return model_from_urdf(
@@ -499,8 +524,11 @@ def _payload_tensor(inertia) -> np.ndarray:
 
 
 def joints_from_dh(convention: str, links: Sequence[Mapping[str, Any]], tool_xyz, tool_rpy):
-    """Joints and tool placement from DH rows (dicts with name, type, a, alpha, d, theta,
-    mass, com, inertia, effort_limit; com/inertia in DH link frame {i}).
+    """
+    Build the joints and tool placement from DH rows.
+
+    The rows are dicts with name, type, a, alpha, d, theta, mass, com, inertia, effort_limit;
+    com/inertia in DH link frame {i}.
 
     Returns ``(joints, tool_rotation, tool_translation)`` in joint-frame form.
     """

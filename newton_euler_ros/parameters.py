@@ -1,4 +1,5 @@
-"""The ROS parameter schema (README "Parameter schema") <-> :class:`RobotModel`.
+"""
+The ROS parameter schema (README "Parameter schema") <-> :class:`RobotModel`.
 
 ROS-free: takes the plain dict a params file holds under ``ros__parameters`` (nested or with
 dotted keys), as rclpy parameters or ``yaml.safe_load`` produce it.
@@ -54,7 +55,11 @@ CONTACT_KEYS = {'force', 'torque'}
 
 
 def flatten(params: Mapping[str, Any], prefix: str = '') -> dict[str, Any]:
-    """``{"a": {"b": 1}, "c.d": 2}`` -> ``{"a.b": 1, "c.d": 2}`` (lists are values, not nested)."""
+    """
+    Flatten nested keys: ``{"a": {"b": 1}, "c.d": 2}`` -> ``{"a.b": 1, "c.d": 2}``.
+
+    Lists are values, not nested.
+    """
     out: dict[str, Any] = {}
     for key, value in params.items():
         full = f'{prefix}{key}'
@@ -226,7 +231,8 @@ def model_from_parameters(params: Mapping[str, Any]) -> RobotModel:
 
 
 def friction_from_section(sec: Mapping[str, Any], n: int) -> Friction:
-    """:class:`Friction` from a ``friction`` section.
+    """
+    :class:`Friction` from a ``friction`` section.
 
     Missing ``viscous``/``coulomb`` lists are zeros; a missing ``static`` list equals
     ``coulomb`` (no breakaway peak: the torque is then continuous in velocity).
@@ -250,7 +256,8 @@ def friction_from_section(sec: Mapping[str, Any], n: int) -> Friction:
 
 
 def load_params_file(path, node_name: str | None = None) -> dict[str, Any]:
-    """The ``ros__parameters`` dict of a ROS 2 params file.
+    """
+    Return the ``ros__parameters`` dict of a ROS 2 params file.
 
     Takes the entry for ``node_name`` (with or without leading slash / namespace), else
     ``/**``, else the only entry; wildcard entries are merged under a specific one, as
@@ -319,7 +326,8 @@ def _plain_list(v):
 def model_from_node_parameters(
     flat: Mapping[str, Any], description: str | None = None
 ) -> RobotModel:
-    """The model a node's flat parameters describe (``robot.source: parameters`` or ``urdf``).
+    """
+    Build the model a node's flat parameters describe (``robot.source: parameters`` or ``urdf``).
 
     ``description``: URDF text (for ``urdf``; else the ``robot_description`` parameter).
     Raises :class:`ModelError` naming the parameter; for ``urdf`` without any description yet,
@@ -343,7 +351,7 @@ def _urdf_model(flat: Mapping[str, Any], xml: str) -> RobotModel:
     locked = {}
     for k, v in flat.items():
         if k.startswith('robot.locked_joints.'):
-            locked[k[len('robot.locked_joints.') :]] = _finite_float(k, v)
+            locked[k[len('robot.locked_joints.'):]] = _finite_float(k, v)
     gravity = flat.get('robot.gravity', [0.0, 0.0, -9.81])
     try:
         return RobotModel.from_urdf(

@@ -1,9 +1,10 @@
-"""Closed-form equations of motion: the kernels of :mod:`newton_euler_ros._kernels` run on sympy.
+"""
+Closed-form equations of motion: the kernels of :mod:`newton_euler_ros._kernels` run on sympy.
 
 The numeric library and this module share ONE implementation of the iterations: the
 scalar-arithmetic functions ``_kernels.rnea``, ``_kernels.crba``, ``_kernels.forward_kinematics``
 and ``_kernels.jacobian`` are called here with sympy symbols in place of floats (``c_i``,
-``s_i`` stand for ``cos θ_i``, ``sin θ_i``). Nothing of equations.md is re-derived.
+``s_i`` stand for ``cos θ_i``, ``sin θ_i``). Nothing of doc/equations.md §4–§8 is re-derived.
 
 * ``τ``: RNEA on symbols (gravity and the model's contact wrench on, plus friction).
 * ``M(Θ)``: CRBA on symbols. ``V(Θ, Θ̇)``: RNEA with ``Θ̈ = 0``, gravity off.
@@ -13,7 +14,7 @@ and ``_kernels.jacobian`` are called here with sympy symbols in place of floats 
   construction as :func:`newton_euler_ros.dynamics.coriolis_centrifugal`.
 * ``F(Θ̇)``: friction ``f_c sgn(θ̇) + f_v θ̇`` (the moving branch of
   :func:`~newton_euler_ros.dynamics.friction_torques`; the static band is not modelled).
-* Cartesian ``M_X, V_X, G_X`` (equations.md "Cartesian space", force or torque form) from
+* Cartesian ``M_X, V_X, G_X`` (doc/equations.md §8, force or torque form) from
   the symbolic Jacobian and ``J̇`` in the tool or base frame.
 
 Parameters: ``parameters="symbols"`` (default) replaces link parameters by symbols whose
@@ -80,7 +81,7 @@ QUANTITIES = ('tau', 'M', 'V', 'G', 'B', 'C', 'F')
 
 
 def _clean(v: float):
-    """A config number as an exact sympy value where it is 0 or ±1 (rotation entries)."""
+    """Return a config number as an exact sympy value where it is 0 or ±1 (rotation entries)."""
     v = float(v)
     if abs(v) < _EPS:
         return sp.Integer(0)
@@ -124,8 +125,11 @@ def _symbolic_inputs(
     length = _Namer('l', values)
 
     def param(name: str, v: float, keep_zero: bool = False, **assumptions):
-        """The symbol ``name`` standing for ``v`` (recorded in ``values``); an exact 0 for a
-        zero value unless ``keep_zero``."""
+        """
+        Return the symbol ``name`` standing for ``v`` (recorded in ``values``).
+
+        An exact 0 for a zero value unless ``keep_zero``.
+        """
         if abs(v) < _EPS and not keep_zero:
             return sp.Integer(0)
         s = sp.Symbol(name, **assumptions)
@@ -178,8 +182,12 @@ def _symbolic_inputs(
 
 
 def _simplify(expr, dyn: Sequence, trig: dict):
-    """Expand, split into monomials of the dynamic variables ``dyn`` (θ̇, θ̈), trigsimp each
-    coefficient (combining ``c1 c2 − s1 s2`` into ``cos(θ1+θ2)``) and factor it."""
+    """
+    Expand, trigsimp and factor ``expr`` monomial by monomial.
+
+    Splits into monomials of the dynamic variables ``dyn`` (θ̇, θ̈), trigsimps each
+    coefficient (combining ``c1 c2 − s1 s2`` into ``cos(θ1+θ2)``) and factors it.
+    """
     e = sp.expand(_integer_floats(expr)).xreplace(trig)
     if e == 0:
         return sp.Integer(0)
@@ -194,8 +202,11 @@ def _simplify(expr, dyn: Sequence, trig: dict):
 
 
 def _integer_floats(expr):
-    """``2.0 → 2`` (kernel constants such as ``2.0 *`` and ``1.0``) so that symbolic results
-    are exact. Rebuilds the expression DAG once per distinct node."""
+    """
+    Turn ``2.0 → 2`` (kernel constants such as ``2.0 *`` and ``1.0``).
+
+    So that symbolic results are exact. Rebuilds the expression DAG once per distinct node.
+    """
     memo: dict = {}
 
     def rec(e):  # keyed by id (hash(Float(2.0)) == hash(Integer(2)))
@@ -215,10 +226,13 @@ def _integer_floats(expr):
 
 
 def _simplify_rational(expr, dyn: Sequence, trig: dict):
-    """For Cartesian entries, rational in ``c_i, s_i``: reduce the numerator modulo
-    ``c_i² + s_i² = 1`` (Gröbner reduction, ``c_i² → 1 − s_i²``), split it into terms over
-    their own reduced denominators (``m2 + m1/s2²`` rather than one fraction), then simplify
-    every group like :func:`_simplify`."""
+    """
+    Simplify a Cartesian entry, rational in ``c_i, s_i``.
+
+    Reduces the numerator modulo ``c_i² + s_i² = 1`` (Gröbner reduction, ``c_i² → 1 − s_i²``),
+    splits it into terms over their own reduced denominators (``m2 + m1/s2²`` rather than one
+    fraction), then simplifies every group like :func:`_simplify`.
+    """
     e = sp.cancel(sp.together(sp.expand(_integer_floats(expr))))
     if e == 0:
         return sp.Integer(0)
@@ -244,7 +258,8 @@ def _simplify_rational(expr, dyn: Sequence, trig: dict):
 
 
 class ClosedForm:
-    """Closed-form dynamics of one model (quantities computed lazily, then cached).
+    """
+    Closed-form dynamics of one model (quantities computed lazily, then cached).
 
     ``q, qd, qdd``: the joint symbols (``q1..qn``, ``qd1..``, ``qdd1..``). Expressions use the
     symbols ``c1, s1, ...`` for ``cos q_i, sin q_i`` when unsimplified, and ``sympy.cos``/``sin``
@@ -325,7 +340,11 @@ class ClosedForm:
 
     @cached_property
     def tau(self) -> sp.Matrix:
-        """``τ = M Θ̈ + V + G + F`` (+ the model's contact wrench): what ``inverse_dynamics`` returns."""
+        """
+        ``τ = M Θ̈ + V + G + F`` (+ the model's contact wrench).
+
+        What ``inverse_dynamics`` returns.
+        """
         return self.rigid_tau + self.F
 
     @cached_property
@@ -398,8 +417,11 @@ class ClosedForm:
 
     # ------------------------------------------------------------------ kinematics / Cartesian
     def jacobians(self, frame: str = 'tool', simplify: bool | None = None):
-        """Symbolic geometric Jacobian ``J`` (6×n, linear rows first) and ``J̇`` of the tool frame,
-        components in ``frame`` ('tool' or 'base'), from the kinematics kernels."""
+        """
+        Symbolic geometric Jacobian ``J`` (6×n, linear rows first) and ``J̇`` of the tool frame.
+
+        Components in ``frame`` ('tool' or 'base'), from the kinematics kernels.
+        """
         if frame not in ('tool', 'base'):
             raise ValueError(f"frame: expected 'tool' or 'base', got {frame!r}")
         n = self.n
@@ -411,7 +433,8 @@ class ClosedForm:
         _kernels.jacobian(self._K, self._c, self._s, q, list(self.qd), frames, J, Jd)
         J, Jd = sp.Matrix(J), sp.Matrix(Jd)
         if frame == 'tool':
-            # J_T = diag(Rᵀ, Rᵀ) J_0 ;  J̇_T = diag(Rᵀ, Rᵀ) (J̇_0 − [ω_T]× J_0)   (as dynamics.jacobian)
+            # J_T = diag(Rᵀ, Rᵀ) J_0 ;  J̇_T = diag(Rᵀ, Rᵀ) (J̇_0 − [ω_T]× J_0)
+            # (as dynamics.jacobian)
             r = sp.Matrix(3, 3, frames[n][:9])
             w = J[3:, :] * sp.Matrix(self.qd)
             wx = sp.Matrix([[0, -w[2], w[1]], [w[2], 0, -w[0]], [-w[1], w[0], 0]])
@@ -428,8 +451,12 @@ class ClosedForm:
     def cartesian(
         self, form: str = 'force', frame: str = 'tool', rows: Sequence[int] | None = None
     ):
-        """``(M_X, V_X, G_X)`` (equations.md, "Cartesian space"); ``rows`` select task rows of the
-        6×n Jacobian so that it is square (e.g. ``(0, 1)``: planar x, y)."""
+        """
+        Cartesian-space dynamics ``(M_X, V_X, G_X)`` (doc/equations.md §8).
+
+        ``rows`` select task rows of the 6×n Jacobian so that it is square (e.g. ``(0, 1)``:
+        planar x, y).
+        """
         if form not in ('force', 'torque'):
             raise ValueError(f"form: expected 'force' or 'torque', got {form!r}")
         if self.n > CARTESIAN_MAX_DOF:
@@ -472,14 +499,20 @@ class ClosedForm:
         return to_text(self, quantities, extra)
 
     def latex(self, quantities: Sequence[str] = ('tau',), extra=None) -> str:
-        """LaTeX (``align*``), ``c_{12}`` notation, ``θ, \\dot θ, \\ddot θ`` (``d`` for prismatic)."""
+        r"""
+        Return LaTeX (``align*``) of the closed form.
+
+        ``c_{12}`` notation, ``θ, \dot θ, \ddot θ`` (``d`` for prismatic).
+        """
         return to_latex(self, quantities, extra)
 
     def python_source(self, quantities: Sequence[str] = QUANTITIES) -> str:
-        """A standalone Python module evaluating the closed form (see the module docstring)."""
+        """Return a standalone Python module evaluating the closed form (see the module doc)."""
         return _python_source(self, quantities)
 
-    def compile(self, quantities: Sequence[str] = QUANTITIES) -> types.SimpleNamespace:
+    def compile(  # noqa: A003 (public API name: compile the generated source)
+        self, quantities: Sequence[str] = QUANTITIES
+    ) -> types.SimpleNamespace:
         """Execute :meth:`python_source`; returns a namespace with the generated functions."""
         src = self.python_source(quantities)
         ns: dict = {}
@@ -490,8 +523,12 @@ class ClosedForm:
 def closed_form(
     model: RobotModel, parameters: str = 'symbols', simplify: bool | None = None, **kw
 ) -> ClosedForm:
-    """:class:`ClosedForm` of ``model`` (``parameters``: 'symbols' or 'numeric'; ``simplify``
-    defaults to ``dof <= SIMPLIFY_MAX_DOF``)."""
+    """
+    Return the :class:`ClosedForm` of ``model``.
+
+    ``parameters``: 'symbols' or 'numeric'; ``simplify`` defaults to
+    ``dof <= SIMPLIFY_MAX_DOF``.
+    """
     return ClosedForm(model, parameters, simplify, **kw)
 
 
@@ -512,6 +549,7 @@ def _angle_indices(arg, cf: ClosedForm):
 
 
 class _TextPrinter(StrPrinter):
+
     def __init__(self, cf, settings=None):
         super().__init__(settings or {})
         self.cf = cf
@@ -530,6 +568,7 @@ class _TextPrinter(StrPrinter):
 
 
 class _LatexPrinter(LatexPrinter):
+
     def __init__(self, cf, settings=None):
         names = {}
         for i in range(cf.n):
@@ -593,8 +632,12 @@ def _header(cf: ClosedForm) -> list[str]:
 
 
 def _rows(cf: ClosedForm, quantities, extra):
-    """Per block ``(label, latex_label, substitutions, [(index, expr)])``: the entries as they
-    are when simplified, else through ``sympy.cse`` (common subexpressions x0, x1, ... first)."""
+    """
+    Yield per block ``(label, latex_label, substitutions, [(index, expr)])``.
+
+    The entries as they are when simplified, else through ``sympy.cse`` (common
+    subexpressions x0, x1, ... first).
+    """
     for lab, llab, ent in _blocks(cf, quantities, extra):
         if cf.simplified:
             yield lab, llab, [], ent
@@ -604,8 +647,11 @@ def _rows(cf: ClosedForm, quantities, extra):
 
 
 def to_text(cf: ClosedForm, quantities: Sequence[str] = ('tau',), extra=None) -> str:
-    """Plain text of ``quantities`` (names of :data:`QUANTITIES`) and ``extra`` matrices
-    (``(label, latex_label, Matrix)`` triples, e.g. the Cartesian ``M_X``)."""
+    """
+    Plain text of ``quantities`` (names of :data:`QUANTITIES`) and ``extra`` matrices.
+
+    ``extra``: ``(label, latex_label, Matrix)`` triples, e.g. the Cartesian ``M_X``.
+    """
     pr = _TextPrinter(cf)
     lines = _header(cf)
     for lab, _, subs, ent in _rows(cf, quantities, extra):
@@ -616,7 +662,7 @@ def to_text(cf: ClosedForm, quantities: Sequence[str] = ('tau',), extra=None) ->
 
 
 def to_latex(cf: ClosedForm, quantities: Sequence[str] = ('tau',), extra=None) -> str:
-    """LaTeX ``align*`` of ``quantities`` and ``extra`` matrices (see :func:`to_text`)."""
+    """Return LaTeX ``align*`` of ``quantities`` and ``extra`` matrices (see :func:`to_text`)."""
     pr = _LatexPrinter(cf)
     rows = []
     for _, llab, subs, ent in _rows(cf, quantities, extra):
@@ -627,6 +673,7 @@ def to_latex(cf: ClosedForm, quantities: Sequence[str] = ('tau',), extra=None) -
 
 # ---------------------------------------------------------------------------- code generation
 class _CodePrinter(PythonCodePrinter):
+
     def _print_Symbol(self, expr):
         return expr.name
 
@@ -684,7 +731,7 @@ def _python_source(cf: ClosedForm, quantities: Sequence[str]) -> str:
         if name in ('tau', 'V', 'G', 'F'):
             lines.append(f"    return [{', '.join(vals)}]")
         else:
-            rows = [', '.join(vals[i * m.cols : (i + 1) * m.cols]) for i in range(m.rows)]
+            rows = [', '.join(vals[i * m.cols:(i + 1) * m.cols]) for i in range(m.rows)]
             lines.append('    return [' + ', '.join(f'[{r}]' for r in rows) + ']')
         lines.append('')
         lines.append('')

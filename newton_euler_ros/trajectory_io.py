@@ -1,4 +1,5 @@
-"""Joint trajectories as CSV, and the feed-forward torque breakdown over a trajectory.
+"""
+Joint trajectories as CSV, and the feed-forward torque breakdown over a trajectory.
 
 CSV format (one header row, comma separated; blank lines and lines starting with ``#`` are
 skipped)::
@@ -63,7 +64,11 @@ class TrajectoryError(ValueError):
 
 @dataclass
 class Trajectory:
-    """Samples of a joint trajectory: ``t`` (N,), ``q``, ``qd``, ``qdd`` (N, n) in model joint order."""
+    """
+    Samples of a joint trajectory.
+
+    ``t`` (N,), ``q``, ``qd``, ``qdd`` (N, n) in model joint order.
+    """
 
     joint_names: tuple
     t: np.ndarray
@@ -78,8 +83,12 @@ class Trajectory:
 
 
 def differentiate(t: np.ndarray, x: np.ndarray) -> np.ndarray:
-    """``dx/dt`` along axis 0: second-order central differences inside, second-order one-sided
-    differences at both ends (``numpy.gradient(..., edge_order=2)``; non-uniform ``t`` allowed)."""
+    """
+    Return ``dx/dt`` along axis 0.
+
+    Second-order central differences inside, second-order one-sided differences at both ends
+    (``numpy.gradient(..., edge_order=2)``; non-uniform ``t`` allowed).
+    """
     return np.gradient(
         np.asarray(x, dtype=float), np.asarray(t, dtype=float), axis=0, edge_order=2
     )
@@ -100,7 +109,7 @@ def _classify(header: list[str], joints: tuple, allow_extra: bool):
             key = None
             for prefix, kind in (('qdd_', 'qdd'), ('qd_', 'qd'), ('q_', 'q')):
                 if col.startswith(prefix):
-                    name = col[len(prefix) :]
+                    name = col[len(prefix):]
                     if name not in joints:
                         raise TrajectoryError(
                             f'column {col!r}: unknown joint {name!r} '
@@ -242,7 +251,8 @@ def torque_breakdown(
     chunk: int = 2000,
     progress: Callable[[int, int], None] | None = None,
 ) -> dict:
-    """Feed-forward torque over a trajectory and its parts (arrays of shape (N, n)).
+    """
+    Feed-forward torque over a trajectory and its parts (arrays of shape (N, n)).
 
     Keys: ``total`` (:func:`~newton_euler_ros.dynamics.inverse_dynamics`), ``inertial``
     (``M(Θ)Θ̈``, CRBA), ``velocity`` (``V(Θ,Θ̇)``), ``gravity`` (``G(Θ)``), ``friction``
@@ -300,10 +310,13 @@ def example_trajectory(
     amplitude: float = 1.0,
     start=None,
 ) -> Trajectory:
-    """A demo motion: every joint goes out and back with minimum-jerk (quintic) blends, starting
-    and ending at rest at ``start`` (default all zeros). Revolute joints move ``±amplitude`` rad
-    (alternating sign, decreasing towards the wrist), prismatic joints ``±0.1·amplitude`` m.
-    ``qd``, ``qdd`` are exact (analytic), not differentiated."""
+    """
+    Return a demo motion that starts and ends at rest at ``start`` (default all zeros).
+
+    Every joint goes out and back with minimum-jerk (quintic) blends. Revolute joints move
+    ``±amplitude`` rad (alternating sign, decreasing towards the wrist), prismatic joints
+    ``±0.1·amplitude`` m. ``qd``, ``qdd`` are exact (analytic), not differentiated.
+    """
     if not (duration > 0.0 and math.isfinite(duration)):
         raise ValueError(f'duration: must be a positive number of seconds, got {duration}')
     if not (rate > 0.0 and math.isfinite(rate)):

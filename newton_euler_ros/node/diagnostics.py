@@ -1,4 +1,5 @@
-"""Statistics and ``/diagnostics`` of the node, without ROS.
+"""
+Statistics and ``/diagnostics`` of the node, without ROS.
 
 :func:`diagnostics` turns the state of an :class:`~newton_euler_ros.node.logic.
 InverseDynamicsLogic` into ``[(name, level, message, {key: value})]`` statuses; the rclpy
@@ -158,7 +159,7 @@ def mass_matrix_status(s: MassMatrixStats | None) -> tuple:
 
 
 def model_status(logic) -> tuple:
-    """The running model: name, joints, masses, generation, warnings and notes."""
+    """Report the running model: name, joints, masses, generation, warnings and notes."""
     model = logic.model
     values = {
         'name': model.name,

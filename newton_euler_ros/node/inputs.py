@@ -1,4 +1,5 @@
-"""Input messages of the node, without ROS: validation with a reason, and the joint-state merger.
+"""
+Input messages of the node, without ROS: validation with a reason, and the joint-state merger.
 
 * :class:`JointStateMerger` -- JointState (by *name*) -> q, qd in model order; partial and
   reordered messages are merged; the state is complete once every model joint was seen.
@@ -26,10 +27,13 @@ __all__ = [
     'stamp_ok',
 ]
 
-#: every rejection the node counts, ``<input>.<reason>`` -> what it means (README "Failure behaviour")
+#: every rejection the node counts, ``<input>.<reason>`` -> what it means
+#: (README "Failure behaviour")
 REJECTION_REASONS = {
     'joint_states.empty': 'no names in the message',
-    'joint_states.length_mismatch': 'position (or non-empty velocity) length differs from name length',
+    'joint_states.length_mismatch': (
+        'position (or non-empty velocity) length differs from name length'
+    ),
     'joint_states.duplicate_name': 'a joint name appears twice',
     'joint_states.no_model_joints': "none of the model's joints in the message",
     'joint_states.non_finite': 'NaN/Inf in position or velocity of a model joint',
@@ -40,12 +44,16 @@ REJECTION_REASONS = {
     'reference.duplicate_name': 'a joint name appears twice',
     'reference.unknown_name': 'a joint the model does not have',
     'reference.missing_joints': 'not every model joint named',
-    'reference.length_mismatch': 'positions/velocities/accelerations of points[0] do not match joint_names',
+    'reference.length_mismatch': (
+        'positions/velocities/accelerations of points[0] do not match joint_names'
+    ),
     'reference.non_finite': 'NaN/Inf in points[0]',
     'contact_wrench.non_finite': 'NaN/Inf in force or torque',
     'contact_wrench.wrong_frame': 'header.frame_id is neither empty nor the contact frame',
     'contact_wrench.stamp_backwards': 'header stamp older than the last accepted wrench',
-    'robot_description.invalid': 'URDF could not be turned into a model (the old model keeps running)',
+    'robot_description.invalid': (
+        'URDF could not be turned into a model (the old model keeps running)'
+    ),
     'output.non_finite': 'a computed output was not finite (nothing published)',
 }
 
@@ -64,8 +72,12 @@ def stamp_ok(stamp: float) -> bool:
 
 
 def _sum_finite(values) -> bool:
-    """True only if every value is finite (a finite sum has no NaN/Inf terms); False means
-    "do the exact check" (the sum of finite values may overflow; values numpy converts)."""
+    """
+    Return True only if every value is finite (a finite sum has no NaN/Inf terms).
+
+    False means "do the exact check" (the sum of finite values may overflow; values numpy
+    converts).
+    """
     try:
         return math.isfinite(sum(values))
     except (TypeError, ValueError, OverflowError):
@@ -73,8 +85,12 @@ def _sum_finite(values) -> bool:
 
 
 def _model_entries(values, field: str, key: tuple, src, n: int) -> np.ndarray:
-    """The message's ``field`` values of the model joints it carries (``src`` selects them;
-    ``None``: all, in order); :class:`Rejected` naming the joint if one of those is not finite."""
+    """
+    Return the message's ``field`` values of the model joints it carries.
+
+    ``src`` selects them (``None``: all, in order); :class:`Rejected` naming the joint if one
+    of those is not finite.
+    """
     arr = np.asarray(values, dtype=float)
     if src is not None:
         arr = arr[src]
@@ -91,7 +107,8 @@ def _msg_rows(src, n: int) -> np.ndarray:
 
 
 class JointStateMerger:
-    """Merges JointState messages into q, qd in the model's joint order, by name.
+    """
+    Merges JointState messages into q, qd in the model's joint order, by name.
 
     * names not in the model are ignored (other sources share ``joint_states``), but a message
       with none of the model's joints is rejected (``no_model_joints``);
@@ -154,8 +171,8 @@ class JointStateMerger:
                 j = self.names[int(idx[np.argmax(back)])]
                 raise Rejected(
                     'joint_states.stamp_backwards',
-                    f'header.stamp {stamp:.9f} s is older than {self.stamp[idx][back].max():.9f} s '
-                    f'accepted for {j!r}',
+                    f'header.stamp {stamp:.9f} s is older than '
+                    f'{self.stamp[idx][back].max():.9f} s accepted for {j!r}',
                 )
         self.q[sel] = pos
         self.qd[sel] = vel
@@ -172,8 +189,11 @@ class JointStateMerger:
             self.without_velocity += 1
 
     def _plan(self, key: tuple) -> tuple:
-        """The checks that depend on the names only, and the mapping (cached per name tuple):
-        ``(model indices, message rows or None when they are 0..n-1, target index, all joints?)``.
+        """
+        Run the checks that depend on the names only; return the mapping.
+
+        Cached per name tuple: ``(model indices, message rows or None when they are 0..n-1,
+        target index, all joints?)``.
         """
         names = list(key)
         if len(set(names)) != len(names):
@@ -233,7 +253,8 @@ def validate_accelerations(data: Sequence[float], n: int) -> np.ndarray:
 def validate_reference(
     joint_names: Sequence[str], points: Sequence[Any], model_names: Sequence[str]
 ):
-    """``(q_d, qd_d, qdd_d)`` in model order from a JointTrajectory's ``points[0]``.
+    """
+    ``(q_d, qd_d, qdd_d)`` in model order from a JointTrajectory's ``points[0]``.
 
     ``points`` items need ``positions``, ``velocities``, ``accelerations`` (empty velocity or
     acceleration arrays mean zero).

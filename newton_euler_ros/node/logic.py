@@ -1,4 +1,5 @@
-"""What the inverse-dynamics node does, without ROS: :class:`InverseDynamicsLogic`.
+"""
+What the inverse-dynamics node does, without ROS: :class:`InverseDynamicsLogic`.
 
 The rclpy nodes (:mod:`newton_euler_ros.node.ros`) only convert messages and parameters into
 calls of :class:`InverseDynamicsLogic` and its results back into messages. Everything that
@@ -85,7 +86,8 @@ class InverseDynamicsLogic:
     )
 
     def __init__(self, flat: Mapping[str, Any], *, description: str | None = None):
-        """Build from flat parameters; raises :class:`ModelError` for a bad configuration.
+        """
+        Build from flat parameters; raises :class:`ModelError` for a bad configuration.
 
         With ``robot.source: urdf`` and no description yet, the logic starts without a model
         (:attr:`model` is ``None``) and waits for :meth:`on_description`.
@@ -126,7 +128,11 @@ class InverseDynamicsLogic:
 
     @property
     def last_mass_stats(self) -> MassMatrixStats | None:
-        """Statistics of the last computed M(q); computed when read (diagnostics), not per message."""
+        """
+        Return statistics of the last computed M(q).
+
+        Computed when read (diagnostics), not per message.
+        """
         if self._mass_stats is None and self._last_mass is not None:
             self._mass_stats = mass_matrix_stats(self._last_mass)
         return self._mass_stats
@@ -190,14 +196,19 @@ class InverseDynamicsLogic:
         ):
             exc = Rejected(
                 'contact_wrench.stamp_backwards',
-                f'header.stamp {stamp:.9f} s is older than the last accepted {self.wrench[2]:.9f} s',
+                f'header.stamp {stamp:.9f} s is older than the last accepted '
+                f'{self.wrench[2]:.9f} s',
             )
             self.reject(exc)
             raise exc
         self.wrench = ((f, t), now, stamp)
 
     def on_description(self, xml: str) -> RobotModel:
-        """A new URDF (topic): rebuild and swap, or raise :class:`Rejected` keeping the old model."""
+        """
+        Take a new URDF (topic): rebuild and swap.
+
+        Raises :class:`Rejected` keeping the old model.
+        """
         self.rates['robot_description'].tick()
         try:
             model = model_from_node_parameters(self.flat, xml)
@@ -210,14 +221,18 @@ class InverseDynamicsLogic:
         return model
 
     def fresh(self, item, now) -> bool:
-        """True if the (value, received) pair ``item`` is younger than ``state_timeout``."""
+        """Return True if the (value, received) pair ``item`` is younger than ``state_timeout``."""
         return item is not None and now - item[1] <= self.settings.state_timeout
 
     def on_joint_state(
         self, names, position, velocity, stamp: float, now: float
     ) -> Outputs | None:
-        """Merge a JointState; return the outputs to publish, or ``None`` (state incomplete,
-        stale or no model yet). Raises :class:`Rejected` for a bad message."""
+        """
+        Merge a JointState; return the outputs to publish, or ``None``.
+
+        ``None``: state incomplete, stale or no model yet. Raises :class:`Rejected` for a bad
+        message.
+        """
         self.rates['joint_states'].tick()
         if self.model is None:
             return None
@@ -276,7 +291,8 @@ class InverseDynamicsLogic:
 
     # -- parameters
     def propose(self, changes: Mapping[str, Any], *, structure_writable: bool = False) -> Proposal:
-        """Validate a set of parameter changes; the new model is built before anything changes.
+        """
+        Validate a set of parameter changes; the new model is built before anything changes.
 
         Raises :class:`ModelError` naming the parameter. ``structure_writable``: allow
         ``robot.*`` (an unconfigured lifecycle node).

@@ -1,4 +1,5 @@
-"""The node's settings: one table, everything else generated from it.
+"""
+The node's settings: one table, everything else generated from it.
 
 :data:`SETTINGS` lists every node setting once (ROS parameter name, default, type, whether a
 running node accepts a change, a one-line description with units, range or choices). From it
@@ -215,7 +216,7 @@ def _locked_joints(flat: Mapping[str, Any]) -> dict[str, float]:
                 or not math.isfinite(float(value))
             ):
                 raise ModelError(key, f'expected a finite joint position, got {value!r}')
-            locked[key[len(_LOCKED_PREFIX) :]] = float(value)
+            locked[key[len(_LOCKED_PREFIX):]] = float(value)
     return locked
 
 
@@ -226,5 +227,5 @@ def settings_from_parameters(flat: Mapping[str, Any]) -> Settings:
 
 
 def setting(name: str) -> Setting | None:
-    """The table row of ``name`` (``None``: not a node setting)."""
+    """Return the table row of ``name`` (``None``: not a node setting)."""
     return _BY_NAME.get(name)

@@ -1,4 +1,5 @@
-"""Code shared by the tests: paths, the shipped models.
+"""
+Code shared by the tests: paths, the shipped models.
 
 Sub-modules: :mod:`helpers.reference` (Pinocchio/KDL models of a RobotModel, random states),
 :mod:`helpers.ros` (node processes and a probe node for the real-DDS tests),
@@ -14,7 +15,7 @@ SHIPPED = ('planar_rr', 'puma560', 'panda', 'stanford')
 
 
 def load(name):
-    """The shipped config ``name`` as a RobotModel."""
+    """Load the shipped config ``name`` as a RobotModel."""
     from newton_euler_ros.model import RobotModel
 
     return RobotModel.from_yaml(CONFIG_DIR / f'{name}.yaml')

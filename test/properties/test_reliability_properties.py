@@ -1,4 +1,5 @@
-"""Property-based reliability tests (hypothesis) on the node's logic, without ROS (issue 6).
+"""
+Property-based reliability tests (hypothesis) on the node's logic, without ROS.
 
 Random valid robots given as *parameters* (1 to 7 joints, random joint names, modified or
 standard DH, revolute and prismatic, physically valid inertias, friction, payload), driven
@@ -107,7 +108,11 @@ def robot_params(draw, max_joints=7):
 
 
 def library_model(flat) -> RobotModel:
-    """The model the library builds from the same parameters (independently of node_logic)."""
+    """
+    Return the model the library builds from the same parameters.
+
+    Independently of node_logic.
+    """
     return RobotModel.from_parameters(
         nest(
             {
@@ -129,8 +134,11 @@ def case(draw, max_joints=7):
 
 @st.composite
 def messages(draw, names, q, qd, *, allow_partial=True, extras_bad=True):
-    """The state (names, q, qd) as 1..n JointState-like messages in random order, each with
-    unknown joints mixed in: [(names, position, velocity)]."""
+    """
+    Draw the state (names, q, qd) as 1..n JointState-like messages in random order.
+
+    Each has unknown joints mixed in: [(names, position, velocity)].
+    """
     n = len(names)
     perm = draw(st.permutations(range(n)))
     cuts = (
@@ -220,7 +228,7 @@ def test_tau_invariant_to_name_order_partial_messages_and_unknown_joints(c, data
 
 # ----------------------------------------------------------------------------- rejected messages
 def _malformed_joint_state(draw, names, q, qd, stamp):
-    """A malformed JointState for a model with ``names`` and the reason it must get."""
+    """Draw a malformed JointState for a model with ``names`` and the reason it must get."""
     n = len(names)
     nm, pos, vel = list(names), [float(x) for x in q], [float(x) for x in qd]
     kind = draw(
@@ -265,7 +273,7 @@ def _point(p, v=(), a=()):
 
 
 def _malformed_other(draw, names):
-    """A malformed acceleration / reference / wrench: (method name, args, reason)."""
+    """Draw a malformed acceleration / reference / wrench: (method name, args, reason)."""
     n = len(names)
     kind = draw(st.integers(0, 9))
     good = [0.1] * n
@@ -350,7 +358,7 @@ def test_rejected_message_leaves_state_and_outputs_bit_identical(c, data):
 # ----------------------------------------------------------------------------- parameter sets
 @st.composite
 def parameter_sets(draw, n):
-    """(changes, valid?): random sets mixing good changes with at most one bad one."""
+    """Draw (changes, valid?): random sets mixing good changes with at most one bad one."""
     good = {}
     if draw(st.booleans()):
         good['payload.mass'] = draw(st.floats(0.0, 3.0))
@@ -452,6 +460,7 @@ def test_non_finite_where_the_model_needs_it_always_rejected(c, data):
 
 # -- NaN in effort: through the node's real message adapter (InverseDynamicsCore)
 class _Pub:
+
     def __init__(self, box, topic):
         self.box, self.topic = box, topic
 
@@ -460,6 +469,7 @@ class _Pub:
 
 
 class _Log:
+
     def __init__(self):
         self.lines = []
 
@@ -567,12 +577,15 @@ RR_URDF = """<?xml version="1.0"?>
   <link name="l2"><inertial><origin xyz="0.8 0 0"/><mass value="1.5"/>
     <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/></inertial></link>
 </robot>
-"""
+"""  # noqa: E501 (URDF elements kept on one line)
 
 
 def test_every_rejection_reason_happens_and_is_counted():
-    """Each reason in REJECTION_REASONS, triggered through the logic's public inputs; nothing
-    is published for any of them and diagnostics list each count."""
+    """
+    Trigger each reason in REJECTION_REASONS through the logic's public inputs.
+
+    Nothing is published for any of them and diagnostics list each count.
+    """
     pytest.importorskip('urdf_parser_py')
     logic = InverseDynamicsLogic(
         {

@@ -1,6 +1,9 @@
-"""Cross-check against Orocos KDL (PyKDL) on every shipped config, with and without a payload
-and a contact wrench: ChainIdSolver_RNE torques, ChainDynParam mass matrix / gravity /
-Coriolis, the Jacobian and the forward kinematics. Tolerance 1e-9 (observed ~1e-13).
+"""
+Cross-check against Orocos KDL (PyKDL) on every shipped config.
+
+With and without a payload and a contact wrench: ChainIdSolver_RNE torques, ChainDynParam
+mass matrix / gravity / Coriolis, the Jacobian and the forward kinematics. Tolerance 1e-9
+(observed ~1e-13).
 
 The KDL chain is built from ``model.joints`` (test/reference.py). KDL's external wrenches are
 wrenches ON the segments in their tip frames: the contact enters as ``-(f, n)`` on the last
@@ -24,9 +27,11 @@ except ImportError as exc:  # pragma: no cover - the venv links Debian's python3
     pytest.skip(f'PyKDL not importable ({exc}); run `make kdl`', allow_module_level=True)
 
 TOL = 1e-9
-PAYLOAD = dict(
-    mass=2.2, com=[0.03, -0.01, 0.06], inertia=[0.012, 0.018, 0.01, 0.001, -0.002, 0.0015]
-)
+PAYLOAD = {
+    'mass': 2.2,
+    'com': [0.03, -0.01, 0.06],
+    'inertia': [0.012, 0.018, 0.01, 0.001, -0.002, 0.0015],
+}
 CONTACT = ([4.0, -3.0, 7.5], [0.6, 0.2, -0.9])
 DIFFS = MaxDiff('KDL', TOL)
 
@@ -94,8 +99,12 @@ def test_dynparam_mass_gravity_coriolis(case):
 
 
 def test_jacobian_and_forward_kinematics(case):
-    """KDL's ChainJntToJacSolver: reference point at the end effector, base-frame components,
-    rows [v; ω] -- our ``frame="base"`` Jacobian."""
+    """
+    Compare with KDL's ChainJntToJacSolver.
+
+    Reference point at the end effector, base-frame components, rows [v; ω] -- our
+    ``frame="base"`` Jacobian.
+    """
     model, chain, q, qd, qdd, tag = case
     n = model.dof
     jac_solver = kdl.ChainJntToJacSolver(chain)

@@ -1,5 +1,8 @@
-"""Cross-check against Pinocchio on every shipped config, with and without a payload and a
-contact wrench, at seeded random states (Stanford has a prismatic joint).
+"""
+Cross-check against Pinocchio on every shipped config.
+
+With and without a payload and a contact wrench, at seeded random states (Stanford has a
+prismatic joint).
 
 The Pinocchio model is built from ``model.joints`` (test/reference.py), so the check does not
 depend on the DH conversion. Friction is off (Pinocchio has no joint friction model).
@@ -19,9 +22,11 @@ import pytest
 pin = pytest.importorskip('pinocchio')
 
 TOL = 1e-9
-PAYLOAD = dict(
-    mass=2.2, com=[0.03, -0.01, 0.06], inertia=[0.012, 0.018, 0.01, 0.001, -0.002, 0.0015]
-)
+PAYLOAD = {
+    'mass': 2.2,
+    'com': [0.03, -0.01, 0.06],
+    'inertia': [0.012, 0.018, 0.01, 0.001, -0.002, 0.0015],
+}
 CONTACT = ([4.0, -3.0, 7.5], [0.6, 0.2, -0.9])
 VARIANTS = ('bare', 'loaded')
 DIFFS = MaxDiff('Pinocchio', TOL)
@@ -151,9 +156,12 @@ def test_forward_kinematics(case):
 
 
 def test_forward_dynamics_aba(case):
-    """pin.aba on the torques (from pin.rnea) of a random motion; the accelerations stay of
-    order 1 (random torques on the Puma/Stanford wrists would give |θ̈| ~ 1e3-1e4 and only
-    relative agreement would be meaningful)."""
+    """
+    Check pin.aba on the torques (from pin.rnea) of a random motion.
+
+    The accelerations stay of order 1 (random torques on the Puma/Stanford wrists would give
+    |θ̈| ~ 1e3-1e4 and only relative agreement would be meaningful).
+    """
     model, pm, pd, fid, fext, q, qd, qdd, tag = case
     for x, v, a in zip(q, qd, qdd):
         tau = pin.rnea(pm, pd, x, v, a, fext).copy()

@@ -1,7 +1,10 @@
-"""The ``ros2 run`` contract: ``colcon build`` of the package into a temporary folder, then the
-installed ``lib/newton_euler_ros/inverse_dynamics_node`` (what ``ros2 run`` execs) started with
-the installed ``share/newton_euler_ros/config/planar_rr.yaml``; it must publish the library's
-torques from the *installed* copy of the package."""
+"""
+The ``ros2 run`` contract, through ``colcon build`` into a temporary folder.
+
+The installed ``lib/newton_euler_ros/inverse_dynamics_node`` (what ``ros2 run`` execs) is
+started with the installed ``share/newton_euler_ros/config/planar_rr.yaml``; it must publish
+the library's torques from the *installed* copy of the package.
+"""
 
 from __future__ import annotations
 
@@ -21,10 +24,9 @@ from newton_euler_ros import dynamics
 from newton_euler_ros.model import RobotModel
 import numpy as np
 import pytest
+from sensor_msgs.msg import JointState
 
 pytestmark = pytest.mark.ros
-rclpy = pytest.importorskip('rclpy')
-from sensor_msgs.msg import JointState  # noqa: E402
 
 
 def _colcon():
@@ -61,7 +63,7 @@ def installed(tmp_path_factory):
 
 
 def _env_after_sourcing(install: Path) -> dict:
-    """The environment after ``export AMENT_PREFIX_PATH=$VIRTUAL_ENV; . install/setup.sh``."""
+    """Return the env after ``export AMENT_PREFIX_PATH=$VIRTUAL_ENV; . install/setup.sh``."""
     script = f'export AMENT_PREFIX_PATH="{sys.prefix}"; . "{install}/setup.sh" && env -0'
     env = dict(os.environ, VIRTUAL_ENV=sys.prefix)
     out = subprocess.run(

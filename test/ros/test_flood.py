@@ -1,4 +1,5 @@
-"""Flood (issue 6): joint_states at 10 kHz for 10 s from another process.
+"""
+Flood: joint_states at 10 kHz for 10 s from another process.
 
 The node (embedded default robot, the Panda; every output on) runs as a subprocess; a second
 subprocess (this file run as a script: ``python test/test_flood.py --publish ...``) floods
@@ -49,7 +50,7 @@ def _stamp_parts(t: float) -> tuple[int, int]:
 
 # ----------------------------------------------------------------------------- publisher process
 def publisher_main(argv=None) -> int:
-    """The flooding process: publish ``rate`` JointStates/s for ``duration`` s, report JSON."""
+    """Run the flooding process: publish ``rate`` JointStates/s for ``duration`` s, report JSON."""
     ap = argparse.ArgumentParser()
     ap.add_argument('--publish', required=True, help='node name (topics /<name>/...)')
     ap.add_argument('--rate', type=float, default=10_000.0)
@@ -208,30 +209,31 @@ def publisher_main(argv=None) -> int:
 if __name__ == '__main__' and '--publish' in sys.argv:
     sys.exit(publisher_main())
 
-import signal  # noqa: E402
+# ----------------------------------------------------------------------------- the test
+# Imported only here: the publisher process (this file run as a script, above) must start fast
+# and has neither ``test/`` on its path nor a use for the test's imports.
+import signal  # noqa: E402, I100
 
-from helpers.ros import fastdds_segments
+from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402, I100
+from helpers.ros import fastdds_segments  # noqa: E402
 from helpers.ros import mapped_by_live_process  # noqa: E402
-from helpers.ros import NodeProcess
-from helpers.ros import Probe
-from helpers.ros import PYTHON
-from helpers.ros import segments_of
-from helpers.ros import stamp_of
-from helpers.ros import unique_name
+from helpers.ros import NodeProcess  # noqa: E402
+from helpers.ros import Probe  # noqa: E402
+from helpers.ros import PYTHON  # noqa: E402
+from helpers.ros import segments_of  # noqa: E402
+from helpers.ros import stamp_of  # noqa: E402
+from helpers.ros import unique_name  # noqa: E402
 from newton_euler_ros import dynamics  # noqa: E402
 from newton_euler_ros.configs import config_path  # noqa: E402
 from newton_euler_ros.model import RobotModel  # noqa: E402
-# ----------------------------------------------------------------------------- the test
 import pytest  # noqa: E402
-
-pytestmark = pytest.mark.ros
-rclpy = pytest.importorskip('rclpy')
-from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
 from rclpy.qos import qos_profile_sensor_data  # noqa: E402
-from rclpy.qos import QoSProfile
-from rclpy.qos import ReliabilityPolicy
+from rclpy.qos import QoSProfile  # noqa: E402
+from rclpy.qos import ReliabilityPolicy  # noqa: E402
 from sensor_msgs.msg import JointState  # noqa: E402
 from std_msgs.msg import Float64MultiArray  # noqa: E402
+
+pytestmark = pytest.mark.ros
 
 MB = 1024 * 1024
 #: the probe's output subscriptions: best effort (no back-pressure on the node), the last 200 kept
@@ -249,8 +251,11 @@ def rss(pid: int) -> int:
 
 
 class Latency:
-    """Publishes model-order JointStates at a normal rate, stamped with the wall clock;
-    records the latency stamp -> feedforward receipt for each one that comes back."""
+    """
+    Publish model-order JointStates at a normal rate, stamped with the wall clock.
+
+    Records the latency stamp -> feedforward receipt for each one that comes back.
+    """
 
     def __init__(self, probe: Probe, name: str):
         self.probe, self.name = probe, name
@@ -428,29 +433,29 @@ def run_flood(rate: float, duration: float, malformed: float):
         t_d = time.monotonic()
         assert probe.wait_for(lambda: _diag_input(diags, name, t_d) is not None, 3)
         inp = _diag_input(diags, name, t_d)
-        report = dict(
-            achieved_rate_hz=round(res['rate'], 1),
-            sent=res['sent'],
-            elapsed_s=round(res['elapsed'], 2),
-            node_received=int(inp['joint_states.received']),
-            node_outputs=int(inp['outputs.total']),
-            node_received_during_flood=int(inp['joint_states.received']) - len(lat.sent),
-            rejected={k[9:]: int(v) for k, v in inp.items() if k.startswith('rejected.')},
-            rss_before_mb=round(rss_before / MB, 2),
-            rss_peak_growth_mb=round((rss_peak - rss_before) / MB, 2),
-            rss_growth_mb=round((rss_after - rss_before) / MB, 2),
-            baseline_ms=dict(median=round(b_med * 1e3, 3), p90=round(b_p90 * 1e3, 3)),
-            baseline_answered=base_ratios,
-            after_1_3s_ms=dict(
-                median=round(float(np.median(w_lat)) * 1e3, 3) if len(w_lat) else None,
-                p90=round(float(np.percentile(w_lat, 90)) * 1e3, 3) if len(w_lat) else None,
-                answered=round(w_ratio, 3),
-            ),
-            post_starts_after_s=round(first_post, 3),
-            recovered_after_s=recovered,
-            flood_outputs_checked=len(lat.flood_outputs),
-            malformed_sent=res['malformed'],
-        )
+        report = {
+            'achieved_rate_hz': round(res['rate'], 1),
+            'sent': res['sent'],
+            'elapsed_s': round(res['elapsed'], 2),
+            'node_received': int(inp['joint_states.received']),
+            'node_outputs': int(inp['outputs.total']),
+            'node_received_during_flood': int(inp['joint_states.received']) - len(lat.sent),
+            'rejected': {k[9:]: int(v) for k, v in inp.items() if k.startswith('rejected.')},
+            'rss_before_mb': round(rss_before / MB, 2),
+            'rss_peak_growth_mb': round((rss_peak - rss_before) / MB, 2),
+            'rss_growth_mb': round((rss_after - rss_before) / MB, 2),
+            'baseline_ms': {'median': round(b_med * 1e3, 3), 'p90': round(b_p90 * 1e3, 3)},
+            'baseline_answered': base_ratios,
+            'after_1_3s_ms': {
+                'median': round(float(np.median(w_lat)) * 1e3, 3) if len(w_lat) else None,
+                'p90': round(float(np.percentile(w_lat, 90)) * 1e3, 3) if len(w_lat) else None,
+                'answered': round(w_ratio, 3),
+            },
+            'post_starts_after_s': round(first_post, 3),
+            'recovered_after_s': recovered,
+            'flood_outputs_checked': len(lat.flood_outputs),
+            'malformed_sent': res['malformed'],
+        }
         print('flood:', json.dumps(report))
 
         # --- assertions
@@ -476,7 +481,7 @@ def run_flood(rate: float, duration: float, malformed: float):
                 rtol=1e-12,
                 atol=1e-9,
             )
-        done = [k for k in lat.latency]
+        done = list(lat.latency)
         assert done
         for t, typ_field in (
             ('gravity_compensation', 'effort'),
@@ -539,8 +544,11 @@ def test_flood_soak_60s_mixed_malformed():
 
 @pytest.mark.parametrize('sig', [signal.SIGINT, signal.SIGTERM], ids=['SIGINT', 'SIGTERM'])
 def test_signal_during_flood_ends_node_cleanly(sig):
-    """Shutdown under load: SIGINT/SIGTERM in the middle of a 10 kHz flood still end the node
-    within 1 s, exit 0, no traceback, none of its Fast DDS segments left behind."""
+    """
+    Shutdown under load: SIGINT/SIGTERM in the middle of a 10 kHz flood still end the node.
+
+    Within 1 s, exit 0, no traceback, none of its Fast DDS segments left behind.
+    """
     name = unique_name('idn_flood_sig')
     node = NodeProcess.module(
         'inverse_dynamics_node', name, '-r', f'joint_states:=/{name}/joint_states'
@@ -590,8 +598,8 @@ node = rclpy.create_node("shutdown_in_callback_%d")
 pub = node.create_publisher(String, "~/out", 10)
 
 def tick():
-    rclpy.shutdown()                     # what rclpy's SIGINT/SIGTERM handler does, from its thread
-    pub.publish(String(data="late"))     # the callback was still publishing: RCLError
+    rclpy.shutdown()  # what rclpy's SIGINT/SIGTERM handler does, from its thread
+    pub.publish(String(data="late"))  # the callback was still publishing: RCLError
 
 node.create_timer(0.05, tick)
 spin_until_shutdown(node)
@@ -603,8 +611,11 @@ print("clean shutdown")
 
 @pytest.mark.parametrize('executor', ['events', 'single'])
 def test_context_shut_down_inside_a_callback_is_a_clean_shutdown(executor):
-    """The race behind a traceback seen once with SIGTERM during the flood, made deterministic:
-    the context is shut down while a callback publishes -> spin_until_shutdown returns."""
+    """
+    The race behind a traceback seen once with SIGTERM during the flood, made deterministic.
+
+    The context is shut down while a callback publishes -> spin_until_shutdown returns.
+    """
     import subprocess
 
     env = dict(os.environ, NEWTON_EULER_EXECUTOR=executor)

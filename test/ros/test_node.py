@@ -1,5 +1,8 @@
-"""The inverse-dynamics node over real DDS: topics, name mapping, parameters, reconfiguration,
-reference mode, contact wrench, diagnostics, stale input, robot.source: urdf.
+"""
+The inverse-dynamics node over real DDS.
+
+Topics, name mapping, parameters, reconfiguration, reference mode, contact wrench,
+diagnostics, stale input, robot.source: urdf.
 
 One node process on planar_rr (params file + ``-p`` overrides) serves most tests. Before each
 test the ``ros`` fixture waits until every latched input of earlier tests has expired
@@ -11,6 +14,8 @@ from __future__ import annotations
 import math
 import time
 
+from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import WrenchStamped
 from helpers import CONFIG_DIR
 from helpers.ros import joint_state
 from helpers.ros import NodeProcess
@@ -28,20 +33,16 @@ from newton_euler_ros.parameters import load_params_file
 from newton_euler_ros.parameters import nest
 import numpy as np
 import pytest
-
-pytestmark = pytest.mark.ros
-
-rclpy = pytest.importorskip('rclpy')
-from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
-from geometry_msgs.msg import WrenchStamped  # noqa: E402
-from rclpy.qos import DurabilityPolicy  # noqa: E402
+from rclpy.qos import DurabilityPolicy
 from rclpy.qos import QoSProfile
 from rclpy.qos import ReliabilityPolicy
-from sensor_msgs.msg import JointState  # noqa: E402
-from std_msgs.msg import Float64MultiArray  # noqa: E402
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray
 from std_msgs.msg import String
-from trajectory_msgs.msg import JointTrajectory  # noqa: E402
+from trajectory_msgs.msg import JointTrajectory
 from trajectory_msgs.msg import JointTrajectoryPoint
+
+pytestmark = pytest.mark.ros
 
 TIMEOUT = 0.4
 M2 = 2.5  # -p robot.joint2.mass:=2.5 (the file says 1.5)
@@ -50,8 +51,12 @@ NAMES = ['joint1', 'joint2']
 
 
 def closed_form(q, qd, qdd, m2=M2):
-    """equations.md, worked example (planar RR, point masses), plus viscous friction:
-    (tau, G, M) for the node started with ``-p robot.joint2.mass`` / ``friction.viscous``."""
+    """
+    Return the worked example (doc/equations.md §10) plus viscous friction.
+
+    Planar RR, point masses: (tau, G, M) for the node started with ``-p robot.joint2.mass`` /
+    ``friction.viscous``.
+    """
     tau = closed_tau(q, qd, qdd, m2=m2) + np.array(VISCOUS) * np.asarray(qd)
     return tau, closed_G(q, m2=m2), closed_M(q, m2=m2)
 
@@ -68,6 +73,7 @@ def _level(level) -> int:
 
 
 class Session:
+
     def __init__(self, probe, proc, name):
         self.probe, self.proc, self.name = probe, proc, name
         self.stamp = 1000.0
@@ -107,8 +113,11 @@ class Session:
         return stamp, self.output_for('feedforward', stamp, timeout)
 
     def latest_diagnostics(self, after: float, timeout=3.0):
-        """A DiagnosticArray from our node received after monotonic time ``after``, as
-        {short status name: (level, message, {key: value})}."""
+        """
+        Return a DiagnosticArray from our node received after monotonic time ``after``.
+
+        As {short status name: (level, message, {key: value})}.
+        """
         box = []
 
         def find():
@@ -204,7 +213,11 @@ def ros_node():
 
 @pytest.fixture()
 def ros(ros_node):
-    """The shared node in its start state: earlier latched inputs expired, parameters reset."""
+    """
+    Return the shared node in its start state.
+
+    Earlier latched inputs expired, parameters reset.
+    """
     ros_node.probe.spin_for(TIMEOUT + 0.1)
     res = ros_node.probe.set_parameters(ros_node.name, BASELINE)
     assert res.successful, res.reason
@@ -213,7 +226,7 @@ def ros(ros_node):
 
 @pytest.fixture()
 def fresh_ros():
-    """A node of its own, that has seen no joint state yet."""
+    """Yield a node of its own, that has seen no joint state yet."""
     s = _start_session()
     try:
         yield s
@@ -545,7 +558,7 @@ def test_every_published_value_finite(ros):
 
 # ------------------------------------------------------------------------ robot.source: urdf
 def rr_urdf(m2=1.5):
-    """The planar RR arm of equations.md as a URDF (point masses at the link tips)."""
+    """Return the planar RR arm of doc/equations.md §10 as a URDF (point masses at the tips)."""
     zero = 'ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"'
     return f"""<?xml version="1.0"?>
 <robot name="rr_urdf">
@@ -561,7 +574,7 @@ def rr_urdf(m2=1.5):
   </joint>
   <link name="link2"><inertial><origin xyz="0.8 0 0"/><mass value="{m2}"/><inertia {zero}/></inertial></link>
 </robot>
-"""
+"""  # noqa: E501 (URDF elements kept on one line)
 
 
 def _urdf_params(tmp_path, description=None):
@@ -599,8 +612,11 @@ def _urdf_session(name, params_file, extra=()):
 
 
 def _ff(probe, name, q, qd, stamp, timeout=5.0):
-    """Publish the state (again every 0.25 s: the first message after discovery may be lost)
-    until the feedforward with its stamp arrives."""
+    """
+    Publish the state until the feedforward with its stamp arrives.
+
+    Again every 0.25 s: the first message after discovery may be lost.
+    """
     box = []
 
     def find():
@@ -694,7 +710,11 @@ def test_urdf_source_from_latched_topic_and_bad_description(tmp_path):
 
 
 def test_demo_runs_and_summarizes():
-    """``make demo`` in short: node on the default robot + trajectory source, table, summary, exit 0."""
+    """
+    ``make demo`` in short: node on the default robot + trajectory source.
+
+    Table, summary, exit 0.
+    """
     import subprocess
     import sys
 
@@ -721,13 +741,17 @@ def test_demo_runs_and_summarizes():
     assert 'inverse_dynamics_node (exit 0)' in out and 'trajectory_demo (exit 0)' in out
 
 
-# ------------------------------------------------------------------------ fuzz (issue 6)
+# ------------------------------------------------------------------------------------ fuzz
 def test_fuzz_random_valid_and_malformed_inputs_and_parameter_sets():
-    """~2000 JointStates (valid and malformed mixed), malformed accelerations / references /
-    wrenches, random parameter sets through the service: the node stays alive, everything it
-    publishes is finite, every output for a valid input equals the library's value for the
-    model in force, nothing is published for a malformed input, and every message the node
-    received is either counted as rejected or produced exactly one output."""
+    """
+    Send ~2000 JointStates (valid and malformed mixed) and more; the node holds.
+
+    Also malformed accelerations / references / wrenches, random parameter sets through the
+    service: the node stays alive, everything it publishes is finite, every output for a valid
+    input equals the library's value for the model in force, nothing is published for a
+    malformed input, and every message the node received is either counted as rejected or
+    produced exactly one output.
+    """
     rng = np.random.default_rng(20261213)
     name = unique_name('idn_fuzz')
     proc = NodeProcess.module(
@@ -923,24 +947,31 @@ def test_fuzz_random_valid_and_malformed_inputs_and_parameter_sets():
         # every received message was rejected (counted by reason) or produced one output
         t0 = time.monotonic()
         # /diagnostics is shared: the module's other node publishes there too
-        mine = lambda: [
-            m for t, m in diags if t > t0 and any(s.name == f'{name}: input' for s in m.status)
-        ]  # noqa: E731
+
+        def mine():
+            return [
+                m
+                for t, m in diags
+                if t > t0 and any(s.name == f'{name}: input' for s in m.status)
+            ]
+
         assert probe.wait_for(lambda: bool(mine()), 3)
         arr = mine()[-1]
         inp = {
             kv.key: kv.value for s in arr.status if s.name == f'{name}: input' for kv in s.values
         }
         rejected = {
-            k[len('rejected.') :]: int(v)
+            k[len('rejected.'):]: int(v)
             for k, v in inp.items()
             if k.startswith('rejected.') and k != 'rejected.total'
         }
         js_rejected = sum(v for k, v in rejected.items() if k.startswith('joint_states.'))
         print(
             f'fuzz: sent {sent}, malformed {sent_bad}; node received '
-            f"{ {t: inp[t + '.received'] for t in sent} }, rejected {rejected}, outputs {inp['outputs.total']}, "
-            f'valid sent {len(expected)}, outputs here {len(ffs)}; parameter sets {accepted_sets} accepted, '
+            f"{ {t: inp[t + '.received'] for t in sent} }, rejected {rejected}, outputs "
+            f"{inp['outputs.total']}, "
+            f'valid sent {len(expected)}, outputs here {len(ffs)}; parameter sets '
+            f'{accepted_sets} accepted, '
             f'{rejected_sets} rejected'
         )
         assert int(inp['joint_states.received']) == js_rejected + int(inp['outputs.total'])

@@ -1,6 +1,10 @@
-"""SIGINT and SIGTERM end a running node within 1 s, exit 0, no traceback, no Fast DDS
-shared-memory segments of its own left behind. The node runs without a params file, so this
-also checks the embedded default robot (Panda) it starts on."""
+"""
+SIGINT and SIGTERM end a running node within 1 s.
+
+Exit 0, no traceback, no Fast DDS shared-memory segments of its own left behind. The node
+runs without a params file, so this also checks the embedded default robot (Panda) it starts
+on.
+"""
 
 from __future__ import annotations
 
@@ -20,10 +24,9 @@ from newton_euler_ros.configs import config_path
 from newton_euler_ros.model import RobotModel
 import numpy as np
 import pytest
+from sensor_msgs.msg import JointState
 
 pytestmark = pytest.mark.ros
-rclpy = pytest.importorskip('rclpy')
-from sensor_msgs.msg import JointState  # noqa: E402
 
 
 @pytest.mark.parametrize('sig', [signal.SIGINT, signal.SIGTERM], ids=['SIGINT', 'SIGTERM'])
@@ -55,7 +58,7 @@ def test_signal_ends_node_cleanly(sig, module):
                 )
 
             assert probe.wait_for(got, 10), proc.output()
-            ff = [m for m in probe.received[f'/{name}/feedforward']][-1]
+            ff = list(probe.received[f'/{name}/feedforward'])[-1]
             assert list(ff.name) == list(model.joint_names)
             np.testing.assert_allclose(
                 ff.effort,

@@ -1,5 +1,8 @@
-"""The three ways the single kernel source runs agree to 1e-12: the numba-compiled path, the
-plain-Python path (floats) and the vectorized numpy batch path (plain path, ``(N, n)`` input).
+"""
+The three ways the single kernel source runs agree to 1e-12.
+
+The numba-compiled path, the plain-Python path (floats) and the vectorized numpy batch path
+(plain path, ``(N, n)`` input).
 
 The plain path is selected in-process by making ``_backend.compiled()`` return ``None`` (what
 ``NEWTON_EULER_JIT=0`` does), and once in a real subprocess with ``NEWTON_EULER_JIT=0``.
@@ -20,9 +23,11 @@ import numpy as np
 import pytest
 
 TOL = 1e-12
-PAYLOAD = dict(
-    mass=1.3, com=[0.01, -0.02, 0.05], inertia=[0.011, 0.02, 0.015, 0.001, -0.0005, 0.002]
-)
+PAYLOAD = {
+    'mass': 1.3,
+    'com': [0.01, -0.02, 0.05],
+    'inertia': [0.011, 0.02, 0.015, 0.001, -0.0005, 0.002],
+}
 CONTACT = ([3.0, -2.0, 5.0], [0.4, -0.5, 0.6])
 
 jit = _backend.compiled()
@@ -177,7 +182,11 @@ def test_compiled_and_plain_paths_agree(model):
 
 
 def test_vectorized_batch_equals_plain_single_calls(model):
-    """Plain path only: the numpy-vectorized kernels on (N, n) equal the float kernels row by row."""
+    """
+    Plain path only: the numpy-vectorized kernels on (N, n) equal the float kernels.
+
+    Row by row.
+    """
     state = _states(model, seed=2)
     res = _plain_results(model, *state)
     for name in (
@@ -242,12 +251,16 @@ def test_jit_status_and_disable_flag_in_a_subprocess():
         "sys.path.insert(0, 'test')\n"
         'from helpers import load\n'
         'from newton_euler_ros import dynamics as dyn, _backend\n'
-        "m = load('panda').with_payload(mass=1.3, com=[0.01, -0.02, 0.05]).with_contact([3, -2, 5], [0.4, -0.5, 0.6])\n"
+        "m = load('panda').with_payload(mass=1.3, com=[0.01, -0.02, 0.05])"
+        '.with_contact([3, -2, 5], [0.4, -0.5, 0.6])\n'
         'rng = np.random.default_rng(9)\n'
         'q, qd, qdd = rng.uniform(-2, 2, (3, 7))\n'
-        "print(json.dumps({'status': dyn.jit_status(), 'compiled': _backend.compiled() is not None,\n"
-        "  'tau': dyn.inverse_dynamics(m, q, qd, qdd).tolist(), 'M': dyn.mass_matrix(m, q).tolist(),\n"
-        "  'G': dyn.gravity_torques(m, q).tolist(), 'J': dyn.jacobian_derivative(m, q, qd).tolist()}))\n"
+        "print(json.dumps({'status': dyn.jit_status(),\n"
+        "  'compiled': _backend.compiled() is not None,\n"
+        "  'tau': dyn.inverse_dynamics(m, q, qd, qdd).tolist(),\n"
+        "  'M': dyn.mass_matrix(m, q).tolist(),\n"
+        "  'G': dyn.gravity_torques(m, q).tolist(),\n"
+        "  'J': dyn.jacobian_derivative(m, q, qd).tolist()}))\n"
     )
     results = {}
     for flag in ('0', '1'):

@@ -1,4 +1,5 @@
-"""The statistic `make bench` ranks the 2 kHz message losses by (issue 5, target 3).
+"""
+The statistic by which `make bench` ranks the 2 kHz message losses.
 
 ``benchmarks/node_latency.more_lost_p``: a one-sided paired sign-flip permutation test over
 alternating block pairs (node, echo). Checked against enumerations done by hand.
@@ -10,7 +11,7 @@ import sys
 import pytest
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[2] / 'benchmarks'))
-from node_latency import more_lost_p  # noqa: E402
+from node_latency import more_lost_p  # noqa: E402, I100 (benchmarks/ is put on the path first)
 
 
 def test_consistent_excess_is_significant():

@@ -1,7 +1,8 @@
-"""The ``newton_euler`` CLI, trajectory CSV I/O and the torque plot.
+"""
+The ``newton_euler`` CLI, trajectory CSV I/O and the torque plot.
 
 Round trips run in-process through ``cli.main(argv)`` on small generated trajectories; the
-planar arm's torques are checked against equations.md's worked example (an independent
+planar arm's torques are checked against the worked example of doc/equations.md §10 (an independent
 closed form), not only against the library.
 """
 
@@ -24,7 +25,7 @@ import pytest
 
 
 def worked_example_tau(q, qd, qdd):
-    """equations.md, worked example, τ1 and τ2 for each sample of (N, 2) arrays."""
+    """Return τ1 and τ2 of doc/equations.md §10.3 for each sample of (N, 2) arrays."""
     return np.array([closed_tau(*s) for s in zip(q, qd, qdd)])
 
 
@@ -70,11 +71,14 @@ def test_non_plot_commands_work_without_matplotlib_and_sympy(tmp_path):
     code = (
         "import sys; sys.modules['matplotlib'] = None; sys.modules['sympy'] = None\n"
         'from newton_euler_ros.cli import main\n'
-        f"rc = main(['example-trajectory', '--config', 'planar_rr', '--out', {str(tmp_path / 't.csv')!r}, '--rate', '20'])\n"
-        f"rc += main(['torques', '--config', 'planar_rr', '--trajectory', {str(tmp_path / 't.csv')!r},"
+        "rc = main(['example-trajectory', '--config', 'planar_rr',"
+        f" '--out', {str(tmp_path / 't.csv')!r}, '--rate', '20'])\n"
+        "rc += main(['torques', '--config', 'planar_rr',"
+        f" '--trajectory', {str(tmp_path / 't.csv')!r},"
         f" '--out', {str(tmp_path / 'o.csv')!r}])\n"
         "rc += main(['info', '--config', 'planar_rr'])\n"
-        f"rc2 = main(['torques', '--config', 'planar_rr', '--trajectory', {str(tmp_path / 't.csv')!r},"
+        "rc2 = main(['torques', '--config', 'planar_rr',"
+        f" '--trajectory', {str(tmp_path / 't.csv')!r},"
         f" '--plot', {str(tmp_path / 'p.png')!r}])\n"
         "rc3 = main(['closed-form', '--config', 'planar_rr'])\n"
         "print('RC', rc, rc2, rc3)\n"

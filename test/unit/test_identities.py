@@ -1,5 +1,8 @@
-"""Identities of the equations of motion (equations.md, "Structure of the equations",
-"Cartesian space") on every shipped config, plus input validation, batches and friction."""
+"""
+Identities of the equations of motion (doc/equations.md §6, §8).
+
+On every shipped config, plus input validation, batches and friction.
+"""
 
 import math
 
@@ -12,9 +15,11 @@ from newton_euler_ros.model import RobotModel
 import numpy as np
 import pytest
 
-PAYLOAD = dict(
-    mass=1.3, com=[0.01, -0.02, 0.05], inertia=[0.011, 0.02, 0.015, 0.001, -0.0005, 0.002]
-)
+PAYLOAD = {
+    'mass': 1.3,
+    'com': [0.01, -0.02, 0.05],
+    'inertia': [0.011, 0.02, 0.015, 0.001, -0.0005, 0.002],
+}
 CONTACT = ([3.0, -2.0, 5.0], [0.4, -0.5, 0.6])
 
 
@@ -140,7 +145,7 @@ def test_forward_of_inverse_is_identity(loaded):
 
 
 def test_contact_wrench_maps_through_jacobian_transpose(loaded):
-    """τ = Jᵀ F (equations.md "Cartesian space"), tool-frame J, F = [f; n] in the tool frame."""
+    """τ = Jᵀ F (doc/equations.md §8), tool-frame J, F = [f; n] in the tool frame."""
     rng = np.random.default_rng(7)
     for q, qd, qdd in zip(*states(loaded, 10, 7)):
         f, n = rng.normal(size=3) * 10, rng.normal(size=3)
@@ -204,7 +209,7 @@ def test_jacobian_and_derivative_against_finite_differences(loaded):
 
 
 def _merged_by_hand(model):
-    """The payload merged into the last link with combine(), as a payload-free model."""
+    """Return the payload merged into the last link with combine(), as a payload-free model."""
     last = model.joints[-1]
     r, p = model.tool_rotation, model.tool_translation
     pay = model.payload
@@ -279,9 +284,12 @@ def _rk4(model, q, qd, dt, steps):
 
 @pytest.mark.parametrize('name', SHIPPED)
 def test_energy_conserved_in_frictionless_free_motion(name):
-    """RK4, dt = 1 ms, 2 s of free motion under gravity (no friction, no contact, a payload):
-    the drift of the total energy stays below 1e-6 of the energy exchanged between kinetic
-    and potential (and does not grow)."""
+    """
+    Integrate with RK4, dt = 1 ms, 2 s of free motion under gravity.
+
+    No friction, no contact, a payload: the drift of the total energy stays below 1e-6 of the
+    energy exchanged between kinetic and potential (and does not grow).
+    """
     model = load(name).with_payload(**PAYLOAD)
     rng = np.random.default_rng(13)
     q0, qd0 = rng.uniform(-1.0, 1.0, model.dof), rng.uniform(-0.5, 0.5, model.dof)
@@ -501,8 +509,12 @@ def _rtb_cases():
     'name,k,case', _rtb_cases(), ids=lambda x: x if isinstance(x, str) else None
 )
 def test_inverse_dynamics_matches_robotics_toolbox_rne(name, k, case):
-    """test/data/rtb_reference.json: RTB DHRobot.rne (gravity [0, 0, −9.81], no friction, no
-    motor inertia) on puma560, stanford and panda. Absolute 1e-9 on torques up to ~1e2 N·m."""
+    """
+    Compare with test/data/rtb_reference.json: RTB DHRobot.rne.
+
+    Gravity [0, 0, −9.81], no friction, no motor inertia, on puma560, stanford and panda.
+    Absolute 1e-9 on torques up to ~1e2 N·m.
+    """
     model = load(name).with_gravity([0.0, 0.0, -9.81])
     tau = dyn.inverse_dynamics(
         model,

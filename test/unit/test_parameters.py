@@ -1,5 +1,9 @@
-"""The parameter schema (README "Parameter schema"): loaders, validation errors naming the key,
-warnings, immutable ``with_*`` updates, and standard vs modified DH giving the same dynamics."""
+"""
+The parameter schema (README "Parameter schema").
+
+Loaders, validation errors naming the key, warnings, immutable ``with_*`` updates, and
+standard vs modified DH giving the same dynamics.
+"""
 
 import copy
 import math
@@ -19,7 +23,7 @@ PLANAR = CONFIG_DIR / 'planar_rr.yaml'
 
 @pytest.fixture
 def params():
-    """The planar arm's ros__parameters as a nested dict (fresh copy per test)."""
+    """Return the planar arm's ros__parameters as a nested dict (fresh copy per test)."""
     return copy.deepcopy(load_params_file(PLANAR))
 
 
@@ -342,18 +346,21 @@ def test_with_methods_validate_their_arguments():
 
 # ---------------------------------------------------------------------------- DH conventions
 def _planar(convention, l1=1.0, l2=0.8, m1=2.0, m2=1.5):
-    """A 2-link planar arm with distributed links (rod-like inertia with products) in either
-    DH convention. Standard DH: frame {i} sits at the distal end of link i; modified: at the
-    proximal end (joint i)."""
+    """
+    Return a 2-link planar arm with distributed links in either DH convention.
+
+    Rod-like inertia with products. Standard DH: frame {i} sits at the distal end of link i;
+    modified: at the proximal end (joint i).
+    """
     i1 = [0.01, 0.2, 0.21, 0.003, 0.0, 0.0]
     i2 = [0.02, 0.1, 0.11, -0.002, 0.001, 0.0]
     if convention == 'modified':
-        j1 = dict(a=0.0, com=[l1 / 2, 0.01, 0.0])
-        j2 = dict(a=l1, com=[l2 / 2, -0.02, 0.03])
+        j1 = {'a': 0.0, 'com': [l1 / 2, 0.01, 0.0]}
+        j2 = {'a': l1, 'com': [l2 / 2, -0.02, 0.03]}
         tool = [l2, 0.0, 0.0]
     else:
-        j1 = dict(a=l1, com=[l1 / 2 - l1, 0.01, 0.0])
-        j2 = dict(a=l2, com=[l2 / 2 - l2, -0.02, 0.03])
+        j1 = {'a': l1, 'com': [l1 / 2 - l1, 0.01, 0.0]}
+        j2 = {'a': l2, 'com': [l2 / 2 - l2, -0.02, 0.03]}
         tool = [0.0, 0.0, 0.0]
     return RobotModel.from_parameters(
         {
@@ -393,16 +400,19 @@ def test_standard_and_modified_dh_give_the_same_dynamics():
 
 
 def test_standard_dh_spatial_chain_matches_hand_built_modified_equivalent():
-    """A spatial 3-joint standard-DH arm (alpha ≠ 0, d ≠ 0, theta offsets, one prismatic joint)
-    equals the same arm written link by link in Craig's modified DH: the standard row
-    (θ_i, d_i, a_i, α_i) becomes the modified row (α_{i-1}, a_{i-1}) = (α_{i-1}, a_{i-1}) of the
-    previous standard row, and the standard link frame {i} is the modified frame {i+1} at
-    q_{i+1} = 0 -- here checked through the tool pose and the dynamics with the link bodies
-    expressed in the frames each convention uses."""
+    """
+    A spatial 3-joint standard-DH arm equals the same arm in Craig's modified DH.
+
+    The arm has alpha ≠ 0, d ≠ 0, theta offsets and one prismatic joint; written link by link
+    in modified DH, the standard row (θ_i, d_i, a_i, α_i) becomes the modified row
+    (α_{i-1}, a_{i-1}) = (α_{i-1}, a_{i-1}) of the previous standard row, and the standard link
+    frame {i} is the modified frame {i+1} at q_{i+1} = 0 -- here checked through the tool pose
+    and the dynamics with the link bodies expressed in the frames each convention uses.
+    """
     std_rows = [
-        dict(type='revolute', a=0.1, alpha=math.pi / 2, d=0.4, theta=0.2),
-        dict(type='prismatic', a=0.05, alpha=-math.pi / 2, d=0.0, theta=-math.pi / 2),
-        dict(type='revolute', a=0.3, alpha=0.3, d=0.1, theta=0.0),
+        {'type': 'revolute', 'a': 0.1, 'alpha': math.pi / 2, 'd': 0.4, 'theta': 0.2},
+        {'type': 'prismatic', 'a': 0.05, 'alpha': -math.pi / 2, 'd': 0.0, 'theta': -math.pi / 2},
+        {'type': 'revolute', 'a': 0.3, 'alpha': 0.3, 'd': 0.1, 'theta': 0.0},
     ]
     masses = [3.0, 2.0, 1.0]
     coms_std = [[0.0, -0.1, 0.05], [0.02, 0.0, -0.2], [-0.15, 0.01, 0.0]]  # in standard {i}
@@ -425,7 +435,8 @@ def test_standard_dh_spatial_chain_matches_hand_built_modified_equivalent():
     )
     # modified DH: joint i moves about z_{i-1}^std; frame {i}^mod = standard {i-1} rotated by q_i,
     # the standard link part RotZ(θ) TransZ(d) TransX(a) RotX(α) splits into modified rows:
-    # {i}^mod: alpha_{i-1} = α_{i-1}, a_{i-1} = a_{i-1}, theta_i = θ_i, d_i = d_i (with α_0 = a_0 = 0),
+    # {i}^mod: alpha_{i-1} = α_{i-1}, a_{i-1} = a_{i-1}, theta_i = θ_i, d_i = d_i
+    # (with α_0 = a_0 = 0),
     # and link i's body lives in standard {i} = modified {i+1} at q = 0 (tool for the last).
     from newton_euler_ros.transforms import standard_dh_parts
 
@@ -433,21 +444,22 @@ def test_standard_dh_spatial_chain_matches_hand_built_modified_equivalent():
     prev_a, prev_alpha = 0.0, 0.0
     for n, r, m, c, i in zip(names, std_rows, masses, coms_std, inertias):
         fr, fp = standard_dh_parts(r['a'], r['alpha'], 0.0, 0.0)  # TransX(a) RotX(α) part only
-        # body in modified {i}: first TransZ(d) RotZ(θ) are the modified d_i, theta_i, the rest is fr, fp
+        # body in modified {i}: first TransZ(d) RotZ(θ) are the modified d_i, theta_i,
+        # the rest is fr, fp
         from newton_euler_ros.inertia import tensor
 
-        mod_joints[n] = dict(
-            type=r['type'],
-            a=prev_a,
-            alpha=prev_alpha,
-            d=r['d'],
-            theta=r['theta'],
-            mass=m,
-            com=(fr @ np.array(c) + fp).tolist(),
-            inertia=(lambda t: [t[0, 0], t[1, 1], t[2, 2], t[0, 1], t[0, 2], t[1, 2]])(
+        mod_joints[n] = {
+            'type': r['type'],
+            'a': prev_a,
+            'alpha': prev_alpha,
+            'd': r['d'],
+            'theta': r['theta'],
+            'mass': m,
+            'com': (fr @ np.array(c) + fp).tolist(),
+            'inertia': (lambda t: [t[0, 0], t[1, 1], t[2, 2], t[0, 1], t[0, 2], t[1, 2]])(
                 fr @ tensor(i) @ fr.T
             ),
-        )
+        }
         prev_a, prev_alpha = r['a'], r['alpha']
     rot_x_rpy = [prev_alpha, 0.0, 0.0]
     mod = RobotModel.from_parameters(

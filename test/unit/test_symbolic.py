@@ -1,6 +1,8 @@
-"""Closed form (newton_euler_ros.symbolic): the worked example of equations.md reproduced
-symbolically, and the generated Python functions against the numeric library on every
-shipped config.
+"""
+Closed form (newton_euler_ros.symbolic) against its references.
+
+The worked example of doc/equations.md §10 reproduced symbolically, and the generated
+Python functions against the numeric library on every shipped config.
 
 Cost cap: trig simplification only for dof <= 3 (planar_rr here); the 6/7-joint configs are
 generated unsimplified with config numbers (each ~3-6 s) and exported through cse; B and C
@@ -10,17 +12,16 @@ are generated for dof <= 6 only (the Panda's 28 extra RNEA runs are skipped here
 import subprocess
 import sys
 
+from helpers import load
+from helpers import ROOT
+from helpers import SHIPPED
+from newton_euler_ros import dynamics
+from newton_euler_ros.model import RobotModel
 import numpy as np
 import pytest
 
 sp = pytest.importorskip('sympy')
-
-from helpers import load  # noqa: E402
-from helpers import ROOT
-from helpers import SHIPPED
-from newton_euler_ros import dynamics  # noqa: E402
-from newton_euler_ros import symbolic  # noqa: E402
-from newton_euler_ros.model import RobotModel  # noqa: E402
+symbolic = pytest.importorskip('newton_euler_ros.symbolic')  # needs sympy: after the skip
 
 
 def _zero(expr) -> bool:
@@ -34,7 +35,7 @@ def planar():
 
 @pytest.fixture(scope='module')
 def ref(planar):
-    """equations.md's worked example written out with the closed form's own symbols."""
+    """Return the worked example of doc/equations.md §10 in the closed form's own symbols."""
     sym = {s.name: s for s in planar.values}
     assert set(sym) == {'l1', 'l2', 'm1', 'm2', 'g'}
     l1, l2, m1, m2, g = (sym[k] for k in ('l1', 'l2', 'm1', 'm2', 'g'))

@@ -1,4 +1,5 @@
-"""URDF loading and writing (issue 4): exact against Pinocchio, round trips, error paths.
+"""
+URDF loading and writing: exact against Pinocchio, round trips, error paths.
 
 Pinocchio is the reference: ``pin.buildModelFromXML`` parses the same URDF (it also merges
 fixed-joint bodies into their parent joint), ``pin.buildReducedModel`` locks the off-chain
@@ -16,24 +17,25 @@ joints at the positions our loader reports. Conventions bridged here:
 
 from pathlib import Path
 
+from helpers import load
+from helpers import SHIPPED
+from newton_euler_ros import dynamics as dyn
+from newton_euler_ros.model import ModelError
+from newton_euler_ros.model import RobotModel
+from newton_euler_ros.transforms import rpy_matrix
 import numpy as np
 import pytest
 
 pin = pytest.importorskip('pinocchio')
 
-from helpers import load  # noqa: E402
-from helpers import SHIPPED
-from newton_euler_ros import dynamics as dyn  # noqa: E402
-from newton_euler_ros.model import ModelError  # noqa: E402
-from newton_euler_ros.model import RobotModel
-from newton_euler_ros.transforms import rpy_matrix  # noqa: E402
-
 HERE = Path(__file__).resolve().parents[1] / 'urdf'
 TOL = 1e-9
-PAYLOAD = dict(
-    mass=0.8, com=[0.01, -0.02, 0.05], inertia=[0.004, 0.005, 0.003, 0.0004, -0.0002, 0.0001]
-)
-CONTACT = dict(force=[3.0, -5.0, 12.0], torque=[0.4, 0.7, -0.3])
+PAYLOAD = {
+    'mass': 0.8,
+    'com': [0.01, -0.02, 0.05],
+    'inertia': [0.004, 0.005, 0.003, 0.0004, -0.0002, 0.0001],
+}
+CONTACT = {'force': [3.0, -5.0, 12.0], 'torque': [0.4, 0.7, -0.3]}
 
 
 def text(name):
@@ -134,7 +136,7 @@ def _random_states(model, rng, count=6):
 
 
 def assert_matches_pinocchio(model, ref, rng, payload=True):
-    """tau (payload + contact), G, M, tool-frame J and tool pose against Pinocchio."""
+    """Check tau (payload + contact), G, M, tool-frame J and tool pose against Pinocchio."""
     m = model.with_payload(**PAYLOAD).with_contact(**CONTACT) if payload else model
     worst = 0.0
     for q, qd, qdd in _random_states(model, rng):
@@ -231,7 +233,7 @@ def test_link_inertia_exact_by_hand():
         <limit effort="7" lower="-1" upper="1" velocity="1"/></joint>
       <link name="l"><inertial><origin xyz="0.1 -0.2 0.3" rpy="{rpy[0]} {rpy[1]} {rpy[2]}"/>
         <mass value="2"/><inertia ixx="0.3" iyy="0.2" izz="0.1" ixy="0.01" ixz="0" iyz="0"/></inertial></link>
-    </robot>"""
+    </robot>"""  # noqa: E501 (URDF elements kept on one line)
     m = RobotModel.from_urdf(xml, 'b', 'l')
     j = m.joints[0]
     # joint z axis = <axis> in the parent frame (after the origin rotation)
@@ -368,7 +370,7 @@ def test_cycle_without_root_is_an_error():
     xml = """<robot name="c"><link name="a"/><link name="b"/>
       <joint name="ab" type="revolute"><parent link="a"/><child link="b"/><limit effort="1" velocity="1"/></joint>
       <joint name="ba" type="revolute"><parent link="b"/><child link="a"/><limit effort="1" velocity="1"/></joint>
-      </robot>"""
+      </robot>"""  # noqa: E501 (URDF elements kept on one line)
     e = _err(xml, 'a', 'b')
     assert e.key.startswith('urdf.joint.') and 'closed loop' in e.reason
 

@@ -1,4 +1,5 @@
-"""The ROS plumbing shared by the plain and the lifecycle node: :class:`InverseDynamicsCore`.
+"""
+The ROS plumbing shared by the plain and the lifecycle node: :class:`InverseDynamicsCore`.
 
 Messages and parameters go into :class:`~newton_euler_ros.node.logic.InverseDynamicsLogic`
 (ROS-free: model, validation, statistics); its results become messages. Topics, parameters,
@@ -39,7 +40,7 @@ from ...parameters import default_robot_parameters
 
 NODE_NAME = 'inverse_dynamics'
 _LEVELS = {0: DiagnosticStatus.OK, 1: DiagnosticStatus.WARN, 2: DiagnosticStatus.ERROR}
-_DYNAMIC = dict(dynamic_typing=True)
+_DYNAMIC = {'dynamic_typing': True}
 
 
 def _stamp_s(stamp) -> float:
@@ -47,7 +48,7 @@ def _stamp_s(stamp) -> float:
 
 
 def _plain(value: Any) -> Any:
-    """rclpy parameter values (array.array for numeric arrays) -> plain Python values."""
+    """Convert rclpy parameter values (array.array for numeric arrays) to plain Python values."""
     if hasattr(value, 'typecode'):
         return list(value)
     return value
@@ -72,7 +73,8 @@ def _mass_matrix_msg(n: int, data) -> Float64MultiArray:
 
 
 class InverseDynamicsCore:
-    """The ROS plumbing shared by the plain node and the lifecycle node.
+    """
+    The ROS plumbing shared by the plain node and the lifecycle node.
 
     ``declare`` (in the constructor) -> ``configure`` (model, subscriptions, publishers) ->
     ``active = True`` (publishing) ... ``cleanup``.
@@ -108,7 +110,8 @@ class InverseDynamicsCore:
             flat = {**defaults, **overrides}
             self.log.info(
                 f'no robot.* parameters given: starting on the embedded default robot '
-                f"'{defaults.get('robot.name', 'panda')}' ({path}); pass --params-file to use yours"
+                f"'{defaults.get('robot.name', 'panda')}' ({path}); "
+                'pass --params-file to use yours'
             )
         for k, v in SETTINGS_DEFAULTS.items():
             flat.setdefault(k, v)
@@ -153,7 +156,11 @@ class InverseDynamicsCore:
 
     # ------------------------------------------------------------------ lifecycle
     def configure(self) -> str | None:
-        """Build the model and the ROS entities; returns an error text (nothing created) or None."""
+        """
+        Build the model and the ROS entities.
+
+        Returns an error text (nothing created) or None.
+        """
         try:
             logic = InverseDynamicsLogic(self.flat)
         except ModelError as exc:
@@ -221,7 +228,8 @@ class InverseDynamicsCore:
         s = m.summary()
         self.log.info(
             f"{what}: '{s['name']}' ({self.logic.settings.source}), {m.dof} joints "
-            f'{list(m.joint_names)}, total mass {m.total_mass:.4g} kg, dynamics {dynamics.jit_status()}'
+            f'{list(m.joint_names)}, total mass {m.total_mass:.4g} kg, dynamics '
+            f'{dynamics.jit_status()}'
         )
         for w in m.warnings:
             self.log.warning(f'model: {w}')
@@ -230,11 +238,15 @@ class InverseDynamicsCore:
 
     # ------------------------------------------------------------------ inputs
     def _cb(self, fn):
-        """``fn`` as an executor callback. An error raised after shutdown began (a signal shut
+        """
+        ``fn`` as an executor callback.
+
+        An error raised after shutdown began (a signal shut
         the context down mid-callback, e.g. "publisher's context is invalid" under a flood) is
         the shutdown, not a crash: dropped. Any other error is kept in ``callback_error`` for
         :func:`spin_until_shutdown` to raise, as ``SingleThreadedExecutor.spin`` would (the
-        EventsExecutor only logs callback errors)."""
+        EventsExecutor only logs callback errors).
+        """
 
         def callback(*args):
             try:

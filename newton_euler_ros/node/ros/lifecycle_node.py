@@ -1,4 +1,5 @@
-"""Managed (lifecycle) variant ``inverse_dynamics_lifecycle_node``.
+"""
+Managed (lifecycle) variant ``inverse_dynamics_lifecycle_node``.
 
 Same parameters, topics and behaviour as :mod:`newton_euler_ros.node.ros.inverse_dynamics_node` (it
 uses the same :class:`~newton_euler_ros.node.ros.core.InverseDynamicsCore`):
@@ -25,6 +26,7 @@ from .spin import run
 
 
 class InverseDynamicsLifecycleNode(LifecycleNode):
+
     def __init__(self, node_name: str = NODE_NAME, **kwargs):
         super().__init__(
             node_name,

@@ -1,4 +1,5 @@
-"""``trajectory_demo``: a smooth joint trajectory as ``joint_states`` + desired accelerations.
+"""
+``trajectory_demo``: a smooth joint trajectory as ``joint_states`` + desired accelerations.
 
 Every joint follows ``q_i(t) = c_i + A_i sin(w_i t + phi_i)`` around a safe centre pose (the
 Panda's "ready" pose for the Panda, zeros otherwise), amplitude 0.4 rad (0.05 m for
@@ -23,6 +24,7 @@ PANDA_READY = [0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785]
 
 
 class Trajectory:
+
     def __init__(self, model):
         n = model.dof
         self.names = list(model.joint_names)
