@@ -15,8 +15,8 @@ through :class:`~newton_euler_ros.node.logic.InverseDynamicsLogic` exactly as th
 * NaN/Inf injected anywhere the model needs a value is always rejected with the
   ``non_finite`` reason; NaN in ``effort`` (checked through the node's real message adapter
   with a stand-in for the rclpy node) never is;
-* every reason of ``REJECTION_REASONS`` can actually happen and is counted, and doc/failure_behaviour.md's
-  "Failure behaviour" section documents each of them.
+* every reason of ``REJECTION_REASONS`` can actually happen and is counted, and
+  doc/failure_behaviour.md documents each of them.
 """
 
 from __future__ import annotations
