@@ -472,6 +472,30 @@ class RobotModel:
             urdf_xml, root_link, tip_link, locked_joints=locked_joints, gravity=gravity
         )
 
+    @classmethod
+    def from_description_file(
+        cls,
+        path,
+        root_link: str,
+        tip_link: str,
+        *,
+        xacro_args=None,
+        locked_joints=None,
+        gravity=(0.0, 0.0, -9.81),
+    ) -> 'RobotModel':
+        """:meth:`from_urdf` of a ``.urdf`` file or a ``.xacro`` file expanded with
+        ``xacro_args`` (``{name: value}``; needs the ``xacro`` package)."""
+        from .urdf import model_from_description_file
+
+        return model_from_description_file(
+            path,
+            root_link,
+            tip_link,
+            xacro_args=xacro_args,
+            locked_joints=locked_joints,
+            gravity=gravity,
+        )
+
     def to_urdf(self) -> str:
         """URDF text of this chain (fixed base ``base_link``, one link per joint, tool link)."""
         from .urdf import model_to_urdf

@@ -29,6 +29,8 @@ __all__ = [
     'model_from_node_parameters',
     'default_robot_parameters',
     'load_params_file',
+    'description_from_file',
+    'check_urdf_source',
     'MODEL_SECTIONS',
     'ROBOT_KEYS',
     'JOINT_KEYS',
@@ -46,6 +48,8 @@ ROBOT_KEYS = {
     'tip_link',
     'locked_joints',
     'description',
+    'description_file',
+    'xacro_args',
 }
 JOINT_KEYS = {'type', 'a', 'alpha', 'd', 'theta', 'mass', 'com', 'inertia', 'effort_limit'}
 FRICTION_KEYS = {'viscous', 'coulomb', 'static', 'velocity_threshold', 'breakaway_lookahead'}
@@ -327,11 +331,40 @@ def model_from_node_parameters(
     """
     params = _model_keys(flat)
     if flat.get('robot.source', 'parameters') != 'urdf':
+        if flat.get('robot.description_file'):
+            raise ModelError('robot.description_file', 'needs robot.source: urdf')
         return model_from_parameters(params)
     xml = description if description else flat.get('robot_description', '')
+    if not xml and flat.get('robot.description_file'):
+        xml = description_from_file(flat)
     if not xml:
         raise ModelError('robot_description', 'not set (waiting for the robot_description topic)')
     return _with_overrides(_urdf_model(flat, xml), params)
+
+
+def description_from_file(flat: Mapping[str, Any]) -> str:
+    """URDF text of ``robot.description_file`` (xacro expanded with ``robot.xacro_args``);
+    :class:`ModelError` if it is given together with the ``robot_description`` parameter."""
+    from .urdf import parse_xacro_args
+    from .urdf import read_description_file
+
+    if flat.get('robot_description'):
+        raise ModelError(
+            'robot.description_file',
+            'give either robot.description_file or the robot_description parameter, not both',
+        )
+    args = parse_xacro_args(_plain_list(flat.get('robot.xacro_args', [])))
+    return read_description_file(flat['robot.description_file'], args)
+
+
+def check_urdf_source(flat: Mapping[str, Any]) -> None:
+    """The URDF-source parameters that can be checked before any description exists."""
+    if flat.get('robot.source', 'parameters') != 'urdf':
+        return
+    for key in ('robot.root_link', 'robot.tip_link'):
+        value = flat.get(key, '')
+        if not isinstance(value, str) or not value:
+            raise ModelError(key, 'required with robot.source: urdf')
 
 
 def _urdf_model(flat: Mapping[str, Any], xml: str) -> RobotModel:

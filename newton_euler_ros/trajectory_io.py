@@ -49,6 +49,8 @@ __all__ = [
     'torque_breakdown',
     'write_torques',
     'example_trajectory',
+    'annotate_efforts',
+    'annotate_trajectory_yaml',
     'PARTS',
 ]
 
@@ -329,3 +331,62 @@ def example_trajectory(
     qd = (ds * sign / half)[:, None] * amp
     qdd = (dds / half**2)[:, None] * amp
     return Trajectory(model.joint_names, t, q, qd, qdd, [])
+
+
+# ---------------------------------------------------------------------------- annotation
+def annotate_efforts(model: RobotModel, joint_names, q, qd, qdd) -> np.ndarray:
+    """Inverse dynamics at every point of a trajectory given in its own joint order.
+
+    ``q``, ``qd``, ``qdd``: ``(N, k)`` in the order of ``joint_names``, which must name every
+    model joint and nothing else (:class:`TrajectoryError` otherwise). Returns the efforts
+    ``(N, k)`` [N·m | N] in that order: what a ``JointTrajectoryPoint.effort`` takes
+    (friction, payload and contact as the model has them).
+    """
+    names = list(joint_names)
+    model_index = {n: i for i, n in enumerate(model.joint_names)}
+    unknown = [n for n in names if n not in model_index]
+    if unknown:
+        raise TrajectoryError(f'joint_names: {unknown[:8]} not in the model')
+    column = {n: k for k, n in enumerate(names)}
+    missing = [n for n in model.joint_names if n not in column]
+    if missing:
+        raise TrajectoryError(f'joint_names: model joints {missing[:8]} missing')
+    order = np.fromiter((column[n] for n in model.joint_names), dtype=int, count=model.dof)
+    q, qd, qdd = (np.atleast_2d(np.asarray(x, dtype=float)) for x in (q, qd, qdd))
+    out = np.empty_like(q)
+    out[:, order] = dynamics.inverse_dynamics(model, q[:, order], qd[:, order], qdd[:, order])
+    return out
+
+
+def annotate_trajectory_yaml(model: RobotModel, text: str) -> dict:
+    """A ``trajectory_msgs/JointTrajectory`` as YAML (what ``ros2 topic echo --once`` prints
+    and ``ros2 topic pub`` takes) with every point's ``effort`` set by
+    :func:`annotate_efforts`; empty ``velocities``/``accelerations`` mean zero."""
+    import yaml
+
+    try:
+        msg = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        raise TrajectoryError(f'not valid YAML: {exc}') from None
+    if not isinstance(msg, dict) or not isinstance(msg.get('points'), list) or not msg['points']:
+        raise TrajectoryError('expected a JointTrajectory mapping with joint_names and points')
+    names = list(msg.get('joint_names') or [])
+    k = len(names)
+    arrays = []
+    for field_name, required in (('positions', True), ('velocities', False), ('accelerations', False)):
+        rows = np.zeros((len(msg['points']), k))
+        for i, point in enumerate(msg['points']):
+            values = (point or {}).get(field_name) or []
+            if not values and not required:
+                continue
+            if len(values) != k:
+                raise TrajectoryError(f'points[{i}].{field_name}: {len(values)} values for {k} joints')
+            rows[i] = values
+        if not np.isfinite(rows).all():
+            raise TrajectoryError(f'{field_name}: non-finite value')
+        arrays.append(rows)
+    efforts = annotate_efforts(model, names, *arrays)
+    for point, effort in zip(msg['points'], efforts):
+        point['effort'] = effort.tolist()
+    return msg
+

@@ -47,6 +47,7 @@ value, so the static level comes back equal to Coulomb).
 from __future__ import annotations
 
 import math
+from pathlib import Path
 import threading
 from typing import Mapping
 from xml.sax.saxutils import quoteattr
@@ -64,10 +65,19 @@ from .transforms import align_z
 from .transforms import matrix_rpy
 from .transforms import rpy_matrix
 
-__all__ = ['model_from_urdf', 'model_to_urdf', 'parse_urdf']
+__all__ = [
+    'model_from_urdf',
+    'model_to_urdf',
+    'parse_urdf',
+    'read_description_file',
+    'parse_xacro_args',
+    'model_from_description_file',
+]
 
 MOVABLE = ('revolute', 'continuous', 'prismatic')
 _PARSE_LOCK = threading.Lock()
+_XACRO_LOCK = threading.Lock()  # xacro keeps its state in module globals
+_FILE_KEY = 'robot.description_file'
 
 
 # ---------------------------------------------------------------------------- parsing
@@ -439,6 +449,62 @@ def model_from_urdf(
         description=description,
         notes=tuple(notes),
     )
+
+
+# ---------------------------------------------------------------------------- files and xacro
+def parse_xacro_args(items) -> dict[str, str]:
+    """``['name:=value', ...]`` (the xacro command-line form, as the node's
+    ``robot.xacro_args``) -> ``{name: value}``; :class:`ModelError` for a malformed item."""
+    args = {}
+    for item in items:
+        name, sep, value = str(item).partition(':=')
+        if not sep or not name.strip():
+            raise ModelError('robot.xacro_args', f'expected name:=value, got {item!r}')
+        args[name.strip()] = value
+    return args
+
+
+def read_description_file(path, xacro_args: Mapping[str, str] | None = None) -> str:
+    """URDF text of a ``.urdf`` file, or of a ``.xacro`` (``.urdf.xacro``) file expanded by the
+    ``xacro`` package with ``xacro_args`` (``$(arg name)``). Errors are
+    ``ModelError("robot.description_file", ...)`` naming the file."""
+    p = Path(path)
+    if not p.is_file():
+        raise ModelError(_FILE_KEY, f'no such file: {str(p)!r}')
+    if p.suffix != '.xacro':
+        if xacro_args:
+            raise ModelError('robot.xacro_args', f'given for {p.name}, which is not a .xacro file')
+        try:
+            return p.read_text()
+        except (OSError, UnicodeDecodeError) as exc:
+            raise ModelError(_FILE_KEY, f'cannot read {str(p)!r}: {exc}') from None
+    try:
+        import xacro
+    except ImportError:
+        raise ModelError(_FILE_KEY, f'{p.name}: install the xacro package to expand it') from None
+    mappings = {str(k): str(v) for k, v in (xacro_args or {}).items()}
+    with _XACRO_LOCK:
+        try:
+            doc = xacro.process_file(str(p), mappings=mappings)
+        except Exception as exc:  # xacro raises its own, XML, Key and Name errors
+            raise ModelError(
+                _FILE_KEY, f'{str(p)!r}: xacro failed: {type(exc).__name__}: {exc}'
+            ) from None
+    return doc.toprettyxml(indent='  ')
+
+
+def model_from_description_file(
+    path,
+    root_link: str,
+    tip_link: str,
+    *,
+    xacro_args: Mapping[str, str] | None = None,
+    locked_joints=None,
+    gravity=(0.0, 0.0, -9.81),
+) -> RobotModel:
+    """:func:`model_from_urdf` of a ``.urdf`` or ``.xacro`` file (:func:`read_description_file`)."""
+    xml = read_description_file(path, xacro_args)
+    return model_from_urdf(xml, root_link, tip_link, locked_joints=locked_joints, gravity=gravity)
 
 
 # ---------------------------------------------------------------------------- model -> URDF

@@ -37,15 +37,21 @@ from .inputs import stamp_ok
 from .inputs import validate_accelerations
 from .inputs import validate_reference
 from .inputs import validate_wrench
+from .settings import check_parameter
+from .settings import check_parameters
 from .settings import READONLY_SETTINGS
 from .settings import ROS_PARAMETERS
 from .settings import Settings
 from .settings import settings_from_parameters
 from .settings import WRITABLE_SECTIONS
 from .settings import WRITABLE_SETTINGS
+from .stack import command_order
+from .trajectory import trajectory_efforts
 from .. import dynamics
 from ..model import ModelError
 from ..model import RobotModel
+from ..parameters import check_urdf_source
+from ..parameters import description_from_file
 from ..parameters import model_from_node_parameters
 from ..parameters import MODEL_SECTIONS
 
@@ -82,6 +88,7 @@ class InverseDynamicsLogic:
         'reference',
         'contact_wrench',
         'robot_description',
+        'trajectory',
     )
 
     def __init__(self, flat: Mapping[str, Any], *, description: str | None = None):
@@ -91,12 +98,17 @@ class InverseDynamicsLogic:
         (:attr:`model` is ``None``) and waits for :meth:`on_description`.
         """
         self.flat = dict(flat)
+        check_parameters(self.flat)  # types, lengths, ranges of every known parameter
         self.settings = settings_from_parameters(self.flat)
+        check_urdf_source(self.flat)
+        if description is None and self.settings.source == 'urdf' and self.settings.description_file:
+            description = description_from_file(self.flat)  # read once, at startup
         self.description = description
         self.model: RobotModel | None = None
         self.merger: JointStateMerger | None = None
+        self.command_index = None  # model indices of ~/effort_command (None: model order)
         try:
-            self.model = model_from_node_parameters(self.flat, description)
+            self.model = self._build(self.flat, description, self.settings)
         except ModelError as exc:
             if not (
                 self.settings.source == 'urdf'
@@ -106,6 +118,7 @@ class InverseDynamicsLogic:
                 raise
         if self.model is not None:
             self.merger = JointStateMerger(self.model.joint_names)
+            self.command_index = command_order(self.model.joint_names, self.settings.command_joints)
         self.rejections: dict[str, int] = {}
         self.last_rejection: dict[str, str] = {}
         self.rates = {k: RateCounter() for k in self.INPUTS + ('outputs',)}
@@ -145,9 +158,17 @@ class InverseDynamicsLogic:
     def rejected_total(self) -> int:
         return sum(self.rejections.values())
 
+    @staticmethod
+    def _build(flat, description, settings) -> RobotModel:
+        """The model of ``flat``, checked against ``command_joints``."""
+        model = model_from_node_parameters(flat, description)
+        command_order(model.joint_names, settings.command_joints)
+        return model
+
     def _set_model(self, model: RobotModel) -> None:
         old = self.model
         self.model = model
+        self.command_index = command_order(model.joint_names, self.settings.command_joints)
         self.model_generation += 1
         if old is None or old.joint_names != model.joint_names:
             self.merger = JointStateMerger(model.joint_names)
@@ -199,8 +220,10 @@ class InverseDynamicsLogic:
     def on_description(self, xml: str) -> RobotModel:
         """A new URDF (topic): rebuild and swap, or raise :class:`Rejected` keeping the old model."""
         self.rates['robot_description'].tick()
+        if xml == self.description and self.model is not None:
+            return None  # re-published unchanged (e.g. latched, 1 Hz): nothing to rebuild
         try:
-            model = model_from_node_parameters(self.flat, xml)
+            model = self._build(self.flat, xml, self.settings)
         except ModelError as exc:
             rej = Rejected('robot_description.invalid', str(exc))
             self.reject(rej)
@@ -287,6 +310,7 @@ class InverseDynamicsLogic:
                 raise ModelError(name, 'parameters cannot be undeclared')
             if name in ROS_PARAMETERS:
                 continue
+            check_parameter(name, value)
             if section == 'robot':
                 if not structure_writable:
                     raise ModelError(
@@ -322,7 +346,7 @@ class InverseDynamicsLogic:
         model = self.model
         if model_changed:
             try:
-                model = model_from_node_parameters(flat, description)
+                model = self._build(flat, description, settings)
             except ModelError as exc:
                 if not (
                     settings.source == 'urdf'
@@ -339,6 +363,33 @@ class InverseDynamicsLogic:
         self.description = p.description
         if p.model is not None and p.model is not self.model:
             self._set_model(p.model)
+
+    # -- control stack
+    def command_expired(self, now: float) -> bool:
+        """True while no torque can be computed (no model, incomplete or stale state)."""
+        m = self.merger
+        return (
+            self.model is None
+            or m is None
+            or not m.complete
+            or m.is_stale(now, self.settings.state_timeout)
+        )
+
+    def command(self, tau: np.ndarray) -> np.ndarray:
+        """``tau`` (model order) in the order of ``command_joints``."""
+        return tau if self.command_index is None else tau[self.command_index]
+
+    def zero_command(self) -> list[float]:
+        n = self.model.dof if self.command_index is None else len(self.command_index)
+        return [0.0] * n
+
+    def annotate(self, joint_names, points) -> np.ndarray | None:
+        """Efforts for every point of a JointTrajectory (``None``: no model yet); raises
+        :class:`Rejected` (counted) for a bad trajectory."""
+        self.rates['trajectory'].tick()
+        if self.model is None:
+            return None
+        return self._guard(trajectory_efforts, self.model, joint_names, points)
 
     # -- diagnostics
     def diagnostics(self, now: float) -> list[tuple[str, int, str, dict]]:

@@ -30,75 +30,152 @@ __all__ = [
     'READONLY_SETTINGS',
     'ROS_PARAMETERS',
     'WRITABLE_SECTIONS',
+    'MODEL_PARAMETERS',
+    'MODEL_DEFAULTS',
     'settings_from_parameters',
+    'parameter_spec',
+    'check_parameter',
+    'check_parameters',
+    'known_parameter',
+    'closest_parameter',
+    'type_of',
+    'parameters_markdown',
 ]
 
 
 @dataclass(frozen=True)
 class Setting:
-    """One node setting (a row of :data:`SETTINGS`)."""
+    """One parameter (a row of :data:`SETTINGS` or :data:`MODEL_PARAMETERS`)."""
 
-    name: str  #: ROS parameter name
+    name: str  #: ROS parameter name (``<joint>``: any model joint in MODEL_PARAMETERS)
     default: Any
-    kind: type  #: bool, int, float or str
+    kind: type  #: bool, int, float or str (of the items, for an array)
     writable: bool  #: accepted by a running node (SetParameters)
     description: str  #: one line, units in brackets
-    minimum: float | None = None  #: numeric range, inclusive unless exclusive_minimum
+    minimum: float | None = None  #: numeric range (inclusive), of every item of an array
     maximum: float | None = None
-    exclusive_minimum: bool = False
     choices: tuple = ()  #: allowed strings (empty: any)
+    length: int | None = None  #: None: a scalar; 0: an array of any length; n: exactly n items
 
     @property
     def field(self) -> str:
         """Attribute name in :class:`Settings` (``robot.root_link`` -> ``root_link``)."""
         return self.name.rsplit('.', 1)[-1]
 
+    @property
+    def type_name(self) -> str:
+        """ROS type as the docs show it: ``double``, ``double[3]``, ``string[]``, ..."""
+        base = _TYPE_NAMES[self.kind]
+        if self.length is None:
+            return base
+        return f"{base}[{self.length or ''}]"
+
     def check(self, value) -> Any:
-        """``value`` converted to the setting's type; :class:`ModelError` naming it otherwise."""
-        kind = self.kind
-        if kind is bool:
-            if isinstance(value, bool):
-                return value
-            raise ModelError(self.name, f'expected true or false, got {value!r}')
-        if kind is str:
-            if not isinstance(value, str):
-                raise ModelError(self.name, f'expected a string, got {value!r}')
+        """``value`` converted to the setting's type (a tuple for an array); otherwise
+        :class:`ModelError` naming the parameter and the type or value given."""
+        if self.length is None:
+            return self._item(value)
+        if isinstance(value, (str, bytes, bool, int, float)) or not hasattr(value, '__len__'):
+            raise ModelError(
+                self.name, f'expected {self._expected()}, got {_given(value)}'
+            )
+        items = list(value)
+        if self.length and len(items) != self.length:
+            raise ModelError(
+                self.name, f'expected {self._expected()}, got {len(items)} values'
+            )
+        if not all(_kind_ok(self.kind, v) for v in items):
+            raise ModelError(self.name, f'expected {self._expected()}, got {_given(value)}')
+        return tuple(self._item(v, f'[{i}]') for i, v in enumerate(items))
+
+    def _expected(self) -> str:
+        what = {bool: 'true or false', int: 'an integer', float: 'a number', str: 'a string'}
+        if self.length is None:
+            return f'{what[self.kind]} {self._range_text()}'.rstrip()
+        count = f'{self.length} ' if self.length else ''
+        items = {float: 'numbers', int: 'integers', str: 'strings', bool: 'booleans'}[self.kind]
+        return f'an array of {count}{items} {self._range_text()}'.rstrip()
+
+    def _item(self, value, where: str = '') -> Any:
+        if not _kind_ok(self.kind, value):
+            raise ModelError(self.name, f'expected {self._expected()}, got {_given(value)}')
+        if self.kind is str:
             if self.choices and value not in self.choices:
-                raise ModelError(self.name, f"expected {' or '.join(self.choices)}, got {value!r}")
-            return value
-        if kind is int:
-            if isinstance(value, bool) or not isinstance(value, int) or not self._in_range(value):
                 raise ModelError(
-                    self.name, f'expected an integer {self._range_text()}, got {value!r}'
+                    self.name, f"expected {' or '.join(self.choices)}, got {_preview(value)}"
                 )
             return value
-        if (
-            isinstance(value, bool)
-            or not isinstance(value, (int, float))
-            or not math.isfinite(float(value))
-            or not self._in_range(float(value))
-        ):
+        if self.kind is bool:
+            return value
+        number = float(value)
+        if not math.isfinite(number) or not self._in_range(number):
             raise ModelError(
-                self.name, f'expected a finite number {self._range_text()}, got {value!r}'
+                self.name,
+                f'expected {self._expected()}, got {_preview(value)}'
+                + (f' at {where}' if where else ''),
             )
-        return float(value)
+        return value if self.kind is int else number
 
     def _in_range(self, v) -> bool:
         lo, hi = self.minimum, self.maximum
-        if lo is not None and (v <= lo if self.exclusive_minimum else v < lo):
-            return False
-        return hi is None or v <= hi
+        return (lo is None or v >= lo) and (hi is None or v <= hi)
 
     def _range_text(self) -> str:
         parts = []
         if self.minimum is not None:
-            parts.append(f"{'>' if self.exclusive_minimum else '>='} {self.minimum:g}")
+            parts.append(f'>= {self.minimum:g}')
         if self.maximum is not None:
             parts.append(f'<= {self.maximum:g}')
         return ' and '.join(parts)
 
 
-#: every node setting, in the order of the README table
+_TYPE_NAMES = {bool: 'bool', int: 'integer', float: 'double', str: 'string'}
+
+
+def _kind_ok(kind: type, value) -> bool:
+    """Integer or double for numbers (never bool, bytes or str), exact types otherwise."""
+    if kind is float:
+        return isinstance(value, (int, float)) and not isinstance(value, bool)
+    if kind is int:
+        return isinstance(value, int) and not isinstance(value, bool)
+    return isinstance(value, kind)
+
+
+def type_of(value) -> str:
+    """The ROS parameter type of a plain value: ``double``, ``string``, ``byte array``, ..."""
+    for kind, name in ((bool, 'bool'), (bytes, 'byte'), (str, 'string')):
+        if isinstance(value, kind):
+            return name
+    if isinstance(value, int):
+        return 'integer'
+    if isinstance(value, float):
+        return 'double'
+    try:
+        items = list(value)
+    except TypeError:
+        return type(value).__name__
+    if not items:
+        return 'empty array'
+    first = type_of(items[0])
+    same = all(type_of(v) == first for v in items)
+    return f'{first} array' if same else 'mixed array'
+
+
+def _preview(value, limit: int = 60) -> str:
+    text = repr(value)
+    return text if len(text) <= limit else f'{text[:limit]}... ({len(text)} characters)'
+
+
+def _given(value) -> str:
+    """``a string ('[0, 0, 0.1]')``, ``a byte array``: what a type error says was given."""
+    kind = type_of(value)
+    article = 'an' if kind[0] in 'aeiou' else 'a'
+    if kind in ('string', 'integer', 'double', 'bool'):
+        return f'{article} {kind} ({_preview(value)})'
+    return f'{article} {kind}'
+
+
+#: every node setting, in the order of doc/parameters.md
 SETTINGS: tuple[Setting, ...] = (
     Setting(
         'state_timeout',
@@ -107,8 +184,27 @@ SETTINGS: tuple[Setting, ...] = (
         True,
         '[s] a joint not updated for longer is stale (no torques); desired accelerations, '
         'reference and contact wrench expire after it too',
-        minimum=0.0,
-        exclusive_minimum=True,
+        # 1 ms: one period of a 1 kHz loop; shorter would call every state stale
+        minimum=1e-3,
+        maximum=3600.0,
+    ),
+    Setting(
+        'stale_command',
+        'zero',
+        str,
+        True,
+        'when the state goes stale: zero (publish one all-zero ~/effort_command, then '
+        'nothing) or hold (publish nothing: the controller keeps its last command)',
+        choices=('zero', 'hold'),
+    ),
+    Setting(
+        'command_joints',
+        (),
+        str,
+        False,
+        "order and subset of ~/effort_command (the controller's joints: list); "
+        'empty: model order',
+        length=0,
     ),
     Setting('publish_feedforward', True, bool, True, 'publish ~/feedforward'),
     Setting('publish_effort_command', True, bool, True, 'publish ~/effort_command'),
@@ -121,15 +217,16 @@ SETTINGS: tuple[Setting, ...] = (
         True,
         'publish M(q) (and refresh its diagnostics) every k-th joint_states message',
         minimum=1,
+        maximum=1_000_000,
     ),
     Setting(
         'diagnostics_period',
         1.0,
         float,
         False,
-        '[s] period of /diagnostics',
-        minimum=0.0,
-        exclusive_minimum=True,
+        '[s] period of /diagnostics (and of the console warnings about the input)',
+        minimum=0.01,
+        maximum=3600.0,
     ),
     Setting(
         'joint_states_qos',
@@ -155,6 +252,16 @@ SETTINGS: tuple[Setting, ...] = (
         'URDF text (robot.source: urdf); used instead of the robot_description topic',
     ),
     Setting(
+        'robot_description_timeout',
+        10.0,
+        float,
+        False,
+        '[s] lifecycle configure with the robot_description topic waits this long for a '
+        'valid description, then fails',
+        minimum=0.0,
+        maximum=3600.0,
+    ),
+    Setting(
         'robot.source',
         'parameters',
         str,
@@ -164,12 +271,252 @@ SETTINGS: tuple[Setting, ...] = (
     ),
     Setting('robot.root_link', '', str, False, 'URDF source: first link of the chain'),
     Setting('robot.tip_link', '', str, False, 'URDF source: last link of the chain (tool frame)'),
+    Setting(
+        'robot.description_file',
+        '',
+        str,
+        False,
+        'URDF source: a .urdf or .xacro file read at startup, instead of the '
+        'robot_description parameter or topic',
+    ),
+    Setting(
+        'robot.xacro_args',
+        (),
+        str,
+        False,
+        'xacro arguments of robot.description_file, each name:=value',
+        length=0,
+    ),
 )
 _BY_NAME = {s.name: s for s in SETTINGS}
 
-#: defaults of the settings the node declares itself (``robot.*`` comes with the robot)
-SETTINGS_DEFAULTS: dict[str, Any] = {
-    s.name: s.default for s in SETTINGS if not s.name.startswith('robot.')
+_ANGLE = 2.0 * math.pi
+#: the model schema (:mod:`newton_euler_ros.parameters`) as parameter rows; ``<joint>`` stands
+#: for every name of ``robot.joints`` (DH source) or of the URDF chain (locked joints)
+MODEL_PARAMETERS: tuple[Setting, ...] = (
+    Setting('robot.name', 'robot', str, False, 'robot name (logs, diagnostics)'),
+    Setting(
+        'robot.convention',
+        'modified',
+        str,
+        False,
+        'DH convention: modified (Craig) or standard',
+        choices=('modified', 'standard'),
+    ),
+    Setting('robot.joints', (), str, False, 'joint names base to tip (the model order)', length=0),
+    Setting(
+        'robot.gravity',
+        (0.0, 0.0, -9.81),
+        float,
+        False,
+        '[m/s^2] gravity in the base (root) frame',
+        minimum=-1e3,
+        maximum=1e3,
+        length=3,
+    ),
+    Setting(
+        'robot.tool.xyz',
+        (0.0, 0.0, 0.0),
+        float,
+        False,
+        '[m] tool frame origin in the last DH frame',
+        minimum=-1e3,
+        maximum=1e3,
+        length=3,
+    ),
+    Setting(
+        'robot.tool.rpy',
+        (0.0, 0.0, 0.0),
+        float,
+        False,
+        '[rad] tool frame orientation (roll, pitch, yaw) in the last DH frame',
+        minimum=-_ANGLE,
+        maximum=_ANGLE,
+        length=3,
+    ),
+    Setting(
+        'robot.<joint>.type',
+        'revolute',
+        str,
+        False,
+        'revolute or prismatic',
+        choices=('revolute', 'prismatic'),
+    ),
+    Setting('robot.<joint>.a', 0.0, float, False, '[m] DH link length', minimum=-1e3, maximum=1e3),
+    Setting(
+        'robot.<joint>.alpha',
+        0.0,
+        float,
+        False,
+        '[rad] DH link twist',
+        minimum=-_ANGLE,
+        maximum=_ANGLE,
+    ),
+    Setting('robot.<joint>.d', 0.0, float, False, '[m] DH link offset', minimum=-1e3, maximum=1e3),
+    Setting(
+        'robot.<joint>.theta',
+        0.0,
+        float,
+        False,
+        '[rad] DH joint angle offset',
+        minimum=-_ANGLE,
+        maximum=_ANGLE,
+    ),
+    Setting(
+        'robot.<joint>.mass',
+        0.0,
+        float,
+        False,
+        '[kg] link mass (10 t: far above any arm link)',
+        minimum=0.0,
+        maximum=1e4,
+    ),
+    Setting(
+        'robot.<joint>.com',
+        (0.0, 0.0, 0.0),
+        float,
+        False,
+        '[m] centre of mass in the DH link frame',
+        minimum=-1e3,
+        maximum=1e3,
+        length=3,
+    ),
+    Setting(
+        'robot.<joint>.inertia',
+        (0.0,) * 6,
+        float,
+        False,
+        '[kg m^2] ixx, iyy, izz, ixy, ixz, iyz about the centre of mass (link frame axes)',
+        minimum=-1e4,
+        maximum=1e4,
+        length=6,
+    ),
+    Setting(
+        'robot.<joint>.effort_limit',
+        0.0,
+        float,
+        False,
+        '[N m or N] effort limit for diagnostics (0: unknown)',
+        minimum=0.0,
+        maximum=1e7,
+    ),
+    Setting(
+        'robot.locked_joints.<joint>',
+        0.0,
+        float,
+        False,
+        '[rad or m] URDF source: position of a locked off-chain joint',
+        minimum=-1e3,
+        maximum=1e3,
+    ),
+    Setting(
+        'friction.viscous',
+        (),
+        float,
+        True,
+        '[N m s/rad or N s/m] viscous coefficient per joint',
+        minimum=0.0,
+        maximum=1e6,
+        length=0,
+    ),
+    Setting(
+        'friction.coulomb',
+        (),
+        float,
+        True,
+        '[N m or N] Coulomb level per joint',
+        minimum=0.0,
+        maximum=1e6,
+        length=0,
+    ),
+    Setting(
+        'friction.static',
+        (),
+        float,
+        True,
+        '[N m or N] static (breakaway) level per joint; default: the Coulomb level',
+        minimum=0.0,
+        maximum=1e6,
+        length=0,
+    ),
+    Setting(
+        'friction.velocity_threshold',
+        1e-3,
+        float,
+        True,
+        '[rad/s or m/s] half-width of the band where the Coulomb term ramps through zero',
+        minimum=1e-9,
+        maximum=1e3,
+    ),
+    Setting(
+        'friction.breakaway_lookahead',
+        0.0,
+        float,
+        True,
+        '[s] the ramp is evaluated at qd + lookahead * qdd',
+        minimum=0.0,
+        maximum=10.0,
+    ),
+    Setting(
+        'payload.mass',
+        0.0,
+        float,
+        True,
+        '[kg] payload mass (10 t: above any arm payload)',
+        minimum=0.0,
+        maximum=1e4,
+    ),
+    Setting(
+        'payload.com',
+        (0.0, 0.0, 0.0),
+        float,
+        True,
+        '[m] payload centre of mass in the tool frame',
+        minimum=-1e3,
+        maximum=1e3,
+        length=3,
+    ),
+    Setting(
+        'payload.inertia',
+        (0.0,) * 6,
+        float,
+        True,
+        '[kg m^2] payload ixx, iyy, izz, ixy, ixz, iyz about its centre of mass',
+        minimum=-1e4,
+        maximum=1e4,
+        length=6,
+    ),
+    Setting(
+        'contact.force',
+        (0.0, 0.0, 0.0),
+        float,
+        True,
+        '[N] force the tool exerts on the environment, tool-frame components',
+        minimum=-1e6,
+        maximum=1e6,
+        length=3,
+    ),
+    Setting(
+        'contact.torque',
+        (0.0, 0.0, 0.0),
+        float,
+        True,
+        '[N m] moment the tool exerts about the tool-frame origin',
+        minimum=-1e6,
+        maximum=1e6,
+        length=3,
+    ),
+)
+_MODEL_BY_NAME = {s.name: s for s in MODEL_PARAMETERS}
+_JOINT_KEY_PREFIX = 'robot.<joint>.'
+
+#: defaults of the node settings declared at startup (``robot.*`` included)
+SETTINGS_DEFAULTS: dict[str, Any] = {s.name: s.default for s in SETTINGS}
+#: model parameters declared with their default when not given (every robot source)
+MODEL_DEFAULTS: dict[str, Any] = {
+    s.name: s.default
+    for s in MODEL_PARAMETERS
+    if s.writable and s.length != 0
 }
 #: node settings a running node accepts through SetParameters
 WRITABLE_SETTINGS = frozenset(s.name for s in SETTINGS if s.writable)
@@ -184,6 +531,66 @@ WRITABLE_SECTIONS = ('friction', 'payload', 'contact')
 _LOCKED_PREFIX = 'robot.locked_joints.'
 
 
+def parameter_spec(name: str) -> Setting | None:
+    """The row describing parameter ``name`` (a setting or a model parameter; ``None``:
+    unknown). ``robot.<x>.<key>`` with a joint key is a joint row whatever ``x`` is."""
+    row = _BY_NAME.get(name) or _MODEL_BY_NAME.get(name)
+    if row is not None:
+        return row
+    if name.startswith(_LOCKED_PREFIX):
+        return _MODEL_BY_NAME['robot.locked_joints.<joint>']
+    parts = name.split('.')
+    if len(parts) == 3 and parts[0] == 'robot' and parts[1] not in ('tool', 'locked_joints'):
+        return _MODEL_BY_NAME.get(_JOINT_KEY_PREFIX + parts[2])
+    return None
+
+
+def check_parameter(name: str, value) -> Any:
+    """``value`` checked against its row (type, length, range, choices): the converted value,
+    or :class:`ModelError` naming ``name``; unknown names pass unchanged."""
+    spec = parameter_spec(name)
+    return value if spec is None else dataclasses.replace(spec, name=name).check(value)
+
+
+def check_parameters(flat: Mapping[str, Any]) -> None:
+    """:func:`check_parameter` of every entry (raises the first :class:`ModelError`)."""
+    for name, value in flat.items():
+        if value is not None:
+            check_parameter(name, value)
+
+
+def known_parameter(name: str, joint_names=()) -> bool:
+    """True if ``name`` is a setting, a model parameter or a joint section of ``joint_names``."""
+    if name in ROS_PARAMETERS or name in _BY_NAME or name in _MODEL_BY_NAME:
+        return True
+    parts = name.split('.')
+    if name.startswith(_LOCKED_PREFIX):
+        return True
+    return (
+        len(parts) == 3
+        and parts[0] == 'robot'
+        and parts[1] in joint_names
+        and (_JOINT_KEY_PREFIX + parts[2]) in _MODEL_BY_NAME
+    )
+
+
+def closest_parameter(name: str, joint_names=()) -> str | None:
+    """The valid parameter name closest to ``name`` (difflib), ``None`` if none is close."""
+    import difflib
+
+    candidates = [s.name for s in SETTINGS] + [
+        s.name for s in MODEL_PARAMETERS if '<joint>' not in s.name
+    ]
+    for joint in joint_names:
+        candidates += [
+            s.name.replace('<joint>', joint)
+            for s in MODEL_PARAMETERS
+            if s.name.startswith(_JOINT_KEY_PREFIX)
+        ]
+    match = difflib.get_close_matches(name, candidates, n=1, cutoff=0.6)
+    return match[0] if match else None
+
+
 def _effective_contact_frame(self) -> str:
     if self.contact_frame:
         return self.contact_frame
@@ -193,7 +600,10 @@ def _effective_contact_frame(self) -> str:
 #: the validated settings of one node (immutable; a parameter set builds a new one)
 Settings = dataclasses.make_dataclass(
     'Settings',
-    [(s.field, s.kind, dataclasses.field(default=s.default)) for s in SETTINGS]
+    [
+        (s.field, tuple if s.length is not None else s.kind, dataclasses.field(default=s.default))
+        for s in SETTINGS
+    ]
     + [('locked_joints', Mapping[str, float], dataclasses.field(default_factory=dict))],
     frozen=True,
     namespace={
@@ -206,17 +616,12 @@ Settings = dataclasses.make_dataclass(
 
 
 def _locked_joints(flat: Mapping[str, Any]) -> dict[str, float]:
-    locked = {}
-    for key, value in flat.items():
-        if key.startswith(_LOCKED_PREFIX):
-            if (
-                isinstance(value, bool)
-                or not isinstance(value, (int, float))
-                or not math.isfinite(float(value))
-            ):
-                raise ModelError(key, f'expected a finite joint position, got {value!r}')
-            locked[key[len(_LOCKED_PREFIX) :]] = float(value)
-    return locked
+    spec = _MODEL_BY_NAME['robot.locked_joints.<joint>']
+    return {
+        key[len(_LOCKED_PREFIX) :]: dataclasses.replace(spec, name=key).check(value)
+        for key, value in flat.items()
+        if key.startswith(_LOCKED_PREFIX)
+    }
 
 
 def settings_from_parameters(flat: Mapping[str, Any]) -> Settings:
@@ -228,3 +633,71 @@ def settings_from_parameters(flat: Mapping[str, Any]) -> Settings:
 def setting(name: str) -> Setting | None:
     """The table row of ``name`` (``None``: not a node setting)."""
     return _BY_NAME.get(name)
+
+
+# ---------------------------------------------------------------------------- doc/parameters.md
+def _cell(value) -> str:
+    if isinstance(value, tuple):
+        return f"`[{', '.join(_cell(v).strip('`') for v in value)}]`"
+    if isinstance(value, bool):
+        return f'`{str(value).lower()}`'
+    if isinstance(value, str):
+        return f"`'{value}'`" if value else "`''`"
+    return f'`{value:g}`' if isinstance(value, float) else f'`{value}`'
+
+
+def _range_cell(s: Setting) -> str:
+    if s.choices:
+        return ' \\| '.join(f'`{c}`' for c in s.choices)
+    if s.minimum is None and s.maximum is None:
+        return ''
+    lo = '' if s.minimum is None else f'{s.minimum:g}'
+    hi = '' if s.maximum is None else f'{s.maximum:g}'
+    return f'[{lo}, {hi}]' + (' each' if s.length is not None else '')
+
+
+def _table(rows) -> list[str]:
+    lines = [
+        '| parameter | type | default | runtime | range | description |',
+        '|---|---|---|---|---|---|',
+    ]
+    for s in rows:
+        runtime = 'writable' if s.writable else 'read-only'
+        default = '(per joint)' if s.length == 0 and s.kind is float else _cell(s.default)
+        lines.append(
+            f'| `{s.name}` | {s.type_name} | {default} | {runtime} | {_range_cell(s)} '
+            f"| {s.description.replace('|', '/')} |"
+        )
+    return lines
+
+
+def parameters_markdown() -> str:
+    """``doc/parameters.md``: both tables (``scripts/gen_parameters_doc.py`` writes it)."""
+    lines = [
+        '# Parameters of the inverse-dynamics node',
+        '',
+        '<!-- generated by `python scripts/gen_parameters_doc.py` '
+        'from the tables in newton_euler_ros/node/settings.py; do not edit -->',
+        '',
+        'Every parameter is declared at startup with a ROS `ParameterDescriptor` made from '
+        'these rows (`ros2 param describe` shows the description, `read_only` and the range). '
+        '"read-only" parameters are fixed while the node runs: rclpy refuses a set before the '
+        'node sees it. Ranges are inclusive and checked for every item of an array; numbers '
+        'take integer or double values (arrays of them), nothing else.',
+        '',
+        '## Node settings',
+        '',
+        *_table(SETTINGS),
+        '',
+        '## Robot model (`robot.*`, `friction.*`, `payload.*`, `contact.*`)',
+        '',
+        '`<joint>` is each name of `robot.joints`. With `robot.source: urdf` the structure '
+        'comes from the URDF (`robot.joints` is then set by the node, read-only, in model '
+        'order), and explicit `friction.*`/`payload.*`/`contact.*` override its values. On '
+        'the lifecycle node `robot.*` is not read-only (it may change while unconfigured; a '
+        'configured node refuses other values).',
+        '',
+        *_table(MODEL_PARAMETERS),
+        '',
+    ]
+    return '\n'.join(lines)

@@ -1,0 +1,92 @@
+"""The node inside a control stack, without ROS: command order, stale command, console warnings.
+
+* :func:`command_order` -- ``command_joints`` (the controller's ``joints:`` list) as indices
+  into the model's joint order; a name that is not a model joint is a :class:`ModelError`.
+* :class:`CommandGate` -- ``stale_command``: after the last torque command, the state going
+  stale gives one all-zero command (``zero``) or nothing (``hold``), then silence until fresh
+  states return (doc/node.md, "ros2_control").
+* :func:`input_warnings` -- what the console says about the input, throttled by the caller:
+  ``waiting for joints [...]`` and ``stale joint_states``.
+"""
+
+from __future__ import annotations
+
+from typing import Sequence
+
+import numpy as np
+
+from ..model import ModelError
+
+__all__ = ['command_order', 'CommandGate', 'input_warnings']
+
+
+def command_order(model_names: Sequence[str], command_joints: Sequence[str]) -> np.ndarray | None:
+    """Model indices of ``command_joints`` (``None``: empty, the model order itself)."""
+    if not command_joints:
+        return None
+    index = {name: i for i, name in enumerate(model_names)}
+    seen = set()
+    for name in command_joints:
+        if name not in index:
+            raise ModelError(
+                'command_joints',
+                f'{name!r} is not a joint of the model (model joints: {list(model_names)})',
+            )
+        if name in seen:
+            raise ModelError('command_joints', f'{name!r} is listed twice')
+        seen.add(name)
+    return np.fromiter((index[n] for n in command_joints), dtype=int, count=len(command_joints))
+
+
+class CommandGate:
+    """Whether a zero command is due: once per stretch of torque commands that went stale."""
+
+    def __init__(self):
+        self.commanding = False  # a torque command went out since the state was last stale
+
+    def commanded(self) -> None:
+        """A torque command was published."""
+        self.commanding = True
+
+    def expire(self, expired: bool, mode: str) -> bool:
+        """Call with ``expired`` = no output can be computed now (stale, incomplete, no model,
+        deactivated); True means: publish the zero command now (``mode`` ``zero``)."""
+        if not (self.commanding and expired):
+            return False
+        self.commanding = False
+        return mode == 'zero'
+
+
+def input_warnings(logic, now: float) -> list[tuple[str, str]]:
+    """``[(key, text)]`` of the console warnings due about joint_states (key: for throttling)."""
+    merger = logic.merger
+    if logic.model is None or merger is None:
+        return []
+    timeout = logic.settings.state_timeout
+    missing = merger.missing()
+    if missing and merger.seen.any():
+        return [
+            (
+                'waiting_for_joints',
+                f'waiting for joints {_names(missing)} on joint_states: no torques until every '
+                'model joint was received (check the names and remappings)',
+            )
+        ]
+    if missing:
+        return []  # nothing received yet: the startup log already says what is awaited
+    stale = merger.stale(now, timeout)
+    if stale:
+        return [
+            (
+                'stale_joint_states',
+                f'stale joint_states: {_names(stale)} not updated for more than {timeout:g} s '
+                f'(state_timeout): not publishing torques',
+            )
+        ]
+    return []
+
+
+def _names(names: Sequence[str], limit: int = 8) -> str:
+    shown = [n if len(n) <= 60 else n[:60] + '...' for n in names[:limit]]
+    more = f' and {len(names) - limit} more' if len(names) > limit else ''
+    return f'{shown}{more}'
