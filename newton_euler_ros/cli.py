@@ -6,9 +6,12 @@ Subcommands::
     newton_euler example-trajectory --config panda --out traj.csv
     newton_euler torques --config panda --trajectory traj.csv --out torques.csv --plot torques.png
     newton_euler closed-form --config planar_rr [--latex | --python] [--cartesian x,y]
+    newton_euler annotate --config arm.urdf.xacro --root base_link --tip tool0 \
+        --trajectory traj.yaml --out traj_with_effort.yaml
 
-``--config`` takes a params-file path or a shipped robot name (``planar_rr``, ``puma560``,
-``panda``, ``stanford``). Trajectory CSV format and the differentiation of missing
+``--config`` takes a params-file path, a shipped robot name (``planar_rr``, ``puma560``,
+``panda``, ``stanford``) or a ``.urdf`` / ``.xacro`` file with ``--root`` and ``--tip``
+(``--xacro-arg name:=value``, repeatable). Trajectory CSV format and the differentiation of missing
 ``qd``/``qdd``: :mod:`newton_euler_ros.trajectory_io`.
 
 Exit codes: 0 success; 1 ``torques --strict`` and an effort limit is exceeded; 2 bad
@@ -40,13 +43,16 @@ def _err(msg: str) -> None:
     print(f'newton_euler: error: {msg}', file=sys.stderr)
 
 
-def load_model(config: str):
-    """A RobotModel from a params-file path or a shipped robot name."""
+def load_model(config: str, *, root: str | None = None, tip: str | None = None, xacro_args=()):
+    """A RobotModel from a params-file path, a shipped robot name, or a URDF/xacro file
+    (chain ``root`` -> ``tip``; ``xacro_args``: ``name:=value`` items)."""
     from .configs import config_path
     from .model import ModelError
     from .model import RobotModel
 
     p = Path(config)
+    if p.suffix in ('.urdf', '.xacro'):
+        return _description_model(p, root, tip, xacro_args)
     if not p.is_file():
         if p.suffix == '.yaml' and (p.parent != Path('.') or p.exists()):
             raise CliError(f'--config: no such file {config!r}')
@@ -64,11 +70,32 @@ def load_model(config: str):
         raise CliError(f'--config {p}: {exc}') from None
 
 
+def _description_model(path: Path, root, tip, xacro_args):
+    from .model import ModelError
+    from .model import RobotModel
+    from .urdf import parse_xacro_args
+
+    if not root or not tip:
+        raise CliError(f'--config {path}: a URDF/xacro file needs --root and --tip')
+    try:
+        return RobotModel.from_description_file(
+            path, root, tip, xacro_args=parse_xacro_args(xacro_args)
+        )
+    except ModelError as exc:
+        raise CliError(f'--config {path}: {exc}') from None
+
+
+def _model_of(args):
+    return load_model(
+        args.config, root=args.root, tip=args.tip, xacro_args=args.xacro_arg or ()
+    )
+
+
 # ---------------------------------------------------------------------------- info
 def cmd_info(args) -> int:
     from . import dynamics
 
-    model = load_model(args.config)
+    model = _model_of(args)
     n = model.dof
     home = np.zeros(n)
     m = dynamics.mass_matrix(model, home)
@@ -118,7 +145,7 @@ def cmd_example(args) -> int:
     from .trajectory_io import example_trajectory
     from .trajectory_io import write_trajectory
 
-    model = load_model(args.config)
+    model = _model_of(args)
     try:
         traj = example_trajectory(
             model, duration=args.duration, rate=args.rate, amplitude=args.amplitude
@@ -156,7 +183,7 @@ def cmd_torques(args) -> int:
     from .trajectory_io import TrajectoryError
     from .trajectory_io import write_torques
 
-    model = load_model(args.config)
+    model = _model_of(args)
     if args.plot:
         try:
             from . import plotting
@@ -216,6 +243,29 @@ def cmd_torques(args) -> int:
     return 0
 
 
+def cmd_annotate(args) -> int:
+    import yaml
+
+    from .trajectory_io import annotate_trajectory_yaml
+    from .trajectory_io import TrajectoryError
+
+    model = _model_of(args)
+    try:
+        text = Path(args.trajectory).read_text()
+    except OSError as exc:
+        raise CliError(f'--trajectory {args.trajectory}: {exc.strerror}') from None
+    try:
+        msg = annotate_trajectory_yaml(model, text)
+    except TrajectoryError as exc:
+        raise CliError(f'--trajectory {args.trajectory}: {exc}') from None
+    out = yaml.safe_dump(msg, sort_keys=False, default_flow_style=None)
+    if args.out:
+        Path(args.out).write_text(out)
+    else:
+        sys.stdout.write(out)
+    return 0
+
+
 # ---------------------------------------------------------------------------- closed-form
 def _rows(spec: str):
     try:
@@ -234,7 +284,7 @@ def cmd_closed_form(args) -> int:
         from . import symbolic
     except ImportError as exc:
         raise CliError(f'closed-form: {exc}') from None
-    model = load_model(args.config)
+    model = _model_of(args)
     quantities = [q.strip() for q in args.quantities.split(',') if q.strip()]
     bad = [q for q in quantities if q not in symbolic.QUANTITIES]
     if bad:
@@ -278,18 +328,27 @@ def build_parser() -> argparse.ArgumentParser:
     sub = p.add_subparsers(dest='command', required=True, metavar='COMMAND')
     cfg = {
         'required': True,
-        'help': 'params file path or shipped robot name (planar_rr, puma560, panda, stanford)',
+        'help': 'params file path, shipped robot name (planar_rr, puma560, panda, stanford) '
+        'or .urdf/.xacro file (with --root, --tip)',
     }
 
+    def config(parser):
+        parser.add_argument('--config', **cfg)
+        parser.add_argument('--root', help='URDF/xacro --config: first link of the chain')
+        parser.add_argument('--tip', help='URDF/xacro --config: last link (tool frame)')
+        parser.add_argument(
+            '--xacro-arg', action='append', metavar='NAME:=VALUE', help='xacro argument'
+        )
+
     s = sub.add_parser('info', help='dof, masses, limits, warnings, M at home, JIT status')
-    s.add_argument('--config', **cfg)
+    config(s)
     s.add_argument('--json', action='store_true', help='machine-readable output')
     s.set_defaults(func=cmd_info)
 
     s = sub.add_parser(
         'example-trajectory', help='write a demo trajectory CSV (out-and-back minimum-jerk)'
     )
-    s.add_argument('--config', **cfg)
+    config(s)
     s.add_argument('--out', required=True, help='CSV to write')
     s.add_argument('--duration', type=float, default=4.0, help='seconds (default 4)')
     s.add_argument('--rate', type=float, default=100.0, help='samples per second (default 100)')
@@ -302,7 +361,7 @@ def build_parser() -> argparse.ArgumentParser:
     s = sub.add_parser(
         'torques', help='feed-forward torques over a trajectory CSV, split into parts'
     )
-    s.add_argument('--config', **cfg)
+    config(s)
     s.add_argument(
         '--trajectory', required=True, help='CSV: t, q_<joint>[, qd_<joint>, qdd_<joint>]'
     )
@@ -319,8 +378,18 @@ def build_parser() -> argparse.ArgumentParser:
     )
     s.set_defaults(func=cmd_torques)
 
+    s = sub.add_parser(
+        'annotate',
+        help='a JointTrajectory (YAML, as ros2 topic echo prints it) with effort = inverse '
+        'dynamics at every point',
+    )
+    config(s)
+    s.add_argument('--trajectory', required=True, help='JointTrajectory YAML')
+    s.add_argument('--out', help='YAML to write (default: stdout)')
+    s.set_defaults(func=cmd_annotate)
+
     s = sub.add_parser('closed-form', help='closed-form equations of motion (sympy)')
-    s.add_argument('--config', **cfg)
+    config(s)
     fmt = s.add_mutually_exclusive_group()
     fmt.add_argument('--latex', action='store_true', help='LaTeX align* output')
     fmt.add_argument(

@@ -85,19 +85,18 @@ def diagnostics(logic, now: float) -> list[tuple[str, int, str, dict]]:
     """``[(name, level, message, {key: value-string})]`` for a DiagnosticArray."""
     rates = {k: r.sample(now) for k, r in logic.rates.items()}
     if logic.model is None:
-        return [
-            (
-                'model',
-                ERROR,
-                'no model yet: waiting for robot_description',
-                {
-                    'source': logic.settings.source,
-                    'rejected.robot_description.invalid': str(
-                        logic.rejections.get('robot_description.invalid', 0)
-                    ),
-                },
-            )
-        ]
+        last = logic.last_rejection.get('robot_description.invalid')
+        message = 'no model yet: waiting for robot_description'
+        values = {
+            'source': logic.settings.source,
+            'rejected.robot_description.invalid': str(
+                logic.rejections.get('robot_description.invalid', 0)
+            ),
+        }
+        if last is not None:
+            message = f'no model: the last robot_description was rejected: {last[:200]}'
+            values['last_rejection.robot_description.invalid'] = last
+        return [('model', ERROR, message, values)]
     return [
         input_status(logic, now, rates),
         mass_matrix_status(logic.last_mass_stats),

@@ -38,6 +38,7 @@ from .inputs import validate_accelerations
 from .inputs import validate_reference
 from .inputs import validate_wrench
 from .settings import check_parameter
+from .settings import closest_parameter
 from .settings import check_parameters
 from .settings import READONLY_SETTINGS
 from .settings import ROS_PARAMETERS
@@ -325,9 +326,11 @@ class InverseDynamicsLogic:
             elif name in READONLY_SETTINGS:
                 raise ModelError(name, 'read-only at runtime (fixed when the node starts)')
             elif name not in WRITABLE_SETTINGS:
+                close = closest_parameter(name)
                 raise ModelError(
                     name,
-                    'unknown parameter (not a node setting nor in robot/friction/payload/contact)',
+                    'unknown parameter (not a node setting nor in robot/friction/payload/contact)'
+                    + (f"; did you mean '{close}'?" if close else ''),
                 )
         flat = dict(self.flat)
         flat.update(

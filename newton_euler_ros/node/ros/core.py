@@ -7,6 +7,7 @@ units and frames: ``doc/node.md``.
 
 from __future__ import annotations
 
+import sys
 import time
 from typing import Any
 
@@ -14,6 +15,8 @@ from diagnostic_msgs.msg import DiagnosticArray
 from diagnostic_msgs.msg import DiagnosticStatus
 from diagnostic_msgs.msg import KeyValue
 from geometry_msgs.msg import WrenchStamped
+from rcl_interfaces.msg import FloatingPointRange
+from rcl_interfaces.msg import IntegerRange
 from rcl_interfaces.msg import ParameterDescriptor
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.node import Node
@@ -29,17 +32,80 @@ from std_msgs.msg import MultiArrayDimension
 from std_msgs.msg import String
 from trajectory_msgs.msg import JointTrajectory
 
+from ..config_checks import params_file_warnings
+from ..config_checks import params_files
+from ..config_checks import unknown_parameter_warnings
+from ..diagnostics import RateLimiter
 from ..inputs import Rejected
 from ..logic import InverseDynamicsLogic
+from ..settings import check_parameter
+from ..settings import known_parameter
+from ..settings import MODEL_DEFAULTS
+from ..settings import parameter_spec
 from ..settings import ROS_PARAMETERS
+from ..settings import Setting
 from ..settings import SETTINGS_DEFAULTS
+from ..stack import CommandGate
+from ..stack import input_warnings
 from ... import dynamics
 from ...model import ModelError
 from ...parameters import default_robot_parameters
 
 NODE_NAME = 'inverse_dynamics'
 _LEVELS = {0: DiagnosticStatus.OK, 1: DiagnosticStatus.WARN, 2: DiagnosticStatus.ERROR}
-_DYNAMIC = dict(dynamic_typing=True)
+#: seconds between checks for a stale state (zero command): adds at most this to state_timeout
+_STALE_CHECK_PERIOD = 0.02
+#: seconds between two console warnings of one kind about the input (waiting, stale)
+_INPUT_WARNING_PERIOD = 5.0
+_INT64 = 2**63 - 1
+
+
+def _range_text(spec: Setting) -> str:
+    parts = []
+    if spec.choices:
+        parts.append('one of: ' + ', '.join(spec.choices))
+    if spec.length is not None:
+        parts.append(f'{spec.length} values' if spec.length else 'any number of values')
+    if spec.minimum is not None or spec.maximum is not None:
+        each = 'each ' if spec.length is not None else ''
+        parts.append(f'{each}in [{spec.minimum:g}, {spec.maximum:g}]')
+    if spec.kind is float:
+        parts.append('integer or double')
+    return '; '.join(parts)
+
+
+def descriptor(spec: Setting, name: str, *, read_only: bool, ranged: bool = True):
+    """The ``ParameterDescriptor`` of a table row: description, read_only, range.
+
+    Numbers are dynamically typed (an integer is a valid double: ``mass: 1`` in YAML) and
+    checked by the node's callback; strings and booleans are statically typed, so rclpy's
+    own refusal names the given type. ``ranged=False``: no range (the value given at startup
+    violates it; the configure step reports that with the node's reason).
+    """
+    d = ParameterDescriptor(
+        name=name,
+        description=spec.description,
+        read_only=read_only,
+        additional_constraints=_range_text(spec),
+        dynamic_typing=spec.kind in (int, float) or not ranged,
+    )
+    if ranged and spec.minimum is not None and spec.length is None:
+        if spec.kind is int:
+            hi = _INT64 if spec.maximum is None else int(spec.maximum)
+            d.integer_range = [IntegerRange(from_value=int(spec.minimum), to_value=hi, step=1)]
+        elif spec.kind is float:
+            hi = float('inf') if spec.maximum is None else float(spec.maximum)
+            d.floating_point_range = [
+                FloatingPointRange(from_value=float(spec.minimum), to_value=hi, step=0.0)
+            ]
+    return d
+
+
+def _unchanged(value, current) -> bool:
+    """A set of the value the node already has (``ros2 param load`` of a dump)."""
+    if isinstance(current, (list, tuple)) and isinstance(value, (list, tuple)):
+        return list(value) == list(current) and len(value) == len(current)
+    return type(value) is type(current) and value == current
 
 
 def _stamp_s(stamp) -> float:
@@ -78,7 +144,7 @@ class InverseDynamicsCore:
     ``active = True`` (publishing) ... ``cleanup``.
     """
 
-    def __init__(self, node: Node):
+    def __init__(self, node: Node, *, structure_read_only: bool = True):
         self.node = node
         self.log = node.get_logger()
         self.logic: InverseDynamicsLogic | None = None
@@ -86,49 +152,117 @@ class InverseDynamicsCore:
         self._subs: list = []
         self._pubs: dict = {}
         self._timer = None
+        self._stale_timer = None
+        self._description_sub = None
         self._pending = None
+        self._internal = False  # the node itself sets a parameter (robot.joints): no checks
         self.callback_error: Exception | None = None
+        self.gate = CommandGate()
+        self.warn_limiter = RateLimiter(_INPUT_WARNING_PERIOD)
+        #: robot.* and fixed settings are read-only parameters (the lifecycle node: False,
+        #: they may change while it is unconfigured; the callback refuses them once configured)
+        self.structure_read_only = structure_read_only
         self.flat = self._declare()
         node.add_on_set_parameters_callback(self._on_set_parameters)
         node.add_post_set_parameters_callback(self._post_set_parameters)
 
     # ------------------------------------------------------------------ parameters
     def _declare(self) -> dict:
+        """Declare every parameter, with its descriptor; warn about files and names that
+        contribute nothing. Returns the flat parameters the model is built from."""
         node = self.node
         overrides = {
             name: _plain(p.value)
             for name, p in node._parameter_overrides.items()
             if name not in ROS_PARAMETERS
         }
+        files = params_files(sys.argv)
+        for warning in params_file_warnings(files, node.get_fully_qualified_name()):
+            self.log.warning(warning)
         flat = dict(overrides)
         self.default_robot = None
         if not any(k.startswith('robot.') for k in overrides):
             defaults, path = default_robot_parameters()
             self.default_robot = path
             flat = {**defaults, **overrides}
+            hint = (
+                'the --params-file given has no robot.* parameters for this node'
+                if files
+                else 'pass --params-file to use yours'
+            )
             self.log.info(
                 f'no robot.* parameters given: starting on the embedded default robot '
-                f"'{defaults.get('robot.name', 'panda')}' ({path}); pass --params-file to use yours"
+                f"'{defaults.get('robot.name', 'panda')}' ({path}); {hint}"
             )
-        for k, v in SETTINGS_DEFAULTS.items():
-            flat.setdefault(k, v)
+        joints = flat.get('robot.joints') or []
+        joints = list(joints) if isinstance(joints, (list, tuple)) else []
+        for warning in unknown_parameter_warnings(flat, joints):
+            self.log.warning(warning)
+        for k, v in {**SETTINGS_DEFAULTS, **MODEL_DEFAULTS}.items():
+            flat.setdefault(k, list(v) if isinstance(v, tuple) else v)
         for name, value in flat.items():
-            if node.has_parameter(name):
-                continue
-            if value is None or (isinstance(value, (list, tuple)) and not value):
-                continue  # rclpy cannot type an empty list; the model builder sees it in self.flat
-            node.declare_parameter(name, value, ParameterDescriptor(**_DYNAMIC))
+            if not node.has_parameter(name) and known_parameter(name, joints):
+                self._declare_one(name, value)
         return flat
 
+    def _declare_one(self, name: str, value) -> None:
+        spec = parameter_spec(name) if name not in ROS_PARAMETERS else None
+        if spec is None or value is None:
+            return
+        try:
+            check_parameter(name, value)
+            ranged = True
+        except ModelError:
+            ranged = False  # configure reports it (the lifecycle node may be fixed first)
+        read_only = not spec.writable and self.structure_read_only
+        d = descriptor(spec, name, read_only=read_only, ranged=ranged)
+        if isinstance(value, (list, tuple)) and not value:
+            if spec.kind is not str:
+                return  # rclpy cannot type an empty numeric list; the model builder sees it
+            self.node.declare_parameter(name, Parameter.Type.STRING_ARRAY, d)
+            return
+        self.node.declare_parameter(name, value, d)
+
+    def publish_joint_order(self) -> None:
+        """``robot.joints`` = the model's joint order, read-only, whatever the source."""
+        model = self.logic.model if self.logic is not None else None
+        if model is None:
+            return
+        names = list(model.joint_names)
+        name = 'robot.joints'
+        spec = parameter_spec(name)
+        d = descriptor(spec, name, read_only=self.structure_read_only)
+        self._internal = True
+        try:
+            if not self.node.has_parameter(name):
+                self.node.declare_parameter(name, names, d)
+            elif list(self.node.get_parameter(name).value) != names:
+                self.node._set_parameters([Parameter(name, value=names)], descriptors={name: d})
+        finally:
+            self._internal = False
+
     def _on_set_parameters(self, params: list[Parameter]) -> SetParametersResult:
+        if self._internal:
+            return SetParametersResult(successful=True)
         changes = {
             p.name: (None if p.type_ == Parameter.Type.NOT_SET else _plain(p.value))
             for p in params
         }
-        changes = {k: v for k, v in changes.items() if k not in ROS_PARAMETERS}
-        if not changes:
+        changes = {
+            k: v
+            for k, v in changes.items()
+            if k not in ROS_PARAMETERS and not (k in self.flat and _unchanged(v, self.flat[k]))
+        }
+        if not changes:  # nothing new (e.g. ros2 param load of a dump): nothing to rebuild
             return SetParametersResult(successful=True)
-        if self.logic is None:  # unconfigured lifecycle node: anything goes, configure validates
+        try:
+            for name, value in changes.items():
+                if value is not None:
+                    check_parameter(name, value)  # types and ranges, naming the given type
+        except ModelError as exc:
+            self.log.warning(f'parameter change rejected: {exc}')
+            return SetParametersResult(successful=False, reason=str(exc))
+        if self.logic is None:  # unconfigured lifecycle node: configure validates the rest
             self._pending = ('flat', changes)
             return SetParametersResult(successful=True)
         try:
@@ -152,8 +286,12 @@ class InverseDynamicsCore:
         self.log.info(f"parameters applied: {', '.join(p.name for p in params)}")
 
     # ------------------------------------------------------------------ lifecycle
-    def configure(self) -> str | None:
-        """Build the model and the ROS entities; returns an error text (nothing created) or None."""
+    def configure(self, *, wait_for_description: bool = False) -> str | None:
+        """Build the model and the ROS entities; returns an error text (nothing created) or None.
+
+        ``wait_for_description`` (lifecycle configure): with the robot_description topic, wait
+        up to ``robot_description_timeout`` for a valid description, else fail.
+        """
         try:
             logic = InverseDynamicsLogic(self.flat)
         except ModelError as exc:
@@ -179,19 +317,21 @@ class InverseDynamicsCore:
             node.create_subscription(
                 WrenchStamped, '~/contact_wrench', self._cb(self._on_wrench), 10
             ),
+            node.create_subscription(
+                JointTrajectory, '~/trajectory_in', self._cb(self._on_trajectory), 10
+            ),
         ]
-        if st.source == 'urdf' and not st.robot_description:
+        if st.source == 'urdf' and logic.description is None and not st.robot_description:
             latched = QoSProfile(
                 depth=1,
                 history=HistoryPolicy.KEEP_LAST,
                 reliability=ReliabilityPolicy.RELIABLE,
                 durability=DurabilityPolicy.TRANSIENT_LOCAL,
             )
-            self._subs.append(
-                node.create_subscription(
-                    String, 'robot_description', self._cb(self._on_description), latched
-                )
+            self._description_sub = node.create_subscription(
+                String, 'robot_description', self._cb(self._on_description), latched
             )
+            self._subs.append(self._description_sub)
             self.log.info('robot.source: urdf, waiting for the robot_description topic')
         self._pubs = {
             'feedforward': node.create_publisher(JointState, '~/feedforward', 10),
@@ -199,12 +339,39 @@ class InverseDynamicsCore:
             'gravity': node.create_publisher(JointState, '~/gravity_compensation', 10),
             'mass_matrix': node.create_publisher(Float64MultiArray, '~/mass_matrix', 10),
             'diagnostics': node.create_publisher(DiagnosticArray, '/diagnostics', 10),
+            'trajectory': node.create_publisher(JointTrajectory, '~/trajectory_out', 10),
         }
         self._timer = node.create_timer(st.diagnostics_period, self._cb(self._publish_diagnostics))
+        self._stale_timer = node.create_timer(_STALE_CHECK_PERIOD, self._cb(self.check_stale))
         dynamics.warmup()  # numba JIT (cached on disk) now, not on the first control message
+        if logic.model is None and wait_for_description:
+            error = self._wait_for_description(st.robot_description_timeout)
+            if error is not None:
+                self.cleanup()
+                return error
         if logic.model is not None:
             self._log_model('model loaded')
+            self.publish_joint_order()
         return None
+
+    def _wait_for_description(self, timeout: float) -> str | None:
+        """Take robot_description messages (the executor is busy with this transition) until
+        one gives a model or ``timeout`` [s] passes; the error text or None."""
+        sub = self._description_sub
+        self.log.info(f'configure: waiting up to {timeout:g} s for a valid robot_description')
+        end = time.monotonic() + timeout
+        while time.monotonic() < end and self.node.context.ok():
+            with sub.handle:
+                taken = sub.handle.take_message(sub.msg_type, sub.raw)
+            if taken is None:
+                time.sleep(0.02)
+                continue
+            self._on_description(taken[0])
+            if self.logic.model is not None:
+                return None
+        last = self.logic.last_rejection.get('robot_description.invalid')
+        why = f'; last rejection: {last}' if last else ' (none received)'
+        return f'robot_description: no valid description within {timeout:g} s{why}'
 
     def cleanup(self) -> None:
         self.active = False
@@ -212,9 +379,11 @@ class InverseDynamicsCore:
             self.node.destroy_subscription(s)
         for p in self._pubs.values():
             self.node.destroy_publisher(p)
-        if self._timer is not None:
-            self.node.destroy_timer(self._timer)
+        for timer in (self._timer, self._stale_timer):
+            if timer is not None:
+                self.node.destroy_timer(timer)
         self._subs, self._pubs, self._timer, self.logic = [], {}, None, None
+        self._stale_timer = None
 
     def _log_model(self, what: str) -> None:
         m = self.logic.model
@@ -297,11 +466,53 @@ class InverseDynamicsCore:
 
     def _on_description(self, msg: String) -> None:
         try:
-            self.logic.on_description(msg.data)
+            model = self.logic.on_description(msg.data)
         except Rejected as exc:
             self.log.error(f'robot_description rejected, keeping the running model: {exc.detail}')
             return
+        if model is None:
+            return  # identical to the running one
         self._log_model('model built from robot_description')
+        self.publish_joint_order()
+
+    def _on_trajectory(self, msg: JointTrajectory) -> None:
+        now = time.monotonic()
+        try:
+            efforts = self.logic.annotate(msg.joint_names, msg.points)
+        except Rejected as exc:
+            self._rejected(exc, now)
+            return
+        if efforts is None:
+            ok, _ = self.warn_limiter.allow('trajectory_no_model', now)
+            if ok:
+                self.log.warning('~/trajectory_in: no model yet, trajectory dropped')
+            return
+        for point, effort in zip(msg.points, efforts.tolist()):
+            point.effort = effort
+        if self.active:
+            self._pubs['trajectory'].publish(msg)
+
+    # ------------------------------------------------------------------ control stack
+    def check_stale(self) -> None:
+        """stale_command: one zero command when the state goes stale (or publishing stops)."""
+        logic = self.logic
+        if logic is None or 'effort_command' not in self._pubs:
+            return
+        expired = not self.active or logic.command_expired(time.monotonic())
+        if self.gate.expire(expired, logic.settings.stale_command):
+            self._pubs['effort_command'].publish(Float64MultiArray(data=logic.zero_command()))
+            self.log.warning(
+                'torques stopped (stale or incomplete joint_states, or deactivated): published '
+                'one all-zero ~/effort_command (stale_command: zero)'
+            )
+
+    def _warn_about_input(self) -> None:
+        now = time.monotonic()
+        for key, text in input_warnings(self.logic, now):
+            ok, suppressed = self.warn_limiter.allow(key, now)
+            if ok:
+                more = f' (+{suppressed} more)' if suppressed else ''
+                self.log.warning(text + more)
 
     # ------------------------------------------------------------------ outputs
     def _publish(self, out, stamp) -> None:
@@ -311,7 +522,9 @@ class InverseDynamicsCore:
         if st.publish_feedforward:
             self._pubs['feedforward'].publish(_joint_state(stamp, names, tau))
         if st.publish_effort_command:
-            self._pubs['effort_command'].publish(Float64MultiArray(data=tau))
+            command = self.logic.command(out.tau).tolist()
+            self._pubs['effort_command'].publish(Float64MultiArray(data=command))
+            self.gate.commanded()
         if st.publish_gravity_compensation:
             self._pubs['gravity'].publish(_joint_state(stamp, names, out.gravity.tolist()))
         if st.publish_mass_matrix and out.mass_matrix is not None:
@@ -322,6 +535,7 @@ class InverseDynamicsCore:
     def _publish_diagnostics(self) -> None:
         if not self.active or self.logic is None:
             return
+        self._warn_about_input()
         arr = DiagnosticArray()
         arr.header.stamp = self.node.get_clock().now().to_msg()
         hw = self.logic.model.name if self.logic.model is not None else 'unknown'

@@ -3,12 +3,16 @@
 Same parameters, topics and behaviour as :mod:`newton_euler_ros.node.ros.inverse_dynamics_node` (it
 uses the same :class:`~newton_euler_ros.node.ros.core.InverseDynamicsCore`):
 
-* ``configure``: builds and validates the model from the parameters; a bad configuration
-  fails the transition (reason in the log) and the node stays *unconfigured*. While
-  unconfigured every parameter, ``robot.*`` included, may be changed; configure validates.
+* ``configure``: builds and validates the model from the parameters; it succeeds only with a
+  valid model: a bad configuration fails the transition (reason in the log) and the node stays
+  *unconfigured*. With ``robot.source: urdf`` and the ``robot_description`` topic it waits up
+  to ``robot_description_timeout`` for a valid description. While unconfigured every
+  parameter, ``robot.*`` included, may be changed (so these are not ``read_only`` here; a
+  configured node refuses new values of them); configure validates.
 * ``activate``: starts publishing (torques and ``/diagnostics``); inputs are already merged
   while inactive, so the first output after activation uses the current state.
-* ``deactivate``: stops publishing. ``cleanup``: drops the model, subscriptions, publishers.
+* ``deactivate``: stops publishing (with ``stale_command: zero`` after one all-zero
+  ``~/effort_command``). ``cleanup``: drops the model, subscriptions, publishers.
 """
 
 from __future__ import annotations
@@ -32,11 +36,11 @@ class InverseDynamicsLifecycleNode(LifecycleNode):
             automatically_declare_parameters_from_overrides=False,
             **kwargs,
         )
-        self.core = InverseDynamicsCore(self)
+        self.core = InverseDynamicsCore(self, structure_read_only=False)
         self.get_logger().info('unconfigured: waiting for the configure transition')
 
     def on_configure(self, state: State) -> TransitionCallbackReturn:
-        error = self.core.configure()
+        error = self.core.configure(wait_for_description=True)
         if error is not None:
             self.get_logger().error(f'configure failed: {error}')
             return TransitionCallbackReturn.FAILURE
@@ -50,6 +54,7 @@ class InverseDynamicsLifecycleNode(LifecycleNode):
 
     def on_deactivate(self, state: State) -> TransitionCallbackReturn:
         self.core.active = False
+        self.core.check_stale()  # stale_command: zero -> one all-zero command now
         self.get_logger().info('inactive: not publishing')
         return TransitionCallbackReturn.SUCCESS
 
