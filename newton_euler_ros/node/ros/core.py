@@ -101,6 +101,11 @@ def descriptor(spec: Setting, name: str, *, read_only: bool, ranged: bool = True
     return d
 
 
+def _copy(d: ParameterDescriptor, **changes) -> ParameterDescriptor:
+    fields = {f: getattr(d, f) for f in d.get_fields_and_field_types()}
+    return ParameterDescriptor(**{**fields, **changes})
+
+
 def _unchanged(value, current) -> bool:
     """A set of the value the node already has (``ros2 param load`` of a dump)."""
     if isinstance(current, (list, tuple)) and isinstance(value, (list, tuple)):
@@ -219,7 +224,14 @@ class InverseDynamicsCore:
         if isinstance(value, (list, tuple)) and not value:
             if spec.kind is not str:
                 return  # rclpy cannot type an empty numeric list; the model builder sees it
-            self.node.declare_parameter(name, Parameter.Type.STRING_ARRAY, d)
+            # typed, then set (an uninitialised parameter makes get_parameters, i.e. ros2 param
+            # dump, fail for the whole request), then made read-only
+            self.node.declare_parameter(
+                name, Parameter.Type.STRING_ARRAY, _copy(d, read_only=False)
+            )
+            self.node.set_parameters([Parameter(name, Parameter.Type.STRING_ARRAY, [])])
+            d.type = Parameter.Type.STRING_ARRAY.value
+            self.node.set_descriptor(name, d)
             return
         self.node.declare_parameter(name, value, d)
 
@@ -237,7 +249,10 @@ class InverseDynamicsCore:
             if not self.node.has_parameter(name):
                 self.node.declare_parameter(name, names, d)
             elif list(self.node.get_parameter(name).value) != names:
-                self.node._set_parameters([Parameter(name, value=names)], descriptors={name: d})
+                # read-only for everybody else; rclpy's own route for new descriptors
+                self.node._set_parameters_atomically_common(
+                    [Parameter(name, value=names)], descriptors={name: d}
+                )
         finally:
             self._internal = False
 
