@@ -11,8 +11,8 @@ Subcommands::
 
 ``--config`` takes a params-file path, a shipped robot name (``planar_rr``, ``puma560``,
 ``panda``, ``stanford``) or a ``.urdf`` / ``.xacro`` file with ``--root`` and ``--tip``
-(``--xacro-arg name:=value``, repeatable). Trajectory CSV format and the differentiation of missing
-``qd``/``qdd``: :mod:`newton_euler_ros.trajectory_io`.
+(``--xacro-arg name:=value``, repeatable). Trajectory CSV format and the differentiation of
+missing ``qd``/``qdd``: :mod:`newton_euler_ros.trajectory_io`.
 
 Exit codes: 0 success; 1 ``torques --strict`` and an effort limit is exceeded; 2 bad
 input (unreadable config, malformed CSV, missing optional extra), with the reason on stderr.

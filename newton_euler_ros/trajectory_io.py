@@ -373,14 +373,17 @@ def annotate_trajectory_yaml(model: RobotModel, text: str) -> dict:
     names = list(msg.get('joint_names') or [])
     k = len(names)
     arrays = []
-    for field_name, required in (('positions', True), ('velocities', False), ('accelerations', False)):
+    fields = (('positions', True), ('velocities', False), ('accelerations', False))
+    for field_name, required in fields:
         rows = np.zeros((len(msg['points']), k))
         for i, point in enumerate(msg['points']):
             values = (point or {}).get(field_name) or []
             if not values and not required:
                 continue
             if len(values) != k:
-                raise TrajectoryError(f'points[{i}].{field_name}: {len(values)} values for {k} joints')
+                raise TrajectoryError(
+                    f'points[{i}].{field_name}: {len(values)} values for {k} joints'
+                )
             rows[i] = values
         if not np.isfinite(rows).all():
             raise TrajectoryError(f'{field_name}: non-finite value')
@@ -389,4 +392,3 @@ def annotate_trajectory_yaml(model: RobotModel, text: str) -> dict:
     for point, effort in zip(msg['points'], efforts):
         point['effort'] = effort.tolist()
     return msg
-

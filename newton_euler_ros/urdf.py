@@ -502,7 +502,8 @@ def model_from_description_file(
     locked_joints=None,
     gravity=(0.0, 0.0, -9.81),
 ) -> RobotModel:
-    """:func:`model_from_urdf` of a ``.urdf`` or ``.xacro`` file (:func:`read_description_file`)."""
+    """:func:`model_from_urdf` of a ``.urdf`` or ``.xacro`` file (see
+    :func:`read_description_file`)."""
     xml = read_description_file(path, xacro_args)
     return model_from_urdf(xml, root_link, tip_link, locked_joints=locked_joints, gravity=gravity)
 

@@ -67,7 +67,9 @@ def params_file_warnings(paths: Iterable[str], node_fqn: str) -> list[str]:
             continue  # rcl has already refused an unreadable file
         if not isinstance(data, dict):
             continue
-        entries = [str(k) for k, v in data.items() if isinstance(v, dict) and 'ros__parameters' in v]
+        entries = [
+            str(k) for k, v in data.items() if isinstance(v, dict) and 'ros__parameters' in v
+        ]
         if not any(entry_matches(e, node_fqn) for e in entries):
             warnings.append(
                 f'--params-file {path} has no entry for this node {node_fqn!r} (its entries: '

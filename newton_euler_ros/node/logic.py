@@ -38,8 +38,8 @@ from .inputs import validate_accelerations
 from .inputs import validate_reference
 from .inputs import validate_wrench
 from .settings import check_parameter
-from .settings import closest_parameter
 from .settings import check_parameters
+from .settings import closest_parameter
 from .settings import READONLY_SETTINGS
 from .settings import ROS_PARAMETERS
 from .settings import Settings
@@ -102,7 +102,8 @@ class InverseDynamicsLogic:
         check_parameters(self.flat)  # types, lengths, ranges of every known parameter
         self.settings = settings_from_parameters(self.flat)
         check_urdf_source(self.flat)
-        if description is None and self.settings.source == 'urdf' and self.settings.description_file:
+        st = self.settings
+        if description is None and st.source == 'urdf' and st.description_file:
             description = description_from_file(self.flat)  # read once, at startup
         self.description = description
         self.model: RobotModel | None = None
@@ -119,7 +120,7 @@ class InverseDynamicsLogic:
                 raise
         if self.model is not None:
             self.merger = JointStateMerger(self.model.joint_names)
-            self.command_index = command_order(self.model.joint_names, self.settings.command_joints)
+            self.command_index = command_order(self.model.joint_names, st.command_joints)
         self.rejections: dict[str, int] = {}
         self.last_rejection: dict[str, str] = {}
         self.rates = {k: RateCounter() for k in self.INPUTS + ('outputs',)}

@@ -618,7 +618,7 @@ Settings = dataclasses.make_dataclass(
 def _locked_joints(flat: Mapping[str, Any]) -> dict[str, float]:
     spec = _MODEL_BY_NAME['robot.locked_joints.<joint>']
     return {
-        key[len(_LOCKED_PREFIX) :]: dataclasses.replace(spec, name=key).check(value)
+        key[len(_LOCKED_PREFIX):]: dataclasses.replace(spec, name=key).check(value)
         for key, value in flat.items()
         if key.startswith(_LOCKED_PREFIX)
     }

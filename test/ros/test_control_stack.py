@@ -29,7 +29,7 @@ import yaml
 
 pytestmark = pytest.mark.ros
 rclpy = pytest.importorskip('rclpy')
-from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
+from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402, I100
 from lifecycle_msgs.msg import State  # noqa: E402
 from lifecycle_msgs.msg import Transition  # noqa: E402
 from lifecycle_msgs.srv import ChangeState  # noqa: E402
@@ -149,7 +149,9 @@ def ready(stack, timeout=30.0):
 
 # ----------------------------------------------------------------------------- stale_command
 def test_zero_on_stale_once_then_silence_and_command_joints_order(stacks):
-    s = stacks('inverse_dynamics_node', *planar(state_timeout=0.3, command_joints='[joint2, joint1]'))
+    s = stacks(
+        'inverse_dynamics_node', *planar(state_timeout=0.3, command_joints='[joint2, joint1]')
+    )
     ready(s)
     q = [0.4, -0.3]
     for _ in range(10):
@@ -164,7 +166,7 @@ def test_zero_on_stale_once_then_silence_and_command_joints_order(stacks):
     np.testing.assert_allclose(commands[-1], tau[::-1], rtol=0, atol=1e-9)
     np.testing.assert_allclose(commands[-1], list(ff.effort)[::-1], rtol=0, atol=0)
     s.probe.spin_for(1.2)  # stale after 0.3 s: one zero command, then nothing
-    after = [list(m.data) for m in s.received('effort_command')][len(commands) :]
+    after = [list(m.data) for m in s.received('effort_command')][len(commands):]
     assert after == [[0.0, 0.0]], after
     assert 'published one all-zero ~/effort_command' in s.proc.output()
     assert s.proc.wait_for_output('stale joint_states: [', 3.0), s.proc.output()
@@ -209,7 +211,9 @@ def test_trajectory_annotation_equals_the_library_at_every_point(stacks):
     msg = JointTrajectory(joint_names=['joint2', 'joint1'])
     for i in range(30):
         p = JointTrajectoryPoint(
-            positions=list(q[i, ::-1]), velocities=list(qd[i, ::-1]), accelerations=list(qdd[i, ::-1])
+            positions=list(q[i, ::-1]),
+            velocities=list(qd[i, ::-1]),
+            accelerations=list(qdd[i, ::-1]),
         )
         p.time_from_start.sec = i
         msg.points.append(p)
@@ -239,11 +243,16 @@ def test_trajectory_annotation_equals_the_library_at_every_point(stacks):
 def test_lifecycle_configure_fails_on_a_bad_urdf_set_and_without_a_description(stacks):
     s = stacks(
         'lifecycle_node',
-        '-p', 'robot.source:=urdf',
-        '-p', 'robot.root_link:=left_base_link',
-        '-p', 'robot.tip_link:=left_tool9',
-        '-p', 'robot_description_timeout:=0.5',
-        '-r', 'robot_description:=robot_description_' + unique_name('t'),
+        '-p',
+        'robot.source:=urdf',
+        '-p',
+        'robot.root_link:=left_base_link',
+        '-p',
+        'robot.tip_link:=left_tool9',
+        '-p',
+        'robot_description_timeout:=0.5',
+        '-r',
+        'robot_description:=robot_description_' + unique_name('t'),
         prefix='stack_lc',
     )
     assert s.proc.wait_for_output('unconfigured', 30), s.proc.output()
@@ -282,9 +291,12 @@ def test_configuration_warnings(stacks, tmp_path):
     )
     s = stacks(
         'inverse_dynamics_node',
-        '--params-file', str(params),
-        '-p', 'state_timout:=1.0',
-        '-p', 'diagnostics_period:=0.2',
+        '--params-file',
+        str(params),
+        '-p',
+        'state_timout:=1.0',
+        '-p',
+        'diagnostics_period:=0.2',
     )
     ready(s)
     out = s.proc.output()
@@ -308,7 +320,9 @@ def test_configuration_warnings(stacks, tmp_path):
 def all_parameters(s):
     """``ros2 param dump``: every parameter's name, descriptor and value."""
     names = list(s.call(ListParameters, 'list_parameters', ListParameters.Request()).result.names)
-    descs = s.call(DescribeParameters, 'describe_parameters', DescribeParameters.Request(names=names))
+    descs = s.call(
+        DescribeParameters, 'describe_parameters', DescribeParameters.Request(names=names)
+    )
     values = s.call(GetParameters, 'get_parameters', GetParameters.Request(names=names)).values
     return names, list(descs.descriptors), list(values)
 
@@ -318,8 +332,14 @@ def test_descriptors_describe_every_parameter_and_ranges_are_enforced(stacks):
     ready(s)
     names, descs, _ = all_parameters(s)
     by_name = dict(zip(names, descs))
-    for required in ('stale_command', 'command_joints', 'robot_description_timeout',
-                     'friction.breakaway_lookahead', 'robot.description_file', 'robot.joints'):
+    for required in (
+        'stale_command',
+        'command_joints',
+        'robot_description_timeout',
+        'friction.breakaway_lookahead',
+        'robot.description_file',
+        'robot.joints',
+    ):
         assert required in by_name, required
     for name, d in by_name.items():
         if name in ('use_sim_time', 'start_type_description_service'):
@@ -351,9 +371,13 @@ def test_descriptors_describe_every_parameter_and_ranges_are_enforced(stacks):
 
     raw = ParameterMsg(
         name='payload.com',
-        value=ParameterValue(type=ParameterType.PARAMETER_BYTE_ARRAY, byte_array_value=[b'a', b'b', b'c']),
+        value=ParameterValue(
+            type=ParameterType.PARAMETER_BYTE_ARRAY, byte_array_value=[b'a', b'b', b'c']
+        ),
     )
-    (res,) = s.call(SetParameters, 'set_parameters', SetParameters.Request(parameters=[raw])).results
+    (res,) = s.call(
+        SetParameters, 'set_parameters', SetParameters.Request(parameters=[raw])
+    ).results
     assert not res.successful and 'got a byte array' in res.reason, res.reason
     # integers are numbers: accepted for a double, the model uses them
     assert s.probe.set_parameters(s.name, {'payload.mass': 2}).successful
@@ -371,7 +395,9 @@ def test_dump_then_load_sets_every_writable_parameter_without_a_failure(stacks):
         for n, v in zip(names, values)
         if v.type != ParameterType.PARAMETER_NOT_SET
     ]
-    results = s.call(SetParameters, 'set_parameters', SetParameters.Request(parameters=params)).results
+    results = s.call(
+        SetParameters, 'set_parameters', SetParameters.Request(parameters=params)
+    ).results
     read_only = {n for n, d in zip(names, descs) if d.read_only}
     failed = {}
     for p, r in zip(params, results):
@@ -392,11 +418,16 @@ def test_identical_description_ignored_and_joint_order_readable(stacks):
     topic = '/' + unique_name('stack_desc')
     s = stacks(
         'inverse_dynamics_node',
-        '-p', 'robot.source:=urdf',
-        '-p', 'robot.root_link:=left_base_link',
-        '-p', 'robot.tip_link:=left_tool0',
-        '-p', 'diagnostics_period:=0.2',
-        '-r', f'robot_description:={topic}',
+        '-p',
+        'robot.source:=urdf',
+        '-p',
+        'robot.root_link:=left_base_link',
+        '-p',
+        'robot.tip_link:=left_tool0',
+        '-p',
+        'diagnostics_period:=0.2',
+        '-r',
+        f'robot_description:={topic}',
     )
     ready(s)
     pub = s.probe.publisher(topic, String, LATCHED)
@@ -412,7 +443,9 @@ def test_identical_description_ignored_and_joint_order_readable(stacks):
     got = s.call(GetParameters, 'get_parameters', GetParameters.Request(names=['robot.joints']))
     assert list(got.values[0].string_array_value) == ['left_shoulder', 'left_elbow']
     model = RobotModel.from_urdf(xml, 'left_base_link', 'left_tool0')
-    ff = s.feedforward_for(s.send_state([0.2, 0.5], [0.1, -0.3], names=['left_shoulder', 'left_elbow']))
+    ff = s.feedforward_for(
+        s.send_state([0.2, 0.5], [0.1, -0.3], names=['left_shoulder', 'left_elbow'])
+    )
     np.testing.assert_allclose(
         ff.effort, dynamics.inverse_dynamics(model, [0.2, 0.5], [0.1, -0.3], [0, 0]), atol=1e-12
     )
@@ -424,13 +457,23 @@ def test_identical_description_ignored_and_joint_order_readable(stacks):
 def test_xacro_file_source_equals_the_expanded_urdf(stacks, tmp_path):
     pytest.importorskip('xacro')
     params = tmp_path / 'xacro.yaml'
-    params.write_text(yaml.safe_dump({'/**': {'ros__parameters': {'robot': {
-        'source': 'urdf',
-        'root_link': 'left_base_link',
-        'tip_link': 'left_tool0',
-        'description_file': str(XACRO),
-        'xacro_args': ['prefix:=left_', 'tool_mass:=0.7'],
-    }}}}))
+    params.write_text(
+        yaml.safe_dump(
+            {
+                '/**': {
+                    'ros__parameters': {
+                        'robot': {
+                            'source': 'urdf',
+                            'root_link': 'left_base_link',
+                            'tip_link': 'left_tool0',
+                            'description_file': str(XACRO),
+                            'xacro_args': ['prefix:=left_', 'tool_mass:=0.7'],
+                        }
+                    }
+                }
+            }
+        )
+    )
     s = stacks('inverse_dynamics_node', '--params-file', str(params))
     ready(s)
     model = RobotModel.from_urdf(EXPANDED.read_text(), 'left_base_link', 'left_tool0')

@@ -6,7 +6,6 @@ xacro description files, loud configuration (newton_euler_ros.node.settings, .st
 from __future__ import annotations
 
 import array
-from pathlib import Path
 from types import SimpleNamespace
 
 from helpers import CONFIG_DIR
@@ -217,7 +216,9 @@ def test_annotation_equals_the_closed_form_at_every_point_in_a_shuffled_order():
     lib = annotate_efforts(logic.model, shuffled, q[:, ::-1], qd[:, ::-1], qdd[:, ::-1])
     np.testing.assert_array_equal(efforts, lib)
     # empty velocities/accelerations mean zero (gravity only)
-    g = logic.annotate(NAMES, [SimpleNamespace(positions=[0.3, 0.4], velocities=[], accelerations=[])])
+    g = logic.annotate(
+        NAMES, [SimpleNamespace(positions=[0.3, 0.4], velocities=[], accelerations=[])]
+    )
     np.testing.assert_allclose(g[0], dynamics.gravity_torques(logic.model, [0.3, 0.4]), atol=1e-12)
 
 
@@ -229,7 +230,11 @@ def test_annotation_equals_the_closed_form_at_every_point_in_a_shuffled_order():
         (['joint1', 'joint1'], [([0.1] * 2, [], [])], 'trajectory.duplicate_name'),
         (['joint1', 'joint2'], [], 'trajectory.no_points'),
         (['joint1', 'joint2'], [([0.1, 0.2], [0.0], [])], 'trajectory.length_mismatch'),
-        (['joint1', 'joint2'], [([0.1, 0.2], [], []), ([0.1], [], [])], 'trajectory.length_mismatch'),
+        (
+            ['joint1', 'joint2'],
+            [([0.1, 0.2], [], []), ([0.1], [], [])],
+            'trajectory.length_mismatch',
+        ),
         (['joint1', 'joint2'], [([0.1, float('nan')], [], [])], 'trajectory.non_finite'),
     ],
 )
@@ -254,15 +259,24 @@ def test_cli_annotate_writes_the_trajectory_with_efforts(tmp_path, capsys):
     traj = {
         'joint_names': ['joint2', 'joint1'],
         'points': [
-            {'positions': [0.4, 0.3], 'velocities': [0.2, -0.1], 'accelerations': [1.0, 0.5],
-             'time_from_start': {'sec': 1, 'nanosec': 0}},
+            {
+                'positions': [0.4, 0.3],
+                'velocities': [0.2, -0.1],
+                'accelerations': [1.0, 0.5],
+                'time_from_start': {'sec': 1, 'nanosec': 0},
+            },
             {'positions': [0.1, -0.3]},
         ],
     }
     src = tmp_path / 'traj.yaml'
     src.write_text(yaml.safe_dump(traj))
     out = tmp_path / 'out.yaml'
-    assert cli.main(['annotate', '--config', 'planar_rr', '--trajectory', str(src), '--out', str(out)]) == 0
+    assert (
+        cli.main(
+            ['annotate', '--config', 'planar_rr', '--trajectory', str(src), '--out', str(out)]
+        )
+        == 0
+    )
     got = yaml.safe_load(out.read_text())
     assert got['joint_names'] == ['joint2', 'joint1']
     assert got['points'][0]['time_from_start'] == {'sec': 1, 'nanosec': 0}
@@ -318,7 +332,9 @@ def test_description_file_errors_name_the_parameter(tmp_path):
         RobotModel.from_description_file(EXPANDED, 'a', 'b', xacro_args={'x': '1'})
     assert exc.value.key == 'robot.xacro_args'
     broken = tmp_path / 'broken.xacro'
-    broken.write_text('<robot xmlns:xacro="http://www.ros.org/wiki/xacro"><link name="${nope}"/></robot>')
+    broken.write_text(
+        '<robot xmlns:xacro="http://www.ros.org/wiki/xacro"><link name="${nope}"/></robot>'
+    )
     with pytest.raises(ModelError, match='xacro failed') as exc:
         RobotModel.from_description_file(broken, 'a', 'b')
 
@@ -346,13 +362,21 @@ def test_urdf_source_checked_at_startup():
     assert exc.value.key == 'robot.tip_link'
     # the topic route without a description yet: no model, waiting
     logic = InverseDynamicsLogic(
-        {'robot.source': 'urdf', 'robot.root_link': 'left_base_link', 'robot.tip_link': 'left_tool0'}
+        {
+            'robot.source': 'urdf',
+            'robot.root_link': 'left_base_link',
+            'robot.tip_link': 'left_tool0',
+        }
     )
     assert logic.model is None
 
 
 def test_identical_description_is_not_rebuilt():
-    flat = {'robot.source': 'urdf', 'robot.root_link': 'left_base_link', 'robot.tip_link': 'left_tool0'}
+    flat = {
+        'robot.source': 'urdf',
+        'robot.root_link': 'left_base_link',
+        'robot.tip_link': 'left_tool0',
+    }
     logic = InverseDynamicsLogic(flat)
     xml = EXPANDED.read_text()
     model = logic.on_description(xml)
@@ -366,8 +390,20 @@ def test_identical_description_is_not_rebuilt():
 
 def test_cli_info_on_a_xacro_file(capsys):
     pytest.importorskip('xacro')
-    argv = ['info', '--config', str(XACRO), '--root', 'left_base_link', '--tip', 'left_tool0',
-            '--xacro-arg', 'prefix:=left_', '--xacro-arg', 'tool_mass:=0.7', '--json']
+    argv = [
+        'info',
+        '--config',
+        str(XACRO),
+        '--root',
+        'left_base_link',
+        '--tip',
+        'left_tool0',
+        '--xacro-arg',
+        'prefix:=left_',
+        '--xacro-arg',
+        'tool_mass:=0.7',
+        '--json',
+    ]
     assert cli.main(argv) == 0
     assert 'left_shoulder' in capsys.readouterr().out
     assert cli.main(['info', '--config', str(XACRO)]) == 2
@@ -376,8 +412,20 @@ def test_cli_info_on_a_xacro_file(capsys):
 
 # ----------------------------------------------------------------------------- loud configuration
 def test_params_files_from_the_command_line():
-    argv = ['node', '--ros-args', '-r', '__node:=x', '--params-file', 'a.yaml', '--',
-            '--params-file', 'not_ros.yaml', '--ros-args', '--params-file', 'b.yaml']
+    argv = [
+        'node',
+        '--ros-args',
+        '-r',
+        '__node:=x',
+        '--params-file',
+        'a.yaml',
+        '--',
+        '--params-file',
+        'not_ros.yaml',
+        '--ros-args',
+        '--params-file',
+        'b.yaml',
+    ]
     assert params_files(argv) == ['a.yaml', 'b.yaml']
 
 
@@ -401,7 +449,9 @@ def test_params_file_entries_match_like_rcl(entry, fqn, match):
 
 def test_params_file_without_an_entry_for_the_node_is_named(tmp_path):
     f = tmp_path / 'arm.yaml'
-    f.write_text(yaml.safe_dump({'inverse_dynamics': {'ros__parameters': {'payload': {'mass': 1.0}}}}))
+    f.write_text(
+        yaml.safe_dump({'inverse_dynamics': {'ros__parameters': {'payload': {'mass': 1.0}}}})
+    )
     (warning,) = params_file_warnings([str(f)], '/my_idn')
     assert str(f) in warning and "['inverse_dynamics']" in warning and "'/my_idn'" in warning
     assert params_file_warnings([str(f)], '/inverse_dynamics') == []
