@@ -1,8 +1,12 @@
-# newton_euler_ros — every target bootstraps .venv on a fresh machine and is idempotent.
+# newton_euler_ros — every target bootstraps .venv on a fresh machine and is idempotent; nothing
+# outside the project folder changes unless `make kdl` is asked for by name.
 #   make demo    node on the embedded default robot (Panda) fed by a trajectory source
-#   make test    the whole test suite (library, reference libraries, real nodes over DDS)
+#                (installs requirements.txt only: the runtime, no test stack)
+#   make test    the whole test suite (adds requirements-dev.txt: Pinocchio, sympy, hypothesis, ...)
 #   make bench   performance table against Pinocchio (and KDL), written to benchmarks/results.md
-#   make venv    just the virtual environment
+#   make kdl     opt-in Orocos KDL cross-check: links Debian's python3-pykdl into the venv (as
+#                root it apt-get installs python3-pykdl first); its tests skip without it
+#   make venv    just the runtime virtual environment
 SHELL := /bin/bash
 .SHELLFLAGS := -o pipefail -c
 QUIET := 2>&1 | { grep -v 'is ignored' || true; }
@@ -10,44 +14,55 @@ PYTHON ?= python3
 VENV ?= .venv
 PY := $(VENV)/bin/python
 PIP := $(PY) -m pip --disable-pip-version-check
-STAMP := $(VENV)/.installed
+RUNTIME_STAMP := $(VENV)/.runtime-installed
+DEV_STAMP := $(VENV)/.dev-installed
 RUN := bash scripts/ros_env.sh
 
-.PHONY: venv test demo bench soak kdl clean
+.PHONY: venv dev test demo bench soak kdl clean
 
-venv: $(STAMP)
+venv: $(RUNTIME_STAMP)
 
-$(STAMP): requirements.txt requirements-dev.txt setup.py package.xml
+dev: $(DEV_STAMP)
+
+# the runtime: what the node, the library and the demo need
+$(RUNTIME_STAMP): requirements.txt setup.py package.xml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PIP) install -q --upgrade pip setuptools wheel $(QUIET)
-	$(PIP) install -q -r requirements-dev.txt $(QUIET)
+	$(PIP) install -q -r requirements.txt $(QUIET)
 	$(PIP) install -q --no-deps --no-build-isolation -e . $(QUIET)
-	$(PY) -c "import rclpy, numpy, numba, sympy, pinocchio, urdf_parser_py, matplotlib, hypothesis"
-	-$(MAKE) --no-print-directory kdl
-	touch $(STAMP)
+	$(PY) -c "import rclpy, numpy, yaml, urdf_parser_py, xacro"
+	touch $@
+
+# the test and benchmark stack on top (KDL stays opt-in: make kdl)
+$(DEV_STAMP): $(RUNTIME_STAMP) requirements-dev.txt
+	$(PIP) install -q -r requirements-dev.txt $(QUIET)
+	$(PY) -c "import numba, sympy, pinocchio, matplotlib, hypothesis, pytest"
+	touch $@
 
 # Orocos KDL (reference library for tests/bench) comes from Debian's python3-pykdl,
 # built for Debian's python3.11; link its extension module into the venv.
-kdl:
-	@if ! [ -e /usr/lib/python3/dist-packages/PyKDL.cpython-311-x86_64-linux-gnu.so ] && ! ls /usr/lib/python3/dist-packages/PyKDL*.so >/dev/null 2>&1; then \
+kdl: $(DEV_STAMP)
+	@if ! ls /usr/lib/python3/dist-packages/PyKDL*.so >/dev/null 2>&1; then \
 	  if [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null; then \
 	    (apt-get install -y -q python3-pykdl >/dev/null 2>&1 || (apt-get update -q >/dev/null 2>&1 && apt-get install -y -q python3-pykdl >/dev/null 2>&1)) || echo "kdl: python3-pykdl not installable; KDL checks will be skipped"; \
+	  else \
+	    echo "kdl: install python3-pykdl (sudo apt-get install python3-pykdl), then run make kdl again"; \
 	  fi; \
 	fi
 	@site=$$($(PY) -c 'import sysconfig; print(sysconfig.get_paths()["purelib"])'); \
 	for so in /usr/lib/python3/dist-packages/PyKDL*.so; do [ -e "$$so" ] && ln -sf "$$so" "$$site/"; done; \
 	$(PY) -c "import PyKDL; print('kdl: PyKDL', PyKDL.__file__)" 2>/dev/null || echo "kdl: PyKDL not importable in the venv"
 
-test: venv
+test: $(DEV_STAMP)
 	$(RUN) $(PY) -m pytest -q -p no:cacheprovider test
 
-demo: venv
+demo: $(RUNTIME_STAMP)
 	$(RUN) $(PY) -m newton_euler_ros.node.ros.demo $(DEMO_ARGS)
 
-bench: venv
+bench: $(DEV_STAMP)
 	$(RUN) $(PY) benchmarks/run.py
 
-soak: venv
+soak: $(DEV_STAMP)
 	$(RUN) $(PY) -m pytest -q -p no:cacheprovider -m soak test
 
 clean:

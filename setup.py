@@ -20,6 +20,7 @@ setup(
     extras_require={
         'jit': ['numba'],
         'urdf': ['urdfdom-py'],
+        'xacro': ['xacro'],
         'symbolic': ['sympy'],
         'plot': ['matplotlib'],
         'test': ['pytest', 'hypothesis', 'pin'],
