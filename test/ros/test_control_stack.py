@@ -166,7 +166,7 @@ def test_zero_on_stale_once_then_silence_and_command_joints_order(stacks):
     np.testing.assert_allclose(commands[-1], tau[::-1], rtol=0, atol=1e-9)
     np.testing.assert_allclose(commands[-1], list(ff.effort)[::-1], rtol=0, atol=0)
     s.probe.spin_for(1.2)  # stale after 0.3 s: one zero command, then nothing
-    after = [list(m.data) for m in s.received('effort_command')][len(commands):]
+    after = [list(m.data) for m in s.received('effort_command')][len(commands) :]
     assert after == [[0.0, 0.0]], after
     assert 'published one all-zero ~/effort_command' in s.proc.output()
     assert s.proc.wait_for_output('stale joint_states: [', 3.0), s.proc.output()
@@ -190,15 +190,37 @@ def test_zero_on_stale_once_then_silence_and_command_joints_order(stacks):
     assert len(data) > count and all(d != [0.0, 0.0] for d in data[count:])
 
 
-def test_command_joints_naming_no_model_joint_is_a_startup_error():
-    name = unique_name('stack_bad_cmd')
-    proc = NodeProcess.module(
-        'inverse_dynamics_node', name, *planar(command_joints='[joint1, elbow]')
-    )
+@pytest.mark.parametrize(
+    'args, message',
+    [
+        (
+            planar(command_joints='[joint1, elbow]'),
+            "command_joints: 'elbow' is not a joint of the model",
+        ),
+        (['-p', 'robot.source:=urdf', '-p', 'robot.root_link:=base'], 'robot.tip_link: required'),
+        (
+            [
+                '-p',
+                'robot.source:=urdf',
+                '-p',
+                'robot.root_link:=left_base_link',
+                '-p',
+                'robot.tip_link:=nope',
+                '-p',
+                f'robot.description_file:={EXPANDED}',
+            ],
+            "'nope'",
+        ),
+    ],
+    ids=['command_joints', 'urdf_without_tip', 'description_file_bad_tip'],
+)
+def test_bad_startup_configuration_exits_1_naming_it(args, message):
+    name = unique_name('stack_bad')
+    proc = NodeProcess.module('inverse_dynamics_node', name, *args)
     proc.proc.wait(60)
     rc, out = proc.finish()
     assert rc == 1, out
-    assert "command_joints: 'elbow' is not a joint of the model" in out
+    assert 'invalid configuration' in out and message in out, out
 
 
 # ----------------------------------------------------------------------------- trajectories
