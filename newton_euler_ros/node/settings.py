@@ -5,11 +5,14 @@ running node accepts a change, a one-line description with units, range or choic
 come the :class:`Settings` dataclass, :data:`SETTINGS_DEFAULTS`, :data:`WRITABLE_SETTINGS`,
 :data:`READONLY_SETTINGS`, the validation in :func:`settings_from_parameters` and, in
 :mod:`newton_euler_ros.node.ros`, the ROS ``ParameterDescriptor`` of each parameter. The
-README's and ``doc/parameters.md``'s tables are tested against it.
+``doc/parameters.md`` is generated from it (and tested to match).
 
 The robot model's own parameters (``robot.*``, ``friction.*``, ``payload.*``, ``contact.*``)
-are the schema of :mod:`newton_euler_ros.parameters`; the ``robot.*`` keys listed here are the
-ones the node itself reads (source and chain ends of a URDF robot).
+are the schema of :mod:`newton_euler_ros.parameters`, described row by row (units, ranges,
+read-only structure) in :data:`MODEL_PARAMETERS`; the ``robot.*`` keys in :data:`SETTINGS`
+are the ones the node itself reads (URDF source, chain ends, description file).
+:func:`check_parameter` applies a row to a value (numbers take integers or doubles only; a
+type error names the type given); :func:`parameters_markdown` is ``doc/parameters.md``.
 """
 
 from __future__ import annotations

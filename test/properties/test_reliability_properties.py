@@ -484,11 +484,23 @@ class FakeNode:
     def get_name(self):
         return 'fake'
 
+    def get_fully_qualified_name(self):
+        return '/fake'
+
     def has_parameter(self, name):
         return name in self.declared
 
     def declare_parameter(self, name, value, descriptor=None):
         self.declared[name] = value
+
+    def get_parameter(self, name):
+        return SimpleNamespace(value=self.declared[name])
+
+    def set_parameters(self, params):
+        self.declared.update({p.name: p.value for p in params})
+
+    def set_descriptor(self, name, descriptor):
+        pass
 
     def add_on_set_parameters_callback(self, cb):
         pass

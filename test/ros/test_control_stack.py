@@ -92,6 +92,14 @@ class Stack:
         self.probe.publish(self.topic('joint_states'), joint_state(names, q, qd, self.stamp))
         return self.stamp
 
+    def feedforward_of(self, q, qd=(0.0, 0.0), names=NAMES, tries=5):
+        """The feedforward for a state, publishing it again if it is lost (best effort)."""
+        for _ in range(tries):
+            ff = self.feedforward_for(self.send_state(q, qd, names), timeout=1.0)
+            if ff is not None:
+                return ff
+        return None
+
     def feedforward_for(self, stamp, timeout=3.0):
         def find():
             return [m for m in self.received('feedforward') if abs(stamp_of(m) - stamp) < 1e-9]
@@ -408,7 +416,7 @@ def test_descriptors_describe_every_parameter_and_ranges_are_enforced(stacks):
 def test_dump_then_load_sets_every_writable_parameter_without_a_failure(stacks):
     s = stacks('inverse_dynamics_node', *planar())
     ready(s)
-    before = s.feedforward_for(s.send_state([0.3, 0.2]))
+    before = s.feedforward_of([0.3, 0.2])
     names, descs, values = all_parameters(s)
     params = [
         Parameter.from_parameter_msg(
@@ -431,7 +439,7 @@ def test_dump_then_load_sets_every_writable_parameter_without_a_failure(stacks):
     assert 'payload.mass' in writable and 'friction.viscous' in writable
     out = s.proc.output()
     assert 'parameter change rejected' not in out and 'parameters applied' not in out
-    after = s.feedforward_for(s.send_state([0.3, 0.2]))
+    after = s.feedforward_of([0.3, 0.2])
     assert list(after.effort) == list(before.effort)
 
 
@@ -465,9 +473,7 @@ def test_identical_description_ignored_and_joint_order_readable(stacks):
     got = s.call(GetParameters, 'get_parameters', GetParameters.Request(names=['robot.joints']))
     assert list(got.values[0].string_array_value) == ['left_shoulder', 'left_elbow']
     model = RobotModel.from_urdf(xml, 'left_base_link', 'left_tool0')
-    ff = s.feedforward_for(
-        s.send_state([0.2, 0.5], [0.1, -0.3], names=['left_shoulder', 'left_elbow'])
-    )
+    ff = s.feedforward_of([0.2, 0.5], [0.1, -0.3], names=['left_shoulder', 'left_elbow'])
     np.testing.assert_allclose(
         ff.effort, dynamics.inverse_dynamics(model, [0.2, 0.5], [0.1, -0.3], [0, 0]), atol=1e-12
     )
@@ -500,7 +506,7 @@ def test_xacro_file_source_equals_the_expanded_urdf(stacks, tmp_path):
     ready(s)
     model = RobotModel.from_urdf(EXPANDED.read_text(), 'left_base_link', 'left_tool0')
     q, qd = [0.7, -0.4], [0.3, 0.2]
-    ff = s.feedforward_for(s.send_state(q, qd, names=['left_shoulder', 'left_elbow']))
+    ff = s.feedforward_of(q, qd, names=['left_shoulder', 'left_elbow'])
     assert ff is not None, s.proc.output()
     np.testing.assert_allclose(
         ff.effort, dynamics.inverse_dynamics(model, q, qd, [0, 0]), rtol=0, atol=1e-12

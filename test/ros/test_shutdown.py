@@ -98,5 +98,7 @@ def test_bad_configuration_exits_1_with_reason(config_dir):
     finally:
         proc.close()
     assert rc == 1, out
-    assert 'invalid configuration: robot.joint1.mass: negative mass' in out, out
+    # the declared range of link masses (doc/parameters.md) names the parameter and the value
+    assert 'invalid configuration: robot.joint1.mass: expected a number >= 0' in out, out
+    assert 'got -1.0' in out, out
     assert 'Traceback' not in out, out

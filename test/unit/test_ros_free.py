@@ -23,6 +23,9 @@ LIBRARY = [
     'node.inputs',
     'node.logic',
     'node.diagnostics',
+    'node.stack',
+    'node.trajectory',
+    'node.config_checks',
     'cli',
     'trajectory_io',
 ]
