@@ -174,7 +174,7 @@ def test_zero_on_stale_once_then_silence_and_command_joints_order(stacks):
     np.testing.assert_allclose(commands[-1], tau[::-1], rtol=0, atol=1e-9)
     np.testing.assert_allclose(commands[-1], list(ff.effort)[::-1], rtol=0, atol=0)
     s.probe.spin_for(1.2)  # stale after 0.3 s: one zero command, then nothing
-    after = [list(m.data) for m in s.received('effort_command')][len(commands) :]
+    after = [list(m.data) for m in s.received('effort_command')][len(commands):]
     assert after == [[0.0, 0.0]], after
     assert 'published one all-zero ~/effort_command' in s.proc.output()
     assert s.proc.wait_for_output('stale joint_states: [', 3.0), s.proc.output()
