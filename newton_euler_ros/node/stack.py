@@ -17,7 +17,7 @@ import numpy as np
 
 from ..model import ModelError
 
-__all__ = ['command_order', 'CommandGate', 'input_warnings']
+__all__ = ['command_order', 'CommandGate', 'input_warnings', 'short_names']
 
 
 def command_order(model_names: Sequence[str], command_joints: Sequence[str]) -> np.ndarray | None:
@@ -68,7 +68,7 @@ def input_warnings(logic, now: float) -> list[tuple[str, str]]:
         return [
             (
                 'waiting_for_joints',
-                f'waiting for joints {_names(missing)} on joint_states: no torques until every '
+                f'waiting for joints {short_names(missing)} on joint_states: no torques until every '
                 'model joint was received (check the names and remappings)',
             )
         ]
@@ -79,14 +79,15 @@ def input_warnings(logic, now: float) -> list[tuple[str, str]]:
         return [
             (
                 'stale_joint_states',
-                f'stale joint_states: {_names(stale)} not updated for more than {timeout:g} s '
+                f'stale joint_states: {short_names(stale)} not updated for more than {timeout:g} s '
                 f'(state_timeout): not publishing torques',
             )
         ]
     return []
 
 
-def _names(names: Sequence[str], limit: int = 8) -> str:
+def short_names(names: Sequence[str], limit: int = 8) -> str:
+    """``names`` for a log line: at most ``limit`` names of at most 60 characters each."""
     shown = [n if len(n) <= 60 else n[:60] + '...' for n in names[:limit]]
     more = f' and {len(names) - limit} more' if len(names) > limit else ''
     return f'{shown}{more}'

@@ -14,6 +14,7 @@ from typing import Any, Sequence
 import numpy as np
 
 from .inputs import Rejected
+from .stack import short_names
 from ..model import RobotModel
 from ..trajectory_io import annotate_efforts
 
@@ -58,15 +59,15 @@ def trajectory_efforts(model: RobotModel, joint_names: Sequence[str], points) ->
             if n in seen:
                 dup.append(n)
             seen.add(n)
-        raise Rejected('trajectory.duplicate_name', f'joint_names: {dup[:8]} given twice')
+        raise Rejected('trajectory.duplicate_name', f'joint_names: {short_names(dup)} given twice')
     index = set(model.joint_names)
     unknown = [n for n in names if n not in index]
     if unknown:
-        raise Rejected('trajectory.unknown_name', f'joint_names: {unknown[:8]} not in the model')
+        raise Rejected('trajectory.unknown_name', f'joint_names: {short_names(unknown)} not in the model')
     given = set(names)
     missing = [n for n in model.joint_names if n not in given]
     if missing:
-        raise Rejected('trajectory.missing_joints', f'joint_names: {missing[:8]} missing')
+        raise Rejected('trajectory.missing_joints', f'joint_names: {short_names(missing)} missing')
     q = _field(points, 'positions', len(names), True)
     qd = _field(points, 'velocities', len(names), False)
     qdd = _field(points, 'accelerations', len(names), False)
@@ -74,4 +75,9 @@ def trajectory_efforts(model: RobotModel, joint_names: Sequence[str], points) ->
         if not np.isfinite(arr).all():
             i, j = np.argwhere(~np.isfinite(arr))[0]
             raise Rejected('trajectory.non_finite', f'points[{i}].{name}[{j}] is not finite')
-    return annotate_efforts(model, names, q, qd, qdd)
+    with np.errstate(all='ignore'):  # an overflow is reported as a rejection, not on stderr
+        efforts = annotate_efforts(model, names, q, qd, qdd)
+    if not np.isfinite(efforts).all():
+        i, j = np.argwhere(~np.isfinite(efforts))[0]
+        raise Rejected('trajectory.non_finite', f'effort of points[{i}][{j}] is not finite')
+    return efforts

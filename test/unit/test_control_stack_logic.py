@@ -478,3 +478,16 @@ def test_diagnostics_show_the_last_rejected_description():
     ((name, level, message, values),) = logic.diagnostics(0.0)
     assert name == 'model' and 'rejected' in message and 'nope' in message
     assert 'nope' in values['last_rejection.robot_description.invalid']
+
+
+def test_trajectory_rejections_truncate_names_and_catch_non_finite_efforts():
+    logic = rr_logic()
+    long = 'x' * 100_000
+    pts = [SimpleNamespace(positions=[0.0] * 3, velocities=[], accelerations=[])]
+    with pytest.raises(Rejected) as exc:
+        logic.annotate(['joint1', 'joint2', long], pts)
+    assert len(exc.value.detail) < 200
+    huge = [SimpleNamespace(positions=[0.0, 0.0], velocities=[1e200, 1e200], accelerations=[])]
+    with pytest.raises(Rejected) as exc:
+        logic.annotate(NAMES, huge)
+    assert exc.value.reason == 'trajectory.non_finite' and 'effort' in exc.value.detail
