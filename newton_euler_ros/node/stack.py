@@ -68,8 +68,8 @@ def input_warnings(logic, now: float) -> list[tuple[str, str]]:
         return [
             (
                 'waiting_for_joints',
-                f'waiting for joints {short_names(missing)} on joint_states: no torques until every '
-                'model joint was received (check the names and remappings)',
+                f'waiting for joints {short_names(missing)} on joint_states: no torques until '
+                'every model joint was received (check the names and remappings)',
             )
         ]
     if missing:
@@ -79,8 +79,8 @@ def input_warnings(logic, now: float) -> list[tuple[str, str]]:
         return [
             (
                 'stale_joint_states',
-                f'stale joint_states: {short_names(stale)} not updated for more than {timeout:g} s '
-                f'(state_timeout): not publishing torques',
+                f'stale joint_states: {short_names(stale)} not updated for more than '
+                f'{timeout:g} s (state_timeout): not publishing torques',
             )
         ]
     return []

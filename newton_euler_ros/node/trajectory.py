@@ -63,7 +63,9 @@ def trajectory_efforts(model: RobotModel, joint_names: Sequence[str], points) ->
     index = set(model.joint_names)
     unknown = [n for n in names if n not in index]
     if unknown:
-        raise Rejected('trajectory.unknown_name', f'joint_names: {short_names(unknown)} not in the model')
+        raise Rejected(
+            'trajectory.unknown_name', f'joint_names: {short_names(unknown)} not in the model'
+        )
     given = set(names)
     missing = [n for n in model.joint_names if n not in given]
     if missing:
