@@ -31,8 +31,13 @@ _FUNCTIONS = (
     'crba',
     'forward_kinematics',
     'jacobian',
+    'link_motions',
+    'unit_inertia_times',
+    'body_regressor_column',
+    'regressor',
     'rnea_batch',
     'crba_batch',
+    'regressor_batch',
     '_finite',
     '_trig',
 )

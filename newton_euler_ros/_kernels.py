@@ -37,14 +37,22 @@ CX, CY, CZ = 13, 14, 15
 IXX, IYY, IZZ, IXY, IXZ, IYZ = 16, 17, 18, 19, 20, 21
 #: 1.0 for a prismatic joint, 0.0 for a revolute one (compared with ``> 0.5``)
 PRISMATIC = 22
+#: reflected rotor inertia ("armature") of the joint [kg·m² | kg]: adds ``armature·q̈`` to
+#: ``τ`` and to the diagonal of ``M`` (doc/identification.md)
+ARMATURE = 23
 #: number of columns of a kernel row
-KERNEL_WIDTH = 23
+KERNEL_WIDTH = 24
 #: entries of a frame row of :func:`forward_kinematics`: ``R`` (R00..R22) then the origin
 FRAME_WIDTH = 12
 #: columns of an ``ext`` vector: gravity in {0} [m/s²], then Craig's ``f_{n+1}`` [N] and
 #: ``n_{n+1}`` [N·m] in the tool frame
 G_X, G_Y, G_Z, F_X, F_Y, F_Z, N_X, N_Y, N_Z = range(9)
 EXT_WIDTH = 9
+#: columns of one link's block of the regressor (:func:`regressor`): mass, first moment
+#: ``m·c`` and the inertia about the origin of {i} (the order of Pinocchio's
+#: ``Inertia.toDynamicParameters``)
+P_M, P_MCX, P_MCY, P_MCZ, P_IXX, P_IXY, P_IYY, P_IXZ, P_IYZ, P_IZZ = range(10)
+LINK_PARAMETERS = 10
 
 
 def cross(ax, ay, az, bx, by, bz):
@@ -185,9 +193,9 @@ def rnea(K, c, s, q, qd, qdd, ext, tau):
         n1 = ny + rn[1] + a1[1] + a2[1]
         n2 = nz + rn[2] + a1[2] + a2[2]
         if k[PRISMATIC] > 0.5:
-            tau[i] = f2
+            tau[i] = f2 + k[ARMATURE] * qdd[i]
         else:
-            tau[i] = n2
+            tau[i] = n2 + k[ARMATURE] * qdd[i]
 
 
 def crba(K, c, s, q, M):
@@ -290,7 +298,7 @@ def crba(K, c, s, q, M):
             n0 = h1
             n1 = -h0
             n2 = f0
-            M[i][i] = f2
+            M[i][i] = f2 + k[ARMATURE]
         else:
             # unit θ̈: f = Ẑ × h, n = I_o Ẑ
             f0 = -h1
@@ -299,7 +307,7 @@ def crba(K, c, s, q, M):
             n0 = Ixz
             n1 = Iyz
             n2 = Izz
-            M[i][i] = n2
+            M[i][i] = n2 + k[ARMATURE]
         for b in range(i):
             a = i - 1 - b  # carry from frame a+1 to frame a
             kn = K[a + 1]
@@ -477,6 +485,119 @@ def jacobian(K, c, s, q, qd, frames, J, Jdot):
             Jdot[5][i] = dz[2]
 
 
+def link_motions(K, c, s, q, qd, qdd, ext):
+    """The outward iterations of :func:`rnea` alone: ``(ω, ω̇, v̇)`` of every link in its
+    own frame {i} (9 values per link), with gravity as the base acceleration ``−g``."""
+    n = len(q)
+    wx = 0.0 * ext[G_X]
+    wy = wx
+    wz = wx
+    dwx = wx
+    dwy = wx
+    dwz = wx
+    ax = -ext[G_X]
+    ay = -ext[G_Y]
+    az = -ext[G_Z]
+    motions = []
+    for i in range(n):
+        k = K[i]
+        pr = k[PRISMATIC] > 0.5
+        px, py, pz = origin(k, q[i], pr)
+        t1 = cross(dwx, dwy, dwz, px, py, pz)
+        t2 = cross(wx, wy, wz, px, py, pz)
+        t3 = cross(wx, wy, wz, t2[0], t2[1], t2[2])
+        ax, ay, az = rot_t(
+            k, c[i], s[i], pr, t1[0] + t3[0] + ax, t1[1] + t3[1] + ay, t1[2] + t3[2] + az
+        )
+        rwx, rwy, rwz = rot_t(k, c[i], s[i], pr, wx, wy, wz)
+        rdx, rdy, rdz = rot_t(k, c[i], s[i], pr, dwx, dwy, dwz)
+        if pr:
+            wx, wy, wz = rwx, rwy, rwz
+            dwx, dwy, dwz = rdx, rdy, rdz
+            ax = ax + 2.0 * wy * qd[i]
+            ay = ay - 2.0 * wx * qd[i]
+            az = az + qdd[i]
+        else:
+            wx, wy, wz = rwx, rwy, rwz + qd[i]
+            dwx = rdx + rwy * qd[i]
+            dwy = rdy - rwx * qd[i]
+            dwz = rdz + qdd[i]
+        motions.append((wx, wy, wz, dwx, dwy, dwz, ax, ay, az))
+    return motions
+
+
+def unit_inertia_times(p, x, y, z):
+    """``E v`` for the unit inertia tensor ``E`` of link parameter ``p`` (P_IXX..P_IZZ)."""
+    o = 0.0 * x
+    if p == P_IXX:
+        return x, o, o
+    if p == P_IXY:
+        return y, x, o
+    if p == P_IYY:
+        return o, y, o
+    if p == P_IXZ:
+        return z, o, x
+    if p == P_IYZ:
+        return o, z, y
+    return o, o, z
+
+
+def body_regressor_column(p, wx, wy, wz, dwx, dwy, dwz, ax, ay, az):
+    """The wrench ``(f, n)`` about the origin of {i}, axes of {i}, per unit of link parameter
+    ``p``: Newton-Euler about the origin, ``f = m v̇ + ω̇ × h + ω × (ω × h)``,
+    ``n = I_o ω̇ + ω × I_o ω + h × v̇`` with ``h = m·c`` (doc/identification.md)."""
+    o = 0.0 * wx
+    if p == P_M:
+        return ax, ay, az, o, o, o
+    if p <= P_MCZ:
+        ex = 1.0 if p == P_MCX else 0.0
+        ey = 1.0 if p == P_MCY else 0.0
+        ez = 1.0 if p == P_MCZ else 0.0
+        u1 = cross(dwx, dwy, dwz, ex, ey, ez)
+        u2 = cross(wx, wy, wz, ex, ey, ez)
+        u3 = cross(wx, wy, wz, u2[0], u2[1], u2[2])
+        m = cross(ex, ey, ez, ax, ay, az)
+        return u1[0] + u3[0], u1[1] + u3[1], u1[2] + u3[2], m[0], m[1], m[2]
+    ew = unit_inertia_times(p, wx, wy, wz)
+    edw = unit_inertia_times(p, dwx, dwy, dwz)
+    g = cross(wx, wy, wz, ew[0], ew[1], ew[2])
+    return o, o, o, edw[0] + g[0], edw[1] + g[1], edw[2] + g[2]
+
+
+def regressor(K, c, s, q, qd, qdd, ext, Y):
+    """Link part of the joint-torque regressor: ``Y[i][LINK_PARAMETERS·j + p] = ∂τ_i/∂π_jp``.
+
+    ``τ`` of :func:`rnea` (gravity from ``ext``; the contact entries of ``ext`` are not used,
+    they are not linear in the link parameters) equals ``Y π`` for the link parameters ``π``
+    (P_M..P_IZZ per link). Each link's body regressor is carried inwards with the inward
+    iteration transforms ``f = R f``, ``n = R n + P × R f``. ``Y`` must be zero on entry
+    (entries with ``i > j`` are not written).
+    """
+    n = len(q)
+    motions = link_motions(K, c, s, q, qd, qdd, ext)
+    for j in range(n):
+        wx, wy, wz, dwx, dwy, dwz, ax, ay, az = motions[j]
+        for p in range(LINK_PARAMETERS):
+            f0, f1, f2, n0, n1, n2 = body_regressor_column(
+                p, wx, wy, wz, dwx, dwy, dwz, ax, ay, az
+            )
+            col = LINK_PARAMETERS * j + p
+            for b in range(j + 1):
+                i = j - b
+                k = K[i]
+                pr = k[PRISMATIC] > 0.5
+                Y[i][col] = f2 if pr else n2
+                if i > 0:  # carry into frame i-1
+                    rf = rot(k, c[i], s[i], pr, f0, f1, f2)
+                    rn = rot(k, c[i], s[i], pr, n0, n1, n2)
+                    px, py, pz = origin(k, q[i], pr)
+                    pxf = cross(px, py, pz, rf[0], rf[1], rf[2])
+                    f0, f1, f2 = rf
+                    n0 = rn[0] + pxf[0]
+                    n1 = rn[1] + pxf[1]
+                    n2 = rn[2] + pxf[2]
+
+
 def rnea_batch(K, c, s, q, qd, qdd, ext, tau):
     """:func:`rnea` for every row of ``(N, n)`` inputs (the compiled batch loop)."""
     for b in range(q.shape[0]):
@@ -487,6 +608,12 @@ def crba_batch(K, c, s, q, M):
     """:func:`crba` for every row of ``(N, n)`` inputs into ``M`` of shape ``(N, n, n)``."""
     for b in range(q.shape[0]):
         crba(K, c[b], s[b], q[b], M[b])
+
+
+def regressor_batch(K, c, s, q, qd, qdd, ext, Y):
+    """:func:`regressor` for every row of ``(N, n)`` inputs into zeroed ``Y`` (N, n, 10n)."""
+    for b in range(q.shape[0]):
+        regressor(K, c[b], s[b], q[b], qd[b], qdd[b], ext, Y[b])
 
 
 # ---------------------------------------------------------------------------- compiled entry points

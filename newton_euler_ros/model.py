@@ -242,6 +242,8 @@ class RobotModel:
     #: notes for humans: parameter warnings (e.g. triangle inequality), merged/locked links
     warnings: tuple = ()
     notes: tuple = ()
+    #: reflected rotor inertia per joint [kg·m² | kg], >= 0 (None: zeros): ``τ_i += a_i q̈_i``
+    armature: Any = None
 
     def __post_init__(self):
         set_ = object.__setattr__
@@ -269,6 +271,7 @@ class RobotModel:
                 f'expected {n} values (one per joint), got {friction.viscous.size}',
             )
         set_(self, 'friction', friction)
+        set_(self, 'armature', _armature(self.armature, n))
         warnings = list(self.warnings)
         for j in joints:
             for w in _inertia.triangle_violations(j.inertia):
@@ -337,6 +340,10 @@ class RobotModel:
             )
         return dataclasses.replace(self, friction=new)
 
+    def with_armature(self, values) -> 'RobotModel':
+        """A new model with the reflected rotor inertias ``values`` (one per joint, >= 0)."""
+        return dataclasses.replace(self, armature=values)
+
     def with_payload(self, mass=0.0, com=(0.0, 0.0, 0.0), inertia=(0.0,) * 6) -> 'RobotModel':
         """A new model carrying a rigid payload fixed to the tool frame (com, inertia in tool axes)."""
         return dataclasses.replace(self, payload=Payload(mass, com, _payload_tensor(inertia)))
@@ -386,6 +393,7 @@ class RobotModel:
             k[i, _k.CX : _k.CZ + 1] = j.com
             k[i, _k.IXX : _k.IYZ + 1] = _inertia.entries(j.inertia)
             k[i, _k.PRISMATIC] = 1.0 if j.is_prismatic else 0.0
+        k[:n, _k.ARMATURE] = self.armature
         m, c, ic = self.effective_last_link()
         k[n - 1, _k.MASS] = m
         k[n - 1, _k.CX : _k.CZ + 1] = c
@@ -425,6 +433,7 @@ class RobotModel:
             'types': list(self.joint_types),
             'link_masses': [j.mass for j in self.joints],
             'payload_mass': self.payload.mass,
+            'armature': self.armature.tolist(),
             'total_mass': self.total_mass,
             'gravity': self.gravity.tolist(),
             'effort_limits': [j.effort_limit for j in self.joints],
@@ -489,6 +498,17 @@ class KernelPack(typing.NamedTuple):
     dof: int
     #: ``(n, n)``, the shape of M (a prebuilt tuple saves its construction per call)
     square: tuple
+
+
+def _armature(values, n: int) -> np.ndarray:
+    if values is None:
+        return _ro(np.zeros(n))
+    if np.size(values) != n:
+        raise ModelError('armature', f'expected {n} values (one per joint), got {np.size(values)}')
+    a = _finite_vec('armature', values, n)
+    if np.any(a < 0.0):
+        raise ModelError('armature', 'reflected rotor inertias must be >= 0')
+    return _ro(a)
 
 
 def _payload_tensor(inertia) -> np.ndarray:

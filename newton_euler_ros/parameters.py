@@ -34,7 +34,8 @@ __all__ = [
     'JOINT_KEYS',
 ]
 
-MODEL_SECTIONS = ('robot', 'friction', 'payload', 'contact')
+#: top-level keys of the model: sections, and ``armature`` (a list, one value per joint)
+MODEL_SECTIONS = ('robot', 'friction', 'payload', 'contact', 'armature')
 ROBOT_KEYS = {
     'name',
     'convention',
@@ -204,6 +205,9 @@ def model_from_parameters(params: Mapping[str, Any]) -> RobotModel:
         _finite_vec('contact.force', _list(con.get('force', [0.0] * 3)), 3),
         _finite_vec('contact.torque', _list(con.get('torque', [0.0] * 3)), 3),
     )
+    armature = tree.get('armature')
+    if isinstance(armature, Mapping):
+        raise ModelError('armature', 'expected a list of numbers (one per joint), not a section')
     description = {
         'convention': convention,
         'links': [
@@ -222,6 +226,7 @@ def model_from_parameters(params: Mapping[str, Any]) -> RobotModel:
         payload=payload,
         contact=contact,
         description=description,
+        armature=None if armature is None else _finite_vec('armature', _list(armature)),
     )
 
 
@@ -366,7 +371,8 @@ def _subsection(params: Mapping[str, Any], section: str, allowed: set[str]) -> d
 
 
 def _with_overrides(model: RobotModel, params: Mapping[str, Any]) -> RobotModel:
-    """Explicit friction/payload/contact parameters override the URDF's values."""
+    """Explicit friction/payload/contact/armature parameters override the URDF's values
+    (a URDF has no rotor inertia: armature is zero unless given)."""
     fr = _subsection(params, 'friction', FRICTION_KEYS)
     if fr:
         model = model.with_friction(
@@ -389,4 +395,9 @@ def _with_overrides(model: RobotModel, params: Mapping[str, Any]) -> RobotModel:
             _plain_list(con.get('force', model.contact.force)),
             _plain_list(con.get('torque', model.contact.torque)),
         )
+    if 'armature' in params:
+        armature = params['armature']
+        if isinstance(armature, Mapping):
+            raise ModelError('armature', 'expected a list of numbers (one per joint)')
+        model = model.with_armature(_finite_vec('armature', _plain_list(armature)))
     return model

@@ -151,6 +151,8 @@ def _symbolic_inputs(
             else:
                 k += [_clean(v) for v in row[12:22]]
             k.append(float(row[22]))  # joint type stays a plain number (the kernels branch on it)
+            a = row[_kernels.ARMATURE]
+            k.append(param(f'Ia{idx}', a, nonnegative=True) if sym else _clean(a))
         K.append(k)
     grav = model.gravity
     if sym:

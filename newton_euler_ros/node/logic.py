@@ -42,6 +42,7 @@ from .settings import ROS_PARAMETERS
 from .settings import Settings
 from .settings import settings_from_parameters
 from .settings import WRITABLE_SECTIONS
+from .settings import WRITABLE_VALUES
 from .settings import WRITABLE_SETTINGS
 from .. import dynamics
 from ..model import ModelError
@@ -293,10 +294,10 @@ class InverseDynamicsLogic:
                         name,
                         'read-only at runtime: the robot structure is fixed while the node '
                         'runs (restart it with another params file); friction.*, payload.*, '
-                        'contact.* are writable',
+                        'contact.*, armature are writable',
                     )
             elif section in WRITABLE_SECTIONS:
-                if '.' not in name:
+                if '.' not in name and name not in WRITABLE_VALUES:
                     raise ModelError(name, 'expected a key like friction.viscous')
             elif name in READONLY_SETTINGS:
                 raise ModelError(name, 'read-only at runtime (fixed when the node starts)')

@@ -30,6 +30,7 @@ __all__ = [
     'READONLY_SETTINGS',
     'ROS_PARAMETERS',
     'WRITABLE_SECTIONS',
+    'WRITABLE_VALUES',
     'settings_from_parameters',
 ]
 
@@ -180,7 +181,9 @@ READONLY_SETTINGS = frozenset(
 #: parameters rclpy itself declares
 ROS_PARAMETERS = frozenset({'use_sim_time', 'start_type_description_service'})
 #: model sections a running node accepts changes of
-WRITABLE_SECTIONS = ('friction', 'payload', 'contact')
+WRITABLE_SECTIONS = ('friction', 'payload', 'contact', 'armature')
+#: the writable model parameters that are one value (a list per joint), not a section
+WRITABLE_VALUES = ('armature',)
 _LOCKED_PREFIX = 'robot.locked_joints.'
 
 
