@@ -1,0 +1,268 @@
+"""The parameter vector ``π`` of a model and the joint-torque regressor ``Y`` with ``τ = Y π``.
+
+``π`` has ``13 n`` entries (doc/identification.md "Parameter vector"): for each link in joint
+order the 10 values ``[m, m·cx, m·cy, m·cz, Ixx, Ixy, Iyy, Ixz, Iyz, Izz]`` (centre of mass
+``c`` in the joint frame {i}, inertia about the ORIGIN of {i}, axes of {i}; the payload merged
+into the last link), then ``armature`` (n), ``viscous`` (n) and ``coulomb`` (n).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .. import _backend
+from .. import _kernels
+from .. import dynamics
+from ..model import ModelError
+from ..model import RobotModel
+
+__all__ = [
+    'LINK_PARAMETERS',
+    'LINK_PARAMETER_NAMES',
+    'parameter_count',
+    'link_columns',
+    'armature_columns',
+    'viscous_columns',
+    'coulomb_columns',
+    'parameter_vector',
+    'parameter_names',
+    'model_from_parameter_vector',
+    'regressor',
+    'link_parameters',
+]
+
+LINK_PARAMETERS = _kernels.LINK_PARAMETERS
+#: name suffixes of a link's 10 entries, in the order of the kernel columns P_M..P_IZZ
+LINK_PARAMETER_NAMES = ('m', 'mcx', 'mcy', 'mcz', 'Ixx', 'Ixy', 'Iyy', 'Ixz', 'Iyz', 'Izz')
+#: per-joint entries after the link blocks, in this order
+JOINT_PARAMETER_NAMES = ('armature', 'viscous', 'coulomb')
+
+
+def parameter_count(n: int) -> int:
+    """Length of ``π`` for ``n`` joints: ``13 n``."""
+    return (LINK_PARAMETERS + len(JOINT_PARAMETER_NAMES)) * n
+
+
+def link_columns(n: int, i: int | None = None) -> np.ndarray:
+    """Indices of link ``i``'s 10 entries in ``π`` (all links' entries for ``i=None``)."""
+    if i is None:
+        return np.arange(LINK_PARAMETERS * n)
+    return np.arange(LINK_PARAMETERS * i, LINK_PARAMETERS * (i + 1))
+
+
+def armature_columns(n: int) -> np.ndarray:
+    return np.arange(LINK_PARAMETERS * n, (LINK_PARAMETERS + 1) * n)
+
+
+def viscous_columns(n: int) -> np.ndarray:
+    return np.arange((LINK_PARAMETERS + 1) * n, (LINK_PARAMETERS + 2) * n)
+
+
+def coulomb_columns(n: int) -> np.ndarray:
+    return np.arange((LINK_PARAMETERS + 2) * n, (LINK_PARAMETERS + 3) * n)
+
+
+def link_parameters(mass: float, com, inertia_com) -> np.ndarray:
+    """``[m, m·c, I_o]`` (10 values) of a body from its mass, centre of mass and inertia about
+    the centre of mass: ``I_o = I_C + m (|c|² 1 − c cᵀ)`` (parallel axes)."""
+    c = np.asarray(com, dtype=float)
+    i_o = np.asarray(inertia_com, dtype=float) + mass * (c @ c * np.eye(3) - np.outer(c, c))
+    h = mass * c
+    return np.array(
+        [
+            mass,
+            h[0],
+            h[1],
+            h[2],
+            i_o[0, 0],
+            i_o[0, 1],
+            i_o[1, 1],
+            i_o[0, 2],
+            i_o[1, 2],
+            i_o[2, 2],
+        ]
+    )
+
+
+def _body(key: str, values: np.ndarray) -> tuple[float, np.ndarray, np.ndarray]:
+    """Inverse of :func:`link_parameters`: ``(mass, com, inertia about the com)``."""
+    m = float(values[_kernels.P_M])
+    h = np.array(values[_kernels.P_MCX:_kernels.P_MCZ + 1], dtype=float)
+    v = values
+    i_o = np.array(
+        [
+            [v[_kernels.P_IXX], v[_kernels.P_IXY], v[_kernels.P_IXZ]],
+            [v[_kernels.P_IXY], v[_kernels.P_IYY], v[_kernels.P_IYZ]],
+            [v[_kernels.P_IXZ], v[_kernels.P_IYZ], v[_kernels.P_IZZ]],
+        ],
+        dtype=float,
+    )
+    scale = max(1.0, float(np.max(np.abs(values))))
+    if m < 0.0:
+        raise ModelError(f'{key}.m', f'negative mass {m:.6g}')
+    if m <= 1e-12 * scale:
+        if np.max(np.abs(h)) > 1e-12 * scale:
+            raise ModelError(
+                f'{key}.m', f'mass {m:.6g} with a first moment {h.tolist()}: no centre of mass'
+            )
+        return 0.0, np.zeros(3), i_o
+    c = h / m
+    return m, c, i_o - (h @ h * np.eye(3) - np.outer(h, h)) / m
+
+
+def _payload_parameters(model: RobotModel) -> np.ndarray:
+    """The payload's ``[m, m·c, I_o]`` in frame {n} (what the last link's entries include)."""
+    r, p = model.tool_rotation, model.tool_translation
+    pay = model.payload
+    return link_parameters(pay.mass, r @ pay.com + p, r @ pay.inertia @ r.T)
+
+
+def parameter_vector(model: RobotModel) -> np.ndarray:
+    """``π`` of ``model`` (13 n values; see the module docstring)."""
+    n = model.dof
+    k = model.kernel_data()
+    out = np.empty(parameter_count(n))
+    for i in range(n):
+        com = k[i, _kernels.CX:_kernels.CZ + 1]
+        six = k[i, _kernels.IXX:_kernels.IYZ + 1]
+        out[link_columns(n, i)] = link_parameters(k[i, _kernels.MASS], com, _tensor(six))
+    out[armature_columns(n)] = model.armature
+    out[viscous_columns(n)] = model.friction.viscous
+    out[coulomb_columns(n)] = model.friction.coulomb
+    return out
+
+
+def _tensor(six) -> np.ndarray:
+    xx, yy, zz, xy, xz, yz = six
+    return np.array([[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]])
+
+
+def parameter_names(model: RobotModel) -> tuple:
+    """A name per entry of ``π``: ``<joint>.m``, ``<joint>.mcx``, ..., ``<joint>.armature``."""
+    joints = model.joint_names
+    names = [f'{j}.{p}' for j in joints for p in LINK_PARAMETER_NAMES]
+    names += [f'{j}.{p}' for p in JOINT_PARAMETER_NAMES for j in joints]
+    return tuple(names)
+
+
+def model_from_parameter_vector(model: RobotModel, pi) -> RobotModel:
+    """The model with the link inertials, armature, viscous and Coulomb friction of ``pi``.
+
+    Inverse of :func:`parameter_vector`: the payload of ``model`` is kept and taken out of the
+    last link's entries; the static friction level is set to the Coulomb level (the level the
+    regressor's Coulomb column models). Raises :class:`ModelError` naming the entry when a link
+    is not a physical body (mass < 0, a first moment without mass, an inertia that is not
+    positive semi-definite) or a joint coefficient is negative.
+    """
+    n = model.dof
+    pi = np.asarray(pi, dtype=float).reshape(-1)
+    if pi.size != parameter_count(n):
+        raise ModelError('pi', f'expected {parameter_count(n)} values, got {pi.size}')
+    if not np.isfinite(pi).all():
+        raise ModelError('pi', 'non-finite value')
+    joints = []
+    for i, joint in enumerate(model.joints):
+        values = pi[link_columns(n, i)]
+        if i == n - 1:
+            values = values - _payload_parameters(model)
+        mass, com, inertia = _body(f'robot.{joint.name}', values)
+        joints.append(joint.replace(mass=mass, com=com, inertia=inertia))
+    coulomb = pi[coulomb_columns(n)]
+    new = RobotModel(
+        joints=tuple(joints),
+        name=model.name,
+        tool_rotation=model.tool_rotation,
+        tool_translation=model.tool_translation,
+        gravity=model.gravity,
+        friction=model.friction,
+        payload=model.payload,
+        contact=model.contact,
+        description=None,
+        notes=model.notes,
+        armature=pi[armature_columns(n)],
+    )
+    return new.with_friction(viscous=pi[viscous_columns(n)], coulomb=coulomb, static=coulomb)
+
+
+# ---------------------------------------------------------------------------- regressor
+def _gravity_ext(model: RobotModel) -> np.ndarray:
+    ext = np.zeros(_kernels.EXT_WIDTH)
+    ext[_kernels.G_X:_kernels.G_Z + 1] = model.gravity
+    return ext
+
+
+def _link_regressor(model: RobotModel, q, qd, qdd) -> np.ndarray:
+    """The kernel :func:`_kernels.regressor` on the compiled, plain or vectorized path."""
+    n = model.dof
+    width = LINK_PARAMETERS * n
+    ext = _gravity_ext(model)
+    jit = _backend.compiled()
+    if q.ndim == 1:
+        if jit is not None:
+            y = np.zeros((n, width))
+            jit.regressor(model.kernel_data(), np.cos(q), np.sin(q), q, qd, qdd, ext, y)
+            return y
+        ql = q.tolist()
+        y = [[0.0] * width for _ in range(n)]
+        _kernels.regressor(
+            model.kernel_rows(),
+            [math.cos(x) for x in ql],
+            [math.sin(x) for x in ql],
+            ql,
+            qd.tolist(),
+            qdd.tolist(),
+            ext.tolist(),
+            y,
+        )
+        return np.array(y)
+    if jit is not None:
+        y = np.zeros((q.shape[0], n, width))
+        jit.regressor_batch(
+            model.kernel_data(),
+            np.cos(q),
+            np.sin(q),
+            np.ascontiguousarray(q),
+            np.ascontiguousarray(qd),
+            np.ascontiguousarray(qdd),
+            ext,
+            y,
+        )
+        return y
+    qt = q.T  # vectorized: each per-joint quantity is a length-N array
+    y = np.zeros((n, width, q.shape[0]))
+    _kernels.regressor(model.kernel_rows(), np.cos(qt), np.sin(qt), qt, qd.T, qdd.T, ext, y)
+    return np.moveaxis(y, 2, 0).copy()
+
+
+def coulomb_signal(model: RobotModel, qd: np.ndarray, qdd: np.ndarray) -> np.ndarray:
+    """``∂τ_f/∂coulomb``: ``sgn(q̇)`` outside the velocity band, the model's zero-velocity
+    ramp ``clip(u / velocity_threshold, −1, 1)`` inside it (static level = Coulomb level)."""
+    f = model.friction
+    vt = f.velocity_threshold
+    u = qd if f.breakaway_lookahead == 0.0 else qd + f.breakaway_lookahead * qdd
+    return np.where(np.abs(qd) > vt, np.sign(qd), np.clip(u / vt, -1.0, 1.0))
+
+
+def regressor(model: RobotModel, q, qd, qdd) -> np.ndarray:
+    """``Y`` with ``Y @ parameter_vector(model) == inverse_dynamics(model, q, qd, qdd)``.
+
+    Exact to round-off with gravity on, no contact wrench and friction whose static level
+    equals the Coulomb level. Shape ``(n, 13 n)`` for one state, ``(N, n, 13 n)`` for a batch
+    ``(N, n)``. Columns: the link blocks (the scalar kernel ``_kernels.regressor``), then
+    ``diag(q̈)`` (armature), ``diag(q̇)`` (viscous), ``diag(sgn q̇)`` (Coulomb).
+    """
+    q, qd, qdd = dynamics._state(model, q=q, qd=qd, qdd=qdd)
+    n = model.dof
+    links = _link_regressor(model, q, qd, qdd)
+    y = np.zeros(links.shape[:-1] + (parameter_count(n),))
+    y[..., : LINK_PARAMETERS * n] = links
+    diag = np.arange(n)
+    for cols, signal in (
+        (armature_columns(n), qdd),
+        (viscous_columns(n), qd),
+        (coulomb_columns(n), coulomb_signal(model, qd, qdd)),
+    ):
+        y[..., diag, cols] = signal
+    return y
