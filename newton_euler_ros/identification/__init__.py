@@ -18,10 +18,13 @@ Chunked or parallel data (many files, many machines): reduce every part to
 from .base import base_parameters
 from .base import BaseParameters
 from .base import identified_columns
+from .excitation import excitation_trajectory
+from .excitation import ExcitationTrajectory
 from .normal import as_samples
 from .normal import normal_equations
 from .normal import NormalEquations
 from .normal import Samples
+from .preparation import prepare
 from .regressor import model_from_parameter_vector
 from .regressor import parameter_names
 from .regressor import parameter_vector
@@ -32,11 +35,13 @@ from .solve import identify_from_normal_equations
 
 __all__ = [
     'BaseParameters',
+    'ExcitationTrajectory',
     'IdentificationResult',
     'NormalEquations',
     'Samples',
     'as_samples',
     'base_parameters',
+    'excitation_trajectory',
     'identified_columns',
     'identify',
     'identify_from_normal_equations',
@@ -44,5 +49,6 @@ __all__ = [
     'normal_equations',
     'parameter_names',
     'parameter_vector',
+    'prepare',
     'regressor',
 ]

@@ -34,8 +34,10 @@ _FIELDS = ('t', 'q', 'qd', 'qdd', 'effort')
 class Samples:
     """Measured motion and effort: ``t`` (N,), ``q``, ``qd``, ``qdd``, ``effort`` (N, n).
 
-    Build from raw measurements with
-    :func:`newton_euler_ros.identification.preparation.prepare` (filtering and derivatives).
+    ``weights`` (N, n), optional: how much each sample of each joint counts (0 leaves it out;
+    :func:`~newton_euler_ros.identification.preparation.prepare` zeroes the samples near a
+    velocity reversal, where the filtered effort and the Coulomb column disagree). Build from
+    raw measurements with :func:`~newton_euler_ros.identification.preparation.prepare`.
     """
 
     t: np.ndarray
@@ -43,12 +45,14 @@ class Samples:
     qd: np.ndarray
     qdd: np.ndarray
     effort: np.ndarray
+    weights: np.ndarray | None = None
 
     def __post_init__(self):
         q = np.asarray(self.q, dtype=float)
         if q.ndim != 2:
             raise ValueError(f'q: expected shape (N, n), got {q.shape}')
-        for name in _FIELDS:
+        names = _FIELDS + (('weights',) if self.weights is not None else ())
+        for name in names:
             a = np.asarray(getattr(self, name), dtype=float)
             want = q.shape[:1] if name == 't' else q.shape
             if a.shape != want:
@@ -56,13 +60,16 @@ class Samples:
             if not np.isfinite(a).all():
                 raise ValueError(f'{name}: non-finite value')
             object.__setattr__(self, name, a)
+        if self.weights is not None and np.any(self.weights < 0.0):
+            raise ValueError('weights: expected values >= 0')
 
     def __len__(self) -> int:
         return int(self.t.shape[0])
 
     def select(self, index) -> 'Samples':
         """The samples at ``index`` (a slice, mask or index array)."""
-        return Samples(*(getattr(self, f)[index] for f in _FIELDS))
+        w = None if self.weights is None else self.weights[index]
+        return Samples(*(getattr(self, f)[index] for f in _FIELDS), weights=w)
 
     def split(self, held_out: float) -> tuple['Samples', 'Samples']:
         """``(fit, validation)``: the last fraction ``held_out`` of the samples held out."""
@@ -82,7 +89,7 @@ def as_samples(samples: Any) -> Samples:
             raise ValueError(
                 f'samples: missing {missing}; derive qd/qdd with identification.prepare(...)'
             )
-        return Samples(*(samples[f] for f in _FIELDS))
+        return Samples(*(samples[f] for f in _FIELDS), weights=samples.get('weights'))
     raise TypeError(f'samples: expected Samples or a mapping, got {type(samples).__name__}')
 
 
@@ -213,6 +220,8 @@ def normal_equations(
     if s.q.shape[1] != n:
         raise ModelError('samples', f'expected {n} joints {list(model.joint_names)}')
     w_all = _weights(weights, len(s), n)
+    if s.weights is not None:
+        w_all = w_all * s.weights
     total = NormalEquations.zero(base, n)
     for start in range(0, len(s), chunk):
         part = slice(start, start + chunk)
