@@ -4,10 +4,15 @@ When ``qd``/``qdd`` are not given, the positions are low-pass filtered with a ze
 Butterworth filter (``scipy.signal.sosfiltfilt``: forward and backward, so no delay between
 motion and effort) and differentiated by central differences; the SAME filter is applied to
 the effort, so that both sides of ``τ = Y π`` see the same frequency response. The squared
-magnitude response of the forward-backward filter is flat to order ``4·order`` at zero
-frequency, so a polynomial motion of degree < ``4·order`` passes unchanged (``q = ½ t²``
-gives ``q̈ = 1`` exactly, away from the edges). The filter's start-up transients corrupt the
-first and last ``EDGE_PERIODS / cutoff`` seconds: those samples are dropped. Coulomb friction
+magnitude response of the forward-backward filter, ``1/(1 + (f/cutoff)^(2·order))``, is flat
+to order ``2·order`` at zero frequency, so a polynomial motion of degree < ``2·order`` passes
+unchanged (``q = ½ t²``
+gives ``q̈ = 1``). Before filtering, each end is continued by the cubic fitted to its first
+(last) ``1/cutoff`` seconds over ``PAD_PERIODS / cutoff`` seconds, so that the filter starts on
+a signal without a jump in value, slope or curvature (scipy's default odd reflection flips the
+curvature: q̈ of a parabola is then still 1.9 rad/s² wrong 0.2 s inside the data, 5e-9 with
+the cubic). What remains of the start-up transient is in the first and last
+``EDGE_PERIODS / cutoff`` seconds: those samples are dropped. Coulomb friction
 jumps where a joint's velocity reverses; the filter smears that jump in the effort over about
 ``1/cutoff`` seconds while the regressor's Coulomb column stays sharp, so each joint's samples
 within ``REVERSAL_PERIODS / cutoff`` of its own reversals get weight 0 (the RMS model error of
@@ -37,13 +42,34 @@ EDGE_PERIODS = 2.0
 #: 1.0, 1.5, 2.0 periods leave 0.014, 0.0045, 0.0019, 0.0015 N·m RMS model error (planar arm
 #: above, 10 Hz cutoff) and keep 94, 89, 83, 78 % of the samples
 REVERSAL_PERIODS = 1.5
+#: length of the cubic continuation at each end, in periods of the cutoff: long enough for the
+#: filter's start-up transient (it assumes a constant signal before the first sample) to decay
+PAD_PERIODS = 10.0
 #: relative spread of the sample intervals accepted as uniform sampling
 UNIFORM_TOLERANCE = 0.05
 
 
+def _periods(periods: float, rate: float, cutoff: float) -> int:
+    """``periods / cutoff`` seconds in samples (the 1e-9 absorbs a rate like 1000.0000001)."""
+    return int(math.ceil(periods * rate / cutoff - 1e-9))
+
+
 def edge_samples(rate: float, cutoff: float) -> int:
     """Samples dropped at each end for a sample rate [Hz] and cutoff [Hz]."""
-    return max(2, int(math.ceil(EDGE_PERIODS * rate / cutoff)))
+    return max(2, _periods(EDGE_PERIODS, rate, cutoff))
+
+
+def _continued(x: np.ndarray, pad: int, fit: int) -> np.ndarray:
+    """``x`` (N, n) with ``pad`` samples before and after from the cubic fitted to its first
+    and last ``fit`` samples."""
+    from numpy.polynomial import polynomial
+
+    k = np.arange(fit, dtype=float)
+    head = polynomial.polyfit(k, x[:fit], 3)
+    tail = polynomial.polyfit(k, x[-fit:], 3)
+    before = polynomial.polyval(np.arange(-pad, 0, dtype=float), head).T
+    after = polynomial.polyval(np.arange(fit, fit + pad, dtype=float), tail).T
+    return np.concatenate([before.reshape(pad, -1), x, after.reshape(pad, -1)])
 
 
 def _rate(t: np.ndarray) -> float:
@@ -82,16 +108,20 @@ def prepare(t, q, effort, qd=None, qdd=None, *, cutoff: float | None = None) -> 
     if t.size <= 2 * edge + 2:
         raise ValueError(f'{t.size} samples: fewer than the {2 * edge} the filter edges take')
     sos = signal.butter(FILTER_ORDER, cutoff, fs=rate, output='sos')
+    pad = _periods(PAD_PERIODS, rate, cutoff)
+    fit = max(4, min(_periods(1.0, rate, cutoff), t.size))
 
     def smooth(x):
-        return signal.sosfiltfilt(sos, np.asarray(x, dtype=float), axis=0)
+        x = np.asarray(x, dtype=float).reshape(t.size, -1)
+        out = signal.sosfiltfilt(sos, _continued(x, pad, fit), axis=0, padtype=None)
+        return out[pad:pad + t.size]
 
     q_f = smooth(q)
     qd_f = smooth(qd) if qd is not None else np.gradient(q_f, t, axis=0)
     qdd_f = smooth(qdd) if qdd is not None else np.gradient(qd_f, t, axis=0)
     keep = slice(edge, t.size - edge)
     qd_k = qd_f[keep]
-    weights = reversal_weights(qd_k, int(math.ceil(REVERSAL_PERIODS * rate / cutoff)))
+    weights = reversal_weights(qd_k, _periods(REVERSAL_PERIODS, rate, cutoff))
     return Samples(t[keep], q_f[keep], qd_k, qdd_f[keep], smooth(effort)[keep], weights)
 
 
