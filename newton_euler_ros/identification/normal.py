@@ -228,11 +228,13 @@ def normal_equations(
         q, qd, qdd, effort, w = s.q[part], s.qd[part], s.qdd[part], s.effort[part], w_all[part]
         y = regressor(model, q, qd, qdd)
         target = effort - known_torques(model, base, y, q, qd, qdd)
-        yb = y[..., base.independent]
-        wy = yb * w[..., None]
+        # joints first, contiguous: one batched BLAS product per chunk (1.7 us of CPU per Panda
+        # sample against 70 us for the same sums with einsum)
+        yb = np.take(y, base.independent, axis=2).transpose(1, 0, 2).copy()  # (n, N, r)
+        wy_t = (yb * w.T[..., None]).transpose(0, 2, 1)  # (n, r, N)
         total = total + NormalEquations(
-            np.einsum('tjr,tjs->jrs', wy, yb),
-            np.einsum('tjr,tj->jr', wy, target),
+            np.matmul(wy_t, yb),
+            np.matmul(wy_t, target.T[..., None])[..., 0],
             np.einsum('tj,tj->j', w, target * target),
             w.sum(axis=0),
             effort.min(axis=0),

@@ -194,9 +194,14 @@ def _gravity_ext(model: RobotModel) -> np.ndarray:
 
 
 def _link_regressor(model: RobotModel, q, qd, qdd) -> np.ndarray:
-    """The kernel :func:`_kernels.regressor` on the compiled, plain or vectorized path."""
+    """``Y`` with the link columns filled by the kernel :func:`_kernels.regressor` (compiled,
+    plain or vectorized path) and zeros in the joint columns.
+
+    The kernel writes only the first ``10 n`` columns, so it fills the full-width array in
+    place (copying a separate link block cost more than the kernel itself: 15 against 5 us per
+    Panda sample)."""
     n = model.dof
-    width = LINK_PARAMETERS * n
+    width = parameter_count(n)
     ext = _gravity_ext(model)
     jit = _backend.compiled()
     if q.ndim == 1:
@@ -255,9 +260,7 @@ def regressor(model: RobotModel, q, qd, qdd) -> np.ndarray:
     """
     q, qd, qdd = dynamics._state(model, q=q, qd=qd, qdd=qdd)
     n = model.dof
-    links = _link_regressor(model, q, qd, qdd)
-    y = np.zeros(links.shape[:-1] + (parameter_count(n),))
-    y[..., : LINK_PARAMETERS * n] = links
+    y = _link_regressor(model, q, qd, qdd)
     diag = np.arange(n)
     for cols, signal in (
         (armature_columns(n), qdd),
