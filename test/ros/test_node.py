@@ -293,10 +293,34 @@ def test_reconfiguration_accepted_through_service(ros):
     )
 
 
+def test_armature_set_at_runtime(ros):
+    # the file has no armature (zeros); a parameter set adds a_i q̈_i to τ and diag(a) to M
+    q, qd, qdd = [0.3, -0.4], [0.2, 0.5], [2.0, -1.5]
+    res = ros.probe.set_parameters(ros.name, {'armature': [0.3, 0.1]})
+    try:
+        assert res.successful, res.reason
+        _, ff = ros.send_state(NAMES, q, qd, accel=qdd)
+        expect = ros.model.with_armature([0.3, 0.1])
+        np.testing.assert_allclose(
+            ff.effort, dynamics.inverse_dynamics(expect, q, qd, qdd), rtol=0, atol=1e-12
+        )
+        np.testing.assert_allclose(
+            np.asarray(ff.effort) - dynamics.inverse_dynamics(ros.model, q, qd, qdd),
+            [0.6, -0.15],
+            rtol=0,
+            atol=1e-12,
+        )
+    finally:
+        restore = ros.probe.set_parameters(ros.name, {'armature': [0.0, 0.0]})
+        ros.probe.spin_for(TIMEOUT + 0.1)  # let the desired accelerations expire
+    assert restore.successful, restore.reason
+
+
 @pytest.mark.parametrize(
     'params, key',
     [
         ({'robot.joint1.mass': 3.0}, 'robot.joint1.mass'),
+        ({'armature': [0.1, -0.2]}, 'armature'),
         ({'payload.mass': -1.0}, 'payload.mass'),
         ({'friction.viscous': [0.1, 0.2, 0.3]}, 'friction.viscous'),
         ({'friction.coulomb': [0.1, float('nan')]}, 'friction.coulomb'),
