@@ -29,6 +29,8 @@ __all__ = [
     'model_from_node_parameters',
     'default_robot_parameters',
     'load_params_file',
+    'model_parameters',
+    'dh_links',
     'MODEL_SECTIONS',
     'ROBOT_KEYS',
     'JOINT_KEYS',
@@ -401,3 +403,67 @@ def _with_overrides(model: RobotModel, params: Mapping[str, Any]) -> RobotModel:
             raise ModelError('armature', 'expected a list of numbers (one per joint)')
         model = model.with_armature(_finite_vec('armature', _plain_list(armature)))
     return model
+
+
+# ---------------------------------------------------------------------------- model -> parameters
+def dh_links(joints, description: Mapping[str, Any]) -> list[dict[str, Any]]:
+    """The DH rows of ``description`` with the mass, com and inertia of ``joints``.
+
+    ``joints`` hold com and inertia in the joint frames {i}; the rows hold them in the DH link
+    frames of the convention: the same frame for modified DH, ``com = Rᵀ (c − p)``,
+    ``I = Rᵀ I R`` with ``(R, p)`` = the link's fixed part for standard DH (the inverse of
+    :func:`newton_euler_ros.model.joints_from_dh`).
+    """
+    from .transforms import standard_dh_parts
+
+    convention = description.get('convention')
+    if convention not in ('modified', 'standard') or 'links' not in description:
+        raise ModelError('robot.convention', 'the model was not described by DH parameters')
+    rows = []
+    for row, joint in zip(description['links'], joints):
+        com, tensor = np.array(joint.com), np.array(joint.inertia)
+        if convention == 'standard':
+            r, p = standard_dh_parts(row['a'], row['alpha'], row['d'], row['theta'])
+            com, tensor = r.T @ (com - p), r.T @ tensor @ r
+        rows.append({**row, 'mass': joint.mass, 'com': com.tolist(), 'inertia': tensor.tolist()})
+    return rows
+
+
+def model_parameters(model: RobotModel) -> dict[str, Any]:
+    """The nested ``ros__parameters`` dict (README "Parameter schema") that builds ``model``
+    again with :func:`model_from_parameters`: for models described by DH parameters (the
+    geometry comes from ``model.description``, the inertials from ``model.joints``)."""
+    d = model.description or {}
+    links = dh_links(model.joints, d)
+    robot: dict[str, Any] = {
+        'name': model.name,
+        'convention': d['convention'],
+        'joints': [row['name'] for row in links],
+        'gravity': model.gravity.tolist(),
+        'tool': {'xyz': list(d['tool']['xyz']), 'rpy': list(d['tool']['rpy'])},
+    }
+    for row in links:
+        robot[row['name']] = {
+            'type': row['type'],
+            **{k: float(row[k]) for k in ('a', 'alpha', 'd', 'theta', 'mass', 'effort_limit')},
+            'com': row['com'],
+            'inertia': _inertia.entries(np.array(row['inertia'])),
+        }
+    f, pay, con = model.friction, model.payload, model.contact
+    return {
+        'robot': robot,
+        'friction': {
+            'viscous': f.viscous.tolist(),
+            'coulomb': f.coulomb.tolist(),
+            'static': f.static.tolist(),
+            'velocity_threshold': f.velocity_threshold,
+            'breakaway_lookahead': f.breakaway_lookahead,
+        },
+        'payload': {
+            'mass': pay.mass,
+            'com': pay.com.tolist(),
+            'inertia': _inertia.entries(pay.inertia),
+        },
+        'contact': {'force': con.force.tolist(), 'torque': con.torque.tolist()},
+        'armature': model.armature.tolist(),
+    }

@@ -152,9 +152,11 @@ def model_from_parameter_vector(model: RobotModel, pi) -> RobotModel:
 
     Inverse of :func:`parameter_vector`: the payload of ``model`` is kept and taken out of the
     last link's entries; the static friction level is set to the Coulomb level (the level the
-    regressor's Coulomb column models). Raises :class:`ModelError` naming the entry when a link
-    is not a physical body (mass < 0, a first moment without mass, an inertia that is not
-    positive semi-definite) or a joint coefficient is negative.
+    regressor's Coulomb column models); a DH description gets the new inertials, so that
+    :func:`newton_euler_ros.parameters.model_parameters` writes a params file of the result.
+    Raises :class:`ModelError` naming the entry when a link is not a physical body (mass < 0,
+    a first moment without mass, an inertia that is not positive semi-definite) or a joint
+    coefficient is negative.
     """
     n = model.dof
     pi = np.asarray(pi, dtype=float).reshape(-1)
@@ -179,11 +181,22 @@ def model_from_parameter_vector(model: RobotModel, pi) -> RobotModel:
         friction=model.friction,
         payload=model.payload,
         contact=model.contact,
-        description=None,
+        description=_description(model.description, joints),
         notes=model.notes,
         armature=pi[armature_columns(n)],
     )
     return new.with_friction(viscous=pi[viscous_columns(n)], coulomb=coulomb, static=coulomb)
+
+
+def _description(description, joints):
+    """The prior's description with the new inertials in its DH rows (so that
+    :func:`newton_euler_ros.parameters.model_parameters` writes them); other descriptions
+    (URDF) are kept as they are: they describe the geometry, the joints hold the inertials."""
+    from ..parameters import dh_links
+
+    if isinstance(description, dict) and description.get('convention') in ('modified', 'standard'):
+        return {**description, 'links': dh_links(joints, description)}
+    return description
 
 
 # ---------------------------------------------------------------------------- regressor

@@ -261,3 +261,27 @@ def test_fixed_entries_are_known_and_reproduce_tau():
     ne = ident.normal_equations(model, s, base)
     # the residual from the sums cancels: round-off of eps · Σ τ² · cond
     assert np.max(ne.residual_sq(base.of(model))) <= 1e-12 * np.max(ne.target_sq)
+
+
+@pytest.mark.parametrize('name', SHIPPED)
+def test_identified_model_writes_a_params_file_that_loads_back(name, tmp_path):
+    # modified (panda, planar_rr) and standard DH (puma560, stanford): the written params file
+    # builds the same model, inertials in the DH link frames of the convention
+    import yaml
+    from newton_euler_ros.parameters import model_parameters
+
+    prior = load(name)
+    pi = ident.parameter_vector(with_joint_terms(prior).with_payload(**PAYLOAD))
+    pi[: 10 * prior.dof] *= 1.1  # every link 10 % heavier (still physical)
+    model = ident.model_from_parameter_vector(prior.with_payload(**PAYLOAD), pi)
+    path = tmp_path / 'identified.yaml'
+    path.write_text(yaml.safe_dump({'/**': {'ros__parameters': model_parameters(model)}}))
+    back = RobotModel.from_yaml(path)
+    assert np.max(np.abs(ident.parameter_vector(back) - pi)) <= 1e-12 * np.max(np.abs(pi))
+    q, qd, qdd = random_states(model, f'written {name}', 5)
+    assert np.allclose(
+        dyn.inverse_dynamics(back, q, qd, qdd),
+        dyn.inverse_dynamics(model, q, qd, qdd),
+        rtol=0,
+        atol=1e-10,
+    )
