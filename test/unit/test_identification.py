@@ -103,8 +103,9 @@ def test_noisy_data_predicts_held_out_effort_within_one_percent(panda, noisy, me
     assert np.all(result.std > 0.0) and np.all(np.isfinite(result.std))
 
 
-def test_consistent_model_passes_the_physical_checks(panda, noisy):
-    result = ident.identify(panda, noisy, method='consistent')
+def test_consistent_model_passes_the_physical_checks(panda, noisy, recording):
+    fit, validation = noisy.split(HELD_OUT)
+    result = ident.identify(panda, fit, method='consistent')
     model = result.model
     assert result.model_error is None and model is not None
     assert model.warnings == ()  # no triangle-inequality violation
@@ -116,6 +117,12 @@ def test_consistent_model_passes_the_physical_checks(panda, noisy):
     assert np.all(model.friction.viscous >= 0.0) and np.all(model.friction.coulomb >= 0.0)
     # the model reproduces the estimate it reports
     assert np.allclose(result.base_parameters.of(model), result.base, rtol=0, atol=1e-9)
+    # and predicts the noise-free effort of the true robot over the held-out time, on every
+    # sample (reversals included), 5x below the noise (observed 0.002-0.004 N·m)
+    held = recording.select(recording.t >= validation.t[0])
+    tau = dyn.inverse_dynamics(model, held.q, held.qd, held.qdd)
+    rms = np.sqrt(np.mean((tau - held.effort) ** 2, axis=0))
+    assert np.all(rms <= NOISE / 5.0)
 
 
 def test_prior_weight_keeps_unseen_directions_at_the_prior(panda, noisy):
