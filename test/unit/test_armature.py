@@ -6,6 +6,9 @@ from helpers import CONFIG_DIR
 from helpers import load
 from helpers import SHIPPED
 from helpers.reference import random_states
+from helpers.strategies import robot_and_state
+from helpers.strategies import SETTINGS
+from hypothesis import given
 from newton_euler_ros import dynamics as dyn
 from newton_euler_ros.model import ModelError
 from newton_euler_ros.node import InverseDynamicsLogic
@@ -55,6 +58,23 @@ def test_armature_adds_to_tau_and_mass_matrix_diagonal(name):
     # no acceleration, no armature term: gravity and velocity torques are unchanged
     assert np.array_equal(dyn.gravity_torques(model, q[2]), dyn.gravity_torques(bare, q[2]))
     assert np.allclose(dyn.velocity_torques(model, q, qd), dyn.velocity_torques(bare, q, qd))
+
+
+@SETTINGS
+@given(robot_and_state(max_joints=8))
+def test_mass_matrix_columns_and_forward_dynamics_with_armature_on_random_robots(case):
+    model, q, qd, qdd = case
+    n = model.dof
+    model = model.with_armature(np.abs(np.sin(np.arange(1.0, n + 1.0) * q.sum())) + 0.01)
+    m = dyn.mass_matrix(model, q)
+    for j in range(n):  # column j of M: τ for q̈ = e_j, q̇ = 0, gravity and friction off
+        col = dyn.inverse_dynamics(
+            model, q, np.zeros(n), np.eye(n)[j], gravity=False, friction=False
+        )
+        assert np.max(np.abs(m[:, j] - col)) <= 1e-9 * max(1.0, np.max(np.abs(col)))
+    tau = dyn.inverse_dynamics(model, q, qd, qdd)
+    back = dyn.forward_dynamics(model, q, qd, tau)
+    assert np.max(np.abs(back - qdd)) <= 1e-6 * max(1.0, np.max(np.abs(qdd)))
 
 
 @pytest.mark.parametrize('name', SHIPPED)
