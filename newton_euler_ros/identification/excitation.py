@@ -22,7 +22,7 @@ import numpy as np
 from .base import base_parameters
 from ..model import RobotModel
 
-__all__ = ['ExcitationTrajectory', 'excitation_trajectory']
+__all__ = ['ExcitationTrajectory', 'excitation_trajectory', 'urdf_limits']
 
 #: the limits are used up to this fraction (room for tracking error on the robot)
 LIMIT_MARGIN = 0.95
@@ -81,6 +81,8 @@ def _rest_basis(harmonics: int, f: float, duration: float) -> np.ndarray:
 
 
 def _limits(value, n: int, name: str, default) -> np.ndarray:
+    if isinstance(value, (list, tuple)) and any(v is None for v in value):  # per-joint default
+        value = [default if v is None else v for v in value]
     v = np.asarray(default if value is None else value, dtype=float)
     if v.ndim == 0:
         v = np.full(n, float(v))
@@ -93,6 +95,35 @@ def _limits(value, n: int, name: str, default) -> np.ndarray:
     if not np.isfinite(v).all():
         raise ValueError(f'{name}: non-finite value')
     return np.array(v)
+
+
+def urdf_limits(urdf_xml: str, model: RobotModel) -> dict:
+    """``q_limits``/``qd_limits`` of ``model``'s joints from the URDF's ``<limit>`` tags, as
+    keywords of :func:`excitation_trajectory`: ``lower``/``upper`` (``None`` for a continuous
+    joint or a joint without them) and ``velocity`` (``None`` when 0 or missing). A URDF has no
+    acceleration limit. The joint coordinate of the model is the URDF's (the model turns
+    ``Ẑ`` onto ``<axis>``), so the limits carry over unchanged.
+    """
+    from ..urdf import parse_urdf
+
+    robot, _ = parse_urdf(urdf_xml)
+    by_name = {j.name: j for j in robot.joints}
+    q_limits, qd_limits = [], []
+    for name in model.joint_names:
+        joint = by_name.get(name)
+        limit = joint.limit if joint is not None else None
+        bounded = (
+            joint is not None
+            and joint.type != 'continuous'
+            and limit is not None
+            and limit.lower is not None
+            and limit.upper is not None
+            and limit.upper > limit.lower
+        )
+        q_limits.append([float(limit.lower), float(limit.upper)] if bounded else None)
+        velocity = float(limit.velocity) if limit is not None and limit.velocity else 0.0
+        qd_limits.append(velocity if velocity > 0.0 else None)
+    return {'q_limits': q_limits, 'qd_limits': qd_limits}
 
 
 def stacked_condition(base, model: RobotModel, q, qd, qdd) -> float:
@@ -160,7 +191,8 @@ def excitation_trajectory(
 
     ``base_frequency`` [Hz] defaults to ``1/duration`` (one period). Limits: ``q_limits``
     (n, 2) [rad | m] (default ±π/2 around 0), ``qd_limits`` (n,) (default 1), ``qdd_limits``
-    (n,) (default 5); a scalar applies to every joint. ``condition_number`` is
+    (n,) (default 5); a scalar applies to every joint, ``None`` in a list gives that joint the
+    default (:func:`urdf_limits` reads them from a URDF). ``condition_number`` is
     ``cond(Y_b)`` over the search grid (10 Hz) of the final trajectory.
     """
     from scipy.optimize import minimize

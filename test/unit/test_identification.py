@@ -6,6 +6,8 @@ The "true" robot is the shipped Panda with every link's mass, com and inertia pe
 dynamics while it tracks an excitation trajectory (test/helpers/simulation.py).
 """
 
+from pathlib import Path
+
 from helpers import load
 from helpers.simulation import perturbed
 from helpers.simulation import simulate
@@ -14,6 +16,7 @@ from newton_euler_ros import identification as ident
 from newton_euler_ros import inertia
 from newton_euler_ros.identification import excitation
 from newton_euler_ros.identification import preparation
+from newton_euler_ros.model import RobotModel
 import numpy as np
 import pytest
 
@@ -251,3 +254,20 @@ def test_excitation_search_lowers_the_condition_number():
     assert searched.condition_number < start.condition_number
     with pytest.raises(ValueError, match='q_limits'):
         ident.excitation_trajectory(model, q_limits=[[1.0, 0.0], [0.0, 1.0]])
+
+
+def test_urdf_limits_feed_the_excitation():
+    pytest.importorskip('urdf_parser_py')
+    xml = (Path(__file__).resolve().parents[1] / 'urdf' / 'arm_fixed.urdf').read_text()
+    model = RobotModel.from_urdf(xml, 'base_link', 'tool0')
+    assert model.joint_names == ('shoulder_pan', 'shoulder_lift', 'elbow', 'wrist')
+    limits = excitation.urdf_limits(xml, model)
+    assert limits == {
+        'q_limits': [[-3.0, 3.0], [-2.0, 2.0], None, [-3.0, 3.0]],  # elbow: continuous
+        'qd_limits': [2.0, 2.0, None, 3.0],
+    }
+    traj = ident.excitation_trajectory(model, iterations=0, starts=1, **limits)
+    q, qd, _ = traj.sample(traj.times(1000.0))
+    assert np.all(np.abs(q[:, [0, 3]]) <= 3.0) and np.all(np.abs(q[:, 1]) <= 2.0)
+    assert np.all(np.abs(q[:, 2]) <= np.pi / 2)  # the default range for the continuous joint
+    assert np.all(np.abs(qd) <= [2.0, 2.0, 1.0, 3.0])
