@@ -503,8 +503,6 @@ class KernelPack(typing.NamedTuple):
 def _armature(values, n: int) -> np.ndarray:
     if values is None:
         return _ro(np.zeros(n))
-    if np.size(values) != n:
-        raise ModelError('armature', f'expected {n} values (one per joint), got {np.size(values)}')
     a = _finite_vec('armature', values, n)
     if np.any(a < 0.0):
         raise ModelError('armature', 'reflected rotor inertias must be >= 0')
