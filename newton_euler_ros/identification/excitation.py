@@ -162,14 +162,11 @@ class _Problem:
         s = LIMIT_MARGIN / np.maximum(peak, 1e-12)
         return a * s[:, None], b * s[:, None]
 
-    def condition(self, x, t=None) -> float:
-        t = self.search_t if t is None else t
-        a, b = self.coefficients(x, t)
-        q, qd, qdd = _evaluate(a, b, self.q0, self.f, t)
-        return stacked_condition(self.base, self.model, q, qd, qdd)
-
     def cost(self, x) -> float:
-        return float(np.log(self.condition(x)))
+        """``log cond(Y_b)`` over the search grid of the trajectory of ``x``."""
+        a, b = self.coefficients(x, self.search_t)
+        q, qd, qdd = _evaluate(a, b, self.q0, self.f, self.search_t)
+        return float(np.log(stacked_condition(self.base, self.model, q, qd, qdd)))
 
 
 def excitation_trajectory(

@@ -3,7 +3,9 @@
 * ``ols``: ``β̂ = (Y_bᵀ Y_b)⁻¹ Y_bᵀ τ``; standard errors from the residual variance.
 * ``wls``: each joint weighted by ``1/σ_j²``, ``σ_j`` its OLS residual RMS (one extra solve
   from the same per-joint sums, no second pass over the data).
-* ``consistent``: :mod:`newton_euler_ros.identification.consistent` (semidefinite program).
+* ``consistent``: :mod:`newton_euler_ros.identification.consistent` (semidefinite program);
+  its ``std`` are the WLS standard errors (the unconstrained approximation: exact while no
+  constraint is active).
 
 ``ols``/``wls`` give a model that reproduces ``β̂`` with the prior's values of the dependent
 entries (:meth:`BaseParameters.parameters_from`); when no physical model has those values
