@@ -14,6 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ._optional import optional
 from .regressor import armature_columns
 from .regressor import coulomb_columns
 from .regressor import link_columns
@@ -157,12 +158,11 @@ def _ordered_independent(ys: np.ndarray) -> np.ndarray:
     (``|R_kk|`` is column k's distance from the span of columns 0..k-1). If the two disagree
     (a near-dependency at the tolerance), the pivoted choice is taken.
     """
-    import scipy.linalg
-
-    _, r_piv, piv = scipy.linalg.qr(ys, mode='economic', pivoting=True)
+    scipy_linalg = optional('scipy.linalg')
+    _, r_piv, piv = scipy_linalg.qr(ys, mode='economic', pivoting=True)
     d = np.abs(np.diag(r_piv))
     rank = int(np.sum(d > RANK_TOLERANCE * d[0])) if d.size and d[0] > 0 else 0
-    r_nat = scipy.linalg.qr(ys, mode='r')[0]
+    r_nat = scipy_linalg.qr(ys, mode='r')[0]
     ordered = np.flatnonzero(np.abs(np.diag(r_nat)) > RANK_TOLERANCE)
     if ordered.size == rank:
         return ordered

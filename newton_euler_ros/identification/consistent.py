@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ._optional import optional
 from .base import BaseParameters
 from .normal import NormalEquations
 from .regressor import armature_columns
@@ -76,13 +77,7 @@ def consistent_parameters(
 ) -> np.ndarray:
     """The full ``π`` (prior values on ``base.fixed``) minimising the WLS residual subject to
     ``J_i ⪰ 0`` per link and armature, viscous, Coulomb ≥ 0 (see the module docstring)."""
-    try:
-        import cvxpy as cp
-    except ImportError as exc:
-        raise ImportError(
-            "method='consistent' needs the optional extra 'identification' "
-            "(pip install 'newton_euler_ros[identification]': cvxpy, clarabel, scipy)"
-        ) from exc
+    cp = optional('cvxpy')
     if prior_weight < 0.0 or not np.isfinite(prior_weight):
         raise ValueError(f'prior_weight: expected a finite value >= 0, got {prior_weight}')
     from .solve import _ols

@@ -19,6 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ._optional import optional
 from .base import base_parameters
 from ..model import RobotModel
 
@@ -192,7 +193,7 @@ def excitation_trajectory(
     default (:func:`urdf_limits` reads them from a URDF). ``condition_number`` is
     ``cond(Y_b)`` over the search grid (10 Hz) of the final trajectory.
     """
-    from scipy.optimize import minimize
+    minimize = optional('scipy.optimize').minimize
 
     n = model.dof
     if duration <= 0.0 or harmonics < 3:

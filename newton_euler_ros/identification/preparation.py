@@ -26,6 +26,7 @@ import math
 
 import numpy as np
 
+from ._optional import optional
 from .normal import Samples
 
 __all__ = ['prepare', 'edge_samples', 'reversal_weights', 'DEFAULT_CUTOFF', 'FILTER_ORDER']
@@ -98,7 +99,7 @@ def prepare(t, q, effort, qd=None, qdd=None, *, cutoff: float | None = None) -> 
     effort = np.asarray(effort, dtype=float)
     if qd is not None and qdd is not None and cutoff is None:
         return Samples(t, q, qd, qdd, effort)
-    from scipy import signal
+    signal = optional('scipy.signal')
 
     cutoff = DEFAULT_CUTOFF if cutoff is None else float(cutoff)
     rate = _rate(t)

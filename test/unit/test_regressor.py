@@ -6,9 +6,14 @@ kernel paths agree; base parameters reproduce τ with rank = their number and sh
 structural results.
 """
 
+import os
 from pathlib import Path
+import subprocess
+import sys
+import textwrap
 
 from helpers import load
+from helpers import ROOT
 from helpers import SHIPPED
 from helpers.reference import random_states
 from helpers.strategies import robot_and_state
@@ -285,3 +290,31 @@ def test_identified_model_writes_a_params_file_that_loads_back(name, tmp_path):
         rtol=0,
         atol=1e-10,
     )
+
+
+def test_regressor_needs_no_optional_extra():
+    # scipy, cvxpy and clarabel are the optional extra: the package imports and the regressor
+    # runs without them (plain path: numba itself would import scipy)
+    code = textwrap.dedent("""
+        import sys
+        for name in ('scipy', 'cvxpy', 'clarabel'):
+            sys.modules[name] = None
+        from newton_euler_ros import identification as ident
+        from newton_euler_ros.configs import config_path
+        from newton_euler_ros.model import RobotModel
+        m = RobotModel.from_yaml(config_path('planar_rr'))
+        print(ident.regressor(m, [0.1, 0.2], [0.0, 0.0], [0.0, 0.0]).shape)
+        try:
+            ident.base_parameters(m)
+        except ImportError as exc:
+            print(exc)
+    """)
+    env = {**os.environ, 'NEWTON_EULER_JIT': '0'}
+    out = subprocess.run(
+        [sys.executable, '-c', code], cwd=ROOT, capture_output=True, text=True, env=env, timeout=99
+    )
+    assert out.returncode == 0, out.stderr
+    shape, error = out.stdout.split('\n')[:2]
+    assert shape == '(2, 26)'
+    assert error.startswith('scipy.linalg needs the optional extra')
+    assert '[identification]' in error

@@ -25,6 +25,7 @@ LIBRARY = [
     'node.diagnostics',
     'cli',
     'trajectory_io',
+    'identification',
 ]
 ROS_PACKAGES = [
     'rclpy',
