@@ -23,6 +23,7 @@ from .excitation import ExcitationTrajectory
 from .normal import as_samples
 from .normal import normal_equations
 from .normal import NormalEquations
+from .normal import predict
 from .normal import Samples
 from .preparation import prepare
 from .regressor import model_from_parameter_vector
@@ -49,6 +50,7 @@ __all__ = [
     'normal_equations',
     'parameter_names',
     'parameter_vector',
+    'predict',
     'prepare',
     'regressor',
 ]

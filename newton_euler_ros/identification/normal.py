@@ -23,7 +23,7 @@ from .. import dynamics
 from ..model import ModelError
 from ..model import RobotModel
 
-__all__ = ['Samples', 'NormalEquations', 'normal_equations', 'as_samples', 'CHUNK']
+__all__ = ['Samples', 'NormalEquations', 'normal_equations', 'as_samples', 'predict', 'CHUNK']
 
 #: samples per regressor evaluation: (4096, 7, 91) doubles = 21 MB for a 7-joint arm
 CHUNK = 4096
@@ -243,3 +243,18 @@ def normal_equations(
             base.names,
         )
     return total
+
+
+def predict(model: RobotModel, base: BaseParameters, beta, samples, *, chunk: int = CHUNK):
+    """Effort (N, n) that the base parameters ``beta`` predict for ``samples``' motion:
+    ``Y_b β`` plus the known torques of ``model`` (the prior), chunk by chunk. Equals
+    ``inverse_dynamics`` of the identified model when there is one; works without one too."""
+    s = as_samples(samples)
+    b = np.asarray(beta, dtype=float)
+    out = np.empty_like(s.effort)
+    for start in range(0, len(s), chunk):
+        part = slice(start, start + chunk)
+        q, qd, qdd = s.q[part], s.qd[part], s.qdd[part]
+        y = regressor(model, q, qd, qdd)
+        out[part] = y[..., base.independent] @ b + known_torques(model, base, y, q, qd, qdd)
+    return out

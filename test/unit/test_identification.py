@@ -128,6 +128,14 @@ def test_consistent_model_passes_the_physical_checks(panda, noisy, recording):
     assert np.all(rms <= NOISE / 5.0)
 
 
+def test_prediction_equals_the_identified_model(panda, noisy):
+    fit, validation = noisy.split(HELD_OUT)
+    result = ident.identify(panda, fit, method='consistent', friction=False)
+    predicted = ident.predict(panda, result.base_parameters, result.base, validation, chunk=700)
+    tau = dyn.inverse_dynamics(result.model, validation.q, validation.qd, validation.qdd)
+    assert np.max(np.abs(predicted - tau)) <= 1e-9 * np.max(np.abs(tau))
+
+
 def test_prior_weight_keeps_unseen_directions_at_the_prior(panda, noisy):
     # link 1's mass never enters τ (vertical first axis): the data cannot move it, the prior can
     result = ident.identify(panda, noisy, method='consistent', prior_weight=1e-3)
