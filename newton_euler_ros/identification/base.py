@@ -51,7 +51,8 @@ class BaseParameters:
 
     ``independent``/``dependent``: indices into ``π`` (both within ``columns``, the identified
     entries); ``fixed``: the entries that are not identified (known from the prior model);
-    ``projection``: ``K`` of shape ``(r, len(dependent))``.
+    ``projection``: ``K`` of shape ``(r, len(dependent))``; ``model``: the model they were found
+    for (its kinematics, gravity and friction band define ``Y``; its inertials play no part).
     """
 
     independent: np.ndarray
@@ -61,6 +62,7 @@ class BaseParameters:
     fixed: np.ndarray
     names: tuple
     parameter_names: tuple
+    model: RobotModel
 
     @property
     def size(self) -> int:
@@ -79,9 +81,9 @@ class BaseParameters:
         """``β`` of ``model``."""
         return self.matrix @ parameter_vector(model)
 
-    def regressor(self, model: RobotModel, q, qd, qdd) -> np.ndarray:
+    def regressor(self, q, qd, qdd) -> np.ndarray:
         """``Y_b`` (the independent columns of ``Y``), so that ``Y_b β = Y π − Y_F π_F``."""
-        return regressor(model, q, qd, qdd)[..., self.independent]
+        return regressor(self.model, q, qd, qdd)[..., self.independent]
 
     def parameters_from(self, beta, prior: RobotModel) -> np.ndarray:
         """The ``π`` with ``P π = β`` that keeps the prior's dependent and fixed entries."""
@@ -148,6 +150,7 @@ def base_parameters(
         fixed=fixed,
         names=tuple(_name(i, dep, k[r], names) for r, i in enumerate(ind)),
         parameter_names=names,
+        model=model,
     )
 
 

@@ -127,10 +127,10 @@ def urdf_limits(urdf_xml: str, model: RobotModel) -> dict:
     return {'q_limits': q_limits, 'qd_limits': qd_limits}
 
 
-def stacked_condition(base, model: RobotModel, q, qd, qdd) -> float:
+def stacked_condition(base, q, qd, qdd) -> float:
     """``cond(Y_b)`` stacked over the states, from the eigenvalues of ``Y_bᵀ Y_b`` (1.3 ms
     for the Panda over 201 states, against 36 ms for the singular values)."""
-    y = base.regressor(model, q, qd, qdd).reshape(-1, base.size)
+    y = base.regressor(q, qd, qdd).reshape(-1, base.size)
     ev = np.linalg.eigvalsh(y.T @ y)
     return float(np.sqrt(ev[-1] / ev[0])) if ev[0] > 0.0 else float('inf')
 
@@ -167,7 +167,7 @@ class _Problem:
         """``log cond(Y_b)`` over the search grid of the trajectory of ``x``."""
         a, b = self.coefficients(x, self.search_t)
         q, qd, qdd = _evaluate(a, b, self.q0, self.f, self.search_t)
-        return float(np.log(stacked_condition(self.base, self.model, q, qd, qdd)))
+        return float(np.log(stacked_condition(self.base, q, qd, qdd)))
 
 
 def excitation_trajectory(
@@ -216,5 +216,5 @@ def excitation_trajectory(
             best = res
     a, b = problem.coefficients(best.x, problem.check_t)
     final = ExcitationTrajectory(a, b, problem.q0, f, duration, 0.0)
-    cond = stacked_condition(base, model, *final.sample(problem.search_t))
+    cond = stacked_condition(base, *final.sample(problem.search_t))
     return ExcitationTrajectory(a, b, problem.q0, f, duration, cond)

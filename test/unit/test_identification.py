@@ -250,7 +250,7 @@ def test_excitation_rests_at_both_ends_inside_the_limits(panda, trajectory):
     assert np.allclose(peaks, excitation.LIMIT_MARGIN, atol=1e-3)
     base = ident.base_parameters(panda)
     grid = trajectory.times(excitation.SEARCH_RATE)
-    cond = excitation.stacked_condition(base, panda, *trajectory.sample(grid))
+    cond = excitation.stacked_condition(base, *trajectory.sample(grid))
     assert cond == pytest.approx(trajectory.condition_number, rel=1e-9)
     assert trajectory.condition_number < 100.0
 

@@ -203,7 +203,7 @@ def test_base_parameters_reproduce_tau_with_full_rank(name):
     model = with_joint_terms(load(name), seed=4)
     base = ident.base_parameters(model)
     q, qd, qdd = random_states(model, f'base {name}', 40)
-    yb = base.regressor(model, q, qd, qdd)
+    yb = base.regressor(q, qd, qdd)
     tau = dyn.inverse_dynamics(model, q, qd, qdd)
     assert np.max(np.abs(yb @ base.of(model) - tau)) <= 1e-9 * max(1.0, np.max(np.abs(tau)))
     stacked = yb.reshape(-1, base.size)
