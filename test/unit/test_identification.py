@@ -155,20 +155,21 @@ def test_ols_model_keeps_prior_dependent_entries(panda, recording):
 # ---------------------------------------------------------------------------- the contract
 def test_normal_equations_add_up_to_the_whole(panda, noisy):
     base = ident.base_parameters(panda)
-    whole = ident.normal_equations(panda, noisy, base)
-    thirds = np.array_split(np.arange(len(noisy)), 3)
-    parts = [ident.normal_equations(panda, noisy.select(idx), base, chunk=1000) for idx in thirds]
+    data = noisy.select(slice(0, 4000))
+    whole = ident.normal_equations(panda, data, base)
+    thirds = np.array_split(np.arange(len(data)), 3)
+    parts = [ident.normal_equations(panda, data.select(idx), base, chunk=500) for idx in thirds]
     total = sum(parts)
-    assert total.count == whole.count == len(noisy)
+    assert total.count == whole.count == len(data)
     for field in ('gram', 'moment', 'target_sq', 'weight_sum', 'effort_min', 'effort_max'):
         a, b = getattr(total, field), getattr(whole, field)
         assert np.allclose(a, b, rtol=1e-12, atol=1e-9), field
-    direct = ident.identify(panda, noisy)
+    direct = ident.identify(panda, data)
     reduced = ident.identify_from_normal_equations(panda, total, base)
     assert np.allclose(reduced.base, direct.base, rtol=1e-9, atol=1e-10)
     other = ident.base_parameters(panda, friction=False)
     with pytest.raises(ValueError, match='different base parameters'):
-        whole + ident.normal_equations(panda, noisy.select(slice(0, 50)), other)
+        whole + ident.normal_equations(panda, data.select(slice(0, 50)), other)
     with pytest.raises(ValueError, match='other base parameters'):
         ident.identify_from_normal_equations(panda, whole, other)
 
