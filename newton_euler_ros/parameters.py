@@ -32,12 +32,15 @@ __all__ = [
     'load_params_file',
     'description_from_file',
     'check_urdf_source',
+    'model_parameters',
+    'dh_links',
     'MODEL_SECTIONS',
     'ROBOT_KEYS',
     'JOINT_KEYS',
 ]
 
-MODEL_SECTIONS = ('robot', 'friction', 'payload', 'contact')
+#: top-level keys of the model: sections, and ``armature`` (a list, one value per joint)
+MODEL_SECTIONS = ('robot', 'friction', 'payload', 'contact', 'armature')
 ROBOT_KEYS = {
     'name',
     'convention',
@@ -213,6 +216,9 @@ def model_from_parameters(params: Mapping[str, Any]) -> RobotModel:
         _finite_vec('contact.force', _list(con.get('force', [0.0] * 3)), 3),
         _finite_vec('contact.torque', _list(con.get('torque', [0.0] * 3)), 3),
     )
+    armature = tree.get('armature')
+    if isinstance(armature, Mapping):
+        raise ModelError('armature', 'expected a list of numbers (one per joint), not a section')
     description = {
         'convention': convention,
         'links': [
@@ -231,6 +237,7 @@ def model_from_parameters(params: Mapping[str, Any]) -> RobotModel:
         payload=payload,
         contact=contact,
         description=description,
+        armature=None if armature is None else _finite_vec('armature', _list(armature)),
     )
 
 
@@ -411,7 +418,10 @@ def _subsection(params: Mapping[str, Any], section: str, allowed: set[str]) -> d
 
 
 def _with_overrides(model: RobotModel, params: Mapping[str, Any]) -> RobotModel:
-    """Explicit friction/payload/contact parameters override the URDF's values."""
+    """
+    Explicit friction/payload/contact/armature parameters override the URDF's values
+    (a URDF has no rotor inertia: armature is zero unless given).
+    """
     fr = _subsection(params, 'friction', FRICTION_KEYS)
     if fr:
         model = model.with_friction(
@@ -434,4 +444,76 @@ def _with_overrides(model: RobotModel, params: Mapping[str, Any]) -> RobotModel:
             _plain_list(con.get('force', model.contact.force)),
             _plain_list(con.get('torque', model.contact.torque)),
         )
+    if 'armature' in params:
+        armature = params['armature']
+        if isinstance(armature, Mapping):
+            raise ModelError('armature', 'expected a list of numbers (one per joint)')
+        model = model.with_armature(_finite_vec('armature', _plain_list(armature)))
     return model
+
+
+# ---------------------------------------------------------------------------- model -> parameters
+def dh_links(joints, description: Mapping[str, Any]) -> list[dict[str, Any]]:
+    """
+    The DH rows of ``description`` with the mass, com and inertia of ``joints``.
+
+    ``joints`` hold com and inertia in the joint frames {i}; the rows hold them in the DH link
+    frames of the convention: the same frame for modified DH, ``com = Rᵀ (c − p)``,
+    ``I = Rᵀ I R`` with ``(R, p)`` = the link's fixed part for standard DH (the inverse of
+    :func:`newton_euler_ros.model.joints_from_dh`).
+    """
+    from .transforms import standard_dh_parts
+
+    convention = description.get('convention')
+    if convention not in ('modified', 'standard') or 'links' not in description:
+        raise ModelError('robot.convention', 'the model was not described by DH parameters')
+    rows = []
+    for row, joint in zip(description['links'], joints):
+        com, tensor = np.array(joint.com), np.array(joint.inertia)
+        if convention == 'standard':
+            r, p = standard_dh_parts(row['a'], row['alpha'], row['d'], row['theta'])
+            com, tensor = r.T @ (com - p), r.T @ tensor @ r
+        rows.append({**row, 'mass': joint.mass, 'com': com.tolist(), 'inertia': tensor.tolist()})
+    return rows
+
+
+def model_parameters(model: RobotModel) -> dict[str, Any]:
+    """
+    The nested ``ros__parameters`` dict (README "Parameter schema") that builds ``model``
+    again with :func:`model_from_parameters`: for models described by DH parameters (the
+    geometry comes from ``model.description``, the inertials from ``model.joints``).
+    """
+    d = model.description or {}
+    links = dh_links(model.joints, d)
+    robot: dict[str, Any] = {
+        'name': model.name,
+        'convention': d['convention'],
+        'joints': [row['name'] for row in links],
+        'gravity': model.gravity.tolist(),
+        'tool': {'xyz': list(d['tool']['xyz']), 'rpy': list(d['tool']['rpy'])},
+    }
+    for row in links:
+        robot[row['name']] = {
+            'type': row['type'],
+            **{k: float(row[k]) for k in ('a', 'alpha', 'd', 'theta', 'mass', 'effort_limit')},
+            'com': row['com'],
+            'inertia': _inertia.entries(np.array(row['inertia'])),
+        }
+    f, pay, con = model.friction, model.payload, model.contact
+    return {
+        'robot': robot,
+        'friction': {
+            'viscous': f.viscous.tolist(),
+            'coulomb': f.coulomb.tolist(),
+            'static': f.static.tolist(),
+            'velocity_threshold': f.velocity_threshold,
+            'breakaway_lookahead': f.breakaway_lookahead,
+        },
+        'payload': {
+            'mass': pay.mass,
+            'com': pay.com.tolist(),
+            'inertia': _inertia.entries(pay.inertia),
+        },
+        'contact': {'force': con.force.tolist(), 'torque': con.torque.tolist()},
+        'armature': model.armature.tolist(),
+    }

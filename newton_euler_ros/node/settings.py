@@ -36,6 +36,7 @@ __all__ = [
     'WRITABLE_SECTIONS',
     'MODEL_PARAMETERS',
     'MODEL_DEFAULTS',
+    'WRITABLE_VALUES',
     'settings_from_parameters',
     'parameter_spec',
     'check_parameter',
@@ -513,6 +514,16 @@ MODEL_PARAMETERS: tuple[Setting, ...] = (
         maximum=1e6,
         length=3,
     ),
+    Setting(
+        'armature',
+        (),
+        float,
+        True,
+        '[kg m^2 or kg] reflected rotor inertia per joint: tau_i += a_i qdd_i, M += diag(a)',
+        minimum=0.0,
+        maximum=1e4,
+        length=0,
+    ),
 )
 _MODEL_BY_NAME = {s.name: s for s in MODEL_PARAMETERS}
 _JOINT_KEY_PREFIX = 'robot.<joint>.'
@@ -534,7 +545,9 @@ READONLY_SETTINGS = frozenset(
 #: parameters rclpy itself declares
 ROS_PARAMETERS = frozenset({'use_sim_time', 'start_type_description_service'})
 #: model sections a running node accepts changes of
-WRITABLE_SECTIONS = ('friction', 'payload', 'contact')
+WRITABLE_SECTIONS = ('friction', 'payload', 'contact', 'armature')
+#: the writable model parameters that are one value (a list per joint), not a section
+WRITABLE_VALUES = ('armature',)
 _LOCKED_PREFIX = 'robot.locked_joints.'
 
 

@@ -32,6 +32,7 @@ LIBRARY = [
     'node.config_checks',
     'cli',
     'trajectory_io',
+    'identification',
 ]
 ROS_PACKAGES = [
     'rclpy',
