@@ -46,8 +46,8 @@ from .settings import ROS_PARAMETERS
 from .settings import Settings
 from .settings import settings_from_parameters
 from .settings import WRITABLE_SECTIONS
-from .settings import WRITABLE_VALUES
 from .settings import WRITABLE_SETTINGS
+from .settings import WRITABLE_VALUES
 from .stack import command_order
 from .trajectory import trajectory_efforts
 from .. import dynamics
