@@ -1,5 +1,7 @@
 #!/usr/bin/env python3
 """
+Identification benchmarks on the shipped Panda.
+
 Identification figures on the shipped Panda (doc/identification.md): regressor and
 normal-equation cost per sample, the excitation trajectory's condition number, the held-out
 NRMSE of a synthetic identification.

@@ -493,6 +493,8 @@ def jacobian(K, c, s, q, qd, frames, J, Jdot):
 
 def link_motions(K, c, s, q, qd, qdd, ext):
     """
+    Return the motion of every link from the outward iterations.
+
     The outward iterations of :func:`rnea` alone: ``(ω, ω̇, v̇)`` of every link in its
     own frame {i} (9 values per link), with gravity as the base acceleration ``−g``.
     """
@@ -552,6 +554,8 @@ def unit_inertia_times(p, x, y, z):
 
 def body_regressor_column(p, wx, wy, wz, dwx, dwy, dwz, ax, ay, az):
     """
+    Return the body wrench per unit of one link parameter.
+
     The wrench ``(f, n)`` about the origin of {i}, axes of {i}, per unit of link parameter
     ``p``: Newton-Euler about the origin, ``f = m v̇ + ω̇ × h + ω × (ω × h)``,
     ``n = I_o ω̇ + ω × I_o ω + h × v̇`` with ``h = m·c`` (doc/identification.md).

@@ -352,7 +352,11 @@ class RobotModel:
         return dataclasses.replace(self, friction=new)
 
     def with_armature(self, values) -> 'RobotModel':
-        """A new model with the reflected rotor inertias ``values`` (one per joint, >= 0)."""
+        """
+        Return a new model with the reflected rotor inertias ``values``.
+
+        ``values``: one per joint, >= 0.
+        """
         return dataclasses.replace(self, armature=values)
 
     def with_payload(self, mass=0.0, com=(0.0, 0.0, 0.0), inertia=(0.0,) * 6) -> 'RobotModel':

@@ -419,6 +419,8 @@ def _subsection(params: Mapping[str, Any], section: str, allowed: set[str]) -> d
 
 def _with_overrides(model: RobotModel, params: Mapping[str, Any]) -> RobotModel:
     """
+    Apply the explicit parameters over the URDF's values.
+
     Explicit friction/payload/contact/armature parameters override the URDF's values
     (a URDF has no rotor inertia: armature is zero unless given).
     """
@@ -455,7 +457,7 @@ def _with_overrides(model: RobotModel, params: Mapping[str, Any]) -> RobotModel:
 # ---------------------------------------------------------------------------- model -> parameters
 def dh_links(joints, description: Mapping[str, Any]) -> list[dict[str, Any]]:
     """
-    The DH rows of ``description`` with the mass, com and inertia of ``joints``.
+    Return the DH rows of ``description`` with the mass, com and inertia of ``joints``.
 
     ``joints`` hold com and inertia in the joint frames {i}; the rows hold them in the DH link
     frames of the convention: the same frame for modified DH, ``com = Rᵀ (c − p)``,
@@ -479,6 +481,8 @@ def dh_links(joints, description: Mapping[str, Any]) -> list[dict[str, Any]]:
 
 def model_parameters(model: RobotModel) -> dict[str, Any]:
     """
+    Return the parameters that build ``model`` again.
+
     The nested ``ros__parameters`` dict (README "Parameter schema") that builds ``model``
     again with :func:`model_from_parameters`: for models described by DH parameters (the
     geometry comes from ``model.description``, the inertials from ``model.joints``).

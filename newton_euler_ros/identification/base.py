@@ -37,7 +37,11 @@ PROJECTION_ROUNDING = 1e-10
 
 
 def identified_columns(n: int, *, friction: bool = True, armature: bool = True) -> np.ndarray:
-    """Indices of ``π`` that identification estimates (the others are known: the prior's)."""
+    """
+    Return the indices of ``π`` that identification estimates.
+
+    The others are known: the prior's.
+    """
     cols = [link_columns(n)]
     if armature:
         cols.append(armature_columns(n))
@@ -68,7 +72,7 @@ class BaseParameters:
 
     @property
     def size(self) -> int:
-        """Number of base parameters r."""
+        """Return the number of base parameters r."""
         return int(self.independent.size)
 
     @property
@@ -88,7 +92,7 @@ class BaseParameters:
         return regressor(self.model, q, qd, qdd)[..., self.independent]
 
     def parameters_from(self, beta, prior: RobotModel) -> np.ndarray:
-        """The ``π`` with ``P π = β`` that keeps the prior's dependent and fixed entries."""
+        """Return the ``π`` with ``P π = β`` that keeps the prior's dependent and fixed entries."""
         pi = parameter_vector(prior)
         pi[self.independent] = np.asarray(beta, dtype=float) - self.projection @ pi[self.dependent]
         return pi
@@ -123,6 +127,8 @@ def base_parameters(
     seed: int = 0,
 ) -> BaseParameters:
     """
+    Compute the base parameters of ``model``.
+
     The base parameters of ``model`` for the identified entries (``friction``/``armature``
     False: those entries are known, not identified). ``states``: random states stacked
     (default ``max(40, 4·13n/n)``; the rank is generic, the result does not depend on them).

@@ -77,6 +77,8 @@ def consistent_parameters(
     prior_weight: float = 0.0,
 ) -> np.ndarray:
     """
+    Estimate a physically consistent ``π``.
+
     The full ``π`` (prior values on ``base.fixed``) minimising the WLS residual subject to
     ``J_i ⪰ 0`` per link and armature, viscous, Coulomb ≥ 0 (see the module docstring).
     """

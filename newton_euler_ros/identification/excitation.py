@@ -102,6 +102,8 @@ def _limits(value, n: int, name: str, default) -> np.ndarray:
 
 def urdf_limits(urdf_xml: str, model: RobotModel) -> dict:
     """
+    Read the limits of ``model``'s joints from a URDF.
+
     ``q_limits``/``qd_limits`` of ``model``'s joints from the URDF's ``<limit>`` tags, as
     keywords of :func:`excitation_trajectory`: ``lower``/``upper`` (``None`` for a continuous
     joint or a joint without them) and ``velocity`` (``None`` when 0 or missing). A URDF has no
@@ -132,6 +134,8 @@ def urdf_limits(urdf_xml: str, model: RobotModel) -> dict:
 
 def stacked_condition(base, q, qd, qdd) -> float:
     """
+    Return the condition number of the base regressor stacked over the states.
+
     ``cond(Y_b)`` stacked over the states, from the eigenvalues of ``Y_bᵀ Y_b`` (1.3 ms
     for the Panda over 201 states, against 36 ms for the singular values).
     """
@@ -191,7 +195,7 @@ def excitation_trajectory(
     armature: bool = True,
 ) -> ExcitationTrajectory:
     """
-    An excitation trajectory for ``model`` (see the module docstring).
+    Build an excitation trajectory for ``model`` (see the module docstring).
 
     ``base_frequency`` [Hz] defaults to ``1/duration`` (one period). Limits: ``q_limits``
     (n, 2) [rad | m] (default ±π/2 around 0), ``qd_limits`` (n,) (default 1), ``qdd_limits``

@@ -69,7 +69,7 @@ class Samples:
         return int(self.t.shape[0])
 
     def select(self, index) -> 'Samples':
-        """The samples at ``index`` (a slice, mask or index array)."""
+        """Return the samples at ``index`` (a slice, mask or index array)."""
         w = None if self.weights is None else self.weights[index]
         return Samples(*(getattr(self, f)[index] for f in _FIELDS), weights=w)
 
@@ -82,7 +82,11 @@ class Samples:
 
 
 def as_samples(samples: Any) -> Samples:
-    """``samples`` as :class:`Samples` (a :class:`Samples`, or a mapping with its fields)."""
+    """
+    Return ``samples`` as :class:`Samples`.
+
+    ``samples``: a :class:`Samples`, or a mapping with its fields.
+    """
     if isinstance(samples, Samples):
         return samples
     if isinstance(samples, Mapping):
@@ -118,7 +122,7 @@ class NormalEquations:
 
     @classmethod
     def zero(cls, base: BaseParameters, n: int) -> 'NormalEquations':
-        """The reduction of no samples (the neutral element of ``+``)."""
+        """Return the reduction of no samples (the neutral element of ``+``)."""
         r = base.size
         return cls(
             np.zeros((n, r, r)),
@@ -214,7 +218,7 @@ def normal_equations(
     model: RobotModel, samples, base: BaseParameters, weights=None, *, chunk: int = CHUNK
 ) -> NormalEquations:
     """
-    The reduction of ``samples`` (:class:`Samples` or a mapping) for ``base``.
+    Return the reduction of ``samples`` (:class:`Samples` or a mapping) for ``base``.
 
     ``model`` is the prior (its values of the entries that are not identified are known).
     ``weights``: optional per-sample (N,) or per-sample-and-joint (N, n) weights >= 0.
@@ -251,6 +255,8 @@ def normal_equations(
 
 def predict(model: RobotModel, base: BaseParameters, beta, samples, *, chunk: int = CHUNK):
     """
+    Predict the effort from the base parameters ``beta``.
+
     Effort (N, n) that the base parameters ``beta`` predict for ``samples``' motion:
     ``Y_b β`` plus the known torques of ``model`` (the prior), chunk by chunk. Equals
     ``inverse_dynamics`` of the identified model when there is one; works without one too.

@@ -57,12 +57,14 @@ def _periods(periods: float, rate: float, cutoff: float) -> int:
 
 
 def edge_samples(rate: float, cutoff: float) -> int:
-    """Samples dropped at each end for a sample rate [Hz] and cutoff [Hz]."""
+    """Return the number of samples dropped at each end for a sample rate [Hz] and cutoff [Hz]."""
     return max(2, _periods(EDGE_PERIODS, rate, cutoff))
 
 
 def _continued(x: np.ndarray, pad: int, fit: int) -> np.ndarray:
     """
+    Extend ``x`` at both ends.
+
     ``x`` (N, n) with ``pad`` samples before and after from the cubic fitted to its first
     and last ``fit`` samples.
     """

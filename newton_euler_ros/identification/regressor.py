@@ -47,7 +47,11 @@ def parameter_count(n: int) -> int:
 
 
 def link_columns(n: int, i: int | None = None) -> np.ndarray:
-    """Indices of link ``i``'s 10 entries in ``π`` (all links' entries for ``i=None``)."""
+    """
+    Return the indices of link ``i``'s 10 entries in ``π``.
+
+    All links' entries for ``i=None``.
+    """
     if i is None:
         return np.arange(LINK_PARAMETERS * n)
     return np.arange(LINK_PARAMETERS * i, LINK_PARAMETERS * (i + 1))
@@ -67,6 +71,8 @@ def coulomb_columns(n: int) -> np.ndarray:
 
 def link_parameters(mass: float, com, inertia_com) -> np.ndarray:
     """
+    Return the 10 link parameters of a body.
+
     ``[m, m·c, I_o]`` (10 values) of a body from its mass, centre of mass and inertia about
     the centre of mass: ``I_o = I_C + m (|c|² 1 − c cᵀ)`` (parallel axes).
     """
@@ -116,7 +122,11 @@ def _body(key: str, values: np.ndarray) -> tuple[float, np.ndarray, np.ndarray]:
 
 
 def _payload_parameters(model: RobotModel) -> np.ndarray:
-    """The payload's ``[m, m·c, I_o]`` in frame {n} (what the last link's entries include)."""
+    """
+    Return the payload's ``[m, m·c, I_o]`` in frame {n}.
+
+    That is what the last link's entries include.
+    """
     r, p = model.tool_rotation, model.tool_translation
     pay = model.payload
     return link_parameters(pay.mass, r @ pay.com + p, r @ pay.inertia @ r.T)
@@ -143,7 +153,11 @@ def _tensor(six) -> np.ndarray:
 
 
 def parameter_names(model: RobotModel) -> tuple:
-    """A name per entry of ``π``: ``<joint>.m``, ``<joint>.mcx``, ..., ``<joint>.armature``."""
+    """
+    Return a name per entry of ``π``.
+
+    The names are ``<joint>.m``, ``<joint>.mcx``, ..., ``<joint>.armature``.
+    """
     joints = model.joint_names
     names = [f'{j}.{p}' for j in joints for p in LINK_PARAMETER_NAMES]
     names += [f'{j}.{p}' for p in JOINT_PARAMETER_NAMES for j in joints]
@@ -152,7 +166,7 @@ def parameter_names(model: RobotModel) -> tuple:
 
 def model_from_parameter_vector(model: RobotModel, pi) -> RobotModel:
     """
-    The model with the link inertials, armature, viscous and Coulomb friction of ``pi``.
+    Return the model with the link inertials, armature, viscous and Coulomb friction of ``pi``.
 
     Inverse of :func:`parameter_vector`: the payload of ``model`` is kept and taken out of the
     last link's entries; the static friction level is set to the Coulomb level (the level the
@@ -194,6 +208,8 @@ def model_from_parameter_vector(model: RobotModel, pi) -> RobotModel:
 
 def _description(description, joints):
     """
+    Return the description with the new inertials.
+
     The prior's description with the new inertials in its DH rows (so that
     :func:`newton_euler_ros.parameters.model_parameters` writes them); other descriptions
     (URDF) are kept as they are: they describe the geometry, the joints hold the inertials.
@@ -214,6 +230,8 @@ def _gravity_ext(model: RobotModel) -> np.ndarray:
 
 def _link_regressor(model: RobotModel, q, qd, qdd) -> np.ndarray:
     """
+    Return the regressor ``Y`` with its link columns filled.
+
     ``Y`` with the link columns filled by the kernel :func:`_kernels.regressor` (compiled,
     plain or vectorized path) and zeros in the joint columns.
 
@@ -264,6 +282,8 @@ def _link_regressor(model: RobotModel, q, qd, qdd) -> np.ndarray:
 
 def coulomb_signal(model: RobotModel, qd: np.ndarray, qdd: np.ndarray) -> np.ndarray:
     """
+    Return the Coulomb column of the friction regressor.
+
     ``∂τ_f/∂coulomb``: ``sgn(q̇)`` outside the velocity band, the model's zero-velocity
     ramp ``clip(u / velocity_threshold, −1, 1)`` inside it (static level = Coulomb level).
     """

@@ -64,6 +64,8 @@ class IdentificationResult:
 
 def _solve(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """
+    Solve ``A x = b`` and invert ``A``.
+
     ``(x, A⁻¹)`` for symmetric positive definite ``A``, with Jacobi scaling (the base
     parameters span kg to kg·m², scaling keeps the Cholesky factor well conditioned).
     """
@@ -114,6 +116,8 @@ def identify_from_normal_equations(
     prior_weight: float = 0.0,
 ) -> IdentificationResult:
     """
+    Estimate ``β`` from normal equations.
+
     Estimate ``β`` from a (summed) :class:`NormalEquations` of ``base``; ``model`` is the
     prior (values of the dependent and fixed entries, and the pull of ``prior_weight``).
     """

@@ -18,6 +18,8 @@ import numpy as np
 
 def perturbed(prior, *, spread=0.3, armature, viscous, coulomb, seed=0):
     """
+    Return a perturbed copy of ``prior``.
+
     The "true" robot: per-link inertials scaled by a factor in ``1 ± spread`` (mass and
     inertia about the centre of mass independently), com moved by up to ``spread`` of its
     length, and the given armature and friction.

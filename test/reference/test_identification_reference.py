@@ -98,6 +98,8 @@ def test_link_columns_equal_pinocchio_regressor_on_random_robots(case):
 # ---------------------------------------------------------------------------- MuJoCo
 def _isotropic_margin(inertia):
     """
+    Return the isotropic margin ``c`` for ``inertia``.
+
     c with ``I + c·1`` positive definite and meeting the triangle inequality (+c on each
     principal moment: the sum of two grows by 2c, the third by c).
     """

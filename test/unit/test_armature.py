@@ -1,4 +1,6 @@
 """
+Armature tests.
+
 Armature (reflected rotor inertia): ``τ_i += a_i q̈_i`` and ``M += diag(a)`` everywhere M
 appears, the ``armature`` parameter (schema, validation, URDF override, writable at runtime).
 """

@@ -1,4 +1,6 @@
 """
+Identification tests.
+
 Identification end to end on a simulated Panda, the normal-equation contract, data
 preparation and excitation trajectories.
 
