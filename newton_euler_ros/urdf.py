@@ -186,18 +186,29 @@ class _Tree:
                 )
             self.parent_joint[j.child] = j
             self.children.setdefault(j.parent, []).append(j)
-        # a cycle without a double parent: a chain of parents that never reaches a root
+        self._check_no_cycle()
+
+    def _check_no_cycle(self) -> None:
+        """A cycle without a double parent: a chain of parents that never reaches a root.
+
+        Every link has at most one parent here, so walking up from each link once and
+        marking what is known to reach a root makes this O(links) (walking up from every
+        link anew took 16 s for a 15,000-link chain)."""
+        rooted = set()  # links whose chain of parents ends at a root
         for start in self.links:
-            seen = set()
+            walk = []
+            on_walk = set()
             link = start
-            while link in self.parent_joint:
-                if link in seen:
+            while link in self.parent_joint and link not in rooted:
+                if link in on_walk:
                     raise ModelError(
                         f'urdf.joint.{self.parent_joint[link].name}',
                         f'closed loop through link {link!r} (a URDF must be a tree)',
                     )
-                seen.add(link)
+                walk.append(link)
+                on_walk.add(link)
                 link = self.parent_joint[link].parent
+            rooted.update(walk)
 
     def path(self, root: str, tip: str) -> list:
         """Joints from root to tip (tip must lie below root)."""

@@ -12,6 +12,9 @@ import math
 
 import numpy as np
 
+from .report import clip
+from .report import clip_items
+from .report import ITEM_CHARS
 from .. import dynamics
 
 __all__ = [
@@ -26,6 +29,8 @@ __all__ = [
 ]
 
 OK, WARN, ERROR = 0, 1, 2
+#: model warnings / notes reported at most (their number is in ``warnings``)
+MODEL_TEXTS = 20
 
 
 @dataclass(frozen=True)
@@ -117,8 +122,8 @@ def input_status(logic, now: float, rates: dict) -> tuple:
     m = logic.merger
     missing = m.missing()
     stale = [j for j in m.stale(now, st.state_timeout) if j not in missing]
-    values['joint_states.missing'] = ','.join(missing)
-    values['joint_states.stale'] = ','.join(stale)
+    values['joint_states.missing'] = clip(','.join(missing))
+    values['joint_states.stale'] = clip(','.join(stale))
     values['joint_states.without_velocity'] = str(m.without_velocity)
     values['desired_accelerations.active'] = str(logic.fresh(logic.accel, now))
     values['reference.active'] = str(logic.fresh(logic.reference, now))
@@ -129,10 +134,11 @@ def input_status(logic, now: float, rates: dict) -> tuple:
         values[f'last_rejection.{k}'] = logic.last_rejection[k]
     if stale:
         level, msg = ERROR, (
-            f'stale joint_states (> {st.state_timeout} s) for {stale}: ' 'not publishing torques'
+            f'stale joint_states (> {st.state_timeout} s) for {clip_items(stale, len(stale))}: '
+            'not publishing torques'
         )
     elif missing and m.seen.any():
-        level, msg = WARN, f'waiting for joints {missing}'
+        level, msg = WARN, f'waiting for joints {clip_items(missing, len(missing))}'
     elif missing:
         level, msg = WARN, 'waiting for joint_states'
     elif logic.rejections:
@@ -161,24 +167,24 @@ def model_status(logic) -> tuple:
     """The running model: name, joints, masses, generation, warnings and notes."""
     model = logic.model
     values = {
-        'name': model.name,
+        'name': clip(model.name, ITEM_CHARS),
         'source': logic.settings.source,
         'dof': str(model.dof),
-        'joints': ','.join(model.joint_names),
+        'joints': clip(','.join(model.joint_names)),
         'total_mass_kg': f'{model.total_mass:.6g}',
         'payload_mass_kg': f'{model.payload.mass:.6g}',
         'generation': str(logic.model_generation),
         'jit': dynamics.jit_status(),
         'warnings': str(len(model.warnings)),
     }
-    for i, w in enumerate(model.warnings):
-        values[f'warning.{i}'] = w
-    for i, nt in enumerate(model.notes):
-        values[f'note.{i}'] = nt
+    for i, w in enumerate(model.warnings[:MODEL_TEXTS]):
+        values[f'warning.{i}'] = clip(w)
+    for i, nt in enumerate(model.notes[:MODEL_TEXTS]):
+        values[f'note.{i}'] = clip(nt)
     return (
         'model',
         WARN if model.warnings else OK,
-        f'{model.name}: {model.dof} joints, {model.total_mass:.3f} kg',
+        f'{values["name"]}: {model.dof} joints, {model.total_mass:.3f} kg',
         values,
     )
 
@@ -192,6 +198,7 @@ def effort_limit_status(logic) -> tuple:
         return 'effort_limits', OK, 'no effort limits known', {}
     values = {}
     for i, j in enumerate(model.joint_names):
+        j = clip(j, ITEM_CHARS)
         if known[i]:
             values[f'{j}.limit'] = f'{limits[i]:.6g}'
             values[f'{j}.max_ratio'] = f'{logic.max_effort_ratio[i]:.4g}'
@@ -203,5 +210,6 @@ def effort_limit_status(logic) -> tuple:
         if cur is not None and known[i] and abs(cur[i]) > limits[i]
     ]
     if over:
-        return 'effort_limits', WARN, f'feed-forward above the effort limit for {over}', values
+        text = clip_items(over, len(over))
+        return 'effort_limits', WARN, f'feed-forward above the effort limit for {text}', values
     return 'effort_limits', OK, 'within limits', values

@@ -11,10 +11,14 @@ header stamps in seconds (``0`` = not stamped; only used to reject stamps going 
 
 from __future__ import annotations
 
+from collections import Counter
 import math
 from typing import Any, Sequence
 
 import numpy as np
+
+from .report import clip
+from .report import clip_items
 
 __all__ = [
     'Rejected',
@@ -24,6 +28,7 @@ __all__ = [
     'validate_reference',
     'validate_wrench',
     'stamp_ok',
+    'check_stamp_future',
 ]
 
 #: every rejection the node counts, ``<input>.<reason>`` -> what it means (README "Failure behaviour")
@@ -34,6 +39,8 @@ REJECTION_REASONS = {
     'joint_states.no_model_joints': "none of the model's joints in the message",
     'joint_states.non_finite': 'NaN/Inf in position or velocity of a model joint',
     'joint_states.stamp_backwards': 'header stamp older than the last accepted one for a joint',
+    'joint_states.stamp_future': 'header stamp ahead of the node clock by more than '
+    'stamp_future_tolerance',
     'desired_accelerations.wrong_length': "length differs from the model's dof",
     'desired_accelerations.non_finite': 'NaN/Inf value',
     'reference.no_points': 'JointTrajectory without points',
@@ -45,8 +52,11 @@ REJECTION_REASONS = {
     'contact_wrench.non_finite': 'NaN/Inf in force or torque',
     'contact_wrench.wrong_frame': 'header.frame_id is neither empty nor the contact frame',
     'contact_wrench.stamp_backwards': 'header stamp older than the last accepted wrench',
+    'contact_wrench.stamp_future': 'header stamp ahead of the node clock by more than '
+    'stamp_future_tolerance',
     'robot_description.invalid': 'URDF could not be turned into a model (the old model keeps running)',
     'output.non_finite': 'a computed output was not finite (nothing published)',
+    'output.implausible': 'a computed torque above output_limit (nothing published)',
 }
 
 
@@ -55,12 +65,24 @@ class Rejected(Exception):
 
     def __init__(self, reason: str, detail: str):
         self.reason = reason
-        self.detail = detail
+        self.detail = clip(detail)  # names and values in it come from the sender
         super().__init__(f'{reason}: {detail}')
 
 
 def stamp_ok(stamp: float) -> bool:
     return stamp > 0.0
+
+
+def check_stamp_future(topic: str, stamp: float, clock: float | None, tolerance: float) -> None:
+    """:class:`Rejected` (``<topic>.stamp_future``) if ``stamp`` is more than ``tolerance``
+    seconds ahead of ``clock`` (the node's ROS clock [s]; ``None``: not checked). Such a stamp
+    would otherwise become the newest one, and every real message after it "goes backwards"."""
+    if clock is not None and stamp_ok(stamp) and stamp - clock > tolerance:
+        raise Rejected(
+            f'{topic}.stamp_future',
+            f'header.stamp {stamp:.9f} s is {stamp - clock:.3f} s ahead of the node clock '
+            f'(tolerance {tolerance:g} s)',
+        )
 
 
 def _sum_finite(values) -> bool:
@@ -81,13 +103,25 @@ def _model_entries(values, field: str, key: tuple, src, n: int) -> np.ndarray:
     # sum() finite => every value finite; else the exact check (NaN among unknown joints is fine)
     if not _sum_finite(values) and not np.isfinite(arr).all():
         bad = key[int(_msg_rows(src, n)[np.argmax(~np.isfinite(arr))])]
-        raise Rejected('joint_states.non_finite', f'{field} of {bad!r} is not finite')
+        raise Rejected('joint_states.non_finite', f'{field} of {clip_items([bad])} is not finite')
     return arr
 
 
 def _msg_rows(src, n: int) -> np.ndarray:
     """Message rows of the selected values (``src`` ``None``: all ``n`` rows in order)."""
     return np.arange(n) if src is None else src
+
+
+#: bytes the merger's plan cache may hold (keys included): the name lists of real sources are
+#: a few hundred bytes, so this keeps thousands of them; 64 name lists of 10^5 names (about
+#: 6 MB each) kept before grew the node by 250 MB
+PLAN_CACHE_BYTES = 1 << 20
+
+
+def _plan_bytes(key: tuple) -> int:
+    """Estimated bytes a cached plan for ``key`` keeps alive: per name its characters plus the
+    str object, the tuple slot and two int64 index entries (about 90 bytes)."""
+    return sum(map(len, key)) + 90 * len(key) + 512
 
 
 class JointStateMerger:
@@ -114,6 +148,7 @@ class JointStateMerger:
         # per-message fast path (same results): the name checks and index mapping are cached
         # per name tuple; upper bound of every stamp in self.stamp; min(self.received)
         self._plans: dict[tuple, tuple] = {}
+        self._plans_bytes = 0  # estimated size of the cached keys and plans
         self._max_stamp = 0.0
         self._oldest = -math.inf
         self._complete = n == 0
@@ -176,14 +211,17 @@ class JointStateMerger:
         ``(model indices, message rows or None when they are 0..n-1, target index, all joints?)``.
         """
         names = list(key)
-        if len(set(names)) != len(names):
-            dup = sorted({x for x in names if names.count(x) > 1})
-            raise Rejected('joint_states.duplicate_name', f'name: {dup} given twice')
+        if len(set(names)) != len(names):  # O(n); the duplicates are listed only when present
+            dup = sorted(x for x, c in Counter(names).items() if c > 1)
+            raise Rejected(
+                'joint_states.duplicate_name', f'name: {clip_items(dup, len(dup))} given twice'
+            )
         rows = [(self.index[nm], k) for k, nm in enumerate(names) if nm in self.index]
         if not rows:
             raise Rejected(
                 'joint_states.no_model_joints',
-                f'name: none of the model joints {list(self.names)} in {names[:8]}',
+                f'name: none of the model joints {clip_items(self.names, len(self.names))} '
+                f'in {clip_items(names, len(names))}',
             )
         idx = np.fromiter((i for i, _ in rows), dtype=int, count=len(rows))
         src = np.fromiter((k for _, k in rows), dtype=int, count=len(rows))
@@ -192,12 +230,20 @@ class JointStateMerger:
         in_order = len(rows) == len(self.names) and src is None and key == self.names
         sel = slice(None) if in_order else idx
         plan = (idx, src, sel, len(rows) == len(self.names))
-        if (
-            len(self._plans) >= 64
-        ):  # many different name lists (fuzzing): do not grow without bound
-            self._plans.clear()
-        self._plans[key] = plan
+        self._cache_plan(key, plan)
         return plan
+
+    def _cache_plan(self, key: tuple, plan: tuple) -> None:
+        """Keep ``plan`` unless the cache would exceed :data:`PLAN_CACHE_BYTES` (then it starts
+        over); a name list larger than the whole budget is planned per message (O(n) anyway)."""
+        cost = _plan_bytes(key)
+        if cost > PLAN_CACHE_BYTES:
+            return
+        if self._plans_bytes + cost > PLAN_CACHE_BYTES:  # many name lists (fuzzing, attacks)
+            self._plans.clear()
+            self._plans_bytes = 0
+        self._plans[key] = plan
+        self._plans_bytes += cost
 
     def is_stale(self, now: float, timeout: float) -> bool:
         """``bool(self.stale(now, timeout))``, without building the list."""
@@ -241,20 +287,24 @@ def validate_reference(
     names = list(joint_names)
     if not points:
         raise Rejected('reference.no_points', 'points: empty')
-    if len(set(names)) != len(names):
-        raise Rejected(
-            'reference.duplicate_name',
-            f'joint_names: {sorted({x for x in names if names.count(x) > 1})}',
-        )
+    position = {nm: k for k, nm in enumerate(names)}  # every check below: O(len(names))
+    if len(position) != len(names):
+        dup = sorted(x for x, c in Counter(names).items() if c > 1)
+        raise Rejected('reference.duplicate_name', f'joint_names: {clip_items(dup, len(dup))}')
     index = {nm: i for i, nm in enumerate(model_names)}
     unknown = [nm for nm in names if nm not in index]
     if unknown:
-        raise Rejected('reference.unknown_name', f'joint_names: {unknown} not in the model')
-    missing = [nm for nm in model_names if nm not in set(names)]
+        raise Rejected(
+            'reference.unknown_name',
+            f'joint_names: {clip_items(unknown, len(unknown))} not in the model',
+        )
+    missing = [nm for nm in model_names if nm not in position]
     if missing:
-        raise Rejected('reference.missing_joints', f'joint_names: {missing} missing')
+        raise Rejected(
+            'reference.missing_joints', f'joint_names: {clip_items(missing, len(missing))} missing'
+        )
     p = points[0]
-    order = [names.index(nm) for nm in model_names]
+    order = [position[nm] for nm in model_names]
     out = []
     for fld, required in (('positions', True), ('velocities', False), ('accelerations', False)):
         v = np.asarray(getattr(p, fld), dtype=float).reshape(-1)
@@ -285,6 +335,7 @@ def validate_wrench(
     if frame_id not in ('', contact_frame):
         raise Rejected(
             'contact_wrench.wrong_frame',
-            f'header.frame_id {frame_id!r}: expected {contact_frame!r} (the tool frame) or empty',
+            f'header.frame_id {clip_items([frame_id])}: expected {clip_items([contact_frame])} '
+            '(the tool frame) or empty',
         )
     return f, t

@@ -31,6 +31,7 @@ from .diagnostics import mass_matrix_stats
 from .diagnostics import MassMatrixStats
 from .diagnostics import RateCounter
 from .diagnostics import RateLimiter
+from .inputs import check_stamp_future
 from .inputs import JointStateMerger
 from .inputs import Rejected
 from .inputs import stamp_ok
@@ -71,6 +72,45 @@ class Proposal:
     settings: Settings
     model: RobotModel | None
     description: str | None
+
+
+#: the plausibility bound when none is set: this many times the largest effort limit ...
+OUTPUT_LIMIT_PER_EFFORT = 1000.0
+#: ... or this [N·m | N] when the model knows no effort limit
+OUTPUT_LIMIT_UNKNOWN = 1e6
+
+
+def output_bound(model: RobotModel, output_limit: float) -> float:
+    """Largest |torque| published: ``output_limit`` if set (> 0), else
+    :data:`OUTPUT_LIMIT_PER_EFFORT` x the largest known effort limit, or
+    :data:`OUTPUT_LIMIT_UNKNOWN` without limits."""
+    if output_limit > 0.0:
+        return output_limit
+    limits = np.asarray(model.effort_limits, dtype=float)
+    known = limits[np.isfinite(limits) & (limits > 0.0)]
+    return OUTPUT_LIMIT_PER_EFFORT * float(known.max()) if known.size else OUTPUT_LIMIT_UNKNOWN
+
+
+def check_outputs(tau, grav, mass, bound: float, mode: str, contact: str) -> None:
+    """:class:`Rejected` ``output.non_finite`` / ``output.implausible`` (|tau| or |G| above
+    ``bound``): such outputs are never published. ``mode``/``contact`` name the inputs used."""
+    # a finite sum => all finite; else the exact check (the sum may overflow)
+    with np.errstate(all='ignore'):
+        total = tau.sum() + grav.sum() + (0.0 if mass is None else mass.sum())
+    used = f'(mode {mode}, contact from {contact}; nothing published)'
+    if not math.isfinite(total) and not (
+        np.isfinite(tau).all()
+        and np.isfinite(grav).all()
+        and (mass is None or np.isfinite(mass).all())
+    ):
+        what = 'torques' if not np.isfinite(tau).all() else 'gravity torques or M(q)'
+        raise Rejected('output.non_finite', f'computed {what} not finite {used}')
+    peak = max(float(np.abs(tau).max(initial=0.0)), float(np.abs(grav).max(initial=0.0)))
+    if peak > bound:
+        raise Rejected(
+            'output.implausible',
+            f'computed |torque| {peak:.6g} above the bound {bound:.6g} (output_limit) {used}',
+        )
 
 
 class InverseDynamicsLogic:
@@ -115,7 +155,8 @@ class InverseDynamicsLogic:
         self.last: Outputs | None = None
         self._last_mass: np.ndarray | None = None  # last computed M(q)
         self._mass_stats: MassMatrixStats | None = None  # its statistics, computed when asked
-        self._per_model = (None, None, None)  # (model, effort limits, zeros(dof))
+        # (model, effort limits, zeros(dof), output_limit setting, output bound)
+        self._per_model = (None, None, None, None, None)
         self.exceed_counts = None
         self.max_effort_ratio = None
         self.outputs = 0
@@ -146,14 +187,30 @@ class InverseDynamicsLogic:
         return sum(self.rejections.values())
 
     def _set_model(self, model: RobotModel) -> None:
+        """Swap in ``model``. Other joints (names or count): everything sized or ordered by
+        the joints starts over -- merger, held inputs, last outputs and M(q), statistics --
+        built first and assigned together, so no reader sees old and new lengths mixed."""
         old = self.model
-        self.model = model
+        if old is not None and old.joint_names == model.joint_names:
+            self.model = model
+            self.model_generation += 1
+            return
+        n = model.dof
+        merger = JointStateMerger(model.joint_names)
+        exceed, ratio = np.zeros(n, dtype=int), np.zeros(n)
+        (
+            self.model,
+            self.merger,
+            self.exceed_counts,
+            self.max_effort_ratio,
+            self.accel,
+            self.reference,
+            self.last,
+            self._last_mass,
+            self._mass_stats,
+            self._mass_counter,
+        ) = (model, merger, exceed, ratio, None, None, None, None, None, 0)
         self.model_generation += 1
-        if old is None or old.joint_names != model.joint_names:
-            self.merger = JointStateMerger(model.joint_names)
-            self.accel = None
-            self.reference = None
-            self._reset_effort_stats()
 
     # -- inputs (each raises Rejected after counting it)
     def _guard(self, fn, *args):
@@ -177,11 +234,16 @@ class InverseDynamicsLogic:
         ref = self._guard(validate_reference, joint_names, points, self.model.joint_names)
         self.reference = (ref, now)
 
-    def on_wrench(self, force, torque, frame_id: str, stamp: float, now: float) -> None:
+    def on_wrench(
+        self, force, torque, frame_id: str, stamp: float, now: float, clock: float | None = None
+    ) -> None:
+        """``clock``: the node's ROS clock [s], as in :meth:`on_joint_state`."""
         self.rates['contact_wrench'].tick()
         f, t = self._guard(
             validate_wrench, force, torque, frame_id, self.settings.effective_contact_frame
         )
+        tolerance = self.settings.stamp_future_tolerance
+        self._guard(check_stamp_future, 'contact_wrench', stamp, clock, tolerance)
         if (
             self.wrench is not None
             and stamp_ok(stamp)
@@ -214,26 +276,31 @@ class InverseDynamicsLogic:
         return item is not None and now - item[1] <= self.settings.state_timeout
 
     def on_joint_state(
-        self, names, position, velocity, stamp: float, now: float
+        self, names, position, velocity, stamp: float, now: float, clock: float | None = None
     ) -> Outputs | None:
         """Merge a JointState; return the outputs to publish, or ``None`` (state incomplete,
-        stale or no model yet). Raises :class:`Rejected` for a bad message."""
+        stale or no model yet). Raises :class:`Rejected` for a bad message, and for outputs
+        not published (``output.*``). ``clock``: the node's ROS clock [s] (``None``: stamps are
+        not checked against it)."""
         self.rates['joint_states'].tick()
         if self.model is None:
             return None
         st = self.settings
+        self._guard(check_stamp_future, 'joint_states', stamp, clock, st.stamp_future_tolerance)
         self._guard(self.merger.update, names, position, velocity, stamp, now, st.state_timeout)
         m = self.merger
         if not m.complete or m.is_stale(now, st.state_timeout):
             return None
         model = self.model
         pm = self._per_model
-        if pm[0] is not model:
+        if pm[0] is not model or pm[3] != st.output_limit:
             pm = self._per_model = (
                 model,
                 model.effort_limits,
-                np.zeros(model.dof),
-            )  # zeros: never written
+                np.zeros(model.dof),  # never written
+                st.output_limit,
+                output_bound(model, st.output_limit),
+            )
         q, qd = m.q, m.qd  # read only below (the dynamics functions do not keep them)
         mode = 'measured'
         if self.fresh(self.reference, now):
@@ -245,24 +312,15 @@ class InverseDynamicsLogic:
         contact, csrc = None, 'parameters'
         if self.fresh(self.wrench, now):
             contact, csrc = self.wrench[0], 'topic'
-        tau = dynamics.inverse_dynamics(model, qf, qdf, qddf, contact=contact)
-        grav = dynamics.gravity_torques(model, q)
-        mass = None
-        self._mass_counter += 1
-        if self._mass_counter >= st.mass_matrix_decimation or self._last_mass is None:
-            self._mass_counter = 0
-            mass = dynamics.mass_matrix(model, q)
-        # a finite sum => all finite; else the exact check (the sum may overflow)
-        total = tau.sum() + grav.sum() + (0.0 if mass is None else mass.sum())
-        if not math.isfinite(total) and not (
-            np.isfinite(tau).all()
-            and np.isfinite(grav).all()
-            and (mass is None or np.isfinite(mass).all())
-        ):
-            self.reject(
-                Rejected('output.non_finite', 'computed torques not finite (not published)')
-            )
-            return None
+        mass_due = self._mass_counter + 1 >= st.mass_matrix_decimation or self._last_mass is None
+        # absurd but finite inputs overflow inside the kernels: no numpy warning on stderr, the
+        # result is checked below
+        with np.errstate(all='ignore'):
+            tau = dynamics.inverse_dynamics(model, qf, qdf, qddf, contact=contact)
+            grav = dynamics.gravity_torques(model, q)
+            mass = dynamics.mass_matrix(model, q) if mass_due else None
+        self._mass_counter = 0 if mass_due else self._mass_counter + 1
+        self._guard(check_outputs, tau, grav, mass, pm[4], mode, csrc)
         if mass is not None:
             self._last_mass, self._mass_stats = mass, None
         ratio = np.abs(tau) / pm[1]
@@ -332,6 +390,16 @@ class InverseDynamicsLogic:
                     raise
                 model = None
         return Proposal(flat, settings, model, description)
+
+    @staticmethod
+    def parameter_reason(key: str) -> str:
+        """The rate-limiter key of a rejected parameter set naming ``key``: its section or
+        setting (a bounded set, whatever names the rejected sets carry)."""
+        section = key.split('.', 1)[0]
+        known = section in MODEL_SECTIONS or section in ('robot', 'robot_description')
+        if known or key in WRITABLE_SETTINGS or key in READONLY_SETTINGS:
+            return f'parameters.{section}'
+        return 'parameters.other'
 
     def apply(self, p: Proposal) -> None:
         self.flat = p.flat

@@ -110,6 +110,24 @@ SETTINGS: tuple[Setting, ...] = (
         minimum=0.0,
         exclusive_minimum=True,
     ),
+    Setting(
+        'stamp_future_tolerance',
+        1.0,
+        float,
+        True,
+        '[s] a joint_states or contact_wrench header stamp further ahead of the node clock '
+        '(ROS time; sim time with use_sim_time) is rejected (stamp_future)',
+        minimum=0.0,
+    ),
+    Setting(
+        'output_limit',
+        0.0,
+        float,
+        True,
+        '[N·m | N] torques above it are not published (output.implausible); 0: 1000 x the '
+        'largest effort limit, or 1e6 when no limit is known',
+        minimum=0.0,
+    ),
     Setting('publish_feedforward', True, bool, True, 'publish ~/feedforward'),
     Setting('publish_effort_command', True, bool, True, 'publish ~/effort_command'),
     Setting('publish_gravity_compensation', True, bool, True, 'publish ~/gravity_compensation'),

@@ -31,6 +31,8 @@ from trajectory_msgs.msg import JointTrajectory
 
 from ..inputs import Rejected
 from ..logic import InverseDynamicsLogic
+from ..report import clip
+from ..report import clip_items
 from ..settings import ROS_PARAMETERS
 from ..settings import SETTINGS_DEFAULTS
 from ... import dynamics
@@ -40,6 +42,8 @@ from ...parameters import default_robot_parameters
 NODE_NAME = 'inverse_dynamics'
 _LEVELS = {0: DiagnosticStatus.OK, 1: DiagnosticStatus.WARN, 2: DiagnosticStatus.ERROR}
 _DYNAMIC = dict(dynamic_typing=True)
+#: model warnings / notes logged at most (the rest: in /diagnostics, also bounded)
+MODEL_LINES = 20
 
 
 def _stamp_s(stamp) -> float:
@@ -134,8 +138,9 @@ class InverseDynamicsCore:
         try:
             proposal = self.logic.propose(changes)
         except ModelError as exc:
-            self.log.warning(f'parameter change rejected: {exc}')
-            return SetParametersResult(successful=False, reason=str(exc))
+            reason = clip(str(exc))  # the value in it may be a 10^6-element array
+            self._parameters_rejected(exc.key, reason)
+            return SetParametersResult(successful=False, reason=reason)
         self._pending = ('proposal', proposal)
         return SetParametersResult(successful=True)
 
@@ -149,7 +154,16 @@ class InverseDynamicsCore:
             return
         self.logic.apply(value)  # one assignment each: the next message sees the whole change
         self.flat = dict(value.flat)
-        self.log.info(f"parameters applied: {', '.join(p.name for p in params)}")
+        names = [p.name for p in params]
+        self.log.info(f'parameters applied: {clip_items(names, len(names))}')
+
+    def _parameters_rejected(self, key: str, reason: str) -> None:
+        """Log a rejected parameter set at most once per second per parameter section (a
+        bounded set of keys, whatever names the sets carry), like rejected messages."""
+        ok, suppressed = self.logic.limiter.allow(self.logic.parameter_reason(key), time.monotonic())
+        if ok:
+            more = f' (+{suppressed} more since the last report)' if suppressed else ''
+            self.log.warning(f'parameter change rejected: {reason}{more}')
 
     # ------------------------------------------------------------------ lifecycle
     def configure(self) -> str | None:
@@ -220,13 +234,14 @@ class InverseDynamicsCore:
         m = self.logic.model
         s = m.summary()
         self.log.info(
-            f"{what}: '{s['name']}' ({self.logic.settings.source}), {m.dof} joints "
-            f'{list(m.joint_names)}, total mass {m.total_mass:.4g} kg, dynamics {dynamics.jit_status()}'
+            f"{what}: {clip_items([s['name']])} ({self.logic.settings.source}), {m.dof} joints "
+            f'{clip_items(m.joint_names, m.dof)}, total mass {m.total_mass:.4g} kg, '
+            f'dynamics {dynamics.jit_status()}'
         )
-        for w in m.warnings:
-            self.log.warning(f'model: {w}')
-        for n in m.notes:
-            self.log.info(f'model: {n}')
+        for w in m.warnings[:MODEL_LINES]:  # texts from the URDF: clipped, and not thousands
+            self.log.warning(f'model: {clip(w)}')
+        for n in m.notes[:MODEL_LINES]:
+            self.log.info(f'model: {clip(n)}')
 
     # ------------------------------------------------------------------ inputs
     def _cb(self, fn):
@@ -251,15 +266,21 @@ class InverseDynamicsCore:
         ok, suppressed = self.logic.limiter.allow(exc.reason, now)
         if ok:
             more = f' (+{suppressed} more since the last report)' if suppressed else ''
-            self.log.warning(
-                f"rejected {exc.reason.split('.')[0]} message ({exc.reason}): {exc.detail}{more}"
-            )
+            topic = exc.reason.split('.')[0]
+            what = 'not published' if topic == 'output' else f'rejected {topic} message'
+            self.log.warning(f'{what} ({exc.reason}): {exc.detail}{more}')
+
+    def _clock_s(self) -> float:
+        """The node's ROS clock [s] (sim time with use_sim_time): future stamps are judged
+        against it."""
+        return self.node.get_clock().now().nanoseconds * 1e-9
 
     def _on_joint_state(self, msg: JointState) -> None:
         now = time.monotonic()
+        stamp = _stamp_s(msg.header.stamp)
         try:
             out = self.logic.on_joint_state(
-                msg.name, msg.position, msg.velocity, _stamp_s(msg.header.stamp), now
+                msg.name, msg.position, msg.velocity, stamp, now, clock=self._clock_s()
             )
         except Rejected as exc:
             self._rejected(exc, now)
@@ -291,6 +312,7 @@ class InverseDynamicsCore:
                 msg.header.frame_id,
                 _stamp_s(msg.header.stamp),
                 now,
+                clock=self._clock_s(),
             )
         except Rejected as exc:
             self._rejected(exc, now)
