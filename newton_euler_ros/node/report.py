@@ -32,8 +32,11 @@ def clip(text: str, limit: int = DETAIL_CHARS) -> str:
 
 def clip_items(items: Iterable, total: int | None = None, limit: int = MAX_ITEMS) -> str:
     """A list of names for a detail: the first ``limit`` items, each :func:`clip`-ped to
-    :data:`ITEM_CHARS` (``repr`` of each), and how many there are (``total``, when known)."""
-    shown = [clip(repr(x), ITEM_CHARS) for x in islice(items, limit)]
+    :data:`ITEM_CHARS` and quoted (``repr``), and how many there are (``total``, if known)."""
+    shown = [
+        repr(clip(x, ITEM_CHARS)) if isinstance(x, str) else clip(repr(x), ITEM_CHARS)
+        for x in islice(items, limit)
+    ]
     text = '[' + ', '.join(shown)
     if total is not None and total > len(shown):
         return f'{text}, ...] ({total} in all)'
