@@ -37,12 +37,12 @@ import numpy as np
 
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
-NODE_MODULE = 'newton_euler_ros.inverse_dynamics_node'
+NODE_MODULE = 'newton_euler_ros.node.ros.inverse_dynamics_node'
 JOINTS = [f'panda_joint{i}' for i in range(1, 8)]
 
 
 def node_available() -> bool:
-    return (ROOT / 'newton_euler_ros' / 'inverse_dynamics_node.py').is_file()
+    return (ROOT / 'newton_euler_ros' / 'node' / 'ros' / 'inverse_dynamics_node.py').is_file()
 
 
 def more_lost_p(node_blocks: list[int], echo_blocks: list[int]) -> float:
@@ -117,6 +117,16 @@ class Bench:
         self._running = True
         self._thread = threading.Thread(target=self._spin, daemon=True)
         self._thread.start()
+
+    def add_target(self, key: str, joint_states: str, feedforward: str) -> None:
+        """Another node to time: publish to ``joint_states``, receive ``feedforward``."""
+        from rclpy.qos import QoSProfile
+
+        self.pubs[key] = self.node.create_publisher(self.JointState, joint_states, 10)
+        self.recv[key] = {}
+        self.node.create_subscription(
+            self.JointState, feedforward, lambda m: self._on(key, m), QoSProfile(depth=100)
+        )
 
     def _spin(self):
         while self._running:
@@ -205,8 +215,8 @@ def callback_profile(n: int = 2000) -> list:
     import timeit
 
     from newton_euler_ros import dynamics
-    from newton_euler_ros import node_logic
-    from newton_euler_ros.inverse_dynamics_node import InverseDynamicsNode
+    from newton_euler_ros import node as node_logic
+    from newton_euler_ros.node.ros.inverse_dynamics_node import InverseDynamicsNode
     from sensor_msgs.msg import JointState
 
     node = InverseDynamicsNode(node_name='latency_profile')
@@ -332,6 +342,64 @@ def executor_variants(bench, logdir: Path) -> list:
     return rows
 
 
+#: the executors the node can spin (``NEWTON_EULER_EXECUTOR``), the default first
+EXECUTORS = ('single', 'events')
+
+
+def executor_rows(bench, logdir: Path, quick: bool) -> list:
+    """The node on each executor, blocks alternating (1 kHz for latency and CPU, 2 kHz for
+    losses): what the SingleThreadedExecutor (the default: it recovers from a flood at once)
+    costs against the EventsExecutor (which drains one queued event per message received)."""
+    procs = {}
+    try:
+        for ex in EXECUTORS:
+            key = f'node_{ex}'
+            bench.add_target(key, f'/bench/js_{key}', f'/{key}/feedforward')
+            cmd = [sys.executable, '-m', NODE_MODULE, '--ros-args', '-r', f'__node:={key}']
+            cmd += ['-r', f'joint_states:=/bench/js_{key}']
+            env = dict(os.environ, NEWTON_EULER_EXECUTOR=ex)
+            procs[ex] = subprocess.Popen(
+                cmd,
+                stdout=open(logdir / f'{key}.log', 'w'),
+                stderr=subprocess.STDOUT,
+                cwd=str(ROOT),
+                start_new_session=True,
+                env=env,
+            )
+        for ex in EXECUTORS:
+            if bench.wait_first(f'node_{ex}', 60.0) is None:
+                return [[ex, 'no answer', '', '', '', '']]
+        bench.spin_for(1.0)
+        d1, d2, rounds = (1.0, 0.75, 1) if quick else (2.0, 1.5, 3)
+        res = {ex: {'1k': [], '2k': []} for ex in EXECUTORS}
+        for _ in range(rounds):
+            for ex in EXECUTORS:
+                pid = procs[ex].pid
+                res[ex]['1k'].append(bench.block(f'node_{ex}', 1000.0, d1, pid))
+                res[ex]['2k'].append(bench.block(f'node_{ex}', 2000.0, d2, pid))
+                bench.spin_for(0.2)
+        rows = []
+        for ex in EXECUTORS:
+            b1, b2 = res[ex]['1k'], res[ex]['2k']
+            lat = np.concatenate([b['lat'] for b in b1])
+            cpu = np.mean([b['cpu'] / max(b['rate'], 1.0) for b in b1]) * 1e6
+            sent2, recv2 = sum(b['sent'] for b in b2), sum(b['received'] for b in b2)
+            rows.append(
+                [
+                    ex + (' (default)' if ex == EXECUTORS[0] else ''),
+                    f'{cpu:.0f}',
+                    f'{1e3 * np.percentile(lat, 50):.3f}' if lat.size else 'n/a',
+                    f'{1e3 * np.percentile(lat, 99):.3f}' if lat.size else 'n/a',
+                    f'{1e3 * lat.max():.2f}' if lat.size else 'n/a',
+                    f'{sent2 - recv2} of {sent2}',
+                ]
+            )
+        return rows
+    finally:
+        for p in procs.values():
+            stop(p)
+
+
 def start(cmd, log) -> subprocess.Popen:
     return subprocess.Popen(
         cmd, stdout=log, stderr=subprocess.STDOUT, cwd=str(ROOT), start_new_session=True
@@ -352,7 +420,8 @@ def measure(quick: bool = False) -> dict:
     """Run the whole measurement; returns the raw results (or ``{"error": ...}``)."""
     if not node_available():
         return {
-            'error': 'node not available (newton_euler_ros/inverse_dynamics_node.py does not exist)'
+            'error': 'node not available '
+            '(newton_euler_ros/node/ros/inverse_dynamics_node.py does not exist)'
         }
     logdir = Path(tempfile.mkdtemp(prefix='ne_lat_'))
     procs = {}
@@ -416,6 +485,7 @@ def measure(quick: bool = False) -> dict:
         stop(procs.pop('echo'))
         stop(procs.pop('node'))
         out['variants'] = [] if quick else executor_variants(bench, logdir)
+        out['executors'] = executor_rows(bench, logdir, quick)
         for key in ('echo', 'node'):
             b1, b2 = res[key]['1k'], res[key]['2k']
             lat = np.concatenate([b['lat'] for b in b1])
@@ -508,7 +578,7 @@ def section(rep, quick: bool = False):
         'CPU: share of one core used by the node process (utime + stime from `/proc/<pid>/stat`) while it is '
         'fed; the benchmark process, which publishes and receives, runs on the other core. Both nodes use a '
         "`sensor_data` (best-effort) `joint_states` subscription; the echo node spins rclpy's default "
-        '`SingleThreadedExecutor`, the inverse-dynamics node `EventsExecutor` (`spin_once` loop). The '
+        '`SingleThreadedExecutor`, the inverse-dynamics node too by default (see the executor rows). The '
         'inverse-dynamics node also publishes effort command, gravity compensation and mass matrix per message. '
         "Start -> ready: launch to the process's `ready` log line (model loaded, JIT cache loaded, entities "
         'created); first output additionally waits for DDS discovery (the harness publishes at 20 Hz until '
@@ -532,7 +602,7 @@ def section(rep, quick: bool = False):
             "The rest of the node's CPU per message is rclpy and Fast DDS: the executor's wake-up, take and "
             'deserialize, and the DDS threads (shared-memory receive, context switches). The echo node pays this '
             'too; its `SingleThreadedExecutor` rebuilds the wait set in Python over every entity on each wake-up, '
-            "the node's `EventsExecutor` does not (see the variants below).",
+            'the `EventsExecutor` does not (see the variants and the executor rows below).',
             '',
         )
     if r.get('variants'):
@@ -544,6 +614,30 @@ def section(rep, quick: bool = False):
             *_table(
                 ['echo variant', 'CPU per message [us]', 'p50 [ms]', 'p99 [ms]', 'lost at 2 kHz'],
                 r['variants'],
+            ),
+            '',
+        )
+    if r.get('executors'):
+        rep.add(
+            'The node on each executor (`NEWTON_EULER_EXECUTOR`), blocks alternating, 1 kHz for '
+            'CPU and latency, 2 kHz for losses. The default is the `SingleThreadedExecutor`: '
+            "after a flood the `EventsExecutor` works through one queued event per message "
+            'received (an empty take for each one the depth-5 queue dropped), at 100 % CPU and '
+            'with timers starved, for seconds to minutes; the `SingleThreadedExecutor` is idle '
+            'at once. This is what that costs:',
+            '',
+        )
+        rep.add(
+            *_table(
+                [
+                    'executor',
+                    'CPU per message [us]',
+                    'p50 [ms]',
+                    'p99 [ms]',
+                    'max [ms]',
+                    'lost at 2 kHz',
+                ],
+                r['executors'],
             ),
             '',
         )

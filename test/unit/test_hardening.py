@@ -238,9 +238,12 @@ def test_output_limit_setting_bounds_published_torques():
     assert lg.on_joint_state(names(2), [0.0, 0.0], [], 0.0, now=0.1) is not None
 
 
-def test_new_reasons_are_known():
+def test_every_reason_is_known_and_documented():
     for r in ('joint_states.stamp_future', 'contact_wrench.stamp_future', 'output.implausible'):
         assert r in REJECTION_REASONS
+    doc = (CONFIG_DIR.parent / 'doc' / 'failure_behaviour.md').read_text()
+    for reason in REJECTION_REASONS:
+        assert f'| `{reason}` |' in doc, reason
 
 
 # ------------------------------------------------------------------ 5: bounded caches

@@ -31,6 +31,8 @@ from trajectory_msgs.msg import JointTrajectory
 
 from ..inputs import Rejected
 from ..logic import InverseDynamicsLogic
+from ..memory import large
+from ..memory import release_free_memory
 from ..report import clip
 from ..report import clip_items
 from ..settings import ROS_PARAMETERS
@@ -92,8 +94,10 @@ class InverseDynamicsCore:
         self._timer = None
         self._pending = None
         self.callback_error: Exception | None = None
+        self.busy = False  # a callback of this node is running (a signal aborts it)
+        self.trim_pending = False  # a large message was freed: release memory on the timer
         self.flat = self._declare()
-        node.add_on_set_parameters_callback(self._on_set_parameters)
+        node.add_on_set_parameters_callback(self._abortable(self._on_set_parameters))
         node.add_post_set_parameters_callback(self._post_set_parameters)
 
     # ------------------------------------------------------------------ parameters
@@ -187,8 +191,10 @@ class InverseDynamicsCore:
             node.create_subscription(
                 Float64MultiArray, '~/desired_accelerations', self._cb(self._on_accelerations), 10
             ),
+            # depth 1: only the newest reference is used, and the middleware keeps a buffer
+            # as large as the largest message per slot of the queue
             node.create_subscription(
-                JointTrajectory, '~/reference', self._cb(self._on_reference), 10
+                JointTrajectory, '~/reference', self._cb(self._on_reference), 1
             ),
             node.create_subscription(
                 WrenchStamped, '~/contact_wrench', self._cb(self._on_wrench), 10
@@ -252,6 +258,7 @@ class InverseDynamicsCore:
         EventsExecutor only logs callback errors)."""
 
         def callback(*args):
+            self.busy = True
             try:
                 fn(*args)
             except KeyboardInterrupt as exc:
@@ -259,6 +266,21 @@ class InverseDynamicsCore:
             except Exception as exc:
                 if self.node.context.ok():
                     self.callback_error = exc
+            finally:
+                self.busy = False
+
+        return callback
+
+    def _abortable(self, fn):
+        """``fn`` (a parameter callback) marked busy like a :meth:`_cb` callback: a signal
+        aborts it (:func:`~newton_euler_ros.node.ros.spin.spin_until_shutdown`)."""
+
+        def callback(*args):
+            self.busy = True
+            try:
+                return fn(*args)
+            finally:
+                self.busy = False
 
         return callback
 
@@ -277,6 +299,7 @@ class InverseDynamicsCore:
 
     def _on_joint_state(self, msg: JointState) -> None:
         now = time.monotonic()
+        self.trim_pending |= large(len(msg.name))
         stamp = _stamp_s(msg.header.stamp)
         try:
             out = self.logic.on_joint_state(
@@ -290,6 +313,7 @@ class InverseDynamicsCore:
 
     def _on_accelerations(self, msg: Float64MultiArray) -> None:
         now = time.monotonic()
+        self.trim_pending |= large(len(msg.data))
         try:
             self.logic.on_accelerations(msg.data, now)
         except Rejected as exc:
@@ -297,6 +321,7 @@ class InverseDynamicsCore:
 
     def _on_reference(self, msg: JointTrajectory) -> None:
         now = time.monotonic()
+        self.trim_pending |= large(len(msg.points), len(msg.joint_names))
         try:
             self.logic.on_reference(msg.joint_names, msg.points, now)
         except Rejected as exc:
@@ -318,6 +343,7 @@ class InverseDynamicsCore:
             self._rejected(exc, now)
 
     def _on_description(self, msg: String) -> None:
+        self.trim_pending |= large(len(msg.data) // 100)
         try:
             self.logic.on_description(msg.data)
         except Rejected as exc:
@@ -342,6 +368,9 @@ class InverseDynamicsCore:
             )
 
     def _publish_diagnostics(self) -> None:
+        if self.trim_pending:  # here, not per message: about 20 ms after a 10^5-point message
+            self.trim_pending = False
+            release_free_memory()
         if not self.active or self.logic is None:
             return
         arr = DiagnosticArray()

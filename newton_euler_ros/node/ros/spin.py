@@ -15,10 +15,17 @@ from ...model import ModelError
 
 
 def _make_executor():
-    """rclpy's EventsExecutor (about half the CPU per message of the SingleThreadedExecutor,
-    whose per-wake-up wait-set rebuild grows with the node's entity count); the
-    SingleThreadedExecutor where it is missing or ``NEWTON_EULER_EXECUTOR=single``."""
-    if os.environ.get('NEWTON_EULER_EXECUTOR', 'events') != 'single':
+    """rclpy's SingleThreadedExecutor; the EventsExecutor with ``NEWTON_EULER_EXECUTOR=events``.
+
+    The EventsExecutor costs about half the CPU per message, but it queues one event per
+    message the middleware receives, and a queued event of a best-effort subscription whose
+    depth-5 history was overwritten meanwhile still costs a (now empty) take: after a 10 s flood
+    from two processes (300,000 messages, 14,000 of them taken) the node stayed at 100 % CPU
+    for 10 s more, timers starved (no /diagnostics); the backlog grows with the flood. The
+    SingleThreadedExecutor only takes what the history holds and is idle at once
+    (``benchmarks/node_latency.py`` reports what each costs in latency).
+    """
+    if os.environ.get('NEWTON_EULER_EXECUTOR', 'single') == 'events':
         try:
             from rclpy.experimental.events_executor import EventsExecutor
 
@@ -39,6 +46,7 @@ def spin_until_shutdown(node) -> None:
     context = node.context
     core = getattr(node, 'core', None)
     _SPINNING[0] = True
+    _CORE[0] = core
     try:
         while context.ok():
             executor.spin_once(timeout_sec=0.2)
@@ -53,28 +61,33 @@ def spin_until_shutdown(node) -> None:
             raise
     finally:
         _SPINNING[0] = False
+        _CORE[0] = None
         executor.shutdown(timeout_sec=0.2)
 
 
 _SPINNING = [False]
+_CORE = [None]  # the core of the node being spun (its ``busy`` flag)
 
 
-def _on_sigint(signum, frame):
-    """Python's SIGINT handler under rclpy's (which chains to it and shuts the context down):
-    KeyboardInterrupt as usual, except while spinning, where the shutdown ends the spin loop.
-    (Raised inside the EventsExecutor, a KeyboardInterrupt would only be logged as a callback
-    error.)"""
-    if not _SPINNING[0]:
+def _on_signal(signum, frame):
+    """Python's SIGINT/SIGTERM handler under rclpy's (which chains to it and shuts the
+    context down): KeyboardInterrupt as usual, except while spinning, where the shutdown ends
+    the spin loop. (Raised inside the EventsExecutor, a KeyboardInterrupt would only be logged
+    as a callback error.) While one of the node's callbacks runs (parsing a huge URDF takes
+    seconds), KeyboardInterrupt aborts it: the node ends within 1 s whatever it is doing."""
+    core = _CORE[0]
+    if not _SPINNING[0] or (core is not None and core.busy):
         raise KeyboardInterrupt
 
 
 def run(factory, args=None) -> int:
     """``rclpy.init`` -> node -> spin -> clean shutdown; exit code 0, 1 for a bad configuration."""
     try:
+        # before rclpy.init, whose handlers chain to these
         if signal.getsignal(signal.SIGINT) is signal.default_int_handler:
-            signal.signal(
-                signal.SIGINT, _on_sigint
-            )  # before rclpy.init, whose handler chains to it
+            signal.signal(signal.SIGINT, _on_signal)
+        if signal.getsignal(signal.SIGTERM) is signal.SIG_DFL:
+            signal.signal(signal.SIGTERM, _on_signal)
         try:
             rclpy.init(args=args)
         except Exception as exc:  # e.g. malformed --ros-args

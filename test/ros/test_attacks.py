@@ -1,0 +1,422 @@
+"""Attacks on a running node over real DDS: a changed joint count (topic and parameter),
+huge name lists, future stamps, absurd but finite values, memory and log amplification,
+SIGTERM during a long callback, and the CPU after a flood.
+
+Most tests share one node on the embedded Panda (``panda``); every message they send is
+stamped with the wall clock (the node's ROS clock), so no test's stamps lock out another's.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import time
+
+from helpers.ros import joint_state
+from helpers.ros import NodeProcess
+from helpers.ros import Probe
+from helpers.ros import PYTHON
+from helpers.ros import stamp_of
+from helpers.ros import unique_name
+from helpers.urdfs import planar_chain
+from helpers.urdfs import with_disconnected_chain
+from newton_euler_ros import dynamics
+from newton_euler_ros.configs import config_path
+from newton_euler_ros.model import RobotModel
+import numpy as np
+import pytest
+
+pytestmark = pytest.mark.ros
+
+rclpy = pytest.importorskip('rclpy')
+from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
+from geometry_msgs.msg import WrenchStamped  # noqa: E402
+from rclpy.qos import DurabilityPolicy  # noqa: E402
+from rclpy.qos import QoSProfile  # noqa: E402
+from rclpy.qos import ReliabilityPolicy  # noqa: E402
+from sensor_msgs.msg import JointState  # noqa: E402
+from std_msgs.msg import Float64MultiArray  # noqa: E402
+from std_msgs.msg import String  # noqa: E402
+from trajectory_msgs.msg import JointTrajectory  # noqa: E402
+from trajectory_msgs.msg import JointTrajectoryPoint  # noqa: E402
+
+PANDA = tuple(f'panda_joint{i}' for i in range(1, 8))
+Q = np.array([0.1, -0.7, 0.2, -2.2, 0.1, 1.6, 0.7])
+GRAVITY = [0.0, -9.81, 0.0]
+MB = 1024 * 1024
+LATCHED = QoSProfile(
+    depth=1,
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.TRANSIENT_LOCAL,
+)
+#: a JointState stamped in 2038
+Y2038 = 2.2e9
+
+
+def rss(pid: int) -> int:
+    with open(f'/proc/{pid}/status') as f:
+        for line in f:
+            if line.startswith('VmRSS:'):
+                return int(line.split()[1]) * 1024
+    raise RuntimeError('no VmRSS')
+
+
+def cpu_seconds(pid: int) -> float:
+    with open(f'/proc/{pid}/stat') as f:
+        fields = f.read().rsplit(')', 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
+
+
+class Node:
+    """A node process, a probe receiving its feed-forward and diagnostics."""
+
+    def __init__(self, prefix: str, *ros_args: str):
+        self.name = unique_name(prefix)
+        self.js = f'/{self.name}/joint_states'
+        self.proc = NodeProcess.module(
+            'inverse_dynamics_node',
+            self.name,
+            '-p',
+            'diagnostics_period:=0.2',
+            '-r',
+            f'joint_states:={self.js}',
+            '-r',
+            f'robot_description:=/{self.name}/robot_description',
+            *ros_args,
+        )
+        self.probe = Probe(unique_name(prefix + '_probe'))
+        self.probe.subscribe(self.topic('feedforward'), JointState)
+        self.diags = []
+        self.probe.node.create_subscription(
+            DiagnosticArray, '/diagnostics', self._on_diagnostics, 50
+        )
+
+    def _on_diagnostics(self, msg):
+        for s in msg.status:
+            if s.name == f'{self.name}: input':
+                self.diags.append((time.monotonic(), {kv.key: kv.value for kv in s.values}))
+
+    def topic(self, t: str) -> str:
+        return f'/{self.name}/{t}'
+
+    def publish(self, t: str, msg, qos=10):
+        self.probe.publish(t if t.startswith('/') else self.topic(t), msg, qos)
+
+    def feedforward(self, names, q, timeout: float = 5.0, stamp: float | None = None):
+        """Publish the state (again every 0.25 s) until its feed-forward arrives, or None."""
+        stamp = time.time() if stamp is None else stamp
+        box = []
+
+        def find():
+            box[:] = [
+                m
+                for m in self.probe.received[self.topic('feedforward')]
+                if abs(stamp_of(m) - stamp) < 1e-6
+            ]
+            return bool(box)
+
+        end = time.monotonic() + timeout
+        while not box and time.monotonic() < end:
+            self.publish(self.js, joint_state(names, q, np.zeros(len(q)), stamp))
+            self.probe.wait_for(find, min(0.25, max(0.0, end - time.monotonic())))
+        return box[0] if box else None
+
+    def input_diagnostics(self, after: float, timeout: float = 5.0) -> dict:
+        """The node's ``input`` diagnostics values, the first received after ``after``."""
+        box = []
+
+        def find():
+            box[:] = [v for t, v in self.diags if t > after][:1]
+            return bool(box)
+
+        assert self.probe.wait_for(find, timeout), 'no diagnostics: ' + self.proc.output()[-2000:]
+        return box[0]
+
+    def log_bytes(self) -> int:
+        return os.path.getsize(self.proc.log.name)
+
+    def close(self) -> str:
+        self.probe.close()
+        rc, out = self.proc.finish()
+        assert rc == 0, out[-3000:]
+        assert 'Traceback' not in out, out[-3000:]
+        return out
+
+
+@pytest.fixture(scope='module')
+def panda():
+    node = Node('idn_attack')
+    try:
+        assert node.proc.wait_for_output('ready', 60), node.proc.output()
+        assert node.probe.wait_connected(node.js, JointState)
+        assert node.probe.wait_connected(node.topic('reference'), JointTrajectory)
+        assert node.probe.wait_connected(node.topic('contact_wrench'), WrenchStamped)
+        assert node.feedforward(PANDA, Q, timeout=20) is not None, node.proc.output()
+        yield node
+    finally:
+        out = node.close()
+    assert 'RuntimeWarning' not in out and 'overflow' not in out, out[-3000:]
+
+
+@pytest.fixture(scope='module')
+def panda_model():
+    return RobotModel.from_yaml(config_path('panda'))
+
+
+# ------------------------------------------------------------------ 2: huge name lists
+def test_huge_joint_state_and_reference_cost_no_outage(panda):
+    """10^5 names and one duplicate on joint_states, then on ~/reference: each rejected and
+    the next valid state answered at once (before: 50,000 names stalled the node 26 s)."""
+    names = [f'wheel_{k}' for k in range(100_000)] + ['wheel_7']
+    log0 = panda.log_bytes()
+    t0 = time.monotonic()
+    panda.publish(panda.js, joint_state(names, np.zeros(len(names)), stamp=time.time()))
+    assert panda.feedforward(PANDA, Q, timeout=5.0) is not None, panda.proc.output()[-2000:]
+    point = JointTrajectoryPoint(positions=[0.0] * len(names))
+    panda.publish('reference', JointTrajectory(joint_names=names, points=[point]))
+    assert panda.feedforward(PANDA, Q, timeout=5.0) is not None, panda.proc.output()[-2000:]
+    values = panda.input_diagnostics(time.monotonic() + 0.3)
+    assert int(values['rejected.joint_states.duplicate_name']) >= 1
+    assert int(values['rejected.reference.duplicate_name']) >= 1
+    assert len(values['last_rejection.reference.duplicate_name']) < 1100
+    assert "'wheel_7'" in values['last_rejection.joint_states.duplicate_name']
+    assert panda.log_bytes() - log0 < 20_000  # the log lines name a few of the names only
+    assert time.monotonic() - t0 < 15.0
+
+
+# ------------------------------------------------------------------ 3: stamp lock-out
+def test_future_stamps_do_not_lock_out_the_real_source(panda):
+    """A second source stamping 2038 every 0.2 s: rejected (stamp_future); the real source,
+    stamped by the clock, keeps getting answers."""
+    answered, sent = 0, 0
+    end = time.monotonic() + 3.0
+    next_attack = 0.0
+    while time.monotonic() < end:
+        if time.monotonic() >= next_attack:
+            panda.publish(panda.js, joint_state(PANDA, Q + 0.3, np.zeros(7), Y2038))
+            next_attack = time.monotonic() + 0.2
+        sent += 1
+        answered += panda.feedforward(PANDA, Q, timeout=0.5) is not None
+        panda.probe.spin_for(0.02)
+    assert not any(
+        stamp_of(m) > 2e9 for m in panda.probe.received[panda.topic('feedforward')]
+    ), 'the attacker was answered'
+    assert answered >= 0.8 * sent, f'{answered} of {sent} answered'
+    values = panda.input_diagnostics(time.monotonic())
+    assert int(values['rejected.joint_states.stamp_future']) >= 10
+    assert 'rejected.joint_states.stamp_backwards' not in values
+
+
+def test_future_wrench_stamp_does_not_lock_out_the_real_wrench(panda, panda_model):
+    future, real = WrenchStamped(), WrenchStamped()
+    future.header.stamp.sec, future.wrench.force.x = int(Y2038), 40.0
+    real.wrench.force.z = -20.0
+    panda.publish('contact_wrench', future)
+    panda.probe.spin_for(0.1)
+    real.header.stamp.sec = int(time.time())
+    panda.publish('contact_wrench', real)
+    panda.probe.spin_for(0.1)
+    ff = panda.feedforward(PANDA, Q)
+    expect = dynamics.inverse_dynamics(
+        panda_model, Q, np.zeros(7), np.zeros(7), contact=([0.0, 0.0, -20.0], [0.0, 0.0, 0.0])
+    )
+    np.testing.assert_allclose(ff.effort, expect, rtol=0, atol=1e-9)
+    values = panda.input_diagnostics(time.monotonic())
+    assert int(values['rejected.contact_wrench.stamp_future']) >= 1
+    assert 'rejected.contact_wrench.stamp_backwards' not in values
+    panda.probe.spin_for(0.6)  # the wrench expires (state_timeout 0.5 s)
+
+
+# ------------------------------------------------------------------ 4: absurd values
+def test_absurd_values_are_not_published_and_are_logged(panda):
+    """A contact wrench of 1e308 (finite torques of ~1e308 before), then accelerations of
+    1e308 (non-finite torques, silent before): nothing published, a warning each, no numpy
+    warning on stderr (checked when the node stops)."""
+    huge = WrenchStamped()
+    huge.wrench.force.x = 1e308
+    panda.publish('contact_wrench', huge)
+    panda.probe.spin_for(0.1)
+    assert panda.feedforward(PANDA, Q, timeout=0.4) is None
+    assert panda.proc.wait_for_output('output.implausible', 3), panda.proc.output()[-2000:]
+    panda.probe.spin_for(0.6)  # the wrench expires
+    assert panda.feedforward(PANDA, Q) is not None
+    panda.publish('desired_accelerations', Float64MultiArray(data=[1e308] * 7))
+    panda.probe.spin_for(0.1)
+    assert panda.feedforward(PANDA, Q, timeout=0.4) is None
+    assert panda.proc.wait_for_output('(output.non_finite)', 3), panda.proc.output()[-2000:]
+    panda.probe.spin_for(0.6)
+    values = panda.input_diagnostics(time.monotonic())
+    assert int(values['rejected.output.implausible']) >= 1
+    assert int(values['rejected.output.non_finite']) >= 1
+
+
+# ------------------------------------------------------------------ 5: memory
+def test_many_huge_name_lists_leave_rss_bounded(panda):
+    """64 JointStates of 10^5 names each (different lists): +250 MB that stayed, before."""
+    panda.probe.spin_for(1.0)
+    before = rss(panda.proc.proc.pid)
+    for k in range(64):
+        names = [f'attack{k}_{i}' for i in range(100_000)] + [PANDA[0]]
+        msg = joint_state(names, np.zeros(len(names)), stamp=time.time())
+        panda.publish(panda.js, msg)
+        panda.probe.spin_for(0.05)
+    assert panda.feedforward(PANDA, Q, timeout=10.0) is not None
+    panda.probe.spin_for(2.0)  # the diagnostics timer gives freed memory back
+    grown = rss(panda.proc.proc.pid) - before
+    assert grown < 20 * MB, f'RSS grew by {grown / MB:.1f} MB'
+
+
+# ------------------------------------------------------------------ 6: logs and diagnostics
+def test_huge_names_and_parameter_values_are_clipped_and_rate_limited(panda):
+    """Eight 1 MB joint names (an 8 MB log line per second before) and 20 parameter sets of
+    a 10^6-element array (5 MB of log each before)."""
+    from rcl_interfaces.srv import SetParameters
+    from rclpy.parameter import Parameter
+
+    log0 = panda.log_bytes()
+    names = ['n' * 1_000_000 + str(k) for k in range(8)]
+    for _ in range(3):
+        panda.publish(panda.js, joint_state(names, np.zeros(8), stamp=time.time()))
+        panda.probe.spin_for(0.5)
+    values = panda.input_diagnostics(time.monotonic())
+    assert int(values['rejected.joint_states.no_model_joints']) >= 1
+    assert max(len(v) for v in values.values()) < 1100
+    # a string array: the reason quotes the value (5 MB)
+    huge = Parameter('friction.viscous', value=['x'] * 1_000_000).to_parameter_msg()
+    for _ in range(20):
+        req = SetParameters.Request(parameters=[huge])
+        (res,) = panda.probe.call(SetParameters, f'/{panda.name}/set_parameters', req, 20).results
+        assert not res.successful and 'friction.viscous' in res.reason
+        assert len(res.reason) < 1100
+    written = panda.log_bytes() - log0
+    assert written < 20_000, f'{written} bytes of log'
+
+
+# ------------------------------------------------------------------ 1: another joint count
+def chain_params(tmp_path, description=None):
+    import yaml
+
+    params = {
+        'robot': {'source': 'urdf', 'root_link': 'base', 'tip_link': 'tip', 'gravity': GRAVITY},
+        'state_timeout': 2.0,
+    }
+    if description is not None:
+        params['robot_description'] = description
+    path = tmp_path / 'chain.yaml'
+    path.write_text(yaml.safe_dump({'/**': {'ros__parameters': params}}))
+    return str(path)
+
+
+def chain_model(n, viscous=None):
+    model = RobotModel.from_urdf(planar_chain(n), 'base', 'tip', gravity=GRAVITY)
+    return model if viscous is None else model.with_friction(viscous=viscous)
+
+
+def joints(n):
+    return [f'joint{i}' for i in range(1, n + 1)]
+
+
+def check_outputs(node, n, model):
+    q = 0.2 + 0.1 * np.arange(n)
+    ff = node.feedforward(joints(n), q, timeout=10.0)
+    assert ff is not None, node.proc.output()[-3000:]
+    assert list(ff.name) == joints(n)
+    expect = dynamics.inverse_dynamics(model, q, np.zeros(n), np.zeros(n))
+    np.testing.assert_allclose(ff.effort, expect, rtol=0, atol=1e-9)
+    t = time.monotonic()
+    node.input_diagnostics(t + 0.5)  # diagnostics still come: the node is alive
+    assert node.proc.alive()
+
+
+def set_parameter(node, name, value):
+    (res,) = node.probe.set_parameters(node.name, {name: value}, atomic=False)
+    return res
+
+
+def test_joint_count_change_on_the_topic_and_sigterm_during_a_huge_urdf(tmp_path):
+    pytest.importorskip('urdf_parser_py')
+    rsp = Probe(unique_name('rsp'))  # plays robot_state_publisher
+    node = Node('idn_dof_topic', '--params-file', chain_params(tmp_path))
+    node_topic = node.topic('robot_description')
+    rsp.publish(node_topic, String(data=planar_chain(2)), LATCHED)
+    stopped = None
+    try:
+        assert node.proc.wait_for_output('model built from robot_description', 30)
+        check_outputs(node, 2, chain_model(2))
+        # more joints: applied completely (crashed within a second before)
+        rsp.publish(node_topic, String(data=planar_chain(3)), LATCHED)
+        check_outputs(node, 3, chain_model(3))
+        # friction lists of 3 no longer fit a 2-joint description: rejected, 3 joints stay
+        assert set_parameter(node, 'friction.viscous', [0.1, 0.2, 0.3]).successful
+        rsp.publish(node_topic, String(data=planar_chain(2)), LATCHED)
+        assert node.proc.wait_for_output('robot_description rejected', 10)
+        assert 'friction.viscous: expected 2 values' in node.proc.output()
+        check_outputs(node, 3, chain_model(3, [0.1, 0.2, 0.3]))
+        # a 15,000-link disconnected subtree is checked in linear time (16 s before)
+        built = node.proc.output().count('model built from robot_description')
+        big = with_disconnected_chain(planar_chain(3), 15_000)
+        rsp.publish(node_topic, String(data=big), LATCHED)
+        assert rsp.wait_for(
+            lambda: node.proc.output().count('model built from robot_description') > built, 15
+        ), node.proc.output()[-2000:]
+        # SIGTERM while the node parses a URDF of 40,000 links (seconds): ends within 1 s
+        huge = with_disconnected_chain(planar_chain(3), 40_000)
+        rsp.publish(node_topic, String(data=huge), LATCHED)
+        rsp.spin_for(0.5)
+        stopped = node.proc.stop(signal.SIGTERM)
+    finally:
+        rsp.close()
+        out = node.close()
+    rc, elapsed = stopped
+    assert rc == 0 and elapsed < 1.0, f'exit {rc} after {elapsed:.2f} s\n{out[-2000:]}'
+
+
+def test_joint_count_change_through_the_parameter(tmp_path):
+    pytest.importorskip('urdf_parser_py')
+    node = Node('idn_dof_param', '--params-file', chain_params(tmp_path, planar_chain(2)))
+    try:
+        assert node.proc.wait_for_output('ready', 30), node.proc.output()
+        check_outputs(node, 2, chain_model(2))
+        res = set_parameter(node, 'robot_description', planar_chain(3))
+        assert res.successful, res.reason
+        check_outputs(node, 3, chain_model(3))
+        assert set_parameter(node, 'friction.viscous', [0.1, 0.2, 0.3]).successful
+        res = set_parameter(node, 'robot_description', planar_chain(2))
+        assert not res.successful and 'friction.viscous: expected 2 values' in res.reason
+        check_outputs(node, 3, chain_model(3, [0.1, 0.2, 0.3]))
+    finally:
+        node.close()
+
+
+# ------------------------------------------------------------------ 8: after a flood
+def test_cpu_back_to_idle_soon_after_a_flood():
+    """Two processes flood joint_states for 5 s: 2 s after, the node is idle again (with the
+    EventsExecutor it drained one queued event per message received for seconds more)."""
+    node = Node('idn_aftermath')
+    flood = os.path.join(os.path.dirname(__file__), 'test_flood.py')
+    try:
+        assert node.proc.wait_for_output('ready', 60), node.proc.output()
+        pubs = [
+            subprocess.Popen(
+                [PYTHON, flood, '--publish', node.name, '--rate', '25000', '--duration', '5'],
+                stdout=subprocess.PIPE,
+                text=True,
+            )
+            for _ in range(2)
+        ]
+        sent = 0
+        for p in pubs:
+            out, _ = p.communicate(timeout=60)
+            sent += json.loads(out.strip().splitlines()[-1])['sent']
+        assert sent > 50_000, sent
+        node.probe.spin_for(2.0)
+        pid = node.proc.proc.pid
+        c0, t0 = cpu_seconds(pid), time.monotonic()
+        node.probe.spin_for(2.0)
+        busy = (cpu_seconds(pid) - c0) / (time.monotonic() - t0)
+        assert busy < 0.5, f'{100 * busy:.0f} % of a core 2-4 s after {sent} messages'
+        assert node.feedforward(PANDA, Q, timeout=5.0) is not None
+    finally:
+        node.close()
