@@ -134,6 +134,23 @@ class Node:
         assert self.probe.wait_for(find, timeout), 'no diagnostics: ' + self.proc.output()[-2000:]
         return box[0]
 
+    def rejected(self, reason: str, after: float = -1.0) -> int:
+        """``rejected.<reason>`` in the newest diagnostics received after ``after``."""
+        values = [v for t, v in self.diags if t > after][-1:]
+        return int(values[0].get(f'rejected.{reason}', 0)) if values else 0
+
+    def until_rejected(self, reason: str, send, timeout: float = 15.0) -> bool:
+        """Call ``send()`` (again every second: a huge best-effort message may be lost on the
+        way) until the node counts one more ``reason``."""
+        self.input_diagnostics(time.monotonic())
+        before = self.rejected(reason)
+        end = time.monotonic() + timeout
+        while time.monotonic() < end:
+            send()
+            if self.probe.wait_for(lambda: self.rejected(reason) > before, 1.0):
+                return True
+        return False
+
     def log_bytes(self) -> int:
         return os.path.getsize(self.proc.log.name)
 
@@ -171,19 +188,21 @@ def test_huge_joint_state_and_reference_cost_no_outage(panda):
     the next valid state answered at once (before: 50,000 names stalled the node 26 s)."""
     names = [f'wheel_{k}' for k in range(100_000)] + ['wheel_7']
     log0 = panda.log_bytes()
-    t0 = time.monotonic()
-    panda.publish(panda.js, joint_state(names, np.zeros(len(names)), stamp=time.time()))
-    assert panda.feedforward(PANDA, Q, timeout=5.0) is not None, panda.proc.output()[-2000:]
+    state = joint_state(names, np.zeros(len(names)))
+    assert panda.until_rejected(
+        'joint_states.duplicate_name', lambda: panda.publish(panda.js, state)
+    ), panda.proc.output()[-2000:]
+    assert panda.feedforward(PANDA, Q, timeout=3.0) is not None, panda.proc.output()[-2000:]
     point = JointTrajectoryPoint(positions=[0.0] * len(names))
-    panda.publish('reference', JointTrajectory(joint_names=names, points=[point]))
-    assert panda.feedforward(PANDA, Q, timeout=5.0) is not None, panda.proc.output()[-2000:]
-    values = panda.input_diagnostics(time.monotonic() + 0.3)
-    assert int(values['rejected.joint_states.duplicate_name']) >= 1
-    assert int(values['rejected.reference.duplicate_name']) >= 1
+    reference = JointTrajectory(joint_names=names, points=[point])
+    assert panda.until_rejected(
+        'reference.duplicate_name', lambda: panda.publish('reference', reference)
+    ), panda.proc.output()[-2000:]
+    assert panda.feedforward(PANDA, Q, timeout=3.0) is not None, panda.proc.output()[-2000:]
+    values = panda.input_diagnostics(time.monotonic())
     assert len(values['last_rejection.reference.duplicate_name']) < 1100
     assert "'wheel_7'" in values['last_rejection.joint_states.duplicate_name']
     assert panda.log_bytes() - log0 < 20_000  # the log lines name a few of the names only
-    assert time.monotonic() - t0 < 15.0
 
 
 # ------------------------------------------------------------------ 3: stamp lock-out
@@ -257,12 +276,15 @@ def test_many_huge_name_lists_leave_rss_bounded(panda):
     """64 JointStates of 10^5 names each (different lists): +250 MB that stayed, before."""
     panda.probe.spin_for(1.0)
     before = rss(panda.proc.proc.pid)
+    received = panda.input_diagnostics(time.monotonic())['joint_states.received']
     for k in range(64):
         names = [f'attack{k}_{i}' for i in range(100_000)] + [PANDA[0]]
-        msg = joint_state(names, np.zeros(len(names)), stamp=time.time())
+        msg = joint_state(names, np.zeros(len(names)))  # unstamped: accepted, joint 1 = 0
         panda.publish(panda.js, msg)
         panda.probe.spin_for(0.05)
     assert panda.feedforward(PANDA, Q, timeout=10.0) is not None
+    arrived = int(panda.input_diagnostics(time.monotonic())['joint_states.received'])
+    assert arrived - int(received) > 32, 'most of the huge messages were lost on the way'
     panda.probe.spin_for(2.0)  # the diagnostics timer gives freed memory back
     grown = rss(panda.proc.proc.pid) - before
     assert grown < 20 * MB, f'RSS grew by {grown / MB:.1f} MB'
@@ -277,11 +299,12 @@ def test_huge_names_and_parameter_values_are_clipped_and_rate_limited(panda):
 
     log0 = panda.log_bytes()
     names = ['n' * 1_000_000 + str(k) for k in range(8)]
+    state = joint_state(names, np.zeros(8))
     for _ in range(3):
-        panda.publish(panda.js, joint_state(names, np.zeros(8), stamp=time.time()))
-        panda.probe.spin_for(0.5)
+        assert panda.until_rejected(
+            'joint_states.no_model_joints', lambda: panda.publish(panda.js, state)
+        )
     values = panda.input_diagnostics(time.monotonic())
-    assert int(values['rejected.joint_states.no_model_joints']) >= 1
     assert max(len(v) for v in values.values()) < 1100
     # a string array: the reason quotes the value (5 MB)
     huge = Parameter('friction.viscous', value=['x'] * 1_000_000).to_parameter_msg()

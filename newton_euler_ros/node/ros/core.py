@@ -95,6 +95,7 @@ class InverseDynamicsCore:
         self._pending = None
         self.callback_error: Exception | None = None
         self.busy = False  # a callback of this node is running (a signal aborts it)
+        self.stopping = False  # a signal came (set by the handler in spin.py)
         self.trim_pending = False  # a large message was freed: release memory on the timer
         self.flat = self._declare()
         node.add_on_set_parameters_callback(self._abortable(self._on_set_parameters))
@@ -258,6 +259,8 @@ class InverseDynamicsCore:
         EventsExecutor only logs callback errors)."""
 
         def callback(*args):
+            if self.stopping:  # a signal came: start nothing new (a URDF parse takes seconds)
+                return
             self.busy = True
             try:
                 fn(*args)
@@ -276,6 +279,8 @@ class InverseDynamicsCore:
         aborts it (:func:`~newton_euler_ros.node.ros.spin.spin_until_shutdown`)."""
 
         def callback(*args):
+            if self.stopping:
+                return SetParametersResult(successful=False, reason='the node is shutting down')
             self.busy = True
             try:
                 return fn(*args)

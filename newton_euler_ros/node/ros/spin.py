@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import gc
 import os
 import signal
 import sys
@@ -67,6 +68,7 @@ def spin_until_shutdown(node) -> None:
 
 _SPINNING = [False]
 _CORE = [None]  # the core of the node being spun (its ``busy`` flag)
+_SIGNALLED = [False]
 
 
 def _on_signal(signum, frame):
@@ -75,7 +77,10 @@ def _on_signal(signum, frame):
     the spin loop. (Raised inside the EventsExecutor, a KeyboardInterrupt would only be logged
     as a callback error.) While one of the node's callbacks runs (parsing a huge URDF takes
     seconds), KeyboardInterrupt aborts it: the node ends within 1 s whatever it is doing."""
+    _SIGNALLED[0] = True
     core = _CORE[0]
+    if core is not None:
+        core.stopping = True
     if not _SPINNING[0] or (core is not None and core.busy):
         raise KeyboardInterrupt
 
@@ -108,6 +113,21 @@ def run(factory, args=None) -> int:
             if node is not None:
                 node.destroy_node()
             rclpy.try_shutdown()
+        if _SIGNALLED[0]:
+            node = None
+            _exit_now(rc)
         return rc
     except KeyboardInterrupt:  # signal during startup, before rclpy's handlers exist
         return 0
+
+
+def _exit_now(rc: int) -> None:
+    """End the process after a signal without the interpreter's teardown: node and context
+    are destroyed already, and tearing down numba/llvmlite and rclpy takes 0.6 + 0.25 s on the
+    shared test machine (a URDF node then needed 1.1-1.4 s to end on SIGTERM). The context
+    is destroyed first: that deletes the DDS participant and its shared-memory segments."""
+    gc.collect()  # the node's entities, so that nothing keeps the context in use
+    rclpy.get_default_context().destroy()
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(rc)
