@@ -578,7 +578,7 @@ def section(rep, quick: bool = False):
         'CPU: share of one core used by the node process (utime + stime from `/proc/<pid>/stat`) while it is '
         'fed; the benchmark process, which publishes and receives, runs on the other core. Both nodes use a '
         "`sensor_data` (best-effort) `joint_states` subscription; the echo node spins rclpy's default "
-        '`SingleThreadedExecutor`, the inverse-dynamics node too by default (see the executor rows). The '
+        '`SingleThreadedExecutor`, the inverse-dynamics node too (see the executor rows). The '
         'inverse-dynamics node also publishes effort command, gravity compensation and mass matrix per message. '
         "Start -> ready: launch to the process's `ready` log line (model loaded, JIT cache loaded, entities "
         'created); first output additionally waits for DDS discovery (the harness publishes at 20 Hz until '
@@ -621,7 +621,7 @@ def section(rep, quick: bool = False):
         rep.add(
             'The node on each executor (`NEWTON_EULER_EXECUTOR`), blocks alternating, 1 kHz for '
             'CPU and latency, 2 kHz for losses. The default is the `SingleThreadedExecutor`: '
-            "after a flood the `EventsExecutor` works through one queued event per message "
+            'after a flood the `EventsExecutor` works through one queued event per message '
             'received (an empty take for each one the depth-5 queue dropped), at 100 % CPU and '
             'with timers starved, for seconds to minutes; the `SingleThreadedExecutor` is idle '
             'at once. This is what that costs:',

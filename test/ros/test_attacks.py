@@ -31,7 +31,7 @@ import pytest
 pytestmark = pytest.mark.ros
 
 rclpy = pytest.importorskip('rclpy')
-from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
+from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402, I100
 from geometry_msgs.msg import WrenchStamped  # noqa: E402
 from rclpy.qos import DurabilityPolicy  # noqa: E402
 from rclpy.qos import QoSProfile  # noqa: E402
@@ -51,8 +51,8 @@ LATCHED = QoSProfile(
     reliability=ReliabilityPolicy.RELIABLE,
     durability=DurabilityPolicy.TRANSIENT_LOCAL,
 )
-#: a JointState stamped in 2038
-Y2038 = 2.2e9
+#: a stamp in 2036 (header.stamp.sec is an int32: 2.2e9 would wrap to a negative, unstamped)
+FAR_FUTURE = 2.1e9
 
 
 def rss(pid: int) -> int:
@@ -207,14 +207,14 @@ def test_huge_joint_state_and_reference_cost_no_outage(panda):
 
 # ------------------------------------------------------------------ 3: stamp lock-out
 def test_future_stamps_do_not_lock_out_the_real_source(panda):
-    """A second source stamping 2038 every 0.2 s: rejected (stamp_future); the real source,
+    """A second source stamping 2036 every 0.2 s: rejected (stamp_future); the real source,
     stamped by the clock, keeps getting answers."""
     answered, sent = 0, 0
     end = time.monotonic() + 3.0
     next_attack = 0.0
     while time.monotonic() < end:
         if time.monotonic() >= next_attack:
-            panda.publish(panda.js, joint_state(PANDA, Q + 0.3, np.zeros(7), Y2038))
+            panda.publish(panda.js, joint_state(PANDA, Q + 0.3, np.zeros(7), FAR_FUTURE))
             next_attack = time.monotonic() + 0.2
         sent += 1
         answered += panda.feedforward(PANDA, Q, timeout=0.5) is not None
@@ -230,10 +230,11 @@ def test_future_stamps_do_not_lock_out_the_real_source(panda):
 
 def test_future_wrench_stamp_does_not_lock_out_the_real_wrench(panda, panda_model):
     future, real = WrenchStamped(), WrenchStamped()
-    future.header.stamp.sec, future.wrench.force.x = int(Y2038), 40.0
+    future.header.stamp.sec, future.wrench.force.x = int(FAR_FUTURE), 40.0
     real.wrench.force.z = -20.0
-    panda.publish('contact_wrench', future)
-    panda.probe.spin_for(0.1)
+    assert panda.until_rejected(
+        'contact_wrench.stamp_future', lambda: panda.publish('contact_wrench', future)
+    )
     real.header.stamp.sec = int(time.time())
     panda.publish('contact_wrench', real)
     panda.probe.spin_for(0.1)
@@ -276,15 +277,21 @@ def test_many_huge_name_lists_leave_rss_bounded(panda):
     """64 JointStates of 10^5 names each (different lists): +250 MB that stayed, before."""
     panda.probe.spin_for(1.0)
     before = rss(panda.proc.proc.pid)
-    received = panda.input_diagnostics(time.monotonic())['joint_states.received']
-    for k in range(64):
-        names = [f'attack{k}_{i}' for i in range(100_000)] + [PANDA[0]]
-        msg = joint_state(names, np.zeros(len(names)))  # unstamped: accepted, joint 1 = 0
-        panda.publish(panda.js, msg)
-        panda.probe.spin_for(0.05)
+
+    def received():
+        return int(panda.input_diagnostics(time.monotonic())['joint_states.received'])
+
+    first, k = received(), 0
+    end = time.monotonic() + 60.0
+    # best effort: some are lost on the way; send new lists until 48 arrived (old: +160 MB)
+    while received() - first < 48 and time.monotonic() < end:
+        for _ in range(8):
+            names = [f'attack{k}_{i}' for i in range(100_000)] + [PANDA[0]]
+            panda.publish(panda.js, joint_state(names, np.zeros(len(names))))  # unstamped
+            panda.probe.spin_for(0.05)
+            k += 1
+    assert received() - first >= 48, f'{received() - first} of {k} huge messages arrived'
     assert panda.feedforward(PANDA, Q, timeout=10.0) is not None
-    arrived = int(panda.input_diagnostics(time.monotonic())['joint_states.received'])
-    assert arrived - int(received) > 32, 'most of the huge messages were lost on the way'
     panda.probe.spin_for(2.0)  # the diagnostics timer gives freed memory back
     grown = rss(panda.proc.proc.pid) - before
     assert grown < 20 * MB, f'RSS grew by {grown / MB:.1f} MB'

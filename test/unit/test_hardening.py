@@ -87,7 +87,8 @@ def test_description_with_another_joint_count_is_applied_completely(old, new, ro
 @pytest.mark.parametrize('route', ['topic', 'parameter'])
 def test_description_that_no_longer_fits_the_friction_lists_is_rejected(route):
     pytest.importorskip('urdf_parser_py')
-    lg = InverseDynamicsLogic(chain_flat(**{'friction.viscous': [0.5, 0.25]}), description=planar_chain(2))
+    flat = chain_flat(**{'friction.viscous': [0.5, 0.25]})
+    lg = InverseDynamicsLogic(flat, description=planar_chain(2))
     q, qd, before = run_state(lg, 2, 0.1)
     model = lg.model
     if route == 'topic':
@@ -169,12 +170,13 @@ def test_future_stamp_rejected_and_never_the_reference():
     lg = rr_logic()
     clock = 1000.0
     with pytest.raises(Rejected) as info:
-        lg.on_joint_state(names(2), [0.1, 0.2], [], 2.2e9, now=0.0, clock=clock)  # 2038
+        lg.on_joint_state(names(2), [0.1, 0.2], [], 2.2e9, now=0.0, clock=clock)  # in 2039
     assert info.value.reason == 'joint_states.stamp_future'
     assert lg.rejections == {'joint_states.stamp_future': 1}
     # the real source, stamped by the clock, is not "backwards" now
     for k in range(3):
-        out = lg.on_joint_state(names(2), [0.1, 0.2], [], clock + 0.01 * k, now=0.1 * k, clock=clock)
+        stamp = clock + 0.01 * k
+        out = lg.on_joint_state(names(2), [0.1, 0.2], [], stamp, now=0.1 * k, clock=clock)
         assert out is not None
     # within the tolerance (default 1 s) a stamp ahead of the clock is fine
     assert lg.on_joint_state(names(2), [0.1, 0.2], [], clock + 0.9, 0.35, clock=clock) is not None

@@ -165,7 +165,8 @@ class InverseDynamicsCore:
     def _parameters_rejected(self, key: str, reason: str) -> None:
         """Log a rejected parameter set at most once per second per parameter section (a
         bounded set of keys, whatever names the sets carry), like rejected messages."""
-        ok, suppressed = self.logic.limiter.allow(self.logic.parameter_reason(key), time.monotonic())
+        reason_key = self.logic.parameter_reason(key)
+        ok, suppressed = self.logic.limiter.allow(reason_key, time.monotonic())
         if ok:
             more = f' (+{suppressed} more since the last report)' if suppressed else ''
             self.log.warning(f'parameter change rejected: {reason}{more}')
