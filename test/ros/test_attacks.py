@@ -1,6 +1,6 @@
 """Attacks on a running node over real DDS: a changed joint count (topic and parameter),
 huge name lists, future stamps, absurd but finite values, memory and log amplification,
-SIGTERM during a long callback, and the CPU after a flood.
+SIGTERM during a long callback, and the node right after a flood.
 
 Most tests share one node on the embedded Panda (``panda``); every message they send is
 stamped with the wall clock (the node's ROS clock), so no test's stamps lock out another's.
@@ -421,16 +421,19 @@ def test_joint_count_change_through_the_parameter(tmp_path):
 
 
 # ------------------------------------------------------------------ 8: after a flood
-def test_cpu_back_to_idle_soon_after_a_flood():
-    """Two processes flood joint_states for 5 s: 2 s after, the node is idle again (with the
-    EventsExecutor it drained one queued event per message received for seconds more)."""
+def test_node_idle_soon_after_a_flood():
+    """Two processes flood joint_states for 10 s: the node answers at once, and 3 s later it
+    is idle (with the EventsExecutor it drained one queued event per message received, an
+    empty take for most, at 100 % of a core with its timers starved, for 10 s more; on this
+    shared machine it got 35-60 % of a core then, the idle node gets 1 %)."""
     node = Node('idn_aftermath')
     flood = os.path.join(os.path.dirname(__file__), 'test_flood.py')
     try:
         assert node.proc.wait_for_output('ready', 60), node.proc.output()
+        assert node.feedforward(PANDA, Q, timeout=20) is not None
         pubs = [
             subprocess.Popen(
-                [PYTHON, flood, '--publish', node.name, '--rate', '25000', '--duration', '5'],
+                [PYTHON, flood, '--publish', node.name, '--rate', '25000', '--duration', '10'],
                 stdout=subprocess.PIPE,
                 text=True,
             )
@@ -440,13 +443,15 @@ def test_cpu_back_to_idle_soon_after_a_flood():
         for p in pubs:
             out, _ = p.communicate(timeout=60)
             sent += json.loads(out.strip().splitlines()[-1])['sent']
-        assert sent > 50_000, sent
-        node.probe.spin_for(2.0)
+        ended = time.monotonic()
+        assert sent > 100_000, sent
+        assert node.feedforward(PANDA, Q, timeout=3.0) is not None, f'after {sent} messages'
+        node.input_diagnostics(ended, timeout=3.0)
+        node.probe.spin_for(max(0.0, ended + 3.0 - time.monotonic()))
         pid = node.proc.proc.pid
         c0, t0 = cpu_seconds(pid), time.monotonic()
-        node.probe.spin_for(2.0)
+        node.probe.spin_for(3.0)
         busy = (cpu_seconds(pid) - c0) / (time.monotonic() - t0)
-        assert busy < 0.5, f'{100 * busy:.0f} % of a core 2-4 s after {sent} messages'
-        assert node.feedforward(PANDA, Q, timeout=5.0) is not None
+        assert busy < 0.2, f'{100 * busy:.0f} % of a core 3-6 s after {sent} messages'
     finally:
         node.close()
