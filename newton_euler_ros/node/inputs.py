@@ -11,7 +11,7 @@ header stamps in seconds (``0`` = not stamped; only used to reject stamps going 
 
 from __future__ import annotations
 
-from collections import Counter
+from itertools import islice
 import math
 from typing import Any, Sequence
 
@@ -19,6 +19,7 @@ import numpy as np
 
 from .report import clip
 from .report import clip_items
+from .report import MAX_ITEMS
 
 __all__ = [
     'Rejected',
@@ -118,6 +119,15 @@ def _msg_rows(src, n: int) -> np.ndarray:
 PLAN_CACHE_BYTES = 1 << 20
 
 
+def _duplicates(names: Sequence[str], row_of: dict) -> str:
+    """The names given twice (``row_of``: name -> its last row), for a detail: a scan that
+    stops after the first few (O(n) at worst)."""
+    dup = (nm for k, nm in enumerate(names) if row_of[nm] != k)
+    extra = len(names) - len(row_of)  # repeats: the scan ends after the first few of them
+    shown = dict.fromkeys(islice(dup, min(extra, MAX_ITEMS)))
+    return f'{clip_items(shown)} given twice ({extra} repeated)'
+
+
 def _plan_bytes(key: tuple) -> int:
     """Estimated bytes a cached plan for ``key`` keeps alive: per name its characters plus the
     str object, the tuple slot and two int64 index entries (about 90 bytes)."""
@@ -210,22 +220,20 @@ class JointStateMerger:
         """The checks that depend on the names only, and the mapping (cached per name tuple):
         ``(model indices, message rows or None when they are 0..n-1, target index, all joints?)``.
         """
-        names = list(key)
-        if len(set(names)) != len(names):  # O(n); the duplicates are listed only when present
-            dup = sorted(x for x, c in Counter(names).items() if c > 1)
-            raise Rejected(
-                'joint_states.duplicate_name', f'name: {clip_items(dup, len(dup))} given twice'
-            )
-        rows = [(self.index[nm], k) for k, nm in enumerate(names) if nm in self.index]
+        row_of = dict(zip(key, range(len(key))))  # at C speed; every check below is O(dof)
+        if len(row_of) != len(key):
+            raise Rejected('joint_states.duplicate_name', f'name: {_duplicates(key, row_of)}')
+        rows = sorted((row_of[nm], i) for i, nm in enumerate(self.names) if nm in row_of)
+        rows = [(i, k) for k, i in rows]  # (model index, message row), in message order
         if not rows:
             raise Rejected(
                 'joint_states.no_model_joints',
                 f'name: none of the model joints {clip_items(self.names, len(self.names))} '
-                f'in {clip_items(names, len(names))}',
+                f'in {clip_items(key, len(key))}',
             )
         idx = np.fromiter((i for i, _ in rows), dtype=int, count=len(rows))
         src = np.fromiter((k for _, k in rows), dtype=int, count=len(rows))
-        if len(rows) == len(names):
+        if len(rows) == len(key):
             src = None  # every name is a model joint: rows are 0..n-1
         in_order = len(rows) == len(self.names) and src is None and key == self.names
         sel = slice(None) if in_order else idx
@@ -287,18 +295,18 @@ def validate_reference(
     names = list(joint_names)
     if not points:
         raise Rejected('reference.no_points', 'points: empty')
-    position = {nm: k for k, nm in enumerate(names)}  # every check below: O(len(names))
+    position = dict(zip(names, range(len(names))))  # at C speed; the checks below are O(dof)
     if len(position) != len(names):
-        dup = sorted(x for x, c in Counter(names).items() if c > 1)
-        raise Rejected('reference.duplicate_name', f'joint_names: {clip_items(dup, len(dup))}')
-    index = {nm: i for i, nm in enumerate(model_names)}
-    unknown = [nm for nm in names if nm not in index]
+        raise Rejected('reference.duplicate_name', f'joint_names: {_duplicates(names, position)}')
+    missing = [nm for nm in model_names if nm not in position]
+    unknown = len(names) - (len(model_names) - len(missing))
     if unknown:
+        index = set(model_names)
+        first = islice((nm for nm in names if nm not in index), MAX_ITEMS)
         raise Rejected(
             'reference.unknown_name',
-            f'joint_names: {clip_items(unknown, len(unknown))} not in the model',
+            f'joint_names: {clip_items(first, unknown)} not in the model',
         )
-    missing = [nm for nm in model_names if nm not in position]
     if missing:
         raise Rejected(
             'reference.missing_joints', f'joint_names: {clip_items(missing, len(missing))} missing'

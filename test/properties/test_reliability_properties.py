@@ -24,6 +24,7 @@ import math
 import os
 from pathlib import Path
 import re
+import time
 from types import SimpleNamespace
 
 from helpers.strategies import _six
@@ -484,6 +485,9 @@ class FakeNode:
     def get_name(self):
         return 'fake'
 
+    def get_clock(self):  # the ROS clock future stamps are judged against: the wall clock
+        return SimpleNamespace(now=lambda: SimpleNamespace(nanoseconds=time.time_ns()))
+
     def has_parameter(self, name):
         return name in self.declared
 
@@ -630,6 +634,14 @@ def test_every_rejection_reason_happens_and_is_counted():
             'contact_wrench.stamp_backwards',
         ),
         (
+            lambda: logic.on_joint_state(J, [0.1, 0.2], [], 9.0, 0.1, clock=6.0),
+            'joint_states.stamp_future',
+        ),
+        (
+            lambda: logic.on_wrench((1, 0, 0), (0, 0, 0), '', 9.0, 0.1, clock=6.0),
+            'contact_wrench.stamp_future',
+        ),
+        (
             lambda: logic.on_description("<robot name='broken'><link name='base'/></robot>"),
             'robot_description.invalid',
         ),
@@ -639,9 +651,13 @@ def test_every_rejection_reason_happens_and_is_counted():
             fn()
         assert exc.value.reason == reason, (reason, exc.value)
     assert logic.model.name == 'rr'  # the bad description left the model running
-    # a valid message whose torques overflow: the last guard, nothing returned
+    # valid messages whose torques overflow / are absurd: the last guard, nothing returned
     n_out = logic.outputs
-    assert logic.on_joint_state(J, [0.1, 0.2], [1e160, 1e160], 7.0, 0.2) is None
+    with pytest.raises(Rejected, match='output.non_finite'):
+        logic.on_joint_state(J, [0.1, 0.2], [1e160, 1e160], 7.0, 0.2)
+    logic.on_wrench((1e300, 0, 0), (0, 0, 0), '', 3.0, 0.2)
+    with pytest.raises(Rejected, match='output.implausible'):
+        logic.on_joint_state(J, [0.1, 0.2], [0.0, 0.0], 8.0, 0.2)
     assert logic.outputs == n_out and logic.last is ok
     assert set(logic.rejections) == set(REJECTION_REASONS), set(REJECTION_REASONS) ^ set(
         logic.rejections
