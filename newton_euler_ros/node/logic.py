@@ -314,7 +314,7 @@ class InverseDynamicsLogic:
             contact, csrc = self.wrench[0], 'topic'
         mass_due = self._mass_counter + 1 >= st.mass_matrix_decimation or self._last_mass is None
         # absurd but finite inputs overflow inside the kernels: no numpy warning on stderr, the
-        # result is checked below
+        # result is checked below (errstate and the checks: ~3 of the ~20 us of this call)
         with np.errstate(all='ignore'):
             tau = dynamics.inverse_dynamics(model, qf, qdf, qddf, contact=contact)
             grav = dynamics.gravity_torques(model, q)
@@ -396,8 +396,7 @@ class InverseDynamicsLogic:
         """The rate-limiter key of a rejected parameter set naming ``key``: its section or
         setting (a bounded set, whatever names the rejected sets carry)."""
         section = key.split('.', 1)[0]
-        known = section in MODEL_SECTIONS or section in ('robot', 'robot_description')
-        if known or key in WRITABLE_SETTINGS or key in READONLY_SETTINGS:
+        if section in MODEL_SECTIONS or key in WRITABLE_SETTINGS or key in READONLY_SETTINGS:
             return f'parameters.{section}'
         return 'parameters.other'
 

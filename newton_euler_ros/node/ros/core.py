@@ -35,6 +35,7 @@ from ..memory import large
 from ..memory import release_free_memory
 from ..report import clip
 from ..report import clip_items
+from ..report import ITEM_CHARS
 from ..settings import ROS_PARAMETERS
 from ..settings import SETTINGS_DEFAULTS
 from ... import dynamics
@@ -242,7 +243,7 @@ class InverseDynamicsCore:
         m = self.logic.model
         s = m.summary()
         self.log.info(
-            f"{what}: {clip_items([s['name']])} ({self.logic.settings.source}), {m.dof} joints "
+            f"{what}: {clip(s['name'], ITEM_CHARS)!r} ({self.logic.settings.source}), {m.dof} joints "
             f'{clip_items(m.joint_names, m.dof)}, total mass {m.total_mass:.4g} kg, '
             f'dynamics {dynamics.jit_status()}'
         )
