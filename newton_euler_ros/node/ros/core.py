@@ -178,7 +178,7 @@ class InverseDynamicsCore:
         try:
             logic = InverseDynamicsLogic(self.flat)
         except ModelError as exc:
-            return str(exc)
+            return clip(str(exc))  # logged: a value in it may be huge
         node = self.node
         self.logic = logic
         st = logic.settings
