@@ -300,16 +300,17 @@ def test_many_huge_name_lists_leave_rss_bounded(panda):
 # ------------------------------------------------------------------ 6: logs and diagnostics
 def test_huge_names_and_parameter_values_are_clipped_and_rate_limited(panda):
     """Eight 1 MB joint names (an 8 MB log line per second before) and 20 parameter sets of
-    a 10^6-element array (5 MB of log each before)."""
+    a 10^6-element string array (5 MB of log each before)."""
     from rcl_interfaces.srv import SetParameters
     from rclpy.parameter import Parameter
 
     log0 = panda.log_bytes()
     names = ['n' * 1_000_000 + str(k) for k in range(8)]
-    state = joint_state(names, np.zeros(8))
+    # on ~/reference (reliable): an 8 MB best-effort JointState is often lost on the way
+    reference = JointTrajectory(joint_names=names, points=[JointTrajectoryPoint()])
     for _ in range(3):
         assert panda.until_rejected(
-            'joint_states.no_model_joints', lambda: panda.publish(panda.js, state)
+            'reference.unknown_name', lambda: panda.publish('reference', reference)
         )
     values = panda.input_diagnostics(time.monotonic())
     assert max(len(v) for v in values.values()) < 1100
