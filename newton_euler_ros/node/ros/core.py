@@ -242,8 +242,9 @@ class InverseDynamicsCore:
     def _log_model(self, what: str) -> None:
         m = self.logic.model
         s = m.summary()
+        name = clip(s['name'], ITEM_CHARS)
         self.log.info(
-            f"{what}: {clip(s['name'], ITEM_CHARS)!r} ({self.logic.settings.source}), {m.dof} joints "
+            f'{what}: {name!r} ({self.logic.settings.source}), {m.dof} joints '
             f'{clip_items(m.joint_names, m.dof)}, total mass {m.total_mass:.4g} kg, '
             f'dynamics {dynamics.jit_status()}'
         )
