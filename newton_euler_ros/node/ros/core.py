@@ -39,6 +39,11 @@ from ..config_checks import unknown_parameter_warnings
 from ..diagnostics import RateLimiter
 from ..inputs import Rejected
 from ..logic import InverseDynamicsLogic
+from ..memory import large
+from ..memory import release_free_memory
+from ..report import clip
+from ..report import clip_items
+from ..report import ITEM_CHARS
 from ..settings import check_parameter
 from ..settings import known_parameter
 from ..settings import MODEL_DEFAULTS
@@ -59,6 +64,8 @@ _STALE_CHECK_PERIOD = 0.02
 #: seconds between two console warnings of one kind about the input (waiting, stale)
 _INPUT_WARNING_PERIOD = 5.0
 _INT64 = 2**63 - 1
+#: model warnings / notes logged at most (the rest: in /diagnostics, also bounded)
+MODEL_LINES = 20
 
 
 def _range_text(spec: Setting) -> str:
@@ -170,8 +177,11 @@ class InverseDynamicsCore:
         #: robot.* and fixed settings are read-only parameters (the lifecycle node: False,
         #: they may change while it is unconfigured; the callback refuses them once configured)
         self.structure_read_only = structure_read_only
+        self.busy = False  # a callback of this node is running (a signal aborts it)
+        self.stopping = False  # a signal came (set by the handler in spin.py)
+        self.trim_pending = False  # a large message was freed: release memory on the timer
         self.flat = self._declare()
-        node.add_on_set_parameters_callback(self._on_set_parameters)
+        node.add_on_set_parameters_callback(self._abortable(self._on_set_parameters))
         node.add_post_set_parameters_callback(self._post_set_parameters)
 
     # ------------------------------------------------------------------ parameters
@@ -290,8 +300,9 @@ class InverseDynamicsCore:
         try:
             proposal = self.logic.propose(changes)
         except ModelError as exc:
-            self.log.warning(f'parameter change rejected: {exc}')
-            return SetParametersResult(successful=False, reason=str(exc))
+            reason = clip(str(exc))  # the value in it may be a 10^6-element array
+            self._parameters_rejected(exc.key, reason)
+            return SetParametersResult(successful=False, reason=reason)
         self._pending = ('proposal', proposal)
         return SetParametersResult(successful=True)
 
@@ -305,7 +316,17 @@ class InverseDynamicsCore:
             return
         self.logic.apply(value)  # one assignment each: the next message sees the whole change
         self.flat = dict(value.flat)
-        self.log.info(f"parameters applied: {', '.join(p.name for p in params)}")
+        names = [p.name for p in params]
+        self.log.info(f'parameters applied: {clip_items(names, len(names))}')
+
+    def _parameters_rejected(self, key: str, reason: str) -> None:
+        """Log a rejected parameter set at most once per second per parameter section (a
+        bounded set of keys, whatever names the sets carry), like rejected messages."""
+        reason_key = self.logic.parameter_reason(key)
+        ok, suppressed = self.logic.limiter.allow(reason_key, time.monotonic())
+        if ok:
+            more = f' (+{suppressed} more since the last report)' if suppressed else ''
+            self.log.warning(f'parameter change rejected: {reason}{more}')
 
     # ------------------------------------------------------------------ lifecycle
     def configure(self, *, wait_for_description: bool = False) -> str | None:
@@ -318,7 +339,7 @@ class InverseDynamicsCore:
         try:
             logic = InverseDynamicsLogic(self.flat)
         except ModelError as exc:
-            return str(exc)
+            return clip(str(exc))  # logged: a value in it may be huge
         node = self.node
         self.logic = logic
         st = logic.settings
@@ -334,8 +355,10 @@ class InverseDynamicsCore:
             node.create_subscription(
                 Float64MultiArray, '~/desired_accelerations', self._cb(self._on_accelerations), 10
             ),
+            # depth 1: only the newest reference is used, and the middleware keeps a buffer
+            # as large as the largest message per slot of the queue
             node.create_subscription(
-                JointTrajectory, '~/reference', self._cb(self._on_reference), 10
+                JointTrajectory, '~/reference', self._cb(self._on_reference), 1
             ),
             node.create_subscription(
                 WrenchStamped, '~/contact_wrench', self._cb(self._on_wrench), 10
@@ -415,15 +438,16 @@ class InverseDynamicsCore:
     def _log_model(self, what: str) -> None:
         m = self.logic.model
         s = m.summary()
+        name = clip(s['name'], ITEM_CHARS)
         self.log.info(
-            f"{what}: '{s['name']}' ({self.logic.settings.source}), {m.dof} joints "
-            f'{list(m.joint_names)}, total mass {m.total_mass:.4g} kg, dynamics '
-            f'{dynamics.jit_status()}'
+            f'{what}: {name!r} ({self.logic.settings.source}), {m.dof} joints '
+            f'{clip_items(m.joint_names, m.dof)}, total mass {m.total_mass:.4g} kg, '
+            f'dynamics {dynamics.jit_status()}'
         )
-        for w in m.warnings:
-            self.log.warning(f'model: {w}')
-        for n in m.notes:
-            self.log.info(f'model: {n}')
+        for w in m.warnings[:MODEL_LINES]:  # texts from the URDF: clipped, and not thousands
+            self.log.warning(f'model: {clip(w)}')
+        for n in m.notes[:MODEL_LINES]:
+            self.log.info(f'model: {clip(n)}')
 
     # ------------------------------------------------------------------ inputs
     def _cb(self, fn):
@@ -438,6 +462,9 @@ class InverseDynamicsCore:
         """
 
         def callback(*args):
+            if self.stopping:  # a signal came: start nothing new (a URDF parse takes seconds)
+                return
+            self.busy = True
             try:
                 fn(*args)
             except KeyboardInterrupt as exc:
@@ -445,6 +472,23 @@ class InverseDynamicsCore:
             except Exception as exc:
                 if self.node.context.ok():
                     self.callback_error = exc
+            finally:
+                self.busy = False
+
+        return callback
+
+    def _abortable(self, fn):
+        """``fn`` (a parameter callback) marked busy like a :meth:`_cb` callback: a signal
+        aborts it (:func:`~newton_euler_ros.node.ros.spin.spin_until_shutdown`)."""
+
+        def callback(*args):
+            if self.stopping:
+                return SetParametersResult(successful=False, reason='the node is shutting down')
+            self.busy = True
+            try:
+                return fn(*args)
+            finally:
+                self.busy = False
 
         return callback
 
@@ -452,15 +496,22 @@ class InverseDynamicsCore:
         ok, suppressed = self.logic.limiter.allow(exc.reason, now)
         if ok:
             more = f' (+{suppressed} more since the last report)' if suppressed else ''
-            self.log.warning(
-                f"rejected {exc.reason.split('.')[0]} message ({exc.reason}): {exc.detail}{more}"
-            )
+            topic = exc.reason.split('.')[0]
+            what = 'not published' if topic == 'output' else f'rejected {topic} message'
+            self.log.warning(f'{what} ({exc.reason}): {exc.detail}{more}')
+
+    def _clock_s(self) -> float:
+        """The node's ROS clock [s] (sim time with use_sim_time): future stamps are judged
+        against it."""
+        return self.node.get_clock().now().nanoseconds * 1e-9
 
     def _on_joint_state(self, msg: JointState) -> None:
         now = time.monotonic()
+        self.trim_pending |= large(len(msg.name))
+        stamp = _stamp_s(msg.header.stamp)
         try:
             out = self.logic.on_joint_state(
-                msg.name, msg.position, msg.velocity, _stamp_s(msg.header.stamp), now
+                msg.name, msg.position, msg.velocity, stamp, now, clock=self._clock_s()
             )
         except Rejected as exc:
             self._rejected(exc, now)
@@ -470,6 +521,7 @@ class InverseDynamicsCore:
 
     def _on_accelerations(self, msg: Float64MultiArray) -> None:
         now = time.monotonic()
+        self.trim_pending |= large(len(msg.data))
         try:
             self.logic.on_accelerations(msg.data, now)
         except Rejected as exc:
@@ -477,6 +529,7 @@ class InverseDynamicsCore:
 
     def _on_reference(self, msg: JointTrajectory) -> None:
         now = time.monotonic()
+        self.trim_pending |= large(len(msg.points), len(msg.joint_names))
         try:
             self.logic.on_reference(msg.joint_names, msg.points, now)
         except Rejected as exc:
@@ -492,11 +545,13 @@ class InverseDynamicsCore:
                 msg.header.frame_id,
                 _stamp_s(msg.header.stamp),
                 now,
+                clock=self._clock_s(),
             )
         except Rejected as exc:
             self._rejected(exc, now)
 
     def _on_description(self, msg: String) -> None:
+        self.trim_pending |= large(len(msg.data) // 100)
         try:
             model = self.logic.on_description(msg.data)
         except Rejected as exc:
@@ -565,6 +620,9 @@ class InverseDynamicsCore:
             )
 
     def _publish_diagnostics(self) -> None:
+        if self.trim_pending:  # here, not per message: about 20 ms after a 10^5-point message
+            self.trim_pending = False
+            release_free_memory()
         if not self.active or self.logic is None:
             return
         self._warn_about_input()
