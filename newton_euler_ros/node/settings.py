@@ -222,6 +222,7 @@ SETTINGS: tuple[Setting, ...] = (
         '[s] a joint_states or contact_wrench header stamp further ahead of the node clock '
         '(ROS time; sim time with use_sim_time) is rejected (stamp_future)',
         minimum=0.0,
+        maximum=3600.0,
     ),
     Setting(
         'output_limit',
@@ -231,6 +232,7 @@ SETTINGS: tuple[Setting, ...] = (
         '[N·m | N] torques above it are not published (output.implausible); 0: 1000 x the '
         'largest effort limit, or 1e6 when no limit is known',
         minimum=0.0,
+        maximum=1e12,
     ),
     Setting('publish_feedforward', True, bool, True, 'publish ~/feedforward'),
     Setting('publish_effort_command', True, bool, True, 'publish ~/effort_command'),
