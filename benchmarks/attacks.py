@@ -1,5 +1,6 @@
 #!/usr/bin/env python3
-"""What the attacks of ``test/ros/test_attacks.py`` cost the node, as figures (not asserted).
+"""
+What the attacks of ``test/ros/test_attacks.py`` cost the node, as figures (not asserted).
 
 * outage: one JointState / JointTrajectory with 10^5 names and one duplicate, in this process:
   deserialisation alone, and deserialisation + the node's callback [ms];

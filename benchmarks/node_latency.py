@@ -367,9 +367,13 @@ EXECUTORS = ('single', 'events')
 
 
 def executor_rows(bench, logdir: Path, quick: bool) -> list:
-    """The node on each executor, blocks alternating (1 kHz for latency and CPU, 2 kHz for
+    """
+    Measure the node on each executor.
+
+    The node on each executor, blocks alternating (1 kHz for latency and CPU, 2 kHz for
     losses): what the SingleThreadedExecutor (the default: it recovers from a flood at once)
-    costs against the EventsExecutor (which drains one queued event per message received)."""
+    costs against the EventsExecutor (which drains one queued event per message received).
+    """
     procs = {}
     try:
         for ex in EXECUTORS:
@@ -596,14 +600,15 @@ def section(rep, quick: bool = False):
     lost_n, lost_e = n['sent2k'] - n['recv2k'], e['sent2k'] - e['recv2k']
     rep.add(
         '',
-        'CPU: share of one core used by the node process (utime + stime from `/proc/<pid>/stat`) while it is '
-        'fed; the benchmark process, which publishes and receives, runs on the other core. Both nodes use a '
-        "`sensor_data` (best-effort) `joint_states` subscription; the echo node spins rclpy's default "
-        '`SingleThreadedExecutor`, the inverse-dynamics node too (see the executor rows). The '
-        'inverse-dynamics node also publishes effort command, gravity compensation and mass matrix per message. '
-        "Start -> ready: launch to the process's `ready` log line (model loaded, JIT cache loaded, entities "
-        'created); first output additionally waits for DDS discovery (the harness publishes at 20 Hz until '
-        'the first answer).',
+        'CPU: share of one core used by the node process (utime + stime from `/proc/<pid>/stat`) '
+        'while it is fed; the benchmark process, which publishes and receives, runs on the other '
+        'core. Both nodes use a `sensor_data` (best-effort) `joint_states` subscription; the echo '
+        "node spins rclpy's default `SingleThreadedExecutor`, the inverse-dynamics node too (see "
+        'the executor rows). The inverse-dynamics node also publishes effort command, gravity '
+        "compensation and mass matrix per message. Start -> ready: launch to the process's "
+        '`ready` log line (model loaded, JIT cache loaded, entities created); first output '
+        'additionally waits for DDS discovery (the harness publishes at 20 Hz until the first '
+        'answer).',
         '',
     )
     if r.get('profile'):
@@ -622,10 +627,11 @@ def section(rep, quick: bool = False):
             *_table(['part', 'us per message'], [[a, f'{b:.1f}'] for a, b in r['profile']]), ''
         )
         rep.add(
-            "The rest of the node's CPU per message is rclpy and Fast DDS: the executor's wake-up, take and "
-            'deserialize, and the DDS threads (shared-memory receive, context switches). The echo node pays this '
-            'too; its `SingleThreadedExecutor` rebuilds the wait set in Python over every entity on each wake-up, '
-            'the `EventsExecutor` does not (see the variants and the executor rows below).',
+            "The rest of the node's CPU per message is rclpy and Fast DDS: the executor's "
+            'wake-up, take and deserialize, and the DDS threads (shared-memory receive, context '
+            'switches). The echo node pays this too; its `SingleThreadedExecutor` rebuilds the '
+            'wait set in Python over every entity on each wake-up, the `EventsExecutor` does not '
+            '(see the variants and the executor rows below).',
             '',
         )
     if r.get('variants'):

@@ -201,11 +201,13 @@ class _Tree:
         self._check_no_cycle()
 
     def _check_no_cycle(self) -> None:
-        """A cycle without a double parent: a chain of parents that never reaches a root.
+        """
+        Reject a cycle without a double parent: a chain of parents that never reaches a root.
 
         Every link has at most one parent here, so walking up from each link once and
         marking what is known to reach a root makes this O(links) (walking up from every
-        link anew took 16 s for a 15,000-link chain)."""
+        link anew took 16 s for a 15,000-link chain).
+        """
         rooted = set()  # links whose chain of parents ends at a root
         for start in self.links:
             walk = []

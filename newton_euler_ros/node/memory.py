@@ -1,4 +1,5 @@
-"""Giving freed memory back to the operating system after a huge input message.
+"""
+Giving freed memory back to the operating system after a huge input message.
 
 A JointState with 10^5 names or a JointTrajectory with 10^5 points becomes 10^5 Python
 objects and a payload buffer of tens of MB in the middleware; once it is processed and freed,
@@ -22,7 +23,7 @@ _LIBC: list = []
 
 
 def large(*sizes: int) -> bool:
-    """True if one of the element counts ``sizes`` exceeds :data:`LARGE_MESSAGE`."""
+    """Tell whether one of the element counts ``sizes`` exceeds :data:`LARGE_MESSAGE`."""
     return max(sizes, default=0) > LARGE_MESSAGE
 
 

@@ -1,4 +1,5 @@
-"""Bounded text for everything the node logs or reports: :func:`clip`.
+"""
+Bounded text for everything the node logs or reports: :func:`clip`.
 
 Names, values and reasons in log lines, ``/diagnostics`` and parameter-service responses come
 from other processes (joint names of a JointState, a URDF, a parameter value); a message with
@@ -22,8 +23,12 @@ MAX_ITEMS = 8
 
 
 def clip(text: str, limit: int = DETAIL_CHARS) -> str:
-    """``text`` if it has at most ``limit`` characters, else its first ``limit`` characters
-    followed by ``... [N chars]`` stating the total length."""
+    """
+    Clip ``text`` to ``limit`` characters.
+
+    ``text`` if it has at most ``limit`` characters, else its first ``limit`` characters
+    followed by ``... [N chars]`` stating the total length.
+    """
     text = str(text)
     if len(text) <= limit:
         return text
@@ -31,8 +36,12 @@ def clip(text: str, limit: int = DETAIL_CHARS) -> str:
 
 
 def clip_items(items: Iterable, total: int | None = None, limit: int = MAX_ITEMS) -> str:
-    """A list of names for a detail: the first ``limit`` items, each :func:`clip`-ped to
-    :data:`ITEM_CHARS` and quoted (``repr``), and how many there are (``total``, if known)."""
+    """
+    Format a list of names for a detail.
+
+    A list of names for a detail: the first ``limit`` items, each :func:`clip`-ped to
+    :data:`ITEM_CHARS` and quoted (``repr``), and how many there are (``total``, if known).
+    """
     shown = [
         repr(clip(x, ITEM_CHARS)) if isinstance(x, str) else clip(repr(x), ITEM_CHARS)
         for x in islice(items, limit)

@@ -6,8 +6,12 @@ ZERO_INERTIA = 'ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"'
 
 
 def planar_chain(n: int, mass: float = 1.0, effort: float = 50.0) -> str:
-    """``n`` revolute joints about z, links 1 m apart with point masses ``mass`` at their
-    tips, from link ``base`` to link ``tip`` (the same chain ends for every ``n``)."""
+    """
+    Build the URDF of a planar chain of ``n`` revolute joints.
+
+    ``n`` revolute joints about z, links 1 m apart with point masses ``mass`` at their
+    tips, from link ``base`` to link ``tip`` (the same chain ends for every ``n``).
+    """
     parts = ['<?xml version="1.0"?>', f'<robot name="chain{n}">', '<link name="base"/>']
     parent = 'base'
     for i in range(1, n + 1):

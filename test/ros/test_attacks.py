@@ -1,4 +1,7 @@
-"""Attacks on a running node over real DDS: a changed joint count (topic and parameter),
+"""
+Attack a running node over real DDS.
+
+Attacks on a running node over real DDS: a changed joint count (topic and parameter),
 huge name lists, future stamps, absurd but finite values, memory and log amplification,
 SIGTERM during a long callback, and the node right after a flood.
 
@@ -124,7 +127,7 @@ class Node:
         return box[0] if box else None
 
     def input_diagnostics(self, after: float, timeout: float = 5.0) -> dict:
-        """The node's ``input`` diagnostics values, the first received after ``after``."""
+        """Return the node's ``input`` diagnostics values, the first received after ``after``."""
         box = []
 
         def find():
@@ -140,8 +143,12 @@ class Node:
         return int(values[0].get(f'rejected.{reason}', 0)) if values else 0
 
     def until_rejected(self, reason: str, send, timeout: float = 15.0) -> bool:
-        """Call ``send()`` (again every second: a huge best-effort message may be lost on the
-        way) until the node counts one more ``reason``."""
+        """
+        Call ``send()`` until the node counts one more ``reason``.
+
+        Call ``send()`` (again every second: a huge best-effort message may be lost on the
+        way) until the node counts one more ``reason``.
+        """
         self.input_diagnostics(time.monotonic())
         before = self.rejected(reason)
         end = time.monotonic() + timeout
@@ -184,8 +191,12 @@ def panda_model():
 
 # ------------------------------------------------------------------ 2: huge name lists
 def test_huge_joint_state_and_reference_cost_no_outage(panda):
-    """10^5 names and one duplicate on joint_states, then on ~/reference: each rejected and
-    the next valid state answered at once (before: 50,000 names stalled the node 26 s)."""
+    """
+    Check that huge name lists are rejected without an outage.
+
+    10^5 names and one duplicate on joint_states, then on ~/reference: each rejected and
+    the next valid state answered at once (before: 50,000 names stalled the node 26 s).
+    """
     names = [f'wheel_{k}' for k in range(100_000)] + ['wheel_7']
     log0 = panda.log_bytes()
     state = joint_state(names, np.zeros(len(names)))
@@ -207,8 +218,12 @@ def test_huge_joint_state_and_reference_cost_no_outage(panda):
 
 # ------------------------------------------------------------------ 3: stamp lock-out
 def test_future_stamps_do_not_lock_out_the_real_source(panda):
-    """A second source stamping 2036 every 0.2 s: rejected (stamp_future); the real source,
-    stamped by the clock, keeps getting answers."""
+    """
+    Check that future stamps do not lock out the real source.
+
+    A second source stamping 2036 every 0.2 s: rejected (stamp_future); the real source,
+    stamped by the clock, keeps getting answers.
+    """
     answered, sent = 0, 0
     end = time.monotonic() + 3.0
     next_attack = 0.0
@@ -251,9 +266,13 @@ def test_future_wrench_stamp_does_not_lock_out_the_real_wrench(panda, panda_mode
 
 # ------------------------------------------------------------------ 4: absurd values
 def test_absurd_values_are_not_published_and_are_logged(panda):
-    """A contact wrench of 1e308 (finite torques of ~1e308 before), then accelerations of
+    """
+    Check that absurd values are not published and are logged.
+
+    A contact wrench of 1e308 (finite torques of ~1e308 before), then accelerations of
     1e308 (non-finite torques, silent before): nothing published, a warning each, no numpy
-    warning on stderr (checked when the node stops)."""
+    warning on stderr (checked when the node stops).
+    """
     huge = WrenchStamped()
     huge.wrench.force.x = 1e308
     panda.publish('contact_wrench', huge)
@@ -299,8 +318,12 @@ def test_many_huge_name_lists_leave_rss_bounded(panda):
 
 # ------------------------------------------------------------------ 6: logs and diagnostics
 def test_huge_names_and_parameter_values_are_clipped_and_rate_limited(panda):
-    """Eight 1 MB joint names (an 8 MB log line per second before) and 20 parameter sets of
-    a 10^6-element string array (5 MB of log each before)."""
+    """
+    Check that huge names and parameter values are clipped and rate-limited.
+
+    Eight 1 MB joint names (an 8 MB log line per second before) and 20 parameter sets of
+    a 10^6-element string array (5 MB of log each before).
+    """
     from rcl_interfaces.srv import SetParameters
     from rclpy.parameter import Parameter
 
@@ -423,10 +446,14 @@ def test_joint_count_change_through_the_parameter(tmp_path):
 
 # ------------------------------------------------------------------ 8: after a flood
 def test_node_idle_soon_after_a_flood():
-    """Two processes flood joint_states for 10 s: the node answers at once, and 3 s later it
+    """
+    Check that the node is idle soon after a flood.
+
+    Two processes flood joint_states for 10 s: the node answers at once, and 3 s later it
     is idle (with the EventsExecutor it drained one queued event per message received, an
     empty take for most, at 100 % of a core with its timers starved, for 10 s more; on this
-    shared machine it got 35-60 % of a core then, the idle node gets 1 %)."""
+    shared machine it got 35-60 % of a core then, the idle node gets 1 %).
+    """
     node = Node('idn_aftermath')
     flood = os.path.join(os.path.dirname(__file__), 'test_flood.py')
     try:

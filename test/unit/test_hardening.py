@@ -1,5 +1,9 @@
-"""The node logic under attack, without ROS: a changed joint count, inputs whose checks must
-stay linear, future stamps, absurd but finite values, bounded caches and clipped details."""
+"""
+Test the node logic under attack, without ROS.
+
+The node logic under attack, without ROS: a changed joint count, inputs whose checks must
+stay linear, future stamps, absurd but finite values, bounded caches and clipped details.
+"""
 
 from __future__ import annotations
 

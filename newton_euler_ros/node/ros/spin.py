@@ -16,7 +16,10 @@ from ...model import ModelError
 
 
 def _make_executor():
-    """rclpy's SingleThreadedExecutor; the EventsExecutor with ``NEWTON_EULER_EXECUTOR=events``.
+    """
+    Make the executor.
+
+    rclpy's SingleThreadedExecutor; the EventsExecutor with ``NEWTON_EULER_EXECUTOR=events``.
 
     The EventsExecutor costs about half the CPU per message, but it queues one event per
     message the middleware receives, and a queued event of a best-effort subscription whose
@@ -73,11 +76,15 @@ _SIGNALLED = [False]
 
 
 def _on_signal(signum, frame):
-    """Python's SIGINT/SIGTERM handler under rclpy's (which chains to it and shuts the
+    """
+    Handle SIGINT and SIGTERM.
+
+    Python's SIGINT/SIGTERM handler under rclpy's (which chains to it and shuts the
     context down): KeyboardInterrupt as usual, except while spinning, where the shutdown ends
     the spin loop. (Raised inside the EventsExecutor, a KeyboardInterrupt would only be logged
     as a callback error.) While one of the node's callbacks runs (parsing a huge URDF takes
-    seconds), KeyboardInterrupt aborts it: the node ends within 1 s whatever it is doing."""
+    seconds), KeyboardInterrupt aborts it: the node ends within 1 s whatever it is doing.
+    """
     _SIGNALLED[0] = True
     core = _CORE[0]
     if core is not None:
@@ -123,10 +130,14 @@ def run(factory, args=None) -> int:
 
 
 def _exit_now(rc: int) -> None:
-    """End the process after a signal without the interpreter's teardown: node and context
-    are destroyed already, and tearing down numba/llvmlite and rclpy takes 0.6 + 0.25 s on the
-    shared test machine (a URDF node then needed 1.1-1.4 s to end on SIGTERM). The context
-    is destroyed first: that deletes the DDS participant and its shared-memory segments."""
+    """
+    End the process after a signal without the interpreter's teardown.
+
+    Node and context are destroyed already, and tearing down numba/llvmlite and rclpy takes
+    0.6 + 0.25 s on the shared test machine (a URDF node then needed 1.1-1.4 s to end on
+    SIGTERM). The context is destroyed first: that deletes the DDS participant and its
+    shared-memory segments.
+    """
     gc.collect()  # the node's entities, so that nothing keeps the context in use
     rclpy.get_default_context().destroy()
     sys.stdout.flush()
