@@ -170,13 +170,17 @@ def test_zero_on_stale_once_then_silence_and_command_joints_order(stacks):
     ff = s.feedforward_for(stamp)
     assert ff is not None
     assert s.probe.wait_for(lambda: len(s.received('effort_command')) >= 10, 3.0)
+    # stale 0.3 s after the last state (maybe already while the probe waited above): one
+    # zero command after the torque commands, then nothing
+    s.probe.spin_for(1.2)
     commands = [list(m.data) for m in s.received('effort_command')]
+    torques, after = commands[:-1], commands[-1:]
     tau = closed_tau(q, [0.0, 0.0], [0.0, 0.0])
     # command_joints [joint2, joint1]: the command is the feed-forward reversed
-    np.testing.assert_allclose(commands[-1], tau[::-1], rtol=0, atol=1e-9)
-    np.testing.assert_allclose(commands[-1], list(ff.effort)[::-1], rtol=0, atol=0)
-    s.probe.spin_for(1.2)  # stale after 0.3 s: one zero command, then nothing
-    after = [list(m.data) for m in s.received('effort_command')][len(commands):]
+    assert len(torques) >= 10, commands
+    for command in torques:
+        np.testing.assert_allclose(command, tau[::-1], rtol=0, atol=1e-9)
+    np.testing.assert_allclose(torques[-1], list(ff.effort)[::-1], rtol=0, atol=0)
     assert after == [[0.0, 0.0]], after
     assert 'published one all-zero ~/effort_command' in s.proc.output()
     assert s.proc.wait_for_output('stale joint_states: [', 3.0), s.proc.output()
