@@ -1,0 +1,1 @@
+"""Identification of the model's dynamic parameters from recorded data."""
