@@ -422,3 +422,60 @@ def write_joint_state_bag(
                     effort=effort[k, g],
                 )
                 writer.write(conn, ns, store.serialize_cdr(msg, joint_state.__msgtype__))
+
+
+# ---------------------------------------------------------------------------- windows
+def _joined(parts: Sequence[SampleChunk], start: int) -> SampleChunk:
+    """One chunk of consecutive chunks (``None`` columns stay ``None`` if any part lacks them)."""
+    if len(parts) == 1:
+        return parts[0]
+
+    def cat(name):
+        values = [getattr(p, name) for p in parts]
+        return None if any(v is None for v in values) else np.concatenate(values)
+
+    return SampleChunk(*(cat(k) for k in ('t', 'q', 'qd', 'qdd', 'effort')), start=start)
+
+
+def _sliced(chunk: SampleChunk, part: slice) -> SampleChunk:
+    def cut(v):
+        return None if v is None else v[part]
+
+    first = part.start or 0
+    if first < 0:
+        first += len(chunk)
+    return SampleChunk(
+        *(cut(getattr(chunk, k)) for k in ('t', 'q', 'qd', 'qdd', 'effort')),
+        start=chunk.start + first,
+    )
+
+
+def windows(chunks: Iterator[SampleChunk], halo: int) -> Iterator[SampleChunk]:
+    """Each chunk extended by ``halo`` samples of its neighbours on both sides.
+
+    A filter that corrupts ``halo`` samples at each end of what it is given then returns,
+    window by window, exactly the samples of the chunks (minus ``halo`` at both ends of the
+    recording), filtered as if the whole recording had been. A last chunk shorter than
+    ``halo`` is joined to the one before it.
+    """
+    chunks = iter(chunks)
+    if halo <= 0:
+        yield from chunks
+        return
+    current = next(chunks, None)
+    before = None
+    while current is not None:
+        following = next(chunks, None)
+        if following is not None and len(following) < halo:
+            after = next(chunks, None)
+            if after is None:  # the short last chunk joins the current one
+                current, following = _joined([current, following], current.start), None
+            else:
+                following = _joined([following, after], following.start)
+        parts = [p for p in (before, current) if p is not None]
+        if following is not None:
+            parts.append(_sliced(following, slice(0, halo)))
+        start = before.start if before is not None else current.start
+        yield _joined(parts, start)
+        before = _sliced(current, slice(-halo, None))
+        current = following

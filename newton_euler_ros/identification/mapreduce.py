@@ -1,0 +1,129 @@
+"""Map-reduce over chunks of samples: in this process, in local worker processes, or on Dask.
+
+``map_reduce(function, state, chunks)`` returns ``function(state, chunk_1) +
+function(state, chunk_2) + ...``, added **in chunk order** whatever runs the chunks, so the
+result does not depend on the number of workers (bit for bit, the same additions in the same
+order). ``state`` (the model and what every chunk needs) is sent to each worker once, the
+chunks are streamed: at most ``2 x workers`` chunks are in flight, so memory stays bounded
+by the chunk size whatever the length of the data.
+
+* ``workers=1`` (default): in this process, no pool.
+* ``workers=N``: a :class:`concurrent.futures.ProcessPoolExecutor` of N processes on this
+  machine.
+* ``scheduler='tcp://host:8786'`` (or a ``distributed.Client``): the same map-reduce on a Dask
+  cluster (optional extra ``dask``: ``dask.distributed``); the chunks are read here and sent
+  to the cluster, ``state`` is scattered to every worker once.
+"""
+
+from __future__ import annotations
+
+import collections
+from concurrent.futures import ProcessPoolExecutor
+import contextlib
+from typing import Any, Callable, Iterable
+
+__all__ = ['map_reduce', 'MapReduceError']
+
+#: the state of a local worker process, set once by the pool initializer
+_WORKER_STATE: list = []
+
+
+class MapReduceError(RuntimeError):
+    """The parallel backend could not be used (e.g. ``dask.distributed`` missing)."""
+
+
+def _set_worker_state(state) -> None:
+    _WORKER_STATE[:] = [state]
+
+
+def _call_with_worker_state(function, chunk):
+    return function(_WORKER_STATE[0], chunk)
+
+
+def _ordered_sum(submit: Callable, chunks: Iterable, in_flight: int, progress):
+    """Sum of the futures' results in submission order, ``in_flight`` futures at a time."""
+    pending: collections.deque = collections.deque()
+    total = None
+    done = 0
+
+    def take():
+        nonlocal total, done
+        value = pending.popleft().result()
+        total = value if total is None else total + value
+        done += 1
+        if progress is not None:
+            progress(done)
+
+    for chunk in chunks:
+        if len(pending) >= in_flight:
+            take()
+        pending.append(submit(chunk))
+    while pending:
+        take()
+    if total is None:
+        raise ValueError('map_reduce: no chunks')
+    return total
+
+
+class _Immediate:
+    """A computed value behind the future interface (the in-process path)."""
+
+    def __init__(self, value):
+        self._value = value
+
+    def result(self):
+        return self._value
+
+
+@contextlib.contextmanager
+def _dask_submit(function, state, scheduler):
+    """``(submit, chunks in flight)`` on a Dask cluster: twice its thread count in flight."""
+    try:
+        from distributed import Client
+    except ImportError as exc:
+        raise MapReduceError(
+            "--scheduler needs the optional extra 'dask' (dask.distributed): "
+            "pip install 'newton_euler_ros[dask]'"
+        ) from exc
+    own = not isinstance(scheduler, Client)
+    try:
+        client = Client(scheduler) if own else scheduler
+    except OSError as exc:
+        raise MapReduceError(f'--scheduler {scheduler!r}: cannot connect: {exc}') from None
+    try:
+        shared = client.scatter(state, broadcast=True)
+        threads = max(1, sum(client.nthreads().values()))
+        yield lambda chunk: client.submit(function, shared, chunk, pure=False), 2 * threads
+    finally:
+        if own:
+            client.close()
+
+
+def map_reduce(
+    function: Callable[[Any, Any], Any],
+    state: Any,
+    chunks: Iterable,
+    *,
+    workers: int = 1,
+    scheduler=None,
+    progress: Callable[[int], None] | None = None,
+):
+    """``Σ function(state, chunk)`` over ``chunks``, added in order (module docstring).
+
+    ``function`` must be a module-level function (it is pickled to the workers), its results
+    support ``+``. ``progress(chunks done)`` is called after each chunk is added.
+    """
+    if workers < 1:
+        raise ValueError(f'workers: must be >= 1, got {workers}')
+    if scheduler is not None:
+        with _dask_submit(function, state, scheduler) as (submit, in_flight):
+            return _ordered_sum(submit, chunks, in_flight, progress)
+    if workers == 1:
+        return _ordered_sum(lambda c: _Immediate(function(state, c)), chunks, 1, progress)
+    with ProcessPoolExecutor(workers, initializer=_set_worker_state, initargs=(state,)) as pool:
+        return _ordered_sum(
+            lambda c: pool.submit(_call_with_worker_state, function, c),
+            chunks,
+            2 * workers,
+            progress,
+        )
