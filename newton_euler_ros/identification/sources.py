@@ -121,7 +121,7 @@ def _csv_columns(header: list[str], joints: tuple, where: str) -> dict:
             raise SourceError(
                 f'{where}: missing column(s) '
                 + ', '.join(f"'{kind}_{j}'" for j in missing)
-                + (' (give qd_/qdd_ for every joint or for none)' if kind[0] == 'q' else '')
+                + (' (give qd_/qdd_ for every joint or for none)' if kind in ('qd', 'qdd') else '')
             )
     return columns
 
@@ -455,8 +455,8 @@ def windows(chunks: Iterator[SampleChunk], halo: int) -> Iterator[SampleChunk]:
 
     A filter that corrupts ``halo`` samples at each end of what it is given then returns,
     window by window, exactly the samples of the chunks (minus ``halo`` at both ends of the
-    recording), filtered as if the whole recording had been. A last chunk shorter than
-    ``halo`` is joined to the one before it.
+    recording), filtered as if the whole recording had been. Every chunk but the last needs
+    at least ``halo`` samples (:class:`ValueError`); a shorter last one joins the one before.
     """
     chunks = iter(chunks)
     if halo <= 0:
@@ -466,12 +466,14 @@ def windows(chunks: Iterator[SampleChunk], halo: int) -> Iterator[SampleChunk]:
     before = None
     while current is not None:
         following = next(chunks, None)
-        if following is not None and len(following) < halo:
+        if following is not None and min(len(current), len(following)) < halo:
             after = next(chunks, None)
-            if after is None:  # the short last chunk joins the current one
-                current, following = _joined([current, following], current.start), None
-            else:
-                following = _joined([following, after], following.start)
+            if after is not None or len(current) < halo:
+                raise ValueError(
+                    f'windows: a chunk of {min(len(current), len(following))} samples; every '
+                    f'chunk but the last needs at least the halo ({halo} samples)'
+                )
+            current, following = _joined([current, following], current.start), None
         parts = [p for p in (before, current) if p is not None]
         if following is not None:
             parts.append(_sliced(following, slice(0, halo)))

@@ -1,0 +1,229 @@
+"""Identification data and scale: CSV/rosbag2 sources, halo windows, per-joint sums, the
+map-reduce (local processes, Dask) and the params file of an identified model.
+
+Data are simulated with the library's inverse dynamics of the shipped models; bags are
+written with ``rosbags`` (sqlite3 and mcap) as partial, reordered JointState messages and
+must give exactly the samples of the same data written as CSV.
+"""
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from helpers import load
+from helpers import ROOT
+from newton_euler_ros import dynamics
+from newton_euler_ros.identification import sources
+from newton_euler_ros.identification.mapreduce import map_reduce
+from newton_euler_ros.identification.params_file import write_params_file
+from newton_euler_ros.identification.sums import JointSums
+from newton_euler_ros.model import RobotModel
+from newton_euler_ros.trajectory_io import example_trajectory
+
+COLUMNS = ('t', 'q', 'qd', 'qdd', 'effort')
+
+
+def simulated(model, seconds=1.0, rate=1000.0, noise=0.05, seed=0):
+    """``(t, q, qd, qdd, effort)``: the example motion and its inverse dynamics + noise;
+    ``t = k / rate`` so that nanosecond stamps hold it exactly."""
+    traj = example_trajectory(model, duration=seconds, rate=rate)
+    t = np.arange(1, len(traj) + 1) / rate
+    tau = dynamics.inverse_dynamics(model, traj.q, traj.qd, traj.qdd)
+    tau = tau + np.random.default_rng(seed).normal(0.0, noise, tau.shape)
+    return t, traj.q, traj.qd, traj.qdd, tau
+
+
+def concat(chunks):
+    chunks = list(chunks)
+    out = {}
+    for k in COLUMNS:
+        parts = [getattr(c, k) for c in chunks]
+        out[k] = None if parts[0] is None else np.concatenate(parts)
+    return out, [len(c) for c in chunks]
+
+
+# ---------------------------------------------------------------------------- sources
+@pytest.mark.parametrize('storage', ['sqlite3', 'mcap'])
+def test_bag_of_partial_reordered_messages_equals_csv(tmp_path, storage):
+    pytest.importorskip('rosbags')
+    model = load('panda')
+    t, q, qd, _, tau = simulated(model, seconds=0.5)
+    names = model.joint_names
+    sources.write_samples_csv(tmp_path / 'd.csv', names, t, q, tau, qd=qd)
+    bag = tmp_path / 'bag'
+    # two messages per sample, joints out of order, plus a joint the model does not have
+    sources.write_joint_state_bag(
+        bag, names, t, q, tau, qd=qd, storage=storage, groups=[[6, 2, 4, 0], [5, 1, 3]]
+    )
+    stats = sources.BagStats()
+    from_bag, sizes = concat(sources.data_chunks(bag, names, chunk_size=128, stats=stats))
+    from_csv, csv_sizes = concat(sources.data_chunks(tmp_path / 'd.csv', names, chunk_size=128))
+    assert stats.messages == 2 * len(t) and stats.samples == len(t) and not stats.rejected
+    assert sizes == csv_sizes and sizes[:-1] == [128] * (len(sizes) - 1)
+    for k in ('t', 'q', 'qd', 'effort'):
+        np.testing.assert_array_equal(from_bag[k], from_csv[k], err_msg=k)
+    np.testing.assert_array_equal(from_csv['t'], t)
+    np.testing.assert_array_equal(from_csv['effort'], tau)
+    assert from_bag['qdd'] is None and from_csv['qdd'] is None
+    storage_file = next(bag.glob('*.mcap' if storage == 'mcap' else '*.db3'))
+    single, _ = concat(sources.data_chunks(storage_file, names, chunk_size=128))
+    np.testing.assert_array_equal(single['q'], from_csv['q'])
+
+
+def test_bag_rejects_like_the_node_and_waits_for_every_joint(tmp_path):
+    pytest.importorskip('rosbags')
+    from rosbags.rosbag2 import Writer
+
+    store = sources._typestore()
+    js = store.types['sensor_msgs/msg/JointState']
+    header, stamp = store.types['std_msgs/msg/Header'], store.types['builtin_interfaces/msg/Time']
+
+    def msg(k, names, pos, eff):
+        return js(
+            header=header(stamp=stamp(sec=k, nanosec=0), frame_id=''),
+            name=names,
+            position=np.array(pos, dtype=float),
+            velocity=np.zeros(len(names)),
+            effort=np.array(eff, dtype=float),
+        )
+
+    messages = [
+        msg(1, ['joint1'], [0.1], [1.0]),  # joint2 not seen yet: no sample
+        msg(2, ['joint2', 'other'], [0.2, 9.0], [2.0, 9.0]),  # first complete state
+        msg(3, ['joint1'], [np.nan], [1.0]),  # rejected: non-finite position
+        msg(3, ['joint1', 'joint2'], [0.3, 0.4], [np.inf, 4.0]),  # rejected: effort not finite
+        msg(4, ['joint1', 'joint1'], [0.3, 0.4], [3.0, 4.0]),  # rejected: duplicate
+        msg(5, ['joint1', 'joint2'], [0.5, 0.6], [5.0]),  # rejected: effort length
+        msg(6, ['joint1'], [0.7], [7.0]),
+    ]
+    bag = tmp_path / 'bag'
+    with Writer(bag, version=9) as writer:
+        conn = writer.add_connection('/js', js.__msgtype__, typestore=store)
+        for k, m in enumerate(messages):
+            writer.write(conn, k + 1, store.serialize_cdr(m, js.__msgtype__))
+    stats = sources.BagStats()
+    data, _ = concat(sources.bag_chunks(bag, ['joint1', 'joint2'], topic='/js', stats=stats))
+    np.testing.assert_array_equal(data['t'], [2.0, 6.0])
+    np.testing.assert_array_equal(data['q'], [[0.1, 0.2], [0.7, 0.2]])
+    np.testing.assert_array_equal(data['effort'], [[1.0, 2.0], [7.0, 2.0]])
+    assert stats.rejected == {
+        'joint_states.non_finite': 2,
+        'joint_states.duplicate_name': 1,
+        'joint_states.length_mismatch': 1,
+    }
+    with pytest.raises(sources.SourceError, match=r"no topic '/joint_states' \(topics: \['/js'\]"):
+        list(sources.bag_chunks(bag, ['joint1', 'joint2']))
+
+
+@pytest.mark.parametrize(
+    'text, match',
+    [
+        ('t,q_joint1,effort_joint1,extra\n', "column 'extra' is not"),
+        ('t,q_joint1,q_joint2\n0,1,2\n', r"missing column\(s\) 'effort_joint1', 'effort_joint2'$"),
+        ('t,q_joint1,q_joint2,effort_joint1,effort_joint2,qd_joint1\n', "'qd_joint2'.*or for none"),
+        ('t,q_joint1,joint1\n', 'duplicates column 2'),
+        ('t,q_joint1,q_joint2,effort_joint1,effort_joint2\n# c\n0,1,2,3,4\n0,1,2,3,4\n',
+         'line 4: time 0 is not after'),
+        ('t,q_joint1,q_joint2,effort_joint1,effort_joint2\n0,1,2,3,x\n', 'lines 2..2'),
+        ('t,q_joint1,q_joint2,effort_joint1,effort_joint2\n0,1,2,3,nan\n', 'line 2, field 5'),
+        ('t,q_joint1,q_joint2,effort_joint1,effort_joint2\n', 'no data rows'),
+    ],
+)
+def test_csv_errors_name_the_column_or_line(tmp_path, text, match):
+    path = tmp_path / 'bad.csv'
+    path.write_text(text)
+    with pytest.raises(sources.SourceError, match=match):
+        list(sources.csv_chunks(path, ['joint1', 'joint2']))
+
+
+# ---------------------------------------------------------------------------- windows
+@pytest.mark.parametrize('size, halo', [(100, 7), (7, 7), (5, 7), (2000, 7)])
+def test_windows_give_every_chunk_its_neighbours(size, halo):
+    """A centred moving sum that drops ``halo`` samples at both ends gives, window by
+    window, the moving sum of the whole recording."""
+    n = 1003
+    x = np.random.default_rng(1).normal(size=(n, 1))
+    chunks = [
+        sources.SampleChunk(np.arange(a, min(n, a + size)) * 1.0, x[a : a + size], None, None,
+                            x[a : a + size], a)
+        for a in range(0, n, size)
+    ]
+
+    def moving_sum(v):
+        c = np.concatenate([[0.0], np.cumsum(v[:, 0])])
+        return c[2 * halo + 1 :] - c[: -2 * halo - 1]
+
+    if size < halo:
+        with pytest.raises(ValueError, match='at least the halo'):
+            list(sources.windows(iter(chunks), halo))
+        return
+    parts = []
+    for w in sources.windows(iter(chunks), halo):
+        np.testing.assert_array_equal(w.t, np.arange(w.start, w.start + len(w)))
+        parts.append(moving_sum(w.q))
+    np.testing.assert_allclose(np.concatenate(parts), moving_sum(x), rtol=0, atol=1e-12)
+
+
+# ---------------------------------------------------------------------------- params file
+def _changed(model, seed=0):
+    """``model`` with other inertias, armature and friction (what an identification returns)."""
+    rng = np.random.default_rng(seed)
+    joints = tuple(
+        j.replace(
+            mass=j.mass * rng.uniform(0.7, 1.3) + 0.1,
+            com=np.asarray(j.com) + rng.uniform(-0.02, 0.02, 3),
+            inertia=np.asarray(j.inertia) * rng.uniform(0.7, 1.3) + 0.01 * np.eye(3),
+        )
+        for j in model.joints
+    )
+    n = model.dof
+    return dataclasses.replace(model, joints=joints).with_armature(rng.uniform(0.0, 0.3, n)).with_friction(
+        viscous=rng.uniform(0.0, 0.5, n), coulomb=rng.uniform(0.0, 0.5, n),
+        static=rng.uniform(0.5, 0.8, n)
+    )
+
+
+def _states(n, count=20, seed=1):
+    return np.random.default_rng(seed).uniform(-1.5, 1.5, (3, count, n))
+
+
+@pytest.mark.parametrize('name', ['planar_rr', 'puma560', 'panda', 'stanford'])
+def test_params_file_of_a_dh_model_loads_back(tmp_path, name):
+    model = _changed(load(name))
+    path = tmp_path / 'identified.yaml'
+    write_params_file(path, model, header='identified\nfrom test data')
+    assert path.read_text().startswith('# identified\n# from test data\n/**:\n')
+    again = RobotModel.from_yaml(path)
+    assert again.description['convention'] == model.description['convention']
+    np.testing.assert_array_equal(again.armature, model.armature)
+    q, qd, qdd = _states(model.dof)
+    np.testing.assert_allclose(
+        dynamics.inverse_dynamics(again, q, qd, qdd),
+        dynamics.inverse_dynamics(model, q, qd, qdd),
+        rtol=1e-12,
+        atol=1e-12,
+    )
+    assert RobotModel.from_yaml(path, 'inverse_dynamics').dof == model.dof
+
+
+def test_params_file_of_a_urdf_model_carries_the_chain(tmp_path):
+    pytest.importorskip('urdf_parser_py')
+    xml = (ROOT / 'test' / 'urdf' / 'arm_fixed.urdf').read_text()
+    model = _changed(RobotModel.from_urdf(xml, 'base_link', 'tool0'))
+    path = tmp_path / 'identified.yaml'
+    write_params_file(path, model)
+    import yaml
+
+    params = yaml.safe_load(path.read_text())['/**']['ros__parameters']
+    assert params['robot']['source'] == 'urdf' and '<robot' in params['robot_description']
+    again = RobotModel.from_yaml(path)
+    np.testing.assert_array_equal(again.armature, model.armature)
+    np.testing.assert_array_equal(again.friction.static, model.friction.static)
+    q, qd, qdd = _states(model.dof)
+    np.testing.assert_allclose(
+        dynamics.inverse_dynamics(again, q, qd, qdd),
+        dynamics.inverse_dynamics(model, q, qd, qdd),
+        rtol=1e-12,
+        atol=1e-12,
+    )
