@@ -52,7 +52,7 @@ def _ordered_sum(submit: Callable, chunks: Iterable, in_flight: int, progress):
         total = value if total is None else total + value
         done += 1
         if progress is not None:
-            progress(done)
+            progress(done, value)
 
     for chunk in chunks:
         if len(pending) >= in_flight:
@@ -106,12 +106,13 @@ def map_reduce(
     *,
     workers: int = 1,
     scheduler=None,
-    progress: Callable[[int], None] | None = None,
+    progress: Callable[[int, Any], None] | None = None,
 ):
     """``Σ function(state, chunk)`` over ``chunks``, added in order (module docstring).
 
     ``function`` must be a module-level function (it is pickled to the workers), its results
-    support ``+``. ``progress(chunks done)`` is called after each chunk is added.
+    support ``+``. ``progress(chunks done, that chunk's result)`` is called after each chunk
+    is added.
     """
     if workers < 1:
         raise ValueError(f'workers: must be >= 1, got {workers}')

@@ -3,9 +3,9 @@
 The file loads with :meth:`RobotModel.from_yaml` and with the node (``--params-file``): its
 single entry is ``/**``, so every node name finds it.
 
-* A DH model (built from the parameter schema) is written in its own convention, the DH rows
-  of its description with the model's masses, centres of mass and inertias (converted back
-  to the DH link frames for standard DH).
+* A DH model (built from the parameter schema, or identified from such a prior) is written
+  in its convention, the DH rows with the model's masses, centres of mass and inertias
+  (converted back to the DH link frames for standard DH).
 * Any other model (a URDF chain) is written as ``robot.source: urdf`` with the chain's URDF
   (:meth:`RobotModel.to_urdf`, joint frames as links ``base_link`` … ``tool0``) in
   ``robot_description``; the URDF has no rotor inertia and no static friction level, so
@@ -33,10 +33,11 @@ def _floats(values) -> list:
     return [float(v) for v in np.asarray(values, dtype=float).reshape(-1)]
 
 
-def _dh_rows(model: RobotModel, convention: str) -> dict:
+def _dh_rows(model: RobotModel, description: dict) -> dict:
     """Each joint's DH row with the model's inertial values (in the DH link frame {i})."""
     rows = {}
-    for joint, link in zip(model.joints, model.description['links']):
+    convention = description['convention']
+    for joint, link in zip(model.joints, description['links']):
         com, tensor = np.asarray(joint.com), np.asarray(joint.inertia)
         if convention == 'standard':  # joint frame {i} -> DH link frame {i}: inverse of the load
             r, p = standard_dh_parts(link['a'], link['alpha'], link['d'], link['theta'])
@@ -52,9 +53,30 @@ def _dh_rows(model: RobotModel, convention: str) -> dict:
     return rows
 
 
-def _robot_section(model: RobotModel) -> dict:
-    description = model.description
-    if isinstance(description, dict) and description.get('convention') in ('modified', 'standard'):
+def _dh_description(model: RobotModel, prior: RobotModel | None):
+    """The DH description that places ``model``'s joints: its own, or ``prior``'s when the
+    placements are the same (an identified model shares its prior's kinematics)."""
+    for candidate in (model, prior):
+        d = getattr(candidate, 'description', None)
+        if isinstance(d, dict) and d.get('convention') in ('modified', 'standard'):
+            if candidate is model or _same_placements(model, candidate):
+                return d
+    return None
+
+
+def _same_placements(a: RobotModel, b: RobotModel) -> bool:
+    pairs = [(j.rotation, k.rotation) for j, k in zip(a.joints, b.joints)]
+    pairs += [(j.translation, k.translation) for j, k in zip(a.joints, b.joints)]
+    pairs += [(a.tool_rotation, b.tool_rotation), (a.tool_translation, b.tool_translation)]
+    return (
+        a.joint_names == b.joint_names
+        and a.joint_types == b.joint_types
+        and all(np.array_equal(x, y) for x, y in pairs)
+    )
+
+
+def _robot_section(model: RobotModel, description) -> dict:
+    if description is not None:
         convention = description['convention']
         return {
             'name': model.name,
@@ -62,7 +84,7 @@ def _robot_section(model: RobotModel) -> dict:
             'joints': list(model.joint_names),
             'gravity': _floats(model.gravity),
             'tool': {k: _floats(v) for k, v in description['tool'].items()},
-            **_dh_rows(model, convention),
+            **_dh_rows(model, description),
         }
     return {
         'source': 'urdf',
@@ -72,10 +94,14 @@ def _robot_section(model: RobotModel) -> dict:
     }
 
 
-def model_parameters(model: RobotModel) -> dict:
-    """The ``ros__parameters`` dict of ``model`` (see the module docstring)."""
+def model_parameters(model: RobotModel, prior: RobotModel | None = None) -> dict:
+    """The ``ros__parameters`` dict of ``model`` (see the module docstring).
+
+    ``prior``: a model with the same joint placements whose DH description to use when
+    ``model`` has none (identified models keep their prior's kinematics, not its rows).
+    """
     f = model.friction
-    params = {'robot': _robot_section(model)}
+    params = {'robot': _robot_section(model, _dh_description(model, prior))}
     if params['robot'].get('source') == 'urdf':
         params['robot_description'] = model.to_urdf()
     params['friction'] = {
@@ -100,10 +126,12 @@ def model_parameters(model: RobotModel) -> dict:
     return params
 
 
-def write_params_file(path, model: RobotModel, *, header: str = '') -> None:
-    """Write ``model`` as a params file (``/**: ros__parameters: ...``); ``header``: a comment."""
+def write_params_file(path, model: RobotModel, *, prior=None, header: str = '') -> None:
+    """Write ``model`` as a params file (``/**: ros__parameters: ...``); ``header``: a comment,
+    ``prior``: see :func:`model_parameters`."""
     import yaml
 
     comment = ''.join(f'# {line}\n' for line in header.splitlines())
-    text = yaml.safe_dump({'/**': {'ros__parameters': model_parameters(model)}}, sort_keys=False)
+    params = model_parameters(model, prior)
+    text = yaml.safe_dump({'/**': {'ros__parameters': params}}, sort_keys=False)
     Path(path).write_text(comment + text)

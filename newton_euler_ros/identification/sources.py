@@ -46,7 +46,10 @@ __all__ = [
     'data_chunks',
     'is_bag',
     'write_samples_csv',
+    'write_joint_state_bag',
     'BagStats',
+    'time_span',
+    'windows',
 ]
 
 DEFAULT_TOPIC = '/joint_states'
@@ -214,6 +217,57 @@ def write_samples_csv(path, joint_names, t, q, effort, qd=None, qdd=None) -> Non
     )
 
 
+def _csv_time_span(path, joint_names) -> tuple[float, float]:
+    """Times of the first and the last data row, reading the head and the tail only."""
+    first = next(csv_chunks(path, joint_names, chunk_size=1))  # checks the header too
+    with open(path, newline='') as fh:
+        header = [h.strip() for h in next(_data_lines(fh))[1].split(',')]
+    with open(path, 'rb') as fh:
+        size = fh.seek(0, 2)
+        fh.seek(max(0, size - 65536))  # a row is far shorter than 64 KiB
+        tail = fh.read().decode(errors='replace').splitlines()
+    last_row = [(0, ln) for ln in tail if ln.strip() and not ln.lstrip().startswith('#')][-1:]
+    last = _parse_rows(last_row, len(header), str(path))
+    column = _csv_columns(header, tuple(joint_names), str(path))[('t', None)]
+    return float(first.t[0]), float(last[0, column])
+
+
+def time_span(path, joint_names, *, topic: str = DEFAULT_TOPIC) -> tuple[float, float]:
+    """``(first, last)`` sample time of a CSV file or a bag, without reading all of it.
+
+    For a bag: the stamps of the first message and of the last message on ``topic``.
+    """
+    if not is_bag(path):
+        return _csv_time_span(path, joint_names)
+    from rosbags.rosbag2 import Reader
+
+    store = _typestore()
+    with Reader(Path(path)) as reader:
+        conns = _connections(reader, topic, str(path))
+        first = next(reader.messages(conns), None)
+        if first is None:
+            raise SourceError(f'{path}: topic {topic!r}: no messages')
+        last = None
+        for start in (reader.end_time - 1_000_000_000, reader.start_time):
+            for last in reader.messages(conns, start=max(start, reader.start_time)):
+                pass
+            if last is not None:
+                break
+        return _message_time(store, first), _message_time(store, last)
+
+
+def _message_time(store, message) -> float:
+    connection, log_time, raw = message
+    return _stamp_seconds(store.deserialize_cdr(raw, connection.msgtype).header.stamp, log_time)
+
+
+def _stamp_seconds(stamp, log_time: int) -> float:
+    """Header stamp [s] (int ns / 1e9: the double nearest it, what a CSV of the same samples
+    holds); the receive time for unstamped messages."""
+    seconds = (stamp.sec * 1_000_000_000 + stamp.nanosec) / 1e9
+    return seconds if seconds > 0.0 else log_time / 1e9
+
+
 # ---------------------------------------------------------------------------- rosbag2
 @dataclass
 class BagStats:
@@ -337,9 +391,8 @@ def bag_chunks(
         for connection, log_time, raw in reader.messages(_connections(reader, topic, where)):
             msg = store.deserialize_cdr(raw, connection.msgtype)
             stats.messages += 1
-            # int ns / 1e9: the double nearest the stamp (what a CSV of the same samples holds)
-            stamp = (msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec) / 1e9
-            t = stamp if stamp > 0.0 else log_time / 1e9
+            t = _stamp_seconds(msg.header.stamp, log_time)
+            stamp = t if msg.header.stamp.sec or msg.header.stamp.nanosec else 0.0
             if pending is not None and t != pending:
                 _finish_sample(pending, merger, buffer, stats)
                 if buffer.full():

@@ -1,0 +1,255 @@
+"""Identification from recordings of any length: chunks → normal equations, reduced by ``+``.
+
+:func:`reduce_recordings` reads CSV files and bags (:mod:`.sources`) in chunks, extends each
+chunk by the samples its filter needs (:func:`.sources.windows`), prepares it (derivatives
+when the data have none), splits it at the recording's validation time and reduces both parts
+to :class:`~newton_euler_ros.identification.normal.NormalEquations`; the chunks' reductions
+are added in order (:func:`.mapreduce.map_reduce`: this process, local worker processes or a
+Dask cluster). Memory: O(n·r²) for the sums plus a few chunks, whatever the length of the
+data. The held-out part of a recording is its last ``validate`` fraction in time.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+import math
+import sys
+import time
+from typing import Callable, Sequence
+
+import numpy as np
+
+from . import sources
+from .base import BaseParameters
+from .mapreduce import map_reduce
+from .normal import known_torques
+from .normal import normal_equations
+from .normal import NormalEquations
+from .normal import Samples
+from .regressor import regressor
+from ..model import RobotModel
+
+__all__ = [
+    'Reduction',
+    'Recording',
+    'reduce_recordings',
+    'held_out_prediction',
+    'progress_printer',
+]
+
+
+@dataclass(frozen=True, eq=False)
+class Reduction:
+    """Normal equations of the fit part and of the held-out part of the data."""
+
+    fit: NormalEquations
+    held_out: NormalEquations
+
+    def __add__(self, other: 'Reduction') -> 'Reduction':
+        return Reduction(self.fit + other.fit, self.held_out + other.held_out)
+
+    @property
+    def count(self) -> int:
+        return self.fit.count + self.held_out.count
+
+
+@dataclass(frozen=True)
+class Recording:
+    """One data file: its path, sample times ``first``..``last`` and the validation time
+    ``split`` (samples at or after it are held out)."""
+
+    path: str
+    first: float
+    last: float
+    split: float
+
+
+@dataclass(frozen=True, eq=False)
+class _Setup:
+    """What every chunk needs (sent to each worker once)."""
+
+    model: RobotModel
+    base: BaseParameters
+    cutoff: float | None
+
+
+def _samples(setup: _Setup, window: sources.SampleChunk) -> Samples:
+    """The window's samples with velocities and accelerations."""
+    if window.qd is not None and window.qdd is not None:
+        return Samples(window.t, window.q, window.qd, window.qdd, window.effort)
+    return _derived(setup, window)
+
+
+def _derived(setup: _Setup, window: sources.SampleChunk) -> Samples:
+    from .preparation import prepare
+
+    return prepare(
+        window.t, window.q, window.effort, qd=window.qd, qdd=window.qdd, cutoff=setup.cutoff
+    )
+
+
+def _halo(first: sources.SampleChunk, cutoff) -> int:
+    """Samples the preparation drops at each end (0 when the data carry qd and qdd)."""
+    if first.qd is not None and first.qdd is not None:
+        return 0
+    from .preparation import edge_samples
+
+    return edge_samples(first.t, cutoff)
+
+
+def _reduce_window(setup: _Setup, task) -> Reduction:
+    window, split = task
+    samples = _samples(setup, window)
+    held = samples.t >= split
+    model, base = setup.model, setup.base
+
+    def part(mask) -> NormalEquations:
+        if not mask.any():
+            return NormalEquations.zero(base, model.dof)
+        return normal_equations(model, samples.select(mask), base)
+
+    return Reduction(part(~held), part(held))
+
+
+def recording(path, joint_names, *, validate: float, topic: str) -> Recording:
+    """The :class:`Recording` of ``path`` with its last ``validate`` fraction held out."""
+    if not 0.0 <= validate < 1.0:
+        raise ValueError(f'validate: expected a fraction in [0, 1), got {validate}')
+    first, last = sources.time_span(path, joint_names, topic=topic)
+    split = last - validate * (last - first) if validate > 0.0 else math.inf
+    return Recording(str(path), first, last, split)
+
+
+def _tasks(recordings: Sequence[Recording], joint_names, *, topic, chunk_size, cutoff, stats,
+           progress):
+    """``(window, split time)`` of every chunk of every recording, in order."""
+    spans = [max(r.last - r.first, 0.0) for r in recordings]
+    before, samples_before = 0.0, 0
+    for rec, span in zip(recordings, spans):
+        chunks = sources.data_chunks(
+            rec.path, joint_names, topic=topic, chunk_size=chunk_size, stats=stats.get(rec.path)
+        )
+        first = next(chunks)
+        halo = _halo(first, cutoff)
+        for window in sources.windows(_chained(first, chunks), halo):
+            yield window, rec.split
+            if progress is not None:
+                read = before + min(span, float(window.t[-1]) - rec.first)
+                samples = samples_before + window.start + len(window)
+                progress(read / sum(spans) if sum(spans) > 0.0 else 1.0, samples)
+        before += span
+        samples_before += window.start + len(window)
+
+
+def _chained(first, rest):
+    yield first
+    yield from rest
+
+
+def reduce_recordings(
+    model: RobotModel,
+    base: BaseParameters,
+    paths: Sequence,
+    *,
+    validate: float = 0.0,
+    topic: str = sources.DEFAULT_TOPIC,
+    cutoff: float | None = None,
+    chunk_size: int = sources.DEFAULT_CHUNK,
+    workers: int = 1,
+    scheduler=None,
+    progress: Callable[[float, int], None] | None = None,
+) -> tuple[Reduction, list[Recording], dict]:
+    """Reduce every recording in ``paths`` (module docstring).
+
+    Returns ``(reduction, recordings, bag statistics by path)``. ``cutoff``: low-pass cutoff
+    [Hz] of the preparation for data without derivatives. ``progress(fraction of the data
+    read, samples read)`` after each chunk is read.
+    """
+    recordings = [recording(p, model.joint_names, validate=validate, topic=topic) for p in paths]
+    stats = {r.path: sources.BagStats() for r in recordings if sources.is_bag(r.path)}
+    tasks = _tasks(
+        recordings,
+        model.joint_names,
+        topic=topic,
+        chunk_size=chunk_size,
+        cutoff=cutoff,
+        stats=stats,
+        progress=progress,
+    )
+    setup = _Setup(model, base, cutoff)
+    total = map_reduce(_reduce_window, setup, tasks, workers=workers, scheduler=scheduler)
+    return total, recordings, stats
+
+
+def progress_printer(label: str, stream=None, every: float = 2.0):
+    """A ``progress(fraction, samples)`` printing ``label: 34 % (1.2 M samples), 12 s`` on
+    ``stream`` (stderr) at most every ``every`` seconds, and at 100 %."""
+    stream = stream if stream is not None else sys.stderr
+    start = time.monotonic()
+    last = [-math.inf]
+
+    def report(fraction: float, samples: int) -> None:
+        now = time.monotonic()
+        if now - last[0] < every and fraction < 1.0:
+            return
+        last[0] = now
+        print(
+            f'{label}: {100.0 * fraction:.0f} % ({samples / 1e6:.2f} M samples), '
+            f'{now - start:.0f} s',
+            file=stream,
+            flush=True,
+        )
+
+    return report
+
+
+def held_out_prediction(
+    model: RobotModel,
+    base: BaseParameters,
+    beta,
+    recordings: Sequence[Recording],
+    held_out_count: int,
+    *,
+    topic: str = sources.DEFAULT_TOPIC,
+    cutoff: float | None = None,
+    chunk_size: int = sources.DEFAULT_CHUNK,
+    max_points: int = 20000,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(t, measured, predicted)`` effort at every k-th held-out sample of ``recordings``,
+    ``k`` such that at most ``max_points`` of the ``held_out_count`` remain (for plots).
+
+    ``predicted = Y_b β + known torques`` (:func:`.normal.known_torques`): the identified
+    model's effort. Reads the recordings again, in this process.
+    """
+    beta = np.asarray(beta, dtype=float)
+    step = max(1, math.ceil(held_out_count / max_points))
+    setup = _Setup(model, base, cutoff)
+    tasks = _tasks(
+        recordings,
+        model.joint_names,
+        topic=topic,
+        chunk_size=chunk_size,
+        cutoff=cutoff,
+        stats={},
+        progress=None,
+    )
+    parts, seen = [], 0
+    for window, split in tasks:
+        if window.t[-1] < split:
+            continue
+        samples = _samples(setup, window)
+        held = np.flatnonzero(samples.t >= split)
+        picked = held[(seen + np.arange(held.size)) % step == 0]
+        seen += held.size
+        if picked.size:
+            parts.append(_predicted(model, base, beta, samples.select(picked)))
+    if not parts:
+        raise ValueError('no held-out samples (validate: a fraction > 0 of the data)')
+    t, measured, predicted = (np.concatenate([p[k] for p in parts]) for k in range(3))
+    return t, measured, predicted
+
+
+def _predicted(model, base, beta, samples: Samples):
+    y = regressor(model, samples.q, samples.qd, samples.qdd)
+    known = known_torques(model, base, y, samples.q, samples.qd, samples.qdd)
+    return samples.t, samples.effort, y[..., base.independent] @ beta + known
