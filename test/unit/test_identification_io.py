@@ -17,7 +17,6 @@ from newton_euler_ros import dynamics
 from newton_euler_ros.identification import sources
 from newton_euler_ros.identification.mapreduce import map_reduce
 from newton_euler_ros.identification.params_file import write_params_file
-from newton_euler_ros.identification.sums import JointSums
 from newton_euler_ros.model import RobotModel
 from newton_euler_ros.trajectory_io import example_trajectory
 
