@@ -269,6 +269,207 @@ def cmd_closed_form(args) -> int:
     return 0
 
 
+# ---------------------------------------------------------------------------- identify
+def _prior_model(args):
+    """The prior: a params file, a shipped name, or a ``.urdf`` with ``--root``/``--tip``.
+
+    (``.xacro`` plugs in here through a description-file loader once there is one.)
+    """
+    from .model import ModelError
+    from .model import RobotModel
+
+    path = Path(args.config)
+    if path.suffix not in ('.urdf', '.xacro'):
+        return load_model(args.config)
+    if path.suffix == '.xacro':
+        raise CliError(f'--config {path}: expand it first (xacro {path.name} > robot.urdf)')
+    if not args.root or not args.tip:
+        raise CliError(f'--config {path}: a URDF needs --root and --tip')
+    try:
+        return RobotModel.from_urdf(path.read_text(), args.root, args.tip)
+    except OSError as exc:
+        raise CliError(f'--config {path}: {exc.strerror or exc}') from None
+    except ModelError as exc:
+        raise CliError(f'--config {path}: {exc}') from None
+
+
+def _fit_table(model, result, held, validate: float) -> str:
+    """Per joint: RMS and NRMSE on the fit part and on the held-out part."""
+    beta = result.base
+    head = f"{'joint':<16} {'RMS fit':>10} {'NRMSE fit':>10}"
+    if held.count:
+        head += f" {'RMS held-out':>13} {'NRMSE held-out':>15}"
+    lines = [head]
+    held_rms, held_nrmse = (held.rms(beta), held.nrmse(beta)) if held.count else (None, None)
+    for i, name in enumerate(model.joint_names):
+        unit = 'N' if model.joints[i].is_prismatic else 'N·m'
+        row = f'{name:<16} {result.rms[i]:>10.4g} {100 * result.nrmse[i]:>8.3f} %'
+        if held.count:
+            row += f' {held_rms[i]:>13.4g} {100 * held_nrmse[i]:>13.3f} %'
+        lines.append(f'{row}  [{unit}]')
+    held_text = f', {held.count} held out (last {100 * validate:g} % of each recording)'
+    lines.append(
+        f'{result.samples} samples fitted'
+        + (held_text if held.count else '')
+        + '; NRMSE = RMS residual / range of the measured effort'
+    )
+    return '\n'.join(lines)
+
+
+def _parameter_table(result) -> str:
+    """Each base parameter: value, standard error, relative error, then its full name."""
+    lines = [f"{'value':>13} {'std. error':>11} {'rel.':>8}  base parameter"]
+    for name, value, std in zip(result.names, result.base, result.std):
+        rel = f'{100 * std / abs(value):.2g} %' if value != 0.0 else '-'
+        lines.append(f'{value:>13.6g} {std:>11.3g} {rel:>8}  {name}')
+    return '\n'.join(lines)
+
+
+def _identified_header(args, result, held) -> str:
+    data = ', '.join(Path(d).name for d in args.data)
+    text = (
+        f'identified by newton_euler identify ({result.method}) from {data}: '
+        f'{result.samples} samples, cond(Y_b) {result.condition_number:.4g}'
+    )
+    if held.count:
+        nrmse = ', '.join(f'{100 * v:.2f}' for v in held.nrmse(result.base))
+        text += f'\nheld-out NRMSE per joint [%]: {nrmse}'
+    return text
+
+
+def cmd_identify(args) -> int:
+    from .identification import base_parameters
+    from .identification import identify_from_normal_equations
+    from .identification import streaming
+    from .identification.mapreduce import MapReduceError
+    from .identification.params_file import write_params_file
+    from .identification.sources import SourceError
+
+    prior = _prior_model(args)
+    if args.plot:
+        try:
+            from . import plotting
+        except ImportError as exc:
+            raise CliError(f'--plot: {exc}') from None
+    base = base_parameters(prior, friction=not args.no_friction, armature=not args.no_armature)
+    progress = None if args.quiet else streaming.progress_printer('identify: reading')
+    try:
+        reduction, recordings, stats = streaming.reduce_recordings(
+            prior,
+            base,
+            args.data,
+            validate=args.validate,
+            topic=args.topic,
+            cutoff=args.cutoff,
+            chunk_size=args.chunk,
+            workers=args.workers,
+            scheduler=args.scheduler,
+            progress=progress,
+        )
+        result = identify_from_normal_equations(
+            prior, reduction.fit, base, method=args.method, prior_weight=args.prior_weight
+        )
+    except (SourceError, MapReduceError, ValueError) as exc:
+        raise CliError(str(exc)) from None
+    for path, bag in stats.items():
+        if bag.rejected or bag.out_of_order:
+            print(
+                f'{Path(path).name}: {bag.messages} messages, rejected {dict(bag.rejected)}, '
+                f'{bag.out_of_order} samples out of time order dropped',
+                file=sys.stderr,
+            )
+    print(_fit_table(prior, result, reduction.held_out, args.validate))
+    print(f'condition number of the base regressor: {result.condition_number:.4g}')
+    print(_parameter_table(result))
+    if result.model is None:
+        raise CliError(
+            f'the estimate has no physical model ({result.model_error}); try --method consistent'
+        )
+    header = _identified_header(args, result, reduction.held_out)
+    write_params_file(args.out, result.model, prior=prior, header=header)
+    print(f'wrote {args.out}', file=sys.stderr)
+    if args.plot:
+        _plot_held_out(args, prior, base, result, recordings, reduction.held_out, plotting)
+    return 0
+
+
+def _plot_held_out(args, prior, base, result, recordings, held, plotting) -> None:
+    from .identification import streaming
+
+    if not held.count:
+        raise CliError('--plot shows the held-out part: give --validate > 0')
+    t, measured, predicted = streaming.held_out_prediction(
+        prior,
+        base,
+        result.base,
+        recordings,
+        held.count,
+        topic=args.topic,
+        cutoff=args.cutoff,
+        chunk_size=args.chunk,
+    )
+    fig = plotting.plot_fit(
+        t,
+        measured,
+        predicted,
+        prior.joint_names,
+        joint_types=prior.joint_types,
+        nrmse=held.nrmse(result.base),
+        title=f'{prior.name}: identified ({result.method}) on the held-out data',
+    )
+    plotting.save_figure(fig, args.plot)
+    print(f'wrote {args.plot}', file=sys.stderr)
+
+
+def _add_identify(sub, cfg) -> None:
+    from .identification.sources import DEFAULT_CHUNK
+    from .identification.sources import DEFAULT_TOPIC
+
+    s = sub.add_parser(
+        'identify', help="identify the model's dynamic parameters from measured effort"
+    )
+    s.add_argument(
+        '--config',
+        required=True,
+        help='prior: params file, shipped robot name, or .urdf with --root/--tip',
+    )
+    s.add_argument('--root', help='URDF prior: first link of the chain')
+    s.add_argument('--tip', help='URDF prior: last link of the chain (tool frame)')
+    s.add_argument(
+        '--data',
+        required=True,
+        nargs='+',
+        help='CSV (t, q_/qd_/qdd_/effort_<joint>) or rosbag2 (folder, .mcap, .db3) files',
+    )
+    s.add_argument(
+        '--topic', default=DEFAULT_TOPIC, help=f'JointState topic of bags ({DEFAULT_TOPIC})'
+    )
+    s.add_argument('--method', choices=('ols', 'wls', 'consistent'), default='ols')
+    s.add_argument(
+        '--validate',
+        type=float,
+        default=0.2,
+        help='held-out last fraction of each recording (default 0.2; 0: none)',
+    )
+    s.add_argument('--out', required=True, help='params file of the identified model to write')
+    s.add_argument('--plot', help='PNG: measured vs predicted effort on the held-out part')
+    s.add_argument('--workers', type=int, default=1, help='local worker processes (default 1)')
+    s.add_argument('--scheduler', help='Dask scheduler address (runs the chunks on the cluster)')
+    s.add_argument(
+        '--cutoff', type=float, help='[Hz] low-pass cutoff for data without qd/qdd columns'
+    )
+    s.add_argument(
+        '--prior-weight', type=float, default=0.0, help='consistent: pull towards the prior'
+    )
+    s.add_argument('--no-friction', action='store_true', help='keep the prior friction')
+    s.add_argument('--no-armature', action='store_true', help='keep the prior armature')
+    s.add_argument(
+        '--chunk', type=int, default=DEFAULT_CHUNK, help=f'samples per chunk ({DEFAULT_CHUNK})'
+    )
+    s.add_argument('--quiet', action='store_true', help='no progress on stderr')
+    s.set_defaults(func=cmd_identify)
+
+
 # ---------------------------------------------------------------------------- main
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
@@ -356,6 +557,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     s.add_argument('--out', help='file to write instead of stdout')
     s.set_defaults(func=cmd_closed_form)
+    _add_identify(sub, cfg)
     return p
 
 

@@ -24,7 +24,7 @@ except ImportError as exc:  # optional extra
 
 import numpy as np
 
-__all__ = ['plot_torques', 'save_figure', 'PART_STYLE']
+__all__ = ['plot_torques', 'plot_fit', 'save_figure', 'PART_STYLE']
 
 #: label, colour and line style of each part
 PART_STYLE = {
@@ -143,3 +143,47 @@ def plot_torques(
 
 def save_figure(fig: Figure, path, dpi: int = 100) -> None:
     fig.savefig(path, dpi=dpi)
+
+
+def plot_fit(
+    t,
+    measured,
+    predicted,
+    joint_names,
+    *,
+    joint_types=None,
+    nrmse=None,
+    title: str = '',
+    ncols: int | None = None,
+) -> Figure:
+    """Measured (grey) against predicted (black) effort, one panel per joint, with the
+    residual (red, thin); ``nrmse`` (per joint) goes into each panel's title."""
+    t = np.asarray(t, dtype=float)
+    measured, predicted = np.asarray(measured), np.asarray(predicted)
+    names = list(joint_names)
+    n = len(names)
+    types = list(joint_types) if joint_types is not None else ['revolute'] * n
+    ncols = ncols or (1 if n <= 3 else 2)
+    nrows = math.ceil(n / ncols)
+    fig = Figure(figsize=(6.4 * ncols, 2.5 * nrows + 1.2), layout='constrained')
+    FigureCanvasAgg(fig)
+    for i in range(n):
+        ax = fig.add_subplot(nrows, ncols, i + 1)
+        unit = 'N' if types[i] == 'prismatic' else 'N·m'
+        ax.plot(t, measured[:, i], color='0.6', lw=1.0)
+        ax.plot(t, predicted[:, i], color='black', lw=1.4)
+        ax.plot(t, measured[:, i] - predicted[:, i], color='tab:red', lw=0.6)
+        head = names[i] + (f': NRMSE {100.0 * nrmse[i]:.2f} %' if nrmse is not None else '')
+        ax.set_title(head, fontsize=9.5, loc='left')
+        ax.set_ylabel(f'τ [{unit}]')
+        ax.grid(True, alpha=0.3)
+        if i >= n - ncols:
+            ax.set_xlabel('time [s]')
+    handles = [
+        Line2D([], [], color='0.6', lw=1.0, label='measured effort'),
+        Line2D([], [], color='black', lw=1.4, label='identified model'),
+        Line2D([], [], color='tab:red', lw=0.6, label='residual'),
+    ]
+    fig.legend(handles=handles, loc='outside lower center', ncol=3, fontsize=9)
+    fig.suptitle(title or 'identified model on the held-out data', fontsize=12)
+    return fig
