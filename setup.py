@@ -22,6 +22,8 @@ setup(
         'urdf': ['urdfdom-py'],
         'symbolic': ['sympy'],
         'plot': ['matplotlib'],
+        'bag': ['rosbags'],
+        'dask': ['dask[distributed]'],
         'test': ['pytest', 'hypothesis', 'pin'],
     },
     zip_safe=True,

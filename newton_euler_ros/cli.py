@@ -6,6 +6,9 @@ Subcommands::
     newton_euler example-trajectory --config panda --out traj.csv
     newton_euler torques --config panda --trajectory traj.csv --out torques.csv --plot torques.png
     newton_euler closed-form --config planar_rr [--latex | --python] [--cartesian x,y]
+    newton_euler excitation --config panda --duration 10 --out excitation.csv
+    newton_euler identify --config panda --data recording.mcap [--method consistent] \
+        [--validate 0.2] --out identified.yaml [--plot fit.png] [--workers N]
 
 ``--config`` takes a params-file path or a shipped robot name (``planar_rr``, ``puma560``,
 ``panda``, ``stanford``). Trajectory CSV format and the differentiation of missing
@@ -269,6 +272,66 @@ def cmd_closed_form(args) -> int:
     return 0
 
 
+# ---------------------------------------------------------------------------- excitation
+def cmd_excitation(args) -> int:
+    from .identification.excitation import excitation_trajectory
+    from .trajectory_io import Trajectory
+    from .trajectory_io import write_trajectory
+
+    model = _prior_model(args)
+    if not (args.rate > 0.0 and np.isfinite(args.rate)):
+        raise CliError(f'--rate: must be a positive sample rate in Hz, got {args.rate}')
+    t0 = time.monotonic()
+    try:
+        excitation = excitation_trajectory(
+            model,
+            duration=args.duration,
+            harmonics=args.harmonics,
+            base_frequency=args.base_frequency,
+            qd_limits=args.qd_limit,
+            qdd_limits=args.qdd_limit,
+            seed=args.seed,
+        )
+    except ValueError as exc:
+        raise CliError(str(exc)) from None
+    t = excitation.times(args.rate)
+    q, qd, qdd = excitation.sample(t)
+    write_trajectory(args.out, Trajectory(model.joint_names, t, q, qd, qdd))
+    print(
+        f'wrote {args.out}: {len(t)} samples over {args.duration:g} s, '
+        f'{args.harmonics} harmonics of {excitation.base_frequency:g} Hz; '
+        f'condition number of the base regressor {excitation.condition_number:.4g} '
+        f'({time.monotonic() - t0:.1f} s)'
+    )
+    return 0
+
+
+def _add_excitation(sub) -> None:
+    s = sub.add_parser(
+        'excitation', help='an excitation trajectory CSV to record identification data with'
+    )
+    s.add_argument(
+        '--config',
+        required=True,
+        help='params file, shipped robot name, or .urdf with --root/--tip',
+    )
+    s.add_argument('--root', help='URDF: first link of the chain')
+    s.add_argument('--tip', help='URDF: last link of the chain (tool frame)')
+    s.add_argument('--out', required=True, help='CSV to write (t, q_, qd_, qdd_<joint>)')
+    s.add_argument('--duration', type=float, default=10.0, help='seconds (default 10)')
+    s.add_argument('--rate', type=float, default=100.0, help='samples per second (default 100)')
+    s.add_argument('--harmonics', type=int, default=5, help='Fourier harmonics (default 5)')
+    s.add_argument(
+        '--base-frequency', type=float, help='[Hz] lowest harmonic (default 1/duration)'
+    )
+    s.add_argument('--qd-limit', type=float, help='[rad/s | m/s] velocity limit, every joint')
+    s.add_argument(
+        '--qdd-limit', type=float, help='[rad/s² | m/s²] acceleration limit, every joint'
+    )
+    s.add_argument('--seed', type=int, default=0, help='random start of the search')
+    s.set_defaults(func=cmd_excitation)
+
+
 # ---------------------------------------------------------------------------- identify
 def _prior_model(args):
     """The prior: a params file, a shipped name, or a ``.urdf`` with ``--root``/``--tip``.
@@ -421,7 +484,7 @@ def _plot_held_out(args, prior, base, result, recordings, held, plotting) -> Non
     print(f'wrote {args.plot}', file=sys.stderr)
 
 
-def _add_identify(sub, cfg) -> None:
+def _add_identify(sub) -> None:
     from .identification.sources import DEFAULT_CHUNK
     from .identification.sources import DEFAULT_TOPIC
 
@@ -557,7 +620,8 @@ def build_parser() -> argparse.ArgumentParser:
     )
     s.add_argument('--out', help='file to write instead of stdout')
     s.set_defaults(func=cmd_closed_form)
-    _add_identify(sub, cfg)
+    _add_excitation(sub)
+    _add_identify(sub)
     return p
 
 

@@ -338,3 +338,54 @@ def test_closed_form_text_latex_python(capsys, tmp_path):
     assert rc == 2 and "'X'" in err
     rc, _, err = run(capsys, 'closed-form', '--config', 'planar_rr', '--cartesian', 'x,w')
     assert rc == 2 and "'w'" in err
+
+
+# ---------------------------------------------------------------------------- identify
+def test_identify_from_csv_writes_a_model_that_predicts_the_robot(capsys, tmp_path):
+    from helpers.recordings import fourier_motion
+    from helpers.recordings import write_simulated_csv
+    from newton_euler_ros.model import RobotModel
+
+    pytest.importorskip('scipy')
+    prior = load('panda')
+    truth = write_simulated_csv(tmp_path / 'data.csv', prior, seconds=6.0, noise=0.05)
+    out_file, png = tmp_path / 'identified.yaml', tmp_path / 'fit.png'
+    argv = ['identify', '--config', 'panda', '--data', str(tmp_path / 'data.csv')]
+    argv += ['--method', 'wls', '--out', str(out_file), '--plot', str(png)]
+    rc, out, err = run(capsys, *argv)
+    assert rc == 0, err
+    table = out.splitlines()
+    assert 'NRMSE held-out' in table[0]
+    assert [line.split()[0] for line in table[1:8]] == list(prior.joint_names)
+    assert '4800 samples fitted, 1200 held out (last 20 % of each recording)' in out
+    assert 'condition number of the base regressor: ' in out
+    assert 'panda_joint7.coulomb' in out and f'wrote {out_file}' in err
+    assert png.stat().st_size > 20000
+    identified = RobotModel.from_yaml(out_file)
+    # on other states of the same kind, the identified model predicts the true robot's
+    # torque to well below the 0.05 N·m noise of the data it was fitted to
+    _, q, qd, qdd = fourier_motion(prior.dof, 2.0, seed=5)
+    error = dynamics.inverse_dynamics(identified, q, qd, qdd) - dynamics.inverse_dynamics(
+        truth, q, qd, qdd
+    )
+    rms = np.sqrt(np.mean(error**2, axis=0))
+    assert np.all(rms < 0.02), rms
+    prior_rms = np.sqrt(np.mean((dynamics.inverse_dynamics(prior, q, qd, qdd) - error) ** 2))
+    assert prior_rms > 0.2  # the prior was far off: the fit did the work
+
+
+@pytest.mark.parametrize(
+    'extra, message',
+    [
+        (['--data', 'missing.csv'], 'missing.csv: cannot read'),
+        (['--data', 'x.csv', '--validate', '1.5'], 'validate: expected a fraction'),
+        (['--config', 'arm.urdf.xacro', '--data', 'x.csv'], 'expand it first'),
+        (['--config', 'arm.urdf', '--data', 'x.csv'], 'needs --root and --tip'),
+    ],
+)
+def test_identify_bad_input_exit_2(capsys, tmp_path, monkeypatch, extra, message):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / 'x.csv').write_text('t,q_joint1,q_joint2,effort_joint1,effort_joint2\n0,0,0,0,0\n')
+    argv = ['identify', '--config', 'planar_rr', '--out', 'o.yaml'] + extra
+    rc, _, err = run(capsys, *argv)
+    assert rc == 2 and message in err, err

@@ -13,6 +13,7 @@ import pytest
 
 from helpers import load
 from helpers import ROOT
+from helpers.recordings import write_simulated_csv
 from newton_euler_ros import dynamics
 from newton_euler_ros.identification import sources
 from newton_euler_ros.identification.mapreduce import map_reduce
@@ -236,36 +237,6 @@ def test_params_file_of_a_urdf_model_carries_the_chain(tmp_path):
 
 
 # ---------------------------------------------------------------------------- reduction
-def fourier_motion(n, seconds, rate=1000.0, seed=0):
-    """``t, q, qd, qdd``: five harmonics of 0.1 Hz per joint (a rich enough motion that every
-    base parameter of the arms is excited), ``t = k / rate``."""
-    t = np.arange(1, int(round(seconds * rate)) + 1) / rate
-    rng = np.random.default_rng(seed)
-    w = 2.0 * np.pi * 0.1 * np.arange(1, 6)
-    a, b = rng.uniform(-0.3, 0.3, (2, 5, n))
-    s, c = np.sin(np.outer(t, w)), np.cos(np.outer(t, w))
-    return t, s @ a + c @ b, (c * w) @ a - (s * w) @ b, -(s * w**2) @ a - (c * w**2) @ b
-
-
-def true_robot(prior, seed=0):
-    """The robot behind the data: inertias scaled by up to ±30 %, armature, viscous and
-    Coulomb friction (static level = Coulomb level, the regressor's friction law)."""
-    rng = np.random.default_rng(seed)
-    joints = tuple(
-        j.replace(
-            mass=j.mass * rng.uniform(0.7, 1.3), inertia=np.asarray(j.inertia) * rng.uniform(0.7, 1.3)
-        )
-        for j in prior.joints
-    )
-    n = prior.dof
-    coulomb = rng.uniform(0.1, 0.5, n)
-    return (
-        dataclasses.replace(prior, joints=joints)
-        .with_armature(rng.uniform(0.05, 0.2, n))
-        .with_friction(viscous=rng.uniform(0.1, 0.5, n), coulomb=coulomb, static=coulomb)
-    )
-
-
 @pytest.fixture(scope='module')
 def panda_setup():
     from newton_euler_ros.identification import base_parameters
@@ -274,23 +245,12 @@ def panda_setup():
     return prior, base_parameters(prior)
 
 
-def write_panda_csv(path, prior, seconds=3.0, noise=0.05, derivatives=True):
-    truth = true_robot(prior)
-    t, q, qd, qdd = fourier_motion(prior.dof, seconds)
-    tau = dynamics.inverse_dynamics(truth, q, qd, qdd)
-    tau = tau + np.random.default_rng(2).normal(0.0, noise, tau.shape)
-    sources.write_samples_csv(
-        path, prior.joint_names, t, q, tau, qd=qd, qdd=qdd if derivatives else None
-    )
-    return truth
-
-
 def test_noise_free_reduction_recovers_the_base_parameters(tmp_path, panda_setup):
     from newton_euler_ros.identification import identify_from_normal_equations
     from newton_euler_ros.identification.streaming import reduce_recordings
 
     prior, base = panda_setup
-    truth = write_panda_csv(tmp_path / 'd.csv', prior, noise=0.0)
+    truth = write_simulated_csv(tmp_path / 'd.csv', prior, noise=0.0)
     red, recs, _ = reduce_recordings(prior, base, [tmp_path / 'd.csv'], validate=0.25, chunk_size=700)
     assert red.fit.count == 2250 and red.held_out.count == 750
     assert (recs[0].first, recs[0].last) == (0.001, 3.0)
@@ -306,8 +266,8 @@ def test_two_workers_and_dask_equal_one_worker(tmp_path, panda_setup):
     from newton_euler_ros.identification.streaming import reduce_recordings
 
     prior, base = panda_setup
-    write_panda_csv(tmp_path / 'a.csv', prior, seconds=1.5)
-    write_panda_csv(tmp_path / 'b.csv', prior, seconds=1.0)
+    write_simulated_csv(tmp_path / 'a.csv', prior, seconds=1.5)
+    write_simulated_csv(tmp_path / 'b.csv', prior, seconds=1.0)
     paths = [tmp_path / 'a.csv', tmp_path / 'b.csv']
     kw = {'validate': 0.2, 'chunk_size': 400}
     one, _, _ = reduce_recordings(prior, base, paths, workers=1, **kw)
