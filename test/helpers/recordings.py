@@ -6,10 +6,9 @@ Pinocchio and KDL elsewhere) plus Gaussian noise.
 
 import dataclasses
 
-import numpy as np
-
 from newton_euler_ros import dynamics
 from newton_euler_ros.identification import sources
+import numpy as np
 
 
 def fourier_motion(n, seconds, rate=1000.0, seed=0):

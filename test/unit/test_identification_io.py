@@ -8,18 +8,16 @@ must give exactly the samples of the same data written as CSV.
 
 import dataclasses
 
-import numpy as np
-import pytest
-
 from helpers import load
 from helpers import ROOT
 from helpers.recordings import write_simulated_csv
 from newton_euler_ros import dynamics
 from newton_euler_ros.identification import sources
-from newton_euler_ros.identification.mapreduce import map_reduce
 from newton_euler_ros.identification.params_file import write_params_file
 from newton_euler_ros.model import RobotModel
 from newton_euler_ros.trajectory_io import example_trajectory
+import numpy as np
+import pytest
 
 COLUMNS = ('t', 'q', 'qd', 'qdd', 'effort')
 
@@ -121,7 +119,7 @@ def test_bag_rejects_like_the_node_and_waits_for_every_joint(tmp_path):
     [
         ('t,q_joint1,effort_joint1,extra\n', "column 'extra' is not"),
         ('t,q_joint1,q_joint2\n0,1,2\n', r"missing column\(s\) 'effort_joint1', 'effort_joint2'$"),
-        ('t,q_joint1,q_joint2,effort_joint1,effort_joint2,qd_joint1\n', "'qd_joint2'.*or for none"),
+        ('t,q_joint1,q_joint2,effort_joint1,effort_joint2,qd_joint1\n', "qd_joint2'.*for none"),
         ('t,q_joint1,joint1\n', 'duplicates column 2'),
         ('t,q_joint1,q_joint2,effort_joint1,effort_joint2\n# c\n0,1,2,3,4\n0,1,2,3,4\n',
          'line 4: time 0 is not after'),
@@ -144,15 +142,16 @@ def test_windows_give_every_chunk_its_neighbours(size, halo):
     window, the moving sum of the whole recording."""
     n = 1003
     x = np.random.default_rng(1).normal(size=(n, 1))
-    chunks = [
-        sources.SampleChunk(np.arange(a, min(n, a + size)) * 1.0, x[a : a + size], None, None,
-                            x[a : a + size], a)
-        for a in range(0, n, size)
-    ]
+    chunks = []
+    for a in range(0, n, size):
+        part = slice(a, a + size)
+        t = np.arange(n)[part] * 1.0
+        chunks.append(sources.SampleChunk(t, x[part], None, None, x[part], a))
+    width = 2 * halo + 1
 
     def moving_sum(v):
         c = np.concatenate([[0.0], np.cumsum(v[:, 0])])
-        return c[2 * halo + 1 :] - c[: -2 * halo - 1]
+        return c[width:] - c[:-width]
 
     if size < halo:
         with pytest.raises(ValueError, match='at least the halo'):
@@ -178,9 +177,11 @@ def _changed(model, seed=0):
         for j in model.joints
     )
     n = model.dof
-    return dataclasses.replace(model, joints=joints).with_armature(rng.uniform(0.0, 0.3, n)).with_friction(
-        viscous=rng.uniform(0.0, 0.5, n), coulomb=rng.uniform(0.0, 0.5, n),
-        static=rng.uniform(0.5, 0.8, n)
+    changed = dataclasses.replace(model, joints=joints).with_armature(rng.uniform(0.0, 0.3, n))
+    return changed.with_friction(
+        viscous=rng.uniform(0.0, 0.5, n),
+        coulomb=rng.uniform(0.0, 0.5, n),
+        static=rng.uniform(0.5, 0.8, n),
     )
 
 
@@ -251,7 +252,8 @@ def test_noise_free_reduction_recovers_the_base_parameters(tmp_path, panda_setup
 
     prior, base = panda_setup
     truth = write_simulated_csv(tmp_path / 'd.csv', prior, noise=0.0)
-    red, recs, _ = reduce_recordings(prior, base, [tmp_path / 'd.csv'], validate=0.25, chunk_size=700)
+    paths = [tmp_path / 'd.csv']
+    red, recs, _ = reduce_recordings(prior, base, paths, validate=0.25, chunk_size=700)
     assert red.fit.count == 2250 and red.held_out.count == 750
     assert (recs[0].first, recs[0].last) == (0.001, 3.0)
     assert recs[0].split == pytest.approx(3.0 - 0.25 * 2.999)  # last quarter of the time span
