@@ -432,6 +432,8 @@ def cmd_identify(args) -> int:
         result = identify_from_normal_equations(
             prior, reduction.fit, base, method=args.method, prior_weight=args.prior_weight
         )
+    except ImportError as exc:
+        raise CliError(f'--method {args.method}: {exc}') from None
     except (SourceError, MapReduceError, ValueError) as exc:
         raise CliError(str(exc)) from None
     for path, bag in stats.items():
@@ -507,7 +509,13 @@ def _add_identify(sub) -> None:
     s.add_argument(
         '--topic', default=DEFAULT_TOPIC, help=f'JointState topic of bags ({DEFAULT_TOPIC})'
     )
-    s.add_argument('--method', choices=('ols', 'wls', 'consistent'), default='ols')
+    s.add_argument(
+        '--method',
+        choices=('ols', 'wls', 'consistent'),
+        default='consistent',
+        help='consistent (default: every link a physical body, so the params file loads), '
+        'ols or wls (their estimate may have no physical model)',
+    )
     s.add_argument(
         '--validate',
         type=float,
