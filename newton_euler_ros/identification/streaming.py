@@ -74,13 +74,8 @@ class _Setup:
 
 
 def _samples(setup: _Setup, window: sources.SampleChunk) -> Samples:
-    """The window's samples with velocities and accelerations."""
-    if window.qd is not None and window.qdd is not None:
-        return Samples(window.t, window.q, window.qd, window.qdd, window.effort)
-    return _derived(setup, window)
-
-
-def _derived(setup: _Setup, window: sources.SampleChunk) -> Samples:
+    """The window's samples, prepared (:func:`.preparation.prepare`: as they are when they
+    carry qd and qdd and no cutoff is asked for, else filtered and differentiated)."""
     from .preparation import prepare
 
     return prepare(
@@ -89,12 +84,16 @@ def _derived(setup: _Setup, window: sources.SampleChunk) -> Samples:
 
 
 def _halo(first: sources.SampleChunk, cutoff) -> int:
-    """Samples the preparation drops at each end (0 when the data carry qd and qdd)."""
-    if first.qd is not None and first.qdd is not None:
+    """Samples the preparation drops at each end of what it is given (0: none)."""
+    if first.qd is not None and first.qdd is not None and cutoff is None:
         return 0
+    from .preparation import DEFAULT_CUTOFF
     from .preparation import edge_samples
 
-    return edge_samples(first.t, cutoff)
+    if len(first) < 2:
+        raise ValueError('a recording without qd/qdd needs more than one sample')
+    rate = 1.0 / float(np.median(np.diff(first.t)))
+    return edge_samples(rate, DEFAULT_CUTOFF if cutoff is None else cutoff)
 
 
 def _reduce_window(setup: _Setup, task) -> Reduction:
