@@ -74,8 +74,10 @@ class _Setup:
 
 
 def _samples(setup: _Setup, window: sources.SampleChunk) -> Samples:
-    """The window's samples, prepared (:func:`.preparation.prepare`: as they are when they
-    carry qd and qdd and no cutoff is asked for, else filtered and differentiated)."""
+    """The window's samples: as they are when they carry qd and qdd and no cutoff is asked
+    for, else prepared (:func:`.preparation.prepare`: filtered and differentiated)."""
+    if window.qd is not None and window.qdd is not None and setup.cutoff is None:
+        return Samples(window.t, window.q, window.qd, window.qdd, window.effort)
     from .preparation import prepare
 
     return prepare(
