@@ -25,6 +25,7 @@ The result of a bag equals the result of the same samples written as CSV
 from __future__ import annotations
 
 import collections
+import dataclasses
 from dataclasses import dataclass
 import itertools
 from pathlib import Path
@@ -69,7 +70,8 @@ class SampleChunk:
     """Consecutive samples: ``t`` (N,), ``q``, ``qd``, ``qdd``, ``effort`` (N, n), model order.
 
     ``qd``/``qdd`` are ``None`` when the data does not carry them. ``start``: index of the
-    first sample in its recording.
+    first sample in its recording. ``own``: for a window (:func:`windows`), the positions of
+    the chunk's own samples in it (``None``: all).
     """
 
     t: np.ndarray
@@ -78,6 +80,7 @@ class SampleChunk:
     qdd: np.ndarray | None
     effort: np.ndarray
     start: int = 0
+    own: slice | None = None
 
     def __len__(self) -> int:
         return int(self.t.shape[0])
@@ -504,12 +507,13 @@ def _sliced(chunk: SampleChunk, part: slice) -> SampleChunk:
 
 
 def windows(chunks: Iterator[SampleChunk], halo: int) -> Iterator[SampleChunk]:
-    """Each chunk extended by ``halo`` samples of its neighbours on both sides.
+    """Each chunk extended by ``halo`` samples of its neighbours on both sides (``own``: where
+    the chunk's samples are in the window).
 
-    A filter that corrupts ``halo`` samples at each end of what it is given then returns,
-    window by window, exactly the samples of the chunks (minus ``halo`` at both ends of the
-    recording), filtered as if the whole recording had been. Every chunk but the last needs
-    at least ``halo`` samples (:class:`ValueError`); a shorter last one joins the one before.
+    A filter whose output depends on the input within ``halo`` samples then gives, window by
+    window, on the ``own`` samples, what it gives on the whole recording. Every chunk but the
+    last needs at least ``halo`` samples (:class:`ValueError`); a shorter last one joins the
+    one before.
     """
     chunks = iter(chunks)
     if halo <= 0:
@@ -531,6 +535,8 @@ def windows(chunks: Iterator[SampleChunk], halo: int) -> Iterator[SampleChunk]:
         if following is not None:
             parts.append(_sliced(following, slice(0, halo)))
         start = before.start if before is not None else current.start
-        yield _joined(parts, start)
+        ahead = len(before) if before is not None else 0
+        own = slice(ahead, ahead + len(current))
+        yield dataclasses.replace(_joined(parts, start), own=own)
         before = _sliced(current, slice(-halo, None))
         current = following

@@ -74,19 +74,29 @@ class _Setup:
 
 
 def _samples(setup: _Setup, window: sources.SampleChunk) -> Samples:
-    """The window's samples: as they are when they carry qd and qdd and no cutoff is asked
-    for, else prepared (:func:`.preparation.prepare`: filtered and differentiated)."""
+    """The window's own samples: as they are when they carry qd and qdd and no cutoff is
+    asked for, else prepared (:func:`.preparation.prepare`: filtered and differentiated)."""
     if window.qd is not None and window.qdd is not None and setup.cutoff is None:
         return Samples(window.t, window.q, window.qd, window.qdd, window.effort)
     from .preparation import prepare
 
-    return prepare(
+    prepared = prepare(
         window.t, window.q, window.effort, qd=window.qd, qdd=window.qdd, cutoff=setup.cutoff
     )
+    if window.own is None:
+        return prepared
+    own = window.t[window.own]  # the chunk's samples (preparation keeps the times as they are)
+    return prepared.select((prepared.t >= own[0]) & (prepared.t <= own[-1]))
+
+
+#: context of a window on each side, in filter edges (:func:`.preparation.edge_samples`): the
+#: qdd of a window differs from the whole recording's by 1.7e-4, 7.7e-7, 1.5e-8 (relative to
+#: its peak) with 1, 2, 3 edges of context (Fourier motion, 10 Hz cutoff, 1 kHz)
+HALO_EDGES = 3
 
 
 def _halo(first: sources.SampleChunk, cutoff) -> int:
-    """Samples the preparation drops at each end of what it is given (0: none)."""
+    """Samples of context a window needs on each side (0: the data are used as they are)."""
     if first.qd is not None and first.qdd is not None and cutoff is None:
         return 0
     from .preparation import DEFAULT_CUTOFF
@@ -95,7 +105,7 @@ def _halo(first: sources.SampleChunk, cutoff) -> int:
     if len(first) < 2:
         raise ValueError('a recording without qd/qdd needs more than one sample')
     rate = 1.0 / float(np.median(np.diff(first.t)))
-    return edge_samples(rate, DEFAULT_CUTOFF if cutoff is None else cutoff)
+    return HALO_EDGES * edge_samples(rate, DEFAULT_CUTOFF if cutoff is None else cutoff)
 
 
 def _reduce_window(setup: _Setup, task) -> Reduction:

@@ -389,3 +389,24 @@ def test_identify_bad_input_exit_2(capsys, tmp_path, monkeypatch, extra, message
     argv = ['identify', '--config', 'planar_rr', '--out', 'o.yaml'] + extra
     rc, _, err = run(capsys, *argv)
     assert rc == 2 and message in err, err
+
+
+def test_excitation_writes_a_trajectory_starting_and_ending_at_rest(capsys, tmp_path):
+    pytest.importorskip('scipy')
+    out = tmp_path / 'excitation.csv'
+    argv = ['excitation', '--config', 'planar_rr', '--duration', '4', '--rate', '250']
+    rc, text, err = run(capsys, *argv, '--out', str(out))
+    assert rc == 0, err
+    traj = read_trajectory(out, ('joint1', 'joint2'))
+    assert len(traj) == 1001 and traj.t[-1] == 4.0 and not traj.differentiated
+    np.testing.assert_allclose(traj.qd[[0, -1]], 0.0, atol=1e-9)
+    np.testing.assert_allclose(traj.qdd[[0, -1]], 0.0, atol=1e-9)
+    # the printed condition number is that of the base regressor over the written samples
+    from newton_euler_ros.identification import base_parameters
+
+    model = load('planar_rr')
+    base = base_parameters(model)
+    y = base.regressor(model, traj.q[::25], traj.qd[::25], traj.qdd[::25]).reshape(-1, base.size)
+    printed = float(text.split('condition number of the base regressor ')[1].split()[0])
+    sv = np.linalg.svd(y, compute_uv=False)
+    assert printed == pytest.approx(sv[0] / sv[-1], rel=0.05)

@@ -138,8 +138,8 @@ def test_csv_errors_name_the_column_or_line(tmp_path, text, match):
 # ---------------------------------------------------------------------------- windows
 @pytest.mark.parametrize('size, halo', [(100, 7), (7, 7), (5, 7), (2000, 7)])
 def test_windows_give_every_chunk_its_neighbours(size, halo):
-    """A centred moving sum that drops ``halo`` samples at both ends gives, window by
-    window, the moving sum of the whole recording."""
+    """Windows own every sample once, and a centred moving sum over ``halo`` neighbours
+    gives, window by window on the own samples, the moving sum of the whole recording."""
     n = 1003
     x = np.random.default_rng(1).normal(size=(n, 1))
     chunks = []
@@ -157,10 +157,15 @@ def test_windows_give_every_chunk_its_neighbours(size, halo):
         with pytest.raises(ValueError, match='at least the halo'):
             list(sources.windows(iter(chunks), halo))
         return
-    parts = []
+    parts, owned = [], []
     for w in sources.windows(iter(chunks), halo):
         np.testing.assert_array_equal(w.t, np.arange(w.start, w.start + len(w)))
-        parts.append(moving_sum(w.q))
+        owned.append(w.t[w.own])
+        # the sum is valid from halo to len - halo; keep the valid ones of the window's own
+        valid = np.arange(halo, len(w) - halo)
+        keep = (valid >= w.own.start) & (valid < w.own.stop)
+        parts.append(moving_sum(w.q)[keep])
+    np.testing.assert_array_equal(np.concatenate(owned), np.arange(n))  # each sample once
     np.testing.assert_allclose(np.concatenate(parts), moving_sum(x), rtol=0, atol=1e-12)
 
 
@@ -286,3 +291,40 @@ def test_two_workers_and_dask_equal_one_worker(tmp_path, panda_setup):
             np.testing.assert_array_equal(a.gram, b.gram)
             np.testing.assert_array_equal(a.moment, b.moment)
             np.testing.assert_array_equal(a.target_sq, b.target_sq)
+
+
+@pytest.mark.parametrize('storage', ['sqlite3', 'mcap'])
+def test_identification_from_a_bag_equals_the_csv_of_the_same_samples(tmp_path, storage):
+    """No qdd in either (JointState has none): both go through the same filter, window by
+    window, and give the same normal equations and the same identified parameters."""
+    pytest.importorskip('rosbags')
+    pytest.importorskip('scipy')
+    from helpers.recordings import fourier_motion
+    from helpers.recordings import measured_effort
+    from helpers.recordings import true_robot
+    from newton_euler_ros.identification import base_parameters
+    from newton_euler_ros.identification import identify_from_normal_equations
+    from newton_euler_ros.identification.streaming import reduce_recordings
+
+    prior = load('planar_rr')
+    base = base_parameters(prior)
+    t, q, qd, qdd = fourier_motion(prior.dof, 4.0)
+    effort = measured_effort(true_robot(prior), q, qd, qdd, noise=0.05)
+    names = prior.joint_names
+    sources.write_samples_csv(tmp_path / 'd.csv', names, t, q, effort, qd=qd)
+    bag = tmp_path / 'bag'
+    sources.write_joint_state_bag(bag, names, t, q, effort, qd, storage=storage, groups=[[1], [0]])
+    kw = {'validate': 0.25, 'chunk_size': 900, 'cutoff': 15.0}
+    from_csv, _, _ = reduce_recordings(prior, base, [tmp_path / 'd.csv'], **kw)
+    from_bag, _, stats = reduce_recordings(prior, base, [bag], **kw)
+    assert stats[str(bag)].samples == len(t) and stats[str(bag)].messages == 2 * len(t)
+    edge = 134  # 2 periods of the 15 Hz cutoff at 1 kHz, dropped at both ends
+    assert from_csv.count == len(t) - 2 * edge
+    for part in ('fit', 'held_out'):
+        a, b = getattr(from_csv, part), getattr(from_bag, part)
+        np.testing.assert_array_equal(a.gram, b.gram)
+        np.testing.assert_array_equal(a.moment, b.moment)
+    csv_result = identify_from_normal_equations(prior, from_csv.fit, base, method='wls')
+    bag_result = identify_from_normal_equations(prior, from_bag.fit, base, method='wls')
+    np.testing.assert_array_equal(csv_result.base, bag_result.base)
+    np.testing.assert_allclose(csv_result.base, base.of(true_robot(prior)), rtol=0.05, atol=0.02)
