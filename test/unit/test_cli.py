@@ -351,7 +351,7 @@ def test_identify_from_csv_writes_a_model_that_predicts_the_robot(capsys, tmp_pa
     truth = write_simulated_csv(tmp_path / 'data.csv', prior, seconds=6.0, noise=0.05)
     out_file, png = tmp_path / 'identified.yaml', tmp_path / 'fit.png'
     argv = ['identify', '--config', 'panda', '--data', str(tmp_path / 'data.csv')]
-    argv += ['--method', 'wls', '--out', str(out_file), '--plot', str(png)]
+    argv += ['--out', str(out_file), '--plot', str(png)]  # --method consistent (default)
     rc, out, err = run(capsys, *argv)
     assert rc == 0, err
     table = out.splitlines()
