@@ -365,13 +365,11 @@ def test_identify_from_csv_writes_a_model_that_predicts_the_robot(capsys, tmp_pa
     # on other states of the same kind, the identified model predicts the true robot's
     # torque to well below the 0.05 N·m noise of the data it was fitted to
     _, q, qd, qdd = fourier_motion(prior.dof, 2.0, seed=5)
-    error = dynamics.inverse_dynamics(identified, q, qd, qdd) - dynamics.inverse_dynamics(
-        truth, q, qd, qdd
-    )
-    rms = np.sqrt(np.mean(error**2, axis=0))
+    robot = dynamics.inverse_dynamics(truth, q, qd, qdd)
+    rms = np.sqrt(np.mean((dynamics.inverse_dynamics(identified, q, qd, qdd) - robot) ** 2, 0))
     assert np.all(rms < 0.02), rms
-    prior_rms = np.sqrt(np.mean((dynamics.inverse_dynamics(prior, q, qd, qdd) - error) ** 2))
-    assert prior_rms > 0.2  # the prior was far off: the fit did the work
+    prior_rms = np.sqrt(np.mean((dynamics.inverse_dynamics(prior, q, qd, qdd) - robot) ** 2, 0))
+    assert np.all(prior_rms > 10 * rms)  # the prior was far off: the fit did the work
 
 
 @pytest.mark.parametrize(
@@ -410,3 +408,30 @@ def test_excitation_writes_a_trajectory_starting_and_ending_at_rest(capsys, tmp_
     printed = float(text.split('condition number of the base regressor ')[1].split()[0])
     sv = np.linalg.svd(y, compute_uv=False)
     assert printed == pytest.approx(sv[0] / sv[-1], rel=0.05)
+
+
+def test_identify_a_urdf_robot_writes_its_chain_as_robot_description(capsys, tmp_path):
+    from helpers.recordings import fourier_motion
+    from helpers.recordings import write_simulated_csv
+    from newton_euler_ros.model import RobotModel
+
+    pytest.importorskip('scipy')
+    pytest.importorskip('urdf_parser_py')
+    urdf = ROOT / 'test' / 'urdf' / 'arm_fixed.urdf'
+    prior = RobotModel.from_urdf(urdf.read_text(), 'base_link', 'tool0')
+    truth = write_simulated_csv(tmp_path / 'data.csv', prior, seconds=5.0, noise=0.02)
+    out_file = tmp_path / 'identified.yaml'
+    argv = ['identify', '--config', str(urdf), '--root', 'base_link', '--tip', 'tool0']
+    argv += ['--data', str(tmp_path / 'data.csv'), '--out', str(out_file), '--quiet']
+    rc, out, err = run(capsys, *argv)
+    assert rc == 0, err
+    assert 'shoulder_pan' in out and 'wrist.coulomb' in out
+    text = out_file.read_text()
+    assert 'source: urdf' in text and 'robot_description:' in text and 'armature:' in text
+    identified = RobotModel.from_yaml(out_file)
+    assert identified.joint_names == prior.joint_names
+    _, q, qd, qdd = fourier_motion(prior.dof, 2.0, seed=5)
+    error = dynamics.inverse_dynamics(identified, q, qd, qdd) - dynamics.inverse_dynamics(
+        truth, q, qd, qdd
+    )
+    assert np.all(np.sqrt(np.mean(error**2, axis=0)) < 0.01)
