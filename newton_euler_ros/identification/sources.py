@@ -13,10 +13,11 @@ order, so a recording of any length is read with bounded memory.
   like the node maps them (:class:`~newton_euler_ros.node.inputs.JointStateMerger`: partial
   and reordered messages merged, names of other joints ignored, invalid messages rejected
   with the node's reasons); the effort of each joint comes from the last accepted message
-  naming it. One sample per header stamp: the merged state once every message with that
-  stamp is in (unstamped messages use the bag's receive time). ``qd`` is the messages'
-  velocity when every accepted message of a chunk had one, else ``None``; ``qdd`` is always
-  ``None`` (JointState carries no acceleration).
+  naming it (a message without effort is rejected as ``joint_states.no_effort``). One
+  sample per header stamp: the merged state once every message with that stamp is in
+  (unstamped messages use the bag's receive time). ``qd`` is the messages' velocity when
+  every accepted message of a chunk had one, else ``None``; ``qdd`` is always ``None``
+  (JointState carries no acceleration).
 
 The result of a bag equals the result of the same samples written as CSV
 (:func:`write_samples_csv`).
@@ -242,10 +243,9 @@ def time_span(path, joint_names, *, topic: str = DEFAULT_TOPIC) -> tuple[float, 
     """
     if not is_bag(path):
         return _csv_time_span(path, joint_names)
-    from rosbags.rosbag2 import Reader
-
     store = _typestore()
-    with Reader(Path(path)) as reader:
+    reader = _open_bag(path)
+    try:
         conns = _connections(reader, topic, str(path))
         first = next(reader.messages(conns), None)
         if first is None:
@@ -257,6 +257,20 @@ def time_span(path, joint_names, *, topic: str = DEFAULT_TOPIC) -> tuple[float, 
             if last is not None:
                 break
         return _message_time(store, first), _message_time(store, last)
+    finally:
+        reader.close()
+
+
+def _open_bag(path):
+    """An open ``rosbags`` reader (call :func:`_typestore` first: it names the extra)."""
+    from rosbags.rosbag2 import Reader
+
+    try:
+        reader = Reader(Path(path))
+        reader.open()
+    except Exception as exc:  # rosbags raises its own errors, OSError and yaml errors
+        raise SourceError(f'{path}: cannot open as rosbag2: {exc}') from None
+    return reader
 
 
 def _message_time(store, message) -> float:
@@ -302,6 +316,8 @@ class EffortMerger(JointStateMerger):
 
     def update_with_effort(self, names, position, velocity, effort, stamp, now) -> None:
         key = tuple(names)
+        if key and not len(effort):
+            raise Rejected('joint_states.no_effort', 'effort: empty (identification needs it)')
         if len(effort) != len(key):
             raise Rejected(
                 'joint_states.length_mismatch',
@@ -375,21 +391,13 @@ def bag_chunks(
     path, joint_names, *, topic: str = DEFAULT_TOPIC, chunk_size: int = DEFAULT_CHUNK, stats=None
 ) -> Iterator[SampleChunk]:
     """Chunks of a rosbag2 recording (module docstring); ``stats``: a :class:`BagStats` to fill."""
-    try:
-        from rosbags.rosbag2 import Reader
-    except ImportError:
-        _typestore()  # raises the SourceError naming the extra
     store = _typestore()
     where = str(path)
     stats = stats if stats is not None else BagStats()
     merger = EffortMerger(joint_names)
     buffer = _SampleBuffer(max(1, int(chunk_size)), len(merger.names))
     pending = None  # stamp of the messages merged since the last sample
-    try:
-        reader = Reader(Path(path))
-        reader.open()
-    except Exception as exc:  # rosbags raises its own errors, OSError and yaml errors
-        raise SourceError(f'{where}: cannot open as rosbag2: {exc}') from None
+    reader = _open_bag(path)
     try:
         for connection, log_time, raw in reader.messages(_connections(reader, topic, where)):
             msg = store.deserialize_cdr(raw, connection.msgtype)

@@ -93,6 +93,7 @@ def test_bag_rejects_like_the_node_and_waits_for_every_joint(tmp_path):
         msg(3, ['joint1', 'joint2'], [0.3, 0.4], [np.inf, 4.0]),  # rejected: effort not finite
         msg(4, ['joint1', 'joint1'], [0.3, 0.4], [3.0, 4.0]),  # rejected: duplicate
         msg(5, ['joint1', 'joint2'], [0.5, 0.6], [5.0]),  # rejected: effort length
+        msg(5, ['joint2'], [0.5], []),  # rejected: no effort
         msg(6, ['joint1'], [0.7], [7.0]),
     ]
     bag = tmp_path / 'bag'
@@ -109,6 +110,7 @@ def test_bag_rejects_like_the_node_and_waits_for_every_joint(tmp_path):
         'joint_states.non_finite': 2,
         'joint_states.duplicate_name': 1,
         'joint_states.length_mismatch': 1,
+        'joint_states.no_effort': 1,
     }
     with pytest.raises(sources.SourceError, match=r"no topic '/joint_states' \(topics: \['/js'\]"):
         list(sources.bag_chunks(bag, ['joint1', 'joint2']))
