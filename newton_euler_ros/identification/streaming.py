@@ -131,8 +131,9 @@ def recording(path, joint_names, *, validate: float, topic: str) -> Recording:
     return Recording(str(path), first, last, split)
 
 
-def _tasks(recordings: Sequence[Recording], joint_names, *, topic, chunk_size, cutoff, stats,
-           progress):
+def _tasks(
+    recordings: Sequence[Recording], joint_names, *, topic, chunk_size, cutoff, stats, progress
+):
     """``(window, split time)`` of every chunk of every recording, in order."""
     spans = [max(r.last - r.first, 0.0) for r in recordings]
     before, samples_before = 0.0, 0
