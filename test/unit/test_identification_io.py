@@ -284,8 +284,10 @@ def test_two_workers_and_dask_equal_one_worker(tmp_path, panda_setup):
     distributed = pytest.importorskip('distributed')
     with distributed.LocalCluster(
         n_workers=1, threads_per_worker=1, processes=False, dashboard_address=None
-    ) as cluster, distributed.Client(cluster) as client:
-        on_dask, _, _ = reduce_recordings(prior, base, paths, scheduler=client, **kw)
+    ) as cluster:  # by address, as --scheduler gives it
+        on_dask, _, _ = reduce_recordings(
+            prior, base, paths, scheduler=cluster.scheduler_address, **kw
+        )
     assert one.fit.count == 2000 and one.held_out.count == 500
     for other in (two, on_dask):  # the same additions in the same order: bit for bit
         for part in ('fit', 'held_out'):
