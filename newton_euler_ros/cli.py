@@ -400,23 +400,19 @@ def _identified_header(args, result, held) -> str:
     return text
 
 
-def cmd_identify(args) -> int:
+def _identified(args, prior):
+    """``(base, reduction, recordings, bag statistics, result)`` of the data for ``prior``."""
     from .identification import base_parameters
     from .identification import identify_from_normal_equations
     from .identification import streaming
     from .identification.mapreduce import MapReduceError
-    from .identification.params_file import write_params_file
     from .identification.sources import SourceError
 
-    prior = _prior_model(args)
-    if args.plot:
-        try:
-            from . import plotting
-        except ImportError as exc:
-            raise CliError(f'--plot: {exc}') from None
-    base = base_parameters(prior, friction=not args.no_friction, armature=not args.no_armature)
     progress = None if args.quiet else streaming.progress_printer('identify: reading')
     try:
+        base = base_parameters(
+            prior, friction=not args.no_friction, armature=not args.no_armature
+        )
         reduction, recordings, stats = streaming.reduce_recordings(
             prior,
             base,
@@ -433,9 +429,15 @@ def cmd_identify(args) -> int:
             prior, reduction.fit, base, method=args.method, prior_weight=args.prior_weight
         )
     except ImportError as exc:
-        raise CliError(f'--method {args.method}: {exc}') from None
+        raise CliError(
+            f"identify needs the optional extra 'identification' (scipy, cvxpy, clarabel): {exc}"
+        ) from None
     except (SourceError, MapReduceError, ValueError) as exc:
         raise CliError(str(exc)) from None
+    return base, reduction, recordings, stats, result
+
+
+def _report_bags(stats) -> None:
     for path, bag in stats.items():
         if bag.rejected or bag.out_of_order:
             print(
@@ -443,6 +445,21 @@ def cmd_identify(args) -> int:
                 f'{bag.out_of_order} samples out of time order dropped',
                 file=sys.stderr,
             )
+
+
+def cmd_identify(args) -> int:
+    from .identification.params_file import write_params_file
+
+    prior = _prior_model(args)
+    if args.plot:
+        if not args.validate > 0.0:
+            raise CliError('--plot shows the held-out part: give --validate > 0')
+        try:
+            from . import plotting
+        except ImportError as exc:
+            raise CliError(f'--plot: {exc}') from None
+    base, reduction, recordings, stats, result = _identified(args, prior)
+    _report_bags(stats)
     print(_fit_table(prior, result, reduction.held_out, args.validate))
     print(f'condition number of the base regressor: {result.condition_number:.4g}')
     print(_parameter_table(result))
@@ -461,8 +478,6 @@ def cmd_identify(args) -> int:
 def _plot_held_out(args, prior, base, result, recordings, held, plotting) -> None:
     from .identification import streaming
 
-    if not held.count:
-        raise CliError('--plot shows the held-out part: give --validate > 0')
     t, measured, predicted = streaming.held_out_prediction(
         prior,
         base,
