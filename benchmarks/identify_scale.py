@@ -15,7 +15,9 @@ machine is quiet::
 from __future__ import annotations
 
 import argparse
+import os
 from pathlib import Path
+import resource
 import subprocess
 import sys
 import time
@@ -89,17 +91,21 @@ def write_bag(path: Path, samples: int, rate: float) -> None:
                 writer.write(conn, ns, store.serialize_cdr(msg, js.__msgtype__))
 
 
-def run(data: Path, workers: int, out_dir: Path, extra: list[str]) -> float:
+def run(data: Path, workers: int, out_dir: Path, extra: list[str]) -> tuple[float, float]:
+    """``(wall seconds, CPU seconds of the command and its worker processes)``."""
     argv = [sys.executable, '-m', 'newton_euler_ros.cli', 'identify', '--config', 'panda']
     argv += ['--data', str(data), '--out', str(out_dir / f'identified_{workers}.yaml')]
     argv += ['--workers', str(workers), '--quiet'] + extra
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
     start = time.monotonic()
     done = subprocess.run(argv, capture_output=True, text=True)
     seconds = time.monotonic() - start
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
     if done.returncode != 0:
         raise SystemExit(f'identify failed ({done.returncode}):\n{done.stderr}')
     (out_dir / f'identify_{data.suffix or "bag"}_{workers}.txt').write_text(done.stdout)
-    return seconds
+    cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+    return seconds, cpu
 
 
 def main(argv=None) -> int:
@@ -123,11 +129,12 @@ def main(argv=None) -> int:
         extra = [] if fmt == 'csv' else ['--cutoff', str(args.cutoff)]
         first = None
         for w in args.workers:
-            seconds = run(data, w, out_dir, extra)
+            seconds, cpu = run(data, w, out_dir, extra)
             first = first or seconds
             print(
-                f'{fmt}: {samples} samples, --workers {w}: {seconds:.1f} s '
-                f'({samples / seconds / 1e3:.0f} k samples/s, speedup {first / seconds:.2f}x)',
+                f'{fmt}: {samples} samples, --workers {w}: {seconds:.1f} s wall, {cpu:.1f} s CPU '
+                f'({samples / seconds / 1e3:.1f} k samples/s, speedup {first / seconds:.2f}x; '
+                f'load average {os.getloadavg()[0]:.1f})',
                 flush=True,
             )
     return 0
