@@ -1,10 +1,10 @@
 #!/usr/bin/env python3
 """Time ``newton_euler identify`` on a long recording (1 h of 1 kHz 7-joint Panda data).
 
-Generates the recording once (default in ``/tmp/newton_euler_identify_scale``, never in the
-repository): a Fourier motion of the shipped Panda, the effort of a robot with armature and
-friction added (library inverse dynamics) plus noise σ = 0.05 N·m, as CSV with ``qd``/``qdd``
-columns and/or as a rosbag2 (mcap) of JointState messages. Then runs the command end to end
+Generates the recording once (default in ``newton_euler_identify_scale`` in the temporary
+directory, never in the repository): a Fourier motion of the shipped Panda, the effort of a
+robot with armature and friction added (library inverse dynamics) plus noise σ = 0.05 N·m,
+as CSV with ``qd``/``qdd`` columns and/or as a rosbag2 (mcap) of JointState messages. Then runs the command end to end
 (a subprocess, as a user would) for each ``--workers`` value and prints wall time, samples
 per second and the speedup over the first value. Not part of ``make test``; run it when the
 machine is quiet::
@@ -20,6 +20,7 @@ from pathlib import Path
 import resource
 import subprocess
 import sys
+import tempfile
 import time
 
 import numpy as np
@@ -114,7 +115,8 @@ def main(argv=None) -> int:
     p.add_argument('--rate', type=float, default=1000.0)
     p.add_argument('--workers', type=int, nargs='+', default=[1, 2])
     p.add_argument('--format', nargs='+', choices=('csv', 'bag'), default=['csv'])
-    p.add_argument('--dir', default='/tmp/newton_euler_identify_scale')
+    default_dir = Path(tempfile.gettempdir(), 'newton_euler_identify_scale')
+    p.add_argument('--dir', default=str(default_dir))
     p.add_argument('--cutoff', type=float, default=20.0, help='[Hz] filter for the bag (no qdd)')
     args = p.parse_args(argv)
     out_dir = Path(args.dir)
