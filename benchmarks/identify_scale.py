@@ -6,8 +6,8 @@ directory, never in the repository): a Fourier motion of the shipped Panda, the 
 robot with armature and friction added (library inverse dynamics) plus noise σ = 0.05 N·m,
 as CSV with ``qd``/``qdd`` columns and/or as a rosbag2 (mcap) of JointState messages. Then
 runs the command end to end (a subprocess, as a user would) for each ``--workers`` value and
-prints wall time, CPU time, samples per second and the speedup over the first value. Not part of ``make test``; run it when the
-machine is quiet::
+prints wall time, CPU time, samples per second and the speedup over the first value. Not
+part of ``make test``; run it when the machine is quiet::
 
     python benchmarks/identify_scale.py --hours 1 --workers 1 2 [--format csv bag]
 """
