@@ -19,10 +19,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ._optional import optional
 from .base import base_parameters
 from ..model import RobotModel
 
-__all__ = ['ExcitationTrajectory', 'excitation_trajectory']
+__all__ = ['ExcitationTrajectory', 'excitation_trajectory', 'urdf_limits']
 
 #: the limits are used up to this fraction (room for tracking error on the robot)
 LIMIT_MARGIN = 0.95
@@ -81,6 +82,8 @@ def _rest_basis(harmonics: int, f: float, duration: float) -> np.ndarray:
 
 
 def _limits(value, n: int, name: str, default) -> np.ndarray:
+    if isinstance(value, (list, tuple)) and any(v is None for v in value):  # per-joint default
+        value = [default if v is None else v for v in value]
     v = np.asarray(default if value is None else value, dtype=float)
     if v.ndim == 0:
         v = np.full(n, float(v))
@@ -95,10 +98,39 @@ def _limits(value, n: int, name: str, default) -> np.ndarray:
     return np.array(v)
 
 
-def stacked_condition(base, model: RobotModel, q, qd, qdd) -> float:
+def urdf_limits(urdf_xml: str, model: RobotModel) -> dict:
+    """``q_limits``/``qd_limits`` of ``model``'s joints from the URDF's ``<limit>`` tags, as
+    keywords of :func:`excitation_trajectory`: ``lower``/``upper`` (``None`` for a continuous
+    joint or a joint without them) and ``velocity`` (``None`` when 0 or missing). A URDF has no
+    acceleration limit. The joint coordinate of the model is the URDF's (the model turns
+    ``Ẑ`` onto ``<axis>``), so the limits carry over unchanged.
+    """
+    from ..urdf import parse_urdf
+
+    robot, _ = parse_urdf(urdf_xml)
+    by_name = {j.name: j for j in robot.joints}
+    q_limits, qd_limits = [], []
+    for name in model.joint_names:
+        joint = by_name.get(name)
+        limit = joint.limit if joint is not None else None
+        bounded = (
+            joint is not None
+            and joint.type != 'continuous'
+            and limit is not None
+            and limit.lower is not None
+            and limit.upper is not None
+            and limit.upper > limit.lower
+        )
+        q_limits.append([float(limit.lower), float(limit.upper)] if bounded else None)
+        velocity = float(limit.velocity) if limit is not None and limit.velocity else 0.0
+        qd_limits.append(velocity if velocity > 0.0 else None)
+    return {'q_limits': q_limits, 'qd_limits': qd_limits}
+
+
+def stacked_condition(base, q, qd, qdd) -> float:
     """``cond(Y_b)`` stacked over the states, from the eigenvalues of ``Y_bᵀ Y_b`` (1.3 ms
     for the Panda over 201 states, against 36 ms for the singular values)."""
-    y = base.regressor(model, q, qd, qdd).reshape(-1, base.size)
+    y = base.regressor(q, qd, qdd).reshape(-1, base.size)
     ev = np.linalg.eigvalsh(y.T @ y)
     return float(np.sqrt(ev[-1] / ev[0])) if ev[0] > 0.0 else float('inf')
 
@@ -131,14 +163,11 @@ class _Problem:
         s = LIMIT_MARGIN / np.maximum(peak, 1e-12)
         return a * s[:, None], b * s[:, None]
 
-    def condition(self, x, t=None) -> float:
-        t = self.search_t if t is None else t
-        a, b = self.coefficients(x, t)
-        q, qd, qdd = _evaluate(a, b, self.q0, self.f, t)
-        return stacked_condition(self.base, self.model, q, qd, qdd)
-
     def cost(self, x) -> float:
-        return float(np.log(self.condition(x)))
+        """``log cond(Y_b)`` over the search grid of the trajectory of ``x``."""
+        a, b = self.coefficients(x, self.search_t)
+        q, qd, qdd = _evaluate(a, b, self.q0, self.f, self.search_t)
+        return float(np.log(stacked_condition(self.base, q, qd, qdd)))
 
 
 def excitation_trajectory(
@@ -160,10 +189,11 @@ def excitation_trajectory(
 
     ``base_frequency`` [Hz] defaults to ``1/duration`` (one period). Limits: ``q_limits``
     (n, 2) [rad | m] (default ±π/2 around 0), ``qd_limits`` (n,) (default 1), ``qdd_limits``
-    (n,) (default 5); a scalar applies to every joint. ``condition_number`` is
+    (n,) (default 5); a scalar applies to every joint, ``None`` in a list gives that joint the
+    default (:func:`urdf_limits` reads them from a URDF). ``condition_number`` is
     ``cond(Y_b)`` over the search grid (10 Hz) of the final trajectory.
     """
-    from scipy.optimize import minimize
+    minimize = optional('scipy.optimize').minimize
 
     n = model.dof
     if duration <= 0.0 or harmonics < 3:
@@ -186,5 +216,5 @@ def excitation_trajectory(
             best = res
     a, b = problem.coefficients(best.x, problem.check_t)
     final = ExcitationTrajectory(a, b, problem.q0, f, duration, 0.0)
-    cond = stacked_condition(base, model, *final.sample(problem.search_t))
+    cond = stacked_condition(base, *final.sample(problem.search_t))
     return ExcitationTrajectory(a, b, problem.q0, f, duration, cond)

@@ -6,9 +6,14 @@ kernel paths agree; base parameters reproduce τ with rank = their number and sh
 structural results.
 """
 
+import os
 from pathlib import Path
+import subprocess
+import sys
+import textwrap
 
 from helpers import load
+from helpers import ROOT
 from helpers import SHIPPED
 from helpers.reference import random_states
 from helpers.strategies import robot_and_state
@@ -198,7 +203,7 @@ def test_base_parameters_reproduce_tau_with_full_rank(name):
     model = with_joint_terms(load(name), seed=4)
     base = ident.base_parameters(model)
     q, qd, qdd = random_states(model, f'base {name}', 40)
-    yb = base.regressor(model, q, qd, qdd)
+    yb = base.regressor(q, qd, qdd)
     tau = dyn.inverse_dynamics(model, q, qd, qdd)
     assert np.max(np.abs(yb @ base.of(model) - tau)) <= 1e-9 * max(1.0, np.max(np.abs(tau)))
     stacked = yb.reshape(-1, base.size)
@@ -261,3 +266,55 @@ def test_fixed_entries_are_known_and_reproduce_tau():
     ne = ident.normal_equations(model, s, base)
     # the residual from the sums cancels: round-off of eps · Σ τ² · cond
     assert np.max(ne.residual_sq(base.of(model))) <= 1e-12 * np.max(ne.target_sq)
+
+
+@pytest.mark.parametrize('name', SHIPPED)
+def test_identified_model_writes_a_params_file_that_loads_back(name, tmp_path):
+    # modified (panda, planar_rr) and standard DH (puma560, stanford): the written params file
+    # builds the same model, inertials in the DH link frames of the convention
+    import yaml
+    from newton_euler_ros.parameters import model_parameters
+
+    prior = load(name)
+    pi = ident.parameter_vector(with_joint_terms(prior).with_payload(**PAYLOAD))
+    pi[: 10 * prior.dof] *= 1.1  # every link 10 % heavier (still physical)
+    model = ident.model_from_parameter_vector(prior.with_payload(**PAYLOAD), pi)
+    path = tmp_path / 'identified.yaml'
+    path.write_text(yaml.safe_dump({'/**': {'ros__parameters': model_parameters(model)}}))
+    back = RobotModel.from_yaml(path)
+    assert np.max(np.abs(ident.parameter_vector(back) - pi)) <= 1e-12 * np.max(np.abs(pi))
+    q, qd, qdd = random_states(model, f'written {name}', 5)
+    assert np.allclose(
+        dyn.inverse_dynamics(back, q, qd, qdd),
+        dyn.inverse_dynamics(model, q, qd, qdd),
+        rtol=0,
+        atol=1e-10,
+    )
+
+
+def test_regressor_needs_no_optional_extra():
+    # scipy, cvxpy and clarabel are the optional extra: the package imports and the regressor
+    # runs without them (plain path: numba itself would import scipy)
+    code = textwrap.dedent("""
+        import sys
+        for name in ('scipy', 'cvxpy', 'clarabel'):
+            sys.modules[name] = None
+        from newton_euler_ros import identification as ident
+        from newton_euler_ros.configs import config_path
+        from newton_euler_ros.model import RobotModel
+        m = RobotModel.from_yaml(config_path('planar_rr'))
+        print(ident.regressor(m, [0.1, 0.2], [0.0, 0.0], [0.0, 0.0]).shape)
+        try:
+            ident.base_parameters(m)
+        except ImportError as exc:
+            print(exc)
+    """)
+    env = {**os.environ, 'NEWTON_EULER_JIT': '0'}
+    out = subprocess.run(
+        [sys.executable, '-c', code], cwd=ROOT, capture_output=True, text=True, env=env, timeout=99
+    )
+    assert out.returncode == 0, out.stderr
+    shape, error = out.stdout.split('\n')[:2]
+    assert shape == '(2, 26)'
+    assert error.startswith('scipy.linalg needs the optional extra')
+    assert '[identification]' in error
