@@ -468,7 +468,7 @@ def cmd_identify(args) -> int:
             f'the estimate has no physical model ({result.model_error}); try --method consistent'
         )
     header = _identified_header(args, result, reduction.held_out)
-    write_params_file(args.out, result.model, prior=prior, header=header)
+    write_params_file(args.out, result.model, header=header)
     print(f'wrote {args.out}', file=sys.stderr)
     if args.plot:
         _plot_held_out(args, prior, base, result, recordings, reduction.held_out, plotting)

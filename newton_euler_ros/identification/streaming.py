@@ -22,11 +22,10 @@ import numpy as np
 from . import sources
 from .base import BaseParameters
 from .mapreduce import map_reduce
-from .normal import known_torques
 from .normal import normal_equations
 from .normal import NormalEquations
+from .normal import predict
 from .normal import Samples
-from .regressor import regressor
 from ..model import RobotModel
 
 __all__ = [
@@ -230,8 +229,8 @@ def held_out_prediction(
     """``(t, measured, predicted)`` effort at every k-th held-out sample of ``recordings``,
     ``k`` such that at most ``max_points`` of the ``held_out_count`` remain (for plots).
 
-    ``predicted = Y_b β + known torques`` (:func:`.normal.known_torques`): the identified
-    model's effort. Reads the recordings again, in this process.
+    ``predicted``: :func:`.normal.predict` (``Y_b β`` + known torques, the identified model's
+    effort). Reads the recordings again, in this process.
     """
     beta = np.asarray(beta, dtype=float)
     step = max(1, math.ceil(held_out_count / max_points))
@@ -254,14 +253,9 @@ def held_out_prediction(
         picked = held[(seen + np.arange(held.size)) % step == 0]
         seen += held.size
         if picked.size:
-            parts.append(_predicted(model, base, beta, samples.select(picked)))
+            kept = samples.select(picked)
+            parts.append((kept.t, kept.effort, predict(model, base, beta, kept)))
     if not parts:
         raise ValueError('no held-out samples (validate: a fraction > 0 of the data)')
     t, measured, predicted = (np.concatenate([p[k] for p in parts]) for k in range(3))
     return t, measured, predicted
-
-
-def _predicted(model, base, beta, samples: Samples):
-    y = regressor(model, samples.q, samples.qd, samples.qdd)
-    known = known_torques(model, base, y, samples.q, samples.qd, samples.qdd)
-    return samples.t, samples.effort, y[..., base.independent] @ beta + known

@@ -404,7 +404,7 @@ def test_excitation_writes_a_trajectory_starting_and_ending_at_rest(capsys, tmp_
 
     model = load('planar_rr')
     base = base_parameters(model)
-    y = base.regressor(model, traj.q[::25], traj.qd[::25], traj.qdd[::25]).reshape(-1, base.size)
+    y = base.regressor(traj.q[::25], traj.qd[::25], traj.qdd[::25]).reshape(-1, base.size)
     printed = float(text.split('condition number of the base regressor ')[1].split()[0])
     sv = np.linalg.svd(y, compute_uv=False)
     assert printed == pytest.approx(sv[0] / sv[-1], rel=0.05)

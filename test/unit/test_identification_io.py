@@ -198,16 +198,9 @@ def _states(n, count=20, seed=1):
 
 @pytest.mark.parametrize('name', ['planar_rr', 'puma560', 'panda', 'stanford'])
 def test_params_file_of_a_dh_model_loads_back(tmp_path, name):
-    prior = load(name)
-    model = _changed(prior)
+    model = _changed(load(name))
     path = tmp_path / 'identified.yaml'
-    # an identified model has no DH rows of its own: they come from the prior
-    write_params_file(
-        path,
-        dataclasses.replace(model, description=None),
-        prior=prior,
-        header='identified\nfrom test data',
-    )
+    write_params_file(path, model, header='identified\nfrom test data')
     assert path.read_text().startswith('# identified\n# from test data\n/**:\n')
     again = RobotModel.from_yaml(path)
     assert again.description['convention'] == model.description['convention']
