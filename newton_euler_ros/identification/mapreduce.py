@@ -2,14 +2,15 @@
 
 ``map_reduce(function, state, chunks)`` returns ``function(state, chunk_1) +
 function(state, chunk_2) + ...``, added **in chunk order** whatever runs the chunks, so the
-result does not depend on the number of workers (bit for bit, the same additions in the same
-order). ``state`` (the model and what every chunk needs) is sent to each worker once, the
+result does not depend on the number of workers beyond each chunk's round-off (the same
+additions in the same order; a worker's BLAS may sum a product in another order than this
+process's: 1e-16 relative). ``state`` (the model and what every chunk needs) is sent to each worker once, the
 chunks are streamed: at most ``2 x workers`` chunks are in flight, so memory stays bounded
 by the chunk size whatever the length of the data.
 
 * ``workers=1`` (default): in this process, no pool.
 * ``workers=N``: a :class:`concurrent.futures.ProcessPoolExecutor` of N processes on this
-  machine.
+  machine (started fresh, ``spawn``, with one BLAS thread each).
 * ``scheduler='tcp://host:8786'`` (or a ``distributed.Client``): the same map-reduce on a Dask
   cluster (optional extra ``dask``: ``dask.distributed``); the chunks are read here and sent
   to the cluster, ``state`` is scattered to every worker once.
@@ -20,12 +21,18 @@ from __future__ import annotations
 import collections
 from concurrent.futures import ProcessPoolExecutor
 import contextlib
+import multiprocessing
+import os
 from typing import Any, Callable, Iterable
 
 __all__ = ['map_reduce', 'MapReduceError']
 
 #: the state of a local worker process, set once by the pool initializer
 _WORKER_STATE: list = []
+#: one BLAS thread per worker process (N processes on N cores): with the default of one per
+#: core in each, 1 h of Panda data took 222 s of CPU with 2 workers against 156 s with one
+#: process, for the same wall time (OpenBLAS threads competing for the two cores)
+ONE_BLAS_THREAD = {'OPENBLAS_NUM_THREADS': '1', 'OMP_NUM_THREADS': '1', 'MKL_NUM_THREADS': '1'}
 
 
 class MapReduceError(RuntimeError):
@@ -121,10 +128,29 @@ def map_reduce(
             return _ordered_sum(submit, chunks, in_flight, progress)
     if workers == 1:
         return _ordered_sum(lambda c: _Immediate(function(state, c)), chunks, 1, progress)
-    with ProcessPoolExecutor(workers, initializer=_set_worker_state, initargs=(state,)) as pool:
+    spawn = multiprocessing.get_context('spawn')  # fresh processes read the thread settings
+    with _environment(ONE_BLAS_THREAD), ProcessPoolExecutor(
+        workers, mp_context=spawn, initializer=_set_worker_state, initargs=(state,)
+    ) as pool:
         return _ordered_sum(
             lambda c: pool.submit(_call_with_worker_state, function, c),
             chunks,
             2 * workers,
             progress,
         )
+
+
+@contextlib.contextmanager
+def _environment(values: dict):
+    """``os.environ`` updated by ``values`` inside the block (for the processes started in
+    it; this process's libraries read theirs at import)."""
+    saved = {k: os.environ.get(k) for k in values}
+    os.environ.update(values)
+    try:
+        yield
+    finally:
+        for k, v in saved.items():
+            if v is None:
+                os.environ.pop(k, None)
+            else:
+                os.environ[k] = v
