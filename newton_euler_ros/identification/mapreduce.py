@@ -4,9 +4,9 @@
 function(state, chunk_2) + ...``, added **in chunk order** whatever runs the chunks, so the
 result does not depend on the number of workers beyond each chunk's round-off (the same
 additions in the same order; a worker's BLAS may sum a product in another order than this
-process's: 1e-16 relative). ``state`` (the model and what every chunk needs) is sent to each worker once, the
-chunks are streamed: at most ``2 x workers`` chunks are in flight, so memory stays bounded
-by the chunk size whatever the length of the data.
+process's: 1e-16 relative). ``state`` (the model and what every chunk needs) is sent to each
+worker once, the chunks are streamed: at most ``2 x workers`` chunks are in flight, so
+memory stays bounded by the chunk size whatever the length of the data.
 
 * ``workers=1`` (default): in this process, no pool.
 * ``workers=N``: a :class:`concurrent.futures.ProcessPoolExecutor` of N processes on this
