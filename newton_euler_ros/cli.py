@@ -539,7 +539,15 @@ def _add_identify(sub) -> None:
     )
     s.add_argument('--out', required=True, help='params file of the identified model to write')
     s.add_argument('--plot', help='PNG: measured vs predicted effort on the held-out part')
-    s.add_argument('--workers', type=int, default=1, help='local worker processes (default 1)')
+    # one worker process by default, not this process: a worker has one BLAS thread, and the
+    # reduction of 1 h of 1 kHz Panda data took 159 s (203 s CPU) with OpenBLAS's default
+    # threads in one process against 70 s (69 s CPU) with one thread (2 shared cores)
+    s.add_argument(
+        '--workers',
+        type=int,
+        default=1,
+        help='worker processes, one BLAS thread each (default 1; 0: in this process)',
+    )
     s.add_argument('--scheduler', help='Dask scheduler address (runs the chunks on the cluster)')
     s.add_argument(
         '--cutoff', type=float, help='[Hz] low-pass cutoff for data without qd/qdd columns'

@@ -8,9 +8,9 @@ process's: 1e-16 relative). ``state`` (the model and what every chunk needs) is 
 worker once, the chunks are streamed: at most ``2 x workers`` chunks are in flight, so
 memory stays bounded by the chunk size whatever the length of the data.
 
-* ``workers=1`` (default): in this process, no pool.
+* ``workers=0`` (default): in this process, no pool.
 * ``workers=N``: a :class:`concurrent.futures.ProcessPoolExecutor` of N processes on this
-  machine (started fresh, ``spawn``, with one BLAS thread each).
+  machine (started fresh, ``spawn``, with one BLAS thread each); this process reads.
 * ``scheduler='tcp://host:8786'`` (or a ``distributed.Client``): the same map-reduce on a Dask
   cluster (optional extra ``dask``: ``dask.distributed``); the chunks are read here and sent
   to the cluster, ``state`` is scattered to every worker once.
@@ -111,7 +111,7 @@ def map_reduce(
     state: Any,
     chunks: Iterable,
     *,
-    workers: int = 1,
+    workers: int = 0,
     scheduler=None,
     progress: Callable[[int, Any], None] | None = None,
 ):
@@ -121,12 +121,12 @@ def map_reduce(
     support ``+``. ``progress(chunks done, that chunk's result)`` is called after each chunk
     is added.
     """
-    if workers < 1:
-        raise ValueError(f'workers: must be >= 1, got {workers}')
+    if workers < 0:
+        raise ValueError(f'workers: must be >= 0, got {workers}')
     if scheduler is not None:
         with _dask_submit(function, state, scheduler) as (submit, in_flight):
             return _ordered_sum(submit, chunks, in_flight, progress)
-    if workers == 1:
+    if workers == 0:
         return _ordered_sum(lambda c: _Immediate(function(state, c)), chunks, 1, progress)
     spawn = multiprocessing.get_context('spawn')  # fresh processes read the thread settings
     with _environment(ONE_BLAS_THREAD), ProcessPoolExecutor(

@@ -166,12 +166,13 @@ def reduce_recordings(
     topic: str = sources.DEFAULT_TOPIC,
     cutoff: float | None = None,
     chunk_size: int = sources.DEFAULT_CHUNK,
-    workers: int = 1,
+    workers: int = 0,
     scheduler=None,
     progress: Callable[[float, int], None] | None = None,
 ) -> tuple[Reduction, list[Recording], dict]:
     """Reduce every recording in ``paths`` (module docstring).
 
+    ``workers``: worker processes (0: this process), see :func:`.mapreduce.map_reduce`.
     Returns ``(reduction, recordings, bag statistics by path)``. ``cutoff``: low-pass cutoff
     [Hz] of the preparation for data without derivatives. ``progress(fraction of the data
     read, samples read)`` after each chunk is read.

@@ -264,7 +264,7 @@ def test_noise_free_reduction_recovers_the_base_parameters(tmp_path, panda_setup
     assert np.all(red.held_out.rms(result.base) < 1e-6)
 
 
-def test_two_workers_and_dask_equal_one_worker(tmp_path, panda_setup):
+def test_two_workers_and_dask_equal_this_process(tmp_path, panda_setup):
     from newton_euler_ros.identification.streaming import reduce_recordings
 
     prior, base = panda_setup
@@ -272,7 +272,7 @@ def test_two_workers_and_dask_equal_one_worker(tmp_path, panda_setup):
     write_simulated_csv(tmp_path / 'b.csv', prior, seconds=1.0)
     paths = [tmp_path / 'a.csv', tmp_path / 'b.csv']
     kw = {'validate': 0.2, 'chunk_size': 400}
-    one, _, _ = reduce_recordings(prior, base, paths, workers=1, **kw)
+    one, _, _ = reduce_recordings(prior, base, paths, workers=0, **kw)  # this process
     two, _, _ = reduce_recordings(prior, base, paths, workers=2, **kw)
     distributed = pytest.importorskip('distributed')
     with distributed.LocalCluster(
