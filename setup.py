@@ -24,6 +24,8 @@ setup(
         'symbolic': ['sympy'],
         'plot': ['matplotlib'],
         'identification': ['scipy', 'cvxpy', 'clarabel'],
+        'bag': ['rosbags'],
+        'dask': ['dask[distributed]'],
         'test': ['pytest', 'hypothesis', 'pin', 'mujoco'],
     },
     zip_safe=True,

@@ -9,6 +9,9 @@ Subcommands::
     newton_euler closed-form --config planar_rr [--latex | --python] [--cartesian x,y]
     newton_euler annotate --config arm.urdf.xacro --root base_link --tip tool0 \
         --trajectory traj.yaml --out traj_with_effort.yaml
+    newton_euler excitation --config panda --duration 10 --out excitation.csv
+    newton_euler identify --config panda --data recording.mcap [--method consistent] \
+        [--validate 0.2] --out identified.yaml [--plot fit.png] [--workers N]
 
 ``--config`` takes a params-file path, a shipped robot name (``planar_rr``, ``puma560``,
 ``panda``, ``stanford``) or a ``.urdf`` / ``.xacro`` file with ``--root`` and ``--tip``
@@ -87,6 +90,21 @@ def _description_model(path: Path, root, tip, xacro_args):
         )
     except ModelError as exc:
         raise CliError(f'--config {path}: {exc}') from None
+
+
+def _config_arguments(parser) -> None:
+    """Add ``--config`` (params file, shipped name, URDF/xacro) and its URDF options."""
+    parser.add_argument(
+        '--config',
+        required=True,
+        help='params file path, shipped robot name (planar_rr, puma560, panda, stanford) '
+        'or .urdf/.xacro file (with --root, --tip)',
+    )
+    parser.add_argument('--root', help='URDF/xacro --config: first link of the chain')
+    parser.add_argument('--tip', help='URDF/xacro --config: last link (tool frame)')
+    parser.add_argument(
+        '--xacro-arg', action='append', metavar='NAME:=VALUE', help='xacro argument'
+    )
 
 
 def _model_of(args):
@@ -329,6 +347,263 @@ def cmd_closed_form(args) -> int:
     return 0
 
 
+# ---------------------------------------------------------------------------- excitation
+def cmd_excitation(args) -> int:
+    from .identification.excitation import excitation_trajectory
+    from .trajectory_io import Trajectory
+    from .trajectory_io import write_trajectory
+
+    model = _model_of(args)
+    if not (args.rate > 0.0 and np.isfinite(args.rate)):
+        raise CliError(f'--rate: must be a positive sample rate in Hz, got {args.rate}')
+    t0 = time.monotonic()
+    try:
+        excitation = excitation_trajectory(
+            model,
+            duration=args.duration,
+            harmonics=args.harmonics,
+            base_frequency=args.base_frequency,
+            qd_limits=args.qd_limit,
+            qdd_limits=args.qdd_limit,
+            seed=args.seed,
+        )
+    except ValueError as exc:
+        raise CliError(str(exc)) from None
+    t = excitation.times(args.rate)
+    q, qd, qdd = excitation.sample(t)
+    write_trajectory(args.out, Trajectory(model.joint_names, t, q, qd, qdd))
+    print(
+        f'wrote {args.out}: {len(t)} samples over {args.duration:g} s, '
+        f'{args.harmonics} harmonics of {excitation.base_frequency:g} Hz; '
+        f'condition number of the base regressor {excitation.condition_number:.4g} '
+        f'({time.monotonic() - t0:.1f} s)'
+    )
+    return 0
+
+
+def _add_excitation(sub) -> None:
+    s = sub.add_parser(
+        'excitation', help='an excitation trajectory CSV to record identification data with'
+    )
+    _config_arguments(s)
+    s.add_argument('--out', required=True, help='CSV to write (t, q_, qd_, qdd_<joint>)')
+    s.add_argument('--duration', type=float, default=10.0, help='seconds (default 10)')
+    s.add_argument('--rate', type=float, default=100.0, help='samples per second (default 100)')
+    s.add_argument('--harmonics', type=int, default=5, help='Fourier harmonics (default 5)')
+    s.add_argument(
+        '--base-frequency', type=float, help='[Hz] lowest harmonic (default 1/duration)'
+    )
+    s.add_argument('--qd-limit', type=float, help='[rad/s | m/s] velocity limit, every joint')
+    s.add_argument(
+        '--qdd-limit', type=float, help='[rad/s² | m/s²] acceleration limit, every joint'
+    )
+    s.add_argument('--seed', type=int, default=0, help='random start of the search')
+    s.set_defaults(func=cmd_excitation)
+
+
+# ---------------------------------------------------------------------------- identify
+def _fit_table(model, result, held, validate: float) -> str:
+    """Per joint: RMS and NRMSE on the fit part and on the held-out part."""
+    beta = result.base
+    head = f"{'joint':<16} {'RMS fit':>10} {'NRMSE fit':>10}"
+    if held.count:
+        head += f" {'RMS held-out':>13} {'NRMSE held-out':>15}"
+    lines = [head]
+    held_rms, held_nrmse = (held.rms(beta), held.nrmse(beta)) if held.count else (None, None)
+    for i, name in enumerate(model.joint_names):
+        unit = 'N' if model.joints[i].is_prismatic else 'N·m'
+        row = f'{name:<16} {result.rms[i]:>10.4g} {100 * result.nrmse[i]:>8.3f} %'
+        if held.count:
+            row += f' {held_rms[i]:>13.4g} {100 * held_nrmse[i]:>13.3f} %'
+        lines.append(f'{row}  [{unit}]')
+    held_text = f', {held.count} held out (last {100 * validate:g} % of each recording)'
+    lines.append(
+        f'{result.samples} samples fitted'
+        + (held_text if held.count else '')
+        + '; NRMSE = RMS residual / range of the measured effort'
+    )
+    return '\n'.join(lines)
+
+
+def _parameter_table(result) -> str:
+    """Each base parameter: value, standard error, relative error, then its full name."""
+    lines = [f"{'value':>13} {'std. error':>11} {'rel.':>8}  base parameter"]
+    for name, value, std in zip(result.names, result.base, result.std):
+        rel = f'{100 * std / abs(value):.2g} %' if value != 0.0 else '-'
+        lines.append(f'{value:>13.6g} {std:>11.3g} {rel:>8}  {name}')
+    return '\n'.join(lines)
+
+
+def _identified_header(args, result, held) -> str:
+    data = ', '.join(Path(d).name for d in args.data)
+    text = (
+        f'identified by newton_euler identify ({result.method}) from {data}: '
+        f'{result.samples} samples, cond(Y_b) {result.condition_number:.4g}'
+    )
+    if held.count:
+        nrmse = ', '.join(f'{100 * v:.2f}' for v in held.nrmse(result.base))
+        text += f'\nheld-out NRMSE per joint [%]: {nrmse}'
+    return text
+
+
+def _identified(args, prior):
+    """``(base, reduction, recordings, bag statistics, result)`` of the data for ``prior``."""
+    from .identification import base_parameters
+    from .identification import identify_from_normal_equations
+    from .identification import streaming
+    from .identification.mapreduce import MapReduceError
+    from .identification.sources import SourceError
+
+    progress = None if args.quiet else streaming.progress_printer('identify: reading')
+    try:
+        base = base_parameters(
+            prior, friction=not args.no_friction, armature=not args.no_armature
+        )
+        reduction, recordings, stats = streaming.reduce_recordings(
+            prior,
+            base,
+            args.data,
+            validate=args.validate,
+            topic=args.topic,
+            cutoff=args.cutoff,
+            chunk_size=args.chunk,
+            workers=args.workers,
+            scheduler=args.scheduler,
+            progress=progress,
+        )
+        result = identify_from_normal_equations(
+            prior, reduction.fit, base, method=args.method, prior_weight=args.prior_weight
+        )
+    except ImportError as exc:
+        raise CliError(
+            f"identify needs the optional extra 'identification' (scipy, cvxpy, clarabel): {exc}"
+        ) from None
+    except (SourceError, MapReduceError, ValueError) as exc:
+        raise CliError(str(exc)) from None
+    return base, reduction, recordings, stats, result
+
+
+def _report_bags(stats) -> None:
+    for path, bag in stats.items():
+        if bag.rejected or bag.out_of_order:
+            print(
+                f'{Path(path).name}: {bag.messages} messages, rejected {dict(bag.rejected)}, '
+                f'{bag.out_of_order} samples out of time order dropped',
+                file=sys.stderr,
+            )
+
+
+def cmd_identify(args) -> int:
+    from .identification.params_file import write_params_file
+
+    prior = _model_of(args)
+    if args.plot:
+        if not args.validate > 0.0:
+            raise CliError('--plot shows the held-out part: give --validate > 0')
+        try:
+            from . import plotting
+        except ImportError as exc:
+            raise CliError(f'--plot: {exc}') from None
+    base, reduction, recordings, stats, result = _identified(args, prior)
+    _report_bags(stats)
+    print(_fit_table(prior, result, reduction.held_out, args.validate))
+    print(f'condition number of the base regressor: {result.condition_number:.4g}')
+    print(_parameter_table(result))
+    if result.model is None:
+        raise CliError(
+            f'the estimate has no physical model ({result.model_error}); try --method consistent'
+        )
+    header = _identified_header(args, result, reduction.held_out)
+    write_params_file(args.out, result.model, header=header)
+    print(f'wrote {args.out}', file=sys.stderr)
+    if args.plot:
+        _plot_held_out(args, prior, base, result, recordings, reduction.held_out, plotting)
+    return 0
+
+
+def _plot_held_out(args, prior, base, result, recordings, held, plotting) -> None:
+    from .identification import streaming
+
+    t, measured, predicted = streaming.held_out_prediction(
+        prior,
+        base,
+        result.base,
+        recordings,
+        held.count,
+        topic=args.topic,
+        cutoff=args.cutoff,
+        chunk_size=args.chunk,
+    )
+    fig = plotting.plot_fit(
+        t,
+        measured,
+        predicted,
+        prior.joint_names,
+        joint_types=prior.joint_types,
+        nrmse=held.nrmse(result.base),
+        title=f'{prior.name}: identified ({result.method}) on the held-out data',
+    )
+    plotting.save_figure(fig, args.plot)
+    print(f'wrote {args.plot}', file=sys.stderr)
+
+
+def _add_identify(sub) -> None:
+    from .identification.sources import DEFAULT_CHUNK
+    from .identification.sources import DEFAULT_TOPIC
+
+    s = sub.add_parser(
+        'identify', help="identify the model's dynamic parameters from measured effort"
+    )
+    _config_arguments(s)
+    s.add_argument(
+        '--data',
+        required=True,
+        nargs='+',
+        help='CSV (t, q_/qd_/qdd_/effort_<joint>) or rosbag2 (folder, .mcap, .db3) files',
+    )
+    s.add_argument(
+        '--topic', default=DEFAULT_TOPIC, help=f'JointState topic of bags ({DEFAULT_TOPIC})'
+    )
+    s.add_argument(
+        '--method',
+        choices=('ols', 'wls', 'consistent'),
+        default='consistent',
+        help='consistent (default: every link a physical body, so the params file loads), '
+        'ols or wls (their estimate may have no physical model)',
+    )
+    s.add_argument(
+        '--validate',
+        type=float,
+        default=0.2,
+        help='held-out last fraction of each recording (default 0.2; 0: none)',
+    )
+    s.add_argument('--out', required=True, help='params file of the identified model to write')
+    s.add_argument('--plot', help='PNG: measured vs predicted effort on the held-out part')
+    # one worker process by default, not this process: a worker has one BLAS thread, and the
+    # reduction of 1 h of 1 kHz Panda data took 159 s (203 s CPU) with OpenBLAS's default
+    # threads in one process against 70 s (69 s CPU) with one thread (2 shared cores)
+    s.add_argument(
+        '--workers',
+        type=int,
+        default=1,
+        help='worker processes, one BLAS thread each (default 1; 0: in this process)',
+    )
+    s.add_argument('--scheduler', help='Dask scheduler address (runs the chunks on the cluster)')
+    s.add_argument(
+        '--cutoff', type=float, help='[Hz] low-pass cutoff for data without qd/qdd columns'
+    )
+    s.add_argument(
+        '--prior-weight', type=float, default=0.0, help='consistent: pull towards the prior'
+    )
+    s.add_argument('--no-friction', action='store_true', help='keep the prior friction')
+    s.add_argument('--no-armature', action='store_true', help='keep the prior armature')
+    s.add_argument(
+        '--chunk', type=int, default=DEFAULT_CHUNK, help=f'samples per chunk ({DEFAULT_CHUNK})'
+    )
+    s.add_argument('--quiet', action='store_true', help='no progress on stderr')
+    s.set_defaults(func=cmd_identify)
+
+
 # ---------------------------------------------------------------------------- main
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
@@ -336,29 +611,17 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument('--version', action='version', version=f'%(prog)s {__version__}')
     sub = p.add_subparsers(dest='command', required=True, metavar='COMMAND')
-    cfg = {
-        'required': True,
-        'help': 'params file path, shipped robot name (planar_rr, puma560, panda, stanford) '
-        'or .urdf/.xacro file (with --root, --tip)',
-    }
 
-    def config(parser):
-        parser.add_argument('--config', **cfg)
-        parser.add_argument('--root', help='URDF/xacro --config: first link of the chain')
-        parser.add_argument('--tip', help='URDF/xacro --config: last link (tool frame)')
-        parser.add_argument(
-            '--xacro-arg', action='append', metavar='NAME:=VALUE', help='xacro argument'
-        )
 
     s = sub.add_parser('info', help='dof, masses, limits, warnings, M at home, JIT status')
-    config(s)
+    _config_arguments(s)
     s.add_argument('--json', action='store_true', help='machine-readable output')
     s.set_defaults(func=cmd_info)
 
     s = sub.add_parser(
         'example-trajectory', help='write a demo trajectory CSV (out-and-back minimum-jerk)'
     )
-    config(s)
+    _config_arguments(s)
     s.add_argument('--out', required=True, help='CSV to write')
     s.add_argument('--duration', type=float, default=4.0, help='seconds (default 4)')
     s.add_argument('--rate', type=float, default=100.0, help='samples per second (default 100)')
@@ -371,7 +634,7 @@ def build_parser() -> argparse.ArgumentParser:
     s = sub.add_parser(
         'torques', help='feed-forward torques over a trajectory CSV, split into parts'
     )
-    config(s)
+    _config_arguments(s)
     s.add_argument(
         '--trajectory', required=True, help='CSV: t, q_<joint>[, qd_<joint>, qdd_<joint>]'
     )
@@ -393,13 +656,13 @@ def build_parser() -> argparse.ArgumentParser:
         help='a JointTrajectory (YAML, as ros2 topic echo prints it) with effort = inverse '
         'dynamics at every point',
     )
-    config(s)
+    _config_arguments(s)
     s.add_argument('--trajectory', required=True, help='JointTrajectory YAML')
     s.add_argument('--out', help='YAML to write (default: stdout)')
     s.set_defaults(func=cmd_annotate)
 
     s = sub.add_parser('closed-form', help='closed-form equations of motion (sympy)')
-    config(s)
+    _config_arguments(s)
     fmt = s.add_mutually_exclusive_group()
     fmt.add_argument('--latex', action='store_true', help='LaTeX align* output')
     fmt.add_argument(
@@ -435,6 +698,8 @@ def build_parser() -> argparse.ArgumentParser:
     )
     s.add_argument('--out', help='file to write instead of stdout')
     s.set_defaults(func=cmd_closed_form)
+    _add_excitation(sub)
+    _add_identify(sub)
     return p
 
 
