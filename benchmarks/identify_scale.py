@@ -1,5 +1,6 @@
 #!/usr/bin/env python3
-"""Time ``newton_euler identify`` on a long recording (1 h of 1 kHz 7-joint Panda data).
+"""
+Time ``newton_euler identify`` on a long recording (1 h of 1 kHz 7-joint Panda data).
 
 Generates the recording once (default in ``newton_euler_identify_scale`` in the temporary
 directory, never in the repository): a Fourier motion of the shipped Panda, the effort of a

@@ -447,7 +447,11 @@ def _identified_header(args, result, held) -> str:
 
 
 def _identified(args, prior):
-    """``(base, reduction, recordings, bag statistics, result)`` of the data for ``prior``."""
+    """
+    Identify the model of the data for ``prior``.
+
+    ``(base, reduction, recordings, bag statistics, result)`` of the data for ``prior``.
+    """
     from .identification import base_parameters
     from .identification import identify_from_normal_equations
     from .identification import streaming

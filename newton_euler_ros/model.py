@@ -484,8 +484,12 @@ class RobotModel:
 
     @classmethod
     def from_yaml(cls, path, node_name: str | None = None) -> 'RobotModel':
-        """Read a ROS 2 params file (``/**`` or a node name) and build the model, as the node
-        does (``robot.source: urdf`` takes the URDF from ``robot_description``)."""
+        """
+        Build the model from a ROS 2 params file.
+
+        Read a ROS 2 params file (``/**`` or a node name) and build the model, as the node
+        does (``robot.source: urdf`` takes the URDF from ``robot_description``).
+        """
         from .parameters import flatten
         from .parameters import load_params_file
         from .parameters import model_from_node_parameters

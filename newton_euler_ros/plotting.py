@@ -161,8 +161,12 @@ def plot_fit(
     title: str = '',
     ncols: int | None = None,
 ) -> Figure:
-    """Measured (grey) against predicted (black) effort, one panel per joint, with the
-    residual (red, thin); ``nrmse`` (per joint) goes into each panel's title."""
+    """
+    Plot measured against predicted effort, one panel per joint.
+
+    Measured (grey) against predicted (black) effort, one panel per joint, with the
+    residual (red, thin); ``nrmse`` (per joint) goes into each panel's title.
+    """
     t = np.asarray(t, dtype=float)
     measured, predicted = np.asarray(measured), np.asarray(predicted)
     names = list(joint_names)

@@ -1,4 +1,5 @@
-"""Map-reduce over chunks of samples: in this process, in local worker processes, or on Dask.
+"""
+Map-reduce over chunks of samples: in this process, in local worker processes, or on Dask.
 
 ``map_reduce(function, state, chunks)`` returns ``function(state, chunk_1) +
 function(state, chunk_2) + ...``, added **in chunk order** whatever runs the chunks, so the
@@ -115,7 +116,8 @@ def map_reduce(
     scheduler=None,
     progress: Callable[[int, Any], None] | None = None,
 ):
-    """``Σ function(state, chunk)`` over ``chunks``, added in order (module docstring).
+    """
+    ``Σ function(state, chunk)`` over ``chunks``, added in order (module docstring).
 
     ``function`` must be a module-level function (it is pickled to the workers), its results
     support ``+``. ``progress(chunks done, that chunk's result)`` is called after each chunk
@@ -142,8 +144,12 @@ def map_reduce(
 
 @contextlib.contextmanager
 def _environment(values: dict):
-    """``os.environ`` updated by ``values`` inside the block (for the processes started in
-    it; this process's libraries read theirs at import)."""
+    """
+    Update ``os.environ`` with ``values`` inside the block.
+
+    ``os.environ`` updated by ``values`` inside the block (for the processes started in
+    it; this process's libraries read theirs at import).
+    """
     saved = {k: os.environ.get(k) for k in values}
     os.environ.update(values)
     try:

@@ -1,4 +1,5 @@
-"""A :class:`~newton_euler_ros.model.RobotModel` written as a ROS 2 params file.
+"""
+A :class:`~newton_euler_ros.model.RobotModel` written as a ROS 2 params file.
 
 The file loads with :meth:`RobotModel.from_yaml` and with the node (``--params-file``): its
 single entry is ``/**``, so every node name finds it.
@@ -73,7 +74,7 @@ def _urdf_parameters(model: RobotModel) -> dict:
 
 
 def params_of(model: RobotModel) -> dict:
-    """The ``ros__parameters`` dict of ``model`` (see the module docstring)."""
+    """Return the ``ros__parameters`` dict of ``model`` (see the module docstring)."""
     if _is_dh(model):
         return model_parameters(model)
     return _urdf_parameters(model)

@@ -1,4 +1,5 @@
-"""Identification data read in chunks: CSV files and rosbag2 recordings (ROS-free).
+"""
+Identification data read in chunks: CSV files and rosbag2 recordings (ROS-free).
 
 Every source yields :class:`SampleChunk` objects of at most ``chunk_size`` samples in time
 order, so a recording of any length is read with bounded memory.
@@ -68,7 +69,8 @@ class SourceError(ValueError):
 
 @dataclass(frozen=True)
 class SampleChunk:
-    """Consecutive samples: ``t`` (N,), ``q``, ``qd``, ``qdd``, ``effort`` (N, n), model order.
+    """
+    Consecutive samples: ``t`` (N,), ``q``, ``qd``, ``qdd``, ``effort`` (N, n), model order.
 
     ``qd``/``qdd`` are ``None`` when the data does not carry them. ``start``: index of the
     first sample in its recording. ``own``: for a window (:func:`windows`), the positions of
@@ -88,7 +90,11 @@ class SampleChunk:
 
 
 def is_bag(path) -> bool:
-    """A rosbag2 folder (with ``metadata.yaml``) or a ``.mcap``/``.db3`` file."""
+    """
+    Tell whether ``path`` is a bag.
+
+    A rosbag2 folder (with ``metadata.yaml``) or a ``.mcap``/``.db3`` file.
+    """
     p = Path(path)
     return (p.is_dir() and (p / 'metadata.yaml').is_file()) or p.suffix in ('.mcap', '.db3')
 
@@ -222,7 +228,7 @@ def write_samples_csv(path, joint_names, t, q, effort, qd=None, qdd=None) -> Non
 
 
 def _csv_time_span(path, joint_names) -> tuple[float, float]:
-    """Times of the first and the last data row, reading the head and the tail only."""
+    """Return the times of the first and the last data row, reading the head and the tail only."""
     first = next(csv_chunks(path, joint_names, chunk_size=1))  # checks the header too
     with open(path, newline='') as fh:
         header = [h.strip() for h in next(_data_lines(fh))[1].split(',')]
@@ -237,7 +243,8 @@ def _csv_time_span(path, joint_names) -> tuple[float, float]:
 
 
 def time_span(path, joint_names, *, topic: str = DEFAULT_TOPIC) -> tuple[float, float]:
-    """``(first, last)`` sample time of a CSV file or a bag, without reading all of it.
+    """
+    ``(first, last)`` sample time of a CSV file or a bag, without reading all of it.
 
     For a bag: the stamps of the first message and of the last message on ``topic``.
     """
@@ -262,7 +269,7 @@ def time_span(path, joint_names, *, topic: str = DEFAULT_TOPIC) -> tuple[float, 
 
 
 def _open_bag(path):
-    """An open ``rosbags`` reader (call :func:`_typestore` first: it names the extra)."""
+    """Return an open ``rosbags`` reader (call :func:`_typestore` first: it names the extra)."""
     from rosbags.rosbag2 import Reader
 
     try:
@@ -279,8 +286,12 @@ def _message_time(store, message) -> float:
 
 
 def _stamp_seconds(stamp, log_time: int) -> float:
-    """Header stamp [s] (int ns / 1e9: the double nearest it, what a CSV of the same samples
-    holds); the receive time for unstamped messages."""
+    """
+    Return the header stamp of a message in seconds.
+
+    Header stamp [s] (int ns / 1e9: the double nearest it, what a CSV of the same samples
+    holds); the receive time for unstamped messages.
+    """
     seconds = (stamp.sec * 1_000_000_000 + stamp.nanosec) / 1e9
     return seconds if seconds > 0.0 else log_time / 1e9
 
@@ -304,7 +315,8 @@ class BagStats:
 
 
 class EffortMerger(JointStateMerger):
-    """:class:`JointStateMerger` that also merges ``effort`` (required with every message).
+    """
+    :class:`JointStateMerger` that also merges ``effort`` (required with every message).
 
     The effort entries of the model joints are validated with the same rules as position
     before anything is merged, so a message is applied completely or not at all.
@@ -431,7 +443,7 @@ def bag_chunks(
 
 
 def _finish_sample(t: float, merger: EffortMerger, buffer: _SampleBuffer, stats) -> None:
-    """The merged state at stamp ``t`` becomes a sample once every joint was seen."""
+    """Turn the merged state at stamp ``t`` into a sample once every joint was seen."""
     if not merger.complete:
         return
     last = buffer.t[buffer.count - 1] if buffer.count else stats.last_t
@@ -455,7 +467,8 @@ def write_joint_state_bag(
     storage: str = 'sqlite3',
     groups: Sequence[Sequence[int]] | None = None,
 ) -> None:
-    """Write samples as ``sensor_msgs/JointState`` messages into a new rosbag2 folder.
+    """
+    Write samples as ``sensor_msgs/JointState`` messages into a new rosbag2 folder.
 
     ``groups``: one message per group and sample, naming the joints of the group in the
     group's order (e.g. ``[[3, 0], [2, 1]]``: two partial, reordered messages per sample);
@@ -515,7 +528,10 @@ def _sliced(chunk: SampleChunk, part: slice) -> SampleChunk:
 
 
 def windows(chunks: Iterator[SampleChunk], halo: int) -> Iterator[SampleChunk]:
-    """Each chunk extended by ``halo`` samples of its neighbours on both sides (``own``: where
+    """
+    Extend each chunk by ``halo`` samples of its neighbours on both sides.
+
+    Each chunk extended by ``halo`` samples of its neighbours on both sides (``own``: where
     the chunk's samples are in the window).
 
     A filter whose output depends on the input within ``halo`` samples then gives, window by

@@ -1,4 +1,5 @@
-"""Identification from recordings of any length: chunks → normal equations, reduced by ``+``.
+"""
+Identification from recordings of any length: chunks → normal equations, reduced by ``+``.
 
 :func:`reduce_recordings` reads CSV files and bags (:mod:`.sources`) in chunks, extends each
 chunk by the samples its filter needs (:func:`.sources.windows`), prepares it (derivatives
@@ -54,8 +55,12 @@ class Reduction:
 
 @dataclass(frozen=True)
 class Recording:
-    """One data file: its path, sample times ``first``..``last`` and the validation time
-    ``split`` (samples at or after it are held out)."""
+    """
+    A data file with its sample times and its validation split.
+
+    One data file: its path, sample times ``first``..``last`` and the validation time
+    ``split`` (samples at or after it are held out).
+    """
 
     path: str
     first: float
@@ -73,8 +78,12 @@ class _Setup:
 
 
 def _samples(setup: _Setup, window: sources.SampleChunk) -> Samples:
-    """The window's own samples: as they are when they carry qd and qdd and no cutoff is
-    asked for, else prepared (:func:`.preparation.prepare`: filtered and differentiated)."""
+    """
+    Return the window's own samples, prepared if needed.
+
+    The window's own samples: as they are when they carry qd and qdd and no cutoff is
+    asked for, else prepared (:func:`.preparation.prepare`: filtered and differentiated).
+    """
     if window.qd is not None and window.qdd is not None and setup.cutoff is None:
         return Samples(window.t, window.q, window.qd, window.qdd, window.effort)
     from .preparation import prepare
@@ -95,7 +104,11 @@ HALO_EDGES = 3
 
 
 def _halo(first: sources.SampleChunk, cutoff) -> int:
-    """Samples of context a window needs on each side (0: the data are used as they are)."""
+    """
+    Return the halo a window needs.
+
+    Samples of context a window needs on each side (0: the data are used as they are).
+    """
     if first.qd is not None and first.qdd is not None and cutoff is None:
         return 0
     from .preparation import DEFAULT_CUTOFF
@@ -122,7 +135,7 @@ def _reduce_window(setup: _Setup, task) -> Reduction:
 
 
 def recording(path, joint_names, *, validate: float, topic: str) -> Recording:
-    """The :class:`Recording` of ``path`` with its last ``validate`` fraction held out."""
+    """Return the :class:`Recording` of ``path`` with its last ``validate`` fraction held out."""
     if not 0.0 <= validate < 1.0:
         raise ValueError(f'validate: expected a fraction in [0, 1), got {validate}')
     first, last = sources.time_span(path, joint_names, topic=topic)
@@ -170,7 +183,8 @@ def reduce_recordings(
     scheduler=None,
     progress: Callable[[float, int], None] | None = None,
 ) -> tuple[Reduction, list[Recording], dict]:
-    """Reduce every recording in ``paths`` (module docstring).
+    """
+    Reduce every recording in ``paths`` (module docstring).
 
     ``workers``: worker processes (0: this process), see :func:`.mapreduce.map_reduce`.
     Returns ``(reduction, recordings, bag statistics by path)``. ``cutoff``: low-pass cutoff
@@ -194,8 +208,12 @@ def reduce_recordings(
 
 
 def progress_printer(label: str, stream=None, every: float = 2.0):
-    """A ``progress(fraction, samples)`` printing ``label: 34 % (1.2 M samples), 12 s`` on
-    ``stream`` (stderr) at most every ``every`` seconds, and at 100 %."""
+    """
+    Return a progress callback that prints to ``stream``.
+
+    A ``progress(fraction, samples)`` printing ``label: 34 % (1.2 M samples), 12 s`` on
+    ``stream`` (stderr) at most every ``every`` seconds, and at 100 %.
+    """
     stream = stream if stream is not None else sys.stderr
     start = time.monotonic()
     last = [-math.inf]
@@ -227,7 +245,10 @@ def held_out_prediction(
     chunk_size: int = sources.DEFAULT_CHUNK,
     max_points: int = 20000,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """``(t, measured, predicted)`` effort at every k-th held-out sample of ``recordings``,
+    """
+    Return the measured and the predicted effort at held-out samples.
+
+    ``(t, measured, predicted)`` effort at every k-th held-out sample of ``recordings``,
     ``k`` such that at most ``max_points`` of the ``held_out_count`` remain (for plots).
 
     ``predicted``: :func:`.normal.predict` (``Y_b β`` + known torques, the identified model's

@@ -1,4 +1,5 @@
-"""Simulated identification data: a robot with other inertias than its prior, moving.
+"""
+Simulated identification data: a robot with other inertias than its prior, moving.
 
 The effort is the library's inverse dynamics of :func:`true_robot` (checked against
 Pinocchio and KDL elsewhere) plus Gaussian noise.
@@ -12,8 +13,12 @@ import numpy as np
 
 
 def fourier_motion(n, seconds, rate=1000.0, seed=0):
-    """``t, q, qd, qdd``: five harmonics of 0.1 Hz per joint (a rich enough motion that every
-    base parameter of the shipped arms is excited), ``t = k / rate`` (exact in ns stamps)."""
+    """
+    Return a Fourier motion of ``n`` joints.
+
+    ``t, q, qd, qdd``: five harmonics of 0.1 Hz per joint (a rich enough motion that every
+    base parameter of the shipped arms is excited), ``t = k / rate`` (exact in ns stamps).
+    """
     t = np.arange(1, int(round(seconds * rate)) + 1) / rate
     rng = np.random.default_rng(seed)
     w = 2.0 * np.pi * 0.1 * np.arange(1, 6)
@@ -23,8 +28,12 @@ def fourier_motion(n, seconds, rate=1000.0, seed=0):
 
 
 def true_robot(prior, seed=0):
-    """The robot behind the data: masses and inertias scaled by up to ±30 %, armature,
-    viscous and Coulomb friction (static level = Coulomb level, the regressor's law)."""
+    """
+    Return the robot behind the data.
+
+    The robot behind the data: masses and inertias scaled by up to ±30 %, armature,
+    viscous and Coulomb friction (static level = Coulomb level, the regressor's law).
+    """
     rng = np.random.default_rng(seed)
     joints = tuple(
         j.replace(
@@ -48,7 +57,7 @@ def measured_effort(truth, q, qd, qdd, noise, seed=2):
 
 
 def write_simulated_csv(path, prior, seconds=3.0, noise=0.05, derivatives=True):
-    """A CSV of :func:`fourier_motion` and its measured effort; returns the true robot."""
+    """Write a CSV of :func:`fourier_motion` and its measured effort; return the true robot."""
     truth = true_robot(prior)
     t, q, qd, qdd = fourier_motion(prior.dof, seconds)
     tau = measured_effort(truth, q, qd, qdd, noise)

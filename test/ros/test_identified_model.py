@@ -1,4 +1,5 @@
-"""The node runs an identified model: excitation → simulated recording → identify → node.
+"""
+The node runs an identified model: excitation → simulated recording → identify → node.
 
 ``newton_euler excitation`` plans the motion, the robot behind the data (:func:`true_robot`:
 other inertias, armature, friction) is simulated along it with effort noise, written as a
@@ -92,8 +93,12 @@ def test_node_publishes_the_identified_models_feedforward(tmp_path, capsys):
 
 
 def _feedforward(probe, name, q, qd, qdd, attempts=40):
-    """Publish the desired accelerations, then the state (again, with a new stamp, until a
-    feedforward for it arrives: the first messages after discovery may be lost)."""
+    """
+    Publish the inputs and return the feedforward for them (``None`` if none arrives).
+
+    Publish the desired accelerations, then the state (again, with a new stamp, until a
+    feedforward for it arrives: the first messages after discovery may be lost).
+    """
     topic = f'/{name}/feedforward'
     for k in range(attempts):
         probe.publish(f'/{name}/desired_accelerations', Float64MultiArray(data=qdd))

@@ -1,4 +1,7 @@
-"""Identification data and scale: CSV/rosbag2 sources, halo windows, per-joint sums, the
+"""
+Tests of the identification data and scale.
+
+Identification data and scale: CSV/rosbag2 sources, halo windows, per-joint sums, the
 map-reduce (local processes, Dask) and the params file of an identified model.
 
 Data are simulated with the library's inverse dynamics of the shipped models; bags are
@@ -23,8 +26,12 @@ COLUMNS = ('t', 'q', 'qd', 'qdd', 'effort')
 
 
 def simulated(model, seconds=1.0, rate=1000.0, noise=0.05, seed=0):
-    """``(t, q, qd, qdd, effort)``: the example motion and its inverse dynamics + noise;
-    ``t = k / rate`` so that nanosecond stamps hold it exactly."""
+    """
+    Return simulated samples of ``model``.
+
+    ``(t, q, qd, qdd, effort)``: the example motion and its inverse dynamics + noise;
+    ``t = k / rate`` so that nanosecond stamps hold it exactly.
+    """
     traj = example_trajectory(model, duration=seconds, rate=rate)
     t = np.arange(1, len(traj) + 1) / rate
     tau = dynamics.inverse_dynamics(model, traj.q, traj.qd, traj.qdd)
@@ -140,8 +147,12 @@ def test_csv_errors_name_the_column_or_line(tmp_path, text, match):
 # ---------------------------------------------------------------------------- windows
 @pytest.mark.parametrize('size, halo', [(100, 7), (7, 7), (5, 7), (2000, 7)])
 def test_windows_give_every_chunk_its_neighbours(size, halo):
-    """Windows own every sample once, and a centred moving sum over ``halo`` neighbours
-    gives, window by window on the own samples, the moving sum of the whole recording."""
+    """
+    Check that windows give every chunk its neighbours.
+
+    Windows own every sample once, and a centred moving sum over ``halo`` neighbours
+    gives, window by window on the own samples, the moving sum of the whole recording.
+    """
     n = 1003
     x = np.random.default_rng(1).normal(size=(n, 1))
     chunks = []
@@ -293,8 +304,12 @@ def test_two_workers_and_dask_equal_this_process(tmp_path, panda_setup):
 
 @pytest.mark.parametrize('storage', ['sqlite3', 'mcap'])
 def test_identification_from_a_bag_equals_the_csv_of_the_same_samples(tmp_path, storage):
-    """No qdd in either (JointState has none): both go through the same filter, window by
-    window, and give the same normal equations and the same identified parameters."""
+    """
+    Check that a bag and the CSV of the same samples identify the same parameters.
+
+    No qdd in either (JointState has none): both go through the same filter, window by
+    window, and give the same normal equations and the same identified parameters.
+    """
     pytest.importorskip('rosbags')
     pytest.importorskip('scipy')
     from helpers.recordings import fourier_motion
