@@ -616,7 +616,6 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument('--version', action='version', version=f'%(prog)s {__version__}')
     sub = p.add_subparsers(dest='command', required=True, metavar='COMMAND')
 
-
     s = sub.add_parser('info', help='dof, masses, limits, warnings, M at home, JIT status')
     _config_arguments(s)
     s.add_argument('--json', action='store_true', help='machine-readable output')
