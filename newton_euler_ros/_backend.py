@@ -30,9 +30,28 @@ _FUNCTIONS = (
     'rnea',
     'crba',
     'forward_kinematics',
+    'jacobian_columns',
     'jacobian',
+    'ldl_solve',
+    'forward_dynamics',
+    'kinetic_energy',
+    '_motion_cross',
+    '_force_cross',
+    '_sym_times',
+    '_inertia_apply',
+    '_add3',
+    '_add6',
+    '_scale6',
+    '_dot6',
+    '_world_body',
+    'coriolis',
+    'jacobian_to_tool',
     'rnea_batch',
     'crba_batch',
+    'forward_dynamics_batch',
+    'jacobian_batch',
+    'coriolis_batch',
+    'kinetic_energy_batch',
     '_finite',
     '_trig',
 )
@@ -88,6 +107,13 @@ def _compile(numba, cache: bool):
         'rnea_entry': t.boolean(pack, t.intp, vec, vec, vec, t.float64[::1]),
         'gravity_entry': t.boolean(pack, vec, t.float64[::1]),
         'crba_entry': t.boolean(pack, vec, t.float64[:, ::1]),
+        'velocity_entry': t.boolean(pack, vec, vec, t.float64[::1]),
+        'forward_dynamics_entry': t.boolean(pack, vec, vec, vec, t.float64[::1]),
+        'jacobian_entry': t.boolean(
+            pack, vec, vec, t.boolean, t.boolean, t.float64[:, ::1], t.float64[:, ::1]
+        ),
+        'coriolis_entry': t.boolean(pack, vec, vec, t.float64[:, ::1]),
+        'kinetic_energy_entry': t.float64(pack, vec, vec),
     }
     for name, sig in entries.items():
         setattr(
@@ -135,6 +161,11 @@ def warmup() -> None:
     mod.rnea_entry(p, 1, z, z, z, np.empty(2))
     mod.gravity_entry(p, z, np.empty(2))
     mod.crba_entry(p, z, np.empty((2, 2)))
+    mod.velocity_entry(p, z, z, np.empty(2))
+    mod.forward_dynamics_entry(p, z, z, z, np.empty(2))
+    mod.jacobian_entry(p, z, z, True, True, np.empty((6, 2)), np.empty((6, 2)))
+    mod.coriolis_entry(p, z, z, np.empty((2, 2)))
+    mod.kinetic_energy_entry(p, z, z)
     k.setflags(write=False)  # as RobotModel.kernel_data(): the types the dynamics functions pass
     mod.rnea(k, z + 1.0, z, z, z, z, ext, np.zeros(2))
     mod.crba(k, z + 1.0, z, z, np.zeros((2, 2)))
@@ -144,3 +175,8 @@ def warmup() -> None:
     zb = np.zeros((2, 2))
     mod.rnea_batch(k, zb + 1.0, zb, zb, zb, zb, ext, np.zeros((2, 2)))
     mod.crba_batch(k, zb + 1.0, zb, zb, np.zeros((2, 2, 2)))
+    mod.forward_dynamics_batch(k, zb + 1.0, zb, zb, zb, zb, ext, np.zeros((2, 2)))
+    j6 = np.zeros((2, 6, 2))
+    mod.jacobian_batch(k, zb + 1.0, zb, zb, zb, True, j6, np.zeros((2, 6, 2)))
+    mod.coriolis_batch(k, zb + 1.0, zb, zb, zb, np.zeros((2, 2, 2)))
+    mod.kinetic_energy_batch(k, zb + 1.0, zb, zb, zb, np.zeros(2))

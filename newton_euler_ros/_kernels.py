@@ -395,15 +395,8 @@ def forward_kinematics(K, c, s, q, frames):
         f[PZ] = t2
 
 
-def jacobian(K, c, s, q, qd, frames, J, Jdot):
-    """Geometric Jacobian of the tool frame in the base frame, and its time derivative.
-
-    Column i: revolute ``[z_i × (p_T − p_i); z_i]``, prismatic ``[z_i; 0]`` (linear rows
-    first), with ``z_i``, ``p_i`` of joint frame {i} from :func:`forward_kinematics`
-    (``frames`` filled). ``Jdot = dJ/dt`` along ``qd``: ``ż_i = ω_i × z_i``,
-    ``d/dt (p_T − p_i) = v_T − v_i``.
-    """
-    n = len(q)
+def jacobian_columns(K, frames, n, J):
+    """The ``J`` part of :func:`jacobian` alone (``n`` joints)."""
     tx = frames[n][PX]
     ty = frames[n][PY]
     tz = frames[n][PZ]
@@ -427,6 +420,21 @@ def jacobian(K, c, s, q, qd, frames, J, Jdot):
             J[3][i] = zx
             J[4][i] = zy
             J[5][i] = zz
+
+
+def jacobian(K, c, s, q, qd, frames, J, Jdot):
+    """Geometric Jacobian of the tool frame in the base frame, and its time derivative.
+
+    Column i: revolute ``[z_i × (p_T − p_i); z_i]``, prismatic ``[z_i; 0]`` (linear rows
+    first), with ``z_i``, ``p_i`` of joint frame {i} from :func:`forward_kinematics`
+    (``frames`` filled). ``Jdot = dJ/dt`` along ``qd``: ``ż_i = ω_i × z_i``,
+    ``d/dt (p_T − p_i) = v_T − v_i``.
+    """
+    n = len(q)
+    jacobian_columns(K, frames, n, J)
+    tx = frames[n][PX]
+    ty = frames[n][PY]
+    tz = frames[n][PZ]
     # Σ_{k>i} J_v[:, k] θ̇_k for every i (one backward pass): the tool's motion due to the
     # joints after i, stored in after[n - 1 - i]
     rx = 0.0 * tx
@@ -477,6 +485,288 @@ def jacobian(K, c, s, q, qd, frames, J, Jdot):
             Jdot[5][i] = dz[2]
 
 
+def ldl_solve(M, x):
+    """Solve ``M x = b`` in place (``b`` given in ``x``) for a symmetric positive definite ``M``.
+
+    ``M = L D Lᵀ`` (unit lower ``L`` below the diagonal of ``M``, ``D`` on it, overwriting
+    ``M``): the Cholesky factorisation without square roots, so the same source runs on floats,
+    arrays and symbols. A caller checks ``D > 0`` (the diagonal of ``M`` afterwards).
+    """
+    n = len(x)
+    for j in range(n):
+        d = M[j][j]
+        for k in range(j):
+            d = d - M[j][k] * M[j][k] * M[k][k]
+        M[j][j] = d
+        for i in range(j + 1, n):
+            a = M[i][j]
+            for k in range(j):
+                a = a - M[i][k] * M[j][k] * M[k][k]
+            M[i][j] = a / d
+    for i in range(n):  # L y = b
+        y = x[i]
+        for k in range(i):
+            y = y - M[i][k] * x[k]
+        x[i] = y
+    for j in range(n):  # Lᵀ x = D⁻¹ y, from the last row up
+        i = n - 1 - j
+        y = x[i] / M[i][i]
+        for k in range(i + 1, n):
+            y = y - M[k][i] * x[k]
+        x[i] = y
+
+
+def forward_dynamics(K, c, s, q, qd, zero, tau, ext, M, qdd):
+    """``Θ̈`` from ``M Θ̈ = τ − RNEA(Θ, Θ̇, 0; ext)`` (``zero``: n zeros; ``M``: scratch n×n,
+    left holding the ``L D Lᵀ`` factors of the mass matrix)."""
+    rnea(K, c, s, q, qd, zero, ext, qdd)
+    for i in range(len(q)):
+        qdd[i] = tau[i] - qdd[i]
+    crba(K, c, s, q, M)
+    ldl_solve(M, qdd)
+
+
+def kinetic_energy(K, c, s, q, qd):
+    """``½ Θ̇ᵀ M Θ̇`` as ``Σ ½ (m |v_C|² + ωᵀ I ω)`` over the links: one outward pass (O(n))."""
+    n = len(q)
+    wx = 0.0 * qd[0]
+    wy = wx
+    wz = wx
+    vx = wx
+    vy = wx
+    vz = wx
+    e = wx
+    for i in range(n):
+        k = K[i]
+        pr = k[PRISMATIC] > 0.5
+        px, py, pz = origin(k, q[i], pr)
+        # ^{i+1}v = R ᵀ (^iv + ^iω × ^iP_{i+1}) ;  ^{i+1}ω = Rᵀ ^iω  (+ the joint's own rate)
+        t = cross(wx, wy, wz, px, py, pz)
+        vx, vy, vz = rot_t(k, c[i], s[i], pr, vx + t[0], vy + t[1], vz + t[2])
+        wx, wy, wz = rot_t(k, c[i], s[i], pr, wx, wy, wz)
+        if pr:
+            vz = vz + qd[i]
+        else:
+            wz = wz + qd[i]
+        u = cross(wx, wy, wz, k[CX], k[CY], k[CZ])
+        cx = vx + u[0]
+        cy = vy + u[1]
+        cz = vz + u[2]
+        iw = inertia_times(k, wx, wy, wz)
+        rot_e = wx * iw[0] + wy * iw[1] + wz * iw[2]
+        e = e + 0.5 * (k[MASS] * (cx * cx + cy * cy + cz * cz) + rot_e)
+    return e
+
+
+def _motion_cross(a, b):
+    """Spatial motion cross product ``a × b`` of ``(ω, v)`` 6-tuples (angular first)."""
+    w = cross(a[0], a[1], a[2], b[0], b[1], b[2])
+    u = cross(a[0], a[1], a[2], b[3], b[4], b[5])
+    t = cross(a[3], a[4], a[5], b[0], b[1], b[2])
+    return w[0], w[1], w[2], u[0] + t[0], u[1] + t[1], u[2] + t[2]
+
+
+def _force_cross(a, f):
+    """``a ×* f``: motion ``a = (ω, v)`` acting on a force ``f = (n, f)``."""
+    w = cross(a[0], a[1], a[2], f[0], f[1], f[2])
+    u = cross(a[3], a[4], a[5], f[3], f[4], f[5])
+    t = cross(a[0], a[1], a[2], f[3], f[4], f[5])
+    return w[0] + u[0], w[1] + u[1], w[2] + u[2], t[0], t[1], t[2]
+
+
+def _sym_times(i, x, y, z):
+    """Symmetric 3×3 ``(xx, yy, zz, xy, xz, yz)`` times a vector."""
+    return (
+        i[0] * x + i[3] * y + i[4] * z,
+        i[3] * x + i[1] * y + i[5] * z,
+        i[4] * x + i[5] * y + i[2] * z,
+    )
+
+
+def _inertia_apply(m, h, i, a):
+    """World-frame spatial inertia (mass ``m``, first moment ``h``, rotational inertia ``i``
+    about the origin) times motion ``a = (ω, v)``: ``(I ω + h × v, m v − h × ω)``."""
+    u = _sym_times(i, a[0], a[1], a[2])
+    t = cross(h[0], h[1], h[2], a[3], a[4], a[5])
+    r = cross(h[0], h[1], h[2], a[0], a[1], a[2])
+    return (
+        u[0] + t[0],
+        u[1] + t[1],
+        u[2] + t[2],
+        m * a[3] - r[0],
+        m * a[4] - r[1],
+        m * a[5] - r[2],
+    )
+
+
+def _add3(a, b):
+    return a[0] + b[0], a[1] + b[1], a[2] + b[2]
+
+
+def _add6(a, b):
+    return a[0] + b[0], a[1] + b[1], a[2] + b[2], a[3] + b[3], a[4] + b[4], a[5] + b[5]
+
+
+def _scale6(x, a):
+    return x * a[0], x * a[1], x * a[2], x * a[3], x * a[4], x * a[5]
+
+
+def _dot6(a, b):
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2] + a[3] * b[3] + a[4] * b[4] + a[5] * b[5]
+
+
+def _world_body(k, f, v):
+    """Link of kernel row ``k`` with pose ``f`` (frame row) and world spatial velocity ``v``:
+    its world-frame inertia ``(m, h, I_O)``, the rate ``(ḣ, İ_O)`` of it and its momentum."""
+    m = k[MASS]
+    # centre of mass and inertia about it, in world axes: c = R c_i + p, I_C = R I Rᵀ
+    cx = f[R00] * k[CX] + f[R01] * k[CY] + f[R02] * k[CZ] + f[PX]
+    cy = f[R10] * k[CX] + f[R11] * k[CY] + f[R12] * k[CZ] + f[PY]
+    cz = f[R20] * k[CX] + f[R21] * k[CY] + f[R22] * k[CZ] + f[PZ]
+    a0 = inertia_times(k, f[R00], f[R01], f[R02])  # I Rᵀ, column by column (rows of R)
+    a1 = inertia_times(k, f[R10], f[R11], f[R12])
+    a2 = inertia_times(k, f[R20], f[R21], f[R22])
+    ic = (
+        f[R00] * a0[0] + f[R01] * a0[1] + f[R02] * a0[2],
+        f[R10] * a1[0] + f[R11] * a1[1] + f[R12] * a1[2],
+        f[R20] * a2[0] + f[R21] * a2[1] + f[R22] * a2[2],
+        f[R00] * a1[0] + f[R01] * a1[1] + f[R02] * a1[2],
+        f[R00] * a2[0] + f[R01] * a2[1] + f[R02] * a2[2],
+        f[R10] * a2[0] + f[R11] * a2[1] + f[R12] * a2[2],
+    )
+    # about the origin: I_O = I_C + m (|c|² 1 − c cᵀ)
+    cc = cx * cx + cy * cy + cz * cz
+    io = (
+        ic[0] + m * (cc - cx * cx),
+        ic[1] + m * (cc - cy * cy),
+        ic[2] + m * (cc - cz * cz),
+        ic[3] - m * cx * cy,
+        ic[4] - m * cx * cz,
+        ic[5] - m * cy * cz,
+    )
+    h = (m * cx, m * cy, m * cz)
+    # rates: ċ = v + ω × c ; İ_C = [ω]× I_C + ([ω]× I_C)ᵀ ; İ_O = İ_C + m (2 c·ċ 1 − ċ cᵀ − c ċᵀ)
+    u = cross(v[0], v[1], v[2], cx, cy, cz)
+    dx = v[3] + u[0]
+    dy = v[4] + u[1]
+    dz = v[5] + u[2]
+    e0 = cross(v[0], v[1], v[2], ic[0], ic[3], ic[4])  # columns of [ω]× I_C
+    e1 = cross(v[0], v[1], v[2], ic[3], ic[1], ic[5])
+    e2 = cross(v[0], v[1], v[2], ic[4], ic[5], ic[2])
+    cd = 2.0 * (cx * dx + cy * dy + cz * dz)
+    dio = (
+        2.0 * e0[0] + m * (cd - 2.0 * dx * cx),
+        2.0 * e1[1] + m * (cd - 2.0 * dy * cy),
+        2.0 * e2[2] + m * (cd - 2.0 * dz * cz),
+        e1[0] + e0[1] - m * (dx * cy + cx * dy),
+        e2[0] + e0[2] - m * (dx * cz + cx * dz),
+        e2[1] + e1[2] - m * (dy * cz + cy * dz),
+    )
+    dh = (m * dx, m * dy, m * dz)
+    mom = _inertia_apply(m, h, io, v)
+    return m, h, io, dh, dio, mom
+
+
+def coriolis(K, c, s, q, qd, frames, C):
+    """Coriolis matrix ``C(Θ, Θ̇)`` with ``C Θ̇ = V`` and ``Ṁ = C + Cᵀ`` (Christoffel symbols).
+
+    ``frames`` filled by :func:`forward_kinematics`. In world-frame spatial vectors (angular
+    first), with joint axes ``S_i``, link velocities ``v_k`` and ``Ṡ_i = v_i × S_i``:
+    ``C = Σ_k J_kᵀ (I_k J̇_k + B_k J_k)`` with ``B_k = ½ (İ_k + (I_k v_k) ×̄)``, so that
+    ``B_k v_k = v_k ×* I_k v_k`` and ``B_k + B_kᵀ = İ_k``. Summed over the links k ≥ j
+    (composite ``I^C``, ``İ^C``, momentum ``μ^C``, all linear): for ``i ≤ j``
+    ``C_ij = S_i · (I^C_j Ṡ_j + B^C_j S_j)`` and ``C_ji = Ṡ_i · I^C_j S_j + S_i · B^Cᵀ_j S_j``.
+    O(n) composite pass, O(n²) entries. Writes ``C[i][j]``.
+    """
+    n = len(q)
+    zero = 0.0 * qd[0]
+    z6 = (zero, zero, zero, zero, zero, zero)
+    v = z6
+    axes = []
+    rates = []
+    bodies = []
+    for i in range(n):
+        f = frames[i]
+        zx = f[R02]
+        zy = f[R12]
+        zz = f[R22]
+        if K[i][PRISMATIC] > 0.5:
+            a = (zero, zero, zero, zx, zy, zz)
+        else:
+            m = cross(f[PX], f[PY], f[PZ], zx, zy, zz)  # velocity of the point at the origin
+            a = (zx, zy, zz, m[0], m[1], m[2])
+        v = _add6(v, _scale6(qd[i], a))
+        axes.append(a)
+        rates.append(_motion_cross(v, a))
+        bodies.append(_world_body(K[i], f, v))
+    # composites of links j..n-1 (mass, first moment, inertia, their rates, momentum), tip first
+    cm = zero
+    ch = (zero, zero, zero)
+    ci = z6
+    cdh = ch
+    cdi = z6
+    cmu = z6
+    for b in range(n):
+        j = n - 1 - b
+        m, h, io, dh, dio, mom = bodies[j]
+        cm = cm + m
+        ch = _add3(ch, h)
+        ci = _add6(ci, io)
+        cdh = _add3(cdh, dh)
+        cdi = _add6(cdi, dio)
+        cmu = _add6(cmu, mom)
+        a = axes[j]
+        ia = _inertia_apply(cm, ch, ci, axes[j])  # I^C S_j
+        ir = _inertia_apply(cm, ch, ci, rates[j])  # I^C Ṡ_j
+        da = _inertia_apply(zero, cdh, cdi, a)  # İ^C S_j (İ^C has no mass rate)
+        xm = _force_cross(a, cmu)  # (μ^C ×̄) S_j = S_j ×* μ^C
+        # B^C S_j = ½ (İ^C S_j + S_j ×* μ^C) ;  B^Cᵀ S_j = ½ (İ^C S_j − S_j ×* μ^C)
+        f1 = _add6(ir, _scale6(0.5, _add6(da, xm)))
+        f3 = _scale6(0.5, _add6(da, _scale6(-1.0, xm)))
+        C[j][j] = _dot6(a, f1)
+        for i in range(j):
+            C[i][j] = _dot6(axes[i], f1)
+            C[j][i] = _dot6(rates[i], ia) + _dot6(axes[i], f3)
+
+
+def jacobian_to_tool(frames, qd, rates, J, Jdot):
+    """Base-frame ``J`` (and ``J̇`` if ``rates``) from :func:`jacobian` into tool-frame
+    components, in place: ``J_T = diag(Rᵀ, Rᵀ) J``, ``J̇_T = diag(Rᵀ, Rᵀ) (J̇ − [ω_T]× J)``
+    (``R = ^0R_{n+1}``, ``ω_T = J_ω Θ̇``)."""
+    n = len(qd)
+    f = frames[n]
+    wx = 0.0 * f[R00]
+    wy = wx
+    wz = wx
+    if rates:
+        for i in range(n):
+            wx = wx + J[3][i] * qd[i]
+            wy = wy + J[4][i] * qd[i]
+            wz = wz + J[5][i] * qd[i]
+    for i in range(n):
+        for r in range(2):
+            b = 3 * r
+            # every new value computed before any is stored: on the vectorized path an entry
+            # read from J is a view of J
+            x = J[b][i]
+            y = J[b + 1][i]
+            z = J[b + 2][i]
+            if rates:
+                u = cross(wx, wy, wz, x, y, z)
+                dx = Jdot[b][i] - u[0]
+                dy = Jdot[b + 1][i] - u[1]
+                dz = Jdot[b + 2][i] - u[2]
+                Jdot[b][i] = f[R00] * dx + f[R10] * dy + f[R20] * dz
+                Jdot[b + 1][i] = f[R01] * dx + f[R11] * dy + f[R21] * dz
+                Jdot[b + 2][i] = f[R02] * dx + f[R12] * dy + f[R22] * dz
+            tx = f[R00] * x + f[R10] * y + f[R20] * z
+            ty = f[R01] * x + f[R11] * y + f[R21] * z
+            tz = f[R02] * x + f[R12] * y + f[R22] * z
+            J[b][i] = tx
+            J[b + 1][i] = ty
+            J[b + 2][i] = tz
+
+
 def rnea_batch(K, c, s, q, qd, qdd, ext, tau):
     """:func:`rnea` for every row of ``(N, n)`` inputs (the compiled batch loop)."""
     for b in range(q.shape[0]):
@@ -487,6 +777,45 @@ def crba_batch(K, c, s, q, M):
     """:func:`crba` for every row of ``(N, n)`` inputs into ``M`` of shape ``(N, n, n)``."""
     for b in range(q.shape[0]):
         crba(K, c[b], s[b], q[b], M[b])
+
+
+def forward_dynamics_batch(K, c, s, q, qd, tau, ext, qdd):
+    """:func:`forward_dynamics` for every row of ``(N, n)`` inputs; False if a mass matrix
+    is not positive definite."""
+    n = q.shape[1]
+    zero = np.zeros(n)
+    M = np.empty((n, n))
+    for b in range(q.shape[0]):
+        forward_dynamics(K, c[b], s[b], q[b], qd[b], zero, tau[b], ext, M, qdd[b])
+        for i in range(n):
+            if not M[i, i] > 0.0:
+                return False
+    return True
+
+
+def jacobian_batch(K, c, s, q, qd, tool, J, Jdot):
+    """:func:`jacobian` (tool-frame components if ``tool``) for every row of ``(N, n)``
+    inputs into ``J``, ``Jdot`` of shape ``(N, 6, n)``."""
+    frames = np.empty((q.shape[1] + 1, FRAME_WIDTH))
+    for b in range(q.shape[0]):
+        forward_kinematics(K, c[b], s[b], q[b], frames)
+        jacobian(K, c[b], s[b], q[b], qd[b], frames, J[b], Jdot[b])
+        if tool:
+            jacobian_to_tool(frames, qd[b], True, J[b], Jdot[b])
+
+
+def coriolis_batch(K, c, s, q, qd, C):
+    """:func:`coriolis` for every row of ``(N, n)`` inputs into ``C`` of shape ``(N, n, n)``."""
+    frames = np.empty((q.shape[1] + 1, FRAME_WIDTH))
+    for b in range(q.shape[0]):
+        forward_kinematics(K, c[b], s[b], q[b], frames)
+        coriolis(K, c[b], s[b], q[b], qd[b], frames, C[b])
+
+
+def kinetic_energy_batch(K, c, s, q, qd, e):
+    """:func:`kinetic_energy` for every row of ``(N, n)`` inputs into ``e[b]``."""
+    for b in range(q.shape[0]):
+        e[b] = kinetic_energy(K, c[b], s[b], q[b], qd[b])
 
 
 # ---------------------------------------------------------------------------- compiled entry points
@@ -563,3 +892,88 @@ def crba_entry(P, q, M):
         return False
     crba(P, cs[0], cs[1], q, M)
     return True
+
+
+def velocity_entry(P, q, qd, tau):
+    """``V(Θ, Θ̇)`` into ``tau``: :func:`rnea` with ``Θ̈ = 0``, no gravity and no contact
+    (returns False as :func:`rnea_entry` does)."""
+    n = q.shape[0]
+    if P.shape[0] != n + 1 + PACK_EXTRA or qd.shape[0] != n or tau.shape[0] != n:
+        return False
+    if not _finite(qd):
+        return False
+    cs = np.zeros((3, n))
+    if not _trig(q, cs):
+        return False
+    rnea(P, cs[0], cs[1], q, qd, cs[2], np.zeros(EXT_WIDTH), tau)
+    return True
+
+
+def forward_dynamics_entry(P, q, qd, tau, qdd):
+    """One :func:`forward_dynamics` call (gravity and the model's contact wrench, the pack's
+    ``PACK_ID`` row) into ``qdd``; False as :func:`rnea_entry`, or if ``M`` is not positive
+    definite."""
+    n = q.shape[0]
+    if P.shape[0] != n + 1 + PACK_EXTRA or qd.shape[0] != n or tau.shape[0] != n:
+        return False
+    if qdd.shape[0] != n or not (_finite(qd) and _finite(tau)):
+        return False
+    cs = np.zeros((3, n))
+    if not _trig(q, cs):
+        return False
+    M = np.empty((n, n))
+    forward_dynamics(P, cs[0], cs[1], q, qd, cs[2], tau, P[n + PACK_ID], M, qdd)
+    for i in range(n):
+        if not M[i, i] > 0.0:
+            return False
+    return True
+
+
+def jacobian_entry(P, q, qd, tool, rates, J, Jdot):
+    """:func:`jacobian` (``rates``: with ``J̇`` along ``qd``, else ``J`` alone), in tool-frame
+    components if ``tool`` (:func:`jacobian_to_tool`), into ``J`` and ``Jdot`` (returns False
+    as :func:`rnea_entry` does)."""
+    n = q.shape[0]
+    if P.shape[0] != n + 1 + PACK_EXTRA or qd.shape[0] != n:
+        return False
+    if J.shape[1] != n or Jdot.shape[1] != n or (rates and not _finite(qd)):
+        return False
+    cs = np.zeros((3, n))
+    if not _trig(q, cs):
+        return False
+    frames = np.empty((n + 1, FRAME_WIDTH))
+    forward_kinematics(P, cs[0], cs[1], q, frames)
+    if rates:
+        jacobian(P, cs[0], cs[1], q, qd, frames, J, Jdot)
+    else:  # J alone (Jdot untouched): 0.2 us of the 1.7 us call
+        jacobian_columns(P, frames, n, J)
+    if tool:
+        jacobian_to_tool(frames, qd, rates, J, Jdot)
+    return True
+
+
+def coriolis_entry(P, q, qd, C):
+    """One :func:`coriolis` call into ``C`` (n×n; returns False as :func:`rnea_entry` does)."""
+    n = q.shape[0]
+    if P.shape[0] != n + 1 + PACK_EXTRA or qd.shape[0] != n or C.shape[0] != n:
+        return False
+    if C.shape[1] != n or not _finite(qd):
+        return False
+    cs = np.empty((2, n))
+    if not _trig(q, cs):
+        return False
+    frames = np.empty((n + 1, FRAME_WIDTH))
+    forward_kinematics(P, cs[0], cs[1], q, frames)
+    coriolis(P, cs[0], cs[1], q, qd, frames, C)
+    return True
+
+
+def kinetic_energy_entry(P, q, qd):
+    """:func:`kinetic_energy`, or NaN where :func:`rnea_entry` returns False."""
+    n = q.shape[0]
+    if P.shape[0] != n + 1 + PACK_EXTRA or qd.shape[0] != n or not _finite(qd):
+        return math.nan
+    cs = np.empty((2, n))
+    if not _trig(q, cs):
+        return math.nan
+    return kinetic_energy(P, cs[0], cs[1], q, qd)

@@ -32,6 +32,7 @@ __all__ = [
     'friction_torques',
     'contact_torques',
     'coriolis_centrifugal',
+    'coriolis_matrix',
     'forward_dynamics',
     'forward_kinematics',
     'jacobian',
@@ -172,6 +173,78 @@ def _crba(model: RobotModel, q: np.ndarray) -> np.ndarray:
     return np.moveaxis(m, 2, 0).copy()
 
 
+def _plain_args(model: RobotModel, q: np.ndarray, *vectors) -> tuple:
+    """Kernel arguments ``(K, c, s, q, *vectors)`` of the plain path for one state (floats)."""
+    ql = q.tolist()
+    c = [math.cos(x) for x in ql]
+    s = [math.sin(x) for x in ql]
+    return (model.kernel_rows(), c, s, ql, *(v.tolist() for v in vectors))
+
+
+def _vector_args(model: RobotModel, q: np.ndarray, *vectors) -> tuple:
+    """Kernel arguments of the vectorized plain path for ``(N, n)`` states (joints first)."""
+    qt = q.T
+    return (model.kernel_rows(), np.cos(qt), np.sin(qt), qt, *(v.T for v in vectors))
+
+
+def _compiled_batch_args(model: RobotModel, q: np.ndarray, *vectors) -> tuple:
+    c = np.ascontiguousarray
+    return (model.kernel_data(), np.cos(q), np.sin(q), c(q), *(c(v) for v in vectors))
+
+
+def _floats(x):
+    """Lists and tuples as a float array for the fast paths (anything else unchanged: the
+    general path then reports what is wrong with it)."""
+    if type(x) is list or type(x) is tuple:
+        try:
+            return np.array(x, dtype=float)
+        except (TypeError, ValueError):
+            return x
+    return x
+
+
+def _not_positive_definite() -> np.linalg.LinAlgError:
+    return np.linalg.LinAlgError('mass matrix is not positive definite')
+
+
+def _forward(model: RobotModel, q, qd, tau, ext) -> np.ndarray:
+    """:func:`_kernels.forward_dynamics` on checked ``(n,)`` or ``(N, n)`` inputs."""
+    jit = _backend.compiled()
+    n = model.dof
+    if q.ndim == 2:
+        if jit is not None:
+            qdd = np.empty(q.shape)
+            if not jit.forward_dynamics_batch(*_compiled_batch_args(model, q, qd, tau), ext, qdd):
+                raise _not_positive_definite()
+            return qdd
+        K, c, s, qt, qdt, taut = _vector_args(model, q, qd, tau)
+        m = np.empty((n, n, q.shape[0]))
+        qdd = np.empty((n, q.shape[0]))
+        _kernels.forward_dynamics(K, c, s, qt, qdt, np.zeros_like(qt), taut, ext, m, qdd)
+        if not (np.diagonal(m) > 0.0).all():
+            raise _not_positive_definite()
+        return qdd.T.copy()
+    if jit is not None:
+        m = np.empty((n, n))
+        qdd = np.empty(n)
+        jit.forward_dynamics(
+            model.kernel_data(), np.cos(q), np.sin(q), q, qd, np.zeros(n), tau, ext, m, qdd
+        )
+        if not (np.diagonal(m) > 0.0).all():
+            raise _not_positive_definite()
+        return qdd
+    K, c, s, ql, qdl, taul = _plain_args(model, q, qd, tau)
+    m = [[0.0] * n for _ in range(n)]
+    qdd = [0.0] * n
+    try:
+        _kernels.forward_dynamics(K, c, s, ql, qdl, [0.0] * n, taul, ext.tolist(), m, qdd)
+    except ZeroDivisionError:
+        raise _not_positive_definite() from None
+    if not all(m[i][i] > 0.0 for i in range(n)):
+        raise _not_positive_definite()
+    return np.array(qdd)
+
+
 # ---------------------------------------------------------------------------- dynamics
 def inverse_dynamics(
     model: RobotModel, q, qd, qdd, *, gravity: bool = True, friction: bool = True, contact=None
@@ -239,6 +312,19 @@ def gravity_torques(model: RobotModel, q) -> np.ndarray:
 
 def velocity_torques(model: RobotModel, q, qd) -> np.ndarray:
     """``V(Θ, Θ̇)``: Coriolis and centrifugal torques, RNEA with ``Θ̈ = 0`` and gravity off."""
+    jit = _backend.compiled()
+    if jit is not None:  # fast path (see inverse_dynamics)
+        if type(q) is not _NDARRAY or type(qd) is not _NDARRAY:
+            q, qd = _floats(q), _floats(qd)
+        if type(q) is _NDARRAY and type(qd) is _NDARRAY and q.ndim == 1:
+            pack = model.kernel_pack
+            tau = np.empty(pack.dof)
+            try:
+                ok = jit.velocity_entry(pack.data, q, qd, tau)
+            except TypeError:
+                ok = False
+            if ok:
+                return tau
     q, qd = _state(model, q=q, qd=qd)
     return _rnea(model, q, qd, np.zeros_like(q), _ext(_ZERO3, _ZERO3, _ZERO3))
 
@@ -321,23 +407,81 @@ def coriolis_centrifugal(model: RobotModel, q) -> tuple[np.ndarray, np.ndarray]:
     return b, c
 
 
+def coriolis_matrix(model: RobotModel, q, qd) -> np.ndarray:
+    """``C(Θ, Θ̇)``, n×n: ``C Θ̇ = V(Θ, Θ̇)`` and ``Ṁ = C + Cᵀ`` (``Ṁ − 2C`` skew-symmetric).
+
+    The Christoffel-symbol factorisation (``C_ij = Σ_k Γ_ijk θ̇_k``), the matrix Pinocchio's
+    ``computeCoriolisMatrix`` returns; computed from composite link inertias, their rates
+    and momenta in one pass (:func:`newton_euler_ros._kernels.coriolis`), O(n²).
+    ``(N, n)`` inputs give ``(N, n, n)``.
+    """
+    jit = _backend.compiled()
+    if jit is not None:  # fast path (see inverse_dynamics)
+        if type(q) is not _NDARRAY or type(qd) is not _NDARRAY:
+            q, qd = _floats(q), _floats(qd)
+        if type(q) is _NDARRAY and type(qd) is _NDARRAY and q.ndim == 1:
+            pack = model.kernel_pack
+            c = np.empty(pack.square)
+            try:
+                ok = jit.coriolis_entry(pack.data, q, qd, c)
+            except TypeError:
+                ok = False
+            if ok:
+                return c
+    q, qd = _state(model, q=q, qd=qd)
+    n = model.dof
+    if jit is not None:
+        c = np.empty(q.shape + (n,))
+        if q.ndim == 1:
+            jit.coriolis_entry(model.kernel_pack.data, q, qd, c)
+        else:
+            jit.coriolis_batch(*_compiled_batch_args(model, q, qd), c)
+        return c
+    if q.ndim == 2:
+        K, cq, sq, qt, qdt = _vector_args(model, q, qd)
+        f = np.zeros((n + 1, _kernels.FRAME_WIDTH, q.shape[0]))
+        c = np.empty((n, n, q.shape[0]))
+        _kernels.forward_kinematics(K, cq, sq, qt, f)
+        _kernels.coriolis(K, cq, sq, qt, qdt, f, c)
+        return np.moveaxis(c, 2, 0).copy()
+    c = [[0.0] * n for _ in range(n)]
+    _kernels.coriolis(*_plain_args(model, q, qd), _frames(model, q).tolist(), c)
+    return np.array(c)
+
+
 def forward_dynamics(
     model: RobotModel, q, qd, tau, *, contact=None, friction: bool = True
 ) -> np.ndarray:
     """``Θ̈`` from ``τ`` (the simulation problem): solves ``M Θ̈ = τ − (V + G + F + Jᵀ F_c)``.
 
-    Uses a Cholesky solve with ``M`` (never its inverse). Batches of shape ``(N, n)`` work.
+    One compiled kernel: RNEA with ``Θ̈ = 0`` for the bias, the composite-rigid-body ``M`` and
+    an ``L D Lᵀ`` (square-root-free Cholesky) solve, never the inverse of ``M``. Batches of
+    shape ``(N, n)`` work. ``np.linalg.LinAlgError`` if ``M`` is not positive definite.
     """
+    jit = _backend.compiled()
+    if jit is not None and contact is None:  # fast path (see inverse_dynamics)
+        if type(q) is not _NDARRAY or type(qd) is not _NDARRAY or type(tau) is not _NDARRAY:
+            q, qd, tau = _floats(q), _floats(qd), _floats(tau)
+        pack = model.kernel_pack
+        if (
+            type(q) is _NDARRAY
+            and type(qd) is _NDARRAY
+            and type(tau) is _NDARRAY
+            and q.ndim == 1
+            and not (friction and pack.has_friction)
+        ):
+            qdd = np.empty(pack.dof)
+            try:
+                ok = jit.forward_dynamics_entry(pack.data, q, qd, tau, qdd)
+            except TypeError:
+                ok = False
+            if ok:
+                return qdd
     q, qd, tau = _state(model, q=q, qd=qd, tau=tau)
-    bias = inverse_dynamics(model, q, qd, np.zeros_like(q), contact=contact, friction=friction)
-    m = _crba(model, q)
-    rhs = tau - bias
-    chol = np.linalg.cholesky(m)
-    if q.ndim == 1:
-        y = np.linalg.solve(chol, rhs)
-        return np.linalg.solve(chol.T, y)
-    y = np.linalg.solve(chol, rhs[..., None])
-    return np.linalg.solve(np.swapaxes(chol, 1, 2), y)[..., 0]
+    force, torque = _contact(model, contact)
+    if friction and model.kernel_pack.has_friction:
+        tau = tau - _friction(model, qd, None)
+    return _forward(model, q, qd, tau, _ext(model.gravity, force, torque))
 
 
 # ---------------------------------------------------------------------------- kinematics
@@ -368,39 +512,38 @@ def forward_kinematics(model: RobotModel, q) -> np.ndarray:
 
 
 def _jacobians(model: RobotModel, q: np.ndarray, qd: np.ndarray, frame: str):
+    """``(J, J̇)`` on checked ``(n,)`` or ``(N, n)`` inputs (``(6, n)`` or ``(N, 6, n)``)."""
     if frame not in ('tool', 'base'):
         raise ValueError(f"frame: expected 'tool' or 'base', got {frame!r}")
+    tool = frame == 'tool'
     n = model.dof
-    f = _frames(model, q)
     jit = _backend.compiled()
     if jit is not None:
-        j = np.zeros((6, n))
-        jd = np.zeros((6, n))
-        jit.jacobian(model.kernel_data(), np.cos(q), np.sin(q), q, qd, f, j, jd)
-    else:
-        jl = [[0.0] * n for _ in range(6)]
-        jdl = [[0.0] * n for _ in range(6)]
-        ql = q.tolist()
-        _kernels.jacobian(
-            model.kernel_rows(),
-            [math.cos(x) for x in ql],
-            [math.sin(x) for x in ql],
-            ql,
-            qd.tolist(),
-            f.tolist(),
-            jl,
-            jdl,
-        )
-        j, jd = np.array(jl), np.array(jdl)
-    if frame == 'base':
+        j = np.empty(q.shape[:-1] + (6, n))
+        jd = np.empty(j.shape)
+        if q.ndim == 1:
+            jit.jacobian_entry(model.kernel_pack.data, q, qd, tool, True, j, jd)
+        else:
+            jit.jacobian_batch(*_compiled_batch_args(model, q, qd), tool, j, jd)
         return j, jd
-    # tool frame: J_T = diag(Rᵀ, Rᵀ) J_0 ;  J̇_T = diag(Rᵀ, Rᵀ) (J̇_0 − [ω_T]× J_0)
-    r = f[n, _kernels.R00 : _kernels.R22 + 1].reshape(3, 3)
-    w = j[3:] @ qd
-    wx = np.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]])
-    jt = np.vstack([r.T @ j[:3], r.T @ j[3:]])
-    jdt = np.vstack([r.T @ (jd[:3] - wx @ j[:3]), r.T @ (jd[3:] - wx @ j[3:])])
-    return jt, jdt
+    if q.ndim == 2:
+        K, c, s, qt, qdt = _vector_args(model, q, qd)
+        f = np.zeros((n + 1, _kernels.FRAME_WIDTH, q.shape[0]))
+        j = np.empty((6, n, q.shape[0]))
+        jd = np.empty(j.shape)
+        _kernels.forward_kinematics(K, c, s, qt, f)
+        _kernels.jacobian(K, c, s, qt, qdt, f, j, jd)
+        if tool:
+            _kernels.jacobian_to_tool(f, qdt, True, j, jd)
+        return np.moveaxis(j, 2, 0).copy(), np.moveaxis(jd, 2, 0).copy()
+    K, c, s, ql, qdl = _plain_args(model, q, qd)
+    f = _frames(model, q).tolist()
+    jl = [[0.0] * n for _ in range(6)]
+    jdl = [[0.0] * n for _ in range(6)]
+    _kernels.jacobian(K, c, s, ql, qdl, f, jl, jdl)
+    if tool:
+        _kernels.jacobian_to_tool(f, qdl, True, jl, jdl)
+    return np.array(jl), np.array(jdl)
 
 
 def jacobian(model: RobotModel, q, frame: str = 'tool') -> np.ndarray:
@@ -408,16 +551,50 @@ def jacobian(model: RobotModel, q, frame: str = 'tool') -> np.ndarray:
 
     ``frame="tool"``: components in the tool frame {n+1} (``Ẋ = J Θ̇`` as the reference writes
     it for Cartesian dynamics); ``frame="base"``: components in the base frame {0}.
+    ``q`` of shape ``(N, n)`` gives ``(N, 6, n)``.
     """
-    q = _array(model, 'q', q, batch_ok=False)
+    jit = _backend.compiled()
+    if jit is not None:  # fast path (see inverse_dynamics)
+        if type(q) is not _NDARRAY:
+            q = _floats(q)
+        tool = frame == 'tool'
+        if type(q) is _NDARRAY and q.ndim == 1 and (tool or frame == 'base'):
+            pack = model.kernel_pack
+            j = np.empty((6, pack.dof))
+            try:  # J alone: J̇ is not written, j stands in for it
+                ok = jit.jacobian_entry(pack.data, q, q, tool, False, j, j)
+            except TypeError:
+                ok = False
+            if ok:
+                return j
+    q = _array(model, 'q', q)
     return _jacobians(model, q, np.zeros_like(q), frame)[0]
 
 
 def jacobian_derivative(model: RobotModel, q, qd, frame: str = 'tool') -> np.ndarray:
     """``J̇ = dJ/dt`` along ``Θ̇`` (same frame convention as :func:`jacobian`), so that
-    ``Ẍ = J Θ̈ + J̇ Θ̇`` (equations.md, "Cartesian space")."""
-    q = _array(model, 'q', q, batch_ok=False)
-    qd = _array(model, 'qd', qd, batch_ok=False)
+    ``Ẍ = J Θ̈ + J̇ Θ̇`` (equations.md, "Cartesian space"). ``(N, n)`` inputs give
+    ``(N, 6, n)``."""
+    jit = _backend.compiled()
+    if jit is not None:  # fast path (see inverse_dynamics)
+        if type(q) is not _NDARRAY or type(qd) is not _NDARRAY:
+            q, qd = _floats(q), _floats(qd)
+        tool = frame == 'tool'
+        if (
+            type(q) is _NDARRAY
+            and type(qd) is _NDARRAY
+            and q.ndim == 1
+            and (tool or frame == 'base')
+        ):
+            pack = model.kernel_pack
+            jd = np.empty((6, pack.dof))
+            try:
+                ok = jit.jacobian_entry(pack.data, q, qd, tool, True, np.empty(jd.shape), jd)
+            except TypeError:
+                ok = False
+            if ok:
+                return jd
+    q, qd = _state(model, q=q, qd=qd)
     return _jacobians(model, q, qd, frame)[1]
 
 
@@ -475,11 +652,29 @@ def cartesian_dynamics(
 
 
 # ---------------------------------------------------------------------------- energy
-def kinetic_energy(model: RobotModel, q, qd) -> float:
-    """``½ Θ̇ᵀ M(Θ) Θ̇`` [J]."""
+def kinetic_energy(model: RobotModel, q, qd):
+    """``½ Θ̇ᵀ M(Θ) Θ̇`` [J], one outward pass over the links (``(N, n)`` gives ``(N,)``)."""
+    jit = _backend.compiled()
+    if jit is not None:  # fast path (see inverse_dynamics)
+        if type(q) is not _NDARRAY or type(qd) is not _NDARRAY:
+            q, qd = _floats(q), _floats(qd)
+        if type(q) is _NDARRAY and type(qd) is _NDARRAY and q.ndim == 1:
+            try:
+                e = jit.kinetic_energy_entry(model.kernel_pack.data, q, qd)
+            except TypeError:
+                e = math.nan
+            if e == e:  # not NaN: the inputs passed the entry's checks
+                return e
     q, qd = _state(model, q=q, qd=qd)
-    m = _crba(model, q)
-    return 0.5 * np.einsum('...i,...ij,...j->...', qd, m, qd)
+    if jit is not None:
+        if q.ndim == 1:
+            return jit.kinetic_energy_entry(model.kernel_pack.data, q, qd)
+        e = np.empty(q.shape[0])
+        jit.kinetic_energy_batch(*_compiled_batch_args(model, q, qd), e)
+        return e
+    if q.ndim == 1:
+        return _kernels.kinetic_energy(*_plain_args(model, q, qd))
+    return np.asarray(_kernels.kinetic_energy(*_vector_args(model, q, qd)), dtype=float)
 
 
 def potential_energy(model: RobotModel, q) -> float:

@@ -175,3 +175,39 @@ def test_energies(case):
             dyn.potential_energy(model, x),
             pin.computePotentialEnergy(pm, pd, x),
         )
+
+
+def test_coriolis_matrix(case):
+    """``computeCoriolisMatrix`` (the Christoffel-symbol C), single calls, lists and a batch."""
+    model, pm, pd, fid, fext, q, qd, qdd, tag = case
+    want = [pin.computeCoriolisMatrix(pm, pd, x, v).copy() for x, v in zip(q, qd)]
+    for x, v, c in zip(q, qd, want):
+        _check(f'{tag} coriolis matrix', dyn.coriolis_matrix(model, x, v), c)
+        _check(f'{tag} coriolis matrix (lists)', dyn.coriolis_matrix(model, list(x), list(v)), c)
+    _check(f'{tag} coriolis matrix batch', dyn.coriolis_matrix(model, q, qd), want)
+
+
+def test_batches_of_the_kinematic_and_energy_functions(case):
+    """Batch forms of forward dynamics, Jacobians, velocity torques and kinetic energy."""
+    model, pm, pd, fid, fext, q, qd, qdd, tag = case
+    tau = np.array([pin.rnea(pm, pd, x, v, a, fext) for x, v, a in zip(q, qd, qdd)])
+    aba = [pin.aba(pm, pd, x, v, t, fext).copy() for x, v, t in zip(q, qd, tau)]
+    _check(f'{tag} aba batch', dyn.forward_dynamics(model, q, qd, tau), aba)
+    nle = [pin.nonLinearEffects(pm, pd, x, v) - pin.computeGeneralizedGravity(pm, pd, x)
+           for x, v in zip(q, qd)]
+    _check(f'{tag} velocity batch', dyn.velocity_torques(model, q, qd), nle)
+    energy = [pin.computeKineticEnergy(pm, pd, x, v) for x, v in zip(q, qd)]
+    _check(f'{tag} kinetic energy batch', dyn.kinetic_energy(model, q, qd), energy)
+    for frame, ref in (('tool', pin.LOCAL), ('base', pin.LOCAL_WORLD_ALIGNED)):
+        j, jd = [], []
+        for x, v in zip(q, qd):
+            pin.computeJointJacobiansTimeVariation(pm, pd, x, v)
+            pin.updateFramePlacements(pm, pd)
+            j.append(pin.getFrameJacobian(pm, pd, fid, ref))
+            jd.append(pin.getFrameJacobianTimeVariation(pm, pd, fid, ref))
+        _check(f'{tag} jacobian {frame} batch', dyn.jacobian(model, q, frame=frame), j)
+        _check(
+            f'{tag} jacobian dot {frame} batch',
+            dyn.jacobian_derivative(model, q, qd, frame=frame),
+            jd,
+        )

@@ -86,6 +86,10 @@ def evaluate(model, q, qd, qdd):
         'jacobian_derivative_base': lambda a, b, c: dyn.jacobian_derivative(
             model, a, b, frame='base'
         ),
+        'forward_dynamics_no_friction': lambda a, b, c: dyn.forward_dynamics(
+            model, a, b, 10 * c, friction=False
+        ),
+        'coriolis_matrix': lambda a, b, c: dyn.coriolis_matrix(model, a, b),
         'coriolis_B': lambda a, b, c: dyn.coriolis_centrifugal(model, a)[0],
         'coriolis_C': lambda a, b, c: dyn.coriolis_centrifugal(model, a)[1],
         'kinetic_energy': lambda a, b, c: dyn.kinetic_energy(model, a, b),
@@ -106,7 +110,26 @@ def evaluate(model, q, qd, qdd):
     out['inverse_dynamics_readonly'] = np.array(
         [dyn.inverse_dynamics(model, a, b, c) for a, b, c in zip(ro, qd, qdd)]
     )
+    lists = {
+        'velocity_torques': lambda a, b, c: dyn.velocity_torques(model, a, b),
+        'forward_dynamics_no_friction': lambda a, b, c: dyn.forward_dynamics(
+            model, a, b, [10 * x for x in c], friction=False
+        ),
+        'jacobian_tool': lambda a, b, c: dyn.jacobian(model, a),
+        'jacobian_derivative_base': lambda a, b, c: dyn.jacobian_derivative(
+            model, a, tuple(b), frame='base'
+        ),
+        'coriolis_matrix': lambda a, b, c: dyn.coriolis_matrix(model, a, b),
+        'kinetic_energy': lambda a, b, c: dyn.kinetic_energy(model, tuple(a), b),
+    }
+    for name, f in lists.items():
+        out[f'{name}_lists'] = np.array(
+            [f(a.tolist(), b.tolist(), c.tolist()) for a, b, c in zip(q, qd, qdd)]
+        )
     out['mass_matrix_strided'] = np.array([dyn.mass_matrix(model, a) for a in wide])
+    out['coriolis_matrix_strided'] = np.array(
+        [dyn.coriolis_matrix(model, a, b) for a, b in zip(wide, qd)]
+    )
     out['gravity_torques_strided'] = np.array([dyn.gravity_torques(model, a) for a in wide])
     batch = {
         'inverse_dynamics': dyn.inverse_dynamics(model, q, qd, qdd),
@@ -116,7 +139,15 @@ def evaluate(model, q, qd, qdd):
         'mass_matrix': dyn.mass_matrix(model, q),
         'contact_torques': dyn.contact_torques(model, q),
         'forward_dynamics': dyn.forward_dynamics(model, q, qd, 10 * qdd),
+        'forward_dynamics_no_friction': dyn.forward_dynamics(
+            model, q, qd, 10 * qdd, friction=False
+        ),
         'kinetic_energy': dyn.kinetic_energy(model, q, qd),
+        'coriolis_matrix': dyn.coriolis_matrix(model, q, qd),
+        'jacobian_tool': dyn.jacobian(model, q, frame='tool'),
+        'jacobian_base': dyn.jacobian(model, q, frame='base'),
+        'jacobian_derivative_tool': dyn.jacobian_derivative(model, q, qd, frame='tool'),
+        'jacobian_derivative_base': dyn.jacobian_derivative(model, q, qd, frame='base'),
     }
     for name, value in batch.items():
         out[f'batch_{name}'] = value
@@ -126,7 +157,16 @@ def evaluate(model, q, qd, qdd):
 def _counting(mp):
     """Wrap the plain kernels so a test can see which path ran."""
     calls = {'n': 0}
-    for name in ('rnea', 'crba', 'forward_kinematics', 'jacobian'):
+    for name in (
+        'rnea',
+        'crba',
+        'forward_kinematics',
+        'jacobian',
+        'forward_dynamics',
+        'kinetic_energy',
+        'coriolis',
+        'jacobian_to_tool',
+    ):
         original = getattr(_kernels, name)
 
         def wrapper(*args, _f=original):
@@ -188,7 +228,13 @@ def test_vectorized_batch_equals_plain_single_calls(model):
         'mass_matrix',
         'contact_torques',
         'forward_dynamics',
+        'forward_dynamics_no_friction',
         'kinetic_energy',
+        'coriolis_matrix',
+        'jacobian_tool',
+        'jacobian_base',
+        'jacobian_derivative_tool',
+        'jacobian_derivative_base',
     ):
         np.testing.assert_allclose(
             res[f'batch_{name}'],
@@ -202,7 +248,20 @@ def test_vectorized_batch_equals_plain_single_calls(model):
 @needs_jit
 def test_compiled_batch_equals_compiled_single_calls(model):
     res = evaluate(model, *_states(model, seed=3))
-    for name in ('inverse_dynamics', 'gravity_torques', 'mass_matrix', 'forward_dynamics'):
+    for name in (
+        'inverse_dynamics',
+        'gravity_torques',
+        'velocity_torques',
+        'mass_matrix',
+        'forward_dynamics',
+        'forward_dynamics_no_friction',
+        'kinetic_energy',
+        'coriolis_matrix',
+        'jacobian_tool',
+        'jacobian_base',
+        'jacobian_derivative_tool',
+        'jacobian_derivative_base',
+    ):
         np.testing.assert_allclose(
             res[f'batch_{name}'],
             res[name],
@@ -210,6 +269,21 @@ def test_compiled_batch_equals_compiled_single_calls(model):
             atol=TOL * max(1.0, np.abs(res[name]).max()),
             err_msg=name,
         )
+
+
+def test_lists_and_tuples_give_the_array_results(model):
+    """The fast paths convert lists/tuples once; the numbers are those of the arrays."""
+    res = evaluate(model, *_states(model, seed=5))
+    for name in (
+        'velocity_torques',
+        'forward_dynamics_no_friction',
+        'jacobian_tool',
+        'jacobian_derivative_base',
+        'coriolis_matrix',
+        'kinetic_energy',
+        'inverse_dynamics',
+    ):
+        np.testing.assert_array_equal(res[f'{name}_lists'], res[name], err_msg=name)
 
 
 @needs_jit

@@ -125,6 +125,20 @@ def test_B_and_C_reproduce_V(loaded):
         np.testing.assert_allclose(np.diag(c), 0.0, atol=1e-11 * _scale(c))
 
 
+def test_coriolis_matrix_reproduces_V_and_is_christoffel_consistent(loaded):
+    """``C Θ̇ = V`` and ``Ṁ = C + Cᵀ``, with ``Ṁ`` from central differences of ``M`` along
+    ``Θ̇`` (step 1e-5: truncation ~1e-10, round-off ~1e-11 at these magnitudes)."""
+    h = 1e-5
+    for q, qd, _ in zip(*states(loaded, 10, 21)):
+        c = dyn.coriolis_matrix(loaded, q, qd)
+        v = dyn.velocity_torques(loaded, q, qd)
+        np.testing.assert_allclose(c @ qd, v, rtol=0, atol=1e-12 * _scale(v))
+        m_dot = (dyn.mass_matrix(loaded, q + h * qd) - dyn.mass_matrix(loaded, q - h * qd)) / (
+            2 * h
+        )
+        np.testing.assert_allclose(c + c.T, m_dot, rtol=0, atol=1e-8 * _scale(m_dot))
+
+
 def test_forward_of_inverse_is_identity(loaded):
     for q, qd, qdd in zip(*states(loaded, 20, 6)):
         tau = dyn.inverse_dynamics(loaded, q, qd, qdd)
@@ -353,6 +367,15 @@ def test_batch_inputs_equal_row_by_row(loaded):
             [dyn.forward_dynamics(loaded, *s) for s in zip(q, qd, tau_b)],
         ),
         (dyn.kinetic_energy(loaded, q, qd), [dyn.kinetic_energy(loaded, *s) for s in zip(q, qd)]),
+        (
+            dyn.coriolis_matrix(loaded, q, qd),
+            [dyn.coriolis_matrix(loaded, *s) for s in zip(q, qd)],
+        ),
+        (dyn.jacobian(loaded, q), [dyn.jacobian(loaded, x) for x in q]),
+        (
+            dyn.jacobian_derivative(loaded, q, qd, frame='base'),
+            [dyn.jacobian_derivative(loaded, *s, frame='base') for s in zip(q, qd)],
+        ),
     ]
     for batch, rows in checks:
         np.testing.assert_allclose(batch, np.array(rows), rtol=0, atol=1e-12 * _scale(batch))
@@ -399,7 +422,11 @@ def test_wrong_shape_input_names_argument_and_shape(model):
     with pytest.raises(ValueError, match=r'q: expected shape'):
         dyn.gravity_torques(model, np.zeros((2, n + 1)))
     with pytest.raises(ValueError, match=r'q: expected shape'):
-        dyn.jacobian(model, np.zeros((2, n)))  # no batch for kinematics
+        dyn.forward_kinematics(model, np.zeros((2, n)))  # no batch for the frame poses
+    with pytest.raises(ValueError, match=r'q: expected shape'):
+        dyn.coriolis_matrix(model, np.zeros((2, n + 1)), np.zeros((2, n + 1)))
+    with pytest.raises(ValueError, match=r'qd: expected numbers'):
+        dyn.jacobian_derivative(model, z, ['x'] * n)
     with pytest.raises(ValueError, match=r'shapes differ'):
         dyn.inverse_dynamics(model, z, np.zeros((2, n)), z)
     with pytest.raises(ValueError, match=r'q: expected numbers'):
