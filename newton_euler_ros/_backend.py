@@ -54,6 +54,7 @@ _FUNCTIONS = (
     'kinetic_energy_batch',
     '_finite',
     '_trig',
+    '_rnea_checked',
 )
 _lock = threading.Lock()
 _state = {'loaded': False, 'module': None, 'error': None, 'uncached': None}
@@ -105,6 +106,7 @@ def _compile(numba, cache: bool):
     vec = t.Array(t.float64, 1, 'A', readonly=True)
     entries = {
         'rnea_entry': t.boolean(pack, t.intp, vec, vec, vec, t.float64[::1]),
+        'rnea_stacked_entry': t.boolean(pack, t.intp, t.float64[::1], t.float64[::1]),
         'gravity_entry': t.boolean(pack, vec, t.float64[::1]),
         'crba_entry': t.boolean(pack, vec, t.float64[:, ::1]),
         'velocity_entry': t.boolean(pack, vec, vec, t.float64[::1]),
@@ -159,6 +161,7 @@ def warmup() -> None:
     p[:3] = k
     p.setflags(write=False)
     mod.rnea_entry(p, 1, z, z, z, np.empty(2))
+    mod.rnea_stacked_entry(p, 1, np.zeros(6), np.empty(2))
     mod.gravity_entry(p, z, np.empty(2))
     mod.crba_entry(p, z, np.empty((2, 2)))
     mod.velocity_entry(p, z, z, np.empty(2))
