@@ -649,28 +649,31 @@ def cartesian_dynamics(
 
     ``rows`` selects task rows of the 6×n Jacobian (e.g. ``(0, 1)`` for planar x, y); the
     selected Jacobian must be square and non-singular (``ValueError`` otherwise, with its
-    shape or condition number).
+    shape or condition number). ``(N, n)`` inputs give stacks ``(N, k, k)``, ``(N, k)``.
     """
     if form not in ('force', 'torque'):
         raise ValueError(f"form: expected 'force' or 'torque', got {form!r}")
-    q = _array(model, 'q', q, batch_ok=False)
-    qd = _array(model, 'qd', qd, batch_ok=False)
+    q, qd = _state(model, q=q, qd=qd)
     j, jd = _jacobians(model, q, qd, frame)
     if rows is not None:
         rows = list(rows)
         if any(not (0 <= r < 6) for r in rows) or len(set(rows)) != len(rows):
             raise ValueError(f'rows: expected distinct indices in 0..5, got {rows}')
-        j, jd = j[rows], jd[rows]
-    if j.shape[0] != j.shape[1]:
+        j, jd = j[..., rows, :], jd[..., rows, :]
+    if j.shape[-2] != j.shape[-1]:
         raise ValueError(
-            f'cartesian_dynamics: Jacobian is {j.shape[0]}x{j.shape[1]}, not square; '
+            f'cartesian_dynamics: Jacobian is {j.shape[-2]}x{j.shape[-1]}, not square; '
             'select task rows with rows=...'
         )
     sv = np.linalg.svd(j, compute_uv=False)
-    if sv[-1] <= rcond * max(sv[0], 1.0):
+    singular = sv[..., -1] <= rcond * np.maximum(sv[..., 0], 1.0)
+    if singular.any():
+        bad = int(np.argmax(singular)) if q.ndim == 2 else None
+        where = '' if bad is None else f' (sample {bad})'
+        smallest = sv[..., -1] if bad is None else sv[bad, -1]
         raise ValueError(
-            f'cartesian_dynamics: Jacobian is singular at this configuration '
-            f'(smallest singular value {sv[-1]:.3g})'
+            f'cartesian_dynamics: Jacobian is singular at this configuration{where} '
+            f'(smallest singular value {smallest:.3g})'
         )
     m = _crba(model, q)
     v = velocity_torques(model, q, qd)
@@ -679,11 +682,16 @@ def cartesian_dynamics(
     # solve for M J⁻¹ plus an inverse for J⁻ᵀ (measured, 6×6)
     j_inv = np.linalg.inv(j)
     m_jinv = m @ j_inv  # M J⁻¹
-    vx = v - m_jinv @ (jd @ qd)
+    vx = v - _times(m_jinv, _times(jd, qd))
     if form == 'torque':
         return m_jinv, vx, g
-    j_inv_t = j_inv.T  # J⁻ᵀ
-    return j_inv_t @ m_jinv, j_inv_t @ vx, j_inv_t @ g
+    j_inv_t = np.swapaxes(j_inv, -1, -2)  # J⁻ᵀ
+    return j_inv_t @ m_jinv, _times(j_inv_t, vx), _times(j_inv_t, g)
+
+
+def _times(a: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """``a @ x`` for one matrix and vector or stacks of them."""
+    return a @ x if x.ndim == 1 else (a @ x[..., None])[..., 0]
 
 
 # ---------------------------------------------------------------------------- energy

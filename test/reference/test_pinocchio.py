@@ -211,3 +211,34 @@ def test_batches_of_the_kinematic_and_energy_functions(case):
             dyn.jacobian_derivative(model, q, qd, frame=frame),
             jd,
         )
+
+
+def pinocchio_cartesian(pm, pd, fid, q, qd):
+    """``(M_X, V_X, G_X)``, force form, tool frame, from Pinocchio: crba, the frame Jacobian and
+    its rate, nonLinearEffects, gravity, one inverse of J (the recipe ``make bench`` times)."""
+    m = pin.crba(pm, pd, q)
+    m = np.triu(m) + np.triu(m, 1).T
+    pin.computeJointJacobiansTimeVariation(pm, pd, q, qd)
+    pin.updateFramePlacements(pm, pd)
+    j = pin.getFrameJacobian(pm, pd, fid, pin.LOCAL)
+    jd = pin.getFrameJacobianTimeVariation(pm, pd, fid, pin.LOCAL)
+    g = pin.computeGeneralizedGravity(pm, pd, q)
+    v = pin.nonLinearEffects(pm, pd, q, qd) - g
+    j_inv = np.linalg.inv(j)
+    return j_inv.T @ m @ j_inv, j_inv.T @ (v - m @ j_inv @ jd @ qd), j_inv.T @ g
+
+
+def test_cartesian_dynamics_six_joint_arms(case):
+    """Single calls and a batch against the Pinocchio recipe (6-joint arms: J square)."""
+    model, pm, pd, fid, fext, q, qd, qdd, tag = case
+    if model.dof != 6:
+        pytest.skip('the full 6-row Jacobian is square only for 6 joints')
+    q, qd = q[:4], qd[:4]  # seeded states away from the wrist singularity
+    want = [pinocchio_cartesian(pm, pd, fid, x, v) for x, v in zip(q, qd)]
+    batch = dyn.cartesian_dynamics(model, q, qd)
+    for b, (x, v, ref) in enumerate(zip(q, qd, want)):
+        single = dyn.cartesian_dynamics(model, x, v)
+        for name, ours, theirs, stacked in zip(('M_X', 'V_X', 'G_X'), single, ref, batch):
+            scale = max(1.0, float(np.abs(theirs).max()))
+            _check(f'{tag} cartesian {name} (relative)', ours / scale, theirs / scale)
+            _check(f'{tag} cartesian {name} batch (relative)', stacked[b] / scale, ours / scale)
