@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
-"""Node latency (issue 5, target 3): the inverse-dynamics node against a bare rclpy echo node.
+"""Node latency (target 3): the inverse-dynamics node against a bare rclpy echo node.
 
-Both run as subprocesses: ``newton_euler_ros.inverse_dynamics_node`` on the embedded Panda
+Both run as subprocesses: ``newton_euler_ros.node.ros.inverse_dynamics_node`` on the embedded Panda
 (7-DoF, every output on: feedforward, effort command, gravity compensation, mass matrix) and
 ``benchmarks/echo_node.py`` (JointState in -> JointState out, nothing computed). This process
 publishes ``joint_states`` (header stamp = publish time) and receives ``~/feedforward``; the
@@ -37,12 +37,12 @@ import numpy as np
 
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
-NODE_MODULE = 'newton_euler_ros.inverse_dynamics_node'
+NODE_MODULE = 'newton_euler_ros.node.ros.inverse_dynamics_node'
 JOINTS = [f'panda_joint{i}' for i in range(1, 8)]
 
 
 def node_available() -> bool:
-    return (ROOT / 'newton_euler_ros' / 'inverse_dynamics_node.py').is_file()
+    return (ROOT / 'newton_euler_ros' / 'node' / 'ros' / 'inverse_dynamics_node.py').is_file()
 
 
 def more_lost_p(node_blocks: list[int], echo_blocks: list[int]) -> float:
@@ -205,8 +205,8 @@ def callback_profile(n: int = 2000) -> list:
     import timeit
 
     from newton_euler_ros import dynamics
-    from newton_euler_ros import node_logic
-    from newton_euler_ros.inverse_dynamics_node import InverseDynamicsNode
+    from newton_euler_ros.node import diagnostics
+    from newton_euler_ros.node.ros.inverse_dynamics_node import InverseDynamicsNode
     from sensor_msgs.msg import JointState
 
     node = InverseDynamicsNode(node_name='latency_profile')
@@ -251,12 +251,12 @@ def callback_profile(n: int = 2000) -> list:
                 ),
             ),
         ]
-        if hasattr(node_logic, 'mass_matrix_stats'):
+        if hasattr(diagnostics, 'mass_matrix_stats'):
             mm = dynamics.mass_matrix(m, q)
             parts.append(
                 (
                     '-- not per message: `mass_matrix_stats` (eigenvalues, computed when diagnostics read them)',
-                    lambda: node_logic.mass_matrix_stats(mm),
+                    lambda: diagnostics.mass_matrix_stats(mm),
                 )
             )
         if hasattr(logic, 'merger'):
@@ -352,7 +352,8 @@ def measure(quick: bool = False) -> dict:
     """Run the whole measurement; returns the raw results (or ``{"error": ...}``)."""
     if not node_available():
         return {
-            'error': 'node not available (newton_euler_ros/inverse_dynamics_node.py does not exist)'
+            'error': 'node not available '
+            '(newton_euler_ros/node/ros/inverse_dynamics_node.py does not exist)'
         }
     logdir = Path(tempfile.mkdtemp(prefix='ne_lat_'))
     procs = {}

@@ -50,6 +50,9 @@ _ZERO3 = (0.0, 0.0, 0.0)
 _NDARRAY = np.ndarray
 _ID = _kernels.PACK_ID
 _ID_NO_GRAVITY = _kernels.PACK_ID_NO_GRAVITY
+_SEQUENCES = (list, tuple)
+#: the matrix argument of :func:`_kernels.stacked_entry` for its vector results (never written)
+_NO_MATRIX = np.empty((1, 1))
 
 
 # ---------------------------------------------------------------------------- input checks
@@ -203,6 +206,33 @@ def _floats(x):
     return x
 
 
+def _stacked(model: RobotModel, kind: int, args: tuple, matrix_rows: int = 0):
+    """Fast path for list/tuple inputs: ``args`` (all lists or all tuples of length n) joined
+    and converted in one ``np.array`` call (0.4 us for 14 numbers against 0.65 us for two
+    arrays, measured), then :func:`_kernels.stacked_entry`. The result (vector, matrix of
+    ``matrix_rows`` rows, or the kinetic energy), or None: the general path runs."""
+    n = model.dof
+    kind_of = type(args[0])
+    joined = kind_of()
+    for a in args:
+        if type(a) is not kind_of or len(a) != n:
+            return None
+        joined = joined + a
+    try:
+        x = np.array(joined, dtype=float)
+    except (TypeError, ValueError):
+        return None
+    out = np.empty(n)
+    mat = np.empty((matrix_rows, n)) if matrix_rows else _NO_MATRIX
+    if x.ndim != 1:
+        return None
+    if not _backend.compiled().stacked_entry(model.kernel_pack.data, kind, x, out, mat):
+        return None
+    if kind == _kernels.STACKED_KINETIC:
+        return float(out[0])
+    return mat if matrix_rows else out
+
+
 def _not_positive_definite() -> np.linalg.LinAlgError:
     return np.linalg.LinAlgError('mass matrix is not positive definite')
 
@@ -343,9 +373,11 @@ def gravity_torques(model: RobotModel, q) -> np.ndarray:
 def velocity_torques(model: RobotModel, q, qd) -> np.ndarray:
     """``V(Θ, Θ̇)``: Coriolis and centrifugal torques, RNEA with ``Θ̈ = 0`` and gravity off."""
     jit = _backend.compiled()
-    if jit is not None:  # fast path (see inverse_dynamics)
-        if type(q) is not _NDARRAY or type(qd) is not _NDARRAY:
-            q, qd = _floats(q), _floats(qd)
+    if jit is not None and type(q) in _SEQUENCES:
+        tau = _stacked(model, _kernels.STACKED_VELOCITY, (q, qd))
+        if tau is not None:
+            return tau
+    elif jit is not None:  # fast path (see inverse_dynamics)
         if type(q) is _NDARRAY and type(qd) is _NDARRAY and q.ndim == 1:
             pack = model.kernel_pack
             tau = np.empty(pack.dof)
@@ -448,9 +480,11 @@ def coriolis_matrix(model: RobotModel, q, qd) -> np.ndarray:
     ``(N, n)`` inputs give ``(N, n, n)``.
     """
     jit = _backend.compiled()
-    if jit is not None:  # fast path (see inverse_dynamics)
-        if type(q) is not _NDARRAY or type(qd) is not _NDARRAY:
-            q, qd = _floats(q), _floats(qd)
+    if jit is not None and type(q) in _SEQUENCES:
+        c = _stacked(model, _kernels.STACKED_CORIOLIS, (q, qd), model.dof)
+        if c is not None:
+            return c
+    elif jit is not None:  # fast path (see inverse_dynamics)
         if type(q) is _NDARRAY and type(qd) is _NDARRAY and q.ndim == 1:
             pack = model.kernel_pack
             c = np.empty(pack.square)
@@ -491,16 +525,18 @@ def forward_dynamics(
     shape ``(N, n)`` work. ``np.linalg.LinAlgError`` if ``M`` is not positive definite.
     """
     jit = _backend.compiled()
-    if jit is not None and contact is None:  # fast path (see inverse_dynamics)
-        if type(q) is not _NDARRAY or type(qd) is not _NDARRAY or type(tau) is not _NDARRAY:
-            q, qd, tau = _floats(q), _floats(qd), _floats(tau)
-        pack = model.kernel_pack
+    pack = model.kernel_pack
+    fast = jit is not None and contact is None and not (friction and pack.has_friction)
+    if fast and type(q) in _SEQUENCES:
+        qdd = _stacked(model, _kernels.STACKED_FORWARD, (q, qd, tau))
+        if qdd is not None:
+            return qdd
+    elif fast:  # fast path (see inverse_dynamics)
         if (
             type(q) is _NDARRAY
             and type(qd) is _NDARRAY
             and type(tau) is _NDARRAY
             and q.ndim == 1
-            and not (friction and pack.has_friction)
         ):
             qdd = np.empty(pack.dof)
             try:
@@ -608,10 +644,13 @@ def jacobian_derivative(model: RobotModel, q, qd, frame: str = 'tool') -> np.nda
     ``Ẍ = J Θ̈ + J̇ Θ̇`` (equations.md, "Cartesian space"). ``(N, n)`` inputs give
     ``(N, 6, n)``."""
     jit = _backend.compiled()
-    if jit is not None:  # fast path (see inverse_dynamics)
-        if type(q) is not _NDARRAY or type(qd) is not _NDARRAY:
-            q, qd = _floats(q), _floats(qd)
-        tool = frame == 'tool'
+    tool = frame == 'tool'
+    if jit is not None and type(q) in _SEQUENCES and (tool or frame == 'base'):
+        kind = _kernels.STACKED_JACOBIAN_DOT_TOOL if tool else _kernels.STACKED_JACOBIAN_DOT_BASE
+        jd = _stacked(model, kind, (q, qd), 6)
+        if jd is not None:
+            return jd
+    elif jit is not None:  # fast path (see inverse_dynamics)
         if (
             type(q) is _NDARRAY
             and type(qd) is _NDARRAY
@@ -653,8 +692,13 @@ def cartesian_dynamics(
     """
     if form not in ('force', 'torque'):
         raise ValueError(f"form: expected 'force' or 'torque', got {form!r}")
-    q, qd = _state(model, q=q, qd=qd)
-    j, jd = _jacobians(model, q, qd, frame)
+    terms = _cartesian_terms_fast(model, q, qd, frame)
+    if terms is None:
+        q, qd = _state(model, q=q, qd=qd)
+        j, jd = _jacobians(model, q, qd, frame)
+        m, v, g = _crba(model, q), velocity_torques(model, q, qd), gravity_torques(model, q)
+    else:
+        j, jd, m, v, g = terms
     if rows is not None:
         rows = list(rows)
         if any(not (0 <= r < 6) for r in rows) or len(set(rows)) != len(rows):
@@ -675,9 +719,6 @@ def cartesian_dynamics(
             f'cartesian_dynamics: Jacobian is singular at this configuration{where} '
             f'(smallest singular value {smallest:.3g})'
         )
-    m = _crba(model, q)
-    v = velocity_torques(model, q, qd)
-    g = gravity_torques(model, q)
     # one inverse serves both forms (J square and well conditioned here): 5 us less than a
     # solve for M J⁻¹ plus an inverse for J⁻ᵀ (measured, 6×6)
     j_inv = np.linalg.inv(j)
@@ -689,6 +730,33 @@ def cartesian_dynamics(
     return j_inv_t @ m_jinv, _times(j_inv_t, vx), _times(j_inv_t, g)
 
 
+def _cartesian_terms_fast(model: RobotModel, q, qd, frame: str):
+    """``(J, J̇, M, V, G)`` for one state from the compiled entry points, whose checks replace
+    the general path's ``_state`` (3.6 us, measured); None when they do not pass."""
+    jit = _backend.compiled()
+    if jit is None or type(q) is not _NDARRAY or type(qd) is not _NDARRAY or q.ndim != 1:
+        return None
+    if frame not in ('tool', 'base'):
+        return None
+    pack = model.kernel_pack
+    j = np.empty((6, pack.dof))
+    jd = np.empty(j.shape)
+    m = np.empty(pack.square)
+    v = np.empty(pack.dof)
+    g = np.empty(pack.dof)
+    p = pack.data
+    try:
+        ok = (
+            jit.jacobian_entry(p, q, qd, frame == 'tool', True, j, jd)
+            and jit.crba_entry(p, q, m)
+            and jit.velocity_entry(p, q, qd, v)
+            and jit.gravity_entry(p, q, g)
+        )
+    except TypeError:
+        return None
+    return (j, jd, m, v, g) if ok else None
+
+
 def _times(a: np.ndarray, x: np.ndarray) -> np.ndarray:
     """``a @ x`` for one matrix and vector or stacks of them."""
     return a @ x if x.ndim == 1 else (a @ x[..., None])[..., 0]
@@ -698,9 +766,11 @@ def _times(a: np.ndarray, x: np.ndarray) -> np.ndarray:
 def kinetic_energy(model: RobotModel, q, qd):
     """``½ Θ̇ᵀ M(Θ) Θ̇`` [J], one outward pass over the links (``(N, n)`` gives ``(N,)``)."""
     jit = _backend.compiled()
-    if jit is not None:  # fast path (see inverse_dynamics)
-        if type(q) is not _NDARRAY or type(qd) is not _NDARRAY:
-            q, qd = _floats(q), _floats(qd)
+    if jit is not None and type(q) in _SEQUENCES:
+        e = _stacked(model, _kernels.STACKED_KINETIC, (q, qd))
+        if e is not None:
+            return e
+    elif jit is not None:  # fast path (see inverse_dynamics)
         if type(q) is _NDARRAY and type(qd) is _NDARRAY and q.ndim == 1:
             try:
                 e = jit.kinetic_energy_entry(model.kernel_pack.data, q, qd)

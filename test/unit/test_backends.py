@@ -117,15 +117,17 @@ def evaluate(model, q, qd, qdd):
         ),
         'jacobian_tool': lambda a, b, c: dyn.jacobian(model, a),
         'jacobian_derivative_base': lambda a, b, c: dyn.jacobian_derivative(
-            model, a, tuple(b), frame='base'
+            model, tuple(a), tuple(b), frame='base'
         ),
         'coriolis_matrix': lambda a, b, c: dyn.coriolis_matrix(model, a, b),
-        'kinetic_energy': lambda a, b, c: dyn.kinetic_energy(model, tuple(a), b),
+        'kinetic_energy': lambda a, b, c: dyn.kinetic_energy(model, tuple(a), tuple(b)),
+        'kinetic_energy_mixed': lambda a, b, c: dyn.kinetic_energy(model, a, tuple(b)),
     }
     for name, f in lists.items():
         out[f'{name}_lists'] = np.array(
             [f(a.tolist(), b.tolist(), c.tolist()) for a, b, c in zip(q, qd, qdd)]
         )
+    out['kinetic_energy_mixed'] = out.pop('kinetic_energy_mixed_lists')  # the general path
     out['mass_matrix_strided'] = np.array([dyn.mass_matrix(model, a) for a in wide])
     out['coriolis_matrix_strided'] = np.array(
         [dyn.coriolis_matrix(model, a, b) for a, b in zip(wide, qd)]
@@ -284,6 +286,7 @@ def test_lists_and_tuples_give_the_array_results(model):
         'inverse_dynamics',
     ):
         np.testing.assert_array_equal(res[f'{name}_lists'], res[name], err_msg=name)
+    np.testing.assert_allclose(res['kinetic_energy_mixed'], res['kinetic_energy'], rtol=1e-15)
 
 
 @needs_jit
