@@ -12,7 +12,8 @@ as the median over rounds of a best-of-3 per round; ratios are the median of the
 ratios, so slow drifts of the machine load affect both sides alike. Never fails: a section
 that cannot run says why, and the exit status is 0.
 
-Options: ``--quick`` (fewer rounds, for a smoke test), ``--no-node``, ``--out PATH``.
+Options: ``--quick`` (fewer rounds, for a smoke test), ``--no-node``, ``--out PATH``,
+``--ident-samples N`` (size of the identification benchmark).
 Internal: ``--worker plain|startup`` (run in subprocesses).
 """
 
@@ -866,6 +867,191 @@ def section_batch_ii(rep: Report, rounds: int):
     )
 
 
+# ---------------------------------------------------------------- regressor, identification
+#: 1 h of 7-joint data at 1 kHz
+IDENT_SAMPLES = 3_600_000
+IDENT_CHUNK = 100_000
+
+
+def pinocchio_regressor(model, pm, pd, q, qd, qdd):
+    """Our full regressor ``(N, n, 13 n)`` with the link columns from Pinocchio's
+    ``computeJointTorqueRegressor`` (one call per sample) and the armature, viscous and
+    Coulomb columns built with numpy, as our ``regressor`` builds them."""
+    import importlib
+
+    import pinocchio as pin
+
+    # the module (the package re-exports its function ``regressor`` under the same name)
+    reg = importlib.import_module('newton_euler_ros.identification.regressor')
+    n = model.dof
+    y = np.zeros((q.shape[0], n, reg.parameter_count(n)))
+    y[..., : reg.LINK_PARAMETERS * n] = [
+        pin.computeJointTorqueRegressor(pm, pd, a, b, c) for a, b, c in zip(q, qd, qdd)
+    ]
+    diag = np.arange(n)
+    for cols, signal in (
+        (reg.armature_columns(n), qdd),
+        (reg.viscous_columns(n), qd),
+        (reg.coulomb_columns(n), reg.coulomb_signal(model, qd, qdd)),
+    ):
+        y[..., diag, cols] = signal
+    return y
+
+
+def pinocchio_normal_equations(model, pm, pd, samples, base):
+    """The normal equations of ``identification.normal_equations`` (unit weights), built
+    from :func:`pinocchio_regressor` in chunks of ``identification.normal.CHUNK`` samples."""
+    from newton_euler_ros.identification import normal as ne
+
+    n = model.dof
+    total = ne.NormalEquations.zero(base, n)
+    for start in range(0, len(samples), ne.CHUNK):
+        part = slice(start, start + ne.CHUNK)
+        q, qd, qdd = samples.q[part], samples.qd[part], samples.qdd[part]
+        effort = samples.effort[part]
+        y = pinocchio_regressor(model, pm, pd, q, qd, qdd)
+        target = effort - ne.known_torques(model, base, y, q, qd, qdd)
+        yb = y[..., base.independent]
+        total = total + ne.NormalEquations(
+            np.einsum('tjr,tjs->jrs', yb, yb),
+            np.einsum('tjr,tj->jr', yb, target),
+            np.einsum('tj,tj->j', target, target),
+            np.full(n, float(q.shape[0])),
+            effort.min(axis=0),
+            effort.max(axis=0),
+            int(q.shape[0]),
+            base.names,
+        )
+    return total
+
+
+def section_regressor(rep: Report, rounds: int, ident_samples: int):
+    """``regressor`` single and batch against ``computeJointTorqueRegressor``, and the
+    identification pipeline (regressor -> normal equations) at data-set scale."""
+    try:
+        from newton_euler_ros import identification as ident
+    except ImportError as exc:
+        for name in ('regressor single call', 'regressor batch', 'identification'):
+            rep.target(f'8. {name}', 'n/a', '', None)
+        rep.add('## Regressor and identification', '', f'not in this build: {exc}', '')
+        return
+    from helpers.reference import pinocchio_model
+    from newton_euler_ros import dynamics as dyn
+    import pinocchio as pin
+
+    m = panda()
+    pm, pd, _ = pinocchio_model(m)
+    n = m.dof
+    width = 10 * n
+    q, qd, qdd = state(n)
+    ours = ident.regressor(m, q, qd, qdd)
+    assert np.allclose(ours[:, :width], pin.computeJointTorqueRegressor(pm, pd, q, qd, qdd))
+    nb = N_BATCH // 10
+    Q, QD, QDD = state(n, 7, nb)
+    cases = {
+        'ours single': lambda: ident.regressor(m, q, qd, qdd),
+        'pin single': lambda: pin.computeJointTorqueRegressor(pm, pd, q, qd, qdd),
+    }
+    t = interleaved(cases, rounds)
+    batch = interleaved(
+        {
+            'ours batch': lambda: ident.regressor(m, Q, QD, QDD),
+            'pin loop': lambda: [
+                pin.computeJointTorqueRegressor(pm, pd, a, b, c) for a, b, c in zip(Q, QD, QDD)
+            ],
+            'pin loop, full Y': lambda: pinocchio_regressor(m, pm, pd, Q, QD, QDD),
+        },
+        max(3, rounds // 3),
+        0.0,
+    )
+    r1 = ratio(t['ours single'], t['pin single'])
+    rb = ratio(batch['pin loop'], batch['ours batch'])
+    rep.target('8. `regressor` single call / Pinocchio', f'{r1:.2f}x', '<= 2x', r1 <= 2.0)
+    rep.target('8. `regressor` batch / Pinocchio loop', f'{rb:.2f}x', '>= 1x', rb >= 1.0)
+    # identification: the same chunk of samples reduced again and again (the normal equations
+    # add up), ours and Pinocchio's pipeline timed in turn on every chunk
+    chunk = min(IDENT_CHUNK, ident_samples)
+    reps = max(1, ident_samples // chunk)
+    cq, cqd, cqdd = state(n, 8, chunk)
+    effort = dyn.inverse_dynamics(m, cq, cqd, cqdd)
+    samples = ident.Samples(np.arange(chunk) * 1e-3, cq, cqd, cqdd, effort)
+    base = ident.base_parameters(m)
+    small = samples.select(slice(0, 2000))
+    a = ident.normal_equations(m, small, base)
+    b = pinocchio_normal_equations(m, pm, pd, small, base)
+    scale = np.abs(a.gram).max()
+    assert np.allclose(a.gram, b.gram, rtol=0, atol=1e-9 * scale)
+    assert np.allclose(a.moment, b.moment, rtol=0, atol=1e-9 * np.abs(a.moment).max())
+    t_ours = t_pin = 0.0
+    for _ in range(reps):
+        t0 = time.perf_counter()
+        ident.normal_equations(m, samples, base)
+        t1 = time.perf_counter()
+        pinocchio_normal_equations(m, pm, pd, samples, base)
+        t_pin += time.perf_counter() - t1
+        t_ours += t1 - t0
+    total = reps * chunk
+    ri = t_pin / t_ours
+    rep.target(
+        f'8. identification, {total:,} samples -> normal equations / Pinocchio pipeline (1 core)',
+        f'{ri:.2f}x ({t_ours:.1f} s vs {t_pin:.1f} s)',
+        '>= 1x',
+        ri >= 1.0,
+    )
+    rep.target('8. identification with `--workers 2` / 1 worker', 'n/a', '>= 1.6x', None)
+    rows = [
+        [
+            '`regressor` single call',
+            us(med(t['ours single'])),
+            f"{us(med(t['pin single']))} (`computeJointTorqueRegressor`)",
+            f'{r1:.2f}x (<= 2x)',
+            'PASS' if r1 <= 2.0 else 'FAIL',
+        ],
+        [
+            f'`regressor` batch N = {nb:,}, us per sample',
+            us(med(batch['ours batch']) / nb),
+            f"{us(med(batch['pin loop']) / nb)} (Python loop; with our friction and armature "
+            f"columns: {us(med(batch['pin loop, full Y']) / nb)})",
+            f'{rb:.2f}x faster (>= 1x)',
+            'PASS' if rb >= 1.0 else 'FAIL',
+        ],
+        [
+            f'identification: {total:,} samples -> normal equations, s',
+            f'{t_ours:.1f}',
+            f'{t_pin:.1f} (`computeJointTorqueRegressor` per sample, numpy reduction)',
+            f'{ri:.2f}x faster (>= 1x)',
+            'PASS' if ri >= 1.0 else 'FAIL',
+        ],
+    ]
+    rep.add('## Regressor and identification (Panda)', '')
+    rep.add(*table(['case', 'ours', 'Pinocchio', 'ratio (target)', 'result'], rows))
+    rep.add(
+        '',
+        'Ours: `identification.regressor` (link columns from the compiled kernel, then the '
+        'armature, viscous and Coulomb columns: shape `(n, 13 n)`), Pinocchio returns the `(n, 10 '
+        'n)` link columns only. Identification: `identification.normal_equations` (per-joint '
+        f'Gram matrices of the base regressor) on {reps} x the same {chunk:,}-sample chunk, '
+        'against the same reduction built from `computeJointTorqueRegressor` in chunks of '
+        '`identification.normal.CHUNK`, timed in turn chunk by chunk, one process (numpy '
+        'reductions single-threaded). Results checked equal on 2,000 samples first. '
+        '`--workers` is not in this build (n/a).',
+        '',
+    )
+
+
+def section_observer(rep: Report):
+    """The node with the momentum observer on: not in this build unless the module exists."""
+    try:
+        from newton_euler_ros import observer  # noqa: F401
+    except ImportError:
+        rep.target('9. node with the observer on: extra us per message', 'n/a', '<= 20 us', None)
+        rep.target('9. node p99 with the observer on / echo p99', 'n/a', '<= 1.2x', None)
+        return
+    rep.target('9. node with the observer on: extra us per message', 'not measured', '<= 20 us',
+               None)
+    rep.target('9. node p99 with the observer on / echo p99', 'not measured', '<= 1.2x', None)
+
+
 def section_scaling(rep: Report, rounds: int):
     from newton_euler_ros import dynamics as dyn
     import pinocchio as pin
@@ -1207,10 +1393,17 @@ def main() -> int:
     ap.add_argument('--rounds', type=int, default=15)
     ap.add_argument('--quick', action='store_true')
     ap.add_argument('--no-node', action='store_true')
+    ap.add_argument(
+        '--ident-samples',
+        type=int,
+        default=IDENT_SAMPLES,
+        help='samples of the identification benchmark (default 3.6 M; --quick: 200,000)',
+    )
     ap.add_argument('--out', default=str(HERE / 'results.md'))
     args = ap.parse_args()
     if args.quick:
         args.rounds = 4
+        args.ident_samples = min(args.ident_samples, 200_000)
     if args.worker == 'plain':
         print(json.dumps(worker_plain(max(3, args.rounds // 2))))
         return 0
@@ -1244,6 +1437,11 @@ def main() -> int:
         ('batch', lambda: section_batch(rep, args.rounds, plain.get('v'))),
         ('single calls, other functions', lambda: section_single_ii(rep, args.rounds)),
         ('batch, other functions', lambda: section_batch_ii(rep, args.rounds)),
+        (
+            'regressor and identification',
+            lambda: section_regressor(rep, args.rounds, args.ident_samples),
+        ),
+        ('observer', lambda: section_observer(rep)),
         ('growth with n', lambda: section_scaling(rep, max(3, args.rounds // 2))),
     ]
     if not args.no_node:

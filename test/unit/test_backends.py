@@ -33,9 +33,10 @@ needs_jit = pytest.mark.skipif(
 
 @pytest.fixture(scope='module', params=SHIPPED)
 def model(request):
-    # friction with a look-ahead, payload and contact: every term of every path is exercised
+    # friction with a look-ahead, payload, contact and armature: every term of every path runs
     m = load(request.param).with_payload(**PAYLOAD).with_contact(*CONTACT)
     n = m.dof
+    m = m.with_armature(np.linspace(0.05, 0.3, n))
     return m.with_friction(
         viscous=np.linspace(0.1, 0.5, n),
         coulomb=np.linspace(1.0, 0.2, n),
