@@ -121,8 +121,6 @@ def _compile(numba, cache: bool):
         ),
         'coriolis_entry': t.boolean(pack, vec, vec, t.float64[:, ::1]),
         'kinetic_energy_entry': t.float64(pack, vec, vec),
-        # after the entries it calls
-        'stacked_entry': t.boolean(pack, t.intp, vec, t.float64[::1], t.float64[:, ::1]),
     }
     for name, sig in entries.items():
         setattr(
@@ -176,7 +174,6 @@ def warmup() -> None:
     mod.jacobian_entry(p, z, z, True, True, np.empty((6, 2)), np.empty((6, 2)))
     mod.coriolis_entry(p, z, z, np.empty((2, 2)))
     mod.kinetic_energy_entry(p, z, z)
-    mod.stacked_entry(p, mod.STACKED_VELOCITY, np.zeros(4), np.empty(2), np.empty((2, 2)))
     k.setflags(write=False)  # as RobotModel.kernel_data(): the types the dynamics functions pass
     mod.rnea(k, z + 1.0, z, z, z, z, ext, np.zeros(2))
     mod.crba(k, z + 1.0, z, z, np.zeros((2, 2)))

@@ -50,9 +50,6 @@ _ZERO3 = (0.0, 0.0, 0.0)
 _NDARRAY = np.ndarray
 _ID = _kernels.PACK_ID
 _ID_NO_GRAVITY = _kernels.PACK_ID_NO_GRAVITY
-_SEQUENCES = (list, tuple)
-#: the matrix argument of :func:`_kernels.stacked_entry` for its vector results (never written)
-_NO_MATRIX = np.empty((1, 1))
 
 
 # ---------------------------------------------------------------------------- input checks
@@ -206,33 +203,6 @@ def _floats(x):
     return x
 
 
-def _stacked(model: RobotModel, kind: int, args: tuple, matrix_rows: int = 0):
-    """Fast path for list/tuple inputs: ``args`` (all lists or all tuples of length n) joined
-    and converted in one ``np.array`` call (0.4 us for 14 numbers against 0.65 us for two
-    arrays, measured), then :func:`_kernels.stacked_entry`. The result (vector, matrix of
-    ``matrix_rows`` rows, or the kinetic energy), or None: the general path runs."""
-    n = model.dof
-    kind_of = type(args[0])
-    joined = kind_of()
-    for a in args:
-        if type(a) is not kind_of or len(a) != n:
-            return None
-        joined = joined + a
-    try:
-        x = np.array(joined, dtype=float)
-    except (TypeError, ValueError):
-        return None
-    out = np.empty(n)
-    mat = np.empty((matrix_rows, n)) if matrix_rows else _NO_MATRIX
-    if x.ndim != 1:
-        return None
-    if not _backend.compiled().stacked_entry(model.kernel_pack.data, kind, x, out, mat):
-        return None
-    if kind == _kernels.STACKED_KINETIC:
-        return float(out[0])
-    return mat if matrix_rows else out
-
-
 def _not_positive_definite() -> np.linalg.LinAlgError:
     return np.linalg.LinAlgError('mass matrix is not positive definite')
 
@@ -373,11 +343,9 @@ def gravity_torques(model: RobotModel, q) -> np.ndarray:
 def velocity_torques(model: RobotModel, q, qd) -> np.ndarray:
     """``V(Θ, Θ̇)``: Coriolis and centrifugal torques, RNEA with ``Θ̈ = 0`` and gravity off."""
     jit = _backend.compiled()
-    if jit is not None and type(q) in _SEQUENCES:
-        tau = _stacked(model, _kernels.STACKED_VELOCITY, (q, qd))
-        if tau is not None:
-            return tau
-    elif jit is not None:  # fast path (see inverse_dynamics)
+    if jit is not None:  # fast path (see inverse_dynamics)
+        if type(q) is not _NDARRAY or type(qd) is not _NDARRAY:
+            q, qd = _floats(q), _floats(qd)
         if type(q) is _NDARRAY and type(qd) is _NDARRAY and q.ndim == 1:
             pack = model.kernel_pack
             tau = np.empty(pack.dof)
@@ -480,11 +448,9 @@ def coriolis_matrix(model: RobotModel, q, qd) -> np.ndarray:
     ``(N, n)`` inputs give ``(N, n, n)``.
     """
     jit = _backend.compiled()
-    if jit is not None and type(q) in _SEQUENCES:
-        c = _stacked(model, _kernels.STACKED_CORIOLIS, (q, qd), model.dof)
-        if c is not None:
-            return c
-    elif jit is not None:  # fast path (see inverse_dynamics)
+    if jit is not None:  # fast path (see inverse_dynamics)
+        if type(q) is not _NDARRAY or type(qd) is not _NDARRAY:
+            q, qd = _floats(q), _floats(qd)
         if type(q) is _NDARRAY and type(qd) is _NDARRAY and q.ndim == 1:
             pack = model.kernel_pack
             c = np.empty(pack.square)
@@ -526,12 +492,10 @@ def forward_dynamics(
     """
     jit = _backend.compiled()
     pack = model.kernel_pack
-    fast = jit is not None and contact is None and not (friction and pack.has_friction)
-    if fast and type(q) in _SEQUENCES:
-        qdd = _stacked(model, _kernels.STACKED_FORWARD, (q, qd, tau))
-        if qdd is not None:
-            return qdd
-    elif fast:  # fast path (see inverse_dynamics)
+    if jit is not None and contact is None and not (friction and pack.has_friction):
+        # fast path (see inverse_dynamics)
+        if type(q) is not _NDARRAY or type(qd) is not _NDARRAY or type(tau) is not _NDARRAY:
+            q, qd, tau = _floats(q), _floats(qd), _floats(tau)
         if (
             type(q) is _NDARRAY
             and type(qd) is _NDARRAY
@@ -644,13 +608,10 @@ def jacobian_derivative(model: RobotModel, q, qd, frame: str = 'tool') -> np.nda
     ``Ẍ = J Θ̈ + J̇ Θ̇`` (equations.md, "Cartesian space"). ``(N, n)`` inputs give
     ``(N, 6, n)``."""
     jit = _backend.compiled()
-    tool = frame == 'tool'
-    if jit is not None and type(q) in _SEQUENCES and (tool or frame == 'base'):
-        kind = _kernels.STACKED_JACOBIAN_DOT_TOOL if tool else _kernels.STACKED_JACOBIAN_DOT_BASE
-        jd = _stacked(model, kind, (q, qd), 6)
-        if jd is not None:
-            return jd
-    elif jit is not None:  # fast path (see inverse_dynamics)
+    if jit is not None:  # fast path (see inverse_dynamics)
+        if type(q) is not _NDARRAY or type(qd) is not _NDARRAY:
+            q, qd = _floats(q), _floats(qd)
+        tool = frame == 'tool'
         if (
             type(q) is _NDARRAY
             and type(qd) is _NDARRAY
@@ -766,11 +727,9 @@ def _times(a: np.ndarray, x: np.ndarray) -> np.ndarray:
 def kinetic_energy(model: RobotModel, q, qd):
     """``½ Θ̇ᵀ M(Θ) Θ̇`` [J], one outward pass over the links (``(N, n)`` gives ``(N,)``)."""
     jit = _backend.compiled()
-    if jit is not None and type(q) in _SEQUENCES:
-        e = _stacked(model, _kernels.STACKED_KINETIC, (q, qd))
-        if e is not None:
-            return e
-    elif jit is not None:  # fast path (see inverse_dynamics)
+    if jit is not None:  # fast path (see inverse_dynamics)
+        if type(q) is not _NDARRAY or type(qd) is not _NDARRAY:
+            q, qd = _floats(q), _floats(qd)
         if type(q) is _NDARRAY and type(qd) is _NDARRAY and q.ndim == 1:
             try:
                 e = jit.kinetic_energy_entry(model.kernel_pack.data, q, qd)
