@@ -84,6 +84,15 @@ def us(x) -> str:
     return 'n/a' if x is None else f'{1e6 * x:.2f}'
 
 
+def shown_path(path) -> str:
+    """``path`` for the report: relative to the repository, else only the NUMBA_CACHE_DIR
+    variable (no absolute path of this machine in the committed results)."""
+    try:
+        return str(Path(path).resolve().relative_to(ROOT))
+    except ValueError:
+        return '$NUMBA_CACHE_DIR'
+
+
 def load_avg() -> str:
     try:
         return ' / '.join(f'{x:.2f}' for x in os.getloadavg())
@@ -205,7 +214,7 @@ def worker_startup() -> dict:
         'first_calls': t4 - t3,
         'second_calls': t5 - t4,
         'status': dyn.jit_status(),
-        'cache_dir': numba.config.CACHE_DIR or '(default)',
+        'cache_dir': shown_path(numba.config.CACHE_DIR) if numba.config.CACHE_DIR else '(default)',
         'kernels_file': dyn._kernels.__file__,
     }
 
@@ -1366,7 +1375,8 @@ def section_jit_cost(rep: Report):
         f'- install size: numba {numba.__version__} {du(nb) / 1e6:.0f} MB + llvmlite {llvmlite.__version__} '
         f'{du(ll) / 1e6:.0f} MB (site-packages)',
         (
-            f'- on-disk cache: {csize / 1e6:.1f} MB in `{cache}`'
+            f'- on-disk cache: {csize / 1e6:.1f} MB in `{shown_path(cache)}` (every kernel '
+            "version compiled into it so far; one version's size: the 'cold cache' row above)"
             if csize is not None
             else '- on-disk cache: numba default (`__pycache__` beside `_kernels.py`, else `~/.cache/numba`)'
         ),
