@@ -6,7 +6,8 @@ valid inertias ``R diag(I1, I2, I3) Rᵀ`` with the principal moments meeting th
 inequality, random com, tool frame, gravity, payload and friction.
 
 Properties: M symmetric positive definite; τ = M Θ̈ + V + G + F; forward(inverse) round
-trip; B/C reproduce V; and agreement with Pinocchio on the same random robot.
+trip; B/C reproduce V; the Coriolis matrix (C Θ̇ = V, Ṁ = C + Cᵀ); and agreement with
+Pinocchio on the same random robot.
 """
 
 import math
@@ -126,3 +127,23 @@ def test_batches_equal_single_calls(case, count):
         np.testing.assert_allclose(
             tau[k], dyn.inverse_dynamics(model, qs[k], qd, qdd), rtol=0, atol=1e-12 * _scale(tau)
         )
+
+
+@SETTINGS
+@given(robot_and_state())
+def test_coriolis_matrix_on_random_robots(case):
+    """``C Θ̇ = V``, ``Ṁ = C + Cᵀ`` (central differences of M along Θ̇) and Pinocchio's
+    ``computeCoriolisMatrix``, on random robots (revolute and prismatic, 1 to 12 joints)."""
+    model, q, qd, _ = case
+    c = dyn.coriolis_matrix(model, q, qd)
+    v = dyn.velocity_torques(model, q, qd)
+    np.testing.assert_allclose(c @ qd, v, rtol=0, atol=1e-11 * _scale(c, v, qd))
+    h = 1e-6
+    m_dot = (dyn.mass_matrix(model, q + h * qd) - dyn.mass_matrix(model, q - h * qd)) / (2 * h)
+    np.testing.assert_allclose(c + c.T, m_dot, rtol=0, atol=1e-6 * _scale(m_dot))
+    pin = pytest.importorskip('pinocchio')
+    from helpers.reference import pinocchio_model
+
+    pm, pd, _ = pinocchio_model(model)
+    ref = np.asarray(pin.computeCoriolisMatrix(pm, pd, q, qd)).reshape(model.dof, model.dof)
+    np.testing.assert_allclose(c, ref, rtol=0, atol=1e-10 * _scale(ref))
