@@ -14,6 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ._optional import optional
 from .regressor import armature_columns
 from .regressor import coulomb_columns
 from .regressor import link_columns
@@ -50,7 +51,8 @@ class BaseParameters:
 
     ``independent``/``dependent``: indices into ``π`` (both within ``columns``, the identified
     entries); ``fixed``: the entries that are not identified (known from the prior model);
-    ``projection``: ``K`` of shape ``(r, len(dependent))``.
+    ``projection``: ``K`` of shape ``(r, len(dependent))``; ``model``: the model they were found
+    for (its kinematics, gravity and friction band define ``Y``; its inertials play no part).
     """
 
     independent: np.ndarray
@@ -60,6 +62,7 @@ class BaseParameters:
     fixed: np.ndarray
     names: tuple
     parameter_names: tuple
+    model: RobotModel
 
     @property
     def size(self) -> int:
@@ -78,9 +81,9 @@ class BaseParameters:
         """``β`` of ``model``."""
         return self.matrix @ parameter_vector(model)
 
-    def regressor(self, model: RobotModel, q, qd, qdd) -> np.ndarray:
+    def regressor(self, q, qd, qdd) -> np.ndarray:
         """``Y_b`` (the independent columns of ``Y``), so that ``Y_b β = Y π − Y_F π_F``."""
-        return regressor(model, q, qd, qdd)[..., self.independent]
+        return regressor(self.model, q, qd, qdd)[..., self.independent]
 
     def parameters_from(self, beta, prior: RobotModel) -> np.ndarray:
         """The ``π`` with ``P π = β`` that keeps the prior's dependent and fixed entries."""
@@ -147,6 +150,7 @@ def base_parameters(
         fixed=fixed,
         names=tuple(_name(i, dep, k[r], names) for r, i in enumerate(ind)),
         parameter_names=names,
+        model=model,
     )
 
 
@@ -157,12 +161,11 @@ def _ordered_independent(ys: np.ndarray) -> np.ndarray:
     (``|R_kk|`` is column k's distance from the span of columns 0..k-1). If the two disagree
     (a near-dependency at the tolerance), the pivoted choice is taken.
     """
-    import scipy.linalg
-
-    _, r_piv, piv = scipy.linalg.qr(ys, mode='economic', pivoting=True)
+    scipy_linalg = optional('scipy.linalg')
+    _, r_piv, piv = scipy_linalg.qr(ys, mode='economic', pivoting=True)
     d = np.abs(np.diag(r_piv))
     rank = int(np.sum(d > RANK_TOLERANCE * d[0])) if d.size and d[0] > 0 else 0
-    r_nat = scipy.linalg.qr(ys, mode='r')[0]
+    r_nat = scipy_linalg.qr(ys, mode='r')[0]
     ordered = np.flatnonzero(np.abs(np.diag(r_nat)) > RANK_TOLERANCE)
     if ordered.size == rank:
         return ordered

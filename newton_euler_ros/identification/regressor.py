@@ -152,9 +152,11 @@ def model_from_parameter_vector(model: RobotModel, pi) -> RobotModel:
 
     Inverse of :func:`parameter_vector`: the payload of ``model`` is kept and taken out of the
     last link's entries; the static friction level is set to the Coulomb level (the level the
-    regressor's Coulomb column models). Raises :class:`ModelError` naming the entry when a link
-    is not a physical body (mass < 0, a first moment without mass, an inertia that is not
-    positive semi-definite) or a joint coefficient is negative.
+    regressor's Coulomb column models); a DH description gets the new inertials, so that
+    :func:`newton_euler_ros.parameters.model_parameters` writes a params file of the result.
+    Raises :class:`ModelError` naming the entry when a link is not a physical body (mass < 0,
+    a first moment without mass, an inertia that is not positive semi-definite) or a joint
+    coefficient is negative.
     """
     n = model.dof
     pi = np.asarray(pi, dtype=float).reshape(-1)
@@ -179,11 +181,22 @@ def model_from_parameter_vector(model: RobotModel, pi) -> RobotModel:
         friction=model.friction,
         payload=model.payload,
         contact=model.contact,
-        description=None,
+        description=_description(model.description, joints),
         notes=model.notes,
         armature=pi[armature_columns(n)],
     )
     return new.with_friction(viscous=pi[viscous_columns(n)], coulomb=coulomb, static=coulomb)
+
+
+def _description(description, joints):
+    """The prior's description with the new inertials in its DH rows (so that
+    :func:`newton_euler_ros.parameters.model_parameters` writes them); other descriptions
+    (URDF) are kept as they are: they describe the geometry, the joints hold the inertials."""
+    from ..parameters import dh_links
+
+    if isinstance(description, dict) and description.get('convention') in ('modified', 'standard'):
+        return {**description, 'links': dh_links(joints, description)}
+    return description
 
 
 # ---------------------------------------------------------------------------- regressor
@@ -194,9 +207,14 @@ def _gravity_ext(model: RobotModel) -> np.ndarray:
 
 
 def _link_regressor(model: RobotModel, q, qd, qdd) -> np.ndarray:
-    """The kernel :func:`_kernels.regressor` on the compiled, plain or vectorized path."""
+    """``Y`` with the link columns filled by the kernel :func:`_kernels.regressor` (compiled,
+    plain or vectorized path) and zeros in the joint columns.
+
+    The kernel writes only the first ``10 n`` columns, so it fills the full-width array in
+    place (copying a separate link block cost more than the kernel itself: 15 against 5 us per
+    Panda sample)."""
     n = model.dof
-    width = LINK_PARAMETERS * n
+    width = parameter_count(n)
     ext = _gravity_ext(model)
     jit = _backend.compiled()
     if q.ndim == 1:
@@ -255,9 +273,7 @@ def regressor(model: RobotModel, q, qd, qdd) -> np.ndarray:
     """
     q, qd, qdd = dynamics._state(model, q=q, qd=qd, qdd=qdd)
     n = model.dof
-    links = _link_regressor(model, q, qd, qdd)
-    y = np.zeros(links.shape[:-1] + (parameter_count(n),))
-    y[..., : LINK_PARAMETERS * n] = links
+    y = _link_regressor(model, q, qd, qdd)
     diag = np.arange(n)
     for cols, signal in (
         (armature_columns(n), qdd),
