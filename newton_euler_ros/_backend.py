@@ -59,7 +59,6 @@ _FUNCTIONS = (
     'kinetic_energy_batch',
     '_finite',
     '_trig',
-    '_rnea_checked',
 )
 _lock = threading.Lock()
 _state = {'loaded': False, 'module': None, 'error': None, 'uncached': None}
@@ -111,7 +110,7 @@ def _compile(numba, cache: bool):
     vec = t.Array(t.float64, 1, 'A', readonly=True)
     entries = {
         'rnea_entry': t.boolean(pack, t.intp, vec, vec, vec, t.float64[::1]),
-        'rnea_stacked_entry': t.boolean(pack, t.intp, t.float64[::1], t.float64[::1]),
+        'rnea_stacked_entry': t.boolean(pack, t.intp, vec, t.float64[::1]),  # after rnea_entry
         'gravity_entry': t.boolean(pack, vec, t.float64[::1]),
         'crba_entry': t.boolean(pack, vec, t.float64[:, ::1]),
         'velocity_entry': t.boolean(pack, vec, vec, t.float64[::1]),

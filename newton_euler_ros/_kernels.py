@@ -980,20 +980,6 @@ def rnea_entry(P, e, q, qd, qdd, tau):
     Returns False (``tau`` untouched) when a length is not ``n`` or a value is non-finite: the
     caller then runs its own checks, which name the argument and the joint.
     """
-    return _rnea_checked(P, e, q, qd, qdd, tau)
-
-
-def rnea_stacked_entry(P, e, x, tau):
-    """:func:`rnea_entry` with ``q, qd, qdd`` stacked in one vector ``x`` of ``3n`` entries
-    (lists from a caller become one array in one conversion)."""
-    n = tau.shape[0]
-    m = 2 * n
-    if x.shape[0] != 3 * n:
-        return False
-    return _rnea_checked(P, e, x[:n], x[n:m], x[m:], tau)
-
-
-def _rnea_checked(P, e, q, qd, qdd, tau):
     n = q.shape[0]
     if (
         P.shape[0] != n + 1 + PACK_EXTRA
@@ -1010,6 +996,16 @@ def _rnea_checked(P, e, q, qd, qdd, tau):
         return False
     rnea(P, cs[0], cs[1], q, qd, qdd, P[n + e], tau)
     return True
+
+
+def rnea_stacked_entry(P, e, x, tau):
+    """:func:`rnea_entry` with ``q, qd, qdd`` stacked in one vector ``x`` of ``3n`` entries
+    (lists from a caller become one array in one conversion)."""
+    n = tau.shape[0]
+    m = 2 * n
+    if x.shape[0] != 3 * n:
+        return False
+    return rnea_entry(P, e, x[:n], x[n:m], x[m:], tau)
 
 
 def gravity_entry(P, q, tau):
