@@ -14,7 +14,7 @@ that cannot run says why, and the exit status is 0.
 
 Options: ``--quick`` (fewer rounds, for a smoke test), ``--no-node``, ``--out PATH``,
 ``--ident-samples N`` (size of the identification benchmark).
-Internal: ``--worker plain|startup`` (run in subprocesses).
+Internal: ``--worker plain|startup|ident`` (run in subprocesses).
 """
 
 from __future__ import annotations
@@ -920,10 +920,13 @@ def pinocchio_normal_equations(model, pm, pd, samples, base):
         effort = samples.effort[part]
         y = pinocchio_regressor(model, pm, pd, q, qd, qdd)
         target = effort - ne.known_torques(model, base, y, q, qd, qdd)
-        yb = y[..., base.independent]
+        # the reduction of identification.normal_equations (unit weights): joints first, one
+        # batched matrix product per chunk
+        yb = np.take(y, base.independent, axis=2).transpose(1, 0, 2).copy()  # (n, N, r)
+        yb_t = yb.transpose(0, 2, 1)
         total = total + ne.NormalEquations(
-            np.einsum('tjr,tjs->jrs', yb, yb),
-            np.einsum('tjr,tj->jr', yb, target),
+            np.matmul(yb_t, yb),
+            np.matmul(yb_t, target.T[..., None])[..., 0],
             np.einsum('tj,tj->j', target, target),
             np.full(n, float(q.shape[0])),
             effort.min(axis=0),
@@ -945,7 +948,6 @@ def section_regressor(rep: Report, rounds: int, ident_samples: int):
         rep.add('## Regressor and identification', '', f'not in this build: {exc}', '')
         return
     from helpers.reference import pinocchio_model
-    from newton_euler_ros import dynamics as dyn
     import pinocchio as pin
 
     m = panda()
@@ -977,28 +979,18 @@ def section_regressor(rep: Report, rounds: int, ident_samples: int):
     rb = ratio(batch['pin loop'], batch['ours batch'])
     rep.target('8. `regressor` single call / Pinocchio', f'{r1:.2f}x', '<= 2x', r1 <= 2.0)
     rep.target('8. `regressor` batch / Pinocchio loop', f'{rb:.2f}x', '>= 1x', rb >= 1.0)
-    # identification: the same chunk of samples reduced again and again (the normal equations
-    # add up), ours and Pinocchio's pipeline timed in turn on every chunk
-    chunk = min(IDENT_CHUNK, ident_samples)
-    reps = max(1, ident_samples // chunk)
-    cq, cqd, cqdd = state(n, 8, chunk)
-    effort = dyn.inverse_dynamics(m, cq, cqd, cqdd)
-    samples = ident.Samples(np.arange(chunk) * 1e-3, cq, cqd, cqdd, effort)
-    base = ident.base_parameters(m)
-    small = samples.select(slice(0, 2000))
-    a = ident.normal_equations(m, small, base)
-    b = pinocchio_normal_equations(m, pm, pd, small, base)
-    scale = np.abs(a.gram).max()
-    assert np.allclose(a.gram, b.gram, rtol=0, atol=1e-9 * scale)
-    assert np.allclose(a.moment, b.moment, rtol=0, atol=1e-9 * np.abs(a.moment).max())
-    t_ours = t_pin = 0.0
-    for _ in range(reps):
-        t0 = time.perf_counter()
-        ident.normal_equations(m, samples, base)
-        t1 = time.perf_counter()
-        pinocchio_normal_equations(m, pm, pd, samples, base)
-        t_pin += time.perf_counter() - t1
-        t_ours += t1 - t0
+    # identification: in a subprocess with one BLAS thread (the target is for one core)
+    info, _, err = run_worker(
+        'ident',
+        {'OPENBLAS_NUM_THREADS': '1', 'OMP_NUM_THREADS': '1', 'MKL_NUM_THREADS': '1'},
+        timeout=7200.0,
+        args=('--ident-samples', str(ident_samples)),
+    )
+    if info is None:
+        rep.target('8. identification / Pinocchio pipeline (1 core)', 'error', '>= 1x', None)
+        rep.add('## Regressor and identification (Panda)', '', f'identification worker: {err}', '')
+        return
+    t_ours, t_pin, reps, chunk = info['ours'], info['pin'], info['reps'], info['chunk']
     total = reps * chunk
     ri = t_pin / t_ours
     rep.target(
@@ -1040,12 +1032,46 @@ def section_regressor(rep: Report, rounds: int, ident_samples: int):
         'armature, viscous and Coulomb columns: shape `(n, 13 n)`), Pinocchio returns the `(n, 10 '
         'n)` link columns only. Identification: `identification.normal_equations` (per-joint '
         f'Gram matrices of the base regressor) on {reps} x the same {chunk:,}-sample chunk, '
-        'against the same reduction built from `computeJointTorqueRegressor` in chunks of '
-        '`identification.normal.CHUNK`, timed in turn chunk by chunk, one process (numpy '
-        'reductions single-threaded). Results checked equal on 2,000 samples first. '
+        'against the same reduction (same numpy code) of the regressor built from '
+        '`computeJointTorqueRegressor` in chunks of `identification.normal.CHUNK`, timed in '
+        'turn chunk by chunk in one subprocess with one BLAS thread (OPENBLAS_NUM_THREADS=1). '
+        'Results checked equal on 2,000 samples first. '
         '`--workers` is not in this build (n/a).',
         '',
     )
+
+
+def worker_ident(ident_samples: int) -> dict:
+    """The identification pipelines on the same chunk of samples again and again (the normal
+    equations add up), ours and Pinocchio's timed in turn on every chunk."""
+    from helpers.reference import pinocchio_model
+    from newton_euler_ros import dynamics as dyn
+    from newton_euler_ros import identification as ident
+
+    m = panda()
+    dyn.warmup()
+    pm, pd, _ = pinocchio_model(m)
+    n = m.dof
+    chunk = min(IDENT_CHUNK, ident_samples)
+    reps = max(1, ident_samples // chunk)
+    cq, cqd, cqdd = state(n, 8, chunk)
+    effort = dyn.inverse_dynamics(m, cq, cqd, cqdd)
+    samples = ident.Samples(np.arange(chunk) * 1e-3, cq, cqd, cqdd, effort)
+    base = ident.base_parameters(m)
+    small = samples.select(slice(0, 2000))
+    a = ident.normal_equations(m, small, base)
+    b = pinocchio_normal_equations(m, pm, pd, small, base)
+    assert np.allclose(a.gram, b.gram, rtol=0, atol=1e-9 * np.abs(a.gram).max())
+    assert np.allclose(a.moment, b.moment, rtol=0, atol=1e-9 * np.abs(a.moment).max())
+    t_ours = t_pin = 0.0
+    for _ in range(reps):
+        t0 = time.perf_counter()
+        ident.normal_equations(m, samples, base)
+        t1 = time.perf_counter()
+        pinocchio_normal_equations(m, pm, pd, samples, base)
+        t_pin += time.perf_counter() - t1
+        t_ours += t1 - t0
+    return {'ours': t_ours, 'pin': t_pin, 'reps': reps, 'chunk': chunk}
 
 
 def section_observer(rep: Report):
@@ -1399,7 +1425,7 @@ def section_node(rep: Report, quick: bool):
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split('\n')[0])
-    ap.add_argument('--worker', choices=('plain', 'startup'))
+    ap.add_argument('--worker', choices=('plain', 'startup', 'ident'))
     ap.add_argument('--rounds', type=int, default=15)
     ap.add_argument('--quick', action='store_true')
     ap.add_argument('--no-node', action='store_true')
@@ -1419,6 +1445,9 @@ def main() -> int:
         return 0
     if args.worker == 'startup':
         print(json.dumps(worker_startup()))
+        return 0
+    if args.worker == 'ident':
+        print(json.dumps(worker_ident(args.ident_samples)))
         return 0
 
     rep = Report()
