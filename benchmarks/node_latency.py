@@ -1,8 +1,7 @@
 #!/usr/bin/env python3
-"""
-Node latency: the inverse-dynamics node against a bare rclpy echo node.
+"""Node latency (target 3): the inverse-dynamics node against a bare rclpy echo node.
 
-Both run as subprocesses: ``newton_euler_ros.inverse_dynamics_node`` on the embedded Panda
+Both run as subprocesses: ``newton_euler_ros.node.ros.inverse_dynamics_node`` on the embedded Panda
 (7-DoF, every output on: feedforward, effort command, gravity compensation, mass matrix) and
 ``benchmarks/echo_node.py`` (JointState in -> JointState out, nothing computed). This process
 publishes ``joint_states`` (header stamp = publish time) and receives ``~/feedforward``; the
@@ -230,7 +229,7 @@ def callback_profile(n: int = 2000) -> list:
     import timeit
 
     from newton_euler_ros import dynamics
-    from newton_euler_ros import node as node_logic
+    from newton_euler_ros.node import diagnostics
     from newton_euler_ros.node.ros.inverse_dynamics_node import InverseDynamicsNode
     from sensor_msgs.msg import JointState
 
@@ -276,13 +275,13 @@ def callback_profile(n: int = 2000) -> list:
                 ),
             ),
         ]
-        if hasattr(node_logic, 'mass_matrix_stats'):
+        if hasattr(diagnostics, 'mass_matrix_stats'):
             mm = dynamics.mass_matrix(m, q)
             parts.append(
                 (
                     '-- not per message: `mass_matrix_stats` (eigenvalues, computed when '
                     'diagnostics read them)',
-                    lambda: node_logic.mass_matrix_stats(mm),
+                    lambda: diagnostics.mass_matrix_stats(mm),
                 )
             )
         if hasattr(logic, 'merger'):
