@@ -1,0 +1,139 @@
+"""External joint torques and the tip wrench from measured joint effort.
+
+:class:`MomentumObserver` is the generalized-momentum observer (De Luca and Mattone). With
+``p = M(q) q̇`` and the dynamics ``M q̈ + C q̇ + G + F = τ_m + τ_ext`` (``τ_m``: the measured
+effort), ``Ṁ = C + Cᵀ`` gives ``ṗ = τ_m + τ_ext + Cᵀ q̇ − G − F``; the residual
+
+    r(t) = K [p(t) − p(t₀) − ∫ (τ_m + Cᵀ q̇ − G − F + r) ds]
+
+obeys ``ṙ = K (τ_ext − r)``: a first-order low pass of the external torque with bandwidth
+``K`` [1/s] per joint, without joint accelerations. :func:`external_wrench` turns ``r`` into
+the wrench the end effector exerts on the environment (doc/effort.md).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from . import dynamics
+from .model import ModelError
+from .model import RobotModel
+
+__all__ = ['MomentumObserver', 'external_wrench', 'observer_gain']
+
+
+def observer_gain(model: RobotModel, gain) -> np.ndarray:
+    """``gain`` (a scalar or one value per joint, each finite and > 0 [1/s]) as ``(n,)``."""
+    if isinstance(gain, bool):
+        raise ModelError('external_torque.gain', f'expected numbers, got {gain!r}')
+    try:
+        k = np.broadcast_to(np.asarray(gain, dtype=float), (model.dof,)).copy()
+    except (TypeError, ValueError):
+        raise ModelError(
+            'external_torque.gain', f'expected a number or {model.dof} numbers, got {gain!r}'
+        ) from None
+    if not (np.isfinite(k).all() and (k > 0.0).all()):
+        raise ModelError('external_torque.gain', f'every gain must be finite and > 0, got {gain}')
+    return k
+
+
+class MomentumObserver:
+    """The generalized-momentum observer of one model (see the module docstring).
+
+    ``update(t, q, qd, tau_measured)`` takes one sample (times in seconds, strictly
+    increasing, any spacing) and returns ``r``. Between two samples ``ṗ`` is the secant
+    ``(p_{k+1} − p_k) / h`` (exact for the integral of ``ṗ``) and ``β = τ_m + Cᵀ q̇ − G − F``
+    the trapezoid mean of its two ends; with that input held over the interval, the filter
+    ``ṙ = K (ṗ − β − r)`` is solved exactly:
+
+        r_{k+1} = e^{−K h} r_k + (1 − e^{−K h}) [(p_{k+1} − p_k) / h − (β_k + β_{k+1}) / 2]
+
+    so any sampling interval is stable, and the only error is the trapezoid's,
+    ``−h² β̈ / 12`` (second order in the sampling interval; doc/effort.md has the figures).
+    The first sample after construction or :meth:`reset` starts the integral (``r = 0``).
+    """
+
+    def __init__(self, model: RobotModel, gain):
+        self.model = model
+        self.gain = observer_gain(model, gain)
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget the integral: the next sample starts it again with ``r = 0``."""
+        self.residual = np.zeros(self.model.dof)
+        self.samples = 0
+        self._t = None
+        self._p = None
+        self._beta = None
+
+    @property
+    def started(self) -> bool:
+        """True once a sample started the integral."""
+        return self._t is not None
+
+    @property
+    def last_time(self) -> float | None:
+        """Time of the last accepted sample [s] (``None`` before the first)."""
+        return self._t
+
+    def momentum_terms(self, q, qd, tau_measured) -> tuple[np.ndarray, np.ndarray]:
+        """``(p, β)`` of one sample: ``p = M q̇``, ``β = τ_m + Cᵀ q̇ − G − F``."""
+        model = self.model
+        p = dynamics.mass_matrix(model, q) @ qd
+        coriolis = dynamics.coriolis_matrix(model, q, qd)
+        beta = tau_measured + coriolis.T @ qd - dynamics.gravity_torques(model, q)
+        if model.kernel_pack.has_friction:
+            beta -= dynamics.friction_torques(model, q, qd)
+        return p, beta
+
+    def update(self, t: float, q, qd, tau_measured) -> np.ndarray:
+        """One sample at time ``t`` [s]; returns ``r`` (an estimate of ``τ_ext``, model order).
+
+        Raises ``ValueError`` for a time that does not increase, wrong shapes or non-finite
+        values (nothing changes then).
+        """
+        t = float(t)
+        if not math.isfinite(t):
+            raise ValueError(f't: not finite ({t})')
+        if self._t is not None and not t > self._t:
+            raise ValueError(f't: {t!r} s is not after the last sample {self._t!r} s')
+        q, qd, tau = dynamics._state(self.model, q=q, qd=qd, tau_measured=tau_measured)
+        if q.ndim != 1:
+            raise ValueError(f'q: expected one sample of shape ({self.model.dof},), got {q.shape}')
+        p, beta = self.momentum_terms(q, qd, tau)
+        if self._t is not None:
+            h = t - self._t
+            decay = np.exp(-self.gain * h)
+            drive = (p - self._p) / h - 0.5 * (beta + self._beta)
+            self.residual = decay * self.residual + (1.0 - decay) * drive
+        self._t, self._p, self._beta = t, p, beta
+        self.samples += 1
+        return self.residual
+
+
+def external_wrench(model: RobotModel, q, r, *, damping: float = 0.0) -> np.ndarray:
+    """The wrench ``[f; n]`` (6,) the end effector exerts on the environment, from ``τ_ext``.
+
+    Tool frame, moment about the tool origin: the convention of ``contact=`` and of the node's
+    ``~/contact_wrench``, for which ``τ = … + Jᵀ F``; the environment then acts on the robot
+    with ``τ_ext = −Jᵀ F``. Solved by damped least squares,
+    ``F = −(J Jᵀ + λ² 1)⁻¹ J τ_ext`` with ``λ = damping`` (same units mix as ``J``: metres
+    for the force rows). ``λ = 0``: the pseudo-inverse (exact for 6 joints away from
+    singularities, and for more joints when ``τ_ext`` comes from a tip wrench; the
+    least-squares wrench otherwise); ``λ > 0`` bounds the wrench near singularities and
+    biases it by about ``λ² / σ_min²``.
+    """
+    damping = float(damping)
+    if not (math.isfinite(damping) and damping >= 0.0):
+        raise ValueError(f'damping: expected a finite value >= 0, got {damping!r}')
+    r = dynamics._array(model, 'r', r, batch_ok=False)
+    j = dynamics.jacobian(model, q, frame='tool')
+    jr = j @ r
+    if damping > 0.0:
+        return -np.linalg.solve(j @ j.T + damping * damping * np.eye(6), jr)
+    u, s, vt = np.linalg.svd(j, full_matrices=False)
+    keep = s > 1e-12 * max(s[0], 1.0)
+    inv = np.where(keep, 1.0 / np.where(keep, s, 1.0), 0.0)
+    return -(u @ (inv * (vt @ r)))
