@@ -22,6 +22,9 @@ from .normal import as_samples
 from .normal import normal_equations
 from .normal import NormalEquations
 from .normal import Samples
+from .payload import identify_payload
+from .payload import PayloadError
+from .payload import PayloadEstimate
 from .regressor import model_from_parameter_vector
 from .regressor import parameter_names
 from .regressor import parameter_vector
@@ -34,12 +37,15 @@ __all__ = [
     'BaseParameters',
     'IdentificationResult',
     'NormalEquations',
+    'PayloadError',
+    'PayloadEstimate',
     'Samples',
     'as_samples',
     'base_parameters',
     'identified_columns',
     'identify',
     'identify_from_normal_equations',
+    'identify_payload',
     'model_from_parameter_vector',
     'normal_equations',
     'parameter_names',

@@ -1,0 +1,271 @@
+"""Payload estimation from measured effort: mass, centre of mass and inertia of a tool load.
+
+The payload is a rigid body fixed to the tool frame. Its torque is linear in its 10
+parameters ``π_T = [m, m·c, I_T]`` (centre of mass ``c`` and inertia ``I_T`` about the tool
+origin, tool axes): it is the last link's block of :func:`~.regressor.regressor` (parameters
+in frame {n}) times the fixed map :func:`tool_to_link` from ``π_T`` to frame {n}. With the
+arm's own model (links, friction, armature; no payload, no contact) taken out of the measured
+effort, a least-squares fit gives ``π_T``; doc/effort.md, "Payload".
+
+Static poses only excite gravity, so they give the mass and the centre of mass (4
+parameters) and need at least :data:`MIN_ORIENTATIONS` distinct directions of gravity in the
+tool frame; a motion that also excites the rotational inertia gives all 10.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .normal import as_samples
+from .normal import CHUNK
+from .regressor import link_columns
+from .regressor import regressor
+from .. import dynamics
+from ..model import RobotModel
+
+__all__ = [
+    'PayloadEstimate',
+    'PayloadError',
+    'identify_payload',
+    'tool_to_link',
+    'MIN_ORIENTATIONS',
+]
+
+#: distinct directions of gravity in the tool frame needed without inertia excitation
+MIN_ORIENTATIONS = 4
+#: two gravity directions closer than this [rad] count as one orientation
+ORIENTATION_SEPARATION = np.radians(10.0)
+#: condition number of the column-scaled regressor above which parameters are not determined
+MAX_CONDITION = 1e4
+#: ``inertia='auto'`` keeps the inertia when the standard error of its trace is below this
+#: fraction of the trace (a 10 s excitation of test/unit/test_payload.py: 0.02-0.05)
+INERTIA_RELATIVE_ERROR = 0.2
+_MASS_COM = slice(0, 4)
+_INERTIA_NAMES = ('xx', 'xy', 'yy', 'xz', 'yz', 'zz')
+
+
+class PayloadError(ValueError):
+    """The samples cannot determine the payload; ``reason`` says why."""
+
+    def __init__(self, reason: str, condition_number: float = float('inf')):
+        self.reason = reason
+        self.condition_number = condition_number
+        super().__init__(reason)
+
+
+@dataclass(frozen=True, eq=False)
+class PayloadEstimate:
+    """An estimated payload (tool frame) with standard errors.
+
+    ``inertia`` is about the centre of mass (zeros: a point mass, when ``inertia_estimated``
+    is False); ``inertia_std`` has the entries ``xx, xy, yy, xz, yz, zz`` (``None`` then).
+    ``condition_number``: of the column-scaled regressor of the estimated parameters.
+    """
+
+    mass: float
+    com: np.ndarray
+    inertia: np.ndarray
+    mass_std: float
+    com_std: np.ndarray
+    inertia_std: np.ndarray | None
+    inertia_estimated: bool
+    condition_number: float
+    samples: int
+    orientations: int
+    rms: float
+    note: str
+
+    def summary(self) -> str:
+        """One line with the values and their standard errors."""
+        c, cs = self.com * 1e3, self.com_std * 1e3
+        text = (
+            f'mass {self.mass:.4g} ± {self.mass_std:.2g} kg, com [{c[0]:.1f}, {c[1]:.1f}, '
+            f'{c[2]:.1f}] ± [{cs[0]:.1f}, {cs[1]:.1f}, {cs[2]:.1f}] mm'
+        )
+        if self.inertia_estimated:
+            six = _six(self.inertia)
+            text += ', inertia about the com [' + ', '.join(
+                f'{k} {v:.3g} ± {s:.2g}' for k, v, s in zip(_INERTIA_NAMES, six, self.inertia_std)
+            )
+            text += '] kg·m²'
+        return f'{text}; {self.note} (cond {self.condition_number:.3g})'
+
+
+def _skew(v) -> np.ndarray:
+    return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
+
+
+def _six(i: np.ndarray) -> np.ndarray:
+    return np.array([i[0, 0], i[0, 1], i[1, 1], i[0, 2], i[1, 2], i[2, 2]])
+
+
+def _tensor(six) -> np.ndarray:
+    xx, xy, yy, xz, yz, zz = six
+    return np.array([[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]])
+
+
+def _tool_to_link_vector(model: RobotModel, pi_tool: np.ndarray) -> np.ndarray:
+    """``π`` in frame {n} about its origin of a body with ``π_T`` in the tool frame:
+    ``h = R h_T + m p``, ``I_O = R I_T Rᵀ − m [p]×² − [p]×[R h_T]× − [R h_T]×[p]×``."""
+    r, p = model.tool_rotation, model.tool_translation
+    m = pi_tool[0]
+    rh = r @ pi_tool[1:4]
+    px, rhx = _skew(p), _skew(rh)
+    i_o = r @ _tensor(pi_tool[4:]) @ r.T - m * px @ px - px @ rhx - rhx @ px
+    return np.concatenate([[m], rh + m * p, _six(i_o)])
+
+
+def tool_to_link(model: RobotModel) -> np.ndarray:
+    """The 10×10 matrix ``A`` with ``π_n = A π_T`` (the map is linear in ``π_T``)."""
+    return np.column_stack([_tool_to_link_vector(model, e) for e in np.eye(10)])
+
+
+def _arm(model: RobotModel) -> RobotModel:
+    return model.with_payload().with_contact()
+
+
+def _payload_rows(model: RobotModel, samples) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Normal equations ``(YᵀY, Yᵀy, yᵀy)`` of the payload parameters over all samples."""
+    arm = _arm(model)
+    n = model.dof
+    a = tool_to_link(model)
+    last = link_columns(n, n - 1)
+    gram, moment, square = np.zeros((10, 10)), np.zeros(10), 0.0
+    for start in range(0, len(samples), CHUNK):
+        part = slice(start, start + CHUNK)
+        q, qd, qdd = samples.q[part], samples.qd[part], samples.qdd[part]
+        y = (regressor(arm, q, qd, qdd)[..., last] @ a).reshape(-1, 10)
+        target = (samples.effort[part] - dynamics.inverse_dynamics(arm, q, qd, qdd)).reshape(-1)
+        gram += y.T @ y
+        moment += y.T @ target
+        square += float(target @ target)
+    return gram, moment, square
+
+
+def _scaled_condition(gram: np.ndarray) -> float:
+    d = np.sqrt(np.diag(gram))
+    if not (d > 0.0).all():
+        return float('inf')
+    ev = np.linalg.eigvalsh(gram / np.outer(d, d))
+    return float(np.sqrt(ev[-1] / ev[0])) if ev[0] > 0.0 else float('inf')
+
+
+def orientations(model: RobotModel, q: np.ndarray, limit: int = 400) -> int:
+    """Distinct directions of gravity in the tool frame among (at most ``limit``) samples."""
+    g = model.gravity / max(np.linalg.norm(model.gravity), 1e-300)
+    step = max(1, len(q) // limit)
+    seen: list[np.ndarray] = []
+    for qi in q[::step]:
+        d = dynamics.forward_kinematics(model, qi)[-1, :3, :3].T @ g
+        if all(np.arccos(np.clip(d @ s, -1.0, 1.0)) > ORIENTATION_SEPARATION for s in seen):
+            seen.append(d)
+    return len(seen)
+
+
+def _body(pi: np.ndarray) -> np.ndarray:
+    """``[m, c, six(I_C)]`` from ``π_T`` (inertia moved to the centre of mass)."""
+    m, h = pi[0], pi[1:4]
+    c = h / m
+    i_c = _tensor(pi[4:]) - (h @ h * np.eye(3) - np.outer(h, h)) / m
+    return np.concatenate([[m], c, _six(i_c)])
+
+
+def _propagate(pi: np.ndarray, cov: np.ndarray) -> np.ndarray:
+    """Standard errors of :func:`_body` (first order, central-difference Jacobian)."""
+    k = pi.size
+    jac = np.zeros((10, k))
+    for j in range(k):
+        step = 1e-6 * max(abs(pi[j]), 1e-3)
+        e = np.zeros(10)
+        e[j] = step
+        jac[:, j] = (_body(_full(pi) + e) - _body(_full(pi) - e)) / (2.0 * step)
+    return np.sqrt(np.maximum(np.diag(jac @ cov @ jac.T), 0.0))
+
+
+def _full(pi: np.ndarray) -> np.ndarray:
+    out = np.zeros(10)
+    out[: pi.size] = pi
+    return out
+
+
+def _fit(gram, moment, square, rows: int, k: int) -> tuple[np.ndarray, np.ndarray, float]:
+    """``(π, its standard errors as [m, c, six(I_C)], residual sum of squares)`` of the first
+    ``k`` parameters."""
+    g, b = gram[:k, :k], moment[:k]
+    pi = np.linalg.solve(g, b)
+    residual = max(square - 2.0 * b @ pi + pi @ g @ pi, 0.0)
+    if not pi[0] > 0.0:
+        raise PayloadError(f'estimated mass {pi[0]:.3g} kg is not positive', _scaled_condition(g))
+    std = _propagate(pi, residual / max(rows - k, 1) * np.linalg.inv(g))
+    return pi, std, residual
+
+
+def _inertia_determined(pi: np.ndarray, std: np.ndarray) -> bool:
+    trace = float(np.trace(_tensor(_body(pi)[4:])))
+    spread = float(std[4] + std[6] + std[9])
+    return trace > 0.0 and spread <= INERTIA_RELATIVE_ERROR * trace
+
+
+def identify_payload(model: RobotModel, samples, *, inertia='auto') -> PayloadEstimate:
+    """Estimate the payload from ``samples`` (:class:`~.normal.Samples` or a mapping with
+    ``t, q, qd, qdd, effort``; static poses: ``qd = qdd = 0``).
+
+    ``model``: the arm (its payload and contact wrench are ignored; its friction and armature
+    are used). ``inertia``: ``'auto'`` (estimate it when the motion excites it), ``True`` or
+    ``False`` (mass and centre of mass only, the inertia left at a point mass). Raises
+    :class:`PayloadError` (with the condition number) when the samples cannot determine the
+    estimate.
+    """
+    samples = as_samples(samples)
+    if len(samples) == 0:
+        raise PayloadError('no samples')
+    if inertia not in ('auto', True, False):
+        raise ValueError(f"inertia: expected 'auto', True or False, got {inertia!r}")
+    gram, moment, square = _payload_rows(model, samples)
+    rows = len(samples) * model.dof
+    full = _scaled_condition(gram)
+    with_inertia = inertia is True or (inertia == 'auto' and full <= MAX_CONDITION)
+    if inertia is True and full > MAX_CONDITION:
+        raise PayloadError(
+            f'the motion does not excite the payload inertia (condition number {full:.3g})', full
+        )
+    if with_inertia:
+        pi, std, residual = _fit(gram, moment, square, rows, 10)
+        with_inertia = inertia is True or _inertia_determined(pi, std)
+    cond = full if with_inertia else _scaled_condition(gram[_MASS_COM, _MASS_COM])
+    seen = orientations(model, samples.q)
+    if not with_inertia and seen < MIN_ORIENTATIONS:
+        raise PayloadError(
+            f'{seen} distinct tool orientation(s): mass and centre of mass need at least '
+            f'{MIN_ORIENTATIONS} (gravity directions {np.degrees(ORIENTATION_SEPARATION):.0f}° '
+            'apart in the tool frame)',
+            cond,
+        )
+    if cond > MAX_CONDITION:
+        raise PayloadError(
+            f'the samples do not determine the payload (condition number {cond:.3g})', cond
+        )
+    if not with_inertia:
+        pi, std, residual = _fit(gram, moment, square, rows, 4)
+    body = _body(_full(pi))
+    note = (
+        'mass, centre of mass and inertia'
+        if with_inertia
+        else 'mass and centre of mass only (inertia not excited: left at a point mass)'
+    )
+    return PayloadEstimate(
+        mass=float(body[0]),
+        com=body[1:4],
+        inertia=_tensor(body[4:]) if with_inertia else np.zeros((3, 3)),
+        mass_std=float(std[0]),
+        com_std=std[1:4],
+        inertia_std=std[4:] if with_inertia else None,
+        inertia_estimated=with_inertia,
+        condition_number=cond,
+        samples=len(samples),
+        orientations=seen,
+        rms=float(np.sqrt(residual / rows)),
+        note=note,
+    )

@@ -1,0 +1,134 @@
+"""The momentum observer and the tip-wrench estimate against exact and simulated effort.
+
+Exact effort: our inverse dynamics of an analytic motion (the observer must then see only its
+own discretisation error). Simulated effort: MuJoCo integrating the same arm, a tip wrench
+applied through ``xfrc_applied`` (:mod:`helpers.effort`).
+"""
+
+from helpers import load
+from helpers.effort import CENTRES
+from helpers.effort import exact_effort
+from helpers.effort import mujoco_ready
+from helpers.effort import simulate
+from helpers.effort import sine_motion
+from helpers.effort import STEP_FORCE
+from helpers.effort import STEP_TORQUE
+from newton_euler_ros import dynamics
+from newton_euler_ros.model import ModelError
+from newton_euler_ros.observer import external_wrench
+from newton_euler_ros.observer import MomentumObserver
+import numpy as np
+import pytest
+
+STEP = np.concatenate([STEP_FORCE, STEP_TORQUE])
+
+
+def _run(model, gain, t, q, qd, effort):
+    obs = MomentumObserver(model, gain)
+    rows = zip(t, q, qd, effort)
+    return np.array([obs.update(ti, qi, qdi, ei).copy() for ti, qi, qdi, ei in rows])
+
+
+def _true_external(model, q):
+    """``τ_ext = −Jᵀ F`` of the step wrench at every sample."""
+    return np.array([-dynamics.jacobian(model, qi).T @ STEP for qi in q])
+
+
+def _wrench_errors(model, q, r):
+    """Relative force and moment errors of external_wrench at every sample."""
+    w = np.array([external_wrench(model, qi, ri) for qi, ri in zip(q, r)])
+    force = np.linalg.norm(w[:, :3] - STEP_FORCE, axis=1) / np.linalg.norm(STEP_FORCE)
+    moment = np.linalg.norm(w[:, 3:] - STEP_TORQUE, axis=1) / np.linalg.norm(STEP_TORQUE)
+    return np.maximum(force, moment)
+
+
+def test_free_motion_residual_is_small_and_second_order_in_the_sampling_interval():
+    model = load('puma560')  # with its viscous friction: F(q̇) is part of β
+    worst = {}
+    for rate in (250.0, 1000.0):
+        t = np.arange(0.0, 2.0, 1.0 / rate)
+        q, qd, qdd = sine_motion(CENTRES['puma560'], t, amplitude=0.5)
+        r = _run(model, 50.0, t, q, qd, exact_effort(model, q, qd, qdd, t))
+        worst[rate] = np.abs(r).max()
+    assert worst[1000.0] <= 1e-3
+    # the trapezoid error h² β̈ / 12: a 4x shorter interval, 16x smaller
+    assert 12.0 <= worst[250.0] / worst[1000.0] <= 20.0
+
+
+def test_irregular_sampling_and_the_first_sample_starts_the_integral():
+    model = load('panda')
+    rng = np.random.default_rng(3)
+    t = np.cumsum(rng.uniform(0.2e-3, 1.8e-3, 1500))
+    q, qd, qdd = sine_motion(CENTRES['panda'], t)
+    effort = exact_effort(model, q, qd, qdd, t)
+    r = _run(model, 100.0, t, q, qd, effort)
+    assert np.all(r[0] == 0.0)
+    assert np.abs(r).max() <= 1e-3
+
+
+@pytest.mark.parametrize('name', ['puma560', 'panda'])
+def test_tip_wrench_step_with_exact_effort(name):
+    model = load(name)
+    gain, t_step = 100.0, 0.5
+    t = np.arange(0.0, 1.2, 1e-3)
+    q, qd, qdd = sine_motion(CENTRES[name], t)
+    effort = exact_effort(model, q, qd, qdd, t, t_step)
+    r = _run(model, gain, t, q, qd, effort)
+    after = t >= t_step + 5.0 / gain
+    ext = _true_external(model, q[after])
+    # e^-5 = 0.67 % of the step is left after 5/K, plus the lag of a moving arm
+    assert np.abs(r[after] - ext).max() <= 0.01 * np.abs(ext).max()
+    assert _wrench_errors(model, q[after], r[after]).max() <= 0.01
+    assert np.abs(r[t < t_step]).max() <= 1e-3
+
+
+@pytest.mark.parametrize('name', ['puma560', 'panda'])
+def test_tip_wrench_step_simulated_by_mujoco(name):
+    pytest.importorskip('mujoco')
+    model = mujoco_ready(load(name))
+    gain, t_step = 100.0, 0.5
+    t, q, qd, effort = simulate(model, CENTRES[name], 1.0, t_step=t_step)
+    r = _run(model, gain, t, q, qd, effort)
+    assert np.abs(r[t < t_step - 1e-9]).max() <= 1e-3
+    after = t >= t_step + 5.0 / gain
+    ext = _true_external(model, q[after])
+    assert np.abs(r[after] - ext).max() <= 0.01 * np.abs(ext).max()
+    assert _wrench_errors(model, q[after], r[after]).max() <= 0.01
+
+
+def test_reset_restarts_from_zero_and_time_must_increase():
+    model = load('panda')
+    t = np.arange(0.0, 0.3, 1e-3)
+    q, qd, qdd = sine_motion(CENTRES['panda'], t)
+    effort = exact_effort(model, q, qd, qdd, t, t_step=0.0)
+    obs = MomentumObserver(model, [50.0] * model.dof)
+    for ti, qi, qdi, ei in zip(t, q, qd, effort):
+        r = obs.update(ti, qi, qdi, ei)
+    assert np.abs(r).max() > 1.0
+    with pytest.raises(ValueError, match='not after'):
+        obs.update(t[-1], q[-1], qd[-1], effort[-1])
+    obs.reset()
+    assert not obs.started
+    assert np.all(obs.update(t[-1], q[-1], qd[-1], effort[-1]) == 0.0)
+
+
+@pytest.mark.parametrize('gain', [0.0, -1.0, float('nan'), [1.0, 2.0], 'x', True])
+def test_gain_is_validated(gain):
+    with pytest.raises(ModelError, match='external_torque.gain'):
+        MomentumObserver(load('panda'), gain)
+
+
+def test_external_wrench_least_squares_for_fewer_joints_and_damping_bias():
+    model = load('planar_rr')
+    q = np.array([0.3, 0.9])
+    j = dynamics.jacobian(model, q)
+    wrench = np.array([3.0, -2.0, 0.0, 0.0, 0.0, 0.5])
+    r = -j.T @ wrench
+    w = external_wrench(model, q, r)
+    # the least-squares wrench reproduces the torques exactly and has minimum norm
+    assert np.allclose(-j.T @ w, r, atol=1e-12)
+    assert np.linalg.norm(w) <= np.linalg.norm(wrench) + 1e-12
+    damped = external_wrench(model, q, r, damping=0.1)
+    assert np.linalg.norm(damped) < np.linalg.norm(w)
+    with pytest.raises(ValueError, match='damping'):
+        external_wrench(model, q, r, damping=-1.0)

@@ -1,0 +1,126 @@
+"""Payload estimation from measured effort (noise σ = 0.05 N·m), static poses and excitation."""
+
+import dataclasses
+
+from helpers import load
+from newton_euler_ros import dynamics
+from newton_euler_ros.identification import identify_payload
+from newton_euler_ros.identification import PayloadError
+from newton_euler_ros.identification.payload import tool_to_link
+from newton_euler_ros.identification.regressor import link_parameters
+from newton_euler_ros.transforms import rpy_matrix
+import numpy as np
+import pytest
+
+SIGMA = 0.05
+RATE = 1000.0
+
+
+def _payload(seed):
+    """0.5-3 kg, centre of mass up to 10 cm off the flange, the inertia of a 12x16x20 cm box."""
+    rng = np.random.default_rng(seed)
+    mass = rng.uniform(0.5, 3.0)
+    com = rng.normal(size=3)
+    com *= rng.uniform(0.02, 0.1) / np.linalg.norm(com)
+    a, b, c = 0.12, 0.16, 0.2
+    inertia = mass / 12.0 * np.array([b * b + c * c, a * a + c * c, a * a + b * b, 0, 0, 0])
+    return mass, com, inertia
+
+
+def _static_samples(arm, truth, seed, poses=6, hold=0.5):
+    rng = np.random.default_rng(100 + seed)
+    q = np.repeat(rng.uniform(-1.2, 1.2, (poses, arm.dof)), int(hold * RATE), axis=0)
+    zero = np.zeros_like(q)
+    effort = dynamics.inverse_dynamics(truth, q, zero, zero)
+    effort += rng.normal(0.0, SIGMA, q.shape)
+    return {'t': np.arange(len(q)) / RATE, 'q': q, 'qd': zero, 'qdd': zero, 'effort': effort}
+
+
+def _excitation(arm, truth, seed, duration=10.0):
+    """Five harmonics of 0.1 Hz per joint; the accelerations differentiated from qd (as the
+    node does), the effort from the exact ones."""
+    rng = np.random.default_rng(7)
+    t = np.arange(0.0, duration, 1.0 / RATE)[:, None]
+    q = np.zeros((t.size, arm.dof)) + rng.uniform(-0.5, 0.5, arm.dof)
+    qd = np.zeros_like(q)
+    qdd = np.zeros_like(q)
+    for h in range(1, 6):
+        w = 2.0 * np.pi * 0.1 * h
+        a, b = rng.uniform(-0.8, 0.8, (2, arm.dof)) / h
+        q += (a * np.sin(w * t) - b * np.cos(w * t)) / w
+        qd += a * np.cos(w * t) + b * np.sin(w * t)
+        qdd += w * (b * np.cos(w * t) - a * np.sin(w * t))
+    effort = dynamics.inverse_dynamics(truth, q, qd, qdd)
+    effort += np.random.default_rng(200 + seed).normal(0.0, SIGMA, q.shape)
+    t = t[:, 0]
+    return {'t': t, 'q': q, 'qd': qd, 'qdd': np.gradient(qd, t, axis=0), 'effort': effort}
+
+
+def test_tool_to_link_is_the_payload_seen_from_the_last_joint_frame():
+    model = load('panda')
+    model = dataclasses.replace(
+        model, tool_rotation=rpy_matrix([0.3, -0.5, 1.0]), tool_translation=[0.01, 0.02, 0.1]
+    )
+    mass, com, inertia = _payload(1)
+    with_payload = model.with_payload(mass, com, inertia)
+    p = with_payload.payload
+    tool = link_parameters(p.mass, p.com, p.inertia)
+    r, o = model.tool_rotation, model.tool_translation
+    frame_n = link_parameters(p.mass, r @ p.com + o, r @ p.inertia @ r.T)
+    assert np.allclose(tool_to_link(model) @ tool, frame_n, atol=1e-15)
+
+
+@pytest.mark.parametrize('name', ['puma560', 'panda'])
+def test_mass_and_com_from_six_static_poses(name):
+    arm = load(name)
+    for seed in range(10):
+        mass, com, inertia = _payload(seed)
+        truth = arm.with_payload(mass, com, inertia)
+        est = identify_payload(arm, _static_samples(arm, truth, seed))
+        assert not est.inertia_estimated and 'mass and centre of mass only' in est.note
+        assert np.all(est.inertia == 0.0)
+        assert abs(est.mass - mass) <= 0.01 * mass
+        assert np.abs(est.com - com).max() <= 5e-3
+        assert est.mass_std < 0.01 * mass and (est.com_std < 5e-3).all()
+    # the same payload, 10 noise seeds: run-to-run spread
+    mass, com, inertia = _payload(0)
+    truth = arm.with_payload(mass, com, inertia)
+    runs = []
+    for seed in range(10):
+        samples = _static_samples(arm, truth, 0)
+        samples['effort'] = dynamics.inverse_dynamics(
+            truth, samples['q'], samples['qd'], samples['qdd']
+        ) + np.random.default_rng(500 + seed).normal(0.0, SIGMA, samples['q'].shape)
+        runs.append(identify_payload(arm, samples).mass)
+    assert (max(runs) - min(runs)) / mass < 0.02
+
+
+def test_full_parameters_from_a_ten_second_excitation():
+    arm = load('panda')
+    masses, inertias = [], []
+    mass, com, inertia = _payload(4)
+    truth = arm.with_payload(mass, com, inertia)
+    for seed in range(10):
+        est = identify_payload(arm, _excitation(arm, truth, seed))
+        assert est.inertia_estimated
+        err = np.linalg.norm(est.inertia - truth.payload.inertia)
+        assert err <= 0.1 * np.linalg.norm(truth.payload.inertia)
+        assert abs(est.mass - mass) <= 0.01 * mass
+        assert np.abs(est.com - com).max() <= 5e-3
+        masses.append(est.mass)
+        inertias.append(np.trace(est.inertia))
+    assert (max(masses) - min(masses)) / mass < 0.02
+    assert (max(inertias) - min(inertias)) / np.trace(truth.payload.inertia) < 0.1
+
+
+def test_too_few_orientations_and_non_exciting_data_are_refused_with_a_reason():
+    arm = load('panda')
+    truth = arm.with_payload(*_payload(2))
+    few = _static_samples(arm, truth, 2, poses=3)
+    with pytest.raises(PayloadError, match='3 distinct tool orientation'):
+        identify_payload(arm, few)
+    one = _static_samples(arm, truth, 2, poses=1)
+    with pytest.raises(PayloadError) as info:
+        identify_payload(arm, one, inertia=True)
+    assert info.value.condition_number == np.inf
+    assert 'condition number' in str(info.value)
