@@ -108,6 +108,7 @@ def diagnostics(logic, now: float) -> list[tuple[str, int, str, dict]]:
         mass_matrix_status(logic.last_mass_stats),
         model_status(logic),
         effort_limit_status(logic),
+        logic.effort.status(),
     ]
 
 

@@ -23,6 +23,7 @@ from typing import Any, Sequence
 import numpy as np
 
 from .inputs import stamp_ok
+from .report import clip
 from .. import inertia as _inertia
 from ..identification.payload import identify_payload
 from ..identification.payload import PayloadError
@@ -48,7 +49,7 @@ THRESHOLD_FRACTION = 0.1
 #: the payload window never holds more samples than this (10 s at 10 kHz)
 MAX_WINDOW_SAMPLES = 100_000
 _MAX_PLANS = 64
-_NOTE_CHARS = 120
+_NOTE_CHARS = 200
 
 
 @dataclass(frozen=True)
@@ -86,10 +87,6 @@ def payload_parameters(estimate: PayloadEstimate) -> dict[str, Any]:
         'payload.com': [float(x) for x in estimate.com],
         'payload.inertia': [float(x) for x in _inertia.entries(estimate.inertia)],
     }
-
-
-def _clip(text: str) -> str:
-    return text if len(text) <= _NOTE_CHARS else text[: _NOTE_CHARS - 3] + '...'
 
 
 class EffortPipeline:
@@ -147,7 +144,7 @@ class EffortPipeline:
         if self.observer is None:
             return
         keep = list(self.window) if reason == 'service' else []
-        self._clear(_clip(f'reset: {reason}'))
+        self._clear(clip(f'reset: {reason}', _NOTE_CHARS))
         self.window.extend(keep)
         self.resets += 1
 

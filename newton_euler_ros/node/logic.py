@@ -31,6 +31,8 @@ from .diagnostics import mass_matrix_stats
 from .diagnostics import MassMatrixStats
 from .diagnostics import RateCounter
 from .diagnostics import RateLimiter
+from .effort import EffortEstimate
+from .effort import EffortPipeline
 from .inputs import check_stamp_future
 from .inputs import JointStateMerger
 from .inputs import Rejected
@@ -165,6 +167,8 @@ class InverseDynamicsLogic:
         self._mass_counter = 0
         self.limiter = RateLimiter(1.0)
         self._reset_effort_stats()
+        self.effort = EffortPipeline(self.model, self.settings)  # measured effort (effort.py)
+        self.effort_estimate: EffortEstimate | None = None  # of the last joint state
 
     @property
     def last_mass_stats(self) -> MassMatrixStats | None:
@@ -191,6 +195,7 @@ class InverseDynamicsLogic:
         """Swap in ``model``. Other joints (names or count): everything sized or ordered by
         the joints starts over -- merger, held inputs, last outputs and M(q), statistics --
         built first and assigned together, so no reader sees old and new lengths mixed."""
+        self.effort.set_model(model)
         old = self.model
         if old is not None and old.joint_names == model.joint_names:
             self.model = model
@@ -277,13 +282,22 @@ class InverseDynamicsLogic:
         return item is not None and now - item[1] <= self.settings.state_timeout
 
     def on_joint_state(
-        self, names, position, velocity, stamp: float, now: float, clock: float | None = None
+        self,
+        names,
+        position,
+        velocity,
+        stamp: float,
+        now: float,
+        clock: float | None = None,
+        effort=(),
     ) -> Outputs | None:
         """Merge a JointState; return the outputs to publish, or ``None`` (state incomplete,
         stale or no model yet). Raises :class:`Rejected` for a bad message, and for outputs
         not published (``output.*``). ``clock``: the node's ROS clock [s] (``None``: stamps are
-        not checked against it)."""
+        not checked against it). ``effort``: the message's effort array (the estimate of
+        :class:`~.effort.EffortPipeline` goes to :attr:`effort_estimate`)."""
         self.rates['joint_states'].tick()
+        self.effort_estimate = None
         if self.model is None:
             return None
         st = self.settings
@@ -331,6 +345,7 @@ class InverseDynamicsLogic:
         self.last = out
         self.outputs += 1
         self.rates['outputs'].tick()
+        self.effort_estimate = self.effort.update(names, effort, q, qd, stamp, now)
         return out
 
     # -- parameters
@@ -390,6 +405,7 @@ class InverseDynamicsLogic:
                 ):
                     raise
                 model = None
+        EffortPipeline.check(model, settings)
         return Proposal(flat, settings, model, description)
 
     @staticmethod
@@ -408,6 +424,7 @@ class InverseDynamicsLogic:
         self.description = p.description
         if p.model is not None and p.model is not self.model:
             self._set_model(p.model)
+        self.effort.configure(self.model, p.settings)
 
     # -- diagnostics
     def diagnostics(self, now: float) -> list[tuple[str, int, str, dict]]:

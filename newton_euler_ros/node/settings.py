@@ -41,7 +41,7 @@ class Setting:
 
     name: str  #: ROS parameter name
     default: Any
-    kind: type  #: bool, int, float or str
+    kind: type  #: bool, int, float, str or tuple (of finite numbers)
     writable: bool  #: accepted by a running node (SetParameters)
     description: str  #: one line, units in brackets
     minimum: float | None = None  #: numeric range, inclusive unless exclusive_minimum
@@ -67,6 +67,8 @@ class Setting:
             if self.choices and value not in self.choices:
                 raise ModelError(self.name, f"expected {' or '.join(self.choices)}, got {value!r}")
             return value
+        if kind is tuple:
+            return _number_tuple(self, value)
         if kind is int:
             if isinstance(value, bool) or not isinstance(value, int) or not self._in_range(value):
                 raise ModelError(
@@ -97,6 +99,30 @@ class Setting:
         if self.maximum is not None:
             parts.append(f'<= {self.maximum:g}')
         return ' and '.join(parts)
+
+
+def _number_tuple(setting: Setting, value) -> tuple:
+    """``value`` (a list of finite numbers, each within the setting's range) as a tuple."""
+    if isinstance(value, (str, bytes, bool)) or not hasattr(value, '__iter__'):
+        raise ModelError(setting.name, f'expected a list of numbers, got {value!r}')
+    items = list(value)
+    for v in items:
+        if (
+            isinstance(v, bool)
+            or not isinstance(v, (int, float))
+            or not math.isfinite(float(v))
+            or not setting._in_range(float(v))
+        ):
+            raise ModelError(
+                setting.name,
+                f'expected finite numbers {setting._range_text()}, got {_short(items)}',
+            )
+    return tuple(float(v) for v in items)
+
+
+def _short(items: list) -> str:
+    text = repr(items)
+    return text if len(text) <= 80 else text[:77] + '...'
 
 
 #: every node setting, in the order of the README table
@@ -180,6 +206,51 @@ SETTINGS: tuple[Setting, ...] = (
         False,
         'where the robot comes from: parameters (DH schema) or urdf',
         choices=('parameters', 'urdf'),
+    ),
+    Setting(
+        'external_torque.enabled',
+        True,
+        bool,
+        True,
+        'run the momentum observer on joint_states that carry effort (~/external_torque, '
+        '~/external_wrench, ~/collision)',
+    ),
+    Setting(
+        'external_torque.gain',
+        50.0,
+        float,
+        True,
+        '[1/s] observer bandwidth K: r follows the external torque with time constant 1/K',
+        minimum=0.0,
+        exclusive_minimum=True,
+    ),
+    Setting(
+        'external_torque.threshold',
+        (),
+        tuple,
+        True,
+        '[N·m | N] per joint (model order): ~/collision is true above it, false again below '
+        'half of it; empty: 10 % of the effort limit, 2.0 where unknown',
+        minimum=0.0,
+        exclusive_minimum=True,
+    ),
+    Setting(
+        'external_torque.damping',
+        0.005,
+        float,
+        True,
+        '[m] damping λ of the least-squares inverse in ~/external_wrench '
+        '(bias about λ²/σ_min(J)²)',
+        minimum=0.0,
+    ),
+    Setting(
+        'payload_estimation.window',
+        5.0,
+        float,
+        True,
+        '[s] joint states with effort kept for ~/estimate_payload',
+        minimum=0.0,
+        exclusive_minimum=True,
     ),
     Setting('robot.root_link', '', str, False, 'URDF source: first link of the chain'),
     Setting('robot.tip_link', '', str, False, 'URDF source: last link of the chain (tool frame)'),

@@ -29,6 +29,7 @@ from std_msgs.msg import MultiArrayDimension
 from std_msgs.msg import String
 from trajectory_msgs.msg import JointTrajectory
 
+from .effort_io import EffortIO
 from ..inputs import Rejected
 from ..logic import InverseDynamicsLogic
 from ..report import clip
@@ -90,6 +91,7 @@ class InverseDynamicsCore:
         self._subs: list = []
         self._pubs: dict = {}
         self._timer = None
+        self.effort_io: EffortIO | None = None
         self._pending = None
         self.callback_error: Exception | None = None
         self.flat = self._declare()
@@ -215,6 +217,7 @@ class InverseDynamicsCore:
             'diagnostics': node.create_publisher(DiagnosticArray, '/diagnostics', 10),
         }
         self._timer = node.create_timer(st.diagnostics_period, self._cb(self._publish_diagnostics))
+        self.effort_io = EffortIO(self)
         dynamics.warmup()  # numba JIT (cached on disk) now, not on the first control message
         if logic.model is not None:
             self._log_model('model loaded')
@@ -228,7 +231,10 @@ class InverseDynamicsCore:
             self.node.destroy_publisher(p)
         if self._timer is not None:
             self.node.destroy_timer(self._timer)
+        if self.effort_io is not None:
+            self.effort_io.destroy()
         self._subs, self._pubs, self._timer, self.logic = [], {}, None, None
+        self.effort_io = None
 
     def _log_model(self, what: str) -> None:
         m = self.logic.model
@@ -280,12 +286,21 @@ class InverseDynamicsCore:
         stamp = _stamp_s(msg.header.stamp)
         try:
             out = self.logic.on_joint_state(
-                msg.name, msg.position, msg.velocity, stamp, now, clock=self._clock_s()
+                msg.name,
+                msg.position,
+                msg.velocity,
+                stamp,
+                now,
+                clock=self._clock_s(),
+                effort=msg.effort,
             )
         except Rejected as exc:
             self._rejected(exc, now)
             return
         if out is not None and self.active:
+            effort = self.logic.effort_estimate
+            if effort is not None:  # first: ~/collision is the time-critical output
+                self.effort_io.publish(effort, msg.header.stamp)
             self._publish(out, msg.header.stamp)
 
     def _on_accelerations(self, msg: Float64MultiArray) -> None:

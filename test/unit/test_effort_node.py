@@ -1,0 +1,158 @@
+"""The node's measured-effort pipeline without ROS (newton_euler_ros.node.effort via the logic):
+observer per message, collision hysteresis, reset rules, settings, payload service logic."""
+
+from helpers import CONFIG_DIR
+from helpers import load
+from helpers.effort import CENTRES
+from helpers.effort import exact_effort
+from helpers.effort import sine_motion
+from helpers.effort import STEP_FORCE
+from helpers.effort import STEP_TORQUE
+from newton_euler_ros import dynamics
+from newton_euler_ros.model import ModelError
+from newton_euler_ros.node import InverseDynamicsLogic
+from newton_euler_ros.node.effort import effort_thresholds
+from newton_euler_ros.node.effort import payload_parameters
+from newton_euler_ros.parameters import flatten
+from newton_euler_ros.parameters import load_params_file
+import numpy as np
+import pytest
+
+NAMES = tuple(load('panda').joint_names)
+
+
+def panda_logic(**changes):
+    flat = flatten(load_params_file(CONFIG_DIR / 'panda.yaml'))
+    flat.update(changes)
+    return InverseDynamicsLogic(flat)
+
+
+def feed(logic, t, q, qd, effort, names=NAMES):
+    """One JointState per sample (stamp = t, arrival = t); the estimates."""
+    out = []
+    for ti, qi, qdi, ei in zip(t, q, qd, effort):
+        logic.on_joint_state(names, qi, qdi, ti, ti, effort=ei)
+        out.append(logic.effort_estimate)
+    return out
+
+
+def motion(t, t_step=np.inf):
+    model = load('panda')
+    q, qd, qdd = sine_motion(CENTRES['panda'], t)
+    return q, qd, exact_effort(model, q, qd, qdd, t, t_step)
+
+
+def test_step_gives_external_torque_wrench_and_collision_with_hysteresis():
+    logic = panda_logic(**{'external_torque.gain': 100.0})
+    t = np.arange(1.0, 2.0, 1e-3)
+    q, qd, effort = motion(t, t_step=1.5)
+    est = feed(logic, t, q, qd, effort)
+    assert est[0] is None and est[1] is not None  # the first sample starts the integral
+    before = [e for e, ti in zip(est, t) if ti < 1.5]
+    assert not any(e.collision for e in before[1:])
+    assert max(np.abs(e.residual).max() for e in before[1:]) < 1e-3
+    last = est[-1]
+    model = logic.model
+    ext = -dynamics.jacobian(model, q[-1]).T @ np.concatenate([STEP_FORCE, STEP_TORQUE])
+    assert np.abs(last.residual - ext).max() <= 0.01 * np.abs(ext).max()
+    assert np.linalg.norm(last.wrench[:3] - STEP_FORCE) <= 0.01 * 20.0
+    assert np.linalg.norm(last.wrench[3:] - STEP_TORQUE) <= 0.01 * 2.0
+    # the joint with the largest |τ_ext| / threshold: 10 % of 87 or 12 N·m
+    thresholds = effort_thresholds(model, ())
+    assert np.abs(ext / thresholds).max() > 1.0
+    first = next(k for k, e in enumerate(est) if e is not None and e.collision)
+    ratio = np.abs(est[first].residual / thresholds).max()
+    assert ratio > 1.0 and np.abs(est[first - 1].residual / thresholds).max() <= 1.0
+    assert logic.effort.collisions == 1 and logic.effort.last_collision == pytest.approx(t[first])
+    # the wrench goes away: collision stays true above half the threshold, then clears
+    t2 = np.arange(2.0, 2.3, 1e-3)
+    q2, qd2, e2 = motion(t2)
+    est2 = feed(logic, t2, q2, qd2, e2)
+    ratios = np.array([np.abs(e.residual / thresholds).max() for e in est2])
+    flags = np.array([e.collision for e in est2])
+    assert np.array_equal(flags, np.minimum.accumulate(ratios >= 0.5))
+    assert flags[0] and not flags[-1]
+    assert logic.effort.collisions == 1
+    values = dict(logic.diagnostics(3.0)[-1][3])
+    assert values['collisions'] == '1' and values['collision'] == 'False'
+
+
+def test_reset_rules():
+    logic = panda_logic(state_timeout=0.5)
+    t = np.arange(1.0, 1.2, 1e-3)
+    q, qd, effort = motion(t, t_step=0.0)
+    feed(logic, t, q, qd, effort)
+    eff = logic.effort
+    assert np.abs(eff.last.residual).max() > 1.0
+    # a gap longer than state_timeout: the next sample starts again
+    later = t[-1] + 0.6
+    q1, qd1, e1 = motion([later], t_step=0.0)
+    assert feed(logic, [later], q1, qd1, e1) == [None]
+    assert 'gap' in eff.note and eff.resets == 1
+    # NaN effort of a model joint: reset, nothing published
+    bad = e1[0].copy()
+    bad[3] = np.nan
+    logic.on_joint_state(NAMES, q1[0], qd1[0], later + 0.001, later + 0.001, effort=bad)
+    assert logic.effort_estimate is None and 'panda_joint4' in eff.note
+    # the service keeps the payload window, a model change starts everything over
+    feed(logic, t + 2.0, q, qd, effort)
+    kept = len(eff.window)
+    eff.reset('service')
+    assert len(eff.window) == kept and not eff.observer.started
+    logic.apply(logic.propose({'payload.mass': 1.0}))
+    assert eff.note == 'reset: model changed' and len(eff.window) == 0
+    assert eff.model is logic.model and eff.model.payload.mass == 1.0
+
+
+def test_messages_without_effort_for_every_model_joint_are_skipped():
+    logic = panda_logic()
+    t = np.arange(1.0, 1.01, 1e-3)
+    q, qd, effort = motion(t)
+    assert feed(logic, t, q, qd, [()] * len(t)) == [None] * len(t)
+    short = [e[:-1] for e in effort]
+    assert feed(logic, t + 1, q, qd, short) == [None] * len(t)  # effort length != names
+    assert not logic.effort.observer.started
+    assert logic.outputs == 2 * len(t)  # the feed-forward is unaffected
+
+
+def test_disabled_and_settings():
+    logic = panda_logic(**{'external_torque.enabled': False})
+    t = np.arange(1.0, 1.01, 1e-3)
+    q, qd, effort = motion(t)
+    assert feed(logic, t, q, qd, effort) == [None] * len(t)
+    model = logic.model
+    np.testing.assert_allclose(effort_thresholds(model, ()), [8.7] * 4 + [1.2] * 3)
+    np.testing.assert_allclose(effort_thresholds(load('puma560'), ()), [2.0] * 6)
+    with pytest.raises(ModelError, match='external_torque.threshold'):
+        logic.propose({'external_torque.threshold': [1.0, 2.0]})
+    with pytest.raises(ModelError, match='external_torque.gain'):
+        logic.propose({'external_torque.gain': 0.0})
+    logic.apply(logic.propose({'external_torque.threshold': [3.0] * 7}))
+    assert list(logic.effort.thresholds) == [3.0] * 7
+
+
+def test_payload_from_the_window_and_refusals():
+    truth_mass, truth_com = 1.7, np.array([0.02, -0.03, 0.06])
+    logic = panda_logic(**{'payload_estimation.window': 6.0})
+    with pytest.raises(ValueError, match='no joint states with effort'):
+        logic.effort.estimate_payload()
+    truth = logic.model.with_payload(truth_mass, truth_com)
+    rng = np.random.default_rng(5)
+    poses = rng.uniform(-1.0, 1.0, (6, 7))
+    t = np.arange(0.0, 6.0, 2e-3) + 10.0
+    q = np.repeat(poses, len(t) // 6, axis=0)
+    zero = np.zeros_like(q)
+    effort = dynamics.inverse_dynamics(truth, q, zero, zero) + rng.normal(0.0, 0.05, q.shape)
+    feed(logic, t, q, zero, effort)
+    est = logic.effort.estimate_payload()
+    assert abs(est.mass - truth_mass) <= 0.01 * truth_mass
+    assert np.abs(est.com - truth_com).max() <= 5e-3
+    params = payload_parameters(est)
+    assert params['payload.inertia'] == [0.0] * 6
+    logic.apply(logic.propose(params))
+    assert logic.model.payload.mass == pytest.approx(est.mass)
+    # one pose only: refused, with the reason
+    logic2 = panda_logic()
+    feed(logic2, t, np.repeat(poses[:1], len(t), axis=0), zero, effort)
+    with pytest.raises(ValueError, match='1 distinct tool orientation'):
+        logic2.effort.estimate_payload()
