@@ -238,12 +238,13 @@ class EffortPipeline:
     # -- diagnostics
     def status(self) -> tuple[str, int, str, dict]:
         """``(name, level, message, values)`` of the effort pipeline for /diagnostics."""
+        last = self.last_collision
         values = {
             'enabled': str(self.enabled),
             'state': self.note,
             'collision': str(bool(self.model is not None and self.collision)),
             'collisions': str(self.collisions),
-            'last_collision_time': '' if self.last_collision is None else repr(self.last_collision),
+            'last_collision_time': '' if last is None else repr(last),
             'max_ratio': f'{self.max_ratio:.4g}',
             'resets': str(self.resets),
             'window_samples': str(len(self.window)) if self.model is not None else '0',

@@ -1,0 +1,166 @@
+"""Measured effort over real DDS: ~/collision after a tip-wrench step, ~/external_wrench,
+~/reset_external_torque and ~/estimate_payload (parameters set through the node's own path).
+
+The probe publishes a Panda motion at 1 kHz with the exact effort of our inverse dynamics
+(stamps = the motion's times, each message sent when the wall clock reaches its stamp).
+"""
+
+from __future__ import annotations
+
+import time
+
+from helpers import CONFIG_DIR
+from helpers import load
+from helpers.effort import CENTRES
+from helpers.effort import exact_effort
+from helpers.effort import sine_motion
+from helpers.effort import STEP_FORCE
+from helpers.effort import STEP_TORQUE
+from helpers.ros import joint_state
+from helpers.ros import NodeProcess
+from helpers.ros import Probe
+from helpers.ros import unique_name
+from newton_euler_ros import dynamics
+import numpy as np
+import pytest
+
+rclpy = pytest.importorskip('rclpy')
+from geometry_msgs.msg import WrenchStamped  # noqa: E402
+from rcl_interfaces.msg import ParameterEvent  # noqa: E402
+from sensor_msgs.msg import JointState  # noqa: E402
+from std_msgs.msg import Bool  # noqa: E402
+from std_srvs.srv import Trigger  # noqa: E402
+
+RATE = 1000.0
+MODEL = load('panda')
+NAMES = MODEL.joint_names
+
+
+def _start(*params):
+    name = unique_name('eff')
+    args = []
+    for p in ('external_torque.gain:=100.0',) + params:
+        args += ['-p', p]
+    proc = NodeProcess.module(
+        'inverse_dynamics_node',
+        name,
+        '--params-file',
+        str(CONFIG_DIR / 'panda.yaml'),
+        *args,
+        '-r',
+        f'joint_states:=/{name}/joint_states',
+    )
+    probe = Probe(unique_name('probe'))
+    for topic, kind in (
+        ('collision', Bool),
+        ('external_torque', JointState),
+        ('external_wrench', WrenchStamped),
+    ):
+        probe.node.create_subscription(
+            kind,
+            f'/{name}/{topic}',
+            lambda m, t=topic: probe.received[t].append((time.time(), m)),
+            1000,
+        )
+    assert proc.wait_for_output('ready', 30), proc.output()
+    assert probe.wait_connected(f'/{name}/joint_states', JointState)
+    return name, proc, probe
+
+
+def _message(q, qd, effort, stamp):
+    msg = joint_state(NAMES, q, qd, stamp)
+    msg.effort = [float(x) for x in effort]
+    return msg
+
+
+def _play(probe, name, q, qd, effort, start):
+    """Publish sample k when the wall clock reaches ``start + k / RATE`` (its stamp)."""
+    pub = probe.publisher(f'/{name}/joint_states', JointState)
+    for k in range(len(q)):
+        stamp = start + k / RATE
+        while time.time() < stamp:
+            time.sleep(0.0002)
+        pub.publish(_message(q[k], qd[k], effort[k], stamp))
+        if k % 20 == 0:
+            probe.executor.spin_once(timeout_sec=0.0)
+
+
+def test_collision_within_10_ms_of_a_tip_wrench_step_and_the_wrench_over_dds():
+    # thresholds 1 N·m: the step's |τ_ext| reaches 4-13x that, free motion stays below 1e-3
+    name, proc, probe = _start('external_torque.threshold:=[1.0,1.0,1.0,1.0,1.0,1.0,1.0]')
+    try:
+        t = np.arange(0.0, 1.2, 1.0 / RATE)
+        t_step = 0.8
+        q, qd, qdd = sine_motion(CENTRES['panda'], t)
+        effort = exact_effort(MODEL, q, qd, qdd, t, t_step)
+        start = float(np.ceil(time.time())) + 1.0
+        _play(probe, name, q, qd, effort, start)
+        probe.spin_for(0.5)
+        flags = probe.received['collision']
+        assert len(flags) >= 0.9 * len(t), (len(flags), proc.output()[-2000:])
+        first_contact = start + t_step
+        arrivals = [at for at, m in flags if m.data]
+        assert arrivals and not any(m.data for at, m in flags if at < first_contact)
+        latency = arrivals[0] - first_contact
+        print(f'collision latency {latency * 1e3:.2f} ms (stamp of the first contact sample '
+              'to the arrival of the first true)')
+        assert 0.0 < latency <= 0.010
+        # the last wrench: what the end effector exerts, tool frame, within 1 %
+        at, ws = probe.received['external_wrench'][-1]
+        assert ws.header.frame_id == 'tool'
+        f = np.array([ws.wrench.force.x, ws.wrench.force.y, ws.wrench.force.z])
+        n = np.array([ws.wrench.torque.x, ws.wrench.torque.y, ws.wrench.torque.z])
+        assert np.linalg.norm(f - STEP_FORCE) <= 0.01 * 20.0
+        assert np.linalg.norm(n - STEP_TORQUE) <= 0.01 * 2.0
+        at, js = probe.received['external_torque'][-1]
+        assert list(js.name) == list(NAMES)
+        ext = -dynamics.jacobian(MODEL, q[-1]).T @ np.concatenate([STEP_FORCE, STEP_TORQUE])
+        assert np.abs(np.array(js.effort) - ext).max() <= 0.01 * np.abs(ext).max()
+        # re-zeroing while the wrench is still on: r starts again from zero
+        answer = probe.call(Trigger, f'/{name}/reset_external_torque', Trigger.Request())
+        assert answer.success, answer.message
+    finally:
+        probe.close()
+        proc.close()
+
+
+def test_estimate_payload_sets_the_parameters_or_refuses_with_a_reason():
+    name, proc, probe = _start('payload_estimation.window:=5.0')
+    events = []
+    probe.node.create_subscription(ParameterEvent, '/parameter_events', events.append, 100)
+    try:
+        refused = probe.call(Trigger, f'/{name}/estimate_payload', Trigger.Request())
+        assert not refused.success and 'no joint states with effort' in refused.message
+        assert 'condition number' in refused.message
+        mass, com = 1.3, np.array([0.03, -0.02, 0.05])
+        truth = MODEL.with_payload(mass, com)
+        poses = np.random.default_rng(9).uniform(-1.0, 1.0, (6, 7))
+        q = np.repeat(poses, 400, axis=0)
+        zero = np.zeros_like(q)
+        noise = np.random.default_rng(10).normal(0.0, 0.05, q.shape)
+        effort = dynamics.inverse_dynamics(truth, q, zero, zero) + noise
+        _play(probe, name, q, zero, effort, time.time() + 0.2)
+        probe.spin_for(0.3)
+        answer = probe.call(Trigger, f'/{name}/estimate_payload', Trigger.Request(), timeout=20)
+        assert answer.success, answer.message
+        assert 'mass and centre of mass only' in answer.message
+        assert probe.wait_for(
+            lambda: any(
+                p.name == 'payload.mass' for e in events if e.node.endswith(name)
+                for p in e.changed_parameters + e.new_parameters
+            ),
+            5,
+        )
+        from rcl_interfaces.srv import GetParameters
+
+        got = probe.call(
+            GetParameters,
+            f'/{name}/get_parameters',
+            GetParameters.Request(names=['payload.mass', 'payload.com', 'payload.inertia']),
+        ).values
+        assert abs(got[0].double_value - mass) <= 0.01 * mass
+        assert np.abs(np.array(got[1].double_array_value) - com).max() <= 5e-3
+        assert list(got[2].double_array_value) == [0.0] * 6
+    finally:
+        probe.close()
+        proc.close()
