@@ -6,6 +6,9 @@ Subcommands::
     newton_euler example-trajectory --config panda --out traj.csv
     newton_euler torques --config panda --trajectory traj.csv --out torques.csv --plot torques.png
     newton_euler closed-form --config planar_rr [--latex | --python] [--cartesian x,y]
+    newton_euler excitation --config panda --duration 10 --out excitation.csv
+    newton_euler identify --config panda --data recording.mcap [--method consistent] \
+        [--validate 0.2] --out identified.yaml [--plot fit.png] [--workers N]
 
 ``--config`` takes a params-file path or a shipped robot name (``planar_rr``, ``puma560``,
 ``panda``, ``stanford``). Trajectory CSV format and the differentiation of missing
@@ -269,6 +272,275 @@ def cmd_closed_form(args) -> int:
     return 0
 
 
+# ---------------------------------------------------------------------------- excitation
+def cmd_excitation(args) -> int:
+    from .identification.excitation import excitation_trajectory
+    from .trajectory_io import Trajectory
+    from .trajectory_io import write_trajectory
+
+    model = _prior_model(args)
+    if not (args.rate > 0.0 and np.isfinite(args.rate)):
+        raise CliError(f'--rate: must be a positive sample rate in Hz, got {args.rate}')
+    t0 = time.monotonic()
+    try:
+        excitation = excitation_trajectory(
+            model,
+            duration=args.duration,
+            harmonics=args.harmonics,
+            base_frequency=args.base_frequency,
+            qd_limits=args.qd_limit,
+            qdd_limits=args.qdd_limit,
+            seed=args.seed,
+        )
+    except ValueError as exc:
+        raise CliError(str(exc)) from None
+    t = excitation.times(args.rate)
+    q, qd, qdd = excitation.sample(t)
+    write_trajectory(args.out, Trajectory(model.joint_names, t, q, qd, qdd))
+    print(
+        f'wrote {args.out}: {len(t)} samples over {args.duration:g} s, '
+        f'{args.harmonics} harmonics of {excitation.base_frequency:g} Hz; '
+        f'condition number of the base regressor {excitation.condition_number:.4g} '
+        f'({time.monotonic() - t0:.1f} s)'
+    )
+    return 0
+
+
+def _add_excitation(sub) -> None:
+    s = sub.add_parser(
+        'excitation', help='an excitation trajectory CSV to record identification data with'
+    )
+    s.add_argument(
+        '--config',
+        required=True,
+        help='params file, shipped robot name, or .urdf with --root/--tip',
+    )
+    s.add_argument('--root', help='URDF: first link of the chain')
+    s.add_argument('--tip', help='URDF: last link of the chain (tool frame)')
+    s.add_argument('--out', required=True, help='CSV to write (t, q_, qd_, qdd_<joint>)')
+    s.add_argument('--duration', type=float, default=10.0, help='seconds (default 10)')
+    s.add_argument('--rate', type=float, default=100.0, help='samples per second (default 100)')
+    s.add_argument('--harmonics', type=int, default=5, help='Fourier harmonics (default 5)')
+    s.add_argument(
+        '--base-frequency', type=float, help='[Hz] lowest harmonic (default 1/duration)'
+    )
+    s.add_argument('--qd-limit', type=float, help='[rad/s | m/s] velocity limit, every joint')
+    s.add_argument(
+        '--qdd-limit', type=float, help='[rad/s² | m/s²] acceleration limit, every joint'
+    )
+    s.add_argument('--seed', type=int, default=0, help='random start of the search')
+    s.set_defaults(func=cmd_excitation)
+
+
+# ---------------------------------------------------------------------------- identify
+def _prior_model(args):
+    """The prior: a params file, a shipped name, or a ``.urdf`` with ``--root``/``--tip``.
+
+    (``.xacro`` plugs in here through a description-file loader once there is one.)
+    """
+    from .model import ModelError
+    from .model import RobotModel
+
+    path = Path(args.config)
+    if path.suffix not in ('.urdf', '.xacro'):
+        return load_model(args.config)
+    if path.suffix == '.xacro':
+        raise CliError(f'--config {path}: expand it first (xacro {path.name} > robot.urdf)')
+    if not args.root or not args.tip:
+        raise CliError(f'--config {path}: a URDF needs --root and --tip')
+    try:
+        return RobotModel.from_urdf(path.read_text(), args.root, args.tip)
+    except OSError as exc:
+        raise CliError(f'--config {path}: {exc.strerror or exc}') from None
+    except ModelError as exc:
+        raise CliError(f'--config {path}: {exc}') from None
+
+
+def _fit_table(model, result, held, validate: float) -> str:
+    """Per joint: RMS and NRMSE on the fit part and on the held-out part."""
+    beta = result.base
+    head = f"{'joint':<16} {'RMS fit':>10} {'NRMSE fit':>10}"
+    if held.count:
+        head += f" {'RMS held-out':>13} {'NRMSE held-out':>15}"
+    lines = [head]
+    held_rms, held_nrmse = (held.rms(beta), held.nrmse(beta)) if held.count else (None, None)
+    for i, name in enumerate(model.joint_names):
+        unit = 'N' if model.joints[i].is_prismatic else 'N·m'
+        row = f'{name:<16} {result.rms[i]:>10.4g} {100 * result.nrmse[i]:>8.3f} %'
+        if held.count:
+            row += f' {held_rms[i]:>13.4g} {100 * held_nrmse[i]:>13.3f} %'
+        lines.append(f'{row}  [{unit}]')
+    held_text = f', {held.count} held out (last {100 * validate:g} % of each recording)'
+    lines.append(
+        f'{result.samples} samples fitted'
+        + (held_text if held.count else '')
+        + '; NRMSE = RMS residual / range of the measured effort'
+    )
+    return '\n'.join(lines)
+
+
+def _parameter_table(result) -> str:
+    """Each base parameter: value, standard error, relative error, then its full name."""
+    lines = [f"{'value':>13} {'std. error':>11} {'rel.':>8}  base parameter"]
+    for name, value, std in zip(result.names, result.base, result.std):
+        rel = f'{100 * std / abs(value):.2g} %' if value != 0.0 else '-'
+        lines.append(f'{value:>13.6g} {std:>11.3g} {rel:>8}  {name}')
+    return '\n'.join(lines)
+
+
+def _identified_header(args, result, held) -> str:
+    data = ', '.join(Path(d).name for d in args.data)
+    text = (
+        f'identified by newton_euler identify ({result.method}) from {data}: '
+        f'{result.samples} samples, cond(Y_b) {result.condition_number:.4g}'
+    )
+    if held.count:
+        nrmse = ', '.join(f'{100 * v:.2f}' for v in held.nrmse(result.base))
+        text += f'\nheld-out NRMSE per joint [%]: {nrmse}'
+    return text
+
+
+def cmd_identify(args) -> int:
+    from .identification import base_parameters
+    from .identification import identify_from_normal_equations
+    from .identification import streaming
+    from .identification.mapreduce import MapReduceError
+    from .identification.params_file import write_params_file
+    from .identification.sources import SourceError
+
+    prior = _prior_model(args)
+    if args.plot:
+        try:
+            from . import plotting
+        except ImportError as exc:
+            raise CliError(f'--plot: {exc}') from None
+    base = base_parameters(prior, friction=not args.no_friction, armature=not args.no_armature)
+    progress = None if args.quiet else streaming.progress_printer('identify: reading')
+    try:
+        reduction, recordings, stats = streaming.reduce_recordings(
+            prior,
+            base,
+            args.data,
+            validate=args.validate,
+            topic=args.topic,
+            cutoff=args.cutoff,
+            chunk_size=args.chunk,
+            workers=args.workers,
+            scheduler=args.scheduler,
+            progress=progress,
+        )
+        result = identify_from_normal_equations(
+            prior, reduction.fit, base, method=args.method, prior_weight=args.prior_weight
+        )
+    except ImportError as exc:
+        raise CliError(f'--method {args.method}: {exc}') from None
+    except (SourceError, MapReduceError, ValueError) as exc:
+        raise CliError(str(exc)) from None
+    for path, bag in stats.items():
+        if bag.rejected or bag.out_of_order:
+            print(
+                f'{Path(path).name}: {bag.messages} messages, rejected {dict(bag.rejected)}, '
+                f'{bag.out_of_order} samples out of time order dropped',
+                file=sys.stderr,
+            )
+    print(_fit_table(prior, result, reduction.held_out, args.validate))
+    print(f'condition number of the base regressor: {result.condition_number:.4g}')
+    print(_parameter_table(result))
+    if result.model is None:
+        raise CliError(
+            f'the estimate has no physical model ({result.model_error}); try --method consistent'
+        )
+    header = _identified_header(args, result, reduction.held_out)
+    write_params_file(args.out, result.model, prior=prior, header=header)
+    print(f'wrote {args.out}', file=sys.stderr)
+    if args.plot:
+        _plot_held_out(args, prior, base, result, recordings, reduction.held_out, plotting)
+    return 0
+
+
+def _plot_held_out(args, prior, base, result, recordings, held, plotting) -> None:
+    from .identification import streaming
+
+    if not held.count:
+        raise CliError('--plot shows the held-out part: give --validate > 0')
+    t, measured, predicted = streaming.held_out_prediction(
+        prior,
+        base,
+        result.base,
+        recordings,
+        held.count,
+        topic=args.topic,
+        cutoff=args.cutoff,
+        chunk_size=args.chunk,
+    )
+    fig = plotting.plot_fit(
+        t,
+        measured,
+        predicted,
+        prior.joint_names,
+        joint_types=prior.joint_types,
+        nrmse=held.nrmse(result.base),
+        title=f'{prior.name}: identified ({result.method}) on the held-out data',
+    )
+    plotting.save_figure(fig, args.plot)
+    print(f'wrote {args.plot}', file=sys.stderr)
+
+
+def _add_identify(sub) -> None:
+    from .identification.sources import DEFAULT_CHUNK
+    from .identification.sources import DEFAULT_TOPIC
+
+    s = sub.add_parser(
+        'identify', help="identify the model's dynamic parameters from measured effort"
+    )
+    s.add_argument(
+        '--config',
+        required=True,
+        help='prior: params file, shipped robot name, or .urdf with --root/--tip',
+    )
+    s.add_argument('--root', help='URDF prior: first link of the chain')
+    s.add_argument('--tip', help='URDF prior: last link of the chain (tool frame)')
+    s.add_argument(
+        '--data',
+        required=True,
+        nargs='+',
+        help='CSV (t, q_/qd_/qdd_/effort_<joint>) or rosbag2 (folder, .mcap, .db3) files',
+    )
+    s.add_argument(
+        '--topic', default=DEFAULT_TOPIC, help=f'JointState topic of bags ({DEFAULT_TOPIC})'
+    )
+    s.add_argument(
+        '--method',
+        choices=('ols', 'wls', 'consistent'),
+        default='consistent',
+        help='consistent (default: every link a physical body, so the params file loads), '
+        'ols or wls (their estimate may have no physical model)',
+    )
+    s.add_argument(
+        '--validate',
+        type=float,
+        default=0.2,
+        help='held-out last fraction of each recording (default 0.2; 0: none)',
+    )
+    s.add_argument('--out', required=True, help='params file of the identified model to write')
+    s.add_argument('--plot', help='PNG: measured vs predicted effort on the held-out part')
+    s.add_argument('--workers', type=int, default=1, help='local worker processes (default 1)')
+    s.add_argument('--scheduler', help='Dask scheduler address (runs the chunks on the cluster)')
+    s.add_argument(
+        '--cutoff', type=float, help='[Hz] low-pass cutoff for data without qd/qdd columns'
+    )
+    s.add_argument(
+        '--prior-weight', type=float, default=0.0, help='consistent: pull towards the prior'
+    )
+    s.add_argument('--no-friction', action='store_true', help='keep the prior friction')
+    s.add_argument('--no-armature', action='store_true', help='keep the prior armature')
+    s.add_argument(
+        '--chunk', type=int, default=DEFAULT_CHUNK, help=f'samples per chunk ({DEFAULT_CHUNK})'
+    )
+    s.add_argument('--quiet', action='store_true', help='no progress on stderr')
+    s.set_defaults(func=cmd_identify)
+
+
 # ---------------------------------------------------------------------------- main
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
@@ -356,6 +628,8 @@ def build_parser() -> argparse.ArgumentParser:
     )
     s.add_argument('--out', help='file to write instead of stdout')
     s.set_defaults(func=cmd_closed_form)
+    _add_excitation(sub)
+    _add_identify(sub)
     return p
 
 
