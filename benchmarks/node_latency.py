@@ -134,6 +134,8 @@ class Bench:
         msg = self.msg
         msg.position = self.rng.uniform(-1.0, 1.0, 7).tolist()
         msg.velocity = self.rng.uniform(-0.5, 0.5, 7).tolist()
+        # measured effort: the node also runs the momentum observer (doc/effort.md)
+        msg.effort = self.rng.uniform(-5.0, 5.0, 7).tolist()
         t = time.time_ns()
         msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(t, 1_000_000_000)
         self.pubs[key].publish(msg)

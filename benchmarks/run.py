@@ -903,6 +903,12 @@ def section_node(rep: Report, quick: bool):
     node_latency.section(rep, quick=quick)
 
 
+def section_effort(rep: Report, quick: bool):
+    import effort  # benchmarks/effort.py: observer cost and collision latency
+
+    effort.section(rep, quick=quick)
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split('\n')[0])
     ap.add_argument('--worker', choices=('plain', 'startup'))
@@ -948,6 +954,7 @@ def main() -> int:
     ]
     if not args.no_node:
         sections.append(('node latency', lambda: section_node(rep, args.quick)))
+        sections.append(('measured effort', lambda: section_effort(rep, args.quick)))
     sections += [
         ('startup', lambda: section_startup(rep)),
         ('jit cost', lambda: section_jit_cost(rep)),

@@ -17,6 +17,7 @@ import math
 
 import numpy as np
 
+from . import _backend
 from . import dynamics
 from .model import ModelError
 from .model import RobotModel
@@ -91,17 +92,13 @@ class MomentumObserver:
     def _sample(self, q, qd, tau):
         """The sample as float arrays of shape (n,); ``ValueError`` naming the argument.
         (One finite sum per array instead of ``dynamics._state``: 3 us instead of 10 us.)"""
-        out = []
+        out = [np.asarray(x, dtype=float) for x in (q, qd, tau)]
         n = self.model.dof
-        for name, x in (('q', q), ('qd', qd), ('tau_measured', tau)):
-            a = np.asarray(x, dtype=float)
-            if a.shape != (n,):
-                raise ValueError(f'{name}: expected shape ({n},), got {a.shape}')
-            if not math.isfinite(a.sum()):
-                dynamics._array(self.model, name, a, batch_ok=False)  # names the joint
-                raise ValueError(f'{name}: overflow')
-            out.append(a)
-        return out
+        if all(a.shape == (n,) for a in out) and math.isfinite(sum(a.sum() for a in out)):
+            return out
+        for name, a in zip(('q', 'qd', 'tau_measured'), out):
+            dynamics._array(self.model, name, a, batch_ok=False)  # names the joint or shape
+        raise ValueError('q, qd, tau_measured: overflow')
 
     def update(self, t: float, q, qd, tau_measured) -> np.ndarray:
         """One sample at time ``t`` [s]; returns ``r`` (an estimate of ``τ_ext``, model order).
@@ -120,7 +117,8 @@ class MomentumObserver:
             h = t - self._t
             decay = np.exp(-self.gain * h)
             drive = (p - self._p) / h - 0.5 * (beta + self._beta)
-            self.residual = decay * self.residual + (1.0 - decay) * drive
+            # r + (1 − e^{−Kh}) (drive − r): the exact step, one operation fewer
+            self.residual = drive - decay * (drive - self.residual)
         self._t, self._p, self._beta = t, p, beta
         self.samples += 1
         return self.residual
@@ -150,7 +148,13 @@ def wrench_from_jacobian(j: np.ndarray, r: np.ndarray, damping: float) -> np.nda
     if damping > 0.0:
         a = j @ j.T
         a.flat[::7] += damping * damping  # + λ² 1 on the diagonal of the 6x6
-        return -np.linalg.solve(a, j @ r)
+        x = j @ r
+        jit = _backend.compiled()
+        if jit is None:
+            return -np.linalg.solve(a, x)
+        # the kernels' L D Lᵀ solve (a is positive definite): ~1 us against numpy's ~10 us
+        jit.ldl_solve(a, x)
+        return -x
     u, s, vt = np.linalg.svd(j, full_matrices=False)
     keep = s > 1e-12 * max(s[0], 1.0)
     inv = np.where(keep, 1.0 / np.where(keep, s, 1.0), 0.0)

@@ -24,14 +24,15 @@ import numpy as np
 
 from .inputs import stamp_ok
 from .report import clip
+from .. import dynamics
 from .. import inertia as _inertia
 from ..identification.payload import identify_payload
 from ..identification.payload import PayloadError
 from ..identification.payload import PayloadEstimate
 from ..model import ModelError
 from ..model import RobotModel
-from ..observer import external_wrench
 from ..observer import MomentumObserver
+from ..observer import wrench_from_jacobian
 
 __all__ = [
     'EffortEstimate',
@@ -213,7 +214,8 @@ class EffortPipeline:
             self.collisions += 1
             self.last_collision = t
         self.max_ratio = top
-        wrench = external_wrench(self.model, q, r, damping=self.settings.damping)
+        jacobian = dynamics.jacobian(self.model, q, frame='tool')
+        wrench = wrench_from_jacobian(jacobian, r, self.settings.damping)
         if not (math.isfinite(top) and math.isfinite(float(wrench.sum()))):
             return None
         self.note = 'running'
