@@ -1,5 +1,6 @@
 #!/usr/bin/env python3
-"""Measured-effort figures (doc/effort.md): observer cost per message and collision latency.
+"""
+Measured-effort figures (doc/effort.md): observer cost per message and collision latency.
 
 * cost: :class:`MomentumObserver.update` alone, the tip wrench, and everything the node adds
   per JointState with effort (:meth:`EffortPipeline.update`: observer, wrench, collision,
@@ -155,7 +156,7 @@ def latency(cycles: int = 5) -> dict:
 
 
 def section(rep, quick: bool = False) -> None:
-    """The ``make bench`` section (``rep``: benchmarks/run.py's Report)."""
+    """Add the ``make bench`` section to ``rep`` (benchmarks/run.py's Report)."""
     c = cost(5 if quick else 15)
     rep.add(
         '## Measured effort (benchmarks/effort.py)',

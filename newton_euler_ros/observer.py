@@ -1,4 +1,5 @@
-"""External joint torques and the tip wrench from measured joint effort.
+"""
+External joint torques and the tip wrench from measured joint effort.
 
 :class:`MomentumObserver` is the generalized-momentum observer (De Luca and Mattone). With
 ``p = M(q) q̇`` and the dynamics ``M q̈ + C q̇ + G + F = τ_m + τ_ext`` (``τ_m``: the measured
@@ -41,7 +42,8 @@ def observer_gain(model: RobotModel, gain) -> np.ndarray:
 
 
 class MomentumObserver:
-    """The generalized-momentum observer of one model (see the module docstring).
+    """
+    The generalized-momentum observer of one model (see the module docstring).
 
     ``update(t, q, qd, tau_measured)`` takes one sample (times in seconds, strictly
     increasing, any spacing) and returns ``r``. Between two samples ``ṗ`` is the secant
@@ -71,7 +73,7 @@ class MomentumObserver:
 
     @property
     def started(self) -> bool:
-        """True once a sample started the integral."""
+        """Tell whether a sample started the integral."""
         return self._t is not None
 
     @property
@@ -90,8 +92,11 @@ class MomentumObserver:
         return p, beta
 
     def _sample(self, q, qd, tau):
-        """The sample as float arrays of shape (n,); ``ValueError`` naming the argument.
-        (One finite sum per array instead of ``dynamics._state``: 3 us instead of 10 us.)"""
+        """
+        Return the sample as float arrays of shape (n,); ``ValueError`` naming the argument.
+
+        (One finite sum per array instead of ``dynamics._state``: 3 us instead of 10 us.)
+        """
         out = [np.asarray(x, dtype=float) for x in (q, qd, tau)]
         n = self.model.dof
         if all(a.shape == (n,) for a in out) and math.isfinite(sum(a.sum() for a in out)):
@@ -101,10 +106,11 @@ class MomentumObserver:
         raise ValueError('q, qd, tau_measured: overflow')
 
     def update(self, t: float, q, qd, tau_measured) -> np.ndarray:
-        """One sample at time ``t`` [s]; returns ``r`` (an estimate of ``τ_ext``, model order).
+        """
+        One sample at time ``t`` [s]; returns ``r`` (an estimate of ``τ_ext``, model order).
 
-        Raises ``ValueError`` for a time that does not increase, wrong shapes or non-finite
-        values (nothing changes then).
+        Raises ``ValueError`` for a time that does not increase, wrong shapes or non-finite values
+        (nothing changes then).
         """
         t = float(t)
         if not math.isfinite(t):
@@ -125,7 +131,8 @@ class MomentumObserver:
 
 
 def external_wrench(model: RobotModel, q, r, *, damping: float = 0.0) -> np.ndarray:
-    """The wrench ``[f; n]`` (6,) the end effector exerts on the environment, from ``τ_ext``.
+    """
+    Return the wrench ``[f; n]`` the end effector exerts on the environment, from ``τ_ext``.
 
     Tool frame, moment about the tool origin: the convention of ``contact=`` and of the node's
     ``~/contact_wrench``, for which ``τ = … + Jᵀ F``; the environment then acts on the robot

@@ -1,15 +1,16 @@
-"""Payload estimation from measured effort: mass, centre of mass and inertia of a tool load.
+"""
+Payload estimation from measured effort: mass, centre of mass and inertia of a tool load.
 
-The payload is a rigid body fixed to the tool frame. Its torque is linear in its 10
-parameters ``π_T = [m, m·c, I_T]`` (centre of mass ``c`` and inertia ``I_T`` about the tool
-origin, tool axes): it is the last link's block of :func:`~.regressor.regressor` (parameters
-in frame {n}) times the fixed map :func:`tool_to_link` from ``π_T`` to frame {n}. With the
-arm's own model (links, friction, armature; no payload, no contact) taken out of the measured
-effort, a least-squares fit gives ``π_T``; doc/effort.md, "Payload".
+The payload is a rigid body fixed to the tool frame. Its torque is linear in its 10 parameters
+``π_T = [m, m·c, I_T]`` (centre of mass ``c`` and inertia ``I_T`` about the tool origin, tool
+axes): it is the last link's block of :func:`~.regressor.regressor` (parameters in frame {n}) times
+the fixed map :func:`tool_to_link` from ``π_T`` to frame {n}. With the arm's own model (links,
+friction, armature; no payload, no contact) taken out of the measured effort, a least-squares fit
+gives ``π_T``; doc/effort.md, "Payload".
 
-Static poses only excite gravity, so they give the mass and the centre of mass (4
-parameters) and need at least :data:`MIN_ORIENTATIONS` distinct directions of gravity in the
-tool frame; a motion that also excites the rotational inertia gives all 10.
+Static poses only excite gravity, so they give the mass and the centre of mass (4 parameters) and
+need at least :data:`MIN_ORIENTATIONS` distinct directions of gravity in the tool frame; a motion
+that also excites the rotational inertia gives all 10.
 """
 
 from __future__ import annotations
@@ -57,7 +58,8 @@ class PayloadError(ValueError):
 
 @dataclass(frozen=True, eq=False)
 class PayloadEstimate:
-    """An estimated payload (tool frame) with standard errors.
+    """
+    An estimated payload (tool frame) with standard errors.
 
     ``inertia`` is about the centre of mass (zeros: a point mass, when ``inertia_estimated``
     is False); ``inertia_std`` has the entries ``xx, xy, yy, xz, yz, zz`` (``None`` then).
@@ -107,8 +109,11 @@ def _tensor(six) -> np.ndarray:
 
 
 def _tool_to_link_vector(model: RobotModel, pi_tool: np.ndarray) -> np.ndarray:
-    """``π`` in frame {n} about its origin of a body with ``π_T`` in the tool frame:
-    ``h = R h_T + m p``, ``I_O = R I_T Rᵀ − m [p]×² − [p]×[R h_T]× − [R h_T]×[p]×``."""
+    """
+    Return ``π`` in frame {n} about its origin of a body with ``π_T`` in the tool frame.
+
+    ``h = R h_T + m p``, ``I_O = R I_T Rᵀ − m [p]×² − [p]×[R h_T]× − [R h_T]×[p]×``.
+    """
     r, p = model.tool_rotation, model.tool_translation
     m = pi_tool[0]
     rh = r @ pi_tool[1:4]
@@ -118,7 +123,7 @@ def _tool_to_link_vector(model: RobotModel, pi_tool: np.ndarray) -> np.ndarray:
 
 
 def tool_to_link(model: RobotModel) -> np.ndarray:
-    """The 10×10 matrix ``A`` with ``π_n = A π_T`` (the map is linear in ``π_T``)."""
+    """Return the 10×10 matrix ``A`` with ``π_n = A π_T`` (the map is linear in ``π_T``)."""
     return np.column_stack([_tool_to_link_vector(model, e) for e in np.eye(10)])
 
 
@@ -127,7 +132,7 @@ def _arm(model: RobotModel) -> RobotModel:
 
 
 def _payload_rows(model: RobotModel, samples) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Normal equations ``(YᵀY, Yᵀy, yᵀy)`` of the payload parameters over all samples."""
+    """Sum the normal equations ``(YᵀY, Yᵀy, yᵀy)`` of the payload parameters."""
     arm = _arm(model)
     n = model.dof
     a = tool_to_link(model)
@@ -173,7 +178,7 @@ def _body(pi: np.ndarray) -> np.ndarray:
 
 
 def _propagate(pi: np.ndarray, cov: np.ndarray) -> np.ndarray:
-    """Standard errors of :func:`_body` (first order, central-difference Jacobian)."""
+    """Return the standard errors of :func:`_body` (first order, central differences)."""
     k = pi.size
     jac = np.zeros((10, k))
     for j in range(k):
@@ -191,8 +196,11 @@ def _full(pi: np.ndarray) -> np.ndarray:
 
 
 def _fit(gram, moment, square, rows: int, k: int) -> tuple[np.ndarray, np.ndarray, float]:
-    """``(π, its standard errors as [m, c, six(I_C)], residual sum of squares)`` of the first
-    ``k`` parameters."""
+    """
+    Fit the first ``k`` parameters.
+
+    Returns ``(π, its standard errors as [m, c, six(I_C)], residual sum of squares)``.
+    """
     g, b = gram[:k, :k], moment[:k]
     pi = np.linalg.solve(g, b)
     residual = max(square - 2.0 * b @ pi + pi @ g @ pi, 0.0)
@@ -209,8 +217,11 @@ def _inertia_determined(pi: np.ndarray, std: np.ndarray) -> bool:
 
 
 def identify_payload(model: RobotModel, samples, *, inertia='auto') -> PayloadEstimate:
-    """Estimate the payload from ``samples`` (:class:`~.normal.Samples` or a mapping with
-    ``t, q, qd, qdd, effort``; static poses: ``qd = qdd = 0``).
+    """
+    Estimate the payload from ``samples``.
+
+    ``samples``: :class:`~.normal.Samples` or a mapping with ``t, q, qd, qdd, effort``
+    (static poses: ``qd = qdd = 0``).
 
     ``model``: the arm (its payload and contact wrench are ignored; its friction and armature
     are used). ``inertia``: ``'auto'`` (estimate it when the motion excites it), ``True`` or

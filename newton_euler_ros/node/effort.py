@@ -1,11 +1,12 @@
-"""What the node does with measured effort, without ROS: :class:`EffortPipeline`.
+"""
+What the node does with measured effort, without ROS: :class:`EffortPipeline`.
 
-Per JointState that carries ``effort`` for every model joint (after the joint-state merger
-accepted it): the momentum observer (:class:`~newton_euler_ros.observer.MomentumObserver`)
-gives ``r`` (external torques), :func:`~newton_euler_ros.observer.external_wrench` the tip
-wrench, and ``collision`` is true while any ``|r_i|`` exceeds its threshold, false again once
-every ``|r_i|`` is below half of it (hysteresis). The last ``payload_estimation.window``
-seconds of samples are kept for :meth:`EffortPipeline.estimate_payload`.
+Per JointState that carries ``effort`` for every model joint (after the joint-state merger accepted
+it): the momentum observer (:class:`~newton_euler_ros.observer.MomentumObserver`) gives ``r``
+(external torques), :func:`~newton_euler_ros.observer.external_wrench` the tip wrench, and
+``collision`` is true while any ``|r_i|`` exceeds its threshold, false again once every ``|r_i|``
+is below half of it (hysteresis). The last ``payload_estimation.window`` seconds of samples are
+kept for :meth:`EffortPipeline.estimate_payload`.
 
 Reset rules (each leaves a note in the diagnostics): a gap between two samples longer than
 ``state_timeout``, a non-finite effort of a model joint, a new model, a change of the time base
@@ -64,8 +65,12 @@ class EffortEstimate:
 
 
 def effort_thresholds(model: RobotModel, values: Sequence[float]) -> np.ndarray:
-    """Collision thresholds per joint: ``values`` (one per joint, each > 0) or, when empty,
-    10 % of the effort limit (2.0 where the limit is unknown)."""
+    """
+    Return the collision thresholds per joint.
+
+    ``values`` (one per joint, each > 0) or, when empty, 10 % of the effort limit (2.0 where
+    the limit is unknown).
+    """
     if len(values) == 0:
         limits = model.effort_limits
         return np.where(np.isfinite(limits), THRESHOLD_FRACTION * limits, DEFAULT_THRESHOLD)
@@ -81,8 +86,12 @@ def effort_thresholds(model: RobotModel, values: Sequence[float]) -> np.ndarray:
 
 
 def payload_parameters(estimate: PayloadEstimate) -> dict[str, Any]:
-    """The ``payload.*`` parameters of an estimate (inertia entries ``[Ixx, Iyy, Izz, Ixy,
-    Ixz, Iyz]``; a point mass when the inertia was not estimated)."""
+    """
+    Return the ``payload.*`` parameters of an estimate.
+
+    Inertia entries ``[Ixx, Iyy, Izz, Ixy, Ixz, Iyz]``; a point mass when the inertia was not
+    estimated.
+    """
     return {
         'payload.mass': float(estimate.mass),
         'payload.com': [float(x) for x in estimate.com],
@@ -109,7 +118,7 @@ class EffortPipeline:
             effort_thresholds(model, settings.threshold)
 
     def configure(self, model: RobotModel | None, settings) -> None:
-        """New settings (same model: the observer keeps running unless its gain changed)."""
+        """Take new settings (same model: the observer keeps running unless its gain changed)."""
         old = getattr(self, 'settings', None)
         self.settings = settings
         self.enabled = settings.enabled
@@ -126,7 +135,7 @@ class EffortPipeline:
             self._clear('model or gain changed' if old is not None else 'waiting for effort')
 
     def set_model(self, model: RobotModel) -> None:
-        """A new model: the observer restarts (its momentum belongs to the old one)."""
+        """Take a new model: the observer restarts (its momentum belongs to the old one)."""
         self.model = None
         self.configure(model, self.settings)
         self.note = 'reset: model changed'
@@ -140,8 +149,12 @@ class EffortPipeline:
         self.note = note
 
     def reset(self, reason: str) -> None:
-        """Re-zero the observer (service, gap, NaN effort); the payload window is kept only
-        for the service (a re-zeroed sensor bias does not change the arm's motion)."""
+        """
+        Re-zero the observer (service, gap, NaN effort).
+
+        The payload window is kept only for the service (a re-zeroed sensor bias does not
+        change the arm's motion).
+        """
         if self.observer is None:
             return
         keep = list(self.window) if reason == 'service' else []
@@ -151,7 +164,7 @@ class EffortPipeline:
 
     # -- per message
     def _efforts(self, names: Sequence[str], effort: Sequence[float]) -> np.ndarray | None:
-        """The effort of every model joint in model order, ``None`` if the message lacks one."""
+        """Return the effort of every model joint (model order); ``None`` if one is missing."""
         if len(effort) == 0 or len(effort) != len(names):
             return None
         key = tuple(names)
@@ -168,8 +181,11 @@ class EffortPipeline:
         return np.asarray(effort, dtype=float)[rows]
 
     def update(self, names, effort, q, qd, stamp: float, now: float) -> EffortEstimate | None:
-        """One accepted joint state (``q``, ``qd``: the merged state, model order). Returns the
-        estimate to publish, or ``None`` (disabled, no effort, first sample, reset)."""
+        """
+        One accepted joint state (``q``, ``qd``: the merged state, model order).
+
+        Returns the estimate to publish, or ``None`` (disabled, no effort, first sample, reset).
+        """
         if not self.enabled or self.observer is None:
             return None
         tau = self._efforts(names, effort)
@@ -224,7 +240,7 @@ class EffortPipeline:
 
     # -- payload
     def estimate_payload(self) -> PayloadEstimate:
-        """The payload from the window; :class:`PayloadError` with the reason otherwise."""
+        """Estimate the payload from the window (:class:`PayloadError` with the reason)."""
         if self.model is None:
             raise PayloadError('no model yet')
         if len(self.window) < 3:

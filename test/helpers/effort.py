@@ -1,4 +1,5 @@
-"""Measured-effort test data: our own exact dynamics and a MuJoCo simulation of the same arm.
+"""
+Measured-effort test data: our own exact dynamics and a MuJoCo simulation of the same arm.
 
 * :func:`sine_motion` -- a smooth joint motion with its exact derivatives; with
   :func:`exact_effort` the effort of that motion from our inverse dynamics (optionally with a
@@ -9,8 +10,8 @@
   the motion goes on. The measured effort is the joint torque MuJoCo applied. No damping,
   friction loss, armature or contacts; the simulator never calls this library.
 
-Wrenches follow Craig's contact convention: what the END EFFECTOR EXERTS on the environment,
-tool frame, moment about the tool origin; the environment acts on the robot with its negative.
+Wrenches follow Craig's contact convention: what the END EFFECTOR EXERTS on the environment, tool
+frame, moment about the tool origin; the environment acts on the robot with its negative.
 """
 
 from __future__ import annotations
@@ -54,9 +55,12 @@ def exact_effort(model, q, qd, qdd, t, t_step=np.inf, force=STEP_FORCE, torque=S
 
 
 def mujoco_ready(model):
-    """``model`` as MuJoCo accepts it, and still the same robot for both: every inertia
-    made positive definite and satisfying the triangle inequality (shipped tables violate it,
-    e.g. puma560 link 3), massless links 1 µg, no friction. Returns a new RobotModel."""
+    """
+    Return ``model`` as MuJoCo accepts it, still the same robot for both.
+
+    Every inertia made positive definite and satisfying the triangle inequality (shipped
+    tables violate it, e.g. puma560 link 3), massless links 1 µg, no friction.
+    """
     joints = []
     for j in model.joints:
         w, v = np.linalg.eigh(j.inertia)
@@ -117,8 +121,11 @@ def simulate(
     force=STEP_FORCE,
     torque=STEP_TORQUE,
 ):
-    """MuJoCo run (see the module docstring); samples at ``rate`` [Hz]:
-    ``(t, q, qd, effort)`` arrays. ``model`` must be :func:`mujoco_ready`."""
+    """
+    Run MuJoCo (see the module docstring); samples at ``rate`` [Hz]: ``(t, q, qd, effort)`` arrays.
+
+    ``model`` must be :func:`mujoco_ready`.
+    """
     import mujoco
 
     mm = mujoco.MjModel.from_xml_string(mjcf(model, 1.0 / (rate * substeps)))

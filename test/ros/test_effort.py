@@ -1,5 +1,8 @@
-"""Measured effort over real DDS: ~/collision after a tip-wrench step, ~/external_wrench,
-~/reset_external_torque and ~/estimate_payload (parameters set through the node's own path).
+"""
+Measured effort over real DDS.
+
+~/collision after a tip-wrench step, ~/external_wrench, ~/reset_external_torque and
+~/estimate_payload (parameters set through the node's own path).
 
 The probe publishes a Panda motion at 1 kHz with the exact effort of our inverse dynamics
 (stamps = the motion's times, each message sent when the wall clock reaches its stamp).
@@ -75,8 +78,11 @@ def _message(q, qd, effort, stamp):
 
 
 def _play(probe, name, q, qd, effort, start):
-    """Publish sample k when the wall clock reaches ``start + k / RATE`` (its stamp), from a
-    thread, while the probe spins here (arrival times are taken in its callbacks)."""
+    """
+    Publish sample k when the wall clock reaches ``start + k / RATE`` (its stamp).
+
+    From a thread, while the probe spins here (arrival times are taken in its callbacks).
+    """
     pub = probe.publisher(f'/{name}/joint_states', JointState)
     messages = [_message(q[k], qd[k], effort[k], start + k / RATE) for k in range(len(q))]
 
@@ -95,9 +101,12 @@ def _play(probe, name, q, qd, effort, start):
 
 
 def test_collision_after_a_tip_wrench_step_and_the_wrench_over_dds():
-    """The flag turns true within 10 ms of stamps after the first contact sample; the
-    wall-clock latency (to its arrival here) is printed, its target is checked by make bench
-    (benchmarks/effort.py: this machine's load must not fail a functional test)."""
+    """
+    Check that the flag turns true within 10 ms of stamps after the first contact sample.
+
+    The wall-clock latency (to its arrival here) is printed, its target is checked by make
+    bench (benchmarks/effort.py: this machine's load must not fail a functional test).
+    """
     # thresholds 1 N·m: the step's |τ_ext| reaches 4-13x that, free motion stays below 1e-3
     name, proc, probe = _start('external_torque.threshold:=[1.0,1.0,1.0,1.0,1.0,1.0,1.0]')
     try:

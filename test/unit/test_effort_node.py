@@ -1,5 +1,8 @@
-"""The node's measured-effort pipeline without ROS (newton_euler_ros.node.effort via the logic):
-observer per message, collision hysteresis, reset rules, settings, payload service logic."""
+"""
+The node's measured-effort pipeline without ROS (newton_euler_ros.node.effort via the logic).
+
+Observer per message, collision hysteresis, reset rules, settings, payload service logic.
+"""
 
 from helpers import CONFIG_DIR
 from helpers import load

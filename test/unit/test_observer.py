@@ -1,8 +1,9 @@
-"""The momentum observer and the tip-wrench estimate against exact and simulated effort.
+"""
+The momentum observer and the tip-wrench estimate against exact and simulated effort.
 
-Exact effort: our inverse dynamics of an analytic motion (the observer must then see only its
-own discretisation error). Simulated effort: MuJoCo integrating the same arm, a tip wrench
-applied through ``xfrc_applied`` (:mod:`helpers.effort`).
+Exact effort: our inverse dynamics of an analytic motion (the observer must then see only its own
+discretisation error). Simulated effort: MuJoCo integrating the same arm, a tip wrench applied
+through ``xfrc_applied`` (:mod:`helpers.effort`).
 """
 
 from helpers import load

@@ -37,8 +37,12 @@ def _static_samples(arm, truth, seed, poses=6, hold=0.5):
 
 
 def _excitation(arm, truth, seed, duration=10.0):
-    """Five harmonics of 0.1 Hz per joint; the accelerations differentiated from qd (as the
-    node does), the effort from the exact ones."""
+    """
+    Return samples of five harmonics of 0.1 Hz per joint.
+
+    The accelerations differentiated from qd (as the node does), the effort from the exact
+    ones.
+    """
     rng = np.random.default_rng(7)
     t = np.arange(0.0, duration, 1.0 / RATE)[:, None]
     q = np.zeros((t.size, arm.dof)) + rng.uniform(-0.5, 0.5, arm.dof)

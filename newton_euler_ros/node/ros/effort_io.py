@@ -1,4 +1,5 @@
-"""The ROS side of the measured-effort pipeline (:mod:`newton_euler_ros.node.effort`).
+"""
+The ROS side of the measured-effort pipeline (:mod:`newton_euler_ros.node.effort`).
 
 Publishers ``~/external_torque`` (JointState, effort = r), ``~/external_wrench``
 (WrenchStamped in the contact frame), ``~/collision`` (Bool), and the Trigger services
@@ -47,7 +48,7 @@ class EffortIO:
         self.pubs, self.services = {}, []
 
     def publish(self, estimate, stamp) -> None:
-        """The three messages of one estimate (``stamp``: the input's header stamp)."""
+        """Publish the three messages of one estimate (``stamp``: the input's header stamp)."""
         logic = self.core.logic
         js = JointState()
         js.header.stamp = stamp
