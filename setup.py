@@ -24,7 +24,7 @@ setup(
         'plot': ['matplotlib'],
         'bag': ['rosbags'],
         'dask': ['dask[distributed]'],
-        'test': ['pytest', 'hypothesis', 'pin'],
+        'test': ['pytest', 'hypothesis', 'pin', 'mujoco'],
     },
     zip_safe=True,
     maintainer='newton_euler_ros maintainers',
