@@ -504,6 +504,9 @@ class FakeNode:
     def create_timer(self, period, cb):
         return object()
 
+    def create_service(self, srv_type, name, cb):
+        return object()
+
 
 @pytest.fixture(scope='module')
 def ros_msgs():
