@@ -204,7 +204,9 @@ class EffortPipeline:
                 self.reset('time base changed (stamped / unstamped)')
             elif gap > self.settings.state_timeout:
                 self.reset(f'gap of {gap:.3g} s > state_timeout')
-            elif not gap > 0.0:
+            elif gap < 0.0:  # a restarted source (the merger accepts it once stale)
+                self.reset(f'time went back by {-gap:.3g} s')
+            elif gap == 0.0:
                 return None  # the same instant again: nothing to integrate
         self._stamped = stamped
         r = obs.update(t, q, qd, tau)

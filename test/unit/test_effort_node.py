@@ -97,6 +97,13 @@ def test_reset_rules():
     bad[3] = np.nan
     logic.on_joint_state(NAMES, q1[0], qd1[0], later + 0.001, later + 0.001, effort=bad)
     assert logic.effort_estimate is None and 'panda_joint4' in eff.note
+    # the same stamp again: nothing to integrate; an earlier one (unstamped now): reset
+    eff.update(NAMES, e1[0], q1[0], qd1[0], later + 0.002, 0.0)
+    eff.update(NAMES, e1[0], q1[0], qd1[0], later + 0.003, 0.0)
+    assert eff.update(NAMES, e1[0], q1[0], qd1[0], later + 0.003, 0.0) is None
+    assert eff.observer.samples == 2
+    eff.update(NAMES, e1[0], q1[0], qd1[0], later + 0.001, 0.0)
+    assert 'time went back' in eff.note and not eff.observer.samples > 1
     # the service keeps the payload window, a model change starts everything over
     feed(logic, t + 2.0, q, qd, effort)
     kept = len(eff.window)
