@@ -4,7 +4,8 @@ Measured-effort figures (doc/effort.md): observer cost per message and collision
 
 * cost: :class:`MomentumObserver.update` alone, the tip wrench, and everything the node adds
   per JointState with effort (:meth:`EffortPipeline.update`: observer, wrench, collision,
-  payload window) on the Panda; median over interleaved rounds of a best-of-3.
+  payload window) on the Panda; median over interleaved rounds of the best of 25 blocks of
+  20 calls.
 * latency: the node (subprocess, K = 100 1/s, thresholds 1 N·m) fed a 1 kHz Panda motion
   with exact effort, a 20 N / 2 N·m tip wrench switched on and off five times; the time from
   the stamp of the first contact sample to the arrival of the first ``~/collision`` true.
@@ -33,8 +34,14 @@ LATENCY_TARGET_MS = 10.0
 RATE = 1000.0
 
 
-def _best(f, number: int) -> float:
-    return min(timeit.repeat(f, number=number, repeat=3)) / number
+def _best(f, number: int = 20, repeat: int = 25) -> float:
+    """
+    Return the best of ``repeat`` blocks of ``number`` calls [s per call].
+
+    Blocks of ~1 ms, shorter than a scheduler time slice, so that the best block is one no
+    other process interrupted.
+    """
+    return min(timeit.repeat(f, number=number, repeat=repeat)) / number
 
 
 def cost(rounds: int = 15) -> dict:
@@ -73,7 +80,7 @@ def cost(rounds: int = 15) -> dict:
     times = {k: [] for k in cases}
     for _ in range(rounds):
         for k, f in cases.items():
-            times[k].append(_best(f, 200) * 1e6)
+            times[k].append(_best(f) * 1e6)
     return {k: float(np.median(v)) for k, v in times.items()}
 
 

@@ -61,6 +61,7 @@ class MomentumObserver:
     def __init__(self, model: RobotModel, gain):
         self.model = model
         self.gain = observer_gain(model, gain)
+        self._neg_gain = -self.gain
         self.reset()
 
     def reset(self) -> None:
@@ -95,15 +96,16 @@ class MomentumObserver:
         """
         Return the sample as float arrays of shape (n,); ``ValueError`` naming the argument.
 
-        (One finite sum per array instead of ``dynamics._state``: 3 us instead of 10 us.)
+        Only ``tau`` is checked for finite values here: the dynamics functions check ``q`` and
+        ``qd`` themselves (their compiled entries; a full ``dynamics._state`` costs 10 us).
         """
         out = [np.asarray(x, dtype=float) for x in (q, qd, tau)]
         n = self.model.dof
-        if all(a.shape == (n,) for a in out) and math.isfinite(sum(a.sum() for a in out)):
+        if out[0].shape == out[1].shape == out[2].shape == (n,) and math.isfinite(out[2].sum()):
             return out
         for name, a in zip(('q', 'qd', 'tau_measured'), out):
             dynamics._array(self.model, name, a, batch_ok=False)  # names the joint or shape
-        raise ValueError('q, qd, tau_measured: overflow')
+        raise ValueError('tau_measured: overflow')
 
     def update(self, t: float, q, qd, tau_measured) -> np.ndarray:
         """
@@ -121,8 +123,8 @@ class MomentumObserver:
         p, beta = self.momentum_terms(q, qd, tau)
         if self._t is not None:
             h = t - self._t
-            decay = np.exp(-self.gain * h)
-            drive = (p - self._p) / h - 0.5 * (beta + self._beta)
+            decay = np.exp(self._neg_gain * h)
+            drive = (p - self._p) * (1.0 / h) - 0.5 * (beta + self._beta)
             # r + (1 − e^{−Kh}) (drive − r): the exact step, one operation fewer
             self.residual = drive - decay * (drive - self.residual)
         self._t, self._p, self._beta = t, p, beta
