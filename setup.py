@@ -24,6 +24,7 @@ setup(
         'plot': ['matplotlib'],
         'bag': ['rosbags'],
         'dask': ['dask[distributed]'],
+        'identification': ['scipy', 'cvxpy', 'clarabel'],
         'test': ['pytest', 'hypothesis', 'pin', 'mujoco'],
     },
     zip_safe=True,

@@ -493,6 +493,119 @@ def jacobian(K, c, s, q, qd, frames, J, Jdot):
             Jdot[5][i] = dz[2]
 
 
+def link_motions(K, c, s, q, qd, qdd, ext):
+    """The outward iterations of :func:`rnea` alone: ``(ω, ω̇, v̇)`` of every link in its
+    own frame {i} (9 values per link), with gravity as the base acceleration ``−g``."""
+    n = len(q)
+    wx = 0.0 * ext[G_X]
+    wy = wx
+    wz = wx
+    dwx = wx
+    dwy = wx
+    dwz = wx
+    ax = -ext[G_X]
+    ay = -ext[G_Y]
+    az = -ext[G_Z]
+    motions = []
+    for i in range(n):
+        k = K[i]
+        pr = k[PRISMATIC] > 0.5
+        px, py, pz = origin(k, q[i], pr)
+        t1 = cross(dwx, dwy, dwz, px, py, pz)
+        t2 = cross(wx, wy, wz, px, py, pz)
+        t3 = cross(wx, wy, wz, t2[0], t2[1], t2[2])
+        ax, ay, az = rot_t(
+            k, c[i], s[i], pr, t1[0] + t3[0] + ax, t1[1] + t3[1] + ay, t1[2] + t3[2] + az
+        )
+        rwx, rwy, rwz = rot_t(k, c[i], s[i], pr, wx, wy, wz)
+        rdx, rdy, rdz = rot_t(k, c[i], s[i], pr, dwx, dwy, dwz)
+        if pr:
+            wx, wy, wz = rwx, rwy, rwz
+            dwx, dwy, dwz = rdx, rdy, rdz
+            ax = ax + 2.0 * wy * qd[i]
+            ay = ay - 2.0 * wx * qd[i]
+            az = az + qdd[i]
+        else:
+            wx, wy, wz = rwx, rwy, rwz + qd[i]
+            dwx = rdx + rwy * qd[i]
+            dwy = rdy - rwx * qd[i]
+            dwz = rdz + qdd[i]
+        motions.append((wx, wy, wz, dwx, dwy, dwz, ax, ay, az))
+    return motions
+
+
+def unit_inertia_times(p, x, y, z):
+    """``E v`` for the unit inertia tensor ``E`` of link parameter ``p`` (P_IXX..P_IZZ)."""
+    o = 0.0 * x
+    if p == P_IXX:
+        return x, o, o
+    if p == P_IXY:
+        return y, x, o
+    if p == P_IYY:
+        return o, y, o
+    if p == P_IXZ:
+        return z, o, x
+    if p == P_IYZ:
+        return o, z, y
+    return o, o, z
+
+
+def body_regressor_column(p, wx, wy, wz, dwx, dwy, dwz, ax, ay, az):
+    """The wrench ``(f, n)`` about the origin of {i}, axes of {i}, per unit of link parameter
+    ``p``: Newton-Euler about the origin, ``f = m v̇ + ω̇ × h + ω × (ω × h)``,
+    ``n = I_o ω̇ + ω × I_o ω + h × v̇`` with ``h = m·c`` (doc/identification.md)."""
+    o = 0.0 * wx
+    if p == P_M:
+        return ax, ay, az, o, o, o
+    if p <= P_MCZ:
+        ex = 1.0 if p == P_MCX else 0.0
+        ey = 1.0 if p == P_MCY else 0.0
+        ez = 1.0 if p == P_MCZ else 0.0
+        u1 = cross(dwx, dwy, dwz, ex, ey, ez)
+        u2 = cross(wx, wy, wz, ex, ey, ez)
+        u3 = cross(wx, wy, wz, u2[0], u2[1], u2[2])
+        m = cross(ex, ey, ez, ax, ay, az)
+        return u1[0] + u3[0], u1[1] + u3[1], u1[2] + u3[2], m[0], m[1], m[2]
+    ew = unit_inertia_times(p, wx, wy, wz)
+    edw = unit_inertia_times(p, dwx, dwy, dwz)
+    g = cross(wx, wy, wz, ew[0], ew[1], ew[2])
+    return o, o, o, edw[0] + g[0], edw[1] + g[1], edw[2] + g[2]
+
+
+def regressor(K, c, s, q, qd, qdd, ext, Y):
+    """Link part of the joint-torque regressor: ``Y[i][LINK_PARAMETERS·j + p] = ∂τ_i/∂π_jp``.
+
+    ``τ`` of :func:`rnea` (gravity from ``ext``; the contact entries of ``ext`` are not used,
+    they are not linear in the link parameters) equals ``Y π`` for the link parameters ``π``
+    (P_M..P_IZZ per link). Each link's body regressor is carried inwards with the inward
+    iteration transforms ``f = R f``, ``n = R n + P × R f``. ``Y`` must be zero on entry
+    (entries with ``i > j`` are not written).
+    """
+    n = len(q)
+    motions = link_motions(K, c, s, q, qd, qdd, ext)
+    for j in range(n):
+        wx, wy, wz, dwx, dwy, dwz, ax, ay, az = motions[j]
+        for p in range(LINK_PARAMETERS):
+            f0, f1, f2, n0, n1, n2 = body_regressor_column(
+                p, wx, wy, wz, dwx, dwy, dwz, ax, ay, az
+            )
+            col = LINK_PARAMETERS * j + p
+            for b in range(j + 1):
+                i = j - b
+                k = K[i]
+                pr = k[PRISMATIC] > 0.5
+                Y[i][col] = f2 if pr else n2
+                if i > 0:  # carry into frame i-1
+                    rf = rot(k, c[i], s[i], pr, f0, f1, f2)
+                    rn = rot(k, c[i], s[i], pr, n0, n1, n2)
+                    px, py, pz = origin(k, q[i], pr)
+                    pxf = cross(px, py, pz, rf[0], rf[1], rf[2])
+                    f0, f1, f2 = rf
+                    n0 = rn[0] + pxf[0]
+                    n1 = rn[1] + pxf[1]
+                    n2 = rn[2] + pxf[2]
+
+
 def ldl_solve(M, x):
     """Solve ``M x = b`` in place (``b`` given in ``x``) for a symmetric positive definite ``M``.
 
@@ -535,7 +648,8 @@ def forward_dynamics(K, c, s, q, qd, zero, tau, ext, M, qdd):
 
 
 def kinetic_energy(K, c, s, q, qd):
-    """``½ Θ̇ᵀ M Θ̇`` as ``Σ ½ (m |v_C|² + ωᵀ I ω)`` over the links: one outward pass (O(n))."""
+    """``½ Θ̇ᵀ M Θ̇`` as ``Σ ½ (m |v_C|² + ωᵀ I ω + armature θ̇²)`` over the links: one outward
+    pass (O(n))."""
     n = len(q)
     wx = 0.0 * qd[0]
     wy = wx
@@ -562,7 +676,8 @@ def kinetic_energy(K, c, s, q, qd):
         cz = vz + u[2]
         iw = inertia_times(k, wx, wy, wz)
         rot_e = wx * iw[0] + wy * iw[1] + wz * iw[2]
-        e = e + 0.5 * (k[MASS] * (cx * cx + cy * cy + cz * cz) + rot_e)
+        rotor = k[ARMATURE] * qd[i] * qd[i]  # the armature's share of ½ Θ̇ᵀ M Θ̇
+        e = e + 0.5 * (k[MASS] * (cx * cx + cy * cy + cz * cz) + rot_e + rotor)
     return e
 
 
@@ -775,119 +890,6 @@ def jacobian_to_tool(frames, qd, rates, J, Jdot):
             J[b + 2][i] = tz
 
 
-def link_motions(K, c, s, q, qd, qdd, ext):
-    """The outward iterations of :func:`rnea` alone: ``(ω, ω̇, v̇)`` of every link in its
-    own frame {i} (9 values per link), with gravity as the base acceleration ``−g``."""
-    n = len(q)
-    wx = 0.0 * ext[G_X]
-    wy = wx
-    wz = wx
-    dwx = wx
-    dwy = wx
-    dwz = wx
-    ax = -ext[G_X]
-    ay = -ext[G_Y]
-    az = -ext[G_Z]
-    motions = []
-    for i in range(n):
-        k = K[i]
-        pr = k[PRISMATIC] > 0.5
-        px, py, pz = origin(k, q[i], pr)
-        t1 = cross(dwx, dwy, dwz, px, py, pz)
-        t2 = cross(wx, wy, wz, px, py, pz)
-        t3 = cross(wx, wy, wz, t2[0], t2[1], t2[2])
-        ax, ay, az = rot_t(
-            k, c[i], s[i], pr, t1[0] + t3[0] + ax, t1[1] + t3[1] + ay, t1[2] + t3[2] + az
-        )
-        rwx, rwy, rwz = rot_t(k, c[i], s[i], pr, wx, wy, wz)
-        rdx, rdy, rdz = rot_t(k, c[i], s[i], pr, dwx, dwy, dwz)
-        if pr:
-            wx, wy, wz = rwx, rwy, rwz
-            dwx, dwy, dwz = rdx, rdy, rdz
-            ax = ax + 2.0 * wy * qd[i]
-            ay = ay - 2.0 * wx * qd[i]
-            az = az + qdd[i]
-        else:
-            wx, wy, wz = rwx, rwy, rwz + qd[i]
-            dwx = rdx + rwy * qd[i]
-            dwy = rdy - rwx * qd[i]
-            dwz = rdz + qdd[i]
-        motions.append((wx, wy, wz, dwx, dwy, dwz, ax, ay, az))
-    return motions
-
-
-def unit_inertia_times(p, x, y, z):
-    """``E v`` for the unit inertia tensor ``E`` of link parameter ``p`` (P_IXX..P_IZZ)."""
-    o = 0.0 * x
-    if p == P_IXX:
-        return x, o, o
-    if p == P_IXY:
-        return y, x, o
-    if p == P_IYY:
-        return o, y, o
-    if p == P_IXZ:
-        return z, o, x
-    if p == P_IYZ:
-        return o, z, y
-    return o, o, z
-
-
-def body_regressor_column(p, wx, wy, wz, dwx, dwy, dwz, ax, ay, az):
-    """The wrench ``(f, n)`` about the origin of {i}, axes of {i}, per unit of link parameter
-    ``p``: Newton-Euler about the origin, ``f = m v̇ + ω̇ × h + ω × (ω × h)``,
-    ``n = I_o ω̇ + ω × I_o ω + h × v̇`` with ``h = m·c`` (doc/identification.md)."""
-    o = 0.0 * wx
-    if p == P_M:
-        return ax, ay, az, o, o, o
-    if p <= P_MCZ:
-        ex = 1.0 if p == P_MCX else 0.0
-        ey = 1.0 if p == P_MCY else 0.0
-        ez = 1.0 if p == P_MCZ else 0.0
-        u1 = cross(dwx, dwy, dwz, ex, ey, ez)
-        u2 = cross(wx, wy, wz, ex, ey, ez)
-        u3 = cross(wx, wy, wz, u2[0], u2[1], u2[2])
-        m = cross(ex, ey, ez, ax, ay, az)
-        return u1[0] + u3[0], u1[1] + u3[1], u1[2] + u3[2], m[0], m[1], m[2]
-    ew = unit_inertia_times(p, wx, wy, wz)
-    edw = unit_inertia_times(p, dwx, dwy, dwz)
-    g = cross(wx, wy, wz, ew[0], ew[1], ew[2])
-    return o, o, o, edw[0] + g[0], edw[1] + g[1], edw[2] + g[2]
-
-
-def regressor(K, c, s, q, qd, qdd, ext, Y):
-    """Link part of the joint-torque regressor: ``Y[i][LINK_PARAMETERS·j + p] = ∂τ_i/∂π_jp``.
-
-    ``τ`` of :func:`rnea` (gravity from ``ext``; the contact entries of ``ext`` are not used,
-    they are not linear in the link parameters) equals ``Y π`` for the link parameters ``π``
-    (P_M..P_IZZ per link). Each link's body regressor is carried inwards with the inward
-    iteration transforms ``f = R f``, ``n = R n + P × R f``. ``Y`` must be zero on entry
-    (entries with ``i > j`` are not written).
-    """
-    n = len(q)
-    motions = link_motions(K, c, s, q, qd, qdd, ext)
-    for j in range(n):
-        wx, wy, wz, dwx, dwy, dwz, ax, ay, az = motions[j]
-        for p in range(LINK_PARAMETERS):
-            f0, f1, f2, n0, n1, n2 = body_regressor_column(
-                p, wx, wy, wz, dwx, dwy, dwz, ax, ay, az
-            )
-            col = LINK_PARAMETERS * j + p
-            for b in range(j + 1):
-                i = j - b
-                k = K[i]
-                pr = k[PRISMATIC] > 0.5
-                Y[i][col] = f2 if pr else n2
-                if i > 0:  # carry into frame i-1
-                    rf = rot(k, c[i], s[i], pr, f0, f1, f2)
-                    rn = rot(k, c[i], s[i], pr, n0, n1, n2)
-                    px, py, pz = origin(k, q[i], pr)
-                    pxf = cross(px, py, pz, rf[0], rf[1], rf[2])
-                    f0, f1, f2 = rf
-                    n0 = rn[0] + pxf[0]
-                    n1 = rn[1] + pxf[1]
-                    n2 = rn[2] + pxf[2]
-
-
 def rnea_batch(K, c, s, q, qd, qdd, ext, tau):
     """:func:`rnea` for every row of ``(N, n)`` inputs (the compiled batch loop)."""
     for b in range(q.shape[0]):
@@ -898,6 +900,12 @@ def crba_batch(K, c, s, q, M):
     """:func:`crba` for every row of ``(N, n)`` inputs into ``M`` of shape ``(N, n, n)``."""
     for b in range(q.shape[0]):
         crba(K, c[b], s[b], q[b], M[b])
+
+
+def regressor_batch(K, c, s, q, qd, qdd, ext, Y):
+    """:func:`regressor` for every row of ``(N, n)`` inputs into zeroed ``Y`` (N, n, 10n)."""
+    for b in range(q.shape[0]):
+        regressor(K, c[b], s[b], q[b], qd[b], qdd[b], ext, Y[b])
 
 
 def forward_dynamics_batch(K, c, s, q, qd, tau, ext, qdd):
@@ -937,12 +945,6 @@ def kinetic_energy_batch(K, c, s, q, qd, e):
     """:func:`kinetic_energy` for every row of ``(N, n)`` inputs into ``e[b]``."""
     for b in range(q.shape[0]):
         e[b] = kinetic_energy(K, c[b], s[b], q[b], qd[b])
-
-
-def regressor_batch(K, c, s, q, qd, qdd, ext, Y):
-    """:func:`regressor` for every row of ``(N, n)`` inputs into zeroed ``Y`` (N, n, 10n)."""
-    for b in range(q.shape[0]):
-        regressor(K, c[b], s[b], q[b], qd[b], qdd[b], ext, Y[b])
 
 
 # ---------------------------------------------------------------------------- compiled entry points
@@ -1118,3 +1120,42 @@ def kinetic_energy_entry(P, q, qd):
     if not _trig(q, cs):
         return math.nan
     return kinetic_energy(P, cs[0], cs[1], q, qd)
+
+
+#: what :func:`stacked_entry` computes (its ``kind``) and how many input vectors it takes
+STACKED_VELOCITY = 0
+STACKED_FORWARD = 1
+STACKED_JACOBIAN_DOT_TOOL = 2
+STACKED_JACOBIAN_DOT_BASE = 3
+STACKED_CORIOLIS = 4
+STACKED_KINETIC = 5
+
+
+def stacked_entry(P, kind, x, out, mat):
+    """The entry point ``kind`` (``STACKED_*``) with its input vectors stacked in ``x``
+    (``q, qd[, tau]``, n entries each: lists from a caller become one array in one conversion).
+    Vector results go to ``out`` (n; the kinetic energy to ``out[0]``), matrix results to
+    ``mat`` (6×n or n×n). Returns False as the entry point itself does."""
+    n = out.shape[0]
+    m = 2 * n
+    if x.shape[0] < m:
+        return False
+    q = x[:n]
+    qd = x[n:m]
+    if kind == STACKED_FORWARD:
+        if x.shape[0] != 3 * n:
+            return False
+        return forward_dynamics_entry(P, q, qd, x[m:], out)
+    if x.shape[0] != m:
+        return False
+    if kind == STACKED_VELOCITY:
+        return velocity_entry(P, q, qd, out)
+    if kind == STACKED_JACOBIAN_DOT_TOOL or kind == STACKED_JACOBIAN_DOT_BASE:
+        tool = kind == STACKED_JACOBIAN_DOT_TOOL
+        return jacobian_entry(P, q, qd, tool, True, np.empty((6, n)), mat)
+    if kind == STACKED_CORIOLIS:
+        return coriolis_entry(P, q, qd, mat)
+    if kind == STACKED_KINETIC:
+        out[0] = kinetic_energy_entry(P, q, qd)
+        return out[0] == out[0]
+    return False

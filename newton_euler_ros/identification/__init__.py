@@ -18,6 +18,8 @@ Chunked or parallel data (many files, many machines): reduce every part to
 from .base import base_parameters
 from .base import BaseParameters
 from .base import identified_columns
+from .excitation import excitation_trajectory
+from .excitation import ExcitationTrajectory
 from .normal import as_samples
 from .normal import normal_equations
 from .normal import NormalEquations
@@ -25,6 +27,7 @@ from .normal import Samples
 from .payload import identify_payload
 from .payload import PayloadError
 from .payload import PayloadEstimate
+from .preparation import prepare
 from .regressor import model_from_parameter_vector
 from .regressor import parameter_names
 from .regressor import parameter_vector
@@ -35,6 +38,7 @@ from .solve import identify_from_normal_equations
 
 __all__ = [
     'BaseParameters',
+    'ExcitationTrajectory',
     'IdentificationResult',
     'NormalEquations',
     'PayloadError',
@@ -42,6 +46,7 @@ __all__ = [
     'Samples',
     'as_samples',
     'base_parameters',
+    'excitation_trajectory',
     'identified_columns',
     'identify',
     'identify_from_normal_equations',
@@ -50,5 +55,6 @@ __all__ = [
     'normal_equations',
     'parameter_names',
     'parameter_vector',
+    'prepare',
     'regressor',
 ]
