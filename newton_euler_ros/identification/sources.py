@@ -13,10 +13,11 @@ order, so a recording of any length is read with bounded memory.
   like the node maps them (:class:`~newton_euler_ros.node.inputs.JointStateMerger`: partial
   and reordered messages merged, names of other joints ignored, invalid messages rejected
   with the node's reasons); the effort of each joint comes from the last accepted message
-  naming it. One sample per header stamp: the merged state once every message with that
-  stamp is in (unstamped messages use the bag's receive time). ``qd`` is the messages'
-  velocity when every accepted message of a chunk had one, else ``None``; ``qdd`` is always
-  ``None`` (JointState carries no acceleration).
+  naming it (a message without effort is rejected as ``joint_states.no_effort``). One
+  sample per header stamp: the merged state once every message with that stamp is in
+  (unstamped messages use the bag's receive time). ``qd`` is the messages' velocity when
+  every accepted message of a chunk had one, else ``None``; ``qdd`` is always ``None``
+  (JointState carries no acceleration).
 
 The result of a bag equals the result of the same samples written as CSV
 (:func:`write_samples_csv`).
@@ -25,6 +26,7 @@ The result of a bag equals the result of the same samples written as CSV
 from __future__ import annotations
 
 import collections
+import dataclasses
 from dataclasses import dataclass
 import itertools
 from pathlib import Path
@@ -69,7 +71,8 @@ class SampleChunk:
     """Consecutive samples: ``t`` (N,), ``q``, ``qd``, ``qdd``, ``effort`` (N, n), model order.
 
     ``qd``/``qdd`` are ``None`` when the data does not carry them. ``start``: index of the
-    first sample in its recording.
+    first sample in its recording. ``own``: for a window (:func:`windows`), the positions of
+    the chunk's own samples in it (``None``: all).
     """
 
     t: np.ndarray
@@ -78,6 +81,7 @@ class SampleChunk:
     qdd: np.ndarray | None
     effort: np.ndarray
     start: int = 0
+    own: slice | None = None
 
     def __len__(self) -> int:
         return int(self.t.shape[0])
@@ -239,10 +243,9 @@ def time_span(path, joint_names, *, topic: str = DEFAULT_TOPIC) -> tuple[float, 
     """
     if not is_bag(path):
         return _csv_time_span(path, joint_names)
-    from rosbags.rosbag2 import Reader
-
     store = _typestore()
-    with Reader(Path(path)) as reader:
+    reader = _open_bag(path)
+    try:
         conns = _connections(reader, topic, str(path))
         first = next(reader.messages(conns), None)
         if first is None:
@@ -254,6 +257,20 @@ def time_span(path, joint_names, *, topic: str = DEFAULT_TOPIC) -> tuple[float, 
             if last is not None:
                 break
         return _message_time(store, first), _message_time(store, last)
+    finally:
+        reader.close()
+
+
+def _open_bag(path):
+    """An open ``rosbags`` reader (call :func:`_typestore` first: it names the extra)."""
+    from rosbags.rosbag2 import Reader
+
+    try:
+        reader = Reader(Path(path))
+        reader.open()
+    except Exception as exc:  # rosbags raises its own errors, OSError and yaml errors
+        raise SourceError(f'{path}: cannot open as rosbag2: {exc}') from None
+    return reader
 
 
 def _message_time(store, message) -> float:
@@ -299,6 +316,8 @@ class EffortMerger(JointStateMerger):
 
     def update_with_effort(self, names, position, velocity, effort, stamp, now) -> None:
         key = tuple(names)
+        if key and not len(effort):
+            raise Rejected('joint_states.no_effort', 'effort: empty (identification needs it)')
         if len(effort) != len(key):
             raise Rejected(
                 'joint_states.length_mismatch',
@@ -372,21 +391,13 @@ def bag_chunks(
     path, joint_names, *, topic: str = DEFAULT_TOPIC, chunk_size: int = DEFAULT_CHUNK, stats=None
 ) -> Iterator[SampleChunk]:
     """Chunks of a rosbag2 recording (module docstring); ``stats``: a :class:`BagStats` to fill."""
-    try:
-        from rosbags.rosbag2 import Reader
-    except ImportError:
-        _typestore()  # raises the SourceError naming the extra
     store = _typestore()
     where = str(path)
     stats = stats if stats is not None else BagStats()
     merger = EffortMerger(joint_names)
     buffer = _SampleBuffer(max(1, int(chunk_size)), len(merger.names))
     pending = None  # stamp of the messages merged since the last sample
-    try:
-        reader = Reader(Path(path))
-        reader.open()
-    except Exception as exc:  # rosbags raises its own errors, OSError and yaml errors
-        raise SourceError(f'{where}: cannot open as rosbag2: {exc}') from None
+    reader = _open_bag(path)
     try:
         for connection, log_time, raw in reader.messages(_connections(reader, topic, where)):
             msg = store.deserialize_cdr(raw, connection.msgtype)
@@ -504,12 +515,13 @@ def _sliced(chunk: SampleChunk, part: slice) -> SampleChunk:
 
 
 def windows(chunks: Iterator[SampleChunk], halo: int) -> Iterator[SampleChunk]:
-    """Each chunk extended by ``halo`` samples of its neighbours on both sides.
+    """Each chunk extended by ``halo`` samples of its neighbours on both sides (``own``: where
+    the chunk's samples are in the window).
 
-    A filter that corrupts ``halo`` samples at each end of what it is given then returns,
-    window by window, exactly the samples of the chunks (minus ``halo`` at both ends of the
-    recording), filtered as if the whole recording had been. Every chunk but the last needs
-    at least ``halo`` samples (:class:`ValueError`); a shorter last one joins the one before.
+    A filter whose output depends on the input within ``halo`` samples then gives, window by
+    window, on the ``own`` samples, what it gives on the whole recording. Every chunk but the
+    last needs at least ``halo`` samples (:class:`ValueError`); a shorter last one joins the
+    one before.
     """
     chunks = iter(chunks)
     if halo <= 0:
@@ -531,6 +543,8 @@ def windows(chunks: Iterator[SampleChunk], halo: int) -> Iterator[SampleChunk]:
         if following is not None:
             parts.append(_sliced(following, slice(0, halo)))
         start = before.start if before is not None else current.start
-        yield _joined(parts, start)
+        ahead = len(before) if before is not None else 0
+        own = slice(ahead, ahead + len(current))
+        yield dataclasses.replace(_joined(parts, start), own=own)
         before = _sliced(current, slice(-halo, None))
         current = following

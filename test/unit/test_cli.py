@@ -351,7 +351,7 @@ def test_identify_from_csv_writes_a_model_that_predicts_the_robot(capsys, tmp_pa
     truth = write_simulated_csv(tmp_path / 'data.csv', prior, seconds=6.0, noise=0.05)
     out_file, png = tmp_path / 'identified.yaml', tmp_path / 'fit.png'
     argv = ['identify', '--config', 'panda', '--data', str(tmp_path / 'data.csv')]
-    argv += ['--method', 'wls', '--out', str(out_file), '--plot', str(png)]
+    argv += ['--out', str(out_file), '--plot', str(png)]  # --method consistent (default)
     rc, out, err = run(capsys, *argv)
     assert rc == 0, err
     table = out.splitlines()
@@ -365,13 +365,11 @@ def test_identify_from_csv_writes_a_model_that_predicts_the_robot(capsys, tmp_pa
     # on other states of the same kind, the identified model predicts the true robot's
     # torque to well below the 0.05 N·m noise of the data it was fitted to
     _, q, qd, qdd = fourier_motion(prior.dof, 2.0, seed=5)
-    error = dynamics.inverse_dynamics(identified, q, qd, qdd) - dynamics.inverse_dynamics(
-        truth, q, qd, qdd
-    )
-    rms = np.sqrt(np.mean(error**2, axis=0))
+    robot = dynamics.inverse_dynamics(truth, q, qd, qdd)
+    rms = np.sqrt(np.mean((dynamics.inverse_dynamics(identified, q, qd, qdd) - robot) ** 2, 0))
     assert np.all(rms < 0.02), rms
-    prior_rms = np.sqrt(np.mean((dynamics.inverse_dynamics(prior, q, qd, qdd) - error) ** 2))
-    assert prior_rms > 0.2  # the prior was far off: the fit did the work
+    prior_rms = np.sqrt(np.mean((dynamics.inverse_dynamics(prior, q, qd, qdd) - robot) ** 2, 0))
+    assert np.all(prior_rms > 10 * rms)  # the prior was far off: the fit did the work
 
 
 @pytest.mark.parametrize(
@@ -389,3 +387,51 @@ def test_identify_bad_input_exit_2(capsys, tmp_path, monkeypatch, extra, message
     argv = ['identify', '--config', 'planar_rr', '--out', 'o.yaml'] + extra
     rc, _, err = run(capsys, *argv)
     assert rc == 2 and message in err, err
+
+
+def test_excitation_writes_a_trajectory_starting_and_ending_at_rest(capsys, tmp_path):
+    pytest.importorskip('scipy')
+    out = tmp_path / 'excitation.csv'
+    argv = ['excitation', '--config', 'planar_rr', '--duration', '4', '--rate', '250']
+    rc, text, err = run(capsys, *argv, '--out', str(out))
+    assert rc == 0, err
+    traj = read_trajectory(out, ('joint1', 'joint2'))
+    assert len(traj) == 1001 and traj.t[-1] == 4.0 and not traj.differentiated
+    np.testing.assert_allclose(traj.qd[[0, -1]], 0.0, atol=1e-9)
+    np.testing.assert_allclose(traj.qdd[[0, -1]], 0.0, atol=1e-9)
+    # the printed condition number is that of the base regressor over the written samples
+    from newton_euler_ros.identification import base_parameters
+
+    model = load('planar_rr')
+    base = base_parameters(model)
+    y = base.regressor(model, traj.q[::25], traj.qd[::25], traj.qdd[::25]).reshape(-1, base.size)
+    printed = float(text.split('condition number of the base regressor ')[1].split()[0])
+    sv = np.linalg.svd(y, compute_uv=False)
+    assert printed == pytest.approx(sv[0] / sv[-1], rel=0.05)
+
+
+def test_identify_a_urdf_robot_writes_its_chain_as_robot_description(capsys, tmp_path):
+    from helpers.recordings import fourier_motion
+    from helpers.recordings import write_simulated_csv
+    from newton_euler_ros.model import RobotModel
+
+    pytest.importorskip('scipy')
+    pytest.importorskip('urdf_parser_py')
+    urdf = ROOT / 'test' / 'urdf' / 'arm_fixed.urdf'
+    prior = RobotModel.from_urdf(urdf.read_text(), 'base_link', 'tool0')
+    truth = write_simulated_csv(tmp_path / 'data.csv', prior, seconds=5.0, noise=0.02)
+    out_file = tmp_path / 'identified.yaml'
+    argv = ['identify', '--config', str(urdf), '--root', 'base_link', '--tip', 'tool0']
+    argv += ['--data', str(tmp_path / 'data.csv'), '--out', str(out_file), '--quiet']
+    rc, out, err = run(capsys, *argv)
+    assert rc == 0, err
+    assert 'shoulder_pan' in out and 'wrist.coulomb' in out
+    text = out_file.read_text()
+    assert 'source: urdf' in text and 'robot_description:' in text and 'armature:' in text
+    identified = RobotModel.from_yaml(out_file)
+    assert identified.joint_names == prior.joint_names
+    _, q, qd, qdd = fourier_motion(prior.dof, 2.0, seed=5)
+    error = dynamics.inverse_dynamics(identified, q, qd, qdd) - dynamics.inverse_dynamics(
+        truth, q, qd, qdd
+    )
+    assert np.all(np.sqrt(np.mean(error**2, axis=0)) < 0.01)
