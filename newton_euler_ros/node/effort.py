@@ -183,11 +183,16 @@ class EffortPipeline:
             return None
         return np.asarray(effort, dtype=float)[rows]
 
-    def update(self, names, effort, q, qd, stamp: float, now: float) -> EffortEstimate | None:
+    def update(
+        self, names, effort, q, qd, stamp: float, now: float, bound: float = math.inf
+    ) -> EffortEstimate | None:
         """
         One accepted joint state (``q``, ``qd``: the merged state, model order).
 
         Returns the estimate to publish, or ``None`` (disabled, no effort, first sample, reset).
+        ``bound``: the node's plausibility bound [N·m | N] (``output_limit``); an effort, an
+        external torque or a wrench component above it resets the observer, nothing is
+        published.
         """
         if not self.enabled or self.observer is None:
             return None
@@ -197,6 +202,10 @@ class EffortPipeline:
         if not math.isfinite(float(tau.sum())):
             bad = self.model.joint_names[int(np.argmax(~np.isfinite(tau)))]
             self.reset(f'non-finite effort of {bad!r}')
+            return None
+        peak = float(np.abs(tau).max())
+        if peak > bound:
+            self.reset(f'measured effort {peak:.6g} above the bound {bound:.6g}')
             return None
         stamped = stamp_ok(stamp)
         t = stamp if stamped else now
@@ -216,7 +225,7 @@ class EffortPipeline:
         self._remember(t, q, qd, tau)
         if obs.samples < 2:
             return None
-        return self._estimate(q, r, t)
+        return self._estimate(q, r, t, bound)
 
     def _remember(self, t, q, qd, tau) -> None:
         w = self.window
@@ -225,7 +234,13 @@ class EffortPipeline:
         while w and w[0][0] < horizon:
             w.popleft()
 
-    def _estimate(self, q, r, t) -> EffortEstimate | None:
+    def _estimate(self, q, r, t, bound: float) -> EffortEstimate | None:
+        jacobian = dynamics.jacobian(self.model, q, frame='tool')
+        wrench = wrench_from_jacobian(jacobian, r, self.settings.damping)
+        peak = max(float(np.abs(r).max()), float(np.abs(wrench).max()))
+        if not peak <= bound:  # also NaN
+            self.reset(f'external torque or wrench {peak:.6g} above the bound {bound:.6g}')
+            return None
         top = float((np.abs(r) * self._inverse_thresholds).max())
         if self.collision:
             self.collision = top >= 0.5
@@ -234,10 +249,6 @@ class EffortPipeline:
             self.collisions += 1
             self.last_collision = t
         self.max_ratio = top
-        jacobian = dynamics.jacobian(self.model, q, frame='tool')
-        wrench = wrench_from_jacobian(jacobian, r, self.settings.damping)
-        if not (math.isfinite(top) and math.isfinite(float(wrench.sum()))):
-            return None
         self.note = 'running'
         self.last = EffortEstimate(r.copy(), wrench, self.collision, t)
         return self.last

@@ -345,7 +345,7 @@ class InverseDynamicsLogic:
         self.last = out
         self.outputs += 1
         self.rates['outputs'].tick()
-        self.effort_estimate = self.effort.update(names, effort, q, qd, stamp, now)
+        self.effort_estimate = self.effort.update(names, effort, q, qd, stamp, now, pm[4])
         return out
 
     # -- parameters

@@ -104,6 +104,10 @@ def test_reset_rules():
     assert eff.observer.samples == 2
     eff.update(NAMES, e1[0], q1[0], qd1[0], later + 0.001, 0.0)
     assert 'time went back' in eff.note and not eff.observer.samples > 1
+    # an absurd but finite effort (above output_limit's bound): reset, nothing published
+    absurd = e1[0] * 1e9
+    assert eff.update(NAMES, absurd, q1[0], qd1[0], later + 0.004, 0.0, bound=87e3) is None
+    assert 'above the bound' in eff.note
     # the service keeps the payload window, a model change starts everything over
     feed(logic, t + 2.0, q, qd, effort)
     kept = len(eff.window)
