@@ -29,7 +29,8 @@ import numpy as np
 import pytest
 
 rclpy = pytest.importorskip('rclpy')
-from geometry_msgs.msg import WrenchStamped  # noqa: E402, I100
+from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402, I100
+from geometry_msgs.msg import WrenchStamped  # noqa: E402
 from rcl_interfaces.msg import ParameterEvent  # noqa: E402
 from sensor_msgs.msg import JointState  # noqa: E402
 from std_msgs.msg import Bool  # noqa: E402
@@ -107,8 +108,20 @@ def test_collision_after_a_tip_wrench_step_and_the_wrench_over_dds():
     The wall-clock latency (to its arrival here) is printed, its target is checked by make
     bench (benchmarks/effort.py: this machine's load must not fail a functional test).
     """
-    # thresholds 1 N·m: the step's |τ_ext| reaches 4-13x that, free motion stays below 1e-3
-    name, proc, probe = _start('external_torque.threshold:=[1.0,1.0,1.0,1.0,1.0,1.0,1.0]')
+    # thresholds 1 N·m: the step's |τ_ext| reaches 4-13x that, free motion stays below 1e-3;
+    # reliable joint_states: a loaded machine delays samples rather than dropping them
+    name, proc, probe = _start(
+        'external_torque.threshold:=[1.0,1.0,1.0,1.0,1.0,1.0,1.0]',
+        'joint_states_qos:=reliable',
+        'diagnostics_period:=0.2',
+    )
+    statuses = []
+    probe.node.create_subscription(
+        DiagnosticArray,
+        '/diagnostics',
+        lambda m: statuses.extend(s for s in m.status if s.name == f'{name}: external_torque'),
+        10,
+    )
     try:
         t = np.arange(0.0, 1.2, 1.0 / RATE)
         t_step = 0.8
@@ -118,15 +131,18 @@ def test_collision_after_a_tip_wrench_step_and_the_wrench_over_dds():
         _play(probe, name, q, qd, effort, start)
         probe.spin_for(0.5)
         flags = probe.received['collision']
-        # joint_states is best effort (sensor_data): a loaded machine drops some
+        # the probe (one Python executor, three 1 kHz topics) may miss some under load
         assert len(flags) >= 200, (len(flags), proc.output()[-2000:])
         first_contact = start + t_step
         assert not any(m.data for at, m in flags if at < first_contact)
         assert flags[-1][1].data
         torques = probe.received['external_torque']
         assert not any(max(map(abs, m.effort)) > 1e-3 for at, m in torques if at < first_contact)
-        at, m = next((at, m) for at, m in torques if max(map(abs, m.effort)) > 1.0)
-        detected = m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec
+        # the node's own record: the stamp of the sample that set the flag
+        assert probe.wait_for(lambda: statuses, 5)
+        values = {kv.key: kv.value for kv in statuses[-1].values}
+        assert values['collisions'] == '1' and values['collision'] == 'True'
+        detected = float(values['last_collision_time'])
         arrival = next(at for at, m in flags if m.data)
         print(
             f'collision: {1e3 * (detected - first_contact):.2f} ms of stamps, arrival '
