@@ -26,6 +26,9 @@ from .normal import normal_equations
 from .normal import NormalEquations
 from .normal import predict
 from .normal import Samples
+from .payload import identify_payload
+from .payload import PayloadError
+from .payload import PayloadEstimate
 from .preparation import prepare
 from .regressor import model_from_parameter_vector
 from .regressor import parameter_names
@@ -40,6 +43,8 @@ __all__ = [
     'ExcitationTrajectory',
     'IdentificationResult',
     'NormalEquations',
+    'PayloadError',
+    'PayloadEstimate',
     'Samples',
     'as_samples',
     'base_parameters',
@@ -47,6 +52,7 @@ __all__ = [
     'identified_columns',
     'identify',
     'identify_from_normal_equations',
+    'identify_payload',
     'model_from_parameter_vector',
     'normal_equations',
     'parameter_names',

@@ -297,6 +297,54 @@ SETTINGS: tuple[Setting, ...] = (
         'where the robot comes from: parameters (DH schema) or urdf',
         choices=('parameters', 'urdf'),
     ),
+    Setting(
+        'external_torque.enabled',
+        True,
+        bool,
+        True,
+        'run the momentum observer on joint_states that carry effort (~/external_torque, '
+        '~/external_wrench, ~/collision)',
+    ),
+    Setting(
+        'external_torque.gain',
+        50.0,
+        float,
+        True,
+        '[1/s] observer bandwidth K: r follows the external torque with time constant 1/K',
+        # 0.01 1/s: a time constant of 100 s; 1e5 1/s: far above any joint-state rate
+        minimum=0.01,
+        maximum=1e5,
+    ),
+    Setting(
+        'external_torque.threshold',
+        (),
+        float,
+        True,
+        '[N·m | N] per joint (model order): ~/collision is true above it, false again below '
+        'half of it; empty: 10 % of the effort limit, 2.0 where unknown',
+        minimum=1e-6,
+        maximum=1e7,
+        length=0,
+    ),
+    Setting(
+        'external_torque.damping',
+        0.005,
+        float,
+        True,
+        '[m] damping λ of the least-squares inverse in ~/external_wrench '
+        '(bias about λ²/σ_min(J)²)',
+        minimum=0.0,
+        maximum=10.0,
+    ),
+    Setting(
+        'payload_estimation.window',
+        5.0,
+        float,
+        True,
+        '[s] joint states with effort kept for ~/estimate_payload',
+        minimum=0.1,
+        maximum=600.0,
+    ),
     Setting('robot.root_link', '', str, False, 'URDF source: first link of the chain'),
     Setting('robot.tip_link', '', str, False, 'URDF source: last link of the chain (tool frame)'),
     Setting(

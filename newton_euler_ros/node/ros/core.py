@@ -37,6 +37,7 @@ from ..config_checks import params_file_warnings
 from ..config_checks import params_files
 from ..config_checks import unknown_parameter_warnings
 from ..diagnostics import RateLimiter
+from .effort_io import EffortIO
 from ..inputs import Rejected
 from ..logic import InverseDynamicsLogic
 from ..memory import large
@@ -169,6 +170,7 @@ class InverseDynamicsCore:
         self._timer = None
         self._stale_timer = None
         self._description_sub = None
+        self.effort_io: EffortIO | None = None
         self._pending = None
         self._internal = False  # the node itself sets a parameter (robot.joints): no checks
         self.callback_error: Exception | None = None
@@ -389,6 +391,7 @@ class InverseDynamicsCore:
         }
         self._timer = node.create_timer(st.diagnostics_period, self._cb(self._publish_diagnostics))
         self._stale_timer = node.create_timer(_STALE_CHECK_PERIOD, self._cb(self.check_stale))
+        self.effort_io = EffortIO(self)
         dynamics.warmup()  # numba JIT (cached on disk) now, not on the first control message
         if logic.model is None and wait_for_description:
             error = self._wait_for_description(st.robot_description_timeout)
@@ -432,8 +435,11 @@ class InverseDynamicsCore:
         for timer in (self._timer, self._stale_timer):
             if timer is not None:
                 self.node.destroy_timer(timer)
+        if self.effort_io is not None:
+            self.effort_io.destroy()
         self._subs, self._pubs, self._timer, self.logic = [], {}, None, None
         self._stale_timer = None
+        self.effort_io = None
 
     def _log_model(self, what: str) -> None:
         m = self.logic.model
@@ -511,12 +517,21 @@ class InverseDynamicsCore:
         stamp = _stamp_s(msg.header.stamp)
         try:
             out = self.logic.on_joint_state(
-                msg.name, msg.position, msg.velocity, stamp, now, clock=self._clock_s()
+                msg.name,
+                msg.position,
+                msg.velocity,
+                stamp,
+                now,
+                clock=self._clock_s(),
+                effort=msg.effort,
             )
         except Rejected as exc:
             self._rejected(exc, now)
             return
         if out is not None and self.active:
+            effort = self.logic.effort_estimate
+            if effort is not None:  # first: ~/collision is the time-critical output
+                self.effort_io.publish(effort, msg.header.stamp)
             self._publish(out, msg.header.stamp)
 
     def _on_accelerations(self, msg: Float64MultiArray) -> None:
