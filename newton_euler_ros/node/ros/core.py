@@ -33,11 +33,11 @@ from std_msgs.msg import MultiArrayDimension
 from std_msgs.msg import String
 from trajectory_msgs.msg import JointTrajectory
 
+from .effort_io import EffortIO
 from ..config_checks import params_file_warnings
 from ..config_checks import params_files
 from ..config_checks import unknown_parameter_warnings
 from ..diagnostics import RateLimiter
-from .effort_io import EffortIO
 from ..inputs import Rejected
 from ..logic import InverseDynamicsLogic
 from ..memory import large
