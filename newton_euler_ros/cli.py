@@ -612,8 +612,12 @@ def _add_identify(sub) -> None:
 
 # ---------------------------------------------------------------------------- measured effort
 def _effort_data(args, model):
-    """``(t, q, qd, effort)`` of ``--data`` (CSV with ``effort_<joint>`` or rosbag2), all
-    chunks joined; ``qd`` differentiated from ``q`` when the data has none."""
+    """
+    Load the measured effort data of ``--data``.
+
+    ``(t, q, qd, effort)`` of ``--data`` (CSV with ``effort_<joint>`` or rosbag2), all
+    chunks joined; ``qd`` differentiated from ``q`` when the data has none.
+    """
     from .identification.sources import data_chunks
     from .identification.sources import SourceError
     from .trajectory_io import differentiate

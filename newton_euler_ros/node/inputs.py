@@ -83,9 +83,13 @@ def stamp_ok(stamp: float) -> bool:
 
 
 def check_stamp_future(topic: str, stamp: float, clock: float | None, tolerance: float) -> None:
-    """:class:`Rejected` (``<topic>.stamp_future``) if ``stamp`` is more than ``tolerance``
+    """
+    Reject a stamp too far ahead of the node clock.
+
+    :class:`Rejected` (``<topic>.stamp_future``) if ``stamp`` is more than ``tolerance``
     seconds ahead of ``clock`` (the node's ROS clock [s]; ``None``: not checked). Such a stamp
-    would otherwise become the newest one, and every real message after it "goes backwards"."""
+    would otherwise become the newest one, and every real message after it "goes backwards".
+    """
     if clock is not None and stamp_ok(stamp) and stamp - clock > tolerance:
         raise Rejected(
             f'{topic}.stamp_future',
@@ -136,8 +140,12 @@ PLAN_CACHE_BYTES = 1 << 20
 
 
 def _duplicates(names: Sequence[str], row_of: dict) -> str:
-    """The names given twice (``row_of``: name -> its last row), for a detail: a scan that
-    stops after the first few (O(n) at worst)."""
+    """
+    Describe the names given twice.
+
+    The names given twice (``row_of``: name -> its last row), for a detail: a scan that
+    stops after the first few (O(n) at worst).
+    """
     dup = (nm for k, nm in enumerate(names) if row_of[nm] != k)
     extra = len(names) - len(row_of)  # repeats: the scan ends after the first few of them
     shown = dict.fromkeys(islice(dup, min(extra, MAX_ITEMS)))
@@ -145,8 +153,12 @@ def _duplicates(names: Sequence[str], row_of: dict) -> str:
 
 
 def _plan_bytes(key: tuple) -> int:
-    """Estimated bytes a cached plan for ``key`` keeps alive: per name its characters plus the
-    str object, the tuple slot and two int64 index entries (about 90 bytes)."""
+    """
+    Estimate the bytes a cached plan keeps alive.
+
+    Estimated bytes a cached plan for ``key`` keeps alive: per name its characters plus the
+    str object, the tuple slot and two int64 index entries (about 90 bytes).
+    """
     return sum(map(len, key)) + 90 * len(key) + 512
 
 
@@ -262,8 +274,12 @@ class JointStateMerger:
         return plan
 
     def _cache_plan(self, key: tuple, plan: tuple) -> None:
-        """Keep ``plan`` unless the cache would exceed :data:`PLAN_CACHE_BYTES` (then it starts
-        over); a name list larger than the whole budget is planned per message (O(n) anyway)."""
+        """
+        Cache ``plan`` within the byte budget.
+
+        Keep ``plan`` unless the cache would exceed :data:`PLAN_CACHE_BYTES` (then it starts
+        over); a name list larger than the whole budget is planned per message (O(n) anyway).
+        """
         cost = _plan_bytes(key)
         if cost > PLAN_CACHE_BYTES:
             return

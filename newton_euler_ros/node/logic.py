@@ -92,9 +92,13 @@ OUTPUT_LIMIT_UNKNOWN = 1e6
 
 
 def output_bound(model: RobotModel, output_limit: float) -> float:
-    """Largest |torque| published: ``output_limit`` if set (> 0), else
+    """
+    Return the largest |torque| published.
+
+    Largest |torque| published: ``output_limit`` if set (> 0), else
     :data:`OUTPUT_LIMIT_PER_EFFORT` x the largest known effort limit, or
-    :data:`OUTPUT_LIMIT_UNKNOWN` without limits."""
+    :data:`OUTPUT_LIMIT_UNKNOWN` without limits.
+    """
     if output_limit > 0.0:
         return output_limit
     limits = np.asarray(model.effort_limits, dtype=float)
@@ -103,8 +107,12 @@ def output_bound(model: RobotModel, output_limit: float) -> float:
 
 
 def check_outputs(tau, grav, mass, bound: float, mode: str, contact: str) -> None:
-    """:class:`Rejected` ``output.non_finite`` / ``output.implausible`` (|tau| or |G| above
-    ``bound``): such outputs are never published. ``mode``/``contact`` name the inputs used."""
+    """
+    Reject non-finite or implausible outputs.
+
+    :class:`Rejected` ``output.non_finite`` / ``output.implausible`` (|tau| or |G| above
+    ``bound``): such outputs are never published. ``mode``/``contact`` name the inputs used.
+    """
     # a finite sum => all finite; else the exact check (the sum may overflow)
     with np.errstate(all='ignore'):
         total = tau.sum() + grav.sum() + (0.0 if mass is None else mass.sum())
@@ -459,8 +467,12 @@ class InverseDynamicsLogic:
 
     @staticmethod
     def parameter_reason(key: str) -> str:
-        """The rate-limiter key of a rejected parameter set naming ``key``: its section or
-        setting (a bounded set, whatever names the rejected sets carry)."""
+        """
+        Return the rate-limiter key of a rejected parameter set.
+
+        The rate-limiter key of a rejected parameter set naming ``key``: its section or
+        setting (a bounded set, whatever names the rejected sets carry).
+        """
         section = key.split('.', 1)[0]
         if section in MODEL_SECTIONS or key in WRITABLE_SETTINGS or key in READONLY_SETTINGS:
             return f'parameters.{section}'

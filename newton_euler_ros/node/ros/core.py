@@ -322,8 +322,12 @@ class InverseDynamicsCore:
         self.log.info(f'parameters applied: {clip_items(names, len(names))}')
 
     def _parameters_rejected(self, key: str, reason: str) -> None:
-        """Log a rejected parameter set at most once per second per parameter section (a
-        bounded set of keys, whatever names the sets carry), like rejected messages."""
+        """
+        Log a rejected parameter set, rate-limited.
+
+        Log a rejected parameter set at most once per second per parameter section (a
+        bounded set of keys, whatever names the sets carry), like rejected messages.
+        """
         reason_key = self.logic.parameter_reason(key)
         ok, suppressed = self.logic.limiter.allow(reason_key, time.monotonic())
         if ok:
@@ -484,8 +488,12 @@ class InverseDynamicsCore:
         return callback
 
     def _abortable(self, fn):
-        """``fn`` (a parameter callback) marked busy like a :meth:`_cb` callback: a signal
-        aborts it (:func:`~newton_euler_ros.node.ros.spin.spin_until_shutdown`)."""
+        """
+        Wrap ``fn`` so that a signal can abort it.
+
+        ``fn`` (a parameter callback) marked busy like a :meth:`_cb` callback: a signal
+        aborts it (:func:`~newton_euler_ros.node.ros.spin.spin_until_shutdown`).
+        """
 
         def callback(*args):
             if self.stopping:
@@ -507,8 +515,12 @@ class InverseDynamicsCore:
             self.log.warning(f'{what} ({exc.reason}): {exc.detail}{more}')
 
     def _clock_s(self) -> float:
-        """The node's ROS clock [s] (sim time with use_sim_time): future stamps are judged
-        against it."""
+        """
+        Return the node's ROS clock [s].
+
+        The node's ROS clock [s] (sim time with use_sim_time): future stamps are judged
+        against it.
+        """
         return self.node.get_clock().now().nanoseconds * 1e-9
 
     def _on_joint_state(self, msg: JointState) -> None:
