@@ -1,5 +1,6 @@
 #!/usr/bin/env python3
-"""Node latency (target 3): the inverse-dynamics node against a bare rclpy echo node.
+"""
+Node latency (target 3): the inverse-dynamics node against a bare rclpy echo node.
 
 Both run as subprocesses: ``newton_euler_ros.node.ros.inverse_dynamics_node`` on the embedded Panda
 (7-DoF, every output on: feedforward, effort command, gravity compensation, mass matrix) and

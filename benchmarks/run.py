@@ -1,5 +1,6 @@
 #!/usr/bin/env python3
-"""``make bench``: performance of newton_euler_ros against Pinocchio (and KDL).
+"""
+``make bench``: performance of newton_euler_ros against Pinocchio (and KDL).
 
 Prints a markdown report and writes the same text to ``benchmarks/results.md``. Sections:
 single calls on the Panda (ours, Pinocchio, KDL, ratio, target, pass/fail, and the plain
@@ -85,8 +86,12 @@ def us(x) -> str:
 
 
 def shown_path(path) -> str:
-    """``path`` for the report: relative to the repository, else only the NUMBA_CACHE_DIR
-    variable (no absolute path of this machine in the committed results)."""
+    """
+    Return ``path`` as shown in the report.
+
+    ``path`` for the report: relative to the repository, else only the NUMBA_CACHE_DIR
+    variable (no absolute path of this machine in the committed results).
+    """
     try:
         return str(Path(path).resolve().relative_to(ROOT))
     except ValueError:
@@ -607,7 +612,7 @@ TARGET_LISTS = 1.5
 
 
 def pinocchio_recipes(pm, pd, fid):
-    """What a Pinocchio user calls for each of our functions: ``{name: f(q, qd, tau)}``."""
+    """Return what a Pinocchio user calls for each of our functions: ``{name: f(q, qd, tau)}``."""
     import pinocchio as pin
 
     def jac(ref):
@@ -671,7 +676,7 @@ def ours_functions(m):
 
 
 def pinocchio_cartesian(pm, pd, fid):
-    """The Pinocchio recipe for ``cartesian_dynamics`` (force form, tool frame)."""
+    """Return the Pinocchio recipe for ``cartesian_dynamics`` (force form, tool frame)."""
     import pinocchio as pin
 
     def f(q, qd):
@@ -805,8 +810,12 @@ def section_single_ii(rep: Report, rounds: int):
 
 
 def section_batch_ii(rep: Report, rounds: int):
-    """Batch forms of the remaining functions against Python loops over Pinocchio's calls and
-    against ``abaInParallel`` / ``rneaInParallel`` (one thread) where Pinocchio has them."""
+    """
+    Time the batch forms of the remaining functions.
+
+    Batch forms of the remaining functions against Python loops over Pinocchio's calls and
+    against ``abaInParallel`` / ``rneaInParallel`` (one thread) where Pinocchio has them.
+    """
     from helpers.reference import pinocchio_model
     from newton_euler_ros import dynamics as dyn
     import pinocchio as pin
@@ -904,9 +913,13 @@ IDENT_CHUNK = 100_000
 
 
 def pinocchio_regressor(model, pm, pd, q, qd, qdd):
-    """Our full regressor ``(N, n, 13 n)`` with the link columns from Pinocchio's
+    """
+    Build our full regressor from Pinocchio's joint-torque regressor.
+
+    Our full regressor ``(N, n, 13 n)`` with the link columns from Pinocchio's
     ``computeJointTorqueRegressor`` (one call per sample) and the armature, viscous and
-    Coulomb columns built with numpy, as our ``regressor`` builds them."""
+    Coulomb columns built with numpy, as our ``regressor`` builds them.
+    """
     import importlib
 
     import pinocchio as pin
@@ -929,8 +942,12 @@ def pinocchio_regressor(model, pm, pd, q, qd, qdd):
 
 
 def pinocchio_normal_equations(model, pm, pd, samples, base):
-    """The normal equations of ``identification.normal_equations`` (unit weights), built
-    from :func:`pinocchio_regressor` in chunks of ``identification.normal.CHUNK`` samples."""
+    """
+    Build the normal equations from :func:`pinocchio_regressor`.
+
+    The normal equations of ``identification.normal_equations`` (unit weights), built
+    from :func:`pinocchio_regressor` in chunks of ``identification.normal.CHUNK`` samples.
+    """
     from newton_euler_ros.identification import normal as ne
 
     n = model.dof
@@ -959,8 +976,12 @@ def pinocchio_normal_equations(model, pm, pd, samples, base):
 
 
 def section_regressor(rep: Report, rounds: int, ident_samples: int):
-    """``regressor`` single and batch against ``computeJointTorqueRegressor``, and the
-    identification pipeline (regressor -> normal equations) at data-set scale."""
+    """
+    Time ``regressor`` and the identification pipeline.
+
+    ``regressor`` single and batch against ``computeJointTorqueRegressor``, and the
+    identification pipeline (regressor -> normal equations) at data-set scale.
+    """
     try:
         from newton_euler_ros import identification as ident
     except ImportError as exc:
@@ -1063,8 +1084,12 @@ def section_regressor(rep: Report, rounds: int, ident_samples: int):
 
 
 def worker_ident(ident_samples: int) -> dict:
-    """The identification pipelines on the same chunk of samples again and again (the normal
-    equations add up), ours and Pinocchio's timed in turn on every chunk."""
+    """
+    Time the identification pipelines, ours and Pinocchio's.
+
+    The identification pipelines on the same chunk of samples again and again (the normal
+    equations add up), ours and Pinocchio's timed in turn on every chunk.
+    """
     from helpers.reference import pinocchio_model
     from newton_euler_ros import dynamics as dyn
     from newton_euler_ros import identification as ident
@@ -1096,7 +1121,11 @@ def worker_ident(ident_samples: int) -> dict:
 
 
 def section_observer(rep: Report):
-    """The node with the momentum observer on: not in this build unless the module exists."""
+    """
+    Report the node with the momentum observer on.
+
+    Not in this build unless the module exists.
+    """
     try:
         from newton_euler_ros import observer  # noqa: F401
     except ImportError:

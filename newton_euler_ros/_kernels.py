@@ -409,7 +409,7 @@ def forward_kinematics(K, c, s, q, frames):
 
 
 def jacobian_columns(K, frames, n, J):
-    """The ``J`` part of :func:`jacobian` alone (``n`` joints)."""
+    """Compute the ``J`` part of :func:`jacobian` alone (``n`` joints)."""
     tx = frames[n][PX]
     ty = frames[n][PY]
     tz = frames[n][PZ]
@@ -436,7 +436,8 @@ def jacobian_columns(K, frames, n, J):
 
 
 def jacobian(K, c, s, q, qd, frames, J, Jdot):
-    """Geometric Jacobian of the tool frame in the base frame, and its time derivative.
+    """
+    Geometric Jacobian of the tool frame in the base frame, and its time derivative.
 
     Column i: revolute ``[z_i × (p_T − p_i); z_i]``, prismatic ``[z_i; 0]`` (linear rows
     first), with ``z_i``, ``p_i`` of joint frame {i} from :func:`forward_kinematics`
@@ -621,7 +622,8 @@ def regressor(K, c, s, q, qd, qdd, ext, Y):
 
 
 def ldl_solve(M, x):
-    """Solve ``M x = b`` in place (``b`` given in ``x``) for a symmetric positive definite ``M``.
+    """
+    Solve ``M x = b`` in place (``b`` given in ``x``) for a symmetric positive definite ``M``.
 
     ``M = L D Lᵀ`` (unit lower ``L`` below the diagonal of ``M``, ``D`` on it, overwriting
     ``M``): the Cholesky factorisation without square roots, so the same source runs on floats,
@@ -652,8 +654,12 @@ def ldl_solve(M, x):
 
 
 def forward_dynamics(K, c, s, q, qd, zero, tau, ext, M, qdd):
-    """``Θ̈`` from ``M Θ̈ = τ − RNEA(Θ, Θ̇, 0; ext)`` (``zero``: n zeros; ``M``: scratch n×n,
-    left holding the ``L D Lᵀ`` factors of the mass matrix)."""
+    """
+    Compute the joint accelerations ``Θ̈`` (forward dynamics).
+
+    ``Θ̈`` from ``M Θ̈ = τ − RNEA(Θ, Θ̇, 0; ext)`` (``zero``: n zeros; ``M``: scratch n×n,
+    left holding the ``L D Lᵀ`` factors of the mass matrix).
+    """
     rnea(K, c, s, q, qd, zero, ext, qdd)
     for i in range(len(q)):
         qdd[i] = tau[i] - qdd[i]
@@ -662,8 +668,12 @@ def forward_dynamics(K, c, s, q, qd, zero, tau, ext, M, qdd):
 
 
 def kinetic_energy(K, c, s, q, qd):
-    """``½ Θ̇ᵀ M Θ̇`` as ``Σ ½ (m |v_C|² + ωᵀ I ω + armature θ̇²)`` over the links: one outward
-    pass (O(n))."""
+    """
+    Compute the kinetic energy in one outward pass.
+
+    ``½ Θ̇ᵀ M Θ̇`` as ``Σ ½ (m |v_C|² + ωᵀ I ω + armature θ̇²)`` over the links: one outward
+    pass (O(n)).
+    """
     n = len(q)
     wx = 0.0 * qd[0]
     wy = wx
@@ -704,7 +714,7 @@ def _motion_cross(a, b):
 
 
 def _force_cross(a, f):
-    """``a ×* f``: motion ``a = (ω, v)`` acting on a force ``f = (n, f)``."""
+    """Return ``a ×* f``: motion ``a = (ω, v)`` acting on a force ``f = (n, f)``."""
     w = cross(a[0], a[1], a[2], f[0], f[1], f[2])
     u = cross(a[3], a[4], a[5], f[3], f[4], f[5])
     t = cross(a[0], a[1], a[2], f[3], f[4], f[5])
@@ -721,8 +731,12 @@ def _sym_times(i, x, y, z):
 
 
 def _inertia_apply(m, h, i, a):
-    """World-frame spatial inertia (mass ``m``, first moment ``h``, rotational inertia ``i``
-    about the origin) times motion ``a = (ω, v)``: ``(I ω + h × v, m v − h × ω)``."""
+    """
+    Apply a world-frame spatial inertia to a motion.
+
+    World-frame spatial inertia (mass ``m``, first moment ``h``, rotational inertia ``i``
+    about the origin) times motion ``a = (ω, v)``: ``(I ω + h × v, m v − h × ω)``.
+    """
     u = _sym_times(i, a[0], a[1], a[2])
     t = cross(h[0], h[1], h[2], a[3], a[4], a[5])
     r = cross(h[0], h[1], h[2], a[0], a[1], a[2])
@@ -753,8 +767,12 @@ def _dot6(a, b):
 
 
 def _world_body(k, f, v):
-    """Link of kernel row ``k`` with pose ``f`` (frame row) and world spatial velocity ``v``:
-    its world-frame inertia ``(m, h, I_O)``, the rate ``(ḣ, İ_O)`` of it and its momentum."""
+    """
+    Return a link's world-frame inertia, its rate and its momentum.
+
+    Link of kernel row ``k`` with pose ``f`` (frame row) and world spatial velocity ``v``:
+    its world-frame inertia ``(m, h, I_O)``, the rate ``(ḣ, İ_O)`` of it and its momentum.
+    """
     m = k[MASS]
     # centre of mass and inertia about it, in world axes: c = R c_i + p, I_C = R I Rᵀ
     cx = f[R00] * k[CX] + f[R01] * k[CY] + f[R02] * k[CZ] + f[PX]
@@ -805,7 +823,8 @@ def _world_body(k, f, v):
 
 
 def coriolis(K, c, s, q, qd, frames, C):
-    """Coriolis matrix ``C(Θ, Θ̇)`` with ``C Θ̇ = V`` and ``Ṁ = C + Cᵀ`` (Christoffel symbols).
+    """
+    Coriolis matrix ``C(Θ, Θ̇)`` with ``C Θ̇ = V`` and ``Ṁ = C + Cᵀ`` (Christoffel symbols).
 
     ``frames`` filled by :func:`forward_kinematics`. In world-frame spatial vectors (angular
     first), with joint axes ``S_i``, link velocities ``v_k`` and ``Ṡ_i = v_i × S_i``:
@@ -867,9 +886,13 @@ def coriolis(K, c, s, q, qd, frames, C):
 
 
 def jacobian_to_tool(frames, qd, rates, J, Jdot):
-    """Base-frame ``J`` (and ``J̇`` if ``rates``) from :func:`jacobian` into tool-frame
+    """
+    Turn a base-frame Jacobian (and its rate) into tool-frame components.
+
+    Base-frame ``J`` (and ``J̇`` if ``rates``) from :func:`jacobian` into tool-frame
     components, in place: ``J_T = diag(Rᵀ, Rᵀ) J``, ``J̇_T = diag(Rᵀ, Rᵀ) (J̇ − [ω_T]× J)``
-    (``R = ^0R_{n+1}``, ``ω_T = J_ω Θ̇``)."""
+    (``R = ^0R_{n+1}``, ``ω_T = J_ω Θ̇``).
+    """
     n = len(qd)
     f = frames[n]
     wx = 0.0 * f[R00]
@@ -923,8 +946,12 @@ def regressor_batch(K, c, s, q, qd, qdd, ext, Y):
 
 
 def forward_dynamics_batch(K, c, s, q, qd, tau, ext, qdd):
-    """:func:`forward_dynamics` for every row of ``(N, n)`` inputs; False if a mass matrix
-    is not positive definite."""
+    """
+    Run :func:`forward_dynamics` on a batch.
+
+    :func:`forward_dynamics` for every row of ``(N, n)`` inputs; False if a mass matrix
+    is not positive definite.
+    """
     n = q.shape[1]
     zero = np.zeros(n)
     M = np.empty((n, n))
@@ -937,8 +964,12 @@ def forward_dynamics_batch(K, c, s, q, qd, tau, ext, qdd):
 
 
 def jacobian_batch(K, c, s, q, qd, tool, J, Jdot):
-    """:func:`jacobian` (tool-frame components if ``tool``) for every row of ``(N, n)``
-    inputs into ``J``, ``Jdot`` of shape ``(N, 6, n)``."""
+    """
+    Run :func:`jacobian` on a batch.
+
+    :func:`jacobian` (tool-frame components if ``tool``) for every row of ``(N, n)``
+    inputs into ``J``, ``Jdot`` of shape ``(N, 6, n)``.
+    """
     frames = np.empty((q.shape[1] + 1, FRAME_WIDTH))
     for b in range(q.shape[0]):
         forward_kinematics(K, c[b], s[b], q[b], frames)
@@ -1018,8 +1049,12 @@ def rnea_entry(P, e, q, qd, qdd, tau):
 
 
 def rnea_stacked_entry(P, e, x, tau):
-    """:func:`rnea_entry` with ``q, qd, qdd`` stacked in one vector ``x`` of ``3n`` entries
-    (lists from a caller become one array in one conversion)."""
+    """
+    Run :func:`rnea_entry` on one stacked state vector.
+
+    :func:`rnea_entry` with ``q, qd, qdd`` stacked in one vector ``x`` of ``3n`` entries
+    (lists from a caller become one array in one conversion).
+    """
     n = tau.shape[0]
     m = 2 * n
     if x.shape[0] != 3 * n:
@@ -1057,8 +1092,12 @@ def crba_entry(P, q, M):
 
 
 def velocity_entry(P, q, qd, tau):
-    """``V(Θ, Θ̇)`` into ``tau``: :func:`rnea` with ``Θ̈ = 0``, no gravity and no contact
-    (returns False as :func:`rnea_entry` does)."""
+    """
+    Compute the velocity torques ``V(Θ, Θ̇)``.
+
+    ``V(Θ, Θ̇)`` into ``tau``: :func:`rnea` with ``Θ̈ = 0``, no gravity and no contact
+    (returns False as :func:`rnea_entry` does).
+    """
     n = q.shape[0]
     if P.shape[0] != n + 1 + PACK_EXTRA or qd.shape[0] != n or tau.shape[0] != n:
         return False
@@ -1072,9 +1111,13 @@ def velocity_entry(P, q, qd, tau):
 
 
 def forward_dynamics_entry(P, q, qd, tau, qdd):
-    """One :func:`forward_dynamics` call (gravity and the model's contact wrench, the pack's
+    """
+    Compute the joint accelerations from a pack.
+
+    One :func:`forward_dynamics` call (gravity and the model's contact wrench, the pack's
     ``PACK_ID`` row) into ``qdd``; False as :func:`rnea_entry`, or if ``M`` is not positive
-    definite."""
+    definite.
+    """
     n = q.shape[0]
     if P.shape[0] != n + 1 + PACK_EXTRA or qd.shape[0] != n or tau.shape[0] != n:
         return False
@@ -1092,9 +1135,13 @@ def forward_dynamics_entry(P, q, qd, tau, qdd):
 
 
 def jacobian_entry(P, q, qd, tool, rates, J, Jdot):
-    """:func:`jacobian` (``rates``: with ``J̇`` along ``qd``, else ``J`` alone), in tool-frame
+    """
+    Compute the Jacobian (and its rate) from a pack.
+
+    :func:`jacobian` (``rates``: with ``J̇`` along ``qd``, else ``J`` alone), in tool-frame
     components if ``tool`` (:func:`jacobian_to_tool`), into ``J`` and ``Jdot`` (returns False
-    as :func:`rnea_entry` does)."""
+    as :func:`rnea_entry` does).
+    """
     n = q.shape[0]
     if P.shape[0] != n + 1 + PACK_EXTRA or qd.shape[0] != n:
         return False

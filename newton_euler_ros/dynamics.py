@@ -195,8 +195,12 @@ def _compiled_batch_args(model: RobotModel, q: np.ndarray, *vectors) -> tuple:
 
 
 def _floats(x):
-    """Lists and tuples as a float array for the fast paths (anything else unchanged: the
-    general path then reports what is wrong with it)."""
+    """
+    Convert lists and tuples to float arrays for the fast paths.
+
+    Lists and tuples as a float array for the fast paths (anything else unchanged: the
+    general path then reports what is wrong with it).
+    """
     if type(x) is list or type(x) is tuple:
         try:
             return np.array(x, dtype=float)
@@ -302,9 +306,13 @@ def inverse_dynamics(
 
 
 def _inverse_dynamics_sequences(model: RobotModel, q, qd, qdd, gravity: bool, friction: bool):
-    """The fast path of :func:`inverse_dynamics` for lists/tuples of length n: one conversion
+    """
+    Run the fast path of :func:`inverse_dynamics` for lists and tuples.
+
+    The fast path of :func:`inverse_dynamics` for lists/tuples of length n: one conversion
     of ``q + qd + qdd`` (0.7 us for the Panda's 21 numbers against 1.0 us for three arrays,
-    measured), then :func:`_kernels.rnea_stacked_entry`. None when the general path must run."""
+    measured), then :func:`_kernels.rnea_stacked_entry`. None when the general path must run.
+    """
     n = model.dof
     if type(qd) is not type(q) or type(qdd) is not type(q):
         return None
@@ -451,7 +459,8 @@ def coriolis_centrifugal(model: RobotModel, q) -> tuple[np.ndarray, np.ndarray]:
 
 
 def coriolis_matrix(model: RobotModel, q, qd) -> np.ndarray:
-    """``C(Θ, Θ̇)``, n×n: ``C Θ̇ = V(Θ, Θ̇)`` and ``Ṁ = C + Cᵀ`` (``Ṁ − 2C`` skew-symmetric).
+    """
+    ``C(Θ, Θ̇)``, n×n: ``C Θ̇ = V(Θ, Θ̇)`` and ``Ṁ = C + Cᵀ`` (``Ṁ − 2C`` skew-symmetric).
 
     The Christoffel-symbol factorisation (``C_ij = Σ_k Γ_ijk θ̇_k``), the matrix Pinocchio's
     ``computeCoriolisMatrix`` returns; computed from composite link inertias, their rates
@@ -617,9 +626,13 @@ def jacobian(model: RobotModel, q, frame: str = 'tool') -> np.ndarray:
 
 
 def jacobian_derivative(model: RobotModel, q, qd, frame: str = 'tool') -> np.ndarray:
-    """``J̇ = dJ/dt`` along ``Θ̇`` (same frame convention as :func:`jacobian`), so that
+    """
+    Return the time derivative of the Jacobian along ``Θ̇``.
+
+    ``J̇ = dJ/dt`` along ``Θ̇`` (same frame convention as :func:`jacobian`), so that
     ``Ẍ = J Θ̈ + J̇ Θ̇`` (equations.md, "Cartesian space"). ``(N, n)`` inputs give
-    ``(N, 6, n)``."""
+    ``(N, 6, n)``.
+    """
     jit = _backend.compiled()
     if jit is not None:  # fast path (see inverse_dynamics)
         if type(q) is not _NDARRAY or type(qd) is not _NDARRAY:
@@ -706,8 +719,12 @@ def cartesian_dynamics(
 
 
 def _cartesian_terms_fast(model: RobotModel, q, qd, frame: str):
-    """``(J, J̇, M, V, G)`` for one state from the compiled entry points, whose checks replace
-    the general path's ``_state`` (3.6 us, measured); None when they do not pass."""
+    """
+    Return the Cartesian terms of one state from the compiled entry points.
+
+    ``(J, J̇, M, V, G)`` for one state from the compiled entry points, whose checks replace
+    the general path's ``_state`` (3.6 us, measured); None when they do not pass.
+    """
     jit = _backend.compiled()
     if jit is None or type(q) is not _NDARRAY or type(qd) is not _NDARRAY or q.ndim != 1:
         return None
@@ -733,7 +750,7 @@ def _cartesian_terms_fast(model: RobotModel, q, qd, frame: str):
 
 
 def _times(a: np.ndarray, x: np.ndarray) -> np.ndarray:
-    """``a @ x`` for one matrix and vector or stacks of them."""
+    """Return ``a @ x`` for one matrix and vector or stacks of them."""
     return a @ x if x.ndim == 1 else (a @ x[..., None])[..., 0]
 
 

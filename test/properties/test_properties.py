@@ -126,8 +126,12 @@ def test_batches_equal_single_calls(case, count):
 @SETTINGS
 @given(robot_and_state())
 def test_coriolis_matrix_on_random_robots(case):
-    """``C Θ̇ = V``, ``Ṁ = C + Cᵀ`` (central differences of M along Θ̇) and Pinocchio's
-    ``computeCoriolisMatrix``, on random robots (revolute and prismatic, 1 to 12 joints)."""
+    """
+    Check the Coriolis matrix on random robots.
+
+    ``C Θ̇ = V``, ``Ṁ = C + Cᵀ`` (central differences of M along Θ̇) and Pinocchio's
+    ``computeCoriolisMatrix``, on random robots (revolute and prismatic, 1 to 12 joints).
+    """
     model, q, qd, _ = case
     c = dyn.coriolis_matrix(model, q, qd)
     v = dyn.velocity_torques(model, q, qd)

@@ -222,8 +222,12 @@ def test_batches_of_the_kinematic_and_energy_functions(case):
 
 
 def pinocchio_cartesian(pm, pd, fid, q, qd):
-    """``(M_X, V_X, G_X)``, force form, tool frame, from Pinocchio: crba, the frame Jacobian and
-    its rate, nonLinearEffects, gravity, one inverse of J (the recipe ``make bench`` times)."""
+    """
+    Return the Cartesian-space terms from Pinocchio.
+
+    ``(M_X, V_X, G_X)``, force form, tool frame, from Pinocchio: crba, the frame Jacobian and
+    its rate, nonLinearEffects, gravity, one inverse of J (the recipe ``make bench`` times).
+    """
     m = pin.crba(pm, pd, q)
     m = np.triu(m) + np.triu(m, 1).T
     pin.computeJointJacobiansTimeVariation(pm, pd, q, qd)

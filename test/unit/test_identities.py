@@ -131,8 +131,12 @@ def test_B_and_C_reproduce_V(loaded):
 
 
 def test_coriolis_matrix_reproduces_V_and_is_christoffel_consistent(loaded):
-    """``C Θ̇ = V`` and ``Ṁ = C + Cᵀ``, with ``Ṁ`` from central differences of ``M`` along
-    ``Θ̇`` (step 1e-5: truncation ~1e-10, round-off ~1e-11 at these magnitudes)."""
+    """
+    Check that the Coriolis matrix reproduces V and is Christoffel-consistent.
+
+    ``C Θ̇ = V`` and ``Ṁ = C + Cᵀ``, with ``Ṁ`` from central differences of ``M`` along
+    ``Θ̇`` (step 1e-5: truncation ~1e-10, round-off ~1e-11 at these magnitudes).
+    """
     h = 1e-5
     for q, qd, _ in zip(*states(loaded, 10, 21)):
         c = dyn.coriolis_matrix(loaded, q, qd)
