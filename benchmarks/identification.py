@@ -2,7 +2,7 @@
 """
 Identification benchmarks on the shipped Panda.
 
-Identification figures on the shipped Panda (doc/identification.md): regressor and
+Identification figures on the shipped Panda (doc/equations.md §11): regressor and
 normal-equation cost per sample, the excitation trajectory's condition number, the held-out
 NRMSE of a synthetic identification.
 

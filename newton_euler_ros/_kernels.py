@@ -40,7 +40,7 @@ IXX, IYY, IZZ, IXY, IXZ, IYZ = 16, 17, 18, 19, 20, 21
 #: 1.0 for a prismatic joint, 0.0 for a revolute one (compared with ``> 0.5``)
 PRISMATIC = 22
 #: reflected rotor inertia ("armature") of the joint [kg·m² | kg]: adds ``armature·q̈`` to
-#: ``τ`` and to the diagonal of ``M`` (doc/identification.md)
+#: ``τ`` and to the diagonal of ``M`` (doc/equations.md §11.1)
 ARMATURE = 23
 #: number of columns of a kernel row
 KERNEL_WIDTH = 24
@@ -566,7 +566,7 @@ def body_regressor_column(p, wx, wy, wz, dwx, dwy, dwz, ax, ay, az):
 
     The wrench ``(f, n)`` about the origin of {i}, axes of {i}, per unit of link parameter
     ``p``: Newton-Euler about the origin, ``f = m v̇ + ω̇ × h + ω × (ω × h)``,
-    ``n = I_o ω̇ + ω × I_o ω + h × v̇`` with ``h = m·c`` (doc/identification.md).
+    ``n = I_o ω̇ + ω × I_o ω + h × v̇`` with ``h = m·c`` (doc/equations.md §11.3).
     """
     o = 0.0 * wx
     if p == P_M:

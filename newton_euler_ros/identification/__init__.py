@@ -3,7 +3,7 @@ Make the model match the real robot: the regressor, base parameters and identifi
 
 ROS-free. ``scipy`` (base parameters, filtering, excitation) and ``cvxpy`` with ``clarabel``
 (``method='consistent'``) are the optional extra ``identification`` and are imported only by
-the functions that need them. The maths: doc/identification.md.
+the functions that need them. The maths: doc/equations.md §11.
 
 Typical use::
 

@@ -6,7 +6,7 @@ Found numerically (Gautier & Khalil): the regressor stacked over random states h
 the order of ``π`` (a column is independent when it is not in the span of the earlier ones), so
 that a regrouped parameter is named after the first link it belongs to (e.g. link 1's ``Izz``
 absorbs link 2's ``Iyy`` and the armature of joint 1). ``K`` solves ``Y_I K = Y_D``, so that
-``Y π = Y_I β`` for every state (doc/identification.md "Base parameters").
+``Y π = Y_I β`` for every state (doc/equations.md §11.4).
 """
 
 from __future__ import annotations

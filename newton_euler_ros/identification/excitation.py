@@ -11,7 +11,7 @@ are a basis of their null space times free parameters; ``q0`` is the middle of t
 range, and the scale ``s_j`` of each joint is the largest that keeps position, velocity and
 acceleration inside the limits on a dense time grid. The free parameters minimise
 ``log cond(Y_b)`` of the base regressor stacked over the trajectory (L-BFGS from ``starts``
-random initial points; the best is kept). doc/identification.md "Excitation".
+random initial points; the best is kept). doc/equations.md §11.7.
 """
 
 from __future__ import annotations

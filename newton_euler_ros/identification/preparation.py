@@ -18,7 +18,7 @@ jumps where a joint's velocity reverses; the filter smears that jump in the effo
 ``1/cutoff`` seconds while the regressor's Coulomb column stays sharp, so each joint's samples
 within ``REVERSAL_PERIODS / cutoff`` of its own reversals get weight 0 (the RMS model error of
 a simulated arm with 0.8 N·m Coulomb friction: 0.071 N·m with them, 0.002 N·m without).
-doc/identification.md "Data preparation".
+doc/equations.md §11.8.
 """
 
 from __future__ import annotations

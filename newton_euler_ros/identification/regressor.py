@@ -1,7 +1,7 @@
 """
 The parameter vector ``π`` of a model and the joint-torque regressor ``Y`` with ``τ = Y π``.
 
-``π`` has ``13 n`` entries (doc/identification.md "Parameter vector"): for each link in joint
+``π`` has ``13 n`` entries (doc/equations.md §11.2): for each link in joint
 order the 10 values ``[m, m·cx, m·cy, m·cz, Ixx, Ixy, Iyy, Ixz, Iyz, Izz]`` (centre of mass
 ``c`` in the joint frame {i}, inertia about the ORIGIN of {i}, axes of {i}; the payload merged
 into the last link), then ``armature`` (n), ``viscous`` (n) and ``coulomb`` (n).
