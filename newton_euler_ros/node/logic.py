@@ -398,7 +398,8 @@ class InverseDynamicsLogic:
         self.last = out
         self.outputs += 1
         self.rates['outputs'].tick()
-        self.effort_estimate = self.effort.update(names, effort, q, qd, stamp, now, pm[4])
+        with np.errstate(all='ignore'):  # NaN/Inf effort is checked inside, never a warning
+            self.effort_estimate = self.effort.update(names, effort, q, qd, stamp, now, pm[4])
         return out
 
     # -- parameters

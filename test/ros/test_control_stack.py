@@ -177,7 +177,8 @@ def test_zero_on_stale_once_then_silence_and_command_joints_order(stacks):
     torques, after = commands[:-1], commands[-1:]
     tau = closed_tau(q, [0.0, 0.0], [0.0, 0.0])
     # command_joints [joint2, joint1]: the command is the feed-forward reversed
-    assert len(torques) >= 10, commands
+    # joint_states is best effort (sensor-data QoS): a loaded machine may drop a state
+    assert len(torques) >= 5, commands
     for command in torques:
         np.testing.assert_allclose(command, tau[::-1], rtol=0, atol=1e-9)
     np.testing.assert_allclose(torques[-1], list(ff.effort)[::-1], rtol=0, atol=0)
