@@ -495,3 +495,11 @@ def test_trajectory_rejections_truncate_names_and_catch_non_finite_efforts():
     with pytest.raises(Rejected) as exc:
         logic.annotate(NAMES, huge)
     assert exc.value.reason == 'trajectory.non_finite' and 'effort' in exc.value.detail
+
+
+def test_failure_doc_lists_every_trajectory_rejection():
+    from newton_euler_ros.node.trajectory import TRAJECTORY_REJECTIONS
+
+    text = (ROOT / 'doc' / 'failure_behaviour.md').read_text()
+    for reason in TRAJECTORY_REJECTIONS:
+        assert f'| `{reason}` |' in text, reason
