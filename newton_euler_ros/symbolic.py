@@ -137,25 +137,26 @@ def _symbolic_inputs(
         return s
 
     K = []
+    kk = _kernels
     for i, row in enumerate(rows):
-        k = [_clean(v) for v in row[:9]]  # rotation: numeric
-        if sym:
-            k += [length(v, tie_lengths) for v in row[9:12]]
-        else:
-            k += [_clean(v) for v in row[9:12]]
+        k = [_clean(v) for v in row[kk.R00:kk.R22 + 1]]  # rotation: numeric
+        origin = row[kk.PX:kk.PZ + 1]
+        k += [length(v, tie_lengths) for v in origin] if sym else [_clean(v) for v in origin]
         if i < n:
             idx = i + 1
             if sym:
-                k.append(param(f'm{idx}', row[12], positive=True))
-                k += [length(v, tie_lengths) for v in row[13:16]]
+                k.append(param(f'm{idx}', row[kk.MASS], positive=True))
+                k += [length(v, tie_lengths) for v in row[kk.CX:kk.CZ + 1]]
                 k += [
                     param(f'I{name}{idx}', v, real=True)
-                    for name, v in zip(('xx', 'yy', 'zz', 'xy', 'xz', 'yz'), row[16:22])
+                    for name, v in zip(('xx', 'yy', 'zz', 'xy', 'xz', 'yz'),
+                                       row[kk.IXX:kk.IYZ + 1])
                 ]
             else:
-                k += [_clean(v) for v in row[12:22]]
-            k.append(float(row[22]))  # joint type stays a plain number (the kernels branch on it)
-            a = row[_kernels.ARMATURE]
+                k += [_clean(v) for v in row[kk.MASS:kk.IYZ + 1]]
+            # joint type stays a plain number (the kernels branch on it)
+            k.append(float(row[kk.PRISMATIC]))
+            a = row[kk.ARMATURE]
             k.append(param(f'Ia{idx}', a, nonnegative=True) if sym else _clean(a))
         K.append(k)
     grav = model.gravity
