@@ -34,6 +34,8 @@ from std_msgs.msg import String
 from trajectory_msgs.msg import JointTrajectory
 
 from .effort_io import EffortIO
+from .entities import publisher
+from .entities import subscription
 from ..config_checks import params_file_warnings
 from ..config_checks import params_files
 from ..config_checks import unknown_parameter_warnings
@@ -358,19 +360,19 @@ class InverseDynamicsCore:
             node.create_subscription(
                 JointState, 'joint_states', self._cb(self._on_joint_state), js_qos
             ),
-            node.create_subscription(
-                Float64MultiArray, '~/desired_accelerations', self._cb(self._on_accelerations), 10
+            subscription(
+                node,
+                Float64MultiArray,
+                '~/desired_accelerations',
+                self._cb(self._on_accelerations),
+                10,
             ),
             # depth 1: only the newest reference is used, and the middleware keeps a buffer
             # as large as the largest message per slot of the queue
-            node.create_subscription(
-                JointTrajectory, '~/reference', self._cb(self._on_reference), 1
-            ),
-            node.create_subscription(
-                WrenchStamped, '~/contact_wrench', self._cb(self._on_wrench), 10
-            ),
-            node.create_subscription(
-                JointTrajectory, '~/trajectory_in', self._cb(self._on_trajectory), 10
+            subscription(node, JointTrajectory, '~/reference', self._cb(self._on_reference), 1),
+            subscription(node, WrenchStamped, '~/contact_wrench', self._cb(self._on_wrench), 10),
+            subscription(
+                node, JointTrajectory, '~/trajectory_in', self._cb(self._on_trajectory), 10
             ),
         ]
         if st.source == 'urdf' and logic.description is None and not st.robot_description:
@@ -386,12 +388,12 @@ class InverseDynamicsCore:
             self._subs.append(self._description_sub)
             self.log.info('robot.source: urdf, waiting for the robot_description topic')
         self._pubs = {
-            'feedforward': node.create_publisher(JointState, '~/feedforward', 10),
-            'effort_command': node.create_publisher(Float64MultiArray, '~/effort_command', 10),
-            'gravity': node.create_publisher(JointState, '~/gravity_compensation', 10),
-            'mass_matrix': node.create_publisher(Float64MultiArray, '~/mass_matrix', 10),
-            'diagnostics': node.create_publisher(DiagnosticArray, '/diagnostics', 10),
-            'trajectory': node.create_publisher(JointTrajectory, '~/trajectory_out', 10),
+            'feedforward': publisher(node, JointState, '~/feedforward', 10),
+            'effort_command': publisher(node, Float64MultiArray, '~/effort_command', 10),
+            'gravity': publisher(node, JointState, '~/gravity_compensation', 10),
+            'mass_matrix': publisher(node, Float64MultiArray, '~/mass_matrix', 10),
+            'diagnostics': publisher(node, DiagnosticArray, '/diagnostics', 10),
+            'trajectory': publisher(node, JointTrajectory, '~/trajectory_out', 10),
         }
         self._timer = node.create_timer(st.diagnostics_period, self._cb(self._publish_diagnostics))
         self._stale_timer = node.create_timer(_STALE_CHECK_PERIOD, self._cb(self.check_stale))

@@ -16,6 +16,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Bool
 from std_srvs.srv import Trigger
 
+from .entities import publisher
 from ..effort import payload_parameters
 from ..report import clip
 from ...identification.payload import PayloadError
@@ -30,9 +31,9 @@ class EffortIO:
         self.core = core
         node = core.node
         self.pubs = {
-            'torque': node.create_publisher(JointState, '~/external_torque', 10),
-            'wrench': node.create_publisher(WrenchStamped, '~/external_wrench', 10),
-            'collision': node.create_publisher(Bool, '~/collision', 10),
+            'torque': publisher(node, JointState, '~/external_torque', 10),
+            'wrench': publisher(node, WrenchStamped, '~/external_wrench', 10),
+            'collision': publisher(node, Bool, '~/collision', 10),
         }
         self.services = [
             node.create_service(Trigger, '~/reset_external_torque', self._on_reset),
