@@ -118,36 +118,16 @@ def _rnea(
             tau = np.empty(model.dof)
             jit.rnea(model.kernel_data(), np.cos(q), np.sin(q), q, qd, qdd, ext, tau)
             return tau
-        ql = q.tolist()
         tau = [0.0] * model.dof
-        _kernels.rnea(
-            model.kernel_rows(),
-            [math.cos(x) for x in ql],
-            [math.sin(x) for x in ql],
-            ql,
-            qd.tolist(),
-            qdd.tolist(),
-            ext.tolist(),
-            tau,
-        )
+        _kernels.rnea(*_plain_args(model, q, qd, qdd), ext.tolist(), tau)
         return np.array(tau)
     if jit is not None:
         tau = np.empty(q.shape)
-        jit.rnea_batch(
-            model.kernel_data(),
-            np.cos(q),
-            np.sin(q),
-            np.ascontiguousarray(q),
-            np.ascontiguousarray(qd),
-            np.ascontiguousarray(qdd),
-            ext,
-            tau,
-        )
+        jit.rnea_batch(*_compiled_batch_args(model, q, qd, qdd), ext, tau)
         return tau
     # vectorized: every per-joint quantity is a length-N array (joints along axis 0)
-    qt = q.T
     tau = np.empty((model.dof, q.shape[0]))
-    _kernels.rnea(model.kernel_rows(), np.cos(qt), np.sin(qt), qt, qd.T, qdd.T, ext.tolist(), tau)
+    _kernels.rnea(*_vector_args(model, q, qd, qdd), ext.tolist(), tau)
     return tau.T.copy()
 
 
@@ -159,19 +139,15 @@ def _crba(model: RobotModel, q: np.ndarray) -> np.ndarray:
             m = np.empty((n, n))
             jit.crba(model.kernel_data(), np.cos(q), np.sin(q), q, m)
             return m
-        ql = q.tolist()
         m = [[0.0] * n for _ in range(n)]
-        _kernels.crba(
-            model.kernel_rows(), [math.cos(x) for x in ql], [math.sin(x) for x in ql], ql, m
-        )
+        _kernels.crba(*_plain_args(model, q), m)
         return np.array(m)
     if jit is not None:
         m = np.empty((q.shape[0], n, n))
-        jit.crba_batch(model.kernel_data(), np.cos(q), np.sin(q), np.ascontiguousarray(q), m)
+        jit.crba_batch(*_compiled_batch_args(model, q), m)
         return m
-    qt = q.T
     m = np.empty((n, n, q.shape[0]))
-    _kernels.crba(model.kernel_rows(), np.cos(qt), np.sin(qt), qt, m)
+    _kernels.crba(*_vector_args(model, q), m)
     return np.moveaxis(m, 2, 0).copy()
 
 

@@ -9,8 +9,6 @@ into the last link), then ``armature`` (n), ``viscous`` (n) and ``coulomb`` (n).
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from .. import _backend
@@ -248,35 +246,16 @@ def _link_regressor(model: RobotModel, q, qd, qdd) -> np.ndarray:
             y = np.zeros((n, width))
             jit.regressor(model.kernel_data(), np.cos(q), np.sin(q), q, qd, qdd, ext, y)
             return y
-        ql = q.tolist()
         y = [[0.0] * width for _ in range(n)]
-        _kernels.regressor(
-            model.kernel_rows(),
-            [math.cos(x) for x in ql],
-            [math.sin(x) for x in ql],
-            ql,
-            qd.tolist(),
-            qdd.tolist(),
-            ext.tolist(),
-            y,
-        )
+        _kernels.regressor(*dynamics._plain_args(model, q, qd, qdd), ext.tolist(), y)
         return np.array(y)
     if jit is not None:
         y = np.zeros((q.shape[0], n, width))
-        jit.regressor_batch(
-            model.kernel_data(),
-            np.cos(q),
-            np.sin(q),
-            np.ascontiguousarray(q),
-            np.ascontiguousarray(qd),
-            np.ascontiguousarray(qdd),
-            ext,
-            y,
-        )
+        jit.regressor_batch(*dynamics._compiled_batch_args(model, q, qd, qdd), ext, y)
         return y
-    qt = q.T  # vectorized: each per-joint quantity is a length-N array
+    # vectorized: each per-joint quantity is a length-N array
     y = np.zeros((n, width, q.shape[0]))
-    _kernels.regressor(model.kernel_rows(), np.cos(qt), np.sin(qt), qt, qd.T, qdd.T, ext, y)
+    _kernels.regressor(*dynamics._vector_args(model, q, qd, qdd), ext, y)
     return np.moveaxis(y, 2, 0).copy()
 
 
