@@ -524,7 +524,7 @@ class FakeNode:
     def create_subscription(self, *a, **k):
         return object()
 
-    def create_publisher(self, msg_type, topic, qos):
+    def create_publisher(self, msg_type, topic, qos, event_callbacks=None):
         return _Pub(self.published, topic)
 
     def create_timer(self, period, cb):

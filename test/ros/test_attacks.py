@@ -146,15 +146,17 @@ class Node:
         """
         Call ``send()`` until the node counts one more ``reason``.
 
-        Call ``send()`` (again every second: a huge best-effort message may be lost on the
-        way) until the node counts one more ``reason``.
+        Call ``send()`` again every 0.1 s until the node counts one more ``reason``: a
+        best-effort message of megabytes is often lost between processes (a 2.3 MB
+        JointState sent every 0.5 s arrived 0 times in 10 here, while more frequent sends
+        get some through).
         """
         self.input_diagnostics(time.monotonic())
         before = self.rejected(reason)
         end = time.monotonic() + timeout
         while time.monotonic() < end:
             send()
-            if self.probe.wait_for(lambda: self.rejected(reason) > before, 1.0):
+            if self.probe.wait_for(lambda: self.rejected(reason) > before, 0.1):
                 return True
         return False
 
