@@ -402,7 +402,11 @@ def test_joint_count_change_on_the_topic_and_sigterm_during_a_huge_urdf(tmp_path
         assert node.proc.wait_for_output('model built from robot_description', 30)
         check_outputs(node, 2, chain_model(2))
         # more joints: applied completely (crashed within a second before)
+        built = node.proc.output().count('model built from robot_description')
         rsp.publish(node_topic, String(data=planar_chain(3)), LATCHED)
+        assert rsp.wait_for(  # else the 2-joint model may answer the first 3-joint state
+            lambda: node.proc.output().count('model built from robot_description') > built, 10
+        ), node.proc.output()[-2000:]
         check_outputs(node, 3, chain_model(3))
         # friction lists of 3 no longer fit a 2-joint description: rejected, 3 joints stay
         assert set_parameter(node, 'friction.viscous', [0.1, 0.2, 0.3]).successful
