@@ -313,18 +313,33 @@ class InverseDynamicsLogic:
 
         Raises :class:`Rejected` keeping the old model.
         """
+        model = self.build_description(xml)
+        if model is not None:
+            self.use_description(xml, model)
+        return model
+
+    def build_description(self, xml: str) -> RobotModel | None:
+        """
+        Build the model of a new URDF; change nothing (None: the running description).
+
+        The slow half of :meth:`on_description` (a large URDF takes seconds), safe to run
+        while joint states are handled: it reads only what parameter changes write.
+        Raises :class:`Rejected`.
+        """
         self.rates['robot_description'].tick()
         if xml == self.description and self.model is not None:
             return None  # re-published unchanged (e.g. latched, 1 Hz): nothing to rebuild
         try:
-            model = self._build(self.flat, xml, self.settings)
+            return self._build(self.flat, xml, self.settings)
         except ModelError as exc:
             rej = Rejected('robot_description.invalid', str(exc))
             self.reject(rej)
             raise rej from None
+
+    def use_description(self, xml: str, model: RobotModel) -> None:
+        """Swap in a model from :meth:`build_description`."""
         self.description = xml
         self._set_model(model)
-        return model
 
     def fresh(self, item, now) -> bool:
         """Return True if the (value, received) pair ``item`` is younger than ``state_timeout``."""

@@ -433,6 +433,43 @@ def test_joint_count_change_on_the_topic_and_sigterm_during_a_huge_urdf(tmp_path
     assert rc == 0 and elapsed < 1.0, f'exit {rc} after {elapsed:.2f} s\n{out[-2000:]}'
 
 
+def test_control_path_answers_while_a_huge_urdf_is_parsed(tmp_path):
+    """
+    Check that joint states are answered while a new robot_description is parsed.
+
+    A 40,000-link description takes seconds to parse; the control path keeps answering
+    with the running model meanwhile (before: nothing for the whole parse) and the new
+    model is swapped in whole.
+    """
+    pytest.importorskip('urdf_parser_py')
+    rsp = Probe(unique_name('rsp'))
+    node = Node('idn_parse', '--params-file', chain_params(tmp_path))
+    topic = node.topic('robot_description')
+    rsp.publish(topic, String(data=planar_chain(3)), LATCHED)
+    try:
+        assert node.proc.wait_for_output('model built from robot_description', 30)
+        check_outputs(node, 3, chain_model(3))
+        built = node.proc.output().count('model built from robot_description')
+        rsp.publish(topic, String(data=with_disconnected_chain(planar_chain(3), 40_000)), LATCHED)
+        q = 0.2 + 0.1 * np.arange(3)
+        answered = []
+        start, end = time.monotonic(), time.monotonic() + 60.0
+        while time.monotonic() < end:
+            if node.proc.output().count('model built from robot_description') > built:
+                break
+            ff = node.feedforward(joints(3), q, timeout=0.5)
+            if ff is not None:
+                answered.append(time.monotonic())
+        parse = time.monotonic() - start
+        assert parse > 1.0, f'the parse took {parse:.2f} s: too short to tell'
+        gaps = np.diff([start, *answered, time.monotonic()])
+        assert gaps.max() < 0.5, f'no answer for {gaps.max():.2f} s of a {parse:.1f} s parse'
+        check_outputs(node, 3, chain_model(3))
+    finally:
+        rsp.close()
+        node.close()
+
+
 def test_joint_count_change_through_the_parameter(tmp_path):
     pytest.importorskip('urdf_parser_py')
     node = Node('idn_dof_param', '--params-file', chain_params(tmp_path, planar_chain(2)))

@@ -100,17 +100,29 @@ class Session:
         self.probe.wait_for(find, timeout)
         return got[0] if got else None
 
-    def send_state(self, names, q, qd=None, *, accel=None, timeout=3.0):
-        """Publish (accelerations, then) a JointState; return the feedforward for it or None."""
+    def send_state(self, names, q, qd=None, *, accel=None, expect=None, timeout=3.0):
+        """
+        Publish (accelerations, then) a JointState; return the feedforward for it or None.
+
+        With ``expect`` (torques an input published just before must produce: the node takes
+        each topic when it arrives, in no order across topics), publish fresh states until
+        the feed-forward equals ``expect`` or 5 s pass, and return the last one.
+        """
         if accel is not None:
             self.probe.publish(
                 self.topic('desired_accelerations'),
                 Float64MultiArray(data=list(map(float, accel))),
             )
             self.probe.spin_for(0.05)
-        stamp = self.next_stamp()
-        self.probe.publish(self.topic('joint_states'), joint_state(names, q, qd, stamp))
-        return stamp, self.output_for('feedforward', stamp, timeout)
+        end = time.monotonic() + 5.0
+        while True:
+            stamp = self.next_stamp()
+            self.probe.publish(self.topic('joint_states'), joint_state(names, q, qd, stamp))
+            ff = self.output_for('feedforward', stamp, timeout)
+            if expect is None or time.monotonic() > end:
+                return stamp, ff
+            if ff is not None and np.allclose(ff.effort, expect, rtol=0, atol=1e-9):
+                return stamp, ff
 
     def latest_diagnostics(self, after: float, timeout=3.0):
         """
@@ -263,10 +275,10 @@ def test_torques_equal_library_and_closed_form(ros):
     mm_topic, cmd_topic = ros.topic('mass_matrix'), ros.topic('effort_command')
     ros.probe.spin_for(0.2)  # drain what earlier inputs produced
     n_mm, n_cmd = len(ros.probe.received[mm_topic]), len(ros.probe.received[cmd_topic])
-    stamp, ff = ros.send_state(NAMES, q, qd, accel=qdd)
+    lib = dynamics.inverse_dynamics(ros.model, q, qd, qdd)
+    stamp, ff = ros.send_state(NAMES, q, qd, accel=qdd, expect=lib)
     assert ff is not None, ros.proc.output()
     assert list(ff.name) == NAMES
-    lib = dynamics.inverse_dynamics(ros.model, q, qd, qdd)
     np.testing.assert_allclose(ff.effort, lib, rtol=0, atol=1e-12)
     tau, grav, mass = closed_form(q, qd, qdd)
     np.testing.assert_allclose(ff.effort, tau, rtol=0, atol=1e-9)
@@ -352,8 +364,10 @@ def test_armature_set_at_runtime(ros):
     res = ros.probe.set_parameters(ros.name, {'armature': [0.3, 0.1]})
     try:
         assert res.successful, res.reason
-        _, ff = ros.send_state(NAMES, q, qd, accel=qdd)
         expect = ros.model.with_armature([0.3, 0.1])
+        _, ff = ros.send_state(
+            NAMES, q, qd, accel=qdd, expect=dynamics.inverse_dynamics(expect, q, qd, qdd)
+        )
         np.testing.assert_allclose(
             ff.effort, dynamics.inverse_dynamics(expect, q, qd, qdd), rtol=0, atol=1e-12
         )
@@ -411,8 +425,8 @@ def test_reference_mode_uses_desired_state(ros):
     ]
     assert ros.probe.wait_connected(ros.topic('reference'), JointTrajectory)
     ros.probe.publish(ros.topic('reference'), traj)
-    ros.probe.spin_for(0.05)
-    stamp, ff = ros.send_state(NAMES, qm, qdm)
+    desired = dynamics.inverse_dynamics(ros.model, qr, qdr, qddr)
+    stamp, ff = ros.send_state(NAMES, qm, qdm, expect=desired)
     np.testing.assert_allclose(
         ff.effort, dynamics.inverse_dynamics(ros.model, qr, qdr, qddr), rtol=0, atol=1e-12
     )
@@ -443,9 +457,8 @@ def test_contact_wrench_topic(ros):
     force, torque = (4.0, -2.0, 0.0), (0.0, 0.0, 0.5)
     assert ros.probe.wait_connected(ros.topic('contact_wrench'), WrenchStamped)
     ros.probe.publish(ros.topic('contact_wrench'), _wrench(force, torque, 'tool'))
-    ros.probe.spin_for(0.05)
-    _, ff = ros.send_state(NAMES, q, qd)
     expect = dynamics.inverse_dynamics(ros.model, q, qd, [0, 0], contact=(force, torque))
+    _, ff = ros.send_state(NAMES, q, qd, expect=expect)
     np.testing.assert_allclose(ff.effort, expect, rtol=0, atol=1e-12)
     # the wrench the end effector exerts (Craig's f_{n+1}, n_{n+1}): tau adds J^T F
     jt = dynamics.jacobian(ros.model, q, frame='tool').T @ np.r_[force, torque]
@@ -457,7 +470,7 @@ def test_contact_wrench_topic(ros):
     )
     # a wrench in another frame is rejected (counted), the fresh one keeps applying
     ros.probe.publish(ros.topic('contact_wrench'), _wrench((100.0, 0.0, 0.0), frame='base_link'))
-    ros.probe.spin_for(0.05)
+    ros.probe.spin_for(0.3)  # no expectation to wait for: the rejected wrench changes nothing
     _, ff2 = ros.send_state(NAMES, q, qd)
     np.testing.assert_allclose(ff2.effort, expect, rtol=0, atol=1e-12)
     ros.probe.spin_for(TIMEOUT + 0.1)

@@ -9,6 +9,7 @@ units and frames: ``doc/node.md``.
 from __future__ import annotations
 
 import sys
+import threading
 import time
 from typing import Any
 
@@ -36,6 +37,8 @@ from trajectory_msgs.msg import JointTrajectory
 from .effort_io import EffortIO
 from .entities import publisher
 from .entities import subscription
+from .hot_path import HotPath
+from .hot_path import SameNode
 from ..config_checks import params_file_warnings
 from ..config_checks import params_files
 from ..config_checks import unknown_parameter_warnings
@@ -171,7 +174,11 @@ class InverseDynamicsCore:
         self._pubs: dict = {}
         self._timer = None
         self._stale_timer = None
+        self._joint_state_sub = None
         self._description_sub = None
+        #: callbacks run on two threads (see hot_path): one at a time, never mid-change
+        self.lock = threading.RLock()
+        self.hot = HotPath(node) if isinstance(node, Node) else SameNode(node)
         self.effort_io: EffortIO | None = None
         self._pending = None
         self._internal = False  # the node itself sets a parameter (robot.joints): no checks
@@ -186,7 +193,20 @@ class InverseDynamicsCore:
         self.trim_pending = False  # a large message was freed: release memory on the timer
         self.flat = self._declare()
         node.add_on_set_parameters_callback(self._abortable(self._on_set_parameters))
-        node.add_post_set_parameters_callback(self._post_set_parameters)
+        node.add_post_set_parameters_callback(self.locked(self._post_set_parameters))
+
+    def close(self) -> None:
+        """Stop the control-path thread; the node's ``destroy_node`` calls this first."""
+        self.hot.close()
+
+    def locked(self, fn):
+        """``fn`` under the core's lock (service and parameter callbacks)."""
+
+        def callback(*args):
+            with self.lock:
+                return fn(*args)
+
+        return callback
 
     # ------------------------------------------------------------------ parameters
     def _declare(self) -> dict:
@@ -344,6 +364,10 @@ class InverseDynamicsCore:
         ``wait_for_description`` (lifecycle configure): with the robot_description topic, wait
         up to ``robot_description_timeout`` for a valid description, else fail.
         """
+        with self.lock:
+            return self._configure(wait_for_description)
+
+    def _configure(self, wait_for_description: bool) -> str | None:
         try:
             logic = InverseDynamicsLogic(self.flat)
         except ModelError as exc:
@@ -356,10 +380,10 @@ class InverseDynamicsCore:
             if st.joint_states_qos == 'sensor_data'
             else QoSProfile(depth=10)
         )
+        self._joint_state_sub = self.hot.subscription(
+            JointState, 'joint_states', self._cb(self._on_joint_state), js_qos
+        )
         self._subs = [
-            node.create_subscription(
-                JointState, 'joint_states', self._cb(self._on_joint_state), js_qos
-            ),
             subscription(
                 node,
                 Float64MultiArray,
@@ -383,7 +407,10 @@ class InverseDynamicsCore:
                 durability=DurabilityPolicy.TRANSIENT_LOCAL,
             )
             self._description_sub = node.create_subscription(
-                String, 'robot_description', self._cb(self._on_description), latched
+                String,
+                'robot_description',
+                self._cb(self._on_description, locked=False),
+                latched,
             )
             self._subs.append(self._description_sub)
             self.log.info('robot.source: urdf, waiting for the robot_description topic')
@@ -396,7 +423,7 @@ class InverseDynamicsCore:
             'trajectory': publisher(node, JointTrajectory, '~/trajectory_out', 10),
         }
         self._timer = node.create_timer(st.diagnostics_period, self._cb(self._publish_diagnostics))
-        self._stale_timer = node.create_timer(_STALE_CHECK_PERIOD, self._cb(self.check_stale))
+        self._stale_timer = self.hot.timer(_STALE_CHECK_PERIOD, self._cb(self.check_stale))
         self.effort_io = EffortIO(self)
         dynamics.warmup()  # numba JIT (cached on disk) now, not on the first control message
         if logic.model is None and wait_for_description:
@@ -433,19 +460,23 @@ class InverseDynamicsCore:
         return f'robot_description: no valid description within {timeout:g} s{why}'
 
     def cleanup(self) -> None:
-        self.active = False
-        for s in self._subs:
-            self.node.destroy_subscription(s)
-        for p in self._pubs.values():
-            self.node.destroy_publisher(p)
-        for timer in (self._timer, self._stale_timer):
-            if timer is not None:
-                self.node.destroy_timer(timer)
-        if self.effort_io is not None:
-            self.effort_io.destroy()
-        self._subs, self._pubs, self._timer, self.logic = [], {}, None, None
-        self._stale_timer = None
-        self.effort_io = None
+        with self.lock:
+            self.active = False
+            for s in self._subs:
+                self.node.destroy_subscription(s)
+            for p in self._pubs.values():
+                self.node.destroy_publisher(p)
+            if self._timer is not None:
+                self.node.destroy_timer(self._timer)
+            if self._joint_state_sub is not None:
+                self.hot.destroy_subscription(self._joint_state_sub)
+            if self._stale_timer is not None:
+                self.hot.destroy_timer(self._stale_timer)
+            if self.effort_io is not None:
+                self.effort_io.destroy()
+            self._subs, self._pubs, self._timer, self.logic = [], {}, None, None
+            self._stale_timer = self._joint_state_sub = None
+            self.effort_io = None
 
     def _log_model(self, what: str) -> None:
         m = self.logic.model
@@ -462,7 +493,7 @@ class InverseDynamicsCore:
             self.log.info(f'model: {clip(n)}')
 
     # ------------------------------------------------------------------ inputs
-    def _cb(self, fn):
+    def _cb(self, fn, *, locked: bool = True):
         """
         ``fn`` as an executor callback.
 
@@ -478,7 +509,11 @@ class InverseDynamicsCore:
                 return
             self.busy = True
             try:
-                fn(*args)
+                if locked:
+                    with self.lock:
+                        fn(*args)
+                else:
+                    fn(*args)
             except KeyboardInterrupt as exc:
                 self.callback_error = exc
             except Exception as exc:
@@ -501,7 +536,7 @@ class InverseDynamicsCore:
             if self.stopping:
                 return SetParametersResult(successful=False, reason='the node is shutting down')
             self.busy = True
-            try:
+            try:  # not under the lock: validating may parse a URDF (seconds); applying locks
                 return fn(*args)
             finally:
                 self.busy = False
@@ -580,16 +615,28 @@ class InverseDynamicsCore:
             self._rejected(exc, now)
 
     def _on_description(self, msg: String) -> None:
+        """
+        Build the new model without the lock, then swap it in under the lock.
+
+        Joint states keep being answered by the running model while a URDF is parsed
+        (seconds for a large one); only this thread and parameter changes, which run on the
+        same executor, ever change the model.
+        """
         self.trim_pending |= large(len(msg.data) // 100)
+        logic = self.logic
         try:
-            model = self.logic.on_description(msg.data)
+            model = logic.build_description(msg.data)
         except Rejected as exc:
             self.log.error(f'robot_description rejected, keeping the running model: {exc.detail}')
             return
         if model is None:
             return  # identical to the running one
-        self._log_model('model built from robot_description')
-        self.publish_joint_order()
+        with self.lock:
+            if self.logic is not logic:  # cleaned up meanwhile (lifecycle)
+                return
+            logic.use_description(msg.data, model)
+            self._log_model('model built from robot_description')
+            self.publish_joint_order()
 
     def _on_trajectory(self, msg: JointTrajectory) -> None:
         now = time.monotonic()
@@ -611,6 +658,10 @@ class InverseDynamicsCore:
     # ------------------------------------------------------------------ control stack
     def check_stale(self) -> None:
         """stale_command: one zero command when the state goes stale (or publishing stops)."""
+        with self.lock:
+            self._check_stale()
+
+    def _check_stale(self) -> None:
         logic = self.logic
         if logic is None or 'effort_command' not in self._pubs:
             return

@@ -36,8 +36,8 @@ class EffortIO:
             'collision': publisher(node, Bool, '~/collision', 10),
         }
         self.services = [
-            node.create_service(Trigger, '~/reset_external_torque', self._on_reset),
-            node.create_service(Trigger, '~/estimate_payload', self._on_estimate),
+            node.create_service(Trigger, '~/reset_external_torque', core.locked(self._on_reset)),
+            node.create_service(Trigger, '~/estimate_payload', core.locked(self._on_estimate)),
         ]
 
     def destroy(self) -> None:

@@ -35,9 +35,14 @@ class InverseDynamicsNode(Node):
         self.core = InverseDynamicsCore(self)
         error = self.core.configure()
         if error is not None:
+            self.core.close()
             raise ModelError('configuration', error)
         self.core.active = True
         self.get_logger().info('ready')
+
+    def destroy_node(self):
+        self.core.close()  # the control-path thread and its auxiliary node first
+        return super().destroy_node()
 
 
 def main(args=None) -> int:

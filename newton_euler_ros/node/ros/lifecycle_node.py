@@ -41,6 +41,10 @@ class InverseDynamicsLifecycleNode(LifecycleNode):
         self.core = InverseDynamicsCore(self, structure_read_only=False)
         self.get_logger().info('unconfigured: waiting for the configure transition')
 
+    def destroy_node(self):
+        self.core.close()  # the control-path thread and its auxiliary node first
+        return super().destroy_node()
+
     def on_configure(self, state: State) -> TransitionCallbackReturn:
         error = self.core.configure(wait_for_description=True)
         if error is not None:

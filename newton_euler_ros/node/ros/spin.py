@@ -110,6 +110,10 @@ def run(factory, args=None) -> int:
         rc = 0
         try:
             node = factory()
+            # the ~135,000 objects alive now (rclpy, numpy, numba, the model) never become
+            # garbage: a full collection over them paused the node for 33 ms
+            gc.collect()
+            gc.freeze()
             spin_until_shutdown(node)
         except ModelError as exc:
             reason = exc.reason if exc.key == 'configuration' else str(exc)
