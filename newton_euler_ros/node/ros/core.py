@@ -507,7 +507,10 @@ class InverseDynamicsCore:
         def callback(*args):
             if self.stopping:  # a signal came: start nothing new (a URDF parse takes seconds)
                 return
-            self.busy = True
+            # only the main thread's callbacks can be aborted by a signal (spin.py), and the
+            # control-path thread must not clear the flag of a parse running there
+            main = threading.current_thread() is threading.main_thread()
+            self.busy = self.busy or main
             try:
                 if locked:
                     with self.lock:
@@ -520,7 +523,8 @@ class InverseDynamicsCore:
                 if self.node.context.ok():
                     self.callback_error = exc
             finally:
-                self.busy = False
+                if main:
+                    self.busy = False
 
         return callback
 

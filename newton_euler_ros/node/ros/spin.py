@@ -142,6 +142,7 @@ def _exit_now(rc: int) -> None:
     SIGTERM). The context is destroyed first: that deletes the DDS participant and its
     shared-memory segments.
     """
+    gc.unfreeze()  # frozen at start (run): cycles among them are garbage only now
     gc.collect()  # the node's entities, so that nothing keeps the context in use
     rclpy.get_default_context().destroy()
     sys.stdout.flush()
