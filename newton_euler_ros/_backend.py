@@ -36,7 +36,11 @@ _FUNCTIONS = (
     'link_motions',
     'unit_inertia_times',
     'body_regressor_column',
+    'joint_axis',
+    'axis_to_child',
     'regressor',
+    'coulomb_signal',
+    'joint_columns',
     'ldl_solve',
     'forward_dynamics',
     'kinetic_energy',
@@ -121,6 +125,7 @@ def _compile(numba, cache: bool):
         ),
         'coriolis_entry': t.boolean(pack, vec, vec, t.float64[:, ::1]),
         'kinetic_energy_entry': t.float64(pack, vec, vec),
+        'regressor_entry': t.boolean(pack, vec, vec, vec, t.float64, t.float64, t.float64[:, ::1]),
     }
     for name, sig in entries.items():
         setattr(
@@ -182,6 +187,8 @@ def warmup() -> None:
     mod.jacobian_entry(p, z, z, True, True, np.empty((6, 2)), np.empty((6, 2)))
     mod.coriolis_entry(p, z, z, np.empty((2, 2)))
     mod.kinetic_energy_entry(p, z, z)
+    y = np.zeros((2, 2 * (mod.LINK_PARAMETERS + mod.JOINT_PARAMETERS)))
+    mod.regressor_entry(p, z, z, z, 0.01, 0.0, y)
     k.setflags(write=False)  # as RobotModel.kernel_data(): the types the dynamics functions pass
     mod.rnea(k, z + 1.0, z, z, z, z, ext, np.zeros(2))
     mod.crba(k, z + 1.0, z, z, np.zeros((2, 2)))

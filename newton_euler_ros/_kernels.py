@@ -55,6 +55,10 @@ EXT_WIDTH = 9
 #: ``Inertia.toDynamicParameters``)
 P_M, P_MCX, P_MCY, P_MCZ, P_IXX, P_IXY, P_IYY, P_IXZ, P_IYZ, P_IZZ = range(10)
 LINK_PARAMETERS = 10
+#: column blocks of the joint terms after the ``n`` link blocks: joint i's armature, viscous
+#: and Coulomb entries are ``Y[i][n·J_ARMATURE + i]``, ``Y[i][n·J_VISCOUS + i]``, ...
+J_ARMATURE, J_VISCOUS, J_COULOMB = 10, 11, 12
+JOINT_PARAMETERS = 3
 
 
 def cross(ax, ay, az, bx, by, bz):
@@ -586,39 +590,94 @@ def body_regressor_column(p, wx, wy, wz, dwx, dwy, dwz, ax, ay, az):
     return o, o, o, edw[0] + g[0], edw[1] + g[1], edw[2] + g[2]
 
 
+def joint_axis(prismatic, zero):
+    """
+    Joint i's motion axis ``(u, v)`` in its own frame {i}.
+
+    ``(Ẑ, 0)`` for a revolute joint, ``(0, Ẑ)`` for a prismatic one: the torque of a wrench
+    ``(f, n)`` (about the origin of {i}) on the joint is ``u·n + v·f``.
+    """
+    one = zero + 1.0
+    if prismatic:
+        return zero, zero, zero, zero, zero, one
+    return zero, zero, one, zero, zero, zero
+
+
+def axis_to_child(k, c, s, prismatic, px, py, pz, a):
+    """
+    Carry a motion axis ``a = (u, v)`` from frame {i-1} into {i} (joint row ``k``).
+
+    ``u' = Rᵀ u``, ``v' = Rᵀ (v + u × P)`` with ``R = ^{i-1}R_i``, ``P = ^{i-1}P_i``: the
+    velocity propagation of doc/equations.md §4, so that ``u'·n + v'·f`` is still the joint's
+    torque for a wrench ``(f, n)`` given about the origin of {i} in axes of {i}.
+    """
+    t = cross(a[0], a[1], a[2], px, py, pz)
+    u = rot_t(k, c, s, prismatic, a[0], a[1], a[2])
+    v = rot_t(k, c, s, prismatic, a[3] + t[0], a[4] + t[1], a[5] + t[2])
+    return u[0], u[1], u[2], v[0], v[1], v[2]
+
+
 def regressor(K, c, s, q, qd, qdd, ext, Y):
     """
     Link part of the joint-torque regressor: ``Y[i][LINK_PARAMETERS·j + p] = ∂τ_i/∂π_jp``.
 
     ``τ`` of :func:`rnea` (gravity from ``ext``; the contact entries of ``ext`` are not used,
     they are not linear in the link parameters) equals ``Y π`` for the link parameters ``π``
-    (P_M..P_IZZ per link). Each link's body regressor is carried inwards with the inward
-    iteration transforms ``f = R f``, ``n = R n + P × R f``. ``Y`` must be zero on entry
-    (entries with ``i > j`` are not written).
+    (P_M..P_IZZ per link). Joint i's torque from link j's body regressor column ``(f, n)``
+    (frame {j}) is ``u·n + v·f``, ``(u, v)`` joint i's axis carried out to {j}
+    (:func:`axis_to_child`): n(n−1)/2 axis transforms instead of carrying each of the 10 n
+    columns inwards (5.1 -> 1.4 us per Panda sample, compiled batch, measured). ``Y`` must be
+    zero on entry (entries with ``i > j`` are not written).
     """
     n = len(q)
     motions = link_motions(K, c, s, q, qd, qdd, ext)
+    zero = 0.0 * ext[G_X]
+    axes = []
     for j in range(n):
+        k = K[j]
+        pr = k[PRISMATIC] > 0.5
+        px, py, pz = origin(k, q[j], pr)
+        for i in range(j):
+            axes[i] = axis_to_child(k, c[j], s[j], pr, px, py, pz, axes[i])
+        axes.append(joint_axis(pr, zero))
         wx, wy, wz, dwx, dwy, dwz, ax, ay, az = motions[j]
         for p in range(LINK_PARAMETERS):
             f0, f1, f2, n0, n1, n2 = body_regressor_column(
                 p, wx, wy, wz, dwx, dwy, dwz, ax, ay, az
             )
             col = LINK_PARAMETERS * j + p
-            for b in range(j + 1):
-                i = j - b
-                k = K[i]
-                pr = k[PRISMATIC] > 0.5
-                Y[i][col] = f2 if pr else n2
-                if i > 0:  # carry into frame i-1
-                    rf = rot(k, c[i], s[i], pr, f0, f1, f2)
-                    rn = rot(k, c[i], s[i], pr, n0, n1, n2)
-                    px, py, pz = origin(k, q[i], pr)
-                    pxf = cross(px, py, pz, rf[0], rf[1], rf[2])
-                    f0, f1, f2 = rf
-                    n0 = rn[0] + pxf[0]
-                    n1 = rn[1] + pxf[1]
-                    n2 = rn[2] + pxf[2]
+            for i in range(j + 1):
+                a = axes[i]
+                Y[i][col] = a[0] * n0 + a[1] * n1 + a[2] * n2 + a[3] * f0 + a[4] * f1 + a[5] * f2
+
+
+def coulomb_signal(qd, qdd, velocity_threshold, lookahead):
+    """
+    Return the Coulomb column of the friction regressor for arrays ``qd``, ``qdd``.
+
+    ``∂τ_f/∂coulomb`` (doc/equations.md §9): ``sgn(q̇)`` outside the velocity band, the
+    zero-velocity ramp ``clip(u / velocity_threshold, −1, 1)`` with the look-ahead
+    ``u = q̇ + lookahead·q̈`` inside it (static level = Coulomb level). numpy, not scalar
+    code: one implementation for numpy and numba arrays of any shape.
+    """
+    u = qd + lookahead * qdd if lookahead != 0.0 else qd * 1.0
+    ramp = np.clip(u / velocity_threshold, -1.0, 1.0)
+    return np.where(np.abs(qd) > velocity_threshold, np.sign(qd), ramp)
+
+
+def joint_columns(qd, qdd, coulomb, Y):
+    """
+    Write the armature, viscous and Coulomb columns of one state's regressor into ``Y``.
+
+    ``∂τ_i/∂armature_i = q̈_i``, ``∂τ_i/∂viscous_i = q̇_i`` and the Coulomb signal (from
+    :func:`coulomb_signal`) on the diagonals of the blocks J_ARMATURE..J_COULOMB; the other
+    entries of those blocks are left as they are (zero).
+    """
+    n = len(qd)
+    for i in range(n):
+        Y[i][J_ARMATURE * n + i] = qdd[i]
+        Y[i][J_VISCOUS * n + i] = qd[i]
+        Y[i][J_COULOMB * n + i] = coulomb[i]
 
 
 def ldl_solve(M, x):
@@ -939,10 +998,16 @@ def crba_batch(K, c, s, q, M):
         crba(K, c[b], s[b], q[b], M[b])
 
 
-def regressor_batch(K, c, s, q, qd, qdd, ext, Y):
-    """:func:`regressor` for every row of ``(N, n)`` inputs into zeroed ``Y`` (N, n, 10n)."""
+def regressor_batch(K, c, s, q, qd, qdd, ext, velocity_threshold, lookahead, Y):
+    """
+    Run :func:`regressor` and :func:`joint_columns` on a batch.
+
+    The full regressor of every row of ``(N, n)`` inputs into zeroed ``Y`` (N, n, 13n).
+    """
+    coulomb = coulomb_signal(qd, qdd, velocity_threshold, lookahead)
     for b in range(q.shape[0]):
         regressor(K, c[b], s[b], q[b], qd[b], qdd[b], ext, Y[b])
+        joint_columns(qd[b], qdd[b], coulomb[b], Y[b])
 
 
 def forward_dynamics_batch(K, c, s, q, qd, tau, ext, qdd):
@@ -1186,3 +1251,24 @@ def kinetic_energy_entry(P, q, qd):
     if not _trig(q, cs):
         return math.nan
     return kinetic_energy(P, cs[0], cs[1], q, qd)
+
+
+def regressor_entry(P, q, qd, qdd, velocity_threshold, lookahead, Y):
+    """
+    Write one state's full regressor into zeroed ``Y`` (n×13n).
+
+    :func:`regressor` with the pack's gravity row (``PACK_GRAVITY``), then
+    :func:`joint_columns` (returns False as :func:`rnea_entry` does).
+    """
+    n = q.shape[0]
+    if P.shape[0] != n + 1 + PACK_EXTRA or qd.shape[0] != n or qdd.shape[0] != n:
+        return False
+    width = (LINK_PARAMETERS + JOINT_PARAMETERS) * n
+    if Y.shape[0] != n or Y.shape[1] != width or not (_finite(qd) and _finite(qdd)):
+        return False
+    cs = np.empty((2, n))
+    if not _trig(q, cs):
+        return False
+    regressor(P, cs[0], cs[1], q, qd, qdd, P[n + PACK_GRAVITY], Y)
+    joint_columns(qd, qdd, coulomb_signal(qd, qdd, velocity_threshold, lookahead), Y)
+    return True

@@ -33,6 +33,7 @@ __all__ = [
 ]
 
 LINK_PARAMETERS = _kernels.LINK_PARAMETERS
+_NDARRAY = np.ndarray
 #: name suffixes of a link's 10 entries, in the order of the kernel columns P_M..P_IZZ
 LINK_PARAMETER_NAMES = ('m', 'mcx', 'mcy', 'mcz', 'Ixx', 'Ixy', 'Iyy', 'Ixz', 'Iyz', 'Izz')
 #: per-joint entries after the link blocks, in this order
@@ -56,15 +57,15 @@ def link_columns(n: int, i: int | None = None) -> np.ndarray:
 
 
 def armature_columns(n: int) -> np.ndarray:
-    return np.arange(LINK_PARAMETERS * n, (LINK_PARAMETERS + 1) * n)
+    return np.arange(_kernels.J_ARMATURE * n, (_kernels.J_ARMATURE + 1) * n)
 
 
 def viscous_columns(n: int) -> np.ndarray:
-    return np.arange((LINK_PARAMETERS + 1) * n, (LINK_PARAMETERS + 2) * n)
+    return np.arange(_kernels.J_VISCOUS * n, (_kernels.J_VISCOUS + 1) * n)
 
 
 def coulomb_columns(n: int) -> np.ndarray:
-    return np.arange((LINK_PARAMETERS + 2) * n, (LINK_PARAMETERS + 3) * n)
+    return np.arange(_kernels.J_COULOMB * n, (_kernels.J_COULOMB + 1) * n)
 
 
 def link_parameters(mass: float, com, inertia_com) -> np.ndarray:
@@ -226,36 +227,40 @@ def _gravity_ext(model: RobotModel) -> np.ndarray:
     return ext
 
 
-def _link_regressor(model: RobotModel, q, qd, qdd) -> np.ndarray:
+def _regressor(model: RobotModel, q, qd, qdd) -> np.ndarray:
     """
-    Return the regressor ``Y`` with its link columns filled.
+    Return ``Y`` of checked ``(n,)`` or ``(N, n)`` inputs (compiled, plain or vectorized).
 
-    ``Y`` with the link columns filled by the kernel :func:`_kernels.regressor` (compiled,
-    plain or vectorized path) and zeros in the joint columns.
-
-    The kernel writes only the first ``10 n`` columns, so it fills the full-width array in
-    place (copying a separate link block cost more than the kernel itself: 15 against 5 us per
-    Panda sample).
+    The kernels :func:`_kernels.regressor` (link columns) and :func:`_kernels.joint_columns`
+    write into a zeroed full-width array in place (copying a separate link block cost more
+    than the kernel itself: 15 against 5 us per Panda sample).
     """
     n = model.dof
     width = parameter_count(n)
-    ext = _gravity_ext(model)
+    f = model.friction
+    vt, lookahead = f.velocity_threshold, f.breakaway_lookahead
     jit = _backend.compiled()
-    if q.ndim == 1:
-        if jit is not None:
-            y = np.zeros((n, width))
-            jit.regressor(model.kernel_data(), np.cos(q), np.sin(q), q, qd, qdd, ext, y)
-            return y
-        y = [[0.0] * width for _ in range(n)]
-        _kernels.regressor(*dynamics._plain_args(model, q, qd, qdd), ext.tolist(), y)
-        return np.array(y)
     if jit is not None:
-        y = np.zeros((q.shape[0], n, width))
-        jit.regressor_batch(*dynamics._compiled_batch_args(model, q, qd, qdd), ext, y)
+        y = np.zeros(q.shape[:-1] + (n, width))
+        if q.ndim == 1:
+            jit.regressor_entry(model.kernel_pack.data, q, qd, qdd, vt, lookahead, y)
+        else:
+            args = dynamics._compiled_batch_args(model, q, qd, qdd)
+            jit.regressor_batch(*args, _gravity_ext(model), vt, lookahead, y)
         return y
+    coulomb = _kernels.coulomb_signal(qd, qdd, vt, lookahead)
+    ext = _gravity_ext(model)
+    if q.ndim == 1:
+        y = [[0.0] * width for _ in range(n)]
+        K, c, s, ql, qdl, qddl = dynamics._plain_args(model, q, qd, qdd)
+        _kernels.regressor(K, c, s, ql, qdl, qddl, ext.tolist(), y)
+        _kernels.joint_columns(qdl, qddl, coulomb.tolist(), y)
+        return np.array(y)
     # vectorized: each per-joint quantity is a length-N array
     y = np.zeros((n, width, q.shape[0]))
-    _kernels.regressor(*dynamics._vector_args(model, q, qd, qdd), ext, y)
+    K, c, s, qt, qdt, qddt = dynamics._vector_args(model, q, qd, qdd)
+    _kernels.regressor(K, c, s, qt, qdt, qddt, ext, y)
+    _kernels.joint_columns(qdt, qddt, coulomb.T, y)
     return np.moveaxis(y, 2, 0).copy()
 
 
@@ -264,12 +269,11 @@ def coulomb_signal(model: RobotModel, qd: np.ndarray, qdd: np.ndarray) -> np.nda
     Return the Coulomb column of the friction regressor.
 
     ``∂τ_f/∂coulomb``: ``sgn(q̇)`` outside the velocity band, the model's zero-velocity
-    ramp ``clip(u / velocity_threshold, −1, 1)`` inside it (static level = Coulomb level).
+    ramp ``clip(u / velocity_threshold, −1, 1)`` inside it (static level = Coulomb level);
+    :func:`_kernels.coulomb_signal` with the model's friction constants.
     """
     f = model.friction
-    vt = f.velocity_threshold
-    u = qd if f.breakaway_lookahead == 0.0 else qd + f.breakaway_lookahead * qdd
-    return np.where(np.abs(qd) > vt, np.sign(qd), np.clip(u / vt, -1.0, 1.0))
+    return _kernels.coulomb_signal(qd, qdd, f.velocity_threshold, f.breakaway_lookahead)
 
 
 def regressor(model: RobotModel, q, qd, qdd) -> np.ndarray:
@@ -281,14 +285,26 @@ def regressor(model: RobotModel, q, qd, qdd) -> np.ndarray:
     ``(N, n)``. Columns: the link blocks (the scalar kernel ``_kernels.regressor``), then
     ``diag(q̈)`` (armature), ``diag(q̇)`` (viscous), ``diag(sgn q̇)`` (Coulomb).
     """
-    q, qd, qdd = dynamics._state(model, q=q, qd=qd, qdd=qdd)
-    n = model.dof
-    y = _link_regressor(model, q, qd, qdd)
-    diag = np.arange(n)
-    for cols, signal in (
-        (armature_columns(n), qdd),
-        (viscous_columns(n), qd),
-        (coulomb_columns(n), coulomb_signal(model, qd, qdd)),
+    jit = _backend.compiled()
+    # fast path: one compiled call, checks included (see dynamics.inverse_dynamics); the
+    # general path's input checks alone cost 5 us, more than the kernel (measured)
+    if (
+        jit is not None
+        and type(q) is _NDARRAY
+        and type(qd) is _NDARRAY
+        and type(qdd) is _NDARRAY
+        and q.ndim == 1
     ):
-        y[..., diag, cols] = signal
-    return y
+        pack = model.kernel_pack
+        y = np.zeros((pack.dof, parameter_count(pack.dof)))
+        f = model.friction
+        try:
+            ok = jit.regressor_entry(
+                pack.data, q, qd, qdd, f.velocity_threshold, f.breakaway_lookahead, y
+            )
+        except TypeError:  # not 1-D float arrays: the general path below
+            ok = False
+        if ok:
+            return y
+    q, qd, qdd = dynamics._state(model, q=q, qd=qd, qdd=qdd)
+    return _regressor(model, q, qd, qdd)

@@ -3,7 +3,8 @@ Armature and the regressor against the reference libraries.
 
 * Pinocchio: ``model.armature`` in ``rnea`` and ``crba``; ``computeJointTorqueRegressor``
   equals the link columns of our regressor for a Pinocchio chain whose joint frames are the
-  frames {i} (test/helpers/reference.py), payload included.
+  frames {i} (test/helpers/reference.py), payload included; the single call (the compiled
+  entry) equals the plain path to the last bit.
 * MuJoCo: the chain compiled from ``RobotModel.to_urdf()`` (no meshes, damping and
   frictionloss zeroed, constraints off) with ``dof_armature`` set: ``mj_inverse``'s
   ``qfrc_inverse`` and ``mj_fullM`` against ``inverse_dynamics`` and ``mass_matrix``.
@@ -20,6 +21,7 @@ from helpers.reference import random_states
 from helpers.strategies import robot_and_state
 from helpers.strategies import SETTINGS
 from hypothesis import given
+from newton_euler_ros import _backend
 from newton_euler_ros import dynamics as dyn
 from newton_euler_ros import identification as ident
 from newton_euler_ros.model import RobotModel
@@ -46,6 +48,22 @@ def _frictionless(model, armature):
 
 def _scale(x):
     return max(1.0, float(np.max(np.abs(x))))
+
+
+def _regressor_both_paths(model, q, qd, qdd):
+    """
+    Return the full regressor of one state from the single-call path and the plain path.
+
+    The single call is the compiled entry (``_kernels.regressor_entry``) when numba is there;
+    the plain path (``_backend.compiled()`` None: Python floats) runs the same kernel source
+    on the same cos/sin, so the two are equal to the last bit.
+    """
+    ours = ident.regressor(model, q, qd, qdd)
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(_backend, 'compiled', lambda: None)
+        plain = ident.regressor(model, q, qd, qdd)
+    np.testing.assert_array_equal(ours, plain)
+    return ours
 
 
 # ---------------------------------------------------------------------------- Pinocchio
@@ -76,7 +94,7 @@ def test_link_columns_equal_pinocchio_regressor(name):
     n = model.dof
     for q, qd, qdd in zip(*random_states(model, f'pin regressor {name}', 8)):
         ref = pin.computeJointTorqueRegressor(pm, pd, q, qd, qdd)
-        ours = ident.regressor(model, q, qd, qdd)[:, : 10 * n]
+        ours = _regressor_both_paths(model, q, qd, qdd)[:, : 10 * n]
         assert np.max(np.abs(ours - ref)) <= TOL * _scale(ref)
     # and the parameter vector is Pinocchio's, payload merged into the last link
     pi = ident.parameter_vector(model)[: 10 * n]
@@ -91,7 +109,7 @@ def test_link_columns_equal_pinocchio_regressor_on_random_robots(case):
     model, q, qd, qdd = case
     pm, pd, _ = pinocchio_model(model)
     ref = pin.computeJointTorqueRegressor(pm, pd, q, qd, qdd)
-    ours = ident.regressor(model, q, qd, qdd)[:, : 10 * model.dof]
+    ours = _regressor_both_paths(model, q, qd, qdd)[:, : 10 * model.dof]
     assert np.max(np.abs(ours - ref)) <= TOL * _scale(ref)
 
 

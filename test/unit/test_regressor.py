@@ -97,9 +97,13 @@ def test_coulomb_column_is_the_zero_velocity_rule():
 
 
 def test_kernel_paths_agree():
-    # compiled (when numba is there), plain floats and vectorized numpy: one kernel source
-    model = with_joint_terms(load('stanford'))
+    # compiled (when numba is there), plain floats and vectorized numpy: one kernel source. The
+    # compiled single call and the plain single call run the same arithmetic on the same
+    # cos/sin (math.cos in both): equal to the last bit; the batches take numpy's cos/sin
+    model = with_joint_terms(load('stanford')).with_friction(breakaway_lookahead=0.01)
     q, qd, qdd = random_states(model, 'paths', 12)
+    qd[0, 1] = 0.0  # inside the Coulomb band: the ramp, not the sign
+    qd[1, 2] = -1e-4
     batch = ident.regressor(model, q, qd, qdd)
     single = np.array([ident.regressor(model, *s) for s in zip(q, qd, qdd)])
     with pytest.MonkeyPatch.context() as mp:
@@ -115,8 +119,35 @@ def test_kernel_paths_agree():
         plain_batch = ident.regressor(model, q, qd, qdd)
         plain_single = np.array([ident.regressor(model, *s) for s in zip(q, qd, qdd)])
         assert calls['n'] == 1 + len(q)  # the plain kernel really ran
-    for other in (single, plain_batch, plain_single):
+    np.testing.assert_array_equal(single, plain_single)
+    for other in (single, plain_batch):
         assert np.max(np.abs(other - batch)) <= 1e-12 * max(1.0, np.max(np.abs(batch)))
+
+
+@pytest.mark.skipif(_backend.compiled() is None, reason='numba path unavailable')
+def test_single_call_takes_the_compiled_entry():
+    # float arrays go through _kernels.regressor_entry alone (checks included); lists, ints
+    # and bad values take the general path, which names the argument
+    model = with_joint_terms(load('panda'))
+    q, qd, qdd = (x[0] for x in random_states(model, 'entry', 1))
+    jit = _backend.compiled()
+    with pytest.MonkeyPatch.context() as mp:
+        calls = []
+        original = jit.regressor_entry
+
+        def counted(*args):
+            calls.append(original(*args))
+            return calls[-1]
+
+        mp.setattr(jit, 'regressor_entry', counted)
+        y = ident.regressor(model, q, qd, qdd)
+        assert calls == [True]
+        np.testing.assert_array_equal(ident.regressor(model, list(q), list(qd), list(qdd)), y)
+        bad = qd.copy()
+        bad[4] = np.inf
+        with pytest.raises(ValueError, match="qd: non-finite value for joint 'panda_joint5'"):
+            ident.regressor(model, q, bad, qdd)
+        assert calls[-1] is False
 
 
 def test_shapes_and_input_errors():
