@@ -733,6 +733,7 @@ def section_single_ii(rep: Report, rounds: int):
     cases['pin cartesian_dynamics'] = lambda: pin_cart(aq, aqd)
     # lists against arrays, every function with a fast path
     ql, qdl, qddl, taul = (x.tolist() for x in (q, qd, qdd, tau))
+    qt, qdt, qddt = tuple(ql), tuple(qdl), tuple(qddl)  # built once: not part of the call
     lists = {
         'inverse_dynamics': (
             lambda: dyn.inverse_dynamics(m, q, qd, qdd),
@@ -740,7 +741,7 @@ def section_single_ii(rep: Report, rounds: int):
         ),
         'inverse_dynamics (tuples)': (
             lambda: dyn.inverse_dynamics(m, q, qd, qdd),
-            lambda: dyn.inverse_dynamics(m, tuple(ql), tuple(qdl), tuple(qddl)),
+            lambda: dyn.inverse_dynamics(m, qt, qdt, qddt),
         ),
         'gravity_torques': (lambda: dyn.gravity_torques(m, q), lambda: dyn.gravity_torques(m, ql)),
         'mass_matrix': (lambda: dyn.mass_matrix(m, q), lambda: dyn.mass_matrix(m, ql)),
@@ -803,8 +804,10 @@ def section_single_ii(rep: Report, rounds: int):
     rep.add(*table(['function', 'arrays', 'lists', 'ratio', 'result'], rows))
     rep.add(
         '',
-        f'Target <= {TARGET_LISTS:g}x: lists and tuples are converted once and take the same '
-        'compiled entry; `inverse_dynamics` converts `q + qd + qdd` as one list.',
+        f'Target <= {TARGET_LISTS:g}x. The functions of two or three vectors pack their lists '
+        'or tuples with one `struct.pack` and take a compiled entry that reads the packed '
+        'bytes (`_kernels.*_packed_entry`); those of `q` alone convert it with `np.array` and '
+        'take the array entry.',
         '',
     )
 

@@ -109,13 +109,15 @@ def _compile(numba, cache: bool):
     # no type dispatch per call). Inputs are typed as read-only any-layout float64 arrays, so
     # writable, read-only and strided arrays all match; anything else (lists, ints, (N, n))
     # raises TypeError and the caller takes its general path. The caller allocates the output
-    # (cheaper than returning a numba-allocated array).
+    # (cheaper than returning a numba-allocated array). Lists and tuples come packed into one
+    # bytes object (dynamics._packed): the ``*_packed_entry`` functions.
     t = numba.types
     pack = t.Array(t.float64, 2, 'C', readonly=True)
     vec = t.Array(t.float64, 1, 'A', readonly=True)
+    packed = t.Bytes(t.uint8, 1, 'C', readonly=True)
     entries = {
         'rnea_entry': t.boolean(pack, t.intp, vec, vec, vec, t.float64[::1]),
-        'rnea_stacked_entry': t.boolean(pack, t.intp, vec, t.float64[::1]),  # after rnea_entry
+        'rnea_packed_entry': t.boolean(pack, t.intp, packed, t.float64[::1]),  # after rnea_entry
         'gravity_entry': t.boolean(pack, vec, t.float64[::1]),
         'crba_entry': t.boolean(pack, vec, t.float64[:, ::1]),
         'velocity_entry': t.boolean(pack, vec, vec, t.float64[::1]),
@@ -126,6 +128,14 @@ def _compile(numba, cache: bool):
         'coriolis_entry': t.boolean(pack, vec, vec, t.float64[:, ::1]),
         'kinetic_energy_entry': t.float64(pack, vec, vec),
         'regressor_entry': t.boolean(pack, vec, vec, vec, t.float64, t.float64, t.float64[:, ::1]),
+        # lists and tuples, packed into one bytes object (after the entries they call)
+        'velocity_packed_entry': t.boolean(pack, packed, t.float64[::1]),
+        'forward_dynamics_packed_entry': t.boolean(pack, packed, t.float64[::1]),
+        'jacobian_packed_entry': t.boolean(
+            pack, packed, t.boolean, t.float64[:, ::1], t.float64[:, ::1]
+        ),
+        'coriolis_packed_entry': t.boolean(pack, packed, t.float64[:, ::1]),
+        'kinetic_energy_packed_entry': t.float64(pack, packed),
     }
     for name, sig in entries.items():
         setattr(
@@ -179,7 +189,8 @@ def warmup() -> None:
     p[:3] = k
     p.setflags(write=False)
     mod.rnea_entry(p, 1, z, z, z, np.empty(2))
-    mod.rnea_stacked_entry(p, 1, np.zeros(6), np.empty(2))
+    b = bytes(8 * 6)  # the float64 zeros of three 2-joint lists, packed
+    mod.rnea_packed_entry(p, 1, b, np.empty(2))
     mod.gravity_entry(p, z, np.empty(2))
     mod.crba_entry(p, z, np.empty((2, 2)))
     mod.velocity_entry(p, z, z, np.empty(2))
@@ -187,6 +198,11 @@ def warmup() -> None:
     mod.jacobian_entry(p, z, z, True, True, np.empty((6, 2)), np.empty((6, 2)))
     mod.coriolis_entry(p, z, z, np.empty((2, 2)))
     mod.kinetic_energy_entry(p, z, z)
+    mod.velocity_packed_entry(p, b[:32], np.empty(2))
+    mod.forward_dynamics_packed_entry(p, b, np.empty(2))
+    mod.jacobian_packed_entry(p, b[:32], True, np.empty((6, 2)), np.empty((6, 2)))
+    mod.coriolis_packed_entry(p, b[:32], np.empty((2, 2)))
+    mod.kinetic_energy_packed_entry(p, b[:32])
     y = np.zeros((2, 2 * (mod.LINK_PARAMETERS + mod.JOINT_PARAMETERS)))
     mod.regressor_entry(p, z, z, z, 0.01, 0.0, y)
     k.setflags(write=False)  # as RobotModel.kernel_data(): the types the dynamics functions pass

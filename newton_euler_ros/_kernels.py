@@ -1113,18 +1113,16 @@ def rnea_entry(P, e, q, qd, qdd, tau):
     return True
 
 
-def rnea_stacked_entry(P, e, x, tau):
+def rnea_packed_entry(P, e, b, tau):
     """
-    Run :func:`rnea_entry` on one stacked state vector.
+    Run :func:`rnea_entry` on ``q, qd, qdd`` packed in ``b``.
 
-    :func:`rnea_entry` with ``q, qd, qdd`` stacked in one vector ``x`` of ``3n`` entries
-    (lists from a caller become one array in one conversion).
+    ``b``: the ``3n`` float64 values of a caller's lists or tuples (one ``struct.pack``; the
+    ``*_packed_entry`` functions below take their arguments so).
     """
     n = tau.shape[0]
-    m = 2 * n
-    if x.shape[0] != 3 * n:
-        return False
-    return rnea_entry(P, e, x[:n], x[n:m], x[m:], tau)
+    x = np.frombuffer(b, np.float64)
+    return x.shape[0] == 3 * n and rnea_entry(P, e, x[:n], x[n:2 * n], x[2 * n:], tau)
 
 
 def gravity_entry(P, q, tau):
@@ -1175,6 +1173,13 @@ def velocity_entry(P, q, qd, tau):
     return True
 
 
+def velocity_packed_entry(P, b, tau):
+    """:func:`velocity_entry` on ``q, qd`` packed in ``b`` (see :func:`rnea_packed_entry`)."""
+    n = tau.shape[0]
+    x = np.frombuffer(b, np.float64)
+    return x.shape[0] == 2 * n and velocity_entry(P, x[:n], x[n:], tau)
+
+
 def forward_dynamics_entry(P, q, qd, tau, qdd):
     """
     Compute the joint accelerations from a pack.
@@ -1197,6 +1202,15 @@ def forward_dynamics_entry(P, q, qd, tau, qdd):
         if not M[i, i] > 0.0:
             return False
     return True
+
+
+def forward_dynamics_packed_entry(P, b, qdd):
+    """:func:`forward_dynamics_entry` on ``q, qd, tau`` packed in ``b`` (3n values)."""
+    n = qdd.shape[0]
+    x = np.frombuffer(b, np.float64)
+    if x.shape[0] != 3 * n:
+        return False
+    return forward_dynamics_entry(P, x[:n], x[n:2 * n], x[2 * n:], qdd)
 
 
 def jacobian_entry(P, q, qd, tool, rates, J, Jdot):
@@ -1226,6 +1240,13 @@ def jacobian_entry(P, q, qd, tool, rates, J, Jdot):
     return True
 
 
+def jacobian_packed_entry(P, b, tool, J, Jdot):
+    """:func:`jacobian_entry` with its rate, ``q, qd`` packed in ``b`` (2n values)."""
+    n = J.shape[1]
+    x = np.frombuffer(b, np.float64)
+    return x.shape[0] == 2 * n and jacobian_entry(P, x[:n], x[n:], tool, True, J, Jdot)
+
+
 def coriolis_entry(P, q, qd, C):
     """One :func:`coriolis` call into ``C`` (n×n; returns False as :func:`rnea_entry` does)."""
     n = q.shape[0]
@@ -1242,6 +1263,13 @@ def coriolis_entry(P, q, qd, C):
     return True
 
 
+def coriolis_packed_entry(P, b, C):
+    """:func:`coriolis_entry` on ``q, qd`` packed in ``b`` (2n values)."""
+    n = C.shape[0]
+    x = np.frombuffer(b, np.float64)
+    return x.shape[0] == 2 * n and coriolis_entry(P, x[:n], x[n:], C)
+
+
 def kinetic_energy_entry(P, q, qd):
     """:func:`kinetic_energy`, or NaN where :func:`rnea_entry` returns False."""
     n = q.shape[0]
@@ -1251,6 +1279,15 @@ def kinetic_energy_entry(P, q, qd):
     if not _trig(q, cs):
         return math.nan
     return kinetic_energy(P, cs[0], cs[1], q, qd)
+
+
+def kinetic_energy_packed_entry(P, b):
+    """:func:`kinetic_energy_entry` on ``q, qd`` packed in ``b`` (2n values)."""
+    n = P.shape[0] - 1 - PACK_EXTRA
+    x = np.frombuffer(b, np.float64)
+    if x.shape[0] != 2 * n:
+        return math.nan
+    return kinetic_energy_entry(P, x[:n], x[n:])
 
 
 def regressor_entry(P, q, qd, qdd, velocity_threshold, lookahead, Y):

@@ -18,6 +18,7 @@ Structure (doc/equations.md §6)::
 from __future__ import annotations
 
 import math
+import struct
 from typing import Sequence
 
 import numpy as np
@@ -50,6 +51,9 @@ warmup = _backend.warmup
 jit_status = _backend.jit_status
 _ZERO3 = (0.0, 0.0, 0.0)
 _NDARRAY = np.ndarray
+_SEQUENCES = (list, tuple)
+#: what struct.pack raises for values that are not numbers
+_NOT_NUMBERS = (struct.error, TypeError, ValueError, OverflowError)
 _ID = _kernels.PACK_ID
 _ID_NO_GRAVITY = _kernels.PACK_ID_NO_GRAVITY
 
@@ -185,6 +189,29 @@ def _floats(x):
     return x
 
 
+def _packed(pack, a, b, c=None):
+    """
+    Pack two or three lists/tuples of n numbers into the bytes of a ``*_packed_entry``.
+
+    One ``struct.pack`` of all the values, ``q`` first: 0.23 us for two 7-joint lists against
+    0.35 us for each ``np.array(list, dtype=float)``, and the packed entry's numba dispatch
+    costs what the array entry's does (measured; numba's reflected lists cost 5.8 us a call).
+    None for anything else (another type, a wrong length, a non-number): the general path
+    then names the argument.
+    """
+    n = pack.dof
+    if type(a) not in _SEQUENCES or type(b) not in _SEQUENCES or len(a) != n or len(b) != n:
+        return None
+    try:
+        if c is None:
+            return pack.packers[2].pack(*a, *b)
+        if type(c) not in _SEQUENCES or len(c) != n:
+            return None
+        return pack.packers[3].pack(*a, *b, *c)
+    except _NOT_NUMBERS:
+        return None
+
+
 def _not_positive_definite() -> np.linalg.LinAlgError:
     return np.linalg.LinAlgError('mass matrix is not positive definite')
 
@@ -247,7 +274,8 @@ def inverse_dynamics(
     """
     jit = _backend.compiled()
     # fast path: one compiled call, checks included. Only 1-D arrays try it (the compiled entry
-    # rejects other array types with a TypeError that costs ~50 us; lists go straight below).
+    # rejects other array types with a TypeError that costs ~50 us); lists and tuples take the
+    # packed entry (see _packed).
     # Written out here and in gravity_torques / mass_matrix on purpose: a shared helper call
     # doubles the Python wrapper's cost (0.3 -> 0.6 us, measured with make bench) and G(q) is
     # held to 2x Pinocchio's 0.7 us.
@@ -269,42 +297,35 @@ def inverse_dynamics(
             if friction and pack.has_friction:
                 tau += _friction(model, qd, qdd)
             return tau
-    elif jit is not None and contact is None and type(q) in (list, tuple):
-        tau = _inverse_dynamics_sequences(model, q, qd, qdd, gravity, friction)
-        if tau is not None:
-            return tau
+    elif jit is not None and contact is None:
+        # lists and tuples: packed as by _packed, written out (lists took 1.45x the arrays' time
+        # through the helper, 1.36x so; measured)
+        pack = model.kernel_pack
+        n = pack.dof
+        if (
+            type(q) in _SEQUENCES
+            and type(qd) in _SEQUENCES
+            and type(qdd) in _SEQUENCES
+            and len(q) == n
+            and len(qd) == n
+            and len(qdd) == n
+        ):
+            tau = np.empty(n)
+            try:
+                b = pack.packers[3].pack(*q, *qd, *qdd)
+            except _NOT_NUMBERS:
+                b = None
+            if b is not None and jit.rnea_packed_entry(
+                pack.data, _ID if gravity else _ID_NO_GRAVITY, b, tau
+            ):
+                if friction and pack.has_friction:
+                    qd, qdd = np.frombuffer(b)[n:].reshape(2, n)
+                    tau += _friction(model, qd, qdd)
+                return tau
     q, qd, qdd = _state(model, q=q, qd=qd, qdd=qdd)
     force, torque = _contact(model, contact)
     tau = _rnea(model, q, qd, qdd, _ext(model.gravity if gravity else _ZERO3, force, torque))
     if friction and model.kernel_pack.has_friction:
-        tau += _friction(model, qd, qdd)
-    return tau
-
-
-def _inverse_dynamics_sequences(model: RobotModel, q, qd, qdd, gravity: bool, friction: bool):
-    """
-    Run the fast path of :func:`inverse_dynamics` for lists and tuples.
-
-    The fast path of :func:`inverse_dynamics` for lists/tuples of length n: one conversion
-    of ``q + qd + qdd`` (0.7 us for the Panda's 21 numbers against 1.0 us for three arrays,
-    measured), then :func:`_kernels.rnea_stacked_entry`. None when the general path must run.
-    """
-    n = model.dof
-    if type(qd) is not type(q) or type(qdd) is not type(q):
-        return None
-    if len(q) != n or len(qd) != n or len(qdd) != n:
-        return None
-    try:
-        x = np.array(q + qd + qdd, dtype=float)
-    except (TypeError, ValueError):
-        return None
-    pack = model.kernel_pack
-    tau = np.empty(n)
-    e = _ID if gravity else _ID_NO_GRAVITY
-    if x.ndim != 1 or not _backend.compiled().rnea_stacked_entry(pack.data, e, x, tau):
-        return None
-    if friction and pack.has_friction:
-        qd, qdd = x[n:].reshape(2, n)
         tau += _friction(model, qd, qdd)
     return tau
 
@@ -336,11 +357,14 @@ def velocity_torques(model: RobotModel, q, qd) -> np.ndarray:
     """``V(Θ, Θ̇)``: Coriolis and centrifugal torques, RNEA with ``Θ̈ = 0`` and gravity off."""
     jit = _backend.compiled()
     if jit is not None:  # fast path (see inverse_dynamics)
+        pack = model.kernel_pack
+        tau = np.empty(pack.dof)
         if type(q) is not _NDARRAY or type(qd) is not _NDARRAY:
+            b = _packed(pack, q, qd)
+            if b is not None and jit.velocity_packed_entry(pack.data, b, tau):
+                return tau
             q, qd = _floats(q), _floats(qd)
         if type(q) is _NDARRAY and type(qd) is _NDARRAY and q.ndim == 1:
-            pack = model.kernel_pack
-            tau = np.empty(pack.dof)
             try:
                 ok = jit.velocity_entry(pack.data, q, qd, tau)
             except TypeError:
@@ -445,11 +469,14 @@ def coriolis_matrix(model: RobotModel, q, qd) -> np.ndarray:
     """
     jit = _backend.compiled()
     if jit is not None:  # fast path (see inverse_dynamics)
+        pack = model.kernel_pack
+        c = np.empty(pack.square)
         if type(q) is not _NDARRAY or type(qd) is not _NDARRAY:
+            b = _packed(pack, q, qd)
+            if b is not None and jit.coriolis_packed_entry(pack.data, b, c):
+                return c
             q, qd = _floats(q), _floats(qd)
         if type(q) is _NDARRAY and type(qd) is _NDARRAY and q.ndim == 1:
-            pack = model.kernel_pack
-            c = np.empty(pack.square)
             try:
                 ok = jit.coriolis_entry(pack.data, q, qd, c)
             except TypeError:
@@ -491,7 +518,11 @@ def forward_dynamics(
     pack = model.kernel_pack
     if jit is not None and contact is None and not (friction and pack.has_friction):
         # fast path (see inverse_dynamics)
+        qdd = np.empty(pack.dof)
         if type(q) is not _NDARRAY or type(qd) is not _NDARRAY or type(tau) is not _NDARRAY:
+            b = _packed(pack, q, qd, tau)
+            if b is not None and jit.forward_dynamics_packed_entry(pack.data, b, qdd):
+                return qdd
             q, qd, tau = _floats(q), _floats(qd), _floats(tau)
         if (
             type(q) is _NDARRAY
@@ -499,7 +530,6 @@ def forward_dynamics(
             and type(tau) is _NDARRAY
             and q.ndim == 1
         ):
-            qdd = np.empty(pack.dof)
             try:
                 ok = jit.forward_dynamics_entry(pack.data, q, qd, tau, qdd)
             except TypeError:
@@ -610,18 +640,18 @@ def jacobian_derivative(model: RobotModel, q, qd, frame: str = 'tool') -> np.nda
     ``(N, 6, n)``.
     """
     jit = _backend.compiled()
-    if jit is not None:  # fast path (see inverse_dynamics)
+    tool = frame == 'tool'
+    if jit is not None and (tool or frame == 'base'):  # fast path (see inverse_dynamics)
+        pack = model.kernel_pack
+        jd = np.empty((6, pack.dof))
         if type(q) is not _NDARRAY or type(qd) is not _NDARRAY:
+            b = _packed(pack, q, qd)
+            if b is not None and jit.jacobian_packed_entry(
+                pack.data, b, tool, np.empty(jd.shape), jd
+            ):
+                return jd
             q, qd = _floats(q), _floats(qd)
-        tool = frame == 'tool'
-        if (
-            type(q) is _NDARRAY
-            and type(qd) is _NDARRAY
-            and q.ndim == 1
-            and (tool or frame == 'base')
-        ):
-            pack = model.kernel_pack
-            jd = np.empty((6, pack.dof))
+        if type(q) is _NDARRAY and type(qd) is _NDARRAY and q.ndim == 1:
             try:
                 ok = jit.jacobian_entry(pack.data, q, qd, tool, True, np.empty(jd.shape), jd)
             except TypeError:
@@ -736,6 +766,17 @@ def kinetic_energy(model: RobotModel, q, qd):
     jit = _backend.compiled()
     if jit is not None:  # fast path (see inverse_dynamics)
         if type(q) is not _NDARRAY or type(qd) is not _NDARRAY:
+            # _packed written out: the cheapest call (0.8 us) would take 1.47x as long with
+            # lists through the helper, 1.38x so (measured)
+            pack = model.kernel_pack
+            n = pack.dof
+            if type(q) in _SEQUENCES and type(qd) in _SEQUENCES and len(q) == n and len(qd) == n:
+                try:
+                    e = jit.kinetic_energy_packed_entry(pack.data, pack.packers[2].pack(*q, *qd))
+                except _NOT_NUMBERS:
+                    e = math.nan
+                if e == e:  # not NaN: the inputs passed the entry's checks
+                    return e
             q, qd = _floats(q), _floats(qd)
         if type(q) is _NDARRAY and type(qd) is _NDARRAY and q.ndim == 1:
             try:

@@ -27,6 +27,7 @@ from dataclasses import dataclass
 from dataclasses import field
 import functools
 import math
+import struct
 import typing
 from typing import Any, Mapping, Sequence
 
@@ -445,7 +446,8 @@ class RobotModel:
             pack[n + row, _k.F_X:_k.F_Z + 1] = f
             pack[n + row, _k.N_X:_k.N_Z + 1] = t
         pack.setflags(write=False)
-        return KernelPack(pack, not self.friction.is_zero, n, (n, n))
+        packers = tuple(struct.Struct(f'{k * n}d') for k in range(4))
+        return KernelPack(pack, not self.friction.is_zero, n, (n, n), packers)
 
     # ------------------------------------------------------------------ reporting
     def summary(self) -> dict:
@@ -562,6 +564,9 @@ class KernelPack(typing.NamedTuple):
     dof: int
     #: ``(n, n)``, the shape of M (a prebuilt tuple saves its construction per call)
     square: tuple
+    #: ``packers[k]`` packs ``k n`` floats (k lists or tuples of n) into the bytes the
+    #: ``_kernels.*_packed_entry`` functions take
+    packers: tuple
 
 
 def _armature(values, n: int) -> np.ndarray:

@@ -133,7 +133,7 @@ def evaluate(model, q, qd, qdd):
         out[f'{name}_lists'] = np.array(
             [f(a.tolist(), b.tolist(), c.tolist()) for a, b, c in zip(q, qd, qdd)]
         )
-    out['kinetic_energy_mixed'] = out.pop('kinetic_energy_mixed_lists')  # the general path
+    out['kinetic_energy_mixed'] = out.pop('kinetic_energy_mixed_lists')  # a list and a tuple
     out['mass_matrix_strided'] = np.array([dyn.mass_matrix(model, a) for a in wide])
     out['coriolis_matrix_strided'] = np.array(
         [dyn.coriolis_matrix(model, a, b) for a, b in zip(wide, qd)]
@@ -297,6 +297,82 @@ def test_lists_and_tuples_give_the_array_results(model):
     ):
         np.testing.assert_array_equal(res[f'{name}_lists'], res[name], err_msg=name)
     np.testing.assert_allclose(res['kinetic_energy_mixed'], res['kinetic_energy'], rtol=1e-15)
+
+
+#: the functions whose lists and tuples take a ``*_packed_entry``: (entry, names of the
+#: arguments, the call)
+PACKED = {
+    'inverse_dynamics': (
+        'rnea_packed_entry',
+        ('q', 'qd', 'qdd'),
+        lambda m, a, b, c: dyn.inverse_dynamics(m, a, b, c),
+    ),
+    'velocity_torques': (
+        'velocity_packed_entry',
+        ('q', 'qd'),
+        lambda m, a, b, c: dyn.velocity_torques(m, a, b),
+    ),
+    'forward_dynamics': (
+        'forward_dynamics_packed_entry',
+        ('q', 'qd', 'tau'),
+        lambda m, a, b, c: dyn.forward_dynamics(m, a, b, c, friction=False),
+    ),
+    'jacobian_derivative': (
+        'jacobian_packed_entry',
+        ('q', 'qd'),
+        lambda m, a, b, c: dyn.jacobian_derivative(m, a, b, frame='base'),
+    ),
+    'coriolis_matrix': (
+        'coriolis_packed_entry',
+        ('q', 'qd'),
+        lambda m, a, b, c: dyn.coriolis_matrix(m, a, b),
+    ),
+    'kinetic_energy': (
+        'kinetic_energy_packed_entry',
+        ('q', 'qd'),
+        lambda m, a, b, c: dyn.kinetic_energy(m, a, b),
+    ),
+}
+
+
+@needs_jit
+@pytest.mark.parametrize('name', PACKED)
+def test_lists_take_the_packed_entry_and_bad_lists_are_named(model, name):
+    entry, args, f = PACKED[name]
+    q, qd, qdd = (x[0] for x in _states(model, seed=6))
+    lists = [q.tolist(), qd.tolist(), qdd.tolist()]
+    with pytest.MonkeyPatch.context() as mp:
+        calls = []
+        original = getattr(jit, entry)
+
+        def spy(*a):
+            calls.append(original(*a))
+            return calls[-1]
+
+        mp.setattr(jit, entry, spy)
+        arrays = f(model, q, qd, qdd)
+        np.testing.assert_array_equal(f(model, *lists), arrays)
+        np.testing.assert_array_equal(f(model, tuple(q), lists[1], tuple(qdd)), arrays)
+        ints = [int(round(x)) for x in lists[0]]
+        np.testing.assert_array_equal(
+            f(model, ints, *lists[1:]), f(model, np.array(ints, dtype=float), qd, qdd)
+        )
+        assert len(calls) == 3 and all(c is True or c == c for c in calls)  # ke: a float
+        # the packed entry sees only the total count: the lengths are checked per argument
+        with pytest.raises(ValueError, match=r'q: expected shape'):
+            f(model, lists[0] + [0.0], lists[1][:-1], lists[2])
+        bad = list(lists[1])
+        bad[-1] = float('nan')
+        with pytest.raises(
+            ValueError, match=rf"qd: non-finite value for joint '{model.joint_names[-1]}'"
+        ):
+            f(model, lists[0], bad, lists[2])
+        words = [list(x) for x in lists]
+        words[len(args) - 1] = ['x'] * model.dof
+        with pytest.raises(ValueError, match=rf'{args[-1]}: expected numbers'):
+            f(model, *words)
+        with pytest.raises(ValueError, match=r'q: expected numbers'):
+            f(model, set(lists[0]), *lists[1:])
 
 
 @needs_jit
