@@ -556,12 +556,12 @@ def section(rep, quick: bool = False):
             *_table(['case', 'p50 [ms]', 'p99 [ms]'], [['node not available', 'n/a', 'n/a']]), ''
         )
         rep.target(
-            '3. node p99 / echo p99 at 1 kHz',
+            'node p99 / echo p99 at 1 kHz',
             'n/a (node not available)' if 'not available' in r['error'] else 'n/a (error)',
             '<= 1.2x',
             None,
         )
-        rep.target("3. node lost messages at 2 kHz <= echo's", 'n/a', '<= echo', None)
+        rep.target("node lost messages at 2 kHz <= echo's", 'n/a', '<= echo', None)
         return
     e, n = r['echo'], r['node']
     rows = []
@@ -674,7 +674,7 @@ def section(rep, quick: bool = False):
             '',
         )
     rep.target(
-        '3. node p99 / echo p99 at 1 kHz',
+        'node p99 / echo p99 at 1 kHz',
         f"{q:.2f}x ({1e3 * n['p99']:.3f} / {1e3 * e['p99']:.3f} ms)",
         '<= 1.2x',
         q <= 1.2,
@@ -693,7 +693,7 @@ def section(rep, quick: bool = False):
         '',
     )
     rep.target(
-        "3. node lost messages at 2 kHz <= echo's",
+        "node lost messages at 2 kHz <= echo's",
         f"{lost_n} vs {lost_e} of {n['sent2k']} each; " f'more than echo: p = {pval:.2f}',
         '<= echo (not more at p < 0.05)',
         lost_n <= lost_e or pval >= 0.05,

@@ -448,7 +448,7 @@ def section_single(rep: Report, rounds: int, plain: dict | None):
                 pl,
             ]
         )
-        rep.target(f'1. `{ours}` single call / Pinocchio', f'{r:.2f}x', f'<= {lim:g}x', r <= lim)
+        rep.target(f'`{ours}` single call / Pinocchio', f'{r:.2f}x', f'<= {lim:g}x', r <= lim)
     rep.add(
         f'## Single call, Panda (7-DoF), microseconds per call ({rounds} interleaved rounds, '
         'median)',
@@ -570,7 +570,7 @@ def section_batch(rep: Report, rounds: int, plain: dict | None):
             ]
         )
         rep.target(
-            f'2. `{name}` batch N={N_BATCH:,} / rneaInParallel(1 thread)',
+            f'`{name}` batch N={N_BATCH:,} / rneaInParallel(1 thread)',
             f'{rate / pin_rate:.2f}x',
             '>= 1x',
             ok,
@@ -767,7 +767,7 @@ def section_single_ii(rep: Report, rounds: int):
                 'PASS' if ok else 'FAIL',
             ]
         )
-        rep.target(f'5. `{name}` single call / Pinocchio', f'{r:.2f}x', f'<= {TARGETS_II:g}x', ok)
+        rep.target(f'`{name}` single call / Pinocchio', f'{r:.2f}x', f'<= {TARGETS_II:g}x', ok)
     rep.add(
         f'## Single call, the other public functions, microseconds per call ({rounds} '
         'interleaved rounds, median)',
@@ -798,7 +798,7 @@ def section_single_ii(rep: Report, rounds: int):
             ]
         )
         rep.target(
-            f'6. `{name}` lists / arrays', f'{r:.2f}x', f'<= {TARGET_LISTS:g}x', ok
+            f'`{name}` lists / arrays', f'{r:.2f}x', f'<= {TARGET_LISTS:g}x', ok
         )
     rep.add('## Lists and tuples against float arrays (Panda), microseconds per call', '')
     rep.add(*table(['function', 'arrays', 'lists', 'ratio', 'result'], rows))
@@ -860,7 +860,7 @@ def section_batch_ii(rep: Report, rounds: int):
         rate = nb / med(t[f'ours {name}'])
         loop = nb / med(t[f'pin {name}'])
         ok = rate >= loop
-        rep.target(f'7. `{name}` batch / Pinocchio loop', f'{rate / loop:.2f}x', '>= 1x', ok)
+        rep.target(f'`{name}` batch / Pinocchio loop', f'{rate / loop:.2f}x', '>= 1x', ok)
         par = ''
         if name in parallel:
             prate = nb / med(t[parallel[name]])
@@ -868,7 +868,7 @@ def section_batch_ii(rep: Report, rounds: int):
             ok = ok and ok_p
             par = f'{prate / 1e6:.3f} ({rate / prate:.2f}x)'
             rep.target(
-                f'7. `{name}` batch / `{parallel[name][4:]}` (1 thread)',
+                f'`{name}` batch / `{parallel[name][4:]}` (1 thread)',
                 f'{rate / prate:.2f}x',
                 '>= 1x',
                 ok_p,
@@ -989,7 +989,7 @@ def section_regressor(rep: Report, rounds: int, ident_samples: int):
         from newton_euler_ros import identification as ident
     except ImportError as exc:
         for name in ('regressor single call', 'regressor batch', 'identification'):
-            rep.target(f'8. {name}', 'n/a', '', None)
+            rep.target(name, 'n/a', '', None)
         rep.add('## Regressor and identification', '', f'not in this build: {exc}', '')
         return
     from helpers.reference import pinocchio_model
@@ -1022,8 +1022,8 @@ def section_regressor(rep: Report, rounds: int, ident_samples: int):
     )
     r1 = ratio(t['ours single'], t['pin single'])
     rb = ratio(batch['pin loop'], batch['ours batch'])
-    rep.target('8. `regressor` single call / Pinocchio', f'{r1:.2f}x', '<= 2x', r1 <= 2.0)
-    rep.target('8. `regressor` batch / Pinocchio loop', f'{rb:.2f}x', '>= 1x', rb >= 1.0)
+    rep.target('`regressor` single call / Pinocchio', f'{r1:.2f}x', '<= 2x', r1 <= 2.0)
+    rep.target('`regressor` batch / Pinocchio loop', f'{rb:.2f}x', '>= 1x', rb >= 1.0)
     # identification: in a subprocess with one BLAS thread (the target is for one core)
     info, _, err = run_worker(
         'ident',
@@ -1032,19 +1032,19 @@ def section_regressor(rep: Report, rounds: int, ident_samples: int):
         args=('--ident-samples', str(ident_samples)),
     )
     if info is None:
-        rep.target('8. identification / Pinocchio pipeline (1 core)', 'error', '>= 1x', None)
+        rep.target('identification / Pinocchio pipeline (1 core)', 'error', '>= 1x', None)
         rep.add('## Regressor and identification (Panda)', '', f'identification worker: {err}', '')
         return
     t_ours, t_pin, reps, chunk = info['ours'], info['pin'], info['reps'], info['chunk']
     total = reps * chunk
     ri = t_pin / t_ours
     rep.target(
-        f'8. identification, {total:,} samples -> normal equations / Pinocchio pipeline (1 core)',
+        f'identification, {total:,} samples -> normal equations / Pinocchio pipeline (1 core)',
         f'{ri:.2f}x ({t_ours:.1f} s vs {t_pin:.1f} s)',
         '>= 1x',
         ri >= 1.0,
     )
-    rep.target('8. identification with `--workers 2` / 1 worker', 'n/a', '>= 1.6x', None)
+    rep.target('identification with `--workers 2` / 1 worker', 'n/a', '>= 1.6x', None)
     rows = [
         [
             '`regressor` single call',
@@ -1132,12 +1132,12 @@ def section_observer(rep: Report):
     try:
         from newton_euler_ros import observer  # noqa: F401
     except ImportError:
-        rep.target('9. node with the observer on: extra us per message', 'n/a', '<= 20 us', None)
-        rep.target('9. node p99 with the observer on / echo p99', 'n/a', '<= 1.2x', None)
+        rep.target('node with the observer on: extra us per message', 'n/a', '<= 20 us', None)
+        rep.target('node p99 with the observer on / echo p99', 'n/a', '<= 1.2x', None)
         return
-    rep.target('9. node with the observer on: extra us per message', 'not measured', '<= 20 us',
+    rep.target('node with the observer on: extra us per message', 'not measured', '<= 20 us',
                None)
-    rep.target('9. node p99 with the observer on / echo p99', 'not measured', '<= 1.2x', None)
+    rep.target('node p99 with the observer on / echo p99', 'not measured', '<= 1.2x', None)
 
 
 def section_scaling(rep: Report, rounds: int):
@@ -1280,9 +1280,9 @@ def section_startup(rep: Report):
                 f"{1e3 * info['second_calls']:.3f}",
             ]
         )
-        rep.target('4. startup to first output (warm cache)', f'{wall:.2f} s', '< 1 s', wall < 1.0)
+        rep.target('startup to first output (warm cache)', f'{wall:.2f} s', '< 1 s', wall < 1.0)
     else:
-        rep.target('4. startup to first output (warm cache)', 'error', '< 1 s', None)
+        rep.target('startup to first output (warm cache)', 'error', '< 1 s', None)
     cold_dir = tempfile.mkdtemp(prefix='nb_cold_')
     try:
         info, wall, err = run_worker('startup', {'NUMBA_CACHE_DIR': cold_dir})
@@ -1490,8 +1490,8 @@ def section_node(rep: Report, quick: bool):
         import node_latency
     except Exception as exc:  # noqa: BLE001
         rep.add('## Node latency', '', f'node latency benchmark not importable: {exc}', '')
-        rep.target('3. node p99 / echo p99 at 1 kHz', 'n/a', '<= 1.2x', None)
-        rep.target('3. node lost messages at 2 kHz <= echo', 'n/a', '<=', None)
+        rep.target('node p99 / echo p99 at 1 kHz', 'n/a', '<= 1.2x', None)
+        rep.target('node lost messages at 2 kHz <= echo', 'n/a', '<=', None)
         return
     node_latency.section(rep, quick=quick)
 
