@@ -14,7 +14,8 @@ ratios, so slow drifts of the machine load affect both sides alike. Never fails:
 that cannot run says why, and the exit status is 0.
 
 Options: ``--quick`` (fewer rounds, for a smoke test), ``--no-node``, ``--out PATH``,
-``--ident-samples N`` (size of the identification benchmark).
+``--ident-samples N`` (size of the identification benchmark), ``--workers-samples N`` (size of
+the ``identify --workers`` measurement).
 Internal: ``--worker plain|startup|ident`` (run in subprocesses).
 """
 
@@ -978,6 +979,78 @@ def pinocchio_normal_equations(model, pm, pd, samples, base):
     return total
 
 
+def time_regressor(rounds: int) -> dict:
+    """
+    Time ``identification.regressor`` against ``computeJointTorqueRegressor`` on the Panda.
+
+    One state and a batch of ``N_BATCH // 10``, after checking that our full regressor equals
+    :func:`pinocchio_regressor` (Pinocchio's link columns and our joint columns).
+    """
+    from helpers.reference import pinocchio_model
+    from newton_euler_ros import identification as ident
+    import pinocchio as pin
+
+    m = panda()
+    pm, pd, _ = pinocchio_model(m)
+    n = m.dof
+    q, qd, qdd = state(n)
+    nb = N_BATCH // 10
+    Q, QD, QDD = state(n, 7, nb)
+    full = pinocchio_regressor(m, pm, pd, q[None], qd[None], qdd[None])[0]
+    assert np.allclose(ident.regressor(m, q, qd, qdd), full, rtol=0, atol=1e-9)
+    full = pinocchio_regressor(m, pm, pd, Q, QD, QDD)
+    assert np.allclose(ident.regressor(m, Q, QD, QDD), full, rtol=0, atol=1e-9)
+    single = interleaved(
+        {
+            'ours': lambda: ident.regressor(m, q, qd, qdd),
+            'pin': lambda: pin.computeJointTorqueRegressor(pm, pd, q, qd, qdd),
+            'pin, full Y': lambda: pinocchio_regressor(m, pm, pd, q[None], qd[None], qdd[None]),
+        },
+        rounds,
+    )
+    batch = interleaved(
+        {
+            'ours': lambda: ident.regressor(m, Q, QD, QDD),
+            'pin': lambda: [
+                pin.computeJointTorqueRegressor(pm, pd, a, b, c) for a, b, c in zip(Q, QD, QDD)
+            ],
+            'pin, full Y': lambda: pinocchio_regressor(m, pm, pd, Q, QD, QDD),
+        },
+        max(3, rounds // 3),
+        0.0,
+    )
+    return {'single': single, 'batch': batch, 'nb': nb, 'n': n}
+
+
+def regressor_rows(t: dict, r1: float, rb: float) -> list:
+    """
+    Return the single-call and batch rows of the regressor table.
+
+    From :func:`time_regressor` and the ratios ``r1`` (single call, ours / Pinocchio) and
+    ``rb`` (batch, Pinocchio / ours).
+    """
+    one, batch, nb, n = t['single'], t['batch'], t['nb'], t['n']
+    shapes = f'`({n}, {13 * n})` against `({n}, {10 * n})`'
+    return [
+        [
+            f'`regressor` single call, us ({shapes})',
+            us(med(one['ours'])),
+            f"{us(med(one['pin']))} (`computeJointTorqueRegressor`; with our joint columns "
+            f"added in numpy: {us(med(one['pin, full Y']))})",
+            f'{r1:.2f}x (<= 2x)',
+            'PASS' if r1 <= 2.0 else 'FAIL',
+        ],
+        [
+            f'`regressor` batch N = {nb:,}, us per sample ({shapes} per sample)',
+            us(med(batch['ours']) / nb),
+            f"{us(med(batch['pin']) / nb)} (Python loop; with our joint columns added in "
+            f"numpy: {us(med(batch['pin, full Y']) / nb)})",
+            f'{rb:.2f}x faster (>= 1x)',
+            'PASS' if rb >= 1.0 else 'FAIL',
+        ],
+    ]
+
+
 def section_regressor(rep: Report, rounds: int, ident_samples: int):
     """
     Time ``regressor`` and the identification pipeline.
@@ -986,44 +1059,18 @@ def section_regressor(rep: Report, rounds: int, ident_samples: int):
     identification pipeline (regressor -> normal equations) at data-set scale.
     """
     try:
-        from newton_euler_ros import identification as ident
+        from newton_euler_ros import identification  # noqa: F401 - the optional extra
     except ImportError as exc:
         for name in ('regressor single call', 'regressor batch', 'identification'):
             rep.target(name, 'n/a', '', None)
         rep.add('## Regressor and identification', '', f'not in this build: {exc}', '')
         return
-    from helpers.reference import pinocchio_model
-    import pinocchio as pin
-
-    m = panda()
-    pm, pd, _ = pinocchio_model(m)
-    n = m.dof
-    width = 10 * n
-    q, qd, qdd = state(n)
-    ours = ident.regressor(m, q, qd, qdd)
-    assert np.allclose(ours[:, :width], pin.computeJointTorqueRegressor(pm, pd, q, qd, qdd))
-    nb = N_BATCH // 10
-    Q, QD, QDD = state(n, 7, nb)
-    cases = {
-        'ours single': lambda: ident.regressor(m, q, qd, qdd),
-        'pin single': lambda: pin.computeJointTorqueRegressor(pm, pd, q, qd, qdd),
-    }
-    t = interleaved(cases, rounds)
-    batch = interleaved(
-        {
-            'ours batch': lambda: ident.regressor(m, Q, QD, QDD),
-            'pin loop': lambda: [
-                pin.computeJointTorqueRegressor(pm, pd, a, b, c) for a, b, c in zip(Q, QD, QDD)
-            ],
-            'pin loop, full Y': lambda: pinocchio_regressor(m, pm, pd, Q, QD, QDD),
-        },
-        max(3, rounds // 3),
-        0.0,
-    )
-    r1 = ratio(t['ours single'], t['pin single'])
-    rb = ratio(batch['pin loop'], batch['ours batch'])
+    t = time_regressor(rounds)
+    r1 = ratio(t['single']['ours'], t['single']['pin'])
+    rb = ratio(t['batch']['pin'], t['batch']['ours'])
     rep.target('`regressor` single call / Pinocchio', f'{r1:.2f}x', '<= 2x', r1 <= 2.0)
     rep.target('`regressor` batch / Pinocchio loop', f'{rb:.2f}x', '>= 1x', rb >= 1.0)
+    rows = regressor_rows(t, r1, rb)
     # identification: in a subprocess with one BLAS thread (the target is for one core)
     info, _, err = run_worker(
         'ident',
@@ -1044,44 +1091,31 @@ def section_regressor(rep: Report, rounds: int, ident_samples: int):
         '>= 1x',
         ri >= 1.0,
     )
-    rep.target('identification with `--workers 2` / 1 worker', 'n/a', '>= 1.6x', None)
-    rows = [
-        [
-            '`regressor` single call',
-            us(med(t['ours single'])),
-            f"{us(med(t['pin single']))} (`computeJointTorqueRegressor`)",
-            f'{r1:.2f}x (<= 2x)',
-            'PASS' if r1 <= 2.0 else 'FAIL',
-        ],
-        [
-            f'`regressor` batch N = {nb:,}, us per sample',
-            us(med(batch['ours batch']) / nb),
-            f"{us(med(batch['pin loop']) / nb)} (Python loop; with our friction and armature "
-            f"columns: {us(med(batch['pin loop, full Y']) / nb)})",
-            f'{rb:.2f}x faster (>= 1x)',
-            'PASS' if rb >= 1.0 else 'FAIL',
-        ],
+    rows.append(
         [
             f'identification: {total:,} samples -> normal equations, s',
             f'{t_ours:.1f}',
             f'{t_pin:.1f} (`computeJointTorqueRegressor` per sample, numpy reduction)',
             f'{ri:.2f}x faster (>= 1x)',
             'PASS' if ri >= 1.0 else 'FAIL',
-        ],
-    ]
+        ]
+    )
     rep.add('## Regressor and identification (Panda)', '')
     rep.add(*table(['case', 'ours', 'Pinocchio', 'ratio (target)', 'result'], rows))
     rep.add(
         '',
-        'Ours: `identification.regressor` (link columns from the compiled kernel, then the '
-        'armature, viscous and Coulomb columns: shape `(n, 13 n)`), Pinocchio returns the `(n, 10 '
-        'n)` link columns only. Identification: `identification.normal_equations` (per-joint '
+        'Ours: `identification.regressor`, the full regressor: link columns, then the '
+        'armature, viscous and Coulomb columns (`(n, 13 n)`; one compiled call for one state, '
+        'one compiled loop for a batch). `computeJointTorqueRegressor` returns the `(n, 10 n)` '
+        'link columns only; the ratios compare ours with it alone (ours computes more), the '
+        'figure in brackets is the like-for-like full regressor (`pinocchio_regressor` in '
+        "this file: Pinocchio's link columns, our joint columns added with numpy), checked "
+        'equal to ours first. Identification: `identification.normal_equations` (per-joint '
         f'Gram matrices of the base regressor) on {reps} x the same {chunk:,}-sample chunk, '
         'against the same reduction (same numpy code) of the regressor built from '
         '`computeJointTorqueRegressor` in chunks of `identification.normal.CHUNK`, timed in '
         'turn chunk by chunk in one subprocess with one BLAS thread (OPENBLAS_NUM_THREADS=1). '
-        'Results checked equal on 2,000 samples first. '
-        '`--workers` is not in this build (n/a).',
+        'Results checked equal on 2,000 samples first.',
         '',
     )
 
@@ -1121,6 +1155,84 @@ def worker_ident(ident_samples: int) -> dict:
         t_pin += time.perf_counter() - t1
         t_ours += t1 - t0
     return {'ours': t_ours, 'pin': t_pin, 'reps': reps, 'chunk': chunk}
+
+
+#: samples of the ``--workers`` measurement: 6 minutes of 1 kHz Panda data (writing the CSV
+#: takes ~25 s, each ``newton_euler identify`` run ~6 s)
+WORKERS_SAMPLES = 360_000
+WORKERS_TARGET = 1.6
+
+
+def measure_workers(samples: int, rounds: int = 2) -> dict:
+    """
+    Time ``newton_euler identify --workers 1`` and ``--workers 2`` end to end.
+
+    ``benchmarks/identify_scale.py``'s measurement: a CSV recording of ``samples`` samples
+    written to a temporary folder (removed afterwards), then the command as a user runs it, in
+    alternating runs (1, 2, 1, 2, ...). Wall seconds of every run per worker count.
+    """
+    import identify_scale  # benchmarks/identify_scale.py
+
+    walls = {1: [], 2: []}
+    with tempfile.TemporaryDirectory(prefix='newton_euler_workers_') as tmp:
+        folder = Path(tmp)
+        data = folder / 'panda.csv'
+        start = time.monotonic()
+        identify_scale.write_csv(data, samples, 1000.0)
+        written = time.monotonic() - start
+        for _ in range(rounds):
+            for workers in walls:
+                walls[workers].append(identify_scale.run(data, workers, folder, [])[0])
+        read = reading_time(data)
+    return {'walls': walls, 'written': written, 'read': read}
+
+
+def reading_time(data: Path) -> float:
+    """Seconds to read and parse ``data`` into sample chunks (what the command's reader does)."""
+    from newton_euler_ros.identification import sources
+
+    names = panda().joint_names
+    start = time.monotonic()
+    for _ in sources.data_chunks(data, names):
+        pass
+    return time.monotonic() - start
+
+
+def section_workers(rep: Report, samples: int):
+    """Report ``identify --workers 2`` against ``--workers 1`` (:func:`measure_workers`)."""
+    name = 'identification with `--workers 2` / 1 worker'
+    try:
+        info = measure_workers(samples)
+    except SystemExit as exc:  # identify_scale.run: the command failed
+        rep.target(name, 'error', f'>= {WORKERS_TARGET:g}x', None)
+        rep.add('## Identification with worker processes', '', f'`identify` failed: {exc}', '')
+        return
+    one, two = min(info['walls'][1]), min(info['walls'][2])
+    r = one / two
+    rep.target(
+        f'{name} ({samples:,} samples, end to end)',
+        f'{r:.2f}x ({one:.1f} s vs {two:.1f} s)',
+        f'>= {WORKERS_TARGET:g}x',
+        r >= WORKERS_TARGET,
+    )
+    runs = ', '.join(
+        f"--workers {w}: {' / '.join(f'{x:.1f}' for x in xs)} s" for w, xs in info['walls'].items()
+    )
+    rep.add(
+        '## Identification with worker processes (Panda, CSV)',
+        '',
+        f'`newton_euler identify --config panda --data <csv> --workers W --quiet` on '
+        f'{samples:,} samples of 1 kHz data ({samples / 3.6e6:.2f} h; written in '
+        f"{info['written']:.0f} s by `benchmarks/identify_scale.py`, which also runs the 1 h "
+        f'case), wall time of the whole command in alternating runs ({runs}); the ratio of '
+        f'the best of each: {r:.2f}x (target >= {WORKERS_TARGET:g}x). The command reads and '
+        'parses the CSV in its own process while its workers compute the regressor and the '
+        'normal equations of each chunk; reading and parsing alone (`sources.data_chunks`, '
+        f"this process) took {info['read']:.1f} s, a bound on the wall time whatever the "
+        'number of workers, on top of the fixed costs (imports, starting the workers, the base '
+        'parameters, the final solve).',
+        '',
+    )
 
 
 def section_observer(rep: Report):
@@ -1514,11 +1626,18 @@ def main() -> int:
         default=IDENT_SAMPLES,
         help='samples of the identification benchmark (default 3.6 M; --quick: 200,000)',
     )
+    ap.add_argument(
+        '--workers-samples',
+        type=int,
+        default=WORKERS_SAMPLES,
+        help='samples of the identify --workers measurement (default 360,000; --quick: 60,000)',
+    )
     ap.add_argument('--out', default=str(HERE / 'results.md'))
     args = ap.parse_args()
     if args.quick:
         args.rounds = 4
         args.ident_samples = min(args.ident_samples, 200_000)
+        args.workers_samples = min(args.workers_samples, 60_000)
     if args.worker == 'plain':
         print(json.dumps(worker_plain(max(3, args.rounds // 2))))
         return 0
@@ -1559,6 +1678,7 @@ def main() -> int:
             'regressor and identification',
             lambda: section_regressor(rep, args.rounds, args.ident_samples),
         ),
+        ('identification workers', lambda: section_workers(rep, args.workers_samples)),
         ('observer', lambda: section_observer(rep)),
         ('growth with n', lambda: section_scaling(rep, max(3, args.rounds // 2))),
     ]

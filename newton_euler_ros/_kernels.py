@@ -626,8 +626,8 @@ def regressor(K, c, s, q, qd, qdd, ext, Y):
     (P_M..P_IZZ per link). Joint i's torque from link j's body regressor column ``(f, n)``
     (frame {j}) is ``u·n + v·f``, ``(u, v)`` joint i's axis carried out to {j}
     (:func:`axis_to_child`): n(n−1)/2 axis transforms instead of carrying each of the 10 n
-    columns inwards (5.1 -> 1.4 us per Panda sample, compiled batch, measured). ``Y`` must be
-    zero on entry (entries with ``i > j`` are not written).
+    columns inwards (2.0 -> 1.3 us per Panda sample in the compiled batch loop, measured side
+    by side). ``Y`` must be zero on entry (entries with ``i > j`` are not written).
     """
     n = len(q)
     motions = link_motions(K, c, s, q, qd, qdd, ext)
