@@ -494,8 +494,8 @@ def measure(quick: bool = False) -> dict:
             )
         bench.spin_for(1.0)  # let both settle (first-message effects, discovery traffic)
         res = {k: {'1k': [], '2k': []} for k in ('echo', 'node')}
-        d1, d2, n2 = (1.0, 0.75, 2) if quick else (2.5, 1.5, 8)
-        for _ in range(2):
+        d1, d2, n2 = (1.0, 0.75, 2) if quick else (2.0, 1.5, 8)
+        for _ in range(2 if quick else 4):  # p99 pooled over alternating blocks
             for key in ('echo', 'node'):
                 res[key]['1k'].append(bench.block(key, 1000.0, d1, procs[key].pid))
                 bench.spin_for(0.2)
@@ -605,12 +605,14 @@ def section(rep, quick: bool = False):
         'CPU: share of one core used by the node process (utime + stime from `/proc/<pid>/stat`) '
         'while it is fed; the benchmark process, which publishes and receives, runs on the other '
         'core. Both nodes use a `sensor_data` (best-effort) `joint_states` subscription; the echo '
-        "node spins rclpy's default `SingleThreadedExecutor`, the inverse-dynamics node too (see "
-        'the executor rows). The inverse-dynamics node also publishes effort command, gravity '
-        "compensation and mass matrix per message. Start -> ready: launch to the process's "
-        '`ready` log line (model loaded, JIT cache loaded, entities created); first output '
-        'additionally waits for DDS discovery (the harness publishes at 20 Hz until the first '
-        'answer).',
+        "node spins rclpy's default `SingleThreadedExecutor`; the inverse-dynamics node takes "
+        '`joint_states` on a `SingleThreadedExecutor` and thread of their own (doc/node.md, '
+        '"Threads"). The inverse-dynamics node also publishes effort command, gravity '
+        'compensation and mass matrix per message, and, since the harness sends measured '
+        'effort, external torque, wrench and collision. Start -> ready: launch to the '
+        "process's `ready` log line (model loaded, JIT cache loaded, entities created); "
+        'first output additionally waits for DDS discovery (the harness publishes at 20 Hz '
+        'until the first answer).',
         '',
     )
     if r.get('profile'):
@@ -631,9 +633,10 @@ def section(rep, quick: bool = False):
         rep.add(
             "The rest of the node's CPU per message is rclpy and Fast DDS: the executor's "
             'wake-up, take and deserialize, and the DDS threads (shared-memory receive, context '
-            'switches). The echo node pays this too; its `SingleThreadedExecutor` rebuilds the '
+            'switches). The echo node pays this too. A `SingleThreadedExecutor` rebuilds the '
             'wait set in Python over every entity on each wake-up, the `EventsExecutor` does not '
-            '(see the variants and the executor rows below).',
+            '(see the variants below): the node therefore waits for `joint_states` on an '
+            'executor that has nothing else to wait on.',
             '',
         )
     if r.get('variants'):
@@ -651,12 +654,14 @@ def section(rep, quick: bool = False):
         )
     if r.get('executors'):
         rep.add(
-            'The node on each executor (`NEWTON_EULER_EXECUTOR`), blocks alternating, 1 kHz for '
-            'CPU and latency, 2 kHz for losses. The default is the `SingleThreadedExecutor`: '
-            'after a flood the `EventsExecutor` works through one queued event per message '
-            'received (an empty take for each one the depth-5 queue dropped), at 100 % CPU and '
-            'with timers starved, for seconds to minutes; the `SingleThreadedExecutor` is idle '
-            'at once. This is what that costs:',
+            "The node's own executor (`NEWTON_EULER_EXECUTOR`: services, the other "
+            'subscriptions, the diagnostics timer; `joint_states` always has its own '
+            '`SingleThreadedExecutor`), blocks alternating, 1 kHz for CPU and latency, 2 kHz '
+            'for losses. The default is the `SingleThreadedExecutor`: after a flood the '
+            '`EventsExecutor` works through one queued event per message received (an empty '
+            'take for each one the depth-5 queue dropped), at 100 % CPU and with timers '
+            'starved, for seconds to minutes; the `SingleThreadedExecutor` is idle at once. '
+            'This is what the choice costs:',
             '',
         )
         rep.add(
