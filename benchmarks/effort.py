@@ -1,11 +1,15 @@
 #!/usr/bin/env python3
 """
-Measured-effort figures (doc/effort.md): observer cost per message and collision latency.
+Measured-effort figures (doc/effort.md): cost per message, payload service, collision latency.
 
-* cost: :class:`MomentumObserver.update` alone, the tip wrench, and everything the node adds
-  per JointState with effort (:meth:`EffortPipeline.update`: observer, wrench, collision,
-  payload window) on the Panda; median over interleaved rounds of the best of 25 blocks of
-  20 calls.
+* cost: :class:`MomentumObserver.update` alone, the tip wrench, everything the node adds per
+  JointState with effort (:meth:`EffortPipeline.update`: observer, wrench, collision, payload
+  window), and :meth:`InverseDynamicsLogic.on_joint_state` with effort (observer on) against
+  the same messages with ``external_torque.enabled`` false, on the Panda; median over
+  interleaved rounds of the best of 25 blocks of 20 calls.
+* payload service: :meth:`EffortPipeline.estimate_payload` on a full 5 s window at 1 kHz
+  (its executor time), against :func:`identify_payload` on the same samples (what it cost
+  when it built every row itself); best of 5.
 * latency: the node (subprocess, K = 100 1/s, thresholds 1 N·m) fed a 1 kHz Panda motion
   with exact effort, a 20 N / 2 N·m tip wrench switched on and off five times; the time from
   the stamp of the first contact sample to the arrival of the first ``~/collision`` true.
@@ -30,6 +34,7 @@ if str(ROOT / 'test') not in sys.path:
     sys.path.append(str(ROOT / 'test'))
 
 COST_TARGET_US = 20.0
+SERVICE_TARGET_MS = 10.0
 LATENCY_TARGET_MS = 10.0
 RATE = 1000.0
 
@@ -44,23 +49,51 @@ def _best(f, number: int = 20, repeat: int = 25) -> float:
     return min(timeit.repeat(f, number=number, repeat=repeat)) / number
 
 
-def cost(rounds: int = 15) -> dict:
-    """Median µs per call of the observer, the wrench and the node's whole effort step."""
+def _panda_logic(**changes):
     from helpers import CONFIG_DIR
-    from newton_euler_ros import dynamics
     from newton_euler_ros.node import InverseDynamicsLogic
-    from newton_euler_ros.observer import external_wrench
-    from newton_euler_ros.observer import MomentumObserver
     from newton_euler_ros.parameters import flatten
     from newton_euler_ros.parameters import load_params_file
 
+    flat = flatten(load_params_file(CONFIG_DIR / 'panda.yaml'))
+    flat.update(changes)
+    return InverseDynamicsLogic(flat)
+
+
+def _node_cases(clock: list) -> dict:
+    """``on_joint_state`` with effort, observer on and off (rclpy's array.array fields)."""
+    import array
+
+    rng = np.random.default_rng(1)
+    q, qd, tau = (array.array('d', x) for x in rng.uniform(-1.0, 1.0, (3, 7)))
+    cases = {}
+    for key, enabled in (('node_on', True), ('node_off', False)):
+        logic = _panda_logic(**{'external_torque.enabled': enabled})
+        names = list(logic.model.joint_names)
+
+        def step(logic=logic, names=names):
+            clock[0] += 1e-3
+            logic.on_joint_state(names, q, qd, clock[0], clock[0], None, tau)
+
+        for _ in range(6000):  # a full payload window
+            step()
+        assert (logic.effort_estimate is not None) == enabled
+        cases[key] = step
+    return cases
+
+
+def cost(rounds: int = 15) -> dict:
+    """Median µs per call of the observer, the wrench, the effort step, the node on - off."""
+    from newton_euler_ros import dynamics
+    from newton_euler_ros.observer import external_wrench
+    from newton_euler_ros.observer import MomentumObserver
+
     dynamics.warmup()
-    logic = InverseDynamicsLogic(flatten(load_params_file(CONFIG_DIR / 'panda.yaml')))
+    logic = _panda_logic()
     model = logic.model
     rng = np.random.default_rng(0)
     q, qd, tau = rng.uniform(-1.0, 1.0, (3, model.dof))
     obs = MomentumObserver(model, 50.0)
-    names = model.joint_names
     clock = [0.0]
 
     def observer():
@@ -69,19 +102,61 @@ def cost(rounds: int = 15) -> dict:
 
     def pipeline():
         clock[0] += 1e-3
-        logic.effort.update(names, tau, q, qd, clock[0], clock[0])
+        logic.effort.update(tau, q, qd, clock[0], clock[0])
 
+    for _ in range(6000):  # a full payload window (its rows are computed as samples arrive)
+        pipeline()
     cases = {
         'gravity_torques': lambda: dynamics.gravity_torques(model, q),  # load reference
         'observer': observer,
         'wrench': lambda: external_wrench(model, q, tau, damping=0.005),
         'pipeline': pipeline,
+        **_node_cases(clock),
     }
     times = {k: [] for k in cases}
     for _ in range(rounds):
         for k, f in cases.items():
             times[k].append(_best(f) * 1e6)
-    return {k: float(np.median(v)) for k, v in times.items()}
+    out = {k: float(np.median(v)) for k, v in times.items()}
+    out['node_extra'] = float(np.median(np.subtract(times['node_on'], times['node_off'])))
+    return out
+
+
+def payload_service(repeat: int = 5) -> dict:
+    """Executor time of ``~/estimate_payload`` on a full 5 s window at 1 kHz [ms]."""
+    from newton_euler_ros import dynamics
+    from newton_euler_ros.identification.payload import identify_payload
+
+    logic = _panda_logic(**{'payload_estimation.window': 5.0})
+    model = logic.model
+    truth = model.with_payload(1.7, [0.02, -0.03, 0.06])
+    rng = np.random.default_rng(5)
+    t = np.arange(0.0, 5.0, 1e-3) + 10.0
+    q = np.repeat(rng.uniform(-1.0, 1.0, (10, model.dof)), len(t) // 10, axis=0)
+    zero = np.zeros_like(q)
+    effort = dynamics.inverse_dynamics(truth, q, zero, zero) + rng.normal(0.0, 0.05, q.shape)
+    names = model.joint_names
+    for k in range(len(t)):
+        logic.on_joint_state(names, q[k], zero[k], t[k], t[k], effort=effort[k])
+    samples = {'t': t, 'q': q, 'qd': zero, 'qdd': zero, 'effort': effort}
+
+    def best(f):
+        out = []
+        for _ in range(repeat):
+            t0 = time.perf_counter()
+            est = f()
+            out.append(time.perf_counter() - t0)
+        return 1e3 * min(out), est
+
+    window_ms, est = best(logic.effort.estimate_payload)
+    library_ms, ref = best(lambda: identify_payload(model, samples))
+    return {
+        'window_ms': window_ms,
+        'library_ms': library_ms,
+        'samples': len(logic.effort.window),
+        'mass': est.mass,
+        'mass_difference': abs(est.mass - ref.mass),
+    }
 
 
 def latency(cycles: int = 5) -> dict:
@@ -169,17 +244,36 @@ def section(rep, quick: bool = False) -> None:
         '## Measured effort (benchmarks/effort.py)',
         '',
         f"Per JointState with effort, Panda: observer update {c['observer']:.1f} us, tip wrench "
-        f"{c['wrench']:.1f} us, the node's whole effort step (observer, wrench, collision, "
-        f"payload window) {c['pipeline']:.1f} us; in the same rounds one `gravity_torques` "
-        f"call took {c['gravity_torques']:.2f} us (1.11 us in the quiet-machine table above: "
-        f"the observer is {c['observer'] / c['gravity_torques']:.1f} such calls).",
+        f"(`external_wrench`, its own Jacobian) {c['wrench']:.1f} us, the node's whole effort "
+        f"step (`EffortPipeline.update`: observer, wrench from the observer's Jacobian, "
+        f"collision, payload window) {c['pipeline']:.1f} us; the node's logic "
+        f"(`on_joint_state`, array.array fields as rclpy gives them) {c['node_on']:.1f} us "
+        f"with the observer on, {c['node_off']:.1f} us with `external_torque.enabled` false: "
+        f"{c['node_extra']:.1f} us more (median of the per-round differences; the calls evict "
+        f"each other's code and data, so this is more than the step alone). In the same rounds "
+        f"one `gravity_torques` call took {c['gravity_torques']:.2f} us (1.11 us in the "
+        'quiet-machine table above).',
         '',
     )
     rep.target(
-        'observer cost per message',
-        f"{c['observer']:.1f} us",
+        'effort step per message (observer, wrench, collision, payload window)',
+        f"{c['pipeline']:.1f} us",
         f'<= {COST_TARGET_US:g} us',
-        c['observer'] <= COST_TARGET_US,
+        c['pipeline'] <= COST_TARGET_US,
+    )
+    p = payload_service()
+    rep.add(
+        f"`~/estimate_payload` on a full window ({p['samples']} samples, 5 s at 1 kHz, static "
+        f"poses): {p['window_ms']:.2f} ms of executor time (the rows are accumulated as the "
+        f"samples arrive), against {p['library_ms']:.1f} ms for `identify_payload` on the same "
+        f"samples; the masses differ by {p['mass_difference']:.2g} kg (of {p['mass']:.4g}).",
+        '',
+    )
+    rep.target(
+        '`~/estimate_payload` executor time, 5 s window at 1 kHz',
+        f"{p['window_ms']:.2f} ms",
+        f'<= {SERVICE_TARGET_MS:g} ms',
+        p['window_ms'] <= SERVICE_TARGET_MS,
     )
     try:
         lat = latency(3 if quick else 5)

@@ -36,8 +36,15 @@ _FUNCTIONS = (
     'link_motions',
     'unit_inertia_times',
     'body_regressor_column',
+    'link_regressor',
     'regressor',
     'ldl_solve',
+    'damped_wrench',
+    'momentum_terms',
+    'momentum_step',
+    'momentum_start',
+    'window_columns',
+    '_window_rows',
     'forward_dynamics',
     'kinetic_energy',
     '_motion_cross',
@@ -109,6 +116,7 @@ def _compile(numba, cache: bool):
     t = numba.types
     pack = t.Array(t.float64, 2, 'C', readonly=True)
     vec = t.Array(t.float64, 1, 'A', readonly=True)
+    mat = t.Array(t.float64, 2, 'A', readonly=True)
     entries = {
         'rnea_entry': t.boolean(pack, t.intp, vec, vec, vec, t.float64[::1]),
         'rnea_stacked_entry': t.boolean(pack, t.intp, vec, t.float64[::1]),  # after rnea_entry
@@ -121,6 +129,11 @@ def _compile(numba, cache: bool):
         ),
         'coriolis_entry': t.boolean(pack, vec, vec, t.float64[:, ::1]),
         'kinetic_energy_entry': t.float64(pack, vec, vec),
+        'observer_entry': t.boolean(pack, vec, vec, vec, t.float64, t.float64[:, ::1]),
+        'wrench_entry': t.boolean(mat, vec, t.float64, t.float64[::1]),
+        'window_entry': t.boolean(
+            pack, vec, t.float64[:, ::1], t.float64, vec, vec, vec, t.intp, t.intp, t.intp
+        ),
     }
     for name, sig in entries.items():
         setattr(
@@ -182,6 +195,11 @@ def warmup() -> None:
     mod.jacobian_entry(p, z, z, True, True, np.empty((6, 2)), np.empty((6, 2)))
     mod.coriolis_entry(p, z, z, np.empty((2, 2)))
     mod.kinetic_energy_entry(p, z, z)
+    state = np.zeros((mod.OBS_ROWS, 2))
+    mod.observer_entry(p, z, z, z, 0.0, state)
+    mod.wrench_entry(state[mod.OBS_JACOBIAN:], z, 1.0, np.empty(6))
+    window = np.zeros((3, mod.window_columns(2)[-1]))
+    mod.window_entry(p, np.zeros(3), window, 0.0, z, z, z, 0, 1, 1)
     k.setflags(write=False)  # as RobotModel.kernel_data(): the types the dynamics functions pass
     mod.rnea(k, z + 1.0, z, z, z, z, ext, np.zeros(2))
     mod.crba(k, z + 1.0, z, z, np.zeros((2, 2)))

@@ -596,29 +596,36 @@ def regressor(K, c, s, q, qd, qdd, ext, Y):
     iteration transforms ``f = R f``, ``n = R n + P × R f``. ``Y`` must be zero on entry
     (entries with ``i > j`` are not written).
     """
-    n = len(q)
     motions = link_motions(K, c, s, q, qd, qdd, ext)
-    for j in range(n):
-        wx, wy, wz, dwx, dwy, dwz, ax, ay, az = motions[j]
-        for p in range(LINK_PARAMETERS):
-            f0, f1, f2, n0, n1, n2 = body_regressor_column(
-                p, wx, wy, wz, dwx, dwy, dwz, ax, ay, az
-            )
-            col = LINK_PARAMETERS * j + p
-            for b in range(j + 1):
-                i = j - b
-                k = K[i]
-                pr = k[PRISMATIC] > 0.5
-                Y[i][col] = f2 if pr else n2
-                if i > 0:  # carry into frame i-1
-                    rf = rot(k, c[i], s[i], pr, f0, f1, f2)
-                    rn = rot(k, c[i], s[i], pr, n0, n1, n2)
-                    px, py, pz = origin(k, q[i], pr)
-                    pxf = cross(px, py, pz, rf[0], rf[1], rf[2])
-                    f0, f1, f2 = rf
-                    n0 = rn[0] + pxf[0]
-                    n1 = rn[1] + pxf[1]
-                    n2 = rn[2] + pxf[2]
+    for j in range(len(q)):
+        link_regressor(K, c, s, q, motions[j], j, Y, LINK_PARAMETERS * j)
+
+
+def link_regressor(K, c, s, q, motion, j, Y, col0):
+    """
+    Link ``j``'s block of :func:`regressor` into the columns ``col0 .. col0 + 9`` of ``Y``.
+
+    ``motion``: link j's ``(ω, ω̇, v̇)`` from :func:`link_motions`. Rows ``0 .. j`` are
+    written, the others not.
+    """
+    wx, wy, wz, dwx, dwy, dwz, ax, ay, az = motion
+    for p in range(LINK_PARAMETERS):
+        f0, f1, f2, n0, n1, n2 = body_regressor_column(p, wx, wy, wz, dwx, dwy, dwz, ax, ay, az)
+        col = col0 + p
+        for b in range(j + 1):
+            i = j - b
+            k = K[i]
+            pr = k[PRISMATIC] > 0.5
+            Y[i][col] = f2 if pr else n2
+            if i > 0:  # carry into frame i-1
+                rf = rot(k, c[i], s[i], pr, f0, f1, f2)
+                rn = rot(k, c[i], s[i], pr, n0, n1, n2)
+                px, py, pz = origin(k, q[i], pr)
+                pxf = cross(px, py, pz, rf[0], rf[1], rf[2])
+                f0, f1, f2 = rf
+                n0 = rn[0] + pxf[0]
+                n1 = rn[1] + pxf[1]
+                n2 = rn[2] + pxf[2]
 
 
 def ldl_solve(M, x):
@@ -651,6 +658,84 @@ def ldl_solve(M, x):
         for k in range(i + 1, n):
             y = y - M[k][i] * x[k]
         x[i] = y
+
+
+def damped_wrench(J, r, lam2, A, F):
+    """
+    Tip wrench of the external torque ``r`` by damped least squares (doc/effort.md).
+
+    ``F = −(J Jᵀ + λ² 1)⁻¹ J r`` (``lam2 = λ² > 0``, ``J``: 6 × n tool-frame Jacobian):
+    ``A`` (6 × 6 scratch, left holding the ``L D Lᵀ`` factors) and ``F`` (6) are written.
+    """
+    n = len(r)
+    for a in range(6):
+        x = J[a][0] * r[0]
+        for i in range(1, n):
+            x = x + J[a][i] * r[i]
+        F[a] = x
+        for b in range(a + 1):
+            y = J[a][0] * J[b][0]
+            for i in range(1, n):
+                y = y + J[a][i] * J[b][i]
+            A[a][b] = y
+            A[b][a] = y
+        A[a][a] = A[a][a] + lam2
+    ldl_solve(A, F)
+    for a in range(6):
+        F[a] = -F[a]
+
+
+# ---------------------------------------------------------------------------- momentum observer
+#: rows of the observer state (n columns): the residual r, ``p = M Θ̇`` and ``β`` of the last
+#: sample, the gains K [1/s], then the 6 rows of the last sample's tool-frame Jacobian (one
+#: array: every array argument of a compiled entry costs about 0.15 us of dispatch, measured)
+OBS_R, OBS_P, OBS_BETA, OBS_GAIN, OBS_JACOBIAN = range(5)
+OBS_ROWS = OBS_JACOBIAN + 6
+
+
+def momentum_terms(M, C, G, qd, tau, p, beta):
+    """
+    Momentum ``p = M Θ̇`` and its drive ``β = τ + Cᵀ Θ̇ − G`` of one sample (doc/effort.md).
+
+    ``tau``: the measured effort minus friction; ``C`` of :func:`coriolis`, ``G`` of
+    :func:`rnea` with gravity only. Writes ``p`` and ``beta``.
+    """
+    n = len(qd)
+    for i in range(n):
+        a = M[i][0] * qd[0]
+        b = C[0][i] * qd[0]
+        for j in range(1, n):
+            a = a + M[i][j] * qd[j]
+            b = b + C[j][i] * qd[j]
+        p[i] = a
+        beta[i] = tau[i] + b - G[i]
+
+
+def momentum_step(p, beta, decay, inv_h, state):
+    """
+    Advance the observer over one sampling interval ``h`` (doc/effort.md, "Observer").
+
+    With the secant ``(p − p_last) / h`` and the trapezoid mean of ``β`` held over the
+    interval, the filter ``ṙ = K (ṗ − β − r)`` is solved exactly:
+    ``r ← drive − e^{−K h} (drive − r)`` (``decay[i] = e^{−K_i h}``, ``inv_h = 1 / h``).
+    ``state`` rows OBS_R, OBS_P, OBS_BETA; ``p`` and ``beta`` become the last sample's.
+    """
+    r = state[OBS_R]
+    p_last = state[OBS_P]
+    beta_last = state[OBS_BETA]
+    for i in range(len(p)):
+        drive = (p[i] - p_last[i]) * inv_h - 0.5 * (beta[i] + beta_last[i])
+        r[i] = drive - decay[i] * (drive - r[i])
+        p_last[i] = p[i]
+        beta_last[i] = beta[i]
+
+
+def momentum_start(p, beta, state):
+    """Start the integral at the first sample: ``r = 0``, ``p`` and ``beta`` kept."""
+    for i in range(len(p)):
+        state[OBS_R][i] = 0.0 * p[i]
+        state[OBS_P][i] = p[i]
+        state[OBS_BETA][i] = beta[i]
 
 
 def forward_dynamics(K, c, s, q, qd, zero, tau, ext, M, qdd):
@@ -1186,3 +1271,160 @@ def kinetic_energy_entry(P, q, qd):
     if not _trig(q, cs):
         return math.nan
     return kinetic_energy(P, cs[0], cs[1], q, qd)
+
+
+def observer_entry(P, q, qd, tau, h, state):
+    """
+    One sample of the momentum observer (``observer.MomentumObserver``) in one call.
+
+    Trig, forward kinematics and the tool-frame Jacobian (into the state's OBS_JACOBIAN rows,
+    kept for the tip wrench), then ``M`` (:func:`crba`), ``C`` (:func:`coriolis`, same
+    frames) and ``G`` (:func:`rnea`, the pack's gravity row) into :func:`momentum_terms`, and
+    :func:`momentum_step` over ``h`` [s] with the OBS_GAIN row (:func:`momentum_start` when
+    ``h`` is 0). ``tau``: measured effort minus friction. Returns False (nothing written) as
+    :func:`rnea_entry` does.
+    """
+    n = q.shape[0]
+    if (
+        P.shape[0] != n + 1 + PACK_EXTRA
+        or qd.shape[0] != n
+        or tau.shape[0] != n
+        or state.shape[0] != OBS_ROWS
+        or state.shape[1] != n
+        or not (_finite(qd) and _finite(tau))
+    ):
+        return False
+    cs = np.zeros((3, n))
+    if not _trig(q, cs):
+        return False
+    frames = np.empty((n + 1, FRAME_WIDTH))
+    forward_kinematics(P, cs[0], cs[1], q, frames)
+    J = state[OBS_JACOBIAN:]
+    jacobian_columns(P, frames, n, J)
+    jacobian_to_tool(frames, qd, False, J, J)
+    M = np.empty((n, n))
+    crba(P, cs[0], cs[1], q, M)
+    C = np.empty((n, n))
+    coriolis(P, cs[0], cs[1], q, qd, frames, C)
+    G = np.empty(n)
+    rnea(P, cs[0], cs[1], q, cs[2], cs[2], P[n + PACK_GRAVITY], G)
+    p = np.empty(n)
+    beta = np.empty(n)
+    momentum_terms(M, C, G, qd, tau, p, beta)
+    if h > 0.0:
+        decay = np.empty(n)
+        for i in range(n):
+            decay[i] = math.exp(-state[OBS_GAIN, i] * h)
+        momentum_step(p, beta, decay, 1.0 / h, state)
+    else:
+        momentum_start(p, beta, state)
+    return True
+
+
+def wrench_entry(J, r, lam2, F):
+    """One :func:`damped_wrench` call into ``F`` (False, nothing written, on wrong shapes)."""
+    n = r.shape[0]
+    if J.shape[0] != 6 or J.shape[1] != n or F.shape[0] != 6 or not lam2 > 0.0:
+        return False
+    A = np.empty((6, 6))
+    damped_wrench(J, r, lam2, A, F)
+    return True
+
+
+#: columns of a row of the node's payload window (``node.payload_window``), one row per
+#: sample: the time, 1.0 once the sample's payload rows are stored (else 0.0), the unit
+#: gravity direction in the tool frame (3), then :func:`window_columns`' blocks
+WIN_T, WIN_STORED, WIN_GX, WIN_GY, WIN_GZ = range(5)
+WIN_BLOCKS = 5
+
+
+def window_columns(n):
+    """
+    First columns of the n-wide blocks of a window row and the row's width.
+
+    ``(q, qd, tau, qdd, target, rows, width)``: ``q``, ``Θ̇``, the measured effort, ``Θ̈``,
+    the target ``τ_m − τ_arm`` (n each), then the last link's block of :func:`regressor`
+    (n × LINK_PARAMETERS, row-major).
+    """
+    q = WIN_BLOCKS
+    qd = q + n
+    tau = qd + n
+    qdd = tau + n
+    target = qdd + n
+    rows = target + n
+    return q, qd, tau, qdd, target, rows, rows + LINK_PARAMETERS * n
+
+
+def window_entry(P, g, W, t, q, qd, tau, k, first, count):
+    """
+    Store a sample in row ``k`` of the window ``W``; then the payload rows of ``count`` rows.
+
+    The rows ``first .. first + count - 1`` (modulo the ring's length), each with both
+    neighbours in the window: ``Θ̈`` (numpy.gradient's central difference of ``Θ̇`` over the
+    times), the last link's block of :func:`regressor` (the payload's regressor before the
+    map from tool-frame parameters, which the service applies to the sums), the target
+    (``τ_m`` minus :func:`rnea` of the arm pack ``P``: gravity, its zero contact; friction is
+    the caller's), the unit gravity ``g`` in the tool frame and WIN_STORED = 1 (0 when a value
+    is not finite). False (nothing written) on wrong shapes.
+    """
+    n = q.shape[0]
+    cq, cqd, ctau, cqdd, ctarget, crows, width = window_columns(n)
+    if (
+        P.shape[0] != n + 1 + PACK_EXTRA
+        or qd.shape[0] != n
+        or tau.shape[0] != n
+        or W.shape[1] != width
+        or g.shape[0] != 3
+    ):
+        return False
+    row = W[k]
+    row[WIN_T] = t
+    row[WIN_STORED] = 0.0
+    for i in range(n):
+        row[cq + i] = q[i]
+        row[cqd + i] = qd[i]
+        row[ctau + i] = tau[i]
+    size = W.shape[0]
+    for b in range(count):
+        k1 = (first + b) % size
+        W[k1, WIN_STORED] = 0.0
+        if _window_rows(P, g, W[(k1 - 1) % size], W[k1], W[(k1 + 1) % size], n):
+            W[k1, WIN_STORED] = 1.0
+    return True
+
+
+def _window_rows(P, g, before, row, after, n):
+    """Compute the payload rows of window row ``row`` (:func:`window_entry`); False: not finite."""
+    cq, cqd, ctau, cqdd, ctarget, crows, width = window_columns(n)
+    dx1 = row[WIN_T] - before[WIN_T]
+    dx2 = after[WIN_T] - row[WIN_T]
+    if not (dx1 > 0.0 and dx2 > 0.0):
+        return False
+    # numpy.gradient's second-order interior weights for uneven spacing
+    wa = -dx2 / (dx1 * (dx1 + dx2))
+    wb = (dx2 - dx1) / (dx1 * dx2)
+    wc = dx1 / (dx2 * (dx1 + dx2))
+    for i in range(n):
+        row[cqdd + i] = wa * before[cqd + i] + wb * row[cqd + i] + wc * after[cqd + i]
+    q = row[cq:cq + n]
+    qd = row[cqd:cqd + n]
+    qdd = row[cqdd:cqdd + n]
+    if not (_finite(qd) and _finite(qdd) and _finite(row[ctau:ctau + n])):
+        return False
+    cs = np.zeros((2, n))
+    if not _trig(q, cs):
+        return False
+    tau = np.empty(n)
+    rnea(P, cs[0], cs[1], q, qd, qdd, P[n + PACK_ID], tau)
+    for i in range(n):
+        row[ctarget + i] = row[ctau + i] - tau[i]
+    motions = link_motions(P, cs[0], cs[1], q, qd, qdd, P[n + PACK_GRAVITY])
+    Y = row[crows:width].reshape((n, LINK_PARAMETERS))
+    link_regressor(P, cs[0], cs[1], q, motions[n - 1], n - 1, Y, 0)
+    frames = np.empty((n + 1, FRAME_WIDTH))
+    forward_kinematics(P, cs[0], cs[1], q, frames)
+    f = frames[n]
+    row[WIN_GX] = f[R00] * g[0] + f[R10] * g[1] + f[R20] * g[2]
+    row[WIN_GY] = f[R01] * g[0] + f[R11] * g[1] + f[R21] * g[2]
+    row[WIN_GZ] = f[R02] * g[0] + f[R12] * g[1] + f[R22] * g[2]
+    return True

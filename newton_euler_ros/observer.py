@@ -19,11 +19,14 @@ import math
 import numpy as np
 
 from . import _backend
+from . import _kernels
 from . import dynamics
 from .model import ModelError
 from .model import RobotModel
 
 __all__ = ['MomentumObserver', 'external_wrench', 'observer_gain', 'wrench_from_jacobian']
+
+_NDARRAY = np.ndarray
 
 
 def observer_gain(model: RobotModel, gain) -> np.ndarray:
@@ -61,16 +64,21 @@ class MomentumObserver:
     def __init__(self, model: RobotModel, gain):
         self.model = model
         self.gain = observer_gain(model, gain)
-        self._neg_gain = -self.gain
         self.reset()
 
     def reset(self) -> None:
         """Forget the integral: the next sample starts it again with ``r = 0``."""
-        self.residual = np.zeros(self.model.dof)
+        # r, the last sample's p and β, the gains, its Jacobian: rows OBS_* of the kernels
+        self._state = np.zeros((_kernels.OBS_ROWS, self.model.dof))
+        self._state[_kernels.OBS_GAIN] = self.gain
         self.samples = 0
         self._t = None
-        self._p = None
-        self._beta = None
+        self._q = None  # the last sample's q when its Jacobian is not computed yet
+
+    @property
+    def residual(self) -> np.ndarray:
+        """``r`` after the last sample (a view: copy it to keep it)."""
+        return self._state[_kernels.OBS_R]
 
     @property
     def started(self) -> bool:
@@ -82,15 +90,41 @@ class MomentumObserver:
         """Time of the last accepted sample [s] (``None`` before the first)."""
         return self._t
 
+    @property
+    def jacobian(self) -> np.ndarray:
+        """
+        Tool-frame Jacobian (6 × n) at the last sample's ``q``, for :func:`wrench_from_jacobian`.
+
+        The compiled update computes it with ``M``, ``C`` and ``G`` (same frames); the plain
+        path on first use.
+        """
+        jacobian = self._state[_kernels.OBS_JACOBIAN:]
+        if self._q is not None:
+            jacobian[:] = dynamics.jacobian(self.model, self._q, frame='tool')
+            self._q = None
+        return jacobian
+
     def momentum_terms(self, q, qd, tau_measured) -> tuple[np.ndarray, np.ndarray]:
         """``(p, β)`` of one sample: ``p = M q̇``, ``β = τ_m + Cᵀ q̇ − G − F``."""
         model = self.model
-        p = dynamics.mass_matrix(model, q) @ qd
-        coriolis = dynamics.coriolis_matrix(model, q, qd)
-        beta = tau_measured + qd @ coriolis - dynamics.gravity_torques(model, q)
-        if model.kernel_pack.has_friction:
-            beta -= dynamics._friction(model, qd, None)  # F(q̇), inputs checked in update
-        return p, beta
+        q, qd, tau = self._sample(q, qd, tau_measured)
+        n = model.dof
+        p, beta = [0.0] * n, [0.0] * n
+        _kernels.momentum_terms(
+            dynamics.mass_matrix(model, q).tolist(),
+            dynamics.coriolis_matrix(model, q, qd).tolist(),
+            dynamics.gravity_torques(model, q).tolist(),
+            qd.tolist(),
+            self._minus_friction(qd, tau).tolist(),
+            p,
+            beta,
+        )
+        return np.array(p), np.array(beta)
+
+    def _minus_friction(self, qd, tau):
+        if self.model.kernel_pack.has_friction:
+            return tau - dynamics._friction(self.model, qd, None)  # F(q̇), inputs checked
+        return tau
 
     def _sample(self, q, qd, tau):
         """
@@ -119,17 +153,50 @@ class MomentumObserver:
             raise ValueError(f't: not finite ({t})')
         if self._t is not None and not t > self._t:
             raise ValueError(f't: {t!r} s is not after the last sample {self._t!r} s')
+        h = 0.0 if self._t is None else t - self._t
+        if not self._compiled_update(q, qd, tau_measured, h):
+            self._plain_update(q, qd, tau_measured, h)
+        self._t = t
+        self.samples += 1
+        return self._state[_kernels.OBS_R].copy()
+
+    def _compiled_update(self, q, qd, tau, h: float) -> bool:
+        """
+        Run the sample as one compiled call (:func:`_kernels.observer_entry`).
+
+        False when the JIT is off or the inputs are not float arrays that pass its checks
+        (the plain path then names the problem). One call for ``M``, ``C``, ``G``, the tool
+        Jacobian and the step: 4.2 us a Panda sample against 14.1 us for one call per term
+        and numpy in between (benchmarks/effort.py).
+        """
+        jit = _backend.compiled()
+        if jit is None or type(q) is not _NDARRAY or type(qd) is not _NDARRAY:
+            return False
+        if type(tau) is not _NDARRAY:
+            return False
+        pack = self.model.kernel_pack
+        if pack.has_friction:
+            tau = tau - dynamics._friction(self.model, qd, None)
+        try:
+            ok = jit.observer_entry(pack.data, q, qd, tau, h, self._state)
+        except TypeError:  # not 1-D float arrays
+            return False
+        if ok:
+            self._q = None
+        return ok
+
+    def _plain_update(self, q, qd, tau_measured, h: float) -> None:
+        """:meth:`update` on the plain path: the same kernels on Python floats."""
         q, qd, tau = self._sample(q, qd, tau_measured)
         p, beta = self.momentum_terms(q, qd, tau)
-        if self._t is not None:
-            h = t - self._t
-            decay = np.exp(self._neg_gain * h)
-            drive = (p - self._p) * (1.0 / h) - 0.5 * (beta + self._beta)
-            # r + (1 − e^{−Kh}) (drive − r): the exact step, one operation fewer
-            self.residual = drive - decay * (drive - self.residual)
-        self._t, self._p, self._beta = t, p, beta
-        self.samples += 1
-        return self.residual
+        state = self._state.tolist()
+        if h > 0.0:
+            decay = [math.exp(-k * h) for k in self.gain.tolist()]
+            _kernels.momentum_step(p.tolist(), beta.tolist(), decay, 1.0 / h, state)
+        else:
+            _kernels.momentum_start(p.tolist(), beta.tolist(), state)
+        self._state[:] = state
+        self._q = q
 
 
 def external_wrench(model: RobotModel, q, r, *, damping: float = 0.0) -> np.ndarray:
@@ -155,15 +222,16 @@ def external_wrench(model: RobotModel, q, r, *, damping: float = 0.0) -> np.ndar
 def wrench_from_jacobian(j: np.ndarray, r: np.ndarray, damping: float) -> np.ndarray:
     """:func:`external_wrench` from the tool-frame Jacobian ``j`` (no input checks)."""
     if damping > 0.0:
-        a = j @ j.T
-        a.flat[::7] += damping * damping  # + λ² 1 on the diagonal of the 6x6
-        x = j @ r
+        lam2 = damping * damping
+        f = np.empty(6)
         jit = _backend.compiled()
-        if jit is None:
-            return -np.linalg.solve(a, x)
-        # the kernels' L D Lᵀ solve (a is positive definite): ~1 us against numpy's ~10 us
-        jit.ldl_solve(a, x)
-        return -x
+        # one compiled call (J Jᵀ + λ² 1, J r, the kernels' L D Lᵀ solve): 1.2 us against 3.4
+        # us for numpy's products around the compiled solve (benchmarks/effort.py)
+        if jit is not None and jit.wrench_entry(j, r, lam2, f):
+            return f
+        fl = [0.0] * 6
+        _kernels.damped_wrench(j.tolist(), r.tolist(), lam2, [[0.0] * 6 for _ in range(6)], fl)
+        return np.array(fl)
     u, s, vt = np.linalg.svd(j, full_matrices=False)
     keep = s > 1e-12 * max(s[0], 1.0)
     inv = np.where(keep, 1.0 / np.where(keep, s, 1.0), 0.0)

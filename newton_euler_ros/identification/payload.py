@@ -30,6 +30,8 @@ __all__ = [
     'PayloadEstimate',
     'PayloadError',
     'identify_payload',
+    'payload_from_sums',
+    'payload_rows',
     'tool_to_link',
     'MIN_ORIENTATIONS',
 ]
@@ -38,6 +40,7 @@ __all__ = [
 MIN_ORIENTATIONS = 4
 #: two gravity directions closer than this [rad] count as one orientation
 ORIENTATION_SEPARATION = np.radians(10.0)
+_SEPARATION = float(ORIENTATION_SEPARATION)
 #: condition number of the column-scaled regressor above which parameters are not determined
 MAX_CONDITION = 1e4
 #: ``inertia='auto'`` keeps the inertia when the standard error of its trace is below this
@@ -131,18 +134,26 @@ def _arm(model: RobotModel) -> RobotModel:
     return model.with_payload().with_contact()
 
 
+def payload_rows(model: RobotModel, samples) -> tuple[np.ndarray, np.ndarray]:
+    """
+    Return the payload regressor ``Y`` (N, n, 10) and the target ``effort − τ_arm`` (N, n).
+
+    ``Y π_T`` is the payload's joint torque (tool-frame parameters ``π_T``); ``τ_arm``: the
+    inverse dynamics of the arm without payload and contact (friction included).
+    """
+    arm = _arm(model)
+    q, qd, qdd = samples.q, samples.qd, samples.qdd
+    last = link_columns(model.dof, model.dof - 1)
+    y = regressor(arm, q, qd, qdd)[..., last] @ tool_to_link(model)
+    return y, samples.effort - dynamics.inverse_dynamics(arm, q, qd, qdd)
+
+
 def _payload_rows(model: RobotModel, samples) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Sum the normal equations ``(YᵀY, Yᵀy, yᵀy)`` of the payload parameters."""
-    arm = _arm(model)
-    n = model.dof
-    a = tool_to_link(model)
-    last = link_columns(n, n - 1)
     gram, moment, square = np.zeros((10, 10)), np.zeros(10), 0.0
     for start in range(0, len(samples), CHUNK):
-        part = slice(start, start + CHUNK)
-        q, qd, qdd = samples.q[part], samples.qd[part], samples.qdd[part]
-        y = (regressor(arm, q, qd, qdd)[..., last] @ a).reshape(-1, 10)
-        target = (samples.effort[part] - dynamics.inverse_dynamics(arm, q, qd, qdd)).reshape(-1)
+        y, target = payload_rows(model, samples.select(slice(start, start + CHUNK)))
+        y, target = y.reshape(-1, 10), target.reshape(-1)
         gram += y.T @ y
         moment += y.T @ target
         square += float(target @ target)
@@ -157,16 +168,37 @@ def _scaled_condition(gram: np.ndarray) -> float:
     return float(np.sqrt(ev[-1] / ev[0])) if ev[0] > 0.0 else float('inf')
 
 
+def gravity_directions(model: RobotModel, q: np.ndarray) -> np.ndarray:
+    """Return the unit direction of gravity in the tool frame at every ``q`` (N, 3)."""
+    g = model.gravity / max(np.linalg.norm(model.gravity), 1e-300)
+    return np.array([dynamics.forward_kinematics(model, qi)[-1, :3, :3].T @ g for qi in q])
+
+
+def distinct_directions(directions: np.ndarray) -> int:
+    """
+    Count the distinct directions (unit vectors, N × 3) among ``directions``, in order.
+
+    A direction is new when it is more than :data:`ORIENTATION_SEPARATION` from every one
+    counted before it. The angles of all pairs first (one product): 400 directions in about
+    1 ms, against about 40 ms comparing each with the counted ones in turn (measured).
+    """
+    d = np.asarray(directions, dtype=float).reshape(-1, 3)
+    far = np.arccos(np.clip(d @ d.T, -1.0, 1.0)) > _SEPARATION
+    seen: list[int] = []
+    for i in range(len(d)):
+        if not seen or far[i, seen].all():
+            seen.append(i)
+    return len(seen)
+
+
+def orientation_subsample(count: int, limit: int = 400) -> slice:
+    """Return the samples :func:`orientations` uses of ``count`` (every k-th, <= ``limit``)."""
+    return slice(None, None, max(1, count // limit))
+
+
 def orientations(model: RobotModel, q: np.ndarray, limit: int = 400) -> int:
     """Distinct directions of gravity in the tool frame among (at most ``limit``) samples."""
-    g = model.gravity / max(np.linalg.norm(model.gravity), 1e-300)
-    step = max(1, len(q) // limit)
-    seen: list[np.ndarray] = []
-    for qi in q[::step]:
-        d = dynamics.forward_kinematics(model, qi)[-1, :3, :3].T @ g
-        if all(np.arccos(np.clip(d @ s, -1.0, 1.0)) > ORIENTATION_SEPARATION for s in seen):
-            seen.append(d)
-    return len(seen)
+    return distinct_directions(gravity_directions(model, q[orientation_subsample(len(q), limit)]))
 
 
 def _body(pi: np.ndarray) -> np.ndarray:
@@ -234,8 +266,23 @@ def identify_payload(model: RobotModel, samples, *, inertia='auto') -> PayloadEs
         raise PayloadError('no samples')
     if inertia not in ('auto', True, False):
         raise ValueError(f"inertia: expected 'auto', True or False, got {inertia!r}")
-    gram, moment, square = _payload_rows(model, samples)
-    rows = len(samples) * model.dof
+    sums = _payload_rows(model, samples)
+    return payload_from_sums(
+        model, sums, len(samples), lambda: orientations(model, samples.q), inertia=inertia
+    )
+
+
+def payload_from_sums(model: RobotModel, sums, count: int, seen, *, inertia='auto'):
+    """
+    :func:`identify_payload` from the sums of its normal equations.
+
+    ``sums``: ``(YᵀY, Yᵀy, yᵀy)`` of the payload regressor ``Y`` (:func:`payload_rows`'
+    rows, tool-frame parameters) and ``y = effort − τ_arm`` over ``count`` samples;
+    ``seen()``: the number of distinct tool orientations (:func:`orientations`), called when
+    needed. The node accumulates the sums as the samples arrive.
+    """
+    gram, moment, square = sums
+    rows = count * model.dof
     full = _scaled_condition(gram)
     with_inertia = inertia is True or (inertia == 'auto' and full <= MAX_CONDITION)
     if inertia is True and full > MAX_CONDITION:
@@ -246,7 +293,7 @@ def identify_payload(model: RobotModel, samples, *, inertia='auto') -> PayloadEs
         pi, std, residual = _fit(gram, moment, square, rows, 10)
         with_inertia = inertia is True or _inertia_determined(pi, std)
     cond = full if with_inertia else _scaled_condition(gram[_MASS_COM, _MASS_COM])
-    seen = orientations(model, samples.q)
+    seen = seen()
     if not with_inertia and seen < MIN_ORIENTATIONS:
         raise PayloadError(
             f'{seen} distinct tool orientation(s): mass and centre of mass need at least '
@@ -275,7 +322,7 @@ def identify_payload(model: RobotModel, samples, *, inertia='auto') -> PayloadEs
         inertia_std=std[4:] if with_inertia else None,
         inertia_estimated=with_inertia,
         condition_number=cond,
-        samples=len(samples),
+        samples=count,
         orientations=seen,
         rms=float(np.sqrt(residual / rows)),
         note=note,

@@ -128,6 +128,17 @@ def _model_entries(values, field: str, key: tuple, src, n: int) -> np.ndarray:
     return arr
 
 
+def _effort_entries(values, src) -> np.ndarray | None:
+    """Return the message's effort of the model joints it carries (``None``: not numbers)."""
+    try:
+        arr = np.asarray(values, dtype=float)
+    except (TypeError, ValueError):
+        return None
+    if arr.ndim != 1:
+        return None
+    return arr if src is None else arr[src]
+
+
 def _msg_rows(src, n: int) -> np.ndarray:
     """Message rows of the selected values (``src`` ``None``: all ``n`` rows in order)."""
     return np.arange(n) if src is None else src
@@ -170,7 +181,9 @@ class JointStateMerger:
       with none of the model's joints is rejected (``no_model_joints``);
     * an empty ``velocity`` array means qd = 0 for the joints of that message (position-only
       publishers); a non-empty one must match ``name`` in length;
-    * ``effort`` is never read (``NaN`` there is fine);
+    * ``effort`` is merged the same way when it matches ``name`` in length (else it is
+      ignored, never a rejection; ``NaN`` there is the effort pipeline's to report):
+      :meth:`take_effort` gives the merged vector once every model joint has a new effort;
     * the message is validated completely before anything is merged (never half-applied).
     """
 
@@ -191,6 +204,12 @@ class JointStateMerger:
         self._max_stamp = 0.0
         self._oldest = -math.inf
         self._complete = n == 0
+        # measured effort per joint, and which joints got one since the last take_effort()
+        self.effort = np.full(n, np.nan)
+        self._effort_new = np.zeros(n, dtype=bool)
+        self._effort_received = np.full(n, -np.inf)
+        self._effort_ready = False
+        self._effort_oldest = -math.inf
 
     def update(
         self,
@@ -200,6 +219,7 @@ class JointStateMerger:
         stamp: float,
         now: float,
         state_timeout: float = math.inf,
+        effort: Sequence[float] = (),
     ) -> None:
         key = tuple(names)
         n = len(key)
@@ -219,6 +239,7 @@ class JointStateMerger:
         idx, src, sel, covers_all = plan
         pos = _model_entries(position, 'position', key, src, n)
         vel = _model_entries(velocity, 'velocity', key, src, n) if len(velocity) else 0.0
+        eff = _effort_entries(effort, src) if len(effort) == n else None
         stamped = stamp_ok(stamp)
         if stamped and stamp < self._max_stamp:  # else no joint has a newer stamp
             # a joint that went stale forgets its last stamp (a restarted source recovers)
@@ -244,6 +265,37 @@ class JointStateMerger:
                 self._max_stamp = stamp
         if not len(velocity):
             self.without_velocity += 1
+        if eff is not None:
+            self._merge_effort(eff, sel, covers_all, now)
+
+    def _merge_effort(self, eff: np.ndarray, sel, covers_all: bool, now: float) -> None:
+        if covers_all:  # the common case, one message with every joint: fills, no reductions
+            self.effort[sel] = eff
+            self._effort_received.fill(now)
+            self._effort_new.fill(True)
+            self._effort_ready, self._effort_oldest = True, now
+            return
+        self.effort[sel] = eff
+        self._effort_received[sel] = now
+        self._effort_new[sel] = True
+        self._effort_ready = bool(self._effort_new.all())
+        self._effort_oldest = float(self._effort_received.min())
+
+    def take_effort(self, now: float, timeout: float) -> np.ndarray | None:
+        """
+        Return the merged effort (model order) once every model joint has a new one.
+
+        New: merged since the last call; ``None`` before that, or when one of them is older
+        than ``timeout`` [s] (then every joint needs a new one again). The array is the
+        merger's own (read it before the next :meth:`update`).
+        """
+        if not self._effort_ready:
+            return None
+        self._effort_ready = False
+        self._effort_new.fill(False)
+        if now - self._effort_oldest > timeout:
+            return None
+        return self.effort
 
     def _plan(self, key: tuple) -> tuple:
         """

@@ -346,8 +346,8 @@ class InverseDynamicsLogic:
         ``None``: state incomplete, stale or no model yet. Raises :class:`Rejected` for a bad
         message, and for outputs not published (``output.*``). ``clock``: the node's ROS clock
         [s] (``None``: stamps are not checked against it). ``effort``: the message's effort
-        array (the estimate of :class:`~.effort.EffortPipeline` goes to
-        :attr:`effort_estimate`).
+        array, merged by joint name like the positions; once every model joint has a new
+        one, the estimate of :class:`~.effort.EffortPipeline` goes to :attr:`effort_estimate`.
         """
         self.rates['joint_states'].tick()
         self.effort_estimate = None
@@ -355,7 +355,11 @@ class InverseDynamicsLogic:
             return None
         st = self.settings
         self._guard(check_stamp_future, 'joint_states', stamp, clock, st.stamp_future_tolerance)
-        self._guard(self.merger.update, names, position, velocity, stamp, now, st.state_timeout)
+        eff = self.effort
+        self._guard(
+            self.merger.update, names, position, velocity, stamp, now, st.state_timeout,
+            effort if eff.enabled else (),
+        )
         m = self.merger
         if not m.complete or m.is_stale(now, st.state_timeout):
             return None
@@ -398,8 +402,9 @@ class InverseDynamicsLogic:
         self.last = out
         self.outputs += 1
         self.rates['outputs'].tick()
-        with np.errstate(all='ignore'):  # NaN/Inf effort is checked inside, never a warning
-            self.effort_estimate = self.effort.update(names, effort, q, qd, stamp, now, pm[4])
+        measured = m.take_effort(now, st.state_timeout) if eff.enabled else None
+        if measured is not None:  # NaN/Inf effort is checked on Python floats: no numpy warning
+            self.effort_estimate = eff.update(measured, q, qd, stamp, now, pm[4])
         return out
 
     # -- parameters

@@ -4,6 +4,8 @@ The node's measured-effort pipeline without ROS (newton_euler_ros.node.effort vi
 Observer per message, collision hysteresis, reset rules, settings, payload service logic.
 """
 
+import warnings
+
 from helpers import CONFIG_DIR
 from helpers import load
 from helpers.effort import CENTRES
@@ -98,15 +100,15 @@ def test_reset_rules():
     logic.on_joint_state(NAMES, q1[0], qd1[0], later + 0.001, later + 0.001, effort=bad)
     assert logic.effort_estimate is None and 'panda_joint4' in eff.note
     # the same stamp again: nothing to integrate; an earlier one (unstamped now): reset
-    eff.update(NAMES, e1[0], q1[0], qd1[0], later + 0.002, 0.0)
-    eff.update(NAMES, e1[0], q1[0], qd1[0], later + 0.003, 0.0)
-    assert eff.update(NAMES, e1[0], q1[0], qd1[0], later + 0.003, 0.0) is None
+    eff.update(e1[0], q1[0], qd1[0], later + 0.002, 0.0)
+    eff.update(e1[0], q1[0], qd1[0], later + 0.003, 0.0)
+    assert eff.update(e1[0], q1[0], qd1[0], later + 0.003, 0.0) is None
     assert eff.observer.samples == 2
-    eff.update(NAMES, e1[0], q1[0], qd1[0], later + 0.001, 0.0)
+    eff.update(e1[0], q1[0], qd1[0], later + 0.001, 0.0)
     assert 'time went back' in eff.note and not eff.observer.samples > 1
     # an absurd but finite effort (above output_limit's bound): reset, nothing published
     absurd = e1[0] * 1e9
-    assert eff.update(NAMES, absurd, q1[0], qd1[0], later + 0.004, 0.0, bound=87e3) is None
+    assert eff.update(absurd, q1[0], qd1[0], later + 0.004, 0.0, bound=87e3) is None
     assert 'above the bound' in eff.note
     # the service keeps the payload window, a model change starts everything over
     feed(logic, t + 2.0, q, qd, effort)
@@ -170,3 +172,56 @@ def test_payload_from_the_window_and_refusals():
     feed(logic2, t, np.repeat(poses[:1], len(t), axis=0), zero, effort)
     with pytest.raises(ValueError, match='1 distinct tool orientation'):
         logic2.effort.estimate_payload()
+
+
+def test_joint_states_split_across_messages_give_the_same_estimates():
+    """A driver publishing the joints in two messages (same stamp): the merged effort."""
+    t = np.arange(1.0, 1.6, 1e-3)
+    q, qd, effort = motion(t, t_step=1.3)
+    whole = feed(panda_logic(), t, q, qd, effort)
+    logic = panda_logic()
+    head, tail = list(range(4)), list(range(4, 7))
+    split = []
+    for ti, qi, qdi, ei in zip(t, q, qd, effort):
+        for part in (tail, head):  # the message with the first joints completes the set
+            names = [NAMES[k] for k in part]
+            logic.on_joint_state(names, qi[part], qdi[part], ti, ti, effort=ei[part])
+            if part is tail:
+                assert logic.effort_estimate is None  # the tail alone: not every joint new
+        split.append(logic.effort_estimate)
+    assert (whole[0], split[0]) == (None, None)
+    for a, b in zip(whole[1:], split[1:]):
+        np.testing.assert_allclose(b.residual, a.residual, rtol=0, atol=1e-9)
+        np.testing.assert_allclose(b.wrench, a.wrench, rtol=0, atol=1e-9)
+        assert b.collision == a.collision
+    assert any(e.collision for e in split[1:])
+    assert len(logic.effort.window) == len(t)
+
+
+def test_per_joint_messages_run_the_observer_once_per_set():
+    """Unstamped per-joint messages: one sample per complete set, never a partial one."""
+    t = np.arange(1.0, 1.2, 1e-3)
+    q, qd, effort = motion(t)
+    logic = panda_logic()
+    for k, (qi, qdi, ei) in enumerate(zip(q, qd, effort)):
+        for j in range(7):
+            one = slice(j, j + 1)
+            now = t[k] + 1e-5 * j  # arrival times, no stamps
+            logic.on_joint_state([NAMES[j]], qi[one], qdi[one], 0.0, now, effort=ei[one])
+    assert logic.effort.observer.samples == len(t)
+    assert np.abs(logic.effort.last.residual).max() < 0.05  # free motion: r stays small
+
+
+def test_non_finite_and_huge_effort_reset_without_numpy_warnings():
+    logic = panda_logic()
+    t = np.arange(1.0, 1.01, 1e-3)
+    q, qd, effort = motion(t)
+    bad = effort.copy()
+    bad[3, 2], bad[5, 1], bad[6, 4] = np.inf, -np.inf, np.nan
+    bad[7] = [np.inf, -np.inf] + [0.0] * 5  # inf - inf in any sum
+    bad[8] *= 1e300
+    with warnings.catch_warnings():
+        warnings.simplefilter('error')
+        feed(logic, t[:9], q[:9], qd[:9], bad[:9])
+    assert logic.effort.resets == 5
+    assert 'above the bound' in logic.effort.note

@@ -101,6 +101,31 @@ def test_merger_stamp_backwards_rejected_until_stale():
     assert m.q[0] == 4.0
 
 
+def test_merger_merges_effort_by_name_and_gives_it_once_every_joint_has_a_new_one():
+    m = JointStateMerger(['a', 'b', 'c'])
+    # arm and gripper in two messages, other names and their effort ignored
+    m.update(['c', 'x'], [3.0, 9.0], [], 1.0, now=0.0, effort=[30.0, 99.0])
+    assert m.take_effort(0.0, 0.5) is None  # a and b have none yet
+    m.update(['b', 'a'], [2.0, 1.0], [], 1.0, now=0.01, effort=[20.0, NAN])
+    np.testing.assert_array_equal(m.take_effort(0.01, 0.5), [NAN, 20.0, 30.0])
+    assert m.take_effort(0.01, 0.5) is None  # given once: every joint needs a new one
+    m.update(['a', 'b', 'c'], [1.0, 2.0, 3.0], [], 2.0, now=0.02, effort=[11.0, 21.0, 31.0])
+    np.testing.assert_array_equal(m.take_effort(0.02, 0.5), [11.0, 21.0, 31.0])
+    # a message whose effort does not match its names gives none (never a rejection)
+    m.update(['a', 'b', 'c'], [1.0, 2.0, 3.0], [], 3.0, now=0.03, effort=[1.0, 2.0])
+    m.update(['a', 'b', 'c'], [1.0, 2.0, 3.0], [], 3.0, now=0.03, effort=['x', 'y', 'z'])
+    assert m.take_effort(0.03, 0.5) is None
+    np.testing.assert_array_equal(m.q, [1.0, 2.0, 3.0])
+    # the same staleness rule as the positions: an effort older than the timeout is not used
+    m.update(['a', 'b'], [1.0, 2.0], [], 4.0, now=0.1, effort=[12.0, 22.0])
+    m.update(['c'], [3.0], [], 4.0, now=0.7, effort=[32.0])
+    assert m.take_effort(0.7, 0.5) is None
+    m.update(['a', 'b'], [1.0, 2.0], [], 5.0, now=0.8, effort=[13.0, 23.0])
+    assert m.take_effort(0.8, 0.5) is None  # c's came before the last take: not new
+    m.update(['c'], [3.0], [], 5.0, now=0.81, effort=[33.0])
+    np.testing.assert_array_equal(m.take_effort(0.81, 0.5), [13.0, 23.0, 33.0])
+
+
 # ----------------------------------------------------------------------------- other inputs
 def _point(p, v=(), a=()):
     return SimpleNamespace(positions=list(p), velocities=list(v), accelerations=list(a))

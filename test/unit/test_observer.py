@@ -18,6 +18,7 @@ from newton_euler_ros import dynamics
 from newton_euler_ros.model import ModelError
 from newton_euler_ros.observer import external_wrench
 from newton_euler_ros.observer import MomentumObserver
+from newton_euler_ros.observer import wrench_from_jacobian
 import numpy as np
 import pytest
 
@@ -133,3 +134,39 @@ def test_external_wrench_least_squares_for_fewer_joints_and_damping_bias():
     assert np.linalg.norm(damped) < np.linalg.norm(w)
     with pytest.raises(ValueError, match='damping'):
         external_wrench(model, q, r, damping=-1.0)
+
+
+@pytest.mark.parametrize('name', ['puma560', 'panda'])
+def test_compiled_and_plain_observer_and_wrench_agree(name, monkeypatch):
+    """One compiled call per sample (M, C, G, Jacobian, step) against the plain kernels."""
+    from newton_euler_ros import _backend
+
+    if _backend.compiled() is None:
+        pytest.skip('no JIT')
+    model = load(name)
+    t = np.arange(0.0, 0.3, 1e-3)
+    q, qd, qdd = sine_motion(CENTRES[name], t)
+    effort = exact_effort(model, q, qd, qdd, t, t_step=0.1)
+
+    def run():
+        obs = MomentumObserver(model, 80.0)
+        out = []
+        for row in zip(t, q, qd, effort):
+            r = obs.update(*row)
+            j = obs.jacobian.copy()
+            out.append((r, j, wrench_from_jacobian(j, r, 0.01)))
+        return out
+
+    compiled = run()
+    monkeypatch.setattr(_backend, 'compiled', lambda: None)
+    plain = run()
+    assert np.abs(compiled[-1][0]).max() > 1.0  # the step is seen
+    for (r, j, w), (rp, jp, wp) in zip(compiled, plain):
+        np.testing.assert_allclose(r, rp, rtol=0, atol=1e-9)
+        np.testing.assert_allclose(j, jp, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(w, wp, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(compiled[-1][1], dynamics.jacobian(model, q[-1]), atol=1e-15)
+    damped = external_wrench(model, q[-1], compiled[-1][0], damping=0.01)
+    j = dynamics.jacobian(model, q[-1])
+    exact = -np.linalg.solve(j @ j.T + 1e-4 * np.eye(6), j @ compiled[-1][0])
+    np.testing.assert_allclose(damped, exact, rtol=0, atol=1e-9 * np.abs(exact).max())

@@ -128,3 +128,54 @@ def test_too_few_orientations_and_non_exciting_data_are_refused_with_a_reason():
         identify_payload(arm, one, inertia=True)
     assert info.value.condition_number == np.inf
     assert 'condition number' in str(info.value)
+
+
+def _window_samples(window, horizon):
+    """Return the samples a window of ``horizon`` seconds keeps, as identify_payload reads them."""
+    t = window['t']
+    keep = t >= t[-1] - horizon
+    qd = window['qd'][keep]
+    return {
+        't': t[keep],
+        'q': window['q'][keep],
+        'qd': qd,
+        'qdd': np.gradient(qd, t[keep], axis=0),
+        'effort': window['effort'][keep],
+    }
+
+
+@pytest.mark.parametrize('jit', [True, False])
+@pytest.mark.parametrize('name', ['puma560', 'panda'])
+def test_node_window_gives_identify_payload_of_its_samples(name, jit, monkeypatch):
+    """
+    The node's window (rows stored as samples arrive) equals identify_payload on its samples.
+
+    Irregular stamps, a ring that grows, wraps and drops the oldest samples; puma560 with its
+    viscous friction; without the JIT the service computes every row.
+    """
+    from newton_euler_ros import _backend
+    from newton_euler_ros.node.payload_window import PayloadWindow
+
+    if not jit:
+        monkeypatch.setattr(_backend, 'compiled', lambda: None)
+    arm = load(name)
+    mass, com, inertia = _payload(3)
+    data = _excitation(arm, arm.with_payload(mass, com, inertia), 3, duration=11.0)
+    rng = np.random.default_rng(4)
+    data['t'] = data['t'] + rng.uniform(-1e-6, 1e-6, data['t'].shape)  # uneven stamps
+    window, horizon = PayloadWindow(arm, capacity=256), 6.0
+    for k in range(len(data['t'])):
+        row = [data[f][k] for f in ('t', 'q', 'qd', 'effort')]
+        window.append(*row, horizon=row[0] - horizon)
+    expected = identify_payload(arm, _window_samples(data, horizon))
+    got = window.estimate()
+    assert len(window) == got.samples == expected.samples
+    assert window.capacity == 8192 and window.start + len(window) > 8192  # grown, wrapped
+    assert got.inertia_estimated == expected.inertia_estimated == (name == 'panda')
+    assert got.orientations == expected.orientations
+    assert got.mass == pytest.approx(expected.mass, rel=1e-9)
+    np.testing.assert_allclose(got.com, expected.com, rtol=0, atol=1e-10)
+    np.testing.assert_allclose(got.inertia, expected.inertia, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(got.com_std, expected.com_std, rtol=1e-6)
+    assert got.condition_number == pytest.approx(expected.condition_number, rel=1e-9)
+    assert abs(got.mass - mass) <= 1e-3 * mass

@@ -1,0 +1,200 @@
+"""
+The node's payload window, without ROS: :class:`PayloadWindow`.
+
+The last ``payload_estimation.window`` seconds of joint states with effort, in a
+preallocated ring, and for every sample the rows of the payload's normal equations (the last
+link's block of the regressor, the target torque, the direction of gravity in the tool
+frame), computed one sample late when its successor gives ``q̈`` (numpy.gradient's central
+difference). The ``~/estimate_payload`` service then only sums the stored rows, maps the sums
+to the tool-frame parameters (``Aᵀ (Σ Y_nᵀ Y_n) A`` with ``A = tool_to_link``) and solves a
+10 × 10 system: 5000 Panda samples in a few ms, against about 100 ms when it built them all
+(benchmarks/effort.py). The first and the last sample of the window (numpy.gradient's
+one-sided differences there) and any sample without stored rows (the plain path: no JIT)
+are computed by the service, so the result is that of
+:func:`~newton_euler_ros.identification.identify_payload` on the window.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .. import _backend
+from .. import _kernels
+from .. import dynamics
+from ..identification.normal import Samples
+from ..identification.payload import _arm
+from ..identification.payload import distinct_directions
+from ..identification.payload import gravity_directions
+from ..identification.payload import orientation_subsample
+from ..identification.payload import payload_from_sums
+from ..identification.payload import payload_rows
+from ..identification.payload import PayloadError
+from ..identification.payload import PayloadEstimate
+from ..identification.payload import tool_to_link
+from ..model import RobotModel
+
+__all__ = ['PayloadWindow', 'MAX_WINDOW_SAMPLES']
+
+#: the window never holds more samples than this (10 s at 10 kHz)
+MAX_WINDOW_SAMPLES = 100_000
+#: initial capacity; it doubles (up to MAX_WINDOW_SAMPLES) while the window fills
+_START_CAPACITY = 1024
+#: samples whose rows are computed in one compiled call: about 1.5 us a Panda sample in a
+#: batch, against 3.6 us one call per message, 6.5 us in the node (its other calls evict the
+#: kernel's code and data between messages; benchmarks/effort.py); one message in 16 pays
+#: about 30 us
+ROWS_BATCH = 16
+_PARAMETERS = 10
+
+
+class PayloadWindow:
+    """
+    A ring of the last seconds of samples and their payload rows (one model).
+
+    One float array, a row per sample with the named columns of
+    :func:`~newton_euler_ros._kernels.window_columns` (the compiled entry writes a sample and
+    its predecessor's rows in one call).
+    """
+
+    def __init__(self, model: RobotModel, capacity: int = _START_CAPACITY):
+        self.model = model
+        self._arm = _arm(model)
+        self._map = np.ascontiguousarray(tool_to_link(model))
+        self._gravity = model.gravity / max(float(np.linalg.norm(model.gravity)), 1e-300)
+        self._friction = self._arm.kernel_pack.has_friction
+        n = model.dof
+        q, qd, tau, qdd, target, rows, self._width = _kernels.window_columns(n)
+        self._cols = {
+            'q': slice(q, q + n),
+            'qd': slice(qd, qd + n),
+            'tau': slice(tau, tau + n),
+            'qdd': slice(qdd, qdd + n),
+            'target': slice(target, target + n),
+            'rows': slice(rows, self._width),
+            'direction': slice(_kernels.WIN_GX, _kernels.WIN_GZ + 1),
+        }
+        self.data = np.zeros((min(capacity, MAX_WINDOW_SAMPLES), self._width))
+        self.clear()
+
+    def clear(self) -> None:
+        self.start = 0
+        self.count = 0
+        self._todo = 0  # the newest samples without rows (the newest included)
+
+    def __len__(self) -> int:
+        return self.count
+
+    @property
+    def capacity(self) -> int:
+        return self.data.shape[0]
+
+    def column(self, name: str, slots) -> np.ndarray:
+        """Return the block ``name`` (``q``, ``qd``, ``tau``, ``qdd``, ``target``, ``rows``)."""
+        return self.data[slots, self._cols[name]]
+
+    def append(self, t: float, q, qd, tau, horizon: float) -> None:
+        """
+        Add a sample (``q``, ``qd``, ``tau``: model order) and drop those before ``horizon``.
+
+        Samples get their rows once they have both neighbours, :data:`ROWS_BATCH` at a time in
+        one compiled call (without the JIT the service computes them).
+        """
+        data, cap = self.data, self.data.shape[0]
+        start, count = self.start, self.count
+        while count and data[start, _kernels.WIN_T] < horizon:
+            start = (start + 1) % cap
+            count -= 1
+        if count == cap:
+            if cap < MAX_WINDOW_SAMPLES:
+                self.start, self.count = start, count
+                self._grow()
+                data, cap, start = self.data, self.data.shape[0], 0
+            else:  # full: the oldest goes
+                start = (start + 1) % cap
+                count -= 1
+        k = (start + count) % cap
+        count += 1
+        self.start, self.count = start, count
+        # rows due: the samples before the newest without rows, never the window's first
+        due = min(self._todo, count - 2)
+        self._todo += 1
+        if due < ROWS_BATCH:
+            due = 0
+        jit = _backend.compiled()
+        args = (self._arm.kernel_pack.data, self._gravity, data, t, q, qd, tau)
+        first = (k - due) % cap
+        if jit is None or not jit.window_entry(*args, k, first, due):
+            self._store(k, t, q, qd, tau)
+            return
+        self._todo -= due
+        if self._friction and due:
+            self._subtract_friction((first + np.arange(due)) % cap)
+
+    def _subtract_friction(self, slots: np.ndarray) -> None:
+        """Take the arm's friction out of the targets of ``slots`` with stored rows."""
+        slots = slots[self.data[slots, _kernels.WIN_STORED] > 0.5]
+        qd, qdd = self.column('qd', slots), self.column('qdd', slots)
+        self.data[slots, self._cols['target']] -= dynamics._friction(self._arm, qd, qdd)
+
+    def _store(self, k: int, t: float, q, qd, tau) -> None:
+        """Store a sample without its rows (no JIT): the service computes them."""
+        row = self.data[k]
+        row[_kernels.WIN_T] = t
+        row[_kernels.WIN_STORED] = 0.0
+        for name, value in (('q', q), ('qd', qd), ('tau', tau)):
+            row[self._cols[name]] = value
+
+    def _order(self) -> np.ndarray:
+        """Slots of the window's samples, oldest first."""
+        return (self.start + np.arange(self.count)) % self.capacity
+
+    def _grow(self) -> None:
+        """Double the capacity, the samples in order from slot 0 (while the window fills)."""
+        old = self.data[self._order()]
+        self.data = np.zeros((min(2 * self.capacity, MAX_WINDOW_SAMPLES), self._width))
+        self.data[: self.count] = old
+        self.start = 0
+
+    # -- the service
+    def estimate(self) -> PayloadEstimate:
+        """
+        :func:`~newton_euler_ros.identification.identify_payload` on the window.
+
+        :class:`PayloadError` with the reason when it cannot determine the payload.
+        """
+        if self.count < 3:
+            raise PayloadError('fewer than 3 samples')
+        order = self._order()
+        t, qd = self.data[order, _kernels.WIN_T], self.column('qd', order)
+        stored = self.data[order, _kernels.WIN_STORED] > 0.5
+        stored[0] = stored[-1] = False  # one-sided differences there (numpy.gradient)
+        kept = order[stored]
+        y = self.column('rows', kept).reshape(-1, _PARAMETERS)
+        target = self.column('target', kept).reshape(-1)
+        a = self._map  # the stored rows are Y_n; the payload's are Y_n A
+        gram, moment, square = a.T @ (y.T @ y) @ a, a.T @ (y.T @ target), float(target @ target)
+        rest = ~stored
+        samples = Samples(
+            t[rest],
+            self.column('q', order[rest]),
+            qd[rest],
+            np.gradient(qd, t, axis=0)[rest],
+            self.column('tau', order[rest]),
+        )
+        y2, target2 = payload_rows(self.model, samples)
+        y2, target2 = y2.reshape(-1, _PARAMETERS), target2.reshape(-1)
+        gram += y2.T @ y2
+        moment += y2.T @ target2
+        square += float(target2 @ target2)
+        return payload_from_sums(
+            self.model, (gram, moment, square), self.count, lambda: self._orientations(order)
+        )
+
+    def _orientations(self, order: np.ndarray) -> int:
+        """:func:`~newton_euler_ros.identification.payload.orientations` from stored rows."""
+        sub = order[orientation_subsample(len(order))]
+        d = self.data[sub, self._cols['direction']]
+        missing = self.data[sub, _kernels.WIN_STORED] < 0.5
+        if missing.any():
+            d[missing] = gravity_directions(self.model, self.column('q', sub[missing]))
+        return distinct_directions(d)
