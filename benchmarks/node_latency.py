@@ -17,6 +17,14 @@ latency of a message is receipt time minus its stamp. Blocks alternate between t
   bursty, for one short block to rank the two. The blocks are compared pairwise with a
   one-sided sign-flip permutation test (``more_lost_p``).
 
+The observer (doc/effort.md): the harness publishes effort, so the node above runs the
+momentum observer, and its 1 kHz p99 is compared with the echo's. A third process, the same
+node with ``external_torque.enabled:=false``, alternates with it in :data:`OBSERVER_PAIRS`
+short 1 kHz block pairs (short blocks: the load of this shared machine drifts less between the
+two of a pair): the observer's extra CPU per message is the median of the paired differences
+(CPU time summed over the process's threads from ``/proc/<pid>/task/*/schedstat``, ns
+resolution).
+
 Also reported: time from starting the node process to its first ``~/feedforward``.
 Run alone: ``bash scripts/ros_env.sh .venv/bin/python benchmarks/node_latency.py``.
 """
@@ -66,6 +74,23 @@ def more_lost_p(node_blocks: list[int], echo_blocks: list[int]) -> float:
         return 1.0
     signs = list(itertools.product((1, -1), repeat=len(d)))
     return sum(1 for sg in signs if sum(x * y for x, y in zip(sg, d)) >= obs) / len(signs)
+
+
+def cpu_ns(pid: int) -> int | None:
+    """
+    Return the CPU time of a process's threads [ns] (``schedstat``; None if unavailable).
+
+    Threads that ended before the call are not counted; the node's threads live as long as
+    it does.
+    """
+    total = 0
+    try:
+        for task in os.listdir(f'/proc/{pid}/task'):
+            with open(f'/proc/{pid}/task/{task}/schedstat') as f:
+                total += int(f.read().split()[0])
+    except (OSError, ValueError, IndexError):
+        return None
+    return total
 
 
 def cpu_ticks(pid: int) -> int:
@@ -167,16 +192,16 @@ class Bench:
                 return time.monotonic() - t0
         return None
 
-    def block(self, key, rate: float, duration: float, pid: int) -> dict:
+    def block(self, key, rate: float, duration: float, pid: int, drain: float = 0.3) -> dict:
         """
         Publish to ``key`` at ``rate`` for ``duration`` s; return the latencies.
 
-        Latencies [s] and CPU use of ``pid``.
+        Latencies [s] and CPU use of ``pid``; ``drain`` [s]: wait for answers in flight.
         """
         self.recv[key].clear()
         sent = []
         period = 1.0 / rate
-        c0, w0 = cpu_ticks(pid), time.monotonic()
+        n0, c0, w0 = cpu_ns(pid), cpu_ticks(pid), time.monotonic()
         t_next = w0
         end = w0 + duration
         while True:
@@ -190,8 +215,8 @@ class Bench:
                     t_next = now + period
             else:
                 time.sleep(t_next - now)
-        c1, w1 = cpu_ticks(pid), time.monotonic()
-        self.spin_for(0.3)  # drain answers still in flight
+        c1, w1, n1 = cpu_ticks(pid), time.monotonic(), cpu_ns(pid)
+        self.spin_for(drain)  # answers still in flight
         got = dict(self.recv[key])
         lat = np.array([got[s] - s for s in sent if s in got], dtype=float) * 1e-9
         return {
@@ -199,6 +224,8 @@ class Bench:
             'received': int(lat.size),
             'lat': lat,
             'cpu': (c1 - c0) / os.sysconf('SC_CLK_TCK') / (w1 - w0),
+            # CPU per message sent [s] at ns resolution (None without schedstat)
+            'cpu_msg': None if n0 is None or n1 is None else (n1 - n0) * 1e-9 / max(len(sent), 1),
             'rate': len(sent) / (w1 - w0),
         }
 
@@ -442,6 +469,47 @@ def stop(proc: subprocess.Popen):
             proc.wait()
 
 
+#: the node with the momentum observer off (the same effort in its joint_states)
+OFF_NODE = 'inverse_dynamics_off'
+OFF_COMMAND = [
+    sys.executable,
+    '-m',
+    NODE_MODULE,
+    '--ros-args',
+    '-r',
+    f'__node:={OFF_NODE}',
+    '-r',
+    'joint_states:=/bench/js_off',
+    '-p',
+    'external_torque.enabled:=false',
+]
+#: 1 kHz block pairs (observer on, then off) for the observer's CPU per message, and their
+#: length [s]: 36 x 2 x 0.45 s (answers drained for 0.05 s) add about 33 s
+OBSERVER_PAIRS = 36
+OBSERVER_BLOCK = 0.4
+
+
+def observer_rows(res: dict) -> dict:
+    """
+    Compare the node with the observer on and off (1 kHz block pairs).
+
+    ``extra_us``: CPU per message, on minus off, per pair; ``cpu_us``: the medians of each;
+    ``p99``: of the main rounds' 1 kHz blocks of the echo and the node (observer on) [s].
+    """
+    on, off = res['node']['pairs'], res['off']['pairs']
+    pairs = [(a['cpu_msg'], b['cpu_msg']) for a, b in zip(on, off)]
+    pairs = [(a, b) for a, b in pairs if a is not None and b is not None]
+    p99 = {}
+    for key in ('echo', 'node'):
+        lat = np.concatenate([b['lat'] for b in res[key]['1k']])
+        p99[key] = float(np.percentile(lat, 99)) if lat.size else float('nan')
+    if not pairs:
+        return {'extra_us': [], 'p99': p99, 'cpu_us': {}}
+    a, b = 1e6 * np.array(pairs).T
+    cpu = {'node': float(np.median(a)), 'off': float(np.median(b))}
+    return {'extra_us': (a - b).tolist(), 'p99': p99, 'cpu_us': cpu}
+
+
 def measure(quick: bool = False) -> dict:
     """Run the whole measurement; returns the raw results (or ``{"error": ...}``)."""
     if not node_available():
@@ -477,11 +545,13 @@ def measure(quick: bool = False) -> dict:
                     'joint_states:=/bench/js_node',
                 ],
             ),
+            ('off', OFF_COMMAND),
         ):
             t_start[key] = (time.monotonic(), time.time())
             procs[key] = start(cmd, open(logdir / f'{key}.log', 'w'))
+        bench.add_target('off', '/bench/js_off', f'/{OFF_NODE}/feedforward')
         first = {}
-        for key in ('echo', 'node'):
+        for key in ('echo', 'node', 'off'):
             w = bench.wait_first(key, 60.0)
             if w is None:
                 log = (logdir / f'{key}.log').read_text()[-1500:]
@@ -493,7 +563,7 @@ def measure(quick: bool = False) -> dict:
                 ready_time(logdir / f'{key}.log', t_start[key][1]),
             )
         bench.spin_for(1.0)  # let both settle (first-message effects, discovery traffic)
-        res = {k: {'1k': [], '2k': []} for k in ('echo', 'node')}
+        res = {k: {'1k': [], '2k': [], 'pairs': []} for k in ('echo', 'node', 'off')}
         d1, d2, n2 = (1.0, 0.75, 2) if quick else (2.5, 1.5, 8)
         for _ in range(2):
             for key in ('echo', 'node'):
@@ -503,13 +573,17 @@ def measure(quick: bool = False) -> dict:
             for key in ('echo', 'node'):
                 res[key]['2k'].append(bench.block(key, 2000.0, d2, procs[key].pid))
                 bench.spin_for(0.2)
-        out = {'first': first}
+        for _ in range(6 if quick else OBSERVER_PAIRS):
+            for key in ('node', 'off'):
+                block = bench.block(key, 1000.0, OBSERVER_BLOCK, procs[key].pid, drain=0.05)
+                res[key]['pairs'].append(block)
+        out = {'first': first, 'observer': observer_rows(res)}
         try:
             out['profile'] = callback_profile()
         except Exception:  # noqa: BLE001
             out['profile'] = []
-        stop(procs.pop('echo'))
-        stop(procs.pop('node'))
+        for key in ('echo', 'node', 'off'):
+            stop(procs.pop(key))
         out['variants'] = [] if quick else executor_variants(bench, logdir)
         out['executors'] = executor_rows(bench, logdir, quick)
         for key in ('echo', 'node'):
@@ -562,6 +636,7 @@ def section(rep, quick: bool = False):
             None,
         )
         rep.target("3. node lost messages at 2 kHz <= echo's", 'n/a', '<= echo', None)
+        observer_targets(rep, None)
         return
     e, n = r['echo'], r['node']
     rows = []
@@ -679,6 +754,7 @@ def section(rep, quick: bool = False):
         '<= 1.2x',
         q <= 1.2,
     )
+    observer_targets(rep, r.get('observer'))
     pval = more_lost_p(n['lost2k_blocks'], e['lost2k_blocks'])
     rep.add(
         f"Lost at 2 kHz in {len(n['lost2k_blocks'])} alternating blocks (echo, node, echo, node, "
@@ -697,6 +773,49 @@ def section(rep, quick: bool = False):
         f"{lost_n} vs {lost_e} of {n['sent2k']} each; " f'more than echo: p = {pval:.2f}',
         '<= echo (not more at p < 0.05)',
         lost_n <= lost_e or pval >= 0.05,
+    )
+
+
+#: the observer's targets (the issue): extra CPU per message, p99 against the echo's
+OBSERVER_EXTRA_ROW = 'node with the observer on: extra us per message'
+OBSERVER_EXTRA_LIMIT = 20.0
+OBSERVER_P99_ROW = 'node p99 with the observer on / echo p99'
+OBSERVER_P99_LIMIT = 1.2
+
+
+def observer_targets(rep, obs: dict | None) -> None:
+    """Add the observer's paragraph and its two target rows (n/a without a measurement)."""
+    if not obs or not obs['extra_us']:
+        rep.target(OBSERVER_EXTRA_ROW, 'not measured', f'<= {OBSERVER_EXTRA_LIMIT:g} us', None)
+        rep.target(OBSERVER_P99_ROW, 'not measured', f'<= {OBSERVER_P99_LIMIT:g}x', None)
+        return
+    quart = np.percentile(obs['extra_us'], [25, 50, 75])
+    extra = float(quart[1])
+    p99, cpu, count = obs['p99'], obs['cpu_us'], len(obs['extra_us'])
+    rep.add(
+        'The momentum observer (doc/effort.md): the harness publishes effort, so the node above '
+        'runs it. CPU per message (all threads, `schedstat`) in '
+        f'{count} alternating {OBSERVER_BLOCK:g} s block pairs at 1 kHz against the same node '
+        f"with `external_torque.enabled:=false`: {cpu['node']:.0f} us on, {cpu['off']:.0f} us "
+        f'off (medians); on minus off per pair: quartiles {quart[0]:.0f} / {quart[1]:.0f} / '
+        f'{quart[2]:.0f} us. The difference includes publishing `~/external_torque`, '
+        '`~/external_wrench` and `~/collision`; the spread is the load of this shared machine. '
+        f"p99 at 1 kHz with the observer on: {1e3 * p99['node']:.3f} ms, echo "
+        f"{1e3 * p99['echo']:.3f} ms.",
+        '',
+    )
+    rep.target(
+        OBSERVER_EXTRA_ROW,
+        f'{extra:.1f} us (median of {count} pairs, quartiles {quart[0]:.0f} / {quart[2]:.0f})',
+        f'<= {OBSERVER_EXTRA_LIMIT:g} us',
+        extra <= OBSERVER_EXTRA_LIMIT,
+    )
+    q = p99['node'] / p99['echo']
+    rep.target(
+        OBSERVER_P99_ROW,
+        f"{q:.2f}x ({1e3 * p99['node']:.3f} / {1e3 * p99['echo']:.3f} ms)",
+        f'<= {OBSERVER_P99_LIMIT:g}x',
+        q <= OBSERVER_P99_LIMIT,
     )
 
 

@@ -1120,23 +1120,6 @@ def worker_ident(ident_samples: int) -> dict:
     return {'ours': t_ours, 'pin': t_pin, 'reps': reps, 'chunk': chunk}
 
 
-def section_observer(rep: Report):
-    """
-    Report the node with the momentum observer on.
-
-    Not in this build unless the module exists.
-    """
-    try:
-        from newton_euler_ros import observer  # noqa: F401
-    except ImportError:
-        rep.target('9. node with the observer on: extra us per message', 'n/a', '<= 20 us', None)
-        rep.target('9. node p99 with the observer on / echo p99', 'n/a', '<= 1.2x', None)
-        return
-    rep.target('9. node with the observer on: extra us per message', 'not measured', '<= 20 us',
-               None)
-    rep.target('9. node p99 with the observer on / echo p99', 'not measured', '<= 1.2x', None)
-
-
 def section_scaling(rep: Report, rounds: int):
     from newton_euler_ros import dynamics as dyn
     import pinocchio as pin
@@ -1493,6 +1476,13 @@ def section_node(rep: Report, quick: bool):
     node_latency.section(rep, quick=quick)
 
 
+def section_no_node(rep: Report):
+    """Add the node-level observer rows as n/a (``--no-node``)."""
+    import node_latency
+
+    node_latency.observer_targets(rep, None)
+
+
 def section_effort(rep: Report, quick: bool):
     import effort  # benchmarks/effort.py: observer cost and collision latency
 
@@ -1556,12 +1546,13 @@ def main() -> int:
             'regressor and identification',
             lambda: section_regressor(rep, args.rounds, args.ident_samples),
         ),
-        ('observer', lambda: section_observer(rep)),
         ('growth with n', lambda: section_scaling(rep, max(3, args.rounds // 2))),
     ]
     if not args.no_node:
         sections.append(('node latency', lambda: section_node(rep, args.quick)))
         sections.append(('measured effort', lambda: section_effort(rep, args.quick)))
+    else:
+        sections.append(('observer in the node', lambda: section_no_node(rep)))
     sections += [
         ('startup', lambda: section_startup(rep)),
         ('jit cost', lambda: section_jit_cost(rep)),

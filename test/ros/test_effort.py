@@ -207,3 +207,28 @@ def test_estimate_payload_sets_the_parameters_or_refuses_with_a_reason():
     finally:
         probe.close()
         proc.close()
+
+
+def test_serialized_outputs_deserialize_to_the_messages():
+    """The templates ~/external_torque and ~/external_wrench are published from."""
+    from newton_euler_ros.node.ros.effort_io import torque_template
+    from newton_euler_ros.node.ros.effort_io import wrench_template
+    from rclpy.serialization import deserialize_message
+
+    names = list(NAMES)
+    r = np.linspace(-3.0, 4.0, len(names))
+    torque = torque_template(names)
+    for stamp, values in (((12, 345), r), ((1_800_000_000, 999_999_999), -2.0 * r)):
+        torque.write('stamp', *stamp)
+        torque.write('values', *values)
+        js = deserialize_message(torque.serialized(), JointState)
+        assert (js.header.stamp.sec, js.header.stamp.nanosec) == stamp
+        assert list(js.name) == names and js.header.frame_id == ''
+        assert list(js.effort) == list(values) and not js.position and not js.velocity
+    wrench = wrench_template('my_tool')
+    wrench.write('stamp', 7, 8)
+    wrench.write('values', 1.0, 2.0, 3.0, -4.0, -5.0, -6.5)
+    ws = deserialize_message(wrench.serialized(), WrenchStamped)
+    assert (ws.header.stamp.sec, ws.header.stamp.nanosec, ws.header.frame_id) == (7, 8, 'my_tool')
+    f, n = ws.wrench.force, ws.wrench.torque
+    assert (f.x, f.y, f.z, n.x, n.y, n.z) == (1.0, 2.0, 3.0, -4.0, -5.0, -6.5)
