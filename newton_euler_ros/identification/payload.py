@@ -41,6 +41,7 @@ MIN_ORIENTATIONS = 4
 #: two gravity directions closer than this [rad] count as one orientation
 ORIENTATION_SEPARATION = np.radians(10.0)
 _SEPARATION = float(ORIENTATION_SEPARATION)
+_COS_SEPARATION = float(np.cos(ORIENTATION_SEPARATION))
 #: condition number of the column-scaled regressor above which parameters are not determined
 MAX_CONDITION = 1e4
 #: ``inertia='auto'`` keeps the inertia when the standard error of its trace is below this
@@ -134,17 +135,19 @@ def _arm(model: RobotModel) -> RobotModel:
     return model.with_payload().with_contact()
 
 
-def payload_rows(model: RobotModel, samples) -> tuple[np.ndarray, np.ndarray]:
+def payload_rows(model: RobotModel, samples, arm=None, link_map=None):
     """
     Return the payload regressor ``Y`` (N, n, 10) and the target ``effort − τ_arm`` (N, n).
 
     ``Y π_T`` is the payload's joint torque (tool-frame parameters ``π_T``); ``τ_arm``: the
-    inverse dynamics of the arm without payload and contact (friction included).
+    inverse dynamics of the arm without payload and contact (friction included). ``arm``,
+    ``link_map``: that arm model and :func:`tool_to_link` when the caller keeps them (each
+    costs about 1 ms to build).
     """
-    arm = _arm(model)
+    arm = _arm(model) if arm is None else arm
+    link_map = tool_to_link(model) if link_map is None else link_map
     q, qd, qdd = samples.q, samples.qd, samples.qdd
-    last = link_columns(model.dof, model.dof - 1)
-    y = regressor(arm, q, qd, qdd)[..., last] @ tool_to_link(model)
+    y = regressor(arm, q, qd, qdd)[..., link_columns(model.dof, model.dof - 1)] @ link_map
     return y, samples.effort - dynamics.inverse_dynamics(arm, q, qd, qdd)
 
 
@@ -179,16 +182,24 @@ def distinct_directions(directions: np.ndarray) -> int:
     Count the distinct directions (unit vectors, N × 3) among ``directions``, in order.
 
     A direction is new when it is more than :data:`ORIENTATION_SEPARATION` from every one
-    counted before it. The angles of all pairs first (one product): 400 directions in about
-    1 ms, against about 40 ms comparing each with the counted ones in turn (measured).
+    counted before it. All pairs at once: an angle is above the separation when the cosine is
+    below ``cos(separation)`` (``arccos`` only near the boundary, where rounding could differ);
+    400 directions in about 1 ms, against about 40 ms comparing each with the counted ones
+    in turn (measured).
     """
     d = np.asarray(directions, dtype=float).reshape(-1, 3)
-    far = np.arccos(np.clip(d @ d.T, -1.0, 1.0)) > _SEPARATION
-    seen: list[int] = []
-    for i in range(len(d)):
-        if not seen or far[i, seen].all():
-            seen.append(i)
-    return len(seen)
+    cosine = np.clip(d @ d.T, -1.0, 1.0)
+    far = cosine < _COS_SEPARATION
+    near_boundary = np.abs(cosine - _COS_SEPARATION) < 1e-9
+    far[near_boundary] = np.arccos(cosine[near_boundary]) > _SEPARATION
+    # in order: the next counted one is the first far from all counted so far (one step each)
+    new = np.ones(len(d), dtype=bool)
+    count, start = 0, 0
+    while start < len(d) and new[start:].any():
+        i = start + int(np.argmax(new[start:]))
+        new &= far[i]
+        count, start = count + 1, i + 1
+    return count
 
 
 def orientation_subsample(count: int, limit: int = 400) -> slice:

@@ -181,7 +181,7 @@ class PayloadWindow:
             np.gradient(qd, t, axis=0)[rest],
             self.column('tau', order[rest]),
         )
-        y2, target2 = payload_rows(self.model, samples)
+        y2, target2 = payload_rows(self.model, samples, self._arm, self._map)
         y2, target2 = y2.reshape(-1, _PARAMETERS), target2.reshape(-1)
         gram += y2.T @ y2
         moment += y2.T @ target2

@@ -179,3 +179,25 @@ def test_node_window_gives_identify_payload_of_its_samples(name, jit, monkeypatc
     np.testing.assert_allclose(got.com_std, expected.com_std, rtol=1e-6)
     assert got.condition_number == pytest.approx(expected.condition_number, rel=1e-9)
     assert abs(got.mass - mass) <= 1e-3 * mass
+
+
+def test_distinct_directions_is_the_greedy_count_in_order():
+    """Each direction counts when more than 10° from every one counted before it."""
+    from newton_euler_ros.identification.payload import distinct_directions
+    from newton_euler_ros.identification.payload import ORIENTATION_SEPARATION
+
+    rng = np.random.default_rng(8)
+    random = rng.normal(size=(400, 3))
+    clusters = np.repeat(rng.normal(size=(12, 3)), 30, axis=0) + rng.normal(0.0, 0.05, (360, 3))
+    # pairs just inside and just outside the separation
+    a = ORIENTATION_SEPARATION * np.array([1.0 - 1e-6, 1.0 + 1e-6, 2.5, 0.5])
+    edge = np.column_stack([np.cos(a), np.sin(a), np.zeros_like(a)])
+    edge = np.vstack([[1.0, 0.0, 0.0], edge])
+    for d in (random, clusters, edge):
+        d = d / np.linalg.norm(d, axis=1, keepdims=True)
+        seen = []
+        for x in d:
+            if all(np.arccos(np.clip(x @ s, -1.0, 1.0)) > ORIENTATION_SEPARATION for s in seen):
+                seen.append(x)
+        assert distinct_directions(d) == len(seen)
+    assert distinct_directions(edge) == 3  # [1, 0, 0], 10°+, 25° (10°- and 5° are near)
