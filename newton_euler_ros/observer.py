@@ -166,7 +166,7 @@ class MomentumObserver:
 
         False when the JIT is off or the inputs are not float arrays that pass its checks
         (the plain path then names the problem). One call for ``M``, ``C``, ``G``, the tool
-        Jacobian and the step: 4.2 us a Panda sample against 14.1 us for one call per term
+        Jacobian and the step: 3.7 us a Panda sample against 14.1 us for one call per term
         and numpy in between (benchmarks/effort.py).
         """
         jit = _backend.compiled()
@@ -225,8 +225,8 @@ def wrench_from_jacobian(j: np.ndarray, r: np.ndarray, damping: float) -> np.nda
         lam2 = damping * damping
         f = np.empty(6)
         jit = _backend.compiled()
-        # one compiled call (J Jᵀ + λ² 1, J r, the kernels' L D Lᵀ solve): 1.2 us against 3.4
-        # us for numpy's products around the compiled solve (benchmarks/effort.py)
+        # one compiled call (J Jᵀ + λ² 1, J r, the kernels' L D Lᵀ solve): 0.8 us against
+        # about 3 us for numpy's products around the compiled solve (measured)
         if jit is not None and jit.wrench_entry(j, r, lam2, f):
             return f
         fl = [0.0] * 6

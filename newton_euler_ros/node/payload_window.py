@@ -4,14 +4,14 @@ The node's payload window, without ROS: :class:`PayloadWindow`.
 The last ``payload_estimation.window`` seconds of joint states with effort, in a
 preallocated ring, and for every sample the rows of the payload's normal equations (the last
 link's block of the regressor, the target torque, the direction of gravity in the tool
-frame), computed one sample late when its successor gives ``q̈`` (numpy.gradient's central
-difference). The ``~/estimate_payload`` service then only sums the stored rows, maps the sums
-to the tool-frame parameters (``Aᵀ (Σ Y_nᵀ Y_n) A`` with ``A = tool_to_link``) and solves a
-10 × 10 system: 5000 Panda samples in a few ms, against about 100 ms when it built them all
-(benchmarks/effort.py). The first and the last sample of the window (numpy.gradient's
-one-sided differences there) and any sample without stored rows (the plain path: no JIT)
-are computed by the service, so the result is that of
-:func:`~newton_euler_ros.identification.identify_payload` on the window.
+frame), computed once its successor gives ``q̈`` (numpy.gradient's central difference),
+:data:`ROWS_BATCH` samples per compiled call. The ``~/estimate_payload`` service then only
+sums the stored rows, maps the sums to the tool-frame parameters (``Aᵀ (Σ Y_nᵀ Y_n) A`` with
+``A = tool_to_link``) and solves a 10 × 10 system: 5000 Panda samples in 3-8 ms, against
+50-150 ms when it built them all (benchmarks/effort.py, shared machine). The first and the
+last sample of the window (numpy.gradient's one-sided differences there) and any sample
+without stored rows (the plain path: no JIT) are computed by the service, so the result is
+that of :func:`~newton_euler_ros.identification.identify_payload` on the window.
 """
 
 from __future__ import annotations
@@ -39,10 +39,10 @@ __all__ = ['PayloadWindow', 'MAX_WINDOW_SAMPLES']
 MAX_WINDOW_SAMPLES = 100_000
 #: initial capacity; it doubles (up to MAX_WINDOW_SAMPLES) while the window fills
 _START_CAPACITY = 1024
-#: samples whose rows are computed in one compiled call: about 1.5 us a Panda sample in a
-#: batch, against 3.6 us one call per message, 6.5 us in the node (its other calls evict the
-#: kernel's code and data between messages; benchmarks/effort.py); one message in 16 pays
-#: about 30 us
+#: samples whose rows are computed in one compiled call: 2.0 us a Panda sample in a batch,
+#: against 2.9 us with one call per message (measured; the dispatch and, in the node, the
+#: kernel's code and data evicted between messages are paid once a batch); one message in
+#: 16 pays about 35 us
 ROWS_BATCH = 16
 _PARAMETERS = 10
 
