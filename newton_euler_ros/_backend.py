@@ -38,10 +38,20 @@ _FUNCTIONS = (
     'body_regressor_column',
     'joint_axis',
     'axis_to_child',
+    'no_axes',
+    'carry_axes',
+    'link_block',
+    'link_regressor',
     'regressor',
     'coulomb_signal',
     'joint_columns',
     'ldl_solve',
+    'damped_wrench',
+    'momentum_terms',
+    'momentum_step',
+    'momentum_start',
+    'window_columns',
+    '_window_rows',
     'forward_dynamics',
     'kinetic_energy',
     '_motion_cross',
@@ -115,6 +125,7 @@ def _compile(numba, cache: bool):
     pack = t.Array(t.float64, 2, 'C', readonly=True)
     vec = t.Array(t.float64, 1, 'A', readonly=True)
     packed = t.Bytes(t.uint8, 1, 'C', readonly=True)
+    mat = t.Array(t.float64, 2, 'A', readonly=True)
     entries = {
         'rnea_entry': t.boolean(pack, t.intp, vec, vec, vec, t.float64[::1]),
         'rnea_packed_entry': t.boolean(pack, t.intp, packed, t.float64[::1]),  # after rnea_entry
@@ -136,6 +147,11 @@ def _compile(numba, cache: bool):
         ),
         'coriolis_packed_entry': t.boolean(pack, packed, t.float64[:, ::1]),
         'kinetic_energy_packed_entry': t.float64(pack, packed),
+        'observer_entry': t.boolean(pack, vec, vec, vec, t.float64, t.float64[:, ::1]),
+        'wrench_entry': t.boolean(mat, vec, t.float64, t.float64[::1]),
+        'window_entry': t.boolean(
+            pack, vec, t.float64[:, ::1], t.float64, vec, vec, vec, t.intp, t.intp, t.intp
+        ),
     }
     for name, sig in entries.items():
         setattr(
@@ -205,6 +221,11 @@ def warmup() -> None:
     mod.kinetic_energy_packed_entry(p, b[:32])
     y = np.zeros((2, 2 * (mod.LINK_PARAMETERS + mod.JOINT_PARAMETERS)))
     mod.regressor_entry(p, z, z, z, 0.01, 0.0, y)
+    state = np.zeros((mod.OBS_ROWS, 2))
+    mod.observer_entry(p, z, z, z, 0.0, state)
+    mod.wrench_entry(state[mod.OBS_JACOBIAN:], z, 1.0, np.empty(6))
+    window = np.zeros((3, mod.window_columns(2)[-1]))
+    mod.window_entry(p, np.zeros(3), window, 0.0, z, z, z, 0, 1, 1)
     k.setflags(write=False)  # as RobotModel.kernel_data(): the types the dynamics functions pass
     mod.rnea(k, z + 1.0, z, z, z, z, ext, np.zeros(2))
     mod.crba(k, z + 1.0, z, z, np.zeros((2, 2)))
