@@ -638,7 +638,7 @@ def regressor(K, c, s, q, qd, qdd, ext, Y):
 
 
 def no_axes(zero):
-    """An empty list of axes, typed (numba cannot type ``[]`` passed on before an append)."""
+    """Return an empty list of axes, typed (numba cannot type ``[]`` passed on unappended)."""
     return [joint_axis(False, zero)][:0]
 
 

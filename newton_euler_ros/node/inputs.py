@@ -56,6 +56,7 @@ REJECTION_REASONS = {
         'positions/velocities/accelerations of points[0] do not match joint_names'
     ),
     'reference.non_finite': 'NaN/Inf in points[0]',
+    'reference.malformed': 'bytes that are not a serialized JointTrajectory',
     'contact_wrench.non_finite': 'NaN/Inf in force or torque',
     'contact_wrench.wrong_frame': 'header.frame_id is neither empty nor the contact frame',
     'contact_wrench.stamp_backwards': 'header stamp older than the last accepted wrench',

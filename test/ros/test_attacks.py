@@ -318,6 +318,42 @@ def test_many_huge_name_lists_leave_rss_bounded(panda):
     assert grown < 20 * MB, f'RSS grew by {grown / MB:.1f} MB'
 
 
+def test_references_of_many_points_cost_their_bytes_only(panda, panda_model):
+    """
+    Check that only names and points[0] of a reference are read, over DDS.
+
+    Ten references of 10^5 points (9.6 MB each) leave RSS within +20 MB (+23-33 MB
+    deserialized by rclpy, +116 MB before the depth-1 queue); the first point is the one
+    used; bytes that are no JointTrajectory are rejected as ``reference.malformed``.
+    """
+    panda.probe.spin_for(1.0)
+    before = rss(panda.proc.proc.pid)
+    q_ref = Q + 0.2
+    first = JointTrajectoryPoint(positions=q_ref.tolist())
+    rest = JointTrajectoryPoint(positions=[0.0] * 7)
+    reference = JointTrajectory(joint_names=list(PANDA), points=[first] + [rest] * 99_999)
+    for _ in range(10):
+        panda.publish('reference', reference)
+        panda.probe.spin_for(0.3)
+    expect = dynamics.inverse_dynamics(panda_model, q_ref, np.zeros(7), np.zeros(7))
+    used = []
+    end = time.monotonic() + 10.0
+    while not used and time.monotonic() < end:  # answered from points[0] while it is fresh
+        ff = panda.feedforward(PANDA, Q, timeout=0.5)
+        if ff is not None and np.allclose(ff.effort, expect, rtol=0, atol=1e-9):
+            used.append(ff)
+        elif ff is not None:
+            panda.publish('reference', reference)
+    assert used, panda.proc.output()[-2000:]
+    panda.probe.spin_for(2.0)  # the reference expires; the diagnostics timer trims
+    grown = rss(panda.proc.proc.pid) - before
+    assert grown < 20 * MB, f'RSS grew by {grown / MB:.1f} MB'
+    garbage = b'\x00\x01\x00\x00' + bytes(range(256)) * 4
+    sender = panda.probe.publisher(panda.topic('reference'), JointTrajectory)
+    assert panda.until_rejected('reference.malformed', lambda: sender.publish(garbage))
+    assert panda.feedforward(PANDA, Q, timeout=3.0) is not None
+
+
 # ------------------------------------------------------------------ 6: logs and diagnostics
 def test_huge_names_and_parameter_values_are_clipped_and_rate_limited(panda):
     """

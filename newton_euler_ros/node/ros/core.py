@@ -28,6 +28,7 @@ from rclpy.qos import HistoryPolicy
 from rclpy.qos import qos_profile_sensor_data
 from rclpy.qos import QoSProfile
 from rclpy.qos import ReliabilityPolicy
+from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 from std_msgs.msg import MultiArrayDimension
@@ -47,6 +48,7 @@ from ..inputs import Rejected
 from ..logic import InverseDynamicsLogic
 from ..memory import large
 from ..memory import release_free_memory
+from ..reference_cdr import parse_reference
 from ..report import clip
 from ..report import clip_items
 from ..report import ITEM_CHARS
@@ -392,8 +394,11 @@ class InverseDynamicsCore:
                 10,
             ),
             # depth 1: only the newest reference is used, and the middleware keeps a buffer
-            # as large as the largest message per slot of the queue
-            subscription(node, JointTrajectory, '~/reference', self._cb(self._on_reference), 1),
+            # as large as the largest message per slot of the queue; taken as bytes, of which
+            # only the names and points[0] are read (node/reference_cdr.py)
+            subscription(
+                node, JointTrajectory, '~/reference', self._cb(self._on_reference), 1, raw=True
+            ),
             subscription(node, WrenchStamped, '~/contact_wrench', self._cb(self._on_wrench), 10),
             subscription(
                 node, JointTrajectory, '~/trajectory_in', self._cb(self._on_trajectory), 10
@@ -595,13 +600,27 @@ class InverseDynamicsCore:
         except Rejected as exc:
             self._rejected(exc, now)
 
-    def _on_reference(self, msg: JointTrajectory) -> None:
+    def _on_reference(self, raw: bytes) -> None:
         now = time.monotonic()
-        self.trim_pending |= large(len(msg.points), len(msg.joint_names))
         try:
-            self.logic.on_reference(msg.joint_names, msg.points, now)
+            names, points = self._reference_of(raw)
+            self.logic.on_reference(names, points, now)
         except Rejected as exc:
             self._rejected(exc, now)
+
+    def _reference_of(self, raw: bytes) -> tuple:
+        """``(joint_names, points)`` of a serialized JointTrajectory (points: the first only)."""
+        parsed = parse_reference(raw)
+        if parsed is not None:
+            return parsed
+        try:  # another encoding or 4096+ names: rclpy deserializes all of it, as before
+            msg = deserialize_message(raw, JointTrajectory)
+        except Exception as exc:  # noqa: BLE001 - rclpy raises several types for bad bytes
+            exc = Rejected('reference.malformed', clip(f'{len(raw)} bytes: {exc}'))
+            self.logic.reject(exc)
+            raise exc from None
+        self.trim_pending |= large(len(msg.points), len(msg.joint_names))
+        return msg.joint_names, msg.points
 
     def _on_wrench(self, msg: WrenchStamped) -> None:
         now = time.monotonic()

@@ -18,7 +18,9 @@ def publisher(node, msg_type, topic: str, qos):
     return node.create_publisher(msg_type, topic, qos, event_callbacks=events)
 
 
-def subscription(node, msg_type, topic: str, callback, qos):
-    """Create a subscription without a QoS-event waitable."""
+def subscription(node, msg_type, topic: str, callback, qos, *, raw: bool = False):
+    """Create a subscription without a QoS-event waitable (``raw``: the callback gets bytes)."""
     events = SubscriptionEventCallbacks(use_default_callbacks=False)
-    return node.create_subscription(msg_type, topic, callback, qos, event_callbacks=events)
+    return node.create_subscription(
+        msg_type, topic, callback, qos, event_callbacks=events, raw=raw
+    )

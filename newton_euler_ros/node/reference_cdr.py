@@ -1,0 +1,96 @@
+"""
+The joint names and first point of a serialized ``trajectory_msgs/JointTrajectory``.
+
+The node uses only ``points[0]`` of a ``~/reference``. Deserialized by rclpy, a reference of
+10^5 points becomes 10^5 Python objects: ten of them left the node +56 MB (a bare rclpy
+subscriber, after ``malloc_trim``), against +19 MB for the same messages taken as bytes.
+This reads the CDR bytes (XCDR1, either byte order) up to the end of the first point and no
+further; it returns None where it cannot (another encoding, more than
+:data:`MAX_NAMES_HERE` names, anything inconsistent), and the caller then deserializes the
+whole message as before.
+"""
+
+from __future__ import annotations
+
+import struct
+from typing import NamedTuple
+
+import numpy as np
+
+#: encapsulation identifiers of plain CDR (XCDR1), big and little endian
+_CDR_BE, _CDR_LE = b'\x00\x00', b'\x00\x01'
+#: names decoded in Python (~0.5 us each); a longer list is left to rclpy's C code
+MAX_NAMES_HERE = 4096
+
+
+class FirstPoint(NamedTuple):
+    """``points[0]`` of a JointTrajectory: the fields the node reads."""
+
+    positions: np.ndarray
+    velocities: np.ndarray
+    accelerations: np.ndarray
+
+
+class _Reader:
+    """Bounds-checked CDR reading; alignment is relative to the end of the 4-byte header."""
+
+    def __init__(self, raw: bytes, order: str):
+        self.raw, self.order, self.at = raw, order, 4
+
+    def _align(self, size: int) -> None:
+        self.at += -(self.at - 4) % size
+
+    def uint32(self) -> int:
+        self._align(4)
+        if self.at + 4 > len(self.raw):
+            raise ValueError('truncated')
+        (value,) = struct.unpack_from(self.order + 'I', self.raw, self.at)
+        self.at += 4
+        return value
+
+    def string(self) -> str:
+        size = self.uint32()  # with the terminating NUL
+        end = self.at + size
+        if size == 0 or end > len(self.raw) or self.raw[end - 1] != 0:
+            raise ValueError('bad string')
+        text = self.raw[self.at:end - 1].decode('utf-8')
+        self.at = end
+        return text
+
+    def doubles(self) -> np.ndarray:
+        count = self.uint32()
+        if count:
+            self._align(8)
+        end = self.at + 8 * count
+        if end > len(self.raw):
+            raise ValueError('truncated')
+        values = np.frombuffer(self.raw, self.order + 'f8', count, self.at).astype(float)
+        self.at = end
+        return values
+
+
+def parse_reference(raw: bytes) -> tuple[list[str], list[FirstPoint]] | None:
+    """
+    Return ``(joint_names, [points[0]])`` (``[]`` without points) or None.
+
+    None: not plain CDR, too many names to decode here, or malformed (rclpy decides).
+    """
+    order = {_CDR_LE: '<', _CDR_BE: '>'}.get(bytes(raw[:2]))
+    if order is None or len(raw) < 4:
+        return None
+    r = _Reader(raw, order)
+    try:
+        r.uint32()  # header.stamp.sec
+        r.uint32()  # header.stamp.nanosec
+        r.string()  # header.frame_id
+        count = r.uint32()
+        if count > MAX_NAMES_HERE:
+            return None
+        names = [r.string() for _ in range(count)]
+        if r.uint32() == 0:
+            return names, []
+        point = FirstPoint(r.doubles(), r.doubles(), r.doubles())
+        r.doubles()  # effort: read so that a truncated first point is caught
+    except (ValueError, UnicodeDecodeError):
+        return None
+    return names, [point]
