@@ -818,6 +818,7 @@ def test_fuzz_random_valid_and_malformed_inputs_and_parameter_sets():
     flat = flatten(load_params_file(CONFIG_DIR / 'planar_rr.yaml'))
     model = RobotModel.from_parameters(nest(flat))
     expected = {}  # stamp -> (tau, G) for valid messages
+    unanchored = {}  # the same for the stamp_backwards ones
     sent = {'joint_states': 0, 'desired_accelerations': 0, 'reference': 0, 'contact_wrench': 0}
     sent_bad: dict[str, int] = {}
     stamp = [1000.0]
@@ -873,6 +874,12 @@ def test_fuzz_random_valid_and_malformed_inputs_and_parameter_sets():
             old[0] += 0.001
             st = old[0]  # older than every accepted stamp
             bad('joint_states.stamp_backwards')
+            # accepted only when no accepted stamp is fresh to compare with (none yet, or
+            # the queue dropped them): then it must be answered like a valid one
+            unanchored[round(st, 6)] = (
+                dynamics.inverse_dynamics(model, q, qd, [0.0, 0.0]),
+                dynamics.gravity_torques(model, q),
+            )
         return joint_state(names, pos, vel, st)
 
     def random_other():
@@ -974,11 +981,12 @@ def test_fuzz_random_valid_and_malformed_inputs_and_parameter_sets():
         assert len(ffs) > 0.5 * len(expected)
         for m in ffs:
             key = round(stamp_of(m), 6)
-            assert key in expected, f'output for a malformed input (stamp {key})'
+            want = expected.get(key, unanchored.get(key))
+            assert want is not None, f'output for a malformed input (stamp {key})'
             assert np.isfinite(m.effort).all()
-            np.testing.assert_allclose(m.effort, expected[key][0], rtol=0, atol=1e-10)
+            np.testing.assert_allclose(m.effort, want[0], rtol=0, atol=1e-10)
             if key in grs:
-                np.testing.assert_allclose(grs[key].effort, expected[key][1], rtol=0, atol=1e-10)
+                np.testing.assert_allclose(grs[key].effort, want[1], rtol=0, atol=1e-10)
         for t in ('effort_command', 'mass_matrix'):
             assert all(np.isfinite(m.data).all() for m in probe.received[topic(t)])
         # every received message was rejected (counted by reason) or produced one output
@@ -1012,13 +1020,16 @@ def test_fuzz_random_valid_and_malformed_inputs_and_parameter_sets():
             f'{rejected_sets} rejected'
         )
         assert int(inp['joint_states.received']) == js_rejected + int(inp['outputs.total'])
+        keys = {round(stamp_of(m), 6) for m in ffs}
+        answered = {'joint_states.stamp_backwards': len(keys & unanchored.keys())}
         for reason, count in rejected.items():
             assert reason in sent_bad and count <= sent_bad[reason], (reason, count, sent_bad)
         for t in sent:
             if int(inp[f'{t}.received']) == sent[t]:  # nothing lost on the way: exact counts
                 for reason, n in sent_bad.items():
                     if reason.startswith(t + '.'):
-                        assert rejected.get(reason, 0) == n, (reason, rejected.get(reason, 0), n)
+                        got = rejected.get(reason, 0) + answered.get(reason, 0)
+                        assert got == n, (reason, rejected.get(reason, 0), n)
         assert accepted_sets and rejected_sets
     finally:
         probe.close()
