@@ -41,6 +41,7 @@ from .inputs import stamp_ok
 from .inputs import validate_accelerations
 from .inputs import validate_reference
 from .inputs import validate_wrench
+from .reference_cdr import reference_of
 from .settings import check_parameter
 from .settings import check_parameters
 from .settings import closest_parameter
@@ -274,6 +275,11 @@ class InverseDynamicsLogic:
             return
         a = self._guard(validate_accelerations, data, self.model.dof)
         self.accel = (a, now)
+
+    def on_serialized_reference(self, raw: bytes, deserialize, now: float) -> None:
+        """Take a serialized JointTrajectory (:func:`~.reference_cdr.reference_of`)."""
+        names, points = self._guard(reference_of, raw, deserialize)
+        self.on_reference(names, points, now)
 
     def on_reference(self, joint_names, points, now: float) -> None:
         self.rates['reference'].tick()

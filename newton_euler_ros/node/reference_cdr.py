@@ -13,9 +13,13 @@ whole message as before.
 from __future__ import annotations
 
 import struct
+from typing import Callable
 from typing import NamedTuple
 
 import numpy as np
+
+from .inputs import Rejected
+from .report import clip
 
 #: encapsulation identifiers of plain CDR (XCDR1), big and little endian
 _CDR_BE, _CDR_LE = b'\x00\x00', b'\x00\x01'
@@ -94,3 +98,20 @@ def parse_reference(raw: bytes) -> tuple[list[str], list[FirstPoint]] | None:
     except (ValueError, UnicodeDecodeError):
         return None
     return names, [point]
+
+
+def reference_of(raw: bytes, deserialize: Callable[[bytes], object]) -> tuple:
+    """
+    Return ``(joint_names, points)`` of serialized ``raw`` (points: at least the first).
+
+    ``deserialize`` (rclpy's, for a JointTrajectory) where :func:`parse_reference` cannot;
+    bytes it refuses too raise ``Rejected('reference.malformed')``.
+    """
+    parsed = parse_reference(raw)
+    if parsed is not None:
+        return parsed
+    try:
+        msg = deserialize(raw)
+    except Exception as exc:  # noqa: BLE001 - rclpy raises several types for bad bytes
+        raise Rejected('reference.malformed', clip(f'{len(raw)} bytes: {exc}')) from None
+    return msg.joint_names, msg.points

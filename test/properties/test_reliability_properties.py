@@ -460,12 +460,20 @@ def test_non_finite_where_the_model_needs_it_always_rejected(c, data):
 
 
 # -- NaN in effort: through the node's real message adapter (InverseDynamicsCore)
+def _refuse(raw: bytes):
+    raise ValueError('not a JointTrajectory')  # as rclpy's deserialization of bad bytes
+
+
 class _Pub:
 
-    def __init__(self, box, topic):
-        self.box, self.topic = box, topic
+    def __init__(self, box, topic, msg_type):
+        self.box, self.topic, self.msg_type = box, topic, msg_type
 
     def publish(self, msg):
+        if isinstance(msg, bytes):  # published serialized, as rclpy takes it
+            from rclpy.serialization import deserialize_message
+
+            msg = deserialize_message(msg, self.msg_type)
         self.box.append((self.topic, msg))
 
 
@@ -525,7 +533,7 @@ class FakeNode:
         return object()
 
     def create_publisher(self, msg_type, topic, qos, event_callbacks=None):
-        return _Pub(self.published, topic)
+        return _Pub(self.published, topic, msg_type)
 
     def create_timer(self, period, cb):
         return object()
@@ -646,6 +654,10 @@ def test_every_rejection_reason_happens_and_is_counted():
         (lambda: logic.on_reference(['joint1'], [P([0])], 0.1), 'reference.missing_joints'),
         (lambda: logic.on_reference(J, [P([0, 0], [0])], 0.1), 'reference.length_mismatch'),
         (lambda: logic.on_reference(J, [P([0, 0], [], [0, NAN])], 0.1), 'reference.non_finite'),
+        (
+            lambda: logic.on_serialized_reference(b'\x00\x01\x00\x00\xff', _refuse, 0.1),
+            'reference.malformed',
+        ),
         (
             lambda: logic.on_wrench((NAN, 0, 0), (0, 0, 0), '', 3.0, 0.1),
             'contact_wrench.non_finite',

@@ -211,7 +211,7 @@ def test_estimate_payload_sets_the_parameters_or_refuses_with_a_reason():
 
 def test_serialized_outputs_deserialize_to_the_messages():
     """The templates ~/external_torque and ~/external_wrench are published from."""
-    from newton_euler_ros.node.ros.effort_io import torque_template
+    from newton_euler_ros.node.ros.serialized import joint_state_template as torque_template
     from newton_euler_ros.node.ros.effort_io import wrench_template
     from rclpy.serialization import deserialize_message
 
@@ -232,3 +232,33 @@ def test_serialized_outputs_deserialize_to_the_messages():
     assert (ws.header.stamp.sec, ws.header.stamp.nanosec, ws.header.frame_id) == (7, 8, 'my_tool')
     f, n = ws.wrench.force, ws.wrench.torque
     assert (f.x, f.y, f.z, n.x, n.y, n.z) == (1.0, 2.0, 3.0, -4.0, -5.0, -6.5)
+
+
+def test_serialized_node_outputs_deserialize_to_the_messages():
+    """The templates ~/feedforward, ~/effort_command and ~/mass_matrix are published from."""
+    from newton_euler_ros.node.ros.serialized import array_template
+    from newton_euler_ros.node.ros.serialized import joint_state_template
+    from rclpy.serialization import deserialize_message
+    from std_msgs.msg import Float64MultiArray
+
+    names = [f'joint_{k}' for k in range(9)]  # 81 mass-matrix entries
+    tau = np.linspace(-30.0, 40.0, 9)
+    ff = joint_state_template(names)
+    ff.write('stamp', 1_700_000_000, 123)
+    ff.write_array('values', tau)
+    js = deserialize_message(ff.serialized(), JointState)
+    assert list(js.name) == names and list(js.effort) == list(tau)
+    assert (js.header.stamp.sec, js.header.stamp.nanosec) == (1_700_000_000, 123)
+    m = np.arange(81.0).reshape(9, 9) - 7.5
+    mm = array_template(81, rows=9)
+    mm.write_array('values', m.reshape(-1))
+    msg = deserialize_message(mm.serialized(), Float64MultiArray)
+    assert [(d.label, d.size, d.stride) for d in msg.layout.dim] == [
+        ('rows', 9, 81),
+        ('cols', 9, 9),
+    ]
+    np.testing.assert_array_equal(np.reshape(msg.data, (9, 9)), m)
+    cmd = array_template(3)
+    cmd.write_array('values', tau[:3])
+    msg = deserialize_message(cmd.serialized(), Float64MultiArray)
+    assert list(msg.data) == list(tau[:3]) and not msg.layout.dim

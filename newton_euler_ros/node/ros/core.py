@@ -40,6 +40,8 @@ from .entities import publisher
 from .entities import subscription
 from .hot_path import HotPath
 from .hot_path import SameNode
+from .serialized import array_template
+from .serialized import joint_state_template
 from ..config_checks import params_file_warnings
 from ..config_checks import params_files
 from ..config_checks import unknown_parameter_warnings
@@ -48,7 +50,6 @@ from ..inputs import Rejected
 from ..logic import InverseDynamicsLogic
 from ..memory import large
 from ..memory import release_free_memory
-from ..reference_cdr import parse_reference
 from ..report import clip
 from ..report import clip_items
 from ..report import ITEM_CHARS
@@ -149,6 +150,10 @@ def _joint_state(stamp, names: list, effort) -> JointState:
     return js
 
 
+def _deserialize_reference(raw: bytes) -> JointTrajectory:
+    return deserialize_message(raw, JointTrajectory)
+
+
 def _mass_matrix_msg(n: int, data) -> Float64MultiArray:
     msg = Float64MultiArray()
     msg.layout.dim = [
@@ -178,6 +183,7 @@ class InverseDynamicsCore:
         self._stale_timer = None
         self._joint_state_sub = None
         self._description_sub = None
+        self._templates = (None, None)  # (model joints and command length, templates)
         #: callbacks run on two threads (see hot_path): one at a time, never mid-change
         self.lock = threading.RLock()
         self.hot = HotPath(node) if isinstance(node, Node) else SameNode(node)
@@ -602,25 +608,11 @@ class InverseDynamicsCore:
 
     def _on_reference(self, raw: bytes) -> None:
         now = time.monotonic()
+        self.trim_pending |= large(len(raw) // 100)  # deserialized when 4096+ names
         try:
-            names, points = self._reference_of(raw)
-            self.logic.on_reference(names, points, now)
+            self.logic.on_serialized_reference(raw, _deserialize_reference, now)
         except Rejected as exc:
             self._rejected(exc, now)
-
-    def _reference_of(self, raw: bytes) -> tuple:
-        """``(joint_names, points)`` of a serialized JointTrajectory (points: the first only)."""
-        parsed = parse_reference(raw)
-        if parsed is not None:
-            return parsed
-        try:  # another encoding or 4096+ names: rclpy deserializes all of it, as before
-            msg = deserialize_message(raw, JointTrajectory)
-        except Exception as exc:  # noqa: BLE001 - rclpy raises several types for bad bytes
-            exc = Rejected('reference.malformed', clip(f'{len(raw)} bytes: {exc}'))
-            self.logic.reject(exc)
-            raise exc from None
-        self.trim_pending |= large(len(msg.points), len(msg.joint_names))
-        return msg.joint_names, msg.points
 
     def _on_wrench(self, msg: WrenchStamped) -> None:
         now = time.monotonic()
@@ -705,15 +697,55 @@ class InverseDynamicsCore:
                 self.log.warning(text + more)
 
     # ------------------------------------------------------------------ outputs
+    def _output_templates(self, names, n_command: int) -> dict | None:
+        """The serialized outputs of the running model (:mod:`.serialized`; None: messages)."""
+        key = (tuple(names), n_command)
+        if self._templates[0] != key:
+            n = len(names)
+            try:
+                templates = {
+                    'feedforward': joint_state_template(names),
+                    'gravity': joint_state_template(names),
+                    'effort_command': array_template(n_command),
+                    'mass_matrix': array_template(n * n, rows=n),
+                }
+            except ValueError:
+                templates = None
+            self._templates = (key, templates)
+        return self._templates[1]
+
     def _publish(self, out, stamp) -> None:
         st = self.logic.settings
-        names = list(self.logic.merger.names)  # the model's joint names
-        tau = out.tau.tolist()
+        names = self.logic.merger.names  # the model's joint names
+        command = self.logic.command(out.tau)
+        templates = self._output_templates(names, len(command))
+        if templates is None:
+            self._publish_messages(out, stamp, list(names), command)
+            return
+        stamp = (stamp.sec, stamp.nanosec)
         if st.publish_feedforward:
-            self._pubs['feedforward'].publish(_joint_state(stamp, names, tau))
+            self._send('feedforward', templates, out.tau, stamp)
         if st.publish_effort_command:
-            command = self.logic.command(out.tau).tolist()
-            self._pubs['effort_command'].publish(Float64MultiArray(data=command))
+            self._send('effort_command', templates, command)
+            self.gate.commanded()
+        if st.publish_gravity_compensation:
+            self._send('gravity', templates, out.gravity, stamp)
+        if st.publish_mass_matrix and out.mass_matrix is not None:
+            self._send('mass_matrix', templates, out.mass_matrix.reshape(-1))
+
+    def _send(self, key: str, templates: dict, values, stamp=None) -> None:
+        template = templates[key]
+        if stamp is not None:
+            template.write('stamp', *stamp)
+        template.write_array('values', values)
+        self._pubs[key].publish(template.serialized())
+
+    def _publish_messages(self, out, stamp, names: list, command) -> None:
+        st = self.logic.settings
+        if st.publish_feedforward:
+            self._pubs['feedforward'].publish(_joint_state(stamp, names, out.tau.tolist()))
+        if st.publish_effort_command:
+            self._pubs['effort_command'].publish(Float64MultiArray(data=command.tolist()))
             self.gate.commanded()
         if st.publish_gravity_compensation:
             self._pubs['gravity'].publish(_joint_state(stamp, names, out.gravity.tolist()))

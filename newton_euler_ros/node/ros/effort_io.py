@@ -8,7 +8,7 @@ through the node's own parameter path (one atomic set: validated, swapped as one
 on ``/parameter_events``).
 
 The three messages go out per joint state with effort, so they are published serialized
-(:class:`SerializedTemplate`): the message of the current model and contact frame is
+(:mod:`.serialized`): the message of the current model and contact frame is
 serialized once, and per estimate only its stamp and numbers are overwritten in the bytes.
 The three publishes cost 26.6 us as messages (building them is most of it) and about 5 us
 this way (measured in one process; the rmw's serialization of the same message is used, so
@@ -16,8 +16,6 @@ subscribers receive exactly the message they would otherwise).
 """
 
 from __future__ import annotations
-
-import struct
 
 from geometry_msgs.msg import WrenchStamped
 from rclpy.parameter import Parameter
@@ -27,70 +25,27 @@ from std_msgs.msg import Bool
 from std_srvs.srv import Trigger
 
 from .entities import publisher
+from .serialized import joint_state_template
+from .serialized import placeholders
+from .serialized import SerializedTemplate
+from .serialized import STAMP_FIELD
+from .serialized import stamped
 from ..effort import payload_parameters
 from ..report import clip
 from ...identification.payload import PayloadError
 
-__all__ = ['EffortIO', 'SerializedTemplate']
-
-#: placeholder values the templates are serialized with, found again in the bytes
-_STAMP = (0x5EED1234, 0x0BADF00D)
-_FLOATS = tuple(1.0e-300 * (1.0 + 0.1234567 * k) for k in range(64))
-
-
-class SerializedTemplate:
-    """
-    A serialized message whose fixed-size fields are overwritten in place.
-
-    ``fields``: name -> ``(struct format, placeholder values)``; the prototype message carries
-    the placeholders, whose bytes must occur exactly once in its serialization (little-endian
-    CDR). ``ValueError`` otherwise: the caller publishes messages then.
-    """
-
-    def __init__(self, prototype, fields: dict):
-        raw = serialize_message(prototype)
-        if raw[:2] != b'\x00\x01':  # CDR little endian encapsulation
-            raise ValueError('not little-endian CDR')
-        self._buffer = bytearray(raw)
-        self._fields = {}
-        for name, (fmt, values) in fields.items():
-            packer = struct.Struct('<' + fmt)
-            key = packer.pack(*values)
-            at = raw.find(key)
-            if at < 0 or raw.find(key, at + 1) >= 0:
-                raise ValueError(f'{name}: placeholder not found once')
-            self._fields[name] = (packer, at)
-
-    def write(self, name: str, *values) -> None:
-        packer, at = self._fields[name]
-        packer.pack_into(self._buffer, at, *values)
-
-    def serialized(self) -> bytes:
-        return bytes(self._buffer)
-
-
-def _stamped(msg):
-    msg.header.stamp.sec, msg.header.stamp.nanosec = _STAMP
-    return msg
-
-
-def torque_template(names) -> SerializedTemplate:
-    """``~/external_torque``: JointState with the model's joint names, effort = r."""
-    js = _stamped(JointState())
-    js.name = list(names)
-    js.effort = list(_FLOATS[: len(names)])
-    fmt = f'{len(names)}d'
-    return SerializedTemplate(js, {'stamp': ('iI', _STAMP), 'values': (fmt, js.effort)})
+__all__ = ['EffortIO', 'wrench_template']
 
 
 def wrench_template(frame_id: str) -> SerializedTemplate:
     """``~/external_wrench``: WrenchStamped in ``frame_id``, force then torque."""
-    ws = _stamped(WrenchStamped())
+    ws = stamped(WrenchStamped())
     ws.header.frame_id = frame_id
-    f, n = _FLOATS[:3], _FLOATS[3:6]
+    values = placeholders(6)
+    f, n = tuple(values[:3]), tuple(values[3:])
     ws.wrench.force.x, ws.wrench.force.y, ws.wrench.force.z = f
     ws.wrench.torque.x, ws.wrench.torque.y, ws.wrench.torque.z = n
-    return SerializedTemplate(ws, {'stamp': ('iI', _STAMP), 'values': ('6d', f + n)})
+    return SerializedTemplate(ws, {'stamp': STAMP_FIELD, 'values': ('6d', f + n)})
 
 
 class EffortIO:
@@ -125,7 +80,7 @@ class EffortIO:
         key = (logic.model.joint_names, logic.settings.effective_contact_frame)
         if self._templates[0] != key:
             try:
-                self._templates = (key, torque_template(key[0]), wrench_template(key[1]))
+                self._templates = (key, joint_state_template(key[0]), wrench_template(key[1]))
             except ValueError:
                 self._templates = (key, None, None)
         return self._templates[1], self._templates[2]
