@@ -698,7 +698,7 @@ class InverseDynamicsCore:
 
     # ------------------------------------------------------------------ outputs
     def _output_templates(self, names, n_command: int) -> dict | None:
-        """The serialized outputs of the running model (:mod:`.serialized`; None: messages)."""
+        """Return the serialized outputs of the model (:mod:`.serialized`; None: messages)."""
         key = (tuple(names), n_command)
         if self._templates[0] != key:
             n = len(names)

@@ -28,7 +28,7 @@ STAMP_FIELD = ('iI', _STAMP)
 
 
 def placeholders(n: int) -> list[float]:
-    """``n`` distinct subnormal-free doubles no real output takes (about 1e-300)."""
+    """Return ``n`` distinct doubles near 1e-300, a value no real output takes."""
     return [1.0e-300 * (1.0 + 0.1234567 * k) for k in range(n)]
 
 
@@ -75,7 +75,7 @@ def stamped(msg):
 
 
 def joint_state_template(names) -> SerializedTemplate:
-    """A JointState with ``names`` and ``effort`` only (fields ``stamp``, ``values``)."""
+    """Make a JointState of ``names`` and ``effort`` only (fields ``stamp``, ``values``)."""
     js = stamped(JointState())
     js.name = list(names)
     js.effort = placeholders(len(names))
@@ -85,7 +85,7 @@ def joint_state_template(names) -> SerializedTemplate:
 
 def array_template(count: int, rows: int | None = None) -> SerializedTemplate:
     """
-    A Float64MultiArray of ``count`` values (field ``values``).
+    Make a Float64MultiArray of ``count`` values (field ``values``).
 
     With ``rows``: the row-major layout of a ``rows`` x ``count // rows`` matrix (the mass
     matrix), as ``rows`` / ``cols`` dimensions.
