@@ -139,9 +139,9 @@ def _csv_columns(header: list[str], joints: tuple, where: str) -> dict:
     return columns
 
 
-def _data_lines(fh) -> Iterator[tuple[int, str]]:
+def _data_lines(fh, first: int = 1) -> Iterator[tuple[int, str]]:
     """(line number, text) of the lines that are neither blank nor ``#`` comments."""
-    for number, line in enumerate(fh, start=1):
+    for number, line in enumerate(fh, start=first):
         if line.strip() and not line.lstrip().startswith('#'):
             yield number, line
 

@@ -1,10 +1,11 @@
 """
 Identification from recordings of any length: chunks → normal equations, reduced by ``+``.
 
-:func:`reduce_recordings` reads CSV files and bags (:mod:`.sources`) in chunks, extends each
-chunk by the samples its filter needs (:func:`.sources.windows`), prepares it (derivatives
-when the data have none), splits it at the recording's validation time and reduces both parts
-to :class:`~newton_euler_ros.identification.normal.NormalEquations`; the chunks' reductions
+:func:`reduce_recordings` reads CSV files and bags (:mod:`.sources`) in chunks, extends
+each chunk by the samples its filter needs (:func:`.sources.windows`; a CSV file is split
+into byte ranges that the process reducing each one reads itself, :mod:`.csv_ranges`),
+prepares it (derivatives when the data have none), splits it at the recording's validation
+time and reduces both parts to :class:`~newton_euler_ros.identification.normal.NormalEquations`; the chunks' reductions
 are added in order (:func:`.mapreduce.map_reduce`: this process, local worker processes or a
 Dask cluster). Memory: O(n·r²) for the sums plus a few chunks, whatever the length of the
 data. The held-out part of a recording is its last ``validate`` fraction in time.
@@ -22,6 +23,8 @@ import numpy as np
 
 from . import sources
 from .base import BaseParameters
+from .csv_ranges import csv_ranges
+from .csv_ranges import CsvRange
 from .mapreduce import map_reduce
 from .normal import normal_equations
 from .normal import NormalEquations
@@ -120,9 +123,14 @@ def _halo(first: sources.SampleChunk, cutoff) -> int:
     return HALO_EDGES * edge_samples(rate, DEFAULT_CUTOFF if cutoff is None else cutoff)
 
 
+def _read(window) -> sources.SampleChunk:
+    """Return the window itself, or the window of a CSV range read now (in the worker)."""
+    return window.read() if isinstance(window, CsvRange) else window
+
+
 def _reduce_window(setup: _Setup, task) -> Reduction:
     window, split = task
-    samples = _samples(setup, window)
+    samples = _samples(setup, _read(window))
     held = samples.t >= split
     model, base = setup.model, setup.base
 
@@ -146,23 +154,43 @@ def recording(path, joint_names, *, validate: float, topic: str) -> Recording:
 def _tasks(
     recordings: Sequence[Recording], joint_names, *, topic, chunk_size, cutoff, stats, progress
 ):
-    """``(window, split time)`` of every chunk of every recording, in order."""
+    """
+    ``(window or CSV range, split time)`` of every chunk of every recording, in order.
+
+    A CSV file is read here only to find its ranges (:mod:`.csv_ranges`): whoever reduces a
+    range reads it.
+    """
     spans = [max(r.last - r.first, 0.0) for r in recordings]
     before, samples_before = 0.0, 0
     for rec, span in zip(recordings, spans):
-        chunks = sources.data_chunks(
-            rec.path, joint_names, topic=topic, chunk_size=chunk_size, stats=stats.get(rec.path)
-        )
-        first = next(chunks)
-        halo = _halo(first, cutoff)
-        for window in sources.windows(_chained(first, chunks), halo):
+        for window in _windows(rec, joint_names, topic, chunk_size, cutoff, stats):
             yield window, rec.split
             if progress is not None:
-                read = before + min(span, float(window.t[-1]) - rec.first)
+                read = before + min(span, _read_span(window, rec, span))
                 samples = samples_before + window.start + len(window)
                 progress(read / sum(spans) if sum(spans) > 0.0 else 1.0, samples)
         before += span
         samples_before += window.start + len(window)
+
+
+def _windows(rec: Recording, joint_names, topic, chunk_size, cutoff, stats):
+    """Return the windows of a bag, the ranges of a CSV file (the first chunk gives the halo)."""
+    chunks = sources.data_chunks(
+        rec.path, joint_names, topic=topic, chunk_size=chunk_size, stats=stats.get(rec.path)
+    )
+    first = next(chunks)
+    halo = _halo(first, cutoff)
+    if sources.is_bag(rec.path):
+        return sources.windows(_chained(first, chunks), halo)
+    chunks.close()
+    return csv_ranges(rec.path, joint_names, chunk_size=chunk_size, halo=halo)
+
+
+def _read_span(window, rec: Recording, span: float) -> float:
+    """Seconds of the recording read up to the end of ``window`` (for a range: by bytes)."""
+    if isinstance(window, CsvRange):
+        return window.fraction * span
+    return float(window.t[-1]) - rec.first
 
 
 def _chained(first, rest):
@@ -267,7 +295,8 @@ def held_out_prediction(
         progress=None,
     )
     parts, seen = [], 0
-    for window, split in tasks:
+    for task, split in tasks:
+        window = _read(task)
         if window.t[-1] < split:
             continue
         samples = _samples(setup, window)

@@ -182,6 +182,72 @@ def test_windows_give_every_chunk_its_neighbours(size, halo):
     np.testing.assert_allclose(np.concatenate(parts), moving_sum(x), rtol=0, atol=1e-12)
 
 
+# ---------------------------------------------------------------------------- CSV ranges
+def _layout_csv(path, rows, *, comments, trailing_newline):
+    """
+    Write ``rows`` samples of two joints as CSV, optionally with comments and blank lines.
+
+    Return the samples ``(t, q, effort)``.
+    """
+    t = np.arange(1, rows + 1) / 1000.0
+    q = np.column_stack([np.sin(7.0 * t), np.cos(3.0 * t)])
+    effort = np.column_stack([np.cos(5.0 * t), t * t])
+    lines = ['# recorded by a test', '', 't,q_joint1,q_joint2,effort_joint1,effort_joint2']
+    for k in range(rows):
+        if comments and k % 97 == 13:
+            lines += ['# a comment inside the data', '   ', '']
+        lines.append(','.join(f'{v:.17g}' for v in (t[k], *q[k], *effort[k])))
+    text = '\n'.join(lines) + ('\n' if trailing_newline else '')
+    path.write_text(text)
+    return t, q, effort
+
+
+@pytest.mark.parametrize('rows', [1, 499, 500, 1001, 1234])
+@pytest.mark.parametrize('comments', [False, True])
+@pytest.mark.parametrize('trailing_newline', [True, False])
+@pytest.mark.parametrize('halo', [0, 120])
+def test_csv_ranges_are_the_windows_of_the_csv_chunks(
+    tmp_path, rows, comments, trailing_newline, halo
+):
+    """
+    Check that each CSV range reads the window the one-process reader makes.
+
+    The ranges of a file read in another process each (a header, comments and blank lines
+    in the data, a row count not divisible by the chunk size, with and without a final
+    newline) hold every row once, in order, and equal the windows of ``csv_chunks``.
+    """
+    from newton_euler_ros.identification.csv_ranges import csv_ranges
+
+    path = tmp_path / 'd.csv'
+    t, q, effort = _layout_csv(path, rows, comments=comments, trailing_newline=trailing_newline)
+    names = ['joint1', 'joint2']
+    ranges = list(csv_ranges(path, names, chunk_size=250, halo=halo))
+    expected = list(sources.windows(sources.csv_chunks(path, names, chunk_size=250), halo))
+    assert len(ranges) == len(expected)
+    got = [r.read() for r in ranges]
+    for a, b in zip(got, expected):
+        assert (a.start, a.own, len(a)) == (b.start, b.own, len(b))
+        for k in COLUMNS:
+            x, y = getattr(a, k), getattr(b, k)
+            assert x is None if y is None else np.array_equal(x, y)
+    own = np.concatenate([g.t if g.own is None else g.t[g.own] for g in got])
+    np.testing.assert_array_equal(own, t)  # every row once, exactly as written
+    assert sum(r.count for r in ranges) == rows and ranges[-1].fraction == 1.0
+
+
+def test_csv_range_reports_the_line_of_a_time_step_back(tmp_path):
+    from newton_euler_ros.identification.csv_ranges import csv_ranges
+
+    path = tmp_path / 'd.csv'
+    rows = ['t,q_a,effort_a'] + [f'{0.001 * k:.3f},0,0' for k in range(1, 601)]
+    rows[301] = '0.1,0,0'  # line 302: the first row of the second range goes back in time
+    path.write_text('\n'.join(rows) + '\n')
+    first, second = csv_ranges(path, ['a'], chunk_size=300, halo=0)
+    first.read()
+    with pytest.raises(sources.SourceError, match='line 302: time 0.1 is not after'):
+        second.read()
+
+
 # ---------------------------------------------------------------------------- params file
 def _changed(model, seed=0):
     """``model`` with other inertias, armature and friction (what an identification returns)."""
@@ -300,6 +366,37 @@ def test_two_workers_and_dask_equal_this_process(tmp_path, panda_setup):
             for name in ('gram', 'moment', 'target_sq'):
                 x, y = getattr(a, name), getattr(b, name)
                 np.testing.assert_allclose(y, x, rtol=0, atol=1e-12 * np.abs(x).max())
+
+
+@pytest.mark.parametrize('derivatives', [True, False])
+def test_two_workers_identify_what_one_worker_does(tmp_path, panda_setup, derivatives):
+    """
+    Check that two workers, each reading its own share of the CSV, identify what one does.
+
+    With the derivatives in the file (no filter) and without them (filtered and
+    differentiated window by window, each range with its neighbours' rows): the same normal
+    equations up to round-off and the same identified parameters.
+    """
+    pytest.importorskip('scipy')
+    from newton_euler_ros.identification import identify_from_normal_equations
+    from newton_euler_ros.identification.streaming import reduce_recordings
+
+    prior, base = panda_setup
+    truth = write_simulated_csv(tmp_path / 'd.csv', prior, derivatives=derivatives)
+    kw = {'validate': 0.2, 'chunk_size': 700, 'cutoff': None if derivatives else 15.0}
+    one, _, _ = reduce_recordings(prior, base, [tmp_path / 'd.csv'], workers=1, **kw)
+    two, _, _ = reduce_recordings(prior, base, [tmp_path / 'd.csv'], workers=2, **kw)
+    edge = 0 if derivatives else 134  # 2 periods of the 15 Hz cutoff at 1 kHz, each end
+    assert one.count == two.count == 3000 - 2 * edge
+    for part in ('fit', 'held_out'):
+        a, b = getattr(one, part), getattr(two, part)
+        for name in ('gram', 'moment', 'target_sq', 'weight_sum'):
+            np.testing.assert_allclose(getattr(b, name), getattr(a, name), rtol=1e-12, atol=0)
+    results = [
+        identify_from_normal_equations(prior, r.fit, base, method='wls') for r in (one, two)
+    ]
+    np.testing.assert_allclose(results[1].base, results[0].base, rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(results[0].base, base.of(truth), rtol=0.05, atol=0.05)
 
 
 @pytest.mark.parametrize('storage', ['sqlite3', 'mcap'])
