@@ -5,8 +5,9 @@ Identification from recordings of any length: chunks → normal equations, reduc
 each chunk by the samples its filter needs (:func:`.sources.windows`; a CSV file is split
 into byte ranges that the process reducing each one reads itself, :mod:`.csv_ranges`),
 prepares it (derivatives when the data have none), splits it at the recording's validation
-time and reduces both parts to :class:`~newton_euler_ros.identification.normal.NormalEquations`; the chunks' reductions
-are added in order (:func:`.mapreduce.map_reduce`: this process, local worker processes or a
+time and reduces both parts to
+:class:`~newton_euler_ros.identification.normal.NormalEquations`; the chunks' reductions are
+added in order (:func:`.mapreduce.map_reduce`: this process, local worker processes or a
 Dask cluster). Memory: O(n·r²) for the sums plus a few chunks, whatever the length of the
 data. The held-out part of a recording is its last ``validate`` fraction in time.
 """
