@@ -458,9 +458,12 @@ def _identified(args, prior):
     from .identification import identify_from_normal_equations
     from .identification import streaming
     from .identification.mapreduce import MapReduceError
+    from .identification.mapreduce import start_workers
     from .identification.sources import SourceError
 
     progress = None if args.quiet else streaming.progress_printer('identify: reading')
+    if args.workers > 0 and args.scheduler is None:
+        start_workers()  # warms up while this process computes the base parameters
     try:
         base = base_parameters(
             prior, friction=not args.no_friction, armature=not args.no_armature

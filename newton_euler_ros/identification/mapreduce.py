@@ -11,7 +11,9 @@ memory stays bounded by the chunk size whatever the length of the data.
 
 * ``workers=0`` (default): in this process, no pool.
 * ``workers=N``: a :class:`concurrent.futures.ProcessPoolExecutor` of N processes on this
-  machine (started fresh, ``spawn``, with one BLAS thread each); this process reads.
+  machine, with one BLAS thread each, forked from a server process that imported the
+  library and loaded its compiled kernels once (:func:`start_workers`; ``spawn`` where there
+  is no forkserver). Each chunk is read where it is reduced when it can be (CSV ranges).
 * ``scheduler='tcp://host:8786'`` (or a ``distributed.Client``): the same map-reduce on a Dask
   cluster (optional extra ``dask``: ``dask.distributed``); the chunks are read here and sent
   to the cluster, ``state`` is scattered to every worker once.
@@ -23,10 +25,11 @@ import collections
 from concurrent.futures import ProcessPoolExecutor
 import contextlib
 import multiprocessing
+from multiprocessing import forkserver
 import os
 from typing import Any, Callable, Iterable
 
-__all__ = ['map_reduce', 'MapReduceError']
+__all__ = ['map_reduce', 'MapReduceError', 'start_workers']
 
 #: the state of a local worker process, set once by the pool initializer
 _WORKER_STATE: list = []
@@ -34,6 +37,10 @@ _WORKER_STATE: list = []
 #: core in each, 1 h of Panda data took 222 s of CPU with 2 workers against 156 s with one
 #: process, for the same wall time (OpenBLAS threads competing for the two cores)
 ONE_BLAS_THREAD = {'OPENBLAS_NUM_THREADS': '1', 'OMP_NUM_THREADS': '1', 'MKL_NUM_THREADS': '1'}
+
+
+#: imported once by the forkserver, so that every worker forked from it starts warm
+_WARM_MODULE = 'newton_euler_ros.identification._worker_warmup'
 
 
 class MapReduceError(RuntimeError):
@@ -130,9 +137,9 @@ def map_reduce(
             return _ordered_sum(submit, chunks, in_flight, progress)
     if workers == 0:
         return _ordered_sum(lambda c: _Immediate(function(state, c)), chunks, 1, progress)
-    spawn = multiprocessing.get_context('spawn')  # fresh processes read the thread settings
+    context = start_workers()
     with _environment(ONE_BLAS_THREAD), ProcessPoolExecutor(
-        workers, mp_context=spawn, initializer=_set_worker_state, initargs=(state,)
+        workers, mp_context=context, initializer=_set_worker_state, initargs=(state,)
     ) as pool:
         return _ordered_sum(
             lambda c: pool.submit(_call_with_worker_state, function, c),
@@ -140,6 +147,26 @@ def map_reduce(
             2 * workers,
             progress,
         )
+
+
+def start_workers():
+    """
+    Start the process that local workers are forked from, if it is not running yet.
+
+    A fresh process (so it reads :data:`ONE_BLAS_THREAD`) that imports the library and loads
+    the reduction's compiled kernels once, while this process goes on: call it early (the
+    command does, before it computes the base parameters). Forked from it, a worker starts
+    its first chunk at once instead of 1.3 s later (0.85 s of it numba's cache), and a cold
+    cache is compiled once, not by every worker. Returns the multiprocessing context to
+    start workers with (``spawn`` where there is no forkserver).
+    """
+    if 'forkserver' not in multiprocessing.get_all_start_methods():
+        return multiprocessing.get_context('spawn')  # fresh processes read the thread settings
+    context = multiprocessing.get_context('forkserver')
+    context.set_forkserver_preload([_WARM_MODULE])
+    with _environment(ONE_BLAS_THREAD):
+        forkserver.ensure_running()
+    return context
 
 
 @contextlib.contextmanager
