@@ -1225,12 +1225,12 @@ def section_workers(rep: Report, samples: int):
         f'{samples:,} samples of 1 kHz data ({samples / 3.6e6:.2f} h; written in '
         f"{info['written']:.0f} s by `benchmarks/identify_scale.py`, which also runs the 1 h "
         f'case), wall time of the whole command in alternating runs ({runs}); the ratio of '
-        f'the best of each: {r:.2f}x (target >= {WORKERS_TARGET:g}x). The command reads and '
-        'parses the CSV in its own process while its workers compute the regressor and the '
-        'normal equations of each chunk; reading and parsing alone (`sources.data_chunks`, '
-        f"this process) took {info['read']:.1f} s, a bound on the wall time whatever the "
-        'number of workers, on top of the fixed costs (imports, starting the workers, the base '
-        'parameters, the final solve).',
+        f'the best of each: {r:.2f}x (target >= {WORKERS_TARGET:g}x). The command only scans '
+        'the CSV for where its chunks start; each worker reads, parses and reduces its own '
+        'chunks, forked from a process that loaded the compiled kernels once. Reading and '
+        'parsing the whole file in one process (`sources.data_chunks`) took '
+        f"{info['read']:.1f} s, the share the workers now split; on top of both: the fixed "
+        'costs (imports, the base parameters, the final solve).',
         '',
     )
 

@@ -16,9 +16,11 @@ bag of the same samples still gives the same sums.
 
 from __future__ import annotations
 
+import collections
 import dataclasses
 from dataclasses import dataclass
 import io
+import itertools
 from typing import Iterator
 
 import numpy as np
@@ -213,14 +215,30 @@ def _row_starts(fh, offset: int, line: int) -> Iterator[tuple[np.ndarray, np.nda
         yield np.array([offset]), np.array([line])
 
 
-def _chunk_starts(fh, offset: int, line: int, chunk_size: int) -> tuple[list, int]:
-    """``(offset, line, index)`` of every ``chunk_size``-th data row, and the row count."""
-    marks, index = [], 0
+def _marks(fh, offset: int, line: int, chunk_size: int) -> Iterator[tuple]:
+    """
+    ``(offset, line, index)`` of every ``chunk_size``-th data row, as the scan finds them.
+
+    Then ``(file size, None, row count)``: the end.
+    """
+    index = 0
     for offsets, lines in _row_starts(fh, offset, line):
         for k in range((-index) % chunk_size, offsets.size, chunk_size):
-            marks.append((int(offsets[k]), int(lines[k]), index + k))
+            yield int(offsets[k]), int(lines[k]), index + k
         index += offsets.size
-    return marks, index
+    yield fh.seek(0, 2), None, index
+
+
+def _merged(marks: Iterator[tuple], halo: int) -> Iterator[tuple]:
+    """Return the marks with a last chunk shorter than ``halo`` joined to the one before."""
+    held, first = next(marks), True
+    for mark in marks:
+        if mark[1] is None and not first and mark[2] - held[2] < halo:
+            yield mark
+            return
+        yield held
+        held, first = mark, False
+    yield held
 
 
 def csv_ranges(path, joint_names, *, chunk_size: int, halo: int) -> Iterator[CsvRange]:
@@ -228,7 +246,8 @@ def csv_ranges(path, joint_names, *, chunk_size: int, halo: int) -> Iterator[Csv
     Yield the ranges of ``chunk_size`` rows of a CSV file (module docstring).
 
     As :func:`.sources.windows` makes them: a last range shorter than ``halo`` joins the one
-    before, and a ``chunk_size`` below ``halo`` is a :class:`ValueError`.
+    before, and a ``chunk_size`` below ``halo`` is a :class:`ValueError`. Lazily: the first
+    ranges are reduced while the scan goes on.
     """
     where, joints, chunk_size = str(path), tuple(joint_names), max(1, int(chunk_size))
     try:
@@ -239,32 +258,34 @@ def csv_ranges(path, joint_names, *, chunk_size: int, halo: int) -> Iterator[Csv
         header, offset, number = _header(fh, where)
         columns = _csv_columns(header, joints, where)
         size = fh.seek(0, 2)
-        marks, total = _chunk_starts(fh, offset, number + 1, chunk_size)
-    if not marks:
-        raise SourceError(f'{where}: no data rows after the header')
-    if len(marks) > 1 and total - marks[-1][2] < halo:
-        marks.pop()  # the short last chunk joins the one before
-    if halo > 0 and len(marks) > 1 and chunk_size < halo:
-        raise ValueError(
-            f'windows: a chunk of {chunk_size} samples; every chunk but the last needs at '
-            f'least the halo ({halo} samples)'
-        )
-    bounds = [m[0] for m in marks] + [size]
-    for k, (begin, line, start) in enumerate(marks):
-        nxt = k + 1 < len(marks)
-        yield CsvRange(
-            where,
-            columns,
-            len(header),
-            len(joints),
-            begin,
-            bounds[k + 1],
-            line,
-            start,
-            (marks[k + 1][2] if nxt else total) - start,
-            halo,
-            bounds[k - 1] if k else None,
-            bounds[k + 2] if nxt else None,
-            marks[k + 1][1] if nxt else None,
-            (bounds[k + 1] - offset) / max(size - offset, 1),
-        )
+        marks = _merged(_marks(fh, offset, number + 1, chunk_size), halo)
+        ahead = collections.deque(itertools.islice(marks, 3))
+        if ahead[0][1] is None:
+            raise SourceError(f'{where}: no data rows after the header')
+        if halo > 0 and ahead[1][1] is not None and chunk_size < halo:
+            raise ValueError(
+                f'windows: a chunk of {chunk_size} samples; every chunk but the last needs at '
+                f'least the halo ({halo} samples)'
+            )
+        before = None
+        while ahead[0][1] is not None:
+            (begin, line, start), (end, after_line, stop) = ahead[0], ahead[1]
+            yield CsvRange(
+                where,
+                columns,
+                len(header),
+                len(joints),
+                begin,
+                end,
+                line,
+                start,
+                stop - start,
+                halo,
+                before,
+                None if after_line is None else ahead[2][0],
+                after_line,
+                (end - offset) / max(size - offset, 1),
+            )
+            before = begin
+            ahead.popleft()
+            ahead.extend(itertools.islice(marks, 1))
