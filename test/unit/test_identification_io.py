@@ -183,7 +183,7 @@ def test_windows_give_every_chunk_its_neighbours(size, halo):
 
 
 # ---------------------------------------------------------------------------- CSV ranges
-def _layout_csv(path, rows, *, comments, trailing_newline):
+def _layout_csv(path, rows, *, comments, trailing_newline, newline='\n'):
     """
     Write ``rows`` samples of two joints as CSV, optionally with comments and blank lines.
 
@@ -197,8 +197,8 @@ def _layout_csv(path, rows, *, comments, trailing_newline):
         if comments and k % 97 == 13:
             lines += ['# a comment inside the data', '   ', '']
         lines.append(','.join(f'{v:.17g}' for v in (t[k], *q[k], *effort[k])))
-    text = '\n'.join(lines) + ('\n' if trailing_newline else '')
-    path.write_text(text)
+    text = newline.join(lines) + (newline if trailing_newline else '')
+    path.write_bytes(text.encode())
     return t, q, effort
 
 
@@ -206,20 +206,24 @@ def _layout_csv(path, rows, *, comments, trailing_newline):
 @pytest.mark.parametrize('comments', [False, True])
 @pytest.mark.parametrize('trailing_newline', [True, False])
 @pytest.mark.parametrize('halo', [0, 120])
+@pytest.mark.parametrize('newline', ['\n', '\r\n'])
 def test_csv_ranges_are_the_windows_of_the_csv_chunks(
-    tmp_path, rows, comments, trailing_newline, halo
+    tmp_path, rows, comments, trailing_newline, halo, newline
 ):
     """
     Check that each CSV range reads the window the one-process reader makes.
 
     The ranges of a file read in another process each (a header, comments and blank lines
     in the data, a row count not divisible by the chunk size, with and without a final
-    newline) hold every row once, in order, and equal the windows of ``csv_chunks``.
+    newline, LF and CRLF) hold every row once, in order, and equal the windows of
+    ``csv_chunks``.
     """
     from newton_euler_ros.identification.csv_ranges import csv_ranges
 
     path = tmp_path / 'd.csv'
-    t, q, effort = _layout_csv(path, rows, comments=comments, trailing_newline=trailing_newline)
+    t, q, effort = _layout_csv(
+        path, rows, comments=comments, trailing_newline=trailing_newline, newline=newline
+    )
     names = ['joint1', 'joint2']
     ranges = list(csv_ranges(path, names, chunk_size=250, halo=halo))
     expected = list(sources.windows(sources.csv_chunks(path, names, chunk_size=250), halo))
