@@ -70,6 +70,9 @@ NODE_NAME = 'inverse_dynamics'
 _LEVELS = {0: DiagnosticStatus.OK, 1: DiagnosticStatus.WARN, 2: DiagnosticStatus.ERROR}
 #: seconds between checks for a stale state (zero command): adds at most this to state_timeout
 _STALE_CHECK_PERIOD = 0.02
+#: JointStates taken after the one the executor handed over: bounded, so that the stale check
+#: on the same executor runs at least every 8 messages
+_QUEUED_PER_WAKEUP = 8
 #: seconds between two console warnings of one kind about the input (waiting, stale)
 _INPUT_WARNING_PERIOD = 5.0
 _INT64 = 2**63 - 1
@@ -389,7 +392,7 @@ class InverseDynamicsCore:
             else QoSProfile(depth=10)
         )
         self._joint_state_sub = self.hot.subscription(
-            JointState, 'joint_states', self._cb(self._on_joint_state), js_qos
+            JointState, 'joint_states', self._cb(self._on_joint_states), js_qos
         )
         self._subs = [
             subscription(
@@ -575,6 +578,27 @@ class InverseDynamicsCore:
         """
         return self.node.get_clock().now().nanoseconds * 1e-9
 
+    def _on_joint_states(self, msg: JointState) -> None:
+        """
+        Answer ``msg``, then the JointStates already queued behind it (at most a few).
+
+        A message taken here costs its take and callback; through the executor it costs a
+        wake-up too (rclpy rebuilds the wait set in Python each time). So when the node
+        falls behind (a burst, a 2 kHz stream) it catches up instead of losing what the
+        depth-5 queue overwrites.
+        """
+        self._on_joint_state(msg)
+        sub = self._joint_state_sub
+        handle = getattr(sub, 'handle', None)  # None: a stand-in node (tests)
+        for _ in range(_QUEUED_PER_WAKEUP):
+            if handle is None or self.stopping or self.logic is None:
+                return
+            with handle:
+                taken = handle.take_message(sub.msg_type, sub.raw)
+            if taken is None:
+                return
+            self._on_joint_state(taken[0])
+
     def _on_joint_state(self, msg: JointState) -> None:
         now = time.monotonic()
         self.trim_pending |= large(len(msg.name))
@@ -597,6 +621,20 @@ class InverseDynamicsCore:
             if effort is not None:  # first: ~/collision is the time-critical output
                 self.effort_io.publish(effort, msg.header.stamp)
             self._publish(out, msg.header.stamp)
+            self._stale_check_later()
+
+    def _stale_check_later(self) -> None:
+        """
+        Restart the stale check's period: it runs only 20 ms after the last output.
+
+        While outputs flow nothing can be stale, and each of the 50 ticks a second is a
+        wake-up of the control-path executor, in the way of the next JointState (a wake-up
+        costs rclpy about what a whole message costs a bare echo node: 410-550 us of CPU in
+        ``make bench``). When outputs stop, the check runs every 20 ms as before.
+        """
+        reset = getattr(self._stale_timer, 'reset', None)  # None: a stand-in node (tests)
+        if reset is not None:
+            reset()
 
     def _on_accelerations(self, msg: Float64MultiArray) -> None:
         now = time.monotonic()
