@@ -84,7 +84,10 @@ def outage() -> list:
             raw, kind = serialize_message(msg), type(msg)
             callback = getattr(core, f'_on_{handler}')
             alone = median_ms(lambda: deserialize_message(raw, kind))
-            total = median_ms(lambda: callback(deserialize_message(raw, kind)))
+            if handler == 'reference':  # taken as bytes (node/reference_cdr.py)
+                total = median_ms(lambda: callback(raw))
+            else:
+                total = median_ms(lambda: callback(deserialize_message(raw, kind)))
             rows.append((label, alone, total))
         return rows
     finally:
