@@ -1157,9 +1157,10 @@ def worker_ident(ident_samples: int) -> dict:
     return {'ours': t_ours, 'pin': t_pin, 'reps': reps, 'chunk': chunk}
 
 
-#: samples of the ``--workers`` measurement: 6 minutes of 1 kHz Panda data (writing the CSV
-#: takes ~25 s, each ``newton_euler identify`` run ~6 s)
-WORKERS_SAMPLES = 360_000
+#: samples of the ``--workers`` measurement: the target's 1 h of 1 kHz Panda data (writing the
+#: CSV takes ~55 s, ``newton_euler identify`` ~66 s with one worker); at 360,000 samples the
+#: ~2.4 s that stay serial (start, imports, solve, exit) hold the ratio at ~1.5x
+WORKERS_SAMPLES = 3_600_000
 WORKERS_TARGET = 1.6
 
 
@@ -1180,10 +1181,10 @@ def measure_workers(samples: int, rounds: int = 2) -> dict:
         start = time.monotonic()
         identify_scale.write_csv(data, samples, 1000.0)
         written = time.monotonic() - start
-        for _ in range(rounds):
+        for _ in range(rounds if samples < 1_000_000 else 1):  # 1 h: one run each (~100 s)
             for workers in walls:
                 walls[workers].append(identify_scale.run(data, workers, folder, [])[0])
-        read = reading_time(data)
+        read = reading_time(data) if samples < 1_000_000 else None
     return {'walls': walls, 'written': written, 'read': read}
 
 
@@ -1227,10 +1228,15 @@ def section_workers(rep: Report, samples: int):
         f'case), wall time of the whole command in alternating runs ({runs}); the ratio of '
         f'the best of each: {r:.2f}x (target >= {WORKERS_TARGET:g}x). The command only scans '
         'the CSV for where its chunks start; each worker reads, parses and reduces its own '
-        'chunks, forked from a process that loaded the compiled kernels once. Reading and '
-        'parsing the whole file in one process (`sources.data_chunks`) took '
-        f"{info['read']:.1f} s, the share the workers now split; on top of both: the fixed "
-        'costs (imports, the base parameters, the final solve).',
+        'chunks, forked from a process that loaded the compiled kernels once. '
+        + (
+            'Reading and parsing the whole file in one process (`sources.data_chunks`) took '
+            f"{info['read']:.1f} s, the share the workers now split; on top of both: the "
+            'fixed costs (imports, the base parameters, the final solve).'
+            if info['read'] is not None
+            else 'On top of the reduction, about 2.4 s stay serial (process start, imports, '
+            'the base parameters, the final solve, exit).'
+        ),
         '',
     )
 
@@ -1620,7 +1626,7 @@ def main() -> int:
         '--workers-samples',
         type=int,
         default=WORKERS_SAMPLES,
-        help='samples of the identify --workers measurement (default 360,000; --quick: 60,000)',
+        help='samples of the identify --workers measurement (default 3.6 M; --quick: 60,000)',
     )
     ap.add_argument('--out', default=str(HERE / 'results.md'))
     args = ap.parse_args()
