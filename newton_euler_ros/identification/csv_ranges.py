@@ -30,6 +30,7 @@ from .sources import _csv_columns
 from .sources import _data_lines
 from .sources import _joined
 from .sources import _parse_rows
+from .sources import check_time_increases
 from .sources import SampleChunk
 from .sources import SourceError
 
@@ -157,15 +158,8 @@ def _text_rows(text: str, r: CsvRange, line: int = 1) -> tuple[np.ndarray, list]
 def _check_time(r: CsvRange, own: np.ndarray, numbers: list, last: np.ndarray) -> None:
     """Time must increase strictly, from the previous range's last row on."""
     column = r.columns[('t', None)]
-    t = own[:, column]
     previous = last[-1, column] if len(last) else -np.inf
-    steps = np.diff(np.concatenate([[previous], t]))
-    if np.any(steps <= 0.0):
-        k = int(np.argmax(steps <= 0.0))
-        raise SourceError(
-            f'{r.path}: line {numbers[k]}: time {t[k]:g} is not after the previous row (time '
-            'must increase strictly)'
-        )
+    check_time_increases(own[:, column], previous, numbers.__getitem__, r.path)
 
 
 # ---------------------------------------------------------------------------- the scan

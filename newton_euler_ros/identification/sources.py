@@ -172,6 +172,21 @@ def _columns_of(arr: np.ndarray, columns: dict, kind: str, n: int) -> np.ndarray
     return arr[:, [columns[(kind, i)] for i in range(n)]]
 
 
+def check_time_increases(t: np.ndarray, previous: float, line_of, where: str) -> None:
+    """
+    Raise :class:`SourceError` unless ``t`` increases strictly from ``previous`` on.
+
+    ``line_of(k)``: the file line of ``t[k]``, looked up only for the message.
+    """
+    steps = np.diff(np.concatenate([[previous], t]))
+    if np.any(steps <= 0.0):
+        k = int(np.argmax(steps <= 0.0))
+        raise SourceError(
+            f'{where}: line {line_of(k)}: time {t[k]:g} is not after the previous row (time '
+            'must increase strictly)'
+        )
+
+
 def csv_chunks(path, joint_names, *, chunk_size: int = DEFAULT_CHUNK) -> Iterator[SampleChunk]:
     """Chunks of an identification CSV (module docstring); :class:`SourceError` on bad data."""
     joints = tuple(joint_names)
@@ -195,13 +210,7 @@ def csv_chunks(path, joint_names, *, chunk_size: int = DEFAULT_CHUNK) -> Iterato
                 break
             arr = _parse_rows(block, len(header), where)
             t = arr[:, columns[('t', None)]]
-            steps = np.diff(np.concatenate([[last_t], t]))
-            if np.any(steps <= 0.0):
-                r = int(np.argmax(steps <= 0.0))
-                raise SourceError(
-                    f'{where}: line {block[r][0]}: time {t[r]:g} is not after the previous '
-                    'row (time must increase strictly)'
-                )
+            check_time_increases(t, last_t, lambda k: block[k][0], where)
             yield SampleChunk(
                 t.copy(),
                 *(_columns_of(arr, columns, kind, n) for kind in ('q', 'qd', 'qdd', 'effort')),
