@@ -26,28 +26,16 @@ import time
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.append(str(ROOT / 'test'))
 
+from helpers.ros import cpu_seconds  # noqa: E402
 from helpers.ros import joint_state  # noqa: E402
 from helpers.ros import NodeProcess  # noqa: E402
 from helpers.ros import Probe  # noqa: E402
 from helpers.ros import PYTHON  # noqa: E402
+from helpers.ros import rss  # noqa: E402
 from helpers.ros import unique_name  # noqa: E402
 
 MB = 1024 * 1024
 NAMES = 100_000
-
-
-def rss(pid: int) -> float:
-    with open(f'/proc/{pid}/status') as f:
-        for line in f:
-            if line.startswith('VmRSS:'):
-                return int(line.split()[1]) * 1024 / MB
-    return float('nan')
-
-
-def cpu_seconds(pid: int) -> float:
-    with open(f'/proc/{pid}/stat') as f:
-        fields = f.read().rsplit(')', 1)[1].split()
-    return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
 
 
 def median_ms(f, repeat: int = 5) -> float:
@@ -114,14 +102,14 @@ def memory_and_log() -> dict:
         probe.wait_connected(f'/{name}/reference', JointTrajectory)
         probe.spin_for(1.0)
         pid = node.proc.pid
-        before = rss(pid)
+        before = rss(pid) / MB
         for k in range(64):
             names = [f'attack{k}_{i}' for i in range(NAMES)] + ['panda_joint1']
             probe.publish(js, joint_state(names, [0.0] * len(names)))
             probe.spin_for(0.05)
         probe.spin_for(3.0)
-        out['64 JointStates of 10^5 names'] = (before, rss(pid))
-        before = rss(pid)
+        out['64 JointStates of 10^5 names'] = (before, rss(pid) / MB)
+        before = rss(pid) / MB
         point = JointTrajectoryPoint(positions=[0.1] * 7)
         joints = [f'panda_joint{i}' for i in range(1, 8)]
         reference = JointTrajectory(joint_names=joints, points=[point] * NAMES)
@@ -129,7 +117,7 @@ def memory_and_log() -> dict:
             probe.publish(f'/{name}/reference', reference)
             probe.spin_for(0.5)
         probe.spin_for(3.0)
-        out['10 JointTrajectories of 10^5 points'] = (before, rss(pid))
+        out['10 JointTrajectories of 10^5 points'] = (before, rss(pid) / MB)
         log0 = os.path.getsize(node.log.name)
         huge = Parameter('friction.viscous', value=['x'] * 1_000_000).to_parameter_msg()
         req = SetParameters.Request(parameters=[huge])

@@ -194,6 +194,22 @@ class Probe:
         rclpy.try_shutdown(context=self.context)
 
 
+def rss(pid: int) -> int:
+    """Resident set size of process ``pid`` in bytes (VmRSS)."""
+    with open(f'/proc/{pid}/status') as f:
+        for line in f:
+            if line.startswith('VmRSS:'):
+                return int(line.split()[1]) * 1024
+    raise RuntimeError('no VmRSS')
+
+
+def cpu_seconds(pid: int) -> float:
+    """User + system CPU seconds of process ``pid`` so far."""
+    with open(f'/proc/{pid}/stat') as f:
+        fields = f.read().rsplit(')', 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
+
+
 def joint_state(names, q, qd=None, stamp: float | None = None):
     from sensor_msgs.msg import JointState
 

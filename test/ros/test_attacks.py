@@ -17,10 +17,12 @@ import signal
 import subprocess
 import time
 
+from helpers.ros import cpu_seconds
 from helpers.ros import joint_state
 from helpers.ros import NodeProcess
 from helpers.ros import Probe
 from helpers.ros import PYTHON
+from helpers.ros import rss
 from helpers.ros import stamp_of
 from helpers.ros import unique_name
 from helpers.urdfs import planar_chain
@@ -56,20 +58,6 @@ LATCHED = QoSProfile(
 )
 #: a stamp in 2036 (header.stamp.sec is an int32: 2.2e9 would wrap to a negative, unstamped)
 FAR_FUTURE = 2.1e9
-
-
-def rss(pid: int) -> int:
-    with open(f'/proc/{pid}/status') as f:
-        for line in f:
-            if line.startswith('VmRSS:'):
-                return int(line.split()[1]) * 1024
-    raise RuntimeError('no VmRSS')
-
-
-def cpu_seconds(pid: int) -> float:
-    with open(f'/proc/{pid}/stat') as f:
-        fields = f.read().rsplit(')', 1)[1].split()
-    return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
 
 
 class Node:

@@ -220,6 +220,7 @@ from helpers.ros import mapped_by_live_process  # noqa: E402
 from helpers.ros import NodeProcess  # noqa: E402
 from helpers.ros import Probe  # noqa: E402
 from helpers.ros import PYTHON  # noqa: E402
+from helpers.ros import rss  # noqa: E402
 from helpers.ros import segments_of  # noqa: E402
 from helpers.ros import stamp_of  # noqa: E402
 from helpers.ros import unique_name  # noqa: E402
@@ -239,15 +240,6 @@ MB = 1024 * 1024
 #: the probe's output subscriptions: best effort (no back-pressure on the node), the last 200 kept
 KEEP_200 = QoSProfile(depth=200, reliability=ReliabilityPolicy.BEST_EFFORT)
 NORMAL_HZ = 200.0
-
-
-def rss(pid: int) -> int:
-    """Resident set size of ``pid`` in bytes (VmRSS)."""
-    with open(f'/proc/{pid}/status') as f:
-        for line in f:
-            if line.startswith('VmRSS:'):
-                return int(line.split()[1]) * 1024
-    raise RuntimeError('no VmRSS')
 
 
 class Latency:
