@@ -93,6 +93,26 @@ def cpu_ns(pid: int) -> int | None:
     return total
 
 
+#: the OS name of the node's joint_states thread (node/ros/hot_path.py)
+CALLBACK_THREAD = 'ne_joint_states'
+
+
+def thread_cpu_ns(pid: int, name: str = CALLBACK_THREAD) -> int | None:
+    """Return the CPU time of the process's threads called ``name`` [ns] (None: none)."""
+    total, found = 0, False
+    try:
+        for task in os.listdir(f'/proc/{pid}/task'):
+            with open(f'/proc/{pid}/task/{task}/comm') as f:
+                if f.read().strip() != name:
+                    continue
+            with open(f'/proc/{pid}/task/{task}/schedstat') as f:
+                total += int(f.read().split()[0])
+            found = True
+    except (OSError, ValueError, IndexError):
+        return None
+    return total if found else None
+
+
 def cpu_ticks(pid: int) -> int:
     """Return utime + stime of a process, in clock ticks."""
     with open(f'/proc/{pid}/stat') as f:
@@ -202,6 +222,7 @@ class Bench:
         sent = []
         period = 1.0 / rate
         n0, c0, w0 = cpu_ns(pid), cpu_ticks(pid), time.monotonic()
+        h0 = thread_cpu_ns(pid)
         t_next = w0
         end = w0 + duration
         while True:
@@ -216,6 +237,7 @@ class Bench:
             else:
                 time.sleep(t_next - now)
         c1, w1, n1 = cpu_ticks(pid), time.monotonic(), cpu_ns(pid)
+        h1 = thread_cpu_ns(pid)
         self.spin_for(drain)  # answers still in flight
         got = dict(self.recv[key])
         lat = np.array([got[s] - s for s in sent if s in got], dtype=float) * 1e-9
@@ -226,6 +248,10 @@ class Bench:
             'cpu': (c1 - c0) / os.sysconf('SC_CLK_TCK') / (w1 - w0),
             # CPU per message sent [s] at ns resolution (None without schedstat)
             'cpu_msg': None if n0 is None or n1 is None else (n1 - n0) * 1e-9 / max(len(sent), 1),
+            # the same for the node's joint_states thread alone (None: no such thread)
+            'thread_msg': (
+                None if h0 is None or h1 is None else (h1 - h0) * 1e-9 / max(len(sent), 1)
+            ),
             'rate': len(sent) / (w1 - w0),
         }
 

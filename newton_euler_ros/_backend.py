@@ -147,10 +147,21 @@ def _compile(numba, cache: bool):
         ),
         'coriolis_packed_entry': t.boolean(pack, packed, t.float64[:, ::1]),
         'kinetic_energy_packed_entry': t.float64(pack, packed),
+        'observer_terms_entry': t.boolean(
+            pack, vec, vec, vec, t.float64, t.float64[:, ::1], t.float64[:, ::1], t.float64[::1]
+        ),
         'observer_entry': t.boolean(pack, vec, vec, vec, t.float64, t.float64[:, ::1]),
         'wrench_entry': t.boolean(mat, vec, t.float64, t.float64[::1]),
+        'observer_wrench_entry': t.boolean(
+            pack, vec, vec, vec, t.float64, t.float64[:, ::1], t.float64, t.float64[::1]
+        ),
         'window_entry': t.boolean(
             pack, vec, t.float64[:, ::1], t.float64, vec, vec, vec, t.intp, t.intp, t.intp
+        ),
+        'observer_window_entry': t.intp(
+            pack, vec, vec, vec, t.float64, t.float64[:, ::1], t.float64[:, ::1],
+            t.float64[::1], t.float64, t.float64[::1],
+            pack, vec, t.float64[:, ::1], t.float64, vec, t.intp, t.intp, t.intp,
         ),
     }
     for name, sig in entries.items():
@@ -224,8 +235,13 @@ def warmup() -> None:
     state = np.zeros((mod.OBS_ROWS, 2))
     mod.observer_entry(p, z, z, z, 0.0, state)
     mod.wrench_entry(state[mod.OBS_JACOBIAN:], z, 1.0, np.empty(6))
+    mod.observer_wrench_entry(p, z, z, z, 0.0, state, 1.0, np.empty(6))
     window = np.zeros((3, mod.window_columns(2)[-1]))
     mod.window_entry(p, np.zeros(3), window, 0.0, z, z, z, 0, 1, 1)
+    mod.observer_window_entry(
+        p, z, z, z, 0.0, state, np.empty((2, 2)), np.empty(2), 1.0, np.empty(6),
+        p, np.zeros(3), window, 0.0, z, 0, 1, 1,
+    )
     k.setflags(write=False)  # as RobotModel.kernel_data(): the types the dynamics functions pass
     mod.rnea(k, z + 1.0, z, z, z, z, ext, np.zeros(2))
     mod.crba(k, z + 1.0, z, z, np.zeros((2, 2)))

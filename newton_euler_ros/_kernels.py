@@ -1435,12 +1435,26 @@ def observer_entry(P, q, qd, tau, h, state):
     :func:`rnea_entry` does.
     """
     n = q.shape[0]
+    return observer_terms_entry(P, q, qd, tau, h, state, np.empty((n, n)), np.empty(n))
+
+
+def observer_terms_entry(P, q, qd, tau, h, state, M, G):
+    """
+    Run :func:`observer_entry`, leaving its ``M(Θ)`` in ``M`` and ``G(Θ)`` in ``G``.
+
+    The same values as :func:`crba_entry` and :func:`gravity_entry` (the same calls on the
+    same trig), so the node publishes them instead of computing them again.
+    """
+    n = q.shape[0]
     if (
         P.shape[0] != n + 1 + PACK_EXTRA
         or qd.shape[0] != n
         or tau.shape[0] != n
         or state.shape[0] != OBS_ROWS
         or state.shape[1] != n
+        or M.shape[0] != n
+        or M.shape[1] != n
+        or G.shape[0] != n
         or not (_finite(qd) and _finite(tau))
     ):
         return False
@@ -1452,11 +1466,9 @@ def observer_entry(P, q, qd, tau, h, state):
     J = state[OBS_JACOBIAN:]
     jacobian_columns(P, frames, n, J)
     jacobian_to_tool(frames, qd, False, J, J)
-    M = np.empty((n, n))
     crba(P, cs[0], cs[1], q, M)
     C = np.empty((n, n))
     coriolis(P, cs[0], cs[1], q, qd, frames, C)
-    G = np.empty(n)
     rnea(P, cs[0], cs[1], q, cs[2], cs[2], P[n + PACK_GRAVITY], G)
     p = np.empty(n)
     beta = np.empty(n)
@@ -1469,6 +1481,44 @@ def observer_entry(P, q, qd, tau, h, state):
     else:
         momentum_start(p, beta, state)
     return True
+
+
+def observer_wrench_entry(P, q, qd, tau, h, state, lam2, F):
+    """
+    Run :func:`observer_entry`, then :func:`damped_wrench` of the new ``r`` into ``F``.
+
+    One call per joint state in the node: a compiled call whose code and data are not in the
+    cache costs about 10 us before it computes anything (measured), and the node's outputs
+    cannot wait for two. ``F`` is written only when ``lam2 > 0`` (the caller's pseudo-inverse
+    otherwise); False as :func:`observer_entry`.
+    """
+    if F.shape[0] != 6 or not observer_entry(P, q, qd, tau, h, state):
+        return False
+    if lam2 > 0.0:
+        A = np.empty((6, 6))
+        damped_wrench(state[OBS_JACOBIAN:], state[OBS_R], lam2, A, F)
+    return True
+
+
+def observer_window_entry(
+    P, q, qd, tau, h, state, M, G, lam2, F, A, g, W, t, tau_m, k, first, count
+):
+    """
+    Run :func:`observer_terms_entry`, the wrench, then :func:`window_entry` (arm pack ``A``).
+
+    The node's whole effort step, ``M`` and ``G`` included, in one compiled call;
+    ``tau_m``: the measured effort (the window's). ``F`` as in
+    :func:`observer_wrench_entry`. Returns 0 (nothing written), 1 (the observer, its terms
+    and the wrench, not the window: its shapes are wrong) or 2 (all).
+    """
+    if F.shape[0] != 6 or not observer_terms_entry(P, q, qd, tau, h, state, M, G):
+        return 0
+    if lam2 > 0.0:
+        A6 = np.empty((6, 6))
+        damped_wrench(state[OBS_JACOBIAN:], state[OBS_R], lam2, A6, F)
+    if window_entry(A, g, W, t, q, qd, tau_m, k, first, count):
+        return 2
+    return 1
 
 
 def wrench_entry(J, r, lam2, F):

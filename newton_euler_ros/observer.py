@@ -148,26 +148,71 @@ class MomentumObserver:
         Raises ``ValueError`` for a time that does not increase, wrong shapes or non-finite values
         (nothing changes then).
         """
+        h = self._interval(t)
+        if not self._compiled_update(q, qd, tau_measured, h):
+            self._plain_update(q, qd, tau_measured, h)
+        self._t = float(t)
+        self.samples += 1
+        return self._state[_kernels.OBS_R].copy()
+
+    def update_with_wrench(self, t: float, q, qd, tau_measured, damping: float):
+        """
+        Run :meth:`update`; return ``(r, wrench)``, the wrench from :func:`wrench_from_jacobian`.
+
+        With the JIT and ``damping > 0`` one compiled call does both (the node's per-message
+        path: 3.9 us against 5.2 us for the two calls, and one cold call fewer).
+        """
+        r, wrench, _ = self.update_in_window(t, q, qd, tau_measured, damping, None, None)
+        return r, wrench
+
+    def update_in_window(
+        self, t: float, q, qd, tau_measured, damping: float, window, terms
+    ) -> tuple[np.ndarray, np.ndarray, int]:
+        """
+        Run :meth:`update_with_wrench`, store the sample in a payload window, keep M and G.
+
+        ``window``: the window's arguments of ``_kernels.observer_window_entry``
+        (``node.payload_window.PayloadWindow.entry_args``; ``None``: no window); ``terms``:
+        ``(M, G)`` arrays (n×n, n) that receive ``M(q)`` and ``G(q)``. Returns
+        ``(r, wrench, done)``: ``done`` 2 when the window row and the terms were written, 0
+        when the window and the terms are the caller's to fill (plain path, bad inputs).
+        """
+        h = self._interval(t)
+        wrench = np.empty(6)
+        lam2 = damping * damping if damping > 0.0 else 0.0
+        done = self._compiled_update(q, qd, tau_measured, h, lam2, wrench, window, terms)
+        if done:
+            self._t = float(t)
+            self.samples += 1
+            r = self._state[_kernels.OBS_R].copy()
+            if lam2 == 0.0:
+                wrench = wrench_from_jacobian(self.jacobian, r, 0.0)
+            return r, wrench, done if window is not None else 0
+        r = self.update(t, q, qd, tau_measured)
+        return r, wrench_from_jacobian(self.jacobian, r, damping), 0
+
+    def _interval(self, t) -> float:
+        """Return the time since the last sample (0 for the first); ValueError for a bad ``t``."""
         t = float(t)
         if not math.isfinite(t):
             raise ValueError(f't: not finite ({t})')
         if self._t is not None and not t > self._t:
             raise ValueError(f't: {t!r} s is not after the last sample {self._t!r} s')
-        h = 0.0 if self._t is None else t - self._t
-        if not self._compiled_update(q, qd, tau_measured, h):
-            self._plain_update(q, qd, tau_measured, h)
-        self._t = t
-        self.samples += 1
-        return self._state[_kernels.OBS_R].copy()
+        return 0.0 if self._t is None else t - self._t
 
-    def _compiled_update(self, q, qd, tau, h: float) -> bool:
+    def _compiled_update(
+        self, q, qd, tau, h: float, lam2: float = -1.0, wrench=None, window=None, terms=None
+    ) -> int:
         """
         Run the sample as one compiled call (:func:`_kernels.observer_entry`).
 
         False when the JIT is off or the inputs are not float arrays that pass its checks
         (the plain path then names the problem). One call for ``M``, ``C``, ``G``, the tool
         Jacobian and the step: 3.7 us a Panda sample against 14.1 us for one call per term
-        and numpy in between (benchmarks/effort.py).
+        and numpy in between (benchmarks/effort.py). ``wrench`` (6,): the tip wrench too, with
+        :func:`_kernels.observer_wrench_entry` (written when ``lam2 > 0``), and with
+        ``window`` and ``terms`` :func:`_kernels.observer_window_entry` (returns 2 when it
+        stored the sample, 1 when only the observer and the terms ran).
         """
         jit = _backend.compiled()
         if jit is None or type(q) is not _NDARRAY or type(qd) is not _NDARRAY:
@@ -178,7 +223,15 @@ class MomentumObserver:
         if pack.has_friction:
             tau = tau - dynamics._friction(self.model, qd, None)
         try:
-            ok = jit.observer_entry(pack.data, q, qd, tau, h, self._state)
+            state = self._state
+            if window is not None:
+                ok = jit.observer_window_entry(
+                    pack.data, q, qd, tau, h, state, *terms, lam2, wrench, *window
+                )
+            elif wrench is not None:
+                ok = jit.observer_wrench_entry(pack.data, q, qd, tau, h, state, lam2, wrench)
+            else:
+                ok = jit.observer_entry(pack.data, q, qd, tau, h, state)
         except TypeError:  # not 1-D float arrays
             return False
         if ok:

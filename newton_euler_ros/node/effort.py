@@ -31,7 +31,6 @@ from ..identification.payload import PayloadEstimate
 from ..model import ModelError
 from ..model import RobotModel
 from ..observer import MomentumObserver
-from ..observer import wrench_from_jacobian
 
 __all__ = [
     'EffortEstimate',
@@ -106,6 +105,7 @@ class EffortPipeline:
         self.resets = 0
         self.note = 'waiting for effort'
         self.max_ratio = 0.0
+        self.terms: tuple[np.ndarray, np.ndarray] | None = None
         self.configure(model, settings)
 
     # -- configuration
@@ -170,11 +170,14 @@ class EffortPipeline:
         one, nothing happens). Returns the estimate to publish, or ``None`` (disabled, no
         effort, first sample, reset). ``bound``: the node's plausibility bound [N·m | N]
         (``output_limit``); an effort, an external torque or a wrench component above it
-        resets the observer, nothing is published.
+        resets the observer, nothing is published. :attr:`terms` is ``(M(q), G(q))`` when
+        the compiled step computed them with the observer (else ``None``): the node's mass
+        matrix and gravity outputs, which it then does not compute again.
 
         Checks on Python floats (NaN/Inf give a non-finite sum, never a numpy warning; 7
         values: 0.6 us against 1.0 us for numpy's reduction, measured).
         """
+        self.terms = None
         if tau is None or not self.enabled or self.observer is None:
             return None
         values = tau.tolist()
@@ -196,11 +199,23 @@ class EffortPipeline:
             elif gap == 0.0:
                 return None  # the same instant again: nothing to integrate
         self._stamped = stamped
-        r = obs.update(t, q, qd, tau)
-        self.window.append(t, q, qd, tau, t - self.settings.window)
+        # one compiled call: observer, wrench and payload window (each call whose code is
+        # not in the cache costs ~10 us in the node: 48 -> 37 us per message with 2 calls)
+        window = self.window
+        slot = window.reserve(t, t - self.settings.window)
+        n, done = len(values), 0
+        terms = (np.empty((n, n)), np.empty(n))
+        try:
+            r, wrench, done = obs.update_in_window(
+                t, q, qd, tau, self.settings.damping, window.entry_args(slot, t, tau), terms
+            )
+        finally:  # the reserved row is never left unwritten
+            window.commit(slot, done == 2, t, q, qd, tau)
+        if done:
+            self.terms = terms
         if obs.samples < 2:
             return None
-        return self._estimate(r, t, bound)
+        return self._estimate(r, wrench, t, bound)
 
     def _refuse(self, values: list, peak: float, bound: float) -> None:
         """Reset for a non-finite or implausible effort (the note names it)."""
@@ -210,14 +225,11 @@ class EffortPipeline:
         else:
             self.reset(f'measured effort {peak:.6g} above the bound {bound:.6g}')
 
-    def _estimate(self, r, t, bound: float) -> EffortEstimate | None:
-        rl = r.tolist()
-        peak = max(map(abs, rl)) if math.isfinite(sum(rl)) else math.nan
-        if peak <= bound:  # also not NaN: the wrench gets finite numbers
-            # the observer's own tool Jacobian (same q, computed with M, C, G): no second call
-            wrench = wrench_from_jacobian(self.observer.jacobian, r, self.settings.damping)
-            wl = wrench.tolist()
-            peak = max(peak, max(map(abs, wl))) if math.isfinite(sum(wl)) else math.nan
+    def _estimate(self, r, wrench, t, bound: float) -> EffortEstimate | None:
+        rl, wl = r.tolist(), wrench.tolist()
+        values = rl + wl
+        # the wrench of a finite r can still overflow (near a singularity): both are checked
+        peak = max(map(abs, values)) if math.isfinite(sum(values)) else math.nan
         if not peak <= bound:
             self.reset(f'external torque or wrench {peak:.6g} above the bound {bound:.6g}')
             return None

@@ -406,12 +406,22 @@ class InverseDynamicsLogic:
         if self.fresh(self.wrench, now):
             contact, csrc = self.wrench[0], 'topic'
         mass_due = self._mass_counter + 1 >= st.mass_matrix_decimation or self._last_mass is None
+        measured = m.take_effort(now, st.state_timeout) if eff.enabled else None
+        if measured is not None:  # NaN/Inf effort is checked on Python floats: no numpy warning
+            self.effort_estimate = eff.update(measured, q, qd, stamp, now, pm[4])
+        # the observer's step computed M(q) and G(q): one compiled call fewer each (a call
+        # whose code is not in the cache costs ~10 us in the node)
+        terms = eff.terms if measured is not None else None
         # absurd but finite inputs overflow inside the kernels: no numpy warning on stderr, the
         # result is checked below (errstate and the checks: ~3 of the ~20 us of this call)
         with np.errstate(all='ignore'):
             tau = dynamics.inverse_dynamics(model, qf, qdf, qddf, contact=contact)
-            grav = dynamics.gravity_torques(model, q)
-            mass = dynamics.mass_matrix(model, q) if mass_due else None
+            if terms is None:
+                grav = dynamics.gravity_torques(model, q)
+                mass = dynamics.mass_matrix(model, q) if mass_due else None
+            else:
+                mass, grav = terms
+                mass = mass if mass_due else None
         self._mass_counter = 0 if mass_due else self._mass_counter + 1
         self._guard(check_outputs, tau, grav, mass, pm[4], mode, csrc)
         if mass is not None:
@@ -423,9 +433,6 @@ class InverseDynamicsLogic:
         self.last = out
         self.outputs += 1
         self.rates['outputs'].tick()
-        measured = m.take_effort(now, st.state_timeout) if eff.enabled else None
-        if measured is not None:  # NaN/Inf effort is checked on Python floats: no numpy warning
-            self.effort_estimate = eff.update(measured, q, qd, stamp, now, pm[4])
         return out
 
     # -- parameters

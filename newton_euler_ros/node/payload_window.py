@@ -97,7 +97,25 @@ class PayloadWindow:
         Add a sample (``q``, ``qd``, ``tau``: model order) and drop those before ``horizon``.
 
         Samples get their rows once they have both neighbours, :data:`ROWS_BATCH` at a time in
-        one compiled call (without the JIT the service computes them).
+        one compiled call (without the JIT the service computes them). The node makes that
+        call together with the observer's (:meth:`reserve`, :meth:`entry_args`,
+        :meth:`commit`).
+        """
+        slot = self.reserve(t, horizon)
+        jit = _backend.compiled()
+        pack = self._arm.kernel_pack.data
+        stored = jit is not None and jit.window_entry(
+            pack, self._gravity, self.data, t, q, qd, tau, *slot
+        )
+        self.commit(slot, stored, t, q, qd, tau)
+
+    def reserve(self, t: float, horizon: float) -> tuple[int, int, int]:
+        """
+        Drop the samples before ``horizon`` and make room for one at time ``t``.
+
+        Returns the slot ``(row, first row due, rows due)`` of ``_kernels.window_entry``: the
+        samples before the newest without rows, never the window's first, once
+        :data:`ROWS_BATCH` of them wait.
         """
         data, cap = self.data, self.data.shape[0]
         start, count = self.start, self.count
@@ -108,27 +126,36 @@ class PayloadWindow:
             if cap < MAX_WINDOW_SAMPLES:
                 self.start, self.count = start, count
                 self._grow()
-                data, cap, start = self.data, self.data.shape[0], 0
+                cap, start = self.data.shape[0], 0
             else:  # full: the oldest goes
                 start = (start + 1) % cap
                 count -= 1
         k = (start + count) % cap
         count += 1
         self.start, self.count = start, count
-        # rows due: the samples before the newest without rows, never the window's first
         due = min(self._todo, count - 2)
         self._todo += 1
         if due < ROWS_BATCH:
             due = 0
-        jit = _backend.compiled()
-        args = (self._arm.kernel_pack.data, self._gravity, data, t, q, qd, tau)
-        first = (k - due) % cap
-        if jit is None or not jit.window_entry(*args, k, first, due):
+        return k, (k - due) % cap, due
+
+    def entry_args(self, slot: tuple[int, int, int], t: float, tau) -> tuple:
+        """
+        Return the window's arguments of ``_kernels.observer_window_entry``.
+
+        ``(arm pack, gravity direction, ring, t, tau, row, first, count)``.
+        """
+        return (self._arm.kernel_pack.data, self._gravity, self.data, t, tau, *slot)
+
+    def commit(self, slot: tuple[int, int, int], stored: bool, t: float, q, qd, tau) -> None:
+        """Finish :meth:`reserve` (``stored``: the compiled call wrote the sample and rows)."""
+        k, first, due = slot
+        if not stored:
             self._store(k, t, q, qd, tau)
             return
         self._todo -= due
         if self._friction and due:
-            self._subtract_friction((first + np.arange(due)) % cap)
+            self._subtract_friction((first + np.arange(due)) % self.capacity)
 
     def _subtract_friction(self, slots: np.ndarray) -> None:
         """Take the arm's friction out of the targets of ``slots`` with stored rows."""

@@ -225,3 +225,27 @@ def test_non_finite_and_huge_effort_reset_without_numpy_warnings():
         feed(logic, t[:9], q[:9], qd[:9], bad[:9])
     assert logic.effort.resets == 5
     assert 'above the bound' in logic.effort.note
+
+
+@pytest.mark.parametrize('jit', [True, False])
+def test_outputs_with_the_observer_on_are_those_with_it_off(jit, monkeypatch):
+    """The observer's M(q) and G(q) become the outputs: bitwise those of the dynamics calls."""
+    from newton_euler_ros import _backend
+
+    if not jit:
+        monkeypatch.setattr(_backend, 'compiled', lambda: None)
+    on, off = panda_logic(), panda_logic(**{'external_torque.enabled': False})
+    t = np.arange(1.0, 1.05, 1e-3)
+    q, qd, effort = motion(t)
+    model = on.model
+    for k in range(len(t)):
+        outs = [
+            logic.on_joint_state(NAMES, q[k], qd[k], t[k], t[k], effort=effort[k])
+            for logic in (on, off)
+        ]
+        assert (on.effort_estimate is not None) == (k > 0) and off.effort_estimate is None
+        assert (on.effort.terms is not None) == jit
+        for field in ('tau', 'gravity', 'mass_matrix', 'mode', 'contact'):
+            np.testing.assert_array_equal(getattr(outs[0], field), getattr(outs[1], field))
+        np.testing.assert_array_equal(outs[0].gravity, dynamics.gravity_torques(model, q[k]))
+        np.testing.assert_array_equal(outs[0].mass_matrix, dynamics.mass_matrix(model, q[k]))

@@ -170,3 +170,31 @@ def test_compiled_and_plain_observer_and_wrench_agree(name, monkeypatch):
     j = dynamics.jacobian(model, q[-1])
     exact = -np.linalg.solve(j @ j.T + 1e-4 * np.eye(6), j @ compiled[-1][0])
     np.testing.assert_allclose(damped, exact, rtol=0, atol=1e-9 * np.abs(exact).max())
+
+
+@pytest.mark.parametrize('damping', [0.01, 0.0])
+def test_update_with_wrench_is_update_then_the_wrench(damping, monkeypatch):
+    """The node's one call per sample: the same r as update(), the wrench of that r."""
+    from newton_euler_ros import _backend
+
+    model = load('panda')
+    t = np.arange(0.0, 0.2, 1e-3)
+    q, qd, qdd = sine_motion(CENTRES['panda'], t)
+    effort = exact_effort(model, q, qd, qdd, t, t_step=0.1)
+
+    def run():
+        separate, fused = MomentumObserver(model, 80.0), MomentumObserver(model, 80.0)
+        for row in zip(t, q, qd, effort):
+            r = separate.update(*row)
+            w = wrench_from_jacobian(separate.jacobian, r, damping)
+            rf, wf = fused.update_with_wrench(*row, damping)
+            np.testing.assert_array_equal(rf, r)
+            np.testing.assert_allclose(wf, w, rtol=0, atol=1e-12 * max(1.0, np.abs(w).max()))
+        assert np.abs(wf).max() > 1.0  # the step is seen
+        assert fused.samples == len(t) and fused.last_time == t[-1]
+        with pytest.raises(ValueError, match='not after'):
+            fused.update_with_wrench(t[-1], q[-1], qd[-1], effort[-1], damping)
+
+    run()
+    monkeypatch.setattr(_backend, 'compiled', lambda: None)
+    run()

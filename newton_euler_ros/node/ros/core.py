@@ -36,6 +36,7 @@ from std_msgs.msg import String
 from trajectory_msgs.msg import JointTrajectory
 
 from .effort_io import EffortIO
+from .entities import Audience
 from .entities import publisher
 from .entities import subscription
 from .hot_path import HotPath
@@ -182,6 +183,7 @@ class InverseDynamicsCore:
         self.active = False
         self._subs: list = []
         self._pubs: dict = {}
+        self._audience = Audience({})
         self._timer = None
         self._stale_timer = None
         self._joint_state_sub = None
@@ -436,6 +438,8 @@ class InverseDynamicsCore:
             'diagnostics': publisher(node, DiagnosticArray, '/diagnostics', 10),
             'trajectory': publisher(node, JointTrajectory, '~/trajectory_out', 10),
         }
+        outputs = ('feedforward', 'effort_command', 'gravity', 'mass_matrix')
+        self._audience = Audience({key: self._pubs[key] for key in outputs})
         self._timer = node.create_timer(st.diagnostics_period, self._cb(self._publish_diagnostics))
         self._stale_timer = self.hot.timer(_STALE_CHECK_PERIOD, self._cb(self.check_stale))
         self.effort_io = EffortIO(self)
@@ -576,7 +580,12 @@ class InverseDynamicsCore:
         The node's ROS clock [s] (sim time with use_sim_time): future stamps are judged
         against it.
         """
-        return self.node.get_clock().now().nanoseconds * 1e-9
+        clock = self.node.get_clock()
+        handle = getattr(clock, 'handle', None)  # None: a stand-in node (tests)
+        if handle is None:
+            return clock.now().nanoseconds * 1e-9
+        with handle:  # what Clock.now() reads, without its Time object: 0.5 against 4.7 us
+            return handle.get_now().nanoseconds * 1e-9
 
     def _on_joint_states(self, msg: JointState) -> None:
         """
@@ -753,7 +762,9 @@ class InverseDynamicsCore:
         return self._templates[1]
 
     def _publish(self, out, stamp) -> None:
+        """Publish the outputs of one JointState that are on and have a subscriber."""
         st = self.logic.settings
+        self._audience.refresh(time.monotonic())
         names = self.logic.merger.names  # the model's joint names
         command = self.logic.command(out.tau)
         templates = self._output_templates(names, len(command))
@@ -772,6 +783,8 @@ class InverseDynamicsCore:
             self._send('mass_matrix', templates, out.mass_matrix.reshape(-1))
 
     def _send(self, key: str, templates: dict, values, stamp=None) -> None:
+        if not self._audience[key]:
+            return
         template = templates[key]
         if stamp is not None:
             template.write('stamp', *stamp)
@@ -779,15 +792,16 @@ class InverseDynamicsCore:
         self._pubs[key].publish(template.serialized())
 
     def _publish_messages(self, out, stamp, names: list, command) -> None:
-        st = self.logic.settings
-        if st.publish_feedforward:
+        st, listened = self.logic.settings, self._audience
+        if st.publish_feedforward and listened['feedforward']:
             self._pubs['feedforward'].publish(_joint_state(stamp, names, out.tau.tolist()))
         if st.publish_effort_command:
-            self._pubs['effort_command'].publish(Float64MultiArray(data=command.tolist()))
+            if listened['effort_command']:
+                self._pubs['effort_command'].publish(Float64MultiArray(data=command.tolist()))
             self.gate.commanded()
-        if st.publish_gravity_compensation:
+        if st.publish_gravity_compensation and listened['gravity']:
             self._pubs['gravity'].publish(_joint_state(stamp, names, out.gravity.tolist()))
-        if st.publish_mass_matrix and out.mass_matrix is not None:
+        if st.publish_mass_matrix and out.mass_matrix is not None and listened['mass_matrix']:
             self._pubs['mass_matrix'].publish(
                 _mass_matrix_msg(len(names), out.mass_matrix.reshape(-1).tolist())
             )

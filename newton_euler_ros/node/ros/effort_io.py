@@ -12,10 +12,13 @@ The three messages go out per joint state with effort, so they are published ser
 serialized once, and per estimate only its stamp and numbers are overwritten in the bytes.
 The three publishes cost 26.6 us as messages (building them is most of it) and about 5 us
 this way (measured in one process; the rmw's serialization of the same message is used, so
-subscribers receive exactly the message they would otherwise).
+subscribers receive exactly the message they would otherwise). An output without a
+subscriber is skipped (:class:`.entities.Audience`).
 """
 
 from __future__ import annotations
+
+import time
 
 from geometry_msgs.msg import WrenchStamped
 from rclpy.parameter import Parameter
@@ -24,6 +27,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Bool
 from std_srvs.srv import Trigger
 
+from .entities import Audience
 from .entities import publisher
 from .serialized import joint_state_template
 from .serialized import placeholders
@@ -59,6 +63,7 @@ class EffortIO:
             'wrench': publisher(node, WrenchStamped, '~/external_wrench', 10),
             'collision': publisher(node, Bool, '~/collision', 10),
         }
+        self.audience = Audience(self.pubs)
         self.services = [
             node.create_service(Trigger, '~/reset_external_torque', core.locked(self._on_reset)),
             node.create_service(Trigger, '~/estimate_payload', core.locked(self._on_estimate)),
@@ -87,18 +92,23 @@ class EffortIO:
 
     def publish(self, estimate, stamp) -> None:
         """Publish the three messages of one estimate (``stamp``: the input's header stamp)."""
+        listened = self.audience
+        listened.refresh(time.monotonic())
         torque, wrench = self._current()
         if torque is None:
             self._publish_messages(estimate, stamp)
             return
         sec, nanosec = stamp.sec, stamp.nanosec
-        torque.write('stamp', sec, nanosec)
-        torque.write('values', *estimate.residual.tolist())
-        wrench.write('stamp', sec, nanosec)
-        wrench.write('values', *estimate.wrench.tolist())
-        self.pubs['collision'].publish(self._flags[bool(estimate.collision)])
-        self.pubs['torque'].publish(torque.serialized())
-        self.pubs['wrench'].publish(wrench.serialized())
+        if listened['collision']:
+            self.pubs['collision'].publish(self._flags[bool(estimate.collision)])
+        if listened['torque']:
+            torque.write('stamp', sec, nanosec)
+            torque.write('values', *estimate.residual.tolist())
+            self.pubs['torque'].publish(torque.serialized())
+        if listened['wrench']:
+            wrench.write('stamp', sec, nanosec)
+            wrench.write('values', *estimate.wrench.tolist())
+            self.pubs['wrench'].publish(wrench.serialized())
 
     def _publish_messages(self, estimate, stamp) -> None:
         logic = self.core.logic
@@ -112,9 +122,10 @@ class EffortIO:
         f, n = estimate.wrench[:3].tolist(), estimate.wrench[3:].tolist()
         ws.wrench.force.x, ws.wrench.force.y, ws.wrench.force.z = f
         ws.wrench.torque.x, ws.wrench.torque.y, ws.wrench.torque.z = n
-        self.pubs['collision'].publish(Bool(data=estimate.collision))
-        self.pubs['torque'].publish(js)
-        self.pubs['wrench'].publish(ws)
+        messages = {'collision': Bool(data=estimate.collision), 'torque': js, 'wrench': ws}
+        for key, msg in messages.items():
+            if self.audience[key]:
+                self.pubs[key].publish(msg)
 
     def _on_reset(self, request, response):
         logic = self.core.logic

@@ -29,6 +29,19 @@ from rclpy.parameter import Parameter
 _SPIN_TIMEOUT = 0.1  # [s] bounds how long close() waits for the thread
 
 
+#: the OS name of the joint_states thread (``top -H``, ``ps -L``; make bench reads its CPU)
+THREAD_NAME = 'ne_joint_states'
+
+
+def _name_os_thread(name: str) -> None:
+    """Give the calling thread an OS name (Linux; elsewhere nothing happens)."""
+    try:
+        with open(f'/proc/self/task/{threading.get_native_id()}/comm', 'w') as comm:
+            comm.write(name[:15])
+    except OSError:
+        pass
+
+
 class HotPath:
     """An auxiliary node for the control-loop subscription and timer, spun on its own thread."""
 
@@ -52,6 +65,7 @@ class HotPath:
         self._thread.start()
 
     def _spin(self) -> None:
+        _name_os_thread(THREAD_NAME)
         context = self.node.context
         while not self._closing and context.ok():
             try:
