@@ -202,7 +202,8 @@ def test_huge_joint_state_and_reference_cost_no_outage(panda):
     assert panda.feedforward(PANDA, Q, timeout=3.0) is not None, panda.proc.output()[-2000:]
     values = panda.input_diagnostics(time.monotonic())
     assert len(values['last_rejection.reference.duplicate_name']) < 1100
-    assert "'wheel_7'" in values['last_rejection.joint_states.duplicate_name']
+    detail = values['last_rejection.joint_states.duplicate_name']
+    assert '1 repeated; not listed in a list of 100001' in detail, detail
     assert panda.log_bytes() - log0 < 20_000  # the log lines name a few of the names only
 
 

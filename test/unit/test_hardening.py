@@ -21,6 +21,7 @@ from newton_euler_ros.node import JointStateMerger
 from newton_euler_ros.node import Rejected
 from newton_euler_ros.node import REJECTION_REASONS
 from newton_euler_ros.node import validate_reference
+from newton_euler_ros.node.inputs import LISTED_NAMES
 from newton_euler_ros.node.inputs import PLAN_CACHE_BYTES
 from newton_euler_ros.node.logic import output_bound
 from newton_euler_ros.node.report import clip
@@ -127,9 +128,9 @@ def counted_names(n: int) -> list:
     return out + [CountedName('unknown_7')]  # one duplicate (an equal, not the same, object)
 
 
+@pytest.mark.parametrize('n', [3000, LISTED_NAMES + 1000])
 @pytest.mark.parametrize('check', ['joint_states', 'reference'])
-def test_name_checks_are_linear(check):
-    n = 3000
+def test_name_checks_are_linear(check, n):
     big = counted_names(n)
     CountedName.compared[0] = 0
     if check == 'joint_states':
@@ -140,9 +141,28 @@ def test_name_checks_are_linear(check):
         point = type('Point', (), {'positions': [0.0] * len(big)})()
         with pytest.raises(Rejected, match='duplicate_name') as info:
             validate_reference(big, [point], ['joint1', 'joint2'])
-    assert "'unknown_7'" in info.value.detail
+    if n <= LISTED_NAMES:  # named; a longer list's repeats are counted (a second pass)
+        assert "'unknown_7'" in info.value.detail
+    else:
+        assert f'1 repeated; not listed in a list of {n + 1}' in info.value.detail
     # counting every name's occurrences (the check before) compared n^2 = 9e6 times
     assert CountedName.compared[0] < 10 * n
+
+
+@pytest.mark.parametrize('n', [10, LISTED_NAMES + 10])
+def test_long_name_lists_map_the_model_joints_as_short_ones_do(n):
+    """Both ways of finding the model joints (a dict; a set and tuple.index) agree."""
+    names = [f'other_{k}' for k in range(n)]
+    names[n // 2], names[-1], names[3] = 'joint2', 'joint1', 'joint3'
+    values = np.arange(n, dtype=float)
+    merger = JointStateMerger(['joint1', 'joint2', 'joint3'])
+    merger.update(names, values, -values, 1.0, now=0.0)
+    np.testing.assert_array_equal(merger.q, [n - 1, n // 2, 3])
+    np.testing.assert_array_equal(merger.qd, [1 - n, -(n // 2), -3])
+    point = type('Point', (), {'positions': values, 'velocities': [], 'accelerations': []})()
+    with pytest.raises(Rejected, match='reference.unknown_name') as info:
+        validate_reference(names, [point], ['joint1', 'joint2', 'joint3'])
+    assert "'other_0'" in info.value.detail
 
 
 class CountingDict(dict):
