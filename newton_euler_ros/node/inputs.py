@@ -119,9 +119,8 @@ def _model_entries(values, field: str, key: tuple, src, n: int) -> np.ndarray:
     ``src`` selects them (``None``: all, in order); :class:`Rejected` naming the joint if one
     of those is not finite.
     """
-    arr = np.asarray(values, dtype=float)
-    if src is not None:
-        arr = arr[src]
+    # a copy: the merger keeps it as its q or qd when the message holds every model joint
+    arr = np.array(values, dtype=float) if src is None else np.asarray(values, dtype=float)[src]
     # sum() finite => every value finite; else the exact check (NaN among unknown joints is fine)
     if not _sum_finite(values) and not np.isfinite(arr).all():
         bad = key[int(_msg_rows(src, n)[np.argmax(~np.isfinite(arr))])]
@@ -288,8 +287,11 @@ class JointStateMerger:
                     f'header.stamp {stamp:.9f} s is older than '
                     f'{self.stamp[idx][back].max():.9f} s accepted for {j!r}',
                 )
-        self.q[sel] = pos
-        self.qd[sel] = vel
+        if type(sel) is slice and type(vel) is np.ndarray:  # every joint, in order
+            self.q, self.qd = pos, vel  # fresh copies: one numpy call each fewer (cold ~2 us)
+        else:
+            self.q[sel] = pos
+            self.qd[sel] = vel
         if not self._complete:
             self.seen[sel] = True
             self._complete = bool(self.seen.all())

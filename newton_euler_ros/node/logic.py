@@ -23,6 +23,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 import math
+import operator
 from typing import Any, Mapping
 
 import numpy as np
@@ -107,30 +108,42 @@ def output_bound(model: RobotModel, output_limit: float) -> float:
     return OUTPUT_LIMIT_PER_EFFORT * float(known.max()) if known.size else OUTPUT_LIMIT_UNKNOWN
 
 
-def check_outputs(tau, grav, mass, bound: float, mode: str, contact: str) -> None:
+def check_outputs(tau, grav, mass, bound: float, mode: str, contact: str) -> list[float]:
     """
-    Reject non-finite or implausible outputs.
+    Reject non-finite or implausible outputs; return ``tau`` as Python floats.
 
     :class:`Rejected` ``output.non_finite`` / ``output.implausible`` (|tau| or |G| above
     ``bound``): such outputs are never published. ``mode``/``contact`` name the inputs used.
+    On Python floats (no numpy warning, and in the node each numpy call whose code is not in
+    the cache costs microseconds: 26 us per message for this check as numpy reductions,
+    measured in the node process); ``M`` is summed by numpy (the caller's errstate).
     """
+    values = tau.tolist()
+    values += grav.tolist()
     # a finite sum => all finite; else the exact check (the sum may overflow)
-    with np.errstate(all='ignore'):
-        total = tau.sum() + grav.sum() + (0.0 if mass is None else mass.sum())
-    used = f'(mode {mode}, contact from {contact}; nothing published)'
+    total = sum(values) + (0.0 if mass is None else float(mass.sum()))
     if not math.isfinite(total) and not (
-        np.isfinite(tau).all()
-        and np.isfinite(grav).all()
-        and (mass is None or np.isfinite(mass).all())
+        all(map(math.isfinite, values)) and (mass is None or np.isfinite(mass).all())
     ):
         what = 'torques' if not np.isfinite(tau).all() else 'gravity torques or M(q)'
-        raise Rejected('output.non_finite', f'computed {what} not finite {used}')
-    peak = max(float(np.abs(tau).max(initial=0.0)), float(np.abs(grav).max(initial=0.0)))
+        raise Rejected('output.non_finite', f'computed {what} not finite {_inputs(mode, contact)}')
+    peak = max(map(abs, values))
     if peak > bound:
         raise Rejected(
             'output.implausible',
-            f'computed |torque| {peak:.6g} above the bound {bound:.6g} (output_limit) {used}',
+            f'computed |torque| {peak:.6g} above the bound {bound:.6g} (output_limit) '
+            f'{_inputs(mode, contact)}',
         )
+    return values[: len(values) // 2]
+
+
+def _inputs(mode: str, contact: str) -> str:
+    return f'(mode {mode}, contact from {contact}; nothing published)'
+
+
+def _inverse_limits(limits: np.ndarray) -> list[float]:
+    """``1 / limit`` per joint as Python floats (0 for an unknown, infinite, limit)."""
+    return [0.0 if x == math.inf else (1.0 / x if x > 0.0 else math.inf) for x in limits.tolist()]
 
 
 class InverseDynamicsLogic:
@@ -188,6 +201,7 @@ class InverseDynamicsLogic:
         self._per_model = (None, None, None, None, None)
         self.exceed_counts = None
         self.max_effort_ratio = None
+        self._max_ratios: tuple = (None, [])
         self.outputs = 0
         self.model_generation = 1 if self.model is not None else 0
         self._mass_counter = 0
@@ -212,6 +226,7 @@ class InverseDynamicsLogic:
         n = self.model.dof if self.model is not None else 0
         self.exceed_counts = np.zeros(n, dtype=int)
         self.max_effort_ratio = np.zeros(n)
+        self._max_ratios: tuple = (None, [])
 
     def reject(self, exc: Rejected) -> None:
         self.rejections[exc.reason] = self.rejections.get(exc.reason, 0) + 1
@@ -393,6 +408,7 @@ class InverseDynamicsLogic:
                 np.zeros(model.dof),  # never written
                 st.output_limit,
                 output_bound(model, st.output_limit),
+                _inverse_limits(model.effort_limits),
             )
         q, qd = m.q, m.qd  # read only below (the dynamics functions do not keep them)
         mode = 'measured'
@@ -422,18 +438,28 @@ class InverseDynamicsLogic:
             else:
                 mass, grav = terms
                 mass = mass if mass_due else None
+            taus = self._guard(check_outputs, tau, grav, mass, pm[4], mode, csrc)
         self._mass_counter = 0 if mass_due else self._mass_counter + 1
-        self._guard(check_outputs, tau, grav, mass, pm[4], mode, csrc)
         if mass is not None:
             self._last_mass, self._mass_stats = mass, None
-        ratio = np.abs(tau) / pm[1]
-        self.exceed_counts += ratio > 1.0
-        np.maximum(self.max_effort_ratio, ratio, out=self.max_effort_ratio)
+        self._effort_ratios(list(map(operator.mul, map(abs, taus), pm[5])))
         out = Outputs(tau, grav, mass if st.publish_mass_matrix else None, mode, csrc)
         self.last = out
         self.outputs += 1
         self.rates['outputs'].tick()
         return out
+
+    def _effort_ratios(self, ratios: list[float]) -> None:
+        """Count the joints above their effort limit; keep the largest |τ| / limit seen."""
+        if max(ratios) > 1.0:
+            self.exceed_counts += np.greater(ratios, 1.0)
+        kept, seen = self._max_ratios  # max_effort_ratio as Python floats
+        if kept is not self.max_effort_ratio:  # a new array (new model, statistics reset)
+            kept, seen = self.max_effort_ratio, self.max_effort_ratio.tolist()
+        if any(map(operator.gt, ratios, seen)):  # a new maximum: rare
+            np.maximum(kept, ratios, out=kept)
+            seen = kept.tolist()
+        self._max_ratios = (kept, seen)
 
     # -- parameters
     def propose(self, changes: Mapping[str, Any], *, structure_writable: bool = False) -> Proposal:

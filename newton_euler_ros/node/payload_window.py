@@ -74,6 +74,9 @@ class PayloadWindow:
             'direction': slice(_kernels.WIN_GX, _kernels.WIN_GZ + 1),
         }
         self.data = np.zeros((min(capacity, MAX_WINDOW_SAMPLES), self._width))
+        # the WIN_T column as Python floats: the ring's bookkeeping reads it per message, and
+        # a numpy item read whose code is not in the cache costs microseconds in the node
+        self._times = [0.0] * self.data.shape[0]
         self.clear()
 
     def clear(self) -> None:
@@ -117,9 +120,9 @@ class PayloadWindow:
         samples before the newest without rows, never the window's first, once
         :data:`ROWS_BATCH` of them wait.
         """
-        data, cap = self.data, self.data.shape[0]
+        times, cap = self._times, self.data.shape[0]
         start, count = self.start, self.count
-        while count and data[start, _kernels.WIN_T] < horizon:
+        while count and times[start] < horizon:
             start = (start + 1) % cap
             count -= 1
         if count == cap:
@@ -133,6 +136,7 @@ class PayloadWindow:
         k = (start + count) % cap
         count += 1
         self.start, self.count = start, count
+        self._times[k] = t
         due = min(self._todo, count - 2)
         self._todo += 1
         if due < ROWS_BATCH:
@@ -180,6 +184,7 @@ class PayloadWindow:
         old = self.data[self._order()]
         self.data = np.zeros((min(2 * self.capacity, MAX_WINDOW_SAMPLES), self._width))
         self.data[: self.count] = old
+        self._times = old[:, _kernels.WIN_T].tolist() + [0.0] * (self.capacity - self.count)
         self.start = 0
 
     # -- the service

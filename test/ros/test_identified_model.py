@@ -77,11 +77,10 @@ def test_node_publishes_the_identified_models_feedforward(tmp_path, capsys):
         assert proc.wait_for_output('ready', 30), proc.output()
         assert probe.wait_connected(f'/{name}/js', JointState)
         assert probe.wait_connected(f'/{name}/desired_accelerations', Float64MultiArray)
-        ff = _feedforward(probe, name, q, qd, qdd)
+        expected = dynamics.inverse_dynamics(identified, q, qd, qdd)
+        ff = _feedforward(probe, name, q, qd, qdd, expected)
         assert ff is not None, proc.output()
-        np.testing.assert_allclose(
-            ff.effort, dynamics.inverse_dynamics(identified, q, qd, qdd), rtol=1e-12, atol=1e-12
-        )
+        np.testing.assert_allclose(ff.effort, expected, rtol=1e-12, atol=1e-12)
         # and the identified model is the robot's, not the prior's
         np.testing.assert_allclose(
             ff.effort, dynamics.inverse_dynamics(truth, q, qd, qdd), rtol=0, atol=0.05
@@ -92,14 +91,17 @@ def test_node_publishes_the_identified_models_feedforward(tmp_path, capsys):
     assert rc == 0 and 'Traceback' not in out, out
 
 
-def _feedforward(probe, name, q, qd, qdd, attempts=40):
+def _feedforward(probe, name, q, qd, qdd, expected, attempts=40):
     """
     Publish the inputs and return the feedforward for them (``None`` if none arrives).
 
     Publish the desired accelerations, then the state (again, with a new stamp, until a
-    feedforward for it arrives: the first messages after discovery may be lost).
+    feedforward for it arrives that equals ``expected``: the first messages after discovery
+    may be lost, and the state, taken on the node's joint_states thread, can overtake the
+    accelerations, taken on its executor). The last answer if none equals it.
     """
     topic = f'/{name}/feedforward'
+    last = None
     for k in range(attempts):
         probe.publish(f'/{name}/desired_accelerations', Float64MultiArray(data=qdd))
         probe.spin_for(0.05)
@@ -110,5 +112,7 @@ def _feedforward(probe, name, q, qd, qdd, attempts=40):
             return [m for m in probe.received[topic] if abs(stamp_of(m) - stamp) < 1e-9]
 
         if probe.wait_for(lambda: bool(answers()), 0.25):
-            return answers()[0]
-    return None
+            last = answers()[0]
+            if np.allclose(last.effort, expected, rtol=1e-12, atol=1e-12):
+                return last
+    return last

@@ -264,6 +264,18 @@ def test_effort_limit_exceedance():
     assert abs(out.tau[4]) > 12.0
     lvl, msg, v = {n: (a, b, c) for n, a, b, c in lg.diagnostics(now=0.0)}['effort_limits']
     assert lvl == WARN and 'panda_joint5' in msg and v['panda_joint5.exceeded'] == '1'
+    # over many states: the counts and the running maximum of |τ| / limit, as numpy has them
+    rng = np.random.default_rng(3)
+    limits = model.effort_limits
+    counts, peak = (np.abs(out.tau) > limits).astype(int), np.abs(out.tau) / limits
+    for k in range(1, 60):
+        lg.on_accelerations(rng.normal(0.0, 400.0, 7), now=0.0)
+        tau = lg.on_joint_state(model.joint_names, rng.uniform(-2, 2, 7), [], float(k), 0.0).tau
+        counts += np.abs(tau) > limits
+        peak = np.maximum(peak, np.abs(tau) / limits)
+    np.testing.assert_array_equal(lg.exceed_counts, counts)
+    np.testing.assert_allclose(lg.max_effort_ratio, peak, rtol=1e-15, atol=0)
+    assert 0 < counts.sum() < 59 * 7
 
 
 # ----------------------------------------------------------------------------- parameters

@@ -94,6 +94,8 @@ class EffortIO:
         """Publish the three messages of one estimate (``stamp``: the input's header stamp)."""
         listened = self.audience
         listened.refresh(time.monotonic())
+        if not listened.any:  # nothing more to do (11 us per message in the node otherwise)
+            return
         torque, wrench = self._current()
         if torque is None:
             self._publish_messages(estimate, stamp)

@@ -49,6 +49,7 @@ class Audience:
         self._publishers = publishers
         self._listened = dict.fromkeys(publishers, True)
         self._due = -math.inf
+        self.any = True  #: one of the outputs had a subscriber at the last refresh
 
     def refresh(self, now: float) -> None:
         """Re-read the subscriber counts if they are older than :data:`AUDIENCE_REFRESH`."""
@@ -58,6 +59,7 @@ class Audience:
         for key, pub in self._publishers.items():
             count = getattr(pub, 'get_subscription_count', None)
             self._listened[key] = count is None or count() > 0
+        self.any = any(self._listened.values())
 
     def __getitem__(self, key: str) -> bool:
         """Tell whether the output ``key`` had a subscriber at the last refresh."""

@@ -1,33 +1,33 @@
 """
-The control path (``joint_states`` and the stale check) on an executor and thread of its own.
+The control path (``joint_states`` and the stale check) on a thread of its own.
 
 rclpy's SingleThreadedExecutor rebuilds its wait set in Python over every entity on each
 wake-up. The node has about 25 waitables (parameter, lifecycle and effort services, timers,
 five subscriptions): spun together, each JointState cost the node 810 us of CPU against 405 us
 for a bare echo node, and its p99 latency was 4.1x the echo's (``make bench``). Here the
 subscription that carries the control loop and the 50 Hz stale check sit on a hidden auxiliary
-node, spun by a SingleThreadedExecutor of their own on a daemon thread, whoever spins the node
-itself (``ros2 run``, a test's executor, a container). The EventsExecutor would be cheaper per
-message but keeps one event per received message and needs seconds to minutes to recover
-from a flood; a SingleThreadedExecutor takes only what the depth-limited queue holds.
+node whose entities a daemon thread waits on itself (:class:`HotPath`), whoever spins the
+node (``ros2 run``, a test's executor, a container). Even an executor of its own cost that
+thread about 580 us per message, 60 of them the callback. The EventsExecutor would be cheaper
+per message but keeps one event per received message and needs seconds to minutes to recover
+from a flood; a wait set takes only what the depth-limited queue holds.
 
 The auxiliary node ``_<node name>_joint_states`` lives in the node's namespace and context; it
 has no parameters, services or rosout, and ignores the global ``--ros-args`` (the topic name
 is resolved, remappings included, by the node itself). Callbacks on both threads are
 serialised by the core's lock, so no callback ever sees a half-applied change.
 """
-
 from __future__ import annotations
 
+from contextlib import ExitStack
 import threading
+import time
 
-from rclpy.executors import ExternalShutdownException
-from rclpy.executors import SingleThreadedExecutor
+from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
 _SPIN_TIMEOUT = 0.1  # [s] bounds how long close() waits for the thread
-
 
 #: the OS name of the joint_states thread (``top -H``, ``ps -L``; make bench reads its CPU)
 THREAD_NAME = 'ne_joint_states'
@@ -42,8 +42,34 @@ def _name_os_thread(name: str) -> None:
         pass
 
 
+class Deadline:
+    """
+    A periodic callback of the control-path thread, with ``reset()`` as an rclpy timer has.
+
+    Kept by the thread's own wait (its timeout), not by an rcl timer: monotonic time.
+    """
+
+    def __init__(self, period: float, callback):
+        self.period = period
+        self.callback = callback
+        self.due = time.monotonic() + period
+
+    def reset(self) -> None:
+        """Start the period again from now."""
+        self.due = time.monotonic() + self.period
+
+
 class HotPath:
-    """An auxiliary node for the control-loop subscription and timer, spun on its own thread."""
+    """
+    An auxiliary node for the control-loop subscription and timer, waited on by its own thread.
+
+    The thread does what a SingleThreadedExecutor does for these few entities, without its
+    per-wake-up machinery (tasks, generators, the wait set rebuilt in Python over every
+    entity): it waits on the subscriptions, their QoS events and a wake-up guard condition,
+    takes what is ready and calls the callbacks, and runs the :class:`Deadline` callbacks
+    that are due. Measured (make bench): the joint_states thread used about 580 us of CPU
+    per message with the executor, of which about 60 us are the node's callback.
+    """
 
     def __init__(self, node: Node):
         self.node = node
@@ -56,8 +82,9 @@ class HotPath:
             start_parameter_services=False,
             parameter_overrides=[Parameter('start_type_description_service', value=False)],
         )
-        self._executor = SingleThreadedExecutor(context=node.context)
-        self._executor.add_node(self._aux)
+        self._wake = self._aux.create_guard_condition(lambda: None)
+        self._subscriptions: list = []
+        self._deadlines: list[Deadline] = []
         self._closing = False
         self._thread = threading.Thread(
             target=self._spin, name=f'{node.get_name()}_joint_states', daemon=True
@@ -69,34 +96,78 @@ class HotPath:
         context = self.node.context
         while not self._closing and context.ok():
             try:
-                self._executor.spin_once(timeout_sec=_SPIN_TIMEOUT)
-            except ExternalShutdownException:
-                return
+                self._wait_once(context)
             except Exception:
                 if context.ok() and not self._closing:
                     raise
                 return
 
+    def _wait_once(self, context) -> None:
+        """Wait for the entities (at most until the next deadline); serve what is ready."""
+        subs, deadlines = list(self._subscriptions), list(self._deadlines)
+        events = [e for s in subs for e in s.event_handlers]
+        now = time.monotonic()
+        timeout = min([_SPIN_TIMEOUT] + [d.due - now for d in deadlines])
+        if timeout > 0.0:
+            with ExitStack() as in_use:  # no handle is destroyed while it is waited on
+                for entity in [s.handle for s in subs] + events + [self._wake.handle]:
+                    in_use.enter_context(entity)
+                ready = self._wait(context, subs, events, timeout)
+                for sub in ready:
+                    taken = sub.handle.take_message(sub.msg_type, sub.raw)
+                    if taken is not None:
+                        sub.callback(taken[0])
+        now = time.monotonic()
+        for d in deadlines:
+            if now >= d.due:
+                d.due = now + d.period
+                d.callback()
+
+    def _wait(self, context, subs: list, events: list, timeout: float) -> list:
+        """One rcl wait; returns the ready subscriptions (QoS events are handled here)."""
+        wait_set = _rclpy.WaitSet(len(subs), 1, 0, 0, 0, len(events), context.handle)
+        for sub in subs:
+            wait_set.add_subscription(sub.handle)
+        wait_set.add_guard_condition(self._wake.handle)
+        for event in events:
+            event.add_to_wait_set(wait_set)
+        wait_set.wait(int(timeout * 1e9))
+        for event in events:
+            if event.is_ready(wait_set):
+                data = event.take_data()
+                if data:
+                    event.callback(data)
+        ready = wait_set.get_ready_entities('subscription')
+        return [s for s in subs if s.handle.pointer in ready]
+
     def subscription(self, msg_type, topic: str, callback, qos):
         """Subscribe ``topic`` as the node would name it (namespace, ``~``, remappings)."""
         name = self.node.resolve_topic_name(topic)
-        return self._aux.create_subscription(msg_type, name, callback, qos)
+        sub = self._aux.create_subscription(msg_type, name, callback, qos)
+        self._subscriptions = self._subscriptions + [sub]
+        self._wake.trigger()
+        return sub
 
-    def timer(self, period: float, callback):
-        return self._aux.create_timer(period, callback)
+    def timer(self, period: float, callback) -> Deadline:
+        deadline = Deadline(period, callback)
+        self._deadlines = self._deadlines + [deadline]
+        self._wake.trigger()
+        return deadline
 
     def destroy_subscription(self, sub) -> None:
-        self._aux.destroy_subscription(sub)
+        self._subscriptions = [s for s in self._subscriptions if s is not sub]
+        self._wake.trigger()
+        self._aux.destroy_subscription(sub)  # deferred by rclpy while the thread waits on it
 
     def destroy_timer(self, timer) -> None:
-        self._aux.destroy_timer(timer)
+        self._deadlines = [d for d in self._deadlines if d is not timer]
 
     def close(self) -> None:
         """Stop the thread (within about 0.1 s) and destroy the auxiliary node."""
         self._closing = True
+        self._wake.trigger()
         if self._thread is not threading.current_thread():
             self._thread.join(timeout=5 * _SPIN_TIMEOUT)
-        self._executor.shutdown(timeout_sec=_SPIN_TIMEOUT)
         self._aux.destroy_node()
 
 
