@@ -533,7 +533,10 @@ def observer_rows(res: dict) -> dict:
         return {'extra_us': [], 'p99': p99, 'cpu_us': {}}
     a, b = 1e6 * np.array(pairs).T
     cpu = {'node': float(np.median(a)), 'off': float(np.median(b))}
-    return {'extra_us': (a - b).tolist(), 'p99': p99, 'cpu_us': cpu}
+    threads = [(x['thread_msg'], y['thread_msg']) for x, y in zip(on, off)]
+    threads = [(x, y) for x, y in threads if x is not None and y is not None]
+    thread_extra = (1e6 * np.subtract(*np.array(threads).T)).tolist() if threads else []
+    return {'extra_us': (a - b).tolist(), 'p99': p99, 'cpu_us': cpu, 'thread_us': thread_extra}
 
 
 def measure(quick: bool = False) -> dict:
@@ -706,11 +709,12 @@ def section(rep, quick: bool = False):
         'CPU: share of one core used by the node process (utime + stime from `/proc/<pid>/stat`) '
         'while it is fed; the benchmark process, which publishes and receives, runs on the other '
         'core. Both nodes use a `sensor_data` (best-effort) `joint_states` subscription; the echo '
-        "node spins rclpy's default `SingleThreadedExecutor`; the inverse-dynamics node takes "
-        '`joint_states` on a `SingleThreadedExecutor` and thread of their own (doc/node.md, '
-        '"Threads"). The inverse-dynamics node also publishes effort command, gravity '
-        'compensation and mass matrix per message, and, since the harness sends measured '
-        'effort, external torque, wrench and collision. Start -> ready: launch to the '
+        "node spins rclpy's default `SingleThreadedExecutor`; the inverse-dynamics node waits "
+        'for `joint_states` on a thread and wait set of their own (doc/node.md, "Threads"). '
+        'The inverse-dynamics node computes every output per message (feedforward, effort '
+        'command, gravity compensation, mass matrix and, since the harness sends measured '
+        'effort, external torque, wrench and collision) and publishes those with a subscriber: '
+        'here `~/feedforward` (doc/node.md, lazy publishing). Start -> ready: launch to the '
         "process's `ready` log line (model loaded, JIT cache loaded, entities created); "
         'first output additionally waits for DDS discovery (the harness publishes at 20 Hz '
         'until the first answer).',
@@ -732,12 +736,11 @@ def section(rep, quick: bool = False):
             *_table(['part', 'us per message'], [[a, f'{b:.1f}'] for a, b in r['profile']]), ''
         )
         rep.add(
-            "The rest of the node's CPU per message is rclpy and Fast DDS: the executor's "
-            'wake-up, take and deserialize, and the DDS threads (shared-memory receive, context '
-            'switches). The echo node pays this too. A `SingleThreadedExecutor` rebuilds the '
-            'wait set in Python over every entity on each wake-up, the `EventsExecutor` does not '
-            '(see the variants below): the node therefore waits for `joint_states` on an '
-            'executor that has nothing else to wait on.',
+            "The rest of the node's CPU per message is rclpy and Fast DDS: the wake-up, take "
+            'and deserialize, and the DDS threads (shared-memory receive, context switches). '
+            'The echo node pays this too, and more: a `SingleThreadedExecutor` rebuilds the '
+            'wait set in Python over every entity on each wake-up (see the variants below), '
+            'the node waits for `joint_states` on a wait set of its own.',
             '',
         )
     if r.get('variants'):
@@ -756,8 +759,8 @@ def section(rep, quick: bool = False):
     if r.get('executors'):
         rep.add(
             "The node's own executor (`NEWTON_EULER_EXECUTOR`: services, the other "
-            'subscriptions, the diagnostics timer; `joint_states` always has its own '
-            '`SingleThreadedExecutor`), blocks alternating, 1 kHz for CPU and latency, 2 kHz '
+            'subscriptions, the diagnostics timer; `joint_states` always has its own thread '
+            'and wait set), blocks alternating, 1 kHz for CPU and latency, 2 kHz '
             'for losses. The default is the `SingleThreadedExecutor`: after a flood the '
             '`EventsExecutor` works through one queued event per message received (an empty '
             'take for each one the depth-5 queue dropped), at 100 % CPU and with timers '
@@ -829,8 +832,12 @@ def observer_targets(rep, obs: dict | None) -> None:
         f'{count} alternating {OBSERVER_BLOCK:g} s block pairs at 1 kHz against the same node '
         f"with `external_torque.enabled:=false`: {cpu['node']:.0f} us on, {cpu['off']:.0f} us "
         f'off (medians); on minus off per pair: quartiles {quart[0]:.0f} / {quart[1]:.0f} / '
-        f'{quart[2]:.0f} us. The difference includes publishing `~/external_torque`, '
-        '`~/external_wrench` and `~/collision`; the spread is the load of this shared machine. '
+        f'{quart[2]:.0f} us{_thread_part(obs.get("thread_us"))}. Nothing subscribes to '
+        '`~/external_torque`, `~/external_wrench` and `~/collision` here, so they are computed '
+        'but not published (doc/node.md, lazy publishing); the spread is the load of this '
+        'shared machine. The same step in one process, its code and data in the cache, costs '
+        'about half of this (the effort rows below): in the node every Python and compiled call '
+        'of the step starts cold. '
         f"p99 at 1 kHz with the observer on: {1e3 * p99['node']:.3f} ms, echo "
         f"{1e3 * p99['echo']:.3f} ms.",
         '',
@@ -848,6 +855,14 @@ def observer_targets(rep, obs: dict | None) -> None:
         f'<= {OBSERVER_P99_LIMIT:g}x',
         q <= OBSERVER_P99_LIMIT,
     )
+
+
+def _thread_part(extra: list | None) -> str:
+    """Describe the observer's extra CPU in the joint_states thread alone, for the paragraph."""
+    if not extra:
+        return ''
+    q = np.percentile(extra, [25, 50, 75])
+    return f' (the `ne_joint_states` thread alone: {q[0]:.0f} / {q[1]:.0f} / {q[2]:.0f} us)'
 
 
 def _fmt_first(x) -> str:

@@ -150,11 +150,7 @@ def _compile(numba, cache: bool):
         'observer_terms_entry': t.boolean(
             pack, vec, vec, vec, t.float64, t.float64[:, ::1], t.float64[:, ::1], t.float64[::1]
         ),
-        'observer_entry': t.boolean(pack, vec, vec, vec, t.float64, t.float64[:, ::1]),
         'wrench_entry': t.boolean(mat, vec, t.float64, t.float64[::1]),
-        'observer_wrench_entry': t.boolean(
-            pack, vec, vec, vec, t.float64, t.float64[:, ::1], t.float64, t.float64[::1]
-        ),
         'window_entry': t.boolean(
             pack, vec, t.float64[:, ::1], t.float64, vec, vec, vec, t.intp, t.intp, t.intp
         ),
@@ -233,9 +229,8 @@ def warmup() -> None:
     y = np.zeros((2, 2 * (mod.LINK_PARAMETERS + mod.JOINT_PARAMETERS)))
     mod.regressor_entry(p, z, z, z, 0.01, 0.0, y)
     state = np.zeros((mod.OBS_ROWS, 2))
-    mod.observer_entry(p, z, z, z, 0.0, state)
+    mod.observer_terms_entry(p, z, z, z, 0.0, state, np.empty((2, 2)), np.empty(2))
     mod.wrench_entry(state[mod.OBS_JACOBIAN:], z, 1.0, np.empty(6))
-    mod.observer_wrench_entry(p, z, z, z, 0.0, state, 1.0, np.empty(6))
     window = np.zeros((3, mod.window_columns(2)[-1]))
     mod.window_entry(p, np.zeros(3), window, 0.0, z, z, z, 0, 1, 1)
     mod.observer_window_entry(

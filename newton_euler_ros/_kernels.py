@@ -1423,27 +1423,18 @@ def regressor_entry(P, q, qd, qdd, velocity_threshold, lookahead, Y):
     return True
 
 
-def observer_entry(P, q, qd, tau, h, state):
+def observer_terms_entry(P, q, qd, tau, h, state, M, G):
     """
     One sample of the momentum observer (``observer.MomentumObserver``) in one call.
 
     Trig, forward kinematics and the tool-frame Jacobian (into the state's OBS_JACOBIAN rows,
-    kept for the tip wrench), then ``M`` (:func:`crba`), ``C`` (:func:`coriolis`, same
-    frames) and ``G`` (:func:`rnea`, the pack's gravity row) into :func:`momentum_terms`, and
-    :func:`momentum_step` over ``h`` [s] with the OBS_GAIN row (:func:`momentum_start` when
-    ``h`` is 0). ``tau``: measured effort minus friction. Returns False (nothing written) as
-    :func:`rnea_entry` does.
-    """
-    n = q.shape[0]
-    return observer_terms_entry(P, q, qd, tau, h, state, np.empty((n, n)), np.empty(n))
-
-
-def observer_terms_entry(P, q, qd, tau, h, state, M, G):
-    """
-    Run :func:`observer_entry`, leaving its ``M(Θ)`` in ``M`` and ``G(Θ)`` in ``G``.
-
-    The same values as :func:`crba_entry` and :func:`gravity_entry` (the same calls on the
-    same trig), so the node publishes them instead of computing them again.
+    kept for the tip wrench), then ``M`` (:func:`crba`) into ``M``, ``C`` (:func:`coriolis`,
+    same frames) and ``G`` (:func:`rnea`, the pack's gravity row) into ``G``, for
+    :func:`momentum_terms`, and :func:`momentum_step` over ``h`` [s] with the OBS_GAIN row
+    (:func:`momentum_start` when ``h`` is 0). ``tau``: measured effort minus friction. ``M``
+    and ``G`` are what :func:`crba_entry` and :func:`gravity_entry` give (the same calls on
+    the same trig): the node publishes them instead of computing them again. Returns False
+    (nothing written) as :func:`rnea_entry` does.
     """
     n = q.shape[0]
     if (
@@ -1483,33 +1474,18 @@ def observer_terms_entry(P, q, qd, tau, h, state, M, G):
     return True
 
 
-def observer_wrench_entry(P, q, qd, tau, h, state, lam2, F):
-    """
-    Run :func:`observer_entry`, then :func:`damped_wrench` of the new ``r`` into ``F``.
-
-    One call per joint state in the node: a compiled call whose code and data are not in the
-    cache costs about 10 us before it computes anything (measured), and the node's outputs
-    cannot wait for two. ``F`` is written only when ``lam2 > 0`` (the caller's pseudo-inverse
-    otherwise); False as :func:`observer_entry`.
-    """
-    if F.shape[0] != 6 or not observer_entry(P, q, qd, tau, h, state):
-        return False
-    if lam2 > 0.0:
-        A = np.empty((6, 6))
-        damped_wrench(state[OBS_JACOBIAN:], state[OBS_R], lam2, A, F)
-    return True
-
-
 def observer_window_entry(
     P, q, qd, tau, h, state, M, G, lam2, F, A, g, W, t, tau_m, k, first, count
 ):
     """
     Run :func:`observer_terms_entry`, the wrench, then :func:`window_entry` (arm pack ``A``).
 
-    The node's whole effort step, ``M`` and ``G`` included, in one compiled call;
-    ``tau_m``: the measured effort (the window's). ``F`` as in
-    :func:`observer_wrench_entry`. Returns 0 (nothing written), 1 (the observer, its terms
-    and the wrench, not the window: its shapes are wrong) or 2 (all).
+    The node's whole effort step, ``M`` and ``G`` included, in one compiled call (a call
+    whose code and data are not in the cache costs about 10 us in the node before it
+    computes anything, measured); ``tau_m``: the measured effort (the window's). ``F`` is
+    written only when ``lam2 > 0`` (the caller's pseudo-inverse otherwise). A window ``W``
+    of another width (e.g. no rows, no columns) is skipped. Returns 0 (nothing written), 1
+    (the observer, its terms and the wrench, not the window) or 2 (all).
     """
     if F.shape[0] != 6 or not observer_terms_entry(P, q, qd, tau, h, state, M, G):
         return 0

@@ -27,6 +27,9 @@ from .model import RobotModel
 __all__ = ['MomentumObserver', 'external_wrench', 'observer_gain', 'wrench_from_jacobian']
 
 _NDARRAY = np.ndarray
+#: no payload window for ``_kernels.observer_window_entry`` (a ring of another width)
+_NO_WINDOW = np.zeros((0, 0))
+_NO_GRAVITY = np.zeros(3)
 
 
 def observer_gain(model: RobotModel, gain) -> np.ndarray:
@@ -204,15 +207,14 @@ class MomentumObserver:
         self, q, qd, tau, h: float, lam2: float = -1.0, wrench=None, window=None, terms=None
     ) -> int:
         """
-        Run the sample as one compiled call (:func:`_kernels.observer_entry`).
+        Run the sample as one compiled call (:func:`_kernels.observer_terms_entry`).
 
         False when the JIT is off or the inputs are not float arrays that pass its checks
         (the plain path then names the problem). One call for ``M``, ``C``, ``G``, the tool
         Jacobian and the step: 3.7 us a Panda sample against 14.1 us for one call per term
-        and numpy in between (benchmarks/effort.py). ``wrench`` (6,): the tip wrench too, with
-        :func:`_kernels.observer_wrench_entry` (written when ``lam2 > 0``), and with
-        ``window`` and ``terms`` :func:`_kernels.observer_window_entry` (returns 2 when it
-        stored the sample, 1 when only the observer and the terms ran).
+        and numpy in between (benchmarks/effort.py). With ``wrench`` (6,), the tip wrench
+        too and with ``window`` and ``terms`` the payload window and ``M``, ``G``:
+        :func:`_kernels.observer_window_entry` (2 when it stored the sample, 1 when not).
         """
         jit = _backend.compiled()
         if jit is None or type(q) is not _NDARRAY or type(qd) is not _NDARRAY:
@@ -223,15 +225,16 @@ class MomentumObserver:
         if pack.has_friction:
             tau = tau - dynamics._friction(self.model, qd, None)
         try:
-            state = self._state
-            if window is not None:
+            state, n = self._state, self.model.dof
+            if terms is None:
+                terms = (np.empty((n, n)), np.empty(n))
+            if wrench is None:
+                ok = jit.observer_terms_entry(pack.data, q, qd, tau, h, state, *terms)
+            else:
+                window = window or (pack.data, _NO_GRAVITY, _NO_WINDOW, 0.0, tau, 0, 0, 0)
                 ok = jit.observer_window_entry(
                     pack.data, q, qd, tau, h, state, *terms, lam2, wrench, *window
                 )
-            elif wrench is not None:
-                ok = jit.observer_wrench_entry(pack.data, q, qd, tau, h, state, lam2, wrench)
-            else:
-                ok = jit.observer_entry(pack.data, q, qd, tau, h, state)
         except TypeError:  # not 1-D float arrays
             return False
         if ok:

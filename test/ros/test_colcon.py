@@ -123,7 +123,9 @@ def test_installed_executable_runs_like_ros2_run(installed):
     )
     probe = Probe(unique_name('colcon_probe'))
     try:
-        assert proc.wait_for_output('ready', 30), proc.output()
+        # the installed copy compiles its JIT cache first (its own source paths): 20-45 s
+        # on this 2-core machine, measured
+        assert proc.wait_for_output('ready', 120), proc.output()
         probe.subscribe(f'/{name}/feedforward', JointState)
         assert probe.wait_connected(f'/{name}/joint_states', JointState)
         q, qd = [0.3, 1.1], [0.5, -0.2]
