@@ -23,6 +23,7 @@ from contextlib import ExitStack
 import threading
 import time
 
+from rclpy.exceptions import InvalidHandle
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
 from rclpy.parameter import Parameter
@@ -53,6 +54,7 @@ class Deadline:
         self.period = period
         self.callback = callback
         self.due = time.monotonic() + period
+        self.cancelled = False
 
     def reset(self) -> None:
         """Start the period again from now."""
@@ -109,19 +111,27 @@ class HotPath:
         now = time.monotonic()
         timeout = min([_SPIN_TIMEOUT] + [d.due - now for d in deadlines])
         if timeout > 0.0:
-            with ExitStack() as in_use:  # no handle is destroyed while it is waited on
-                for entity in [s.handle for s in subs] + events + [self._wake.handle]:
-                    in_use.enter_context(entity)
-                ready = self._wait(context, subs, events, timeout)
-                for sub in ready:
-                    taken = sub.handle.take_message(sub.msg_type, sub.raw)
-                    if taken is not None:
-                        sub.callback(taken[0])
+            try:
+                self._serve(context, subs, events, timeout)
+            except InvalidHandle:  # destroyed since the copy above: the next wait has the rest
+                return
         now = time.monotonic()
         for d in deadlines:
-            if now >= d.due:
+            if now >= d.due and not d.cancelled:
                 d.due = now + d.period
                 d.callback()
+
+    def _serve(self, context, subs: list, events: list, timeout: float) -> None:
+        """Wait up to ``timeout`` [s]; take the ready messages and call their callbacks."""
+        with ExitStack() as in_use:  # no handle is destroyed while it is waited on
+            for entity in [s.handle for s in subs] + events + [self._wake.handle]:
+                in_use.enter_context(entity)
+            for sub in self._wait(context, subs, events, timeout):
+                if sub not in self._subscriptions:  # destroyed while it was waited on
+                    continue
+                taken = sub.handle.take_message(sub.msg_type, sub.raw)
+                if taken is not None:
+                    sub.callback(taken[0])
 
     def _wait(self, context, subs: list, events: list, timeout: float) -> list:
         """One rcl wait; returns the ready subscriptions (QoS events are handled here)."""
@@ -160,6 +170,7 @@ class HotPath:
         self._aux.destroy_subscription(sub)  # deferred by rclpy while the thread waits on it
 
     def destroy_timer(self, timer) -> None:
+        timer.cancelled = True  # also in a wait that began before this call
         self._deadlines = [d for d in self._deadlines if d is not timer]
 
     def close(self) -> None:
