@@ -169,10 +169,12 @@ def test_zero_on_stale_once_then_silence_and_command_joints_order(stacks):
         s.probe.spin_for(0.02)
     ff = s.feedforward_for(stamp)
     assert ff is not None
-    assert s.probe.wait_for(lambda: len(s.received('effort_command')) >= 10, 3.0)
-    # stale 0.3 s after the last state (maybe already while the probe waited above): one
-    # zero command after the torque commands, then nothing
-    s.probe.spin_for(1.2)
+    # stale 0.3 s after the last state: one zero command after the torque commands (a loaded
+    # machine may drop a best-effort state, so their count is checked below), then nothing
+    assert s.probe.wait_for(
+        lambda: [list(m.data) for m in s.received('effort_command')][-1:] == [[0.0, 0.0]], 3.0
+    ), [list(m.data) for m in s.received('effort_command')]
+    s.probe.spin_for(1.0)
     commands = [list(m.data) for m in s.received('effort_command')]
     torques, after = commands[:-1], commands[-1:]
     tau = closed_tau(q, [0.0, 0.0], [0.0, 0.0])
