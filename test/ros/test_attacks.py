@@ -293,14 +293,16 @@ def test_many_huge_name_lists_leave_rss_bounded(panda):
 
     first, k = received(), 0
     end = time.monotonic() + 60.0
-    # best effort: some are lost on the way; send new lists until 48 arrived (old: +160 MB)
+    # best effort: some are lost on the way (2.3 MB each; on a loaded machine 32 of 368
+    # arrived in 60 s); send new lists until 48 arrived (old: +160 MB) or the minute ends,
+    # and need 16 (old: about +60 MB, three times the bound below)
     while received() - first < 48 and time.monotonic() < end:
         for _ in range(8):
             names = [f'attack{k}_{i}' for i in range(100_000)] + [PANDA[0]]
             panda.publish(panda.js, joint_state(names, np.zeros(len(names))))  # unstamped
             panda.probe.spin_for(0.05)
             k += 1
-    assert received() - first >= 48, f'{received() - first} of {k} huge messages arrived'
+    assert received() - first >= 16, f'{received() - first} of {k} huge messages arrived'
     assert panda.feedforward(PANDA, Q, timeout=10.0) is not None
     panda.probe.spin_for(2.0)  # the diagnostics timer gives freed memory back
     grown = rss(panda.proc.proc.pid) - before
