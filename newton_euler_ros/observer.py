@@ -177,8 +177,9 @@ class MomentumObserver:
         ``window``: the window's arguments of ``_kernels.observer_window_entry``
         (``node.payload_window.PayloadWindow.entry_args``; ``None``: no window); ``terms``:
         ``(M, G)`` arrays (n×n, n) that receive ``M(q)`` and ``G(q)``. Returns
-        ``(r, wrench, done)``: ``done`` 2 when the window row and the terms were written, 0
-        when the window and the terms are the caller's to fill (plain path, bad inputs).
+        ``(r, wrench, done)``: ``done`` 2 when the window row and the terms were written, 1
+        when only the terms were (the window is the caller's to fill), 0 when neither was
+        (plain path, bad inputs; also always without a window).
         """
         h = self._interval(t)
         wrench = np.empty(6)

@@ -192,8 +192,10 @@ def _name_rows(names: Sequence[str], wanted: dict, field: str, reason: str) -> d
     return {nm: seq.index(nm) for nm in wanted if nm in distinct}
 
 
+#: bytes a cached plan keeps alive per name besides its characters (:func:`_plan_bytes`)
+_PLAN_BYTES_PER_NAME = 90
 #: the longest name list whose plan can be cached (:func:`_plan_bytes` within the budget)
-_CACHED_NAMES = PLAN_CACHE_BYTES // 90
+_CACHED_NAMES = PLAN_CACHE_BYTES // _PLAN_BYTES_PER_NAME
 
 
 def _plan_bytes(key: tuple) -> int:
@@ -203,7 +205,7 @@ def _plan_bytes(key: tuple) -> int:
     Estimated bytes a cached plan for ``key`` keeps alive: per name its characters plus the
     str object, the tuple slot and two int64 index entries (about 90 bytes).
     """
-    return sum(map(len, key)) + 90 * len(key) + 512
+    return sum(map(len, key)) + _PLAN_BYTES_PER_NAME * len(key) + 512
 
 
 class JointStateMerger:

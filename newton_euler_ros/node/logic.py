@@ -201,6 +201,7 @@ class InverseDynamicsLogic:
         self._per_model = (None, None, None, None, None)
         self.exceed_counts = None
         self.max_effort_ratio = None
+        # max_effort_ratio and its Python floats; rebuilt when the array is replaced
         self._max_ratios: tuple = (None, [])
         self.outputs = 0
         self.model_generation = 1 if self.model is not None else 0
@@ -226,7 +227,6 @@ class InverseDynamicsLogic:
         n = self.model.dof if self.model is not None else 0
         self.exceed_counts = np.zeros(n, dtype=int)
         self.max_effort_ratio = np.zeros(n)
-        self._max_ratios: tuple = (None, [])
 
     def reject(self, exc: Rejected) -> None:
         self.rejections[exc.reason] = self.rejections.get(exc.reason, 0) + 1
