@@ -51,6 +51,11 @@ _FUNCTIONS = (
     'momentum_step',
     'momentum_start',
     'window_columns',
+    'window_reserve',
+    '_estimate_into',
+    '_window_step',
+    'output_checks',
+    '_peak',
     '_window_rows',
     'forward_dynamics',
     'kinetic_energy',
@@ -154,10 +159,15 @@ def _compile(numba, cache: bool):
         'window_entry': t.boolean(
             pack, vec, t.float64[:, ::1], t.float64, vec, vec, vec, t.intp, t.intp, t.intp
         ),
-        'observer_window_entry': t.intp(
+        'output_checks_entry': t.Tuple((t.intp, t.float64))(
+            vec, vec, mat, t.boolean, t.float64, vec, t.float64[::1], t.int64[::1]
+        ),
+        'observer_window_entry': t.Tuple((t.intp, t.float64, t.float64, t.intp, t.float64))(
             pack, vec, vec, vec, t.float64, t.float64[:, ::1], t.float64[:, ::1],
-            t.float64[::1], t.float64, t.float64[::1],
-            pack, vec, t.float64[:, ::1], t.float64, vec, t.intp, t.intp, t.intp,
+            t.float64[::1], t.float64[::1], t.float64[::1], t.float64, vec, t.float64,
+            pack, vec, t.float64[:, ::1], t.int64[::1], t.intp, t.boolean,
+            t.float64, t.float64, vec, t.intp, vec, vec, vec, t.float64[::1],
+            t.boolean, t.boolean, vec, t.float64[::1], t.int64[::1],
         ),
     }
     for name, sig in entries.items():
@@ -233,9 +243,14 @@ def warmup() -> None:
     mod.wrench_entry(state[mod.OBS_JACOBIAN:], z, 1.0, np.empty(6))
     window = np.zeros((3, mod.window_columns(2)[-1]))
     mod.window_entry(p, np.zeros(3), window, 0.0, z, z, z, 0, 1, 1)
+    mod.output_checks_entry(
+        z, z, np.zeros((2, 2)), True, 1.0, z, np.zeros(2), np.zeros(2, dtype=np.int64)
+    )
     mod.observer_window_entry(
-        p, z, z, z, 0.0, state, np.empty((2, 2)), np.empty(2), 1.0, np.empty(6),
-        p, np.zeros(3), window, 0.0, z, 0, 1, 1,
+        p, z, z, z, 0.0, state, np.empty((2, 2)), np.empty(2), np.empty(2), np.empty(6), 1.0,
+        z, 1.0, p, np.zeros(3), window, np.zeros(mod.RING_FIELDS, dtype=np.int64), 16, False,
+        0.0, 0.0, z, 1, z, z, z, np.empty(2), True, True, z, np.zeros(2),
+        np.zeros(2, dtype=np.int64),
     )
     k.setflags(write=False)  # as RobotModel.kernel_data(): the types the dynamics functions pass
     mod.rnea(k, z + 1.0, z, z, z, z, ext, np.zeros(2))

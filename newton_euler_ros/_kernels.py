@@ -1475,26 +1475,187 @@ def observer_terms_entry(P, q, qd, tau, h, state, M, G):
 
 
 def observer_window_entry(
-    P, q, qd, tau, h, state, M, G, lam2, F, A, g, W, t, tau_m, k, first, count
+    P, q, qd, tau, h, state, M, G, R, F, lam2, L, bound, A, g, W, ring, batch, may_grow,
+    t, horizon, tau_m, e, qf, qdf, qddf, T, check, check_mass, L_out, top_out, exceed,
 ):
     """
-    Run :func:`observer_terms_entry`, the wrench, then :func:`window_entry` (arm pack ``A``).
+    Run the node's effort step in one call: ``(done, peak, top, outcome, out_peak)``.
 
-    The node's whole effort step, ``M`` and ``G`` included, in one compiled call (a call
-    whose code and data are not in the cache costs about 10 us in the node before it
-    computes anything, measured); ``tau_m``: the measured effort (the window's). ``F`` is
-    written only when ``lam2 > 0`` (the caller's pseudo-inverse otherwise). A window ``W``
-    of another width (e.g. no rows, no columns) is skipped. Returns 0 (nothing written), 1
-    (the observer, its terms and the wrench, not the window) or 2 (all).
+    First the measured effort ``tau_m``: not finite, or above ``bound`` in magnitude, and
+    ``done`` is -1 with ``peak`` its largest magnitude (NaN when not finite), nothing
+    written. With ``e`` > 0, :func:`rnea_entry` ``(P, e, qf, qdf, qddf, T)``: the node's
+    feedforward torques. Then :func:`observer_terms_entry` (``tau``: ``tau_m`` minus
+    friction; ``M`` and ``G`` too) and :func:`_estimate_into` (``R``, ``F``, ``peak``,
+    ``top``); with ``check``, :func:`output_checks` of ``T``, ``G``, ``M`` against ``bound``
+    (``outcome``, ``out_peak``; else ``outcome`` -1); last :func:`window_reserve` and
+    :func:`window_entry` on the ring ``W``, ``ring`` of the arm pack ``A``. A call whose
+    code and data are not in the cache costs about 10 us in the node before it computes
+    anything (measured): this one replaces five. ``done``: 0 (nothing written; the
+    caller's general path names the problem), 1 (all but the window: another width, or
+    full and ``may_grow``), 2 (all).
     """
-    if F.shape[0] != 6 or not observer_terms_entry(P, q, qd, tau, h, state, M, G):
-        return 0
+    measured = 0.0
+    for i in range(tau_m.shape[0]):
+        measured = _peak(measured, tau_m[i])
+    if not measured <= bound:
+        return -1, measured, 0.0, -1, 0.0
+    n = q.shape[0]
+    if R.shape[0] != n or F.shape[0] != 6 or L.shape[0] != n:
+        return 0, 0.0, 0.0, -1, 0.0
+    if e > 0 and not rnea_entry(P, e, qf, qdf, qddf, T):
+        return 0, 0.0, 0.0, -1, 0.0
+    if not observer_terms_entry(P, q, qd, tau, h, state, M, G):
+        return 0, 0.0, 0.0, -1, 0.0
+    peak, top = _estimate_into(state, lam2, L, R, F)
+    outcome, out_peak = -1, 0.0
+    if check and e > 0:
+        outcome, out_peak = output_checks(T, G, M, check_mass, bound, L_out, top_out, exceed)
+    if _window_step(A, g, W, ring, batch, may_grow, t, horizon, q, qd, tau_m):
+        return 2, peak, top, outcome, out_peak
+    return 1, peak, top, outcome, out_peak
+
+
+def _estimate_into(state, lam2, L, R, F):
+    """
+    Copy ``r`` into ``R``, the damped wrench into ``F`` (``lam2 > 0``); ``(peak, top)``.
+
+    ``peak``: ``max |r_i|, |F_j|`` (NaN once one is not finite; ``F`` only with
+    ``lam2 > 0``); ``top``: ``max |r_i| L_i``.
+    """
+    r = state[OBS_R]
+    peak = 0.0
+    top = 0.0
+    for i in range(r.shape[0]):
+        R[i] = r[i]
+        peak = _peak(peak, r[i])
+        top = max(top, abs(r[i]) * L[i])
     if lam2 > 0.0:
         A6 = np.empty((6, 6))
-        damped_wrench(state[OBS_JACOBIAN:], state[OBS_R], lam2, A6, F)
-    if window_entry(A, g, W, t, q, qd, tau_m, k, first, count):
-        return 2
-    return 1
+        damped_wrench(state[OBS_JACOBIAN:], r, lam2, A6, F)
+        for j in range(6):
+            peak = _peak(peak, F[j])
+    return peak, top
+
+
+def _window_step(A, g, W, ring, batch, may_grow, t, horizon, q, qd, tau_m):
+    """:func:`window_reserve`, then :func:`window_entry`; False (not stored) on other shapes."""
+    n = q.shape[0]
+    if (
+        W.shape[1] != window_columns(n)[-1]
+        or A.shape[0] != n + 1 + PACK_EXTRA
+        or tau_m.shape[0] != n
+        or g.shape[0] != 3
+        or ring.shape[0] != RING_FIELDS
+        or not window_reserve(W, ring, t, horizon, batch, may_grow)
+    ):
+        return False
+    due = ring[RING_DUE]
+    window_entry(A, g, W, t, q, qd, tau_m, ring[RING_ROW], ring[RING_FIRST], due)
+    ring[RING_TODO] -= due
+    return True
+
+
+#: what :func:`output_checks` found: published, torques not finite, gravity torques or M(q)
+#: not finite, above the bound
+OUTPUT_OK, OUTPUT_TAU_NON_FINITE, OUTPUT_TERMS_NON_FINITE, OUTPUT_IMPLAUSIBLE = range(4)
+
+
+def output_checks(T, G, M, check_mass, bound, L, top, exceed):
+    """
+    Check the outputs the node would publish: ``(outcome, peak)``.
+
+    ``T`` the feedforward torques, ``G`` the gravity torques, ``M`` (when ``check_mass``) the
+    mass matrix: every value finite, and ``peak = max |T_i|, |G_i|`` at most ``bound``
+    (else the OUTPUT_* outcome says which, and nothing is written). When published, the
+    effort-limit statistics: ``exceed[i] += 1`` when ``|T_i| L_i > 1`` and
+    ``top[i] = max(top[i], |T_i| L_i)`` (``L``: the inverse effort limits). Indexed as
+    ``M[i][j]`` and sized by ``len``: the plain path runs it on Python lists.
+    """
+    n = len(T)
+    for i in range(n):
+        if not math.isfinite(T[i]):
+            return OUTPUT_TAU_NON_FINITE, math.nan
+    peak = 0.0
+    for i in range(n):
+        if not math.isfinite(G[i]):
+            return OUTPUT_TERMS_NON_FINITE, math.nan
+        peak = max(peak, abs(T[i]), abs(G[i]))
+    if check_mass:
+        for i in range(n):
+            for j in range(n):
+                if not math.isfinite(M[i][j]):
+                    return OUTPUT_TERMS_NON_FINITE, math.nan
+    if peak > bound:
+        return OUTPUT_IMPLAUSIBLE, peak
+    for i in range(n):
+        ratio = abs(T[i]) * L[i]
+        if ratio > 1.0:
+            exceed[i] += 1
+        if ratio > top[i]:
+            top[i] = ratio
+    return OUTPUT_OK, peak
+
+
+def output_checks_entry(T, G, M, check_mass, bound, L, top, exceed):
+    """:func:`output_checks` on arrays (``(-1, nan)`` on wrong lengths, nothing written)."""
+    n = T.shape[0]
+    if G.shape[0] != n or L.shape[0] != n or top.shape[0] != n or exceed.shape[0] != n:
+        return -1, math.nan
+    if check_mass and (M.shape[0] != n or M.shape[1] != n):
+        return -1, math.nan
+    return output_checks(T, G, M, check_mass, bound, L, top, exceed)
+
+
+#: the state of the node's payload window ring (``node.payload_window``): its first row, its
+#: samples, the newest samples without payload rows, and the last reservation (the row, the
+#: first row due, the rows due)
+RING_START, RING_COUNT, RING_TODO, RING_ROW, RING_FIRST, RING_DUE = range(6)
+RING_FIELDS = 6
+
+
+def window_reserve(W, ring, t, horizon, batch, may_grow):
+    """
+    Drop the samples before ``horizon`` from the ring ``W``, ``ring``; claim a row for ``t``.
+
+    Full: the oldest sample goes, unless ``may_grow`` (then False: the caller grows ``W``
+    and calls again). Writes the reservation: the row (its time set to ``t``), and the
+    samples before the newest without payload rows, never the window's first, once
+    ``batch`` of them wait (:func:`window_entry`'s ``first``, ``count``; else 0 rows).
+    """
+    cap = W.shape[0]
+    start = ring[RING_START]
+    count = ring[RING_COUNT]
+    while count > 0 and W[start, WIN_T] < horizon:
+        start = (start + 1) % cap
+        count -= 1
+    ring[RING_START] = start
+    ring[RING_COUNT] = count
+    if count == cap:
+        if may_grow:
+            return False
+        start = (start + 1) % cap  # full: the oldest goes
+        count -= 1
+    k = (start + count) % cap
+    count += 1
+    ring[RING_START] = start
+    ring[RING_COUNT] = count
+    W[k, WIN_T] = t
+    due = min(ring[RING_TODO], count - 2)
+    ring[RING_TODO] += 1
+    if due < batch:
+        due = 0
+    ring[RING_ROW] = k
+    ring[RING_FIRST] = (k - due) % cap
+    ring[RING_DUE] = due
+    return True
+
+
+def _peak(peak, x):
+    """``max(peak, |x|)``, NaN once a value is NaN (it then stays NaN)."""
+    a = abs(x)
+    if a > peak or a != a:
+        return a
+    return peak
 
 
 def wrench_entry(J, r, lam2, F):

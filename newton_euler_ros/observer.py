@@ -30,6 +30,12 @@ _NDARRAY = np.ndarray
 #: no payload window for ``_kernels.observer_window_entry`` (a ring of another width)
 _NO_WINDOW = np.zeros((0, 0))
 _NO_GRAVITY = np.zeros(3)
+_NO_RING = np.zeros(_kernels.RING_FIELDS, dtype=np.int64)
+#: no node outputs in ``_kernels.observer_window_entry`` (feedforward torques, their checks)
+NO_OUTPUTS = (
+    0, _NO_GRAVITY, _NO_GRAVITY, _NO_GRAVITY, np.zeros(0), False, False, np.zeros(0),
+    np.zeros(0), np.zeros(0, dtype=np.int64),
+)
 
 
 def observer_gain(model: RobotModel, gain) -> np.ndarray:
@@ -67,6 +73,12 @@ class MomentumObserver:
     def __init__(self, model: RobotModel, gain):
         self.model = model
         self.gain = observer_gain(model, gain)
+        # the node's per-message call (step_in_window), looked up once
+        jit = _backend.compiled()
+        self._entry = None if jit is None else jit.observer_window_entry
+        self._pack = model.kernel_pack.data
+        self._friction = model.kernel_pack.has_friction
+        self._no_limits = np.zeros(model.dof)  # no collision thresholds: top ratio 0
         self.reset()
 
     def reset(self) -> None:
@@ -75,7 +87,8 @@ class MomentumObserver:
         self._state = np.zeros((_kernels.OBS_ROWS, self.model.dof))
         self._state[_kernels.OBS_GAIN] = self.gain
         self.samples = 0
-        self._t = None
+        #: time of the last accepted sample [s] (``None`` before the first)
+        self.last_time: float | None = None
         self._q = None  # the last sample's q when its Jacobian is not computed yet
 
     @property
@@ -86,12 +99,7 @@ class MomentumObserver:
     @property
     def started(self) -> bool:
         """Tell whether a sample started the integral."""
-        return self._t is not None
-
-    @property
-    def last_time(self) -> float | None:
-        """Time of the last accepted sample [s] (``None`` before the first)."""
-        return self._t
+        return self.last_time is not None
 
     @property
     def jacobian(self) -> np.ndarray:
@@ -154,7 +162,7 @@ class MomentumObserver:
         h = self._interval(t)
         if not self._compiled_update(q, qd, tau_measured, h):
             self._plain_update(q, qd, tau_measured, h)
-        self._t = float(t)
+        self.last_time = float(t)
         self.samples += 1
         return self._state[_kernels.OBS_R].copy()
 
@@ -172,40 +180,71 @@ class MomentumObserver:
         self, t: float, q, qd, tau_measured, damping: float, window, terms
     ) -> tuple[np.ndarray, np.ndarray, int]:
         """
-        Run :meth:`update_with_wrench`, store the sample in a payload window, keep M and G.
+        Run :meth:`update_with_wrench`, keep M and G; ``(r, wrench, 0)``.
 
-        ``window``: the window's arguments of ``_kernels.observer_window_entry``
-        (``node.payload_window.PayloadWindow.entry_args``; ``None``: no window); ``terms``:
-        ``(M, G)`` arrays (n×n, n) that receive ``M(q)`` and ``G(q)``. Returns
-        ``(r, wrench, done)``: ``done`` 2 when the window row and the terms were written, 1
-        when only the terms were (the window is the caller's to fill), 0 when neither was
-        (plain path, bad inputs; also always without a window).
+        ``terms``: ``(M, G)`` arrays (n×n, n) that receive ``M(q)`` and ``G(q)`` (the third
+        value is then 1; 0 when they were not written: plain path, bad inputs). ``window``:
+        ``None`` (the node's payload window goes through :meth:`step_in_window`).
         """
         h = self._interval(t)
-        wrench = np.empty(6)
         lam2 = damping * damping if damping > 0.0 else 0.0
-        done = self._compiled_update(q, qd, tau_measured, h, lam2, wrench, window, terms)
+        n = self.model.dof
+        r, wrench = np.empty(n), np.empty(6)
+        done = self._compiled_update(q, qd, tau_measured, h, lam2, (r, wrench), terms)
         if done:
-            self._t = float(t)
+            self.last_time = float(t)
             self.samples += 1
-            r = self._state[_kernels.OBS_R].copy()
             if lam2 == 0.0:
                 wrench = wrench_from_jacobian(self.jacobian, r, 0.0)
-            return r, wrench, done if window is not None else 0
+            return r, wrench, done
         r = self.update(t, q, qd, tau_measured)
         return r, wrench_from_jacobian(self.jacobian, r, damping), 0
+
+    def step_in_window(self, t, h, q, qd, tau, estimate, checks, window, outputs) -> tuple:
+        """
+        One compiled call for a caller that checked its inputs: ``_kernels.observer_window_entry``.
+
+        The node's per-message path; returns the entry's ``(done, peak, top, outcome,
+        out_peak)``. ``t`` after the last sample by ``h`` > 0, ``q``, ``qd``, ``tau`` (the
+        measured effort) float arrays (n,); ``estimate`` ``(M, G, r, wrench)`` arrays it
+        writes; ``checks`` ``(λ², inverse collision thresholds, bound)`` with ``λ² > 0``;
+        ``window`` the payload window's ``(arm pack, gravity, ring, ring state, batch, may
+        grow)`` and its horizon; ``outputs`` the node's outputs computed in the same call
+        (:data:`NO_OUTPUTS`: none): ``(e, q, qd, qdd, tau)`` of the rigid-body feedforward
+        torques, then ``(check, check M, inverse effort limits, max ratios, exceed counts)``
+        of ``_kernels.output_checks``. ``done`` -1 (the effort is refused: ``peak`` is its
+        largest magnitude), 0 (no JIT, or values the kernel refuses: the caller then runs
+        :meth:`update_in_window`, which names the problem), 1 (all but the window), 2 (all);
+        nothing changed when it is below 1.
+        """
+        entry = self._entry
+        if entry is None:
+            return 0, 0.0, 0.0, -1, 0.0
+        observed = tau
+        if self._friction:
+            observed = tau - dynamics._friction(self.model, qd, None)  # F(q̇), inputs checked
+        fixed, horizon = window
+        out = entry(
+            self._pack, q, qd, observed, h, self._state, *estimate, *checks, *fixed, t, horizon,
+            tau, *outputs,
+        )
+        if out[0] > 0:
+            self.last_time = t
+            self.samples += 1
+            self._q = None
+        return out
 
     def _interval(self, t) -> float:
         """Return the time since the last sample (0 for the first); ValueError for a bad ``t``."""
         t = float(t)
         if not math.isfinite(t):
             raise ValueError(f't: not finite ({t})')
-        if self._t is not None and not t > self._t:
-            raise ValueError(f't: {t!r} s is not after the last sample {self._t!r} s')
-        return 0.0 if self._t is None else t - self._t
+        if self.last_time is not None and not t > self.last_time:
+            raise ValueError(f't: {t!r} s is not after the last sample {self.last_time!r} s')
+        return 0.0 if self.last_time is None else t - self.last_time
 
     def _compiled_update(
-        self, q, qd, tau, h: float, lam2: float = -1.0, wrench=None, window=None, terms=None
+        self, q, qd, tau, h: float, lam2: float = -1.0, estimate=None, terms=None
     ) -> int:
         """
         Run the sample as one compiled call (:func:`_kernels.observer_terms_entry`).
@@ -213,9 +252,8 @@ class MomentumObserver:
         False when the JIT is off or the inputs are not float arrays that pass its checks
         (the plain path then names the problem). One call for ``M``, ``C``, ``G``, the tool
         Jacobian and the step: 3.7 us a Panda sample against 14.1 us for one call per term
-        and numpy in between (benchmarks/effort.py). With ``wrench`` (6,), the tip wrench
-        too and with ``window`` and ``terms`` the payload window and ``M``, ``G``:
-        :func:`_kernels.observer_window_entry` (2 when it stored the sample, 1 when not).
+        and numpy in between (benchmarks/effort.py). With ``estimate`` ``(r, wrench)`` and
+        ``terms``, :func:`_kernels.observer_window_entry` without a window.
         """
         jit = _backend.compiled()
         if jit is None or type(q) is not _NDARRAY or type(qd) is not _NDARRAY:
@@ -229,13 +267,14 @@ class MomentumObserver:
             state, n = self._state, self.model.dof
             if terms is None:
                 terms = (np.empty((n, n)), np.empty(n))
-            if wrench is None:
+            if estimate is None:
                 ok = jit.observer_terms_entry(pack.data, q, qd, tau, h, state, *terms)
             else:
-                window = window or (pack.data, _NO_GRAVITY, _NO_WINDOW, 0.0, tau, 0, 0, 0)
                 ok = jit.observer_window_entry(
-                    pack.data, q, qd, tau, h, state, *terms, lam2, wrench, *window
-                )
+                    pack.data, q, qd, tau, h, state, *terms, *estimate, lam2, self._no_limits,
+                    math.inf, pack.data, _NO_GRAVITY, _NO_WINDOW, _NO_RING, 0, False, 0.0, 0.0,
+                    tau, *NO_OUTPUTS,
+                )[0] > 0
         except TypeError:  # not 1-D float arrays
             return False
         if ok:

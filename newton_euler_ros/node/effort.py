@@ -31,6 +31,7 @@ from ..identification.payload import PayloadEstimate
 from ..model import ModelError
 from ..model import RobotModel
 from ..observer import MomentumObserver
+from ..observer import NO_OUTPUTS
 
 __all__ = [
     'EffortEstimate',
@@ -46,6 +47,8 @@ DEFAULT_THRESHOLD = 2.0
 #: threshold of a joint with a known effort limit, as a fraction of it
 THRESHOLD_FRACTION = 0.1
 _NOTE_CHARS = 200
+#: where the feedforward torques are in ``outputs`` (``observer.NO_OUTPUTS``)
+_FEEDFORWARD_TAU = 4
 
 
 class EffortEstimate(NamedTuple):
@@ -105,7 +108,7 @@ class EffortPipeline:
         self.resets = 0
         self.note = 'waiting for effort'
         self.max_ratio = 0.0
-        self.terms: tuple[np.ndarray, np.ndarray] | None = None
+        self.terms: tuple | None = None
         self.configure(model, settings)
 
     # -- configuration
@@ -124,7 +127,11 @@ class EffortPipeline:
             self.model, self.observer, self.thresholds = None, None, None
             return
         self.thresholds = effort_thresholds(model, settings.threshold)
-        self._inverse_thresholds = (1.0 / self.thresholds).tolist()
+        self._limits = 1.0 / self.thresholds  # the kernel's inverse thresholds
+        self._inverse_thresholds = self._limits.tolist()
+        damping = settings.damping
+        self._lam2 = damping * damping if damping > 0.0 else 0.0
+        self._checks = (self._lam2, self._limits, math.nan)  # the step's; the bound per call
         same = getattr(self, 'model', None) is model and old is not None
         if not (same and old.gain == settings.gain and self.observer is not None):
             self.model = model
@@ -161,7 +168,8 @@ class EffortPipeline:
 
     # -- per message
     def update(
-        self, tau, q, qd, stamp: float, now: float, bound: float = math.inf
+        self, tau, q, qd, stamp: float, now: float, bound: float = math.inf,
+        outputs: tuple = NO_OUTPUTS,
     ) -> EffortEstimate | None:
         """
         One accepted joint state (``tau``, ``q``, ``qd``: the merged state, model order).
@@ -170,23 +178,82 @@ class EffortPipeline:
         one, nothing happens). Returns the estimate to publish, or ``None`` (disabled, no
         effort, first sample, reset). ``bound``: the node's plausibility bound [N·m | N]
         (``output_limit``); an effort, an external torque or a wrench component above it
-        resets the observer, nothing is published. :attr:`terms` is ``(M(q), G(q))`` when
-        the compiled step computed them with the observer (else ``None``): the node's mass
-        matrix and gravity outputs, which it then does not compute again.
+        resets the observer, nothing is published. :attr:`terms` is ``(M(q), G(q), τ,
+        checked)`` when the compiled step computed them with the observer (else ``None``):
+        the node's mass matrix and gravity outputs, which it then does not compute again,
+        and with ``outputs`` (``observer.NO_OUTPUTS``'s fields) its rigid-body feedforward
+        torques ``τ`` and ``checked``, ``_kernels.output_checks``' ``(outcome, peak)`` of
+        them (each ``None`` when not computed).
 
-        Checks on Python floats (NaN/Inf give a non-finite sum, never a numpy warning; 7
-        values: 0.6 us against 1.0 us for numpy's reduction, measured).
+        A sample that continues the observer's run is one compiled call, its checks included
+        (the node's per message: the Python around it costs more than the kernel when its
+        code is not in the cache); any other takes :meth:`_checked_step`. No path raises a
+        numpy warning for NaN/Inf.
         """
         self.terms = None
         if tau is None or not self.enabled or self.observer is None:
             return None
+        stamped = stamp_ok(stamp)
+        t = stamp if stamped else now
+        last = self.observer.last_time
+        if last is not None and stamped == self._stamped and self._lam2 > 0.0:
+            if 0.0 < t - last <= self.settings.state_timeout:  # the common case: one call
+                return self._step(t, t - last, q, qd, tau, bound, outputs)
+        return self._checked_step(t, stamped, q, qd, tau, bound)
+
+    def _step(self, t, h, q, qd, tau, bound: float, outputs: tuple):
+        """Take a sample that continues the observer's run: one compiled call (with the JIT)."""
+        n = tau.shape[0]
+        m, g, r, wrench = np.empty((n, n)), np.empty(n), np.empty(n), np.empty(6)
+        if self._checks[2] != bound:
+            self._checks = (self._lam2, self._limits, bound)
+        window = self.window
+        done, peak, top, outcome, out_peak = self.observer.step_in_window(
+            t, h, q, qd, tau, (m, g, r, wrench), self._checks,
+            (window.entry_args, t - self.settings.window), outputs,
+        )
+        if done == 2:
+            window.entered()
+        elif done == 1:  # the ring was full: it grows first
+            window.append(t, q, qd, tau, t - self.settings.window)
+        elif done == -1:
+            self._refuse(tau.tolist(), peak, bound)
+            return None
+        else:
+            return self._checked_step(t, self._stamped, q, qd, tau, bound)
+        tau_ff = outputs[_FEEDFORWARD_TAU] if outputs[0] else None
+        self.terms = (m, g, tau_ff, (outcome, out_peak) if outcome >= 0 else None)
+        return self._estimate(r, wrench, t, bound, peak, top)
+
+    def _checked_step(self, t, stamped: bool, q, qd, tau, bound: float):
+        """
+        Any other sample: the checks, the reset rules, the general update.
+
+        Checks on Python floats (NaN/Inf give a non-finite sum, never a numpy warning; 7
+        values: 0.6 us against 1.0 us for numpy's reduction, measured).
+        """
         values = tau.tolist()
         peak = max(map(abs, values)) if math.isfinite(sum(values)) else math.nan
         if not peak <= bound:  # NaN too
             self._refuse(values, peak, bound)
             return None
-        stamped = stamp_ok(stamp)
-        t = stamp if stamped else now
+        if not self._continues(t, stamped):
+            return None
+        obs, n = self.observer, tau.shape[0]
+        terms = (np.empty((n, n)), np.empty(n))
+        try:
+            r, wrench, done = obs.update_in_window(
+                t, q, qd, tau, self.settings.damping, None, terms
+            )
+        finally:  # the sample is kept whatever the observer made of it
+            self.window.append(t, q, qd, tau, t - self.settings.window)
+        self.terms = (*terms, None, None) if done else None
+        if obs.samples < 2:
+            return None
+        return self._estimate(r, wrench, t, bound, *self._peak_and_top(r, wrench))
+
+    def _continues(self, t: float, stamped: bool) -> bool:
+        """Reset the observer on a gap or a new time base; False for the same instant again."""
         obs = self.observer
         if obs.started:
             gap = t - obs.last_time
@@ -197,25 +264,16 @@ class EffortPipeline:
             elif gap < 0.0:  # a restarted source (the merger accepts it once stale)
                 self.reset(f'time went back by {-gap:.3g} s')
             elif gap == 0.0:
-                return None  # the same instant again: nothing to integrate
+                return False  # nothing to integrate
         self._stamped = stamped
-        # one compiled call: observer, wrench and payload window (each call whose code is
-        # not in the cache costs ~10 us in the node: 48 -> 37 us per message with 2 calls)
-        window = self.window
-        slot = window.reserve(t, t - self.settings.window)
-        n, done = len(values), 0
-        terms = (np.empty((n, n)), np.empty(n))
-        try:
-            r, wrench, done = obs.update_in_window(
-                t, q, qd, tau, self.settings.damping, window.entry_args(slot, t, tau), terms
-            )
-        finally:  # the reserved row is never left unwritten
-            window.commit(slot, done == 2, t, q, qd, tau)
-        if done:
-            self.terms = terms
-        if obs.samples < 2:
-            return None
-        return self._estimate(r, wrench, t, bound)
+        return True
+
+    def _peak_and_top(self, r: np.ndarray, wrench: np.ndarray) -> tuple[float, float]:
+        """``max |r_i|, |F_j|`` (NaN if one is not) and ``max |r_i| / threshold_i``."""
+        rl = r.tolist()
+        values = rl + wrench.tolist()
+        peak = max(map(abs, values)) if math.isfinite(sum(values)) else math.nan
+        return peak, max(map(operator.mul, map(abs, rl), self._inverse_thresholds))
 
     def _refuse(self, values: list, peak: float, bound: float) -> None:
         """Reset for a non-finite or implausible effort (the note names it)."""
@@ -225,15 +283,12 @@ class EffortPipeline:
         else:
             self.reset(f'measured effort {peak:.6g} above the bound {bound:.6g}')
 
-    def _estimate(self, r, wrench, t, bound: float) -> EffortEstimate | None:
-        rl, wl = r.tolist(), wrench.tolist()
-        values = rl + wl
+    def _estimate(self, r, wrench, t, bound: float, peak: float, top: float):
+        """Check the bound, update the collision flag (hysteresis); the estimate or ``None``."""
         # the wrench of a finite r can still overflow (near a singularity): both are checked
-        peak = max(map(abs, values)) if math.isfinite(sum(values)) else math.nan
         if not peak <= bound:
             self.reset(f'external torque or wrench {peak:.6g} above the bound {bound:.6g}')
             return None
-        top = max(map(operator.mul, map(abs, rl), self._inverse_thresholds))
         if self.collision:
             self.collision = top >= 0.5
         elif top > 1.0:

@@ -130,8 +130,8 @@ def _model_entries(values, field: str, key: tuple, src, n: int) -> np.ndarray:
 
 def _effort_entries(values, src) -> np.ndarray | None:
     """Return the message's effort of the model joints it carries (``None``: not numbers)."""
-    try:
-        arr = np.asarray(values, dtype=float)
+    try:  # a copy when it is all of them: the merger keeps it
+        arr = np.array(values, dtype=float) if src is None else np.asarray(values, dtype=float)
     except (TypeError, ValueError):
         return None
     if arr.ndim != 1:
@@ -245,6 +245,7 @@ class JointStateMerger:
         self._effort_received = np.full(n, -np.inf)
         self._effort_ready = False
         self._effort_oldest = -math.inf
+        self._effort_whole = False  # the last merge held every joint (the arrays are stale)
 
     def update(
         self,
@@ -309,12 +310,22 @@ class JointStateMerger:
             self._merge_effort(eff, sel, covers_all, now)
 
     def _merge_effort(self, eff: np.ndarray, sel, covers_all: bool, now: float) -> None:
-        if covers_all:  # the common case, one message with every joint: fills, no reductions
-            self.effort[sel] = eff
-            self._effort_received.fill(now)
-            self._effort_new.fill(True)
+        if covers_all:
+            # the common case, one message with every joint: the per-joint times and flags
+            # would all be ``now`` and True; they are filled only when a message with some of
+            # the joints follows (each numpy call whose code is not in the cache costs the
+            # node ~1.5 us)
+            if type(sel) is slice:
+                self.effort = eff  # a fresh array (_effort_entries)
+            else:
+                self.effort[sel] = eff
+            self._effort_whole = True
             self._effort_ready, self._effort_oldest = True, now
             return
+        if self._effort_whole:
+            self._effort_received.fill(self._effort_oldest)
+            self._effort_new.fill(self._effort_ready)
+            self._effort_whole = False
         self.effort[sel] = eff
         self._effort_received[sel] = now
         self._effort_new[sel] = True
@@ -332,7 +343,8 @@ class JointStateMerger:
         if not self._effort_ready:
             return None
         self._effort_ready = False
-        self._effort_new.fill(False)
+        if not self._effort_whole:
+            self._effort_new.fill(False)
         if now - self._effort_oldest > timeout:
             return None
         return self.effort

@@ -23,8 +23,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 import math
-import operator
-from typing import Any, Mapping
+from typing import Any, Mapping, NamedTuple
 
 import numpy as np
 
@@ -55,15 +54,32 @@ from .settings import WRITABLE_SETTINGS
 from .settings import WRITABLE_VALUES
 from .stack import command_order
 from .trajectory import trajectory_efforts
+from .. import _backend
+from .. import _kernels
 from .. import dynamics
 from ..model import ModelError
 from ..model import RobotModel
+from ..observer import NO_OUTPUTS
 from ..parameters import check_urdf_source
 from ..parameters import description_from_file
 from ..parameters import model_from_node_parameters
 from ..parameters import MODEL_SECTIONS
 
 __all__ = ['InverseDynamicsLogic', 'Outputs', 'Proposal']
+
+
+_NO_MASS = np.zeros((0, 0))
+
+
+class _PerModel(NamedTuple):
+    """What the per-message path derives from the model and ``output_limit``, once."""
+
+    model: RobotModel | None
+    zeros: np.ndarray | None  #: q̈ = 0 (never written)
+    output_limit: float | None  #: the setting the bound was derived from
+    bound: float | None  #: :func:`output_bound`
+    inverse_limits: np.ndarray | None  #: :func:`_inverse_limits` of the effort limits
+    friction: bool  #: the model has friction (added to the observer step's feedforward)
 
 
 @dataclass(frozen=True)
@@ -108,42 +124,61 @@ def output_bound(model: RobotModel, output_limit: float) -> float:
     return OUTPUT_LIMIT_PER_EFFORT * float(known.max()) if known.size else OUTPUT_LIMIT_UNKNOWN
 
 
-def check_outputs(tau, grav, mass, bound: float, mode: str, contact: str) -> list[float]:
+def output_checks(tau, grav, mass, bound: float, limits, top, exceed) -> tuple[int, float]:
     """
-    Reject non-finite or implausible outputs; return ``tau`` as Python floats.
+    Run ``_kernels.output_checks``: ``(outcome, peak)``; the statistics when published.
 
-    :class:`Rejected` ``output.non_finite`` / ``output.implausible`` (|tau| or |G| above
-    ``bound``): such outputs are never published. ``mode``/``contact`` name the inputs used.
-    On Python floats (no numpy warning, and in the node each numpy call whose code is not in
-    the cache costs microseconds: 26 us per message for this check as numpy reductions,
-    measured in the node process); ``M`` is summed by numpy (the caller's errstate).
+    ``mass`` ``None``: not checked (not published). ``limits``: the inverse effort limits;
+    ``top``, ``exceed``: the running maximum of ``|τ| / limit`` and the exceedance counts,
+    updated in place. Compiled on the arrays; else the same kernel on Python floats (no
+    numpy warning either way). In the node a call whose code is not in the cache costs
+    microseconds: 15 us per message for this check on Python floats, 7 us compiled (measured
+    in the node on a loaded machine).
     """
-    values = tau.tolist()
-    values += grav.tolist()
-    # a finite sum => all finite; else the exact check (the sum may overflow)
-    total = sum(values) + (0.0 if mass is None else float(mass.sum()))
-    if not math.isfinite(total) and not (
-        all(map(math.isfinite, values)) and (mass is None or np.isfinite(mass).all())
-    ):
-        what = 'torques' if not np.isfinite(tau).all() else 'gravity torques or M(q)'
-        raise Rejected('output.non_finite', f'computed {what} not finite {_inputs(mode, contact)}')
-    peak = max(map(abs, values))
-    if peak > bound:
+    jit = _backend.compiled()
+    if jit is not None:
+        try:
+            found = jit.output_checks_entry(
+                tau, grav, _NO_MASS if mass is None else mass, mass is not None, bound, limits,
+                top, exceed,
+            )
+        except TypeError:  # not float arrays: the plain path below
+            found = (-1, math.nan)
+        if found[0] >= 0:
+            return found
+    m = [] if mass is None else mass.tolist()
+    return _kernels.output_checks(
+        tau.tolist(), grav.tolist(), m, mass is not None, bound, limits, top, exceed
+    )
+
+
+def check_outputs(outcome: int, peak: float, bound: float, mode: str, contact: str) -> None:
+    """
+    Raise :class:`Rejected` for what :func:`output_checks` found.
+
+    ``output.non_finite`` / ``output.implausible`` (|τ| or |G| above ``bound``): such outputs
+    are never published. ``mode``/``contact`` name the inputs used.
+    """
+    if outcome == _kernels.OUTPUT_OK:
+        return
+    if outcome == _kernels.OUTPUT_IMPLAUSIBLE:
         raise Rejected(
             'output.implausible',
             f'computed |torque| {peak:.6g} above the bound {bound:.6g} (output_limit) '
             f'{_inputs(mode, contact)}',
         )
-    return values[: len(values) // 2]
+    what = 'torques' if outcome == _kernels.OUTPUT_TAU_NON_FINITE else 'gravity torques or M(q)'
+    raise Rejected('output.non_finite', f'computed {what} not finite {_inputs(mode, contact)}')
 
 
 def _inputs(mode: str, contact: str) -> str:
     return f'(mode {mode}, contact from {contact}; nothing published)'
 
 
-def _inverse_limits(limits: np.ndarray) -> list[float]:
-    """``1 / limit`` per joint as Python floats (0 for an unknown, infinite, limit)."""
-    return [0.0 if x == math.inf else (1.0 / x if x > 0.0 else math.inf) for x in limits.tolist()]
+def _inverse_limits(limits: np.ndarray) -> np.ndarray:
+    """``1 / limit`` per joint (0 for an unknown, infinite, limit)."""
+    values = limits.tolist()
+    return np.array([0.0 if x == math.inf else (1.0 / x if x > 0.0 else math.inf) for x in values])
 
 
 class InverseDynamicsLogic:
@@ -197,12 +232,9 @@ class InverseDynamicsLogic:
         self.last: Outputs | None = None
         self._last_mass: np.ndarray | None = None  # last computed M(q)
         self._mass_stats: MassMatrixStats | None = None  # its statistics, computed when asked
-        # (model, effort limits, zeros(dof), output_limit setting, output bound)
-        self._per_model = (None, None, None, None, None)
+        self._per_model = _PerModel(None, None, None, None, None, False)
         self.exceed_counts = None
         self.max_effort_ratio = None
-        # max_effort_ratio and its Python floats; rebuilt when the array is replaced
-        self._max_ratios: tuple = (None, [])
         self.outputs = 0
         self.model_generation = 1 if self.model is not None else 0
         self._mass_counter = 0
@@ -225,7 +257,7 @@ class InverseDynamicsLogic:
     # -- bookkeeping
     def _reset_effort_stats(self):
         n = self.model.dof if self.model is not None else 0
-        self.exceed_counts = np.zeros(n, dtype=int)
+        self.exceed_counts = np.zeros(n, dtype=np.int64)
         self.max_effort_ratio = np.zeros(n)
 
     def reject(self, exc: Rejected) -> None:
@@ -260,7 +292,7 @@ class InverseDynamicsLogic:
             return
         n = model.dof
         merger = JointStateMerger(model.joint_names)
-        exceed, ratio = np.zeros(n, dtype=int), np.zeros(n)
+        exceed, ratio = np.zeros(n, dtype=np.int64), np.zeros(n)
         (
             self.model,
             self.command_index,
@@ -401,14 +433,14 @@ class InverseDynamicsLogic:
             return None
         model = self.model
         pm = self._per_model
-        if pm[0] is not model or pm[3] != st.output_limit:
-            pm = self._per_model = (
+        if pm.model is not model or pm.output_limit != st.output_limit:
+            pm = self._per_model = _PerModel(
                 model,
-                model.effort_limits,
                 np.zeros(model.dof),  # never written
                 st.output_limit,
                 output_bound(model, st.output_limit),
                 _inverse_limits(model.effort_limits),
+                model.kernel_pack.has_friction,
             )
         q, qd = m.q, m.qd  # read only below (the dynamics functions do not keep them)
         mode = 'measured'
@@ -417,49 +449,64 @@ class InverseDynamicsLogic:
             mode = 'reference'
         else:
             qf, qdf = q, qd
-            qddf = self.accel[0] if self.fresh(self.accel, now) else pm[2]
+            qddf = self.accel[0] if self.fresh(self.accel, now) else pm.zeros
         contact, csrc = None, 'parameters'
         if self.fresh(self.wrench, now):
             contact, csrc = self.wrench[0], 'topic'
         mass_due = self._mass_counter + 1 >= st.mass_matrix_decimation or self._last_mass is None
         measured = m.take_effort(now, st.state_timeout) if eff.enabled else None
-        if measured is not None:  # NaN/Inf effort is checked on Python floats: no numpy warning
-            self.effort_estimate = eff.update(measured, q, qd, stamp, now, pm[4])
-        # the observer's step computed M(q) and G(q): one compiled call fewer each (a call
-        # whose code is not in the cache costs ~10 us in the node)
+        if measured is not None:  # NaN/Inf effort is checked without numpy warnings
+            self.effort_estimate = eff.update(
+                measured, q, qd, stamp, now, pm.bound,
+                self._outputs(pm, qf, qdf, qddf, mass_due) if contact is None else NO_OUTPUTS,
+            )
+        # the observer's step computed M(q), G(q), the rigid-body feedforward and its checks:
+        # one compiled call fewer each (a call whose code is not in the cache costs ~10 us in
+        # the node)
         terms = eff.terms if measured is not None else None
+        checked = None
         # absurd but finite inputs overflow inside the kernels: no numpy warning on stderr, the
-        # result is checked below (errstate and the checks: ~3 of the ~20 us of this call)
+        # result is checked below
         with np.errstate(all='ignore'):
-            tau = dynamics.inverse_dynamics(model, qf, qdf, qddf, contact=contact)
             if terms is None:
+                tau = dynamics.inverse_dynamics(model, qf, qdf, qddf, contact=contact)
                 grav = dynamics.gravity_torques(model, q)
                 mass = dynamics.mass_matrix(model, q) if mass_due else None
             else:
-                mass, grav = terms
+                mass, grav, tau, checked = terms
+                if tau is None:
+                    tau = dynamics.inverse_dynamics(model, qf, qdf, qddf, contact=contact)
+                elif pm.friction:  # as inverse_dynamics adds it
+                    tau += dynamics._friction(model, qdf, qddf)
                 mass = mass if mass_due else None
-            taus = self._guard(check_outputs, tau, grav, mass, pm[4], mode, csrc)
+            if checked is None:
+                checked = output_checks(
+                    tau, grav, mass, pm.bound, pm.inverse_limits, self.max_effort_ratio,
+                    self.exceed_counts,
+                )
+        self._guard(check_outputs, *checked, pm.bound, mode, csrc)
         self._mass_counter = 0 if mass_due else self._mass_counter + 1
         if mass is not None:
             self._last_mass, self._mass_stats = mass, None
-        self._effort_ratios(list(map(operator.mul, map(abs, taus), pm[5])))
         out = Outputs(tau, grav, mass if st.publish_mass_matrix else None, mode, csrc)
         self.last = out
         self.outputs += 1
         self.rates['outputs'].tick()
         return out
 
-    def _effort_ratios(self, ratios: list[float]) -> None:
-        """Count the joints above their effort limit; keep the largest |τ| / limit seen."""
-        if max(ratios) > 1.0:
-            self.exceed_counts += np.greater(ratios, 1.0)
-        kept, seen = self._max_ratios  # max_effort_ratio as Python floats
-        if kept is not self.max_effort_ratio:  # a new array (new model, statistics reset)
-            kept, seen = self.max_effort_ratio, self.max_effort_ratio.tolist()
-        if any(map(operator.gt, ratios, seen)):  # a new maximum: rare
-            np.maximum(kept, ratios, out=kept)
-            seen = kept.tolist()
-        self._max_ratios = (kept, seen)
+    def _outputs(self, pm: _PerModel, qf, qdf, qddf, mass_due: bool) -> tuple:
+        """
+        Return the outputs the observer's step computes too (``observer.NO_OUTPUTS``).
+
+        The feedforward torques when the inputs are float arrays, and their checks unless
+        friction is added after the step.
+        """
+        if not type(qf) is type(qdf) is type(qddf) is np.ndarray:
+            return NO_OUTPUTS
+        return (
+            dynamics._ID, qf, qdf, qddf, np.empty(qf.shape[0]), not pm.friction, mass_due,
+            pm.inverse_limits, self.max_effort_ratio, self.exceed_counts,
+        )
 
     # -- parameters
     def propose(self, changes: Mapping[str, Any], *, structure_writable: bool = False) -> Proposal:

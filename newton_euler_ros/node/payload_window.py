@@ -74,18 +74,21 @@ class PayloadWindow:
             'direction': slice(_kernels.WIN_GX, _kernels.WIN_GZ + 1),
         }
         self.data = np.zeros((min(capacity, MAX_WINDOW_SAMPLES), self._width))
-        # the WIN_T column as Python floats: the ring's bookkeeping reads it per message, and
-        # a numpy item read whose code is not in the cache costs microseconds in the node
-        self._times = [0.0] * self.data.shape[0]
+        # the ring's state, named by _kernels.RING_*: the compiled step reserves rows itself
+        self.ring = np.zeros(_kernels.RING_FIELDS, dtype=np.int64)
+        self._args = (None, None, None)
         self.clear()
 
     def clear(self) -> None:
-        self.start = 0
-        self.count = 0
-        self._todo = 0  # the newest samples without rows (the newest included)
+        self.ring[:] = 0
 
     def __len__(self) -> int:
-        return self.count
+        return int(self.ring[_kernels.RING_COUNT])
+
+    @property
+    def start(self) -> int:
+        """Row of the oldest sample."""
+        return int(self.ring[_kernels.RING_START])
 
     @property
     def capacity(self) -> int:
@@ -101,8 +104,7 @@ class PayloadWindow:
 
         Samples get their rows once they have both neighbours, :data:`ROWS_BATCH` at a time in
         one compiled call (without the JIT the service computes them). The node makes that
-        call together with the observer's (:meth:`reserve`, :meth:`entry_args`,
-        :meth:`commit`).
+        call together with the observer's (:attr:`entry_args`, then :meth:`entered`).
         """
         slot = self.reserve(t, horizon)
         jit = _backend.compiled()
@@ -116,40 +118,36 @@ class PayloadWindow:
         """
         Drop the samples before ``horizon`` and make room for one at time ``t``.
 
-        Returns the slot ``(row, first row due, rows due)`` of ``_kernels.window_entry``: the
-        samples before the newest without rows, never the window's first, once
-        :data:`ROWS_BATCH` of them wait.
+        Returns the slot ``(row, first row due, rows due)`` of ``_kernels.window_entry``
+        (``_kernels.window_reserve``, growing the ring while it may).
         """
-        times, cap = self._times, self.data.shape[0]
-        start, count = self.start, self.count
-        while count and times[start] < horizon:
-            start = (start + 1) % cap
-            count -= 1
-        if count == cap:
-            if cap < MAX_WINDOW_SAMPLES:
-                self.start, self.count = start, count
-                self._grow()
-                cap, start = self.data.shape[0], 0
-            else:  # full: the oldest goes
-                start = (start + 1) % cap
-                count -= 1
-        k = (start + count) % cap
-        count += 1
-        self.start, self.count = start, count
-        self._times[k] = t
-        due = min(self._todo, count - 2)
-        self._todo += 1
-        if due < ROWS_BATCH:
-            due = 0
-        return k, (k - due) % cap, due
+        while not _kernels.window_reserve(
+            self.data, self.ring, t, horizon, ROWS_BATCH, self.capacity < MAX_WINDOW_SAMPLES
+        ):
+            self._grow()
+        return tuple(int(x) for x in self.ring[_kernels.RING_ROW:])
 
-    def entry_args(self, slot: tuple[int, int, int], t: float, tau) -> tuple:
+    @property
+    def entry_args(self) -> tuple:
         """
-        Return the window's arguments of ``_kernels.observer_window_entry``.
+        Return the window's fixed arguments of ``_kernels.observer_window_entry``.
 
-        ``(arm pack, gravity direction, ring, t, tau, row, first, count)``.
+        ``(arm pack, gravity direction, ring, its state, batch, may grow)``: one tuple until
+        the ring grows.
         """
-        return (self._arm.kernel_pack.data, self._gravity, self.data, t, tau, *slot)
+        if self._args[2] is not self.data:
+            self._args = (
+                self._arm.kernel_pack.data, self._gravity, self.data, self.ring, ROWS_BATCH,
+                self.data.shape[0] < MAX_WINDOW_SAMPLES,
+            )
+        return self._args
+
+    def entered(self) -> None:
+        """Finish the compiled call that stored a sample and its rows (friction out)."""
+        if self._friction:
+            k, first, due = (int(x) for x in self.ring[_kernels.RING_ROW:])
+            if due:
+                self._subtract_friction((first + np.arange(due)) % self.capacity)
 
     def commit(self, slot: tuple[int, int, int], stored: bool, t: float, q, qd, tau) -> None:
         """Finish :meth:`reserve` (``stored``: the compiled call wrote the sample and rows)."""
@@ -157,7 +155,7 @@ class PayloadWindow:
         if not stored:
             self._store(k, t, q, qd, tau)
             return
-        self._todo -= due
+        self.ring[_kernels.RING_TODO] -= due
         if self._friction and due:
             self._subtract_friction((first + np.arange(due)) % self.capacity)
 
@@ -177,15 +175,14 @@ class PayloadWindow:
 
     def _order(self) -> np.ndarray:
         """Slots of the window's samples, oldest first."""
-        return (self.start + np.arange(self.count)) % self.capacity
+        return (self.start + np.arange(len(self))) % self.capacity
 
     def _grow(self) -> None:
         """Double the capacity, the samples in order from slot 0 (while the window fills)."""
         old = self.data[self._order()]
         self.data = np.zeros((min(2 * self.capacity, MAX_WINDOW_SAMPLES), self._width))
-        self.data[: self.count] = old
-        self._times = old[:, _kernels.WIN_T].tolist() + [0.0] * (self.capacity - self.count)
-        self.start = 0
+        self.data[: len(old)] = old
+        self.ring[_kernels.RING_START] = 0
 
     # -- the service
     def estimate(self) -> PayloadEstimate:
@@ -194,7 +191,7 @@ class PayloadWindow:
 
         :class:`PayloadError` with the reason when it cannot determine the payload.
         """
-        if self.count < 3:
+        if len(self) < 3:
             raise PayloadError('fewer than 3 samples')
         order = self._order()
         t, qd = self.data[order, _kernels.WIN_T], self.column('qd', order)
@@ -219,7 +216,7 @@ class PayloadWindow:
         moment += y2.T @ target2
         square += float(target2 @ target2)
         return payload_from_sums(
-            self.model, (gram, moment, square), self.count, lambda: self._orientations(order)
+            self.model, (gram, moment, square), len(order), lambda: self._orientations(order)
         )
 
     def _orientations(self, order: np.ndarray) -> int:

@@ -4,6 +4,7 @@ The node's measured-effort pipeline without ROS (newton_euler_ros.node.effort vi
 Observer per message, collision hysteresis, reset rules, settings, payload service logic.
 """
 
+from types import SimpleNamespace
 import warnings
 
 from helpers import CONFIG_DIR
@@ -227,25 +228,107 @@ def test_non_finite_and_huge_effort_reset_without_numpy_warnings():
     assert 'above the bound' in logic.effort.note
 
 
+def _inputs(logic, case: str, k: int) -> None:
+    """Give ``logic`` the case's other inputs (accelerations, a reference, a contact wrench)."""
+    rng = np.random.default_rng(k)
+    if case == 'accelerations':
+        logic.on_accelerations(rng.uniform(-2.0, 2.0, 7).tolist(), now=1.0)
+    elif case == 'reference':
+        a, b, c = rng.uniform(-1.0, 1.0, (3, 7)).tolist()
+        point = SimpleNamespace(positions=a, velocities=b, accelerations=c)
+        logic.on_reference(list(NAMES), [point], now=1.0)
+    elif case == 'contact':
+        logic.on_wrench((1.0, -2.0, 3.0), (0.1, 0.2, -0.3), '', 0.0, now=1.0)
+
+
+CASES = {
+    'measured': {},
+    'accelerations': {},
+    'reference': {},
+    'contact': {},
+    'friction': {
+        'friction.viscous': [0.3] * 7,
+        'friction.coulomb': [0.2] * 7,
+        'friction.static': [0.25] * 7,
+    },
+    'parameter contact': {'contact.force': [1.0, 2.0, -3.0]},
+}
+
+
+@pytest.mark.parametrize('case', list(CASES))
 @pytest.mark.parametrize('jit', [True, False])
-def test_outputs_with_the_observer_on_are_those_with_it_off(jit, monkeypatch):
-    """The observer's M(q) and G(q) become the outputs: bitwise those of the dynamics calls."""
+def test_outputs_with_the_observer_on_are_those_with_it_off(jit, case, monkeypatch):
+    """
+    The observer's step gives M(q), G(q) and the feedforward: bitwise the dynamics calls'.
+
+    In every input mode (the step computes the feedforward torques unless a contact wrench
+    arrives on the topic), with friction and with a contact wrench in the parameters.
+    """
     from newton_euler_ros import _backend
 
     if not jit:
         monkeypatch.setattr(_backend, 'compiled', lambda: None)
-    on, off = panda_logic(), panda_logic(**{'external_torque.enabled': False})
+    changes = CASES[case]
+    on = panda_logic(**changes)
+    off = panda_logic(**changes, **{'external_torque.enabled': False})
     t = np.arange(1.0, 1.05, 1e-3)
     q, qd, effort = motion(t)
     model = on.model
     for k in range(len(t)):
+        for logic in (on, off):
+            _inputs(logic, case, k)
         outs = [
             logic.on_joint_state(NAMES, q[k], qd[k], t[k], t[k], effort=effort[k])
             for logic in (on, off)
         ]
         assert (on.effort_estimate is not None) == (k > 0) and off.effort_estimate is None
         assert (on.effort.terms is not None) == jit
+        fused = jit and k > 0 and case != 'contact'  # the first sample starts the integral
+        assert (on.effort.terms is not None and on.effort.terms[2] is not None) == fused
         for field in ('tau', 'gravity', 'mass_matrix', 'mode', 'contact'):
             np.testing.assert_array_equal(getattr(outs[0], field), getattr(outs[1], field))
         np.testing.assert_array_equal(outs[0].gravity, dynamics.gravity_torques(model, q[k]))
         np.testing.assert_array_equal(outs[0].mass_matrix, dynamics.mass_matrix(model, q[k]))
+    assert outs[0].mode == ('reference' if case == 'reference' else 'measured')
+    assert outs[0].contact == ('topic' if case == 'contact' else 'parameters')
+
+
+@pytest.mark.parametrize('jit', [True, False])
+def test_output_checks_in_the_observer_step_are_those_without_it(jit, monkeypatch):
+    """
+    Rejections, their details and the effort-limit statistics are the same with effort.
+
+    With effort the checks run in the observer's compiled step; without, on their own:
+    accelerations that exceed effort limits, that make |τ| implausible, and that overflow.
+    """
+    from newton_euler_ros import _backend
+    from newton_euler_ros.node import Rejected
+
+    if not jit:
+        monkeypatch.setattr(_backend, 'compiled', lambda: None)
+    on, off = (panda_logic(output_limit=300.0) for _ in range(2))
+    t = np.arange(1.0, 1.2, 1e-3)
+    q, qd, effort = motion(t)
+    rng = np.random.default_rng(5)
+    fused = 0
+    for k in range(len(t)):
+        acc = rng.normal(0.0, 250.0, 7)
+        if k % 50 == 7:
+            acc[:] = 1e308  # torques overflow
+        results = []
+        for logic, eff in ((on, effort[k]), (off, ())):
+            logic.on_accelerations(acc.tolist(), now=t[k])
+            try:
+                out = logic.on_joint_state(NAMES, q[k], qd[k], t[k], t[k], effort=eff)
+                results.append(('published', out.tau.tolist(), out.gravity.tolist()))
+            except Rejected as exc:
+                results.append((exc.reason, exc.detail))
+        assert results[0] == results[1]
+        terms = on.effort.terms
+        fused += terms is not None and terms[3] is not None
+    np.testing.assert_array_equal(on.exceed_counts, off.exceed_counts)
+    np.testing.assert_array_equal(on.max_effort_ratio, off.max_effort_ratio)
+    assert on.rejections == off.rejections
+    assert set(on.rejections) == {'output.implausible', 'output.non_finite'}
+    assert 0 < off.exceed_counts.sum() and off.max_effort_ratio.max() > 1.0
+    assert fused > 150 if jit else fused == 0

@@ -253,9 +253,12 @@ def test_mass_matrix_stats_and_diagnostics(logic, rr):
     assert not mass_matrix_stats(np.diag([1.0, -1.0])).positive_definite
 
 
-def test_effort_limit_exceedance():
+@pytest.mark.parametrize('with_effort', [False, True])
+def test_effort_limit_exceedance(with_effort):
+    """Counts and running maxima of |τ| / limit; with effort, from the observer's step."""
     lg = InverseDynamicsLogic(flatten(load_params_file(CONFIG_DIR / 'panda.yaml')))
     model = lg.model
+    effort = [1.0] * 7 if with_effort else ()
     q = np.zeros(7)
     big = np.zeros(7)
     big[4] = 1000.0  # joint 5 (12 N·m limit) accelerating hard
@@ -270,9 +273,11 @@ def test_effort_limit_exceedance():
     counts, peak = (np.abs(out.tau) > limits).astype(int), np.abs(out.tau) / limits
     for k in range(1, 60):
         lg.on_accelerations(rng.normal(0.0, 400.0, 7), now=0.0)
-        tau = lg.on_joint_state(model.joint_names, rng.uniform(-2, 2, 7), [], float(k), 0.0).tau
+        q = rng.uniform(-2, 2, 7)
+        tau = lg.on_joint_state(model.joint_names, q, [], 1e-3 * k, 0.0, effort=effort).tau
         counts += np.abs(tau) > limits
         peak = np.maximum(peak, np.abs(tau) / limits)
+    assert (lg.effort.terms is not None and lg.effort.terms[3] is not None) == with_effort
     np.testing.assert_array_equal(lg.exceed_counts, counts)
     np.testing.assert_allclose(lg.max_effort_ratio, peak, rtol=1e-15, atol=0)
     assert 0 < counts.sum() < 59 * 7
@@ -433,3 +438,32 @@ def test_trajectory_demo_is_smooth_and_consistent():
         np.testing.assert_allclose((qp - qm) / (2 * h), qd, rtol=0, atol=1e-6)
         np.testing.assert_allclose((qdp - qdm) / (2 * h), qdd, rtol=0, atol=1e-6)
         assert np.all(np.abs(q - np.array(PANDA_READY)) <= 0.4 + 1e-12)
+
+
+def test_effort_of_whole_and_split_messages_is_taken_once_per_set():
+    """Effort is new once every joint has one since the last take, in any mix of messages."""
+    m = JointStateMerger(['a', 'b'])
+
+    def send(names, effort, now):
+        m.update(names, [0.0] * len(names), [], now, now, math.inf, effort)
+
+    send(['a', 'b'], [1.0, 2.0], 1.0)
+    np.testing.assert_array_equal(m.take_effort(1.0, 0.5), [1.0, 2.0])
+    assert m.take_effort(1.0, 0.5) is None  # taken
+    send(['a'], [3.0], 1.1)
+    assert m.take_effort(1.1, 0.5) is None  # b has no new one
+    send(['b'], [4.0], 1.2)
+    np.testing.assert_array_equal(m.take_effort(1.2, 0.5), [3.0, 4.0])
+    send(['b', 'a'], [6.0, 5.0], 1.3)  # whole, not taken: both joints count as new
+    send(['a'], [7.0], 1.4)
+    np.testing.assert_array_equal(m.take_effort(1.4, 0.5), [7.0, 6.0])
+    send(['a', 'b'], [8.0, 9.0], 2.0)
+    send(['b'], [10.0], 2.6)  # a's effort of 2.0 is older than the timeout
+    assert m.take_effort(2.6, 0.5) is None
+    send(['a'], [11.0], 2.7)  # every joint needs a new one again: b's of 2.6 was taken
+    assert m.take_effort(2.7, 0.5) is None
+    send(['a', 'b'], [12.0, 13.0], 2.8)
+    first = m.take_effort(2.8, 0.5)
+    send(['a', 'b'], [14.0, 15.0], 2.9)  # the array taken before is not overwritten
+    np.testing.assert_array_equal(first, [12.0, 13.0])
+    np.testing.assert_array_equal(m.take_effort(2.9, 0.5), [14.0, 15.0])

@@ -181,6 +181,43 @@ def test_node_window_gives_identify_payload_of_its_samples(name, jit, monkeypatc
     assert abs(got.mass - mass) <= 1e-3 * mass
 
 
+@pytest.mark.parametrize('name', ['puma560', 'panda'])
+def test_node_step_fills_the_window_as_append_does(name):
+    """
+    The node's one-call effort step (observer, ring, payload rows) keeps the window append does.
+
+    The same samples through ``EffortPipeline.update`` (the compiled step reserves the ring's
+    rows itself, grows it, wraps it, takes puma560's friction out) and through
+    ``PayloadWindow.append``: the same rows, so the same estimate.
+    """
+    from types import SimpleNamespace
+
+    from newton_euler_ros.node.effort import EffortPipeline
+    from newton_euler_ros.node.payload_window import PayloadWindow
+
+    arm = load(name)
+    data = _excitation(arm, arm.with_payload(*_payload(3)), 3, duration=11.0)
+    horizon = 6.0
+    settings = SimpleNamespace(
+        enabled=True, gain=50.0, threshold=(), damping=0.005, window=horizon, state_timeout=0.5
+    )
+    pipeline, window = EffortPipeline(arm, settings), PayloadWindow(arm)
+    for k in range(len(data['t'])):
+        t, q, qd, tau = (data[f][k] for f in ('t', 'q', 'qd', 'effort'))
+        t += 1.0  # a stamp (0 would be unstamped)
+        pipeline.update(tau, q, qd, t, t)
+        window.append(t, q, qd, tau, t - horizon)
+    node = pipeline.window
+    assert node.capacity == window.capacity == 8192 and node.start + len(node) > 8192
+    assert (len(node), node.start) == (len(window), window.start)
+    order = window._order()
+    np.testing.assert_array_equal(node.data[order], window.data[order])
+    expected, got = window.estimate(), pipeline.estimate_payload()
+    assert got.mass == expected.mass
+    np.testing.assert_array_equal(got.inertia, expected.inertia)
+    assert pipeline.observer.samples == len(data['t'])
+
+
 def test_distinct_directions_is_the_greedy_count_in_order():
     """Each direction counts when more than 10° from every one counted before it."""
     from newton_euler_ros.identification.payload import distinct_directions
