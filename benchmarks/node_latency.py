@@ -509,9 +509,9 @@ OFF_COMMAND = [
     '-p',
     'external_torque.enabled:=false',
 ]
-#: 1 kHz block pairs (observer on, then off) for the observer's CPU per message, and their
-#: length [s]: 36 x 2 x 0.45 s (answers drained for 0.05 s) add about 33 s
-OBSERVER_PAIRS = 36
+#: 1 kHz block pairs (observer on and off, in alternating order) for the observer's CPU per
+#: message, and their length [s]: 48 x 2 x 0.45 s (answers drained for 0.05 s) add about 43 s
+OBSERVER_PAIRS = 48
 OBSERVER_BLOCK = 0.4
 
 
@@ -602,8 +602,10 @@ def measure(quick: bool = False) -> dict:
             for key in ('echo', 'node'):
                 res[key]['2k'].append(bench.block(key, 2000.0, d2, procs[key].pid))
                 bench.spin_for(0.2)
-        for _ in range(6 if quick else OBSERVER_PAIRS):
-            for key in ('node', 'off'):
+        for i in range(6 if quick else OBSERVER_PAIRS):
+            # the order alternates pair by pair: a drift of the machine's load within a pair
+            # then adds to half of the differences and subtracts from the other half
+            for key in ('node', 'off') if i % 2 == 0 else ('off', 'node'):
                 block = bench.block(key, 1000.0, OBSERVER_BLOCK, procs[key].pid, drain=0.05)
                 res[key]['pairs'].append(block)
         out = {'first': first, 'observer': observer_rows(res)}
