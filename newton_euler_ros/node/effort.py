@@ -213,7 +213,8 @@ class EffortPipeline:
             (window.entry_args, t - self.settings.window), outputs,
         )
         if done == 2:
-            window.entered()
+            if window.friction:
+                window.entered()
         elif done == 1:  # the ring was full: it grows first
             window.append(t, q, qd, tau, t - self.settings.window)
         elif done == -1:

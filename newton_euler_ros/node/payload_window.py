@@ -61,7 +61,8 @@ class PayloadWindow:
         self._arm = _arm(model)
         self._map = np.ascontiguousarray(tool_to_link(model))
         self._gravity = model.gravity / max(float(np.linalg.norm(model.gravity)), 1e-300)
-        self._friction = self._arm.kernel_pack.has_friction
+        #: the arm has friction (taken out of the targets after the compiled call)
+        self.friction = self._arm.kernel_pack.has_friction
         n = model.dof
         q, qd, tau, qdd, target, rows, self._width = _kernels.window_columns(n)
         self._cols = {
@@ -76,7 +77,7 @@ class PayloadWindow:
         self.data = np.zeros((min(capacity, MAX_WINDOW_SAMPLES), self._width))
         # the ring's state, named by _kernels.RING_*: the compiled step reserves rows itself
         self.ring = np.zeros(_kernels.RING_FIELDS, dtype=np.int64)
-        self._args = (None, None, None)
+        self.entry_args = self._entry_args()
         self.clear()
 
     def clear(self) -> None:
@@ -104,7 +105,8 @@ class PayloadWindow:
 
         Samples get their rows once they have both neighbours, :data:`ROWS_BATCH` at a time in
         one compiled call (without the JIT the service computes them). The node makes that
-        call together with the observer's (:attr:`entry_args`, then :meth:`entered`).
+        call together with the observer's (:attr:`entry_args`, then :meth:`entered` when it has
+        :attr:`friction`).
         """
         slot = self.reserve(t, horizon)
         jit = _backend.compiled()
@@ -127,24 +129,21 @@ class PayloadWindow:
             self._grow()
         return tuple(int(x) for x in self.ring[_kernels.RING_ROW:])
 
-    @property
-    def entry_args(self) -> tuple:
+    def _entry_args(self) -> tuple:
         """
         Return the window's fixed arguments of ``_kernels.observer_window_entry``.
 
-        ``(arm pack, gravity direction, ring, its state, batch, may grow)``: one tuple until
-        the ring grows.
+        ``(arm pack, gravity direction, ring, its state, batch, may grow)``: kept as
+        :attr:`entry_args` until the ring grows.
         """
-        if self._args[2] is not self.data:
-            self._args = (
-                self._arm.kernel_pack.data, self._gravity, self.data, self.ring, ROWS_BATCH,
-                self.data.shape[0] < MAX_WINDOW_SAMPLES,
-            )
-        return self._args
+        return (
+            self._arm.kernel_pack.data, self._gravity, self.data, self.ring, ROWS_BATCH,
+            self.data.shape[0] < MAX_WINDOW_SAMPLES,
+        )
 
     def entered(self) -> None:
         """Finish the compiled call that stored a sample and its rows (friction out)."""
-        if self._friction:
+        if self.friction:
             k, first, due = (int(x) for x in self.ring[_kernels.RING_ROW:])
             if due:
                 self._subtract_friction((first + np.arange(due)) % self.capacity)
@@ -156,7 +155,7 @@ class PayloadWindow:
             self._store(k, t, q, qd, tau)
             return
         self.ring[_kernels.RING_TODO] -= due
-        if self._friction and due:
+        if self.friction and due:
             self._subtract_friction((first + np.arange(due)) % self.capacity)
 
     def _subtract_friction(self, slots: np.ndarray) -> None:
@@ -183,6 +182,7 @@ class PayloadWindow:
         self.data = np.zeros((min(2 * self.capacity, MAX_WINDOW_SAMPLES), self._width))
         self.data[: len(old)] = old
         self.ring[_kernels.RING_START] = 0
+        self.entry_args = self._entry_args()
 
     # -- the service
     def estimate(self) -> PayloadEstimate:

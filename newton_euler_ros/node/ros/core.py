@@ -628,7 +628,7 @@ class InverseDynamicsCore:
         if out is not None and self.active:
             effort = self.logic.effort_estimate
             if effort is not None:  # first: ~/collision is the time-critical output
-                self.effort_io.publish(effort, msg.header.stamp)
+                self.effort_io.publish(effort, msg.header.stamp, now)
             self._publish(out, msg.header.stamp)
             self._stale_check_later()
 

@@ -90,10 +90,14 @@ class EffortIO:
                 self._templates = (key, None, None)
         return self._templates[1], self._templates[2]
 
-    def publish(self, estimate, stamp) -> None:
-        """Publish the three messages of one estimate (``stamp``: the input's header stamp)."""
+    def publish(self, estimate, stamp, now: float | None = None) -> None:
+        """
+        Publish the three messages of one estimate (``stamp``: the input's header stamp).
+
+        ``now``: ``time.monotonic()`` of the caller, for the subscriber counts' refresh.
+        """
         listened = self.audience
-        listened.refresh(time.monotonic())
+        listened.refresh(time.monotonic() if now is None else now)
         if not listened.any:  # nothing more to do (11 us per message in the node otherwise)
             return
         torque, wrench = self._current()
