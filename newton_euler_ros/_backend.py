@@ -53,6 +53,8 @@ _FUNCTIONS = (
     'window_columns',
     'window_reserve',
     '_estimate_into',
+    'estimate_peaks',
+    'peak_of',
     '_window_step',
     'output_checks',
     '_peak',

@@ -1494,9 +1494,7 @@ def observer_window_entry(
     caller's general path names the problem), 1 (all but the window: another width, or
     full and ``may_grow``), 2 (all).
     """
-    measured = 0.0
-    for i in range(tau_m.shape[0]):
-        measured = _peak(measured, tau_m[i])
+    measured = peak_of(tau_m)
     if not measured <= bound:
         return -1, measured, 0.0, -1, 0.0
     n = q.shape[0]
@@ -1519,22 +1517,39 @@ def _estimate_into(state, lam2, L, R, F):
     """
     Copy ``r`` into ``R``, the damped wrench into ``F`` (``lam2 > 0``); ``(peak, top)``.
 
-    ``peak``: ``max |r_i|, |F_j|`` (NaN once one is not finite; ``F`` only with
-    ``lam2 > 0``); ``top``: ``max |r_i| L_i``.
+    :func:`estimate_peaks` of them (of ``r`` alone without the wrench).
     """
     r = state[OBS_R]
-    peak = 0.0
-    top = 0.0
     for i in range(r.shape[0]):
         R[i] = r[i]
-        peak = _peak(peak, r[i])
+    if not lam2 > 0.0:
+        return estimate_peaks(R, F[:0], L)
+    A6 = np.empty((6, 6))
+    damped_wrench(state[OBS_JACOBIAN:], r, lam2, A6, F)
+    return estimate_peaks(R, F, L)
+
+
+def estimate_peaks(r, F, L):
+    """
+    ``(peak, top)`` of an external-torque estimate ``r`` and its wrench ``F``.
+
+    ``peak``: ``max |r_i|, |F_j|`` (NaN once one is NaN), for the plausibility bound;
+    ``top``: ``max |r_i| L_i`` (``L``: the inverse collision thresholds), for the collision
+    flag. Sized by ``len``: the plain path runs it on Python lists.
+    """
+    peak = _peak(peak_of(r), peak_of(F))
+    top = 0.0
+    for i in range(len(r)):
         top = max(top, abs(r[i]) * L[i])
-    if lam2 > 0.0:
-        A6 = np.empty((6, 6))
-        damped_wrench(state[OBS_JACOBIAN:], r, lam2, A6, F)
-        for j in range(6):
-            peak = _peak(peak, F[j])
     return peak, top
+
+
+def peak_of(x):
+    """``max |x_i|`` (0 when empty; NaN once a value is NaN, it then stays NaN)."""
+    peak = 0.0
+    for i in range(len(x)):
+        peak = _peak(peak, x[i])
+    return peak
 
 
 def _window_step(A, g, W, ring, batch, may_grow, t, horizon, q, qd, tau_m):

@@ -173,18 +173,18 @@ class MomentumObserver:
         With the JIT and ``damping > 0`` one compiled call does both (the node's per-message
         path: 3.9 us against 5.2 us for the two calls, and one cold call fewer).
         """
-        r, wrench, _ = self.update_in_window(t, q, qd, tau_measured, damping, None, None)
+        r, wrench, _ = self.update_with_terms(t, q, qd, tau_measured, damping, None)
         return r, wrench
 
-    def update_in_window(
-        self, t: float, q, qd, tau_measured, damping: float, window, terms
+    def update_with_terms(
+        self, t: float, q, qd, tau_measured, damping: float, terms
     ) -> tuple[np.ndarray, np.ndarray, int]:
         """
-        Run :meth:`update_with_wrench`, keep M and G; ``(r, wrench, 0)``.
+        Run :meth:`update_with_wrench`, keep M and G; ``(r, wrench, done)``.
 
-        ``terms``: ``(M, G)`` arrays (n×n, n) that receive ``M(q)`` and ``G(q)`` (the third
-        value is then 1; 0 when they were not written: plain path, bad inputs). ``window``:
-        ``None`` (the node's payload window goes through :meth:`step_in_window`).
+        ``terms``: ``(M, G)`` arrays (n×n, n) that receive ``M(q)`` and ``G(q)`` (``done``
+        is then 1; 0 when they were not written: plain path, bad inputs; ``None``: not
+        kept).
         """
         h = self._interval(t)
         lam2 = damping * damping if damping > 0.0 else 0.0
@@ -214,7 +214,7 @@ class MomentumObserver:
         torques, then ``(check, check M, inverse effort limits, max ratios, exceed counts)``
         of ``_kernels.output_checks``. ``done`` -1 (the effort is refused: ``peak`` is its
         largest magnitude), 0 (no JIT, or values the kernel refuses: the caller then runs
-        :meth:`update_in_window`, which names the problem), 1 (all but the window), 2 (all);
+        :meth:`update_with_terms`, which names the problem), 1 (all but the window), 2 (all);
         nothing changed when it is below 1.
         """
         entry = self._entry

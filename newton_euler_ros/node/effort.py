@@ -17,7 +17,6 @@ seconds, the arrival time (monotonic) when a message is not stamped.
 from __future__ import annotations
 
 import math
-import operator
 from typing import Any, NamedTuple, Sequence
 
 import numpy as np
@@ -25,6 +24,7 @@ import numpy as np
 from .inputs import stamp_ok
 from .payload_window import PayloadWindow
 from .report import clip
+from .. import _kernels
 from .. import inertia as _inertia
 from ..identification.payload import PayloadError
 from ..identification.payload import PayloadEstimate
@@ -230,11 +230,10 @@ class EffortPipeline:
         """
         Any other sample: the checks, the reset rules, the general update.
 
-        Checks on Python floats (NaN/Inf give a non-finite sum, never a numpy warning; 7
-        values: 0.6 us against 1.0 us for numpy's reduction, measured).
+        The checks are the compiled step's kernels run on Python floats (no numpy warning).
         """
         values = tau.tolist()
-        peak = max(map(abs, values)) if math.isfinite(sum(values)) else math.nan
+        peak = _kernels.peak_of(values)
         if not peak <= bound:  # NaN too
             self._refuse(values, peak, bound)
             return None
@@ -243,15 +242,14 @@ class EffortPipeline:
         obs, n = self.observer, tau.shape[0]
         terms = (np.empty((n, n)), np.empty(n))
         try:
-            r, wrench, done = obs.update_in_window(
-                t, q, qd, tau, self.settings.damping, None, terms
-            )
+            r, wrench, done = obs.update_with_terms(t, q, qd, tau, self.settings.damping, terms)
         finally:  # the sample is kept whatever the observer made of it
             self.window.append(t, q, qd, tau, t - self.settings.window)
         self.terms = (*terms, None, None) if done else None
         if obs.samples < 2:
             return None
-        return self._estimate(r, wrench, t, bound, *self._peak_and_top(r, wrench))
+        peaks = _kernels.estimate_peaks(r.tolist(), wrench.tolist(), self._inverse_thresholds)
+        return self._estimate(r, wrench, t, bound, *peaks)
 
     def _continues(self, t: float, stamped: bool) -> bool:
         """Reset the observer on a gap or a new time base; False for the same instant again."""
@@ -268,13 +266,6 @@ class EffortPipeline:
                 return False  # nothing to integrate
         self._stamped = stamped
         return True
-
-    def _peak_and_top(self, r: np.ndarray, wrench: np.ndarray) -> tuple[float, float]:
-        """``max |r_i|, |F_j|`` (NaN if one is not) and ``max |r_i| / threshold_i``."""
-        rl = r.tolist()
-        values = rl + wrench.tolist()
-        peak = max(map(abs, values)) if math.isfinite(sum(values)) else math.nan
-        return peak, max(map(operator.mul, map(abs, rl), self._inverse_thresholds))
 
     def _refuse(self, values: list, peak: float, bound: float) -> None:
         """Reset for a non-finite or implausible effort (the note names it)."""

@@ -464,21 +464,18 @@ class InverseDynamicsLogic:
         # one compiled call fewer each (a call whose code is not in the cache costs ~10 us in
         # the node)
         terms = eff.terms if measured is not None else None
-        checked = None
+        mass, grav, tau, checked = (None, None, None, None) if terms is None else terms
         # absurd but finite inputs overflow inside the kernels: no numpy warning on stderr, the
         # result is checked below
         with np.errstate(all='ignore'):
-            if terms is None:
-                tau = dynamics.inverse_dynamics(model, qf, qdf, qddf, contact=contact)
+            if grav is None:
                 grav = dynamics.gravity_torques(model, q)
                 mass = dynamics.mass_matrix(model, q) if mass_due else None
-            else:
-                mass, grav, tau, checked = terms
-                if tau is None:
-                    tau = dynamics.inverse_dynamics(model, qf, qdf, qddf, contact=contact)
-                elif pm.friction:  # as inverse_dynamics adds it
-                    tau += dynamics._friction(model, qdf, qddf)
-                mass = mass if mass_due else None
+            if tau is None:
+                tau = dynamics.inverse_dynamics(model, qf, qdf, qddf, contact=contact)
+            elif pm.friction:  # the step's rigid-body torques: friction as inverse_dynamics adds
+                tau += dynamics._friction(model, qdf, qddf)
+            mass = mass if mass_due else None
             if checked is None:
                 checked = output_checks(
                     tau, grav, mass, pm.bound, pm.inverse_limits, self.max_effort_ratio,

@@ -127,6 +127,10 @@ class PayloadWindow:
             self.data, self.ring, t, horizon, ROWS_BATCH, self.capacity < MAX_WINDOW_SAMPLES
         ):
             self._grow()
+        return self._reservation()
+
+    def _reservation(self) -> tuple[int, int, int]:
+        """Return the last reservation: ``(row, first row due, rows due)``."""
         return tuple(int(x) for x in self.ring[_kernels.RING_ROW:])
 
     def _entry_args(self) -> tuple:
@@ -143,10 +147,8 @@ class PayloadWindow:
 
     def entered(self) -> None:
         """Finish the compiled call that stored a sample and its rows (friction out)."""
-        if self.friction:
-            k, first, due = (int(x) for x in self.ring[_kernels.RING_ROW:])
-            if due:
-                self._subtract_friction((first + np.arange(due)) % self.capacity)
+        k, first, due = self._reservation()
+        self._subtract_friction(first, due)
 
     def commit(self, slot: tuple[int, int, int], stored: bool, t: float, q, qd, tau) -> None:
         """Finish :meth:`reserve` (``stored``: the compiled call wrote the sample and rows)."""
@@ -155,11 +157,13 @@ class PayloadWindow:
             self._store(k, t, q, qd, tau)
             return
         self.ring[_kernels.RING_TODO] -= due
-        if self.friction and due:
-            self._subtract_friction((first + np.arange(due)) % self.capacity)
+        self._subtract_friction(first, due)
 
-    def _subtract_friction(self, slots: np.ndarray) -> None:
-        """Take the arm's friction out of the targets of ``slots`` with stored rows."""
+    def _subtract_friction(self, first: int, due: int) -> None:
+        """Take the arm's friction out of the targets of the ``due`` rows from ``first``."""
+        if not (self.friction and due):
+            return
+        slots = (first + np.arange(due)) % self.capacity
         slots = slots[self.data[slots, _kernels.WIN_STORED] > 0.5]
         qd, qdd = self.column('qd', slots), self.column('qdd', slots)
         self.data[slots, self._cols['target']] -= dynamics._friction(self._arm, qd, qdd)
