@@ -3,7 +3,8 @@
 What the attacks of ``test/ros/test_attacks.py`` cost the node, as figures (not asserted).
 
 * outage: one JointState / JointTrajectory with 10^5 names and one duplicate, in this process:
-  deserialisation alone, and deserialisation + the node's callback [ms];
+  deserialisation alone, and the node's callback on the deserialised message (the outage
+  beyond deserialisation; ``~/reference`` is taken as bytes, so its callback is all of it) [ms];
 * memory: the node's RSS before and 3 s after 64 JointStates of 10^5 different names, and
   after 10 JointTrajectories of 10^5 points [MB];
 * log: bytes of log written by 20 rejected parameter sets of a 10^6-element string array;
@@ -38,17 +39,19 @@ MB = 1024 * 1024
 NAMES = 100_000
 
 
-def median_ms(f, repeat: int = 5) -> float:
+def median_ms(f, repeat: int = 15, setup=lambda: None) -> float:
+    """Median wall time of ``f(setup())`` [ms], ``setup`` untimed."""
     times = []
     for _ in range(repeat):
+        arg = setup()
         t0 = time.perf_counter()
-        f()
+        f(arg)
         times.append(time.perf_counter() - t0)
     return 1e3 * statistics.median(times)
 
 
 def outage() -> list:
-    """[(message, deserialise ms, deserialise + callback ms)] for 10^5 names + 1 duplicate."""
+    """[(message, deserialise ms, callback ms)] for 10^5 names + 1 duplicate."""
     import rclpy
     from rclpy.serialization import deserialize_message
     from rclpy.serialization import serialize_message
@@ -62,21 +65,28 @@ def outage() -> list:
     node = InverseDynamicsNode(node_name=unique_name('attack_outage'))
     try:
         core = node.core
-        names = [f'wheel_{k}' for k in range(NAMES)] + ['wheel_7']
+        wheels = [f'wheel_{k}' for k in range(NAMES)]
+        names = ['panda_joint1'] + wheels + ['panda_joint1']  # a model joint twice
+        others = wheels + ['wheel_7']  # no model joint, another name twice
         point = JointTrajectoryPoint(positions=[0.0] * len(names))
         rows = []
         for label, msg, handler in (
             ('JointState', JointState(name=names, position=[0.0] * len(names)), 'joint_state'),
+            (
+                'JointState (other joints only)',
+                JointState(name=others, position=[0.0] * len(others)),
+                'joint_state',
+            ),
             ('JointTrajectory', JointTrajectory(joint_names=names, points=[point]), 'reference'),
         ):
             raw, kind = serialize_message(msg), type(msg)
             callback = getattr(core, f'_on_{handler}')
-            alone = median_ms(lambda: deserialize_message(raw, kind))
+            alone = median_ms(lambda _: deserialize_message(raw, kind))
             if handler == 'reference':  # taken as bytes (node/reference_cdr.py)
-                total = median_ms(lambda: callback(raw))
-            else:
-                total = median_ms(lambda: callback(deserialize_message(raw, kind)))
-            rows.append((label, alone, total))
+                beyond = median_ms(callback, setup=lambda: raw)
+            else:  # a fresh message each time (its names not hashed yet)
+                beyond = median_ms(callback, setup=lambda: deserialize_message(raw, kind))
+            rows.append((label, alone, beyond))
         return rows
     finally:
         node.destroy_node()
@@ -163,10 +173,10 @@ def flood_cpu(executor: str) -> tuple[int, float, float]:
 
 
 def main() -> int:
-    print('| message (10^5 names + 1 duplicate) | deserialise [ms] | + callback [ms] |')
+    print('| message (10^5 names + 1 duplicate) | deserialise [ms] | callback [ms] |')
     print('|---|---|---|')
-    for label, alone, total in outage():
-        print(f'| {label} | {alone:.1f} | {total:.1f} |')
+    for label, alone, beyond in outage():
+        print(f'| {label} | {alone:.1f} | {beyond:.2f} |')
     res = memory_and_log()
     print('\n| attack | RSS before [MB] | RSS 3 s after [MB] |\n|---|---|---|')
     for label in ('64 JointStates of 10^5 names', '10 JointTrajectories of 10^5 points'):

@@ -40,7 +40,7 @@ REJECTION_REASONS = {
     'joint_states.length_mismatch': (
         'position (or non-empty velocity) length differs from name length'
     ),
-    'joint_states.duplicate_name': 'a joint name appears twice',
+    'joint_states.duplicate_name': 'a model joint named twice',
     'joint_states.no_model_joints': "none of the model's joints in the message",
     'joint_states.non_finite': 'NaN/Inf in position or velocity of a model joint',
     'joint_states.stamp_backwards': 'header stamp older than the last accepted one for a joint',
@@ -150,46 +150,69 @@ def _msg_rows(src, n: int) -> np.ndarray:
 PLAN_CACHE_BYTES = 1 << 20
 
 
-#: name lists longer than this are checked with a set (no positions; O(n) at C speed) and
-#: their duplicates are counted, not named: naming them takes a second pass over the list
-#: in Python, about 8 ms for 10^5 names (measured)
+#: name lists longer than this are searched as one joined string (:func:`_long_list_rows`)
+#: instead of a dict of every name: for 10^5 names a dict (or a set) costs 6-20 ms here,
+#: nearly all of it hashing 10^5 fresh strings; the node's whole callback with the joined
+#: search 4-6 ms (measured, ``benchmarks/attacks.py``)
 LISTED_NAMES = 4096
+#: models of more joints than this use the dict for long lists too: the joined search scans
+#: the list once per model joint (about 0.25 ms per joint for 10^5 names)
+SEARCHED_JOINTS = 16
 
 
-def _duplicates(names: Sequence[str], row_of: dict | None, extra: int) -> str:
+def _repeated(names: Sequence[str], row_of: dict, wanted) -> list:
+    """Return the ``wanted`` names that ``names`` repeats (``row_of``: name -> last row)."""
+    first = dict(zip(reversed(names), range(len(names) - 1, -1, -1)))
+    return [nm for nm in wanted if nm in row_of and first[nm] != row_of[nm]]
+
+
+def _long_list_rows(names: Sequence[str], wanted) -> tuple[dict, list] | None:
     """
-    Describe the ``extra`` repeats of ``names``, for a detail.
+    Return ``(rows of the wanted names, the repeated ones)`` of a long list, or None.
 
-    ``row_of``: name -> its last row, for a scan that stops after the first few repeats;
-    ``None`` (a list over :data:`LISTED_NAMES`): only how many there are.
+    The list joined with NUL between (and around) the names: a wanted name's row is the
+    number of NULs before it, and a second match means it repeats. No hashing of the
+    names. None when the join cannot be trusted (a name that is not a str, or contains a NUL).
     """
-    if row_of is None:
-        return f'a name given twice ({extra} repeated; not listed in a list of {len(names)})'
-    dup = (nm for k, nm in enumerate(names) if row_of[nm] != k)
-    shown = dict.fromkeys(islice(dup, min(extra, MAX_ITEMS)))
-    return f'{clip_items(shown)} given twice ({extra} repeated)'
+    try:
+        text = '\0' + '\0'.join(names) + '\0'
+    except TypeError:
+        return None
+    if text.count('\0') != len(names) + 1:
+        return None
+    rows, repeated = {}, []
+    for nm in wanted:
+        needle = f'\0{nm}\0'
+        at = text.find(needle)
+        if at < 0:
+            continue
+        if text.find(needle, at + 1) >= 0:
+            repeated.append(nm)
+        rows[nm] = text.count('\0', 0, at)
+    return rows, repeated
 
 
-def _name_rows(names: Sequence[str], wanted: dict, field: str, reason: str) -> dict:
+def _name_rows(names: Sequence[str], wanted, field: str, reason: str) -> dict:
     """
     Map each of ``wanted`` that ``names`` holds to its row.
 
-    :class:`Rejected` (``reason``, naming ``field``) if a name repeats. Short lists: one dict
-    of every name (at C speed). Long lists (over :data:`LISTED_NAMES`): a set for the
-    repeats, then the rows of the few wanted names only (``tuple.index``): 10^5 names cost
-    6-8 ms instead of 20-25 ms (measured).
+    :class:`Rejected` (``reason``, naming ``field``) if one of the ``wanted`` names repeats;
+    other names are not looked at (a source's other joints are ignored, repeated or not).
+    O(len(names)) at C speed: a dict of every name for short lists, a search in the joined
+    list for long ones (over :data:`LISTED_NAMES`, for up to :data:`SEARCHED_JOINTS`).
     """
     n = len(names)
-    if n <= LISTED_NAMES:
+    searched = n > LISTED_NAMES and len(wanted) <= SEARCHED_JOINTS
+    found = _long_list_rows(names, wanted) if searched else None
+    if found is not None:
+        rows, repeated = found
+    else:
         row_of = dict(zip(names, range(n)))
-        if len(row_of) != n:
-            raise Rejected(reason, f'{field}: {_duplicates(names, row_of, n - len(row_of))}')
-        return {nm: row_of[nm] for nm in wanted if nm in row_of}
-    distinct = set(names)
-    if len(distinct) != n:
-        raise Rejected(reason, f'{field}: {_duplicates(names, None, n - len(distinct))}')
-    seq = names if isinstance(names, (tuple, list)) else tuple(names)
-    return {nm: seq.index(nm) for nm in wanted if nm in distinct}
+        repeated = _repeated(names, row_of, wanted) if len(row_of) != n else []
+        rows = {nm: row_of[nm] for nm in wanted if nm in row_of}
+    if repeated:
+        raise Rejected(reason, f'{field}: {clip_items(repeated)} given twice (of {n} names)')
+    return rows
 
 
 #: bytes a cached plan keeps alive per name besides its characters (:func:`_plan_bytes`)
@@ -212,7 +235,8 @@ class JointStateMerger:
     """
     Merges JointState messages into q, qd in the model's joint order, by name.
 
-    * names not in the model are ignored (other sources share ``joint_states``), but a message
+    * names not in the model are ignored, repeated or not (other sources share
+      ``joint_states``), but a message
       with none of the model's joints is rejected (``no_model_joints``);
     * an empty ``velocity`` array means qd = 0 for the joints of that message (position-only
       publishers); a non-empty one must match ``name`` in length;
@@ -423,19 +447,48 @@ def validate_accelerations(data: Sequence[float], n: int) -> np.ndarray:
     return a
 
 
+def _too_many_names(head: Sequence[str], total: int, model_names: Sequence[str]) -> Rejected:
+    """
+    Return why a list of ``total`` > dof joint names cannot be a reference.
+
+    ``head``: its first dof + 1 names. Among them is a name the model does not have or, if
+    every one is a model joint, a repeat (dof + 1 names of dof joints): O(dof) whatever
+    ``total`` is.
+    """
+    known = set(model_names)
+    of = f'({total} names for {len(model_names)} joints)'
+    unknown = [nm for nm in head if nm not in known]
+    if unknown:
+        return Rejected(
+            'reference.unknown_name',
+            f'joint_names: {clip_items(unknown)} not in the model {of}',
+        )
+    seen: set = set()
+    repeated = [nm for nm in head if nm in seen or seen.add(nm)]
+    detail = f'joint_names: {clip_items(repeated)} given twice {of}'
+    return Rejected('reference.duplicate_name', detail)
+
+
 def validate_reference(
-    joint_names: Sequence[str], points: Sequence[Any], model_names: Sequence[str]
+    joint_names: Sequence[str],
+    points: Sequence[Any] | None,
+    model_names: Sequence[str],
+    total: int | None = None,
 ):
     """
     ``(q_d, qd_d, qdd_d)`` in model order from a JointTrajectory's ``points[0]``.
 
     ``points`` items need ``positions``, ``velocities``, ``accelerations`` (empty velocity or
-    acceleration arrays mean zero).
+    acceleration arrays mean zero). ``total``: the length of the message's name list when
+    ``joint_names`` is only its head (:func:`~.reference_cdr.reference_of`; ``points`` is
+    then None): more names than the model has joints is rejected from the head alone.
     """
+    total = len(joint_names) if total is None else total
+    if total > len(model_names):
+        raise _too_many_names(joint_names[: len(model_names) + 1], total, model_names)
     names = list(joint_names)
     if not points:
         raise Rejected('reference.no_points', 'points: empty')
-    # O(n) at C speed; the checks below are O(dof)
     wanted = dict.fromkeys(model_names)
     position = _name_rows(names, wanted, 'joint_names', 'reference.duplicate_name')
     missing = [nm for nm in model_names if nm not in position]

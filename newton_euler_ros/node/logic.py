@@ -325,14 +325,18 @@ class InverseDynamicsLogic:
 
     def on_serialized_reference(self, raw: bytes, deserialize, now: float) -> None:
         """Take a serialized JointTrajectory (:func:`~.reference_cdr.reference_of`)."""
-        names, points = self._guard(reference_of, raw, deserialize)
-        self.on_reference(names, points, now)
+        keep = None if self.model is None else self.model.dof
+        names, points, total = self._guard(reference_of, raw, deserialize, keep)
+        self.on_reference(names, points, now, total)
 
-    def on_reference(self, joint_names, points, now: float) -> None:
+    def on_reference(self, joint_names, points, now: float, total: int | None = None) -> None:
+        """Take a reference; ``total``: see :func:`~.inputs.validate_reference`."""
         self.rates['reference'].tick()
         if self.model is None:
             return
-        ref = self._guard(validate_reference, joint_names, points, self.model.joint_names)
+        ref = self._guard(
+            validate_reference, joint_names, points, self.model.joint_names, total
+        )
         self.reference = (ref, now)
 
     def on_wrench(

@@ -5,9 +5,9 @@ The node uses only ``points[0]`` of a ``~/reference``. Deserialized by rclpy, a 
 10^5 points becomes 10^5 Python objects: ten of them left the node +56 MB (a bare rclpy
 subscriber, after ``malloc_trim``), against +19 MB for the same messages taken as bytes.
 This reads the CDR bytes (XCDR1, either byte order) up to the end of the first point and no
-further; it returns None where it cannot (another encoding, more than
-:data:`MAX_NAMES_HERE` names, anything inconsistent), and the caller then deserializes the
-whole message as before.
+further (of a name list longer than the model's, only the names that prove it wrong); it
+returns None where it cannot (another encoding, more than :data:`MAX_NAMES_HERE` names,
+anything inconsistent), and the caller then deserializes the whole message as before.
 """
 
 from __future__ import annotations
@@ -73,11 +73,14 @@ class _Reader:
         return values
 
 
-def parse_reference(raw: bytes) -> tuple[list[str], list[FirstPoint]] | None:
+def parse_reference(raw: bytes, keep: int | None = None) -> tuple | None:
     """
     Return ``(joint_names, [points[0]])`` (``[]`` without points) or None.
 
     None: not plain CDR, too many names to decode here, or malformed (rclpy decides).
+    ``keep``: a list of more names than this is not read further: ``(its first keep + 1
+    names, None, its length)`` (the caller rejects it from those; a list of 10^5 names then
+    costs microseconds instead of rclpy's 16 ms and the node's checks).
     """
     order = {_CDR_LE: '<', _CDR_BE: '>'}.get(bytes(raw[:2]))
     if order is None or len(raw) < 4:
@@ -88,6 +91,9 @@ def parse_reference(raw: bytes) -> tuple[list[str], list[FirstPoint]] | None:
         r.uint32()  # header.stamp.nanosec
         r.string()  # header.frame_id
         count = r.uint32()
+        # each string takes at least 5 bytes (its length and a NUL): else not a message
+        if keep is not None and keep < count <= len(raw) // 5:
+            return [r.string() for _ in range(keep + 1)], None, count
         if count > MAX_NAMES_HERE:
             return None
         names = [r.string() for _ in range(count)]
@@ -100,18 +106,22 @@ def parse_reference(raw: bytes) -> tuple[list[str], list[FirstPoint]] | None:
     return names, [point]
 
 
-def reference_of(raw: bytes, deserialize: Callable[[bytes], object]) -> tuple:
+def reference_of(
+    raw: bytes, deserialize: Callable[[bytes], object], keep: int | None = None
+) -> tuple:
     """
-    Return ``(joint_names, points)`` of serialized ``raw`` (points: at least the first).
+    Return ``(joint_names, points, names in the message)`` of serialized ``raw``.
 
+    ``points``: at least the first; None when the message has more than ``keep`` names
+    (``joint_names`` is then its first ``keep + 1``, :func:`parse_reference`).
     ``deserialize`` (rclpy's, for a JointTrajectory) where :func:`parse_reference` cannot;
     bytes it refuses too raise ``Rejected('reference.malformed')``.
     """
-    parsed = parse_reference(raw)
+    parsed = parse_reference(raw, keep)
     if parsed is not None:
-        return parsed
+        return parsed if len(parsed) == 3 else (*parsed, len(parsed[0]))
     try:
         msg = deserialize(raw)
     except Exception as exc:  # noqa: BLE001 - rclpy raises several types for bad bytes
         raise Rejected('reference.malformed', clip(f'{len(raw)} bytes: {exc}')) from None
-    return msg.joint_names, msg.points
+    return msg.joint_names, msg.points, len(msg.joint_names)

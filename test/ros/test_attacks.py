@@ -184,26 +184,29 @@ def test_huge_joint_state_and_reference_cost_no_outage(panda):
     """
     Check that huge name lists are rejected without an outage.
 
-    10^5 names and one duplicate on joint_states, then on ~/reference: each rejected and
-    the next valid state answered at once (before: 50,000 names stalled the node 26 s).
+    10^5 names with a model joint twice on joint_states, then 10^5 names on ~/reference:
+    each rejected and the next valid state answered at once (before: 50,000 names stalled
+    the node 26 s).
     """
-    names = [f'wheel_{k}' for k in range(100_000)] + ['wheel_7']
+    wheels = [f'wheel_{k}' for k in range(100_000)]
+    names = [PANDA[0]] + wheels + [PANDA[0]]
     log0 = panda.log_bytes()
     state = joint_state(names, np.zeros(len(names)))
     assert panda.until_rejected(
         'joint_states.duplicate_name', lambda: panda.publish(panda.js, state)
     ), panda.proc.output()[-2000:]
     assert panda.feedforward(PANDA, Q, timeout=3.0) is not None, panda.proc.output()[-2000:]
-    point = JointTrajectoryPoint(positions=[0.0] * len(names))
-    reference = JointTrajectory(joint_names=names, points=[point])
+    point = JointTrajectoryPoint(positions=[0.0] * len(wheels))
+    reference = JointTrajectory(joint_names=wheels, points=[point])
     assert panda.until_rejected(
-        'reference.duplicate_name', lambda: panda.publish('reference', reference)
+        'reference.unknown_name', lambda: panda.publish('reference', reference)
     ), panda.proc.output()[-2000:]
     assert panda.feedforward(PANDA, Q, timeout=3.0) is not None, panda.proc.output()[-2000:]
     values = panda.input_diagnostics(time.monotonic())
-    assert len(values['last_rejection.reference.duplicate_name']) < 1100
+    detail = values['last_rejection.reference.unknown_name']
+    assert '(100000 names for 7 joints)' in detail and len(detail) < 1100, detail
     detail = values['last_rejection.joint_states.duplicate_name']
-    assert '1 repeated; not listed in a list of 100001' in detail, detail
+    assert f"['{PANDA[0]}'] given twice (of 100002 names)" in detail, detail
     assert panda.log_bytes() - log0 < 20_000  # the log lines name a few of the names only
 
 

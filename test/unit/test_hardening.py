@@ -23,6 +23,7 @@ from newton_euler_ros.node import REJECTION_REASONS
 from newton_euler_ros.node import validate_reference
 from newton_euler_ros.node.inputs import LISTED_NAMES
 from newton_euler_ros.node.inputs import PLAN_CACHE_BYTES
+from newton_euler_ros.node.inputs import SEARCHED_JOINTS
 from newton_euler_ros.node.logic import output_bound
 from newton_euler_ros.node.report import clip
 from newton_euler_ros.node.report import clip_items
@@ -124,45 +125,68 @@ class CountedName(str):
 
 
 def counted_names(n: int) -> list:
+    """``n`` names of other joints, one of them twice (an equal, not the same, object)."""
     out = [CountedName(f'unknown_{k}') for k in range(n)]
-    return out + [CountedName('unknown_7')]  # one duplicate (an equal, not the same, object)
+    return out + [CountedName('unknown_7')]
 
 
 @pytest.mark.parametrize('n', [3000, LISTED_NAMES + 1000])
-@pytest.mark.parametrize('check', ['joint_states', 'reference'])
-def test_name_checks_are_linear(check, n):
+def test_joint_state_name_checks_are_linear(n):
+    """A repeated model joint is rejected, naming it; repeats of other names are ignored."""
+    merger = JointStateMerger(['joint1', 'joint2'])
     big = counted_names(n)
+    twice = [CountedName('joint1')] + big + [CountedName('joint1')]
     CountedName.compared[0] = 0
-    if check == 'joint_states':
-        merger = JointStateMerger(['joint1', 'joint2'])
-        with pytest.raises(Rejected, match='duplicate_name') as info:
-            merger.update(big, [0.0] * len(big), [], 0.0, now=0.0)
-    else:
-        point = type('Point', (), {'positions': [0.0] * len(big)})()
-        with pytest.raises(Rejected, match='duplicate_name') as info:
-            validate_reference(big, [point], ['joint1', 'joint2'])
-    if n <= LISTED_NAMES:  # named; a longer list's repeats are counted (a second pass)
-        assert "'unknown_7'" in info.value.detail
-    else:
-        assert f'1 repeated; not listed in a list of {n + 1}' in info.value.detail
+    with pytest.raises(Rejected, match='duplicate_name') as info:
+        merger.update(twice, [0.0] * len(twice), [], 0.0, now=0.0)
+    assert f"['joint1'] given twice (of {n + 3} names)" in info.value.detail
+    once = big + [CountedName('joint2')]
+    merger.update(once, np.arange(len(once), dtype=float), [], 0.0, now=0.0)
+    assert merger.q[1] == len(once) - 1 and not merger.seen[0]
     # counting every name's occurrences (the check before) compared n^2 = 9e6 times
     assert CountedName.compared[0] < 10 * n
 
 
+@pytest.mark.parametrize('n', [3000, LISTED_NAMES + 1000])
+def test_reference_name_checks_cost_the_model_size(n):
+    """More names than the model's joints: rejected from the first dof + 1 names."""
+    model = ['joint1', 'joint2']
+    point = type('Point', (), {'positions': [0.0] * (n + 1)})()
+    CountedName.compared[0] = 0
+    with pytest.raises(Rejected, match='reference.unknown_name') as info:
+        validate_reference(counted_names(n), [point], model)
+    assert f"['unknown_0', 'unknown_1', 'unknown_2'] not in the model ({n + 1} names for 2" in (
+        info.value.detail
+    )
+    repeats = [CountedName('joint2')] + [CountedName('joint1')] * n
+    with pytest.raises(Rejected, match='reference.duplicate_name') as info:
+        validate_reference(repeats, [point], model)
+    assert f"['joint1'] given twice ({n + 1} names for 2 joints)" in info.value.detail
+    assert CountedName.compared[0] < 20
+
+
+@pytest.mark.parametrize('other', ['other', 'x\0joint1\0'])  # a NUL: the join is not used
+@pytest.mark.parametrize('dof', [3, SEARCHED_JOINTS + 1])  # more joints: the dict is
 @pytest.mark.parametrize('n', [10, LISTED_NAMES + 10])
-def test_long_name_lists_map_the_model_joints_as_short_ones_do(n):
-    """Both ways of finding the model joints (a dict; a set and tuple.index) agree."""
-    names = [f'other_{k}' for k in range(n)]
+def test_long_name_lists_map_the_model_joints_as_short_ones_do(n, dof, other):
+    """The ways of finding the model joints (a dict; a search in the joined list) agree."""
+    names = [f'{other}_{k}' for k in range(n)]
     names[n // 2], names[-1], names[3] = 'joint2', 'joint1', 'joint3'
+    names[1] = names[2] = 'repeated, not a model joint'
     values = np.arange(n, dtype=float)
-    merger = JointStateMerger(['joint1', 'joint2', 'joint3'])
+    model = ['joint1', 'joint2', 'joint3'] + [f'extra{k}' for k in range(dof - 3)]
+    merger = JointStateMerger(model)
     merger.update(names, values, -values, 1.0, now=0.0)
-    np.testing.assert_array_equal(merger.q, [n - 1, n // 2, 3])
-    np.testing.assert_array_equal(merger.qd, [1 - n, -(n // 2), -3])
+    np.testing.assert_array_equal(merger.q[:3], [n - 1, n // 2, 3])
+    np.testing.assert_array_equal(merger.qd[:3], [1 - n, -(n // 2), -3])
     point = type('Point', (), {'positions': values, 'velocities': [], 'accelerations': []})()
     with pytest.raises(Rejected, match='reference.unknown_name') as info:
-        validate_reference(names, [point], ['joint1', 'joint2', 'joint3'])
-    assert "'other_0'" in info.value.detail
+        validate_reference(names, [point], model)
+    assert repr(f'{other}_0') in info.value.detail
+    names[7] = 'joint2'
+    with pytest.raises(Rejected, match='duplicate_name') as info:
+        merger.update(names, values, -values, 2.0, now=0.0)
+    assert f"['joint2'] given twice (of {n} names)" in info.value.detail
 
 
 class CountingDict(dict):

@@ -76,6 +76,20 @@ def test_other_encodings_and_huge_name_lists_are_left_to_rclpy():
     assert parse_reference(b'') is None
 
 
+def test_a_name_list_longer_than_the_model_is_read_only_as_far_as_needed():
+    """More names than ``keep``: the first keep + 1 and the count, nothing after them."""
+    names = [f'j{i}' for i in range(100_000)]
+    raw = serialization.serialize_message(JointTrajectory(joint_names=names))
+    head, points, total = parse_reference(raw, keep=7)
+    assert head == names[:8] and points is None and total == 100_000
+    short = serialization.serialize_message(JointTrajectory(joint_names=names[:7]))
+    assert parse_reference(short, keep=7) == (names[:7], [])  # not longer: read as before
+    bogus = bytearray(raw)
+    assert bogus[20:24] == (100_000).to_bytes(4, 'little')  # the name count
+    bogus[20:24] = (len(raw) // 5 + 1).to_bytes(4, 'little')  # more than the bytes can hold
+    assert parse_reference(bytes(bogus), keep=7) is None
+
+
 def test_only_the_first_point_is_read():
     """10^5 points: the reader stops after the first (a huge reference costs its bytes only)."""
     point = JointTrajectoryPoint(positions=[1.0, 2.0], velocities=[3.0, 4.0])
