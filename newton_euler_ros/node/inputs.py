@@ -236,8 +236,8 @@ class JointStateMerger:
     Merges JointState messages into q, qd in the model's joint order, by name.
 
     * names not in the model are ignored, repeated or not (other sources share
-      ``joint_states``), but a message
-      with none of the model's joints is rejected (``no_model_joints``);
+      ``joint_states``), but a message with none of the model's joints is rejected
+      (``no_model_joints``) and so is one naming a model joint twice;
     * an empty ``velocity`` array means qd = 0 for the joints of that message (position-only
       publishers); a non-empty one must match ``name`` in length;
     * ``effort`` is merged the same way when it matches ``name`` in length (else it is
