@@ -11,6 +11,7 @@ Choose how the kernels of :mod:`newton_euler_ros._kernels` run.
 
 from __future__ import annotations
 
+import contextlib
 import importlib.util
 import os
 import sys
@@ -96,7 +97,8 @@ def _load():
         _state['error'] = f'numba not installed ({exc})'
         return None
     try:
-        return _compile(numba, cache=True)
+        with _scipy_hidden():
+            return _compile(numba, cache=True)
     except (
         RuntimeError
     ) as exc:  # no writable cache location (read-only install and read-only HOME)
@@ -106,7 +108,36 @@ def _load():
             'not cached: no writable cache folder (__pycache__ beside the package, '
             '~/.cache/numba); set NUMBA_CACHE_DIR, else every process compiles in warmup()'
         )
-        return _compile(numba, cache=False)
+        with _scipy_hidden():
+            return _compile(numba, cache=False)
+
+
+#: what numba's BLAS probe imports (``numba.np.linalg.ensure_blas``); ``import numba`` itself
+#: imports only the top-level ``scipy`` package (a version check, a few ms)
+_BLAS_PROBE = 'scipy.linalg'
+
+
+@contextlib.contextmanager
+def _scipy_hidden():
+    """
+    Keep numba from importing scipy.linalg while it sets itself up (the kernels never use it).
+
+    numba's first compile or cache load imports its numpy support, whose BLAS probe
+    (``numba.np.arraymath._HAVE_BLAS``) imports ``scipy.linalg``: 0.25 s of a node start
+    of about 1 s, and ~30 MB, for a flag that only picks how numba-compiled ``np.correlate``
+    and ``np.convolve`` multiply (with its own loop instead of BLAS, same results). Nothing
+    else changes: numba-compiled ``np.dot`` or ``np.linalg`` in the same process import
+    scipy when they are compiled, and a process that imported scipy before is left alone.
+    """
+    if _BLAS_PROBE in sys.modules:
+        yield
+        return
+    sys.modules[_BLAS_PROBE] = None  # "import scipy.linalg..." raises ImportError meanwhile
+    try:
+        yield
+    finally:
+        if _BLAS_PROBE in sys.modules and sys.modules[_BLAS_PROBE] is None:
+            del sys.modules[_BLAS_PROBE]
 
 
 def _compile(numba, cache: bool):

@@ -436,6 +436,29 @@ def test_jit_status_and_disable_flag_in_a_subprocess():
         np.testing.assert_allclose(results['0'][key], results['1'][key], rtol=0, atol=TOL * 100)
 
 
+@pytest.mark.skipif(jit is None, reason='numba not installed')
+def test_loading_the_jit_does_not_import_scipy_linalg_and_leaves_it_importable():
+    """numba's BLAS probe is kept from importing scipy.linalg (0.25 s); nothing else changes."""
+    code = (
+        'import json, sys, numpy as np, numba\n'
+        'from newton_euler_ros import dynamics as dyn\n'
+        'dyn.warmup()\n'
+        "hidden = 'scipy.linalg' not in sys.modules\n"
+        'import scipy.linalg\n'
+        'dot = numba.njit(lambda a, b: np.dot(a, b))\n'
+        "print(json.dumps({'hidden': hidden, 'status': dyn.jit_status(),\n"
+        "  'solve': scipy.linalg.solve([[2.0]], [1.0]).tolist(),\n"
+        "  'dot': float(dot(np.ones(3), np.arange(3.0)))}))\n"
+    )
+    proc = subprocess.run(
+        [sys.executable, '-c', code], cwd=ROOT, capture_output=True, text=True, timeout=120
+    )
+    assert proc.returncode == 0, proc.stderr
+    out = json.loads(proc.stdout.strip().splitlines()[-1])
+    assert out['status'].startswith('compiled (numba)'), out
+    assert (out['hidden'], out['solve'], out['dot']) == (True, [0.5], 3.0), out
+
+
 def test_plain_path_validates_input_like_the_compiled_path(model):
     n = model.dof
     z = np.zeros(n)
