@@ -438,7 +438,7 @@ def test_jit_status_and_disable_flag_in_a_subprocess():
 
 @pytest.mark.skipif(jit is None, reason='numba not installed')
 def test_loading_the_jit_does_not_import_scipy_linalg_and_leaves_it_importable():
-    """numba's BLAS probe is kept from importing scipy.linalg (0.25 s); nothing else changes."""
+    """Keep numba's BLAS probe from importing scipy.linalg (0.25 s); nothing else changes."""
     code = (
         'import json, sys, numpy as np, numba\n'
         'from newton_euler_ros import dynamics as dyn\n'
