@@ -165,6 +165,24 @@ def test_reference_name_checks_cost_the_model_size(n):
     assert CountedName.compared[0] < 20
 
 
+def test_a_long_serialized_reference_is_judged_without_deserialising_it():
+    """The node reads dof + 1 names of a longer ``~/reference`` from its bytes, no more."""
+    serialization = pytest.importorskip('rclpy.serialization')
+    from trajectory_msgs.msg import JointTrajectory
+
+    lg = rr_logic()
+    raw = serialization.serialize_message(
+        JointTrajectory(joint_names=[f'x{k}' for k in range(100_000)])
+    )
+    deserialized = []
+    with pytest.raises(Rejected, match='reference.unknown_name') as info:
+        lg.on_serialized_reference(raw, deserialized.append, 0.0)
+    assert not deserialized and "['x0', 'x1', 'x2'] not in the model (100000 names for 2" in (
+        info.value.detail
+    )
+    assert lg.rejections == {'reference.unknown_name': 1}
+
+
 @pytest.mark.parametrize('other', ['other', 'x\0joint1\0'])  # a NUL: the join is not used
 @pytest.mark.parametrize('dof', [3, SEARCHED_JOINTS + 1])  # more joints: the dict is
 @pytest.mark.parametrize('n', [10, LISTED_NAMES + 10])

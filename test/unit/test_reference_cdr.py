@@ -44,11 +44,16 @@ def same(a, b):
 
 
 @settings(max_examples=300, deadline=None)
-@given(trajectories())
-def test_names_and_first_point_equal_rclpy(msg):
+@given(trajectories(), st.none() | st.integers(0, 10))
+def test_names_and_first_point_equal_rclpy(msg, keep):
     raw = serialization.serialize_message(msg)
     msg = serialization.deserialize_message(raw, JointTrajectory)  # e.g. NULs cut from names
-    names, points = parse_reference(raw)
+    if keep is not None and len(msg.joint_names) > keep:  # the head and the count only
+        assert parse_reference(raw, keep) == (
+            list(msg.joint_names)[: keep + 1], None, len(msg.joint_names)
+        )
+        return
+    names, points = parse_reference(raw, keep)
     assert names == list(msg.joint_names)
     assert len(points) == min(1, len(msg.points))
     if points:
