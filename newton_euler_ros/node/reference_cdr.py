@@ -75,7 +75,7 @@ class _Reader:
 
 def parse_reference(raw: bytes, keep: int | None = None) -> tuple | None:
     """
-    Return ``(joint_names, [points[0]])`` (``[]`` without points) or None.
+    Return ``(joint_names, [points[0]], len(joint_names))`` (``[]`` without points) or None.
 
     None: not plain CDR, too many names to decode here, or malformed (rclpy decides).
     ``keep``: a list of more names than this is not read further: ``(its first keep + 1
@@ -98,12 +98,12 @@ def parse_reference(raw: bytes, keep: int | None = None) -> tuple | None:
             return None
         names = [r.string() for _ in range(count)]
         if r.uint32() == 0:
-            return names, []
+            return names, [], count
         point = FirstPoint(r.doubles(), r.doubles(), r.doubles())
         r.doubles()  # effort: read so that a truncated first point is caught
     except (ValueError, UnicodeDecodeError):
         return None
-    return names, [point]
+    return names, [point], count
 
 
 def reference_of(
@@ -119,7 +119,7 @@ def reference_of(
     """
     parsed = parse_reference(raw, keep)
     if parsed is not None:
-        return parsed if len(parsed) == 3 else (*parsed, len(parsed[0]))
+        return parsed
     try:
         msg = deserialize(raw)
     except Exception as exc:  # noqa: BLE001 - rclpy raises several types for bad bytes

@@ -53,7 +53,8 @@ def test_names_and_first_point_equal_rclpy(msg, keep):
             list(msg.joint_names)[: keep + 1], None, len(msg.joint_names)
         )
         return
-    names, points = parse_reference(raw, keep)
+    names, points, count = parse_reference(raw, keep)
+    assert count == len(names)
     assert names == list(msg.joint_names)
     assert len(points) == min(1, len(msg.points))
     if points:
@@ -69,7 +70,7 @@ def test_truncated_or_garbled_bytes_are_left_to_rclpy(msg, data):
     cut = data.draw(st.integers(0, len(raw) - 1))
     parsed = parse_reference(raw[:cut])
     if parsed is not None:  # a prefix can itself be a valid message only up to points[0]
-        names, points = parsed
+        names, points, _ = parsed
         assert names == list(msg.joint_names)[: len(names)]
 
 
@@ -88,7 +89,7 @@ def test_a_name_list_longer_than_the_model_is_read_only_as_far_as_needed():
     head, points, total = parse_reference(raw, keep=7)
     assert head == names[:8] and points is None and total == 100_000
     short = serialization.serialize_message(JointTrajectory(joint_names=names[:7]))
-    assert parse_reference(short, keep=7) == (names[:7], [])  # not longer: read as before
+    assert parse_reference(short, keep=7) == (names[:7], [], 7)  # not longer: read as before
     bogus = bytearray(raw)
     assert bogus[20:24] == (100_000).to_bytes(4, 'little')  # the name count
     bogus[20:24] = (len(raw) // 5 + 1).to_bytes(4, 'little')  # more than the bytes can hold
@@ -100,7 +101,7 @@ def test_only_the_first_point_is_read():
     point = JointTrajectoryPoint(positions=[1.0, 2.0], velocities=[3.0, 4.0])
     msg = JointTrajectory(joint_names=['a', 'b'], points=[point] * 100_000)
     raw = serialization.serialize_message(msg)
-    names, points = parse_reference(raw[: len(raw) // 1000])  # the rest cut away
+    names, points, _ = parse_reference(raw[: len(raw) // 1000])  # the rest cut away
     assert names == ['a', 'b'] and len(points) == 1
     same(points[0].positions, [1.0, 2.0])
     same(points[0].accelerations, [])
