@@ -70,6 +70,8 @@ _FUNCTIONS = (
     '_add6',
     '_scale6',
     '_dot6',
+    '_world_inertia',
+    '_world_axis',
     '_world_body',
     'coriolis',
     'jacobian_to_tool',

@@ -779,22 +779,39 @@ OBS_R, OBS_P, OBS_BETA, OBS_GAIN, OBS_JACOBIAN = range(5)
 OBS_ROWS = OBS_JACOBIAN + 6
 
 
-def momentum_terms(M, C, G, qd, tau, p, beta):
+def momentum_terms(K, qd, frames, G, tau, p, beta):
     """
-    Momentum ``p = M Θ̇`` and its drive ``β = τ + Cᵀ Θ̇ − G`` of one sample (doc/effort.md).
+    Momentum ``p = M Θ̇`` and its drive ``β = τ + Cᵀ Θ̇ − G`` of one sample, in O(n).
 
-    ``tau``: the measured effort minus friction; ``C`` of :func:`coriolis`, ``G`` of
-    :func:`rnea` with gravity only. Writes ``p`` and ``beta``.
+    ``frames`` of :func:`forward_kinematics`, ``G`` of :func:`rnea` with gravity only,
+    ``tau`` the measured effort minus friction; world-frame spatial vectors as in
+    :func:`coriolis`. With the link momenta ``μ_k = I_k v_k`` summed over links j.. into
+    ``μ^C_j``: ``p_j = S_j · μ^C_j + a_j Θ̇_j`` (``a_j`` the armature), and, ``C`` being the
+    Christoffel factorisation, ``(Cᵀ Θ̇)_j = ∂T/∂Θ_j = Ṡ_j · μ^C_j`` with ``Ṡ_j = v_j × S_j``
+    (turning joint j carries links j.. rigidly about ``S_j``; doc/effort.md). No Coriolis
+    matrix: 7 link momenta instead of the 49 entries of :func:`coriolis` for a Panda.
+    Writes ``p`` and ``beta``.
     """
     n = len(qd)
+    zero = 0.0 * qd[0]
+    v = (zero, zero, zero, zero, zero, zero)
+    axes = []
+    rates = []
+    momenta = []
     for i in range(n):
-        a = M[i][0] * qd[0]
-        b = C[0][i] * qd[0]
-        for j in range(1, n):
-            a = a + M[i][j] * qd[j]
-            b = b + C[j][i] * qd[j]
-        p[i] = a
-        beta[i] = tau[i] + b - G[i]
+        f = frames[i]
+        a = _world_axis(K[i], f, zero)
+        v = _add6(v, _scale6(qd[i], a))
+        axes.append(a)
+        rates.append(_motion_cross(v, a))
+        m, com, ic, io = _world_inertia(K[i], f)
+        momenta.append(_inertia_apply(m, (m * com[0], m * com[1], m * com[2]), io, v))
+    mu = (zero, zero, zero, zero, zero, zero)
+    for b in range(n):
+        j = n - 1 - b
+        mu = _add6(mu, momenta[j])
+        p[j] = _dot6(axes[j], mu) + K[j][ARMATURE] * qd[j]
+        beta[j] = tau[j] + _dot6(rates[j], mu) - G[j]
 
 
 def momentum_step(p, beta, decay, inv_h, state):
@@ -937,12 +954,12 @@ def _dot6(a, b):
     return a[0] * b[0] + a[1] * b[1] + a[2] * b[2] + a[3] * b[3] + a[4] * b[4] + a[5] * b[5]
 
 
-def _world_body(k, f, v):
+def _world_inertia(k, f):
     """
-    Return a link's world-frame inertia, its rate and its momentum.
+    Return a link's mass, centre of mass and inertia about it and about the origin.
 
-    Link of kernel row ``k`` with pose ``f`` (frame row) and world spatial velocity ``v``:
-    its world-frame inertia ``(m, h, I_O)``, the rate ``(ḣ, İ_O)`` of it and its momentum.
+    Link of kernel row ``k`` with pose ``f`` (frame row): ``(m, c, I_C, I_O)``, in world
+    axes (inertias as ``(xx, yy, zz, xy, xz, yz)``).
     """
     m = k[MASS]
     # centre of mass and inertia about it, in world axes: c = R c_i + p, I_C = R I Rᵀ
@@ -970,6 +987,18 @@ def _world_body(k, f, v):
         ic[4] - m * cx * cz,
         ic[5] - m * cy * cz,
     )
+    return m, (cx, cy, cz), ic, io
+
+
+def _world_body(k, f, v):
+    """
+    Return a link's world-frame inertia, its rate and its momentum.
+
+    Link of kernel row ``k`` with pose ``f`` (frame row) and world spatial velocity ``v``:
+    its world-frame inertia ``(m, h, I_O)``, the rate ``(ḣ, İ_O)`` of it and its momentum.
+    """
+    m, com, ic, io = _world_inertia(k, f)
+    cx, cy, cz = com
     h = (m * cx, m * cy, m * cz)
     # rates: ċ = v + ω × c ; İ_C = [ω]× I_C + ([ω]× I_C)ᵀ ; İ_O = İ_C + m (2 c·ċ 1 − ċ cᵀ − c ċᵀ)
     u = cross(v[0], v[1], v[2], cx, cy, cz)
@@ -993,6 +1022,22 @@ def _world_body(k, f, v):
     return m, h, io, dh, dio, mom
 
 
+def _world_axis(k, f, zero):
+    """
+    Return the world-frame motion ``S`` of a unit rate of the joint of row ``k``, pose ``f``.
+
+    ``(z, p × z)`` for a revolute joint about ``z`` through ``p`` (angular first, linear
+    velocity of the point at the origin), ``(0, z)`` for a prismatic one.
+    """
+    zx = f[R02]
+    zy = f[R12]
+    zz = f[R22]
+    if k[PRISMATIC] > 0.5:
+        return (zero, zero, zero, zx, zy, zz)
+    m = cross(f[PX], f[PY], f[PZ], zx, zy, zz)
+    return (zx, zy, zz, m[0], m[1], m[2])
+
+
 def coriolis(K, c, s, q, qd, frames, C):
     """
     Coriolis matrix ``C(Θ, Θ̇)`` with ``C Θ̇ = V`` and ``Ṁ = C + Cᵀ`` (Christoffel symbols).
@@ -1014,14 +1059,7 @@ def coriolis(K, c, s, q, qd, frames, C):
     bodies = []
     for i in range(n):
         f = frames[i]
-        zx = f[R02]
-        zy = f[R12]
-        zz = f[R22]
-        if K[i][PRISMATIC] > 0.5:
-            a = (zero, zero, zero, zx, zy, zz)
-        else:
-            m = cross(f[PX], f[PY], f[PZ], zx, zy, zz)  # velocity of the point at the origin
-            a = (zx, zy, zz, m[0], m[1], m[2])
+        a = _world_axis(K[i], f, zero)
         v = _add6(v, _scale6(qd[i], a))
         axes.append(a)
         rates.append(_motion_cross(v, a))
@@ -1428,9 +1466,9 @@ def observer_terms_entry(P, q, qd, tau, h, state, M, G):
     One sample of the momentum observer (``observer.MomentumObserver``) in one call.
 
     Trig, forward kinematics and the tool-frame Jacobian (into the state's OBS_JACOBIAN rows,
-    kept for the tip wrench), then ``M`` (:func:`crba`) into ``M``, ``C`` (:func:`coriolis`,
-    same frames) and ``G`` (:func:`rnea`, the pack's gravity row) into ``G``, for
-    :func:`momentum_terms`, and :func:`momentum_step` over ``h`` [s] with the OBS_GAIN row
+    kept for the tip wrench), then ``M`` (:func:`crba`) into ``M`` and ``G`` (:func:`rnea`,
+    the pack's gravity row) into ``G``, :func:`momentum_terms` (same frames; no Coriolis
+    matrix), and :func:`momentum_step` over ``h`` [s] with the OBS_GAIN row
     (:func:`momentum_start` when ``h`` is 0). ``tau``: measured effort minus friction. ``M``
     and ``G`` are what :func:`crba_entry` and :func:`gravity_entry` give (the same calls on
     the same trig): the node publishes them instead of computing them again. Returns False
@@ -1458,12 +1496,10 @@ def observer_terms_entry(P, q, qd, tau, h, state, M, G):
     jacobian_columns(P, frames, n, J)
     jacobian_to_tool(frames, qd, False, J, J)
     crba(P, cs[0], cs[1], q, M)
-    C = np.empty((n, n))
-    coriolis(P, cs[0], cs[1], q, qd, frames, C)
     rnea(P, cs[0], cs[1], q, cs[2], cs[2], P[n + PACK_GRAVITY], G)
     p = np.empty(n)
     beta = np.empty(n)
-    momentum_terms(M, C, G, qd, tau, p, beta)
+    momentum_terms(P, qd, frames, G, tau, p, beta)
     if h > 0.0:
         decay = np.empty(n)
         for i in range(n):

@@ -106,7 +106,7 @@ class MomentumObserver:
         """
         Tool-frame Jacobian (6 × n) at the last sample's ``q``, for :func:`wrench_from_jacobian`.
 
-        The compiled update computes it with ``M``, ``C`` and ``G`` (same frames); the plain
+        The compiled update computes it with ``p``, ``β`` and ``M`` (same frames); the plain
         path on first use.
         """
         jacobian = self._state[_kernels.OBS_JACOBIAN:]
@@ -121,11 +121,12 @@ class MomentumObserver:
         q, qd, tau = self._sample(q, qd, tau_measured)
         n = model.dof
         p, beta = [0.0] * n, [0.0] * n
+        gravity = dynamics.gravity_torques(model, q)  # checks q (ValueError naming it) first
         _kernels.momentum_terms(
-            dynamics.mass_matrix(model, q).tolist(),
-            dynamics.coriolis_matrix(model, q, qd).tolist(),
-            dynamics.gravity_torques(model, q).tolist(),
+            model.kernel_rows(),
             qd.tolist(),
+            dynamics._frames(model, q).tolist(),
+            gravity.tolist(),
             self._minus_friction(qd, tau).tolist(),
             p,
             beta,
@@ -250,9 +251,10 @@ class MomentumObserver:
         Run the sample as one compiled call (:func:`_kernels.observer_terms_entry`).
 
         False when the JIT is off or the inputs are not float arrays that pass its checks
-        (the plain path then names the problem). One call for ``M``, ``C``, ``G``, the tool
-        Jacobian and the step: 3.7 us a Panda sample against 14.1 us for one call per term
-        and numpy in between (benchmarks/effort.py). With ``estimate`` ``(r, wrench)`` and
+        (the plain path then names the problem). One call for ``M``, ``G``, ``p``, ``β``
+        (``_kernels.momentum_terms``, O(n): no Coriolis matrix), the tool Jacobian and the
+        step: 3.7 us a Panda sample against 14.1 us for one call per term and numpy in
+        between (benchmarks/effort.py; before the O(n) ``β``). With ``estimate`` ``(r, wrench)`` and
         ``terms``, :func:`_kernels.observer_window_entry` without a window.
         """
         jit = _backend.compiled()

@@ -136,9 +136,44 @@ def test_external_wrench_least_squares_for_fewer_joints_and_damping_bias():
         external_wrench(model, q, r, damping=-1.0)
 
 
+@pytest.mark.parametrize('jit', [True, False])
+def test_momentum_and_its_drive_are_m_qd_and_c_transpose_qd(shipped_model, jit, monkeypatch):
+    """
+    ``p = M q̇`` and ``β − τ + F + G = Cᵀ q̇ = ∂T/∂q``, from link momenta alone (no M, C).
+
+    Against the mass matrix, the Coriolis matrix and central differences of the kinetic
+    energy, with armature (it is in M, not in ∂T/∂q).
+    """
+    from newton_euler_ros import _backend
+
+    if not jit:
+        monkeypatch.setattr(_backend, 'compiled', lambda: None)
+    model = shipped_model.with_armature(np.linspace(0.1, 0.4, shipped_model.dof))
+    obs = MomentumObserver(model, 50.0)
+    rng = np.random.default_rng(7)
+    for _ in range(5):
+        q, qd, tau = rng.normal(size=(3, model.dof))
+        p, beta = obs.momentum_terms(q, qd, tau)
+        m = dynamics.mass_matrix(model, q)
+        ctqd = dynamics.coriolis_matrix(model, q, qd).T @ qd
+        scale = 1.0 + np.abs(m).max() * (1.0 + np.abs(qd).max()) ** 2
+        np.testing.assert_allclose(p, m @ qd, rtol=0, atol=1e-13 * scale)
+        rigid = tau - dynamics.friction_torques(model, q, qd)  # β has τ_m − F
+        drive = beta - rigid + dynamics.gravity_torques(model, q)
+        np.testing.assert_allclose(drive, ctqd, rtol=0, atol=1e-13 * scale)
+        step = 1e-6
+        dt_dq = [
+            (dynamics.kinetic_energy(model, q + step * e, qd)
+             - dynamics.kinetic_energy(model, q - step * e, qd)) / (2 * step)
+            for e in np.eye(model.dof)
+        ]
+        np.testing.assert_allclose(drive, dt_dq, rtol=0, atol=1e-7 * scale)
+        assert np.abs(drive).max() > 1e-3  # the velocity term is not trivially zero
+
+
 @pytest.mark.parametrize('name', ['puma560', 'panda'])
 def test_compiled_and_plain_observer_and_wrench_agree(name, monkeypatch):
-    """One compiled call per sample (M, C, G, Jacobian, step) against the plain kernels."""
+    """One compiled call per sample (M, G, p, β, Jacobian, step) against the plain kernels."""
     from newton_euler_ros import _backend
 
     if _backend.compiled() is None:
