@@ -21,9 +21,9 @@ The observer (doc/effort.md): the harness publishes effort, so the node above ru
 momentum observer, and its 1 kHz p99 is compared with the echo's. A third process, the same
 node with ``external_torque.enabled:=false``, alternates with it in :data:`OBSERVER_PAIRS`
 short 1 kHz block pairs (short blocks: the load of this shared machine drifts less between the
-two of a pair): the observer's extra CPU per message is the median of the paired differences
-(CPU time summed over the process's threads from ``/proc/<pid>/task/*/schedstat``, ns
-resolution).
+two of a pair), the two swapping roles every :data:`OBSERVER_SWAP` pairs: the observer's extra
+CPU per message is the mean of the two processes' medians of the paired differences (CPU time
+summed over the process's threads from ``/proc/<pid>/task/*/schedstat``, ns resolution).
 
 Also reported: time from starting the node process to its first ``~/feedforward``.
 Run alone: ``bash scripts/ros_env.sh .venv/bin/python benchmarks/node_latency.py``.
@@ -31,6 +31,7 @@ Run alone: ``bash scripts/ros_env.sh .venv/bin/python benchmarks/node_latency.py
 
 from __future__ import annotations
 
+import math
 import os
 from pathlib import Path
 import re
@@ -162,6 +163,7 @@ class Bench:
         # receipts are taken by a thread that only spins; the main thread only publishes (sleeping
         # between messages), so the harness never delays a publish behind a receipt or vice versa
         sys.setswitchinterval(1e-4)
+        self._clients = {}
         self._running = True
         self._thread = threading.Thread(target=self._spin, daemon=True)
         self._thread.start()
@@ -198,6 +200,31 @@ class Bench:
         msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(t, 1_000_000_000)
         self.pubs[key].publish(msg)
         return t
+
+    def set_observer(self, node_name: str, enabled: bool, timeout: float = 10.0) -> None:
+        """Set ``external_torque.enabled`` of ``node_name`` through its parameter service."""
+        from rcl_interfaces.msg import Parameter
+        from rcl_interfaces.msg import ParameterType
+        from rcl_interfaces.msg import ParameterValue
+        from rcl_interfaces.srv import SetParameters
+
+        client = self._clients.get(node_name)
+        if client is None:
+            client = self.node.create_client(SetParameters, f'/{node_name}/set_parameters')
+            self._clients[node_name] = client
+        if not client.wait_for_service(timeout_sec=timeout):
+            raise RuntimeError(f'/{node_name}/set_parameters not available')
+        value = ParameterValue(type=ParameterType.PARAMETER_BOOL, bool_value=enabled)
+        request = SetParameters.Request(
+            parameters=[Parameter(name='external_torque.enabled', value=value)]
+        )
+        future = client.call_async(request)  # answered by the receiver thread's executor
+        end = time.monotonic() + timeout
+        while not future.done() and time.monotonic() < end:
+            time.sleep(0.005)
+        result = future.result() if future.done() else None
+        if result is None or not result.results[0].successful:
+            raise RuntimeError(f'{node_name}: external_torque.enabled := {enabled} refused')
 
     def spin_for(self, seconds: float):
         time.sleep(seconds)  # the receiver thread spins meanwhile
@@ -513,30 +540,71 @@ OFF_COMMAND = [
 #: message, and their length [s]: 48 x 2 x 0.45 s (answers drained for 0.05 s) add about 43 s
 OBSERVER_PAIRS = 48
 OBSERVER_BLOCK = 0.4
+#: pairs between two swaps of the observer's process (:func:`observer_pairs`)
+OBSERVER_SWAP = 8
+#: the node names of the two processes the observer pairs time
+NODE_NAMES = {'node': 'inverse_dynamics', 'off': OFF_NODE}
+
+
+def observer_pairs(bench: Bench, procs: dict, count: int) -> list:
+    """
+    Time ``count`` 1 kHz block pairs of the two nodes, one with the observer on: the pairs.
+
+    Each pair is ``(process on, block on, block off)``. The roles swap every
+    :data:`OBSERVER_SWAP` pairs (through ``external_torque.enabled``), so what differs
+    between the two processes themselves (their memory layout, the core they run on) adds
+    to one half of the pairs and subtracts from the other; the order within a pair alternates
+    too (a drift of the machine's load within a pair cancels the same way).
+    """
+    swap = min(OBSERVER_SWAP, max(count // 2, 1))
+    pairs = []
+    for i in range(count):
+        if i % swap == 0:
+            on = 'node' if (i // swap) % 2 == 0 else 'off'
+            for key in ('node', 'off'):
+                bench.set_observer(NODE_NAMES[key], key == on)
+            bench.spin_for(0.3)  # the first samples after a switch start the observer
+        off = 'off' if on == 'node' else 'node'
+        blocks = {}
+        for key in (on, off) if i % 2 == 0 else (off, on):
+            blocks[key] = bench.block(key, 1000.0, OBSERVER_BLOCK, procs[key].pid, drain=0.05)
+        pairs.append((on, blocks[on], blocks[off]))
+    return pairs
 
 
 def observer_rows(res: dict) -> dict:
     """
-    Compare the node with the observer on and off (1 kHz block pairs).
+    Compare the node with the observer on and off (1 kHz block pairs, :func:`observer_pairs`).
 
-    ``extra_us``: CPU per message, on minus off, per pair; ``cpu_us``: the medians of each;
-    ``p99``: of the main rounds' 1 kHz blocks of the echo and the node (observer on) [s].
+    ``extra_us``: CPU per message, on minus off, per pair; ``extra``: the mean of the two
+    processes' medians of them (the processes' own difference cancels); ``by_process``:
+    those medians; ``cpu_us``: the medians of on and off; ``p99``: of the main rounds' 1 kHz
+    blocks of the echo and the node (observer on) [s].
     """
-    on, off = res['node']['pairs'], res['off']['pairs']
-    pairs = [(a['cpu_msg'], b['cpu_msg']) for a, b in zip(on, off)]
-    pairs = [(a, b) for a, b in pairs if a is not None and b is not None]
     p99 = {}
     for key in ('echo', 'node'):
         lat = np.concatenate([b['lat'] for b in res[key]['1k']])
         p99[key] = float(np.percentile(lat, 99)) if lat.size else float('nan')
-    if not pairs:
+    rows = [(on, a, b) for on, a, b in res['pairs'] if a['cpu_msg'] and b['cpu_msg']]
+    if not rows:
         return {'extra_us': [], 'p99': p99, 'cpu_us': {}}
-    a, b = 1e6 * np.array(pairs).T
-    cpu = {'node': float(np.median(a)), 'off': float(np.median(b))}
-    threads = [(x['thread_msg'], y['thread_msg']) for x, y in zip(on, off)]
+    a = 1e6 * np.array([x['cpu_msg'] for _, x, _ in rows])
+    b = 1e6 * np.array([y['cpu_msg'] for _, _, y in rows])
+    who = np.array([on for on, _, _ in rows])
+    by_process = {
+        k: float(np.median((a - b)[who == k])) for k in ('node', 'off') if (who == k).any()
+    }
+    threads = [(x['thread_msg'], y['thread_msg']) for _, x, y in rows]
     threads = [(x, y) for x, y in threads if x is not None and y is not None]
     thread_extra = (1e6 * np.subtract(*np.array(threads).T)).tolist() if threads else []
-    return {'extra_us': (a - b).tolist(), 'p99': p99, 'cpu_us': cpu, 'thread_us': thread_extra}
+    return {
+        'extra_us': (a - b).tolist(),
+        'extra': float(np.mean(list(by_process.values()))),
+        'by_process': by_process,
+        'p99': p99,
+        'cpu_us': {'node': float(np.median(a)), 'off': float(np.median(b))},
+        'thread_us': thread_extra,
+    }
 
 
 def measure(quick: bool = False) -> dict:
@@ -592,7 +660,7 @@ def measure(quick: bool = False) -> dict:
                 ready_time(logdir / f'{key}.log', t_start[key][1]),
             )
         bench.spin_for(1.0)  # let both settle (first-message effects, discovery traffic)
-        res = {k: {'1k': [], '2k': [], 'pairs': []} for k in ('echo', 'node', 'off')}
+        res = {k: {'1k': [], '2k': []} for k in ('echo', 'node', 'off')}
         d1, d2, n2 = (1.0, 0.75, 2) if quick else (2.0, 1.5, 8)
         for _ in range(2 if quick else 4):  # p99 pooled over alternating blocks
             for key in ('echo', 'node'):
@@ -602,12 +670,7 @@ def measure(quick: bool = False) -> dict:
             for key in ('echo', 'node'):
                 res[key]['2k'].append(bench.block(key, 2000.0, d2, procs[key].pid))
                 bench.spin_for(0.2)
-        for i in range(6 if quick else OBSERVER_PAIRS):
-            # the order alternates pair by pair: a drift of the machine's load within a pair
-            # then adds to half of the differences and subtracts from the other half
-            for key in ('node', 'off') if i % 2 == 0 else ('off', 'node'):
-                block = bench.block(key, 1000.0, OBSERVER_BLOCK, procs[key].pid, drain=0.05)
-                res[key]['pairs'].append(block)
+        res['pairs'] = observer_pairs(bench, procs, 6 if quick else OBSERVER_PAIRS)
         out = {'first': first, 'observer': observer_rows(res)}
         try:
             out['profile'] = callback_profile()
@@ -826,27 +889,33 @@ def observer_targets(rep, obs: dict | None) -> None:
         rep.target(OBSERVER_P99_ROW, 'not measured', f'<= {OBSERVER_P99_LIMIT:g}x', None)
         return
     quart = np.percentile(obs['extra_us'], [25, 50, 75])
-    extra = float(quart[1])
+    extra, halves = obs['extra'], obs['by_process']
     p99, cpu, count = obs['p99'], obs['cpu_us'], len(obs['extra_us'])
     rep.add(
         'The momentum observer (doc/effort.md): the harness publishes effort, so the node above '
         'runs it. CPU per message (all threads, `schedstat`) in '
-        f'{count} alternating {OBSERVER_BLOCK:g} s block pairs at 1 kHz against the same node '
-        f"with `external_torque.enabled:=false`: {cpu['node']:.0f} us on, {cpu['off']:.0f} us "
-        f'off (medians); on minus off per pair: quartiles {quart[0]:.0f} / {quart[1]:.0f} / '
-        f'{quart[2]:.0f} us{_thread_part(obs.get("thread_us"))}. Nothing subscribes to '
-        '`~/external_torque`, `~/external_wrench` and `~/collision` here, so they are computed '
-        'but not published (doc/node.md, lazy publishing); the spread is the load of this '
-        'shared machine. The same step in one process, its code and data in the cache, costs '
-        'about half of this (the effort rows below): in the node every Python and compiled call '
-        'of the step starts cold. '
+        f'{count} alternating {OBSERVER_BLOCK:g} s block pairs at 1 kHz of two node processes, '
+        'one with the observer on and one with `external_torque.enabled` false; the two swap '
+        f'roles every {OBSERVER_SWAP} pairs (through the parameter), so a difference between '
+        'the processes themselves cancels: '
+        f"{cpu['node']:.0f} us on, {cpu['off']:.0f} us off (medians); on minus off per pair: "
+        f'quartiles {quart[0]:.0f} / {quart[1]:.0f} / {quart[2]:.0f} us'
+        f'{_thread_part(obs.get("thread_us"))}; median with the first process on '
+        f"{halves.get('node', math.nan):.1f} us, with the second "
+        f"{halves.get('off', math.nan):.1f} us, their mean is the row below. Nothing "
+        'subscribes to `~/external_torque`, `~/external_wrench` and `~/collision` here, so they '
+        'are computed but not published (doc/node.md, lazy publishing); the spread is the load '
+        'of this shared machine. The same step in one process, its code and data in the cache, '
+        'costs about half of this (the effort rows below): in the node every Python and compiled '
+        'call of the step starts cold. '
         f"p99 at 1 kHz with the observer on: {1e3 * p99['node']:.3f} ms, echo "
         f"{1e3 * p99['echo']:.3f} ms.",
         '',
     )
     rep.target(
         OBSERVER_EXTRA_ROW,
-        f'{extra:.1f} us (median of {count} pairs, quartiles {quart[0]:.0f} / {quart[2]:.0f})',
+        f"{extra:.1f} us (mean of the two processes' medians of {count} pairs, quartiles "
+        f'{quart[0]:.0f} / {quart[2]:.0f})',
         f'<= {OBSERVER_EXTRA_LIMIT:g} us',
         extra <= OBSERVER_EXTRA_LIMIT,
     )

@@ -195,8 +195,12 @@ def worker_plain(rounds: int) -> dict:
     }
 
 
-def worker_startup() -> dict:
-    """Import + model load + warmup + first call, timed from inside the process."""
+def worker_startup(scope: str = 'control') -> dict:
+    """
+    Import + model load + warmup + first call, timed from inside the process.
+
+    ``scope``: of ``warmup``; ``'control'`` is what the node runs before it is ready.
+    """
     t0 = time.perf_counter()
     from newton_euler_ros import dynamics as dyn
 
@@ -205,7 +209,7 @@ def worker_startup() -> dict:
     t2 = time.perf_counter()
     q, qd, qdd = state(m.dof)
     t2 = time.perf_counter()
-    dyn.warmup()
+    dyn.warmup(scope)
     t3 = time.perf_counter()
     dyn.inverse_dynamics(m, q, qd, qdd)
     dyn.gravity_torques(m, q)
@@ -1358,48 +1362,53 @@ def section_scaling(rep: Report, rounds: int):
     rep.target('RNEA cost O(n) (growth exponent, n = 15..30)', f'{e:.2f}', '~1 (< 1.3)', e < 1.3)
 
 
+def _startup_row(label: str, wall: float, info: dict) -> list:
+    return [
+        label,
+        f'{wall:.3f}',
+        f"{info['import']:.3f}",
+        f"{info['model']:.3f}",
+        f"{info['warmup']:.3f}",
+        f"{1e3 * info['first_calls']:.2f}",
+        f"{1e3 * info['second_calls']:.3f}",
+    ]
+
+
+def _warm_startup(scope: str) -> tuple[float, dict] | None:
+    """Return the median of 3 warm-cache startups with ``warmup(scope)``: (wall, info)."""
+    warm = []
+    for _ in range(3):
+        info, wall, _ = run_worker('startup', args=('--scope', scope))
+        if info:
+            warm.append((wall, info))
+    return sorted(warm, key=lambda x: x[0])[len(warm) // 2] if warm else None
+
+
 def section_startup(rep: Report):
     rows = []
     # warm cache (the cache this process uses: NUMBA_CACHE_DIR from scripts/ros_env.sh,
     # else the default)
-    run_worker('startup')  # make sure the cache is populated
-    warm = []
-    for _ in range(3):
-        info, wall, err = run_worker('startup')
-        if info:
-            warm.append((wall, info))
-    if warm:
-        wall, info = sorted(warm, key=lambda x: x[0])[len(warm) // 2]
-        rows.append(
-            [
-                'warm cache (`' + info['cache_dir'] + '`)',
-                f'{wall:.3f}',
-                f"{info['import']:.3f}",
-                f"{info['model']:.3f}",
-                f"{info['warmup']:.3f}",
-                f"{1e3 * info['first_calls']:.2f}",
-                f"{1e3 * info['second_calls']:.3f}",
-            ]
-        )
+    run_worker('startup', args=('--scope', 'all'))  # make sure the cache is populated
+    control = _warm_startup('control')
+    if control:
+        wall, info = control
+        cache = '`' + info['cache_dir'] + '`'
+        rows.append(_startup_row(f"warm cache ({cache}), `warmup('control')`", wall, info))
         rep.target('startup to first output (warm cache)', f'{wall:.2f} s', '< 1 s', wall < 1.0)
     else:
         rep.target('startup to first output (warm cache)', 'error', '< 1 s', None)
+    every = _warm_startup('all')
+    if every:
+        rows.append(_startup_row('warm cache, `warmup()` (every kernel)', *every))
     cold_dir = tempfile.mkdtemp(prefix='nb_cold_')
     try:
-        info, wall, err = run_worker('startup', {'NUMBA_CACHE_DIR': cold_dir})
+        info, wall, err = run_worker(
+            'startup', {'NUMBA_CACHE_DIR': cold_dir}, args=('--scope', 'all')
+        )
         size = sum(f.stat().st_size for f in Path(cold_dir).rglob('*') if f.is_file())
         if info:
-            rows.append(
-                [
-                    f'cold cache (empty NUMBA_CACHE_DIR; writes {size / 1e6:.1f} MB)',
-                    f'{wall:.3f}',
-                    f"{info['import']:.3f}",
-                    f"{info['model']:.3f}",
-                    f"{info['warmup']:.3f}",
-                    f"{1e3 * info['first_calls']:.2f}",
-                    f"{1e3 * info['second_calls']:.3f}",
-                ]
-            )
+            label = f'cold cache (empty NUMBA_CACHE_DIR), `warmup()`; writes {size / 1e6:.1f} MB'
+            rows.append(_startup_row(label, wall, info))
         else:
             rows.append(['cold cache', 'error', err[-200:], '', '', '', ''])
     finally:
@@ -1407,7 +1416,11 @@ def section_startup(rep: Report):
     ro_rows, ro_text = readonly_install()
     rows += ro_rows
     rep.add(
-        '## Startup (fresh interpreter: import + Panda model + `warmup()` + first calls), seconds',
+        '## Startup (fresh interpreter: import + Panda model + `warmup` + first calls), seconds',
+        '',
+        "The node runs `warmup('control')` before it is ready: the kernels of its control path "
+        '(`_backend.CONTROL_ENTRIES` and the batch inverse dynamics); every other kernel loads '
+        'from the cache at its first call. The read-only rows run the same.',
         '',
     )
     rep.add(
@@ -1613,6 +1626,7 @@ def section_effort(rep: Report, quick: bool):
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split('\n')[0])
     ap.add_argument('--worker', choices=('plain', 'startup', 'ident'))
+    ap.add_argument('--scope', choices=('control', 'all'), default='control')
     ap.add_argument('--rounds', type=int, default=15)
     ap.add_argument('--quick', action='store_true')
     ap.add_argument('--no-node', action='store_true')
@@ -1638,7 +1652,7 @@ def main() -> int:
         print(json.dumps(worker_plain(max(3, args.rounds // 2))))
         return 0
     if args.worker == 'startup':
-        print(json.dumps(worker_startup()))
+        print(json.dumps(worker_startup(args.scope)))
         return 0
     if args.worker == 'ident':
         print(json.dumps(worker_ident(args.ident_samples)))

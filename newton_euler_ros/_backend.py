@@ -205,13 +205,56 @@ def _compile(numba, cache: bool):
             t.boolean, t.boolean, vec, t.float64[::1], t.int64[::1],
         ),
     }
-    for name, sig in entries.items():
-        setattr(
-            mod,
-            name,
-            numba.njit(sig, cache=cache, fastmath=False, error_model='numpy')(getattr(mod, name)),
-        )
+    _install_entries(numba, mod, entries, cache)
     return mod
+
+
+def _install_entries(numba, mod, entries: dict, cache: bool) -> None:
+    """
+    Compile each entry point of ``entries`` (name: signature) at its first use.
+
+    An entry's Python function leaves the module; the module's ``__getattr__`` compiles it
+    (from the cache: about 10 ms an entry, measured) at the first ``mod.<entry>``, the entries
+    it calls first (its code resolves them as compiled globals), and puts the dispatcher in
+    its place. So a process loads only the entries it uses: :func:`warmup` loads them all,
+    ``warmup('control')`` those of the node's control path (:data:`CONTROL_ENTRIES`).
+    """
+    pending = {name: (mod.__dict__.pop(name), sig) for name, sig in entries.items()}
+    lock = threading.RLock()
+
+    def load(name: str):
+        with lock, _scipy_hidden():
+            if name in mod.__dict__:  # loaded by another thread meanwhile
+                return mod.__dict__[name]
+            if name not in pending:
+                raise AttributeError(f'module {mod.__name__!r} has no attribute {name!r}')
+            fn, sig = pending[name]
+            for callee in _entries_called(mod, fn, pending):
+                load(callee)
+            dispatcher = numba.njit(sig, cache=cache, fastmath=False, error_model='numpy')(fn)
+            setattr(mod, name, dispatcher)
+            del pending[name]
+            return dispatcher
+
+    mod.__getattr__ = load  # PEP 562: called for names not in the module's dict
+    mod.PENDING_ENTRIES = pending  # what is not loaded yet (tests)
+    mod.ENTRIES = tuple(entries)
+
+
+def _entries_called(mod, fn, pending: dict) -> list[str]:
+    """Return the pending entries ``fn`` calls, directly or through compiled helpers."""
+    found, seen, todo = [], set(), [fn.__code__]
+    while todo:
+        for name in todo.pop().co_names:
+            if name in seen:
+                continue
+            seen.add(name)
+            if name in pending:
+                found.append(name)
+            helper = getattr(mod.__dict__.get(name), 'py_func', None)
+            if helper is not None:
+                todo.append(helper.__code__)
+    return [name for name in found if pending[name][0] is not fn]
 
 
 def compiled():
@@ -239,14 +282,38 @@ def jit_status() -> str:
     return 'compiled (numba)' + (f", {_state['uncached']}" if _state['uncached'] else '')
 
 
-def warmup() -> None:
-    """
-    Compile (or load from cache) every compiled kernel now.
+#: the compiled entries the node's control path calls: per joint state (arrays and packed
+#: lists, the observer's step and its checked path, the tip wrench, the payload window, the
+#: output checks), per trajectory (the batch inverse dynamics)
+CONTROL_ENTRIES = (
+    'rnea_entry',
+    'rnea_packed_entry',
+    'gravity_entry',
+    'crba_entry',
+    'output_checks_entry',
+    'observer_terms_entry',
+    'observer_window_entry',
+    'wrench_entry',
+    'window_entry',
+)
 
-    Never during the first control call.
+
+def warmup(scope: str = 'all') -> None:
     """
+    Compile (or load from cache) the compiled kernels now, never during a first call.
+
+    ``scope``: ``'all'`` every kernel; ``'control'`` only those of the node's control path
+    (:data:`CONTROL_ENTRIES`, the single-state inverse dynamics of a contact wrench, the batch
+    one of trajectories): 0.2-0.25 s less (0.68-0.74 s against 0.93 s, warm cache, measured);
+    any other kernel then loads at its first call (about 10 ms from the cache).
+    """
+    if scope not in ('all', 'control'):
+        raise ValueError(f"scope: expected 'all' or 'control', got {scope!r}")
     mod = compiled()
     if mod is None:
+        return
+    if scope == 'control':
+        _warm_control(mod)
         return
     k = np.zeros((3, mod.KERNEL_WIDTH))
     k[:, mod.R00] = k[:, mod.R11] = k[:, mod.R22] = 1.0
@@ -301,3 +368,15 @@ def warmup() -> None:
     mod.jacobian_batch(k, zb + 1.0, zb, zb, zb, True, j6, np.zeros((2, 6, 2)))
     mod.coriolis_batch(k, zb + 1.0, zb, zb, zb, np.zeros((2, 2, 2)))
     mod.kinetic_energy_batch(k, zb + 1.0, zb, zb, zb, np.zeros(2))
+
+
+def _warm_control(mod) -> None:
+    """Load the control path's kernels (:func:`warmup` ``'control'``)."""
+    for name in CONTROL_ENTRIES:
+        getattr(mod, name)
+    k = np.zeros((3, mod.KERNEL_WIDTH))
+    k[:, mod.R00] = k[:, mod.R11] = k[:, mod.R22] = 1.0
+    k.setflags(write=False)  # as RobotModel.kernel_data()
+    z, zb, ext = np.zeros(2), np.zeros((2, 2)), np.zeros(mod.EXT_WIDTH)
+    mod.rnea(k, z + 1.0, z, z, z, z, ext, np.zeros(2))  # a contact wrench from the topic
+    mod.rnea_batch(k, zb + 1.0, zb, zb, zb, zb, ext, np.zeros((2, 2)))  # trajectories

@@ -171,7 +171,8 @@ def _vector_args(model: RobotModel, q: np.ndarray, *vectors) -> tuple:
 
 def _compiled_batch_args(model: RobotModel, q: np.ndarray, *vectors) -> tuple:
     c = np.ascontiguousarray
-    return (model.kernel_data(), np.cos(q), np.sin(q), c(q), *(c(v) for v in vectors))
+    q = c(q)  # first: cos and sin of a Fortran-order q would be too (another specialisation)
+    return (model.kernel_data(), np.cos(q), np.sin(q), q, *(c(v) for v in vectors))
 
 
 def _floats(x):

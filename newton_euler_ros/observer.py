@@ -254,8 +254,8 @@ class MomentumObserver:
         (the plain path then names the problem). One call for ``M``, ``G``, ``p``, ``β``
         (``_kernels.momentum_terms``, O(n): no Coriolis matrix), the tool Jacobian and the
         step: 3.7 us a Panda sample against 14.1 us for one call per term and numpy in
-        between (benchmarks/effort.py; before the O(n) ``β``). With ``estimate`` ``(r, wrench)`` and
-        ``terms``, :func:`_kernels.observer_window_entry` without a window.
+        between (benchmarks/effort.py; before the O(n) ``β``). With ``estimate``
+        ``(r, wrench)`` and ``terms``, :func:`_kernels.observer_window_entry` without a window.
         """
         jit = _backend.compiled()
         if jit is None or type(q) is not _NDARRAY or type(qd) is not _NDARRAY:

@@ -459,6 +459,72 @@ def test_loading_the_jit_does_not_import_scipy_linalg_and_leaves_it_importable()
     assert (out['hidden'], out['solve'], out['dot']) == (True, [0.5], 3.0), out
 
 
+#: drives every control path of the node's logic after ``warmup('control')``; prints what was
+#: not loaded before and what loaded meanwhile (entries, and overloads of any kernel)
+_CONTROL_PATHS = """
+import array, json, sys
+from types import SimpleNamespace
+sys.path.insert(0, 'test')
+import numpy as np
+from helpers import CONFIG_DIR
+from newton_euler_ros import _backend, dynamics
+from newton_euler_ros.node import InverseDynamicsLogic
+from newton_euler_ros.parameters import flatten, load_params_file
+dynamics.warmup('control')
+mod = _backend.compiled()
+def loaded():
+    return {name: len(mod.__dict__[name].overloads) for name in _backend._FUNCTIONS} | {
+        name: name not in mod.PENDING_ENTRIES for name in mod.ENTRIES}
+pending, before = sorted(mod.PENDING_ENTRIES), loaded()
+flat = flatten(load_params_file(CONFIG_DIR / 'panda.yaml'))
+logic = InverseDynamicsLogic(flat)
+names = list(logic.model.joint_names)
+rng = np.random.default_rng(3)
+t = 1.0
+def state(effort=True, kind=np.asarray):
+    global t
+    t += 1e-3
+    q, qd, e = rng.uniform(-1.0, 1.0, (3, 7))
+    logic.on_joint_state(names, kind(q), kind(qd), t, t, effort=kind(e) if effort else ())
+for _ in range(40):
+    state()
+for _ in range(3):
+    state(effort=False)
+    state(kind=lambda x: array.array('d', x))
+logic.on_accelerations(list(rng.uniform(-1, 1, 7)), t)
+state()
+ref = SimpleNamespace(positions=[0.1] * 7, velocities=[0.2] * 7, accelerations=[0.3] * 7)
+logic.on_reference(names, [ref], t)
+state()
+logic.on_wrench([1.0, 2.0, 3.0], [0.1, 0.2, 0.3], '', t, t)
+state()
+logic.annotate(names, [ref] * 5)
+logic.diagnostics(t)
+after = loaded()
+print(json.dumps({'pending': pending, 'new': sorted(k for k in after if after[k] != before[k]),
+                  'outputs': logic.outputs, 'estimates': logic.effort.observer.samples}))
+"""
+
+
+@pytest.mark.skipif(jit is None, reason='numba not installed')
+def test_control_warmup_loads_all_the_node_control_path_calls():
+    """
+    After ``warmup('control')`` no control path of the node loads or compiles a kernel.
+
+    Joint states with and without effort, as arrays and as array.array, accelerations, a
+    reference, a contact wrench, a trajectory; the other entries stay unloaded.
+    """
+    proc = subprocess.run(
+        [sys.executable, '-c', _CONTROL_PATHS], cwd=ROOT, capture_output=True, text=True,
+        timeout=300,
+    )
+    assert proc.returncode == 0, proc.stderr
+    out = json.loads(proc.stdout.strip().splitlines()[-1])
+    assert out['new'] == [], out
+    assert out['outputs'] >= 45 and out['estimates'] > 30, out
+    assert 'regressor_entry' in out['pending'] and 'coriolis_entry' in out['pending'], out
+
+
 def test_plain_path_validates_input_like_the_compiled_path(model):
     n = model.dof
     z = np.zeros(n)

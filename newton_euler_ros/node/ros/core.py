@@ -443,7 +443,9 @@ class InverseDynamicsCore:
         self._timer = node.create_timer(st.diagnostics_period, self._cb(self._publish_diagnostics))
         self._stale_timer = self.hot.timer(_STALE_CHECK_PERIOD, self._cb(self.check_stale))
         self.effort_io = EffortIO(self)
-        dynamics.warmup()  # numba JIT (cached on disk) now, not on the first control message
+        # the control path's compiled kernels (cached on disk) now, not on the first control
+        # message; the others (services, offline tools) load at their first call
+        dynamics.warmup('control')
         if logic.model is None and wait_for_description:
             error = self._wait_for_description(st.robot_description_timeout)
             if error is not None:
