@@ -546,6 +546,11 @@ OBSERVER_SWAP = 8
 NODE_NAMES = {'node': 'inverse_dynamics', 'off': OFF_NODE}
 
 
+def swap_every(count: int) -> int:
+    """Return the pairs between two swaps for ``count`` pairs (at least one swap)."""
+    return min(OBSERVER_SWAP, max(count // 2, 1))
+
+
 def observer_pairs(bench: Bench, procs: dict, count: int) -> list:
     """
     Time ``count`` 1 kHz block pairs of the two nodes, one with the observer on: the pairs.
@@ -556,7 +561,7 @@ def observer_pairs(bench: Bench, procs: dict, count: int) -> list:
     to one half of the pairs and subtracts from the other; the order within a pair alternates
     too (a drift of the machine's load within a pair cancels the same way).
     """
-    swap = min(OBSERVER_SWAP, max(count // 2, 1))
+    swap = swap_every(count)
     pairs = []
     for i in range(count):
         if i % swap == 0:
@@ -896,7 +901,7 @@ def observer_targets(rep, obs: dict | None) -> None:
         'runs it. CPU per message (all threads, `schedstat`) in '
         f'{count} alternating {OBSERVER_BLOCK:g} s block pairs at 1 kHz of two node processes, '
         'one with the observer on and one with `external_torque.enabled` false; the two swap '
-        f'roles every {OBSERVER_SWAP} pairs (through the parameter), so a difference between '
+        f'roles every {swap_every(count)} pairs (through the parameter), so a difference between '
         'the processes themselves cancels: '
         f"{cpu['node']:.0f} us on, {cpu['off']:.0f} us off (medians); on minus off per pair: "
         f'quartiles {quart[0]:.0f} / {quart[1]:.0f} / {quart[2]:.0f} us'
