@@ -492,8 +492,13 @@ def test_control_path_answers_while_a_huge_urdf_is_parsed(tmp_path):
                 answered.append(time.monotonic())
         parse = time.monotonic() - start
         assert parse > 1.0, f'the parse took {parse:.2f} s: too short to tell'
-        gaps = np.diff([start, *answered, time.monotonic()])
-        assert gaps.max() < 0.5, f'no answer for {gaps.max():.2f} s of a {parse:.1f} s parse'
+        times = [start, *answered, time.monotonic()]
+        gaps = np.diff(times)
+        worst = int(gaps.argmax())
+        assert gaps.max() < 0.5, (
+            f'no answer for {gaps.max():.2f} s of a {parse:.1f} s parse, from '
+            f'{times[worst] - start:.2f} s after the publish ({len(answered)} answers)'
+        )
         check_outputs(node, 3, chain_model(3))
     finally:
         rsp.close()
