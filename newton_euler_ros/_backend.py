@@ -304,8 +304,10 @@ def warmup(scope: str = 'all') -> None:
 
     ``scope``: ``'all'`` every kernel; ``'control'`` only those of the node's control path
     (:data:`CONTROL_ENTRIES`, the single-state inverse dynamics of a contact wrench, the batch
-    one of trajectories): 0.2-0.25 s less (0.68-0.74 s against 0.93 s, warm cache, measured);
-    any other kernel then loads at its first call (about 10 ms from the cache).
+    one of trajectories): 0.05 s less than ``'all'`` on a quiet machine, 0.2-0.25 s on a
+    loaded one (``make bench``: 0.49 against 0.55 s; 0.68-0.74 against 0.93 s under load,
+    warm cache), and 19 s instead of 33 s to compile on a cold one. Any other kernel then
+    loads at its first call (about 10 ms from the cache).
     """
     if scope not in ('all', 'control'):
         raise ValueError(f"scope: expected 'all' or 'control', got {scope!r}")
