@@ -590,7 +590,10 @@ def observer_rows(res: dict) -> dict:
     for key in ('echo', 'node'):
         lat = np.concatenate([b['lat'] for b in res[key]['1k']])
         p99[key] = float(np.percentile(lat, 99)) if lat.size else float('nan')
-    rows = [(on, a, b) for on, a, b in res['pairs'] if a['cpu_msg'] and b['cpu_msg']]
+    rows = [
+        (on, a, b) for on, a, b in res['pairs']
+        if a['cpu_msg'] is not None and b['cpu_msg'] is not None
+    ]
     if not rows:
         return {'extra_us': [], 'p99': p99, 'cpu_us': {}}
     a = 1e6 * np.array([x['cpu_msg'] for _, x, _ in rows])

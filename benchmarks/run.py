@@ -1363,6 +1363,7 @@ def section_scaling(rep: Report, rounds: int):
 
 
 def _startup_row(label: str, wall: float, info: dict) -> list:
+    """Return a row of the startup table from a ``startup`` worker's answer."""
     return [
         label,
         f'{wall:.3f}',
@@ -1477,17 +1478,7 @@ def readonly_install() -> tuple[list, str]:
                 info, err = None, f"imported {info['kernels_file']}, not the read-only copy"
             out.append((label, info, wall, err))
             if info:
-                rows.append(
-                    [
-                        label,
-                        f'{wall:.3f}',
-                        f"{info['import']:.3f}",
-                        f"{info['model']:.3f}",
-                        f"{info['warmup']:.3f}",
-                        f"{1e3 * info['first_calls']:.2f}",
-                        f"{1e3 * info['second_calls']:.3f}",
-                    ]
-                )
+                rows.append(_startup_row(label, wall, info))
             else:
                 rows.append(
                     [
@@ -1515,17 +1506,7 @@ def readonly_install() -> tuple[list, str]:
         )
         label = 'read-only install and read-only HOME (no cache possible)'
         if info:
-            rows.append(
-                [
-                    label,
-                    f'{wall:.3f}',
-                    f"{info['import']:.3f}",
-                    f"{info['model']:.3f}",
-                    f"{info['warmup']:.3f}",
-                    f"{1e3 * info['first_calls']:.2f}",
-                    f"{1e3 * info['second_calls']:.3f}",
-                ]
-            )
+            rows.append(_startup_row(label, wall, info))
             nocache = (
                 ' With HOME read-only too, numba has no cache location: the JIT still works '
                 f"({info['status']})."

@@ -463,8 +463,7 @@ def _too_many_names(head: Sequence[str], total: int, model_names: Sequence[str])
             'reference.unknown_name',
             f'joint_names: {clip_items(unknown)} not in the model {of}',
         )
-    seen: set = set()
-    repeated = [nm for nm in head if nm in seen or seen.add(nm)]
+    repeated = _repeated(head, dict(zip(head, range(len(head)))), model_names)
     detail = f'joint_names: {clip_items(repeated)} given twice {of}'
     return Rejected('reference.duplicate_name', detail)
 
