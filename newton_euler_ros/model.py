@@ -62,7 +62,8 @@ def _ro(a) -> np.ndarray:
     return arr
 
 
-def _finite_vec(key: str, value, n: int | None = None) -> np.ndarray:
+def finite_vec(key: str, value, n: int | None = None) -> np.ndarray:
+    """Return ``value`` as a finite float vector (``n`` values); ModelError naming ``key``."""
     if isinstance(value, (str, bytes)) or isinstance(value, Mapping):
         raise ModelError(key, f'expected a list of numbers, got {type(value).__name__}')
     try:
@@ -76,7 +77,8 @@ def _finite_vec(key: str, value, n: int | None = None) -> np.ndarray:
     return arr
 
 
-def _finite_float(key: str, value) -> float:
+def finite_float(key: str, value) -> float:
+    """Return ``value`` as a finite float (not a bool); :class:`ModelError` naming ``key``."""
     if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
         raise ModelError(key, f'expected a number, got {value!r}')
     v = float(value)
@@ -119,12 +121,12 @@ class Joint:
             )
         set_ = object.__setattr__
         set_(self, 'rotation', _ro(_rotation(f'{key}.rotation', self.rotation)))
-        set_(self, 'translation', _ro(_finite_vec(f'{key}.translation', self.translation, 3)))
-        mass = _finite_float(f'{key}.mass', self.mass)
+        set_(self, 'translation', _ro(finite_vec(f'{key}.translation', self.translation, 3)))
+        mass = finite_float(f'{key}.mass', self.mass)
         if mass < 0.0:
             raise ModelError(f'{key}.mass', f'negative mass {mass}')
         set_(self, 'mass', mass)
-        set_(self, 'com', _ro(_finite_vec(f'{key}.com', self.com, 3)))
+        set_(self, 'com', _ro(finite_vec(f'{key}.com', self.com, 3)))
         try:
             tensor, _ = _inertia.check(self.inertia, name=f'{key}.inertia')
         except ModelError:
@@ -132,7 +134,7 @@ class Joint:
         except ValueError as exc:
             raise ModelError(f'{key}.inertia', str(exc).split(': ', 1)[-1]) from None
         set_(self, 'inertia', _ro(tensor))
-        limit = _finite_float(f'{key}.effort_limit', self.effort_limit)
+        limit = finite_float(f'{key}.effort_limit', self.effort_limit)
         if limit < 0.0:
             raise ModelError(f'{key}.effort_limit', f'negative limit {limit}')
         set_(self, 'effort_limit', limit)
@@ -166,15 +168,15 @@ class Friction:
         set_ = object.__setattr__
         n = np.asarray(self.viscous).size
         for name in ('viscous', 'coulomb', 'static'):
-            v = _finite_vec(f'friction.{name}', getattr(self, name), n)
+            v = finite_vec(f'friction.{name}', getattr(self, name), n)
             if np.any(v < 0.0):
                 raise ModelError(f'friction.{name}', 'coefficients must be >= 0')
             set_(self, name, _ro(v))
-        vt = _finite_float('friction.velocity_threshold', self.velocity_threshold)
+        vt = finite_float('friction.velocity_threshold', self.velocity_threshold)
         if vt <= 0.0:
             raise ModelError('friction.velocity_threshold', 'must be > 0')
         set_(self, 'velocity_threshold', vt)
-        la = _finite_float('friction.breakaway_lookahead', self.breakaway_lookahead)
+        la = finite_float('friction.breakaway_lookahead', self.breakaway_lookahead)
         if la < 0.0:
             raise ModelError('friction.breakaway_lookahead', 'must be >= 0')
         set_(self, 'breakaway_lookahead', la)
@@ -202,11 +204,11 @@ class Payload:
 
     def __post_init__(self):
         set_ = object.__setattr__
-        m = _finite_float('payload.mass', self.mass)
+        m = finite_float('payload.mass', self.mass)
         if m < 0.0:
             raise ModelError('payload.mass', f'negative mass {m}')
         set_(self, 'mass', m)
-        set_(self, 'com', _ro(_finite_vec('payload.com', self.com, 3)))
+        set_(self, 'com', _ro(finite_vec('payload.com', self.com, 3)))
         try:
             tensor, _ = _inertia.check(self.inertia, name='payload.inertia')
         except ValueError as exc:
@@ -227,8 +229,8 @@ class Contact:
     torque: np.ndarray = field(default_factory=lambda: np.zeros(3))
 
     def __post_init__(self):
-        object.__setattr__(self, 'force', _ro(_finite_vec('contact.force', self.force, 3)))
-        object.__setattr__(self, 'torque', _ro(_finite_vec('contact.torque', self.torque, 3)))
+        object.__setattr__(self, 'force', _ro(finite_vec('contact.force', self.force, 3)))
+        object.__setattr__(self, 'torque', _ro(finite_vec('contact.torque', self.torque, 3)))
 
 
 @dataclass(frozen=True, eq=False)
@@ -272,9 +274,9 @@ class RobotModel:
         set_(self, 'joints', joints)
         set_(self, 'tool_rotation', _ro(_rotation('robot.tool.rpy', self.tool_rotation)))
         set_(
-            self, 'tool_translation', _ro(_finite_vec('robot.tool.xyz', self.tool_translation, 3))
+            self, 'tool_translation', _ro(finite_vec('robot.tool.xyz', self.tool_translation, 3))
         )
-        set_(self, 'gravity', _ro(_finite_vec('robot.gravity', self.gravity, 3)))
+        set_(self, 'gravity', _ro(finite_vec('robot.gravity', self.gravity, 3)))
         n = len(joints)
         friction = self.friction if self.friction is not None else Friction.zero(n)
         if friction.viscous.size != n:
@@ -572,7 +574,7 @@ class KernelPack(typing.NamedTuple):
 def _armature(values, n: int) -> np.ndarray:
     if values is None:
         return _ro(np.zeros(n))
-    a = _finite_vec('armature', values, n)
+    a = finite_vec('armature', values, n)
     if np.any(a < 0.0):
         raise ModelError('armature', 'reflected rotor inertias must be >= 0')
     return _ro(a)

@@ -13,9 +13,9 @@ from typing import Any, Mapping
 import numpy as np
 
 from . import inertia as _inertia
-from .model import _finite_float
-from .model import _finite_vec
 from .model import Contact
+from .model import finite_float
+from .model import finite_vec
 from .model import Friction
 from .model import JOINT_TYPES
 from .model import joints_from_dh
@@ -181,13 +181,13 @@ def model_from_parameters(params: Mapping[str, Any]) -> RobotModel:
             )
         row = {'name': name, 'type': jtype}
         for k in ('a', 'alpha', 'd', 'theta', 'mass', 'effort_limit'):
-            row[k] = _finite_float(f'{key}.{k}', sec.get(k, 0.0))
+            row[k] = finite_float(f'{key}.{k}', sec.get(k, 0.0))
         if row['mass'] < 0.0:
             raise ModelError(f'{key}.mass', f"negative mass {row['mass']}")
         if row['effort_limit'] < 0.0:
             raise ModelError(f'{key}.effort_limit', f"negative limit {row['effort_limit']}")
-        row['com'] = _finite_vec(f'{key}.com', _list(sec.get('com', [0.0] * 3)), 3)
-        six = _finite_vec(f'{key}.inertia', _list(sec.get('inertia', [0.0] * 6)), 6)
+        row['com'] = finite_vec(f'{key}.com', _list(sec.get('com', [0.0] * 3)), 3)
+        six = finite_vec(f'{key}.inertia', _list(sec.get('inertia', [0.0] * 6)), 6)
         try:
             row['inertia'], _ = _inertia.check(six, name=f'{key}.inertia')
         except ValueError as exc:
@@ -199,22 +199,22 @@ def model_from_parameters(params: Mapping[str, Any]) -> RobotModel:
     unknown = sorted(set(tool) - {'xyz', 'rpy'})
     if unknown:
         raise ModelError(f'robot.tool.{unknown[0]}', 'unknown key (allowed: rpy, xyz)')
-    tool_xyz = _finite_vec('robot.tool.xyz', _list(tool.get('xyz', [0.0] * 3)), 3)
-    tool_rpy = _finite_vec('robot.tool.rpy', _list(tool.get('rpy', [0.0] * 3)), 3)
+    tool_xyz = finite_vec('robot.tool.xyz', _list(tool.get('xyz', [0.0] * 3)), 3)
+    tool_rpy = finite_vec('robot.tool.rpy', _list(tool.get('rpy', [0.0] * 3)), 3)
     joints, tool_r, tool_p = joints_from_dh(convention, links, tool_xyz, tool_rpy)
-    gravity = _finite_vec('robot.gravity', _list(robot.get('gravity', [0.0, 0.0, -9.81])), 3)
+    gravity = finite_vec('robot.gravity', _list(robot.get('gravity', [0.0, 0.0, -9.81])), 3)
     n = len(names)
     friction = friction_from_section(_section(tree, 'friction', FRICTION_KEYS), n)
     pay = _section(tree, 'payload', PAYLOAD_KEYS)
     payload = Payload(
-        _finite_float('payload.mass', pay.get('mass', 0.0)),
-        _finite_vec('payload.com', _list(pay.get('com', [0.0] * 3)), 3),
-        _inertia.tensor(_finite_vec('payload.inertia', _list(pay.get('inertia', [0.0] * 6)), 6)),
+        finite_float('payload.mass', pay.get('mass', 0.0)),
+        finite_vec('payload.com', _list(pay.get('com', [0.0] * 3)), 3),
+        _inertia.tensor(finite_vec('payload.inertia', _list(pay.get('inertia', [0.0] * 6)), 6)),
     )
     con = _section(tree, 'contact', CONTACT_KEYS)
     contact = Contact(
-        _finite_vec('contact.force', _list(con.get('force', [0.0] * 3)), 3),
-        _finite_vec('contact.torque', _list(con.get('torque', [0.0] * 3)), 3),
+        finite_vec('contact.force', _list(con.get('force', [0.0] * 3)), 3),
+        finite_vec('contact.torque', _list(con.get('torque', [0.0] * 3)), 3),
     )
     armature = tree.get('armature')
     if isinstance(armature, Mapping):
@@ -237,7 +237,7 @@ def model_from_parameters(params: Mapping[str, Any]) -> RobotModel:
         payload=payload,
         contact=contact,
         description=description,
-        armature=None if armature is None else _finite_vec('armature', _list(armature)),
+        armature=None if armature is None else finite_vec('armature', _list(armature)),
     )
 
 
@@ -253,7 +253,7 @@ def friction_from_section(sec: Mapping[str, Any], n: int) -> Friction:
         default = (
             vals['coulomb'] if k == 'static' else [0.0] * n
         )  # static defaults to the Coulomb level
-        v = _finite_vec(f'friction.{k}', _list(sec.get(k, default)))
+        v = finite_vec(f'friction.{k}', _list(sec.get(k, default)))
         if v.size != n:
             raise ModelError(f'friction.{k}', f'expected {n} values (one per joint), got {v.size}')
         vals[k] = v
@@ -261,8 +261,8 @@ def friction_from_section(sec: Mapping[str, Any], n: int) -> Friction:
         vals['viscous'],
         vals['coulomb'],
         vals['static'],
-        _finite_float('friction.velocity_threshold', sec.get('velocity_threshold', 1e-3)),
-        _finite_float('friction.breakaway_lookahead', sec.get('breakaway_lookahead', 0.0)),
+        finite_float('friction.velocity_threshold', sec.get('velocity_threshold', 1e-3)),
+        finite_float('friction.breakaway_lookahead', sec.get('breakaway_lookahead', 0.0)),
     )
 
 
@@ -395,7 +395,7 @@ def _urdf_model(flat: Mapping[str, Any], xml: str) -> RobotModel:
     locked = {}
     for k, v in flat.items():
         if k.startswith('robot.locked_joints.'):
-            locked[k[len('robot.locked_joints.'):]] = _finite_float(k, v)
+            locked[k[len('robot.locked_joints.'):]] = finite_float(k, v)
     gravity = flat.get('robot.gravity', [0.0, 0.0, -9.81])
     try:
         return RobotModel.from_urdf(
@@ -450,7 +450,7 @@ def _with_overrides(model: RobotModel, params: Mapping[str, Any]) -> RobotModel:
         armature = params['armature']
         if isinstance(armature, Mapping):
             raise ModelError('armature', 'expected a list of numbers (one per joint)')
-        model = model.with_armature(_finite_vec('armature', _plain_list(armature)))
+        model = model.with_armature(finite_vec('armature', _plain_list(armature)))
     return model
 
 

@@ -25,12 +25,12 @@ from typing import Iterator
 
 import numpy as np
 
-from .sources import _columns_of
-from .sources import _csv_columns
-from .sources import _data_lines
-from .sources import _joined
-from .sources import _parse_rows
 from .sources import check_time_increases
+from .sources import columns_of
+from .sources import csv_columns
+from .sources import data_lines
+from .sources import join_chunks
+from .sources import parse_rows
 from .sources import SampleChunk
 from .sources import SourceError
 
@@ -88,14 +88,14 @@ class CsvRange:
             if self.halo and self.after is not None:
                 parts.append(_head(fh, self.end, self.after, self.halo, self))
         chunks = [self._chunk(p) for p in parts]
-        window = dataclasses.replace(_joined(chunks, 0), start=self.start - ahead)
+        window = dataclasses.replace(join_chunks(chunks, 0), start=self.start - ahead)
         if not self.halo:
             return window
         return dataclasses.replace(window, own=slice(ahead, ahead + self.count))
 
     def _chunk(self, arr: np.ndarray) -> SampleChunk:
         t = arr[:, self.columns[('t', None)]]
-        kinds = (_columns_of(arr, self.columns, k, self.dof) for k in _KINDS)
+        kinds = (columns_of(arr, self.columns, k, self.dof) for k in _KINDS)
         return SampleChunk(t.copy(), *kinds)
 
 
@@ -149,10 +149,10 @@ def _head(fh, low: int, high: int, rows: int, r: CsvRange) -> np.ndarray:
 
 
 def _text_rows(text: str, r: CsvRange, line: int = 1) -> tuple[np.ndarray, list]:
-    lines = list(_data_lines(io.StringIO(text, newline=''), first=line))
+    lines = list(data_lines(io.StringIO(text, newline=''), first=line))
     if not lines:
         return np.empty((0, r.width)), []
-    return _parse_rows(lines, r.width, r.path), [number for number, _ in lines]
+    return parse_rows(lines, r.width, r.path), [number for number, _ in lines]
 
 
 def _check_time(r: CsvRange, own: np.ndarray, numbers: list, last: np.ndarray) -> None:
@@ -250,7 +250,7 @@ def csv_ranges(path, joint_names, *, chunk_size: int, halo: int) -> Iterator[Csv
         raise SourceError(f'{where}: cannot read: {exc.strerror or exc}') from None
     with fh:
         header, offset, number = _header(fh, where)
-        columns = _csv_columns(header, joints, where)
+        columns = csv_columns(header, joints, where)
         size = fh.seek(0, 2)
         marks = _merged(_marks(fh, offset, number + 1, chunk_size), halo)
         ahead = collections.deque(itertools.islice(marks, 3))

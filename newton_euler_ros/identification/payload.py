@@ -131,7 +131,8 @@ def tool_to_link(model: RobotModel) -> np.ndarray:
     return np.column_stack([_tool_to_link_vector(model, e) for e in np.eye(10)])
 
 
-def _arm(model: RobotModel) -> RobotModel:
+def arm_model(model: RobotModel) -> RobotModel:
+    """Return ``model`` without payload and contact (the arm the payload is measured on)."""
     return model.with_payload().with_contact()
 
 
@@ -144,7 +145,7 @@ def payload_rows(model: RobotModel, samples, arm=None, link_map=None):
     ``link_map``: that arm model and :func:`tool_to_link` when the caller keeps them (each
     costs about 1 ms to build).
     """
-    arm = _arm(model) if arm is None else arm
+    arm = arm_model(model) if arm is None else arm
     link_map = tool_to_link(model) if link_map is None else link_map
     q, qd, qdd = samples.q, samples.qd, samples.qdd
     y = regressor(arm, q, qd, qdd)[..., link_columns(model.dof, model.dof - 1)] @ link_map

@@ -11,7 +11,7 @@ order, so a recording of any length is read with bounded memory.
   preparation differentiates them).
 * rosbag2 (:func:`bag_chunks`): a bag folder, ``.mcap`` or ``.db3`` file read with the
   pure-Python ``rosbags`` package, ``sensor_msgs/JointState`` on one topic. Names are mapped
-  like the node maps them (:class:`~newton_euler_ros.node.inputs.JointStateMerger`: partial
+  like the node maps them (:class:`~newton_euler_ros.joint_states.JointStateMerger`: partial
   and reordered messages merged, names of other joints ignored, invalid messages rejected
   with the node's reasons); the effort of each joint comes from the last accepted message
   naming it (a message without effort is rejected as ``joint_states.no_effort``). One
@@ -35,9 +35,9 @@ from typing import Iterator, Sequence
 
 import numpy as np
 
-from ..node.inputs import _model_entries
-from ..node.inputs import JointStateMerger
-from ..node.inputs import Rejected
+from ..joint_states import JointStateMerger
+from ..joint_states import model_entries
+from ..joint_states import Rejected
 
 __all__ = [
     'SampleChunk',
@@ -107,7 +107,7 @@ def data_chunks(path, joint_names, *, topic=DEFAULT_TOPIC, chunk_size=DEFAULT_CH
 
 
 # ---------------------------------------------------------------------------- CSV
-def _csv_columns(header: list[str], joints: tuple, where: str) -> dict:
+def csv_columns(header: list[str], joints: tuple, where: str) -> dict:
     """``{(kind, joint index) | ('t', None): column}``; every problem named."""
     known = {name: ('t', None) for name in _TIME_COLUMNS}
     for i, j in enumerate(joints):
@@ -139,14 +139,14 @@ def _csv_columns(header: list[str], joints: tuple, where: str) -> dict:
     return columns
 
 
-def _data_lines(fh, first: int = 1) -> Iterator[tuple[int, str]]:
+def data_lines(fh, first: int = 1) -> Iterator[tuple[int, str]]:
     """(line number, text) of the lines that are neither blank nor ``#`` comments."""
     for number, line in enumerate(fh, start=first):
         if line.strip() and not line.lstrip().startswith('#'):
             yield number, line
 
 
-def _parse_rows(lines: list[tuple[int, str]], width: int, where: str) -> np.ndarray:
+def parse_rows(lines: list[tuple[int, str]], width: int, where: str) -> np.ndarray:
     try:
         arr = np.loadtxt([ln for _, ln in lines], delimiter=',', ndmin=2)
     except ValueError as exc:
@@ -166,7 +166,7 @@ def _parse_rows(lines: list[tuple[int, str]], width: int, where: str) -> np.ndar
     return arr
 
 
-def _columns_of(arr: np.ndarray, columns: dict, kind: str, n: int) -> np.ndarray | None:
+def columns_of(arr: np.ndarray, columns: dict, kind: str, n: int) -> np.ndarray | None:
     if (kind, 0) not in columns:
         return None
     return arr[:, [columns[(kind, i)] for i in range(n)]]
@@ -197,23 +197,23 @@ def csv_chunks(path, joint_names, *, chunk_size: int = DEFAULT_CHUNK) -> Iterato
     except OSError as exc:
         raise SourceError(f'{where}: cannot read: {exc.strerror or exc}') from None
     with fh:
-        lines = _data_lines(fh)
+        lines = data_lines(fh)
         first = next(lines, None)
         if first is None:
             raise SourceError(f'{where}: empty file (expected a header row)')
         header = [h.strip() for h in first[1].split(',')]
-        columns = _csv_columns(header, joints, where)
+        columns = csv_columns(header, joints, where)
         start, last_t = 0, -np.inf
         while True:
             block = list(itertools.islice(lines, max(1, int(chunk_size))))
             if not block:
                 break
-            arr = _parse_rows(block, len(header), where)
+            arr = parse_rows(block, len(header), where)
             t = arr[:, columns[('t', None)]]
             check_time_increases(t, last_t, lambda k: block[k][0], where)
             yield SampleChunk(
                 t.copy(),
-                *(_columns_of(arr, columns, kind, n) for kind in ('q', 'qd', 'qdd', 'effort')),
+                *(columns_of(arr, columns, kind, n) for kind in ('q', 'qd', 'qdd', 'effort')),
                 start=start,
             )
             start += len(block)
@@ -240,14 +240,14 @@ def _csv_time_span(path, joint_names) -> tuple[float, float]:
     """Return the times of the first and the last data row, reading the head and the tail only."""
     first = next(csv_chunks(path, joint_names, chunk_size=1))  # checks the header too
     with open(path, newline='') as fh:
-        header = [h.strip() for h in next(_data_lines(fh))[1].split(',')]
+        header = [h.strip() for h in next(data_lines(fh))[1].split(',')]
     with open(path, 'rb') as fh:
         size = fh.seek(0, 2)
         fh.seek(max(0, size - 65536))  # a row is far shorter than 64 KiB
         tail = fh.read().decode(errors='replace').splitlines()
     last_row = [(0, ln) for ln in tail if ln.strip() and not ln.lstrip().startswith('#')][-1:]
-    last = _parse_rows(last_row, len(header), str(path))
-    column = _csv_columns(header, tuple(joint_names), str(path))[('t', None)]
+    last = parse_rows(last_row, len(header), str(path))
+    column = csv_columns(header, tuple(joint_names), str(path))[('t', None)]
     return float(first.t[0]), float(last[0, column])
 
 
@@ -347,7 +347,7 @@ class EffortMerger(JointStateMerger):
         if not key:
             raise Rejected('joint_states.empty', 'name: empty')
         _, src, sel, _ = self._plans.get(key) or self._plan(key)
-        values = _model_entries(effort, 'effort', key, src, len(key))  # checked before merging
+        values = model_entries(effort, 'effort', key, src, len(key))  # checked before merging
         self.update(names, position, velocity, stamp, now)
         self.effort[sel] = values
 
@@ -511,7 +511,7 @@ def write_joint_state_bag(
 
 
 # ---------------------------------------------------------------------------- windows
-def _joined(parts: Sequence[SampleChunk], start: int) -> SampleChunk:
+def join_chunks(parts: Sequence[SampleChunk], start: int) -> SampleChunk:
     """One chunk of consecutive chunks (``None`` columns stay ``None`` if any part lacks them)."""
     if len(parts) == 1:
         return parts[0]
@@ -563,13 +563,13 @@ def windows(chunks: Iterator[SampleChunk], halo: int) -> Iterator[SampleChunk]:
                     f'windows: a chunk of {min(len(current), len(following))} samples; every '
                     f'chunk but the last needs at least the halo ({halo} samples)'
                 )
-            current, following = _joined([current, following], current.start), None
+            current, following = join_chunks([current, following], current.start), None
         parts = [p for p in (before, current) if p is not None]
         if following is not None:
             parts.append(_sliced(following, slice(0, halo)))
         start = before.start if before is not None else current.start
         ahead = len(before) if before is not None else 0
         own = slice(ahead, ahead + len(current))
-        yield dataclasses.replace(_joined(parts, start), own=own)
+        yield dataclasses.replace(join_chunks(parts, start), own=own)
         before = _sliced(current, slice(-halo, None))
         current = following
