@@ -106,36 +106,19 @@ def pinocchio_cartesian(pm, pd, fid):
     return f
 
 
-def section_single_ii(rep: Report, rounds: int):
-    """Single calls of the remaining public functions against Pinocchio, and lists vs arrays."""
+def _puma_cartesian(arm):
+    """Pinocchio's recipe for ``cartesian_dynamics`` on ``arm`` (its model without friction)."""
     from helpers.reference import pinocchio_model
-    from newton_euler_ros import dynamics as dyn
 
-    m = panda()
-    dyn.warmup()
-    pm, pd, fid = pinocchio_model(m)
-    q, qd, qdd = state(m.dof)
-    tau = dyn.inverse_dynamics(m, q, qd, qdd)
-    ours, pins = ours_functions(m), pinocchio_recipes(pm, pd, fid)
-    g = dyn.gravity_torques(m, q)
-    for name, f in ours.items():  # the compared results agree (else the timing is meaningless)
-        want = pins[name](q, qd, tau) - (g if name == 'velocity_torques' else 0.0)
-        assert np.allclose(f(q, qd, tau), want, atol=1e-9), name
-    # Cartesian dynamics needs a square Jacobian: the 6-joint Puma 560 (the Panda's is 6x7)
-    arm = puma()
     apm, apd, afid = pinocchio_model(arm.with_friction(viscous=[0.0] * 6, coulomb=[0.0] * 6,
                                                        static=[0.0] * 6))
-    aq, aqd, _ = state(arm.dof, 4)
-    pin_cart = pinocchio_cartesian(apm, apd, afid)
-    for a, b in zip(dyn.cartesian_dynamics(arm, aq, aqd), pin_cart(aq, aqd)):
-        assert np.allclose(a, b, rtol=1e-9, atol=1e-9)
-    cases = {}
-    for name in ours:
-        cases[f'ours {name}'] = lambda f=ours[name]: f(q, qd, tau)
-        cases[f'pin {name}'] = lambda f=pins[name]: f(q, qd, tau)
-    cases['ours cartesian_dynamics'] = lambda: dyn.cartesian_dynamics(arm, aq, aqd)
-    cases['pin cartesian_dynamics'] = lambda: pin_cart(aq, aqd)
-    # lists against arrays, every function with a fast path
+    return pinocchio_cartesian(apm, apd, afid)
+
+
+def _list_cases(m, ours: dict, q, qd, qdd, tau) -> dict:
+    """``{name: (call with arrays, call with lists)}``, every function with a fast path."""
+    from newton_euler_ros import dynamics as dyn
+
     ql, qdl, qddl, taul = (x.tolist() for x in (q, qd, qdd, tau))
     qt, qdt, qddt = tuple(ql), tuple(qdl), tuple(qddl)  # built once: not part of the call
     lists = {
@@ -152,10 +135,11 @@ def section_single_ii(rep: Report, rounds: int):
     }
     for name, f in ours.items():
         lists[name] = (lambda f=f: f(q, qd, tau), lambda f=f: f(ql, qdl, taul))
-    for name, (arr, lst) in lists.items():
-        cases[f'array {name}'] = arr
-        cases[f'list {name}'] = lst
-    t = interleaved(cases, rounds)
+    return lists
+
+
+def _add_single_ii(rep: Report, t: dict, ours: dict, rounds: int) -> None:
+    """Add the single-call table of the other functions and their targets."""
     rows = []
     for name in [*ours, 'cartesian_dynamics']:
         r = ratio(t[f'ours {name}'], t[f'pin {name}'])
@@ -188,6 +172,10 @@ def section_single_ii(rep: Report, rounds: int):
         "a square Jacobian, so it runs on the 6-joint Puma 560 (the Panda's J is 6x7).",
         '',
     )
+
+
+def _add_lists(rep: Report, t: dict, lists: dict) -> None:
+    """Add the lists-against-arrays table and its targets."""
     rows = []
     for name in lists:
         r = ratio(t[f'list {name}'], t[f'array {name}'])
@@ -216,45 +204,44 @@ def section_single_ii(rep: Report, rounds: int):
     )
 
 
-def section_batch_ii(rep: Report, rounds: int):
-    """
-    Time the batch forms of the remaining functions.
-
-    Batch forms of the remaining functions against Python loops over Pinocchio's calls and
-    against ``abaInParallel`` / ``rneaInParallel`` (one thread) where Pinocchio has them.
-    """
+def section_single_ii(rep: Report, rounds: int):
+    """Single calls of the remaining public functions against Pinocchio, and lists vs arrays."""
     from helpers.reference import pinocchio_model
     from newton_euler_ros import dynamics as dyn
-    import pinocchio as pin
 
     m = panda()
+    dyn.warmup()
     pm, pd, fid = pinocchio_model(m)
-    nb = N_BATCH // 10  # the Python loops over Pinocchio cost ~1 s per 10,000 per function
-    Q, QD, QDD = state(m.dof, 5, nb)
-    TAU = dyn.inverse_dynamics(m, Q, QD, QDD)
-    pool = pin.ModelPool(pm, 1)
-    qt, qdt, taut = (np.asfortranarray(x.T) for x in (Q, QD, TAU))
-    zero = np.zeros_like(qt)
+    q, qd, qdd = state(m.dof)
+    tau = dyn.inverse_dynamics(m, q, qd, qdd)
     ours, pins = ours_functions(m), pinocchio_recipes(pm, pd, fid)
-    ref = np.asarray(pin.abaInParallel(1, pool, qt, qdt, taut)).T
-    assert np.allclose(dyn.forward_dynamics(m, Q, QD, TAU), ref, atol=1e-8)
-    c3 = pins['coriolis_matrix'](Q[3], QD[3], TAU[3])
-    assert np.allclose(ours['coriolis_matrix'](Q, QD, TAU)[3], c3)
+    g = dyn.gravity_torques(m, q)
+    for name, f in ours.items():  # the compared results agree (else the timing is meaningless)
+        want = pins[name](q, qd, tau) - (g if name == 'velocity_torques' else 0.0)
+        assert np.allclose(f(q, qd, tau), want, atol=1e-9), name
+    # Cartesian dynamics needs a square Jacobian: the 6-joint Puma 560 (the Panda's is 6x7)
     arm = puma()
-    AQ, AQD, _ = state(arm.dof, 6, nb)
-    AQ[:, 4] = np.clip(AQ[:, 4], 0.3, 1.5)  # away from the wrist singularity (q5 = 0)
-    apm, apd, afid = pinocchio_model(arm.with_friction(viscous=[0.0] * 6, coulomb=[0.0] * 6,
-                                                       static=[0.0] * 6))
-    pin_cart = pinocchio_cartesian(apm, apd, afid)
+    aq, aqd, _ = state(arm.dof, 4)
+    pin_cart = _puma_cartesian(arm)
+    for a, b in zip(dyn.cartesian_dynamics(arm, aq, aqd), pin_cart(aq, aqd)):
+        assert np.allclose(a, b, rtol=1e-9, atol=1e-9)
     cases = {}
     for name in ours:
-        cases[f'ours {name}'] = lambda f=ours[name]: f(Q, QD, TAU)
-        cases[f'pin {name}'] = lambda f=pins[name]: [f(a, b, c) for a, b, c in zip(Q, QD, TAU)]
-    cases['ours cartesian_dynamics'] = lambda: dyn.cartesian_dynamics(arm, AQ, AQD)
-    cases['pin cartesian_dynamics'] = lambda: [pin_cart(a, b) for a, b in zip(AQ, AQD)]
-    cases['pin abaInParallel'] = lambda: pin.abaInParallel(1, pool, qt, qdt, taut)
-    cases['pin rneaInParallel (qdd = 0)'] = lambda: pin.rneaInParallel(1, pool, qt, qdt, zero)
-    t = interleaved(cases, max(3, rounds // 3), 0.0)
+        cases[f'ours {name}'] = lambda f=ours[name]: f(q, qd, tau)
+        cases[f'pin {name}'] = lambda f=pins[name]: f(q, qd, tau)
+    cases['ours cartesian_dynamics'] = lambda: dyn.cartesian_dynamics(arm, aq, aqd)
+    cases['pin cartesian_dynamics'] = lambda: pin_cart(aq, aqd)
+    lists = _list_cases(m, ours, q, qd, qdd, tau)
+    for name, (arr, lst) in lists.items():
+        cases[f'array {name}'] = arr
+        cases[f'list {name}'] = lst
+    t = interleaved(cases, rounds)
+    _add_single_ii(rep, t, ours, rounds)
+    _add_lists(rep, t, lists)
+
+
+def _batch_rows(rep: Report, t: dict, ours: dict, nb: int) -> list:
+    """Return the batch rows of the other functions; add their targets to ``rep``."""
     parallel = {
         'forward_dynamics': 'pin abaInParallel',
         'velocity_torques': 'pin rneaInParallel (qdd = 0)',
@@ -286,6 +273,10 @@ def section_batch_ii(rep: Report, rounds: int):
                 'PASS' if ok else 'FAIL',
             ]
         )
+    return rows
+
+
+def _add_batch_ii(rep: Report, rows: list, nb: int) -> None:
     rep.add(
         f'## Batch, the other public functions, N = {nb:,} samples, million samples per second',
         '',
@@ -311,3 +302,43 @@ def section_batch_ii(rep: Report, rounds: int):
         '[0.3, 1.5] rad (away from the wrist singularity).',
         '',
     )
+
+
+def section_batch_ii(rep: Report, rounds: int):
+    """
+    Time the batch forms of the remaining functions.
+
+    Batch forms of the remaining functions against Python loops over Pinocchio's calls and
+    against ``abaInParallel`` / ``rneaInParallel`` (one thread) where Pinocchio has them.
+    """
+    from helpers.reference import pinocchio_model
+    from newton_euler_ros import dynamics as dyn
+    import pinocchio as pin
+
+    m = panda()
+    pm, pd, fid = pinocchio_model(m)
+    nb = N_BATCH // 10  # the Python loops over Pinocchio cost ~1 s per 10,000 per function
+    Q, QD, QDD = state(m.dof, 5, nb)
+    TAU = dyn.inverse_dynamics(m, Q, QD, QDD)
+    pool = pin.ModelPool(pm, 1)
+    qt, qdt, taut = (np.asfortranarray(x.T) for x in (Q, QD, TAU))
+    zero = np.zeros_like(qt)
+    ours, pins = ours_functions(m), pinocchio_recipes(pm, pd, fid)
+    ref = np.asarray(pin.abaInParallel(1, pool, qt, qdt, taut)).T
+    assert np.allclose(dyn.forward_dynamics(m, Q, QD, TAU), ref, atol=1e-8)
+    c3 = pins['coriolis_matrix'](Q[3], QD[3], TAU[3])
+    assert np.allclose(ours['coriolis_matrix'](Q, QD, TAU)[3], c3)
+    arm = puma()
+    AQ, AQD, _ = state(arm.dof, 6, nb)
+    AQ[:, 4] = np.clip(AQ[:, 4], 0.3, 1.5)  # away from the wrist singularity (q5 = 0)
+    pin_cart = _puma_cartesian(arm)
+    cases = {}
+    for name in ours:
+        cases[f'ours {name}'] = lambda f=ours[name]: f(Q, QD, TAU)
+        cases[f'pin {name}'] = lambda f=pins[name]: [f(a, b, c) for a, b, c in zip(Q, QD, TAU)]
+    cases['ours cartesian_dynamics'] = lambda: dyn.cartesian_dynamics(arm, AQ, AQD)
+    cases['pin cartesian_dynamics'] = lambda: [pin_cart(a, b) for a, b in zip(AQ, AQD)]
+    cases['pin abaInParallel'] = lambda: pin.abaInParallel(1, pool, qt, qdt, taut)
+    cases['pin rneaInParallel (qdd = 0)'] = lambda: pin.rneaInParallel(1, pool, qt, qdt, zero)
+    t = interleaved(cases, max(3, rounds // 3), 0.0)
+    _add_batch_ii(rep, _batch_rows(rep, t, ours, nb), nb)

@@ -13,7 +13,8 @@ from .timing import interleaved
 from .timing import us
 
 
-def section_scaling(rep: Report, rounds: int):
+def _cases() -> dict:
+    """Ours and Pinocchio on every chain size (checked to agree first)."""
     from newton_euler_ros import dynamics as dyn
     import pinocchio as pin
     from helpers.reference import pinocchio_model
@@ -36,8 +37,11 @@ def section_scaling(rep: Report, rounds: int):
                 (n, 'crba'): lambda pm=pm, pd=pd, q=q: pin.crba(pm, pd, q),
             }
         )
-    t = interleaved(cases, rounds, 1e-3)
-    res = {k: min(v) for k, v in t.items()}  # best round: the least disturbed by other load
+    return cases
+
+
+def _add_times(rep: Report, res: dict, rounds: int) -> None:
+    """Add the table of the best time per size."""
     rows = [
         [
             n,
@@ -70,6 +74,10 @@ def section_scaling(rep: Report, rounds: int):
             rows,
         )
     )
+
+
+def _fits(res: dict) -> tuple[list, dict]:
+    """Return the fit rows and ``{case: (growth exponent, linear R^2, n^2 share at 30)}``."""
     ns = np.array(SIZES, dtype=float)
     fits = []
     growth = {}
@@ -95,6 +103,11 @@ def section_scaling(rep: Report, rounds: int):
                 f'{e:.2f}',
             ]
         )
+    return fits, growth
+
+
+def _add_fits(rep: Report, fits: list, growth: dict) -> None:
+    """Add the fits table, the verdict and the growth target."""
     rep.add(
         '',
         'Least-squares fits t(n) [us] over n = 2..30, the share of the n^2 term in t(30), the '
@@ -128,3 +141,10 @@ def section_scaling(rep: Report, rounds: int):
         '',
     )
     rep.target('RNEA cost O(n) (growth exponent, n = 15..30)', f'{e:.2f}', '~1 (< 1.3)', e < 1.3)
+
+
+def section_scaling(rep: Report, rounds: int):
+    t = interleaved(_cases(), rounds, 1e-3)
+    res = {k: min(v) for k, v in t.items()}  # best round: the least disturbed by other load
+    _add_times(rep, res, rounds)
+    _add_fits(rep, *_fits(res))

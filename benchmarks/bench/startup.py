@@ -93,6 +93,66 @@ def section_startup(rep: Report):
     rep.add('', ro_text, '')
 
 
+def _worker_row(label: str, info: dict | None, wall: float, err: str) -> list:
+    """Return the startup row of a worker's answer, or an error row with its last line."""
+    if info:
+        return _startup_row(label, wall, info)
+    last = err.strip().splitlines()[-1][:200] if err.strip() else '?'
+    return [label, 'error', last, '', '', '', '']
+
+
+def _readonly_copy(base: Path) -> tuple[Path, tuple]:
+    """
+    Copy the package and its configs to ``base/site``, made read-only.
+
+    Return the folder and the command prefix that runs a process without the capabilities
+    that let root write there anyway (``setpriv``; empty when not root).
+    """
+    site = base / 'site'
+    shutil.copytree(
+        ROOT / 'newton_euler_ros',
+        site / 'newton_euler_ros',
+        ignore=shutil.ignore_patterns('__pycache__', '*.pyc'),
+    )
+    shutil.copytree(ROOT / 'config', site / 'config')
+    subprocess.run(['chmod', '-R', 'a-w', str(site)], check=True)
+    prefix = ()
+    if os.geteuid() == 0 and shutil.which('setpriv'):
+        caps = '-dac_override,-dac_read_search,-fowner'
+        prefix = ('setpriv', f'--inh-caps={caps}', f'--bounding-set={caps}')
+    return site, prefix
+
+
+def _readonly_run(site: Path, home: Path, prefix: tuple) -> tuple:
+    """Run a ``startup`` worker on the read-only copy with ``home`` as HOME."""
+    env = {'HOME': str(home), 'XDG_CACHE_HOME': str(home / '.cache')}
+    info, wall, err = run_worker(
+        'startup', env, env_drop=('NUMBA_CACHE_DIR',), python_path=str(site), prefix=prefix
+    )
+    if info and not info['kernels_file'].startswith(str(site)):
+        info, err = None, f"imported {info['kernels_file']}, not the read-only copy"
+    return info, wall, err
+
+
+def _readonly_text(ok: bool, user: list, in_pkg: int, rooted: bool, nocache: str) -> str:
+    return (
+        'Read-only install (package copied to a folder made read-only with `chmod -R a-w`, '
+        'run '
+        + ('without CAP_DAC_OVERRIDE so that root cannot write it, ' if rooted else '')
+        + 'NUMBA_CACHE_DIR unset, HOME a fresh writable folder): '
+        + (
+            'works; numba finds `__pycache__` beside `_kernels.py` not writable and caches '
+            'in the user '
+            f"cache folder `~/{user[0] if user else '?'}` ({len(user)} folder(s), "
+            f'{in_pkg} cache files '
+            f'inside the package); the 2nd run loads from there.'
+            if ok
+            else 'FAILED, see the table.'
+        )
+        + nocache
+    )
+
+
 def readonly_install() -> tuple[list, str]:
     """
     Copy the package to a read-only folder and run it with NUMBA_CACHE_DIR unset and a fresh HOME.
@@ -103,96 +163,35 @@ def readonly_install() -> tuple[list, str]:
     base = Path(tempfile.mkdtemp(prefix='ne_ro_'))
     rows = []
     try:
-        site = base / 'site'
+        site, prefix = _readonly_copy(base)
         home = base / 'home'
         home.mkdir()
-        shutil.copytree(
-            ROOT / 'newton_euler_ros',
-            site / 'newton_euler_ros',
-            ignore=shutil.ignore_patterns('__pycache__', '*.pyc'),
-        )
-        shutil.copytree(ROOT / 'config', site / 'config')
-        subprocess.run(['chmod', '-R', 'a-w', str(site)], check=True)
-        prefix = ()
-        if os.geteuid() == 0 and shutil.which('setpriv'):
-            caps = '-dac_override,-dac_read_search,-fowner'
-            prefix = ('setpriv', f'--inh-caps={caps}', f'--bounding-set={caps}')
-        env = {'HOME': str(home), 'XDG_CACHE_HOME': str(home / '.cache')}
-        out = []
+        ok = True
         for label in (
             'read-only install, 1st run (empty user cache)',
             'read-only install, 2nd run',
         ):
-            info, wall, err = run_worker(
-                'startup', env, env_drop=('NUMBA_CACHE_DIR',), python_path=str(site), prefix=prefix
-            )
-            if info and not info['kernels_file'].startswith(str(site)):
-                info, err = None, f"imported {info['kernels_file']}, not the read-only copy"
-            out.append((label, info, wall, err))
-            if info:
-                rows.append(_startup_row(label, wall, info))
-            else:
-                rows.append(
-                    [
-                        label,
-                        'error',
-                        err.strip().splitlines()[-1][:200] if err.strip() else '?',
-                        '',
-                        '',
-                        '',
-                        '',
-                    ]
-                )
+            info, wall, err = _readonly_run(site, home, prefix)
+            ok = ok and bool(info)
+            rows.append(_worker_row(label, info, wall, err))
         in_pkg = [
             p for p in (site / 'newton_euler_ros').rglob('*') if p.suffix in ('.nbi', '.nbc')
         ]
         user = sorted({str(p.parent.relative_to(home)) for p in home.rglob('*.nbi')})
-        ok = all(o[1] for o in out)
         # nothing writable at all: read-only install and read-only HOME
         home2 = base / 'home_ro'
         home2.mkdir()
         home2.chmod(0o555)
-        env2 = {'HOME': str(home2), 'XDG_CACHE_HOME': str(home2 / '.cache')}
-        info, wall, err = run_worker(
-            'startup', env2, env_drop=('NUMBA_CACHE_DIR',), python_path=str(site), prefix=prefix
-        )
+        info, wall, err = _readonly_run(site, home2, prefix)
         label = 'read-only install and read-only HOME (no cache possible)'
-        if info:
-            rows.append(_startup_row(label, wall, info))
-            nocache = (
-                ' With HOME read-only too, numba has no cache location: the JIT still works '
-                f"({info['status']})."
-            )
-        else:
-            rows.append(
-                [
-                    label,
-                    'error',
-                    err.strip().splitlines()[-1][:200] if err.strip() else '?',
-                    '',
-                    '',
-                    '',
-                    '',
-                ]
-            )
-            nocache = ' With HOME read-only too: FAILED, see the table.'
-        text = (
-            'Read-only install (package copied to a folder made read-only with `chmod -R a-w`, '
-            'run '
-            + ('without CAP_DAC_OVERRIDE so that root cannot write it, ' if prefix else '')
-            + 'NUMBA_CACHE_DIR unset, HOME a fresh writable folder): '
-            + (
-                'works; numba finds `__pycache__` beside `_kernels.py` not writable and caches '
-                'in the user '
-                f"cache folder `~/{user[0] if user else '?'}` ({len(user)} folder(s), "
-                f'{len(in_pkg)} cache files '
-                f'inside the package); the 2nd run loads from there.'
-                if ok
-                else 'FAILED, see the table.'
-            )
-            + nocache
+        rows.append(_worker_row(label, info, wall, err))
+        nocache = (
+            ' With HOME read-only too, numba has no cache location: the JIT still works '
+            f"({info['status']})."
+            if info
+            else ' With HOME read-only too: FAILED, see the table.'
         )
-        return rows, text
+        return rows, _readonly_text(ok, user, len(in_pkg), bool(prefix), nocache)
     except Exception as exc:  # noqa: BLE001
         return rows, f'Read-only install check failed: {type(exc).__name__}: {exc}'
     finally:
