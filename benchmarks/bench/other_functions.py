@@ -86,33 +86,14 @@ def ours_functions(m):
     }
 
 
-def pinocchio_cartesian(pm, pd, fid):
-    """Return the Pinocchio recipe for ``cartesian_dynamics`` (force form, tool frame)."""
-    import pinocchio as pin
-
-    def f(q, qd):
-        mm = pin.crba(pm, pd, q)
-        mm = np.triu(mm) + np.triu(mm, 1).T
-        pin.computeJointJacobiansTimeVariation(pm, pd, q, qd)
-        pin.updateFramePlacements(pm, pd)
-        j = pin.getFrameJacobian(pm, pd, fid, pin.LOCAL)
-        jd = pin.getFrameJacobianTimeVariation(pm, pd, fid, pin.LOCAL)
-        g = pin.computeGeneralizedGravity(pm, pd, q)
-        v = pin.nonLinearEffects(pm, pd, q, qd) - g
-        j_inv = np.linalg.inv(j)
-        m_jinv = mm @ j_inv
-        return j_inv.T @ m_jinv, j_inv.T @ (v - m_jinv @ (jd @ qd)), j_inv.T @ g
-
-    return f
-
-
 def _puma_cartesian(arm):
-    """Pinocchio's recipe for ``cartesian_dynamics`` on ``arm`` (its model without friction)."""
+    """Return Pinocchio's ``cartesian_dynamics`` recipe ``f(q, qd)`` on ``arm`` (no friction)."""
+    from helpers.reference import pinocchio_cartesian
     from helpers.reference import pinocchio_model
 
     apm, apd, afid = pinocchio_model(arm.with_friction(viscous=[0.0] * 6, coulomb=[0.0] * 6,
                                                        static=[0.0] * 6))
-    return pinocchio_cartesian(apm, apd, afid)
+    return lambda q, qd: pinocchio_cartesian(apm, apd, afid, q, qd)
 
 
 def _list_cases(m, ours: dict, q, qd, qdd, tau) -> dict:

@@ -87,6 +87,29 @@ def pinocchio_fext(model, pin_model, force, torque):
     return fext
 
 
+def pinocchio_cartesian(pm, pd, fid, q, qd):
+    """
+    Return the Cartesian-space terms ``(M_X, V_X, G_X)`` from Pinocchio.
+
+    Force form, tool frame (``fid``): crba, the frame Jacobian and its rate, nonLinearEffects,
+    gravity, one inverse of J. The recipe a Pinocchio user writes, checked against ours by
+    ``test/reference/test_pinocchio.py`` and timed by ``make bench``.
+    """
+    import pinocchio as pin
+
+    mm = pin.crba(pm, pd, q)
+    mm = np.triu(mm) + np.triu(mm, 1).T
+    pin.computeJointJacobiansTimeVariation(pm, pd, q, qd)
+    pin.updateFramePlacements(pm, pd)
+    j = pin.getFrameJacobian(pm, pd, fid, pin.LOCAL)
+    jd = pin.getFrameJacobianTimeVariation(pm, pd, fid, pin.LOCAL)
+    g = pin.computeGeneralizedGravity(pm, pd, q)
+    v = pin.nonLinearEffects(pm, pd, q, qd) - g
+    j_inv = np.linalg.inv(j)
+    m_jinv = mm @ j_inv
+    return j_inv.T @ m_jinv, j_inv.T @ (v - m_jinv @ (jd @ qd)), j_inv.T @ g
+
+
 # ---------------------------------------------------------------------------- KDL
 def _kdl_frame(rotation, translation):
     import PyKDL as kdl

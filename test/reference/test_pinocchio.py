@@ -12,6 +12,7 @@ Tolerance: max abs difference <= 1e-9 (observed ~1e-13; run with ``-s`` to print
 from helpers import load
 from helpers import SHIPPED
 from helpers.reference import MaxDiff
+from helpers.reference import pinocchio_cartesian
 from helpers.reference import pinocchio_fext
 from helpers.reference import pinocchio_model
 from helpers.reference import random_states
@@ -219,25 +220,6 @@ def test_batches_of_the_kinematic_and_energy_functions(case):
             dyn.jacobian_derivative(model, q, qd, frame=frame),
             jd,
         )
-
-
-def pinocchio_cartesian(pm, pd, fid, q, qd):
-    """
-    Return the Cartesian-space terms from Pinocchio.
-
-    ``(M_X, V_X, G_X)``, force form, tool frame, from Pinocchio: crba, the frame Jacobian and
-    its rate, nonLinearEffects, gravity, one inverse of J (the recipe ``make bench`` times).
-    """
-    m = pin.crba(pm, pd, q)
-    m = np.triu(m) + np.triu(m, 1).T
-    pin.computeJointJacobiansTimeVariation(pm, pd, q, qd)
-    pin.updateFramePlacements(pm, pd)
-    j = pin.getFrameJacobian(pm, pd, fid, pin.LOCAL)
-    jd = pin.getFrameJacobianTimeVariation(pm, pd, fid, pin.LOCAL)
-    g = pin.computeGeneralizedGravity(pm, pd, q)
-    v = pin.nonLinearEffects(pm, pd, q, qd) - g
-    j_inv = np.linalg.inv(j)
-    return j_inv.T @ m @ j_inv, j_inv.T @ (v - m @ j_inv @ jd @ qd), j_inv.T @ g
 
 
 def test_cartesian_dynamics_six_joint_arms(case):
