@@ -7,6 +7,8 @@ and inside functions, ``import a.b`` and ``from .x import y`` alike. ``doc/devel
 """
 
 import ast
+import subprocess
+import sys
 from dataclasses import dataclass
 
 from helpers import ROOT
@@ -306,3 +308,16 @@ def test_the_rules_flag_an_arrow_up_and_a_private_name():
     assert not _private_module_outside(Use('identification.base', 'identification._optional',
                                            None, '', 1))
     assert not _private_module_outside(Use('node.logic', '_kernels', None, '', 1))
+
+
+def test_importing_identification_loads_no_node_module():
+    # the bag reader merges joint states with the node's rules; they live below both
+    code = (
+        'import sys, newton_euler_ros.identification, newton_euler_ros.identification.streaming;'
+        "print(sorted(m for m in sys.modules if m.startswith('newton_euler_ros.node')))"
+    )
+    out = subprocess.run(
+        [sys.executable, '-c', code], cwd=ROOT, capture_output=True, text=True, timeout=120
+    )
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.strip() == '[]'

@@ -30,6 +30,8 @@ LIBRARY = [
     'node.stack',
     'node.trajectory',
     'node.config_checks',
+    'joint_states',
+    'bounded_text',
     'cli',
     'trajectory_io',
     'identification',
