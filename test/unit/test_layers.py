@@ -7,9 +7,9 @@ and inside functions, ``import a.b`` and ``from .x import y`` alike. ``doc/devel
 """
 
 import ast
+from dataclasses import dataclass
 import subprocess
 import sys
-from dataclasses import dataclass
 
 from helpers import ROOT
 import pytest
