@@ -23,10 +23,20 @@ LAYERS = (
     ('kernels', ('_kernels', '_backend')),
     ('foundations', ('__init__', 'inertia', 'transforms', 'configs', 'bounded_text')),
     ('model', ('model',)),
-    ('urdf', ('urdf',)),
+    ('urdf', ('urdf', 'xacro_child')),
     ('parameters', ('parameters',)),
     ('dynamics', ('dynamics', 'joint_states')),
-    ('offline', ('observer', 'identification', 'symbolic', 'trajectory_io', 'plotting')),
+    (
+        'offline',
+        (
+            'observer',
+            'external_torque',
+            'identification',
+            'symbolic',
+            'trajectory_io',
+            'plotting',
+        ),
+    ),
     ('node', ('node',)),
     ('node.ros', ('node.ros',)),
     ('cli', ('cli',)),
@@ -42,8 +52,9 @@ DOCUMENTED_UP = {
     ('model', 'urdf', 'RobotModel.to_urdf'): 'the URDF writer, next to the reader',
 }
 #: arrows up and private names still in modules that are being reorganized in parallel work:
-#: ``(importer, imported, name)``, ``name`` ``None`` for a layer arrow. Remove an entry when
-#: its module is fixed (the test fails on an entry that no longer matches anything).
+#: ``(importer, imported, name)``, ``name`` ``None`` for a layer arrow; ``importer`` covers its
+#: submodules too (``cli`` covers ``cli.effort``). Remove an entry when its module is fixed
+#: (the test fails on an entry that no longer matches anything).
 PENDING = {
     # cli is being split into a package; trajectory_io's CSV writer becomes public there
     ('cli', 'trajectory_io', '_write_csv'),
@@ -232,8 +243,18 @@ def _where(use: Use) -> str:
     return f'{use.importer}:{use.line}{inside} -> {use.imported}{name}'
 
 
+def _pending_entry(use: Use, name) -> tuple | None:
+    """Return the :data:`PENDING` entry that allows ``use`` (``name``: None for an arrow)."""
+    for entry in PENDING:
+        importer, imported, allowed = entry
+        inside = use.importer == importer or use.importer.startswith(importer + '.')
+        if inside and use.imported == imported and allowed == name:
+            return entry
+    return None
+
+
 def _pending(use: Use, name) -> bool:
-    return (use.importer, use.imported, name) in PENDING
+    return _pending_entry(use, name) is not None
 
 
 def test_every_module_has_a_layer():
@@ -270,8 +291,8 @@ def test_only_node_ros_imports_ros():
 
 
 def test_pending_entries_still_match_something():
-    matched = {(u.importer, u.imported, u.name) for u in _private_uses()}
-    matched |= {(u.importer, u.imported, None) for u in _up_arrows()}
+    matched = {_pending_entry(u, u.name) for u in _private_uses()}
+    matched |= {_pending_entry(u, None) for u in _up_arrows()}
     stale = sorted(PENDING - matched, key=str)
     assert not stale, f'fixed, remove from PENDING: {stale}'
 
