@@ -81,7 +81,7 @@ class Use:
     """One import (or ``module._name`` attribute) of ``importer``, at ``line``."""
 
     importer: str
-    imported: str  # a module of the package ('' for none) or the top-level name outside it
+    imported: str  # a module of the package ('node.logic') or a top-level package ('numpy')
     name: str | None  # the name taken from it (None: the module itself)
     function: str  # qualified name of the enclosing function ('' at module level)
     line: int
