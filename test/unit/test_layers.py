@@ -333,12 +333,15 @@ def test_the_rules_flag_an_arrow_up_and_a_private_name():
 
 def test_importing_identification_loads_no_node_module():
     # the bag reader merges joint states with the node's rules; they live below both
-    code = (
-        'import sys, newton_euler_ros.identification, newton_euler_ros.identification.streaming;'
-        "print(sorted(m for m in sys.modules if m.startswith('newton_euler_ros.node')))"
+    loaded = subprocess.check_output(
+        [
+            sys.executable,
+            '-c',
+            'import sys, newton_euler_ros.identification.streaming as s; '
+            "print(sorted(m for m in sys.modules if m.startswith('newton_euler_ros.node')))",
+        ],
+        cwd=ROOT,
+        text=True,
+        timeout=120,
     )
-    out = subprocess.run(
-        [sys.executable, '-c', code], cwd=ROOT, capture_output=True, text=True, timeout=120
-    )
-    assert out.returncode == 0, out.stderr
-    assert out.stdout.strip() == '[]'
+    assert loaded.strip() == '[]'
