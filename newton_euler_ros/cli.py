@@ -645,36 +645,35 @@ def _effort_data(args, model):
 
 def cmd_external_torque(args) -> int:
     """Replay recorded effort through the momentum observer (what the node publishes)."""
-    from .node.effort import effort_thresholds
-    from .observer import external_wrench
-    from .observer import MomentumObserver
+    from .external_torque import effort_thresholds
+    from .external_torque import replay
+    from .node.settings import SETTINGS_DEFAULTS
     from .trajectory_io import _write_csv
 
     model = load_model(args.config)
     t, q, qd, effort = _effort_data(args, model)
-    try:
-        obs = MomentumObserver(model, args.gain)
-        thresholds = effort_thresholds(model, args.threshold or ())
+    try:  # the node's rules: bound, resets, hysteresis (external_torque.replay)
+        run = replay(
+            model, t, q, qd, effort, gain=args.gain, thresholds=args.threshold or (),
+            damping=args.damping, state_timeout=SETTINGS_DEFAULTS['state_timeout'],
+            output_limit=SETTINGS_DEFAULTS['output_limit'],
+        )
     except ValueError as exc:
         raise CliError(str(exc)) from None
-    r = np.array([obs.update(*row).copy() for row in zip(t, q, qd, effort)])
-    damping = args.damping
-    wrench = np.array([external_wrench(model, qi, ri, damping=damping) for qi, ri in zip(q, r)])
-    ratio = np.abs(r / thresholds).max(axis=1)
-    collision = np.zeros(len(t))
-    on = False
-    for k, x in enumerate(ratio):  # the node's hysteresis: on above 1, off below 1/2
-        on = x >= 0.5 if on else x > 1.0
-        collision[k] = on
+    if not len(run.time):
+        raise CliError(f'--data {args.data}: no estimate ({run.resets} resets: {run.reasons})')
+    t, r, wrench, collision = run.time, run.residual, run.wrench, run.collision
+    thresholds = effort_thresholds(model, args.threshold or ())
     names = list(model.joint_names)
     header = ['t'] + [f'r_{j}' for j in names]
     header += ['f_x', 'f_y', 'f_z', 'n_x', 'n_y', 'n_z', 'collision']
     _write_csv(args.out, header, np.column_stack([t, r, wrench, collision]))
     peak = np.abs(r).max(axis=0)
+    resets = f'; {run.resets} resets ({"; ".join(run.reasons)})' if run.resets else ''
     print(
-        f'{len(t)} samples, {t[-1] - t[0]:.3g} s; peak |r| '
+        f'{run.samples} samples, {len(t)} estimates, {t[-1] - t[0]:.3g} s; peak |r| '
         + ', '.join(f'{j} {x:.3g}' for j, x in zip(names, peak))
-        + f'; collision in {int(collision.sum())} samples; wrote {args.out}',
+        + f'; collision in {int(collision.sum())} samples{resets}; wrote {args.out}',
         file=sys.stderr,
     )
     if args.plot:
@@ -699,7 +698,7 @@ def cmd_identify_payload(args) -> int:
     """Payload from recorded effort: the values, standard errors and ``payload.*`` YAML."""
     from .identification.payload import identify_payload
     from .identification.payload import PayloadError
-    from .node.effort import payload_parameters
+    from .identification.payload import payload_parameters
 
     model = load_model(args.config)
     t, q, qd, effort = _effort_data(args, model)

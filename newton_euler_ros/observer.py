@@ -31,8 +31,9 @@ _NDARRAY = np.ndarray
 _NO_WINDOW = np.zeros((0, 0))
 _NO_GRAVITY = np.zeros(3)
 _NO_RING = np.zeros(_kernels.RING_FIELDS, dtype=np.int64)
-#: no node outputs in ``_kernels.observer_window_entry`` (feedforward torques, their checks)
-NO_OUTPUTS = (
+#: the feedforward arguments of ``_kernels.observer_window_entry`` when it computes none
+#: (``e`` = 0: no torques, no checks of them)
+_NO_FEEDFORWARD = (
     0, _NO_GRAVITY, _NO_GRAVITY, _NO_GRAVITY, np.zeros(0), False, False, np.zeros(0),
     np.zeros(0), np.zeros(0, dtype=np.int64),
 )
@@ -211,9 +212,9 @@ class MomentumObserver:
         writes; ``checks`` ``(λ², inverse collision thresholds, bound)`` with ``λ² > 0``;
         ``window`` the payload window's ``(arm pack, gravity, ring, ring state, batch, may
         grow)`` and its horizon; ``outputs`` the node's outputs computed in the same call
-        (:data:`NO_OUTPUTS`: none): ``(e, q, qd, qdd, tau)`` of the rigid-body feedforward
-        torques, then ``(check, check M, inverse effort limits, max ratios, exceed counts)``
-        of ``_kernels.output_checks``. ``done`` -1 (the effort is refused: ``peak`` is its
+        (``None``: none): ``(e, q, qd, qdd, tau)`` of the rigid-body feedforward torques,
+        then ``(check, check M, inverse effort limits, max ratios, exceed counts)`` of
+        ``_kernels.output_checks``. ``done`` -1 (the effort is refused: ``peak`` is its
         largest magnitude), 0 (no JIT, or values the kernel refuses: the caller then runs
         :meth:`update_with_terms`, which names the problem), 1 (all but the window), 2 (all);
         nothing changed when it is below 1.
@@ -227,7 +228,7 @@ class MomentumObserver:
         fixed, horizon = window
         out = entry(
             self._pack, q, qd, observed, h, self._state, *estimate, *checks, *fixed, t, horizon,
-            tau, *outputs,
+            tau, *(_NO_FEEDFORWARD if outputs is None else outputs),
         )
         if out[0] > 0:
             self.last_time = t
@@ -275,7 +276,7 @@ class MomentumObserver:
                 ok = jit.observer_window_entry(
                     pack.data, q, qd, tau, h, state, *terms, *estimate, lam2, self._no_limits,
                     math.inf, pack.data, _NO_GRAVITY, _NO_WINDOW, _NO_RING, 0, False, 0.0, 0.0,
-                    tau, *NO_OUTPUTS,
+                    tau, *_NO_FEEDFORWARD,
                 )[0] > 0
         except TypeError:  # not 1-D float arrays
             return False

@@ -16,6 +16,8 @@ that also excites the rotational inertia gives all 10.
 from __future__ import annotations
 
 from dataclasses import dataclass
+import math
+from typing import Any
 
 import numpy as np
 
@@ -24,12 +26,16 @@ from .normal import CHUNK
 from .regressor import link_columns
 from .regressor import regressor
 from .. import dynamics
+from .. import inertia as _inertia
 from ..model import RobotModel
 
 __all__ = [
     'PayloadEstimate',
     'PayloadError',
+    'NoPayload',
     'identify_payload',
+    'payload_parameters',
+    'significance',
     'payload_from_sums',
     'payload_rows',
     'tool_to_link',
@@ -47,6 +53,16 @@ MAX_CONDITION = 1e4
 #: ``inertia='auto'`` keeps the inertia when the standard error of its trace is below this
 #: fraction of the trace (a 10 s excitation of test/unit/test_payload.py: 0.02-0.05)
 INERTIA_RELATIVE_ERROR = 0.2
+#: a mass is significant when it exceeds this many standard errors ...
+MASS_SIGNIFICANCE = 3.0
+#: ... and this [kg]: 1 g at 1 m is 0.01 N·m of gravity torque, below the noise of joint
+#: torque sensors, so a smaller mass is never a payload worth applying
+MIN_MASS = 1e-3
+#: largest standard error of a centre-of-mass coordinate [m] for an estimate to be applied:
+#: an error of 2 cm is a gravity torque error of 0.2 N·m per kg at the flange, about the size
+#: of the tools whose centre of mass is estimated (6 static poses with 0.05 N·m effort noise
+#: give 0.2 mm); beyond it the centre of mass is not determined, only guessed
+MAX_COM_STD = 0.02
 _MASS_COM = slice(0, 4)
 _INERTIA_NAMES = ('xx', 'xy', 'yy', 'xz', 'yz', 'zz')
 
@@ -58,6 +74,10 @@ class PayloadError(ValueError):
         self.reason = reason
         self.condition_number = condition_number
         super().__init__(reason)
+
+
+class NoPayload(PayloadError):
+    """The estimated mass is not significant: no payload detected (``reason`` has the figures)."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -247,10 +267,47 @@ def _fit(gram, moment, square, rows: int, k: int) -> tuple[np.ndarray, np.ndarra
     g, b = gram[:k, :k], moment[:k]
     pi = np.linalg.solve(g, b)
     residual = max(square - 2.0 * b @ pi + pi @ g @ pi, 0.0)
-    if not pi[0] > 0.0:
-        raise PayloadError(f'estimated mass {pi[0]:.3g} kg is not positive', _scaled_condition(g))
-    std = _propagate(pi, residual / max(rows - k, 1) * np.linalg.inv(g))
+    cov = residual / max(rows - k, 1) * np.linalg.inv(g)
+    significance(float(pi[0]), float(np.sqrt(max(cov[0, 0], 0.0))), _scaled_condition(g))
+    std = _propagate(pi, cov)
     return pi, std, residual
+
+
+def significance(mass: float, mass_std: float, condition_number: float) -> None:
+    """
+    Refuse a mass that is not a payload: :class:`NoPayload` or :class:`PayloadError`.
+
+    ``NoPayload`` when ``|mass|`` is within :data:`MASS_SIGNIFICANCE` standard errors of zero
+    or below :data:`MIN_MASS`; ``PayloadError`` when it is significantly negative (the arm's
+    model is heavier than the arm).
+    """
+    if not (math.isfinite(mass) and math.isfinite(mass_std)):
+        raise PayloadError(f'estimated mass {mass!r} ± {mass_std!r} kg', condition_number)
+    if abs(mass) <= MASS_SIGNIFICANCE * mass_std or abs(mass) < MIN_MASS:
+        raise NoPayload(
+            f'no payload detected: mass {mass:.3g} ± {mass_std:.2g} kg is not above '
+            f'{MASS_SIGNIFICANCE:g} standard errors and {MIN_MASS:g} kg',
+            condition_number,
+        )
+    if mass < 0.0:
+        raise PayloadError(
+            f'estimated mass {mass:.3g} ± {mass_std:.2g} kg is negative (the arm model is '
+            'heavier than the measured effort says)',
+            condition_number,
+        )
+
+
+def _com_determined(body: np.ndarray, std: np.ndarray, condition_number: float) -> None:
+    """Refuse a centre of mass whose standard error exceeds :data:`MAX_COM_STD`."""
+    worst = float(np.max(std[1:4]))
+    if not worst <= MAX_COM_STD:
+        c = body[1:4] * 1e3
+        raise PayloadError(
+            f'centre of mass not determined: [{c[0]:.1f}, {c[1]:.1f}, {c[2]:.1f}] mm with a '
+            f'standard error of {worst * 1e3:.3g} mm (at most {MAX_COM_STD * 1e3:g} mm; mass '
+            f'{body[0]:.3g} ± {std[0]:.2g} kg)',
+            condition_number,
+        )
 
 
 def _inertia_determined(pi: np.ndarray, std: np.ndarray) -> bool:
@@ -319,6 +376,7 @@ def payload_from_sums(model: RobotModel, sums, count: int, seen, *, inertia='aut
     if not with_inertia:
         pi, std, residual = _fit(gram, moment, square, rows, 4)
     body = _body(_full(pi))
+    _com_determined(body, std, cond)
     note = (
         'mass, centre of mass and inertia'
         if with_inertia
@@ -338,3 +396,17 @@ def payload_from_sums(model: RobotModel, sums, count: int, seen, *, inertia='aut
         rms=float(np.sqrt(residual / rows)),
         note=note,
     )
+
+
+def payload_parameters(estimate: PayloadEstimate) -> dict[str, Any]:
+    """
+    Return the ``payload.*`` parameters of an estimate.
+
+    Inertia entries ``[Ixx, Iyy, Izz, Ixy, Ixz, Iyz]``; a point mass when the inertia was not
+    estimated.
+    """
+    return {
+        'payload.mass': float(estimate.mass),
+        'payload.com': [float(x) for x in estimate.com],
+        'payload.inertia': [float(x) for x in _inertia.entries(estimate.inertia)],
+    }

@@ -8,30 +8,36 @@ it): the momentum observer (:class:`~newton_euler_ros.observer.MomentumObserver`
 is below half of it (hysteresis). The last ``payload_estimation.window`` seconds of samples are
 kept for :meth:`EffortPipeline.estimate_payload`.
 
-Reset rules (each leaves a note in the diagnostics): a gap between two samples longer than
-``state_timeout``, a non-finite effort of a model joint, a new model, a change of the time base
-(stamped / unstamped), the ``~/reset_external_torque`` service. Times: header stamps in
-seconds, the arrival time (monotonic) when a message is not stamped.
+The rules of every sample (bound, resets, hysteresis) are those of
+:class:`~newton_euler_ros.external_torque.ExternalTorqueMonitor`, which the offline CLI runs too;
+the node adds: a reset when the time base changes (stamped / unstamped), a new model, the
+``~/reset_external_torque`` service; a sample merged after a message without velocity is not
+used (the merger sets q̇ = 0 there); and the idle state (:meth:`EffortPipeline.poll`): disabled,
+or no estimate for ``state_timeout``, and one ``~/collision: false`` then. Times: header stamps
+in seconds, the arrival time (monotonic) when a message is not stamped.
 """
 
 from __future__ import annotations
 
 import math
-from typing import Any, NamedTuple, Sequence
 
 import numpy as np
 
 from .inputs import stamp_ok
 from .payload_window import PayloadWindow
 from .report import clip
-from .. import _kernels
-from .. import inertia as _inertia
+from ..external_torque import DEFAULT_THRESHOLD
+from ..external_torque import effort_thresholds
+from ..external_torque import EffortEstimate
+from ..external_torque import ExternalTorqueMonitor
+from ..external_torque import NOTE_CHARS
+from ..external_torque import THRESHOLD_FRACTION
+from ..identification.payload import payload_parameters
 from ..identification.payload import PayloadError
 from ..identification.payload import PayloadEstimate
-from ..model import ModelError
 from ..model import RobotModel
 from ..observer import MomentumObserver
-from ..observer import NO_OUTPUTS
+from ..observer import wrench_from_jacobian
 
 __all__ = [
     'EffortEstimate',
@@ -42,65 +48,27 @@ __all__ = [
     'THRESHOLD_FRACTION',
 ]
 
-#: threshold of a joint without a known effort limit [N·m | N]
-DEFAULT_THRESHOLD = 2.0
-#: threshold of a joint with a known effort limit, as a fraction of it
-THRESHOLD_FRACTION = 0.1
-_NOTE_CHARS = 200
-#: where the feedforward torques are in ``outputs`` (``observer.NO_OUTPUTS``)
+#: where the feedforward torques are in ``outputs`` (the node's, ``InverseDynamicsLogic``)
 _FEEDFORWARD_TAU = 4
+_DISABLED_REASON = 'disabled (external_torque.enabled is false)'
+#: the state while ``external_torque.enabled`` is false
+DISABLED = f'idle: {_DISABLED_REASON}'
+#: the note while samples arrive without velocity (they never feed the observer)
+WITHOUT_VELOCITY = (
+    'joint_states without velocity: the observer needs the measured joint velocity '
+    '(samples merged from a message without velocity are not used)'
+)
 
 
-class EffortEstimate(NamedTuple):
+class EffortPipeline(ExternalTorqueMonitor):
     """
-    What is published for one joint state with effort (all finite).
+    Observer, tip wrench, collision flag and payload window of one node (no ROS).
 
-    A NamedTuple: built per message, 0.4 us against 1.5 us for a frozen dataclass.
+    The rules of every sample are :class:`~newton_euler_ros.external_torque.
+    ExternalTorqueMonitor`'s (the offline CLI runs the same); this adds the node's time base
+    (stamps, else arrival times), its compiled per-message step, the payload window and the
+    idle state: :meth:`poll`.
     """
-
-    residual: np.ndarray  #: r, model joint order [N·m | N]
-    wrench: np.ndarray  #: [f; n] the end effector exerts, tool frame (6,)
-    collision: bool
-    time: float  #: the sample's time [s] (stamp, or arrival time when unstamped)
-
-
-def effort_thresholds(model: RobotModel, values: Sequence[float]) -> np.ndarray:
-    """
-    Return the collision thresholds per joint.
-
-    ``values`` (one per joint, each > 0) or, when empty, 10 % of the effort limit (2.0 where
-    the limit is unknown).
-    """
-    if len(values) == 0:
-        limits = model.effort_limits
-        return np.where(np.isfinite(limits), THRESHOLD_FRACTION * limits, DEFAULT_THRESHOLD)
-    a = np.asarray(values, dtype=float).reshape(-1)
-    if a.size != model.dof:
-        raise ModelError(
-            'external_torque.threshold',
-            f'expected {model.dof} values (one per joint, model order) or none, got {a.size}',
-        )
-    if not (np.isfinite(a).all() and (a > 0.0).all()):
-        raise ModelError('external_torque.threshold', 'every threshold must be finite and > 0')
-    return a
-
-
-def payload_parameters(estimate: PayloadEstimate) -> dict[str, Any]:
-    """
-    Return the ``payload.*`` parameters of an estimate.
-
-    Inertia entries ``[Ixx, Iyy, Izz, Ixy, Ixz, Iyz]``; a point mass when the inertia was not
-    estimated.
-    """
-    return {
-        'payload.mass': float(estimate.mass),
-        'payload.com': [float(x) for x in estimate.com],
-        'payload.inertia': [float(x) for x in _inertia.entries(estimate.inertia)],
-    }
-
-
-class EffortPipeline:
-    """Observer, tip wrench, collision flag and payload window of one node (no ROS)."""
 
     def __init__(self, model: RobotModel | None, settings):
         self.collisions = 0
@@ -109,6 +77,14 @@ class EffortPipeline:
         self.note = 'waiting for effort'
         self.max_ratio = 0.0
         self.terms: tuple | None = None
+        self.computed_terms = None
+        self.enabled = False
+        #: the observer has just stopped: publish ``~/collision: false`` once (:meth:`poll`)
+        self.clear_due = False
+        self._announced = False  # an estimate went out since the observer last stopped
+        self._estimated_at = -math.inf  # arrival time of the last estimate
+        self._velocity_missing = False  # a message without velocity since the last sample
+        self.without_velocity = 0  # samples not used for that
         self.configure(model, settings)
 
     # -- configuration
@@ -121,23 +97,24 @@ class EffortPipeline:
     def configure(self, model: RobotModel | None, settings) -> None:
         """Take new settings (same model: the observer keeps running unless its gain changed)."""
         old = getattr(self, 'settings', None)
+        was_enabled = self.enabled
         self.settings = settings
         self.enabled = settings.enabled
         if model is None:
             self.model, self.observer, self.thresholds = None, None, None
             return
-        self.thresholds = effort_thresholds(model, settings.threshold)
-        self._limits = 1.0 / self.thresholds  # the kernel's inverse thresholds
-        self._inverse_thresholds = self._limits.tolist()
-        damping = settings.damping
-        self._lam2 = damping * damping if damping > 0.0 else 0.0
-        self._checks = (self._lam2, self._limits, math.nan)  # the step's; the bound per call
         same = getattr(self, 'model', None) is model and old is not None
-        if not (same and old.gain == settings.gain and self.observer is not None):
+        if same and old.gain == settings.gain and self.observer is not None:
+            self.set_limits(settings.threshold, settings.damping, settings.state_timeout)
+        else:
             self.model = model
+            self.set_limits(settings.threshold, settings.damping, settings.state_timeout)
             self.observer = MomentumObserver(model, settings.gain)
             self.window = PayloadWindow(model)
             self._clear('model or gain changed' if old is not None else 'waiting for effort')
+        self._checks = (self._lam2, self._limits, math.nan)  # the step's; the bound per call
+        if was_enabled and not self.enabled:
+            self.stop(_DISABLED_REASON)
 
     def set_model(self, model: RobotModel) -> None:
         """Take a new model: the observer restarts (its momentum belongs to the old one)."""
@@ -145,16 +122,15 @@ class EffortPipeline:
         self.configure(model, self.settings)
         self.note = 'reset: model changed'
 
-    def _clear(self, note: str, keep_window: bool = False) -> None:
-        self.observer.reset()
-        self.collision = False
-        self.last: EffortEstimate | None = None
+    def _forget(self, keep_window: bool) -> None:
         if not keep_window:
             self.window.clear()
         self._stamped: bool | None = None
-        self.note = note
 
-    def reset(self, reason: str) -> None:
+    def _keep(self, t: float, q, qd, tau) -> None:
+        self.window.append(t, q, qd, tau, t - self.settings.window)
+
+    def reset(self, reason: str, keep_window: bool = False) -> None:
         """
         Re-zero the observer (service, gap, NaN effort).
 
@@ -163,27 +139,66 @@ class EffortPipeline:
         """
         if self.observer is None:
             return
-        self._clear(clip(f'reset: {reason}', _NOTE_CHARS), keep_window=reason == 'service')
-        self.resets += 1
+        super().reset(reason, keep_window or reason == 'service')
+
+    # -- idle
+    def stop(self, reason: str) -> None:
+        """
+        Stop the observer (``reason``): idle, no collision, until samples come again.
+
+        When an estimate went out since it last stopped, :attr:`clear_due` asks for one
+        ``~/collision: false`` (subscribers would otherwise keep the last flag).
+        """
+        if self.observer is None:
+            return
+        self._clear(clip(f'idle: {reason}', NOTE_CHARS))
+        self.clear_due = self.clear_due or self._announced
+        self._announced = False
+
+    def poll(self, now: float) -> bool:
+        """
+        Stop the observer when no estimate went out for ``state_timeout``; True: clear due.
+
+        ``now``: the arrival clock (monotonic [s]). Called per message without an estimate
+        and by the node's timer (all input stopped). True once per stop after an estimate
+        went out: publish ``~/collision: false``.
+        """
+        if self._announced and now - self._estimated_at > self.settings.state_timeout:
+            self.stop(self._idle_reason())
+        due, self.clear_due = self.clear_due, False
+        return due
+
+    def _idle_reason(self) -> str:
+        timeout = f'state_timeout ({self.settings.state_timeout:g} s)'
+        if self._velocity_missing or self.note == WITHOUT_VELOCITY:
+            return WITHOUT_VELOCITY
+        if self.note.startswith('reset: '):
+            return f'no estimate for more than {timeout}; last {self.note}'
+        return f'no joint state with effort for every model joint for more than {timeout}'
+
+    def velocity_missing(self) -> None:
+        """Note a merged message without velocity: the next sample does not feed the observer."""
+        self._velocity_missing = True
 
     # -- per message
     def update(
         self, tau, q, qd, stamp: float, now: float, bound: float = math.inf,
-        outputs: tuple = NO_OUTPUTS,
+        outputs: tuple | None = None,
     ) -> EffortEstimate | None:
         """
         One accepted joint state (``tau``, ``q``, ``qd``: the merged state, model order).
 
         ``tau``: the measured effort of every model joint (``None``: not every joint has a new
         one, nothing happens). Returns the estimate to publish, or ``None`` (disabled, no
-        effort, first sample, reset). ``bound``: the node's plausibility bound [N·m | N]
+        effort, first sample, reset, a message without velocity merged since the last
+        sample: :meth:`velocity_missing`). ``bound``: the node's plausibility bound [N·m | N]
         (``output_limit``); an effort, an external torque or a wrench component above it
         resets the observer, nothing is published. :attr:`terms` is ``(M(q), G(q), τ,
         checked)`` when the compiled step computed them with the observer (else ``None``):
         the node's mass matrix and gravity outputs, which it then does not compute again,
-        and with ``outputs`` (``observer.NO_OUTPUTS``'s fields) its rigid-body feedforward
-        torques ``τ`` and ``checked``, ``_kernels.output_checks``' ``(outcome, peak)`` of
-        them (each ``None`` when not computed).
+        and with ``outputs`` (the node's feedforward arguments, ``None``: none) its
+        rigid-body feedforward torques ``τ`` and ``checked``, ``_kernels.output_checks``'
+        ``(outcome, peak)`` of them (each ``None`` when not computed).
 
         A sample that continues the observer's run is one compiled call, its checks included
         (the node's per message: the Python around it costs more than the kernel when its
@@ -193,15 +208,26 @@ class EffortPipeline:
         self.terms = None
         if tau is None or not self.enabled or self.observer is None:
             return None
+        if self._velocity_missing:  # q̇ = 0 was merged for some joint: r would be invented
+            self._velocity_missing = False
+            self.without_velocity += 1
+            if not self._announced:
+                self.note = WITHOUT_VELOCITY
+            return None
         stamped = stamp_ok(stamp)
         t = stamp if stamped else now
         last = self.observer.last_time
-        if last is not None and stamped == self._stamped and self._lam2 > 0.0:
-            if 0.0 < t - last <= self.settings.state_timeout:  # the common case: one call
-                return self._step(t, t - last, q, qd, tau, bound, outputs)
-        return self._checked_step(t, stamped, q, qd, tau, bound)
+        if last is not None and stamped == self._stamped and 0.0 < t - last <= (
+            self.settings.state_timeout
+        ):  # the common case: one call
+            estimate = self._step(t, t - last, q, qd, tau, bound, outputs)
+        else:
+            estimate = self._checked_step(t, stamped, q, qd, tau, bound)
+        if estimate is not None:
+            self._announced, self._estimated_at = True, now
+        return estimate
 
-    def _step(self, t, h, q, qd, tau, bound: float, outputs: tuple):
+    def _step(self, t, h, q, qd, tau, bound: float, outputs):
         """Take a sample that continues the observer's run: one compiled call (with the JIT)."""
         n = tau.shape[0]
         m, g, r, wrench = np.empty((n, n)), np.empty(n), np.empty(n), np.empty(6)
@@ -222,75 +248,27 @@ class EffortPipeline:
             return None
         else:
             return self._checked_step(t, self._stamped, q, qd, tau, bound)
-        tau_ff = outputs[_FEEDFORWARD_TAU] if outputs[0] else None
+        if self._lam2 == 0.0:
+            # the kernel's wrench is the damped one only: the pseudo-inverse of the step's
+            # Jacobian here (numpy's SVD, as external_wrench; doc/effort.md has its cost)
+            wrench = wrench_from_jacobian(self.observer.jacobian, r, 0.0)
+            wrench_peak = float(np.abs(wrench).max())  # NaN stays NaN
+            if not wrench_peak <= peak:
+                peak = wrench_peak
+        tau_ff = outputs[_FEEDFORWARD_TAU] if outputs is not None and outputs[0] else None
         self.terms = (m, g, tau_ff, (outcome, out_peak) if outcome >= 0 else None)
         return self._estimate(r, wrench, t, bound, peak, top)
 
     def _checked_step(self, t, stamped: bool, q, qd, tau, bound: float):
-        """
-        Any other sample: the checks, the reset rules, the general update.
-
-        The checks are the compiled step's kernels run on Python floats (no numpy warning).
-        """
-        values = tau.tolist()
-        peak = _kernels.peak_of(values)
-        if not peak <= bound:  # NaN too
-            self._refuse(values, peak, bound)
-            return None
-        if not self._continues(t, stamped):
-            return None
-        obs, n = self.observer, tau.shape[0]
-        terms = (np.empty((n, n)), np.empty(n))
-        try:
-            r, wrench, done = obs.update_with_terms(t, q, qd, tau, self.settings.damping, terms)
-        finally:  # the sample is kept whatever the observer made of it
-            self.window.append(t, q, qd, tau, t - self.settings.window)
-        self.terms = (*terms, None, None) if done else None
-        if obs.samples < 2:
-            return None
-        peaks = _kernels.estimate_peaks(r.tolist(), wrench.tolist(), self._inverse_thresholds)
-        return self._estimate(r, wrench, t, bound, *peaks)
-
-    def _continues(self, t: float, stamped: bool) -> bool:
-        """Reset the observer on a gap or a new time base; False for the same instant again."""
-        obs = self.observer
-        if obs.started:
-            gap = t - obs.last_time
-            if stamped != self._stamped:
-                self.reset('time base changed (stamped / unstamped)')
-            elif gap > self.settings.state_timeout:
-                self.reset(f'gap of {gap:.3g} s > state_timeout')
-            elif gap < 0.0:  # a restarted source (the merger accepts it once stale)
-                self.reset(f'time went back by {-gap:.3g} s')
-            elif gap == 0.0:
-                return False  # nothing to integrate
-        self._stamped = stamped
-        return True
-
-    def _refuse(self, values: list, peak: float, bound: float) -> None:
-        """Reset for a non-finite or implausible effort (the note names it)."""
-        bad = next((k for k, x in enumerate(values) if not math.isfinite(x)), None)
-        if bad is not None:
-            self.reset(f'non-finite effort of {self.model.joint_names[bad]!r}')
-        else:
-            self.reset(f'measured effort {peak:.6g} above the bound {bound:.6g}')
-
-    def _estimate(self, r, wrench, t, bound: float, peak: float, top: float):
-        """Check the bound, update the collision flag (hysteresis); the estimate or ``None``."""
-        # the wrench of a finite r can still overflow (near a singularity): both are checked
-        if not peak <= bound:
-            self.reset(f'external torque or wrench {peak:.6g} above the bound {bound:.6g}')
-            return None
-        if self.collision:
-            self.collision = top >= 0.5
-        elif top > 1.0:
-            self.collision = True
-            self.collisions += 1
-            self.last_collision = t
-        self.max_ratio = top
-        self.note = 'running'
-        self.last = EffortEstimate(r, wrench, self.collision, t)
-        return self.last
+        """Any other sample: the monitor's checks, reset rules and general update."""
+        if self.observer.started and stamped != self._stamped:
+            self.reset('time base changed (stamped / unstamped)')
+        estimate = self.sample(t, q, qd, tau, bound)
+        if self.observer.started:
+            self._stamped = stamped
+        terms = self.computed_terms
+        self.terms = None if terms is None else (*terms, None, None)
+        return estimate
 
     # -- payload
     def estimate_payload(self) -> PayloadEstimate:
@@ -317,6 +295,7 @@ class EffortPipeline:
             'max_ratio': f'{self.max_ratio:.4g}',
             'resets': str(self.resets),
             'window_samples': str(len(self.window)) if self.model is not None else '0',
+            'samples_without_velocity': str(self.without_velocity),
         }
         if self.model is not None and self.last is not None:
             values['gain'] = repr(self.settings.gain)
@@ -325,4 +304,4 @@ class EffortPipeline:
                 values[f'{name}.threshold'] = f'{th:.6g}'
         if self.model is not None and self.collision:
             return 'external_torque', 1, 'collision: external torque above the threshold', values
-        return 'external_torque', 0, self.note if self.enabled else 'disabled', values
+        return 'external_torque', 0, self.note if self.enabled else DISABLED, values

@@ -57,9 +57,9 @@ from .trajectory import trajectory_efforts
 from .. import _backend
 from .. import _kernels
 from .. import dynamics
+from ..external_torque import plausibility_bound
 from ..model import ModelError
 from ..model import RobotModel
-from ..observer import NO_OUTPUTS
 from ..parameters import check_urdf_source
 from ..parameters import description_from_file
 from ..parameters import model_from_node_parameters
@@ -103,25 +103,8 @@ class Proposal:
     description: str | None
 
 
-#: the plausibility bound when none is set: this many times the largest effort limit ...
-OUTPUT_LIMIT_PER_EFFORT = 1000.0
-#: ... or this [N·m | N] when the model knows no effort limit
-OUTPUT_LIMIT_UNKNOWN = 1e6
-
-
-def output_bound(model: RobotModel, output_limit: float) -> float:
-    """
-    Return the largest |torque| published.
-
-    Largest |torque| published: ``output_limit`` if set (> 0), else
-    :data:`OUTPUT_LIMIT_PER_EFFORT` x the largest known effort limit, or
-    :data:`OUTPUT_LIMIT_UNKNOWN` without limits.
-    """
-    if output_limit > 0.0:
-        return output_limit
-    limits = np.asarray(model.effort_limits, dtype=float)
-    known = limits[np.isfinite(limits) & (limits > 0.0)]
-    return OUTPUT_LIMIT_PER_EFFORT * float(known.max()) if known.size else OUTPUT_LIMIT_UNKNOWN
+#: the node's plausibility bound (``output_limit``), the offline tools' too
+output_bound = plausibility_bound
 
 
 def output_checks(tau, grav, mass, bound: float, limits, top, exceed) -> tuple[int, float]:
@@ -432,6 +415,8 @@ class InverseDynamicsLogic:
             self.merger.update, names, position, velocity, stamp, now, st.state_timeout,
             effort if eff.enabled else (),
         )
+        if not len(velocity) and eff.enabled:  # q̇ = 0 merged: no sample for the observer
+            eff.velocity_missing()
         m = self.merger
         if not m.complete or m.is_stale(now, st.state_timeout):
             return None
@@ -462,7 +447,7 @@ class InverseDynamicsLogic:
         if measured is not None:  # NaN/Inf effort is checked without numpy warnings
             self.effort_estimate = eff.update(
                 measured, q, qd, stamp, now, pm.bound,
-                self._outputs(pm, qf, qdf, qddf, mass_due) if contact is None else NO_OUTPUTS,
+                self._outputs(pm, qf, qdf, qddf, mass_due) if contact is None else None,
             )
         # the observer's step computed M(q), G(q), the rigid-body feedforward and its checks:
         # one compiled call fewer each (a call whose code is not in the cache costs ~10 us in
@@ -497,13 +482,13 @@ class InverseDynamicsLogic:
 
     def _outputs(self, pm: _PerModel, qf, qdf, qddf, mass_due: bool) -> tuple:
         """
-        Return the outputs the observer's step computes too (``observer.NO_OUTPUTS``).
+        Return the outputs the observer's step computes too (``None``: none).
 
         The feedforward torques when the inputs are float arrays, and their checks unless
         friction is added after the step.
         """
         if not type(qf) is type(qdf) is type(qddf) is np.ndarray:
-            return NO_OUTPUTS
+            return None
         return (
             dynamics._ID, qf, qdf, qddf, np.empty(qf.shape[0]), not pm.friction, mass_due,
             pm.inverse_limits, self.max_effort_ratio, self.exceed_counts,

@@ -26,6 +26,9 @@ def test_external_torque_replays_a_csv_like_the_node(tmp_path, capsys):
     argv = ['external-torque', '--config', 'panda', '--data', str(data), '--out', str(out)]
     assert cli.main(argv + ['--gain', '100']) == 0
     table = np.genfromtxt(out, delimiter=',', names=True)
+    # one row per estimate, as the node publishes them: every sample but the first
+    np.testing.assert_allclose(table['t'], t[1:], rtol=0.0, atol=1e-9)
+    t = table['t']
     r = np.column_stack([table[f'r_{j}'] for j in MODEL.joint_names])
     ext = -dynamics.jacobian(MODEL, q[-1]).T @ np.concatenate([STEP_FORCE, STEP_TORQUE])
     assert np.abs(r[-1] - ext).max() <= 0.01 * np.abs(ext).max()

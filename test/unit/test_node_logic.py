@@ -274,7 +274,9 @@ def test_effort_limit_exceedance(with_effort):
     for k in range(1, 60):
         lg.on_accelerations(rng.normal(0.0, 400.0, 7), now=0.0)
         q = rng.uniform(-2, 2, 7)
-        tau = lg.on_joint_state(model.joint_names, q, [], 1e-3 * k, 0.0, effort=effort).tau
+        # with velocity: a sample without it never feeds the observer (doc/effort.md)
+        qd = np.zeros(7)
+        tau = lg.on_joint_state(model.joint_names, q, qd, 1e-3 * k, 0.0, effort=effort).tau
         counts += np.abs(tau) > limits
         peak = np.maximum(peak, np.abs(tau) / limits)
     assert (lg.effort.terms is not None and lg.effort.terms[3] is not None) == with_effort

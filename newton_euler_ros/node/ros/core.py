@@ -627,8 +627,10 @@ class InverseDynamicsCore:
         except Rejected as exc:
             self._rejected(exc, now)
             return
+        effort = self.logic.effort_estimate
+        if effort is None:  # the observer may have stopped: ~/collision false once
+            self.effort_io.flush(now)
         if out is not None and self.active:
-            effort = self.logic.effort_estimate
             if effort is not None:  # first: ~/collision is the time-critical output
                 self.effort_io.publish(effort, msg.header.stamp, now)
             self._publish(out, msg.header.stamp)
@@ -814,6 +816,7 @@ class InverseDynamicsCore:
             release_free_memory()
         if not self.active or self.logic is None:
             return
+        self.effort_io.flush(time.monotonic())  # all input stopped: the observer is idle
         self._warn_about_input()
         arr = DiagnosticArray()
         arr.header.stamp = self.node.get_clock().now().to_msg()

@@ -34,8 +34,9 @@ from .serialized import placeholders
 from .serialized import SerializedTemplate
 from .serialized import STAMP_FIELD
 from .serialized import stamped
-from ..effort import payload_parameters
 from ..report import clip
+from ...identification.payload import NoPayload
+from ...identification.payload import payload_parameters
 from ...identification.payload import PayloadError
 
 __all__ = ['EffortIO', 'wrench_template']
@@ -133,6 +134,17 @@ class EffortIO:
             if self.audience[key]:
                 self.pubs[key].publish(msg)
 
+    def flush(self, now: float) -> None:
+        """
+        Publish ``~/collision: false`` once when the observer has just stopped.
+
+        ``now``: ``time.monotonic()``. Called per joint state without an estimate and by the
+        diagnostics timer (all input stopped): :meth:`~..effort.EffortPipeline.poll`.
+        """
+        logic = self.core.logic
+        if logic is not None and logic.effort.poll(now) and self.core.active:
+            self.pubs['collision'].publish(self._flags[False])
+
     def _on_reset(self, request, response):
         logic = self.core.logic
         if logic is None or logic.model is None:
@@ -148,6 +160,10 @@ class EffortIO:
             if logic is None:
                 raise PayloadError('node not configured')
             estimate = logic.effort.estimate_payload()
+        except NoPayload as exc:  # nothing to apply: the noise of a zero mass is no payload
+            response.success = False
+            response.message = clip(f'{exc.reason}; payload.* unchanged')
+            return response
         except PayloadError as exc:
             cond = exc.condition_number
             response.success = False
