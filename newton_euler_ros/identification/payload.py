@@ -32,6 +32,7 @@ from ..model import RobotModel
 __all__ = [
     'PayloadEstimate',
     'PayloadError',
+    'arm_model',
     'NoPayload',
     'identify_payload',
     'payload_parameters',
@@ -151,7 +152,8 @@ def tool_to_link(model: RobotModel) -> np.ndarray:
     return np.column_stack([_tool_to_link_vector(model, e) for e in np.eye(10)])
 
 
-def _arm(model: RobotModel) -> RobotModel:
+def arm_model(model: RobotModel) -> RobotModel:
+    """Return the arm without payload and contact wrench (its own dynamics, friction kept)."""
     return model.with_payload().with_contact()
 
 
@@ -164,7 +166,7 @@ def payload_rows(model: RobotModel, samples, arm=None, link_map=None):
     ``link_map``: that arm model and :func:`tool_to_link` when the caller keeps them (each
     costs about 1 ms to build).
     """
-    arm = _arm(model) if arm is None else arm
+    arm = arm_model(model) if arm is None else arm
     link_map = tool_to_link(model) if link_map is None else link_map
     q, qd, qdd = samples.q, samples.qd, samples.qdd
     y = regressor(arm, q, qd, qdd)[..., link_columns(model.dof, model.dof - 1)] @ link_map
@@ -285,7 +287,7 @@ def significance(mass: float, mass_std: float, condition_number: float) -> None:
         raise PayloadError(f'estimated mass {mass!r} ± {mass_std!r} kg', condition_number)
     if abs(mass) <= MASS_SIGNIFICANCE * mass_std or abs(mass) < MIN_MASS:
         raise NoPayload(
-            f'no payload detected: mass {mass:.3g} ± {mass_std:.2g} kg is not above '
+            f'no payload detected: mass {mass + 0.0:.3g} ± {mass_std:.2g} kg is not above '
             f'{MASS_SIGNIFICANCE:g} standard errors and {MIN_MASS:g} kg',
             condition_number,
         )

@@ -22,7 +22,7 @@ from .. import _backend
 from .. import _kernels
 from .. import dynamics
 from ..identification.normal import Samples
-from ..identification.payload import _arm
+from ..identification.payload import arm_model
 from ..identification.payload import distinct_directions
 from ..identification.payload import gravity_directions
 from ..identification.payload import orientation_subsample
@@ -58,7 +58,7 @@ class PayloadWindow:
 
     def __init__(self, model: RobotModel, capacity: int = _START_CAPACITY):
         self.model = model
-        self._arm = _arm(model)
+        self._arm = arm_model(model)
         self._map = np.ascontiguousarray(tool_to_link(model))
         self._gravity = model.gravity / max(float(np.linalg.norm(model.gravity)), 1e-300)
         #: the arm has friction (taken out of the targets after the compiled call)

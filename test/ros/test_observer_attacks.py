@@ -21,6 +21,7 @@ from helpers.ros import joint_state
 from helpers.ros import NodeProcess
 from helpers.ros import Probe
 from helpers.ros import unique_name
+from newton_euler_ros import dynamics
 from newton_euler_ros.external_torque import plausibility_bound
 import numpy as np
 import pytest
@@ -280,5 +281,33 @@ def test_collision_is_cleared_once_when_the_observer_stops():
         assert None not in figures.values(), figures
         print('collision cleared after ' + ', '.join(f'{k} {v:.3f} s' for k, v in figures.items()))
         assert node.got['collision'][-1][1].data is False
+    finally:
+        node.close()
+
+
+def test_estimate_payload_without_a_payload_says_no_payload_detected():
+    from rcl_interfaces.srv import GetParameters
+    from std_srvs.srv import Trigger
+
+    node = Observed('payload_estimation.window:=5.0')
+    try:
+        poses = np.random.default_rng(4).uniform(-1.0, 1.0, (6, 7))
+        q = np.repeat(poses, 100, axis=0)
+        zero = np.zeros_like(q)
+        effort = dynamics.inverse_dynamics(MODEL.with_payload(), q, zero, zero)
+        node.play(_messages(np.arange(len(q)) / RATE, q, zero, effort))
+        node.probe.spin_for(0.3)
+        answer = node.probe.call(
+            Trigger, f'/{node.name}/estimate_payload', Trigger.Request(), timeout=20
+        )
+        # before: applied or refused as 'not positive', with the sign of the round-off
+        assert not answer.success and answer.message.startswith('no payload detected')
+        assert answer.message.endswith('payload.* unchanged')
+        got = node.probe.call(
+            GetParameters, f'/{node.name}/get_parameters',
+            GetParameters.Request(names=['payload.mass', 'payload.com']),
+        ).values
+        assert got[0].double_value == 0.0 and list(got[1].double_array_value) == [0.0] * 3
+        print(f'no payload: {answer.message}')
     finally:
         node.close()
