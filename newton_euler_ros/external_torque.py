@@ -119,13 +119,17 @@ class ExternalTorqueMonitor:
     ):
         self.model = model
         self.observer = MomentumObserver(model, gain)
+        self._start_counts()
+        self.set_limits(thresholds, damping, state_timeout)
+        self._clear('waiting for effort')
+
+    def _start_counts(self) -> None:
+        """Zero the collision and reset counts (a new monitor)."""
         self.collisions = 0
         self.last_collision: float | None = None
         self.resets = 0
         self.max_ratio = 0.0
         self.computed_terms = None
-        self.set_limits(thresholds, damping, state_timeout)
-        self._clear('waiting for effort')
 
     def set_limits(self, thresholds, damping: float, state_timeout: float) -> None:
         """

@@ -71,13 +71,9 @@ class EffortPipeline(ExternalTorqueMonitor):
     """
 
     def __init__(self, model: RobotModel | None, settings):
-        self.collisions = 0
-        self.last_collision: float | None = None
-        self.resets = 0
+        self._start_counts()
         self.note = 'waiting for effort'
-        self.max_ratio = 0.0
         self.terms: tuple | None = None
-        self.computed_terms = None
         self.enabled = False
         #: the observer has just stopped: publish ``~/collision: false`` once (:meth:`poll`)
         self.clear_due = False
@@ -170,7 +166,7 @@ class EffortPipeline(ExternalTorqueMonitor):
 
     def _idle_reason(self) -> str:
         timeout = f'state_timeout ({self.settings.state_timeout:g} s)'
-        if self._velocity_missing or self.note == WITHOUT_VELOCITY:
+        if self.note.endswith(WITHOUT_VELOCITY):
             return WITHOUT_VELOCITY
         if self.note.startswith('reset: '):
             return f'no estimate for more than {timeout}; last {self.note}'
@@ -211,8 +207,9 @@ class EffortPipeline(ExternalTorqueMonitor):
         if self._velocity_missing:  # q̇ = 0 was merged for some joint: r would be invented
             self._velocity_missing = False
             self.without_velocity += 1
-            if not self._announced:
-                self.note = WITHOUT_VELOCITY
+            # why it waits (idle or not); the next estimate says 'running' again
+            idle = self.note.startswith('idle: ')
+            self.note = f'idle: {WITHOUT_VELOCITY}' if idle else WITHOUT_VELOCITY
             return None
         stamped = stamp_ok(stamp)
         t = stamp if stamped else now

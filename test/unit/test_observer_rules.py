@@ -83,6 +83,17 @@ def test_one_message_without_velocity_drops_the_next_sample_only():
     assert logic.effort.without_velocity == 1
 
 
+def test_velocity_that_stops_makes_the_observer_idle_and_says_why():
+    logic = panda_logic()
+    t = np.arange(1.0, 2.2, 4e-3)
+    q, qd, effort = motion(t)
+    est, clears = feed(logic, t[:100], q[:100], qd[:100], effort[:100])
+    assert est[-1] is not None and clears == 0
+    est, clears = feed(logic, t[100:], q[100:], qd[100:], effort[100:], velocity=False)
+    assert all(e is None for e in est) and clears == 1
+    assert logic.effort.status()[2] == f'idle: {WITHOUT_VELOCITY}'
+
+
 # -- the idle state: one ~/collision false when the observer stops
 def _in_collision(logic, start=1.0, stop=1.4):
     t = np.arange(start, stop, 1e-3)
