@@ -32,7 +32,6 @@ from ..model import RobotModel
 __all__ = [
     'PayloadEstimate',
     'PayloadError',
-    'arm_model',
     'NoPayload',
     'identify_payload',
     'payload_parameters',
@@ -153,7 +152,7 @@ def tool_to_link(model: RobotModel) -> np.ndarray:
 
 
 def arm_model(model: RobotModel) -> RobotModel:
-    """Return the arm without payload and contact wrench (its own dynamics, friction kept)."""
+    """Return ``model`` without payload and contact (the arm the payload is measured on)."""
     return model.with_payload().with_contact()
 
 
