@@ -47,6 +47,8 @@ value, so the static level comes back equal to Coulomb).
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+import importlib.util
 import math
 from pathlib import Path
 import threading
@@ -73,11 +75,14 @@ __all__ = [
     'read_description_file',
     'parse_xacro_args',
     'model_from_description_file',
+    'expand_xacro',
+    'XacroLimits',
 ]
 
 MOVABLE = ('revolute', 'continuous', 'prismatic')
 _PARSE_LOCK = threading.Lock()
-_XACRO_LOCK = threading.Lock()  # xacro keeps its state in module globals
+#: bytes of the child's stderr kept for the error message
+_MESSAGE_BYTES = 2000
 _FILE_KEY = 'robot.description_file'
 
 
@@ -488,12 +493,18 @@ def parse_xacro_args(items) -> dict[str, str]:
     return args
 
 
-def read_description_file(path, xacro_args: Mapping[str, str] | None = None) -> str:
+def read_description_file(
+    path,
+    xacro_args: Mapping[str, str] | None = None,
+    *,
+    limits: XacroLimits | None = None,
+) -> str:
     """
     Read the URDF text of a ``.urdf`` file, or of an expanded ``.xacro`` file.
 
     A ``.xacro`` (``.urdf.xacro``) file is expanded by the ``xacro`` package with
-    ``xacro_args`` (``$(arg name)``). Errors are
+    ``xacro_args`` (``$(arg name)``, literal strings) in a child process
+    (:func:`expand_xacro`, bounded by ``limits``). Errors are
     ``ModelError("robot.description_file", ...)`` naming the file.
     """
     p = Path(path)
@@ -506,19 +517,87 @@ def read_description_file(path, xacro_args: Mapping[str, str] | None = None) -> 
             return p.read_text()
         except (OSError, UnicodeDecodeError) as exc:
             raise ModelError(_FILE_KEY, f'cannot read {str(p)!r}: {exc}') from None
-    try:
-        import xacro
-    except ImportError:
-        raise ModelError(_FILE_KEY, f'{p.name}: install the xacro package to expand it') from None
-    mappings = {str(k): str(v) for k, v in (xacro_args or {}).items()}
-    with _XACRO_LOCK:
-        try:
-            doc = xacro.process_file(str(p), mappings=mappings)
-        except Exception as exc:  # xacro raises its own, XML, Key and Name errors
+    return expand_xacro(p, xacro_args, limits or XacroLimits())
+
+
+@dataclass(frozen=True)
+class XacroLimits:
+    """What one xacro expansion may cost before it is refused (:func:`expand_xacro`)."""
+
+    #: [s] wall time of the child process; the 2-joint test arm takes 0.2-0.4 s (Python
+    #: start and the xacro import included) on the shared 2-core test machine
+    timeout: float = 30.0
+    #: [bytes] address space of the child: an interpreter with xacro uses about 40 MB
+    memory: int = 1 << 30
+    #: [bytes] the expanded URDF (and the child's messages); 64 MiB is about 500,000 links
+    output: int = 64 << 20
+    #: macro expansions: a real arm's xacro expands a few hundred; xacro's cost per expansion
+    #: grows with the document, 20,000 took 5.3 s on the shared 2-core test machine
+    macro_calls: int = 20_000
+
+
+def expand_xacro(path, xacro_args: Mapping[str, str] | None, limits: XacroLimits) -> str:
+    """
+    Expand a xacro file in a child process (``newton_euler_ros/xacro_child.py``).
+
+    A xacro file is code, run with the rights of this process: only a file the operator
+    chose may be given (the node takes it from its command line or params file only). The
+    child keeps a runaway file from taking the caller with it: it is killed after
+    ``limits.timeout``, its memory and output are bounded, and it refuses includes from
+    outside the file's folder (and the ROS packages' share folders), recursive includes and
+    more than ``limits.macro_calls`` macro expansions. ``xacro_args`` values are handed to
+    xacro as literal strings. Raises ``ModelError("robot.description_file", ...)``.
+    """
+    import subprocess
+    import sys
+    import tempfile
+
+    p = Path(path)
+    where = str(p)
+    if importlib.util.find_spec('xacro') is None:  # the child needs it: say so in one line
+        raise ModelError(_FILE_KEY, f'{p.name}: install the xacro package to expand it')
+    items = [f'{k}:={v}' for k, v in (xacro_args or {}).items()]
+    with tempfile.TemporaryDirectory(prefix='xacro-') as tmp:
+        out, err = Path(tmp) / 'urdf', Path(tmp) / 'stderr'
+        command = [sys.executable, str(Path(__file__).with_name('xacro_child.py')),
+                   str(p.resolve()), str(out), str(limits.macro_calls), str(limits.output),
+                   str(limits.memory), str(math.ceil(limits.timeout) + 1), *items]
+        with open(err, 'wb') as stderr:
+            try:
+                done = subprocess.run(
+                    command, stdin=subprocess.DEVNULL, stdout=stderr, stderr=stderr,
+                    timeout=limits.timeout, start_new_session=True, check=False,
+                )
+            except subprocess.TimeoutExpired:
+                raise ModelError(
+                    _FILE_KEY,
+                    f'{where!r}: xacro expansion took longer than {limits.timeout:g} s: refused '
+                    '(a macro that expands without bound?)',
+                ) from None
+        if done.returncode != 0:
+            raise ModelError(_FILE_KEY, f'{where!r}: {_child_failure(err, done.returncode)}')
+        if out.stat().st_size > limits.output:  # the child checks it: a second guard
             raise ModelError(
-                _FILE_KEY, f'{str(p)!r}: xacro failed: {type(exc).__name__}: {exc}'
-            ) from None
-    return doc.toprettyxml(indent='  ')
+                _FILE_KEY, f'{where!r}: the expanded URDF exceeds {limits.output} bytes: refused'
+            )
+        return out.read_text(encoding='utf-8')
+
+
+def _child_failure(err: Path, returncode: int) -> str:
+    """Say why the child failed: its last message (bounded), or what killed it."""
+    import signal
+
+    with open(err, 'rb') as f:
+        f.seek(max(0, err.stat().st_size - _MESSAGE_BYTES))
+        lines = f.read().decode('utf-8', 'replace').strip().splitlines()
+    if returncode < 0:
+        name = signal.Signals(-returncode).name
+        why = {'SIGXCPU': 'CPU time limit', 'SIGXFSZ': 'output size limit',
+               'SIGKILL': 'killed'}.get(name, name)
+        return f'xacro expansion stopped ({why}): refused'
+    if lines and 'MemoryError' in lines[-1]:
+        return 'xacro expansion ran out of its memory limit: refused'
+    return lines[-1] if lines else f'xacro exited with code {returncode}'
 
 
 def model_from_description_file(

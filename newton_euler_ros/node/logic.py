@@ -510,12 +510,16 @@ class InverseDynamicsLogic:
         )
 
     # -- parameters
-    def propose(self, changes: Mapping[str, Any], *, structure_writable: bool = False) -> Proposal:
+    def propose(
+        self, changes: Mapping[str, Any], *, structure_writable: bool = False,
+        lifecycle: bool = False,
+    ) -> Proposal:
         """
         Validate a set of parameter changes; the new model is built before anything changes.
 
         Raises :class:`ModelError` naming the parameter. ``structure_writable``: allow
-        ``robot.*`` (an unconfigured lifecycle node).
+        ``robot.*`` (an unconfigured lifecycle node). ``lifecycle``: a refused ``robot.*``
+        says how to change it on the lifecycle node (cleanup, set, configure).
         """
         for name, value in changes.items():
             section = name.split('.', 1)[0]
@@ -529,8 +533,12 @@ class InverseDynamicsLogic:
                     raise ModelError(
                         name,
                         'read-only at runtime: the robot structure is fixed while the node '
-                        'runs (restart it with another params file); friction.*, payload.*, '
-                        'contact.*, armature are writable',
+                        + (
+                            'is configured (cleanup, set it, configure again); '
+                            if lifecycle
+                            else 'runs (restart it with another params file); '
+                        )
+                        + 'friction.*, payload.*, contact.*, armature are writable',
                     )
             elif section in WRITABLE_SECTIONS:
                 if '.' not in name and name not in WRITABLE_VALUES:

@@ -37,6 +37,9 @@ __all__ = [
     'MODEL_PARAMETERS',
     'MODEL_DEFAULTS',
     'WRITABLE_VALUES',
+    'STARTUP_ONLY',
+    'check_runtime_change',
+    'numeric_list_from_text',
     'settings_from_parameters',
     'parameter_spec',
     'check_parameter',
@@ -84,8 +87,9 @@ class Setting:
         if self.length is None:
             return self._item(value)
         if isinstance(value, (str, bytes, bool, int, float)) or not hasattr(value, '__len__'):
+            hint = _MIXED_LIST_HINT if isinstance(value, str) and self.kind is float else ''
             raise ModelError(
-                self.name, f'expected {self._expected()}, got {_given(value)}'
+                self.name, f'expected {self._expected()}, got {_given(value)}{hint}'
             )
         items = list(value)
         if self.length and len(items) != self.length:
@@ -147,6 +151,37 @@ def _kind_ok(kind: type, value) -> bool:
     if kind is int:
         return isinstance(value, int) and not isinstance(value, bool)
     return isinstance(value, kind)
+
+
+#: said when a string arrives for a numeric array (and is not a list of numbers)
+_MIXED_LIST_HINT = (
+    '; write every number as a double, e.g. [0.0, 0.0, 0.1] (ros2 param set makes a list '
+    'that mixes integers and doubles a string)'
+)
+#: characters of a string read as a numeric list at most (a per-joint list is far shorter)
+_NUMERIC_TEXT_CHARS = 100_000
+
+
+def numeric_list_from_text(text) -> tuple[float, ...] | None:
+    """
+    Read ``'[0, 0, 0.1]'`` as ``(0.0, 0.0, 0.1)``; ``None`` unless it is a list of numbers.
+
+    What ``ros2 param set`` sends for a list mixing integers and doubles. JSON, so the cost
+    is linear; longer than 100,000 characters: ``None``. Range and length are checked later.
+    """
+    import json
+
+    if not isinstance(text, str) or len(text) > _NUMERIC_TEXT_CHARS:
+        return None
+    if not text.strip().startswith('['):
+        return None
+    try:
+        items = json.loads(text)
+    except ValueError:
+        return None
+    if not isinstance(items, list) or not all(_kind_ok(float, v) for v in items):
+        return None
+    return tuple(float(v) for v in items)
 
 
 def type_of(value) -> str:
@@ -353,14 +388,16 @@ SETTINGS: tuple[Setting, ...] = (
         str,
         False,
         'URDF source: a .urdf or .xacro file read at startup, instead of the '
-        'robot_description parameter or topic',
+        'robot_description parameter or topic; command line or params file only (a xacro '
+        'file is code): read-only on both nodes',
     ),
     Setting(
         'robot.xacro_args',
         (),
         str,
         False,
-        'xacro arguments of robot.description_file, each name:=value',
+        'xacro arguments of robot.description_file, each name:=value (the value a literal '
+        'string); command line or params file only',
         length=0,
     ),
 )
@@ -610,6 +647,11 @@ WRITABLE_SETTINGS = frozenset(s.name for s in SETTINGS if s.writable)
 READONLY_SETTINGS = frozenset(
     s.name for s in SETTINGS if not s.writable and not s.name.startswith('robot.')
 )
+#: parameters only the operator sets, on the command line or in a params file: read-only on
+#: both nodes from startup (the lifecycle node too), because a ``.xacro`` description file is
+#: code (xacro's ``${...}`` is Python, not a sandbox) and without SROS2 every DDS peer may call
+#: ``set_parameters``
+STARTUP_ONLY = frozenset({'robot.description_file', 'robot.xacro_args'})
 #: parameters rclpy itself declares
 ROS_PARAMETERS = frozenset({'use_sim_time', 'start_type_description_service'})
 #: model sections a running node accepts changes of
@@ -636,6 +678,22 @@ def parameter_spec(name: str) -> Setting | None:
     if len(parts) == 3 and parts[0] == 'robot' and parts[1] not in ('tool', 'locked_joints'):
         return _MODEL_BY_NAME.get(_JOINT_KEY_PREFIX + parts[2])
     return None
+
+
+def check_runtime_change(name: str) -> None:
+    """
+    Refuse a runtime change (``set_parameters``) of a :data:`STARTUP_ONLY` parameter.
+
+    Raises :class:`ModelError` naming ``name`` and why; anything else passes (the other
+    checks judge it).
+    """
+    if name in STARTUP_ONLY:
+        raise ModelError(
+            name,
+            'set only at startup (command line or params file): a description file may be '
+            'xacro, which is code; a running node (lifecycle: in any state) never reads a '
+            'file a peer named. Give the URDF text in robot_description instead',
+        )
 
 
 def check_parameter(name: str, value) -> Any:
@@ -780,7 +838,11 @@ def parameters_markdown() -> str:
         'these rows (`ros2 param describe` shows the description, `read_only` and the range). '
         '"read-only" parameters are fixed while the node runs: rclpy refuses a set before the '
         'node sees it. Ranges are inclusive and checked for every item of an array; numbers '
-        'take integer or double values (arrays of them), nothing else.',
+        'take integer or double values (arrays of them), nothing else. An empty array '
+        '(`armature`, `external_torque.threshold`, ...) is declared with its type (`double[]`), '
+        'so `ros2 param get` and `describe` answer for it too. A list that mixes integers and '
+        'doubles (`ros2 param set /node payload.com "[0, 0, 0.1]"`, which ros2cli sends as a '
+        'string) is read as the list of doubles it means.',
         '',
         '## Node settings',
         '',
@@ -792,7 +854,10 @@ def parameters_markdown() -> str:
         'comes from the URDF (`robot.joints` is then set by the node, read-only, in model '
         'order), and explicit `friction.*`/`payload.*`/`contact.*` override its values. On '
         'the lifecycle node `robot.*` is not read-only (it may change while unconfigured; a '
-        'configured node refuses other values).',
+        'configured node refuses other values: cleanup, set, configure), except '
+        '`robot.description_file` and `robot.xacro_args`: only the command line or a params '
+        'file sets them, on both nodes (a xacro file is code; see the trust model in '
+        '[failure_behaviour.md](failure_behaviour.md)).',
         '',
         *_table(MODEL_PARAMETERS),
         '',

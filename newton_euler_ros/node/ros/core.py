@@ -55,12 +55,16 @@ from ..report import clip
 from ..report import clip_items
 from ..report import ITEM_CHARS
 from ..settings import check_parameter
+from ..settings import check_runtime_change
 from ..settings import known_parameter
 from ..settings import MODEL_DEFAULTS
+from ..settings import MODEL_PARAMETERS
+from ..settings import numeric_list_from_text
 from ..settings import parameter_spec
 from ..settings import ROS_PARAMETERS
 from ..settings import Setting
 from ..settings import SETTINGS_DEFAULTS
+from ..settings import STARTUP_ONLY
 from ..stack import CommandGate
 from ..stack import input_warnings
 from ... import dynamics
@@ -135,6 +139,39 @@ def _unchanged(value, current) -> bool:
     return type(value) is type(current) and value == current
 
 
+#: the parameter type of an empty list, by the row's item type
+_ARRAY_TYPES = {
+    float: Parameter.Type.DOUBLE_ARRAY,
+    int: Parameter.Type.INTEGER_ARRAY,
+    str: Parameter.Type.STRING_ARRAY,
+    bool: Parameter.Type.BOOL_ARRAY,
+}
+
+
+def _as_declared_types(params: list[Parameter]) -> list[Parameter]:
+    """
+    Give a numeric-array value the double-array type its row declares (pre-set callback).
+
+    ``ros2 param set /n payload.com "[0, 0, 0.1]"`` arrives as a string (ros2cli makes a
+    list mixing integers and doubles a string) and ``"[1, 2]"`` as an integer array: both
+    become the double array they mean. Anything else is left for the checks to judge.
+    """
+    out = []
+    for p in params:
+        spec = parameter_spec(p.name) if p.name not in ROS_PARAMETERS else None
+        if spec is not None and spec.kind is float and spec.length is not None:
+            if p.type_ == Parameter.Type.INTEGER_ARRAY:
+                values = [float(v) for v in p.value]
+            elif p.type_ == Parameter.Type.STRING:
+                values = numeric_list_from_text(p.value)
+            else:
+                values = None
+            if values is not None:
+                p = Parameter(p.name, Parameter.Type.DOUBLE_ARRAY, list(values))
+        out.append(p)
+    return out
+
+
 def _stamp_s(stamp) -> float:
     return stamp.sec + 1e-9 * stamp.nanosec
 
@@ -205,6 +242,7 @@ class InverseDynamicsCore:
         self.stopping = False  # a signal came (set by the handler in spin.py)
         self.trim_pending = False  # a large message was freed: release memory on the timer
         self.flat = self._declare()
+        node.add_pre_set_parameters_callback(_as_declared_types)
         node.add_on_set_parameters_callback(self._abortable(self._on_set_parameters))
         node.add_post_set_parameters_callback(self.locked(self._post_set_parameters))
 
@@ -262,6 +300,13 @@ class InverseDynamicsCore:
         for name, value in flat.items():
             if not node.has_parameter(name) and known_parameter(name, joints):
                 self._declare_one(name, value)
+        # per-joint lists not given (armature, ...): declared empty, so that list, get and
+        # describe answer for them, but kept out of the model's parameters ("not given")
+        self._empty_rows = set()
+        for row in MODEL_PARAMETERS:
+            if row.writable and row.length == 0 and not node.has_parameter(row.name):
+                self._declare_one(row.name, [])
+                self._empty_rows.add(row.name)
         return flat
 
     def _declare_one(self, name: str, value) -> None:
@@ -273,19 +318,17 @@ class InverseDynamicsCore:
             ranged = True
         except ModelError:
             ranged = False  # configure reports it (the lifecycle node may be fixed first)
-        read_only = not spec.writable and self.structure_read_only
+        read_only = name in STARTUP_ONLY or (not spec.writable and self.structure_read_only)
         d = descriptor(spec, name, read_only=read_only, ranged=ranged)
         if isinstance(value, (list, tuple)) and not value:
-            if spec.kind is not str:
-                return  # rclpy cannot type an empty numeric list; the model builder sees it
-            # typed, then set (an uninitialised parameter makes get_parameters, i.e. ros2 param
-            # dump, fail for the whole request), then made read-only
-            self.node.declare_parameter(
-                name, Parameter.Type.STRING_ARRAY, _copy(d, read_only=False)
-            )
-            self.node.set_parameters([Parameter(name, Parameter.Type.STRING_ARRAY, [])])
-            d.type = Parameter.Type.STRING_ARRAY.value
-            self.node.set_descriptor(name, d)
+            # an empty list has no type of its own: declared with the row's array type, then
+            # set (an uninitialised parameter makes get_parameters, i.e. ros2 param dump, fail
+            # for the whole request, and ros2 param get says "not set"), then made read-only
+            kind = _ARRAY_TYPES[spec.kind]
+            typed = _copy(d, read_only=False, dynamic_typing=False)
+            self.node.declare_parameter(name, kind, typed)
+            self.node.set_parameters([Parameter(name, kind, [])])
+            self.node.set_descriptor(name, _copy(typed, read_only=read_only, type=kind.value))
             return
         self.node.declare_parameter(name, value, d)
 
@@ -320,12 +363,13 @@ class InverseDynamicsCore:
         changes = {
             k: v
             for k, v in changes.items()
-            if k not in ROS_PARAMETERS and not (k in self.flat and _unchanged(v, self.flat[k]))
+            if k not in ROS_PARAMETERS and not self._repeats(k, v)
         }
         if not changes:  # nothing new (e.g. ros2 param load of a dump): nothing to rebuild
             return SetParametersResult(successful=True)
         try:
             for name, value in changes.items():
+                check_runtime_change(name)  # robot.description_file: never from a peer
                 if value is not None:
                     check_parameter(name, value)  # types and ranges, naming the given type
         except ModelError as exc:
@@ -335,13 +379,19 @@ class InverseDynamicsCore:
             self._pending = ('flat', changes)
             return SetParametersResult(successful=True)
         try:
-            proposal = self.logic.propose(changes)
+            proposal = self.logic.propose(changes, lifecycle=not self.structure_read_only)
         except ModelError as exc:
             reason = clip(str(exc))  # the value in it may be a 10^6-element array
             self._parameters_rejected(exc.key, reason)
             return SetParametersResult(successful=False, reason=reason)
         self._pending = ('proposal', proposal)
         return SetParametersResult(successful=True)
+
+    def _repeats(self, name: str, value) -> bool:
+        """Tell whether a set leaves ``name`` as it is (a dump loaded back, an empty row)."""
+        if name in self.flat:
+            return _unchanged(value, self.flat[name])
+        return name in self._empty_rows and isinstance(value, (list, tuple)) and not value
 
     def _post_set_parameters(self, params: list[Parameter]) -> None:
         pending, self._pending = self._pending, None
@@ -698,9 +748,12 @@ class InverseDynamicsCore:
         with self.lock:
             if self.logic is not logic:  # cleaned up meanwhile (lifecycle)
                 return
+            first = logic.model is None
             logic.use_description(msg.data, model)
             self._log_model('model built from robot_description')
             self.publish_joint_order()
+            if first and self.active:  # the plain node said it was waiting for it
+                self.log.info('ready')
 
     def _on_trajectory(self, msg: JointTrajectory) -> None:
         now = time.monotonic()

@@ -38,7 +38,13 @@ class InverseDynamicsNode(Node):
             self.core.close()
             raise ModelError('configuration', error)
         self.core.active = True
-        self.get_logger().info('ready')
+        if self.core.logic.model is None:  # robot.source urdf, the robot_description topic
+            self.get_logger().info(
+                'waiting for robot_description (topic): no model yet, nothing is published; '
+                "'ready' follows once a valid description is in"
+            )
+        else:
+            self.get_logger().info('ready')
 
     def destroy_node(self):
         self.core.close()  # the control-path thread and its auxiliary node first
