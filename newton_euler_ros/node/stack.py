@@ -6,8 +6,10 @@ The node inside a control stack, without ROS: command order, stale command, cons
 * :class:`CommandGate` -- ``stale_command``: after the last torque command, the state going
   stale gives one all-zero command (``zero``) or nothing (``hold``), then silence until fresh
   states return (doc/node.md, "ros2_control").
-* :func:`input_warnings` -- what the console says about the input, throttled by the caller:
-  ``waiting for joints [...]`` and ``stale joint_states``.
+* :func:`input_warnings` -- what is wrong with the input now: ``waiting for joints [...]``
+  and ``stale joint_states``; :class:`InputEdges` says each once when it starts and once
+  when it ends (a warning every few seconds for as long as the state stays stale was noise),
+  and counts how often each started (``/diagnostics``).
 """
 
 from __future__ import annotations
@@ -18,7 +20,7 @@ import numpy as np
 
 from ..model import ModelError
 
-__all__ = ['command_order', 'CommandGate', 'input_warnings', 'short_names']
+__all__ = ['command_order', 'CommandGate', 'input_warnings', 'InputEdges', 'short_names']
 
 
 def command_order(model_names: Sequence[str], command_joints: Sequence[str]) -> np.ndarray | None:
@@ -89,6 +91,36 @@ def input_warnings(logic, now: float) -> list[tuple[str, str]]:
             )
         ]
     return []
+
+
+class InputEdges:
+    """
+    Turn the :func:`input_warnings` of each tick into log lines at their start and end only.
+
+    :meth:`update` returns ``[(level, text)]``: ``warning`` with the text when a key starts,
+    ``info`` when it ends. :attr:`started` counts the starts per key.
+    """
+
+    #: what the log says when a warning's condition ends
+    ENDED = {
+        'stale_joint_states': 'joint_states fresh again: publishing torques',
+        'waiting_for_joints': 'every model joint received on joint_states: publishing torques',
+    }
+
+    def __init__(self):
+        self.active: set[str] = set()
+        self.started: dict[str, int] = dict.fromkeys(self.ENDED, 0)
+
+    def update(self, warnings: list[tuple[str, str]]) -> list[tuple[str, str]]:
+        """Return the log lines due for this tick's warnings (``[(key, text)]``)."""
+        now = {key for key, _ in warnings}
+        lines = [('info', self.ENDED[key]) for key in sorted(self.active - now)]
+        for key, text in warnings:
+            if key not in self.active:
+                self.started[key] = self.started.get(key, 0) + 1
+                lines.append(('warning', text + ' (said once; /diagnostics counts it)'))
+        self.active = now
+        return lines
 
 
 def short_names(names: Sequence[str], limit: int = 8) -> str:

@@ -67,6 +67,7 @@ from ..settings import SETTINGS_DEFAULTS
 from ..settings import STARTUP_ONLY
 from ..stack import CommandGate
 from ..stack import input_warnings
+from ..stack import InputEdges
 from ... import dynamics
 from ...model import ModelError
 from ...parameters import default_robot_parameters
@@ -78,7 +79,7 @@ _STALE_CHECK_PERIOD = 0.02
 #: JointStates taken after the one the executor handed over: bounded, so that the stale check
 #: on the same executor runs at least every 8 messages
 _QUEUED_PER_WAKEUP = 8
-#: seconds between two console warnings of one kind about the input (waiting, stale)
+#: seconds between two console warnings of one kind (a trajectory while there is no model)
 _INPUT_WARNING_PERIOD = 5.0
 _INT64 = 2**63 - 1
 #: model warnings / notes logged at most (the rest: in /diagnostics, also bounded)
@@ -235,6 +236,7 @@ class InverseDynamicsCore:
         self.callback_error: Exception | None = None
         self.gate = CommandGate()
         self.warn_limiter = RateLimiter(_INPUT_WARNING_PERIOD)
+        self.input_edges, self._edges_of = InputEdges(), None
         #: robot.* and fixed settings are read-only parameters (the lifecycle node: False,
         #: they may change while it is unconfigured; the callback refuses them once configured)
         self.structure_read_only = structure_read_only
@@ -791,12 +793,14 @@ class InverseDynamicsCore:
             )
 
     def _warn_about_input(self) -> None:
-        now = time.monotonic()
-        for key, text in input_warnings(self.logic, now):
-            ok, suppressed = self.warn_limiter.allow(key, now)
-            if ok:
-                more = f' (+{suppressed} more)' if suppressed else ''
-                self.log.warning(text + more)
+        """Log a warning about the input once when it starts, once when it ends."""
+        if self._edges_of is not self.logic:  # another configuration: its own story
+            self._edges_of, self.input_edges = self.logic, InputEdges()
+        for level, text in self.input_edges.update(input_warnings(self.logic, time.monotonic())):
+            if level == 'warning':  # one call site per severity: rclpy requires it
+                self.log.warning(text)
+            else:
+                self.log.info(text)
 
     # ------------------------------------------------------------------ outputs
     def _output_templates(self, names, n_command: int) -> dict | None:
@@ -861,6 +865,17 @@ class InverseDynamicsCore:
                 _mass_matrix_msg(len(names), out.mass_matrix.reshape(-1).tolist())
             )
 
+    def _input_values(self) -> dict[str, str]:
+        """Where joint_states is subscribed (another node), how often it went stale."""
+        started = self.input_edges.started
+        values = {
+            'joint_states.stale_episodes': str(started['stale_joint_states']),
+            'joint_states.waiting_episodes': str(started['waiting_for_joints']),
+        }
+        if self.hot.subscriber_node:  # not on this node (ros2 node info shows it there)
+            values['joint_states.subscribed_on'] = self.hot.subscriber_node
+        return values
+
     def _publish_diagnostics(self) -> None:
         if self.trim_pending:  # here, not per message: about 20 ms after a 10^5-point message
             self.trim_pending = False
@@ -872,6 +887,8 @@ class InverseDynamicsCore:
         arr.header.stamp = self.node.get_clock().now().to_msg()
         hw = self.logic.model.name if self.logic.model is not None else 'unknown'
         for name, level, message, values in self.logic.diagnostics(time.monotonic()):
+            if name == 'input':
+                values = {**values, **self._input_values()}
             arr.status.append(
                 DiagnosticStatus(
                     level=_LEVELS[level],

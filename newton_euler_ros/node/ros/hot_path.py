@@ -5,14 +5,15 @@ rclpy's SingleThreadedExecutor rebuilds its wait set in Python over every entity
 wake-up. The node has about 25 waitables (parameter, lifecycle and effort services, timers,
 five subscriptions): spun together, each JointState cost the node 810 us of CPU against 405 us
 for a bare echo node, and its p99 latency was 4.1x the echo's (``make bench``). Here the
-subscription that carries the control loop and the 50 Hz stale check sit on a hidden auxiliary
+subscription that carries the control loop and the 50 Hz stale check sit on an auxiliary
 node whose entities a daemon thread waits on itself (:class:`HotPath`), whoever spins the
 node (``ros2 run``, a test's executor, a container). Even an executor of its own cost that
 thread about 580 us per message, 60 of them the callback. The EventsExecutor would be cheaper
 per message but keeps one event per received message and needs seconds to minutes to recover
 from a flood; a wait set takes only what the depth-limited queue holds.
 
-The auxiliary node ``_<node name>_joint_states`` lives in the node's namespace and context; it
+The auxiliary node ``<node name>_joint_states_subscriber`` (:data:`AUX_SUFFIX`; ``ros2 node
+info`` on it shows the subscription) lives in the node's namespace and context; it
 has no parameters, services or rosout, and ignores the global ``--ros-args`` (the topic name
 is resolved, remappings included, by the node itself). Callbacks on both threads are
 serialised by the core's lock, so no callback ever sees a half-applied change.
@@ -32,6 +33,8 @@ _SPIN_TIMEOUT = 0.1  # [s] bounds how long close() waits for the thread
 
 #: the OS name of the joint_states thread (``top -H``, ``ps -L``; make bench reads its CPU)
 THREAD_NAME = 'ne_joint_states'
+#: the auxiliary node is named after the node: ``<node name>_joint_states_subscriber``
+AUX_SUFFIX = '_joint_states_subscriber'
 
 
 def _name_os_thread(name: str) -> None:
@@ -76,7 +79,7 @@ class HotPath:
     def __init__(self, node: Node):
         self.node = node
         self._aux = Node(
-            f'_{node.get_name()}_joint_states',
+            node.get_name() + AUX_SUFFIX,
             namespace=node.get_namespace(),
             context=node.context,
             use_global_arguments=False,
@@ -84,6 +87,8 @@ class HotPath:
             start_parameter_services=False,
             parameter_overrides=[Parameter('start_type_description_service', value=False)],
         )
+        #: where the joint_states subscription lives (``/diagnostics`` says it)
+        self.subscriber_node = self._aux.get_fully_qualified_name()
         self._wake = self._aux.create_guard_condition(lambda: None)
         self._subscriptions: list = []
         self._deadlines: list[Deadline] = []
@@ -187,6 +192,7 @@ class SameNode:
 
     def __init__(self, node):
         self.node = node
+        self.subscriber_node = ''
 
     def subscription(self, msg_type, topic: str, callback, qos):
         return self.node.create_subscription(msg_type, topic, callback, qos)
