@@ -100,7 +100,8 @@ def _config_arguments(parser) -> None:
         '--config',
         required=True,
         help='params file path, shipped robot name (planar_rr, puma560, panda, stanford) '
-        'or .urdf/.xacro file (with --root, --tip)',
+        'or .urdf/.xacro file (with --root, --tip); a .xacro file is code: it runs like a '
+        'script with your rights, so give only files you trust',
     )
     parser.add_argument('--root', help='URDF/xacro --config: first link of the chain')
     parser.add_argument('--tip', help='URDF/xacro --config: last link (tool frame)')

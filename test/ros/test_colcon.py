@@ -146,3 +146,17 @@ def test_installed_executable_runs_like_ros2_run(installed):
         probe.close()
         rc, out = proc.finish()
     assert rc == 0 and 'Traceback' not in out, out
+
+
+def test_the_offline_cli_is_where_ros2_run_finds_it(installed):
+    """``ros2 run newton_euler_ros newton_euler ...`` (README): lib/<package>/newton_euler."""
+    exe = installed / 'newton_euler_ros' / 'lib' / 'newton_euler_ros' / 'newton_euler'
+    assert exe.is_file() and os.access(exe, os.X_OK)
+    env = _env_after_sourcing(installed)
+    res = subprocess.run(
+        [str(exe), 'info', '--config', 'planar_rr'], env=env, capture_output=True, text=True,
+        timeout=120,
+    )
+    assert res.returncode == 0 and 'planar_rr' in res.stdout, res.stdout + res.stderr
+    readme = (ROOT / 'README.md').read_text()
+    assert 'ros2 run newton_euler_ros newton_euler' in readme

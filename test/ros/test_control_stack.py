@@ -399,7 +399,9 @@ def test_descriptors_describe_every_parameter_and_ranges_are_enforced(stacks):
 
     rejected('state_timeout', 1e-300, 'state_timeout')
     rejected('payload.mass', 1e308, 'payload.mass')
-    rejected('payload.com', '[0, 0, 0.1]', "got a string ('[0, 0, 0.1]')")
+    # '[0, 0, 0.1]' (what ros2 param set sends for a mixed list) is read as doubles:
+    # test/ros/test_parameters_declared.py; any other string says how to write the list
+    rejected('payload.com', '[0, zero, 0.1]', "got a string ('[0, zero, 0.1]'); write")
     rejected('payload.com', [True, False, True], 'got a bool array')
     rejected('payload.com', [0.0, 0.0, 1e9], 'payload.com')
     rejected('robot.joint1.mass', 2.0, 'read-only')

@@ -9,7 +9,10 @@ uses the same :class:`~newton_euler_ros.node.ros.core.InverseDynamicsCore`):
   *unconfigured*. With ``robot.source: urdf`` and the ``robot_description`` topic it waits up
   to ``robot_description_timeout`` for a valid description. While unconfigured every
   parameter, ``robot.*`` included, may be changed (so these are not ``read_only`` here; a
-  configured node refuses new values of them); configure validates.
+  configured node refuses new values of them, with the hint: cleanup, set, configure);
+  configure validates. Except ``robot.description_file`` and ``robot.xacro_args``: read-only
+  from startup in every state, because a xacro file is code and without SROS2 any DDS peer
+  may call ``set_parameters`` (``doc/failure_behaviour.md``, trust model).
 * ``activate``: starts publishing (torques and ``/diagnostics``); inputs are already merged
   while inactive, so the first output after activation uses the current state.
 * ``deactivate``: stops publishing (with ``stale_command: zero`` after one all-zero
