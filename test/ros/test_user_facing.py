@@ -10,6 +10,7 @@ once, and ``/diagnostics`` counts the stretches; a configured lifecycle node's h
 
 from __future__ import annotations
 
+from contextlib import contextmanager
 from pathlib import Path
 
 from diagnostic_msgs.msg import DiagnosticArray
@@ -47,17 +48,27 @@ def _input_status(probe: Probe, node: str):
     return {kv.key: kv.value for kv in statuses[-1].values} if statuses else None
 
 
-def test_the_description_topic_route_waits_then_says_ready_once():
-    name = unique_name('idn_wait')
-    proc = NodeProcess.module(
-        'inverse_dynamics_node', name,
-        '-p', 'robot.source:=urdf', '-p', 'robot.root_link:=base_link',
-        '-p', 'robot.tip_link:=tool0', '-r', f'robot_description:=/{name}/robot_description',
-    )
-    probe = Probe(unique_name('wait_probe'))
+@contextmanager
+def _started(module: str, first_line: str, *ros_args: str):
+    """Yield ``(name, proc, probe)`` once the node printed ``first_line``; stop both after."""
+    name = unique_name('idn_user')
+    proc = NodeProcess.module(module, name, *(a.format(name=name) for a in ros_args))
+    probe = Probe(unique_name('user_probe'))
     probe.subscribe('/diagnostics', DiagnosticArray)
     try:
-        assert proc.wait_for_output('waiting for robot_description', 60), proc.output()
+        assert proc.wait_for_output(first_line, 60), proc.output()
+        yield name, proc, probe
+    finally:
+        probe.close()
+        proc.close()
+
+
+def test_the_description_topic_route_waits_then_says_ready_once():
+    with _started(
+        'inverse_dynamics_node', 'waiting for robot_description',
+        '-p', 'robot.source:=urdf', '-p', 'robot.root_link:=base_link',
+        '-p', 'robot.tip_link:=tool0', '-r', 'robot_description:=/{name}/robot_description',
+    ) as (name, proc, probe):
         probe.spin_for(1.0)
         assert _lines(proc.output(), ': ready') == 0, proc.output()
         probe.publish(f'/{name}/robot_description', String(data=URDF.read_text()), LATCHED)
@@ -72,23 +83,15 @@ def test_the_description_topic_route_waits_then_says_ready_once():
         assert _input_status(probe, name)['joint_states.subscribed_on'] == f'/{aux}'
         probe.spin_for(1.0)
         assert _lines(proc.output(), ': ready') == 1, proc.output()
-    finally:
-        probe.close()
-        proc.close()
 
 
 def test_a_stale_state_is_warned_once_and_its_end_once():
-    name = unique_name('idn_stale')
-    proc = NodeProcess.module(
-        'inverse_dynamics_node', name, '--params-file', str(CONFIG_DIR / 'planar_rr.yaml'),
+    with _started(
+        'inverse_dynamics_node', 'ready', '--params-file', str(CONFIG_DIR / 'planar_rr.yaml'),
         '-p', 'state_timeout:=0.1', '-p', 'diagnostics_period:=0.2',
-        '-r', f'joint_states:=/{name}/joint_states',
-    )
-    probe = Probe(unique_name('stale_probe'))
-    probe.subscribe('/diagnostics', DiagnosticArray)
-    topic = f'/{name}/joint_states'
-    try:
-        assert proc.wait_for_output('ready', 60), proc.output()
+        '-r', 'joint_states:=/{name}/joint_states',
+    ) as (name, proc, probe):
+        topic = f'/{name}/joint_states'
         assert probe.wait_connected(topic, JointState)
 
         def stream(seconds: float) -> None:
@@ -110,19 +113,12 @@ def test_a_stale_state_is_warned_once_and_its_end_once():
         assert probe.wait_for(
             lambda: _input_status(probe, name)['joint_states.stale_episodes'] == '2', 5
         )
-    finally:
-        probe.close()
-        proc.close()
 
 
 def test_the_configured_lifecycle_node_says_cleanup_set_configure():
-    name = unique_name('idn_hint')
-    proc = NodeProcess.module(
-        'lifecycle_node', name, '--params-file', str(CONFIG_DIR / 'planar_rr.yaml')
-    )
-    probe = Probe(unique_name('hint_probe'))
-    try:
-        assert proc.wait_for_output('unconfigured', 60), proc.output()
+    with _started(
+        'lifecycle_node', 'unconfigured', '--params-file', str(CONFIG_DIR / 'planar_rr.yaml')
+    ) as (name, proc, probe):
         done = probe.call(
             ChangeState, f'/{name}/change_state',
             ChangeState.Request(transition=Transition(id=Transition.TRANSITION_CONFIGURE)),
@@ -133,6 +129,3 @@ def test_the_configured_lifecycle_node_says_cleanup_set_configure():
         assert not res.successful
         assert 'cleanup, set it, configure again' in res.reason, res.reason
         assert 'restart' not in res.reason
-    finally:
-        probe.close()
-        proc.close()
