@@ -524,8 +524,8 @@ def read_description_file(
 class XacroLimits:
     """What one xacro expansion may cost before it is refused (:func:`expand_xacro`)."""
 
-    #: [s] wall time of the child process; the 2-joint test arm takes 0.2-0.4 s (Python
-    #: start and the xacro import included) on the shared 2-core test machine
+    #: [s] wall time of the child process; the 2-joint test arm takes 0.34-0.44 s (Python
+    #: start and the xacro import included) on the shared 2-core test machine at load 10
     timeout: float = 30.0
     #: [bytes] address space of the child: an interpreter with xacro uses about 40 MB
     memory: int = 1 << 30
@@ -559,7 +559,10 @@ def expand_xacro(path, xacro_args: Mapping[str, str] | None, limits: XacroLimits
     items = [f'{k}:={v}' for k, v in (xacro_args or {}).items()]
     with tempfile.TemporaryDirectory(prefix='xacro-') as tmp:
         out, err = Path(tmp) / 'urdf', Path(tmp) / 'stderr'
-        command = [sys.executable, str(Path(__file__).with_name('xacro_child.py')),
+        # -P (3.11+): the package folder does not go on the child's sys.path (its model.py,
+        # urdf.py, ... would shadow modules of the same name)
+        isolated = ['-P'] if sys.version_info >= (3, 11) else []
+        command = [sys.executable, *isolated, str(Path(__file__).with_name('xacro_child.py')),
                    str(p.resolve()), str(out), str(limits.macro_calls), str(limits.output),
                    str(limits.memory), str(math.ceil(limits.timeout) + 1), *items]
         with open(err, 'wb') as stderr:
