@@ -55,14 +55,19 @@ from ..report import clip
 from ..report import clip_items
 from ..report import ITEM_CHARS
 from ..settings import check_parameter
+from ..settings import check_runtime_change
 from ..settings import known_parameter
 from ..settings import MODEL_DEFAULTS
+from ..settings import MODEL_PARAMETERS
+from ..settings import numeric_list_from_text
 from ..settings import parameter_spec
 from ..settings import ROS_PARAMETERS
 from ..settings import Setting
 from ..settings import SETTINGS_DEFAULTS
+from ..settings import STARTUP_ONLY
 from ..stack import CommandGate
 from ..stack import input_warnings
+from ..stack import InputEdges
 from ... import dynamics
 from ...model import ModelError
 from ...parameters import default_robot_parameters
@@ -74,7 +79,7 @@ _STALE_CHECK_PERIOD = 0.02
 #: JointStates taken after the one the executor handed over: bounded, so that the stale check
 #: on the same executor runs at least every 8 messages
 _QUEUED_PER_WAKEUP = 8
-#: seconds between two console warnings of one kind about the input (waiting, stale)
+#: seconds between two console warnings of one kind (a trajectory while there is no model)
 _INPUT_WARNING_PERIOD = 5.0
 _INT64 = 2**63 - 1
 #: model warnings / notes logged at most (the rest: in /diagnostics, also bounded)
@@ -133,6 +138,39 @@ def _unchanged(value, current) -> bool:
     if isinstance(current, (list, tuple)) and isinstance(value, (list, tuple)):
         return list(value) == list(current) and len(value) == len(current)
     return type(value) is type(current) and value == current
+
+
+#: the parameter type of an empty list, by the row's item type
+_ARRAY_TYPES = {
+    float: Parameter.Type.DOUBLE_ARRAY,
+    int: Parameter.Type.INTEGER_ARRAY,
+    str: Parameter.Type.STRING_ARRAY,
+    bool: Parameter.Type.BOOL_ARRAY,
+}
+
+
+def _as_declared_types(params: list[Parameter]) -> list[Parameter]:
+    """
+    Give a numeric-array value the double-array type its row declares (pre-set callback).
+
+    ``ros2 param set /n payload.com "[0, 0, 0.1]"`` arrives as a string (ros2cli makes a
+    list mixing integers and doubles a string) and ``"[1, 2]"`` as an integer array: both
+    become the double array they mean. Anything else is left for the checks to judge.
+    """
+    out = []
+    for p in params:
+        spec = parameter_spec(p.name) if p.name not in ROS_PARAMETERS else None
+        if spec is not None and spec.kind is float and spec.length is not None:
+            if p.type_ == Parameter.Type.INTEGER_ARRAY:
+                values = [float(v) for v in p.value]
+            elif p.type_ == Parameter.Type.STRING:
+                values = numeric_list_from_text(p.value)
+            else:
+                values = None
+            if values is not None:
+                p = Parameter(p.name, Parameter.Type.DOUBLE_ARRAY, list(values))
+        out.append(p)
+    return out
 
 
 def _stamp_s(stamp) -> float:
@@ -198,6 +236,7 @@ class InverseDynamicsCore:
         self.callback_error: Exception | None = None
         self.gate = CommandGate()
         self.warn_limiter = RateLimiter(_INPUT_WARNING_PERIOD)
+        self.input_edges, self._edges_of = InputEdges(), None
         #: robot.* and fixed settings are read-only parameters (the lifecycle node: False,
         #: they may change while it is unconfigured; the callback refuses them once configured)
         self.structure_read_only = structure_read_only
@@ -205,6 +244,7 @@ class InverseDynamicsCore:
         self.stopping = False  # a signal came (set by the handler in spin.py)
         self.trim_pending = False  # a large message was freed: release memory on the timer
         self.flat = self._declare()
+        node.add_pre_set_parameters_callback(_as_declared_types)
         node.add_on_set_parameters_callback(self._abortable(self._on_set_parameters))
         node.add_post_set_parameters_callback(self.locked(self._post_set_parameters))
 
@@ -262,6 +302,13 @@ class InverseDynamicsCore:
         for name, value in flat.items():
             if not node.has_parameter(name) and known_parameter(name, joints):
                 self._declare_one(name, value)
+        # per-joint lists not given (armature, ...): declared empty, so that list, get and
+        # describe answer for them, but kept out of the model's parameters ("not given")
+        self._empty_rows = set()
+        for row in MODEL_PARAMETERS:
+            if row.writable and row.length == 0 and not node.has_parameter(row.name):
+                self._declare_one(row.name, [])
+                self._empty_rows.add(row.name)
         return flat
 
     def _declare_one(self, name: str, value) -> None:
@@ -273,19 +320,17 @@ class InverseDynamicsCore:
             ranged = True
         except ModelError:
             ranged = False  # configure reports it (the lifecycle node may be fixed first)
-        read_only = not spec.writable and self.structure_read_only
+        read_only = name in STARTUP_ONLY or (not spec.writable and self.structure_read_only)
         d = descriptor(spec, name, read_only=read_only, ranged=ranged)
         if isinstance(value, (list, tuple)) and not value:
-            if spec.kind is not str:
-                return  # rclpy cannot type an empty numeric list; the model builder sees it
-            # typed, then set (an uninitialised parameter makes get_parameters, i.e. ros2 param
-            # dump, fail for the whole request), then made read-only
-            self.node.declare_parameter(
-                name, Parameter.Type.STRING_ARRAY, _copy(d, read_only=False)
-            )
-            self.node.set_parameters([Parameter(name, Parameter.Type.STRING_ARRAY, [])])
-            d.type = Parameter.Type.STRING_ARRAY.value
-            self.node.set_descriptor(name, d)
+            # an empty list has no type of its own: declared with the row's array type, then
+            # set (an uninitialised parameter makes get_parameters, i.e. ros2 param dump, fail
+            # for the whole request, and ros2 param get says "not set"), then made read-only
+            kind = _ARRAY_TYPES[spec.kind]
+            typed = _copy(d, read_only=False, dynamic_typing=False)
+            self.node.declare_parameter(name, kind, typed)
+            self.node.set_parameters([Parameter(name, kind, [])])
+            self.node.set_descriptor(name, _copy(typed, read_only=read_only, type=kind.value))
             return
         self.node.declare_parameter(name, value, d)
 
@@ -320,12 +365,13 @@ class InverseDynamicsCore:
         changes = {
             k: v
             for k, v in changes.items()
-            if k not in ROS_PARAMETERS and not (k in self.flat and _unchanged(v, self.flat[k]))
+            if k not in ROS_PARAMETERS and not self._repeats(k, v)
         }
         if not changes:  # nothing new (e.g. ros2 param load of a dump): nothing to rebuild
             return SetParametersResult(successful=True)
         try:
             for name, value in changes.items():
+                check_runtime_change(name)  # robot.description_file: never from a peer
                 if value is not None:
                     check_parameter(name, value)  # types and ranges, naming the given type
         except ModelError as exc:
@@ -335,13 +381,19 @@ class InverseDynamicsCore:
             self._pending = ('flat', changes)
             return SetParametersResult(successful=True)
         try:
-            proposal = self.logic.propose(changes)
+            proposal = self.logic.propose(changes, lifecycle=not self.structure_read_only)
         except ModelError as exc:
             reason = clip(str(exc))  # the value in it may be a 10^6-element array
             self._parameters_rejected(exc.key, reason)
             return SetParametersResult(successful=False, reason=reason)
         self._pending = ('proposal', proposal)
         return SetParametersResult(successful=True)
+
+    def _repeats(self, name: str, value) -> bool:
+        """Tell whether a set leaves ``name`` as it is (a dump loaded back, an empty row)."""
+        if name in self.flat:
+            return _unchanged(value, self.flat[name])
+        return name in self._empty_rows and isinstance(value, (list, tuple)) and not value
 
     def _post_set_parameters(self, params: list[Parameter]) -> None:
         pending, self._pending = self._pending, None
@@ -700,9 +752,12 @@ class InverseDynamicsCore:
         with self.lock:
             if self.logic is not logic:  # cleaned up meanwhile (lifecycle)
                 return
+            first = logic.model is None
             logic.use_description(msg.data, model)
             self._log_model('model built from robot_description')
             self.publish_joint_order()
+            if first and self.active:  # the plain node said it was waiting for it
+                self.log.info('ready')
 
     def _on_trajectory(self, msg: JointTrajectory) -> None:
         now = time.monotonic()
@@ -740,12 +795,14 @@ class InverseDynamicsCore:
             )
 
     def _warn_about_input(self) -> None:
-        now = time.monotonic()
-        for key, text in input_warnings(self.logic, now):
-            ok, suppressed = self.warn_limiter.allow(key, now)
-            if ok:
-                more = f' (+{suppressed} more)' if suppressed else ''
-                self.log.warning(text + more)
+        """Log a warning about the input once when it starts, once when it ends."""
+        if self._edges_of is not self.logic:  # another configuration: its own story
+            self._edges_of, self.input_edges = self.logic, InputEdges()
+        for level, text in self.input_edges.update(input_warnings(self.logic, time.monotonic())):
+            if level == 'warning':  # one call site per severity: rclpy requires it
+                self.log.warning(text)
+            else:
+                self.log.info(text)
 
     # ------------------------------------------------------------------ outputs
     def _output_templates(self, names, n_command: int) -> dict | None:
@@ -810,6 +867,17 @@ class InverseDynamicsCore:
                 _mass_matrix_msg(len(names), out.mass_matrix.reshape(-1).tolist())
             )
 
+    def _input_values(self) -> dict[str, str]:
+        """Where joint_states is subscribed (another node), how often it went stale."""
+        started = self.input_edges.started
+        values = {
+            'joint_states.stale_episodes': str(started['stale_joint_states']),
+            'joint_states.waiting_episodes': str(started['waiting_for_joints']),
+        }
+        if self.hot.subscriber_node:  # not on this node (ros2 node info shows it there)
+            values['joint_states.subscribed_on'] = self.hot.subscriber_node
+        return values
+
     def _publish_diagnostics(self) -> None:
         if self.trim_pending:  # here, not per message: about 20 ms after a 10^5-point message
             self.trim_pending = False
@@ -822,6 +890,8 @@ class InverseDynamicsCore:
         arr.header.stamp = self.node.get_clock().now().to_msg()
         hw = self.logic.model.name if self.logic.model is not None else 'unknown'
         for name, level, message, values in self.logic.diagnostics(time.monotonic()):
+            if name == 'input':
+                values = {**values, **self._input_values()}
             arr.status.append(
                 DiagnosticStatus(
                     level=_LEVELS[level],
