@@ -53,6 +53,7 @@ from .settings import WRITABLE_SECTIONS
 from .settings import WRITABLE_SETTINGS
 from .settings import WRITABLE_VALUES
 from .stack import command_order
+from .trajectory import annotate_serialized
 from .trajectory import trajectory_efforts
 from .. import _backend
 from .. import _kernels
@@ -623,6 +624,21 @@ class InverseDynamicsLogic:
         if self.model is None:
             return None
         return self._guard(trajectory_efforts, self.model, joint_names, points)
+
+    def annotate_serialized(self, raw: bytes, going=lambda: True) -> bytes | None:
+        """
+        Annotate a serialized JointTrajectory; return the serialized result.
+
+        ``None``: no model yet, or ``going()`` turned False (the work stopped between two
+        slices). Raises :class:`Rejected` (counted) for a bad trajectory. Reads the model once:
+        a model swapped in meanwhile is used from the next trajectory on.
+        """
+        self.rates['trajectory'].tick()
+        model = self.model
+        if model is None:
+            return None
+        max_points = self.settings.max_points
+        return self._guard(annotate_serialized, model, raw, max_points, going)
 
     # -- diagnostics
     def diagnostics(self, now: float) -> list[tuple[str, int, str, dict]]:

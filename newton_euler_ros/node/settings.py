@@ -345,6 +345,17 @@ SETTINGS: tuple[Setting, ...] = (
         minimum=0.1,
         maximum=600.0,
     ),
+    Setting(
+        'trajectory.max_points',
+        100000,
+        int,
+        True,
+        'points a ~/trajectory_in message may have (more: rejected, trajectory.too_many_points)',
+        # 10^5 Panda points: 26 MB on ~/trajectory_out and about 2 s of annotation; 10^7 is
+        # the most a 2 GB message could hold at 7 joints
+        minimum=1,
+        maximum=10_000_000,
+    ),
     Setting('robot.root_link', '', str, False, 'URDF source: first link of the chain'),
     Setting('robot.tip_link', '', str, False, 'URDF source: last link of the chain (tool frame)'),
     Setting(

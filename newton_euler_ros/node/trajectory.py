@@ -6,20 +6,33 @@ Trajectory annotation, without ROS: a JointTrajectory's points -> inverse-dynami
 own joint order, from :func:`newton_euler_ros.trajectory_io.annotate_efforts` (the library
 function the CLI ``newton_euler annotate`` uses too). Rejections carry a key of
 :data:`TRAJECTORY_REJECTIONS`. Cost: linear in the number of values.
+
+:func:`annotate_serialized` does the same on the CDR bytes of the message and returns the
+bytes of the annotated one: rclpy's C code holds the interpreter lock while it converts a
+message (a 10^5-point Panda trajectory: 2.1 s to deserialize, 0.8 s to serialize, measured),
+and that stalled the joint-state thread; here every step is Python or a bounded slice of
+compiled work, so the interpreter switches threads every few milliseconds and a signal
+aborts the work at once.
 """
 
 from __future__ import annotations
 
-from typing import Any, Sequence
+import struct
+from typing import Any, Callable, NamedTuple, Sequence
 
 import numpy as np
 
 from .inputs import Rejected
+from .reference_cdr import _Reader
 from .stack import short_names
 from ..model import RobotModel
 from ..trajectory_io import annotate_efforts
 
-__all__ = ['TRAJECTORY_REJECTIONS', 'trajectory_efforts']
+__all__ = ['TRAJECTORY_REJECTIONS', 'annotate_serialized', 'trajectory_efforts']
+
+#: points annotated per compiled call: each call holds the interpreter lock for its length
+#: (Panda: about 1 ms per 500 points), between calls the joint-state thread gets it
+SLICE_POINTS = 500
 
 #: rejections of ``~/trajectory_in`` (nothing is published for a rejected trajectory)
 TRAJECTORY_REJECTIONS = {
@@ -30,6 +43,9 @@ TRAJECTORY_REJECTIONS = {
     'trajectory.length_mismatch': 'positions/velocities/accelerations of a point do not match '
     'joint_names',
     'trajectory.non_finite': 'NaN/Inf in a point',
+    'trajectory.too_many_points': 'more points than trajectory.max_points',
+    'trajectory.time_decreasing': 'a point has an earlier time_from_start than the one before',
+    'trajectory.malformed': 'the serialized message cannot be read',
 }
 
 
@@ -54,6 +70,15 @@ def trajectory_efforts(model: RobotModel, joint_names: Sequence[str], points) ->
     names = list(joint_names)
     if not points:
         raise Rejected('trajectory.no_points', 'points: empty')
+    check_names(model, names)
+    q = _field(points, 'positions', len(names), True)
+    qd = _field(points, 'velocities', len(names), False)
+    qdd = _field(points, 'accelerations', len(names), False)
+    return checked_efforts(model, names, q, qd, qdd)
+
+
+def check_names(model: RobotModel, names: list) -> None:
+    """Raise :class:`Rejected` unless ``names`` names every model joint once and no other."""
     if len(set(names)) != len(names):
         seen, dup = set(), []
         for n in names:
@@ -71,16 +96,155 @@ def trajectory_efforts(model: RobotModel, joint_names: Sequence[str], points) ->
     missing = [n for n in model.joint_names if n not in given]
     if missing:
         raise Rejected('trajectory.missing_joints', f'joint_names: {short_names(missing)} missing')
-    q = _field(points, 'positions', len(names), True)
-    qd = _field(points, 'velocities', len(names), False)
-    qdd = _field(points, 'accelerations', len(names), False)
+
+
+def checked_efforts(
+    model: RobotModel, names: list, q, qd, qdd, going: Callable[[], bool] = lambda: True
+) -> np.ndarray:
+    """
+    Return the efforts of finite ``(N, k)`` points, :data:`SLICE_POINTS` per compiled call.
+
+    ``going()`` is asked between slices; False: the work stops (returns None).
+    """
     for name, arr in (('positions', q), ('velocities', qd), ('accelerations', qdd)):
         if not np.isfinite(arr).all():
             i, j = np.argwhere(~np.isfinite(arr))[0]
             raise Rejected('trajectory.non_finite', f'points[{i}].{name}[{j}] is not finite')
-    with np.errstate(all='ignore'):  # an overflow is reported as a rejection, not on stderr
-        efforts = annotate_efforts(model, names, q, qd, qdd)
+    efforts = np.empty_like(q)
+    for first in range(0, len(q), SLICE_POINTS):
+        if not going():
+            return None
+        part = slice(first, first + SLICE_POINTS)
+        with np.errstate(all='ignore'):  # an overflow is reported as a rejection, not on stderr
+            efforts[part] = annotate_efforts(model, names, q[part], qd[part], qdd[part])
     if not np.isfinite(efforts).all():
         i, j = np.argwhere(~np.isfinite(efforts))[0]
         raise Rejected('trajectory.non_finite', f'effort of points[{i}][{j}] is not finite')
     return efforts
+
+
+class SerializedTrajectory(NamedTuple):
+    """The fields of a serialized JointTrajectory the annotation reads and writes back."""
+
+    order: str  #: struct byte order of the message ('<' or '>')
+    prefix: bytes  #: encapsulation, header and joint_names: copied to the output as they are
+    names: list
+    q: np.ndarray  #: (N, k) positions
+    qd: np.ndarray  #: (N, k) velocities (zeros where a point has none)
+    qdd: np.ndarray  #: (N, k) accelerations (zeros where a point has none)
+    given: np.ndarray  #: (N, 2) bool: the point has velocities, accelerations
+    times: np.ndarray  #: (N, 2) int64: time_from_start (sec, nanosec)
+
+
+def _point_values(r: _Reader, i: int, name: str, k: int, required: bool):
+    values = r.doubles()
+    if len(values) == k or (len(values) == 0 and not required):
+        return values
+    detail = f'points[{i}].{name}: {len(values)} values for {k} joint_names'
+    raise Rejected('trajectory.length_mismatch', detail)
+
+
+def parse_trajectory(raw: bytes, max_points: int) -> SerializedTrajectory:
+    """
+    Read a serialized JointTrajectory (XCDR1, either byte order); :class:`Rejected` if bad.
+
+    More points than ``max_points`` are refused before any is read.
+    """
+    order = {b'\x00\x01': '<', b'\x00\x00': '>'}.get(bytes(raw[:2]))
+    if order is None or len(raw) < 4:
+        raise Rejected('trajectory.malformed', 'not plain CDR')
+    r = _Reader(raw, order)
+    try:
+        r.uint32(), r.uint32(), r.string()  # header: stamp, frame_id
+        n_names = r.uint32()
+        if n_names > len(raw) // 5:  # a name takes at least 5 bytes
+            raise ValueError('truncated')
+        names = [r.string() for _ in range(n_names)]
+        prefix = bytes(raw[:r.at])
+        count = r.uint32()
+        if count > max_points:
+            raise Rejected(
+                'trajectory.too_many_points',
+                f'points: {count} points, more than trajectory.max_points = {max_points}',
+            )
+        if count > len(raw) // 24:  # a point takes at least 24 bytes
+            raise ValueError('truncated')
+        return _points(r, order, prefix, names, count)
+    except (ValueError, UnicodeDecodeError, struct.error) as exc:
+        raise Rejected('trajectory.malformed', f'{exc} at byte {r.at} of {len(raw)}') from None
+
+
+def _points(r: _Reader, order: str, prefix: bytes, names: list, count: int):
+    k = len(names)
+    q, qd, qdd = np.zeros((count, k)), np.zeros((count, k)), np.zeros((count, k))
+    given = np.zeros((count, 2), dtype=bool)
+    times = np.zeros((count, 2), dtype=np.int64)
+    for i in range(count):
+        q[i] = _point_values(r, i, 'positions', k, True)
+        v = _point_values(r, i, 'velocities', k, False)
+        a = _point_values(r, i, 'accelerations', k, False)
+        r.doubles()  # effort: replaced
+        given[i] = len(v) > 0, len(a) > 0
+        if given[i, 0]:
+            qd[i] = v
+        if given[i, 1]:
+            qdd[i] = a
+        times[i] = r.uint32(), r.uint32()
+    times[:, 0] = times[:, 0].astype(np.uint32).view(np.int32)  # sec is signed
+    return SerializedTrajectory(order, prefix, names, q, qd, qdd, given, times)
+
+
+def check_times(times: np.ndarray) -> None:
+    """Raise :class:`Rejected` if a time_from_start is earlier than the one before it."""
+    ns = times[:, 0] * 1_000_000_000 + times[:, 1]
+    back = np.flatnonzero(np.diff(ns) < 0)
+    if back.size:
+        i = int(back[0]) + 1
+        raise Rejected(
+            'trajectory.time_decreasing',
+            f'points[{i}].time_from_start {ns[i] * 1e-9:.9g} s is before '
+            f'points[{i - 1}].time_from_start {ns[i - 1] * 1e-9:.9g} s',
+        )
+
+
+def _sequence(out: bytearray, order: str, values: np.ndarray | None) -> None:
+    """Append a CDR sequence<double> (alignment relative to the 4-byte header)."""
+    out += b'\0' * (-(len(out) - 4) % 4)
+    out += struct.pack(order + 'I', 0 if values is None else len(values))
+    if values is not None and len(values):
+        out += b'\0' * (-(len(out) - 4) % 8)
+        out += values.astype(order + 'f8', copy=False).tobytes()
+
+
+def serialize_annotated(t: SerializedTrajectory, efforts: np.ndarray) -> bytes:
+    """Return the CDR bytes of the trajectory ``t`` with ``efforts`` in every point."""
+    out = bytearray(t.prefix)
+    out += b'\0' * (-(len(out) - 4) % 4)
+    out += struct.pack(t.order + 'I', len(t.q))
+    time_format = t.order + 'iI'
+    for i in range(len(t.q)):
+        _sequence(out, t.order, t.q[i])
+        _sequence(out, t.order, t.qd[i] if t.given[i, 0] else None)
+        _sequence(out, t.order, t.qdd[i] if t.given[i, 1] else None)
+        _sequence(out, t.order, efforts[i])
+        out += b'\0' * (-(len(out) - 4) % 4)
+        out += struct.pack(time_format, int(t.times[i, 0]), int(t.times[i, 1]))
+    return bytes(out)
+
+
+def annotate_serialized(
+    model: RobotModel, raw: bytes, max_points: int, going: Callable[[], bool] = lambda: True
+) -> bytes | None:
+    """
+    Return the serialized annotated trajectory of serialized ``raw`` (None: ``going()`` ended).
+
+    Checks as :func:`trajectory_efforts`, plus :data:`TRAJECTORY_REJECTIONS`'s
+    ``too_many_points``, ``time_decreasing`` and ``malformed``.
+    """
+    t = parse_trajectory(raw, max_points)
+    if not len(t.q):
+        raise Rejected('trajectory.no_points', 'points: empty')
+    check_names(model, t.names)
+    check_times(t.times)
+    efforts = checked_efforts(model, t.names, t.q, t.qd, t.qdd, going)
+    return None if efforts is None else serialize_annotated(t, efforts)

@@ -43,6 +43,8 @@ from .hot_path import HotPath
 from .hot_path import SameNode
 from .serialized import array_template
 from .serialized import joint_state_template
+from ..command_watch import CommandWatch
+from ..command_watch import Watchdog
 from ..config_checks import params_file_warnings
 from ..config_checks import params_files
 from ..config_checks import unknown_parameter_warnings
@@ -61,7 +63,6 @@ from ..settings import parameter_spec
 from ..settings import ROS_PARAMETERS
 from ..settings import Setting
 from ..settings import SETTINGS_DEFAULTS
-from ..stack import CommandGate
 from ..stack import input_warnings
 from ... import dynamics
 from ...model import ModelError
@@ -71,8 +72,8 @@ NODE_NAME = 'inverse_dynamics'
 _LEVELS = {0: DiagnosticStatus.OK, 1: DiagnosticStatus.WARN, 2: DiagnosticStatus.ERROR}
 #: seconds between checks for a stale state (zero command): adds at most this to state_timeout
 _STALE_CHECK_PERIOD = 0.02
-#: JointStates taken after the one the executor handed over: bounded, so that the stale check
-#: on the same executor runs at least every 8 messages
+#: JointStates taken after the one the executor handed over: bounded, so that a burst does not
+#: keep the thread from its next wait (a closing node, a destroyed subscription)
 _QUEUED_PER_WAKEUP = 8
 #: seconds between two console warnings of one kind about the input (waiting, stale)
 _INPUT_WARNING_PERIOD = 5.0
@@ -185,7 +186,6 @@ class InverseDynamicsCore:
         self._pubs: dict = {}
         self._audience = Audience({})
         self._timer = None
-        self._stale_timer = None
         self._joint_state_sub = None
         self._description_sub = None
         self._templates = (None, None)  # (model joints and command length, templates)
@@ -196,7 +196,11 @@ class InverseDynamicsCore:
         self._pending = None
         self._internal = False  # the node itself sets a parameter (robot.joints): no checks
         self.callback_error: Exception | None = None
-        self.gate = CommandGate()
+        #: torque and zero commands: their own lock, and a thread of their own for the stale
+        #: check, so a stall of the main lock (a rebuild, a payload estimate) still ends in the
+        #: zero command on time (command_watch)
+        self.commands = CommandWatch()
+        self._watchdog = Watchdog(_STALE_CHECK_PERIOD, self.check_stale)
         self.warn_limiter = RateLimiter(_INPUT_WARNING_PERIOD)
         #: robot.* and fixed settings are read-only parameters (the lifecycle node: False,
         #: they may change while it is unconfigured; the callback refuses them once configured)
@@ -209,7 +213,8 @@ class InverseDynamicsCore:
         node.add_post_set_parameters_callback(self.locked(self._post_set_parameters))
 
     def close(self) -> None:
-        """Stop the control-path thread; the node's ``destroy_node`` calls this first."""
+        """Stop the control-path and stale-check threads; ``destroy_node`` calls this first."""
+        self._watchdog.stop()
         self.hot.close()
 
     def locked(self, fn):
@@ -411,8 +416,14 @@ class InverseDynamicsCore:
                 node, JointTrajectory, '~/reference', self._cb(self._on_reference), 1, raw=True
             ),
             subscription(node, WrenchStamped, '~/contact_wrench', self._cb(self._on_wrench), 10),
+            # as bytes, annotated without the lock (_on_trajectory)
             subscription(
-                node, JointTrajectory, '~/trajectory_in', self._cb(self._on_trajectory), 10
+                node,
+                JointTrajectory,
+                '~/trajectory_in',
+                self._cb(self._on_trajectory, locked=False),
+                10,
+                raw=True,
             ),
         ]
         if st.source == 'urdf' and logic.description is None and not st.robot_description:
@@ -441,7 +452,6 @@ class InverseDynamicsCore:
         outputs = ('feedforward', 'effort_command', 'gravity', 'mass_matrix')
         self._audience = Audience({key: self._pubs[key] for key in outputs})
         self._timer = node.create_timer(st.diagnostics_period, self._cb(self._publish_diagnostics))
-        self._stale_timer = self.hot.timer(_STALE_CHECK_PERIOD, self._cb(self.check_stale))
         self.effort_io = EffortIO(self)
         # the control path's compiled kernels (cached on disk) now, not on the first control
         # message; the others (services, offline tools) load at their first call
@@ -482,20 +492,19 @@ class InverseDynamicsCore:
     def cleanup(self) -> None:
         with self.lock:
             self.active = False
+            with self.commands.lock:  # the stale check sees all or nothing of the teardown
+                pubs, self._pubs, self.logic = self._pubs, {}, None
             for s in self._subs:
                 self.node.destroy_subscription(s)
-            for p in self._pubs.values():
+            for p in pubs.values():
                 self.node.destroy_publisher(p)
             if self._timer is not None:
                 self.node.destroy_timer(self._timer)
             if self._joint_state_sub is not None:
                 self.hot.destroy_subscription(self._joint_state_sub)
-            if self._stale_timer is not None:
-                self.hot.destroy_timer(self._stale_timer)
             if self.effort_io is not None:
                 self.effort_io.destroy()
-            self._subs, self._pubs, self._timer, self.logic = [], {}, None, None
-            self._stale_timer = self._joint_state_sub = None
+            self._subs, self._timer, self._joint_state_sub = [], None, None
             self.effort_io = None
 
     def _log_model(self, what: str) -> None:
@@ -534,8 +543,9 @@ class InverseDynamicsCore:
             try:
                 if locked:
                     with self.lock:
-                        fn(*args)
-                else:
+                        if self.logic is not None:  # else: cleaned up since it was taken
+                            fn(*args)
+                elif self.logic is not None:
                     fn(*args)
             except KeyboardInterrupt as exc:
                 self.callback_error = exc
@@ -632,20 +642,6 @@ class InverseDynamicsCore:
             if effort is not None:  # first: ~/collision is the time-critical output
                 self.effort_io.publish(effort, msg.header.stamp, now)
             self._publish(out, msg.header.stamp)
-            self._stale_check_later()
-
-    def _stale_check_later(self) -> None:
-        """
-        Restart the stale check's period: it runs only 20 ms after the last output.
-
-        While outputs flow nothing can be stale, and each of the 50 ticks a second is a
-        wake-up of the control-path executor, in the way of the next JointState (a wake-up
-        costs rclpy about what a whole message costs a bare echo node: 410-550 us of CPU in
-        ``make bench``). When outputs stop, the check runs every 20 ms as before.
-        """
-        reset = getattr(self._stale_timer, 'reset', None)  # None: a stand-in node (tests)
-        if reset is not None:
-            reset()
 
     def _on_accelerations(self, msg: Float64MultiArray) -> None:
         now = time.monotonic()
@@ -702,40 +698,68 @@ class InverseDynamicsCore:
             self._log_model('model built from robot_description')
             self.publish_joint_order()
 
-    def _on_trajectory(self, msg: JointTrajectory) -> None:
+    def _on_trajectory(self, raw: bytes) -> None:
+        """
+        Annotate a trajectory without the lock, from its bytes to the bytes published.
+
+        Not under the lock and never a message object (node/trajectory.py): a 10^5-point
+        trajectory held the lock and the interpreter for 4.15 s, and the joint states waited.
+        The model is read once; only this executor's callbacks (parameters, cleanup) change
+        what the annotation reads, and they run after it.
+        """
         now = time.monotonic()
+        self.trim_pending |= large(len(raw) // 100)
+        logic = self.logic
         try:
-            efforts = self.logic.annotate(msg.joint_names, msg.points)
+            out = logic.annotate_serialized(raw, lambda: not self.stopping)
         except Rejected as exc:
             self._rejected(exc, now)
             return
-        if efforts is None:
-            ok, _ = self.warn_limiter.allow('trajectory_no_model', now)
-            if ok:
-                self.log.warning('~/trajectory_in: no model yet, trajectory dropped')
+        if out is None:
+            if logic.model is None:
+                ok, _ = self.warn_limiter.allow('trajectory_no_model', now)
+                if ok:
+                    self.log.warning('~/trajectory_in: no model yet, trajectory dropped')
             return
-        for point, effort in zip(msg.points, efforts.tolist()):
-            point.effort = effort
         if self.active:
-            self._pubs['trajectory'].publish(msg)
+            self._pubs['trajectory'].publish(out)
 
     # ------------------------------------------------------------------ control stack
-    def check_stale(self) -> None:
-        """stale_command: one zero command when the state goes stale (or publishing stops)."""
-        with self.lock:
-            self._check_stale()
+    def check_stale(self) -> bool:
+        """
+        stale_command: one zero command when the state goes stale (or publishing stops).
 
-    def _check_stale(self) -> None:
+        Runs on its own thread (:class:`~newton_euler_ros.node.command_watch.Watchdog`) and
+        never takes the main lock: it reads the logic's receive times as they are (each a
+        single assignment by the control path) under the commands' lock. False: the node is
+        shutting down (the thread ends).
+        """
+        if self.stopping or not self.node.context.ok():
+            return False
         logic = self.logic
-        if logic is None or 'effort_command' not in self._pubs:
-            return
-        expired = not self.active or logic.command_expired(time.monotonic())
-        if self.gate.expire(expired, logic.settings.stale_command):
-            self._pubs['effort_command'].publish(Float64MultiArray(data=logic.zero_command()))
+        if logic is None:
+            return True
+
+        def expired() -> bool:
+            return not self.active or logic.command_expired(time.monotonic())
+
+        def send_zero() -> None:
+            pub = self._pubs.get('effort_command')
+            if pub is not None:
+                pub.publish(Float64MultiArray(data=logic.zero_command()))
+
+        try:
+            sent = self.commands.check(expired, logic.settings.stale_command, send_zero)
+        except Exception as exc:
+            if self.node.context.ok() and not self.stopping:
+                self.callback_error = exc
+            return False
+        if sent:
             self.log.warning(
                 'torques stopped (stale or incomplete joint_states, or deactivated): published '
                 'one all-zero ~/effort_command (stale_command: zero)'
             )
+        return True
 
     def _warn_about_input(self) -> None:
         now = time.monotonic()
@@ -777,12 +801,17 @@ class InverseDynamicsCore:
         if st.publish_feedforward:
             self._send('feedforward', templates, out.tau, stamp)
         if st.publish_effort_command:
-            self._send('effort_command', templates, command)
-            self.gate.commanded()
+            self.commands.command(
+                self._commanding, lambda: self._send('effort_command', templates, command)
+            )
         if st.publish_gravity_compensation:
             self._send('gravity', templates, out.gravity, stamp)
         if st.publish_mass_matrix and out.mass_matrix is not None:
             self._send('mass_matrix', templates, out.mass_matrix.reshape(-1))
+
+    def _commanding(self) -> bool:
+        """Tell whether a torque command may go out now (under the commands' lock)."""
+        return self.active and self.logic is not None
 
     def _send(self, key: str, templates: dict, values, stamp=None) -> None:
         if not self._audience[key]:
@@ -798,9 +827,9 @@ class InverseDynamicsCore:
         if st.publish_feedforward and listened['feedforward']:
             self._pubs['feedforward'].publish(_joint_state(stamp, names, out.tau.tolist()))
         if st.publish_effort_command:
-            if listened['effort_command']:
-                self._pubs['effort_command'].publish(Float64MultiArray(data=command.tolist()))
-            self.gate.commanded()
+            msg = Float64MultiArray(data=command.tolist())
+            pub = self._pubs['effort_command'] if listened['effort_command'] else None
+            self.commands.command(self._commanding, lambda: pub and pub.publish(msg))
         if st.publish_gravity_compensation and listened['gravity']:
             self._pubs['gravity'].publish(_joint_state(stamp, names, out.gravity.tolist()))
         if st.publish_mass_matrix and out.mass_matrix is not None and listened['mass_matrix']:

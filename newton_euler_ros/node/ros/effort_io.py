@@ -18,6 +18,7 @@ subscriber is skipped (:class:`.entities.Audience`).
 
 from __future__ import annotations
 
+import copy
 import time
 
 from geometry_msgs.msg import WrenchStamped
@@ -29,6 +30,7 @@ from std_srvs.srv import Trigger
 
 from .entities import Audience
 from .entities import publisher
+from .entities import SERVICE_QOS
 from .serialized import joint_state_template
 from .serialized import placeholders
 from .serialized import SerializedTemplate
@@ -65,8 +67,14 @@ class EffortIO:
         }
         self.audience = Audience(self.pubs)
         self.services = [
-            node.create_service(Trigger, '~/reset_external_torque', core.locked(self._on_reset)),
-            node.create_service(Trigger, '~/estimate_payload', core.locked(self._on_estimate)),
+            node.create_service(
+                Trigger, '~/reset_external_torque', core.locked(self._on_reset),
+                qos_profile=SERVICE_QOS,
+            ),
+            # not under the lock: it takes the lock only to copy the window (see _on_estimate)
+            node.create_service(
+                Trigger, '~/estimate_payload', self._on_estimate, qos_profile=SERVICE_QOS
+            ),
         ]
         self._flags = {v: serialize_message(Bool(data=v)) for v in (False, True)}
         self._templates = (None, None, None)  # (key, torque, wrench)
@@ -143,11 +151,20 @@ class EffortIO:
         return response
 
     def _on_estimate(self, request, response):
-        logic = self.core.logic
+        """
+        Estimate on a copy of the window, then set ``payload.*`` through the parameter path.
+
+        Only the copy holds the node's lock (about a millisecond): the estimate (seconds on a
+        cold kernel cache) and the parameter set's model rebuild (53-157 ms measured) run while
+        the control path keeps answering; the set swaps the new model in as one assignment.
+        """
+        with self.core.lock:
+            logic = self.core.logic
+            effort = None if logic is None else _detached(logic.effort)
         try:
-            if logic is None:
+            if effort is None:
                 raise PayloadError('node not configured')
-            estimate = logic.effort.estimate_payload()
+            estimate = effort.estimate_payload()
         except PayloadError as exc:
             cond = exc.condition_number
             response.success = False
@@ -163,3 +180,16 @@ class EffortIO:
         response.message = clip(f'payload set: {estimate.summary()}')
         self.core.log.info(response.message)
         return response
+
+
+def _detached(effort):
+    """
+    Return a copy of the effort pipeline ``effort`` that the control path no longer writes.
+
+    A shallow copy with its own copy of the payload window's samples and ring state: what the
+    estimate reads stays one consistent window while new samples go into the original.
+    """
+    mine = copy.copy(effort)
+    window = mine.window = copy.copy(effort.window)
+    window.data, window.ring = effort.window.data.copy(), effort.window.ring.copy()
+    return mine

@@ -12,6 +12,19 @@ import math
 
 from rclpy.event_handler import PublisherEventCallbacks
 from rclpy.event_handler import SubscriptionEventCallbacks
+from rclpy.qos import qos_profile_services_default
+from rclpy.qos import QoSProfile
+
+#: the node's own services (``~/estimate_payload``, ``~/reset_external_torque``): requests
+#: queued while one is answered. rclpy's default (depth 10) answered 11-22 of a burst of 100
+#: concurrent calls; 100 answers such a burst whole (reliable, volatile as the default)
+SERVICE_QUEUE_DEPTH = 100
+SERVICE_QOS = QoSProfile(
+    depth=SERVICE_QUEUE_DEPTH,
+    history=qos_profile_services_default.history,
+    reliability=qos_profile_services_default.reliability,
+    durability=qos_profile_services_default.durability,
+)
 
 
 def publisher(node, msg_type, topic: str, qos):
