@@ -33,7 +33,7 @@ class CommandWatch:
         self.gate = CommandGate()
 
     def command(self, allowed: Callable[[], bool], send: Callable[[], None]) -> bool:
-        """Publish a torque command (``send``) if ``allowed()``; True if it went out."""
+        """Publish a torque command by calling ``send`` if ``allowed()``; True if it went out."""
         with self.lock:
             if not allowed():
                 return False

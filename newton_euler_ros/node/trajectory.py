@@ -169,7 +169,8 @@ def parse_trajectory(raw: bytes, max_points: int) -> SerializedTrajectory:
             )
         if count > len(raw) // 24:  # a point takes at least 24 bytes
             raise ValueError('truncated')
-        return _points(r, order, prefix, names, count)
+        regular = _regular_points(raw, r.at, order, prefix, names, count)
+        return regular if regular is not None else _points(r, order, prefix, names, count)
     except (ValueError, UnicodeDecodeError, struct.error) as exc:
         raise Rejected('trajectory.malformed', f'{exc} at byte {r.at} of {len(raw)}') from None
 
@@ -192,6 +193,98 @@ def _points(r: _Reader, order: str, prefix: bytes, names: list, count: int):
         times[i] = r.uint32(), r.uint32()
     times[:, 0] = times[:, 0].astype(np.uint32).view(np.int32)  # sec is signed
     return SerializedTrajectory(order, prefix, names, q, qd, qdd, given, times)
+
+
+def _layout(start: int, counts) -> tuple[list, int, int]:
+    """
+    Return where a point's fields lie when it starts at ``start`` (bytes after the header).
+
+    ``counts``: of positions, velocities, accelerations, effort. Returns ``([(count at,
+    values at)] per sequence, time_from_start at, size)``, offsets from ``start``; they
+    depend on ``start`` modulo 8 only (the doubles are 8-aligned).
+    """
+    at, fields = start, []
+    for count in counts:
+        at += -at % 4
+        count_at = at
+        at += 4
+        if count:
+            at += -at % 8
+        fields.append((count_at - start, at - start))
+        at += 8 * count
+    at += -at % 4
+    return fields, at - start, at + 8 - start
+
+
+class _Points(NamedTuple):
+    """Where ``n`` points of the same lengths lie (offsets after the 4-byte header)."""
+
+    starts: np.ndarray  #: (n,) start of each point
+    fields: list  #: per sequence: ((n,) offset of its count, (n,) offset of its values)
+    times: np.ndarray  #: (n,) offset of time_from_start
+    end: int  #: offset after the last point
+
+
+def _point_offsets(first: int, counts, n: int) -> _Points:
+    """
+    Return where ``n`` points of ``counts`` lie from ``first``.
+
+    A point's size depends on its start modulo 8 only, so from the second point on the
+    starts repeat with a period of two points (or one).
+    """
+    layouts = [_layout(first, counts)]  # of point 0, then of the two that repeat
+    layouts.append(_layout(first + layouts[0][2], counts))
+    layouts.append(_layout(first + layouts[0][2] + layouts[1][2], counts))
+    i = np.arange(n)
+    kind = np.where(i == 0, 0, 1 + (i - 1) % 2)
+    later = np.maximum(i - 1, 0)
+    starts = np.where(
+        i == 0, first,
+        first + layouts[0][2] + (later // 2) * (layouts[1][2] + layouts[2][2])
+        + (later % 2) * layouts[1][2],
+    )
+
+    def at(pick):
+        return starts + np.array([pick(layout) for layout in layouts])[kind]
+
+    fields = [
+        (at(lambda x, f=f: x[0][f][0]), at(lambda x, f=f: x[0][f][1]))
+        for f in range(len(counts))
+    ]
+    return _Points(starts, fields, at(lambda x: x[1]), int(starts[-1]) + layouts[kind[-1]][2])
+
+
+def _regular_points(raw: bytes, at: int, order: str, prefix: bytes, names: list, count: int):
+    """
+    Read ``count`` points at once with numpy when they all have the lengths of the first.
+
+    A 10^5-point trajectory: tens of ms instead of seconds of per-point Python. None where
+    the points differ (the per-point reader handles them) or the bytes do not fit.
+    """
+    k = len(names)
+    if count == 0:
+        return None
+    r = _Reader(raw, order)
+    r.at = at
+    counts = [len(r.doubles()) for _ in range(4)]
+    if counts[0] != k or counts[1] not in (0, k) or counts[2] not in (0, k):
+        return None
+    points = _point_offsets(at - 4, counts, count)  # offsets after the 4-byte header
+    if 4 + points.end > len(raw):
+        return None
+    words = np.frombuffer(raw, order + 'u4', (len(raw) - 4) // 4, 4)
+    doubles = np.frombuffer(raw, order + 'f8', (len(raw) - 4) // 8, 4)
+    values = []
+    for (count_at, values_at), n in zip(points.fields, counts):
+        if not (words[count_at // 4] == n).all():
+            return None
+        index = (values_at // 8)[:, None] + np.arange(n)
+        values.append(doubles[index] if n else np.zeros((count, k)))
+    time_at = points.times // 4
+    times = np.stack([words[time_at].view(order + 'i4'), words[time_at + 1]], axis=1)
+    given = np.tile([counts[1] > 0, counts[2] > 0], (count, 1))
+    q, qd, qdd = values[0], values[1], values[2]
+    return SerializedTrajectory(order, prefix, names, q, qd, qdd, given, times.astype(np.int64))
 
 
 def check_times(times: np.ndarray) -> None:
@@ -218,6 +311,9 @@ def _sequence(out: bytearray, order: str, values: np.ndarray | None) -> None:
 
 def serialize_annotated(t: SerializedTrajectory, efforts: np.ndarray) -> bytes:
     """Return the CDR bytes of the trajectory ``t`` with ``efforts`` in every point."""
+    n, k = t.q.shape
+    if n and t.given.all(axis=0).tolist() == t.given.any(axis=0).tolist():
+        return _serialize_regular(t, efforts)
     out = bytearray(t.prefix)
     out += b'\0' * (-(len(out) - 4) % 4)
     out += struct.pack(t.order + 'I', len(t.q))
@@ -248,3 +344,26 @@ def annotate_serialized(
     check_times(t.times)
     efforts = checked_efforts(model, t.names, t.q, t.qd, t.qdd, going)
     return None if efforts is None else serialize_annotated(t, efforts)
+
+
+def _serialize_regular(t: SerializedTrajectory, efforts: np.ndarray) -> bytes:
+    """:func:`serialize_annotated` with numpy, when every point has the same fields."""
+    n, k = t.q.shape
+    counts = [k, k * bool(t.given[0, 0]), k * bool(t.given[0, 1]), k]
+    count_at = len(t.prefix) - 4 + (-(len(t.prefix) - 4) % 4)  # after the 4-byte header
+    points = _point_offsets(count_at + 4, counts, n)
+    size = 4 + points.end
+    out = np.zeros(size + (-size % 8) + 8, dtype=np.uint8)  # room for whole words
+    out[:len(t.prefix)] = np.frombuffer(t.prefix, np.uint8)
+    words = out[4:4 + (len(out) - 4) // 4 * 4].view(t.order + 'u4')
+    doubles = out[4:4 + (len(out) - 4) // 8 * 8].view(t.order + 'f8')
+    words[count_at // 4] = n
+    for (at, values_at), count, column in zip(
+        points.fields, counts, (t.q, t.qd, t.qdd, efforts)
+    ):
+        words[at // 4] = count
+        if count:
+            doubles[(values_at // 8)[:, None] + np.arange(k)] = column
+    words[points.times // 4] = t.times[:, 0].astype(np.int32).view(np.uint32)
+    words[points.times // 4 + 1] = t.times[:, 1]
+    return out[:size].tobytes()

@@ -69,7 +69,7 @@ def test_no_command_after_the_zero_unless_allowed_again():
 
 
 def test_a_command_racing_the_check_never_follows_its_zero():
-    """Commands from one thread, checks from another: after each zero, a command only if allowed."""
+    """Commands from one thread, checks from another: after a zero, a command only if allowed."""
     watch, log, allowed = CommandWatch(), [], [True]
     stop = threading.Event()
 
@@ -120,7 +120,7 @@ def _trajectory(n: int, *, decreasing_at: int | None = None, empty_every: int = 
 
 
 def test_annotated_bytes_are_the_annotated_message():
-    """rclpy reads them as the message with the efforts of the object path, bit for bit."""
+    """Read by rclpy, they are the message with the efforts of the object path, bit for bit."""
     pytest.importorskip('rclpy')
     from rclpy.serialization import deserialize_message
     from rclpy.serialization import serialize_message

@@ -37,6 +37,7 @@ from trajectory_msgs.msg import JointTrajectory
 
 from .effort_io import EffortIO
 from .entities import Audience
+from .entities import publish_large
 from .entities import publisher
 from .entities import subscription
 from .hot_path import HotPath
@@ -722,7 +723,7 @@ class InverseDynamicsCore:
                     self.log.warning('~/trajectory_in: no model yet, trajectory dropped')
             return
         if self.active:
-            self._pubs['trajectory'].publish(out)
+            publish_large(self._pubs['trajectory'], out)
 
     # ------------------------------------------------------------------ control stack
     def check_stale(self) -> bool:

@@ -8,6 +8,7 @@ variants: 686 us per message with 10 default entities, 460 us without their even
 waitables). The node keeps the handler on ``joint_states``, its one input where a QoS
 mismatch is likely and must be reported, and creates every other entity without it.
 """
+import ctypes
 import math
 
 from rclpy.event_handler import PublisherEventCallbacks
@@ -77,3 +78,51 @@ class Audience:
     def __getitem__(self, key: str) -> bool:
         """Tell whether the output ``key`` had a subscriber at the last refresh."""
         return self._listened[key]
+
+
+class _SerializedMessage(ctypes.Structure):
+    """``rcl_serialized_message_t`` (``rcutils_uint8_array_t``): buffer, length, capacity."""
+
+    _fields_ = [
+        ('buffer', ctypes.c_void_p),
+        ('buffer_length', ctypes.c_size_t),
+        ('buffer_capacity', ctypes.c_size_t),
+        ('allocator', ctypes.c_void_p * 5),  # rcutils_allocator_t: not used to publish
+    ]
+
+
+def _rcl_publish_serialized():
+    """Return rcl's ``rcl_publish_serialized_message`` through ctypes, or None."""
+    if not _RCL:
+        try:
+            fn = ctypes.CDLL('librcl.so').rcl_publish_serialized_message  # loaded by rclpy
+        except (OSError, AttributeError):
+            fn = None
+        else:
+            fn.argtypes = [ctypes.c_void_p, ctypes.POINTER(_SerializedMessage), ctypes.c_void_p]
+            fn.restype = ctypes.c_int
+        _RCL.append(fn)
+    return _RCL[0]
+
+
+_RCL: list = []
+
+
+def publish_large(pub, data: bytes) -> None:
+    """
+    Publish serialized ``data`` without holding the interpreter lock while rcl writes it.
+
+    rclpy's ``publish`` keeps the lock for the whole write: 14-67 ms for 9.6 MB, hundreds of
+    ms for a 10^5-point annotated trajectory on the loaded 2-core machine, and the joint-state
+    thread waited that long. Through ctypes the call releases it (the bytes are read in place,
+    and the publisher's handle is kept in use meanwhile). rclpy's own path where rcl's
+    function cannot be found, or if it fails.
+    """
+    fn = _rcl_publish_serialized()
+    if fn is not None:
+        msg = _SerializedMessage(ctypes.cast(ctypes.c_char_p(data), ctypes.c_void_p), len(data),
+                                 len(data))
+        with pub.handle:
+            if fn(pub.handle.pointer, ctypes.byref(msg), None) == 0:
+                return
+    pub.publish(data)
