@@ -49,7 +49,7 @@ class Stream:
     """
     JointStates published from a thread at ``rate`` [Hz]; ``~/feedforward`` arrival times.
 
-    ``effort``: a function of the sample index giving (q, qd, effort) (None: q fixed, no effort).
+    ``sample``: a function of the sample index giving (q, qd, effort) (None: q fixed, no effort).
     """
 
     def __init__(self, probe: Probe, name: str, names, rate: float, sample=None):
@@ -162,7 +162,7 @@ def _panda_node(name, *params):
 
 
 def _trajectory(n: int) -> tuple[bytes, np.ndarray]:
-    """A serialized Panda trajectory of ``n`` points and its positions."""
+    """Return a serialized Panda trajectory of ``n`` points and its positions."""
     rng = np.random.default_rng(5)
     q = rng.uniform(-1.0, 1.0, (n, 7))
     msg = JointTrajectory()
@@ -177,9 +177,27 @@ def _trajectory(n: int) -> tuple[bytes, np.ndarray]:
     return serialize_message(msg), q
 
 
+@pytest.fixture
+def started():
+    """Register a started process (node or watcher): stopped at teardown, whatever happened."""
+    processes = []
+
+    def register(process):
+        processes.append(process)
+        return process
+
+    yield register
+    for process in reversed(processes):
+        if isinstance(process, NodeProcess):
+            process.close()
+        else:
+            process.kill()
+            process.wait()
+
+
 # ------------------------------------------------------------------ trajectories
 @pytest.mark.timing
-def test_a_maximal_trajectory_leaves_no_feedforward_gap():
+def test_a_maximal_trajectory_leaves_no_feedforward_gap(started):
     """
     The harness's own gap: the same message sent while ``trajectory.max_points`` refuses it.
 
@@ -187,9 +205,9 @@ def test_a_maximal_trajectory_leaves_no_feedforward_gap():
     loaded 2-core machine) and the bound keeps what the annotation adds.
     """
     name = unique_name('stall_traj')
-    proc = _panda_node(name)
+    proc = started(_panda_node(name))
+    watcher = started(_first_arrival(f'/{name}/trajectory_out'))
     probe = Probe(unique_name('stall_probe'))
-    watcher = _first_arrival(f'/{name}/trajectory_out')
     raw, q = _trajectory(100_000)  # the default trajectory.max_points
     stream = Stream(probe, name, PANDA.joint_names, 250.0)
     try:
@@ -221,16 +239,12 @@ def test_a_maximal_trajectory_leaves_no_feedforward_gap():
     finally:
         stream.stop()
         probe.close()
-        output = proc.output()
-        proc.close()
-        watcher.kill()
-        watcher.wait()
-    assert 'Traceback' not in output
+    assert 'Traceback' not in proc.output()
 
 
-def test_too_many_points_rejected_with_the_reason():
+def test_too_many_points_rejected_with_the_reason(started):
     name = unique_name('stall_max')
-    proc = _panda_node(name, 'trajectory.max_points:=1000')
+    proc = started(_panda_node(name, 'trajectory.max_points:=1000'))
     probe = Probe(unique_name('stall_probe'))
     try:
         assert proc.wait_for_output('ready', 30), proc.output()
@@ -247,9 +261,9 @@ def test_too_many_points_rejected_with_the_reason():
 
 @pytest.mark.timing
 @pytest.mark.parametrize('sig', [signal.SIGINT, signal.SIGTERM])
-def test_a_signal_during_a_large_annotation_ends_the_node_within_1_s(sig):
+def test_a_signal_during_a_large_annotation_ends_the_node_within_1_s(sig, started):
     name = unique_name('stall_sig')
-    proc = _panda_node(name)
+    proc = started(_panda_node(name))
     probe = Probe(unique_name('stall_probe'))
     out = []
     probe.node.create_subscription(
@@ -288,9 +302,9 @@ def _payload_sample(truth):
 
 
 @pytest.mark.timing
-def test_estimate_payload_and_service_floods_leave_no_feedforward_gap():
+def test_estimate_payload_and_service_floods_leave_no_feedforward_gap(started):
     name = unique_name('stall_pay')
-    proc = _panda_node(name, 'payload_estimation.window:=5.0')
+    proc = started(_panda_node(name, 'payload_estimation.window:=5.0'))
     probe = Probe(unique_name('stall_probe'))
     stream = Stream(probe, name, PANDA.joint_names, 250.0, _payload_sample(
         PANDA.with_payload(1.3, np.array([0.03, -0.02, 0.05]))
@@ -416,13 +430,13 @@ def _threads(pid: int) -> int:
     return 0
 
 
-def _rapid_transitions(cycles: int):
+def _rapid_transitions(started, cycles: int):
     """``cycles`` x configure/activate/deactivate/cleanup under a 1 kHz stream."""
     name = unique_name('stall_lc')
-    proc = NodeProcess.module(
+    proc = started(NodeProcess.module(
         'lifecycle_node', name, '--params-file', PLANAR,
         '-r', f'joint_states:=/{name}/joint_states',
-    )
+    ))
     probe = Probe(unique_name('stall_probe'))
     commands = []
     probe.node.create_subscription(
@@ -475,10 +489,10 @@ def _rapid_transitions(cycles: int):
     assert rss1 - rss0 <= 20 * 2**20
 
 
-def test_rapid_lifecycle_transitions_under_a_1khz_stream():
-    _rapid_transitions(40)
+def test_rapid_lifecycle_transitions_under_a_1khz_stream(started):
+    _rapid_transitions(started, 40)
 
 
 @pytest.mark.soak
-def test_rapid_lifecycle_transitions_under_a_1khz_stream_soak():
-    _rapid_transitions(250)
+def test_rapid_lifecycle_transitions_under_a_1khz_stream_soak(started):
+    _rapid_transitions(started, 250)
