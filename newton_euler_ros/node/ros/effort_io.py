@@ -189,6 +189,8 @@ def _detached(effort):
     A shallow copy with its own copy of the payload window's samples and ring state: what the
     estimate reads stays one consistent window while new samples go into the original.
     """
+    if getattr(effort, 'window', None) is None:  # no model yet: nothing to copy
+        return effort
     mine = copy.copy(effort)
     window = mine.window = copy.copy(effort.window)
     window.data, window.ring = effort.window.data.copy(), effort.window.ring.copy()
