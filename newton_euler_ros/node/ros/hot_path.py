@@ -1,14 +1,15 @@
 """
-The control path (``joint_states`` and the stale check) on a thread of its own.
+The control path (``joint_states``) on a thread of its own.
 
 rclpy's SingleThreadedExecutor rebuilds its wait set in Python over every entity on each
 wake-up. The node has about 25 waitables (parameter, lifecycle and effort services, timers,
 five subscriptions): spun together, each JointState cost the node 810 us of CPU against 405 us
 for a bare echo node, and its p99 latency was 4.1x the echo's (``make bench``). Here the
-subscription that carries the control loop and the 50 Hz stale check sit on a hidden auxiliary
-node whose entities a daemon thread waits on itself (:class:`HotPath`), whoever spins the
-node (``ros2 run``, a test's executor, a container). Even an executor of its own cost that
-thread about 580 us per message, 60 of them the callback. The EventsExecutor would be cheaper
+subscription that carries the control loop sits on a hidden auxiliary node whose entities a
+daemon thread waits on itself (:class:`HotPath`; the stale check has a thread of its own,
+:mod:`newton_euler_ros.node.command_watch`), whoever spins the node (``ros2 run``, a
+test's executor, a container). Even an executor of its own cost that thread about 580 us per
+message, 60 of them the callback. The EventsExecutor would be cheaper
 per message but keeps one event per received message and needs seconds to minutes to recover
 from a flood; a wait set takes only what the depth-limited queue holds.
 
