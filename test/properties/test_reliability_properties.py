@@ -538,7 +538,7 @@ class FakeNode:
     def create_timer(self, period, cb):
         return object()
 
-    def create_service(self, srv_type, name, cb):
+    def create_service(self, srv_type, name, cb, **options):
         return object()
 
 

@@ -201,7 +201,8 @@ class InverseDynamicsCore:
         #: check, so a stall of the main lock (a rebuild, a payload estimate) still ends in the
         #: zero command on time (command_watch)
         self.commands = CommandWatch()
-        self._watchdog = Watchdog(_STALE_CHECK_PERIOD, self.check_stale)
+        real = isinstance(node, Node)  # not a stand-in node (tests): no thread for it
+        self._watchdog = Watchdog(_STALE_CHECK_PERIOD, self.check_stale) if real else None
         self.warn_limiter = RateLimiter(_INPUT_WARNING_PERIOD)
         #: robot.* and fixed settings are read-only parameters (the lifecycle node: False,
         #: they may change while it is unconfigured; the callback refuses them once configured)
@@ -215,7 +216,8 @@ class InverseDynamicsCore:
 
     def close(self) -> None:
         """Stop the control-path and stale-check threads; ``destroy_node`` calls this first."""
-        self._watchdog.stop()
+        if self._watchdog is not None:
+            self._watchdog.stop()
         self.hot.close()
 
     def locked(self, fn):
@@ -735,7 +737,8 @@ class InverseDynamicsCore:
         single assignment by the control path) under the commands' lock. False: the node is
         shutting down (the thread ends).
         """
-        if self.stopping or not self.node.context.ok():
+        context = getattr(self.node, 'context', None)  # None: a stand-in node (tests)
+        if self.stopping or (context is not None and not context.ok()):
             return False
         logic = self.logic
         if logic is None:
@@ -752,7 +755,7 @@ class InverseDynamicsCore:
         try:
             sent = self.commands.check(expired, logic.settings.stale_command, send_zero)
         except Exception as exc:
-            if self.node.context.ok() and not self.stopping:
+            if (context is None or context.ok()) and not self.stopping:
                 self.callback_error = exc
             return False
         if sent:
