@@ -177,3 +177,40 @@ def test_the_annotation_stops_between_slices():
 
     assert annotate_serialized(MODEL, raw, 100_000, going) is None
     assert len(asked) == 2  # asked before each slice, stopped before the second
+
+
+# ------------------------------------------------------------------ teardown order
+def test_a_joint_state_taken_before_cleanup_is_dropped_after_it():
+    """
+    The lifecycle race, without DDS: the control thread took a message, cleanup ran first.
+
+    The callback then finds the node unconfigured under the lock cleanup held, and drops the
+    message (before: ``AttributeError: 'NoneType' object has no attribute
+    'on_joint_state'``, which ended the node).
+    """
+    pytest.importorskip('rclpy')
+    from newton_euler_ros.node.ros.core import InverseDynamicsCore
+    from newton_euler_ros.parameters import flatten
+    from newton_euler_ros.parameters import load_params_file
+    from properties.test_reliability_properties import FakeNode
+    from sensor_msgs.msg import JointState
+
+    class Node(FakeNode):
+        def destroy(self, entity):
+            pass
+
+        destroy_subscription = destroy_publisher = destroy_timer = destroy_service = destroy
+
+    flat = flatten(load_params_file(CONFIG_DIR / 'planar_rr.yaml'))
+    core = InverseDynamicsCore(Node(flat))
+    assert core.configure() is None
+    core.active = True
+    callback = core._cb(core._on_joint_states)  # as the joint-state thread calls it
+    msg = JointState(name=['joint1', 'joint2'], position=[0.1, 0.2], velocity=[0.0, 0.0])
+    msg.header.stamp.sec = 5
+    callback(msg)
+    assert core.logic.outputs == 1
+    core.cleanup()  # the main thread's transition ran before the thread took the lock
+    callback(msg)
+    assert core.callback_error is None and core.logic is None
+    core.close()
