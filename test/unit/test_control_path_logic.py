@@ -196,6 +196,7 @@ def test_a_joint_state_taken_before_cleanup_is_dropped_after_it():
     from sensor_msgs.msg import JointState
 
     class Node(FakeNode):
+
         def destroy(self, entity):
             pass
 
