@@ -35,7 +35,7 @@ class FirstPoint(NamedTuple):
     accelerations: np.ndarray
 
 
-class _Reader:
+class CdrReader:
     """Bounds-checked CDR reading; alignment is relative to the end of the 4-byte header."""
 
     def __init__(self, raw: bytes, order: str):
@@ -85,7 +85,7 @@ def parse_reference(raw: bytes, keep: int | None = None) -> tuple | None:
     order = {_CDR_LE: '<', _CDR_BE: '>'}.get(bytes(raw[:2]))
     if order is None or len(raw) < 4:
         return None
-    r = _Reader(raw, order)
+    r = CdrReader(raw, order)
     try:
         r.uint32()  # header.stamp.sec
         r.uint32()  # header.stamp.nanosec

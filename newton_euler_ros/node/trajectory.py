@@ -23,7 +23,7 @@ from typing import Any, Callable, NamedTuple, Sequence
 import numpy as np
 
 from .inputs import Rejected
-from .reference_cdr import _Reader
+from .reference_cdr import CdrReader
 from .stack import short_names
 from ..model import RobotModel
 from ..trajectory_io import annotate_efforts
@@ -136,7 +136,7 @@ class SerializedTrajectory(NamedTuple):
     times: np.ndarray  #: (N, 2) int64: time_from_start (sec, nanosec)
 
 
-def _point_values(r: _Reader, i: int, name: str, k: int, required: bool):
+def _point_values(r: CdrReader, i: int, name: str, k: int, required: bool):
     values = r.doubles()
     if len(values) == k or (len(values) == 0 and not required):
         return values
@@ -153,7 +153,7 @@ def parse_trajectory(raw: bytes, max_points: int) -> SerializedTrajectory:
     order = {b'\x00\x01': '<', b'\x00\x00': '>'}.get(bytes(raw[:2]))
     if order is None or len(raw) < 4:
         raise Rejected('trajectory.malformed', 'not plain CDR')
-    r = _Reader(raw, order)
+    r = CdrReader(raw, order)
     try:
         r.uint32(), r.uint32(), r.string()  # header: stamp, frame_id
         n_names = r.uint32()
@@ -175,7 +175,7 @@ def parse_trajectory(raw: bytes, max_points: int) -> SerializedTrajectory:
         raise Rejected('trajectory.malformed', f'{exc} at byte {r.at} of {len(raw)}') from None
 
 
-def _points(r: _Reader, order: str, prefix: bytes, names: list, count: int):
+def _points(r: CdrReader, order: str, prefix: bytes, names: list, count: int):
     k = len(names)
     q, qd, qdd = np.zeros((count, k)), np.zeros((count, k)), np.zeros((count, k))
     given = np.zeros((count, 2), dtype=bool)
@@ -264,7 +264,7 @@ def _regular_points(raw: bytes, at: int, order: str, prefix: bytes, names: list,
     k = len(names)
     if count == 0:
         return None
-    r = _Reader(raw, order)
+    r = CdrReader(raw, order)
     r.at = at
     counts = [len(r.doubles()) for _ in range(4)]
     if counts[0] != k or counts[1] not in (0, k) or counts[2] not in (0, k):

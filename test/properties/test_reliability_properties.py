@@ -528,6 +528,8 @@ class FakeNode:
         pass
 
     add_post_set_parameters_callback = add_on_set_parameters_callback
+    add_pre_set_parameters_callback = add_on_set_parameters_callback
+    add_pre_set_parameters_callback = add_on_set_parameters_callback
 
     def create_subscription(self, *a, **k):
         return object()
