@@ -159,6 +159,6 @@ def test_the_scan_finds_what_it_is_meant_to_find(tmp_path):
     assert 'no_such_topic' not in _node_topics()
     assert {'feedforward', 'effort_command'} <= _node_topics()
     assert not _is_known('payload.no_such') and _is_known('payload.mass')
-    assert _exists('test/unit/test_doc_references.py::test_the_scan_finds_what_it_is_meant_to_find',
-                   ROOT)
+    this_test = 'test/unit/test_doc_references.py::test_the_scan_finds_what_it_is_meant_to_find'
+    assert _exists(this_test, ROOT)
     assert not _exists('test/unit/test_doc_references.py::test_no_such_test', ROOT)
