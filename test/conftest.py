@@ -5,6 +5,10 @@ Shared test setup: an isolated ROS 2 environment, and ``test/`` on ``sys.path``.
 localhost only, ROS_LOG_DIR/HOME in a temporary folder); the defaults below give the same
 isolation when pytest is started directly. Tests import their shared code from the
 ``helpers`` package (``test/helpers``), never from this file.
+
+The hooks of :mod:`helpers.processes` stop every process a test left running and fail the run
+naming it; the ``hypothesis`` profiles ``check`` (``make check``: fewer examples) and ``full``
+(the default) are registered here.
 """
 
 import os
@@ -24,6 +28,10 @@ os.environ.setdefault('ROS_DOMAIN_ID', str(10 + os.getpid() % 90))
 os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
 os.environ.setdefault('ROS_LOG_DIR', os.path.join(_tmp, 'log'))
 os.makedirs(os.environ['ROS_LOG_DIR'], exist_ok=True)
+
+from helpers.processes import pytest_runtest_call  # noqa: E402, F401, I100
+from helpers.processes import pytest_runtest_protocol  # noqa: E402, F401
+from helpers.processes import pytest_sessionfinish  # noqa: E402, F401
 
 
 @pytest.fixture(scope='session')

@@ -17,6 +17,9 @@ import sys
 import tempfile
 import time
 
+from helpers.processes import track
+from newton_euler_ros.node.processes import stop_process_group
+
 ROOT = Path(__file__).resolve().parents[2]
 PYTHON = sys.executable
 _counter = [0]
@@ -28,18 +31,28 @@ def unique_name(prefix: str) -> str:
 
 
 class NodeProcess:
-    """A node started as a subprocess; output goes to a file (no pipe can fill up)."""
+    """
+    A node (or any command) started as a subprocess; output goes to a file (no pipe can fill up).
+
+    It leads a process group of its own (``start_new_session``): :meth:`stop` and :meth:`close`
+    end the whole group, SIGKILL after the timeout. Tracked by :mod:`helpers.processes`, which
+    stops it after the test and fails the run if a test body left it running.
+    """
 
     def __init__(self, argv: list[str], *, env: dict | None = None, cwd: str | None = None):
         self.log = tempfile.NamedTemporaryFile(prefix='ner_node_', suffix='.log', delete=False)
         self.argv = argv
-        self.proc = subprocess.Popen(
+        self.proc = track(
+            subprocess.Popen(
+                argv,
+                stdout=self.log,
+                stderr=subprocess.STDOUT,
+                env=env,
+                cwd=cwd,
+                start_new_session=True,
+            ),
             argv,
-            stdout=self.log,
-            stderr=subprocess.STDOUT,
-            env=env,
-            cwd=cwd,
-            start_new_session=True,
+            new_session=True,
         )
 
     @classmethod
@@ -79,18 +92,12 @@ class NodeProcess:
         return self.proc.poll() is None
 
     def stop(self, sig=signal.SIGINT, timeout: float = 5.0) -> tuple[int | None, float]:
-        """Send ``sig``; return (exit code, seconds until exit). Kills it if it does not end."""
-        if self.proc.poll() is not None:
-            return self.proc.returncode, 0.0
-        t0 = time.monotonic()
-        self.proc.send_signal(sig)
-        try:
-            rc = self.proc.wait(timeout)
-        except subprocess.TimeoutExpired:
-            self.proc.kill()
-            self.proc.wait(5)
-            return None, time.monotonic() - t0
-        return rc, time.monotonic() - t0
+        """
+        Send ``sig`` (default: what Ctrl-C sends) to its group; return (exit code, seconds).
+
+        SIGKILL after ``timeout`` s (exit code None then); what is left of its group goes too.
+        """
+        return stop_process_group(self.proc, sig, timeout, new_session=True)
 
     def finish(self, sig=signal.SIGINT) -> tuple[int | None, str]:
         """Stop with ``sig`` and clean up; return (exit code, everything the process printed)."""
@@ -100,7 +107,8 @@ class NodeProcess:
         return rc, out
 
     def close(self):
-        self.stop()
+        """Stop it (SIGTERM, SIGKILL after 5 s) if it still runs; remove its log."""
+        self.stop(signal.SIGTERM)
         try:
             os.unlink(self.log.name)
         except OSError:

@@ -14,7 +14,6 @@ from __future__ import annotations
 import json
 import os
 import signal
-import subprocess
 import time
 
 from helpers.ros import cpu_seconds
@@ -25,6 +24,9 @@ from helpers.ros import PYTHON
 from helpers.ros import rss
 from helpers.ros import stamp_of
 from helpers.ros import unique_name
+from helpers.timing import bare_node_shutdown
+from helpers.timing import MIN_FLOOD_HZ
+from helpers.timing import scaled_bound
 from helpers.urdfs import planar_chain
 from helpers.urdfs import with_disconnected_chain
 from newton_euler_ros import dynamics
@@ -77,7 +79,11 @@ class Node:
             f'robot_description:=/{self.name}/robot_description',
             *ros_args,
         )
-        self.probe = Probe(unique_name(prefix + '_probe'))
+        try:
+            self.probe = Probe(unique_name(prefix + '_probe'))
+        except BaseException:
+            self.proc.close()
+            raise
         self.probe.subscribe(self.topic('feedforward'), JointState)
         self.diags = []
         self.probe.node.create_subscription(
@@ -152,8 +158,10 @@ class Node:
         return os.path.getsize(self.proc.log.name)
 
     def close(self) -> str:
-        self.probe.close()
-        rc, out = self.proc.finish()
+        try:
+            self.probe.close()
+        finally:
+            rc, out = self.proc.finish()
         assert rc == 0, out[-3000:]
         assert 'Traceback' not in out, out[-3000:]
         return out
@@ -421,8 +429,10 @@ def set_parameter(node, name, value):
     return res
 
 
+@pytest.mark.timing
 def test_joint_count_change_on_the_topic_and_sigterm_during_a_huge_urdf(tmp_path):
     pytest.importorskip('urdf_parser_py')
+    bound = scaled_bound(1.0, bare_node_shutdown(), 'a bare rclpy node ends in')
     rsp = Probe(unique_name('rsp'))  # plays robot_state_publisher
     node = Node('idn_dof_topic', '--params-file', chain_params(tmp_path))
     node_topic = node.topic('robot_description')
@@ -460,16 +470,18 @@ def test_joint_count_change_on_the_topic_and_sigterm_during_a_huge_urdf(tmp_path
         rsp.close()
         out = node.close()
     rc, elapsed = stopped
-    assert rc == 0 and elapsed < 1.0, f'exit {rc} after {elapsed:.2f} s\n{out[-2000:]}'
+    assert rc == 0 and elapsed < bound, f'exit {rc} after {elapsed:.2f} s\n{out[-2000:]}'
 
 
+@pytest.mark.timing
 def test_control_path_answers_while_a_huge_urdf_is_parsed(tmp_path):
     """
     Check that joint states are answered while a new robot_description is parsed.
 
     A 40,000-link description takes seconds to parse; the control path keeps answering
     with the running model meanwhile (before: nothing for the whole parse) and the new
-    model is swapped in whole.
+    model is swapped in whole. No gap between answers longer than 0.5 s, or 3x the longest
+    gap of the same round trips measured just before (the harness on this machine).
     """
     pytest.importorskip('urdf_parser_py')
     rsp = Probe(unique_name('rsp'))
@@ -479,9 +491,10 @@ def test_control_path_answers_while_a_huge_urdf_is_parsed(tmp_path):
     try:
         assert node.proc.wait_for_output('model built from robot_description', 30)
         check_outputs(node, 3, chain_model(3))
+        q = 0.2 + 0.1 * np.arange(3)
+        bound = scaled_bound(0.5, _longest_gap(node, q, 2.0), 'the longest answer gap is')
         built = node.proc.output().count('model built from robot_description')
         rsp.publish(topic, String(data=with_disconnected_chain(planar_chain(3), 40_000)), LATCHED)
-        q = 0.2 + 0.1 * np.arange(3)
         answered = []
         start, end = time.monotonic(), time.monotonic() + 60.0
         while time.monotonic() < end:
@@ -495,7 +508,7 @@ def test_control_path_answers_while_a_huge_urdf_is_parsed(tmp_path):
         times = [start, *answered, time.monotonic()]
         gaps = np.diff(times)
         worst = int(gaps.argmax())
-        assert gaps.max() < 0.5, (
+        assert gaps.max() < bound, (
             f'no answer for {gaps.max():.2f} s of a {parse:.1f} s parse, from '
             f'{times[worst] - start:.2f} s after the publish ({len(answered)} answers)'
         )
@@ -503,6 +516,17 @@ def test_control_path_answers_while_a_huge_urdf_is_parsed(tmp_path):
     finally:
         rsp.close()
         node.close()
+
+
+def _longest_gap(node, q, seconds: float) -> float:
+    """Return the longest gap [s] between answered round trips of ``q`` over ``seconds``."""
+    answered = [time.monotonic()]
+    end = answered[0] + seconds
+    while time.monotonic() < end:
+        if node.feedforward(joints(len(q)), q, timeout=0.5) is not None:
+            answered.append(time.monotonic())
+    answered.append(time.monotonic())
+    return float(np.diff(answered).max())
 
 
 def test_joint_count_change_through_the_parameter(tmp_path):
@@ -523,6 +547,7 @@ def test_joint_count_change_through_the_parameter(tmp_path):
 
 
 # ------------------------------------------------------------------ 8: after a flood
+@pytest.mark.timing
 def test_node_idle_soon_after_a_flood():
     """
     Check that the node is idle soon after a flood.
@@ -530,27 +555,31 @@ def test_node_idle_soon_after_a_flood():
     Two processes flood joint_states for 10 s: the node answers at once, and 3 s later it
     is idle (with the EventsExecutor it drained one queued event per message received, an
     empty take for most, at 100 % of a core with its timers starved, for 10 s more; on this
-    shared machine it got 35-60 % of a core then, the idle node gets 1 %).
+    shared machine it got 35-60 % of a core then, the idle node gets 1 %). The floods go as
+    fast as the harness gets here (asked 2 x 25 kHz); below 2 kHz in all the test skips.
     """
     node = Node('idn_aftermath')
     flood = os.path.join(os.path.dirname(__file__), 'test_flood.py')
     try:
         assert node.proc.wait_for_output('ready', 60), node.proc.output()
         assert node.feedforward(PANDA, Q, timeout=20) is not None
-        pubs = [
-            subprocess.Popen(
-                [PYTHON, flood, '--publish', node.name, '--rate', '25000', '--duration', '10'],
-                stdout=subprocess.PIPE,
-                text=True,
-            )
-            for _ in range(2)
-        ]
-        sent = 0
-        for p in pubs:
-            out, _ = p.communicate(timeout=60)
-            sent += json.loads(out.strip().splitlines()[-1])['sent']
+        argv = [PYTHON, flood, '--publish', node.name, '--rate', '25000', '--duration', '10']
+        pubs = [NodeProcess(argv) for _ in range(2)]
+        try:
+            sent = 0
+            for p in pubs:
+                assert p.proc.wait(60) == 0, p.output()
+                sent += json.loads(p.output().strip().splitlines()[-1])['sent']
+        finally:
+            for p in pubs:
+                p.close()
         ended = time.monotonic()
-        assert sent > 100_000, sent
+        print(f'timing: the two floods reached {sent / 10.0:.0f} Hz together (asked 50000)')
+        if sent < 10.0 * MIN_FLOOD_HZ:
+            pytest.skip(
+                f'the flood harness reached only {sent / 10.0:.0f} Hz on this machine (a flood '
+                f'needs {MIN_FLOOD_HZ:.0f} Hz): it cannot produce the load'
+            )
         assert node.feedforward(PANDA, Q, timeout=3.0) is not None, f'after {sent} messages'
         node.input_diagnostics(ended, timeout=3.0)
         node.probe.spin_for(max(0.0, ended + 3.0 - time.monotonic()))

@@ -23,6 +23,7 @@ from helpers.effort import STEP_TORQUE
 from helpers.ros import joint_state
 from helpers.ros import NodeProcess
 from helpers.ros import Probe
+from helpers.ros import stamp_of
 from helpers.ros import unique_name
 from newton_euler_ros import dynamics
 import numpy as np
@@ -101,6 +102,11 @@ def _play(probe, name, q, qd, effort, start):
     thread.join()
 
 
+def _sample_of(msg, start: float) -> int:
+    """Index of the sample ``msg`` is stamped with (sample k is stamped ``start + k / RATE``)."""
+    return int(round((stamp_of(msg) - start) * RATE))
+
+
 def test_collision_after_a_tip_wrench_step_and_the_wrench_over_dds():
     """
     Check that the flag turns true within 10 ms of stamps after the first contact sample.
@@ -149,10 +155,14 @@ def test_collision_after_a_tip_wrench_step_and_the_wrench_over_dds():
             f'{1e3 * (arrival - first_contact):.2f} ms after the first contact sample'
         )
         assert 0.0 < detected - first_contact <= 0.010
-        # the last estimates: r and the wrench the end effector exerts (tool frame), within 1 %
+        # the last estimates: r and the wrench the end effector exerts (tool frame), within 1 %,
+        # against the sample the estimate is stamped with: under load the last estimate to
+        # arrive is not the one of the last sample sent
         at, js = torques[-1]
         assert list(js.name) == list(NAMES)
-        ext = -dynamics.jacobian(MODEL, q[-1]).T @ np.concatenate([STEP_FORCE, STEP_TORQUE])
+        k = _sample_of(js, start)
+        assert t[k] >= t_step + 0.1, f'the last estimate is of t = {t[k]:.3f} s, too early'
+        ext = -dynamics.jacobian(MODEL, q[k]).T @ np.concatenate([STEP_FORCE, STEP_TORQUE])
         assert np.abs(np.array(js.effort) - ext).max() <= 0.01 * np.abs(ext).max()
         at, ws = probe.received['external_wrench'][-1]
         assert ws.header.frame_id == 'tool' and ws.header.stamp == js.header.stamp

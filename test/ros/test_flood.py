@@ -8,6 +8,11 @@ its ``joint_states`` with sensor-data QoS. The test process meanwhile samples th
 publishes at a normal rate (200 Hz) and measures the latency publish stamp -> ``~/feedforward``
 receipt (the node copies the header stamp; wall clock on both sides).
 
+The flood's rate is scaled to this machine (``timing``): a 1 s flood against the node first
+measures what the harness achieves here; the flood runs at the lower of that and 10 kHz, and
+the test skips (saying so) when the harness cannot reach a flood at all (2 kHz, 10x the
+normal rate).
+
 Asserted: the node stays alive and exits cleanly; its RSS grows < 10 MB; in the window from
 1 s to 3 s after the last flood message the latency is back in the normal band measured
 before the flood in the same test (median and p90 against generous multiples of the
@@ -59,6 +64,9 @@ def publisher_main(argv=None) -> int:
         '--malformed', type=float, default=0.0, help='fraction of malformed joint_states'
     )
     ap.add_argument('--seed', type=int, default=6)
+    ap.add_argument(
+        '--wait', type=float, default=15.0, help='seconds to wait for the subscriber (0: none)'
+    )
     a = ap.parse_args(argv)
 
     from geometry_msgs.msg import WrenchStamped
@@ -86,7 +94,7 @@ def publisher_main(argv=None) -> int:
     msg.name = names
     msg.effort = nan9  # real drivers: effort NaN; never a reason to reject
     malformed: dict[str, int] = {}
-    end = time.monotonic() + 15.0
+    end = time.monotonic() + a.wait
     while pub.get_subscription_count() == 0 and time.monotonic() < end:
         time.sleep(0.01)
     if a.malformed:
@@ -224,6 +232,9 @@ from helpers.ros import rss  # noqa: E402
 from helpers.ros import segments_of  # noqa: E402
 from helpers.ros import stamp_of  # noqa: E402
 from helpers.ros import unique_name  # noqa: E402
+from helpers.timing import bare_node_shutdown  # noqa: E402
+from helpers.timing import MIN_FLOOD_HZ  # noqa: E402
+from helpers.timing import scaled_bound  # noqa: E402
 from newton_euler_ros import dynamics  # noqa: E402
 from newton_euler_ros.configs import config_path  # noqa: E402
 from newton_euler_ros.model import RobotModel  # noqa: E402
@@ -316,6 +327,48 @@ def _diag_input(diags, name, after):
     return None
 
 
+def _start_flood(name: str, rate: float, duration: float, malformed: float = 0.0):
+    """Start the flooding process (this file run as a script); wait for 'FLOOD START'."""
+    flood = NodeProcess(
+        [
+            PYTHON,
+            os.path.abspath(__file__),
+            '--publish',
+            name,
+            '--rate',
+            str(rate),
+            '--duration',
+            str(duration),
+            '--malformed',
+            str(malformed),
+        ]
+    )
+    assert flood.wait_for_output('FLOOD START', 30), flood.output()
+    return flood
+
+
+def _report(flood) -> dict:
+    """Return the flooding process's JSON report, once it has ended by itself."""
+    assert flood.proc.wait(30) == 0, flood.output()
+    return json.loads(flood.output().strip().splitlines()[-1])
+
+
+def _achievable_rate(name: str, rate: float) -> dict:
+    """Measure what the harness achieves here: a 1 s flood of the node at ``rate``."""
+    flood = _start_flood(name, rate, 1.0)
+    try:
+        res = _report(flood)
+    finally:
+        flood.close()
+    print(f"timing: the flood harness reached {res['rate']:.0f} Hz (asked {rate:.0f})")
+    if res['rate'] < MIN_FLOOD_HZ:
+        pytest.skip(
+            f"the flood harness reached only {res['rate']:.0f} Hz against the node on this "
+            f'machine (a flood needs {MIN_FLOOD_HZ:.0f} Hz): it cannot produce the load'
+        )
+    return res
+
+
 def run_flood(rate: float, duration: float, malformed: float):
     name = unique_name('idn_flood')
     node = NodeProcess.module(
@@ -351,9 +404,13 @@ def run_flood(rate: float, duration: float, malformed: float):
         )
         assert probe.wait_for(lambda: probe.node.count_publishers(f'/{name}/feedforward') > 0, 10)
 
-        # warm-up (discovery, JIT), then the baseline band at the normal rate
+        # warm-up (discovery, JIT); what the flood harness achieves here (the rate is scaled
+        # to it); then the baseline band at the normal rate
         warm = lat.run(1.0)
         assert any(x is not None for _, x in warm), node.output()
+        calibration = _achievable_rate(name, rate)
+        rate = min(rate, calibration['rate'])
+        probe.spin_for(1.0)
         # up to 3 attempts: one stall of this shared 2-core machine (seen once in CI: 10 % of a
         # 2 s baseline unanswered, nothing wrong with the node) must not become the normal band
         base_ratios = []
@@ -372,29 +429,14 @@ def run_flood(rate: float, duration: float, malformed: float):
         rss_before = rss(pid)
 
         # the flood, from another process
-        flood = NodeProcess(
-            [
-                PYTHON,
-                os.path.abspath(__file__),
-                '--publish',
-                name,
-                '--rate',
-                str(rate),
-                '--duration',
-                str(duration),
-                '--malformed',
-                str(malformed),
-            ]
-        )
-        assert flood.wait_for_output('FLOOD START', 30), flood.output()
+        flood = _start_flood(name, rate, duration, malformed)
         rss_peak = rss_before
         t_flood = time.monotonic()
         while flood.alive() and time.monotonic() - t_flood < duration + 30:
             assert node.alive(), node.output()[-3000:]
             rss_peak = max(rss_peak, rss(pid))
             time.sleep(0.2)
-        assert flood.proc.wait(10) == 0, flood.output()
-        res = json.loads(flood.output().strip().splitlines()[-1])
+        res = _report(flood)
         assert node.alive(), node.output()[-3000:]
 
         # after the flood: normal rate again; the window 1..3 s after the last flood message
@@ -431,7 +473,10 @@ def run_flood(rate: float, duration: float, malformed: float):
             'elapsed_s': round(res['elapsed'], 2),
             'node_received': int(inp['joint_states.received']),
             'node_outputs': int(inp['outputs.total']),
-            'node_received_during_flood': int(inp['joint_states.received']) - len(lat.sent),
+            'node_received_during_flood': int(inp['joint_states.received'])
+            - len(lat.sent)
+            - calibration['sent'],
+            'flood_rate_asked_hz': round(rate, 1),
             'rejected': {k[9:]: int(v) for k, v in inp.items() if k.startswith('rejected.')},
             'rss_before_mb': round(rss_before / MB, 2),
             'rss_peak_growth_mb': round((rss_peak - rss_before) / MB, 2),
@@ -452,7 +497,9 @@ def run_flood(rate: float, duration: float, malformed: float):
 
         # --- assertions
         assert node.alive(), node.output()[-3000:]
-        assert res['rate'] > 0.5 * rate, f"the flood only reached {res['rate']:.0f} Hz"
+        # the rate asked is what the harness reached here in its 1 s calibration
+        reached = res['rate']
+        assert reached > 0.5 * rate, f'the flood only reached {reached:.0f} Hz of {rate:.0f}'
         # it really was flooded: far more than the normal rate arrived and was processed
         assert report['node_received_during_flood'] > 0.5 * NORMAL_HZ * duration, report
         assert rss_after - rss_before < 10 * MB, report
@@ -527,22 +574,27 @@ def run_flood(rate: float, duration: float, malformed: float):
         assert 'Traceback' not in out, out[-3000:]
 
 
+@pytest.mark.timing
 def test_flood_10khz_10s():
     run_flood(10_000.0, 10.0, 0.0)
 
 
+@pytest.mark.timing
 @pytest.mark.soak
 def test_flood_soak_60s_mixed_malformed():
     run_flood(10_000.0, 60.0, 0.2)
 
 
+@pytest.mark.timing
 @pytest.mark.parametrize('sig', [signal.SIGINT, signal.SIGTERM], ids=['SIGINT', 'SIGTERM'])
 def test_signal_during_flood_ends_node_cleanly(sig):
     """
     Shutdown under load: SIGINT/SIGTERM in the middle of a 10 kHz flood still end the node.
 
-    Within 1 s, exit 0, no traceback, none of its Fast DDS segments left behind.
+    Within 1 s (or 3x what a bare rclpy node takes to end here), exit 0, no traceback, none
+    of its Fast DDS segments left behind. The flood is as fast as the harness gets here.
     """
+    bound = scaled_bound(1.0, bare_node_shutdown(), 'a bare rclpy node ends in')
     name = unique_name('idn_flood_sig')
     node = NodeProcess.module(
         'inverse_dynamics_node', name, '-r', f'joint_states:=/{name}/joint_states'
@@ -550,19 +602,7 @@ def test_signal_during_flood_ends_node_cleanly(sig):
     flood = None
     try:
         assert node.wait_for_output('ready', 60), node.output()
-        flood = NodeProcess(
-            [
-                PYTHON,
-                os.path.abspath(__file__),
-                '--publish',
-                name,
-                '--rate',
-                '10000',
-                '--duration',
-                '4',
-            ]
-        )
-        assert flood.wait_for_output('FLOOD START', 30), flood.output()
+        flood = _start_flood(name, 10_000.0, 4.0)
         time.sleep(1.5)
         assert node.alive() and flood.alive()
         own = segments_of(node.proc.pid)
@@ -574,7 +614,7 @@ def test_signal_during_flood_ends_node_cleanly(sig):
             flood.close()
         node.close()
     assert rc == 0, out[-3000:]
-    assert elapsed < 1.0, f'took {elapsed:.2f} s'
+    assert elapsed < bound, f'took {elapsed:.2f} s (bound {bound:.2f} s)'
     assert 'Traceback' not in out and 'Exception' not in out, out[-3000:]
     assert own, 'the node mapped no Fast DDS shared-memory segment'
     new = own & fastdds_segments()

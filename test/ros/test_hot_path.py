@@ -2,13 +2,16 @@
 The control-path thread of the node (node/ros/hot_path.py), in one process over real DDS.
 
 Its wait set serves the subscription and the stale-check deadline, survives entities created
-and destroyed while it waits, and stops within its timeout.
+and destroyed while it waits, and stops within its timeout. The two tests that time it
+(``timing``) scale their bounds to how late a plain sleep of this process is here.
 """
 
 import threading
 import time
 
 from helpers.ros import unique_name
+from helpers.timing import scaled_bound
+from helpers.timing import sleep_overshoot
 from newton_euler_ros.node.ros.hot_path import HotPath
 from newton_euler_ros.node.ros.hot_path import THREAD_NAME
 import pytest
@@ -38,8 +41,11 @@ def _wait_until(predicate, timeout: float) -> bool:
     return predicate()
 
 
+@pytest.mark.timing
 def test_messages_and_deadlines_are_served_on_the_named_thread(hot):
     node, path = hot
+    # a 20 ms period: never early; late by at most 180 ms or 3x a plain 20 ms sleep's lateness
+    late = scaled_bound(0.18, sleep_overshoot(0.02), 'a 20 ms sleep overshoots by')
     got, ticks = [], []
     topic = f'/{node.get_name()}/js'
     path.subscription(
@@ -59,7 +65,7 @@ def test_messages_and_deadlines_are_served_on_the_named_thread(hot):
         assert comm.read().strip() == THREAD_NAME
     assert _wait_until(lambda: len(ticks) >= 5, 2.0)
     gaps = [b - a for a, b in zip(ticks[-5:], ticks[-4:])]
-    assert min(gaps) >= 0.015 and max(gaps) < 0.2, gaps
+    assert min(gaps) >= 0.015 and max(gaps) < 0.02 + late, gaps
     n = len(ticks)
     for _ in range(10):  # reset() keeps pushing the deadline out
         deadline.reset()
@@ -84,9 +90,11 @@ def test_entities_created_and_destroyed_while_it_waits(hot):
     assert _wait_until(lambda: pub.publish(JointState(name=['a'], position=[1.0])) or got, 5.0)
 
 
+@pytest.mark.timing
 def test_close_stops_the_thread_at_once(hot):
     node, path = hot
+    bound = scaled_bound(0.5, sleep_overshoot(0.02), 'a 20 ms sleep overshoots by')
     t0 = time.monotonic()
     path.close()
-    assert not path._thread.is_alive() and time.monotonic() - t0 < 0.5
+    assert not path._thread.is_alive() and time.monotonic() - t0 < bound
     path.close = lambda: None  # the fixture's close

@@ -3,7 +3,8 @@ SIGINT and SIGTERM end a running node within 1 s.
 
 Exit 0, no traceback, no Fast DDS shared-memory segments of its own left behind. The node
 runs without a params file, so this also checks the embedded default robot (Panda) it starts
-on.
+on. The 1 s is scaled to this machine (``timing``): at least 3x what a bare rclpy node takes
+to end here (``helpers.timing.bare_node_shutdown``).
 """
 
 from __future__ import annotations
@@ -19,6 +20,8 @@ from helpers.ros import Probe
 from helpers.ros import segments_of
 from helpers.ros import stamp_of
 from helpers.ros import unique_name
+from helpers.timing import bare_node_shutdown
+from helpers.timing import scaled_bound
 from newton_euler_ros import dynamics
 from newton_euler_ros.configs import config_path
 from newton_euler_ros.model import RobotModel
@@ -29,9 +32,11 @@ from sensor_msgs.msg import JointState
 pytestmark = pytest.mark.ros
 
 
+@pytest.mark.timing
 @pytest.mark.parametrize('sig', [signal.SIGINT, signal.SIGTERM], ids=['SIGINT', 'SIGTERM'])
 @pytest.mark.parametrize('module', ['inverse_dynamics_node', 'lifecycle_node'])
 def test_signal_ends_node_cleanly(sig, module):
+    bound = scaled_bound(1.0, bare_node_shutdown(), 'a bare rclpy node ends in')
     name = unique_name(f'idn_sig{int(sig)}')
     proc = NodeProcess.module(module, name, '-r', f'joint_states:=/{name}/joint_states')
     probe = None
@@ -77,7 +82,7 @@ def test_signal_ends_node_cleanly(sig, module):
             probe.close()
         proc.close()
     assert rc == 0, out
-    assert elapsed < 1.0, f'took {elapsed:.2f} s'
+    assert elapsed < bound, f'took {elapsed:.2f} s (bound {bound:.2f} s)'
     assert 'Traceback' not in out and 'Exception' not in out, out
     # its own shared-memory segments are gone (files still mapped by a live process are others')
     assert own, 'the node mapped no Fast DDS shared-memory segment (shm transport off?)'

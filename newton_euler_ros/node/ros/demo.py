@@ -4,7 +4,10 @@
 Starts both as subprocesses, listens to the node's outputs and prints a live table (per
 joint: position, feed-forward torque, gravity torque; mass-matrix condition number) a few
 times per second, then stops everything and prints rates and end-to-end latency (joint_states
-header stamp -> feed-forward received here).
+header stamp -> feed-forward received here). It says what it waits for while the node starts
+(seconds; a minute on the first run, which compiles the kernels), prints its first table once
+every column has a value, and says when the torques arrived here slower than the source sent
+its states. SIGINT (Ctrl-C) and SIGTERM stop both processes (SIGTERM, SIGKILL after 5 s).
 
     python -m newton_euler_ros.node.ros.demo [--duration 6] [--rate 250]
         [--robot panda] [--print-hz 3]
@@ -23,20 +26,24 @@ import time
 
 import numpy as np
 
+from ..processes import stop_process_group
+
+#: below this share of the source's rate the summary says that the torques arrived slower
+SHORTFALL = 0.9
+
 
 def _start(argv, log):
     return subprocess.Popen(argv, stdout=log, stderr=subprocess.STDOUT, start_new_session=True)
 
 
-def _stop(proc, timeout=3.0):
-    if proc.poll() is None:
-        proc.send_signal(signal.SIGINT)
-        try:
-            proc.wait(timeout)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-            proc.wait(3)
+def _stop(proc, timeout=5.0):
+    """SIGTERM to its process group, SIGKILL after ``timeout`` s; its exit code."""
+    stop_process_group(proc, signal.SIGTERM, timeout, new_session=True)
     return proc.returncode
+
+
+def _interrupt(signum, frame):
+    raise KeyboardInterrupt  # SIGTERM as Ctrl-C: the finally block stops both processes
 
 
 def _wait_for(path: Path, text: str, proc, timeout: float) -> bool:
@@ -100,6 +107,12 @@ def main(argv=None) -> int:
         f'and trajectory_demo at {args.rate:g} Hz for {args.duration:g} s',
         flush=True,
     )
+    signal.signal(signal.SIGTERM, _interrupt)
+    print(
+        'demo: waiting for the node to load its model (a few seconds; the first run compiles '
+        'the kernels first, up to a minute)',
+        flush=True,
+    )
     with open(node_log, 'w') as nl, open(traj_log, 'w') as tl:
         node_proc = _start(node_argv, nl)
         traj_proc = None
@@ -155,6 +168,11 @@ def main(argv=None) -> int:
             if not _wait_for(node_log, 'ready', node_proc, 60):
                 print('demo: the node did not start:\n' + node_log.read_text(), file=sys.stderr)
                 return 1
+            print(
+                'demo: node ready; starting the trajectory source, waiting for the first '
+                'torques',
+                flush=True,
+            )
             traj_proc = _start(
                 [
                     sys.executable,
@@ -181,7 +199,7 @@ def main(argv=None) -> int:
                     data['lat'].clear()
                     data['js'] = data['gn'] = data['mm'] = 0
                     data['ff'] = data['ff'][-1:]
-                if t_start is not None and now >= next_print and data['ff']:
+                if t_start is not None and now >= next_print and _complete(data, now - t_start):
                     next_print = now + 1.0 / args.print_hz
                     table = _table(data, now - t_start)
                     if tty and lines_printed:
@@ -221,20 +239,35 @@ def main(argv=None) -> int:
     return rc
 
 
+def _complete(data, waited: float) -> bool:
+    """
+    Whether the table can be printed: every column has a value (no 'nan' in the first frame).
+
+    The node's outputs must have arrived; the positions (joint_states seen by this process,
+    best effort) are waited for 1 s at most, then shown as '-' until they come.
+    """
+    outputs = bool(data['ff']) and data['g'] is not None and data['cond'] is not None
+    return outputs and ('q' in data or waited > 1.0)
+
+
+def _cell(value, width: int, decimals: int = 4) -> str:
+    """``value`` right-aligned in ``width``; '-' for one not received yet."""
+    return f'{value:>{width}.{decimals}f}' if value is not None else f'{"-":>{width}}'
+
+
 def _table(data, t) -> str:
     ff = data['ff'][-1]
     g = data['g']
     gmap = dict(zip(g.name, g.effort)) if g is not None else {}
     q = data.get('q', {})
     rows = [
-        f"t = {t:5.2f} s    cond(M) = {data['cond'] or float('nan'):10.2f}    "
+        f"t = {t:5.2f} s    cond(M) = {_cell(data['cond'], 10, 2)}    "
         f"feed-forward messages received: {len(data['lat'])}",
         f"  {'joint':<14} {'q [rad]':>10} {'tau_ff [N·m]':>14} {'G(q) [N·m]':>12}",
     ]
     for name, tau in zip(ff.name, ff.effort):
         rows.append(
-            f"  {name:<14} {q.get(name, float('nan')):>10.4f} {tau:>14.4f} "
-            f"{gmap.get(name, float('nan')):>12.4f}"
+            f'  {name:<14} {_cell(q.get(name), 10)} {tau:>14.4f} {_cell(gmap.get(name), 12)}'
         )
     return '\n'.join(rows)
 
@@ -255,6 +288,13 @@ def _summary(data, elapsed, rate) -> str:
             f'mean {lat.mean():.2f}  p50 {np.percentile(lat, 50):.2f}  p95 '
             f'{np.percentile(lat, 95):.2f}  '
             f'p99 {np.percentile(lat, 99):.2f}  max {lat.max():.2f}  (n={lat.size})'
+        )
+    if len(lat) / e < SHORTFALL * rate:
+        out.append(
+            f'  note: the torques arrived here at {len(lat) / e:.1f} Hz, below the rate of the '
+            f'source, {rate:g} Hz. On a small or loaded machine that is usually this demo itself: '
+            'its Python receiver (one executor, four topics) and the trajectory source share the '
+            'CPU with the node. The figures of the node alone: doc/performance.md.'
         )
     return '\n'.join(out)
 
