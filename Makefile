@@ -2,7 +2,10 @@
 # outside the project folder changes unless `make kdl` is asked for by name.
 #   make demo    node on the embedded default robot (Panda) fed by a trajectory source
 #                (installs requirements.txt only: the runtime, no test stack)
-#   make test    the whole test suite (adds requirements-dev.txt: Pinocchio, sympy, hypothesis, ...)
+#   make check   the fast deterministic tier: unit, reference and property tests (no DDS, no
+#                wall-clock assertion; under 2 min on 2 cores)
+#   make test    the whole test suite, tier by tier: check, DDS (real nodes), lint
+#                (adds requirements-dev.txt: Pinocchio, sympy, hypothesis, ...)
 #   make bench   performance table against Pinocchio (and KDL), written to benchmarks/results.md
 #   make kdl     opt-in Orocos KDL cross-check: links Debian's python3-pykdl into the venv (as
 #                root it apt-get installs python3-pykdl first); its tests skip without it
@@ -18,7 +21,7 @@ RUNTIME_STAMP := $(VENV)/.runtime-installed
 DEV_STAMP := $(VENV)/.dev-installed
 RUN := bash scripts/ros_env.sh
 
-.PHONY: venv dev test demo bench soak kdl clean
+.PHONY: venv dev check test demo bench soak kdl clean
 
 venv: $(RUNTIME_STAMP)
 
@@ -28,6 +31,8 @@ dev: $(DEV_STAMP)
 $(RUNTIME_STAMP): requirements.txt setup.py package.xml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PIP) install -q --upgrade pip setuptools wheel $(QUIET)
+	@echo "make: installing the runtime into $(VENV) (ROS 2 Jazzy wheels: rclpy, messages; numpy, xacro):" \
+	  "35 s on a 2-core machine with pip's cache warm, a few minutes on the first download"
 	$(PIP) install -q -r requirements.txt $(QUIET)
 	$(PIP) install -q --no-deps --no-build-isolation -e . $(QUIET)
 	$(PY) -c "import rclpy, numpy, yaml, urdf_parser_py, xacro"
@@ -35,6 +40,8 @@ $(RUNTIME_STAMP): requirements.txt setup.py package.xml
 
 # the test and benchmark stack on top (KDL stays opt-in: make kdl)
 $(DEV_STAMP): $(RUNTIME_STAMP) requirements-dev.txt
+	@echo "make: installing the test stack into $(VENV) (numba, Pinocchio, MuJoCo, cvxpy, sympy, hypothesis," \
+	  "ament linters): 70 s on a 2-core machine with pip's cache warm, several minutes on the first download"
 	$(PIP) install -q -r requirements-dev.txt $(QUIET)
 	$(PY) -c "import numba, sympy, pinocchio, matplotlib, hypothesis, pytest"
 	touch $@
@@ -53,8 +60,25 @@ kdl: $(DEV_STAMP)
 	for so in /usr/lib/python3/dist-packages/PyKDL*.so; do [ -e "$$so" ] && ln -sf "$$so" "$$site/"; done; \
 	$(PY) -c "import PyKDL; print('kdl: PyKDL', PyKDL.__file__)" 2>/dev/null || echo "kdl: PyKDL not importable in the venv"
 
+# the tiers of make test, one pytest run each: name|paths|what it is
+# (check: every test outside test/ros and the linters -- test/unit, test/reference, test/properties)
+CHECK_TIER := test --ignore=test/ros --ignore=test/test_flake8.py --ignore=test/test_pep257.py
+TIERS := "check|$(CHECK_TIER)|unit, reference and property tests, no DDS (make check)" \
+	"dds|test/ros|real nodes over DDS; the timing tests scale to this machine" \
+	"lint|test/test_flake8.py test/test_pep257.py|flake8 and pep257 (ament rules)"
+
+check: $(DEV_STAMP)
+	$(RUN) $(PY) -m pytest -q -p no:cacheprovider $(CHECK_TIER)
+
+# every tier runs, each one's failures are reported; the exit code is non-zero if any failed
 test: $(DEV_STAMP)
-	$(RUN) $(PY) -m pytest -q -p no:cacheprovider test
+	@rc=0; n=0; for tier in $(TIERS); do \
+	  n=$$((n + 1)); IFS='|' read -r name paths what <<< "$$tier"; \
+	  echo; echo "==== make test: tier $$n of 3, $$name: $$what"; \
+	  $(RUN) $(PY) -m pytest -q -p no:cacheprovider $$paths || rc=1; \
+	done; \
+	echo; if [ $$rc = 0 ]; then echo "==== make test: every tier passed"; \
+	else echo "==== make test: a tier failed (see above)"; fi; exit $$rc
 
 demo: $(RUNTIME_STAMP)
 	$(RUN) $(PY) -m newton_euler_ros.node.ros.demo $(DEMO_ARGS)

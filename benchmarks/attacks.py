@@ -20,7 +20,6 @@ import json
 import os
 from pathlib import Path
 import statistics
-import subprocess
 import sys
 import time
 
@@ -104,9 +103,10 @@ def memory_and_log() -> dict:
     name = unique_name('attack_mem')
     js = f'/{name}/joint_states'
     node = NodeProcess.module('inverse_dynamics_node', name, '-r', f'joint_states:={js}')
-    probe = Probe(unique_name('attack_mem_probe'))
+    probe = None
     out = {}
     try:
+        probe = Probe(unique_name('attack_mem_probe'))
         assert node.wait_for_output('ready', 60), node.output()
         probe.wait_connected(js, JointState)
         probe.wait_connected(f'/{name}/reference', JointTrajectory)
@@ -136,8 +136,11 @@ def memory_and_log() -> dict:
         probe.spin_for(0.5)
         out['log'] = os.path.getsize(node.log.name) - log0
     finally:
-        probe.close()
-        node.close()
+        try:
+            if probe is not None:
+                probe.close()
+        finally:
+            node.close()
     return out
 
 
@@ -153,11 +156,14 @@ def flood_cpu(executor: str) -> tuple[int, float, float]:
         time.sleep(1.0)
         flood = ROOT / 'test' / 'ros' / 'test_flood.py'
         argv = [PYTHON, str(flood), '--publish', name, '--rate', '25000', '--duration', '10']
-        pubs = [subprocess.Popen(argv, stdout=subprocess.PIPE, text=True) for _ in range(2)]
-        sent = sum(
-            json.loads(p.communicate(timeout=120)[0].strip().splitlines()[-1])['sent']
-            for p in pubs
-        )
+        pubs = [NodeProcess(argv) for _ in range(2)]
+        try:
+            for p in pubs:
+                p.proc.wait(120)
+            sent = sum(json.loads(p.output().strip().splitlines()[-1])['sent'] for p in pubs)
+        finally:
+            for p in pubs:
+                p.close()
         pid = node.proc.pid
 
         def share(seconds: float) -> float:

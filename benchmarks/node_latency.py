@@ -513,13 +513,10 @@ def start(cmd, log) -> subprocess.Popen:
 
 
 def stop(proc: subprocess.Popen):
-    if proc.poll() is None:
-        proc.send_signal(signal.SIGINT)
-        try:
-            proc.wait(timeout=5)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-            proc.wait()
+    """SIGTERM to the process group :func:`start` made, SIGKILL after 5 s."""
+    from newton_euler_ros.node.processes import stop_process_group
+
+    stop_process_group(proc, signal.SIGTERM, 5.0, new_session=True)
 
 
 #: the node with the momentum observer off (the same effort in its joint_states)

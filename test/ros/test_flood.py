@@ -427,6 +427,11 @@ def run_flood(rate: float, duration: float, malformed: float):
         # the value for a normal-rate input equals the library's
         expect0 = dynamics.inverse_dynamics(model, Q0, np.zeros(7), np.zeros(7))
         rss_before = rss(pid)
+        # what the node has received so far (the calibration flood included)
+        t_d = time.monotonic()
+        assert probe.wait_for(lambda: _diag_input(diags, name, t_d) is not None, 3)
+        received_before = int(_diag_input(diags, name, t_d)['joint_states.received'])
+        normal_before = len(lat.sent)
 
         # the flood, from another process
         flood = _start_flood(name, rate, duration, malformed)
@@ -474,8 +479,8 @@ def run_flood(rate: float, duration: float, malformed: float):
             'node_received': int(inp['joint_states.received']),
             'node_outputs': int(inp['outputs.total']),
             'node_received_during_flood': int(inp['joint_states.received'])
-            - len(lat.sent)
-            - calibration['sent'],
+            - received_before
+            - (len(lat.sent) - normal_before),
             'flood_rate_asked_hz': round(rate, 1),
             'rejected': {k[9:]: int(v) for k, v in inp.items() if k.startswith('rejected.')},
             'rss_before_mb': round(rss_before / MB, 2),
