@@ -96,13 +96,17 @@ class Session:
         self.probe.wait_for(find, timeout)
         return got[0] if got else None
 
-    def send_state(self, names, q, qd=None, *, accel=None, expect=None, timeout=3.0):
+    def send_state(
+        self, names, q, qd=None, *, accel=None, expect=None, resend=None, timeout=3.0
+    ):
         """
         Publish (accelerations, then) a JointState; return the feedforward for it or None.
 
         With ``expect`` (torques an input published just before must produce: the node takes
         each topic when it arrives, in no order across topics), publish fresh states until
-        the feed-forward equals ``expect`` or 5 s pass, and return the last one.
+        the feed-forward equals ``expect`` or 5 s pass, and return the last one. ``resend``
+        (a callable) publishes that input again before each state: the first message of a
+        new publisher can be lost while discovery completes, although it is matched.
         """
         if accel is not None:
             self.probe.publish(
@@ -112,6 +116,9 @@ class Session:
             self.probe.spin_for(0.05)
         end = time.monotonic() + 5.0
         while True:
+            if resend is not None:
+                resend()
+                self.probe.spin_for(0.02)
             stamp = self.next_stamp()
             self.probe.publish(self.topic('joint_states'), joint_state(names, q, qd, stamp))
             ff = self.output_for('feedforward', stamp, timeout)
@@ -119,6 +126,20 @@ class Session:
                 return stamp, ff
             if ff is not None and np.allclose(ff.effort, expect, rtol=0, atol=1e-9):
                 return stamp, ff
+
+    def warm_up(self, timeout: float = 20.0) -> None:
+        """
+        Publish states until one is answered (20 s at most).
+
+        A fresh node answers its first states late (first calls, discovery), later than the
+        0.4 s a latched input stays fresh.
+        """
+        end = time.monotonic() + timeout
+        while time.monotonic() < end:
+            _, ff = self.send_state(NAMES, [0.0, 0.0], [0.0, 0.0], timeout=0.5)
+            if ff is not None:
+                return
+        raise AssertionError('the node answered no state: ' + self.proc.output()[-2000:])
 
     def latest_diagnostics(self, after: float, timeout=3.0):
         """
@@ -149,21 +170,15 @@ class Session:
 
 def start_session():
     name = unique_name('idn')
-    proc = NodeProcess.module(
-        'inverse_dynamics_node',
+    proc = NodeProcess.inverse_dynamics(
         name,
-        '--params-file',
-        str(CONFIG_DIR / 'planar_rr.yaml'),
-        '-p',
-        f'robot.joint2.mass:={M2}',
-        '-p',
-        'friction.viscous:=[0.5, 0.25]',
-        '-p',
-        f'state_timeout:={TIMEOUT}',
-        '-p',
-        'diagnostics_period:=0.2',
-        '-r',
-        f'joint_states:=/{name}/joint_states',
+        CONFIG_DIR / 'planar_rr.yaml',
+        (
+            f'robot.joint2.mass:={M2}',
+            'friction.viscous:=[0.5, 0.25]',
+            f'state_timeout:={TIMEOUT}',
+            'diagnostics_period:=0.2',
+        ),
     )
     probe = Probe(unique_name('probe'))
     s = Session(probe, proc, name)

@@ -75,6 +75,45 @@ class NodeProcess:
             **kw,
         )
 
+    @classmethod
+    def inverse_dynamics(
+        cls,
+        name: str,
+        params_file=None,
+        params: tuple[str, ...] = (),
+        joint_states: str = 'joint_states',
+        *ros_args: str,
+        **kw,
+    ) -> 'NodeProcess':
+        """
+        Start ``inverse_dynamics_node`` as ``name``.
+
+        With ``--params-file params_file``, ``-p`` each of ``params`` (``'key:=value'``), its
+        ``joint_states`` remapped to ``/<name>/<joint_states>``, then ``ros_args``.
+        """
+        args = ['--params-file', str(params_file)] if params_file is not None else []
+        for param in params:
+            args += ['-p', param]
+        args += ['-r', f'joint_states:=/{name}/{joint_states}', *ros_args]
+        return cls.module('inverse_dynamics_node', name, *args, **kw)
+
+    def run_to_end(self, timeout: float) -> tuple[int | None, str]:
+        """
+        Wait up to ``timeout`` s for it to end by itself; return (exit code, its output).
+
+        Stopped (SIGTERM, then SIGKILL) and its log removed whatever happens; the exit code is
+        None when it did not end in time.
+        """
+        try:
+            try:
+                rc = self.proc.wait(timeout)
+            except subprocess.TimeoutExpired:
+                rc = None
+            out = self.output()
+        finally:
+            self.close()
+        return rc, out
+
     def output(self) -> str:
         return Path(self.log.name).read_text(errors='replace')
 

@@ -28,6 +28,7 @@ def ros_node():
 
     s = start_session()
     try:
+        s.warm_up()
         yield s
     finally:
         end_session(s)

@@ -34,11 +34,7 @@ def test_demo_runs_and_summarizes():
             '2',
         ]
     )
-    try:
-        rc = demo.proc.wait(60)
-        out = demo.output()
-    finally:
-        demo.close()
+    rc, out = demo.run_to_end(60)
     assert rc == 0, out
     assert 'panda_joint7' in out and 'cond(M)' in out and 'tau_ff' in out
     assert 'end-to-end latency' in out and 'feedforward received' in out

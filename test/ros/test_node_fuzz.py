@@ -47,19 +47,10 @@ def test_fuzz_random_valid_and_malformed_inputs_and_parameter_sets():
     """
     rng = np.random.default_rng(20261213)
     name = unique_name('idn_fuzz')
-    proc = NodeProcess.module(
-        'inverse_dynamics_node',
+    proc = NodeProcess.inverse_dynamics(
         name,
-        '--params-file',
-        str(CONFIG_DIR / 'planar_rr.yaml'),
-        '-p',
-        'state_timeout:=30.0',
-        '-p',
-        'diagnostics_period:=0.2',
-        '-p',
-        'joint_states_qos:=reliable',
-        '-r',
-        f'joint_states:=/{name}/joint_states',
+        CONFIG_DIR / 'planar_rr.yaml',
+        ('state_timeout:=30.0', 'diagnostics_period:=0.2', 'joint_states_qos:=reliable'),
     )
     probe = Probe(unique_name('fuzz_probe'))
     topic = lambda t: f'/{name}/{t}'  # noqa: E731

@@ -38,9 +38,14 @@ def test_reference_mode_uses_desired_state(ros):
         )
     ]
     assert ros.probe.wait_connected(ros.topic('reference'), JointTrajectory)
-    ros.probe.publish(ros.topic('reference'), traj)
     desired = dynamics.inverse_dynamics(ros.model, qr, qdr, qddr)
-    stamp, ff = ros.send_state(NAMES, qm, qdm, expect=desired)
+    stamp, ff = ros.send_state(
+        NAMES,
+        qm,
+        qdm,
+        expect=desired,
+        resend=lambda: ros.probe.publish(ros.topic('reference'), traj),
+    )
     np.testing.assert_allclose(
         ff.effort, dynamics.inverse_dynamics(ros.model, qr, qdr, qddr), rtol=0, atol=1e-12
     )
@@ -74,11 +79,13 @@ def test_contact_wrench_topic(ros):
         rtol=0,
         atol=1e-9,
     )
-    # a wrench in another frame is rejected (counted), the fresh one keeps applying
+    # a wrench in another frame is rejected (counted), the fresh one keeps applying (sent
+    # again first: it stays fresh 0.4 s from its arrival, a loaded machine took longer)
+    ros.probe.publish(ros.topic('contact_wrench'), wrench_message(force, torque, 'tool'))
     ros.probe.publish(
         ros.topic('contact_wrench'), wrench_message((100.0, 0.0, 0.0), frame='base_link')
     )
-    ros.probe.spin_for(0.3)  # no expectation to wait for: the rejected wrench changes nothing
+    ros.probe.spin_for(0.1)  # no expectation to wait for: the rejected wrench changes nothing
     _, ff2 = ros.send_state(NAMES, q, qd)
     np.testing.assert_allclose(ff2.effort, expect, rtol=0, atol=1e-12)
     ros.probe.spin_for(TIMEOUT + 0.1)

@@ -71,15 +71,7 @@ def _urdf_params(tmp_path, description=None):
 
 
 def _urdf_session(name, params_file, extra=()):
-    proc = NodeProcess.module(
-        'inverse_dynamics_node',
-        name,
-        '--params-file',
-        str(params_file),
-        '-r',
-        f'joint_states:=/{name}/js',
-        *extra,
-    )
+    proc = NodeProcess.inverse_dynamics(name, params_file, (), 'js', *extra)
     probe = Probe(unique_name('urdf_probe'))
     probe.subscribe(f'/{name}/feedforward', JointState)
     return proc, probe

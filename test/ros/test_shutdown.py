@@ -100,11 +100,7 @@ def test_bad_configuration_exits_1_with_reason(config_dir):
         '-p',
         'robot.joint1.mass:=-1.0',
     )
-    try:
-        rc = proc.proc.wait(30)
-        out = proc.output()
-    finally:
-        proc.close()
+    rc, out = proc.run_to_end(30)
     assert rc == 1, out
     # the declared range of link masses (doc/parameters.md) names the parameter and the value
     assert 'invalid configuration: robot.joint1.mass: expected a number >= 0' in out, out
