@@ -3,7 +3,8 @@
 #   make demo    node on the embedded default robot (Panda) fed by a trajectory source
 #                (installs requirements.txt only: the runtime, no test stack)
 #   make check   the fast deterministic tier: unit, reference and property tests (no DDS, no
-#                wall-clock assertion; under 2 min on 2 cores)
+#                wall-clock assertion; under 2 min on 2 cores: its slow tests and most
+#                hypothesis examples are left to make test)
 #   make test    the whole test suite, tier by tier: check, DDS (real nodes), lint
 #                (adds requirements-dev.txt: Pinocchio, sympy, hypothesis, ...)
 #   make bench   performance table against Pinocchio (and KDL), written to benchmarks/results.md
@@ -63,12 +64,14 @@ kdl: $(DEV_STAMP)
 # the tiers of make test, one pytest run each: name|paths|what it is
 # (check: every test outside test/ros and the linters -- test/unit, test/reference, test/properties)
 CHECK_TIER := test --ignore=test/ros --ignore=test/test_flake8.py --ignore=test/test_pep257.py
-TIERS := "check|$(CHECK_TIER)|unit, reference and property tests, no DDS (make check)" \
+TIERS := "check|$(CHECK_TIER)|unit, reference and property tests, no DDS (make check runs its fast part)" \
 	"dds|test/ros|real nodes over DDS; the timing tests scale to this machine" \
 	"lint|test/test_flake8.py test/test_pep257.py|flake8 and pep257 (ament rules)"
 
+# make check: the check tier without its slow tests (test/conftest.py SLOW), hypothesis
+# properties at 10 examples instead of 40 (30 for the reliability ones)
 check: $(DEV_STAMP)
-	$(RUN) $(PY) -m pytest -q -p no:cacheprovider $(CHECK_TIER)
+	NER_HYPOTHESIS_EXAMPLES=10 $(RUN) $(PY) -m pytest -q -p no:cacheprovider -m "not soak and not slow" $(CHECK_TIER)
 
 # every tier runs, each one's failures are reported; the exit code is non-zero if any failed
 test: $(DEV_STAMP)

@@ -7,8 +7,8 @@ isolation when pytest is started directly. Tests import their shared code from t
 ``helpers`` package (``test/helpers``), never from this file.
 
 The hooks of :mod:`helpers.processes` stop every process a test left running and fail the run
-naming it; the ``hypothesis`` profiles ``check`` (``make check``: fewer examples) and ``full``
-(the default) are registered here.
+naming it. :data:`SLOW` marks the tests that ``make check`` leaves out (marker ``slow``; all
+of them run in ``make test``).
 """
 
 import os
@@ -32,6 +32,32 @@ os.makedirs(os.environ['ROS_LOG_DIR'], exist_ok=True)
 from helpers.processes import pytest_runtest_call  # noqa: E402, F401, I100
 from helpers.processes import pytest_runtest_protocol  # noqa: E402, F401
 from helpers.processes import pytest_sessionfinish  # noqa: E402, F401
+
+
+#: tests ``make check`` leaves out (``-m "not slow"``) to stay under 2 minutes on 2 cores, by
+#: function name (test_symbolic, test_cli, test_identification, test_identification_io), each
+#: with its wall time in a full check-tier run on a 2-core machine at load average ~8 (about 3x
+#: its CPU time): 8 min 5 s for the whole tier, 166 s of CPU, of which these took about half
+SLOW = {
+    'test_generated_functions_agree_with_numeric_library': 'sympy code generation: 16-29 s a robot',
+    'test_identify_from_csv_writes_a_model_that_predicts_the_robot': '23 s',
+    'test_closed_form_text_latex_python': '16 s',
+    'test_excitation_writes_a_trajectory_starting_and_ending_at_rest': '11 s',
+    'test_excitation_search_lowers_the_condition_number': '11 s',
+    'test_two_workers_identify_what_one_worker_does': 'worker processes: 12 s',
+    'test_two_workers_and_dask_equal_this_process': '9 s',
+}
+#: fixtures whose tests ``make check`` leaves out: the simulated Panda recording of
+#: test_identification.py takes 36 s to build (its 8 tests 35 s more)
+SLOW_FIXTURES = ('recording',)
+
+
+def pytest_collection_modifyitems(config, items):
+    """Mark :data:`SLOW` and the tests of :data:`SLOW_FIXTURES` ``slow``."""
+    for item in items:
+        name = getattr(item, 'originalname', item.name)
+        if name in SLOW or set(SLOW_FIXTURES) & set(getattr(item, 'fixturenames', ())):
+            item.add_marker(pytest.mark.slow)
 
 
 @pytest.fixture(scope='session')
