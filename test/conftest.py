@@ -38,12 +38,14 @@ from helpers.processes import pytest_sessionfinish  # noqa: E402, F401
 #: function name (test_symbolic, test_cli, test_identification, test_identification_io), each
 #: with its wall time in a full check-tier run on a 2-core machine at load average ~8 (about 3x
 #: its CPU time): 8 min 5 s for the whole tier, 166 s of CPU, of which these took about half
+#: (without them and at 10 hypothesis examples: 3 min 44 s at load average ~11, 80 s of CPU)
 SLOW = {
     'test_generated_functions_agree_with_numeric_library': 'sympy code generation: 16-29 s a robot',
     'test_identify_from_csv_writes_a_model_that_predicts_the_robot': '23 s',
     'test_closed_form_text_latex_python': '16 s',
     'test_excitation_writes_a_trajectory_starting_and_ending_at_rest': '11 s',
     'test_excitation_search_lowers_the_condition_number': '11 s',
+    'test_excitation_rests_at_both_ends_inside_the_limits': 'its Panda excitation search: 28 s',
     'test_two_workers_identify_what_one_worker_does': 'worker processes: 12 s',
     'test_two_workers_and_dask_equal_this_process': '9 s',
 }
