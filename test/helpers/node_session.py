@@ -15,6 +15,7 @@ import time
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import WrenchStamped
 from helpers import CONFIG_DIR
+from helpers.ros import finish_after
 from helpers.ros import joint_state
 from helpers.ros import NodeProcess
 from helpers.ros import Probe
@@ -169,7 +170,9 @@ class Session:
 
 
 def start_session():
+    """Start the planar_rr node and its probe; wait until they are connected."""
     name = unique_name('idn')
+    probe = Probe(unique_name('probe'))  # first: nothing can fail between node start and try
     proc = NodeProcess.inverse_dynamics(
         name,
         CONFIG_DIR / 'planar_rr.yaml',
@@ -180,22 +183,21 @@ def start_session():
             'diagnostics_period:=0.2',
         ),
     )
-    probe = Probe(unique_name('probe'))
     s = Session(probe, proc, name)
-    for t, typ in (
-        ('feedforward', JointState),
-        ('effort_command', Float64MultiArray),
-        ('gravity_compensation', JointState),
-        ('mass_matrix', Float64MultiArray),
-    ):
-        probe.subscribe(s.topic(t), typ)
-    probe.node.create_subscription(
-        DiagnosticArray,
-        '/diagnostics',
-        lambda m: probe.received['/diagnostics_t'].append((time.monotonic(), m)),
-        50,
-    )
     try:
+        for t, typ in (
+            ('feedforward', JointState),
+            ('effort_command', Float64MultiArray),
+            ('gravity_compensation', JointState),
+            ('mass_matrix', Float64MultiArray),
+        ):
+            probe.subscribe(s.topic(t), typ)
+        probe.node.create_subscription(
+            DiagnosticArray,
+            '/diagnostics',
+            lambda m: probe.received['/diagnostics_t'].append((time.monotonic(), m)),
+            50,
+        )
         assert proc.wait_for_output('ready', 30), proc.output()
         assert probe.wait_connected(
             s.topic('joint_states'), JointState
@@ -207,15 +209,13 @@ def start_session():
             10,
         )
     except BaseException:
-        probe.close()
-        proc.finish()
+        finish_after(proc, probe)
         raise
     return s
 
 
 def end_session(s):
-    s.probe.close()
-    rc, out = s.proc.finish()
+    rc, out = finish_after(s.proc, s.probe)
     assert rc == 0, out
     assert 'Traceback' not in out, out
 

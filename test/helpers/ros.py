@@ -154,6 +154,25 @@ class NodeProcess:
             pass
 
 
+def finish_after(proc: NodeProcess, *others) -> tuple[int | None, str]:
+    """
+    Close each of ``others`` (probes), then stop ``proc``, whatever raises on the way.
+
+    Return ``proc.finish()`` (exit code, everything it printed); the first error a close
+    raised is raised again once ``proc`` is stopped.
+    """
+    error = None
+    for other in others:
+        try:
+            other.close()
+        except Exception as exc:  # raised again below, once the process is stopped
+            error = error or exc
+    result = proc.finish()
+    if error is not None:
+        raise error
+    return result
+
+
 class Probe:
     """A test-side rclpy node in its own context: publish, collect, call services."""
 

@@ -20,6 +20,7 @@ from helpers.effort import exact_effort
 from helpers.effort import sine_motion
 from helpers.effort import STEP_FORCE
 from helpers.effort import STEP_TORQUE
+from helpers.ros import finish_after
 from helpers.ros import joint_state
 from helpers.ros import NodeProcess
 from helpers.ros import Probe
@@ -43,19 +44,8 @@ NAMES = MODEL.joint_names
 
 
 def _start(*params):
+    """Start the Panda node and a probe of its effort outputs; stopped again if it fails."""
     name = unique_name('eff')
-    args = []
-    for p in ('external_torque.gain:=100.0',) + params:
-        args += ['-p', p]
-    proc = NodeProcess.module(
-        'inverse_dynamics_node',
-        name,
-        '--params-file',
-        str(CONFIG_DIR / 'panda.yaml'),
-        *args,
-        '-r',
-        f'joint_states:=/{name}/joint_states',
-    )
     probe = Probe(unique_name('probe'))
     for topic, kind in (
         ('collision', Bool),
@@ -68,8 +58,15 @@ def _start(*params):
             lambda m, t=topic: probe.received[t].append((time.time(), m)),
             1000,
         )
-    assert proc.wait_for_output('ready', 30), proc.output()
-    assert probe.wait_connected(f'/{name}/joint_states', JointState)
+    proc = NodeProcess.inverse_dynamics(
+        name, CONFIG_DIR / 'panda.yaml', ('external_torque.gain:=100.0',) + params
+    )
+    try:
+        assert proc.wait_for_output('ready', 30), proc.output()
+        assert probe.wait_connected(f'/{name}/joint_states', JointState)
+    except BaseException:
+        finish_after(proc, probe)
+        raise
     return name, proc, probe
 
 
@@ -122,13 +119,13 @@ def test_collision_after_a_tip_wrench_step_and_the_wrench_over_dds():
         'diagnostics_period:=0.2',
     )
     statuses = []
-    probe.node.create_subscription(
-        DiagnosticArray,
-        '/diagnostics',
-        lambda m: statuses.extend(s for s in m.status if s.name == f'{name}: external_torque'),
-        10,
-    )
     try:
+        probe.node.create_subscription(
+            DiagnosticArray,
+            '/diagnostics',
+            lambda m: statuses.extend(s for s in m.status if s.name == f'{name}: external_torque'),
+            10,
+        )
         t = np.arange(0.0, 1.2, 1.0 / RATE)
         t_step = 0.8
         q, qd, qdd = sine_motion(CENTRES['panda'], t)
@@ -173,15 +170,14 @@ def test_collision_after_a_tip_wrench_step_and_the_wrench_over_dds():
         answer = probe.call(Trigger, f'/{name}/reset_external_torque', Trigger.Request())
         assert answer.success, answer.message
     finally:
-        probe.close()
-        proc.close()
+        finish_after(proc, probe)
 
 
 def test_estimate_payload_sets_the_parameters_or_refuses_with_a_reason():
     name, proc, probe = _start('payload_estimation.window:=5.0')
     events = []
-    probe.node.create_subscription(ParameterEvent, '/parameter_events', events.append, 100)
     try:
+        probe.node.create_subscription(ParameterEvent, '/parameter_events', events.append, 100)
         refused = probe.call(Trigger, f'/{name}/estimate_payload', Trigger.Request())
         assert not refused.success and 'no joint states with effort' in refused.message
         assert 'condition number' in refused.message
@@ -215,8 +211,7 @@ def test_estimate_payload_sets_the_parameters_or_refuses_with_a_reason():
         assert np.abs(np.array(got[1].double_array_value) - com).max() <= 5e-3
         assert list(got[2].double_array_value) == [0.0] * 6
     finally:
-        probe.close()
-        proc.close()
+        finish_after(proc, probe)
 
 
 def test_serialized_outputs_deserialize_to_the_messages():

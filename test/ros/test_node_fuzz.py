@@ -14,6 +14,7 @@ from geometry_msgs.msg import WrenchStamped
 from helpers import CONFIG_DIR
 from helpers.node_session import NAMES
 from helpers.node_session import wrench_message
+from helpers.ros import finish_after
 from helpers.ros import joint_state
 from helpers.ros import NodeProcess
 from helpers.ros import Probe
@@ -47,11 +48,6 @@ def test_fuzz_random_valid_and_malformed_inputs_and_parameter_sets():
     """
     rng = np.random.default_rng(20261213)
     name = unique_name('idn_fuzz')
-    proc = NodeProcess.inverse_dynamics(
-        name,
-        CONFIG_DIR / 'planar_rr.yaml',
-        ('state_timeout:=30.0', 'diagnostics_period:=0.2', 'joint_states_qos:=reliable'),
-    )
     probe = Probe(unique_name('fuzz_probe'))
     topic = lambda t: f'/{name}/{t}'  # noqa: E731
     for t in ('feedforward', 'gravity_compensation'):
@@ -187,6 +183,11 @@ def test_fuzz_random_valid_and_malformed_inputs_and_parameter_sets():
         return options[int(rng.integers(0, len(options)))]()
 
     accepted_sets = rejected_sets = 0
+    proc = NodeProcess.inverse_dynamics(
+        name,
+        CONFIG_DIR / 'planar_rr.yaml',
+        ('state_timeout:=30.0', 'diagnostics_period:=0.2', 'joint_states_qos:=reliable'),
+    )
     try:
         assert proc.wait_for_output('ready', 30), proc.output()
         for t, typ in (
@@ -279,6 +280,5 @@ def test_fuzz_random_valid_and_malformed_inputs_and_parameter_sets():
                         assert got == n, (reason, rejected.get(reason, 0), n)
         assert accepted_sets and rejected_sets
     finally:
-        probe.close()
-        rc, out = proc.finish()
+        rc, out = finish_after(proc, probe)
     assert rc == 0 and 'Traceback' not in out, out

@@ -12,6 +12,7 @@ import time
 from helpers.node_session import closed_form
 from helpers.node_session import NAMES
 from helpers.node_session import VISCOUS
+from helpers.ros import finish_after
 from helpers.ros import joint_state
 from helpers.ros import NodeProcess
 from helpers.ros import Probe
@@ -71,10 +72,9 @@ def _urdf_params(tmp_path, description=None):
 
 
 def _urdf_session(name, params_file, extra=()):
-    proc = NodeProcess.inverse_dynamics(name, params_file, (), 'js', *extra)
-    probe = Probe(unique_name('urdf_probe'))
+    probe = Probe(unique_name('urdf_probe'))  # first: nothing can fail after the node starts
     probe.subscribe(f'/{name}/feedforward', JointState)
-    return proc, probe
+    return NodeProcess.inverse_dynamics(name, params_file, (), 'js', *extra), probe
 
 
 def _ff(probe, name, q, qd, stamp, timeout=5.0):
@@ -115,8 +115,7 @@ def test_urdf_source_from_parameter(tmp_path):
         tau, _, _ = closed_form(q, qd, [0.0, 0.0], m2=1.5)
         np.testing.assert_allclose(ff.effort, tau - np.array(VISCOUS) * qd, rtol=0, atol=1e-9)
     finally:
-        probe.close()
-        rc, out = proc.finish()
+        rc, out = finish_after(proc, probe)
     assert rc == 0 and 'Traceback' not in out, out
 
 
@@ -169,7 +168,5 @@ def test_urdf_source_from_latched_topic_and_bad_description(tmp_path):
 
         assert probe.wait_for(swapped, 10), proc.output()
     finally:
-        probe.close()
-        probe0.close()
-        rc, out = proc.finish()
+        rc, out = finish_after(proc, probe, probe0)
     assert rc == 0 and 'Traceback' not in out, out
