@@ -40,7 +40,7 @@ from helpers.processes import pytest_sessionfinish  # noqa: E402, F401
 #: its CPU time): 8 min 5 s for the whole tier, 166 s of CPU, of which these took about half
 #: (without them and at 10 hypothesis examples: 3 min 44 s at load average ~11, 80 s of CPU)
 SLOW = {
-    'test_generated_functions_agree_with_numeric_library': 'sympy code generation: 16-29 s a robot',
+    'test_generated_functions_agree_with_numeric_library': 'sympy code generation: 16-29 s each',
     'test_identify_from_csv_writes_a_model_that_predicts_the_robot': '23 s',
     'test_closed_form_text_latex_python': '16 s',
     'test_excitation_writes_a_trajectory_starting_and_ending_at_rest': '11 s',
