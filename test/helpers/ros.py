@@ -17,6 +17,9 @@ import sys
 import tempfile
 import time
 
+from helpers.processes import track
+from newton_euler_ros.node.processes import stop_process_group
+
 ROOT = Path(__file__).resolve().parents[2]
 PYTHON = sys.executable
 _counter = [0]
@@ -28,18 +31,28 @@ def unique_name(prefix: str) -> str:
 
 
 class NodeProcess:
-    """A node started as a subprocess; output goes to a file (no pipe can fill up)."""
+    """
+    A node (or any command) started as a subprocess; output goes to a file (no pipe can fill up).
+
+    It leads a process group of its own (``start_new_session``): :meth:`stop` and :meth:`close`
+    end the whole group, SIGKILL after the timeout. Tracked by :mod:`helpers.processes`, which
+    stops it after the test and fails the run if a test body left it running.
+    """
 
     def __init__(self, argv: list[str], *, env: dict | None = None, cwd: str | None = None):
         self.log = tempfile.NamedTemporaryFile(prefix='ner_node_', suffix='.log', delete=False)
         self.argv = argv
-        self.proc = subprocess.Popen(
+        self.proc = track(
+            subprocess.Popen(
+                argv,
+                stdout=self.log,
+                stderr=subprocess.STDOUT,
+                env=env,
+                cwd=cwd,
+                start_new_session=True,
+            ),
             argv,
-            stdout=self.log,
-            stderr=subprocess.STDOUT,
-            env=env,
-            cwd=cwd,
-            start_new_session=True,
+            new_session=True,
         )
 
     @classmethod
@@ -62,6 +75,45 @@ class NodeProcess:
             **kw,
         )
 
+    @classmethod
+    def inverse_dynamics(
+        cls,
+        name: str,
+        params_file=None,
+        params: tuple[str, ...] = (),
+        joint_states: str = 'joint_states',
+        *ros_args: str,
+        **kw,
+    ) -> 'NodeProcess':
+        """
+        Start ``inverse_dynamics_node`` as ``name``.
+
+        With ``--params-file params_file``, ``-p`` each of ``params`` (``'key:=value'``), its
+        ``joint_states`` remapped to ``/<name>/<joint_states>``, then ``ros_args``.
+        """
+        args = ['--params-file', str(params_file)] if params_file is not None else []
+        for param in params:
+            args += ['-p', param]
+        args += ['-r', f'joint_states:=/{name}/{joint_states}', *ros_args]
+        return cls.module('inverse_dynamics_node', name, *args, **kw)
+
+    def run_to_end(self, timeout: float) -> tuple[int | None, str]:
+        """
+        Wait up to ``timeout`` s for it to end by itself; return (exit code, its output).
+
+        Stopped (SIGTERM, then SIGKILL) and its log removed whatever happens; the exit code is
+        None when it did not end in time.
+        """
+        try:
+            try:
+                rc = self.proc.wait(timeout)
+            except subprocess.TimeoutExpired:
+                rc = None
+            out = self.output()
+        finally:
+            self.close()
+        return rc, out
+
     def output(self) -> str:
         return Path(self.log.name).read_text(errors='replace')
 
@@ -79,18 +131,12 @@ class NodeProcess:
         return self.proc.poll() is None
 
     def stop(self, sig=signal.SIGINT, timeout: float = 5.0) -> tuple[int | None, float]:
-        """Send ``sig``; return (exit code, seconds until exit). Kills it if it does not end."""
-        if self.proc.poll() is not None:
-            return self.proc.returncode, 0.0
-        t0 = time.monotonic()
-        self.proc.send_signal(sig)
-        try:
-            rc = self.proc.wait(timeout)
-        except subprocess.TimeoutExpired:
-            self.proc.kill()
-            self.proc.wait(5)
-            return None, time.monotonic() - t0
-        return rc, time.monotonic() - t0
+        """
+        Send ``sig`` (default: what Ctrl-C sends) to its group; return (exit code, seconds).
+
+        SIGKILL after ``timeout`` s (exit code None then); what is left of its group goes too.
+        """
+        return stop_process_group(self.proc, sig, timeout, new_session=True)
 
     def finish(self, sig=signal.SIGINT) -> tuple[int | None, str]:
         """Stop with ``sig`` and clean up; return (exit code, everything the process printed)."""
@@ -100,11 +146,31 @@ class NodeProcess:
         return rc, out
 
     def close(self):
-        self.stop()
+        """Stop it (SIGTERM, SIGKILL after 5 s) if it still runs; remove its log."""
+        self.stop(signal.SIGTERM)
         try:
             os.unlink(self.log.name)
         except OSError:
             pass
+
+
+def finish_after(proc: NodeProcess, *others) -> tuple[int | None, str]:
+    """
+    Close each of ``others`` (probes), then stop ``proc``, whatever raises on the way.
+
+    Return ``proc.finish()`` (exit code, everything it printed); the first error a close
+    raised is raised again once ``proc`` is stopped.
+    """
+    error = None
+    for other in others:
+        try:
+            other.close()
+        except Exception as exc:  # raised again below, once the process is stopped
+            error = error or exc
+    result = proc.finish()
+    if error is not None:
+        raise error
+    return result
 
 
 class Probe:

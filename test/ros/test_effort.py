@@ -20,9 +20,11 @@ from helpers.effort import exact_effort
 from helpers.effort import sine_motion
 from helpers.effort import STEP_FORCE
 from helpers.effort import STEP_TORQUE
+from helpers.ros import finish_after
 from helpers.ros import joint_state
 from helpers.ros import NodeProcess
 from helpers.ros import Probe
+from helpers.ros import stamp_of
 from helpers.ros import unique_name
 from newton_euler_ros import dynamics
 import numpy as np
@@ -42,19 +44,8 @@ NAMES = MODEL.joint_names
 
 
 def _start(*params):
+    """Start the Panda node and a probe of its effort outputs; stopped again if it fails."""
     name = unique_name('eff')
-    args = []
-    for p in ('external_torque.gain:=100.0',) + params:
-        args += ['-p', p]
-    proc = NodeProcess.module(
-        'inverse_dynamics_node',
-        name,
-        '--params-file',
-        str(CONFIG_DIR / 'panda.yaml'),
-        *args,
-        '-r',
-        f'joint_states:=/{name}/joint_states',
-    )
     probe = Probe(unique_name('probe'))
     for topic, kind in (
         ('collision', Bool),
@@ -67,8 +58,15 @@ def _start(*params):
             lambda m, t=topic: probe.received[t].append((time.time(), m)),
             1000,
         )
-    assert proc.wait_for_output('ready', 30), proc.output()
-    assert probe.wait_connected(f'/{name}/joint_states', JointState)
+    proc = NodeProcess.inverse_dynamics(
+        name, CONFIG_DIR / 'panda.yaml', ('external_torque.gain:=100.0',) + params
+    )
+    try:
+        assert proc.wait_for_output('ready', 30), proc.output()
+        assert probe.wait_connected(f'/{name}/joint_states', JointState)
+    except BaseException:
+        finish_after(proc, probe)
+        raise
     return name, proc, probe
 
 
@@ -101,6 +99,11 @@ def _play(probe, name, q, qd, effort, start):
     thread.join()
 
 
+def _sample_of(msg, start: float) -> int:
+    """Index of the sample ``msg`` is stamped with (sample k is stamped ``start + k / RATE``)."""
+    return int(round((stamp_of(msg) - start) * RATE))
+
+
 def test_collision_after_a_tip_wrench_step_and_the_wrench_over_dds():
     """
     Check that the flag turns true within 10 ms of stamps after the first contact sample.
@@ -116,13 +119,13 @@ def test_collision_after_a_tip_wrench_step_and_the_wrench_over_dds():
         'diagnostics_period:=0.2',
     )
     statuses = []
-    probe.node.create_subscription(
-        DiagnosticArray,
-        '/diagnostics',
-        lambda m: statuses.extend(s for s in m.status if s.name == f'{name}: external_torque'),
-        10,
-    )
     try:
+        probe.node.create_subscription(
+            DiagnosticArray,
+            '/diagnostics',
+            lambda m: statuses.extend(s for s in m.status if s.name == f'{name}: external_torque'),
+            10,
+        )
         t = np.arange(0.0, 1.2, 1.0 / RATE)
         t_step = 0.8
         q, qd, qdd = sine_motion(CENTRES['panda'], t)
@@ -149,10 +152,14 @@ def test_collision_after_a_tip_wrench_step_and_the_wrench_over_dds():
             f'{1e3 * (arrival - first_contact):.2f} ms after the first contact sample'
         )
         assert 0.0 < detected - first_contact <= 0.010
-        # the last estimates: r and the wrench the end effector exerts (tool frame), within 1 %
+        # the last estimates: r and the wrench the end effector exerts (tool frame), within 1 %,
+        # against the sample the estimate is stamped with: under load the last estimate to
+        # arrive is not the one of the last sample sent
         at, js = torques[-1]
         assert list(js.name) == list(NAMES)
-        ext = -dynamics.jacobian(MODEL, q[-1]).T @ np.concatenate([STEP_FORCE, STEP_TORQUE])
+        k = _sample_of(js, start)
+        assert t[k] >= t_step + 0.1, f'the last estimate is of t = {t[k]:.3f} s, too early'
+        ext = -dynamics.jacobian(MODEL, q[k]).T @ np.concatenate([STEP_FORCE, STEP_TORQUE])
         assert np.abs(np.array(js.effort) - ext).max() <= 0.01 * np.abs(ext).max()
         at, ws = probe.received['external_wrench'][-1]
         assert ws.header.frame_id == 'tool' and ws.header.stamp == js.header.stamp
@@ -163,15 +170,14 @@ def test_collision_after_a_tip_wrench_step_and_the_wrench_over_dds():
         answer = probe.call(Trigger, f'/{name}/reset_external_torque', Trigger.Request())
         assert answer.success, answer.message
     finally:
-        probe.close()
-        proc.close()
+        finish_after(proc, probe)
 
 
 def test_estimate_payload_sets_the_parameters_or_refuses_with_a_reason():
     name, proc, probe = _start('payload_estimation.window:=5.0')
     events = []
-    probe.node.create_subscription(ParameterEvent, '/parameter_events', events.append, 100)
     try:
+        probe.node.create_subscription(ParameterEvent, '/parameter_events', events.append, 100)
         refused = probe.call(Trigger, f'/{name}/estimate_payload', Trigger.Request())
         assert not refused.success and 'no joint states with effort' in refused.message
         assert 'condition number' in refused.message
@@ -205,8 +211,7 @@ def test_estimate_payload_sets_the_parameters_or_refuses_with_a_reason():
         assert np.abs(np.array(got[1].double_array_value) - com).max() <= 5e-3
         assert list(got[2].double_array_value) == [0.0] * 6
     finally:
-        probe.close()
-        proc.close()
+        finish_after(proc, probe)
 
 
 def test_serialized_outputs_deserialize_to_the_messages():
