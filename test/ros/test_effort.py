@@ -117,6 +117,9 @@ def test_collision_after_a_tip_wrench_step_and_the_wrench_over_dds():
         'external_torque.threshold:=[1.0,1.0,1.0,1.0,1.0,1.0,1.0]',
         'joint_states_qos:=reliable',
         'diagnostics_period:=0.2',
+        # the observer goes idle (and publishes collision false) state_timeout after the
+        # input stops: longer than the 0.5 s this test listens after the last sample
+        'state_timeout:=2.0',
     )
     statuses = []
     try:
