@@ -1,0 +1,103 @@
+"""
+``newton_euler``: offline dynamics tools (ROS-free).
+
+Subcommands::
+
+    newton_euler info --config panda       # dof, masses, limits, warnings, M at home, JIT
+    newton_euler example-trajectory --config panda --out traj.csv
+    newton_euler torques --config panda --trajectory traj.csv --out torques.csv --plot torques.png
+    newton_euler closed-form --config planar_rr [--latex | --python] [--cartesian x,y]
+    newton_euler annotate --config arm.urdf.xacro --root base_link --tip tool0 \
+        --trajectory traj.yaml --out traj_with_effort.yaml
+    newton_euler excitation --config panda --duration 10 --out excitation.csv
+    newton_euler identify --config panda --data recording.mcap [--method consistent] \
+        [--validate 0.2] --out identified.yaml [--plot fit.png] [--workers N]
+    newton_euler external-torque --config panda --data run.csv --out r.csv [--plot r.png]
+    newton_euler identify-payload --config panda --data poses.mcap [--inertia auto]
+
+``--config`` takes a params-file path, a shipped robot name (``planar_rr``, ``puma560``,
+``panda``, ``stanford``) or a ``.urdf`` / ``.xacro`` file with ``--root`` and ``--tip``
+(``--xacro-arg name:=value``, repeatable). Trajectory CSV format and the differentiation of
+missing ``qd``/``qdd``: :mod:`newton_euler_ros.trajectory_io`.
+
+Each verb group is one module with its own ``add_parser(subparsers)``: :mod:`.info`,
+:mod:`.trajectories` (example-trajectory, torques, annotate), :mod:`.closed_form`,
+:mod:`.excitation`, :mod:`.identify`, :mod:`.effort` (external-torque, identify-payload);
+:mod:`.common` holds the exit codes, :class:`CliError` and ``--config``.
+
+Exit codes: 0 success; 1 ``torques --strict`` and an effort limit is exceeded; 2 bad
+input (unreadable config, malformed CSV, missing optional extra), with the reason on stderr.
+"""
+
+from __future__ import annotations
+
+import argparse
+
+from . import closed_form
+from . import effort
+from . import excitation
+from . import identify
+from . import info
+from . import trajectories
+from .closed_form import cmd_closed_form
+from .common import CliError
+from .common import error
+from .common import EXIT_INPUT
+from .common import EXIT_LIMIT
+from .common import load_model
+from .effort import cmd_external_torque
+from .effort import cmd_identify_payload
+from .excitation import cmd_excitation
+from .identify import cmd_identify
+from .info import cmd_info
+from .trajectories import cmd_annotate
+from .trajectories import cmd_example
+from .trajectories import cmd_torques
+from .. import __version__
+
+__all__ = [
+    'build_parser',
+    'CliError',
+    'cmd_annotate',
+    'cmd_closed_form',
+    'cmd_example',
+    'cmd_excitation',
+    'cmd_external_torque',
+    'cmd_identify',
+    'cmd_identify_payload',
+    'cmd_info',
+    'cmd_torques',
+    'EXIT_INPUT',
+    'EXIT_LIMIT',
+    'load_model',
+    'main',
+]
+
+# the verb groups in the order of ``newton_euler --help``
+_VERB_GROUPS = (info, trajectories, closed_form, excitation, identify, effort)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """Build the ``newton_euler`` parser: every verb group adds its own subcommands."""
+    p = argparse.ArgumentParser(
+        prog='newton_euler', description='Offline Newton-Euler dynamics tools (ROS-free).'
+    )
+    p.add_argument('--version', action='version', version=f'%(prog)s {__version__}')
+    sub = p.add_subparsers(dest='command', required=True, metavar='COMMAND')
+    for group in _VERB_GROUPS:
+        group.add_parser(sub)
+    return p
+
+
+def main(argv=None) -> int:
+    """Run ``newton_euler`` with ``argv`` (default: the command line); the exit code."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return args.func(args)
+    except CliError as exc:
+        error(str(exc))
+        return EXIT_INPUT
+    except KeyboardInterrupt:
+        error('interrupted')
+        return 130
