@@ -18,24 +18,54 @@ entries), which keeps the directions the data cannot see at the prior's values.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from ._optional import optional
 from .base import BaseParameters
+from .least_squares import check_finite
+from .least_squares import joint_weights
+from .least_squares import ols
+from .least_squares import solve_spd
+from .least_squares import weighted_sums
+from .least_squares import whitened
 from .normal import NormalEquations
 from .regressor import armature_columns
 from .regressor import coulomb_columns
+from .regressor import link_columns
 from .regressor import LINK_PARAMETERS
 from .regressor import parameter_vector
 from .regressor import viscous_columns
 from .. import _kernels
 from ..model import RobotModel
 
-__all__ = ['consistent_parameters', 'PSD_MARGIN']
+__all__ = [
+    'consistent_fit',
+    'consistent_parameters',
+    'ConsistentFit',
+    'is_consistent',
+    'projected',
+    'PROJECTION_COST',
+    'PSD_MARGIN',
+    'pseudo_inertia',
+]
 
 #: J_i ⪰ PSD_MARGIN · 1 (kg, kg·m, kg·m²): a strictly feasible link, so that the solver's
 #: 1e-8 feasibility tolerance cannot turn into a slightly indefinite inertia of the model
 PSD_MARGIN = 1e-7
+
+#: the largest mean square change of a joint's prediction, over the joint's residual variance
+#: σ_j² (the WLS weight), at which the least-squares estimate moved onto the constraints
+#: (:func:`projected`) is taken as the consistent estimate: 3 % of the noise in RMS, far below
+#: what the data can tell apart
+PROJECTION_COST = 1e-3
+
+#: noise-free data: σ_j² below this times the joint's mean square target counts as this, since
+#: PSD_MARGIN itself moves the prediction of a point-mass link (J of rank 1, on the boundary)
+#: by about 1e-7 of its RMS (planar_rr: a cost of 2e-3 at 1e-12); accepted changes stay below
+#: 3e-7 of the RMS
+MARGIN_RESOLUTION = 1e-10
 
 
 def _pseudo_inertia(cp, x_link):
@@ -55,18 +85,110 @@ def _pseudo_inertia(cp, x_link):
     )
 
 
-def _data_term(normal: NormalEquations, beta_ols: np.ndarray):
-    """``(R, z, scale)`` with the WLS residual ``= |R β − z|² + const`` over ``scale``."""
-    from .solve import joint_weights
+def pseudo_inertia(link: np.ndarray) -> np.ndarray:
+    """``J`` (4×4 array) of one link's 10 entries (order P_M..P_IZZ)."""
+    m = link[_kernels.P_M]
+    h = link[[_kernels.P_MCX, _kernels.P_MCY, _kernels.P_MCZ]]
+    inertia = np.array(
+        [
+            [link[_kernels.P_IXX], link[_kernels.P_IXY], link[_kernels.P_IXZ]],
+            [link[_kernels.P_IXY], link[_kernels.P_IYY], link[_kernels.P_IYZ]],
+            [link[_kernels.P_IXZ], link[_kernels.P_IYZ], link[_kernels.P_IZZ]],
+        ]
+    )
+    j = np.empty((4, 4))
+    j[:3, :3] = 0.5 * np.trace(inertia) * np.eye(3) - inertia
+    j[:3, 3] = j[3, :3] = h
+    j[3, 3] = m
+    return j
 
-    w = joint_weights(normal, beta_ols)
-    a = np.einsum('j,jrs->rs', w, normal.gram)
-    b = np.einsum('j,jr->r', w, normal.moment)
-    d = np.sqrt(np.maximum(np.diag(a), 1e-300))
-    chol = np.linalg.cholesky(a / np.outer(d, d))  # a = D L Lᵀ D
-    r = chol.T * d  # R = Lᵀ D, Rᵀ R = a
-    z = np.linalg.solve(chol, b / d)  # R⁻ᵀ b
-    return r, z, float(w @ normal.weight_sum)
+
+def is_consistent(pi: np.ndarray, n: int) -> bool:
+    """Whether ``π`` meets the constraints of the fit: ``J_i ⪰ PSD_MARGIN``, friction ≥ 0."""
+    if not np.isfinite(pi).all():
+        return False
+    for i in range(n):
+        if np.linalg.eigvalsh(pseudo_inertia(pi[link_columns(n, i)]))[0] < PSD_MARGIN:
+            return False
+    signs = np.concatenate([armature_columns(n), viscous_columns(n), coulomb_columns(n)])
+    return bool(np.all(pi[signs] >= 0.0))
+
+
+def projected(pi: np.ndarray, n: int) -> np.ndarray:
+    """
+    Return ``π`` moved onto the constraints, entry by entry.
+
+    Each link's ``J`` with its eigenvalues raised to ``PSD_MARGIN`` (×1.01, above rounding),
+    armature and friction clipped at 0: the nearest consistent ``π`` of a nearly consistent
+    one (a least-squares armature of -1e-12 where the robot has none).
+    """
+    out = np.array(pi, dtype=float)
+    for i in range(n):
+        cols = link_columns(n, i)
+        values, vectors = np.linalg.eigh(pseudo_inertia(out[cols]))
+        if values[0] >= PSD_MARGIN:
+            continue
+        j = (vectors * np.maximum(values, 1.01 * PSD_MARGIN)) @ vectors.T
+        sigma = j[:3, :3]
+        inertia = np.trace(sigma) * np.eye(3) - sigma  # Σ = ½ tr(I) 1 − I, inverted
+        link = out[cols]
+        link[_kernels.P_M] = j[3, 3]
+        link[[_kernels.P_MCX, _kernels.P_MCY, _kernels.P_MCZ]] = j[:3, 3]
+        link[[_kernels.P_IXX, _kernels.P_IYY, _kernels.P_IZZ]] = np.diag(inertia)
+        link[[_kernels.P_IXY, _kernels.P_IXZ, _kernels.P_IYZ]] = inertia[[0, 0, 1], [1, 2, 2]]
+        out[cols] = link
+    signs = np.concatenate([armature_columns(n), viscous_columns(n), coulomb_columns(n)])
+    out[signs] = np.maximum(out[signs], 0.0)
+    return out
+
+
+@dataclass(frozen=True)
+class ConsistentFit:
+    """A physically consistent ``π`` and how it was found (``route``, readable)."""
+
+    pi: np.ndarray
+    route: str
+
+
+def consistent_fit(
+    model: RobotModel,
+    normal: NormalEquations,
+    base: BaseParameters,
+    *,
+    prior_weight: float = 0.0,
+) -> ConsistentFit:
+    """
+    Estimate a physically consistent ``π``, and say how.
+
+    The full ``π`` (prior values on ``base.fixed``) minimising the WLS residual subject to
+    ``J_i ⪰ PSD_MARGIN`` per link and armature, viscous, Coulomb ≥ 0 (see the module
+    docstring). Without a prior pull, the WLS estimate itself when it meets the constraints
+    (noise-free data of a physical robot: the least-squares residual, exactly); otherwise the
+    semidefinite program.
+    """
+    if not (prior_weight >= 0.0 and np.isfinite(prior_weight)):
+        raise ValueError(f'prior_weight: expected a finite value >= 0, got {prior_weight}')
+    check_finite(normal)
+    weights = joint_weights(normal, ols(normal)[0])
+    a, b = weighted_sums(normal, weights)
+    # the data term per weighted residual (about 1 at the noise level): whitening the scaled
+    # sums, not scaling the whitened ones, keeps the solver's data near 1
+    scale = float(weights @ normal.weight_sum)
+    r, z = whitened(a / scale, b / scale)
+    if prior_weight == 0.0:
+        beta = solve_spd(a, b)[0]
+        pi = projected(base.parameters_from(beta, model), model.dof)
+        step = base.matrix @ pi - beta
+        # per joint: the mean square change of the prediction over the joint's σ² (it bounds
+        # the change of the joint's RMS residual), so that no joint is traded for another
+        mean_sq = normal.target_sq / np.maximum(normal.weight_sum, 1.0)
+        allowed = np.maximum(1.0 / weights, MARGIN_RESOLUTION * mean_sq)
+        cost = np.einsum('r,jrs,s->j', step, normal.gram, step) / allowed
+        cost = cost / np.maximum(normal.weight_sum, 1.0)
+        if np.all(cost <= PROJECTION_COST) and is_consistent(pi, model.dof):
+            return ConsistentFit(pi, 'the weighted least-squares estimate, physical as it is')
+    pi = _semidefinite_fit(model, base, r, z, prior_weight)
+    return ConsistentFit(pi, 'semidefinite program (the least-squares estimate is not physical)')
 
 
 def consistent_parameters(
@@ -80,20 +202,23 @@ def consistent_parameters(
     Estimate a physically consistent ``π``.
 
     The full ``π`` (prior values on ``base.fixed``) minimising the WLS residual subject to
-    ``J_i ⪰ 0`` per link and armature, viscous, Coulomb ≥ 0 (see the module docstring).
+    ``J_i ⪰ 0`` per link and armature, viscous, Coulomb ≥ 0 (see the module docstring and
+    :func:`consistent_fit`).
     """
-    cp = optional('cvxpy')
-    if prior_weight < 0.0 or not np.isfinite(prior_weight):
-        raise ValueError(f'prior_weight: expected a finite value >= 0, got {prior_weight}')
-    from .solve import _ols
+    return consistent_fit(model, normal, base, prior_weight=prior_weight).pi
 
+
+def _semidefinite_fit(model, base, r, z, prior_weight: float) -> np.ndarray:
+    """``π`` minimising ``|R P π − z|² + prior_weight |π − π_prior|²`` under the constraints."""
+    cp = optional('cvxpy')
+    if not (np.isfinite(r).all() and np.isfinite(z).all()):
+        raise ValueError('consistent identification: the weighted sums are not finite')
     n = model.dof
     prior = parameter_vector(model)
     cols = base.columns
     p_cols = base.matrix[:, cols]
-    r, z, scale = _data_term(normal, _ols(normal)[0])
     x = cp.Variable(cols.size)
-    objective = cp.sum_squares(r @ p_cols @ x - z) / scale
+    objective = cp.sum_squares(r @ p_cols @ x - z)
     if prior_weight > 0.0:
         objective = objective + prior_weight * cp.sum_squares(x - prior[cols])
     position = {int(c): k for k, c in enumerate(cols)}

@@ -21,6 +21,11 @@ import numpy as np
 
 from .base import base_parameters
 from .base import BaseParameters
+from .consistent import consistent_fit
+from .least_squares import check_finite
+from .least_squares import joint_weights
+from .least_squares import ols
+from .least_squares import wls
 from .normal import as_samples
 from .normal import normal_equations
 from .normal import NormalEquations
@@ -28,7 +33,13 @@ from .regressor import model_from_parameter_vector
 from ..model import ModelError
 from ..model import RobotModel
 
-__all__ = ['IdentificationResult', 'identify', 'identify_from_normal_equations', 'METHODS']
+__all__ = [
+    'IdentificationResult',
+    'identify',
+    'identify_from_normal_equations',
+    'joint_weights',
+    'METHODS',
+]
 
 METHODS = ('ols', 'wls', 'consistent')
 
@@ -41,7 +52,9 @@ class IdentificationResult:
     ``model``: the identified :class:`RobotModel` (``None`` with ``model_error`` when ``β̂``
     has no physical model); ``base``: ``β̂``; ``std``: standard errors of ``β̂``; ``rms``,
     ``nrmse``: per joint on the fitted samples; ``condition_number``: ``cond(Y_b)``;
-    ``samples``: number of samples used; ``pi``: the full parameter vector of ``model``.
+    ``samples``: number of samples used; ``pi``: the full parameter vector of ``model``;
+    ``route``: ``consistent`` only, how the estimate was found (the least-squares estimate
+    when it is physical, else the semidefinite program).
     """
 
     model: RobotModel | None
@@ -55,56 +68,12 @@ class IdentificationResult:
     base_parameters: BaseParameters
     pi: np.ndarray
     model_error: str | None = None
+    route: str | None = None
 
     @property
     def names(self) -> tuple:
         """Readable name of each base parameter."""
         return self.base_parameters.names
-
-
-def _solve(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """
-    Solve ``A x = b`` and invert ``A``.
-
-    ``(x, A⁻¹)`` for symmetric positive definite ``A``, with Jacobi scaling (the base
-    parameters span kg to kg·m², scaling keeps the Cholesky factor well conditioned).
-    """
-    d = np.sqrt(np.maximum(np.diag(a), 1e-300))
-    scaled = a / np.outer(d, d)
-    try:
-        chol = np.linalg.cholesky(scaled)
-    except np.linalg.LinAlgError:
-        raise ValueError(
-            'the samples do not excite every base parameter (Y_bᵀ Y_b is singular): '
-            'record a richer motion, e.g. identification.excitation_trajectory(...)'
-        ) from None
-    inv = np.linalg.inv(chol)
-    scaled_inv = inv.T @ inv
-    return (scaled_inv @ (b / d)) / d, scaled_inv / np.outer(d, d)
-
-
-def _ols(ne: NormalEquations) -> tuple[np.ndarray, np.ndarray]:
-    beta, a_inv = _solve(ne.total_gram, ne.total_moment)
-    dof = max(float(ne.weight_sum.sum()) - beta.size, 1.0)
-    sigma2 = float(ne.residual_sq(beta).sum()) / dof
-    return beta, np.sqrt(np.maximum(np.diag(a_inv) * sigma2, 0.0))
-
-
-def _wls(ne: NormalEquations) -> tuple[np.ndarray, np.ndarray]:
-    beta, _ = _ols(ne)
-    weights = joint_weights(ne, beta)
-    a = np.einsum('j,jrs->rs', weights, ne.gram)
-    b = np.einsum('j,jr->r', weights, ne.moment)
-    beta, a_inv = _solve(a, b)
-    return beta, np.sqrt(np.maximum(np.diag(a_inv), 0.0))
-
-
-def joint_weights(ne: NormalEquations, beta: np.ndarray) -> np.ndarray:
-    """``1/σ_j²`` from the per-joint residual variance of ``beta`` (the WLS weights)."""
-    r_per_joint = beta.size / ne.gram.shape[0]
-    var = ne.residual_sq(beta) / np.maximum(ne.weight_sum - r_per_joint, 1.0)
-    floor = 1e-12 * max(float(var.max()), 1e-300)  # a noise-free joint: no infinite weight
-    return 1.0 / np.maximum(var, floor)
 
 
 def identify_from_normal_equations(
@@ -127,15 +96,15 @@ def identify_from_normal_equations(
         raise ValueError('normal equations were reduced for other base parameters')
     if normal.count == 0:
         raise ValueError('no samples')
-    error = None
+    check_finite(normal)
+    error = route = None
     if method == 'consistent':
-        from .consistent import consistent_parameters
-
-        pi = consistent_parameters(model, normal, base, prior_weight=prior_weight)
+        fit = consistent_fit(model, normal, base, prior_weight=prior_weight)
+        pi, route = fit.pi, fit.route
         beta = base.matrix @ pi
-        _, std = _wls(normal)
+        _, std = wls(normal)
     else:
-        beta, std = (_ols if method == 'ols' else _wls)(normal)
+        beta, std = (ols if method == 'ols' else wls)(normal)
         pi = base.parameters_from(beta, model)
     try:
         identified = model_from_parameter_vector(model, pi)
@@ -153,6 +122,7 @@ def identify_from_normal_equations(
         base_parameters=base,
         pi=pi,
         model_error=error,
+        route=route,
     )
 
 
