@@ -46,12 +46,15 @@ __all__ = [
     'Trajectory',
     'read_trajectory',
     'write_trajectory',
+    'write_csv',
+    'write_csv_rows',
     'differentiate',
     'torque_breakdown',
     'write_torques',
     'example_trajectory',
     'annotate_efforts',
     'annotate_trajectory_yaml',
+    'annotate_trajectory_documents',
     'PARTS',
 ]
 
@@ -226,12 +229,18 @@ def read_trajectory(source, joint_names, *, allow_extra_columns: bool = False) -
     return Trajectory(joints, t, q, qd, qdd, derived)
 
 
-def _write_csv(path, header: list[str], columns: np.ndarray) -> None:
+def write_csv(path, header: list[str], columns: np.ndarray) -> None:
+    """Write ``header`` and the rows of ``columns`` (10 significant digits) to ``path``."""
     with open(path, 'w', newline='') as fh:
-        w = csv.writer(fh)
-        w.writerow(header)
-        for row in columns:
-            w.writerow([f'{v + 0.0:.10g}' for v in row])  # + 0.0: no "-0"
+        writer = csv.writer(fh)
+        writer.writerow(header)
+        write_csv_rows(writer, columns)
+
+
+def write_csv_rows(writer, rows: np.ndarray) -> None:
+    """Write ``rows`` with a ``csv.writer`` as :func:`write_csv` does (streaming writers)."""
+    for row in rows:
+        writer.writerow([f'{v + 0.0:.10g}' for v in row])  # + 0.0: no "-0"
 
 
 def write_trajectory(path, traj: Trajectory, *, derivatives: bool = True) -> None:
@@ -241,7 +250,7 @@ def write_trajectory(path, traj: Trajectory, *, derivatives: bool = True) -> Non
     if derivatives:
         header += [f'qd_{j}' for j in traj.joint_names] + [f'qdd_{j}' for j in traj.joint_names]
         cols += [traj.qd, traj.qdd]
-    _write_csv(path, header, np.hstack(cols))
+    write_csv(path, header, np.hstack(cols))
 
 
 def torque_breakdown(
@@ -293,7 +302,7 @@ def write_torques(path, t, joint_names, parts: dict) -> None:
     for k in keys:
         header += [f"{'tau' if k == 'total' else k}_{j}" for j in names]
         cols.append(parts[k])
-    _write_csv(path, header, np.hstack(cols))
+    write_csv(path, header, np.hstack(cols))
 
 
 def _quintic(x: np.ndarray):
@@ -380,12 +389,41 @@ def annotate_trajectory_yaml(model: RobotModel, text: str) -> dict:
     point's ``effort`` is set by :func:`annotate_efforts`; empty ``velocities`` /
     ``accelerations`` mean zero.
     """
+    documents = annotate_trajectory_documents(model, text)
+    if len(documents) != 1:
+        raise TrajectoryError(
+            f'expected one JointTrajectory, got {len(documents)} documents '
+            '(annotate_trajectory_documents takes several)'
+        )
+    return documents[0]
+
+
+def annotate_trajectory_documents(model: RobotModel, text: str) -> list[dict]:
+    """
+    Annotate every ``JointTrajectory`` of a YAML stream, in order.
+
+    ``ros2 topic echo`` prints each message followed by a line ``---``: one or several
+    documents, the empty ones (after the last ``---``) skipped.
+    """
     import yaml
 
     try:
-        msg = yaml.safe_load(text)
+        documents = [d for d in yaml.safe_load_all(text) if d is not None]
     except yaml.YAMLError as exc:
         raise TrajectoryError(f'not valid YAML: {exc}') from None
+    if not documents:
+        raise TrajectoryError('expected a JointTrajectory mapping with joint_names and points')
+    out = []
+    for k, msg in enumerate(documents):
+        where = f'document {k + 1}: ' if len(documents) > 1 else ''
+        try:
+            out.append(_annotated(model, msg))
+        except TrajectoryError as exc:
+            raise TrajectoryError(f'{where}{exc}') from None
+    return out
+
+
+def _annotated(model: RobotModel, msg) -> dict:
     if not isinstance(msg, dict) or not isinstance(msg.get('points'), list) or not msg['points']:
         raise TrajectoryError('expected a JointTrajectory mapping with joint_names and points')
     names = list(msg.get('joint_names') or [])

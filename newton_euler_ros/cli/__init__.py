@@ -10,6 +10,8 @@ Subcommands::
     newton_euler annotate --config arm.urdf.xacro --root base_link --tip tool0 \
         --trajectory traj.yaml --out traj_with_effort.yaml
     newton_euler excitation --config panda --duration 10 --out excitation.csv
+    newton_euler synthetic-data --config panda --trajectory excitation.csv --noise 0.05 \
+        --out data.csv
     newton_euler identify --config panda --data recording.mcap [--method consistent] \
         [--validate 0.2] --out identified.yaml [--plot fit.png] [--workers N]
     newton_euler external-torque --config panda --data run.csv --out r.csv [--plot r.png]
@@ -22,8 +24,10 @@ missing ``qd``/``qdd``: :mod:`newton_euler_ros.trajectory_io`.
 
 Each verb group is one module with its own ``add_parser(subparsers)``: :mod:`.info`,
 :mod:`.trajectories` (example-trajectory, torques, annotate), :mod:`.closed_form`,
-:mod:`.excitation`, :mod:`.identify`, :mod:`.effort` (external-torque, identify-payload);
-:mod:`.common` holds the exit codes, :class:`CliError` and ``--config``.
+:mod:`.excitation`, :mod:`.synthetic` (synthetic-data), :mod:`.identify`, :mod:`.effort`
+(external-torque, identify-payload);
+:mod:`.common` holds the exit codes, :class:`CliError` and ``--config``; :mod:`.outputs`
+checks and writes the output files (``--force``, atomic).
 
 Exit codes: 0 success; 1 ``torques --strict`` and an effort limit is exceeded; 2 bad
 input (unreadable config, malformed CSV, missing optional extra), with the reason on stderr.
@@ -32,12 +36,16 @@ input (unreadable config, malformed CSV, missing optional extra), with the reaso
 from __future__ import annotations
 
 import argparse
+import signal
+import sys
+import threading
 
 from . import closed_form
 from . import effort
 from . import excitation
 from . import identify
 from . import info
+from . import synthetic
 from . import trajectories
 from .closed_form import cmd_closed_form
 from .common import CliError
@@ -50,6 +58,9 @@ from .effort import cmd_identify_payload
 from .excitation import cmd_excitation
 from .identify import cmd_identify
 from .info import cmd_info
+from .outputs import add_force_options
+from .outputs import check_outputs
+from .synthetic import cmd_synthetic_data
 from .trajectories import cmd_annotate
 from .trajectories import cmd_example
 from .trajectories import cmd_torques
@@ -66,6 +77,7 @@ __all__ = [
     'cmd_identify',
     'cmd_identify_payload',
     'cmd_info',
+    'cmd_synthetic_data',
     'cmd_torques',
     'EXIT_INPUT',
     'EXIT_LIMIT',
@@ -74,7 +86,7 @@ __all__ = [
 ]
 
 # the verb groups in the order of ``newton_euler --help``
-_VERB_GROUPS = (info, trajectories, closed_form, excitation, identify, effort)
+_VERB_GROUPS = (info, trajectories, closed_form, excitation, synthetic, identify, effort)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -86,14 +98,23 @@ def build_parser() -> argparse.ArgumentParser:
     sub = p.add_subparsers(dest='command', required=True, metavar='COMMAND')
     for group in _VERB_GROUPS:
         group.add_parser(sub)
+    add_force_options(sub)
     return p
+
+
+def _terminate(signum, frame):
+    # SIGTERM as an exit, so that the temporary file of an output being written is removed
+    sys.exit(128 + signum)
 
 
 def main(argv=None) -> int:
     """Run ``newton_euler`` with ``argv`` (default: the command line); the exit code."""
     parser = build_parser()
     args = parser.parse_args(argv)
+    in_main_thread = threading.current_thread() is threading.main_thread()
+    previous = signal.signal(signal.SIGTERM, _terminate) if in_main_thread else None
     try:
+        check_outputs(args)
         return args.func(args)
     except CliError as exc:
         error(str(exc))
@@ -101,3 +122,6 @@ def main(argv=None) -> int:
     except KeyboardInterrupt:
         error('interrupted')
         return 130
+    finally:
+        if in_main_thread:
+            signal.signal(signal.SIGTERM, previous)

@@ -9,6 +9,7 @@ import time
 from .common import CliError
 from .common import config_arguments
 from .common import model_of
+from .outputs import atomic_output
 
 _AXES = {'x': 0, 'y': 1, 'z': 2, 'rx': 3, 'ry': 4, 'rz': 5}
 
@@ -99,7 +100,8 @@ def cmd_closed_form(args) -> int:
     except ValueError as exc:
         raise CliError(str(exc)) from None
     if args.out:
-        Path(args.out).write_text(text)
+        with atomic_output('--out', args.out) as tmp:
+            Path(tmp).write_text(text)
         print(f'wrote {args.out} ({time.monotonic() - t0:.1f} s)', file=sys.stderr)
     else:
         sys.stdout.write(text)

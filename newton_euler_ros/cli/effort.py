@@ -8,6 +8,7 @@ import numpy as np
 
 from .common import CliError
 from .common import load_model
+from .outputs import atomic_output
 
 
 def _effort_data(args, model):
@@ -39,56 +40,168 @@ def _effort_data(args, model):
     return t, q, qd, effort
 
 
+def _effort_stream(args, model, progress=None):
+    """
+    Yield the measured effort data of ``--data`` chunk by chunk: ``(t, q, qd, effort)``.
+
+    ``qd`` differentiated from ``q`` when the data has none, with the same second-order
+    differences as the whole array at once (the last sample held back to the next chunk,
+    with two before it as context): memory of one chunk, whatever the length of the data.
+    """
+    from ..identification.sources import data_chunks
+    from ..identification.sources import SourceError
+    from ..identification.sources import time_span
+
+    held, pending = None, 0  # the last samples (arrays), of which `pending` not given out
+    read = 0
+    try:
+        first, last = time_span(args.data, model.joint_names, topic=args.topic)
+        for chunk in data_chunks(args.data, model.joint_names, topic=args.topic):
+            part = (chunk.t, chunk.q, chunk.qd, chunk.effort)
+            read += len(chunk)
+            held = part if held is None else _joined(held, part)
+            pending += len(chunk)
+            _check_time(args, held[0])
+            ready = _with_velocity(held)
+            if ready is not None and pending > 1:
+                start = len(held[0]) - pending
+                yield tuple(x[start:-1] for x in ready)
+                pending = 1
+            held = tuple(None if x is None else x[-(pending + 2):] for x in held)
+            if progress is not None and last > first and len(chunk):
+                progress(min((chunk.t[-1] - first) / (last - first), 1.0), read)
+    except (SourceError, OSError) as exc:
+        raise CliError(f'--data {args.data}: {exc}') from None
+    if not pending:
+        raise CliError(f'--data {args.data}: no samples with effort for every model joint')
+    ready = _with_velocity(held)
+    if ready is None:
+        raise CliError(f'--data {args.data}: 3 samples or more are needed to differentiate q')
+    yield tuple(x[-pending:] for x in ready)
+
+
+def _joined(held, part):
+    return tuple(
+        None if a is None or b is None else np.concatenate([a, b]) for a, b in zip(held, part)
+    )
+
+
+def _check_time(args, t) -> None:
+    if not np.all(np.diff(t) > 0.0):
+        raise CliError(f'--data {args.data}: times must increase strictly')
+
+
+def _with_velocity(samples):
+    """``(t, q, qd, effort)`` with ``qd`` differentiated when missing; None below 3 samples."""
+    from ..trajectory_io import differentiate
+
+    t, q, qd, effort = samples
+    if qd is None:
+        if len(t) < 3:
+            return None
+        qd = differentiate(t, q)
+    return t, q, qd, effort
+
+
+class _Collision:
+    """The node's hysteresis: on above 1 (|r| over threshold), off below 1/2."""
+
+    def __init__(self, thresholds):
+        self.thresholds = thresholds
+        self.on = False
+        self.samples = 0
+
+    def flags(self, r: np.ndarray) -> np.ndarray:
+        out = np.zeros(len(r))
+        for k, x in enumerate(np.abs(r / self.thresholds).max(axis=1)):
+            self.on = x >= 0.5 if self.on else x > 1.0
+            out[k] = self.on
+        self.samples += int(out.sum())
+        return out
+
+
 def cmd_external_torque(args) -> int:
     """Replay recorded effort through the momentum observer (what the node publishes)."""
+    import csv
+
+    from ..identification.streaming import progress_printer
     from ..node.effort import effort_thresholds
     from ..observer import external_wrench
     from ..observer import MomentumObserver
-    from ..trajectory_io import _write_csv
+    from ..trajectory_io import write_csv_rows
 
     model = load_model(args.config)
-    t, q, qd, effort = _effort_data(args, model)
+    _check_damping(args.damping)
     try:
         obs = MomentumObserver(model, args.gain)
-        thresholds = effort_thresholds(model, args.threshold or ())
+        collision = _Collision(effort_thresholds(model, args.threshold or ()))
     except ValueError as exc:
         raise CliError(str(exc)) from None
-    r = np.array([obs.update(*row).copy() for row in zip(t, q, qd, effort)])
-    damping = args.damping
-    wrench = np.array([external_wrench(model, qi, ri, damping=damping) for qi, ri in zip(q, r)])
-    ratio = np.abs(r / thresholds).max(axis=1)
-    collision = np.zeros(len(t))
-    on = False
-    for k, x in enumerate(ratio):  # the node's hysteresis: on above 1, off below 1/2
-        on = x >= 0.5 if on else x > 1.0
-        collision[k] = on
     names = list(model.joint_names)
     header = ['t'] + [f'r_{j}' for j in names]
     header += ['f_x', 'f_y', 'f_z', 'n_x', 'n_y', 'n_z', 'collision']
-    _write_csv(args.out, header, np.column_stack([t, r, wrench, collision]))
-    peak = np.abs(r).max(axis=0)
+    summary = _Summary(model.dof, keep=bool(args.plot))
+    progress = progress_printer('external-torque: reading')
+    with atomic_output('--out', args.out) as tmp, open(tmp, 'w', newline='') as fh:
+        writer = csv.writer(fh)
+        writer.writerow(header)
+        for t, q, qd, effort in _effort_stream(args, model, progress):
+            r = np.array([obs.update(*row).copy() for row in zip(t, q, qd, effort)])
+            wrench = [external_wrench(model, qi, ri, damping=args.damping) for qi, ri in zip(q, r)]
+            write_csv_rows(writer, np.column_stack([t, r, np.array(wrench), collision.flags(r)]))
+            summary.add(t, r)
     print(
-        f'{len(t)} samples, {t[-1] - t[0]:.3g} s; peak |r| '
-        + ', '.join(f'{j} {x:.3g}' for j, x in zip(names, peak))
-        + f'; collision in {int(collision.sum())} samples; wrote {args.out}',
+        f'{summary.count} samples, {summary.last - summary.first:.3g} s; peak |r| '
+        + ', '.join(f'{j} {x:.3g}' for j, x in zip(names, summary.peak))
+        + f'; collision in {collision.samples} samples; wrote {args.out}',
         file=sys.stderr,
     )
     if args.plot:
-        try:
-            from .. import plotting
-        except ImportError as exc:
-            raise CliError(f'--plot: {exc}') from None
-        fig = plotting.plot_torques(
-            t,
-            {'total': r},
-            names,
-            joint_types=model.joint_types,
-            limits=thresholds,
-            title=f'{model.name}: external torque r (limits: collision thresholds)',
-        )
-        plotting.save_figure(fig, args.plot)
-        print(f'wrote {args.plot}', file=sys.stderr)
+        _plot_r(args, model, summary, collision.thresholds)
     return 0
+
+
+def _check_damping(damping: float) -> None:
+    if not (np.isfinite(damping) and damping >= 0.0):
+        raise CliError(f'--damping: expected a finite value >= 0 [m], got {damping}')
+
+
+class _Summary:
+    """Samples, time span and peak ``|r|`` of a stream; with ``keep``, ``t`` and ``r``."""
+
+    def __init__(self, n: int, *, keep: bool):
+        self.count, self.first, self.last = 0, 0.0, 0.0
+        self.peak = np.zeros(n)
+        self.parts = [] if keep else None
+
+    def add(self, t, r) -> None:
+        if self.count == 0:
+            self.first = float(t[0])
+        self.count += len(t)
+        self.last = float(t[-1])
+        self.peak = np.maximum(self.peak, np.abs(r).max(axis=0))
+        if self.parts is not None:
+            self.parts.append((t, r))
+
+
+def _plot_r(args, model, summary, thresholds) -> None:
+    try:
+        from .. import plotting
+    except ImportError as exc:
+        raise CliError(f'--plot: {exc}') from None
+    t = np.concatenate([p[0] for p in summary.parts])
+    r = np.concatenate([p[1] for p in summary.parts])
+    fig = plotting.plot_torques(
+        t,
+        {'total': r},
+        list(model.joint_names),
+        joint_types=model.joint_types,
+        limits=thresholds,
+        title=f'{model.name}: external torque r (limits: collision thresholds)',
+    )
+    with atomic_output('--plot', args.plot) as tmp:
+        plotting.save_figure(fig, tmp)
+    print(f'wrote {args.plot}', file=sys.stderr)
 
 
 def cmd_identify_payload(args) -> int:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import sys
 import time
 
 import numpy as np
@@ -9,17 +10,34 @@ import numpy as np
 from .common import CliError
 from .common import config_arguments
 from .common import model_of
+from .outputs import atomic_output
+
+
+#: samples of the written trajectory at most (a CSV of about 3 GB for 7 joints); sampled and
+#: written CHUNK samples at a time, so memory does not grow with it
+MAX_SAMPLES = 10_000_000
+CHUNK = 10_000
 
 
 def cmd_excitation(args) -> int:
+    """Search an excitation trajectory and write it sampled at ``--rate``."""
     from ..identification.excitation import excitation_trajectory
-    from ..trajectory_io import Trajectory
-    from ..trajectory_io import write_trajectory
 
     model = model_of(args)
     if not (args.rate > 0.0 and np.isfinite(args.rate)):
         raise CliError(f'--rate: must be a positive sample rate in Hz, got {args.rate}')
+    if not (args.duration > 0.0 and args.duration * args.rate < MAX_SAMPLES):
+        raise CliError(
+            f'--rate {args.rate:g} over --duration {args.duration:g} s: '
+            f'{args.duration * args.rate:.3g} samples, expected > 0 and at most {MAX_SAMPLES}'
+        )
     t0 = time.monotonic()
+    print(
+        f'excitation: searching {args.harmonics} harmonics for {model.dof} joints '
+        '(about 10 to 120 s)...',
+        file=sys.stderr,
+        flush=True,
+    )
     try:
         excitation = excitation_trajectory(
             model,
@@ -33,8 +51,8 @@ def cmd_excitation(args) -> int:
     except ValueError as exc:
         raise CliError(str(exc)) from None
     t = excitation.times(args.rate)
-    q, qd, qdd = excitation.sample(t)
-    write_trajectory(args.out, Trajectory(model.joint_names, t, q, qd, qdd))
+    with atomic_output('--out', args.out) as tmp:
+        _write_sampled(tmp, model.joint_names, excitation, t)
     print(
         f'wrote {args.out}: {len(t)} samples over {args.duration:g} s, '
         f'{args.harmonics} harmonics of {excitation.base_frequency:g} Hz; '
@@ -42,6 +60,20 @@ def cmd_excitation(args) -> int:
         f'({time.monotonic() - t0:.1f} s)'
     )
     return 0
+
+
+def _write_sampled(path, joint_names, excitation, t) -> None:
+    import csv
+
+    from ..trajectory_io import write_csv_rows
+
+    header = ['t'] + [f'{kind}_{j}' for kind in ('q', 'qd', 'qdd') for j in joint_names]
+    with open(path, 'w', newline='') as fh:
+        writer = csv.writer(fh)
+        writer.writerow(header)
+        for start in range(0, len(t), CHUNK):
+            part = t[start:start + CHUNK]
+            write_csv_rows(writer, np.column_stack([part, *excitation.sample(part)]))
 
 
 def add_parser(sub) -> None:

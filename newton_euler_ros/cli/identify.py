@@ -8,6 +8,7 @@ import sys
 from .common import CliError
 from .common import config_arguments
 from .common import model_of
+from .outputs import atomic_output
 
 
 def _fit_table(model, result, held, validate: float) -> str:
@@ -129,7 +130,8 @@ def cmd_identify(args) -> int:
             f'the estimate has no physical model ({result.model_error}); try --method consistent'
         )
     header = _identified_header(args, result, reduction.held_out)
-    write_params_file(args.out, result.model, header=header)
+    with atomic_output('--out', args.out) as tmp:
+        write_params_file(tmp, result.model, header=header)
     print(f'wrote {args.out}', file=sys.stderr)
     if args.plot:
         _plot_held_out(args, prior, base, result, recordings, reduction.held_out, plotting)
@@ -158,7 +160,8 @@ def _plot_held_out(args, prior, base, result, recordings, held, plotting) -> Non
         nrmse=held.nrmse(result.base),
         title=f'{prior.name}: identified ({result.method}) on the held-out data',
     )
-    plotting.save_figure(fig, args.plot)
+    with atomic_output('--plot', args.plot) as tmp:
+        plotting.save_figure(fig, tmp)
     print(f'wrote {args.plot}', file=sys.stderr)
 
 

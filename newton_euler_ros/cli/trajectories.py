@@ -12,6 +12,7 @@ from .common import CliError
 from .common import config_arguments
 from .common import EXIT_LIMIT
 from .common import model_of
+from .outputs import atomic_output
 
 
 def add_parser(sub) -> None:
@@ -71,7 +72,8 @@ def cmd_example(args) -> int:
         )
     except ValueError as exc:
         raise CliError(str(exc)) from None
-    write_trajectory(args.out, traj, derivatives=not args.positions_only)
+    with atomic_output('--out', args.out) as tmp:
+        write_trajectory(tmp, traj, derivatives=not args.positions_only)
     print(
         f'wrote {args.out}: {len(traj)} samples over {traj.t[-1]:g} s for joints '
         f'{list(model.joint_names)}'
@@ -126,7 +128,8 @@ def cmd_torques(args) -> int:
         model, traj.q, traj.qd, traj.qdd, progress=_progress(args.quiet, len(traj))
     )
     if args.out:
-        write_torques(args.out, traj.t, model.joint_names, parts)
+        with atomic_output('--out', args.out) as tmp:
+            write_torques(tmp, traj.t, model.joint_names, parts)
     limits = model.effort_limits
     tot = parts['total']
     peak = np.max(np.abs(tot), axis=0)
@@ -154,7 +157,8 @@ def cmd_torques(args) -> int:
             limits=limits,
             title=title,
         )
-        plotting.save_figure(fig, args.plot)
+        with atomic_output('--plot', args.plot) as tmp:
+            plotting.save_figure(fig, tmp)
         if not args.quiet:
             print(f'wrote {args.plot}', file=sys.stderr)
     if exceeded:
@@ -165,24 +169,41 @@ def cmd_torques(args) -> int:
     return 0
 
 
+#: the largest JointTrajectory YAML ``annotate`` reads (it is parsed whole): about 10⁶ points
+#: of a 7-joint arm as ``ros2 topic echo`` prints them
+MAX_ANNOTATE_BYTES = 512 * 2**20
+
+
 def cmd_annotate(args) -> int:
+    """Annotate the JointTrajectory YAML (one or several ``---`` documents) with effort."""
     import yaml
 
-    from ..trajectory_io import annotate_trajectory_yaml
+    from ..trajectory_io import annotate_trajectory_documents
     from ..trajectory_io import TrajectoryError
 
     model = model_of(args)
     try:
+        size = Path(args.trajectory).stat().st_size
+        if size > MAX_ANNOTATE_BYTES:
+            raise CliError(
+                f'--trajectory {args.trajectory}: {size / 2**20:.0f} MiB, more than the '
+                f'{MAX_ANNOTATE_BYTES / 2**20:.0f} MiB annotate reads'
+            )
         text = Path(args.trajectory).read_text()
-    except OSError as exc:
-        raise CliError(f'--trajectory {args.trajectory}: {exc.strerror}') from None
+    except (OSError, UnicodeDecodeError) as exc:
+        reason = getattr(exc, 'strerror', None) or str(exc)
+        raise CliError(f'--trajectory {args.trajectory}: {reason}') from None
     try:
-        msg = annotate_trajectory_yaml(model, text)
+        documents = annotate_trajectory_documents(model, text)
     except TrajectoryError as exc:
         raise CliError(f'--trajectory {args.trajectory}: {exc}') from None
-    out = yaml.safe_dump(msg, sort_keys=False, default_flow_style=None)
+    if len(documents) == 1:
+        out = yaml.safe_dump(documents[0], sort_keys=False, default_flow_style=None)
+    else:
+        out = yaml.safe_dump_all(documents, sort_keys=False, default_flow_style=None)
     if args.out:
-        Path(args.out).write_text(out)
+        with atomic_output('--out', args.out) as tmp:
+            Path(tmp).write_text(out)
     else:
         sys.stdout.write(out)
     return 0

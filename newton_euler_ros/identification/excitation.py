@@ -179,6 +179,14 @@ class _Problem:
         return float(np.log(stacked_condition(self.base, q, qd, qdd)))
 
 
+#: bounds checked before anything is allocated: the check evaluates (duration × CHECK_RATE,
+#: harmonics) arrays, 1e6 harmonics asked for 29 TiB; an identification recording is minutes
+#: long and excited by 5 to 20 harmonics. MAX_GRID: 400 MB per such array
+MAX_DURATION = 3600.0
+MAX_HARMONICS = 100
+MAX_GRID = 50_000_000
+
+
 def excitation_trajectory(
     model: RobotModel,
     *,
@@ -206,8 +214,17 @@ def excitation_trajectory(
     minimize = optional('scipy.optimize').minimize
 
     n = model.dof
-    if duration <= 0.0 or harmonics < 3:
-        raise ValueError('duration must be > 0 and harmonics >= 3 (rest at both ends)')
+    if not (0.0 < duration <= MAX_DURATION):
+        raise ValueError(f'duration: expected 0 < duration <= {MAX_DURATION:g} s, got {duration}')
+    if not (3 <= harmonics <= MAX_HARMONICS):
+        raise ValueError(
+            f'harmonics: expected 3 (rest at both ends) to {MAX_HARMONICS}, got {harmonics}'
+        )
+    if duration * CHECK_RATE * harmonics > MAX_GRID:
+        raise ValueError(
+            f'duration {duration:g} s with {harmonics} harmonics: more than {MAX_GRID:.0e} '
+            f'values per check array ({CHECK_RATE:g} Hz); shorten it or use fewer harmonics'
+        )
     f = 1.0 / duration if base_frequency is None else float(base_frequency)
     limits = (
         _limits(q_limits, n, 'q_limits', [-np.pi / 2, np.pi / 2]),

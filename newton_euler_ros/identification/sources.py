@@ -149,21 +149,33 @@ def _data_lines(fh, first: int = 1) -> Iterator[tuple[int, str]]:
 def _parse_rows(lines: list[tuple[int, str]], width: int, where: str) -> np.ndarray:
     try:
         arr = np.loadtxt([ln for _, ln in lines], delimiter=',', ndmin=2)
-    except ValueError as exc:
-        raise SourceError(
-            f'{where}: lines {lines[0][0]}..{lines[-1][0]}: {exc} (row counted from line '
-            f'{lines[0][0]})'
-        ) from None
+    except ValueError:
+        raise _first_bad_line(lines, width, where) from None
     if arr.shape[1] != width:
-        raise SourceError(
-            f'{where}: lines {lines[0][0]}..{lines[-1][0]}: {arr.shape[1]} fields, the header '
-            f'has {width}'
-        )
+        raise _first_bad_line(lines, width, where)
     bad = ~np.isfinite(arr)
     if bad.any():
         r, c = np.argwhere(bad)[0]
         raise SourceError(f'{where}: line {lines[r][0]}, field {c + 1}: non-finite value')
     return arr
+
+
+def _first_bad_line(lines: list[tuple[int, str]], width: int, where: str) -> SourceError:
+    """Return the error of the first line without ``width`` numbers (the block did not parse)."""
+    for number, line in lines:
+        fields = line.rstrip('\r\n').split(',')
+        if len(fields) != width:
+            return SourceError(
+                f'{where}: line {number}: {len(fields)} fields, the header has {width}'
+            )
+        for k, field in enumerate(fields):
+            try:
+                float(field)
+            except ValueError:
+                return SourceError(
+                    f'{where}: line {number}, field {k + 1}: not a number: {field.strip()[:40]!r}'
+                )
+    return SourceError(f'{where}: lines {lines[0][0]}..{lines[-1][0]}: not a table of numbers')
 
 
 def _columns_of(arr: np.ndarray, columns: dict, kind: str, n: int) -> np.ndarray | None:
@@ -263,16 +275,17 @@ def time_span(path, joint_names, *, topic: str = DEFAULT_TOPIC) -> tuple[float, 
     reader = _open_bag(path)
     try:
         conns = _connections(reader, topic, str(path))
-        first = next(reader.messages(conns), None)
+        first = next(bag_messages(reader, conns, str(path)), None)
         if first is None:
             raise SourceError(f'{path}: topic {topic!r}: no messages')
         last = None
         for start in (reader.end_time - 1_000_000_000, reader.start_time):
-            for last in reader.messages(conns, start=max(start, reader.start_time)):
+            begin = max(start, reader.start_time)
+            for last in bag_messages(reader, conns, str(path), start=begin):
                 pass
             if last is not None:
                 break
-        return _message_time(store, first), _message_time(store, last)
+        return _message_time(store, first, str(path)), _message_time(store, last, str(path))
     finally:
         reader.close()
 
@@ -289,9 +302,36 @@ def _open_bag(path):
     return reader
 
 
-def _message_time(store, message) -> float:
+def _message_time(store, message, where: str = 'bag') -> float:
     connection, log_time, raw = message
-    return _stamp_seconds(store.deserialize_cdr(raw, connection.msgtype).header.stamp, log_time)
+    return _stamp_seconds(decode(store, raw, connection.msgtype, where).header.stamp, log_time)
+
+
+def _corrupt(where: str, exc: Exception) -> SourceError:
+    lines = str(exc).splitlines()
+    detail = f'{type(exc).__name__}: {lines[0][:160]}' if lines else type(exc).__name__
+    return SourceError(f'{where}: corrupt or truncated rosbag2 ({detail})')
+
+
+def decode(store, raw, msgtype: str, where: str):
+    """Deserialize one CDR message; corrupt bytes raise :class:`SourceError` naming the bag."""
+    try:
+        return store.deserialize_cdr(raw, msgtype)
+    except Exception as exc:  # rosbags: SerdeError, OverflowError, struct.error, IndexError...
+        raise _corrupt(where, exc) from None
+
+
+def bag_messages(reader, connections, where: str, **kwargs):
+    """``reader.messages(...)``; a truncated or corrupt file raises :class:`SourceError`."""
+    messages = reader.messages(connections, **kwargs)
+    while True:
+        try:
+            message = next(messages)
+        except StopIteration:
+            return
+        except Exception as exc:  # sqlite3.DatabaseError, mcap's OverflowError, rosbags' errors
+            raise _corrupt(where, exc) from None
+        yield message
 
 
 def _stamp_seconds(stamp, log_time: int) -> float:
@@ -420,8 +460,10 @@ def bag_chunks(
     pending = None  # stamp of the messages merged since the last sample
     reader = _open_bag(path)
     try:
-        for connection, log_time, raw in reader.messages(_connections(reader, topic, where)):
-            msg = store.deserialize_cdr(raw, connection.msgtype)
+        for connection, log_time, raw in bag_messages(
+            reader, _connections(reader, topic, where), where
+        ):
+            msg = decode(store, raw, connection.msgtype, where)
             stats.messages += 1
             t = _stamp_seconds(msg.header.stamp, log_time)
             stamp = t if msg.header.stamp.sec or msg.header.stamp.nanosec else 0.0
