@@ -311,3 +311,15 @@ def test_the_synthetic_data_recipe_identifies_the_model(capsys, tmp_path):
     rows = [line.split() for line in stdout.splitlines() if line.startswith(NAMES)]
     rms = [float(row[1]) for row in rows]
     assert len(rms) == 2 and all(0.04 < x < 0.06 for x in rms), stdout  # fit to the noise
+
+
+def test_the_closed_form_doc_links_resolve_and_its_example_writes_no_tracked_file():
+    import re
+
+    from helpers import ROOT
+
+    doc = ROOT / 'doc' / 'closed_form.md'
+    text = doc.read_text()
+    for target in re.findall(r'!\[[^\]]*\]\(([^)]+)\)', text):
+        assert (doc.parent / target).is_file(), target  # relative to doc/, as renderers read it
+    assert '--plot doc/' not in text  # the example would overwrite doc/panda_torques.png

@@ -132,7 +132,10 @@ def test_bag_rejects_like_the_node_and_waits_for_every_joint(tmp_path):
         ('t,q_joint1,joint1\n', 'duplicates column 2'),
         ('t,q_joint1,q_joint2,effort_joint1,effort_joint2\n# c\n0,1,2,3,4\n0,1,2,3,4\n',
          'line 4: time 0 is not after'),
-        ('t,q_joint1,q_joint2,effort_joint1,effort_joint2\n0,1,2,3,x\n', 'lines 2..2'),
+        (
+            't,q_joint1,q_joint2,effort_joint1,effort_joint2\n0,1,2,3,x\n',
+            "line 2, field 5: not a number: 'x'",
+        ),
         ('t,q_joint1,q_joint2,effort_joint1,effort_joint2\n0,1,2,3,nan\n', 'line 2, field 5'),
         ('t,q_joint1,q_joint2,effort_joint1,effort_joint2\n', 'no data rows'),
     ],
