@@ -35,6 +35,9 @@ from typing import Iterator, Sequence
 
 import numpy as np
 
+from .bag_errors import bag_messages
+from .bag_errors import decode
+from .bag_errors import SourceError
 from ..node.inputs import _model_entries
 from ..node.inputs import JointStateMerger
 from ..node.inputs import Rejected
@@ -61,10 +64,6 @@ DEFAULT_TOPIC = '/joint_states'
 DEFAULT_CHUNK = 5000
 _KINDS = ('q', 'qd', 'qdd', 'effort')
 _TIME_COLUMNS = ('t', 'time')
-
-
-class SourceError(ValueError):
-    """Unreadable identification data; the message names the file, column, row or topic."""
 
 
 @dataclass(frozen=True)
@@ -305,33 +304,6 @@ def _open_bag(path):
 def _message_time(store, message, where: str = 'bag') -> float:
     connection, log_time, raw = message
     return _stamp_seconds(decode(store, raw, connection.msgtype, where).header.stamp, log_time)
-
-
-def _corrupt(where: str, exc: Exception) -> SourceError:
-    lines = str(exc).splitlines()
-    detail = f'{type(exc).__name__}: {lines[0][:160]}' if lines else type(exc).__name__
-    return SourceError(f'{where}: corrupt or truncated rosbag2 ({detail})')
-
-
-def decode(store, raw, msgtype: str, where: str):
-    """Deserialize one CDR message; corrupt bytes raise :class:`SourceError` naming the bag."""
-    try:
-        return store.deserialize_cdr(raw, msgtype)
-    except Exception as exc:  # rosbags: SerdeError, OverflowError, struct.error, IndexError...
-        raise _corrupt(where, exc) from None
-
-
-def bag_messages(reader, connections, where: str, **kwargs):
-    """``reader.messages(...)``; a truncated or corrupt file raises :class:`SourceError`."""
-    messages = reader.messages(connections, **kwargs)
-    while True:
-        try:
-            message = next(messages)
-        except StopIteration:
-            return
-        except Exception as exc:  # sqlite3.DatabaseError, mcap's OverflowError, rosbags' errors
-            raise _corrupt(where, exc) from None
-        yield message
 
 
 def _stamp_seconds(stamp, log_time: int) -> float:
