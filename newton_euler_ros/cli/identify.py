@@ -69,6 +69,14 @@ def _identified(args, prior):
     from ..identification.sources import SourceError
 
     progress = None if args.quiet else streaming.progress_printer('identify: reading')
+    if not args.quiet:  # the first progress line can take seconds (workers, compiled kernels)
+        where = 'this process' if args.workers == 0 else f'{args.workers} worker process(es)'
+        print(
+            f'identify: reading {len(args.data)} recording(s) in chunks of {args.chunk} '
+            f'samples in {where}; progress every 2 s',
+            file=sys.stderr,
+            flush=True,
+        )
     if args.workers > 0 and args.scheduler is None:
         start_workers()  # warms up while this process computes the base parameters
     try:

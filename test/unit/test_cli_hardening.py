@@ -323,3 +323,26 @@ def test_the_closed_form_doc_links_resolve_and_its_example_writes_no_tracked_fil
     for target in re.findall(r'!\[[^\]]*\]\(([^)]+)\)', text):
         assert (doc.parent / target).is_file(), target  # relative to doc/, as renderers read it
     assert '--plot doc/' not in text  # the example would overwrite doc/panda_torques.png
+
+
+# ---------------------------------------------------------------------------- streaming
+def test_external_torque_streams_the_same_as_the_whole_recording(capsys, tmp_path):
+    """Chunks of 5000 samples: qd differentiated across their edges as over the whole array."""
+    from newton_euler_ros.observer import MomentumObserver
+
+    model = cli.load_model('planar_rr')
+    t = np.arange(12001) / 1000.0  # three chunks
+    q = np.column_stack([0.8 * np.sin(1.3 * t), 0.6 * np.sin(2.1 * t + 0.4)])
+    qd = trajectory_io.differentiate(t, q)
+    effort = dynamics.inverse_dynamics(model, q, qd, trajectory_io.differentiate(t, qd))
+    data, out = tmp_path / 'data.csv', tmp_path / 'r.csv'
+    sources.write_samples_csv(data, NAMES, t, q, effort)  # no qd: the command differentiates
+    rc, _, err = run(capsys, 'external-torque', '--config', 'planar_rr', '--data', data,
+                     '--out', out)
+    assert rc == 0, err
+    assert 'external-torque: reading: 100 %' in err
+    written = np.loadtxt(out, delimiter=',', skiprows=1)
+    observer = MomentumObserver(model, 50.0)
+    want = np.array([observer.update(*row).copy() for row in zip(t, q, qd, effort)])
+    np.testing.assert_allclose(written[:, 0], t, atol=1e-12)
+    np.testing.assert_allclose(written[:, 1:3], want, rtol=1e-8, atol=1e-12)
