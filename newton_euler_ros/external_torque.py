@@ -253,6 +253,38 @@ class Replay(NamedTuple):
     reasons: tuple  #: the first distinct reset reasons (at most 5)
 
 
+def replay_chunk(monitor: ExternalTorqueMonitor, bound: float, t, q, qd, effort,
+                 reasons: list) -> list:
+    """
+    Run one chunk of a recording through ``monitor``: the rows ``(t, r, wrench, collision)``.
+
+    The monitor carries its state over to the next chunk, so a recording replayed chunk by
+    chunk gives exactly the rows of the whole at once; the first distinct reset reasons (at
+    most 5) are appended to ``reasons``.
+    """
+    rows = []
+    q, qd, effort = (np.asarray(a, dtype=float) for a in (q, qd, effort))
+    with np.errstate(all='ignore'):
+        for k, tk in enumerate(np.asarray(t, dtype=float).tolist()):
+            resets = monitor.resets
+            est = monitor.sample(tk, q[k], qd[k], effort[k], bound)
+            if monitor.resets != resets and len(reasons) < 5 and monitor.note not in reasons:
+                reasons.append(monitor.note)
+            if est is not None:
+                rows.append((est.time, est.residual, est.wrench, est.collision))
+    return rows
+
+
+def rows_as_arrays(rows: list, n: int) -> tuple:
+    """:func:`replay_chunk`'s rows as ``(t (N,), r (N, n), wrench (N, 6), collision (N,))``."""
+    return (
+        np.array([x[0] for x in rows], dtype=float),
+        np.array([x[1] for x in rows], dtype=float).reshape(-1, n),
+        np.array([x[2] for x in rows], dtype=float).reshape(-1, 6),
+        np.array([x[3] for x in rows], dtype=bool),
+    )
+
+
 def replay(
     model: RobotModel, t, q, qd, effort, *, gain, thresholds=(), damping: float,
     state_timeout: float, output_limit: float = 0.0,
@@ -266,24 +298,7 @@ def replay(
     monitor = ExternalTorqueMonitor(
         model, gain, thresholds, damping=damping, state_timeout=state_timeout
     )
-    bound = plausibility_bound(model, output_limit)
-    rows, reasons = [], []
-    q, qd, effort = (np.asarray(a, dtype=float) for a in (q, qd, effort))
-    with np.errstate(all='ignore'):
-        for k, tk in enumerate(np.asarray(t, dtype=float).tolist()):
-            resets = monitor.resets
-            est = monitor.sample(tk, q[k], qd[k], effort[k], bound)
-            if monitor.resets != resets and len(reasons) < 5 and monitor.note not in reasons:
-                reasons.append(monitor.note)
-            if est is not None:
-                rows.append((est.time, est.residual, est.wrench, est.collision))
-    n = model.dof
-    return Replay(
-        np.array([x[0] for x in rows], dtype=float),
-        np.array([x[1] for x in rows], dtype=float).reshape(-1, n),
-        np.array([x[2] for x in rows], dtype=float).reshape(-1, 6),
-        np.array([x[3] for x in rows], dtype=bool),
-        len(effort),
-        monitor.resets,
-        tuple(reasons),
-    )
+    reasons: list = []
+    rows = replay_chunk(monitor, plausibility_bound(model, output_limit), t, q, qd, effort,
+                        reasons)
+    return Replay(*rows_as_arrays(rows, model.dof), len(effort), monitor.resets, tuple(reasons))

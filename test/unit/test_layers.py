@@ -56,10 +56,6 @@ DOCUMENTED_UP = {
 #: submodules too (``cli`` covers ``cli.effort``). Remove an entry when its module is fixed
 #: (the test fails on an entry that no longer matches anything).
 PENDING = {
-    # cli is being split into a package; trajectory_io's CSV writer becomes public there
-    ('cli', 'trajectory_io', '_write_csv'),
-    # solve and consistent share one least-squares module instead of importing each other
-    ('identification.consistent', 'identification.solve', '_ols'),
     # dynamics' input checks move to their own module with public names
     ('identification.regressor', 'dynamics', '_compiled_batch_args'),
     ('identification.regressor', 'dynamics', '_plain_args'),
