@@ -1,18 +1,22 @@
 """
-Choose how the kernels of :mod:`newton_euler_ros._kernels` run.
+Choose how the kernels of the package :mod:`newton_euler_ros._kernels` run.
 
-* ``plain``: the module itself on Python floats (always available).
-* ``compiled``: a second copy of the same source file, every function ``numba.njit``-ed
-  (optional extra ``jit``). Compiled code is cached on disk (``NUMBA_CACHE_DIR``, else
-  numba's default: ``__pycache__`` beside the source, or ``~/.cache/numba`` for a read-only
-  install; with no writable location at all it compiles in memory, in every process's
-  ``warmup()``). Set ``NEWTON_EULER_JIT=0`` to disable.
+* ``plain``: the package itself on Python floats (always available).
+* ``compiled``: a second copy of the same source files, every function they define
+  ``numba.njit``-ed (optional extra ``jit``); the entry points with the signatures stated
+  beside them (:func:`newton_euler_ros._kernels.signature.entry`). Compiled code is cached on
+  disk (``NUMBA_CACHE_DIR``, else numba's default: ``__pycache__`` beside the source, or
+  ``~/.cache/numba`` for a read-only install; with no writable location at all it compiles in
+  memory, in every process's ``warmup()``), and the cache is fresh only while every kernel
+  file is unchanged (:func:`kernel_stamp`). Set ``NEWTON_EULER_JIT=0`` to disable.
 """
 
 from __future__ import annotations
 
 import contextlib
+import hashlib
 import importlib.util
+import inspect
 import os
 import sys
 import threading
@@ -23,68 +27,6 @@ from . import _kernels
 
 __all__ = ['compiled', 'jit_available', 'warmup']
 
-_FUNCTIONS = (
-    'cross',
-    'rot_t',
-    'rot',
-    'origin',
-    'inertia_times',
-    'rnea',
-    'crba',
-    'forward_kinematics',
-    'jacobian_columns',
-    'jacobian',
-    'link_motions',
-    'unit_inertia_times',
-    'body_regressor_column',
-    'joint_axis',
-    'axis_to_child',
-    'no_axes',
-    'carry_axes',
-    'link_block',
-    'link_regressor',
-    'regressor',
-    'coulomb_signal',
-    'joint_columns',
-    'ldl_solve',
-    'damped_wrench',
-    'momentum_terms',
-    'momentum_step',
-    'momentum_start',
-    'window_columns',
-    'window_reserve',
-    '_estimate_into',
-    'estimate_peaks',
-    'peak_of',
-    '_window_step',
-    'output_checks',
-    '_peak',
-    '_window_rows',
-    'forward_dynamics',
-    'kinetic_energy',
-    '_motion_cross',
-    '_force_cross',
-    '_sym_times',
-    '_inertia_apply',
-    '_add3',
-    '_add6',
-    '_scale6',
-    '_dot6',
-    '_world_inertia',
-    '_world_axis',
-    '_world_body',
-    'coriolis',
-    'jacobian_to_tool',
-    'rnea_batch',
-    'crba_batch',
-    'regressor_batch',
-    'forward_dynamics_batch',
-    'jacobian_batch',
-    'coriolis_batch',
-    'kinetic_energy_batch',
-    '_finite',
-    '_trig',
-)
 _lock = threading.Lock()
 _state = {'loaded': False, 'module': None, 'error': None, 'uncached': None}
 
@@ -142,84 +84,155 @@ def _scipy_hidden():
             del sys.modules[_BLAS_PROBE]
 
 
+#: the compiled copy of the kernel package (numba's on-disk cache re-imports it by name)
+_COMPILED = 'newton_euler_ros._kernels_compiled'
+#: numba types of the type names of :mod:`newton_euler_ros._kernels.signature`
+_TYPE_NAMES = {
+    'pack': ('Array', 2, 'C', True),
+    'vec': ('Array', 1, 'A', True),
+    'mat': ('Array', 2, 'A', True),
+    'out': ('Array', 1, 'C', False),
+    'out2': ('Array', 2, 'C', False),
+}
+
+
 def _compile(numba, cache: bool):
-    spec = importlib.util.spec_from_file_location(
-        'newton_euler_ros._kernels_compiled', _kernels.__file__
-    )
-    mod = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = mod  # numba's on-disk cache re-imports the module by name
-    spec.loader.exec_module(mod)
-    for name in _FUNCTIONS:  # helpers first: the kernels resolve them as compiled globals
-        setattr(
-            mod,
-            name,
-            numba.njit(cache=cache, fastmath=False, error_model='numpy')(getattr(mod, name)),
-        )
-    # single-call entry points: explicit signatures (compiled or loaded from the cache now, and
-    # no type dispatch per call). Inputs are typed as read-only any-layout float64 arrays, so
-    # writable, read-only and strided arrays all match; anything else (lists, ints, (N, n))
-    # raises TypeError and the caller takes its general path. The caller allocates the output
-    # (cheaper than returning a numba-allocated array). Lists and tuples come packed into one
-    # bytes object (dynamics._packed): the ``*_packed_entry`` functions.
-    t = numba.types
-    pack = t.Array(t.float64, 2, 'C', readonly=True)
-    vec = t.Array(t.float64, 1, 'A', readonly=True)
-    packed = t.Bytes(t.uint8, 1, 'C', readonly=True)
-    mat = t.Array(t.float64, 2, 'A', readonly=True)
-    entries = {
-        'rnea_entry': t.boolean(pack, t.intp, vec, vec, vec, t.float64[::1]),
-        'rnea_packed_entry': t.boolean(pack, t.intp, packed, t.float64[::1]),  # after rnea_entry
-        'gravity_entry': t.boolean(pack, vec, t.float64[::1]),
-        'crba_entry': t.boolean(pack, vec, t.float64[:, ::1]),
-        'velocity_entry': t.boolean(pack, vec, vec, t.float64[::1]),
-        'forward_dynamics_entry': t.boolean(pack, vec, vec, vec, t.float64[::1]),
-        'jacobian_entry': t.boolean(
-            pack, vec, vec, t.boolean, t.boolean, t.float64[:, ::1], t.float64[:, ::1]
-        ),
-        'coriolis_entry': t.boolean(pack, vec, vec, t.float64[:, ::1]),
-        'kinetic_energy_entry': t.float64(pack, vec, vec),
-        'regressor_entry': t.boolean(pack, vec, vec, vec, t.float64, t.float64, t.float64[:, ::1]),
-        # lists and tuples, packed into one bytes object (after the entries they call)
-        'velocity_packed_entry': t.boolean(pack, packed, t.float64[::1]),
-        'forward_dynamics_packed_entry': t.boolean(pack, packed, t.float64[::1]),
-        'jacobian_packed_entry': t.boolean(
-            pack, packed, t.boolean, t.float64[:, ::1], t.float64[:, ::1]
-        ),
-        'coriolis_packed_entry': t.boolean(pack, packed, t.float64[:, ::1]),
-        'kinetic_energy_packed_entry': t.float64(pack, packed),
-        'observer_terms_entry': t.boolean(
-            pack, vec, vec, vec, t.float64, t.float64[:, ::1], t.float64[:, ::1], t.float64[::1]
-        ),
-        'wrench_entry': t.boolean(mat, vec, t.float64, t.float64[::1]),
-        'window_entry': t.boolean(
-            pack, vec, t.float64[:, ::1], t.float64, vec, vec, vec, t.intp, t.intp, t.intp
-        ),
-        'output_checks_entry': t.Tuple((t.intp, t.float64))(
-            vec, vec, mat, t.boolean, t.float64, vec, t.float64[::1], t.int64[::1]
-        ),
-        'observer_window_entry': t.Tuple((t.intp, t.float64, t.float64, t.intp, t.float64))(
-            pack, vec, vec, vec, t.float64, t.float64[:, ::1], t.float64[:, ::1],
-            t.float64[::1], t.float64[::1], t.float64[::1], t.float64, vec, t.float64,
-            pack, vec, t.float64[:, ::1], t.int64[::1], t.intp, t.boolean,
-            t.float64, t.float64, vec, t.intp, vec, vec, vec, t.float64[::1],
-            t.boolean, t.boolean, vec, t.float64[::1], t.int64[::1],
-        ),
+    """
+    Load a second copy of the kernel package and ``njit`` every function it defines.
+
+    The helpers (every kernel that is not an entry point) are compiled lazily by numba at the
+    first call of a kernel that uses them; the entry points (those marked with
+    :func:`~newton_euler_ros._kernels.signature.entry`) with their signature at their first
+    use (:func:`_install_entries`). With ``cache``, numba's on-disk cache of every kernel is
+    keyed on all the kernel files (:func:`kernel_stamp`): numba itself checks only the file
+    that defines a function, and a compiled kernel contains the code of the kernels it calls.
+    """
+    mod = _copy_package()
+    stamp = kernel_stamp() if cache else None
+    helpers, entries = {}, {}
+    for module in mod.MODULES:
+        for name, fn in vars(module).items():
+            if inspect.isfunction(fn) and fn.__module__ == module.__name__:
+                target = entries if hasattr(fn, 'entry_signature') else helpers
+                target[f'{module.__name__.rpartition(".")[2]}.{name}'] = fn
+    compiled_helpers = {}
+    for key, fn in helpers.items():
+        dispatcher = _njit(numba, fn, stamp)
+        _rebind(mod, fn, dispatcher)
+        compiled_helpers[key] = dispatcher
+    mod.KERNELS = compiled_helpers  # the helpers' dispatchers by "module.name" (tests)
+    signatures = {
+        fn.__name__: (fn, _signature(numba.types, fn.entry_signature)) for fn in entries.values()
     }
-    _install_entries(numba, mod, entries, cache)
+    _install_entries(numba, mod, signatures, stamp)
     return mod
 
 
-def _install_entries(numba, mod, entries: dict, cache: bool) -> None:
-    """
-    Compile each entry point of ``entries`` (name: signature) at its first use.
+def _copy_package():
+    """Execute the kernel package's files again as the package :data:`_COMPILED`."""
+    for name in [m for m in sys.modules if m == _COMPILED or m.startswith(_COMPILED + '.')]:
+        del sys.modules[name]
+    folder = os.path.dirname(_kernels.__file__)
+    spec = importlib.util.spec_from_file_location(
+        _COMPILED, _kernels.__file__, submodule_search_locations=[folder]
+    )
+    mod = importlib.util.module_from_spec(spec)
+    sys.modules[_COMPILED] = mod
+    spec.loader.exec_module(mod)  # its modules import each other as _COMPILED.<module>
+    return mod
 
-    An entry's Python function leaves the module; the module's ``__getattr__`` compiles it
-    (from the cache: about 10 ms an entry, measured) at the first ``mod.<entry>``, the entries
-    it calls first (its code resolves them as compiled globals), and puts the dispatcher in
-    its place. So a process loads only the entries it uses: :func:`warmup` loads them all,
+
+def kernel_stamp(folder: str | None = None) -> bytes:
+    """SHA-256 of every file of the kernel package (names and contents), sorted by name."""
+    folder = folder or os.path.dirname(_kernels.__file__)
+    digest = hashlib.sha256()
+    for name in sorted(f for f in os.listdir(folder) if f.endswith('.py')):
+        with open(os.path.join(folder, name), 'rb') as f:
+            digest.update(name.encode() + b'\0' + f.read() + b'\0')
+    return digest.digest()
+
+
+def _njit(numba, fn, stamp, signature=None):
+    """
+    ``numba.njit`` one kernel (its signature: compiled or loaded now, nothing else later).
+
+    ``stamp``: cache on disk, fresh while :func:`kernel_stamp` is ``stamp`` (``None``: in
+    memory only).
+    """
+    dispatcher = numba.njit(fastmath=False, error_model='numpy')(fn)
+    if stamp is not None:
+        dispatcher._cache = _stamped_cache(numba, fn, stamp)
+    if signature is not None:
+        dispatcher.compile(signature)
+        dispatcher.disable_compile()
+    return dispatcher
+
+
+def _stamped_cache(numba, fn, stamp: bytes):
+    """
+    Return numba's cache of ``fn`` (``FunctionCache``), its index stamped with ``stamp``.
+
+    numba stamps the index with the defining file's hash and finds a stale index there; with
+    the hash of every kernel file, a change in any of them makes every kernel's cache stale.
+    """
+    from numba.core.caching import FunctionCache
+
+    cache = FunctionCache(fn)  # RuntimeError 'cannot cache ...': no writable location
+    index = getattr(cache, '_cache_file', None)
+    if getattr(index, '_source_stamp', None) is None:
+        raise RuntimeError(f'cannot cache: numba {numba.__version__} has no index stamp')
+    index._source_stamp = stamp
+    return cache
+
+
+def _signature(types, text: str):
+    """Return the numba signature of an entry's ``'result(argument, ...)'`` text."""
+    result, _, arguments = text.partition(')(') if text.startswith('(') else text.partition('(')
+    names = [a.strip() for a in arguments.rstrip(')').split(',')]
+    result = result.lstrip('(')
+    if ',' in result:
+        returned = types.Tuple(tuple(_type(types, r.strip()) for r in result.split(',')))
+    else:
+        returned = _type(types, result.strip())
+    return returned(*[_type(types, a) for a in names])
+
+
+def _type(types, name: str):
+    """Return the numba type of a type name of :mod:`newton_euler_ros._kernels.signature`."""
+    if name in _TYPE_NAMES:
+        _, ndim, layout, readonly = _TYPE_NAMES[name]
+        return types.Array(types.float64, ndim, layout, readonly=readonly)
+    simple = {
+        'bytes': types.Bytes(types.uint8, 1, 'C', readonly=True),
+        'counts': types.Array(types.int64, 1, 'C'),
+        'int': types.intp,
+        'float': types.float64,
+        'bool': types.boolean,
+    }
+    return simple[name]
+
+
+def _rebind(mod, fn, compiled) -> None:
+    """Put ``compiled`` wherever the compiled copy binds ``fn`` (its modules and itself)."""
+    for module in (mod, *mod.MODULES):
+        names = [name for name, value in vars(module).items() if value is fn]
+        for name in names:
+            setattr(module, name, compiled)
+
+
+def _install_entries(numba, mod, entries: dict, stamp) -> None:
+    """
+    Compile each entry point of ``entries`` (name: (function, signature)) at its first use.
+
+    An entry leaves the package's namespace; the package's ``__getattr__`` compiles it (from
+    the cache: about 10 ms an entry, measured) at the first ``mod.<entry>``, the entries it
+    calls first (its code resolves them as compiled globals), and puts the dispatcher in its
+    place. So a process loads only the entries it uses: :func:`warmup` loads them all,
     ``warmup('control')`` those of the node's control path (:data:`CONTROL_ENTRIES`).
     """
-    pending = {name: (mod.__dict__.pop(name), sig) for name, sig in entries.items()}
+    pending = dict(entries)
+    for name in pending:
+        mod.__dict__.pop(name, None)
     lock = threading.RLock()
 
     def load(name: str):
@@ -229,10 +242,11 @@ def _install_entries(numba, mod, entries: dict, cache: bool) -> None:
             if name not in pending:
                 raise AttributeError(f'module {mod.__name__!r} has no attribute {name!r}')
             fn, sig = pending[name]
-            for callee in _entries_called(mod, fn, pending):
+            for callee in _entries_called(fn, pending):
                 load(callee)
-            dispatcher = numba.njit(sig, cache=cache, fastmath=False, error_model='numpy')(fn)
-            setattr(mod, name, dispatcher)
+            dispatcher = _njit(numba, fn, stamp, sig)
+            _rebind(mod, fn, dispatcher)
+            mod.__dict__[name] = dispatcher
             del pending[name]
             return dispatcher
 
@@ -241,19 +255,22 @@ def _install_entries(numba, mod, entries: dict, cache: bool) -> None:
     mod.ENTRIES = tuple(entries)
 
 
-def _entries_called(mod, fn, pending: dict) -> list[str]:
+def _entries_called(fn, pending: dict) -> list[str]:
     """Return the pending entries ``fn`` calls, directly or through compiled helpers."""
-    found, seen, todo = [], set(), [fn.__code__]
+    found, seen, todo = [], set(), [fn]
     while todo:
-        for name in todo.pop().co_names:
-            if name in seen:
+        caller = todo.pop()
+        for name in caller.__code__.co_names:
+            value = caller.__globals__.get(name)
+            if id(value) in seen:
                 continue
-            seen.add(name)
-            if name in pending:
+            seen.add(id(value))
+            if name in pending and pending[name][0] is value:
                 found.append(name)
-            helper = getattr(mod.__dict__.get(name), 'py_func', None)
+                todo.append(value)
+            helper = getattr(value, 'py_func', None)
             if helper is not None:
-                todo.append(helper.__code__)
+                todo.append(helper)
     return [name for name in found if pending[name][0] is not fn]
 
 

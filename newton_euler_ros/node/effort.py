@@ -212,12 +212,12 @@ class EffortPipeline:
             t, h, q, qd, tau, (m, g, r, wrench), self._checks,
             (window.entry_args, t - self.settings.window), outputs,
         )
-        if done == 2:
+        if done == _kernels.STEP_DONE:
             if window.friction:
                 window.entered()
-        elif done == 1:  # the ring was full: it grows first
+        elif done == _kernels.STEP_NO_WINDOW:  # the ring was full: it grows first
             window.append(t, q, qd, tau, t - self.settings.window)
-        elif done == -1:
+        elif done == _kernels.STEP_REFUSED:
             self._refuse(tau.tolist(), peak, bound)
             return None
         else:

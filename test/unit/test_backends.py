@@ -473,7 +473,7 @@ from newton_euler_ros.parameters import flatten, load_params_file
 dynamics.warmup('control')
 mod = _backend.compiled()
 def loaded():
-    return {name: len(mod.__dict__[name].overloads) for name in _backend._FUNCTIONS} | {
+    return {name: len(kernel.overloads) for name, kernel in mod.KERNELS.items()} | {
         name: name not in mod.PENDING_ENTRIES for name in mod.ENTRIES}
 pending, before = sorted(mod.PENDING_ENTRIES), loaded()
 flat = flatten(load_params_file(CONFIG_DIR / 'panda.yaml'))
@@ -523,6 +523,31 @@ def test_control_warmup_loads_all_the_node_control_path_calls():
     assert out['new'] == [], out
     assert out['outputs'] >= 45 and out['estimates'] > 30, out
     assert 'regressor_entry' in out['pending'] and 'coriolis_entry' in out['pending'], out
+
+
+@needs_jit
+def test_the_compiled_cache_is_keyed_on_every_kernel_file(tmp_path):
+    """
+    Every compiled kernel's cache index carries the hash of all the kernel files.
+
+    numba stamps an index with the defining file alone, but a compiled kernel holds the code of
+    the kernels it calls from other files: a change in any file must make every index stale.
+    """
+    stamp = _backend.kernel_stamp()
+    jit.rnea_entry  # loads the entry (and its cache)
+    kernels = [*jit.KERNELS.values(), jit.rnea_entry]
+    assert len(jit.KERNELS) > 50
+    assert {k._cache._cache_file._source_stamp for k in kernels} == {stamp}
+    folder = os.path.dirname(_kernels.__file__)
+    copy = tmp_path / 'kernels'
+    copy.mkdir()
+    for name in os.listdir(folder):
+        if name.endswith('.py'):
+            (copy / name).write_bytes(open(os.path.join(folder, name), 'rb').read())
+    assert _backend.kernel_stamp(str(copy)) == stamp
+    layout = copy / 'layout.py'
+    layout.write_text(layout.read_text() + '\n')
+    assert _backend.kernel_stamp(str(copy)) != stamp
 
 
 def test_plain_path_validates_input_like_the_compiled_path(model):

@@ -1,0 +1,292 @@
+"""
+The compiled single-call entry points of the dynamics functions.
+
+Each checks its inputs' lengths and values, computes ``cos``/``sin`` and makes one kernel call
+into a caller-allocated output; False (or NaN) when a check fails, and the caller then runs its
+own checks, which name the argument and the joint. Their signatures are stated with
+:func:`~newton_euler_ros._kernels.signature.entry`.
+"""
+
+import math
+
+import numpy as np
+
+from .coriolis_energy import coriolis
+from .coriolis_energy import kinetic_energy
+from .kinematics import forward_kinematics
+from .kinematics import jacobian
+from .kinematics import jacobian_columns
+from .kinematics import jacobian_to_tool
+from .layout import EXT_WIDTH
+from .layout import FRAME_WIDTH
+from .layout import JOINT_PARAMETERS
+from .layout import LINK_PARAMETERS
+from .layout import PACK_EXTRA
+from .layout import PACK_GRAVITY
+from .layout import PACK_ID
+from .mass_matrix import crba
+from .mass_matrix import forward_dynamics
+from .newton_euler import rnea
+from .regression import coulomb_signal
+from .regression import joint_columns
+from .regression import regressor
+from .signature import entry
+
+
+def finite(q):
+    for i in range(q.shape[0]):
+        if not math.isfinite(q[i]):
+            return False
+    return True
+
+
+def trig(q, cs):
+    """
+    ``cs[0] = cos q``, ``cs[1] = sin q``.
+
+    False (and nothing computed) if any ``q`` is non-finite.
+    """
+    if not finite(q):
+        return False
+    for i in range(q.shape[0]):
+        cs[0, i] = math.cos(q[i])
+        cs[1, i] = math.sin(q[i])
+    return True
+
+
+@entry('bool(pack, int, vec, vec, vec, out)')
+def rnea_entry(P, e, q, qd, qdd, tau):
+    """
+    One :func:`rnea` call into ``tau`` for a model pack ``P`` and its ``ext`` row ``n + e``.
+
+    Returns False (``tau`` untouched) when a length is not ``n`` or a value is non-finite: the
+    caller then runs its own checks, which name the argument and the joint.
+    """
+    n = q.shape[0]
+    if (
+        P.shape[0] != n + 1 + PACK_EXTRA
+        or qd.shape[0] != n
+        or qdd.shape[0] != n
+        or tau.shape[0] != n
+        or e < 1
+        or e > PACK_EXTRA
+        or not (finite(qd) and finite(qdd))
+    ):
+        return False
+    cs = np.empty((2, n))
+    if not trig(q, cs):
+        return False
+    rnea(P, cs[0], cs[1], q, qd, qdd, P[n + e], tau)
+    return True
+
+
+@entry('bool(pack, int, bytes, out)')
+def rnea_packed_entry(P, e, b, tau):
+    """
+    Run :func:`rnea_entry` on ``q, qd, qdd`` packed in ``b``.
+
+    ``b``: the ``3n`` float64 values of a caller's lists or tuples (one ``struct.pack``; the
+    ``*_packed_entry`` functions below take their arguments so).
+    """
+    n = tau.shape[0]
+    x = np.frombuffer(b, np.float64)
+    return x.shape[0] == 3 * n and rnea_entry(P, e, x[:n], x[n:2 * n], x[2 * n:], tau)
+
+
+@entry('bool(pack, vec, out)')
+def gravity_entry(P, q, tau):
+    """
+    Write ``G(Θ)`` into ``tau``.
+
+    :func:`rnea` with ``Θ̇ = Θ̈ = 0`` and the pack's gravity row (returns False as
+    :func:`rnea_entry` does).
+    """
+    n = q.shape[0]
+    if P.shape[0] != n + 1 + PACK_EXTRA or tau.shape[0] != n:
+        return False
+    cs = np.zeros((3, n))
+    if not trig(q, cs):
+        return False
+    rnea(P, cs[0], cs[1], q, cs[2], cs[2], P[n + PACK_GRAVITY], tau)
+    return True
+
+
+@entry('bool(pack, vec, out2)')
+def crba_entry(P, q, M):
+    """One :func:`crba` call into ``M`` (n×n; returns False as :func:`rnea_entry` does)."""
+    n = q.shape[0]
+    if P.shape[0] != n + 1 + PACK_EXTRA or M.shape[0] != n or M.shape[1] != n:
+        return False
+    cs = np.empty((2, n))
+    if not trig(q, cs):
+        return False
+    crba(P, cs[0], cs[1], q, M)
+    return True
+
+
+@entry('bool(pack, vec, vec, out)')
+def velocity_entry(P, q, qd, tau):
+    """
+    Compute the velocity torques ``V(Θ, Θ̇)``.
+
+    ``V(Θ, Θ̇)`` into ``tau``: :func:`rnea` with ``Θ̈ = 0``, no gravity and no contact
+    (returns False as :func:`rnea_entry` does).
+    """
+    n = q.shape[0]
+    if P.shape[0] != n + 1 + PACK_EXTRA or qd.shape[0] != n or tau.shape[0] != n:
+        return False
+    if not finite(qd):
+        return False
+    cs = np.zeros((3, n))
+    if not trig(q, cs):
+        return False
+    rnea(P, cs[0], cs[1], q, qd, cs[2], np.zeros(EXT_WIDTH), tau)
+    return True
+
+
+@entry('bool(pack, bytes, out)')
+def velocity_packed_entry(P, b, tau):
+    """:func:`velocity_entry` on ``q, qd`` packed in ``b`` (see :func:`rnea_packed_entry`)."""
+    n = tau.shape[0]
+    x = np.frombuffer(b, np.float64)
+    return x.shape[0] == 2 * n and velocity_entry(P, x[:n], x[n:], tau)
+
+
+@entry('bool(pack, vec, vec, vec, out)')
+def forward_dynamics_entry(P, q, qd, tau, qdd):
+    """
+    Compute the joint accelerations from a pack.
+
+    One :func:`forward_dynamics` call (gravity and the model's contact wrench, the pack's
+    ``PACK_ID`` row) into ``qdd``; False as :func:`rnea_entry`, or if ``M`` is not positive
+    definite.
+    """
+    n = q.shape[0]
+    if P.shape[0] != n + 1 + PACK_EXTRA or qd.shape[0] != n or tau.shape[0] != n:
+        return False
+    if qdd.shape[0] != n or not (finite(qd) and finite(tau)):
+        return False
+    cs = np.zeros((3, n))
+    if not trig(q, cs):
+        return False
+    M = np.empty((n, n))
+    forward_dynamics(P, cs[0], cs[1], q, qd, cs[2], tau, P[n + PACK_ID], M, qdd)
+    for i in range(n):
+        if not M[i, i] > 0.0:
+            return False
+    return True
+
+
+@entry('bool(pack, bytes, out)')
+def forward_dynamics_packed_entry(P, b, qdd):
+    """:func:`forward_dynamics_entry` on ``q, qd, tau`` packed in ``b`` (3n values)."""
+    n = qdd.shape[0]
+    x = np.frombuffer(b, np.float64)
+    if x.shape[0] != 3 * n:
+        return False
+    return forward_dynamics_entry(P, x[:n], x[n:2 * n], x[2 * n:], qdd)
+
+
+@entry('bool(pack, vec, vec, bool, bool, out2, out2)')
+def jacobian_entry(P, q, qd, tool, rates, J, Jdot):
+    """
+    Compute the Jacobian (and its rate) from a pack.
+
+    :func:`jacobian` (``rates``: with ``J̇`` along ``qd``, else ``J`` alone), in tool-frame
+    components if ``tool`` (:func:`jacobian_to_tool`), into ``J`` and ``Jdot`` (returns False
+    as :func:`rnea_entry` does).
+    """
+    n = q.shape[0]
+    if P.shape[0] != n + 1 + PACK_EXTRA or qd.shape[0] != n:
+        return False
+    if J.shape[1] != n or Jdot.shape[1] != n or (rates and not finite(qd)):
+        return False
+    cs = np.zeros((3, n))
+    if not trig(q, cs):
+        return False
+    frames = np.empty((n + 1, FRAME_WIDTH))
+    forward_kinematics(P, cs[0], cs[1], q, frames)
+    if rates:
+        jacobian(P, cs[0], cs[1], q, qd, frames, J, Jdot)
+    else:  # J alone (Jdot untouched): jacobian() 1.74 -> 1.35 us a call, measured
+        jacobian_columns(P, frames, n, J)
+    if tool:
+        jacobian_to_tool(frames, qd, rates, J, Jdot)
+    return True
+
+
+@entry('bool(pack, bytes, bool, out2, out2)')
+def jacobian_packed_entry(P, b, tool, J, Jdot):
+    """:func:`jacobian_entry` with its rate, ``q, qd`` packed in ``b`` (2n values)."""
+    n = J.shape[1]
+    x = np.frombuffer(b, np.float64)
+    return x.shape[0] == 2 * n and jacobian_entry(P, x[:n], x[n:], tool, True, J, Jdot)
+
+
+@entry('bool(pack, vec, vec, out2)')
+def coriolis_entry(P, q, qd, C):
+    """One :func:`coriolis` call into ``C`` (n×n; returns False as :func:`rnea_entry` does)."""
+    n = q.shape[0]
+    if P.shape[0] != n + 1 + PACK_EXTRA or qd.shape[0] != n or C.shape[0] != n:
+        return False
+    if C.shape[1] != n or not finite(qd):
+        return False
+    cs = np.empty((2, n))
+    if not trig(q, cs):
+        return False
+    frames = np.empty((n + 1, FRAME_WIDTH))
+    forward_kinematics(P, cs[0], cs[1], q, frames)
+    coriolis(P, cs[0], cs[1], q, qd, frames, C)
+    return True
+
+
+@entry('bool(pack, bytes, out2)')
+def coriolis_packed_entry(P, b, C):
+    """:func:`coriolis_entry` on ``q, qd`` packed in ``b`` (2n values)."""
+    n = C.shape[0]
+    x = np.frombuffer(b, np.float64)
+    return x.shape[0] == 2 * n and coriolis_entry(P, x[:n], x[n:], C)
+
+
+@entry('float(pack, vec, vec)')
+def kinetic_energy_entry(P, q, qd):
+    """:func:`kinetic_energy`, or NaN where :func:`rnea_entry` returns False."""
+    n = q.shape[0]
+    if P.shape[0] != n + 1 + PACK_EXTRA or qd.shape[0] != n or not finite(qd):
+        return math.nan
+    cs = np.empty((2, n))
+    if not trig(q, cs):
+        return math.nan
+    return kinetic_energy(P, cs[0], cs[1], q, qd)
+
+
+@entry('float(pack, bytes)')
+def kinetic_energy_packed_entry(P, b):
+    """:func:`kinetic_energy_entry` on ``q, qd`` packed in ``b`` (2n values)."""
+    n = P.shape[0] - 1 - PACK_EXTRA
+    x = np.frombuffer(b, np.float64)
+    if x.shape[0] != 2 * n:
+        return math.nan
+    return kinetic_energy_entry(P, x[:n], x[n:])
+
+
+@entry('bool(pack, vec, vec, vec, float, float, out2)')
+def regressor_entry(P, q, qd, qdd, velocity_threshold, lookahead, Y):
+    """
+    Write one state's full regressor into zeroed ``Y`` (n×13n).
+
+    :func:`regressor` with the pack's gravity row (``PACK_GRAVITY``), then
+    :func:`joint_columns` (returns False as :func:`rnea_entry` does).
+    """
+    n = q.shape[0]
+    if P.shape[0] != n + 1 + PACK_EXTRA or qd.shape[0] != n or qdd.shape[0] != n:
+        return False
+    width = (LINK_PARAMETERS + JOINT_PARAMETERS) * n
+    if Y.shape[0] != n or Y.shape[1] != width or not (finite(qd) and finite(qdd)):
+        return False
+    cs = np.empty((2, n))
+    if not trig(q, cs):
+        return False
+    regressor(P, cs[0], cs[1], q, qd, qdd, P[n + PACK_GRAVITY], Y)
+    joint_columns(qd, qdd, coulomb_signal(qd, qdd, velocity_threshold, lookahead), Y)
+    return True

@@ -1,0 +1,46 @@
+"""
+The kernels' packed layouts: the named columns of a kernel row, an ``ext`` vector, a regressor
+block and a model pack.
+
+``K`` is :attr:`RobotModel.kernel_data` (or its nested-list form): row ``i < n`` describes
+joint ``i+1`` and the link it moves, row ``n`` the tool frame. numba freezes module globals
+into the compiled code, so a name costs no more than a literal index.
+"""
+
+#: joint row: ``^{i-1}R_i`` at ``q_i = 0``, row-major (the tool row: ``^nR_{n+1}``)
+R00, R01, R02, R10, R11, R12, R20, R21, R22 = range(9)
+#: joint row: ``^{i-1}P_i`` at ``q_i = 0`` [m] (the tool row: ``^nP_{n+1}``)
+PX, PY, PZ = 9, 10, 11
+#: link mass [kg], centre of mass ``^iP_Ci`` [m], inertia about the centre of mass, axes of {i}
+MASS = 12
+CX, CY, CZ = 13, 14, 15
+IXX, IYY, IZZ, IXY, IXZ, IYZ = 16, 17, 18, 19, 20, 21
+#: 1.0 for a prismatic joint, 0.0 for a revolute one (compared with ``> 0.5``)
+PRISMATIC = 22
+#: reflected rotor inertia ("armature") of the joint [kg·m² | kg]: adds ``armature·q̈`` to
+#: ``τ`` and to the diagonal of ``M`` (doc/equations.md §11.1)
+ARMATURE = 23
+#: number of columns of a kernel row
+KERNEL_WIDTH = 24
+#: entries of a frame row of :func:`forward_kinematics`: ``R`` (R00..R22) then the origin
+FRAME_WIDTH = 12
+#: columns of an ``ext`` vector: gravity in {0} [m/s²], then Craig's ``f_{n+1}`` [N] and
+#: ``n_{n+1}`` [N·m] in the tool frame
+G_X, G_Y, G_Z, F_X, F_Y, F_Z, N_X, N_Y, N_Z = range(9)
+EXT_WIDTH = 9
+#: columns of one link's block of the regressor (:func:`regressor`): mass, first moment
+#: ``m·c`` and the inertia about the origin of {i} (the order of Pinocchio's
+#: ``Inertia.toDynamicParameters``)
+P_M, P_MCX, P_MCY, P_MCZ, P_IXX, P_IXY, P_IYY, P_IXZ, P_IYZ, P_IZZ = range(10)
+LINK_PARAMETERS = 10
+#: column blocks of the joint terms after the ``n`` link blocks: joint i's armature, viscous
+#: and Coulomb entries are ``Y[i][n·J_ARMATURE + i]``, ``Y[i][n·J_VISCOUS + i]``, ...
+J_ARMATURE, J_VISCOUS, J_COULOMB = 10, 11, 12
+JOINT_PARAMETERS = 3
+#: rows of a model pack (:attr:`RobotModel.kernel_pack`) after the ``n + 1`` kernel rows,
+#: each an ``ext`` vector (columns G_X..N_Z): inverse dynamics with gravity, inverse dynamics
+#: without gravity (both with the model's contact wrench), gravity torques (gravity only)
+PACK_ID = 1
+PACK_ID_NO_GRAVITY = 2
+PACK_GRAVITY = 3
+PACK_EXTRA = 3

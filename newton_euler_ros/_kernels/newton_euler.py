@@ -1,0 +1,204 @@
+"""
+Recursive Newton-Euler: the outward recursion, the inward recursion, and ``rnea``.
+
+The two passes are the ones Pinocchio and the Robotics Toolbox call the *forward pass* and the
+*backward pass*:
+
+* :func:`outward` (forward pass, doc/equations.md §4): each link's ``(ω, ω̇, v̇)`` from its
+  parent's, from the base out (:func:`outward_step`, one link);
+* :func:`inward` (backward pass, doc/equations.md §5): each link's ``(f, n)`` from its own
+  inertial force and moment (:func:`body_wrench`, §3 and §4.3) and the wrench its child exerts
+  (:func:`carried_parts`, :func:`wrench_to_parent`), from the tool in, and the joint torques.
+
+Every pass takes a link's motion or wrench from one neighbour through one function of the joint
+row: a kinematic tree would change only the neighbour (the parent ``λ(i)`` instead of ``i − 1``
+outward, a sum over the children inward), never these step functions.
+
+A *motion* is the 9-tuple ``(ωx, ωy, ωz, ω̇x, ω̇y, ω̇z, v̇x, v̇y, v̇z)`` of a link in its own frame
+{i}; a *wrench* the 6-tuple ``(fx, fy, fz, nx, ny, nz)``, the moment about the origin of the
+frame it is written in.
+"""
+
+from .layout import ARMATURE
+from .layout import CX
+from .layout import CY
+from .layout import CZ
+from .layout import F_X
+from .layout import F_Y
+from .layout import F_Z
+from .layout import G_X
+from .layout import G_Y
+from .layout import G_Z
+from .layout import MASS
+from .layout import N_X
+from .layout import N_Y
+from .layout import N_Z
+from .layout import PRISMATIC
+from .spatial import cross
+from .spatial import inertia_times
+from .spatial import origin
+from .spatial import rot
+from .spatial import rot_t
+
+
+def base_motion(ext):
+    """
+    The motion of the base {0}: at rest, accelerating at ``−g`` (doc/equations.md §4.4).
+
+    Gravity enters as the base acceleration ``^0v̇_0 = −g`` (``ext``'s G_X..G_Z).
+    """
+    zero = 0.0 * ext[G_X]
+    return zero, zero, zero, zero, zero, zero, -ext[G_X], -ext[G_Y], -ext[G_Z]
+
+
+def outward_step(k, c, s, q, qd, qdd, parent):
+    """
+    One step of the outward recursion: link i's motion from its parent's (doc/equations.md §4).
+
+    ``k``: joint i's kernel row, ``q``, ``qd``, ``qdd`` its position, rate and acceleration
+    (``c``, ``s``: ``cos q``, ``sin q``); ``parent``: the motion of the link it hangs from, in
+    that link's frame. Revolute §4.1, prismatic §4.2.
+    """
+    wx, wy, wz, dwx, dwy, dwz, ax, ay, az = parent
+    pr = k[PRISMATIC] > 0.5
+    px, py, pz = origin(k, q, pr)
+    # ^iω̇_i × ^iP_{i+1} + ^iω_i × (^iω_i × ^iP_{i+1}) + ^iv̇_i   (in the parent's frame)
+    t1 = cross(dwx, dwy, dwz, px, py, pz)
+    t2 = cross(wx, wy, wz, px, py, pz)
+    t3 = cross(wx, wy, wz, t2[0], t2[1], t2[2])
+    ax, ay, az = rot_t(k, c, s, pr, t1[0] + t3[0] + ax, t1[1] + t3[1] + ay, t1[2] + t3[2] + az)
+    rwx, rwy, rwz = rot_t(k, c, s, pr, wx, wy, wz)
+    rdx, rdy, rdz = rot_t(k, c, s, pr, dwx, dwy, dwz)
+    if pr:
+        # ω, ω̇ carried over; v̇ += 2 ω × ḋ Ẑ + d̈ Ẑ
+        return (
+            rwx, rwy, rwz, rdx, rdy, rdz, ax + 2.0 * rwy * qd, ay - 2.0 * rwx * qd, az + qdd
+        )
+    # ω = R ω + θ̇ Ẑ ;  ω̇ = R ω̇ + (R ω) × θ̇ Ẑ + θ̈ Ẑ
+    return rwx, rwy, rwz + qd, rdx + rwy * qd, rdy - rwx * qd, rdz + qdd, ax, ay, az
+
+
+def outward(K, c, s, q, qd, qdd, ext):
+    """
+    The outward recursion (forward pass) of Newton-Euler, doc/equations.md §4.
+
+    From the base's motion (:func:`base_motion`: gravity from ``ext``) out, one
+    :func:`outward_step` per joint: returns the list of every link's motion, ``motions[i]``
+    that of the link joint i+1 moves, in its own frame {i+1}.
+    """
+    motion = base_motion(ext)
+    motions = [motion][:0]
+    for i in range(len(q)):
+        motion = outward_step(K[i], c[i], s[i], q[i], qd[i], qdd[i], motion)
+        motions.append(motion)
+    return motions
+
+
+def body_wrench(k, motion):
+    """
+    Link i's inertial force ``F_i`` and moment ``N_i`` from its motion, in {i} (§3, §4.3).
+
+    ``v̇_C = ω̇ × P_C + ω × (ω × P_C) + v̇``, ``F = m v̇_C``, ``N = I ω̇ + ω × I ω``, about the
+    centre of mass.
+    """
+    wx, wy, wz, dwx, dwy, dwz, ax, ay, az = motion
+    u1 = cross(dwx, dwy, dwz, k[CX], k[CY], k[CZ])
+    u2 = cross(wx, wy, wz, k[CX], k[CY], k[CZ])
+    u3 = cross(wx, wy, wz, u2[0], u2[1], u2[2])
+    m = k[MASS]
+    iw = inertia_times(k, wx, wy, wz)
+    idw = inertia_times(k, dwx, dwy, dwz)
+    g = cross(wx, wy, wz, iw[0], iw[1], iw[2])
+    return (
+        m * (u1[0] + u3[0] + ax),
+        m * (u1[1] + u3[1] + ay),
+        m * (u1[2] + u3[2] + az),
+        idw[0] + g[0],
+        idw[1] + g[1],
+        idw[2] + g[2],
+    )
+
+
+def carried_parts(k, c, s, q, prismatic, w):
+    """
+    The parts of a wrench of frame {i+1} carried into its parent's frame {i} (§5.1).
+
+    ``k``: the child's joint row (at ``q``; ``c``, ``s``: cos, sin): ``(^iR_{i+1} f,
+    ^iR_{i+1} n, ^iP_{i+1} × ^iR_{i+1} f)``, three 3-tuples.
+    """
+    rf = rot(k, c, s, prismatic, w[0], w[1], w[2])
+    rn = rot(k, c, s, prismatic, w[3], w[4], w[5])
+    px, py, pz = origin(k, q, prismatic)
+    return rf, rn, cross(px, py, pz, rf[0], rf[1], rf[2])
+
+
+def wrench_to_parent(k, c, s, q, prismatic, w):
+    """
+    Carry a wrench from frame {i+1} into the frame {i} of its parent (doc/equations.md §5.1).
+
+    ``(^iR_{i+1} f, ^iR_{i+1} n + ^iP_{i+1} × ^iR_{i+1} f)`` (:func:`carried_parts`): the same
+    wrench, its moment about the origin of {i}.
+    """
+    rf, rn, a = carried_parts(k, c, s, q, prismatic, w)
+    return rf[0], rf[1], rf[2], rn[0] + a[0], rn[1] + a[1], rn[2] + a[2]
+
+
+def inward_step(k, motion, carried):
+    """
+    One step of the inward recursion: link i's ``(f_i, n_i)`` (doc/equations.md §5.1).
+
+    ``carried``: the wrench of its child in {i} (:func:`carried_parts`); adds the link's own
+    ``F_i`` and ``N_i + P_Ci × F_i`` (:func:`body_wrench` of ``motion``), summed in the order
+    of §5.1 (``N + R n + P_C × F + P × R f``).
+    """
+    rf, rn, a2 = carried
+    fx, fy, fz, nx, ny, nz = body_wrench(k, motion)
+    a1 = cross(k[CX], k[CY], k[CZ], fx, fy, fz)
+    return (
+        rf[0] + fx,
+        rf[1] + fy,
+        rf[2] + fz,
+        nx + rn[0] + a1[0] + a2[0],
+        ny + rn[1] + a1[1] + a2[1],
+        nz + rn[2] + a1[2] + a2[2],
+    )
+
+
+def joint_torque(k, w, qdd):
+    """``τ_i``: the wrench's axis component (§5.1) plus the armature's ``a_i q̈_i`` (§11.1)."""
+    if k[PRISMATIC] > 0.5:
+        return w[2] + k[ARMATURE] * qdd
+    return w[5] + k[ARMATURE] * qdd
+
+
+def inward(K, c, s, q, qdd, motions, ext, tau):
+    """
+    The inward recursion (backward pass) of Newton-Euler, doc/equations.md §5.
+
+    From the wrench the end effector exerts on the environment (``ext``'s F_X..N_Z in the tool
+    frame, §5.2) in: link i's wrench is :func:`inward_step` of its motion ``motions[i]``
+    (:func:`outward`) and the wrench of link i+1 carried into {i} (:func:`carried_parts`, the
+    tool row for the last link). Writes ``τ_i`` (:func:`joint_torque`) into ``tau[i]``.
+    """
+    n = len(q)
+    w = (ext[F_X], ext[F_Y], ext[F_Z], ext[N_X], ext[N_Y], ext[N_Z])
+    for j in range(n):
+        i = n - 1 - j
+        if i == n - 1:  # the tool frame: its fixed R and P
+            carried = carried_parts(K[n], 1.0, 0.0, 0.0, True, w)
+        else:
+            kn = K[i + 1]
+            carried = carried_parts(kn, c[i + 1], s[i + 1], q[i + 1], kn[PRISMATIC] > 0.5, w)
+        w = inward_step(K[i], motions[i], carried)
+        tau[i] = joint_torque(K[i], w, qdd[i])
+
+
+def rnea(K, c, s, q, qd, qdd, ext, tau):
+    """
+    Recursive Newton-Euler inverse dynamics (doc/equations.md §3-§5).
+
+    :func:`outward`, then :func:`inward`. ``ext = [g0, g1, g2, fx, fy, fz, nx, ny, nz]``:
+    gravity in {0} (entering as the base acceleration ``^0v̇_0 = −g``) and Craig's
+    ``f_{n+1}``, ``n_{n+1}`` in the tool frame. Writes ``τ_i`` into ``tau[i]``.
+    """
+    inward(K, c, s, q, qdd, outward(K, c, s, q, qd, qdd, ext), ext, tau)

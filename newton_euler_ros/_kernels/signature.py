@@ -1,0 +1,35 @@
+"""
+The signature of a compiled entry point, stated beside the function: :func:`entry`.
+
+The kernel package never imports numba: a signature is a string of the type names below, which
+:mod:`newton_euler_ros._backend` turns into numba types when it compiles the entry (with
+the explicit signature, the entry is compiled or loaded from the cache at its first use, and a
+call has no type dispatch). The plain path ignores it.
+
+=========  ==================================================================================
+``pack``   a model pack (:attr:`RobotModel.kernel_pack`): read-only C-contiguous float64 (2-D)
+``vec``    a read-only float64 vector of any layout (writable and strided arrays match too)
+``mat``    a read-only float64 matrix of any layout
+``bytes``  read-only bytes (the float64 values of a caller's lists, packed)
+``out``    a writable C-contiguous float64 vector (a caller-allocated output)
+``out2``   a writable float64 matrix, C-contiguous rows
+``counts`` a writable C-contiguous int64 vector
+``int``    an integer (``intp``); ``float`` a float64; ``bool`` a boolean
+=========  ==================================================================================
+
+A tuple result is written ``(int, float)``.
+"""
+
+
+def entry(signature: str):
+    """
+    Mark a kernel as a compiled entry point with ``signature`` (``'bool(pack, vec, out)'``).
+
+    The function is returned unchanged, with the signature as its ``entry_signature``.
+    """
+
+    def mark(fn):
+        fn.entry_signature = signature
+        return fn
+
+    return mark

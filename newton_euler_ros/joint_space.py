@@ -1,0 +1,456 @@
+"""
+The joint-space dynamics: ``τ``, ``G``, ``V``, ``M``, friction, Coriolis, the energies.
+
+Also contact torques and forward dynamics (doc/equations.md §3-§6, §9, §12.1).
+
+The public names are those of :mod:`newton_euler_ros.dynamics`. The single-state fast paths
+are written out in each function on purpose: a shared helper call doubles the Python wrapper's
+cost (0.3 -> 0.6 us, measured with make bench) and ``G(q)`` is held to 2x Pinocchio's 0.7 us.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from . import _backend
+from . import _kernels
+from .kernel_inputs import as_floats
+from .kernel_inputs import checked_array
+from .kernel_inputs import checked_contact
+from .kernel_inputs import checked_state
+from .kernel_inputs import compiled_batch_args
+from .kernel_inputs import ext_row
+from .kernel_inputs import ID_ROW
+from .kernel_inputs import NDARRAY
+from .kernel_inputs import NO_GRAVITY_ROW
+from .kernel_inputs import NOT_NUMBERS
+from .kernel_inputs import packed
+from .kernel_inputs import plain_args
+from .kernel_inputs import SEQUENCES
+from .kernel_inputs import vector_args
+from .kernel_inputs import ZERO3
+from .kinematics import forward_kinematics
+from .kinematics import frames
+from .model import RobotModel
+
+
+def rnea_call(
+    model: RobotModel, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, ext: np.ndarray
+) -> np.ndarray:
+    jit = _backend.compiled()
+    if q.ndim == 1:
+        if jit is not None:
+            tau = np.empty(model.dof)
+            jit.rnea(model.kernel_data(), np.cos(q), np.sin(q), q, qd, qdd, ext, tau)
+            return tau
+        tau = [0.0] * model.dof
+        _kernels.rnea(*plain_args(model, q, qd, qdd), ext.tolist(), tau)
+        return np.array(tau)
+    if jit is not None:
+        tau = np.empty(q.shape)
+        jit.rnea_batch(*compiled_batch_args(model, q, qd, qdd), ext, tau)
+        return tau
+    # vectorized: every per-joint quantity is a length-N array (joints along axis 0)
+    tau = np.empty((model.dof, q.shape[0]))
+    _kernels.rnea(*vector_args(model, q, qd, qdd), ext.tolist(), tau)
+    return tau.T.copy()
+
+
+def crba_call(model: RobotModel, q: np.ndarray) -> np.ndarray:
+    jit = _backend.compiled()
+    n = model.dof
+    if q.ndim == 1:
+        if jit is not None:
+            m = np.empty((n, n))
+            jit.crba(model.kernel_data(), np.cos(q), np.sin(q), q, m)
+            return m
+        m = [[0.0] * n for _ in range(n)]
+        _kernels.crba(*plain_args(model, q), m)
+        return np.array(m)
+    if jit is not None:
+        m = np.empty((q.shape[0], n, n))
+        jit.crba_batch(*compiled_batch_args(model, q), m)
+        return m
+    m = np.empty((n, n, q.shape[0]))
+    _kernels.crba(*vector_args(model, q), m)
+    return np.moveaxis(m, 2, 0).copy()
+
+
+def not_positive_definite() -> np.linalg.LinAlgError:
+    return np.linalg.LinAlgError('mass matrix is not positive definite')
+
+
+def forward_call(model: RobotModel, q, qd, tau, ext) -> np.ndarray:
+    """:func:`_kernels.forward_dynamics` on checked ``(n,)`` or ``(N, n)`` inputs."""
+    jit = _backend.compiled()
+    n = model.dof
+    if q.ndim == 2:
+        if jit is not None:
+            qdd = np.empty(q.shape)
+            if not jit.forward_dynamics_batch(*compiled_batch_args(model, q, qd, tau), ext, qdd):
+                raise not_positive_definite()
+            return qdd
+        K, c, s, qt, qdt, taut = vector_args(model, q, qd, tau)
+        m = np.empty((n, n, q.shape[0]))
+        qdd = np.empty((n, q.shape[0]))
+        _kernels.forward_dynamics(K, c, s, qt, qdt, np.zeros_like(qt), taut, ext, m, qdd)
+        if not (np.diagonal(m) > 0.0).all():
+            raise not_positive_definite()
+        return qdd.T.copy()
+    if jit is not None:
+        m = np.empty((n, n))
+        qdd = np.empty(n)
+        jit.forward_dynamics(
+            model.kernel_data(), np.cos(q), np.sin(q), q, qd, np.zeros(n), tau, ext, m, qdd
+        )
+        if not (np.diagonal(m) > 0.0).all():
+            raise not_positive_definite()
+        return qdd
+    K, c, s, ql, qdl, taul = plain_args(model, q, qd, tau)
+    m = [[0.0] * n for _ in range(n)]
+    qdd = [0.0] * n
+    try:
+        _kernels.forward_dynamics(K, c, s, ql, qdl, [0.0] * n, taul, ext.tolist(), m, qdd)
+    except ZeroDivisionError:
+        raise not_positive_definite() from None
+    if not all(m[i][i] > 0.0 for i in range(n)):
+        raise not_positive_definite()
+    return np.array(qdd)
+
+
+def inverse_dynamics(
+    model: RobotModel, q, qd, qdd, *, gravity: bool = True, friction: bool = True, contact=None
+) -> np.ndarray:
+    """
+    Joint torques ``τ`` for a motion (the control problem): recursive Newton-Euler.
+
+    Outward iterations (ω, ω̇, v̇ per link), Newton ``F = m v̇_C`` and Euler
+    ``N = I ω̇ + ω × I ω`` per link, inward iterations (f, n, τ = nᵀẐ or fᵀẐ), exactly as
+    doc/equations.md §4 and §5. Gravity enters as the base acceleration
+    ``^0v̇_0 = −g`` (``gravity=False``
+    drops it). The payload is part of the last link. ``contact = (force, torque)``: Craig's
+    ``f_{n+1}``, ``n_{n+1}`` (what the end effector exerts on the environment, tool frame,
+    moment about the tool origin) overriding the model's contact wrench. ``friction`` adds
+    :func:`friction_torques` (``qdd`` drives its breakaway look-ahead).
+
+    ``q, qd, qdd``: shape ``(n,)`` or ``(N, n)``. Returns ``τ`` of the same shape.
+    """
+    jit = _backend.compiled()
+    # fast path: one compiled call, checks included. Only 1-D arrays try it (the compiled entry
+    # rejects other array types with a TypeError that costs ~50 us); lists and tuples take the
+    # packed entry (see packed).
+    # Written out here and in gravity_torques / mass_matrix on purpose: a shared helper call
+    # doubles the Python wrapper's cost (0.3 -> 0.6 us, measured with make bench) and G(q) is
+    # held to 2x Pinocchio's 0.7 us.
+    if (
+        jit is not None
+        and contact is None
+        and type(q) is NDARRAY
+        and type(qd) is NDARRAY
+        and type(qdd) is NDARRAY
+        and q.ndim == 1
+    ):
+        pack = model.kernel_pack
+        tau = np.empty(pack.dof)
+        try:
+            ok = jit.rnea_entry(pack.data, ID_ROW if gravity else NO_GRAVITY_ROW, q, qd, qdd, tau)
+        except TypeError:  # not 1-D float arrays: the general path below
+            ok = False
+        if ok:
+            if friction and pack.has_friction:
+                tau += friction_of(model, qd, qdd)
+            return tau
+    elif jit is not None and contact is None:
+        # lists and tuples: packed as by packed, written out (lists took 1.45x the arrays' time
+        # through the helper, 1.36x so; measured)
+        pack = model.kernel_pack
+        n = pack.dof
+        if (
+            type(q) in SEQUENCES
+            and type(qd) in SEQUENCES
+            and type(qdd) in SEQUENCES
+            and len(q) == n
+            and len(qd) == n
+            and len(qdd) == n
+        ):
+            tau = np.empty(n)
+            try:
+                b = pack.packers[3].pack(*q, *qd, *qdd)
+            except NOT_NUMBERS:
+                b = None
+            if b is not None and jit.rnea_packed_entry(
+                pack.data, ID_ROW if gravity else NO_GRAVITY_ROW, b, tau
+            ):
+                if friction and pack.has_friction:
+                    qd, qdd = np.frombuffer(b)[n:].reshape(2, n)
+                    tau += friction_of(model, qd, qdd)
+                return tau
+    q, qd, qdd = checked_state(model, q=q, qd=qd, qdd=qdd)
+    force, torque = checked_contact(model, contact)
+    tau = rnea_call(model, q, qd, qdd, ext_row(model.gravity if gravity else ZERO3, force, torque))
+    if friction and model.kernel_pack.has_friction:
+        tau += friction_of(model, qd, qdd)
+    return tau
+
+
+def gravity_torques(model: RobotModel, q) -> np.ndarray:
+    """
+    ``G(Θ)``: RNEA with ``Θ̇ = Θ̈ = 0`` and gravity on.
+
+    Payload included, no contact, no friction.
+    """
+    jit = _backend.compiled()
+    if jit is not None and type(q) is not NDARRAY:
+        q = as_floats(q)
+    if jit is not None and type(q) is NDARRAY and q.ndim == 1:  # fast path (see inverse_dynamics)
+        pack = model.kernel_pack
+        tau = np.empty(pack.dof)
+        try:
+            ok = jit.gravity_entry(pack.data, q, tau)
+        except TypeError:
+            ok = False
+        if ok:
+            return tau
+    (q,) = checked_state(model, q=q)
+    z = np.zeros_like(q)
+    return rnea_call(model, q, z, z, ext_row(model.gravity, ZERO3, ZERO3))
+
+
+def velocity_torques(model: RobotModel, q, qd) -> np.ndarray:
+    """``V(Θ, Θ̇)``: Coriolis and centrifugal torques, RNEA with ``Θ̈ = 0`` and gravity off."""
+    jit = _backend.compiled()
+    if jit is not None:  # fast path (see inverse_dynamics)
+        pack = model.kernel_pack
+        tau = np.empty(pack.dof)
+        if type(q) is not NDARRAY or type(qd) is not NDARRAY:
+            b = packed(pack, q, qd)
+            if b is not None and jit.velocity_packed_entry(pack.data, b, tau):
+                return tau
+            q, qd = as_floats(q), as_floats(qd)
+        if type(q) is NDARRAY and type(qd) is NDARRAY and q.ndim == 1:
+            try:
+                ok = jit.velocity_entry(pack.data, q, qd, tau)
+            except TypeError:
+                ok = False
+            if ok:
+                return tau
+    q, qd = checked_state(model, q=q, qd=qd)
+    return rnea_call(model, q, qd, np.zeros_like(q), ext_row(ZERO3, ZERO3, ZERO3))
+
+
+def contact_torques(model: RobotModel, q, contact=None) -> np.ndarray:
+    """Joint torques that hold the contact wrench: ``τ = Jᵀ F`` (tool-frame J, F = [f; n])."""
+    (q,) = checked_state(model, q=q)
+    force, torque = checked_contact(model, contact)
+    z = np.zeros_like(q)
+    return rnea_call(model, q, z, z, ext_row(ZERO3, force, torque))
+
+
+def mass_matrix(model: RobotModel, q) -> np.ndarray:
+    """
+    ``M(Θ)``, n×n symmetric positive definite, by the composite-rigid-body method.
+
+    Column j equals RNEA with ``Θ̇ = 0``, gravity off, ``Θ̈ = e_j`` (doc/equations.md §6.2); the
+    tests check both. ``q`` of shape ``(N, n)`` gives ``(N, n, n)``.
+    """
+    jit = _backend.compiled()
+    if jit is not None and type(q) is not NDARRAY:
+        q = as_floats(q)
+    if jit is not None and type(q) is NDARRAY and q.ndim == 1:  # fast path (see inverse_dynamics)
+        pack = model.kernel_pack
+        m = np.empty(pack.square)
+        try:
+            ok = jit.crba_entry(pack.data, q, m)
+        except TypeError:
+            ok = False
+        if ok:
+            return m
+    (q,) = checked_state(model, q=q)
+    return crba_call(model, q)
+
+
+def friction_of(model: RobotModel, qd: np.ndarray, qdd) -> np.ndarray:
+    f = model.friction
+    vt = f.velocity_threshold
+    u = qd if (qdd is None or f.breakaway_lookahead == 0.0) else qd + f.breakaway_lookahead * qdd
+    moving = np.abs(qd) > vt
+    coulomb = np.where(moving, f.coulomb * np.sign(qd), f.static * np.clip(u / vt, -1.0, 1.0))
+    return coulomb + f.viscous * qd
+
+
+def friction_torques(model: RobotModel, q, qd, qdd=None) -> np.ndarray:
+    """
+    Joint friction ``F(Θ, Θ̇)`` (doc/equations.md §9): viscous + Coulomb + static.
+
+    * ``|θ̇| > velocity_threshold``: ``τ_f = c·sgn(θ̇) + v·θ̇`` (dynamic Coulomb level c).
+    * ``|θ̇| ≤ velocity_threshold``: ``τ_f = s·clip(u / velocity_threshold, −1, 1) + v·θ̇``
+      with the static (breakaway) level s and ``u = θ̇ + breakaway_lookahead·θ̈`` (``θ̈``
+      when given, else ``u = θ̇``).
+
+    Zero-velocity rule: inside the band the torque is a linear ramp through zero, so velocity
+    noise around ``θ̇ = 0`` gives a proportionally small torque instead of a ±c sign flip
+    (no chatter). A look-ahead > 0 lets a commanded acceleration from rest apply the breakaway
+    torque before the joint moves. ``q`` is accepted for the general ``F(Θ, Θ̇)`` signature.
+    """
+    if qdd is None:
+        q, qd = checked_state(model, q=q, qd=qd)
+    else:
+        q, qd, qdd = checked_state(model, q=q, qd=qd, qdd=qdd)
+    return friction_of(model, qd, qdd)
+
+
+def coriolis_centrifugal(model: RobotModel, q) -> tuple[np.ndarray, np.ndarray]:
+    """
+    ``(B(Θ), C(Θ))`` of the configuration-space form ``V = B [Θ̇Θ̇] + C [Θ̇²]``.
+
+    ``[Θ̇Θ̇] = [θ̇1θ̇2, θ̇1θ̇3, …, θ̇_{n−1}θ̇_n]`` (that order), so ``B`` is n × n(n−1)/2 and
+    ``C`` is n × n. V is quadratic in Θ̇: ``C[:, j] = V(e_j)``, and
+    ``B[:, (j,k)] = V(e_j + e_k) − V(e_j) − V(e_k)``.
+    """
+    q = checked_array(model, 'q', q, batch_ok=False)
+    n = model.dof
+    eye = np.eye(n)
+    qs = np.tile(q, (n, 1))
+    c = velocity_torques(model, qs, eye).T
+    pairs = [(j, k) for j in range(n) for k in range(j + 1, n)]
+    if not pairs:
+        return np.zeros((n, 0)), c
+    sums = np.array([eye[j] + eye[k] for j, k in pairs])
+    v = velocity_torques(model, np.tile(q, (len(pairs), 1)), sums).T
+    b = np.stack([v[:, p] - c[:, j] - c[:, k] for p, (j, k) in enumerate(pairs)], axis=1)
+    return b, c
+
+
+def coriolis_matrix(model: RobotModel, q, qd) -> np.ndarray:
+    """
+    ``C(Θ, Θ̇)``, n×n: ``C Θ̇ = V(Θ, Θ̇)`` and ``Ṁ = C + Cᵀ`` (``Ṁ − 2C`` skew-symmetric).
+
+    The Christoffel-symbol factorisation (``C_ij = Σ_k Γ_ijk θ̇_k``), the matrix Pinocchio's
+    ``computeCoriolisMatrix`` returns; computed from composite link inertias, their rates
+    and momenta in one pass (:func:`newton_euler_ros._kernels.coriolis`), O(n²).
+    ``(N, n)`` inputs give ``(N, n, n)``.
+    """
+    jit = _backend.compiled()
+    if jit is not None:  # fast path (see inverse_dynamics)
+        pack = model.kernel_pack
+        c = np.empty(pack.square)
+        if type(q) is not NDARRAY or type(qd) is not NDARRAY:
+            b = packed(pack, q, qd)
+            if b is not None and jit.coriolis_packed_entry(pack.data, b, c):
+                return c
+            q, qd = as_floats(q), as_floats(qd)
+        if type(q) is NDARRAY and type(qd) is NDARRAY and q.ndim == 1:
+            try:
+                ok = jit.coriolis_entry(pack.data, q, qd, c)
+            except TypeError:
+                ok = False
+            if ok:
+                return c
+    q, qd = checked_state(model, q=q, qd=qd)
+    n = model.dof
+    if jit is not None:
+        c = np.empty(q.shape + (n,))
+        if q.ndim == 1:
+            jit.coriolis_entry(model.kernel_pack.data, q, qd, c)
+        else:
+            jit.coriolis_batch(*compiled_batch_args(model, q, qd), c)
+        return c
+    if q.ndim == 2:
+        K, cq, sq, qt, qdt = vector_args(model, q, qd)
+        f = np.zeros((n + 1, _kernels.FRAME_WIDTH, q.shape[0]))
+        c = np.empty((n, n, q.shape[0]))
+        _kernels.forward_kinematics(K, cq, sq, qt, f)
+        _kernels.coriolis(K, cq, sq, qt, qdt, f, c)
+        return np.moveaxis(c, 2, 0).copy()
+    c = [[0.0] * n for _ in range(n)]
+    _kernels.coriolis(*plain_args(model, q, qd), frames(model, q).tolist(), c)
+    return np.array(c)
+
+
+def forward_dynamics(
+    model: RobotModel, q, qd, tau, *, contact=None, friction: bool = True
+) -> np.ndarray:
+    """
+    ``Θ̈`` from ``τ`` (the simulation problem): solves ``M Θ̈ = τ − (V + G + F + Jᵀ F_c)``.
+
+    One compiled kernel: RNEA with ``Θ̈ = 0`` for the bias, the composite-rigid-body ``M`` and
+    an ``L D Lᵀ`` (square-root-free Cholesky) solve, never the inverse of ``M``. Batches of
+    shape ``(N, n)`` work. ``np.linalg.LinAlgError`` if ``M`` is not positive definite.
+    """
+    jit = _backend.compiled()
+    pack = model.kernel_pack
+    if jit is not None and contact is None and not (friction and pack.has_friction):
+        # fast path (see inverse_dynamics)
+        qdd = np.empty(pack.dof)
+        if type(q) is not NDARRAY or type(qd) is not NDARRAY or type(tau) is not NDARRAY:
+            b = packed(pack, q, qd, tau)
+            if b is not None and jit.forward_dynamics_packed_entry(pack.data, b, qdd):
+                return qdd
+            q, qd, tau = as_floats(q), as_floats(qd), as_floats(tau)
+        if (
+            type(q) is NDARRAY
+            and type(qd) is NDARRAY
+            and type(tau) is NDARRAY
+            and q.ndim == 1
+        ):
+            try:
+                ok = jit.forward_dynamics_entry(pack.data, q, qd, tau, qdd)
+            except TypeError:
+                ok = False
+            if ok:
+                return qdd
+    q, qd, tau = checked_state(model, q=q, qd=qd, tau=tau)
+    force, torque = checked_contact(model, contact)
+    if friction and model.kernel_pack.has_friction:
+        tau = tau - friction_of(model, qd, None)
+    return forward_call(model, q, qd, tau, ext_row(model.gravity, force, torque))
+
+
+def kinetic_energy(model: RobotModel, q, qd):
+    """``½ Θ̇ᵀ M(Θ) Θ̇`` [J], one outward pass over the links (``(N, n)`` gives ``(N,)``)."""
+    jit = _backend.compiled()
+    if jit is not None:  # fast path (see inverse_dynamics)
+        if type(q) is not NDARRAY or type(qd) is not NDARRAY:
+            # packed written out: the cheapest call (0.8 us) would take 1.47x as long with
+            # lists through the helper, 1.38x so (measured)
+            pack = model.kernel_pack
+            n = pack.dof
+            if type(q) in SEQUENCES and type(qd) in SEQUENCES and len(q) == n and len(qd) == n:
+                try:
+                    e = jit.kinetic_energy_packed_entry(pack.data, pack.packers[2].pack(*q, *qd))
+                except NOT_NUMBERS:
+                    e = math.nan
+                if e == e:  # not NaN: the inputs passed the entry's checks
+                    return e
+            q, qd = as_floats(q), as_floats(qd)
+        if type(q) is NDARRAY and type(qd) is NDARRAY and q.ndim == 1:
+            try:
+                e = jit.kinetic_energy_entry(model.kernel_pack.data, q, qd)
+            except TypeError:
+                e = math.nan
+            if e == e:  # not NaN: the inputs passed the entry's checks
+                return e
+    q, qd = checked_state(model, q=q, qd=qd)
+    if jit is not None:
+        if q.ndim == 1:
+            return jit.kinetic_energy_entry(model.kernel_pack.data, q, qd)
+        e = np.empty(q.shape[0])
+        jit.kinetic_energy_batch(*compiled_batch_args(model, q, qd), e)
+        return e
+    if q.ndim == 1:
+        return _kernels.kinetic_energy(*plain_args(model, q, qd))
+    return np.asarray(_kernels.kinetic_energy(*vector_args(model, q, qd)), dtype=float)
+
+
+def potential_energy(model: RobotModel, q) -> float:
+    """``−Σ m_i gᵀ ^0P_{Ci}`` [J], payload included (zero at the base origin)."""
+    q = checked_array(model, 'q', q, batch_ok=False)
+    t = forward_kinematics(model, q)
+    k = model.kernel_data()
+    e = 0.0
+    for i in range(model.dof):
+        p = t[i, :3, :3] @ k[i, _kernels.CX:_kernels.CZ + 1] + t[i, :3, 3]
+        e -= k[i, _kernels.MASS] * float(model.gravity @ p)
+    return e

@@ -1,0 +1,137 @@
+"""
+The checked inputs of the dynamics functions, and the kernels' arguments made from them.
+
+Wrong shapes or non-finite values raise ``ValueError`` naming the argument and the joint
+(:func:`checked_array`); the fast paths' conversions (:func:`as_floats`, :func:`packed`) return
+their input, or None, for anything they do not take, and the general path then names it.
+"""
+
+from __future__ import annotations
+
+import math
+import struct
+
+import numpy as np
+
+from . import _kernels
+from .model import RobotModel
+
+ZERO3 = (0.0, 0.0, 0.0)
+NDARRAY = np.ndarray
+SEQUENCES = (list, tuple)
+#: what struct.pack raises for values that are not numbers
+NOT_NUMBERS = (struct.error, TypeError, ValueError, OverflowError)
+#: the ``ext`` rows of a model pack: inverse dynamics with and without gravity
+ID_ROW = _kernels.PACK_ID
+NO_GRAVITY_ROW = _kernels.PACK_ID_NO_GRAVITY
+
+
+def checked_array(model: RobotModel, name: str, x, *, batch_ok: bool = True) -> np.ndarray:
+    try:
+        a = np.asarray(x, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f'{name}: expected numbers, got {type(x).__name__}') from None
+    n = model.dof
+    if a.ndim == 1 and a.shape[0] == n:
+        pass
+    elif batch_ok and a.ndim == 2 and a.shape[1] == n:
+        pass
+    else:
+        want = f'({n},)' + (f' or (N, {n})' if batch_ok else '')
+        raise ValueError(
+            f'{name}: expected shape {want} for joints {list(model.joint_names)}, got {a.shape}'
+        )
+    if not np.isfinite(a).all():
+        bad = np.argwhere(~np.isfinite(a))[0]
+        joint = model.joint_names[int(bad[-1])]
+        where = f' (sample {int(bad[0])})' if a.ndim == 2 else ''
+        raise ValueError(f'{name}: non-finite value for joint {joint!r}{where}')
+    return a
+
+
+def checked_state(model: RobotModel, **arrays) -> list[np.ndarray]:
+    out = [checked_array(model, k, v) for k, v in arrays.items()]
+    shapes = {a.shape for a in out}
+    if len(shapes) > 1:
+        raise ValueError(f"{', '.join(arrays)}: shapes differ {[a.shape for a in out]}")
+    return out
+
+
+def checked_contact(model: RobotModel, contact) -> tuple[np.ndarray, np.ndarray]:
+    if contact is None:
+        return model.contact.force, model.contact.torque
+    try:
+        force, torque = contact
+        f = np.asarray(force, dtype=float).reshape(3)
+        t = np.asarray(torque, dtype=float).reshape(3)
+    except (TypeError, ValueError):
+        raise ValueError('contact: expected (force[3], torque[3]) in the tool frame') from None
+    if not (np.isfinite(f).all() and np.isfinite(t).all()):
+        raise ValueError('contact: non-finite value')
+    return f, t
+
+
+def ext_row(gravity, force, torque) -> np.ndarray:
+    ext = np.empty(_kernels.EXT_WIDTH)
+    ext[_kernels.G_X:_kernels.G_Z + 1] = gravity
+    ext[_kernels.F_X:_kernels.F_Z + 1] = force
+    ext[_kernels.N_X:_kernels.N_Z + 1] = torque
+    return ext
+
+
+def as_floats(x):
+    """
+    Convert lists and tuples to float arrays for the fast paths.
+
+    Lists and tuples as a float array for the fast paths (anything else unchanged: the
+    general path then reports what is wrong with it).
+    """
+    if type(x) is list or type(x) is tuple:
+        try:
+            return np.array(x, dtype=float)
+        except (TypeError, ValueError):
+            return x
+    return x
+
+
+def packed(pack, a, b, c=None):
+    """
+    Pack two or three lists/tuples of n numbers into the bytes of a ``*_packed_entry``.
+
+    One ``struct.pack`` of all the values, ``q`` first: 0.23 us for two 7-joint lists against
+    0.35 us for each ``np.array(list, dtype=float)``, and the packed entry's numba dispatch
+    costs what the array entry's does (measured; numba's reflected lists cost 5.8 us a call).
+    None for anything else (another type, a wrong length, a non-number): the general path
+    then names the argument.
+    """
+    n = pack.dof
+    if type(a) not in SEQUENCES or type(b) not in SEQUENCES or len(a) != n or len(b) != n:
+        return None
+    try:
+        if c is None:
+            return pack.packers[2].pack(*a, *b)
+        if type(c) not in SEQUENCES or len(c) != n:
+            return None
+        return pack.packers[3].pack(*a, *b, *c)
+    except NOT_NUMBERS:
+        return None
+
+
+def plain_args(model: RobotModel, q: np.ndarray, *vectors) -> tuple:
+    """Kernel arguments ``(K, c, s, q, *vectors)`` of the plain path for one state (floats)."""
+    ql = q.tolist()
+    c = [math.cos(x) for x in ql]
+    s = [math.sin(x) for x in ql]
+    return (model.kernel_rows(), c, s, ql, *(v.tolist() for v in vectors))
+
+
+def vector_args(model: RobotModel, q: np.ndarray, *vectors) -> tuple:
+    """Kernel arguments of the vectorized plain path for ``(N, n)`` states (joints first)."""
+    qt = q.T
+    return (model.kernel_rows(), np.cos(qt), np.sin(qt), qt, *(v.T for v in vectors))
+
+
+def compiled_batch_args(model: RobotModel, q: np.ndarray, *vectors) -> tuple:
+    c = np.ascontiguousarray
+    q = c(q)  # first: cos and sin of a Fortran-order q would be too (another specialisation)
+    return (model.kernel_data(), np.cos(q), np.sin(q), q, *(c(v) for v in vectors))
