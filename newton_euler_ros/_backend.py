@@ -101,11 +101,13 @@ def _compile(numba, cache: bool):
     Load a second copy of the kernel package and ``njit`` every function it defines.
 
     The helpers (every kernel that is not an entry point) are compiled lazily by numba at the
-    first call of a kernel that uses them; the entry points (those marked with
-    :func:`~newton_euler_ros._kernels.signature.entry`) with their signature at their first
-    use (:func:`_install_entries`). With ``cache``, numba's on-disk cache of every kernel is
-    keyed on all the kernel files (:func:`kernel_stamp`): numba itself checks only the file
-    that defines a function, and a compiled kernel contains the code of the kernels it calls.
+    first call of a kernel that uses them (those marked with
+    :func:`~newton_euler_ros._kernels.signature.inline` into their callers); the entry points
+    (those marked with :func:`~newton_euler_ros._kernels.signature.entry`) with their signature
+    at their first use (:func:`_install_entries`). With ``cache``, numba's on-disk cache of
+    every kernel is keyed on all the kernel files (:func:`kernel_stamp`): numba itself checks
+    only the file that defines a function, and a compiled kernel contains the code of the
+    kernels it calls.
     """
     mod = _copy_package()
     stamp = kernel_stamp() if cache else None
@@ -114,7 +116,7 @@ def _compile(numba, cache: bool):
         for name, fn in vars(module).items():
             if inspect.isfunction(fn) and fn.__module__ == module.__name__:
                 target = entries if hasattr(fn, 'entry_signature') else helpers
-                target[f'{module.__name__.rpartition(".")[2]}.{name}'] = fn
+                target.setdefault(f'{module.__name__.rpartition(".")[2]}.{fn.__name__}', fn)
     compiled_helpers = {}
     for key, fn in helpers.items():
         dispatcher = _njit(numba, fn, stamp)
@@ -159,7 +161,8 @@ def _njit(numba, fn, stamp, signature=None):
     ``stamp``: cache on disk, fresh while :func:`kernel_stamp` is ``stamp`` (``None``: in
     memory only).
     """
-    dispatcher = numba.njit(fastmath=False, error_model='numpy')(fn)
+    inline = 'always' if getattr(fn, 'inline', False) else 'never'  # signature.inline
+    dispatcher = numba.njit(fastmath=False, error_model='numpy', inline=inline)(fn)
     if stamp is not None:
         dispatcher._cache = _stamped_cache(numba, fn, stamp)
     if signature is not None:

@@ -77,9 +77,6 @@ def coriolis(K, c, s, q, qd, frames, C):
     zero = 0.0 * qd[0]
     z6 = (zero, zero, zero, zero, zero, zero)
     axes, rates, velocities = world_motions(K, qd, frames)
-    bodies = []
-    for i in range(n):
-        bodies.append(world_body(K[i], frames[i], velocities[i]))
     # composites of links j..n-1 (mass, first moment, inertia, their rates, momentum), tip first
     cm = zero
     ch = (zero, zero, zero)
@@ -89,7 +86,7 @@ def coriolis(K, c, s, q, qd, frames, C):
     cmu = z6
     for b in range(n):
         j = n - 1 - b
-        m, h, io, dh, dio, mom = bodies[j]
+        m, h, io, dh, dio, mom = world_body(K[j], frames[j], velocities[j])
         cm = cm + m
         ch = add3(ch, h)
         ci = add6(ci, io)

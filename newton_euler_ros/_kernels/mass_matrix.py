@@ -16,10 +16,12 @@ from .layout import MASS
 from .layout import PRISMATIC
 from .newton_euler import rnea
 from .newton_euler import wrench_to_parent
+from .signature import inline
 from .spatial import origin
 from .spatial import rot
 
 
+@inline
 def composite_to_parent(k, c, s, q, body):
     """
     Carry a composite body from frame {i+1} into frame {i} (``k``: joint i+1's row at ``q``).
@@ -76,6 +78,7 @@ def composite_to_parent(k, c, s, q, body):
     )
 
 
+@inline
 def add_link(k, body):
     """
     Add link i itself to a composite body in its frame {i} (doc/equations.md §2.2, §2.5).
@@ -110,7 +113,7 @@ def composites(K, c, s, q):
     """
     n = len(q)
     body = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)  # as floats on every path
-    out = [body][:0]
+    out = []
     for j in range(n):
         i = n - 1 - j
         if j > 0:
@@ -120,6 +123,7 @@ def composites(K, c, s, q):
     return out
 
 
+@inline
 def unit_wrench(k, body):
     """
     The wrench a unit acceleration of joint i needs from the composite ``body`` of links i..n.

@@ -34,6 +34,7 @@ from .layout import N_X
 from .layout import N_Y
 from .layout import N_Z
 from .layout import PRISMATIC
+from .signature import inline
 from .spatial import cross
 from .spatial import inertia_times
 from .spatial import origin
@@ -41,6 +42,7 @@ from .spatial import rot
 from .spatial import rot_t
 
 
+@inline
 def base_motion(ext):
     """
     The motion of the base {0}: at rest, accelerating at ``−g`` (doc/equations.md §4.4).
@@ -51,6 +53,7 @@ def base_motion(ext):
     return zero, zero, zero, zero, zero, zero, -ext[G_X], -ext[G_Y], -ext[G_Z]
 
 
+@inline
 def outward_step(k, c, s, q, qd, qdd, parent):
     """
     One step of the outward recursion: link i's motion from its parent's (doc/equations.md §4).
@@ -87,13 +90,14 @@ def outward(K, c, s, q, qd, qdd, ext):
     that of the link joint i+1 moves, in its own frame {i+1}.
     """
     motion = base_motion(ext)
-    motions = [motion][:0]
+    motions = []
     for i in range(len(q)):
         motion = outward_step(K[i], c[i], s[i], q[i], qd[i], qdd[i], motion)
         motions.append(motion)
     return motions
 
 
+@inline
 def body_wrench(k, motion):
     """
     Link i's inertial force ``F_i`` and moment ``N_i`` from its motion, in {i} (§3, §4.3).
@@ -119,6 +123,7 @@ def body_wrench(k, motion):
     )
 
 
+@inline
 def carried_parts(k, c, s, q, prismatic, w):
     """
     The parts of a wrench of frame {i+1} carried into its parent's frame {i} (§5.1).
@@ -132,6 +137,7 @@ def carried_parts(k, c, s, q, prismatic, w):
     return rf, rn, cross(px, py, pz, rf[0], rf[1], rf[2])
 
 
+@inline
 def wrench_to_parent(k, c, s, q, prismatic, w):
     """
     Carry a wrench from frame {i+1} into the frame {i} of its parent (doc/equations.md §5.1).
@@ -143,6 +149,7 @@ def wrench_to_parent(k, c, s, q, prismatic, w):
     return rf[0], rf[1], rf[2], rn[0] + a[0], rn[1] + a[1], rn[2] + a[2]
 
 
+@inline
 def inward_step(k, motion, carried):
     """
     One step of the inward recursion: link i's ``(f_i, n_i)`` (doc/equations.md §5.1).
@@ -164,6 +171,7 @@ def inward_step(k, motion, carried):
     )
 
 
+@inline
 def joint_torque(k, w, qdd):
     """``τ_i``: the wrench's axis component (§5.1) plus the armature's ``a_i q̈_i`` (§11.1)."""
     if k[PRISMATIC] > 0.5:

@@ -59,15 +59,12 @@ def momentum_terms(K, qd, frames, G, tau, p, beta):
     n = len(qd)
     zero = 0.0 * qd[0]
     axes, rates, velocities = world_motions(K, qd, frames)
-    momenta = []
-    for i in range(n):
-        m, com, ic, io = world_inertia(K[i], frames[i])
-        h = (m * com[0], m * com[1], m * com[2])
-        momenta.append(inertia_apply(m, h, io, velocities[i]))
     mu = (zero, zero, zero, zero, zero, zero)
     for b in range(n):
         j = n - 1 - b
-        mu = add6(mu, momenta[j])
+        m, com, ic, io = world_inertia(K[j], frames[j])
+        h = (m * com[0], m * com[1], m * com[2])
+        mu = add6(mu, inertia_apply(m, h, io, velocities[j]))  # + link j's momentum μ_j
         p[j] = dot6(axes[j], mu) + K[j][ARMATURE] * qd[j]
         beta[j] = tau[j] + dot6(rates[j], mu) - G[j]
 

@@ -1,5 +1,5 @@
 """
-The signature of a compiled entry point, stated beside the function: :func:`entry`.
+How the backend compiles a kernel, stated beside it: :func:`entry`, :func:`inline`.
 
 The kernel package never imports numba: a signature is a string of the type names below, which
 :mod:`newton_euler_ros._backend` turns into numba types when it compiles the entry (with
@@ -33,3 +33,15 @@ def entry(signature: str):
         return fn
 
     return mark
+
+
+def inline(fn):
+    """
+    Mark a kernel to be compiled into its callers (numba's ``inline='always'``).
+
+    For the one-link steps of the recursions, which the loops call once per joint: numba's
+    own inlining left them as calls, and the Panda's ``rnea`` took 2.39 us a call instead of
+    2.13 us, ``crba`` 2.33 us instead of 1.95 us (measured). Returns ``fn`` unchanged.
+    """
+    fn.inline = True
+    return fn

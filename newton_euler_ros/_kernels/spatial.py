@@ -28,6 +28,7 @@ from .layout import R12
 from .layout import R20
 from .layout import R21
 from .layout import R22
+from .signature import inline
 
 
 def cross(ax, ay, az, bx, by, bz):
@@ -220,6 +221,7 @@ def world_axis(k, f, zero):
     return (zx, zy, zz, m[0], m[1], m[2])
 
 
+@inline
 def world_motions(K, qd, frames):
     """
     The world-frame outward pass of velocities: ``(axes, rates, velocities)`` per joint.
@@ -231,9 +233,9 @@ def world_motions(K, qd, frames):
     """
     zero = 0.0 * qd[0]
     v = (zero, zero, zero, zero, zero, zero)
-    axes = [v][:0]
-    rates = [v][:0]
-    velocities = [v][:0]
+    axes = []
+    rates = []
+    velocities = []
     for i in range(len(qd)):
         a = world_axis(K[i], frames[i], zero)
         v = add6(v, scale6(qd[i], a))
