@@ -70,15 +70,7 @@ def forward_kinematics(K, c, s, q, frames):
         n02 = r00 * e2[0] + r01 * e2[1] + r02 * e2[2]
         n12 = r10 * e2[0] + r11 * e2[1] + r12 * e2[2]
         n22 = r20 * e2[0] + r21 * e2[1] + r22 * e2[2]
-        r00 = n00
-        r01 = n01
-        r02 = n02
-        r10 = n10
-        r11 = n11
-        r12 = n12
-        r20 = n20
-        r21 = n21
-        r22 = n22
+        r00, r01, r02, r10, r11, r12, r20, r21, r22 = n00, n01, n02, n10, n11, n12, n20, n21, n22
         f = frames[i]
         f[R00] = r00
         f[R01] = r01
