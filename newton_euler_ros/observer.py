@@ -31,6 +31,11 @@ _NDARRAY = np.ndarray
 _NO_WINDOW = np.zeros((0, 0))
 _NO_GRAVITY = np.zeros(3)
 _NO_RING = np.zeros(_kernels.RING_FIELDS, dtype=np.int64)
+#: the named result of a step the kernel did not take (no JIT)
+_NOT_STEPPED = _kernels.StepResult(_kernels.STEP_NOT_DONE, 0.0, 0.0, -1, 0.0)
+#: names the entry's plain tuple: 0.46 us against 1.14 us for ``StepResult(*out)`` (measured
+#: on a loaded machine)
+_STEP_RESULT = tuple.__new__
 #: the feedforward arguments of ``_kernels.observer_window_entry`` when it computes none
 #: (``e`` = 0: no torques, no checks of them)
 _NO_FEEDFORWARD = (
@@ -126,7 +131,7 @@ class MomentumObserver:
         _kernels.momentum_terms(
             model.kernel_rows(),
             qd.tolist(),
-            dynamics._frames(model, q).tolist(),
+            dynamics.frames(model, q).tolist(),
             gravity.tolist(),
             self._minus_friction(qd, tau).tolist(),
             p,
@@ -136,7 +141,7 @@ class MomentumObserver:
 
     def _minus_friction(self, qd, tau):
         if self.model.kernel_pack.has_friction:
-            return tau - dynamics._friction(self.model, qd, None)  # F(q̇), inputs checked
+            return tau - dynamics.friction_of(self.model, qd, None)  # F(q̇), inputs checked
         return tau
 
     def _sample(self, q, qd, tau):
@@ -144,14 +149,14 @@ class MomentumObserver:
         Return the sample as float arrays of shape (n,); ``ValueError`` naming the argument.
 
         Only ``tau`` is checked for finite values here: the dynamics functions check ``q`` and
-        ``qd`` themselves (their compiled entries; a full ``dynamics._state`` costs 10 us).
+        ``qd`` themselves (their compiled entries; a full ``dynamics.checked_state`` costs 10 us).
         """
         out = [np.asarray(x, dtype=float) for x in (q, qd, tau)]
         n = self.model.dof
         if out[0].shape == out[1].shape == out[2].shape == (n,) and math.isfinite(out[2].sum()):
             return out
         for name, a in zip(('q', 'qd', 'tau_measured'), out):
-            dynamics._array(self.model, name, a, batch_ok=False)  # names the joint or shape
+            dynamics.checked_array(self.model, name, a, batch_ok=False)  # names the joint or shape
         raise ValueError('tau_measured: overflow')
 
     def update(self, t: float, q, qd, tau_measured) -> np.ndarray:
@@ -206,8 +211,9 @@ class MomentumObserver:
         """
         One compiled call for a caller that checked its inputs: ``_kernels.observer_window_entry``.
 
-        The node's per-message path; returns the entry's ``(done, peak, top, outcome,
-        out_peak)``. ``t`` after the last sample by ``h`` > 0, ``q``, ``qd``, ``tau`` (the
+        The node's per-message path; returns the entry's ``_kernels.StepResult`` (``done``
+        ``_kernels.STEP_*``, ``peak``, ``top``, ``outcome``, ``out_peak``).
+        ``t`` after the last sample by ``h`` > 0, ``q``, ``qd``, ``tau`` (the
         measured effort) float arrays (n,); ``estimate`` ``(M, G, r, wrench)`` arrays it
         writes; ``checks`` ``(λ², inverse collision thresholds, bound)`` with ``λ² > 0``;
         ``window`` the payload window's ``(arm pack, gravity, ring, ring state, batch, may
@@ -221,16 +227,16 @@ class MomentumObserver:
         """
         entry = self._entry
         if entry is None:
-            return 0, 0.0, 0.0, -1, 0.0
+            return _NOT_STEPPED
         observed = tau
         if self._friction:
-            observed = tau - dynamics._friction(self.model, qd, None)  # F(q̇), inputs checked
+            observed = tau - dynamics.friction_of(self.model, qd, None)  # F(q̇), inputs checked
         fixed, horizon = window
-        out = entry(
+        out = _STEP_RESULT(_kernels.StepResult, entry(
             self._pack, q, qd, observed, h, self._state, *estimate, *checks, *fixed, t, horizon,
             tau, *(_NO_FEEDFORWARD if outputs is None else outputs),
-        )
-        if out[0] > 0:
+        ))
+        if out.done > 0:
             self.last_time = t
             self.samples += 1
             self._q = None
@@ -265,7 +271,7 @@ class MomentumObserver:
             return False
         pack = self.model.kernel_pack
         if pack.has_friction:
-            tau = tau - dynamics._friction(self.model, qd, None)
+            tau = tau - dynamics.friction_of(self.model, qd, None)
         try:
             state, n = self._state, self.model.dof
             if terms is None:
@@ -314,7 +320,7 @@ def external_wrench(model: RobotModel, q, r, *, damping: float = 0.0) -> np.ndar
     damping = float(damping)
     if not (math.isfinite(damping) and damping >= 0.0):
         raise ValueError(f'damping: expected a finite value >= 0, got {damping!r}')
-    r = dynamics._array(model, 'r', r, batch_ok=False)
+    r = dynamics.checked_array(model, 'r', r, batch_ok=False)
     return wrench_from_jacobian(dynamics.jacobian(model, q, frame='tool'), r, damping)
 
 

@@ -245,20 +245,20 @@ def _regressor(model: RobotModel, q, qd, qdd) -> np.ndarray:
         if q.ndim == 1:
             jit.regressor_entry(model.kernel_pack.data, q, qd, qdd, vt, lookahead, y)
         else:
-            args = dynamics._compiled_batch_args(model, q, qd, qdd)
+            args = dynamics.compiled_batch_args(model, q, qd, qdd)
             jit.regressor_batch(*args, _gravity_ext(model), vt, lookahead, y)
         return y
     coulomb = _kernels.coulomb_signal(qd, qdd, vt, lookahead)
     ext = _gravity_ext(model)
     if q.ndim == 1:
         y = [[0.0] * width for _ in range(n)]
-        K, c, s, ql, qdl, qddl = dynamics._plain_args(model, q, qd, qdd)
+        K, c, s, ql, qdl, qddl = dynamics.plain_args(model, q, qd, qdd)
         _kernels.regressor(K, c, s, ql, qdl, qddl, ext.tolist(), y)
         _kernels.joint_columns(qdl, qddl, coulomb.tolist(), y)
         return np.array(y)
     # vectorized: each per-joint quantity is a length-N array
     y = np.zeros((n, width, q.shape[0]))
-    K, c, s, qt, qdt, qddt = dynamics._vector_args(model, q, qd, qdd)
+    K, c, s, qt, qdt, qddt = dynamics.vector_args(model, q, qd, qdd)
     _kernels.regressor(K, c, s, qt, qdt, qddt, ext, y)
     _kernels.joint_columns(qdt, qddt, coulomb.T, y)
     return np.moveaxis(y, 2, 0).copy()
@@ -306,5 +306,5 @@ def regressor(model: RobotModel, q, qd, qdd) -> np.ndarray:
             ok = False
         if ok:
             return y
-    q, qd, qdd = dynamics._state(model, q=q, qd=qd, qdd=qdd)
+    q, qd, qdd = dynamics.checked_state(model, q=q, qd=qd, qdd=qdd)
     return _regressor(model, q, qd, qdd)

@@ -26,6 +26,7 @@ import numpy as np
 from .inputs import stamp_ok
 from .payload_window import PayloadWindow
 from .report import clip
+from .. import _kernels
 from ..external_torque import DEFAULT_THRESHOLD
 from ..external_torque import effort_thresholds
 from ..external_torque import EffortEstimate
@@ -235,12 +236,12 @@ class EffortPipeline(ExternalTorqueMonitor):
             t, h, q, qd, tau, (m, g, r, wrench), self._checks,
             (window.entry_args, t - self.settings.window), outputs,
         )
-        if done == 2:
+        if done == _kernels.STEP_DONE:
             if window.friction:
                 window.entered()
-        elif done == 1:  # the ring was full: it grows first
+        elif done == _kernels.STEP_NO_WINDOW:  # the ring was full: it grows first
             window.append(t, q, qd, tau, t - self.settings.window)
-        elif done == -1:
+        elif done == _kernels.STEP_REFUSED:
             self._refuse(tau.tolist(), peak, bound)
             return None
         else:

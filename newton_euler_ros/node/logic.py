@@ -464,7 +464,7 @@ class InverseDynamicsLogic:
             if tau is None:
                 tau = dynamics.inverse_dynamics(model, qf, qdf, qddf, contact=contact)
             elif pm.friction:  # the step's rigid-body torques: friction as inverse_dynamics adds
-                tau += dynamics._friction(model, qdf, qddf)
+                tau += dynamics.friction_of(model, qdf, qddf)
             mass = mass if mass_due else None
             if checked is None:
                 checked = output_checks(
@@ -491,7 +491,7 @@ class InverseDynamicsLogic:
         if not type(qf) is type(qdf) is type(qddf) is np.ndarray:
             return None
         return (
-            dynamics._ID, qf, qdf, qddf, np.empty(qf.shape[0]), not pm.friction, mass_due,
+            dynamics.ID_ROW, qf, qdf, qddf, np.empty(qf.shape[0]), not pm.friction, mass_due,
             pm.inverse_limits, self.max_effort_ratio, self.exceed_counts,
         )
 

@@ -166,7 +166,7 @@ class PayloadWindow:
         slots = (first + np.arange(due)) % self.capacity
         slots = slots[self.data[slots, _kernels.WIN_STORED] > 0.5]
         qd, qdd = self.column('qd', slots), self.column('qdd', slots)
-        self.data[slots, self._cols['target']] -= dynamics._friction(self._arm, qd, qdd)
+        self.data[slots, self._cols['target']] -= dynamics.friction_of(self._arm, qd, qdd)
 
     def _store(self, k: int, t: float, q, qd, tau) -> None:
         """Store a sample without its rows (no JIT): the service computes them."""

@@ -25,7 +25,8 @@ LAYERS = (
     ('model', ('model',)),
     ('urdf', ('urdf', 'xacro_child')),
     ('parameters', ('parameters',)),
-    ('dynamics', ('dynamics', 'joint_states')),
+    ('dynamics', ('kernel_inputs', 'kinematics', 'joint_space', 'cartesian', 'dynamics',
+                  'joint_states')),
     (
         'offline',
         (
@@ -55,19 +56,7 @@ DOCUMENTED_UP = {
 #: ``(importer, imported, name)``, ``name`` ``None`` for a layer arrow; ``importer`` covers its
 #: submodules too (``cli`` covers ``cli.effort``). Remove an entry when its module is fixed
 #: (the test fails on an entry that no longer matches anything).
-PENDING = {
-    # dynamics' input checks move to their own module with public names
-    ('identification.regressor', 'dynamics', '_compiled_batch_args'),
-    ('identification.regressor', 'dynamics', '_plain_args'),
-    ('identification.regressor', 'dynamics', '_state'),
-    ('identification.regressor', 'dynamics', '_vector_args'),
-    ('node.logic', 'dynamics', '_ID'),
-    ('node.logic', 'dynamics', '_friction'),
-    ('node.payload_window', 'dynamics', '_friction'),
-    ('observer', 'dynamics', '_array'),
-    ('observer', 'dynamics', '_frames'),
-    ('observer', 'dynamics', '_friction'),
-}
+PENDING: set = set()
 #: top-level packages only ``node.ros`` may import (the rest of the package runs without ROS)
 ROS_PACKAGES = ('rclpy', 'rcl_interfaces', 'builtin_interfaces', 'rosidl_runtime_py')
 
