@@ -40,11 +40,32 @@ from .transforms import modified_dh_placement
 from .transforms import rpy_matrix
 from .transforms import standard_dh_parts
 
-__all__ = ['ModelError', 'Joint', 'Friction', 'Payload', 'Contact', 'RobotModel', 'KERNEL_WIDTH']
+__all__ = [
+    'ModelError',
+    'Joint',
+    'Friction',
+    'Payload',
+    'Contact',
+    'RobotModel',
+    'KERNEL_WIDTH',
+    'DEFAULT_GRAVITY',
+    'DEFAULT_ROBOT_NAME',
+    'DEFAULT_VELOCITY_THRESHOLD',
+    'DH_CONVENTIONS',
+]
 
 REVOLUTE = 'revolute'
 PRISMATIC = 'prismatic'
+#: the joint types, the default first
 JOINT_TYPES = (REVOLUTE, PRISMATIC)
+#: the DH conventions: modified (Craig), the default, and standard
+DH_CONVENTIONS = ('modified', 'standard')
+#: gravity in the base frame [m/s²] when none is given: down the base z axis, 9.81 m/s²
+DEFAULT_GRAVITY = (0.0, 0.0, -9.81)
+#: a model's name when none is given
+DEFAULT_ROBOT_NAME = 'robot'
+#: [rad/s | m/s] half-width of the friction band where the Coulomb term ramps through zero
+DEFAULT_VELOCITY_THRESHOLD = 1e-3
 
 
 class ModelError(ValueError):
@@ -161,7 +182,7 @@ class Friction:
     viscous: np.ndarray
     coulomb: np.ndarray
     static: np.ndarray
-    velocity_threshold: float = 1e-3
+    velocity_threshold: float = DEFAULT_VELOCITY_THRESHOLD
     breakaway_lookahead: float = 0.0
 
     def __post_init__(self):
@@ -243,10 +264,10 @@ class RobotModel:
     """
 
     joints: tuple
-    name: str = 'robot'
+    name: str = DEFAULT_ROBOT_NAME
     tool_rotation: np.ndarray = field(default_factory=lambda: np.eye(3))
     tool_translation: np.ndarray = field(default_factory=lambda: np.zeros(3))
-    gravity: np.ndarray = field(default_factory=lambda: np.array([0.0, 0.0, -9.81]))
+    gravity: np.ndarray = field(default_factory=lambda: np.array(DEFAULT_GRAVITY))
     friction: Friction | None = None
     payload: Payload = field(default_factory=Payload)
     contact: Contact = field(default_factory=Contact)
@@ -508,7 +529,7 @@ class RobotModel:
         tip_link: str,
         *,
         locked_joints=None,
-        gravity=(0.0, 0.0, -9.81),
+        gravity=DEFAULT_GRAVITY,
     ) -> 'RobotModel':
         """
         Build the chain ``root_link`` → ``tip_link`` of a URDF.
@@ -530,7 +551,7 @@ class RobotModel:
         *,
         xacro_args=None,
         locked_joints=None,
-        gravity=(0.0, 0.0, -9.81),
+        gravity=DEFAULT_GRAVITY,
     ) -> 'RobotModel':
         """
         Build the chain of a ``.urdf`` file, or of a ``.xacro`` file expanded first.

@@ -14,6 +14,10 @@ import numpy as np
 
 from . import inertia as _inertia
 from .model import Contact
+from .model import DEFAULT_GRAVITY
+from .model import DEFAULT_ROBOT_NAME
+from .model import DEFAULT_VELOCITY_THRESHOLD
+from .model import DH_CONVENTIONS
 from .model import finite_float
 from .model import finite_vec
 from .model import Friction
@@ -35,12 +39,17 @@ __all__ = [
     'model_parameters',
     'dh_links',
     'MODEL_SECTIONS',
+    'ROBOT_SOURCES',
+    'DEFAULT_SOURCE',
     'ROBOT_KEYS',
     'JOINT_KEYS',
 ]
 
 #: top-level keys of the model: sections, and ``armature`` (a list, one value per joint)
 MODEL_SECTIONS = ('robot', 'friction', 'payload', 'contact', 'armature')
+#: where a node's robot comes from (``robot.source``), the default first
+ROBOT_SOURCES = ('parameters', 'urdf')
+DEFAULT_SOURCE = ROBOT_SOURCES[0]
 ROBOT_KEYS = {
     'name',
     'convention',
@@ -132,7 +141,7 @@ def model_from_parameters(params: Mapping[str, Any]) -> RobotModel:
     robot = tree.get('robot')
     if not isinstance(robot, Mapping):
         raise ModelError('robot', 'missing robot section')
-    source = robot.get('source', 'parameters')
+    source = robot.get('source', DEFAULT_SOURCE)
     if source == 'urdf':
         raise ModelError(
             'robot.source', 'urdf: build the model with RobotModel.from_urdf (the node does this)'
@@ -157,8 +166,8 @@ def model_from_parameters(params: Mapping[str, Any]) -> RobotModel:
                 f'robot.{key}',
                 'unknown key: neither a robot setting nor a joint listed in robot.joints',
             )
-    convention = robot.get('convention', 'modified')
-    if convention not in ('modified', 'standard'):
+    convention = robot.get('convention', DH_CONVENTIONS[0])
+    if convention not in DH_CONVENTIONS:
         raise ModelError(
             'robot.convention',
             f'unknown convention {convention!r} (expected modified or standard)',
@@ -202,7 +211,7 @@ def model_from_parameters(params: Mapping[str, Any]) -> RobotModel:
     tool_xyz = finite_vec('robot.tool.xyz', _list(tool.get('xyz', [0.0] * 3)), 3)
     tool_rpy = finite_vec('robot.tool.rpy', _list(tool.get('rpy', [0.0] * 3)), 3)
     joints, tool_r, tool_p = joints_from_dh(convention, links, tool_xyz, tool_rpy)
-    gravity = finite_vec('robot.gravity', _list(robot.get('gravity', [0.0, 0.0, -9.81])), 3)
+    gravity = finite_vec('robot.gravity', _list(robot.get('gravity', DEFAULT_GRAVITY)), 3)
     n = len(names)
     friction = friction_from_section(_section(tree, 'friction', FRICTION_KEYS), n)
     pay = _section(tree, 'payload', PAYLOAD_KEYS)
@@ -229,7 +238,7 @@ def model_from_parameters(params: Mapping[str, Any]) -> RobotModel:
     }
     return RobotModel(
         joints=tuple(joints),
-        name=str(robot.get('name', 'robot')),
+        name=str(robot.get('name', DEFAULT_ROBOT_NAME)),
         tool_rotation=tool_r,
         tool_translation=tool_p,
         gravity=gravity,
@@ -261,7 +270,10 @@ def friction_from_section(sec: Mapping[str, Any], n: int) -> Friction:
         vals['viscous'],
         vals['coulomb'],
         vals['static'],
-        finite_float('friction.velocity_threshold', sec.get('velocity_threshold', 1e-3)),
+        finite_float(
+            'friction.velocity_threshold',
+            sec.get('velocity_threshold', DEFAULT_VELOCITY_THRESHOLD),
+        ),
         finite_float('friction.breakaway_lookahead', sec.get('breakaway_lookahead', 0.0)),
     )
 
@@ -345,7 +357,7 @@ def model_from_node_parameters(
     ``ModelError("robot_description", "not set ...")``.
     """
     params = _model_keys(flat)
-    if flat.get('robot.source', 'parameters') != 'urdf':
+    if flat.get('robot.source', DEFAULT_SOURCE) != 'urdf':
         if flat.get('robot.description_file'):
             raise ModelError('robot.description_file', 'needs robot.source: urdf')
         return model_from_parameters(params)
@@ -378,7 +390,7 @@ def description_from_file(flat: Mapping[str, Any]) -> str:
 
 def check_urdf_source(flat: Mapping[str, Any]) -> None:
     """Check the URDF-source parameters that can be checked before any description exists."""
-    if flat.get('robot.source', 'parameters') != 'urdf':
+    if flat.get('robot.source', DEFAULT_SOURCE) != 'urdf':
         return
     for key in ('robot.root_link', 'robot.tip_link'):
         value = flat.get(key, '')
@@ -396,7 +408,7 @@ def _urdf_model(flat: Mapping[str, Any], xml: str) -> RobotModel:
     for k, v in flat.items():
         if k.startswith('robot.locked_joints.'):
             locked[k[len('robot.locked_joints.'):]] = finite_float(k, v)
-    gravity = flat.get('robot.gravity', [0.0, 0.0, -9.81])
+    gravity = flat.get('robot.gravity', DEFAULT_GRAVITY)
     try:
         return RobotModel.from_urdf(
             xml, root, tip, locked_joints=locked or None, gravity=_plain_list(gravity)
@@ -467,7 +479,7 @@ def dh_links(joints, description: Mapping[str, Any]) -> list[dict[str, Any]]:
     from .transforms import standard_dh_parts
 
     convention = description.get('convention')
-    if convention not in ('modified', 'standard') or 'links' not in description:
+    if convention not in DH_CONVENTIONS or 'links' not in description:
         raise ModelError('robot.convention', 'the model was not described by DH parameters')
     rows = []
     for row, joint in zip(description['links'], joints):

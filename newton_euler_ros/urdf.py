@@ -58,6 +58,8 @@ from xml.sax.saxutils import quoteattr
 import numpy as np
 
 from . import inertia as _inertia
+from .model import DEFAULT_GRAVITY
+from .model import DEFAULT_ROBOT_NAME
 from .model import Friction
 from .model import Joint
 from .model import ModelError
@@ -285,7 +287,7 @@ def _locked_positions(tree: _Tree, chain_names: set, locked_joints) -> dict:
 
 # ---------------------------------------------------------------------------- URDF -> model
 def model_from_urdf(
-    urdf_xml: str, root_link: str, tip_link: str, *, locked_joints=None, gravity=(0.0, 0.0, -9.81)
+    urdf_xml: str, root_link: str, tip_link: str, *, locked_joints=None, gravity=DEFAULT_GRAVITY
 ) -> RobotModel:
     """
     Build the serial chain ``root_link`` → ``tip_link`` of a URDF (see the module docstring).
@@ -466,7 +468,7 @@ def model_from_urdf(
     }
     return RobotModel(
         tuple(joints),
-        name=robot.name or 'robot',
+        name=robot.name or DEFAULT_ROBOT_NAME,
         tool_rotation=tool_r,
         tool_translation=tool_p,
         gravity=gravity,
@@ -610,7 +612,7 @@ def model_from_description_file(
     *,
     xacro_args: Mapping[str, str] | None = None,
     locked_joints=None,
-    gravity=(0.0, 0.0, -9.81),
+    gravity=DEFAULT_GRAVITY,
 ) -> RobotModel:
     """Build the model of a ``.urdf`` or ``.xacro`` file (:func:`read_description_file`)."""
     xml = read_description_file(path, xacro_args)
