@@ -30,6 +30,8 @@ from .model import RobotModel
 from .observer import MomentumObserver
 
 __all__ = [
+    'DEFAULT_GAIN',
+    'DEFAULT_DAMPING',
     'DEFAULT_THRESHOLD',
     'THRESHOLD_FRACTION',
     'OUTPUT_LIMIT_PER_EFFORT',
@@ -42,6 +44,10 @@ __all__ = [
     'replay',
 ]
 
+#: [1/s] observer bandwidth K when none is given (node parameter and CLI option)
+DEFAULT_GAIN = 50.0
+#: [m] damping λ of the least-squares wrench inverse when none is given (node and CLI)
+DEFAULT_DAMPING = 0.005
 #: threshold of a joint without a known effort limit [N·m | N]
 DEFAULT_THRESHOLD = 2.0
 #: threshold of a joint with a known effort limit, as a fraction of it

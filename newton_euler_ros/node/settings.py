@@ -35,6 +35,8 @@ from .parameters_doc import parameters_page
 from .setting_type import numeric_list_from_text
 from .setting_type import Setting
 from .setting_type import type_of
+from ..external_torque import DEFAULT_DAMPING
+from ..external_torque import DEFAULT_GAIN
 from ..model import ModelError
 from ..parameters import DEFAULT_SOURCE
 from ..parameters import ROBOT_SOURCES
@@ -189,7 +191,7 @@ SETTINGS: tuple[Setting, ...] = (
     ),
     Setting(
         'external_torque.gain',
-        50.0,
+        DEFAULT_GAIN,
         float,
         True,
         '[1/s] observer bandwidth K: r follows the external torque with time constant 1/K',
@@ -210,7 +212,7 @@ SETTINGS: tuple[Setting, ...] = (
     ),
     Setting(
         'external_torque.damping',
-        0.005,
+        DEFAULT_DAMPING,
         float,
         True,
         '[m] damping λ of the least-squares inverse in ~/external_wrench '

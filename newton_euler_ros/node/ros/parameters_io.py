@@ -37,6 +37,7 @@ from ..settings import ROS_PARAMETERS
 from ..settings import Setting
 from ..settings import SETTINGS_DEFAULTS
 from ..settings import STARTUP_ONLY
+from ...configs import DEFAULT_ROBOT
 from ...model import ModelError
 from ...parameters import default_robot_parameters
 
@@ -182,7 +183,7 @@ class ParameterIO:
             )
             self.log.info(
                 f'no robot.* parameters given: starting on the embedded default robot '
-                f"'{defaults.get('robot.name', 'panda')}' ({path}); {hint}"
+                f"'{defaults.get('robot.name', DEFAULT_ROBOT)}' ({path}); {hint}"
             )
         return flat
 
