@@ -229,6 +229,8 @@ def cmd_identify_payload(args) -> int:
 
 
 def add_parser(sub) -> None:
+    from ..external_torque import DEFAULT_DAMPING
+    from ..external_torque import DEFAULT_GAIN
     from ..identification.sources import DEFAULT_TOPIC
 
     data = {
@@ -245,12 +247,15 @@ def add_parser(sub) -> None:
     s.add_argument('--topic', **topic)
     s.add_argument('--out', required=True, help='CSV to write (t, r_<joint>, f_*, n_*, collision)')
     s.add_argument('--plot', help='PNG of r per joint')
-    s.add_argument('--gain', type=float, default=50.0, help='[1/s] observer gain (default 50)')
+    s.add_argument(
+        '--gain', type=float, default=DEFAULT_GAIN, help=f'[1/s] observer gain ({DEFAULT_GAIN:g})'
+    )
     s.add_argument(
         '--threshold', type=float, nargs='+', help='collision thresholds per joint (model order)'
     )
     s.add_argument(
-        '--damping', type=float, default=0.005, help='[m] wrench damping (default 0.005)'
+        '--damping', type=float, default=DEFAULT_DAMPING,
+        help=f'[m] wrench damping ({DEFAULT_DAMPING:g})',
     )
     s.set_defaults(func=cmd_external_torque)
     s = sub.add_parser('identify-payload', help='payload mass, COM and inertia from effort')
