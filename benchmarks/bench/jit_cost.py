@@ -31,7 +31,7 @@ def section_jit_cost(rep: Report):
             f'- on-disk cache: {csize / 1e6:.1f} MB in `{shown_path(cache)}` (every kernel '
             "version compiled into it so far; one version's size: the 'cold cache' row above)"
             if csize is not None
-            else '- on-disk cache: numba default (`__pycache__` beside the `_kernels` package, else '
+            else '- on-disk cache: numba default (`__pycache__` beside `_kernels/`, else '
                  '`~/.cache/numba`)'
         ),
         "- first-compile time: the 'cold cache' row above (once per machine and kernel version; "

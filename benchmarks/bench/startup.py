@@ -141,7 +141,7 @@ def _readonly_text(ok: bool, user: list, in_pkg: int, rooted: bool, nocache: str
         + ('without CAP_DAC_OVERRIDE so that root cannot write it, ' if rooted else '')
         + 'NUMBA_CACHE_DIR unset, HOME a fresh writable folder): '
         + (
-            'works; numba finds `__pycache__` beside the `_kernels` package not writable and caches '
+            'works; numba finds `__pycache__` beside `_kernels/` not writable and caches '
             'in the user '
             f"cache folder `~/{user[0] if user else '?'}` ({len(user)} folder(s), "
             f'{in_pkg} cache files '
