@@ -43,7 +43,8 @@ def _counting(monkeypatch):
         return counted
 
     monkeypatch.setattr(base_module, 'regressor', wrap(base_module.regressor))
-    monkeypatch.setattr(excitation, 'regressor', wrap(excitation.regressor), raising=False)
+    if hasattr(excitation, 'regressor'):  # the batch of stepped states
+        monkeypatch.setattr(excitation, 'regressor', wrap(excitation.regressor))
     return count
 
 
@@ -64,8 +65,9 @@ def test_default_design_is_better_conditioned_for_a_bounded_amount_of_work(
 ):
     count = _counting(monkeypatch)
     trajectory = excitation.excitation_trajectory(panda)
-    # the old search evaluated 57 grids of 101 states per step: 1.2 million states for the
-    # default; this one 22 per gradient and one per trial point (measured 0.3 million)
+    # the search with finite differences in the free parameters evaluated 57 grids of 101
+    # states per gradient, 1.49 million states for the default; this one 22 grids per
+    # gradient and one per trial point: 0.30 million (measured)
     assert count['states'] <= 500_000
     assert trajectory.condition_number < 0.93 * PREVIOUS_DEFAULT_CONDITION
     grid = trajectory.times(excitation.SEARCH_RATE)  # the default design grid: 10 Hz
