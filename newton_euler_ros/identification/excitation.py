@@ -40,8 +40,10 @@ CHECK_RATE = 1000.0
 #: samples per period of the highest harmonic on the grid the condition number is minimised
 #: on: the default 10 s design (5 harmonics of 0.1 Hz) gets the 10 Hz grid it always had
 DESIGN_SAMPLES_PER_PERIOD = 20
-#: the design grid has at least this many samples (the default design's 10 s at 10 Hz)
+#: the design grid has at least this many samples (the default design's 10 s at 10 Hz) and
+#: at most MAX (a search step then costs 20 times the default's)
 MIN_DESIGN_SAMPLES = 101
+MAX_DESIGN_SAMPLES = 2001
 #: the scale of each joint is found on a grid this many times denser than the design grid
 #: (a peak between its samples is underestimated by at most 1 − cos(π / 200) ≈ 1e-4)
 PEAK_SAMPLES_FACTOR = 10
@@ -55,6 +57,8 @@ MEMORY = 10
 ARMIJO = 1e-4
 MIN_STEP = 1e-8
 GRADIENT_TOLERANCE = 1e-12
+#: states per regressor call of the gradient (21 MB of regressor for the Panda)
+STEP_BATCH = 4096
 #: rows·columns² of one block of ``Y_bᵀ Y_b`` (below OpenBLAS's threading threshold 2^18)
 GRAM_BLOCK = 1 << 17
 
@@ -192,13 +196,15 @@ def design_grid_size(harmonics: int, base_frequency: float, duration: float) -> 
     Return the number of samples of the grid the condition number is minimised on.
 
     ``DESIGN_SAMPLES_PER_PERIOD`` samples per period of the highest harmonic, at least
-    ``MIN_DESIGN_SAMPLES`` (the 10 Hz grid of the default 10 s design). The rate the
-    trajectory is sampled at afterwards plays no part: the stacked condition number of a
-    band-limited trajectory changes little once the grid is well above the highest harmonic's
-    Nyquist rate (doc/equations.md §11.7 quotes the measured change).
+    ``MIN_DESIGN_SAMPLES`` (the 10 Hz grid of the default 10 s design) and at most
+    ``MAX_DESIGN_SAMPLES`` (fewer per period beyond 100 periods of the highest harmonic).
+    The rate the trajectory is sampled at afterwards plays no part: the stacked condition
+    number of a band-limited trajectory changes little once the grid is well above the
+    highest harmonic's Nyquist rate (doc/equations.md §11.7 quotes the measured change).
     """
     periods = harmonics * base_frequency * duration
-    return max(MIN_DESIGN_SAMPLES, int(np.ceil(DESIGN_SAMPLES_PER_PERIOD * periods)) + 1)
+    wanted = int(np.ceil(min(DESIGN_SAMPLES_PER_PERIOD * periods, MAX_DESIGN_SAMPLES))) + 1
+    return min(max(MIN_DESIGN_SAMPLES, wanted), MAX_DESIGN_SAMPLES)
 
 
 class _Problem:
@@ -293,40 +299,55 @@ class _Problem:
             y = self.base.regressor(*states).reshape(-1, self.base.size)
             ev = np.linalg.eigvalsh(_gram(y))
             return float(0.5 * np.log(ev[-1] / ev[0])) if ev[0] > 0.0 else np.inf, None
-        y, stepped = self._regressor_and_steps(states)
-        ev, vec = optional('scipy.linalg').eigh(_gram(y), driver='ev')
-        if not ev[0] > 0.0:
-            return np.inf, np.zeros_like(x)
-        # ∂ log cond / ∂Y = (Y v vᵀ)/λ_max − (Y v vᵀ)/λ_min for the extreme eigenpairs: only
-        # Y v of the two eigenvectors v is needed, for every stepped state
-        pair = np.zeros((2, stepped.shape[-1]))  # rows: contiguous inner loops, 1.2 ms
-        pair[:, self.base.independent] = vec[:, [-1, 0]].T  # against 8 ms for columns
+        cost, d_state = self._state_derivative(states)
+        if d_state is None:
+            return cost, np.zeros_like(x)
+        return cost, self._chain(d_state, unit, scale, d_peak)
+
+    def _state_derivative(self, states):
+        """
+        ``log cond(Y_b)`` and its derivative (3, N, n) in the states of the grid.
+
+        ``∂ log cond / ∂Y_b = (Y_b v vᵀ)/λ_max − (Y_b v vᵀ)/λ_min`` for the extreme eigenpairs
+        of ``Y_bᵀ Y_b``, so only ``Y v`` is needed at each forward step in each joint's q, q̇,
+        q̈ (``Y`` is linear in ``q̈`` and quadratic in ``q̇``: those differences are exact up
+        to the Coulomb column). The 3n + 1 state sets go to the regressor in batches of at
+        most ``STEP_BATCH`` states: for the Panda over 101 samples, one call of 15 ms, against
+        57 calls of 2 ms each for differences in ``x`` (measured).
+        """
         n, samples = self.model.dof, states.shape[1]
-        yv = np.einsum('rk,ck->rc', stepped, pair).reshape(3 * n + 1, samples, n, 2)
-        weight = np.array([1.0 / ev[-1], -1.0 / ev[0]])
-        d_yv = (yv[1:] - yv[0]) / STATE_STEP  # (3n, N, n, 2)
-        d_state = np.einsum('tic,mtic,c->mt', yv[0], d_yv, weight)  # (3n, N)
+        per_call = max(1, STEP_BATCH // samples)
+        d_state = np.empty((3 * n, samples))
+        pair = None
+        for first in range(0, 3 * n + 1, per_call):
+            sets = np.arange(first, min(first + per_call, 3 * n + 1))
+            y = regressor(self.model, *self._stepped(states, sets))  # (sets·N, n, 13 n)
+            if pair is None:
+                y_b = y[:samples][..., self.base.independent].reshape(-1, self.base.size)
+                ev, vec = optional('scipy.linalg').eigh(_gram(y_b), driver='ev')
+                if not ev[0] > 0.0:
+                    return np.inf, None
+                pair = np.zeros((2, y.shape[-1]))  # rows: contiguous inner loops, 1.2 ms
+                pair[:, self.base.independent] = vec[:, [-1, 0]].T  # against 8 ms as columns
+                weight = np.array([1.0 / ev[-1], -1.0 / ev[0]])
+            yv = np.einsum('rk,ck->rc', y.reshape(-1, y.shape[-1]), pair)
+            yv = yv.reshape(sets.size, samples, n, 2)
+            if first == 0:
+                at_states, yv, sets = yv[0], yv[1:], sets[1:]
+            d_yv = (yv - at_states) / STATE_STEP
+            d_state[sets - 1] = np.einsum('tic,mtic,c->mt', at_states, d_yv, weight)
         d_state = d_state.reshape(3, n, samples).transpose(0, 2, 1)  # like states
-        return float(0.5 * np.log(ev[-1] / ev[0])), self._chain(d_state, unit, scale, d_peak)
+        return float(0.5 * np.log(ev[-1] / ev[0])), d_state
 
-    def _regressor_and_steps(self, states):
-        """
-        ``Y_b`` (rows stacked) and the full ``Y`` at the states and at each forward step.
-
-        One batch call for the states and their steps in each joint's q, q̇, q̈ (``Y`` is
-        linear in ``q̈`` and quadratic in ``q̇``: the differences are exact up to the step, but
-        for the Coulomb column): 3n + 1 state sets cost 15 ms for the Panda over 101 samples,
-        against 57 calls of 2 ms each for differences in ``x`` (measured).
-        """
-        n, samples = self.model.dof, states.shape[1]
-        batch = np.repeat(states[:, None], 3 * n + 1, axis=1)  # (3, 3n + 1, N, n)
-        for quantity in range(3):
-            for joint in range(n):
-                batch[quantity, 1 + quantity * n + joint, :, joint] += STATE_STEP
-        flat = batch.reshape(3, -1, n)
-        stepped = regressor(self.model, flat[0], flat[1], flat[2])  # (M, n, 13 n)
-        y = stepped[:samples][..., self.base.independent].reshape(-1, self.base.size)
-        return y, stepped.reshape(-1, stepped.shape[-1])
+    def _stepped(self, states, sets):
+        """The states (3, N, n) of state sets ``sets``: 0 unchanged, 1 + quantity·n + joint."""
+        n = self.model.dof
+        batch = np.repeat(states[:, None], sets.size, axis=1)  # (3, sets, N, n)
+        for row, m in enumerate(sets):
+            if m > 0:
+                quantity, joint = divmod(int(m) - 1, n)
+                batch[quantity, row, :, joint] += STATE_STEP
+        return batch.reshape(3, -1, n)
 
     def _chain(self, d_state, unit, scale, d_peak):
         """``∂/∂x`` from ``∂/∂(q, q̇, q̈)`` on the grid through the scale and the series."""
@@ -335,6 +356,14 @@ class _Problem:
         through_scale = np.einsum('qtn,qtn->n', d_state, unit)
         d_scale = -(scale * scale / LIMIT_MARGIN)[:, None] * d_peak
         return (direct.T + through_scale[:, None] * d_scale).reshape(-1)
+
+
+#: bounds checked before anything is allocated: the check evaluates (duration × CHECK_RATE,
+#: harmonics) arrays, 1e6 harmonics asked for 29 TiB; an identification recording is minutes
+#: long and excited by 5 to 20 harmonics. MAX_GRID: 400 MB per such array
+MAX_DURATION = 3600.0
+MAX_HARMONICS = 100
+MAX_GRID = 50_000_000
 
 
 def excitation_trajectory(
@@ -368,8 +397,17 @@ def excitation_trajectory(
     best condition number so far, and once at the end with ``step == steps``.
     """
     n = model.dof
-    if duration <= 0.0 or harmonics < 3:
-        raise ValueError('duration must be > 0 and harmonics >= 3 (rest at both ends)')
+    if not (0.0 < duration <= MAX_DURATION):
+        raise ValueError(f'duration: expected 0 < duration <= {MAX_DURATION:g} s, got {duration}')
+    if not (3 <= harmonics <= MAX_HARMONICS):
+        raise ValueError(
+            f'harmonics: expected 3 (rest at both ends) to {MAX_HARMONICS}, got {harmonics}'
+        )
+    if duration * CHECK_RATE * harmonics > MAX_GRID:
+        raise ValueError(
+            f'duration {duration:g} s with {harmonics} harmonics: more than {MAX_GRID:.0e} '
+            f'values per check array ({CHECK_RATE:g} Hz); shorten it or use fewer harmonics'
+        )
     f = 1.0 / duration if base_frequency is None else float(base_frequency)
     limits = (
         _limits(q_limits, n, 'q_limits', [-np.pi / 2, np.pi / 2]),
@@ -378,8 +416,10 @@ def excitation_trajectory(
     )
     if design_samples is None:
         design_samples = design_grid_size(harmonics, f, duration)
-    if int(design_samples) < 2:
-        raise ValueError(f'design_samples: expected at least 2, got {design_samples}')
+    if not (2 <= int(design_samples) <= 10 * MAX_DESIGN_SAMPLES):
+        raise ValueError(
+            f'design_samples: expected 2 to {10 * MAX_DESIGN_SAMPLES}, got {design_samples}'
+        )
     basis = _rest_basis(harmonics, f, duration)
     base = base_parameters(model, friction=friction, armature=armature)
     problem = _Problem(model, basis, harmonics, f, duration, limits, base, int(design_samples))

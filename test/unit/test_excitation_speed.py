@@ -130,6 +130,19 @@ def test_gradient_matches_central_differences(panda, base):
     assert np.max(np.abs(grad - numeric)) <= 1e-3 * np.max(np.abs(grad))
 
 
+def test_gradient_in_several_regressor_calls_is_the_one_in_one_call(panda, base, monkeypatch):
+    limits = (np.tile([-1.0, 1.0], (panda.dof, 1)), np.ones(panda.dof), np.full(panda.dof, 5.0))
+    basis = excitation._rest_basis(5, 0.2, 5.0)
+    problem = excitation._Problem(panda, basis, 5, 0.2, 5.0, limits, base, 101)
+    x = np.random.default_rng(5).normal(size=panda.dof * basis.shape[1])
+    whole = problem.cost_and_gradient(x)
+    monkeypatch.setattr(excitation, 'STEP_BATCH', 250)  # 2 state sets per call
+    parts = problem.cost_and_gradient(x)
+    assert parts[0] == whole[0]
+    np.testing.assert_allclose(parts[1], whole[1], rtol=0, atol=1e-12)
+    assert excitation.design_grid_size(100, 1.0, 3600.0) == excitation.MAX_DESIGN_SAMPLES
+
+
 def test_progress_is_reported_every_step_and_at_the_end():
     model = load('planar_rr')
     calls = []
