@@ -229,7 +229,6 @@ class _Problem:
         self.peak_terms = self._terms(peak_t)
         half = 0.5 * (self.q_lim[:, 1] - self.q_lim[:, 0])
         self.reach = np.stack([half, self.qd_lim, self.qdd_lim])  # (3, n)
-        self.evaluations = 0  # objective evaluations (each one batch regressor call)
 
     def _terms(self, t) -> np.ndarray:
         lw = 2.0 * np.pi * self.f * np.arange(1, self.h + 1)
@@ -256,7 +255,9 @@ class _Problem:
         top = np.maximum(np.abs(signed).max(axis=(0, 1)), 1e-300)
         ratio = np.abs(signed) / top
         high = ratio
-        for _ in range(PEAK_SQUARINGS):  # ratio ** PEAK_POWER: 5 products, 8x faster than pow
+        # ratio ** PEAK_POWER as 5 products, and no gradient at trial points: 0.7 ms a call
+        # against 4 ms with ** (measured)
+        for _ in range(PEAK_SQUARINGS):
             high = high * high
         power = high.sum(axis=(0, 1))  # ≥ 1
         peak = top * power ** (1.0 / PEAK_POWER)
@@ -290,7 +291,6 @@ class _Problem:
 
     def cost_and_gradient(self, x, gradient: bool = True):
         """``(log cond(Y_b), ∂/∂x)`` over the search grid (``None`` for ``gradient=False``)."""
-        self.evaluations += 1
         scale, d_peak, xs = self._scale(x, gradient)
         unit = self.terms @ xs  # (3, N, n): unscaled q, qd, qdd
         states = unit * scale
@@ -340,7 +340,7 @@ class _Problem:
         return float(0.5 * np.log(ev[-1] / ev[0])), d_state
 
     def _stepped(self, states, sets):
-        """The states (3, N, n) of state sets ``sets``: 0 unchanged, 1 + quantity·n + joint."""
+        """Return the states (3, sets·N, n) of ``sets``: 0 unchanged, 1 + quantity·n + joint."""
         n = self.model.dof
         batch = np.repeat(states[:, None], sets.size, axis=1)  # (3, sets, N, n)
         for row, m in enumerate(sets):
