@@ -21,13 +21,9 @@ PREVIOUS_DEFAULT_CONDITION = 102.7
 
 
 @pytest.fixture(scope='module')
-def panda():
-    return load('panda')
-
-
-@pytest.fixture(scope='module')
-def base(panda):
-    return excitation.base_parameters(panda)
+def panda_and_base():
+    model = load('panda')
+    return model, excitation.base_parameters(model)
 
 
 def _counting(monkeypatch):
@@ -61,8 +57,9 @@ def _assert_inside_limits(trajectory, rate, q_lim, qd_lim, qdd_lim):
 
 @pytest.mark.timing
 def test_default_design_is_better_conditioned_for_a_bounded_amount_of_work(
-    panda, base, monkeypatch
+    panda_and_base, monkeypatch
 ):
+    panda, base = panda_and_base
     count = _counting(monkeypatch)
     trajectory = excitation.excitation_trajectory(panda)
     # the search with finite differences in the free parameters evaluated 57 grids of 101
@@ -79,7 +76,8 @@ def test_default_design_is_better_conditioned_for_a_bounded_amount_of_work(
     assert dense == pytest.approx(cond, rel=0.02)
 
 
-def test_long_design_uses_a_subsampled_grid_and_keeps_the_limits(panda, base):
+def test_long_design_uses_a_subsampled_grid_and_keeps_the_limits(panda_and_base):
+    panda, base = panda_and_base
     duration = 60.0
     assert excitation.design_grid_size(5, 1.0 / duration, duration) == 101  # 1.7 Hz
     q_lim = np.tile([-2.0, 2.5], (panda.dof, 1))
@@ -96,7 +94,8 @@ def test_long_design_uses_a_subsampled_grid_and_keeps_the_limits(panda, base):
     assert full == pytest.approx(cond, rel=0.02)
 
 
-def test_full_rate_design_keeps_the_limits_too(panda):
+def test_full_rate_design_keeps_the_limits_too(panda_and_base):
+    panda = panda_and_base[0]
     q_lim = np.tile([-1.0, 2.0], (panda.dof, 1))
     qd_lim, qdd_lim = np.full(panda.dof, 0.8), np.full(panda.dof, 3.0)
     trajectory = excitation.excitation_trajectory(
@@ -109,7 +108,8 @@ def test_full_rate_design_keeps_the_limits_too(panda):
         excitation.excitation_trajectory(panda, design_samples=1)
 
 
-def test_gradient_matches_central_differences(panda, base):
+def test_gradient_matches_central_differences(panda_and_base):
+    panda, base = panda_and_base
     duration, harmonics = 10.0, 5
     limits = (
         np.tile([-np.pi / 2, np.pi / 2], (panda.dof, 1)),
@@ -130,7 +130,8 @@ def test_gradient_matches_central_differences(panda, base):
     assert np.max(np.abs(grad - numeric)) <= 1e-3 * np.max(np.abs(grad))
 
 
-def test_gradient_in_several_regressor_calls_is_the_one_in_one_call(panda, base, monkeypatch):
+def test_gradient_in_several_regressor_calls_is_the_one_in_one_call(panda_and_base, monkeypatch):
+    panda, base = panda_and_base
     limits = (np.tile([-1.0, 1.0], (panda.dof, 1)), np.ones(panda.dof), np.full(panda.dof, 5.0))
     basis = excitation._rest_basis(5, 0.2, 5.0)
     problem = excitation._Problem(panda, basis, 5, 0.2, 5.0, limits, base, 101)
