@@ -22,6 +22,7 @@ CHUNK = 10_000
 def cmd_excitation(args) -> int:
     """Search an excitation trajectory and write it sampled at ``--rate``."""
     from ..identification.excitation import excitation_trajectory
+    from ..identification.excitation import progress_printer
 
     model = model_of(args)
     if not (args.rate > 0.0 and np.isfinite(args.rate)):
@@ -34,7 +35,7 @@ def cmd_excitation(args) -> int:
     t0 = time.monotonic()
     print(
         f'excitation: searching {args.harmonics} harmonics for {model.dof} joints '
-        '(about 10 to 120 s)...',
+        '(a few seconds; progress below after 2 s)...',
         file=sys.stderr,
         flush=True,
     )
@@ -47,6 +48,7 @@ def cmd_excitation(args) -> int:
             qd_limits=args.qd_limit,
             qdd_limits=args.qdd_limit,
             seed=args.seed,
+            progress=progress_printer(sys.stderr, start=t0),
         )
     except ValueError as exc:
         raise CliError(str(exc)) from None

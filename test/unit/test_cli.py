@@ -403,12 +403,13 @@ def test_excitation_writes_a_trajectory_starting_and_ending_at_rest(capsys, tmp_
     assert len(traj) == 1001 and traj.t[-1] == 4.0 and not traj.differentiated
     np.testing.assert_allclose(traj.qd[[0, -1]], 0.0, atol=1e-9)
     np.testing.assert_allclose(traj.qdd[[0, -1]], 0.0, atol=1e-9)
-    # the printed condition number is that of the base regressor over the written samples
+    # the printed condition number (of the design grid) is that of the base regressor over the
+    # written samples, within 5 %
     from newton_euler_ros.identification import base_parameters
 
     model = load('planar_rr')
     base = base_parameters(model)
-    y = base.regressor(traj.q[::25], traj.qd[::25], traj.qdd[::25]).reshape(-1, base.size)
+    y = base.regressor(traj.q, traj.qd, traj.qdd).reshape(-1, base.size)
     printed = float(text.split('condition number of the base regressor ')[1].split()[0])
     sv = np.linalg.svd(y, compute_uv=False)
     assert printed == pytest.approx(sv[0] / sv[-1], rel=0.05)
