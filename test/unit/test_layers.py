@@ -31,6 +31,7 @@ LAYERS = (
         (
             'observer',
             'external_torque',
+            'ft_sensor',
             'identification',
             'symbolic',
             'trajectory_io',
