@@ -32,6 +32,7 @@ from . import inertia as _inertia
 from .identification.payload import distinct_directions
 from .identification.payload import MAX_COM_STD
 from .identification.payload import MAX_CONDITION
+from .identification.payload import orientation_subsample
 from .identification.payload import PayloadError
 from .identification.payload import significance
 from .model import finite_float
@@ -210,6 +211,13 @@ def _finite_rows(name: str, value, width: int, count: int | None = None) -> np.n
 
 def _state(model: RobotModel, q, qd, qdd) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Check ``(q, q̇, q̈)`` (one shape for all); a ``None`` rate becomes zeros (static)."""
+    single = (model.dof,)
+    if all(type(x) is np.ndarray and x.shape == single for x in (q, qd, qdd)):
+        # one state of float arrays (the node's per-message call): one finiteness check for
+        # all three, 2 us against 9 us for the checks below; those name what is wrong
+        if q.dtype == qd.dtype == qdd.dtype == np.float64:
+            if np.isfinite(np.concatenate((q, qd, qdd))).all():
+                return q, qd, qdd
     q = _finite_rows('q', q, model.dof)
     count = q.shape[0] if q.ndim == 2 else None
     out = [q]
@@ -420,7 +428,9 @@ def identify_tool(model: RobotModel, mount: SensorMount, q, wrench) -> ToolEstim
         raise PayloadError('no samples (expected q of shape (N, n))')
     wrench = _finite_rows('wrench', wrench, 6, q.shape[0])
     gravity = np.array(_motion(model, mount, q, None, None)[0]).T
-    seen = distinct_directions(gravity / max(np.linalg.norm(model.gravity), 1e-300))
+    # at most 400 directions compared (all pairs: quadratic), as the payload estimate does
+    sample = gravity[orientation_subsample(len(gravity))]
+    seen = distinct_directions(sample / max(np.linalg.norm(model.gravity), 1e-300))
     if seen < MIN_TOOL_ORIENTATIONS:
         raise PayloadError(
             f'{seen} distinct sensor orientation(s): the tool needs at least '

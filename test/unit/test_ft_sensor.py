@@ -110,6 +110,22 @@ def test_motion_load_matches_finite_differences_of_the_tool_pose(arm):
     assert np.max(np.abs(batch - ft.tool_load(arm, MOUNT, TOOL, q))) > 1.0  # motion matters
 
 
+def test_sensor_motion_shapes_and_static_pose(arm):
+    q, qd, qdd = _motion(np.linspace(0.0, 1.0, 4)[:, None])
+    batch = ft.sensor_motion(arm, MOUNT, q, qd, qdd)
+    static = ft.sensor_motion(arm, MOUNT, q[1])
+    rotation, _ = _sensor_pose(arm, q[1])
+    np.testing.assert_allclose(static.gravity, rotation.T @ arm.gravity, atol=1e-12)
+    for name in ('angular_velocity', 'angular_acceleration', 'linear_acceleration'):
+        assert getattr(batch, name).shape == (4, 3)
+        np.testing.assert_array_equal(getattr(static, name), np.zeros(3))
+        single = ft.sensor_motion(arm, MOUNT, q[1], qd[1], qdd[1])
+        np.testing.assert_allclose(getattr(single, name), getattr(batch, name)[1], atol=1e-12)
+    # the angular velocity in sensor axes: ^0R_Sᵀ times the base-frame ω of the tool
+    omega = dynamics.jacobian(arm, q[1], frame='base')[3:] @ qd[1]
+    np.testing.assert_allclose(batch.angular_velocity[1], rotation.T @ omega, atol=1e-12)
+
+
 def _flange_wrench(load_):
     """Move the tool's wrench on the sensor to the tool frame (moment about its origin)."""
     f = MOUNT.rotation @ load_[:3]
