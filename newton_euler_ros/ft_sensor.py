@@ -60,6 +60,12 @@ __all__ = [
 MIN_TOOL_ORIENTATIONS = 3
 _FORCE = slice(0, 3)
 _TORQUE = slice(3, 6)
+#: the static parameters [m, m c, b_f, b_t] of :func:`identify_tool`
+_PARAMETERS = 10
+_MASS = 0
+_FIRST_MOMENT = slice(1, 4)
+_MASS_AND_MOMENT = slice(0, 4)
+_BIAS = slice(4, 10)
 
 
 @dataclass(frozen=True, eq=False)
@@ -314,9 +320,10 @@ def sensor_motion(model: RobotModel, mount: SensorMount, q, qd=None, qdd=None) -
     (``r``: the sensor origin from the tool origin).
     """
     vectors = _motion(model, mount, q, qd, qdd)
-    shape = np.shape(vectors[0][0])
+    count = np.shape(vectors[0][0])  # () for one state, (N,) for a batch
+    # a static pose's rates are float zeros: broadcast them to the batch
     return SensorMotion(
-        *(np.stack(np.broadcast_arrays(*v, np.zeros(shape)), -1)[..., :3] for v in vectors)
+        *(np.stack([np.broadcast_to(x, count) for x in v], axis=-1) for v in vectors)
     )
 
 
@@ -392,24 +399,20 @@ def _rows(gravity: np.ndarray) -> np.ndarray:
 
     ``f = m g + b_f``, ``t = c × m g + b_t = −[g]× (m c) + b_t``.
     """
-    n = len(gravity)
-    y = np.zeros((n, 6, 10))
-    gx, gy, gz = gravity.T
-    y[:, _FORCE, 0] = gravity
-    y[:, 3, 2], y[:, 3, 3] = gz, -gy
-    y[:, 4, 1], y[:, 4, 3] = -gz, gx
-    y[:, 5, 1], y[:, 5, 2] = gy, -gx
-    y[:, :, 4:] = np.eye(6)
+    y = np.zeros((len(gravity), 6, _PARAMETERS))
+    y[:, _FORCE, _MASS] = gravity
+    # column k of −[g]× is e_k × g
+    y[:, _TORQUE, _FIRST_MOMENT] = np.swapaxes(np.cross(np.eye(3), gravity[:, None, :]), 1, 2)
+    y[:, :, _BIAS] = np.eye(6)
     return y
 
 
-def _scaled_condition(gram: np.ndarray) -> float:
-    """Condition number of the regressor with unit columns, from its Gram matrix."""
-    d = np.sqrt(np.diag(gram))
-    if not (d > 0.0).all():
+def _scaled_condition(y: np.ndarray) -> float:
+    """Condition number of the regressor ``y`` (rows × parameters) with unit columns."""
+    norms = np.linalg.norm(y, axis=0)
+    if not (norms > 0.0).all():
         return math.inf
-    ev = np.linalg.eigvalsh(gram / np.outer(d, d))
-    return float(math.sqrt(ev[-1] / ev[0])) if ev[0] > 0.0 else math.inf
+    return float(np.linalg.cond(y / norms))
 
 
 def identify_tool(model: RobotModel, mount: SensorMount, q, wrench) -> ToolEstimate:
@@ -436,25 +439,26 @@ def identify_tool(model: RobotModel, mount: SensorMount, q, wrench) -> ToolEstim
             f'{seen} distinct sensor orientation(s): the tool needs at least '
             f'{MIN_TOOL_ORIENTATIONS} directions of gravity in the sensor frame'
         )
-    y = _rows(gravity).reshape(-1, 10)
+    y = _rows(gravity).reshape(-1, _PARAMETERS)
     target = wrench.reshape(-1)
-    gram = y.T @ y
-    cond = _scaled_condition(gram)
+    cond = _scaled_condition(y)
     if not cond <= MAX_CONDITION:
         raise PayloadError(
             f'the poses do not determine the tool (condition number {cond:.3g})', cond
         )
+    gram = y.T @ y
     pi = np.linalg.solve(gram, y.T @ target)
     residual = target - y @ pi
     dof = max(target.size - pi.size, 1)
     cov = float(residual @ residual) / dof * np.linalg.inv(gram)
     std = np.sqrt(np.maximum(np.diag(cov), 0.0))
-    mass, h = float(pi[0]), pi[1:4]
-    significance(mass, float(std[0]), cond)
+    mass, h = float(pi[_MASS]), pi[_FIRST_MOMENT]
+    significance(mass, float(std[_MASS]), cond)
     com = h / mass
     # first order: c = h / m, dc/dm = −c / m, dc/dh = I / m
     jac = np.hstack([-com[:, None] / mass, np.eye(3) / mass])
-    com_std = np.sqrt(np.maximum(np.diag(jac @ cov[:4, :4] @ jac.T), 0.0))
+    mass_com = cov[_MASS_AND_MOMENT, _MASS_AND_MOMENT]
+    com_std = np.sqrt(np.maximum(np.diag(jac @ mass_com @ jac.T), 0.0))
     if not float(np.max(com_std)) <= MAX_COM_STD:
         raise PayloadError(
             f'centre of mass not determined: standard error {np.max(com_std) * 1e3:.3g} mm '
@@ -464,10 +468,10 @@ def identify_tool(model: RobotModel, mount: SensorMount, q, wrench) -> ToolEstim
     return ToolEstimate(
         mass=mass,
         com=com,
-        bias=pi[4:],
-        mass_std=float(std[0]),
+        bias=pi[_BIAS],
+        mass_std=float(std[_MASS]),
         com_std=com_std,
-        bias_std=std[4:],
+        bias_std=std[_BIAS],
         condition_number=cond,
         samples=len(q),
         orientations=seen,
