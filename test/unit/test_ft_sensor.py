@@ -239,6 +239,14 @@ def test_identify_tool_reports_no_tool(arm):
         (lambda m: ft.tool_load(m, MOUNT, TOOL, np.zeros(6)), 'q: expected shape'),
         (lambda m: ft.tool_load(m, MOUNT, TOOL, [np.nan] + [0.0] * 6), 'q: non-finite'),
         (lambda m: ft.tool_load(m, MOUNT, TOOL, np.zeros(7), np.zeros(7)), None),
+        (
+            lambda m: ft.tool_load(m, MOUNT, TOOL, np.zeros(7), np.zeros(7), np.full(7, np.inf)),
+            'qdd: non-finite',
+        ),
+        (
+            lambda m: ft.tool_load(m, MOUNT, TOOL, np.zeros((2, 7)), np.full((2, 7), np.nan)),
+            r'qd: non-finite value \(sample 0\)',
+        ),
         (lambda m: ft.tool_load(m, MOUNT, TOOL, np.zeros((2, 7)), np.zeros(7)), 'qd: expected'),
         (lambda m: ft.compensate([1.0] * 5, np.zeros(6), np.zeros(6)), 'wrench: expected shape'),
         (lambda m: ft.compensate([np.inf] + [0.0] * 5, np.zeros(6), np.zeros(6)), 'wrench: non'),
