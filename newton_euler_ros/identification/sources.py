@@ -138,9 +138,27 @@ def csv_columns(header: list[str], joints: tuple, where: str) -> dict:
     return columns
 
 
+#: the longest CSV line read [characters]: a row of numbers for hundreds of joints fits many
+#: times over; a file with one gigantic line is refused instead of being read whole
+MAX_LINE_CHARS = 1 << 20
+
+
 def data_lines(fh, first: int = 1) -> Iterator[tuple[int, str]]:
-    """(line number, text) of the lines that are neither blank nor ``#`` comments."""
-    for number, line in enumerate(fh, start=first):
+    """
+    Yield (line number, text) of the lines that are neither blank nor ``#`` comments.
+
+    :class:`SourceError` for a line longer than :data:`MAX_LINE_CHARS`, read no further.
+    """
+    number = first - 1
+    while True:
+        line = fh.readline(MAX_LINE_CHARS + 1)
+        if not line:
+            return
+        number += 1
+        if len(line) > MAX_LINE_CHARS:
+            raise SourceError(
+                f'line {number}: longer than {MAX_LINE_CHARS} characters (not a table of numbers)'
+            )
         if line.strip() and not line.lstrip().startswith('#'):
             yield number, line
 

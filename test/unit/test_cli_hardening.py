@@ -217,6 +217,9 @@ def test_a_damaged_bag_is_refused_with_its_name(capsys, tmp_path, command, stora
         ),
         ('t,q_joint1,q_joint2\n0,0,0\n', 'effort_joint1'),
         ('\x00\x01\x02garbage', 'data.csv'),
+        # one gigantic line is refused after MAX_LINE_CHARS, not read whole into memory
+        ('t,q_joint1,q_joint2,effort_joint1,effort_joint2\n' + '0,' * (1 << 20) + '0\n',
+         'line 2: longer than 1048576 characters'),
     ],
 )
 @pytest.mark.parametrize('command', list(COMMANDS))
