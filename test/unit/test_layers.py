@@ -25,7 +25,7 @@ LAYERS = (
     ('model', ('model',)),
     ('urdf', ('urdf', 'xacro_child')),
     ('parameters', ('parameters',)),
-    ('dynamics', ('dynamics', 'joint_states')),
+    ('dynamics', ('dynamics', 'joint_states', 'base_motion')),
     (
         'offline',
         (

@@ -1,0 +1,357 @@
+"""
+The motion of the robot's root frame {0} from a base IMU (ROS-free, numpy only).
+
+Conventions (root frame {0} = the model's base frame; IMU frame {s})
+--------------------------------------------------------------------
+* The IMU is mounted rigidly on the root link at ``xyz`` (its origin ``r`` in {0}, m) with
+  orientation ``rpy`` (URDF roll-pitch-yaw of {s} in {0}): ``R = Rz(yaw) Ry(pitch) Rx(roll)``
+  turns IMU components into root components, ``v_0 = R v_s``.
+* The IMU reports its **specific force** ``f = a − g`` (``sensor_msgs/Imu.linear_acceleration``
+  as drivers publish it): at rest on a level base ``f = (0, 0, +9.81)``, pointing up. It cannot
+  tell gravity from acceleration (the equivalence principle), so neither can this module.
+* ``ω₀ = R ω_s`` (a rigid body has one angular velocity, whichever frame measures it);
+  ``ω̇₀`` is ω₀ differentiated by :class:`ImuDifferentiator`.
+* The root origin's specific force, the IMU's moved from ``r`` to the origin (rigid body,
+  ``a_s = a₀ + ω̇₀ × r + ω₀ × (ω₀ × r)``)::
+
+      f₀ = R f − ω̇₀ × r − ω₀ × (ω₀ × r)
+
+* Craig's outward recursion starts from ``v̇₀ = a₀ − g`` (gravity as an upward acceleration of
+  the base: ``v̇₀ = −g = (0, 0, +9.81)`` for a fixed level base). That is exactly ``f₀``:
+  ``v̇₀ = +f₀``. The IMU's specific force *replaces* the model's gravity.
+
+:class:`ImuBaseMotion` carries ``(ω₀, ω̇₀, v̇₀)`` as the kernels need them;
+:meth:`ImuBaseMotion.split` gives an equivalent ``(gravity, BaseMotion)`` pair in the model's
+convention (:class:`BaseMotion` ``linear_acceleration`` = ``a₀``, gravity excluded), for any
+gravity the caller chooses: only ``a₀ − g`` enters the joint torques.
+"""
+
+from __future__ import annotations
+
+import math
+import typing
+
+import numpy as np
+
+from .transforms import rpy_matrix
+
+__all__ = [
+    'BaseMotion',
+    'ImuBaseMotion',
+    'ImuMount',
+    'ImuRejected',
+    'ImuDifferentiator',
+    'BaseImu',
+    'check_imu_sample',
+    'base_motion_from_imu',
+    'MAX_SPECIFIC_FORCE',
+    'MAX_ANGULAR_VELOCITY',
+    'MAX_ANGULAR_ACCELERATION',
+    'MAX_MOUNT_DISTANCE',
+]
+
+STANDARD_GRAVITY = 9.80665  # m/s²
+#: |f| bound [m/s²], 20 g: MEMS IMUs saturate at ±2 .. ±16 g, so a larger reading is a fault
+#: or a unit error (mg or ft/s² reported as m/s²); an arm on a base accelerating like that
+#: has no meaningful feed-forward
+MAX_SPECIFIC_FORCE = 20.0 * STANDARD_GRAVITY
+#: |ω| bound [rad/s]: the largest common gyro range is ±2000 °/s = 34.9 rad/s; above 50 rad/s
+#: the value is a fault or deg/s reported as rad/s
+MAX_ANGULAR_VELOCITY = 50.0
+#: |ω̇| bound [rad/s²] on the differentiated value: a 50 rad/s swing in 5 ms; a larger slope
+#: comes from a glitch in ω, not from a robot's base
+MAX_ANGULAR_ACCELERATION = 1.0e4
+#: |xyz| bound [m] of the IMU's mount on the root link
+MAX_MOUNT_DISTANCE = 100.0
+
+
+class ImuRejected(ValueError):
+    """An IMU sample or mount refused: ``field`` names the input, ``reason`` says why."""
+
+    def __init__(self, field: str, reason: str):
+        super().__init__(f'{field}: {reason}')
+        self.field = field
+        self.reason = reason
+
+
+class BaseMotion(typing.NamedTuple):
+    """
+    The root frame's motion in the model's convention (root-frame components).
+
+    ``angular_velocity`` [rad/s], ``angular_acceleration`` [rad/s²], ``linear_acceleration``
+    [m/s²]: the root origin's acceleration ``a₀``, gravity excluded (the model's gravity
+    still applies: Craig's ``v̇₀ = a₀ − g``).
+    """
+
+    angular_velocity: np.ndarray
+    angular_acceleration: np.ndarray
+    linear_acceleration: np.ndarray
+
+    def craig_initial(self, gravity) -> tuple:
+        """``(ω₀, ω̇₀, v̇₀)`` of the outward recursion, ``v̇₀ = a₀ − gravity``."""
+        acceleration = self.linear_acceleration - np.asarray(gravity, dtype=float)
+        return self.angular_velocity, self.angular_acceleration, acceleration
+
+
+class ImuBaseMotion(typing.NamedTuple):
+    """
+    The root frame's motion from an IMU (root-frame components), gravity included.
+
+    ``base_acceleration`` is Craig's ``v̇₀ = a₀ − g = f₀`` [m/s²], the root origin's specific
+    force: ``(0, 0, +9.81)`` at rest on a level base.
+    """
+
+    angular_velocity: np.ndarray
+    angular_acceleration: np.ndarray
+    base_acceleration: np.ndarray
+
+    def craig_initial(self) -> tuple:
+        """``(ω₀, ω̇₀, v̇₀)`` of the outward recursion."""
+        return self.angular_velocity, self.angular_acceleration, self.base_acceleration
+
+    def split(self, gravity=None) -> tuple:
+        """
+        ``(gravity, BaseMotion)`` with ``linear_acceleration − gravity = v̇₀``.
+
+        ``gravity=None``: all of ``v̇₀`` as gravity, ``gravity = −f₀`` and no linear
+        acceleration (what a caller with only a gravity setting can use, exact when ω₀ and
+        ω̇₀ are zero). A given gravity (e.g. the model's): ``linear_acceleration = f₀ + g``.
+        """
+        if gravity is None:
+            gravity = -self.base_acceleration
+        gravity = np.asarray(gravity, dtype=float)
+        motion = BaseMotion(
+            self.angular_velocity, self.angular_acceleration, self.base_acceleration + gravity
+        )
+        return gravity, motion
+
+
+def _vector(field: str, value, bound: float) -> np.ndarray:
+    """``value`` as a finite float 3-vector of norm ≤ ``bound``, or :class:`ImuRejected`."""
+    try:
+        vector = np.array(value, dtype=float).reshape(-1)
+    except (TypeError, ValueError):
+        raise ImuRejected(field, 'not a vector of numbers') from None
+    if vector.shape != (3,):
+        raise ImuRejected(field, f'{vector.size} components, expected 3')
+    if not np.all(np.isfinite(vector)):
+        raise ImuRejected(field, 'not finite')
+    norm = float(np.linalg.norm(vector))
+    if norm > bound:
+        raise ImuRejected(field, f'|{field}| = {norm:.4g} above the plausible {bound:.4g}')
+    return vector
+
+
+def check_imu_sample(specific_force, angular_velocity) -> tuple:
+    """
+    ``(f, ω)`` as float 3-vectors, or :class:`ImuRejected` naming the field.
+
+    Refused: not three numbers, non-finite, ``|f| >`` :data:`MAX_SPECIFIC_FORCE` (20 g),
+    ``|ω| >`` :data:`MAX_ANGULAR_VELOCITY` (50 rad/s).
+    """
+    return (
+        _vector('linear_acceleration', specific_force, MAX_SPECIFIC_FORCE),
+        _vector('angular_velocity', angular_velocity, MAX_ANGULAR_VELOCITY),
+    )
+
+
+class ImuMount(typing.NamedTuple):
+    """The IMU frame's pose in the root frame: ``rotation`` R (IMU → root), ``position`` r."""
+
+    rotation: np.ndarray
+    position: np.ndarray
+
+    @classmethod
+    def from_xyz_rpy(cls, xyz=(0.0, 0.0, 0.0), rpy=(0.0, 0.0, 0.0)) -> 'ImuMount':
+        """Build the mount from URDF ``xyz`` [m], ``rpy`` [rad]; :class:`ImuRejected` if bad."""
+        position = _vector('xyz', xyz, MAX_MOUNT_DISTANCE)
+        angles = _vector('rpy', rpy, math.inf)
+        return cls(rpy_matrix(angles), position)
+
+
+def base_motion_from_imu(
+    mount: ImuMount, specific_force, angular_velocity, angular_acceleration
+) -> ImuBaseMotion:
+    """
+    Return the root motion of one checked sample.
+
+    ``f``, ``ω`` in the IMU frame, ``ω̇₀`` in the root frame.
+
+    ``ω₀ = R ω``; ``v̇₀ = f₀ = R f − ω̇₀ × r − ω₀ × (ω₀ × r)``.
+    """
+    rotation, position = mount
+    omega = rotation @ np.asarray(angular_velocity, dtype=float)
+    omega_dot = np.asarray(angular_acceleration, dtype=float)
+    at_imu = rotation @ np.asarray(specific_force, dtype=float)
+    tangential = np.cross(omega_dot, position)
+    centripetal = np.cross(omega, np.cross(omega, position))
+    return ImuBaseMotion(omega, omega_dot, at_imu - tangential - centripetal)
+
+
+class ImuDifferentiator:
+    """
+    Causal ``ω̇`` estimate: the least-squares slope of ω over the last ``window`` seconds.
+
+    The slope of a straight line fitted to the samples stamped within ``window`` of the newest
+    one, with their real stamps (irregular rates need nothing special). A constant ω̇ is
+    recovered exactly once the window is settled; in general the estimate is the ω̇ at the
+    window's mean stamp, so its delay is half the window for even sampling (10 ms for the
+    default 20 ms). White noise of standard deviation σ on ω gives a slope of standard
+    deviation ``σ / sqrt(Σ (t_i − t̄)²)`` (:meth:`noise_gain`): for the default window at
+    1 kHz (21 samples) that is ``36 σ`` per second, e.g. 0.07 rad/s² for σ = 2e-3 rad/s. A
+    first-order low-pass on the finite difference with the same delay gives ``97 σ``.
+
+    Rules on stamps (seconds, any epoch): a **duplicate** stamp is dropped (the window is
+    unchanged); a stamp **earlier** than the last (time went back: a bag looped, a simulator
+    reset) or **later by more than** ``gap_timeout`` starts a new window from this sample. The
+    estimate is zero until the window is settled: at least two samples spanning at least half
+    the window. ``last_event`` says what the last :meth:`update` did to the window.
+    """
+
+    #: the most samples a window holds (bounds the cost of one update: 21 at 1 kHz)
+    CAPACITY = 256
+
+    def __init__(self, window: float = 0.02, gap_timeout: float = 0.1):
+        if not (math.isfinite(window) and window > 0.0):
+            raise ValueError(f'window: {window!r} s is not a positive duration')
+        if not (math.isfinite(gap_timeout) and gap_timeout >= window):
+            raise ValueError(f'gap_timeout: {gap_timeout!r} s is shorter than the window')
+        self.window = float(window)
+        self.gap_timeout = float(gap_timeout)
+        self._stamps = np.empty(self.CAPACITY)
+        self._omegas = np.empty((self.CAPACITY, 3))
+        self._count = 0
+        self._estimate = np.zeros(3)
+        self.last_event: str | None = None
+        self.resets = 0
+
+    def reset(self):
+        """Forget every sample (the estimate is zero until settled again)."""
+        self._count = 0
+        self._estimate = np.zeros(3)
+
+    @property
+    def last_stamp(self) -> float | None:
+        """Stamp of the newest sample in the window (None when empty)."""
+        return float(self._stamps[self._count - 1]) if self._count else None
+
+    @property
+    def samples(self) -> int:
+        """How many samples the window holds."""
+        return self._count
+
+    @property
+    def settled(self) -> bool:
+        """At least two samples spanning at least half the window."""
+        return self._count >= 2 and self._span() >= 0.5 * self.window
+
+    def _span(self) -> float:
+        return float(self._stamps[self._count - 1] - self._stamps[0])
+
+    def _event(self, stamp: float) -> str | None:
+        last = self.last_stamp
+        if last is None:
+            return None
+        if stamp == last:
+            return 'duplicate stamp'
+        if stamp < last:
+            return 'time went back'
+        if stamp - last > self.gap_timeout:
+            return 'gap'
+        return None
+
+    def _append(self, stamp: float, omega: np.ndarray):
+        keep_from = np.searchsorted(self._stamps[:self._count], stamp - self.window, 'left')
+        keep_from = max(int(keep_from), self._count + 1 - self.CAPACITY)
+        kept = self._count - keep_from
+        if keep_from:
+            self._stamps[:kept] = self._stamps[keep_from:self._count]
+            self._omegas[:kept] = self._omegas[keep_from:self._count]
+        self._stamps[kept] = stamp
+        self._omegas[kept] = omega
+        self._count = kept + 1
+
+    def update(self, stamp: float, angular_velocity) -> np.ndarray:
+        """Add ω (a finite 3-vector) at ``stamp`` [s]; return the ω̇ estimate (a copy)."""
+        stamp = float(stamp)
+        if not math.isfinite(stamp):
+            raise ImuRejected('stamp', 'not finite')
+        event = self._event(stamp)
+        self.last_event = event
+        if event == 'duplicate stamp':
+            return self._estimate.copy()
+        if event is not None:
+            self.resets += 1
+            self.reset()
+        self._append(stamp, np.asarray(angular_velocity, dtype=float))
+        self._estimate = self._slope() if self.settled else np.zeros(3)
+        return self._estimate.copy()
+
+    def _centred_stamps(self) -> np.ndarray:
+        stamps = self._stamps[:self._count]
+        return stamps - stamps.mean()  # relative first: epoch stamps lose no digits
+
+    def _slope(self) -> np.ndarray:
+        t = self._centred_stamps()
+        omegas = self._omegas[:self._count]
+        return (t @ (omegas - omegas.mean(axis=0))) / (t @ t)
+
+    def noise_gain(self) -> float:
+        """Slope std per unit ω std [1/s] for the current window (inf when not settled)."""
+        if not self.settled:
+            return math.inf
+        t = self._centred_stamps()
+        return 1.0 / math.sqrt(float(t @ t))
+
+    def delay(self) -> float:
+        """How far the estimate lags the newest sample [s]: newest stamp − mean stamp."""
+        if not self._count:
+            return 0.0
+        stamps = self._stamps[:self._count]
+        return float(stamps[-1] - stamps.mean())
+
+    def copy(self) -> 'ImuDifferentiator':
+        """Return an independent twin (updated on trial, so a refused result changes nothing)."""
+        twin = ImuDifferentiator.__new__(ImuDifferentiator)
+        twin.__dict__.update(self.__dict__)
+        twin._stamps = self._stamps.copy()
+        twin._omegas = self._omegas.copy()
+        return twin
+
+    def fresh(self, now: float, state_timeout: float) -> bool:
+        """Whether the newest sample is at most ``state_timeout`` from ``now`` (either way)."""
+        last = self.last_stamp
+        return last is not None and abs(float(now) - last) <= state_timeout
+
+
+class BaseImu:
+    """
+    One base IMU: checked samples in, :class:`ImuBaseMotion` out (never a non-finite value).
+
+    ``update`` refuses a bad sample with :class:`ImuRejected` and leaves the state as it was;
+    ``motion`` is the last good result (None before the first), ``fresh`` tells whether it
+    may still be used.
+    """
+
+    def __init__(self, mount: ImuMount, differentiator: ImuDifferentiator | None = None):
+        self.mount = mount
+        self.differentiator = differentiator or ImuDifferentiator()
+        self.motion: ImuBaseMotion | None = None
+
+    def update(self, stamp: float, specific_force, angular_velocity) -> ImuBaseMotion:
+        """Check one sample (IMU frame), differentiate ω₀, return the root's motion."""
+        force, omega = check_imu_sample(specific_force, angular_velocity)
+        stamp = float(stamp)
+        if not math.isfinite(stamp):
+            raise ImuRejected('stamp', 'not finite')
+        trial = self.differentiator.copy()
+        omega_dot = trial.update(stamp, self.mount.rotation @ omega)
+        _vector('angular_acceleration', omega_dot, MAX_ANGULAR_ACCELERATION)
+        motion = base_motion_from_imu(self.mount, force, omega, omega_dot)
+        _vector('base_acceleration', motion.base_acceleration, math.inf)
+        self.differentiator, self.motion = trial, motion
+        return motion
+
+    def fresh(self, now: float, state_timeout: float) -> bool:
+        """Whether the last good sample is at most ``state_timeout`` from ``now``."""
+        return self.motion is not None and self.differentiator.fresh(now, state_timeout)
