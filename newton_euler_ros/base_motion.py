@@ -129,17 +129,22 @@ class ImuBaseMotion(typing.NamedTuple):
 def _vector(field: str, value, bound: float) -> np.ndarray:
     """``value`` as a finite float 3-vector of norm ≤ ``bound``, or :class:`ImuRejected`."""
     try:
-        vector = np.array(value, dtype=float).reshape(-1)
+        x, y, z = (float(v) for v in value)
     except (TypeError, ValueError):
-        raise ImuRejected(field, 'not a vector of numbers') from None
-    if vector.shape != (3,):
-        raise ImuRejected(field, f'{vector.size} components, expected 3')
-    if not np.all(np.isfinite(vector)):
+        raise ImuRejected(field, 'not three numbers') from None
+    norm = math.sqrt(x * x + y * y + z * z)  # inf or nan for any non-finite component
+    if not math.isfinite(norm):
         raise ImuRejected(field, 'not finite')
-    norm = float(np.linalg.norm(vector))
     if norm > bound:
         raise ImuRejected(field, f'|{field}| = {norm:.4g} above the plausible {bound:.4g}')
-    return vector
+    return np.array((x, y, z))
+
+
+def _cross(a, b) -> np.ndarray:
+    """Return ``a × b`` of two 3-vectors (np.cross costs ~10x more on 3-vectors)."""
+    ax, ay, az = a.tolist()  # Python floats: ~3x faster arithmetic than numpy scalars
+    bx, by, bz = b.tolist()
+    return np.array((ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx))
 
 
 def check_imu_sample(specific_force, angular_velocity) -> tuple:
@@ -183,8 +188,8 @@ def base_motion_from_imu(
     omega = rotation @ np.asarray(angular_velocity, dtype=float)
     omega_dot = np.asarray(angular_acceleration, dtype=float)
     at_imu = rotation @ np.asarray(specific_force, dtype=float)
-    tangential = np.cross(omega_dot, position)
-    centripetal = np.cross(omega, np.cross(omega, position))
+    tangential = _cross(omega_dot, position)
+    centripetal = _cross(omega, _cross(omega, position))
     return ImuBaseMotion(omega, omega_dot, at_imu - tangential - centripetal)
 
 
@@ -218,35 +223,38 @@ class ImuDifferentiator:
             raise ValueError(f'gap_timeout: {gap_timeout!r} s is shorter than the window')
         self.window = float(window)
         self.gap_timeout = float(gap_timeout)
-        self._stamps = np.empty(self.CAPACITY)
-        self._omegas = np.empty((self.CAPACITY, 3))
-        self._count = 0
+        # the window is [_start, _end) of buffers twice its capacity: appending writes past
+        # _end (a trial that a refusal simply forgets), moving back to the front is rare
+        self._stamps = np.empty(2 * self.CAPACITY)
+        self._omegas = np.empty((2 * self.CAPACITY, 3))
+        self._start = self._end = 0
         self._estimate = np.zeros(3)
         self.last_event: str | None = None
         self.resets = 0
 
     def reset(self):
         """Forget every sample (the estimate is zero until settled again)."""
-        self._count = 0
+        self._start = self._end = 0
         self._estimate = np.zeros(3)
 
     @property
     def last_stamp(self) -> float | None:
         """Stamp of the newest sample in the window (None when empty)."""
-        return float(self._stamps[self._count - 1]) if self._count else None
+        return float(self._stamps[self._end - 1]) if self._end > self._start else None
 
     @property
     def samples(self) -> int:
         """How many samples the window holds."""
-        return self._count
+        return self._end - self._start
 
     @property
     def settled(self) -> bool:
         """At least two samples spanning at least half the window."""
-        return self._count >= 2 and self._span() >= 0.5 * self.window
+        return self._settled(self._start, self._end)
 
-    def _span(self) -> float:
-        return float(self._stamps[self._count - 1] - self._stamps[0])
+    def _settled(self, start: int, end: int) -> bool:
+        span = self._stamps[end - 1] - self._stamps[start]
+        return end - start >= 2 and span >= 0.5 * self.window
 
     def _event(self, stamp: float) -> str | None:
         last = self.last_stamp
@@ -260,63 +268,74 @@ class ImuDifferentiator:
             return 'gap'
         return None
 
-    def _append(self, stamp: float, omega: np.ndarray):
-        keep_from = np.searchsorted(self._stamps[:self._count], stamp - self.window, 'left')
-        keep_from = max(int(keep_from), self._count + 1 - self.CAPACITY)
-        kept = self._count - keep_from
-        if keep_from:
-            self._stamps[:kept] = self._stamps[keep_from:self._count]
-            self._omegas[:kept] = self._omegas[keep_from:self._count]
-        self._stamps[kept] = stamp
-        self._omegas[kept] = omega
-        self._count = kept + 1
+    def _to_front(self):
+        kept = self._end - self._start
+        self._stamps[:kept] = self._stamps[self._start:self._end]
+        self._omegas[:kept] = self._omegas[self._start:self._end]
+        self._start, self._end = 0, kept
 
-    def update(self, stamp: float, angular_velocity) -> np.ndarray:
-        """Add ω (a finite 3-vector) at ``stamp`` [s]; return the ω̇ estimate (a copy)."""
+    def _trial(self, stamp: float, omega, restart: bool) -> int:
+        """Write the sample after the window; return where the new window starts."""
+        if self._end == len(self._stamps):
+            self._to_front()
+        start = self._end if restart else self._start
+        self._stamps[self._end] = stamp
+        self._omegas[self._end] = omega
+        end = self._end + 1
+        start = max(start, end - self.CAPACITY)
+        oldest = stamp - self.window
+        while self._stamps[start] < oldest:  # amortized O(1): each sample leaves once
+            start += 1
+        return start
+
+    def update(self, stamp: float, angular_velocity, *, bound: float = math.inf) -> np.ndarray:
+        """
+        Add ω (a finite 3-vector) at ``stamp`` [s]; return the ω̇ estimate (a copy).
+
+        An estimate of norm above ``bound`` is refused (:class:`ImuRejected` naming
+        ``angular_acceleration``) and the window stays as it was.
+        """
         stamp = float(stamp)
         if not math.isfinite(stamp):
             raise ImuRejected('stamp', 'not finite')
         event = self._event(stamp)
-        self.last_event = event
         if event == 'duplicate stamp':
+            self.last_event = event
             return self._estimate.copy()
-        if event is not None:
-            self.resets += 1
-            self.reset()
-        self._append(stamp, np.asarray(angular_velocity, dtype=float))
-        self._estimate = self._slope() if self.settled else np.zeros(3)
-        return self._estimate.copy()
+        start = self._trial(stamp, angular_velocity, restart=event is not None)
+        end = self._end + 1
+        estimate = self._slope(start, end) if self._settled(start, end) else np.zeros(3)
+        _vector('angular_acceleration', estimate, bound)
+        self._start, self._end, self._estimate = start, end, estimate
+        self.last_event = event
+        self.resets += event is not None
+        return estimate.copy()
 
-    def _centred_stamps(self) -> np.ndarray:
-        stamps = self._stamps[:self._count]
-        return stamps - stamps.mean()  # relative first: epoch stamps lose no digits
+    def _centred_stamps(self, start: int, end: int) -> np.ndarray:
+        # relative to the first (exact for close stamps), then centred: an epoch stamp's
+        # rounding would otherwise leave Σ t ≠ 0 at ~1e-7 s
+        stamps = self._stamps[start:end] - self._stamps[start]
+        return stamps - stamps.sum() / (end - start)  # sum/n: ndarray.mean costs 2x more
 
-    def _slope(self) -> np.ndarray:
-        t = self._centred_stamps()
-        omegas = self._omegas[:self._count]
-        return (t @ (omegas - omegas.mean(axis=0))) / (t @ t)
+    def _slope(self, start: int, end: int) -> np.ndarray:
+        t = self._centred_stamps(start, end)
+        omegas = self._omegas[start:end]
+        # Σ t is zero only to rounding: the first ω taken off, its offset cannot leak in
+        return (t @ (omegas - omegas[0])) / (t @ t)
 
     def noise_gain(self) -> float:
         """Slope std per unit ω std [1/s] for the current window (inf when not settled)."""
         if not self.settled:
             return math.inf
-        t = self._centred_stamps()
+        t = self._centred_stamps(self._start, self._end)
         return 1.0 / math.sqrt(float(t @ t))
 
     def delay(self) -> float:
         """How far the estimate lags the newest sample [s]: newest stamp − mean stamp."""
-        if not self._count:
+        if not self.samples:
             return 0.0
-        stamps = self._stamps[:self._count]
+        stamps = self._stamps[self._start:self._end]
         return float(stamps[-1] - stamps.mean())
-
-    def copy(self) -> 'ImuDifferentiator':
-        """Return an independent twin (updated on trial, so a refused result changes nothing)."""
-        twin = ImuDifferentiator.__new__(ImuDifferentiator)
-        twin.__dict__.update(self.__dict__)
-        twin._stamps = self._stamps.copy()
-        twin._omegas = self._omegas.copy()
-        return twin
 
     def fresh(self, now: float, state_timeout: float) -> bool:
         """Whether the newest sample is at most ``state_timeout`` from ``now`` (either way)."""
@@ -341,16 +360,12 @@ class BaseImu:
     def update(self, stamp: float, specific_force, angular_velocity) -> ImuBaseMotion:
         """Check one sample (IMU frame), differentiate ω₀, return the root's motion."""
         force, omega = check_imu_sample(specific_force, angular_velocity)
-        stamp = float(stamp)
-        if not math.isfinite(stamp):
-            raise ImuRejected('stamp', 'not finite')
-        trial = self.differentiator.copy()
-        omega_dot = trial.update(stamp, self.mount.rotation @ omega)
-        _vector('angular_acceleration', omega_dot, MAX_ANGULAR_ACCELERATION)
-        motion = base_motion_from_imu(self.mount, force, omega, omega_dot)
-        _vector('base_acceleration', motion.base_acceleration, math.inf)
-        self.differentiator, self.motion = trial, motion
-        return motion
+        omega_dot = self.differentiator.update(
+            stamp, self.mount.rotation @ omega, bound=MAX_ANGULAR_ACCELERATION
+        )
+        # finite by construction: every input bounded, the mount too
+        self.motion = base_motion_from_imu(self.mount, force, omega, omega_dot)
+        return self.motion
 
     def fresh(self, now: float, state_timeout: float) -> bool:
         """Whether the last good sample is at most ``state_timeout`` from ``now``."""

@@ -103,7 +103,7 @@ def test_a_constant_angular_acceleration_is_recovered_once_settled_even_at_irreg
             settled_after = t - stamps[0]
             assert settled_after >= 0.01  # half the window
         if settled_after is not None:
-            np.testing.assert_allclose(estimate, omega_dot, atol=1e-5)
+            np.testing.assert_allclose(estimate, omega_dot, atol=1e-9)
         else:
             np.testing.assert_array_equal(estimate, np.zeros(3))
     assert settled_after < 0.012
