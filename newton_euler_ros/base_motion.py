@@ -204,7 +204,8 @@ class ImuDifferentiator:
     default 20 ms). White noise of standard deviation σ on ω gives a slope of standard
     deviation ``σ / sqrt(Σ (t_i − t̄)²)`` (:meth:`noise_gain`): for the default window at
     1 kHz (21 samples) that is ``36 σ`` per second, e.g. 0.07 rad/s² for σ = 2e-3 rad/s. A
-    first-order low-pass on the finite difference with the same delay gives ``97 σ``.
+    first-order low-pass on the finite difference with the same delay (time constant 9.5 ms)
+    gives ``102 σ`` (both measured on simulated white noise).
 
     Rules on stamps (seconds, any epoch): a **duplicate** stamp is dropped (the window is
     unchanged); a stamp **earlier** than the last (time went back: a bag looped, a simulator
