@@ -291,19 +291,20 @@ class ImuDifferentiator:
 
     def update(self, stamp: float, angular_velocity, *, bound: float = math.inf) -> np.ndarray:
         """
-        Add ω (a finite 3-vector) at ``stamp`` [s]; return the ω̇ estimate (a copy).
+        Add ω (root frame) at ``stamp`` [s]; return the ω̇ estimate (a copy).
 
-        An estimate of norm above ``bound`` is refused (:class:`ImuRejected` naming
-        ``angular_acceleration``) and the window stays as it was.
+        A non-finite ω or stamp, or an estimate of norm above ``bound``, is refused
+        (:class:`ImuRejected` naming the field) and the window stays as it was.
         """
         stamp = float(stamp)
         if not math.isfinite(stamp):
             raise ImuRejected('stamp', 'not finite')
+        omega = _vector('angular_velocity', angular_velocity, math.inf)  # no NaN in the window
         event = self._event(stamp)
         if event == 'duplicate stamp':
             self.last_event = event
             return self._estimate.copy()
-        start = self._trial(stamp, angular_velocity, restart=event is not None)
+        start = self._trial(stamp, omega, restart=event is not None)
         end = self._end + 1
         estimate = self._slope(start, end) if self._settled(start, end) else np.zeros(3)
         _vector('angular_acceleration', estimate, bound)

@@ -51,33 +51,36 @@ def pinocchio_joint_torques_with_base(
     Joint part of Pinocchio's RNEA for the joint state and the base motion.
 
     ``model_urdf``: a URDF file path. ``q, qd, qdd``: the URDF's movable joints in
-    Pinocchio's order (the chain order for a serial arm), angles even for continuous joints.
-    ``base_motion``: any triple ``(angular_velocity, angular_acceleration,
-    linear_acceleration)``, root-frame components.
+    Pinocchio's order (the chain order for a serial arm), angles even for continuous joints;
+    shape ``(n,)``, or ``(N, n)`` for a batch. ``base_motion``: any triple
+    ``(angular_velocity, angular_acceleration, linear_acceleration)``, root-frame components,
+    each ``(3,)`` or, for a batch, ``(N, 3)`` (one row per sample).
     ``gravity``: world-frame components [m/s²]. ``root_orientation`` (3x3, root → world,
     default identity): how the root frame is turned in the world; with the identity,
-    ``gravity`` is in root components. Returns the joint torques (the free-flyer's six
-    generalized forces dropped: they are what holds the base on its path).
+    ``gravity`` is in root components. Returns the joint torques, ``(n,)`` or ``(N, n)``
+    (the free-flyer's six generalized forces dropped: they hold the base on its path).
     """
     import pinocchio as pin
 
     pm = pin.buildModelFromUrdf(str(model_urdf), pin.JointModelFreeFlyer())
+    pm.gravity = pin.Motion(np.asarray(gravity, dtype=float), np.zeros(3))
     dof = pm.nv - 6
-    q, qd, qdd = (np.asarray(x, dtype=float).reshape(dof) for x in (q, qd, qdd))
+    batch = np.ndim(q) == 2
+    q, qd, qdd = (np.asarray(x, dtype=float).reshape(-1, dof) for x in (q, qd, qdd))
+    motions = [np.broadcast_to(np.asarray(v, dtype=float), (len(q), 3)) for v in base_motion]
     rotation = np.eye(3) if root_orientation is None else np.asarray(root_orientation, float)
     ff_root = _root_in_free_flyer(pm, root)
-    world_root = pin.SE3(rotation, np.zeros(3))
-    world_ff = world_root * ff_root.inverse()
-    omega, omega_dot, accel = (np.asarray(v, dtype=float) for v in base_motion)
-    v_ff = ff_root.act(pin.Motion(np.zeros(3), omega))
-    a_ff = ff_root.act(pin.Motion(accel, omega_dot))  # root origin at rest: spatial=classical
-    pm.gravity = pin.Motion(np.asarray(gravity, dtype=float), np.zeros(3))
+    world_ff = pin.SE3(rotation, np.zeros(3)) * ff_root.inverse()
     data = pm.createData()
-    tau = pin.rnea(
-        pm,
-        data,
-        np.concatenate([pin.SE3ToXYZQUAT(world_ff), _configuration(pm, q)]),
-        np.concatenate([v_ff.vector, qd]),
-        np.concatenate([a_ff.vector, qdd]),
-    )
-    return np.array(tau[6:])
+    tau = np.empty((len(q), dof))
+    for k, (omega, omega_dot, accel) in enumerate(zip(*motions)):
+        v_ff = ff_root.act(pin.Motion(np.zeros(3), omega))
+        a_ff = ff_root.act(pin.Motion(accel, omega_dot))  # root origin at rest: spatial=classical
+        tau[k] = pin.rnea(
+            pm,
+            data,
+            np.concatenate([pin.SE3ToXYZQUAT(world_ff), _configuration(pm, q[k])]),
+            np.concatenate([v_ff.vector, qd[k]]),
+            np.concatenate([a_ff.vector, qdd[k]]),
+        )[6:]
+    return tau if batch else tau[0]

@@ -147,6 +147,19 @@ def test_only_the_acceleration_minus_gravity_enters_the_joint_torques():
     np.testing.assert_allclose(moved, original, rtol=TOL, atol=TOL)
 
 
+def test_a_batch_is_the_samples_one_by_one():
+    q, qd, qdd = (np.array([_state(4, seed)[k] for seed in range(5)]) for k in range(3))
+    motions = [_motion(seed) for seed in range(5)]
+    batch_motion = tuple(np.array([m[k] for m in motions]) for k in range(3))
+    batch = pinocchio_joint_torques_with_base(ARM, 'base_link', q, qd, qdd, batch_motion, GRAVITY)
+    assert batch.shape == (5, 4)
+    for k, motion in enumerate(motions):
+        single = pinocchio_joint_torques_with_base(
+            ARM, 'base_link', q[k], qd[k], qdd[k], motion, GRAVITY
+        )
+        np.testing.assert_array_equal(batch[k], single)
+
+
 def _imu_readings(mount, stamps, omega_at, accel, gravity):
     """``(stamp, f, ω)`` of an IMU on a root turning with ``ω₀(t)``, linear ``ω̇₀``."""
     rotation, r = mount

@@ -204,6 +204,15 @@ def test_a_bad_mount_is_refused_naming_the_field(xyz, rpy, field):
     assert refused.value.field == field
 
 
+def test_the_differentiator_alone_keeps_non_finite_values_out_of_its_window():
+    differentiator = ImuDifferentiator(window=0.02)
+    _ramp(differentiator, (1.0, 0.0, 0.0), np.arange(5) * 1e-3)  # not settled yet
+    with pytest.raises(ImuRejected, match='angular_velocity'):
+        differentiator.update(0.005, (math.nan, 0.0, 0.0))
+    later = _ramp(differentiator, (1.0, 0.0, 0.0), np.arange(5, 20) * 1e-3)
+    np.testing.assert_allclose(later[-1], (1.0, 0.0, 0.0), atol=1e-9)
+
+
 @pytest.mark.parametrize('stamp', [math.nan, math.inf])
 def test_a_non_finite_stamp_is_refused(stamp):
     imu = BaseImu(ImuMount.from_xyz_rpy())
