@@ -1,7 +1,8 @@
 """
 The moving-base reference (test/helpers/base_reference.py) checked, and the IMU chain with it.
 
-* A one-link pendulum on a base that accelerates and turns, against its closed form.
+* A one-link pendulum on a base that accelerates and turns, against its closed form, and on a
+  tilted base in any motion against MuJoCo's inverse dynamics (a free joint).
 * Bases at rest or in pure translation against the library's fixed-base RNEA (the translation
   as a changed gravity ``g − a₀``): on ``test/urdf/arm_fixed.urdf`` and on a DH config written
   as URDF by ``RobotModel.to_urdf``. This fixes the helper's joint order and conventions.
@@ -31,9 +32,9 @@ TOL = 1e-9
 ARM = ROOT / 'test' / 'urdf' / 'arm_fixed.urdf'
 GRAVITY = np.array([0.0, 0.0, -9.81])
 MASS, LENGTH, INERTIA = 1.7, 0.6, 0.02  # the pendulum: point-like bob, isotropic inertia
-PENDULUM = f"""<?xml version="1.0"?>
+PENDULUM_TEMPLATE = f"""<?xml version="1.0"?>
 <robot name="pendulum">
-  <link name="base"/>
+  {{mount}}<link name="base"/>
   <joint name="pivot" type="revolute">
     <parent link="base"/><child link="bob"/>
     <origin xyz="0 0 0" rpy="0 0 0"/><axis xyz="0 1 0"/>
@@ -47,6 +48,17 @@ PENDULUM = f"""<?xml version="1.0"?>
   </link>
 </robot>
 """
+#: the pendulum as given, and with the root frame ``base`` fixed off the URDF's root link (so the
+#: free flyer sits elsewhere: the base motion must move to it as a rigid transformation)
+PENDULUMS = {
+    'root': PENDULUM_TEMPLATE.format(mount=''),
+    'mounted': PENDULUM_TEMPLATE.format(mount=(
+        '<link name="carrier"/><joint name="carrier_to_base" type="fixed"><parent '
+        'link="carrier"/><child link="base"/><origin xyz="0.3 -0.2 0.1" rpy="0.5 0.2 -0.7"/>'
+        '</joint>'
+    )),
+}
+PENDULUM = PENDULUMS['root']
 
 
 def _motion(seed):
@@ -78,10 +90,13 @@ def _pendulum_closed_form(theta, theta_dot, theta_ddot, motion, g0):
     )
 
 
+@pytest.mark.parametrize('variant', sorted(PENDULUMS))
 @pytest.mark.parametrize('theta', [0.0, 0.4, -1.1, 2.5])
-def test_a_pendulum_on_an_accelerating_turning_base_matches_its_closed_form(theta, tmp_path):
+def test_a_pendulum_on_an_accelerating_turning_base_matches_its_closed_form(
+    theta, variant, tmp_path
+):
     urdf = tmp_path / 'pendulum.urdf'
-    urdf.write_text(PENDULUM)
+    urdf.write_text(PENDULUMS[variant])
     motion = (np.array([0.0, 0.0, 1.3]), np.array([0.0, -0.8, 0.0]), np.array([2.0, 0.0, 0.7]))
     for theta_dot, theta_ddot in ((0.0, 0.0), (1.5, -2.0)):
         tau = pinocchio_joint_torques_with_base(
@@ -92,6 +107,45 @@ def test_a_pendulum_on_an_accelerating_turning_base_matches_its_closed_form(thet
     at_rest = pinocchio_joint_torques_with_base(urdf, 'base', [theta], [0.0], [0.0],
                                                 (np.zeros(3),) * 3, GRAVITY)
     assert at_rest[0] == pytest.approx(MASS * LENGTH * 9.81 * math.sin(theta), abs=TOL)
+
+
+MUJOCO_PENDULUM = f"""<mujoco><option gravity="0 0 -9.81"/><worldbody>
+<body name="base"><freejoint/><inertial pos="0.1 0 0" mass="3" diaginertia="0.1 0.2 0.3"/>
+  <body name="bob"><joint name="pivot" type="hinge" axis="0 1 0"/>
+    <inertial pos="0 0 {-LENGTH}" mass="{MASS}" diaginertia="{INERTIA} {INERTIA} {INERTIA}"/>
+  </body>
+</body></worldbody></mujoco>"""
+
+
+@pytest.mark.parametrize('variant', sorted(PENDULUMS))
+@pytest.mark.parametrize('seed', range(4))
+def test_the_pendulum_on_a_tilted_base_in_any_motion_matches_mujoco(seed, variant, tmp_path):
+    """
+    Compare with MuJoCo's inverse dynamics of the pendulum on a free joint (independent).
+
+    MuJoCo's free joint: velocity = (linear velocity of the body origin, world frame; angular
+    velocity, body frame), acceleration its time derivative, so the linear part is the
+    classical acceleration ``R a₀``. A linear velocity of the base changes nothing.
+    """
+    mujoco = pytest.importorskip('mujoco')
+    urdf = tmp_path / 'pendulum.urdf'
+    urdf.write_text(PENDULUMS[variant])
+    rng = np.random.default_rng(seed)
+    tilt = rpy_matrix(rng.uniform(-1.0, 1.0, 3))  # root -> world
+    (omega, omega_dot, accel), (theta, theta_dot, theta_ddot) = _motion(seed), rng.normal(0, 1, 3)
+    model = mujoco.MjModel.from_xml_string(MUJOCO_PENDULUM)
+    data = mujoco.MjData(model)
+    quaternion = np.zeros(4)
+    mujoco.mju_mat2Quat(quaternion, tilt.flatten())
+    data.qpos[:] = np.concatenate([np.zeros(3), quaternion, [theta]])
+    data.qvel[:] = np.concatenate([rng.normal(0.0, 1.0, 3), omega, [theta_dot]])
+    data.qacc[:] = np.concatenate([tilt @ accel, omega_dot, [theta_ddot]])
+    mujoco.mj_inverse(model, data)
+    reference = pinocchio_joint_torques_with_base(
+        urdf, 'base', [theta], [theta_dot], [theta_ddot], (omega, omega_dot, accel), GRAVITY,
+        root_orientation=tilt,
+    )
+    assert reference[0] == pytest.approx(data.qfrc_inverse[6], abs=TOL)
 
 
 def _library_cases(tmp_path):
