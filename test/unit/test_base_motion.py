@@ -45,6 +45,26 @@ def test_at_rest_on_a_level_base_the_base_acceleration_is_the_models_default_gra
     np.testing.assert_allclose(motion.angular_velocity, np.zeros(3), atol=TOL)
 
 
+@pytest.mark.parametrize(
+    'rpy, force, omega, expected_force, expected_omega',
+    [
+        # upside down (roll π): the IMU's z points down, so it reads gravity's reaction as −z
+        ((math.pi, 0.0, 0.0), (0.0, 0.0, -G), (0.0, 0.0, -0.5), (0.0, 0.0, G), (0.0, 0.0, 0.5)),
+        # yawed 90°: the IMU's x is the root's y
+        ((0.0, 0.0, math.pi / 2), (1.0, 0.0, G), (0.3, 0.0, 0.0), (0.0, 1.0, G), (0.0, 0.3, 0.0)),
+        # pitched 90°: the IMU's x is the root's −z
+        ((0.0, math.pi / 2, 0.0), (-G, 0.0, 0.0), (0.0, 0.2, 0.0), (0.0, 0.0, G), (0.0, 0.2, 0.0)),
+    ],
+)
+def test_the_mount_rpy_turns_imu_components_into_root_components_as_urdf_does(
+    rpy, force, omega, expected_force, expected_omega
+):
+    motion = base_motion_from_imu(ImuMount.from_xyz_rpy((0, 0, 0), rpy), force, omega,
+                                  np.zeros(3))
+    np.testing.assert_allclose(motion.base_acceleration, expected_force, atol=TOL)
+    np.testing.assert_allclose(motion.angular_velocity, expected_omega, atol=TOL)
+
+
 def test_a_base_tilted_30_degrees_about_x_gives_the_rotated_gravity():
     tilt = rot_x(math.radians(30.0))  # root -> world
     gravity_in_root = tilt.T @ LEVEL_GRAVITY
