@@ -26,7 +26,7 @@ LAYERS = (
     ('urdf', ('urdf', 'xacro_child')),
     ('parameters', ('parameters',)),
     ('dynamics', ('kernel_inputs', 'kinematics', 'joint_space', 'cartesian', 'dynamics',
-                  'joint_states')),
+                  'joint_states', 'base_motion')),
     (
         'offline',
         (
