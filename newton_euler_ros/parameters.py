@@ -55,6 +55,7 @@ ROBOT_KEYS = {
     'convention',
     'joints',
     'gravity',
+    'internal_gravity',
     'tool',
     'source',
     'root_link',

@@ -70,6 +70,9 @@ __all__ = ['InverseDynamicsLogic', 'Outputs', 'Proposal']
 
 
 _NO_MASS = np.zeros((0, 0))
+#: the ``robot.*`` parameters a running node accepts: gravity (the model rebuilt with it, as
+#: for payload.*) and the internal gravity of feedforward_gravity difference (a setting)
+RUNTIME_ROBOT_PARAMETERS = ('robot.gravity', 'robot.internal_gravity')
 
 
 class _PerModel(NamedTuple):
@@ -81,13 +84,15 @@ class _PerModel(NamedTuple):
     bound: float | None  #: :func:`output_bound`
     inverse_limits: np.ndarray | None  #: :func:`_inverse_limits` of the effort limits
     friction: bool  #: the model has friction (added to the observer step's feedforward)
+    internal_gravity: tuple | None  #: the setting ``internal`` was derived from
+    internal: RobotModel | None  #: ``difference`` with another gravity: the model with it
 
 
 @dataclass(frozen=True)
 class Outputs:
     """Everything published for one joint_states message (all finite)."""
 
-    tau: np.ndarray  # feed-forward, model order [N·m | N]
+    tau: np.ndarray  # feed-forward as published (feedforward_gravity), model order [N·m | N]
     gravity: np.ndarray  # G(q) measured, payload included
     mass_matrix: np.ndarray | None  # M(q) measured (every mass_matrix_decimation-th message)
     mode: str  # "measured" | "reference"
@@ -165,6 +170,22 @@ def _inverse_limits(limits: np.ndarray) -> np.ndarray:
     return np.array([0.0 if x == math.inf else (1.0 / x if x > 0.0 else math.inf) for x in values])
 
 
+def _per_model(model: RobotModel, st: Settings) -> _PerModel:
+    """Derive :class:`_PerModel` of ``model`` and the settings ``st``."""
+    internal_gravity = tuple(st.internal_gravity)
+    same = internal_gravity == tuple(model.gravity.tolist())
+    return _PerModel(
+        model,
+        np.zeros(model.dof),  # never written
+        st.output_limit,
+        output_bound(model, st.output_limit),
+        _inverse_limits(model.effort_limits),
+        model.kernel_pack.has_friction,
+        st.internal_gravity,
+        None if same else model.with_gravity(np.array(internal_gravity)),
+    )
+
+
 class InverseDynamicsLogic:
     """The node's state machine: inputs in, outputs and diagnostics out (no ROS)."""
 
@@ -216,7 +237,8 @@ class InverseDynamicsLogic:
         self.last: Outputs | None = None
         self._last_mass: np.ndarray | None = None  # last computed M(q)
         self._mass_stats: MassMatrixStats | None = None  # its statistics, computed when asked
-        self._per_model = _PerModel(None, None, None, None, None, False)
+        self._per_model = _PerModel(None, None, None, None, None, False, None, None)
+        self._annotation = None  # (model, settings, annotation_model of them)
         self.exceed_counts = None
         self.max_effort_ratio = None
         self.outputs = 0
@@ -423,15 +445,12 @@ class InverseDynamicsLogic:
             return None
         model = self.model
         pm = self._per_model
-        if pm.model is not model or pm.output_limit != st.output_limit:
-            pm = self._per_model = _PerModel(
-                model,
-                np.zeros(model.dof),  # never written
-                st.output_limit,
-                output_bound(model, st.output_limit),
-                _inverse_limits(model.effort_limits),
-                model.kernel_pack.has_friction,
-            )
+        if (
+            pm.model is not model
+            or pm.output_limit != st.output_limit
+            or pm.internal_gravity != st.internal_gravity
+        ):
+            pm = self._per_model = _per_model(model, st)
         q, qd = m.q, m.qd  # read only below (the dynamics functions do not keep them)
         mode = 'measured'
         if self.fresh(self.reference, now):
@@ -472,6 +491,8 @@ class InverseDynamicsLogic:
                     self.exceed_counts,
                 )
         self._guard(check_outputs, *checked, pm.bound, mode, csrc)
+        if st.feedforward_gravity != 'include':
+            tau = self._without_gravity(pm, st.feedforward_gravity, tau, grav, q, qf, mode, csrc)
         self._mass_counter = 0 if mass_due else self._mass_counter + 1
         if mass is not None:
             self._last_mass, self._mass_stats = mass, None
@@ -480,6 +501,35 @@ class InverseDynamicsLogic:
         self.outputs += 1
         self.rates['outputs'].tick()
         return out
+
+    def _without_gravity(self, pm: _PerModel, how: str, tau, grav, q, qf, mode, csrc):
+        """
+        Return ``tau`` minus the gravity torques the robot adds itself (feedforward_gravity).
+
+        ``exclude``: G(qf) of the model's gravity -- ``grav`` (G at the measured q, computed
+        for ~/gravity_compensation) when ``qf`` is ``q``, else one gravity call;
+        ``difference``: G(qf) of ``robot.internal_gravity``, one gravity call (none more
+        when it equals the model's gravity: as ``exclude``). The difference is checked like
+        every output (|tau - G| may reach twice the bound).
+        """
+        # no errstate needed: tau and grav are finite and below the bound (checked), G for
+        # the internal gravity is bounded by its magnitude (<= 100 m/s^2); the peak on Python
+        # floats: 1 us for 7 joints where np.max(np.abs(.)) costs 3 to 9 us
+        if pm.internal is not None and how == 'difference':
+            removed = dynamics.gravity_torques(pm.internal, qf)
+        elif qf is q:
+            removed = grav
+        else:
+            removed = dynamics.gravity_torques(pm.model, qf)
+        ff = tau - removed
+        values = ff.tolist()
+        peak = max(map(abs, values), default=0.0)
+        if not math.isfinite(sum(values)):  # NaN or Inf anywhere makes the sum so
+            outcome = _kernels.OUTPUT_TAU_NON_FINITE
+        else:
+            outcome = _kernels.OUTPUT_OK if peak <= pm.bound else _kernels.OUTPUT_IMPLAUSIBLE
+        self._guard(check_outputs, outcome, peak, pm.bound, mode, csrc)
+        return ff
 
     def _outputs(self, pm: _PerModel, qf, qdf, qddf, mass_due: bool) -> tuple:
         """
@@ -515,7 +565,7 @@ class InverseDynamicsLogic:
                 continue
             check_parameter(name, value)
             if section == 'robot':
-                if not structure_writable:
+                if not structure_writable and name not in RUNTIME_ROBOT_PARAMETERS:
                     raise ModelError(
                         name,
                         'read-only at runtime: the robot structure is fixed while the node '
@@ -524,7 +574,9 @@ class InverseDynamicsLogic:
                             if lifecycle
                             else 'runs (restart it with another params file); '
                         )
-                        + 'friction.*, payload.*, contact.*, armature are writable',
+                        + 'friction.*, payload.*, contact.*, armature, '
+                        + ', '.join(RUNTIME_ROBOT_PARAMETERS)
+                        + ' are writable',
                     )
             elif section in WRITABLE_SECTIONS:
                 if '.' not in name and name not in WRITABLE_VALUES:
@@ -550,7 +602,9 @@ class InverseDynamicsLogic:
         if 'robot_description' in changes and settings.source == 'urdf':
             description = changes['robot_description'] or description
         model_changed = any(
-            k.split('.', 1)[0] in MODEL_SECTIONS or k == 'robot_description' for k in changes
+            (k.split('.', 1)[0] in MODEL_SECTIONS and k not in WRITABLE_SETTINGS)
+            or k == 'robot_description'
+            for k in changes
         )
         model = self.model
         if model_changed:
@@ -616,7 +670,8 @@ class InverseDynamicsLogic:
         self.rates['trajectory'].tick()
         if self.model is None:
             return None
-        return self._guard(trajectory_efforts, self.model, joint_names, points)
+        model = self.annotation_model(self.model, self.settings)
+        return self._guard(trajectory_efforts, model, joint_names, points)
 
     def annotate_serialized(self, raw: bytes, going=lambda: True) -> bytes | None:
         """
@@ -630,8 +685,29 @@ class InverseDynamicsLogic:
         model = self.model
         if model is None:
             return None
-        max_points = self.settings.max_points
-        return self._guard(annotate_serialized, model, raw, max_points, going)
+        st = self.settings
+        model = self.annotation_model(model, st)
+        return self._guard(annotate_serialized, model, raw, st.max_points, going)
+
+    def annotation_model(self, model: RobotModel, st: Settings) -> RobotModel:
+        """
+        Return the model whose inverse dynamics is ``feedforward_gravity``'s feed-forward.
+
+        Inverse dynamics is affine in gravity, τ(g) = τ(0) + G(g) with G linear in g, so
+        τ(g) − G(g') = τ(g − g'): ``exclude`` is the model without gravity, ``difference``
+        the model with ``robot.gravity − robot.internal_gravity``; each trajectory point costs
+        nothing more than in ``include``. Derived once per model and settings.
+        """
+        how = st.feedforward_gravity
+        if how == 'include':
+            return model
+        cached = self._annotation
+        if cached is not None and cached[0] is model and cached[1] is st:
+            return cached[2]
+        removed = model.gravity if how == 'exclude' else np.array(st.internal_gravity)
+        derived = model.with_gravity(model.gravity - removed)
+        self._annotation = (model, st, derived)
+        return derived
 
     # -- diagnostics
     def diagnostics(self, now: float) -> list[tuple[str, int, str, dict]]:

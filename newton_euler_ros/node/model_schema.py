@@ -22,6 +22,7 @@ from ..model import DEFAULT_ROBOT_NAME
 from ..model import DEFAULT_VELOCITY_THRESHOLD
 from ..model import DH_CONVENTIONS
 from ..model import JOINT_TYPES
+from ..model import ModelError
 from ..model import REVOLUTE
 
 __all__ = [
@@ -33,9 +34,18 @@ __all__ = [
     'known_model_parameter',
     'model_parameter_names',
     'locked_joints',
+    'GRAVITY_LIMIT',
+    'GRAVITY_PARAMETERS',
+    'check_gravity_magnitude',
 ]
 
 _ANGLE = 2.0 * math.pi
+#: [m/s^2] the largest gravity magnitude a gravity parameter accepts: 10 g, ten times the
+#: Earth's and far above any mounting or base acceleration an arm sees; a larger value is a
+#: unit error (mm/s^2, a sign of 1e3 ...) and would give implausible torques
+GRAVITY_LIMIT = 100.0
+#: the parameters that hold a gravity vector (checked for :data:`GRAVITY_LIMIT` as a whole)
+GRAVITY_PARAMETERS = ('robot.gravity', 'robot.internal_gravity')
 #: the model schema (:mod:`newton_euler_ros.parameters`) as parameter rows; ``<joint>`` stands
 #: for every name of ``robot.joints`` (DH source) or of the URDF chain (locked joints)
 MODEL_PARAMETERS: tuple[Setting, ...] = (
@@ -53,10 +63,11 @@ MODEL_PARAMETERS: tuple[Setting, ...] = (
         'robot.gravity',
         DEFAULT_GRAVITY,
         float,
-        False,
-        '[m/s^2] gravity in the base (root) frame',
-        minimum=-1e3,
-        maximum=1e3,
+        True,
+        '[m/s^2] gravity in the base (root) frame, magnitude <= 100 (10 g: far above any mount; '
+        'a larger value is a unit error); writable at runtime (a tilted or moving mount)',
+        minimum=-GRAVITY_LIMIT,
+        maximum=GRAVITY_LIMIT,
         length=3,
     ),
     Setting(
@@ -318,6 +329,21 @@ def model_parameter_names(joint_names=()) -> list[str]:
             if s.name.startswith(_JOINT_KEY_PREFIX)
         ]
     return names
+
+
+def check_gravity_magnitude(name: str, vector) -> None:
+    """
+    Refuse a gravity vector longer than :data:`GRAVITY_LIMIT` (each item is range-checked).
+
+    Raises :class:`~newton_euler_ros.model.ModelError` naming ``name`` and the magnitude.
+    """
+    magnitude = math.sqrt(sum(float(v) * float(v) for v in vector))
+    if not magnitude <= GRAVITY_LIMIT:
+        raise ModelError(
+            name,
+            f'gravity magnitude {magnitude:.6g} m/s^2 above {GRAVITY_LIMIT:g} m/s^2 '
+            '(10 g: a unit error?)',
+        )
 
 
 def locked_joints(flat: Mapping[str, Any]) -> dict[str, float]:

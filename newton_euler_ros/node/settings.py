@@ -23,6 +23,9 @@ from __future__ import annotations
 import dataclasses
 from typing import Any, Mapping
 
+from .model_schema import check_gravity_magnitude
+from .model_schema import GRAVITY_LIMIT
+from .model_schema import GRAVITY_PARAMETERS
 from .model_schema import known_model_parameter
 from .model_schema import locked_joints
 from .model_schema import MODEL_DEFAULTS
@@ -37,11 +40,13 @@ from .setting_type import Setting
 from .setting_type import type_of
 from ..external_torque import DEFAULT_DAMPING
 from ..external_torque import DEFAULT_GAIN
+from ..model import DEFAULT_GRAVITY
 from ..model import ModelError
 from ..parameters import DEFAULT_SOURCE
 from ..parameters import ROBOT_SOURCES
 
 __all__ = [
+    'FEEDFORWARD_GRAVITY_MODES',
     'Setting',
     'SETTINGS',
     'Settings',
@@ -66,6 +71,8 @@ __all__ = [
     'parameters_markdown',
 ]
 
+#: ``feedforward_gravity``: what the feed-forward outputs carry of G (the default first)
+FEEDFORWARD_GRAVITY_MODES = ('include', 'exclude', 'difference')
 
 #: every node setting, in the order of doc/parameters.md
 SETTINGS: tuple[Setting, ...] = (
@@ -122,6 +129,27 @@ SETTINGS: tuple[Setting, ...] = (
     Setting('publish_effort_command', True, bool, True, 'publish ~/effort_command'),
     Setting('publish_gravity_compensation', True, bool, True, 'publish ~/gravity_compensation'),
     Setting('publish_mass_matrix', True, bool, True, 'publish ~/mass_matrix'),
+    Setting(
+        'feedforward_gravity',
+        FEEDFORWARD_GRAVITY_MODES[0],
+        str,
+        True,
+        'gravity in ~/feedforward and ~/effort_command: include (tau), exclude (tau - G: the '
+        'robot adds G itself) or difference (tau - G for robot.internal_gravity: the robot '
+        'adds G for the gravity it assumes); ~/gravity_compensation is always the full G',
+        choices=FEEDFORWARD_GRAVITY_MODES,
+    ),
+    Setting(
+        'robot.internal_gravity',
+        DEFAULT_GRAVITY,
+        float,
+        True,
+        "[m/s^2] feedforward_gravity difference: the gravity the robot's own controller "
+        'compensates, in the base frame, magnitude <= 100',
+        minimum=-GRAVITY_LIMIT,
+        maximum=GRAVITY_LIMIT,
+        length=3,
+    ),
     Setting(
         'mass_matrix_decimation',
         1,
@@ -316,7 +344,12 @@ def check_parameter(name: str, value) -> Any:
     pass unchanged.
     """
     spec = parameter_spec(name)
-    return value if spec is None else dataclasses.replace(spec, name=name).check(value)
+    if spec is None:
+        return value
+    checked = dataclasses.replace(spec, name=name).check(value)
+    if name in GRAVITY_PARAMETERS:
+        check_gravity_magnitude(name, checked)
+    return checked
 
 
 def check_parameters(flat: Mapping[str, Any]) -> None:

@@ -1,0 +1,104 @@
+"""
+Gravity at runtime and ``feedforward_gravity`` on a real node over DDS.
+
+``robot.gravity`` set through the node's parameter service turns ``~/gravity_compensation``
+into the rotated gravity's G; each ``feedforward_gravity`` mode on ``~/feedforward`` and
+``~/effort_command`` against the library computed independently.
+"""
+
+from __future__ import annotations
+
+from helpers.node_session import NAMES
+from newton_euler_ros import dynamics
+import numpy as np
+import pytest
+
+pytestmark = pytest.mark.ros
+
+UPRIGHT = [0.0, -9.81, 0.0]  # the planar_rr file's gravity
+TILTED = [-9.81, 0.0, 0.0]  # a wall mount: gravity along the base's -x
+#: what the tests change, at the node's start values
+START = {
+    'robot.gravity': UPRIGHT,
+    'robot.internal_gravity': [0.0, 0.0, -9.81],
+    'feedforward_gravity': 'include',
+}
+
+
+@pytest.fixture()
+def node(ros):
+    """Yield the shared node; the gravity parameters restored afterwards."""
+    try:
+        yield ros
+    finally:
+        res = ros.probe.set_parameters(ros.name, START)
+        assert res.successful, res.reason
+
+
+def _set(node, params):
+    res = node.probe.set_parameters(node.name, params)
+    assert res.successful, res.reason
+
+
+def _effort_command_matches(node, count, expect):
+    """Wait for an ~/effort_command after the first ``count`` equal to ``expect``."""
+    topic = node.topic('effort_command')
+
+    def found():
+        return any(
+            np.allclose(m.data, expect, rtol=0, atol=1e-12)
+            for m in node.probe.received[topic][count:]
+        )
+
+    return node.probe.wait_for(found, 2)
+
+
+def test_tilted_gravity_set_at_runtime(node):
+    q, qd = [0.7, -0.4], [0.0, 0.0]
+    tilted = node.model.with_gravity(TILTED)
+    stamp, ff = node.send_state(NAMES, q, qd)
+    g = node.output_for('gravity_compensation', stamp)
+    np.testing.assert_allclose(g.effort, dynamics.gravity_torques(node.model, q), atol=1e-12)
+    (r,) = node.probe.set_parameters(node.name, {'robot.gravity': TILTED}, atomic=False)
+    assert r.successful, r.reason  # ros2 param set
+    expect = dynamics.gravity_torques(tilted, q)
+    assert not np.allclose(expect, g.effort, atol=1e-3)  # the change is visible
+    stamp, ff = node.send_state(NAMES, q, qd)
+    g = node.output_for('gravity_compensation', stamp)
+    np.testing.assert_allclose(g.effort, expect, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(ff.effort, dynamics.inverse_dynamics(tilted, q, qd, [0, 0]),
+                               rtol=0, atol=1e-12)
+
+
+def test_gravity_too_large_is_refused(node):
+    res = node.probe.set_parameters(node.name, {'robot.gravity': [0.0, -981.0, 0.0]})
+    assert not res.successful and 'robot.gravity' in res.reason
+    q = [0.2, 0.3]
+    stamp, _ = node.send_state(NAMES, q, [0.0, 0.0])
+    g = node.output_for('gravity_compensation', stamp)
+    np.testing.assert_allclose(g.effort, dynamics.gravity_torques(node.model, q), atol=1e-12)
+
+
+@pytest.mark.parametrize('mode', ['include', 'exclude', 'difference'])
+def test_feedforward_gravity_modes(node, mode):
+    q, qd, qdd = [0.7, -1.1], [0.9, -0.6], [1.5, -2.0]
+    internal = [0.0, 0.0, -9.81]  # a controller assuming gravity along its base z
+    _set(node, {'robot.gravity': TILTED, 'robot.internal_gravity': internal,
+                'feedforward_gravity': mode})
+    real = node.model.with_gravity(TILTED)
+    tau = dynamics.inverse_dynamics(real, q, qd, qdd)
+    removed = {
+        'include': np.zeros(2),
+        'exclude': dynamics.gravity_torques(real, q),
+        'difference': dynamics.gravity_torques(real.with_gravity(internal), q),
+    }[mode]
+    expect = tau - removed
+    cmd_topic = node.topic('effort_command')
+    node.probe.spin_for(0.1)  # drain what earlier inputs produced
+    count = len(node.probe.received[cmd_topic])
+    stamp, ff = node.send_state(NAMES, q, qd, accel=qdd, expect=expect)
+    assert ff is not None, node.proc.output()
+    np.testing.assert_allclose(ff.effort, expect, rtol=0, atol=1e-12)
+    assert _effort_command_matches(node, count, expect), node.probe.received[cmd_topic][-1:]
+    g = node.output_for('gravity_compensation', stamp)  # always the full G
+    np.testing.assert_allclose(g.effort, dynamics.gravity_torques(real, q), rtol=0, atol=1e-12)
