@@ -76,7 +76,9 @@ def test_every_row_describes_itself_and_every_number_has_a_range():
         if row.kind in (int, float) and row.length is None:
             row.check(row.default)  # the default is valid
     structure = [r for r in MODEL_PARAMETERS if r.name.startswith('robot.')]
-    assert structure and not any(r.writable for r in structure)
+    # the structure is read-only; gravity is not structure (a tilted or moving mount)
+    writable = {r.name for r in structure if r.writable}
+    assert structure and writable == {'robot.gravity'}
 
 
 def test_doc_parameters_md_is_generated_from_the_tables():
