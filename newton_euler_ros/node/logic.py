@@ -84,8 +84,27 @@ class _PerModel(NamedTuple):
     bound: float | None  #: :func:`output_bound`
     inverse_limits: np.ndarray | None  #: :func:`_inverse_limits` of the effort limits
     friction: bool  #: the model has friction (added to the observer step's feedforward)
-    internal_gravity: tuple | None  #: the setting ``internal`` was derived from
-    internal: RobotModel | None  #: ``difference`` with another gravity: the model with it
+    internal: _Internal  #: feedforward_gravity difference: the robot's own gravity model
+
+
+class _Internal(NamedTuple):
+    """The model with ``robot.internal_gravity`` (``feedforward_gravity`` difference)."""
+
+    model: RobotModel | None  #: derived from this model
+    how: str  #: for this feedforward_gravity
+    gravity: tuple  #: and this robot.internal_gravity
+    internal: RobotModel | None  #: None: not difference, or the same gravity as the model's
+
+    def fits(self, model: RobotModel | None, st: Settings) -> bool:
+        """Tell whether it was derived from ``model`` and the settings ``st``."""
+        return (
+            self.model is model
+            and self.how == st.feedforward_gravity
+            and self.gravity == st.internal_gravity
+        )
+
+
+_NO_INTERNAL = _Internal(None, '', (), None)
 
 
 @dataclass(frozen=True)
@@ -107,6 +126,7 @@ class Proposal:
     settings: Settings
     model: RobotModel | None
     description: str | None
+    internal: _Internal = _NO_INTERNAL  #: the robot's gravity model of ``model``, ``settings``
 
 
 #: the node's plausibility bound (``output_limit``), the offline tools' too
@@ -170,10 +190,27 @@ def _inverse_limits(limits: np.ndarray) -> np.ndarray:
     return np.array([0.0 if x == math.inf else (1.0 / x if x > 0.0 else math.inf) for x in values])
 
 
-def _per_model(model: RobotModel, st: Settings) -> _PerModel:
-    """Derive :class:`_PerModel` of ``model`` and the settings ``st``."""
-    internal_gravity = tuple(st.internal_gravity)
-    same = internal_gravity == tuple(model.gravity.tolist())
+def _internal_model(model: RobotModel | None, st: Settings) -> _Internal:
+    """
+    Derive :class:`_Internal` of ``model`` and ``st``.
+
+    Building a model with another gravity takes about 1 ms (7 joints): done when a parameter
+    set is proposed, off the per-message path, and only for ``difference`` with another
+    gravity than the model's.
+    """
+    g = st.internal_gravity
+    other = (
+        model is not None
+        and st.feedforward_gravity == 'difference'
+        and g != tuple(model.gravity.tolist())
+    )
+    return _Internal(
+        model, st.feedforward_gravity, g, model.with_gravity(np.array(g)) if other else None
+    )
+
+
+def _per_model(model: RobotModel, st: Settings, internal: _Internal) -> _PerModel:
+    """Derive :class:`_PerModel` of ``model`` and ``st`` (``internal``: if it fits)."""
     return _PerModel(
         model,
         np.zeros(model.dof),  # never written
@@ -181,8 +218,7 @@ def _per_model(model: RobotModel, st: Settings) -> _PerModel:
         output_bound(model, st.output_limit),
         _inverse_limits(model.effort_limits),
         model.kernel_pack.has_friction,
-        st.internal_gravity,
-        None if same else model.with_gravity(np.array(internal_gravity)),
+        internal if internal.fits(model, st) else _internal_model(model, st),
     )
 
 
@@ -237,7 +273,8 @@ class InverseDynamicsLogic:
         self.last: Outputs | None = None
         self._last_mass: np.ndarray | None = None  # last computed M(q)
         self._mass_stats: MassMatrixStats | None = None  # its statistics, computed when asked
-        self._per_model = _PerModel(None, None, None, None, None, False, None, None)
+        self._per_model = _PerModel(None, None, None, None, None, False, _NO_INTERNAL)
+        self._internal = _internal_model(self.model, self.settings)  # of the next model
         self._annotation = None  # (model, settings, annotation_model of them)
         self.exceed_counts = None
         self.max_effort_ratio = None
@@ -448,9 +485,9 @@ class InverseDynamicsLogic:
         if (
             pm.model is not model
             or pm.output_limit != st.output_limit
-            or pm.internal_gravity != st.internal_gravity
+            or not pm.internal.fits(model, st)
         ):
-            pm = self._per_model = _per_model(model, st)
+            pm = self._per_model = _per_model(model, st, self._internal)
         q, qd = m.q, m.qd  # read only below (the dynamics functions do not keep them)
         mode = 'measured'
         if self.fresh(self.reference, now):
@@ -492,7 +529,7 @@ class InverseDynamicsLogic:
                 )
         self._guard(check_outputs, *checked, pm.bound, mode, csrc)
         if st.feedforward_gravity != 'include':
-            tau = self._without_gravity(pm, st.feedforward_gravity, tau, grav, q, qf, mode, csrc)
+            tau = self._without_gravity(pm, tau, grav, q, qf, mode, csrc)
         self._mass_counter = 0 if mass_due else self._mass_counter + 1
         if mass is not None:
             self._last_mass, self._mass_stats = mass, None
@@ -502,7 +539,7 @@ class InverseDynamicsLogic:
         self.rates['outputs'].tick()
         return out
 
-    def _without_gravity(self, pm: _PerModel, how: str, tau, grav, q, qf, mode, csrc):
+    def _without_gravity(self, pm: _PerModel, tau, grav, q, qf, mode: str, csrc: str):
         """
         Return ``tau`` minus the gravity torques the robot adds itself (feedforward_gravity).
 
@@ -514,9 +551,9 @@ class InverseDynamicsLogic:
         """
         # no errstate needed: tau and grav are finite and below the bound (checked), G for
         # the internal gravity is bounded by its magnitude (<= 100 m/s^2); the peak on Python
-        # floats: 1 us for 7 joints where np.max(np.abs(.)) costs 3 to 9 us
-        if pm.internal is not None and how == 'difference':
-            removed = dynamics.gravity_torques(pm.internal, qf)
+        # floats: 2.5 us for 7 joints where np.max(np.abs(.)) costs 10 us (loaded machine)
+        if pm.internal.internal is not None:  # difference, another gravity than the model's
+            removed = dynamics.gravity_torques(pm.internal.internal, qf)
         elif qf is q:
             removed = grav
         else:
@@ -619,7 +656,7 @@ class InverseDynamicsLogic:
                     raise
                 model = None
         EffortPipeline.check(model, settings)
-        return Proposal(flat, settings, model, description)
+        return Proposal(flat, settings, model, description, _internal_model(model, settings))
 
     @staticmethod
     def parameter_reason(key: str) -> str:
@@ -635,6 +672,7 @@ class InverseDynamicsLogic:
         return 'parameters.other'
 
     def apply(self, p: Proposal) -> None:
+        self._internal = p.internal
         self.flat = p.flat
         self.settings = p.settings
         self.description = p.description

@@ -370,6 +370,8 @@ def parameter_sets(draw, n):
         good['contact.force'] = [draw(st.floats(-5.0, 5.0)) for _ in range(3)]
     if draw(st.booleans()):
         good['state_timeout'] = draw(st.floats(1.0, 200.0))
+    if draw(st.booleans()):  # a tilted or moving mount
+        good['robot.gravity'] = [draw(st.floats(-10.0, 10.0)) for _ in range(3)]
     bad_options = [
         ('payload.mass', -draw(st.floats(0.01, 3.0))),
         ('payload.mass', draw(BAD)),
@@ -378,7 +380,9 @@ def parameter_sets(draw, n):
         ('friction.coulomb', [-1.0] * n),
         ('contact.force', [0.0, draw(BAD), 0.0]),
         ('payload.inertia', [0.1, 0.1, 0.1, 0.5, 0.0, 0.0]),
-        (f"robot.{draw(st.sampled_from(['joints', 'gravity', 'name']))}", [0.0, 0.0, 1.0]),
+        (f"robot.{draw(st.sampled_from(['joints', 'tool.xyz', 'name']))}", [0.0, 0.0, 1.0]),
+        ('robot.gravity', [0.0, 0.0, draw(st.sampled_from([-981.0, NAN]))]),  # writable
+        ('feedforward_gravity', 'half'),
         ('state_timeout', draw(st.sampled_from([0.0, -1.0, NAN, INF]))),
         ('mass_matrix_decimation', 0),
         ('joint_states_qos', 'reliable'),

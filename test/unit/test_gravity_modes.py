@@ -105,7 +105,7 @@ def test_difference_with_the_same_gravity_is_exclude():
     grav = [0.0, -9.81, 0.0]
     diff = _logic(feedforward_gravity='difference', **{'robot.internal_gravity': grav})
     excl = _logic(feedforward_gravity='exclude')
-    assert diff._per_model.internal is None  # no extra model, no extra gravity call
+    assert diff._per_model.internal.internal is None  # no extra model, no extra gravity call
     assert _outputs(diff).tau.tobytes() == _outputs(excl).tau.tobytes()
 
 
@@ -269,3 +269,13 @@ def test_gravity_writable_on_the_configured_lifecycle_node():
     with pytest.raises(ModelError) as exc:  # the structure stays read-only
         lg.propose({'robot.joint1.mass': 3.0}, lifecycle=True)
     assert 'robot.gravity, robot.internal_gravity are writable' in str(exc.value)
+
+
+def test_the_internal_model_is_built_when_proposed_not_per_message():
+    lg = _logic()
+    assert lg._internal.internal is None  # include: no model with another gravity
+    p = lg.propose({'feedforward_gravity': 'difference', 'robot.internal_gravity': TILTED})
+    np.testing.assert_array_equal(p.internal.internal.gravity, TILTED)
+    lg.apply(p)
+    _outputs(lg)
+    assert lg._per_model.internal is p.internal  # taken over, not built again
