@@ -76,11 +76,11 @@ RUNTIME_ROBOT_PARAMETERS = ('robot.gravity', 'robot.internal_gravity')
 
 
 class _PerModel(NamedTuple):
-    """What the per-message path derives from the model and ``output_limit``, once."""
+    """What the per-message path derives from the model and the settings, once."""
 
     model: RobotModel | None
     zeros: np.ndarray | None  #: q̈ = 0 (never written)
-    output_limit: float | None  #: the setting the bound was derived from
+    settings: Settings | None  #: derived for these settings (a parameter set makes new ones)
     bound: float | None  #: :func:`output_bound`
     inverse_limits: np.ndarray | None  #: :func:`_inverse_limits` of the effort limits
     friction: bool  #: the model has friction (added to the observer step's feedforward)
@@ -214,7 +214,7 @@ def _per_model(model: RobotModel, st: Settings, internal: _Internal) -> _PerMode
     return _PerModel(
         model,
         np.zeros(model.dof),  # never written
-        st.output_limit,
+        st,
         output_bound(model, st.output_limit),
         _inverse_limits(model.effort_limits),
         model.kernel_pack.has_friction,
@@ -482,11 +482,7 @@ class InverseDynamicsLogic:
             return None
         model = self.model
         pm = self._per_model
-        if (
-            pm.model is not model
-            or pm.output_limit != st.output_limit
-            or not pm.internal.fits(model, st)
-        ):
+        if pm.model is not model or pm.settings is not st:  # two identity tests per message
             pm = self._per_model = _per_model(model, st, self._internal)
         q, qd = m.q, m.qd  # read only below (the dynamics functions do not keep them)
         mode = 'measured'
