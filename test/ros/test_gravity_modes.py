@@ -8,10 +8,20 @@ into the rotated gravity's G; each ``feedforward_gravity`` mode on ``~/feedforwa
 
 from __future__ import annotations
 
+from helpers import CONFIG_DIR
 from helpers.node_session import NAMES
+from helpers.ros import joint_state
+from helpers.ros import NodeProcess
+from helpers.ros import Probe
+from helpers.ros import stamp_of
+from helpers.ros import unique_name
+from lifecycle_msgs.msg import Transition
+from lifecycle_msgs.srv import ChangeState
 from newton_euler_ros import dynamics
+from newton_euler_ros.model import RobotModel
 import numpy as np
 import pytest
+from sensor_msgs.msg import JointState
 
 pytestmark = pytest.mark.ros
 
@@ -102,3 +112,57 @@ def test_feedforward_gravity_modes(node, mode):
     assert _effort_command_matches(node, count, expect), node.probe.received[cmd_topic][-1:]
     g = node.output_for('gravity_compensation', stamp)  # always the full G
     np.testing.assert_allclose(g.effort, dynamics.gravity_torques(real, q), rtol=0, atol=1e-12)
+
+
+def test_gravity_and_mode_writable_on_the_active_lifecycle_node():
+    name = unique_name('idn_lc_g')
+    probe = Probe(unique_name('lc_g_probe'))
+    proc = NodeProcess.module(
+        'lifecycle_node', name, '--params-file', str(CONFIG_DIR / 'planar_rr.yaml'),
+        '-r', f'joint_states:=/{name}/joint_states',
+    )
+    ff_topic, g_topic = f'/{name}/feedforward', f'/{name}/gravity_compensation'
+    probe.subscribe(ff_topic, JointState)
+    probe.subscribe(g_topic, JointState)
+    stamps = iter(np.arange(100.0, 1000.0, 0.01))
+
+    def change(tid):
+        req = ChangeState.Request(transition=Transition(id=tid))
+        return probe.call(ChangeState, f'/{name}/change_state', req, timeout=10).success
+
+    def answer(q, expect_g):
+        """Publish states until ~/gravity_compensation equals ``expect_g``; (ff, G)."""
+        for _ in range(40):
+            stamp = float(next(stamps))
+            probe.publish(f'/{name}/joint_states', joint_state(NAMES, q, [0.0, 0.0], stamp))
+            probe.spin_for(0.1)
+            got = {
+                t: [m for m in probe.received[t] if abs(stamp_of(m) - stamp) < 1e-9]
+                for t in (ff_topic, g_topic)
+            }
+            if got[ff_topic] and got[g_topic]:
+                if np.allclose(got[g_topic][0].effort, expect_g, rtol=0, atol=1e-12):
+                    return got[ff_topic][0].effort, got[g_topic][0].effort
+        raise AssertionError(proc.output()[-2000:])
+
+    try:
+        assert proc.wait_for_output('unconfigured', 30), proc.output()
+        assert change(Transition.TRANSITION_CONFIGURE) is True
+        assert change(Transition.TRANSITION_ACTIVATE) is True
+        assert probe.wait_connected(f'/{name}/joint_states', JointState)
+        res = probe.set_parameters(
+            name, {'robot.gravity': TILTED, 'feedforward_gravity': 'exclude'}
+        )
+        assert res.successful, res.reason
+        tilted = RobotModel.from_yaml(CONFIG_DIR / 'planar_rr.yaml').with_gravity(TILTED)
+        q = [0.4, -0.9]
+        g = dynamics.gravity_torques(tilted, q)
+        ff, _ = answer(q, g)
+        # q̇ = q̈ = 0: the feed-forward is the gravity-free torque, zero
+        np.testing.assert_allclose(ff, dynamics.inverse_dynamics(tilted, q, [0, 0], [0, 0]) - g,
+                                   rtol=0, atol=1e-12)
+        res = probe.set_parameters(name, {'robot.joint1.mass': 3.0})  # the structure: no
+        assert not res.successful and 'robot.joint1.mass' in res.reason
+    finally:
+        probe.close()
+        proc.close()
