@@ -22,6 +22,8 @@ from newton_euler_ros.model import RobotModel
 import numpy as np
 import pytest
 from sensor_msgs.msg import JointState
+from trajectory_msgs.msg import JointTrajectory
+from trajectory_msgs.msg import JointTrajectoryPoint
 
 pytestmark = pytest.mark.ros
 
@@ -112,6 +114,36 @@ def test_feedforward_gravity_modes(node, mode):
     assert _effort_command_matches(node, count, expect), node.probe.received[cmd_topic][-1:]
     g = node.output_for('gravity_compensation', stamp)  # always the full G
     np.testing.assert_allclose(g.effort, dynamics.gravity_torques(real, q), rtol=0, atol=1e-12)
+
+
+def test_trajectory_out_follows_the_mode(node):
+    internal = [0.0, 0.0, -9.81]
+    _set(node, {'robot.gravity': TILTED, 'robot.internal_gravity': internal,
+                'feedforward_gravity': 'difference'})
+    real = node.model.with_gravity(TILTED)
+    out_topic = node.topic('trajectory_out')
+    if out_topic not in node.probe.received:
+        node.probe.subscribe(out_topic, JointTrajectory)
+    assert node.probe.wait_connected(node.topic('trajectory_in'), JointTrajectory)
+    count = len(node.probe.received[out_topic])
+    rng = np.random.default_rng(5)
+    q, qd, qdd = (rng.uniform(-2, 2, (10, 2)) for _ in range(3))
+    msg = JointTrajectory(joint_names=NAMES)
+    for i in range(10):
+        msg.points.append(JointTrajectoryPoint(
+            positions=list(q[i]), velocities=list(qd[i]), accelerations=list(qdd[i])
+        ))
+    end = 0
+    while len(node.probe.received[out_topic]) <= count and end < 5:  # first message: discovery
+        node.probe.publish(node.topic('trajectory_in'), msg)
+        node.probe.wait_for(lambda: len(node.probe.received[out_topic]) > count, 1.0)
+        end += 1
+    out = node.probe.received[out_topic][count]
+    for i, p in enumerate(out.points):
+        expect = dynamics.inverse_dynamics(real, q[i], qd[i], qdd[i]) - dynamics.gravity_torques(
+            real.with_gravity(internal), q[i]
+        )
+        np.testing.assert_allclose(p.effort, expect, rtol=0, atol=1e-10)
 
 
 def test_gravity_and_mode_writable_on_the_active_lifecycle_node():
