@@ -279,3 +279,20 @@ def test_the_internal_model_is_built_when_proposed_not_per_message():
     lg.apply(p)
     _outputs(lg)
     assert lg._per_model.internal is p.internal  # taken over, not built again
+
+
+def test_gravity_set_at_runtime_with_the_urdf_source():
+    pytest.importorskip('urdf_parser_py')
+    from helpers.urdfs import planar_chain
+
+    flat = {'robot.source': 'urdf', 'robot.root_link': 'base', 'robot.tip_link': 'tip',
+            'state_timeout': 100.0}
+    lg = InverseDynamicsLogic(flat, description=planar_chain(2))
+    upright = lg.model  # joints about z, gravity -z: G = 0
+    assert not np.any(_outputs(lg).gravity)
+    lg.apply(lg.propose({'robot.gravity': TILTED}))
+    np.testing.assert_array_equal(lg.model.gravity, TILTED)
+    out = _outputs(lg, now=0.1)
+    expect = dynamics.gravity_torques(upright.with_gravity(TILTED), np.array(Q))
+    assert np.all(np.abs(expect) > 1.0)
+    np.testing.assert_allclose(out.gravity, expect, rtol=0, atol=1e-12)
