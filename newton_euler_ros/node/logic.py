@@ -70,24 +70,48 @@ __all__ = ['InverseDynamicsLogic', 'Outputs', 'Proposal']
 
 
 _NO_MASS = np.zeros((0, 0))
+#: the ``robot.*`` parameters a running node accepts: gravity (the model rebuilt with it, as
+#: for payload.*) and the internal gravity of feedforward_gravity difference (a setting)
+RUNTIME_ROBOT_PARAMETERS = ('robot.gravity', 'robot.internal_gravity')
 
 
 class _PerModel(NamedTuple):
-    """What the per-message path derives from the model and ``output_limit``, once."""
+    """What the per-message path derives from the model and the settings, once."""
 
     model: RobotModel | None
     zeros: np.ndarray | None  #: q̈ = 0 (never written)
-    output_limit: float | None  #: the setting the bound was derived from
+    settings: Settings | None  #: derived for these settings (a parameter set makes new ones)
     bound: float | None  #: :func:`output_bound`
     inverse_limits: np.ndarray | None  #: :func:`_inverse_limits` of the effort limits
     friction: bool  #: the model has friction (added to the observer step's feedforward)
+    internal: _Internal  #: feedforward_gravity difference: the robot's own gravity model
+
+
+class _Internal(NamedTuple):
+    """The model with ``robot.internal_gravity`` (``feedforward_gravity`` difference)."""
+
+    model: RobotModel | None  #: derived from this model
+    how: str  #: for this feedforward_gravity
+    gravity: tuple  #: and this robot.internal_gravity
+    internal: RobotModel | None  #: None: not difference, or the same gravity as the model's
+
+    def fits(self, model: RobotModel | None, st: Settings) -> bool:
+        """Tell whether it was derived from ``model`` and the settings ``st``."""
+        return (
+            self.model is model
+            and self.how == st.feedforward_gravity
+            and self.gravity == st.internal_gravity
+        )
+
+
+_NO_INTERNAL = _Internal(None, '', (), None)
 
 
 @dataclass(frozen=True)
 class Outputs:
     """Everything published for one joint_states message (all finite)."""
 
-    tau: np.ndarray  # feed-forward, model order [N·m | N]
+    tau: np.ndarray  # feed-forward as published (feedforward_gravity), model order [N·m | N]
     gravity: np.ndarray  # G(q) measured, payload included
     mass_matrix: np.ndarray | None  # M(q) measured (every mass_matrix_decimation-th message)
     mode: str  # "measured" | "reference"
@@ -102,6 +126,7 @@ class Proposal:
     settings: Settings
     model: RobotModel | None
     description: str | None
+    internal: _Internal = _NO_INTERNAL  #: the robot's gravity model of ``model``, ``settings``
 
 
 #: the node's plausibility bound (``output_limit``), the offline tools' too
@@ -165,6 +190,38 @@ def _inverse_limits(limits: np.ndarray) -> np.ndarray:
     return np.array([0.0 if x == math.inf else (1.0 / x if x > 0.0 else math.inf) for x in values])
 
 
+def _internal_model(model: RobotModel | None, st: Settings) -> _Internal:
+    """
+    Derive :class:`_Internal` of ``model`` and ``st``.
+
+    Building a model with another gravity takes about 1 ms (7 joints): done when a parameter
+    set is proposed, off the per-message path, and only for ``difference`` with another
+    gravity than the model's.
+    """
+    g = st.internal_gravity
+    other = (
+        model is not None
+        and st.feedforward_gravity == 'difference'
+        and g != tuple(model.gravity.tolist())
+    )
+    return _Internal(
+        model, st.feedforward_gravity, g, model.with_gravity(np.array(g)) if other else None
+    )
+
+
+def _per_model(model: RobotModel, st: Settings, internal: _Internal) -> _PerModel:
+    """Derive :class:`_PerModel` of ``model`` and ``st`` (``internal``: if it fits)."""
+    return _PerModel(
+        model,
+        np.zeros(model.dof),  # never written
+        st,
+        output_bound(model, st.output_limit),
+        _inverse_limits(model.effort_limits),
+        model.kernel_pack.has_friction,
+        internal if internal.fits(model, st) else _internal_model(model, st),
+    )
+
+
 class InverseDynamicsLogic:
     """The node's state machine: inputs in, outputs and diagnostics out (no ROS)."""
 
@@ -216,7 +273,9 @@ class InverseDynamicsLogic:
         self.last: Outputs | None = None
         self._last_mass: np.ndarray | None = None  # last computed M(q)
         self._mass_stats: MassMatrixStats | None = None  # its statistics, computed when asked
-        self._per_model = _PerModel(None, None, None, None, None, False)
+        self._per_model = _PerModel(None, None, None, None, None, False, _NO_INTERNAL)
+        self._internal = _internal_model(self.model, self.settings)  # of the next model
+        self._annotation = None  # (model, settings, annotation_model of them)
         self.exceed_counts = None
         self.max_effort_ratio = None
         self.outputs = 0
@@ -423,15 +482,8 @@ class InverseDynamicsLogic:
             return None
         model = self.model
         pm = self._per_model
-        if pm.model is not model or pm.output_limit != st.output_limit:
-            pm = self._per_model = _PerModel(
-                model,
-                np.zeros(model.dof),  # never written
-                st.output_limit,
-                output_bound(model, st.output_limit),
-                _inverse_limits(model.effort_limits),
-                model.kernel_pack.has_friction,
-            )
+        if pm.model is not model or pm.settings is not st:  # two identity tests per message
+            pm = self._per_model = _per_model(model, st, self._internal)
         q, qd = m.q, m.qd  # read only below (the dynamics functions do not keep them)
         mode = 'measured'
         if self.fresh(self.reference, now):
@@ -472,6 +524,8 @@ class InverseDynamicsLogic:
                     self.exceed_counts,
                 )
         self._guard(check_outputs, *checked, pm.bound, mode, csrc)
+        if st.feedforward_gravity != 'include':
+            tau = self._without_gravity(pm, tau, grav, q, qf, mode, csrc)
         self._mass_counter = 0 if mass_due else self._mass_counter + 1
         if mass is not None:
             self._last_mass, self._mass_stats = mass, None
@@ -480,6 +534,35 @@ class InverseDynamicsLogic:
         self.outputs += 1
         self.rates['outputs'].tick()
         return out
+
+    def _without_gravity(self, pm: _PerModel, tau, grav, q, qf, mode: str, csrc: str):
+        """
+        Return ``tau`` minus the gravity torques the robot adds itself (feedforward_gravity).
+
+        ``exclude``: G(qf) of the model's gravity -- ``grav`` (G at the measured q, computed
+        for ~/gravity_compensation) when ``qf`` is ``q``, else one gravity call;
+        ``difference``: G(qf) of ``robot.internal_gravity``, one gravity call (none more
+        when it equals the model's gravity: as ``exclude``). The difference is checked like
+        every output (|tau - G| may reach twice the bound).
+        """
+        # no errstate needed: tau and grav are finite and below the bound (checked), G for
+        # the internal gravity is bounded by its magnitude (<= 100 m/s^2); the peak on Python
+        # floats: 2.5 us for 7 joints where np.max(np.abs(.)) costs 10 us (loaded machine)
+        if pm.internal.internal is not None:  # difference, another gravity than the model's
+            removed = dynamics.gravity_torques(pm.internal.internal, qf)
+        elif qf is q:
+            removed = grav
+        else:
+            removed = dynamics.gravity_torques(pm.model, qf)
+        ff = tau - removed
+        values = ff.tolist()
+        peak = max(map(abs, values), default=0.0)
+        if not math.isfinite(sum(values)):  # NaN or Inf anywhere makes the sum so
+            outcome = _kernels.OUTPUT_TAU_NON_FINITE
+        else:
+            outcome = _kernels.OUTPUT_OK if peak <= pm.bound else _kernels.OUTPUT_IMPLAUSIBLE
+        self._guard(check_outputs, outcome, peak, pm.bound, mode, csrc)
+        return ff
 
     def _outputs(self, pm: _PerModel, qf, qdf, qddf, mass_due: bool) -> tuple:
         """
@@ -515,7 +598,7 @@ class InverseDynamicsLogic:
                 continue
             check_parameter(name, value)
             if section == 'robot':
-                if not structure_writable:
+                if not structure_writable and name not in RUNTIME_ROBOT_PARAMETERS:
                     raise ModelError(
                         name,
                         'read-only at runtime: the robot structure is fixed while the node '
@@ -524,7 +607,9 @@ class InverseDynamicsLogic:
                             if lifecycle
                             else 'runs (restart it with another params file); '
                         )
-                        + 'friction.*, payload.*, contact.*, armature are writable',
+                        + 'friction.*, payload.*, contact.*, armature, '
+                        + ', '.join(RUNTIME_ROBOT_PARAMETERS)
+                        + ' are writable',
                     )
             elif section in WRITABLE_SECTIONS:
                 if '.' not in name and name not in WRITABLE_VALUES:
@@ -550,7 +635,9 @@ class InverseDynamicsLogic:
         if 'robot_description' in changes and settings.source == 'urdf':
             description = changes['robot_description'] or description
         model_changed = any(
-            k.split('.', 1)[0] in MODEL_SECTIONS or k == 'robot_description' for k in changes
+            (k.split('.', 1)[0] in MODEL_SECTIONS and k not in WRITABLE_SETTINGS)
+            or k == 'robot_description'
+            for k in changes
         )
         model = self.model
         if model_changed:
@@ -565,7 +652,7 @@ class InverseDynamicsLogic:
                     raise
                 model = None
         EffortPipeline.check(model, settings)
-        return Proposal(flat, settings, model, description)
+        return Proposal(flat, settings, model, description, _internal_model(model, settings))
 
     @staticmethod
     def parameter_reason(key: str) -> str:
@@ -581,6 +668,7 @@ class InverseDynamicsLogic:
         return 'parameters.other'
 
     def apply(self, p: Proposal) -> None:
+        self._internal = p.internal
         self.flat = p.flat
         self.settings = p.settings
         self.description = p.description
@@ -616,7 +704,8 @@ class InverseDynamicsLogic:
         self.rates['trajectory'].tick()
         if self.model is None:
             return None
-        return self._guard(trajectory_efforts, self.model, joint_names, points)
+        model = self.annotation_model(self.model, self.settings)
+        return self._guard(trajectory_efforts, model, joint_names, points)
 
     def annotate_serialized(self, raw: bytes, going=lambda: True) -> bytes | None:
         """
@@ -630,8 +719,29 @@ class InverseDynamicsLogic:
         model = self.model
         if model is None:
             return None
-        max_points = self.settings.max_points
-        return self._guard(annotate_serialized, model, raw, max_points, going)
+        st = self.settings
+        model = self.annotation_model(model, st)
+        return self._guard(annotate_serialized, model, raw, st.max_points, going)
+
+    def annotation_model(self, model: RobotModel, st: Settings) -> RobotModel:
+        """
+        Return the model whose inverse dynamics is ``feedforward_gravity``'s feed-forward.
+
+        Inverse dynamics is affine in gravity, τ(g) = τ(0) + G(g) with G linear in g, so
+        τ(g) − G(g') = τ(g − g'): ``exclude`` is the model without gravity, ``difference``
+        the model with ``robot.gravity − robot.internal_gravity``; each trajectory point costs
+        nothing more than in ``include``. Derived once per model and settings.
+        """
+        how = st.feedforward_gravity
+        if how == 'include':
+            return model
+        cached = self._annotation
+        if cached is not None and cached[0] is model and cached[1] is st:
+            return cached[2]
+        removed = model.gravity if how == 'exclude' else np.array(st.internal_gravity)
+        derived = model.with_gravity(model.gravity - removed)
+        self._annotation = (model, st, derived)
+        return derived
 
     # -- diagnostics
     def diagnostics(self, now: float) -> list[tuple[str, int, str, dict]]:
