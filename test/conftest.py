@@ -54,12 +54,22 @@ SLOW = {
 SLOW_FIXTURES = ('recording',)
 
 
+#: one more try for a ``timing`` test: it calibrates its bound on what the harness achieves,
+#: and on a 2-core machine the load can change between the calibration and the measurement
+#: (seen: a 100-call service flood's gap 91 ms against a bound of 58 ms calibrated at 40 ms,
+#: 31 ms on the retry); a real stall (seconds, before the fixes) fails both tries
+TIMING_RERUNS = 1
+
+
 def pytest_collection_modifyitems(config, items):
-    """Mark :data:`SLOW` and the tests of :data:`SLOW_FIXTURES` ``slow``."""
+    """Mark :data:`SLOW` and the tests of :data:`SLOW_FIXTURES` ``slow``; timing tests' retry."""
+    rerun = config.pluginmanager.hasplugin('rerunfailures')
     for item in items:
         name = getattr(item, 'originalname', item.name)
         if name in SLOW or set(SLOW_FIXTURES) & set(getattr(item, 'fixturenames', ())):
             item.add_marker(pytest.mark.slow)
+        if rerun and item.get_closest_marker('timing') and not item.get_closest_marker('flaky'):
+            item.add_marker(pytest.mark.flaky(reruns=TIMING_RERUNS, reruns_delay=2))
 
 
 @pytest.fixture(scope='session')
