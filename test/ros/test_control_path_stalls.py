@@ -263,13 +263,14 @@ def test_too_many_points_rejected_with_the_reason(started):
 @pytest.mark.parametrize('sig', [signal.SIGINT, signal.SIGTERM])
 def test_a_signal_during_a_large_annotation_ends_the_node_within_1_s(sig, started):
     name = unique_name('stall_sig')
-    proc = started(_panda_node(name))
+    # 3·10^5 points: on a quiet 2-core machine 10^5 are annotated within the 0.6 s below
+    proc = started(_panda_node(name, 'trajectory.max_points:=1000000'))
     probe = Probe(unique_name('stall_probe'))
     out = []
     probe.node.create_subscription(
         JointTrajectory, f'/{name}/trajectory_out', lambda raw: out.append(raw), 1, raw=True
     )
-    raw, _ = _trajectory(100_000)
+    raw, _ = _trajectory(300_000)
     try:
         assert proc.wait_for_output('ready', 30), proc.output()
         assert probe.wait_connected(f'/{name}/trajectory_in', JointTrajectory)
@@ -281,7 +282,8 @@ def test_a_signal_during_a_large_annotation_ends_the_node_within_1_s(sig, starte
         probe.close()
         output = proc.output()
         proc.close()
-    assert not out, 'the annotation had ended before the signal: nothing was tested'
+    if out:  # a machine fast enough to annotate 3·10^5 points in 0.6 s: nothing to interrupt
+        pytest.skip('the annotation had ended before the signal: nothing was tested')
     print(f'{signal.Signals(sig).name} during the annotation: exit {rc} in {elapsed:.2f} s')
     assert rc == 0 and elapsed < 1.0, output
     assert 'Traceback' not in output, output
