@@ -18,11 +18,13 @@ from . import _backend
 from . import _kernels
 from .kernel_inputs import as_floats
 from .kernel_inputs import checked_array
+from .kernel_inputs import checked_base
 from .kernel_inputs import checked_contact
 from .kernel_inputs import checked_state
 from .kernel_inputs import compiled_batch_args
 from .kernel_inputs import ext_row
 from .kernel_inputs import ID_ROW
+from .kernel_inputs import kernel_ext
 from .kernel_inputs import NDARRAY
 from .kernel_inputs import NO_GRAVITY_ROW
 from .kernel_inputs import NOT_NUMBERS
@@ -50,11 +52,12 @@ def rnea_call(
         return np.array(tau)
     if jit is not None:
         tau = np.empty(q.shape)
-        jit.rnea_batch(*compiled_batch_args(model, q, qd, qdd), ext, tau)
+        batch = jit.rnea_batch if ext.ndim == 1 else jit.rnea_batch_rows
+        batch(*compiled_batch_args(model, q, qd, qdd), ext, tau)
         return tau
     # vectorized: every per-joint quantity is a length-N array (joints along axis 0)
     tau = np.empty((model.dof, q.shape[0]))
-    _kernels.rnea(*vector_args(model, q, qd, qdd), ext.tolist(), tau)
+    _kernels.rnea(*vector_args(model, q, qd, qdd), kernel_ext(ext), tau)
     return tau.T.copy()
 
 
@@ -89,13 +92,17 @@ def forward_call(model: RobotModel, q, qd, tau, ext) -> np.ndarray:
     if q.ndim == 2:
         if jit is not None:
             qdd = np.empty(q.shape)
-            if not jit.forward_dynamics_batch(*compiled_batch_args(model, q, qd, tau), ext, qdd):
+            rows = ext.ndim == 2  # a base moving per sample
+            batch = jit.forward_dynamics_batch_rows if rows else jit.forward_dynamics_batch
+            if not batch(*compiled_batch_args(model, q, qd, tau), ext, qdd):
                 raise not_positive_definite()
             return qdd
         K, c, s, qt, qdt, taut = vector_args(model, q, qd, tau)
         m = np.empty((n, n, q.shape[0]))
         qdd = np.empty((n, q.shape[0]))
-        _kernels.forward_dynamics(K, c, s, qt, qdt, np.zeros_like(qt), taut, ext, m, qdd)
+        _kernels.forward_dynamics(
+            K, c, s, qt, qdt, np.zeros_like(qt), taut, kernel_ext(ext), m, qdd
+        )
         if not (np.diagonal(m) > 0.0).all():
             raise not_positive_definite()
         return qdd.T.copy()
@@ -121,7 +128,15 @@ def forward_call(model: RobotModel, q, qd, tau, ext) -> np.ndarray:
 
 
 def inverse_dynamics(
-    model: RobotModel, q, qd, qdd, *, gravity: bool = True, friction: bool = True, contact=None
+    model: RobotModel,
+    q,
+    qd,
+    qdd,
+    *,
+    gravity: bool = True,
+    friction: bool = True,
+    contact=None,
+    base=None,
 ) -> np.ndarray:
     """
     Joint torques ``τ`` for a motion (the control problem): recursive Newton-Euler.
@@ -135,6 +150,13 @@ def inverse_dynamics(
     moment about the tool origin) overriding the model's contact wrench. ``friction`` adds
     :func:`friction_torques` (``qdd`` drives its breakaway look-ahead).
 
+    ``base = (angular_velocity, angular_acceleration, linear_acceleration)``: the motion of
+    the root frame {0} (a mobile, tilting or shaking mount), each a 3-vector in {0}'s
+    components [rad/s, rad/s², m/s²], ``linear_acceleration`` that of {0}'s origin with
+    gravity excluded (the model's gravity still applies, unless ``gravity=False``): Craig's
+    ``ω_0``, ``ω̇_0`` and ``v̇_0 = linear_acceleration − g`` (doc/equations.md §4.5). None: a
+    fixed base. For a batch each part may be ``(N, 3)`` (one per sample) or ``(3,)`` (all).
+
     ``q, qd, qdd``: shape ``(n,)`` or ``(N, n)``. Returns ``τ`` of the same shape.
     """
     jit = _backend.compiled()
@@ -147,6 +169,7 @@ def inverse_dynamics(
     if (
         jit is not None
         and contact is None
+        and base is None
         and type(q) is NDARRAY
         and type(qd) is NDARRAY
         and type(qdd) is NDARRAY
@@ -162,7 +185,7 @@ def inverse_dynamics(
             if friction and pack.has_friction:
                 tau += friction_of(model, qd, qdd)
             return tau
-    elif jit is not None and contact is None:
+    elif jit is not None and contact is None and base is None:
         # lists and tuples: packed as by packed, written out (lists took 1.45x the arrays' time
         # through the helper, 1.36x so; measured)
         pack = model.kernel_pack
@@ -189,7 +212,9 @@ def inverse_dynamics(
                 return tau
     q, qd, qdd = checked_state(model, q=q, qd=qd, qdd=qdd)
     force, torque = checked_contact(model, contact)
-    tau = rnea_call(model, q, qd, qdd, ext_row(model.gravity if gravity else ZERO3, force, torque))
+    moving = checked_base(base, q.shape[0] if q.ndim == 2 else None)
+    ext = ext_row(model.gravity if gravity else ZERO3, force, torque, moving)
+    tau = rnea_call(model, q, qd, qdd, ext)
     if friction and model.kernel_pack.has_friction:
         tau += friction_of(model, qd, qdd)
     return tau
@@ -370,7 +395,7 @@ def coriolis_matrix(model: RobotModel, q, qd) -> np.ndarray:
 
 
 def forward_dynamics(
-    model: RobotModel, q, qd, tau, *, contact=None, friction: bool = True
+    model: RobotModel, q, qd, tau, *, contact=None, friction: bool = True, base=None
 ) -> np.ndarray:
     """
     ``Θ̈`` from ``τ`` (the simulation problem): solves ``M Θ̈ = τ − (V + G + F + Jᵀ F_c)``.
@@ -378,11 +403,18 @@ def forward_dynamics(
     One compiled kernel: RNEA with ``Θ̈ = 0`` for the bias, the composite-rigid-body ``M`` and
     an ``L D Lᵀ`` (square-root-free Cholesky) solve, never the inverse of ``M``. Batches of
     shape ``(N, n)`` work. ``np.linalg.LinAlgError`` if ``M`` is not positive definite.
+
+    ``base``: the root frame's motion as for :func:`inverse_dynamics`; it changes the bias
+    (``V + G`` become those of the moving base), never ``M``.
     """
     jit = _backend.compiled()
     pack = model.kernel_pack
-    if jit is not None and contact is None and not (friction and pack.has_friction):
-        # fast path (see inverse_dynamics)
+    if (
+        jit is not None
+        and contact is None
+        and base is None
+        and not (friction and pack.has_friction)
+    ):  # fast path (see inverse_dynamics)
         qdd = np.empty(pack.dof)
         if type(q) is not NDARRAY or type(qd) is not NDARRAY or type(tau) is not NDARRAY:
             b = packed(pack, q, qd, tau)
@@ -405,7 +437,8 @@ def forward_dynamics(
     force, torque = checked_contact(model, contact)
     if friction and model.kernel_pack.has_friction:
         tau = tau - friction_of(model, qd, None)
-    return forward_call(model, q, qd, tau, ext_row(model.gravity, force, torque))
+    moving = checked_base(base, q.shape[0] if q.ndim == 2 else None)
+    return forward_call(model, q, qd, tau, ext_row(model.gravity, force, torque, moving))
 
 
 def kinetic_energy(model: RobotModel, q, qd):

@@ -71,12 +71,73 @@ def checked_contact(model: RobotModel, contact) -> tuple[np.ndarray, np.ndarray]
     return f, t
 
 
-def ext_row(gravity, force, torque) -> np.ndarray:
-    ext = np.empty(_kernels.EXT_WIDTH)
-    ext[_kernels.G_X:_kernels.G_Z + 1] = gravity
-    ext[_kernels.F_X:_kernels.F_Z + 1] = force
-    ext[_kernels.N_X:_kernels.N_Z + 1] = torque
+#: the parts of a ``base`` argument, in order (:func:`checked_base`)
+BASE_PARTS = ('angular_velocity', 'angular_acceleration', 'linear_acceleration')
+#: where each part goes in an ``ext`` row
+BASE_COLUMNS = (_kernels.W0_X, _kernels.DW0_X, _kernels.A0_X)
+
+
+def checked_base(base, samples: int | None) -> tuple[np.ndarray, ...] | None:
+    """
+    Check ``base``: its three parts (:data:`BASE_PARTS`) as float arrays, or None for None.
+
+    Each part: shape ``(3,)`` (root-frame components), or ``(N, 3)`` for ``samples = N``
+    states (a batch; ``(3,)`` then holds for every sample). ``ValueError`` naming the part
+    (``base.angular_velocity``...) and the reason.
+    """
+    if base is None:
+        return None
+    if type(base) not in SEQUENCES or len(base) != len(BASE_PARTS):
+        raise ValueError(
+            'base: expected (angular_velocity, angular_acceleration, linear_acceleration), '
+            f'got {type(base).__name__}'
+        )
+    return tuple(
+        checked_base_part(f'base.{name}', x, samples) for name, x in zip(BASE_PARTS, base)
+    )
+
+
+def checked_base_part(name: str, x, samples: int | None) -> np.ndarray:
+    try:
+        a = np.asarray(x, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f'{name}: expected 3 numbers, got {type(x).__name__}') from None
+    if a.shape != (3,) and (samples is None or a.shape != (samples, 3)):
+        want = '(3,)' + ('' if samples is None else f' or ({samples}, 3)')
+        raise ValueError(f'{name}: expected shape {want} (root-frame components), got {a.shape}')
+    if not np.isfinite(a).all():
+        bad = np.argwhere(~np.isfinite(a))[0]
+        where = f' (sample {int(bad[0])})' if a.ndim == 2 else ''
+        raise ValueError(f'{name}: non-finite value in component {"xyz"[int(bad[-1])]}{where}')
+    return a
+
+
+def ext_row(gravity, force, torque, base=None) -> np.ndarray:
+    """
+    Build the ``ext`` argument of the kernels: ``(EXT_WIDTH,)``, or ``(N, EXT_WIDTH)`` rows.
+
+    ``base``: None (a fixed base: the base columns +0.0) or :func:`checked_base`'s parts;
+    a part of shape ``(N, 3)`` makes one row per sample.
+    """
+    rows = () if base is None else max((p.shape[:-1] for p in base), key=len)
+    ext = np.zeros(rows + (_kernels.EXT_WIDTH,))
+    ext[..., _kernels.G_X:_kernels.G_Z + 1] = gravity
+    ext[..., _kernels.F_X:_kernels.F_Z + 1] = force
+    ext[..., _kernels.N_X:_kernels.N_Z + 1] = torque
+    if base is not None:
+        for column, part in zip(BASE_COLUMNS, base):
+            ext[..., column:column + 3] = part
     return ext
+
+
+def kernel_ext(ext: np.ndarray):
+    """
+    Give ``ext`` as the plain kernels take it: a list of floats, or a list of columns.
+
+    ``(N, EXT_WIDTH)`` rows become their ``(N,)`` columns: the vectorized path, where every
+    per-joint value is such an array.
+    """
+    return ext.tolist() if ext.ndim == 1 else list(ext.T)
 
 
 def as_floats(x):

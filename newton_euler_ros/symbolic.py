@@ -319,6 +319,7 @@ class ClosedForm:
         ext = (list(self._g) if gravity else [sp.Integer(0)] * 3) + (
             list(self._contact) if contact else [sp.Integer(0)] * 6
         )
+        ext += [sp.Integer(0)] * (_kernels.EXT_WIDTH - _kernels.W0_X)  # a fixed base
         tau = [sp.Integer(0)] * self.n
         _kernels.rnea(self._K, self._c, self._s, list(self.q), list(qd), list(qdd), ext, tau)
         return tau

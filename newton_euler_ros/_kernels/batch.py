@@ -19,9 +19,19 @@ from .regression import regressor
 
 
 def rnea_batch(K, c, s, q, qd, qdd, ext, tau):
-    """:func:`rnea` for every row of ``(N, n)`` inputs (the compiled batch loop)."""
+    """:func:`rnea` for every row of ``(N, n)`` inputs (the compiled batch loop), one ``ext``."""
+    rnea_batch_rows(K, c, s, q, qd, qdd, ext.reshape((1, ext.shape[0])), tau)
+
+
+def rnea_batch_rows(K, c, s, q, qd, qdd, ext, tau):
+    """
+    :func:`rnea` for every row of ``(N, n)`` inputs with ``ext`` rows ``(N | 1, EXT_WIDTH)``.
+
+    Sample ``b`` takes ``ext[b]``, or the one row for all (a base moving per sample).
+    """
+    rows = ext.shape[0]
     for b in range(q.shape[0]):
-        rnea(K, c[b], s[b], q[b], qd[b], qdd[b], ext, tau[b])
+        rnea(K, c[b], s[b], q[b], qd[b], qdd[b], ext[b % rows], tau[b])
 
 
 def crba_batch(K, c, s, q, M):
@@ -44,16 +54,27 @@ def regressor_batch(K, c, s, q, qd, qdd, ext, velocity_threshold, lookahead, Y):
 
 def forward_dynamics_batch(K, c, s, q, qd, tau, ext, qdd):
     """
-    Run :func:`forward_dynamics` on a batch.
+    Run :func:`forward_dynamics` on a batch, one ``ext`` for all rows.
+
+    :func:`forward_dynamics_batch_rows` with that one row; False if a mass matrix is not
+    positive definite.
+    """
+    return forward_dynamics_batch_rows(K, c, s, q, qd, tau, ext.reshape((1, ext.shape[0])), qdd)
+
+
+def forward_dynamics_batch_rows(K, c, s, q, qd, tau, ext, qdd):
+    """
+    Run :func:`forward_dynamics` on a batch, ``ext`` rows as :func:`rnea_batch_rows`.
 
     :func:`forward_dynamics` for every row of ``(N, n)`` inputs; False if a mass matrix
     is not positive definite.
     """
     n = q.shape[1]
+    rows = ext.shape[0]
     zero = np.zeros(n)
     M = np.empty((n, n))
     for b in range(q.shape[0]):
-        forward_dynamics(K, c[b], s[b], q[b], qd[b], zero, tau[b], ext, M, qdd[b])
+        forward_dynamics(K, c[b], s[b], q[b], qd[b], zero, tau[b], ext[b % rows], M, qdd[b])
         for i in range(n):
             if not M[i, i] > 0.0:
                 return False

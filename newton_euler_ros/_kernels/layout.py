@@ -27,7 +27,11 @@ FRAME_WIDTH = 12
 #: columns of an ``ext`` vector: gravity in {0} [m/s²], then Craig's ``f_{n+1}`` [N] and
 #: ``n_{n+1}`` [N·m] in the tool frame
 G_X, G_Y, G_Z, F_X, F_Y, F_Z, N_X, N_Y, N_Z = range(9)
-EXT_WIDTH = 9
+#: then the motion of the base {0}, components in {0} (doc/equations.md §4.5): its angular
+#: velocity ``ω_0`` [rad/s], angular acceleration ``ω̇_0`` [rad/s²] and the linear
+#: acceleration of its origin with gravity excluded [m/s²] (all zero: a fixed base)
+W0_X, W0_Y, W0_Z, DW0_X, DW0_Y, DW0_Z, A0_X, A0_Y, A0_Z = range(9, 18)
+EXT_WIDTH = 18
 #: columns of one link's block of the regressor (:func:`regressor`): mass, first moment
 #: ``m·c`` and the inertia about the origin of {i} (the order of Pinocchio's
 #: ``Inertia.toDynamicParameters``)

@@ -22,7 +22,13 @@ frame it is written in.
 from .layout import ARMATURE
 from .layout import CX
 from .layout import CY
+from .layout import A0_X
+from .layout import A0_Y
+from .layout import A0_Z
 from .layout import CZ
+from .layout import DW0_X
+from .layout import DW0_Y
+from .layout import DW0_Z
 from .layout import F_X
 from .layout import F_Y
 from .layout import F_Z
@@ -34,6 +40,9 @@ from .layout import N_X
 from .layout import N_Y
 from .layout import N_Z
 from .layout import PRISMATIC
+from .layout import W0_X
+from .layout import W0_Y
+from .layout import W0_Z
 from .signature import inline
 from .spatial import cross
 from .spatial import inertia_times
@@ -45,12 +54,25 @@ from .spatial import rot_t
 @inline
 def base_motion(ext):
     """
-    The motion of the base {0}: at rest, accelerating at ``−g`` (doc/equations.md §4.4).
+    The motion of the base {0}: Craig's ``ω_0``, ``ω̇_0``, ``v̇_0`` (doc/equations.md §4.4, §4.5).
 
-    Gravity enters as the base acceleration ``^0v̇_0 = −g`` (``ext``'s G_X..G_Z).
+    ``ω_0``, ``ω̇_0`` are ``ext``'s W0_X..DW0_Z; gravity enters as part of the base
+    acceleration, ``v̇_0 = a_0 − g`` (``a_0``: A0_X..A0_Z, gravity excluded; G_X..G_Z). Written
+    ``−(g − a_0)``: for a fixed base (``a_0 = +0.0``) that is ``−g`` bit for bit, signed zeros
+    included, so the fixed base's torques are those of before the base columns existed, bit
+    for bit (compared on the shipped robots, upright and tilted gravity, both paths).
     """
-    zero = 0.0 * ext[G_X]
-    return zero, zero, zero, zero, zero, zero, -ext[G_X], -ext[G_Y], -ext[G_Z]
+    return (
+        ext[W0_X],
+        ext[W0_Y],
+        ext[W0_Z],
+        ext[DW0_X],
+        ext[DW0_Y],
+        ext[DW0_Z],
+        -(ext[G_X] - ext[A0_X]),
+        -(ext[G_Y] - ext[A0_Y]),
+        -(ext[G_Z] - ext[A0_Z]),
+    )
 
 
 @inline
@@ -85,7 +107,8 @@ def outward(K, c, s, q, qd, qdd, ext):
     """
     The outward recursion (forward pass) of Newton-Euler, doc/equations.md §4.
 
-    From the base's motion (:func:`base_motion`: gravity from ``ext``) out, one
+    From the base's motion (:func:`base_motion`: the base columns and gravity of ``ext``) out,
+    one
     :func:`outward_step` per joint: returns the list of every link's motion, ``motions[i]``
     that of the link joint i+1 moves, in its own frame {i+1}.
     """
@@ -205,8 +228,9 @@ def rnea(K, c, s, q, qd, qdd, ext, tau):
     """
     Recursive Newton-Euler inverse dynamics (doc/equations.md §3-§5).
 
-    :func:`outward`, then :func:`inward`. ``ext = [g0, g1, g2, fx, fy, fz, nx, ny, nz]``:
-    gravity in {0} (entering as the base acceleration ``^0v̇_0 = −g``) and Craig's
-    ``f_{n+1}``, ``n_{n+1}`` in the tool frame. Writes ``τ_i`` into ``tau[i]``.
+    :func:`outward`, then :func:`inward`. ``ext`` (columns of ``layout``): gravity in {0},
+    Craig's ``f_{n+1}``, ``n_{n+1}`` in the tool frame, the base's ``ω_0``, ``ω̇_0`` and
+    linear acceleration (gravity excluded; together ``^0v̇_0 = a_0 − g``, :func:`base_motion`).
+    Writes ``τ_i`` into ``tau[i]``.
     """
     inward(K, c, s, q, qdd, outward(K, c, s, q, qd, qdd, ext), ext, tau)

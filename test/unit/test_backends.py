@@ -19,6 +19,7 @@ from helpers import SHIPPED
 from newton_euler_ros import _backend
 from newton_euler_ros import _kernels
 from newton_euler_ros import dynamics as dyn
+from newton_euler_ros.kernel_inputs import ext_row
 import numpy as np
 import pytest
 
@@ -383,7 +384,7 @@ def test_kernel_functions_directly(model):
     k = model.kernel_data()
     rows = model.kernel_rows()
     c, s = np.cos(q), np.sin(q)
-    ext = np.array([0.0, 0.0, -9.81, 1.0, 2.0, 3.0, 0.1, 0.2, 0.3])
+    ext = ext_row([0.0, 0.0, -9.81], [1.0, 2.0, 3.0], [0.1, 0.2, 0.3])  # a fixed base
     tau_p = [0.0] * n
     _kernels.rnea(
         rows, c.tolist(), s.tolist(), q.tolist(), qd.tolist(), qdd.tolist(), ext.tolist(), tau_p
