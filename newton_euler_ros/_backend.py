@@ -346,6 +346,7 @@ def warmup(scope: str = 'all') -> None:
     p[:3] = k
     p.setflags(write=False)
     mod.rnea_entry(p, 1, z, z, z, np.empty(2))
+    mod.rnea_moving_entry(p, 1, z, z, z, np.zeros(3), np.zeros(3), np.zeros(3), np.empty(2))
     b = bytes(8 * 6)  # the float64 zeros of three 2-joint lists, packed
     mod.rnea_packed_entry(p, 1, b, np.empty(2))
     mod.gravity_entry(p, z, np.empty(2))

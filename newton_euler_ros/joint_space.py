@@ -210,6 +210,12 @@ def inverse_dynamics(
                     qd, qdd = np.frombuffer(b)[n:].reshape(2, n)
                     tau += friction_of(model, qd, qdd)
                 return tau
+    elif jit is not None and contact is None:
+        tau = moving_base_rnea(jit, model, q, qd, qdd, gravity, base)
+        if tau is not None:
+            if friction and model.kernel_pack.has_friction:
+                tau += friction_of(model, qd, qdd)
+            return tau
     q, qd, qdd = checked_state(model, q=q, qd=qd, qdd=qdd)
     force, torque = checked_contact(model, contact)
     moving = checked_base(base, q.shape[0] if q.ndim == 2 else None)
@@ -218,6 +224,31 @@ def inverse_dynamics(
     if friction and model.kernel_pack.has_friction:
         tau += friction_of(model, qd, qdd)
     return tau
+
+
+def moving_base_rnea(jit, model: RobotModel, q, qd, qdd, gravity: bool, base):
+    """
+    ``τ`` of a moving base in one compiled call, or None for the general path to check.
+
+    For 1-D arrays ``q, qd, qdd`` and a base of three 3-vectors (arrays, lists or tuples):
+    3.3 us a call on the Panda, against 27-39 us through the general path's checks and
+    ``ext`` row (measured, best of 51 repeats on a loaded machine).
+    """
+    if type(q) is not NDARRAY or type(qd) is not NDARRAY or type(qdd) is not NDARRAY:
+        return None
+    if type(base) not in SEQUENCES or len(base) != 3:
+        return None
+    w, dw, a = (as_floats(x) for x in base)
+    if type(w) is not NDARRAY or type(dw) is not NDARRAY or type(a) is not NDARRAY:
+        return None
+    pack = model.kernel_pack
+    tau = np.empty(pack.dof)
+    row = ID_ROW if gravity else NO_GRAVITY_ROW
+    try:
+        ok = jit.rnea_moving_entry(pack.data, row, q, qd, qdd, w, dw, a, tau)
+    except TypeError:  # not 1-D float arrays
+        return None
+    return tau if ok else None
 
 
 def gravity_torques(model: RobotModel, q) -> np.ndarray:

@@ -75,3 +75,20 @@ def shipped_model(request):
     from helpers import load
 
     return load(request.param)
+
+
+@pytest.fixture(params=('compiled', 'plain'))
+def kernel_path(request, monkeypatch):
+    """
+    Run a test on the compiled path, then on the plain one; the fixture's value names it.
+
+    The plain path as ``NEWTON_EULER_JIT=0`` selects it (``_backend.compiled()`` returns None);
+    the compiled one is skipped where numba is unavailable.
+    """
+    from newton_euler_ros import _backend
+
+    if request.param == 'plain':
+        monkeypatch.setattr(_backend, 'compiled', lambda: None)
+    elif _backend.compiled() is None:
+        pytest.skip(f'numba path unavailable: {_backend.jit_status()}')
+    return request.param

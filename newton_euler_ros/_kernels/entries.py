@@ -17,6 +17,12 @@ from .kinematics import forward_kinematics
 from .kinematics import jacobian
 from .kinematics import jacobian_columns
 from .kinematics import jacobian_to_tool
+from .layout import A0_X
+from .layout import A0_Y
+from .layout import A0_Z
+from .layout import DW0_X
+from .layout import DW0_Y
+from .layout import DW0_Z
 from .layout import EXT_WIDTH
 from .layout import FRAME_WIDTH
 from .layout import JOINT_PARAMETERS
@@ -24,6 +30,9 @@ from .layout import LINK_PARAMETERS
 from .layout import PACK_EXTRA
 from .layout import PACK_GRAVITY
 from .layout import PACK_ID
+from .layout import W0_X
+from .layout import W0_Y
+from .layout import W0_Z
 from .mass_matrix import crba
 from .mass_matrix import forward_dynamics
 from .newton_euler import rnea
@@ -77,6 +86,45 @@ def rnea_entry(P, e, q, qd, qdd, tau):
     if not trig(q, cs):
         return False
     rnea(P, cs[0], cs[1], q, qd, qdd, P[n + e], tau)
+    return True
+
+
+def moving_ext(row, w, dw, a):
+    """
+    A copy of the ``ext`` row ``row`` with the base's motion ``w``, ``dw``, ``a`` set.
+
+    ``w``, ``dw``, ``a``: 3-vectors, the columns W0_X..W0_Z, DW0_X..DW0_Z, A0_X..A0_Z.
+    """
+    ext = np.empty(EXT_WIDTH)
+    for i in range(EXT_WIDTH):
+        ext[i] = row[i]
+    ext[W0_X], ext[W0_Y], ext[W0_Z] = w[0], w[1], w[2]
+    ext[DW0_X], ext[DW0_Y], ext[DW0_Z] = dw[0], dw[1], dw[2]
+    ext[A0_X], ext[A0_Y], ext[A0_Z] = a[0], a[1], a[2]
+    return ext
+
+
+@entry('bool(pack, int, vec, vec, vec, vec, vec, vec, out)')
+def rnea_moving_entry(P, e, q, qd, qdd, w, dw, a, tau):
+    """
+    :func:`rnea_entry` on a moving base: ``w``, ``dw``, ``a`` its ``ω_0``, ``ω̇_0``, ``a_0``.
+
+    The pack's ``ext`` row ``n + e`` with those base columns (:func:`moving_ext`); False (``tau``
+    untouched) as :func:`rnea_entry`, or when a base part is not 3 finite values.
+    """
+    n = q.shape[0]
+    if w.shape[0] != 3 or dw.shape[0] != 3 or a.shape[0] != 3:
+        return False
+    if P.shape[0] != n + 1 + PACK_EXTRA or e < 1 or e > PACK_EXTRA:
+        return False
+    if qd.shape[0] != n or qdd.shape[0] != n or tau.shape[0] != n:
+        return False
+    if not (finite(qd) and finite(qdd) and finite(w) and finite(dw) and finite(a)):
+        return False
+    cs = np.empty((2, n))
+    if not trig(q, cs):
+        return False
+    rnea(P, cs[0], cs[1], q, qd, qdd, moving_ext(P[n + e], w, dw, a), tau)
     return True
 
 

@@ -18,7 +18,6 @@ import zlib
 
 from helpers import load
 from helpers.reference import random_states
-from newton_euler_ros import _backend
 from newton_euler_ros import dynamics as dyn
 import numpy as np
 import pytest
@@ -106,19 +105,9 @@ def test_same_chain_as_pinocchio(case):
     assert [pm.names[i] for i in range(2, pm.njoints)] == list(model.joint_names)
 
 
-@pytest.fixture(params=('compiled', 'plain'))
-def backend(request, monkeypatch):
-    """Run a test on the compiled path, and on the plain one (what NEWTON_EULER_JIT=0 picks)."""
-    if request.param == 'plain':
-        monkeypatch.setattr(_backend, 'compiled', lambda: None)
-    elif _backend.compiled() is None:
-        pytest.skip(f'numba path unavailable: {_backend.jit_status()}')
-    return request.param
-
-
-def test_inverse_dynamics(case, backend):
+def test_inverse_dynamics(case, kernel_path):
     model, (q, qd, qdd), (w, dw, a), ref = _reference(case)
-    label = f'{case[0]} {backend}'
+    label = f'{case[0]} {kernel_path}'
     for i in range(STATES):
         one = (w[i], dw[i], a[i])
         single = dyn.inverse_dynamics(model, q[i], qd[i], qdd[i], base=one)
@@ -130,20 +119,20 @@ def test_inverse_dynamics(case, backend):
     _check(f'{label} batch, a base per sample', per_sample, ref)
 
 
-def test_one_base_for_a_whole_batch(case, backend):
+def test_one_base_for_a_whole_batch(case, kernel_path):
     """A ``(3,)`` base holds for every sample of a batch (Pinocchio: each sample that base)."""
     tag, model, pm = case
     q, qd, qdd = random_states(model, f'shared-{tag}', 4)
     w, dw, a = (x[0] for x in _bases(f'shared-{tag}', 1))
     ref = np.array([_pinocchio_tau(pm, q[i], qd[i], qdd[i], (w, dw, a)) for i in range(4)])
     ours = dyn.inverse_dynamics(model, q, qd, qdd, base=(w, dw, a))
-    _check(f'{tag} {backend} one base', ours, ref)
+    _check(f'{tag} {kernel_path} one base', ours, ref)
 
 
-def test_fixed_base_is_pinocchio_at_rest(case, backend):
+def test_fixed_base_is_pinocchio_at_rest(case, kernel_path):
     """``base=None`` is the free flyer at rest: the URDF round trip itself is exact."""
     model, (q, qd, qdd), _, _ = _reference(case)
     pm = case[2]
     rest = (np.zeros(3), np.zeros(3), np.zeros(3))
     ref = np.array([_pinocchio_tau(pm, q[i], qd[i], qdd[i], rest) for i in range(STATES)])
-    _check(f'{case[0]} {backend} fixed base', dyn.inverse_dynamics(model, q, qd, qdd), ref)
+    _check(f'{case[0]} {kernel_path} fixed base', dyn.inverse_dynamics(model, q, qd, qdd), ref)

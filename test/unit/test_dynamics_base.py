@@ -24,15 +24,6 @@ TOL = 1e-10
 N = 6
 
 
-@pytest.fixture(params=('compiled', 'plain'))
-def backend(request, monkeypatch):
-    if request.param == 'plain':
-        monkeypatch.setattr(_backend, 'compiled', lambda: None)
-    elif _backend.compiled() is None:
-        pytest.skip(f'numba path unavailable: {_backend.jit_status()}')
-    return request.param
-
-
 @pytest.fixture(scope='module', params=('panda', 'stanford'))
 def model(request):
     m = load(request.param)
@@ -52,7 +43,7 @@ def _close(a, b):
     np.testing.assert_allclose(a, b, rtol=TOL, atol=TOL)
 
 
-def test_free_fall_feels_no_gravity(model, backend):
+def test_free_fall_feels_no_gravity(model, kernel_path):
     q, qd, qdd = _state(model, 'fall')
     falling = (np.zeros(3), np.zeros(3), model.gravity)
     expected = dyn.inverse_dynamics(model, q, qd, qdd, gravity=False)
@@ -61,7 +52,7 @@ def test_free_fall_feels_no_gravity(model, backend):
         _close(dyn.inverse_dynamics(model, q[i], qd[i], qdd[i], base=falling), expected[i])
 
 
-def test_accelerating_up_in_zero_gravity_is_gravity(model, backend):
+def test_accelerating_up_in_zero_gravity_is_gravity(model, kernel_path):
     """Einstein's lift: an upward ``|g|`` with no gravity is the robot standing in ``g``."""
     q, qd, qdd = _state(model, 'lift')
     weightless = model.with_gravity([0.0, 0.0, 0.0])
@@ -75,7 +66,7 @@ def test_accelerating_up_in_zero_gravity_is_gravity(model, backend):
     )
 
 
-def test_tilted_mount_is_rotated_gravity(model, backend):
+def test_tilted_mount_is_rotated_gravity(model, kernel_path):
     """
     A mount tilted by ``R`` (root frame in the world): gravity in root components is ``Rᵀg``.
 
@@ -97,7 +88,7 @@ def test_tilted_mount_is_rotated_gravity(model, backend):
     _close(dyn.forward_dynamics(weightless, q, qd, tau, base=specific_force), qdd)
 
 
-def test_base_turning_about_joint_one_is_joint_one_turning(backend):
+def test_base_turning_about_joint_one_is_joint_one_turning(kernel_path):
     """
     ``ω_0``, ``ω̇_0`` about the root z axis add to ``θ̇_1``, ``θ̈_1``.
 
@@ -122,7 +113,7 @@ def test_base_turning_about_joint_one_is_joint_one_turning(backend):
     )
 
 
-def test_forward_dynamics_inverts_inverse_dynamics(model, backend):
+def test_forward_dynamics_inverts_inverse_dynamics(model, kernel_path):
     q, qd, qdd = _state(model, 'inverse')
     per_sample = _base(3, (N, 3))
     tau = dyn.inverse_dynamics(model, q, qd, qdd, base=per_sample)
@@ -141,7 +132,7 @@ def test_forward_dynamics_inverts_inverse_dynamics(model, backend):
     assert not np.allclose(dyn.forward_dynamics(model, q, qd, tau), qdd)  # the base matters
 
 
-def test_mixed_per_sample_and_shared_parts(model, backend):
+def test_mixed_per_sample_and_shared_parts(model, kernel_path):
     q, qd, qdd = _state(model, 'mixed')
     w, dw, a = _base(5, (N, 3))
     shared_dw = dw[2]
@@ -151,7 +142,7 @@ def test_mixed_per_sample_and_shared_parts(model, backend):
         _close(tau[i], dyn.inverse_dynamics(model, q[i], qd[i], qdd[i], base=one))
 
 
-def test_base_at_rest_is_the_fixed_base_bit_for_bit(model, backend):
+def test_base_at_rest_is_the_fixed_base_bit_for_bit(model, kernel_path):
     q, qd, qdd = _state(model, 'rest')
     rest = (np.zeros(3), np.zeros(3), np.zeros(3))
     for args in ((q, qd, qdd), (q[0], qd[0], qdd[0])):
@@ -176,7 +167,7 @@ Z3 = np.zeros(3)
         ((Z3, Z3, [0.0, 0.0, np.inf]), r'base\.linear_acceleration: non-finite .* z'),
     ],
 )
-def test_bad_base_names_the_part(model, backend, base, message):
+def test_bad_base_names_the_part(model, kernel_path, base, message):
     n = model.dof
     with pytest.raises(ValueError, match=message):
         dyn.inverse_dynamics(model, np.zeros(n), np.zeros(n), np.zeros(n), base=base)
@@ -184,7 +175,7 @@ def test_bad_base_names_the_part(model, backend, base, message):
         dyn.forward_dynamics(model, np.zeros(n), np.zeros(n), np.zeros(n), base=base)
 
 
-def test_bad_batch_base_names_the_part_and_sample(model, backend):
+def test_bad_batch_base_names_the_part_and_sample(model, kernel_path):
     z = np.zeros((N, model.dof))
     wrong_count = (np.zeros((N + 1, 3)), np.zeros(3), np.zeros(3))
     wanted = rf'base\.angular_velocity: expected shape \(3,\) or \({N}, 3\)'
@@ -195,3 +186,24 @@ def test_bad_batch_base_names_the_part_and_sample(model, backend):
     wanted = r'base\.linear_acceleration: non-finite value in component x \(sample 4\)'
     with pytest.raises(ValueError, match=wanted):
         dyn.forward_dynamics(model, z, z, z, base=(np.zeros(3), np.zeros(3), a))
+
+
+def test_moving_base_entry_is_the_general_path_bit_for_bit(monkeypatch):
+    """The compiled single call of a moving base (``rnea_moving_entry``) changes no bit."""
+    if _backend.compiled() is None:
+        pytest.skip(f'numba path unavailable: {_backend.jit_status()}')
+    from newton_euler_ros import joint_space
+
+    m = load('panda').with_friction(viscous=[0.3] * 7, coulomb=[0.5] * 7, static=[0.6] * 7)
+    q, qd, qdd = _state(m, 'entry')
+    bases = [_base(7 + i) for i in range(N)]
+    cases = [(g, i) for g in (True, False) for i in range(N)]
+    fast = [
+        dyn.inverse_dynamics(m, q[i], qd[i], qdd[i], gravity=g, base=bases[i]) for g, i in cases
+    ]
+    jit = _backend.compiled()
+    assert joint_space.moving_base_rnea(jit, m, q[0], qd[0], qdd[0], True, bases[0]) is not None
+    monkeypatch.setattr(joint_space, 'moving_base_rnea', lambda *args: None)
+    for (g, i), tau in zip(cases, fast):
+        general = dyn.inverse_dynamics(m, q[i], qd[i], qdd[i], gravity=g, base=bases[i])
+        assert tau.tobytes() == general.tobytes()
