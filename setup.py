@@ -16,9 +16,8 @@ setup(
         ('share/' + package_name, ['package.xml']),
         ('share/' + package_name + '/config', glob('config/*.yaml')),
     ],
-    install_requires=['setuptools', 'numpy', 'PyYAML'],
+    install_requires=['setuptools', 'numpy', 'numba', 'PyYAML'],
     extras_require={
-        'jit': ['numba'],
         'urdf': ['urdfdom-py'],
         'xacro': ['xacro'],
         'symbolic': ['sympy'],

@@ -17,6 +17,7 @@ import contextlib
 import hashlib
 import importlib.util
 import inspect
+import logging
 import os
 import sys
 import threading
@@ -25,35 +26,71 @@ import numpy as np
 
 from . import _kernels
 
-__all__ = ['compiled', 'jit_available', 'warmup']
+__all__ = [
+    'backend_state',
+    'cache_dir',
+    'cache_ready',
+    'compiled',
+    'jit_available',
+    'unavailable',
+    'load_compiled',
+    'use_compiled',
+    'use_plain',
+    'warmup',
+]
 
 _lock = threading.Lock()
-_state = {'loaded': False, 'module': None, 'error': None, 'uncached': None}
+_state = {
+    'loaded': False,
+    'module': None,
+    'error': None,
+    'uncached': None,
+    'compiling': False,
+    'warned': False,
+}
 
 
-def _load():
+def unavailable() -> str | None:
+    """Return why there is no compiled path (``NEWTON_EULER_JIT=0``, no numba), else None."""
     if os.environ.get('NEWTON_EULER_JIT', '1').strip().lower() in ('0', 'false', 'off', 'no'):
-        _state['error'] = 'disabled by NEWTON_EULER_JIT=0'
-        return None
+        return 'disabled by NEWTON_EULER_JIT=0'
     try:
-        import numba
-    except ImportError as exc:  # optional extra not installed
-        _state['error'] = f'numba not installed ({exc})'
-        return None
+        import numba  # noqa: F401
+    except ImportError as exc:  # not installed (a runtime dependency, yet the fallback stays)
+        return f'numba not installed ({exc})'
+    return None
+
+
+def _load() -> tuple:
+    """Build the compiled kernel module: ``(module or None, why not, why not cached)``."""
+    why = unavailable()
+    if why is not None:
+        return (None, why, None) if why.startswith('disabled') else _fallback(why)
+    import numba
     try:
         with _scipy_hidden():
-            return _compile(numba, cache=True)
+            return _compile(numba, cache=True), None, None
     except (
         RuntimeError
     ) as exc:  # no writable cache location (read-only install and read-only HOME)
         if 'cannot cache' not in str(exc):
             raise
-        _state['uncached'] = (
-            'not cached: no writable cache folder (__pycache__ beside the package, '
-            '~/.cache/numba); set NUMBA_CACHE_DIR, else every process compiles in warmup()'
+    uncached = (
+        'not cached: no writable cache folder (__pycache__ beside the package, '
+        '~/.cache/numba); set NUMBA_CACHE_DIR, else every process compiles in warmup()'
+    )
+    with _scipy_hidden():
+        return _compile(numba, cache=False), None, uncached
+
+
+def _fallback(reason: str) -> tuple:
+    """Say once in the log that the plain path serves (numba missing): ``_load``'s result."""
+    if not _state['warned']:
+        _state['warned'] = True
+        logging.getLogger(__name__).warning(
+            'newton_euler_ros: the plain-Python path serves the dynamics (%s)', reason
         )
-        with _scipy_hidden():
-            return _compile(numba, cache=False)
+    return None, reason, None
 
 
 #: what numba's BLAS probe imports (``numba.np.linalg.ensure_blas``); ``import numba`` itself
@@ -127,6 +164,7 @@ def _compile(numba, cache: bool):
         fn.__name__: (fn, _signature(numba.types, fn.entry_signature)) for fn in entries.values()
     }
     _install_entries(numba, mod, signatures, stamp)
+    mod.CACHED = cache
     return mod
 
 
@@ -286,7 +324,7 @@ def compiled():
     if not _state['loaded']:
         with _lock:
             if not _state['loaded']:
-                _state['module'] = _load()
+                _state['module'], _state['error'], _state['uncached'] = _load()
                 _state['loaded'] = True
     return _state['module']
 
@@ -302,6 +340,105 @@ def jit_status() -> str:
     return 'compiled (numba)' + (f", {_state['uncached']}" if _state['uncached'] else '')
 
 
+def backend_state() -> str:
+    """
+    Return which path serves the dynamics now: ``'plain'``, ``'compiling'`` or ``'compiled'``.
+
+    ``'compiling'``: the plain path, while the compiled kernels are being compiled or loaded to
+    replace it (:func:`use_plain` with ``compiling``).
+    """
+    if _state['loaded'] and _state['module'] is not None:
+        return 'compiled'
+    return 'compiling' if _state['compiling'] else 'plain'
+
+
+def use_plain(reason: str, compiling: bool = False) -> None:
+    """
+    Serve the plain path from now on: :func:`compiled` returns ``None``, nothing is compiled.
+
+    ``reason`` is what :func:`jit_status` names; ``compiling``: the compiled kernels are on
+    their way (:func:`backend_state`), for :func:`use_compiled` to put in place.
+    """
+    with _lock:
+        _state.update(loaded=True, module=None, error=reason, uncached=None, compiling=compiling)
+
+
+def load_compiled(scope: str = 'control') -> tuple:
+    """
+    Build the compiled kernel module and load ``scope``'s kernels, without using it yet.
+
+    Returns ``(module, None)``, or ``(None, why)`` where there is no compiled path. From a
+    warm cache this costs the import of numba and about 10 ms a kernel; the calls in this
+    process go on meanwhile on the path they use. :func:`use_compiled` puts it in place.
+    """
+    _check_scope(scope)
+    module, error, uncached = _load()
+    if module is not None:
+        module.UNCACHED = uncached
+        _warm(module, scope)
+    return module, error
+
+
+def use_compiled(module) -> None:
+    """Serve the compiled path of ``module`` (from :func:`load_compiled`) from the next call."""
+    with _lock:
+        _state.update(
+            loaded=True, module=module, error=None, uncached=module.UNCACHED, compiling=False
+        )
+
+
+def cache_dir() -> str | None:
+    """
+    Return the folder numba caches the kernels in, or ``None`` where it has none.
+
+    numba's choice: ``NUMBA_CACHE_DIR``, else ``__pycache__`` beside the kernel files where
+    that is writable, else the user's cache (``$XDG_CACHE_HOME/numba``, ``~/.cache/numba``).
+    ``None``: numba missing, or no writable folder (the compiled kernels then live in memory
+    only, in the process that compiles them).
+    """
+    try:
+        from numba.core.caching import FunctionCache
+    except ImportError:
+        return None
+    try:
+        return FunctionCache(_kernels.output_checks).cache_path
+    except RuntimeError:  # 'cannot cache ...': no writable location
+        return None
+
+
+def _marker(folder: str, scope: str) -> str:
+    """Return the file that says ``scope``'s kernels of these kernel files are cached."""
+    import numba
+
+    stamp = kernel_stamp().hex()[:24]
+    return os.path.join(folder, f'newton_euler_ros-{scope}-{stamp}-numba{numba.__version__}.ok')
+
+
+def _mark_cached(scope: str) -> None:
+    folder = cache_dir()
+    if folder is not None:
+        with open(_marker(folder, scope), 'w') as f:
+            f.write('cached\n')
+
+
+def cache_ready(scope: str = 'control') -> bool:
+    """
+    Tell whether ``scope``'s compiled kernels are in the disk cache (loading them is quick).
+
+    Cheap: one file of :func:`cache_dir` that :func:`warmup` writes after it has loaded or
+    compiled ``scope`` with a disk cache, named with :func:`kernel_stamp` and numba's version
+    (a change of any kernel file or of numba: not ready). ``'all'`` covers ``'control'``.
+    """
+    _check_scope(scope)
+    folder = cache_dir()
+    if folder is None:
+        return False
+    wide = ('all',) if scope == 'all' else ('all', scope)
+    return any(os.path.exists(_marker(folder, s)) for s in wide)
+
+
+#: what :func:`warmup` loads: every kernel, or those of the node's control path
+SCOPES = ('all', 'control')
 #: the compiled entries the node's control path calls: per joint state (arrays and packed
 #: lists, the observer's step and its checked path, the tip wrench, the payload window, the
 #: output checks), per trajectory (the batch inverse dynamics)
@@ -329,14 +466,29 @@ def warmup(scope: str = 'all') -> None:
     warm cache), and 19 s instead of 33 s to compile on a cold one. Any other kernel then
     loads at its first call (about 10 ms from the cache).
     """
-    if scope not in ('all', 'control'):
-        raise ValueError(f"scope: expected 'all' or 'control', got {scope!r}")
+    _check_scope(scope)
     mod = compiled()
-    if mod is None:
-        return
+    if mod is not None:
+        _warm(mod, scope)
+
+
+def _check_scope(scope: str) -> None:
+    if scope not in SCOPES:
+        raise ValueError(f"scope: expected 'all' or 'control', got {scope!r}")
+
+
+def _warm(mod, scope: str) -> None:
+    """Load ``scope``'s kernels of ``mod``; with a disk cache, mark them cached."""
     if scope == 'control':
         _warm_control(mod)
-        return
+    else:
+        _warm_all(mod)
+    if mod.CACHED:
+        _mark_cached(scope)
+
+
+def _warm_all(mod) -> None:
+    """Load every kernel (:func:`warmup` ``'all'``)."""
     k = np.zeros((3, mod.KERNEL_WIDTH))
     k[:, mod.R00] = k[:, mod.R11] = k[:, mod.R22] = 1.0
     k[1, mod.PRISMATIC] = 1.0

@@ -226,8 +226,11 @@ class MomentumObserver:
         nothing changed when it is below 1.
         """
         entry = self._entry
-        if entry is None:
-            return _NOT_STEPPED
+        if entry is None:  # built on the plain path: the compiled one may be in use since
+            jit = _backend.compiled()
+            if jit is None:
+                return _NOT_STEPPED
+            entry = self._entry = jit.observer_window_entry
         observed = tau
         if self._friction:
             observed = tau - dynamics.friction_of(self.model, qd, None)  # F(q̇), inputs checked

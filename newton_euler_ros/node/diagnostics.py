@@ -16,6 +16,7 @@ import numpy as np
 from .report import clip
 from .report import clip_items
 from .report import ITEM_CHARS
+from .. import _backend
 from .. import dynamics
 
 __all__ = [
@@ -176,6 +177,7 @@ def model_status(logic) -> tuple:
         'payload_mass_kg': f'{model.payload.mass:.6g}',
         'generation': str(logic.model_generation),
         'jit': dynamics.jit_status(),
+        'dynamics_backend': _backend.backend_state(),  # plain, compiling or compiled
         'warnings': str(len(model.warnings)),
     }
     for i, w in enumerate(model.warnings[:MODEL_TEXTS]):

@@ -36,6 +36,7 @@ from .outputs import Outputs
 from .parameters_io import as_declared_types
 from .parameters_io import descriptor
 from .parameters_io import ParameterIO
+from ..backend_switch import BackendSwitch
 from ..command_watch import CommandWatch
 from ..command_watch import Watchdog
 from ..diagnostics import RateLimiter
@@ -103,6 +104,8 @@ class InverseDynamicsCore:
         self.commands = CommandWatch()
         real = isinstance(node, Node)  # not a stand-in node (tests): no thread for it
         self._watchdog = Watchdog(_STALE_CHECK_PERIOD, self.check_stale) if real else None
+        #: plain dynamics at once, compiled when ready (a stand-in node: compiled, as before)
+        self.backend = BackendSwitch(self.lock, self.log.info, self.log.warning) if real else None
         self.warn_limiter = RateLimiter(_INPUT_WARNING_PERIOD)
         self.input_edges, self._edges_of = InputEdges(), None
         #: robot.* and fixed settings are read-only parameters (the lifecycle node: False,
@@ -136,6 +139,8 @@ class InverseDynamicsCore:
         """Stop the control-path and stale-check threads; ``destroy_node`` calls this first."""
         if self._watchdog is not None:
             self._watchdog.stop()
+        if self.backend is not None:
+            self.backend.stop()  # the compiling child with it
         self.hot.close()
 
     def locked(self, fn):
@@ -159,6 +164,8 @@ class InverseDynamicsCore:
             return self._configure(wait_for_description)
 
     def _configure(self, wait_for_description: bool) -> str | None:
+        if self.backend is not None:
+            self.backend.start()  # before the model: nothing waits for a compile
         try:
             logic = InverseDynamicsLogic(self.flat)
         except ModelError as exc:
@@ -217,9 +224,10 @@ class InverseDynamicsCore:
         self.outputs.create()
         self._timer = node.create_timer(st.diagnostics_period, self._cb(self._publish_diagnostics))
         self.effort_io = EffortIO(self)
-        # the control path's compiled kernels (cached on disk) now, not on the first control
-        # message; the others (services, offline tools) load at their first call
-        dynamics.warmup('control')
+        if self.backend is None:
+            # the control path's compiled kernels (cached on disk) now, not on the first
+            # control message; the others (services, offline tools) load at their first call
+            dynamics.warmup('control')
         if logic.model is None and wait_for_description:
             error = self._wait_for_description(st.robot_description_timeout)
             if error is not None:

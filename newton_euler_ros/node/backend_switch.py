@@ -1,0 +1,116 @@
+"""
+The node's dynamics path: plain at once, compiled as soon as the compiled kernels are ready.
+
+:class:`BackendSwitch` puts the plain path in place before the model is built (nothing waits
+for numba), then, on a thread of its own: with the control path's kernels in the disk cache
+(:func:`newton_euler_ros._backend.cache_ready`) it loads them in this process; with a cold
+cache it first fills the cache in a child process (``python -m newton_euler_ros.warm_cache
+control``, niceness 19, its own process group, stopped by :meth:`BackendSwitch.stop`). The
+compiled module replaces the plain path under the node's lock, between two messages: the
+messages meanwhile are served on the plain path, with the same results (``doc/performance.md``).
+"""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+import threading
+import time
+
+from .processes import stop_process_group
+from .. import _backend
+
+__all__ = ['BackendSwitch', 'CHILD_MODULE', 'SCOPE']
+
+#: the child's entry point, and what it compiles
+CHILD_MODULE = 'newton_euler_ros.warm_cache'
+SCOPE = 'control'
+#: what the log says to expect of a cold compile (``warmup('control')``: 19 s on a quiet
+#: 2-core machine, 100 s while the machine is busy, measured)
+COLD_WAIT = '20-100 s'
+
+
+class BackendSwitch:
+    """
+    Serve the plain path now and switch to the compiled one when it is ready.
+
+    ``lock``: the lock every use of the dynamics holds (the node's), taken for the switch
+    only; ``info``, ``warning``: log functions; ``python``: the child's interpreter.
+    """
+
+    def __init__(self, lock, info, warning, python: str = sys.executable):
+        self._lock, self._info, self._warning, self._python = lock, info, warning, python
+        self._thread: threading.Thread | None = None
+        self._child: subprocess.Popen | None = None
+        self._stopping = threading.Event()
+        self.load_seconds: float | None = None  # the in-process load of the compiled kernels
+
+    def start(self) -> None:
+        """Put the plain path in place and start the switch-over (once a process)."""
+        if self._thread is not None or _backend.backend_state() == 'compiled':
+            return
+        _backend.use_plain('until the compiled kernels are loaded', compiling=True)
+        self._thread = threading.Thread(target=self._run, name='dynamics_backend', daemon=True)
+        self._thread.start()
+
+    def stop(self) -> None:
+        """Stop the child (and its group) and the thread; the path in use stays."""
+        self._stopping.set()
+        child = self._child
+        if child is not None:
+            stop_process_group(child, timeout=2.0, new_session=True)
+        if self._thread is not None and self._thread is not threading.current_thread():
+            self._thread.join(5.0)
+
+    def _run(self) -> None:
+        if not _backend.cache_ready(SCOPE):
+            why = self._fill_cache()
+            if why is not None:
+                self._stay_plain(why)
+                return
+        t0 = time.perf_counter()
+        module, why = _backend.load_compiled(SCOPE)
+        if module is None or self._stopping.is_set():
+            self._stay_plain(why or 'stopped')
+            return
+        self.load_seconds = time.perf_counter() - t0
+        with self._lock:  # between two messages
+            _backend.use_compiled(module)
+        self._info(
+            f'dynamics: compiled path in use (loaded in {self.load_seconds:.2f} s): '
+            f'{_backend.jit_status()}'
+        )
+
+    def _fill_cache(self) -> str | None:
+        """Compile the control path into the disk cache in a child: None, or why not."""
+        folder = _backend.cache_dir()
+        if folder is None:
+            return _backend.unavailable() or (
+                'no writable cache folder for the compiled kernels (set NUMBA_CACHE_DIR '
+                'to a writable folder)'
+            )
+        self._info(
+            f'dynamics: plain path until the compiled kernels are ready: compiling them into '
+            f'{folder} in a child process (about {COLD_WAIT}, once per install)'
+        )
+        self._child = subprocess.Popen(
+            [self._python, '-m', CHILD_MODULE, SCOPE],
+            stdin=subprocess.DEVNULL,
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.PIPE,
+            start_new_session=True,
+        )
+        _, err = self._child.communicate()
+        if self._stopping.is_set():
+            return 'stopped'
+        if self._child.returncode != 0:
+            text = err.decode(errors='replace').strip().splitlines()
+            return f'the compiling child failed ({self._child.returncode}): ' + (
+                text[-1][:200] if text else 'no message'
+            )
+        return None
+
+    def _stay_plain(self, why: str) -> None:
+        _backend.use_plain(why)
+        if why != 'stopped':
+            self._warning(f'dynamics: the plain path stays: {why}')
