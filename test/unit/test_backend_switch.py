@@ -1,0 +1,117 @@
+"""
+A process switches from the plain to the compiled path at run time, with the same results.
+
+:func:`_backend.use_plain`, :func:`_backend.load_compiled`, :func:`_backend.use_compiled`
+(what the node's :class:`~newton_euler_ros.node.backend_switch.BackendSwitch` does), the
+cache check the node makes before it (keyed on every kernel file), and the node's switch
+with no writable cache folder (a read-only install with a read-only home).
+"""
+
+import os
+import subprocess
+import sys
+import threading
+
+from helpers import load
+from helpers import ROOT
+from newton_euler_ros import _backend
+from newton_euler_ros import dynamics
+from newton_euler_ros.node import backend_switch
+import numpy as np
+import pytest
+
+TOL = 1e-12
+needs_jit = pytest.mark.skipif(
+    _backend.unavailable() is not None, reason=f'no compiled path: {_backend.unavailable()}'
+)
+
+
+@pytest.fixture
+def restored_backend():
+    """Put the backend state of this process back as it was after the test."""
+    saved = dict(_backend._state)
+    yield
+    _backend._state.update(saved)
+
+
+def _results(model, states):
+    return [
+        np.concatenate([
+            dynamics.inverse_dynamics(model, q, qd, qdd),
+            dynamics.gravity_torques(model, q),
+            dynamics.mass_matrix(model, q).ravel(),
+        ])
+        for q, qd, qdd in states
+    ]
+
+
+@needs_jit
+def test_plain_then_compiled_in_one_process_gives_the_same_results(restored_backend):
+    model = load('panda').with_friction(viscous=np.full(7, 0.2), coulomb=np.full(7, 0.5))
+    rng = np.random.default_rng(3)
+    states = [rng.uniform(-2, 2, (3, model.dof)) for _ in range(5)]
+    _backend.use_plain('test', compiling=True)
+    assert _backend.compiled() is None and _backend.backend_state() == 'compiling'
+    assert _backend.jit_status() == 'plain Python (test)'
+    plain = _results(model, states)
+    module, why = _backend.load_compiled('control')
+    assert why is None and module is not None
+    assert _backend.compiled() is None  # loaded, not yet in use
+    _backend.use_compiled(module)
+    assert _backend.compiled() is module and _backend.backend_state() == 'compiled'
+    assert _backend.jit_status().startswith('compiled (numba)')
+    compiled = _results(model, states)
+    for a, b in zip(plain, compiled):
+        assert np.max(np.abs(a - b) / (1.0 + np.abs(a))) <= TOL
+    _backend.use_plain('test again')
+    assert _backend.backend_state() == 'plain' and _results(model, states[:1])[0].size
+
+
+@needs_jit
+def test_the_cache_check_is_keyed_on_every_kernel_file(restored_backend, monkeypatch):
+    """A control warmup marks the cache; another kernel file content (an upgrade) does not."""
+    _backend.warmup('control')
+    if _backend.cache_dir() is None:
+        pytest.skip('no writable numba cache folder here')
+    assert _backend.cache_ready('control')
+    real = _backend.kernel_stamp()
+    monkeypatch.setattr(_backend, 'kernel_stamp', lambda folder=None: bytes(32))
+    assert real != bytes(32) and not _backend.cache_ready('control')
+
+
+def test_cache_dir_follows_numba_cache_dir(tmp_path):
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path), PYTHONPATH=str(ROOT))
+    code = 'from newton_euler_ros import _backend; print(_backend.cache_dir())'
+    out = subprocess.run([sys.executable, '-c', code], env=env, capture_output=True, text=True,
+                         check=True, timeout=120).stdout.strip()
+    if out == 'None':
+        pytest.skip('no numba here')
+    assert out.startswith(str(tmp_path)), out
+
+
+def test_no_writable_cache_folder_keeps_the_plain_path_and_says_why(
+    restored_backend, monkeypatch
+):
+    """A read-only install and home: no child (it could not share), one clear log line."""
+    monkeypatch.setattr(_backend, 'cache_dir', lambda: None)
+    monkeypatch.setattr(_backend, 'cache_ready', lambda scope='control': False)
+    monkeypatch.setattr(_backend, 'unavailable', lambda: None)
+    started = []
+    monkeypatch.setattr(backend_switch.subprocess, 'Popen', lambda *a, **k: started.append(a))
+    info, warnings = [], []
+    switch = backend_switch.BackendSwitch(threading.Lock(), info.append, warnings.append)
+    switch.start()
+    switch.stop()
+    assert started == [] and info == []
+    assert len(warnings) == 1 and 'NUMBA_CACHE_DIR' in warnings[0], warnings
+    assert _backend.backend_state() == 'plain' and _backend.compiled() is None
+    assert 'NUMBA_CACHE_DIR' in _backend.jit_status()
+
+
+def test_the_child_refuses_a_bad_scope():
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    done = subprocess.run(
+        [sys.executable, '-m', backend_switch.CHILD_MODULE, 'everything'],
+        env=env, capture_output=True, text=True, timeout=120,
+    )
+    assert done.returncode == 2 and "got 'everything'" in done.stderr
