@@ -38,7 +38,7 @@ COMPILE_BOUND = 300.0
 GAP_BOUND = 3 * PERIOD + 0.05
 TOL = 1e-12
 
-BARE_NODE = '''
+BARE_NODE = """
 import sys
 
 import rclpy
@@ -49,7 +49,7 @@ node = rclpy.create_node(sys.argv[1])
 pub = node.create_publisher(JointState, '~/feedforward', 10)
 node.create_subscription(JointState, '~/joint_states', pub.publish, 10)
 rclpy.spin(node)
-'''
+"""
 
 
 class Stream:

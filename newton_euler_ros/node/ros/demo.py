@@ -130,6 +130,9 @@ def main(argv=None) -> int:
             'lat': [],
             'diag': 0,
             'level': {},
+            'backend': 'unknown',  # the node's dynamics_backend
+            'switched': False,  # to compiled while the figures were taken: taken anew since
+            'since': 0.0,  # monotonic time of that switch
         }
 
         def on_ff(m):
@@ -157,6 +160,7 @@ def main(argv=None) -> int:
                         s.level[0] if isinstance(s.level, bytes) else s.level,
                         s.message,
                     )
+                    _note_backend(data, s.values)
 
         probe.create_subscription(JointState, '/inverse_dynamics/feedforward', on_ff, 50)
         probe.create_subscription(JointState, '/inverse_dynamics/gravity_compensation', on_g, 50)
@@ -208,7 +212,7 @@ def main(argv=None) -> int:
                     sys.stdout.flush()
                     lines_printed = table.count('\n') + 1
                     data['ff'] = data['ff'][-1:]
-            elapsed = (time.monotonic() - t_start) if t_start else 0.0
+            elapsed = (time.monotonic() - max(t_start, data['since'])) if t_start else 0.0
             ok = t_start is not None and data['gn'] > 0
             print(_summary(data, elapsed, args.rate))
             for name, (lvl, msg) in sorted(data['level'].items()):
@@ -237,6 +241,17 @@ def main(argv=None) -> int:
             print(f'demo: unclean exit {bad}\n' + node_log.read_text()[-2000:], file=sys.stderr)
             rc = 1
     return rc
+
+
+def _note_backend(data, values) -> None:
+    """Keep the node's ``dynamics_backend``; at its switch to compiled, measure anew."""
+    for kv in values:
+        if kv.key == 'dynamics_backend':
+            if kv.value == 'compiled' and data['backend'] not in ('compiled', 'unknown'):
+                data['lat'].clear()
+                data['js'] = data['gn'] = data['mm'] = 0
+                data['switched'], data['since'] = True, time.monotonic()
+            data['backend'] = kv.value
 
 
 def _complete(data, waited: float) -> bool:
@@ -281,6 +296,8 @@ def _summary(data, elapsed, rate) -> str:
         f'  feedforward received     {len(lat) / e:8.1f} Hz',
         f"  gravity_compensation     {data['gn'] / e:8.1f} Hz",
         f"  mass_matrix              {data['mm'] / e:8.1f} Hz",
+        f"  dynamics backend         {data['backend']}"
+        + (' (the figures: since the switch from the plain path)' if data['switched'] else ''),
     ]
     if lat.size:
         out.append(
