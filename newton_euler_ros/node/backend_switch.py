@@ -1,13 +1,14 @@
 """
-The node's dynamics path: plain at once, compiled as soon as the compiled kernels are ready.
+The node's dynamics path: compiled from a warm cache, else plain at once and compiled later.
 
-:class:`BackendSwitch` puts the plain path in place before the model is built (nothing waits
-for numba), then, on a thread of its own: with the control path's kernels in the disk cache
-(:func:`newton_euler_ros._backend.cache_ready`) it loads them in this process; with a cold
-cache it first fills the cache in a child process (``python -m newton_euler_ros.warm_cache
-control``, niceness 19, its own process group, stopped by :meth:`BackendSwitch.stop`). The
-compiled module replaces the plain path under the node's lock, between two messages: the
-messages meanwhile are served on the plain path, with the same results (``doc/performance.md``).
+:class:`BackendSwitch` runs before the model is built. With the control path's kernels in
+the disk cache (:func:`newton_euler_ros._backend.cache_ready`) it loads them then; with a
+cold cache it puts the plain path in place (nothing waits for a compile) and, on a thread
+of its own, fills the cache in a child process (``python -m newton_euler_ros.warm_cache
+control``, niceness 19, its own process group, stopped by :meth:`BackendSwitch.stop`), then
+loads the compiled kernels in this process. They replace the plain path under the node's
+lock, between two messages; the messages meanwhile are served on the plain path, with the
+same results (``doc/performance.md``).
 """
 
 from __future__ import annotations
@@ -46,8 +47,20 @@ class BackendSwitch:
         self.load_seconds: float | None = None  # the in-process load of the compiled kernels
 
     def start(self) -> None:
-        """Put the plain path in place and start the switch-over (once a process)."""
+        """
+        Put the compiled path in place from a warm cache, else the plain one (once a process).
+
+        Warm: the control path's kernels load now (``warmup('control')``: about 0.5 s, 1.1 s
+        on a loaded machine). Cold: the plain path now and a thread for the switch-over.
+        """
         if self._thread is not None or _backend.backend_state() == 'compiled':
+            return
+        why = _backend.unavailable()
+        if why is not None:
+            self._stay_plain(why)
+            return
+        if _backend.cache_ready(SCOPE):
+            _backend.warmup(SCOPE)
             return
         _backend.use_plain('until the compiled kernels are loaded', compiling=True)
         self._thread = threading.Thread(target=self._run, name='dynamics_backend', daemon=True)
@@ -63,11 +76,10 @@ class BackendSwitch:
             self._thread.join(5.0)
 
     def _run(self) -> None:
-        if not _backend.cache_ready(SCOPE):
-            why = self._fill_cache()
-            if why is not None:
-                self._stay_plain(why)
-                return
+        why = self._fill_cache()
+        if why is not None:
+            self._stay_plain(why)
+            return
         t0 = time.perf_counter()
         module, why = _backend.load_compiled(SCOPE)
         if module is None or self._stopping.is_set():

@@ -101,6 +101,7 @@ def test_no_writable_cache_folder_keeps_the_plain_path_and_says_why(
     info, warnings = [], []
     switch = backend_switch.BackendSwitch(threading.Lock(), info.append, warnings.append)
     switch.start()
+    switch._thread.join(10.0)
     switch.stop()
     assert started == [] and info == []
     assert len(warnings) == 1 and 'NUMBA_CACHE_DIR' in warnings[0], warnings
