@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import contextlib
 import hashlib
+import importlib.metadata
 import importlib.util
 import inspect
 import logging
@@ -31,6 +32,7 @@ __all__ = [
     'cache_dir',
     'cache_ready',
     'compiled',
+    'disabled',
     'jit_available',
     'unavailable',
     'load_compiled',
@@ -50,10 +52,17 @@ _state = {
 }
 
 
-def unavailable() -> str | None:
-    """Return why there is no compiled path (``NEWTON_EULER_JIT=0``, no numba), else None."""
+def disabled() -> str | None:
+    """Return ``'disabled by NEWTON_EULER_JIT=0'`` where that is set (cheap), else None."""
     if os.environ.get('NEWTON_EULER_JIT', '1').strip().lower() in ('0', 'false', 'off', 'no'):
         return 'disabled by NEWTON_EULER_JIT=0'
+    return None
+
+
+def unavailable() -> str | None:
+    """Return why there is no compiled path (``NEWTON_EULER_JIT=0``, no numba), else None."""
+    if disabled() is not None:
+        return disabled()
     try:
         import numba  # noqa: F401
     except ImportError as exc:  # not installed (a runtime dependency, yet the fallback stays)
@@ -406,35 +415,64 @@ def cache_dir() -> str | None:
         return None
 
 
-def _marker(folder: str, scope: str) -> str:
-    """Return the file that says ``scope``'s kernels of these kernel files are cached."""
-    import numba
+def _marker(scope: str) -> str | None:
+    """
+    Return the file that says ``scope``'s kernels of these kernel files are cached.
 
+    In ``NUMBA_CACHE_DIR``, else ``$XDG_CACHE_HOME/newton_euler_ros`` (``~/.cache``), named
+    with the kernel folder, :func:`kernel_stamp` and numba's version: found without importing
+    numba (0.5-1 s of a node start). ``None``: no numba.
+    """
+    try:
+        version = importlib.metadata.version('numba')
+    except importlib.metadata.PackageNotFoundError:
+        return None
+    folder = os.environ.get('NUMBA_CACHE_DIR') or os.path.join(
+        os.environ.get('XDG_CACHE_HOME') or os.path.join(os.path.expanduser('~'), '.cache'),
+        'newton_euler_ros',
+    )
+    source = hashlib.sha256(os.path.dirname(_kernels.__file__).encode()).hexdigest()[:16]
     stamp = kernel_stamp().hex()[:24]
-    return os.path.join(folder, f'newton_euler_ros-{scope}-{stamp}-numba{numba.__version__}.ok')
+    return os.path.join(folder, f'newton_euler_ros-{scope}-{source}-{stamp}-numba{version}.ok')
 
 
 def _mark_cached(scope: str) -> None:
-    folder = cache_dir()
-    if folder is not None:
-        with open(_marker(folder, scope), 'w') as f:
-            f.write('cached\n')
+    """Write :func:`_marker`: numba's cache folder and how many index files it has."""
+    folder, marker = cache_dir(), _marker(scope)
+    if folder is None or marker is None:
+        return
+    indexes = len([f for f in os.listdir(folder) if f.endswith('.nbi')])
+    try:
+        os.makedirs(os.path.dirname(marker), exist_ok=True)
+        with open(marker, 'w') as f:
+            f.write(f'{folder}\n{indexes}\n')
+    except OSError:  # nowhere to write it: the next start takes the cache as cold
+        pass
+
+
+def _marked(scope: str) -> bool:
+    marker = _marker(scope)
+    try:
+        with open(marker) as f:
+            folder, indexes = f.read().split('\n')[:2]
+        return len([f for f in os.listdir(folder) if f.endswith('.nbi')]) >= int(indexes)
+    except (OSError, TypeError, ValueError):  # none, or numba's cache folder emptied since
+        return False
 
 
 def cache_ready(scope: str = 'control') -> bool:
     """
     Tell whether ``scope``'s compiled kernels are in the disk cache (loading them is quick).
 
-    Cheap: one file of :func:`cache_dir` that :func:`warmup` writes after it has loaded or
-    compiled ``scope`` with a disk cache, named with :func:`kernel_stamp` and numba's version
-    (a change of any kernel file or of numba: not ready). ``'all'`` covers ``'control'``.
+    Cheap, without importing numba: the file :func:`_marker` that :func:`warmup` writes after
+    it has loaded or compiled ``scope`` with a disk cache, and numba's index files still in
+    the folder it names. A change of any kernel file or of numba's version: not ready.
+    ``'all'`` covers ``'control'``.
     """
     _check_scope(scope)
-    folder = cache_dir()
-    if folder is None:
+    if disabled() is not None:
         return False
-    wide = ('all',) if scope == 'all' else ('all', scope)
-    return any(os.path.exists(_marker(folder, s)) for s in wide)
+    return any(_marked(s) for s in (('all',) if scope == 'all' else ('all', scope)))
 
 
 #: what :func:`warmup` loads: every kernel, or those of the node's control path

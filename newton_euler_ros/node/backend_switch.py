@@ -55,11 +55,11 @@ class BackendSwitch:
         """
         if self._thread is not None or _backend.backend_state() == 'compiled':
             return
-        why = _backend.unavailable()
+        why = _backend.disabled()
         if why is not None:
             self._stay_plain(why)
             return
-        if _backend.cache_ready(SCOPE):
+        if _backend.cache_ready(SCOPE):  # cheap: numba is imported only to load
             _backend.warmup(SCOPE)
             return
         _backend.use_plain('until the compiled kernels are loaded', compiling=True)
@@ -94,16 +94,15 @@ class BackendSwitch:
         )
 
     def _fill_cache(self) -> str | None:
-        """Compile the control path into the disk cache in a child: None, or why not."""
-        folder = _backend.cache_dir()
-        if folder is None:
-            return _backend.unavailable() or (
-                'no writable cache folder for the compiled kernels (set NUMBA_CACHE_DIR '
-                'to a writable folder)'
-            )
+        """
+        Compile the control path into the disk cache in a child: None, or why not.
+
+        The child finds out whether there is a compiled path and a cache folder: this process
+        imports nothing of numba while it starts.
+        """
         self._info(
-            f'dynamics: plain path until the compiled kernels are ready: compiling them into '
-            f'{folder} in a child process (about {COLD_WAIT}, once per install)'
+            'dynamics: plain path until the compiled kernels are ready: compiling them into '
+            f'the cache in a child process (about {COLD_WAIT}, once per install)'
         )
         self._child = subprocess.Popen(
             [self._python, '-m', CHILD_MODULE, SCOPE],
@@ -117,9 +116,8 @@ class BackendSwitch:
             return 'stopped'
         if self._child.returncode != 0:
             text = err.decode(errors='replace').strip().splitlines()
-            return f'the compiling child failed ({self._child.returncode}): ' + (
-                text[-1][:200] if text else 'no message'
-            )
+            rc = self._child.returncode
+            return text[-1][:200] if text else f'the compiling child failed (exit {rc})'
         return None
 
     def _stay_plain(self, why: str) -> None:

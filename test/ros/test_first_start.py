@@ -108,9 +108,10 @@ def test_cold_cache_first_answer_at_once_then_compiled_without_a_gap(tmp_path):
     script.write_text(BARE_NODE)
     probe = Probe(unique_name('probe'))
     try:
-        bare_name = unique_name('bare')
-        bare = _first_answer(lambda: NodeProcess([PYTHON, str(script), bare_name]), probe,
-                             bare_name)
+        bare = min(  # twice: the first may include the probe's own discovery
+            _first_answer(lambda n=n: NodeProcess([PYTHON, str(script), n]), probe, n)
+            for n in (unique_name('bare'), unique_name('bare'))
+        )
         name = unique_name('idn')
         env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / 'numba'))
         env.pop('NEWTON_EULER_JIT', None)

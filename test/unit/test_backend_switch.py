@@ -16,6 +16,7 @@ from helpers import load
 from helpers import ROOT
 from newton_euler_ros import _backend
 from newton_euler_ros import dynamics
+from newton_euler_ros import warm_cache
 from newton_euler_ros.node import backend_switch
 import numpy as np
 import pytest
@@ -77,6 +78,10 @@ def test_the_cache_check_is_keyed_on_every_kernel_file(restored_backend, monkeyp
     real = _backend.kernel_stamp()
     monkeypatch.setattr(_backend, 'kernel_stamp', lambda folder=None: bytes(32))
     assert real != bytes(32) and not _backend.cache_ready('control')
+    monkeypatch.setattr(_backend, 'kernel_stamp', lambda folder=None: real)
+    assert _backend.cache_ready('control')
+    monkeypatch.setenv('NEWTON_EULER_JIT', '0')
+    assert not _backend.cache_ready('control')
 
 
 def test_cache_dir_follows_numba_cache_dir(tmp_path):
@@ -89,21 +94,38 @@ def test_cache_dir_follows_numba_cache_dir(tmp_path):
     assert out.startswith(str(tmp_path)), out
 
 
-def test_no_writable_cache_folder_keeps_the_plain_path_and_says_why(
-    restored_backend, monkeypatch
+def test_no_writable_cache_folder_the_child_compiles_nothing_and_says_why(
+    monkeypatch, capsys
 ):
-    """A read-only install and home: no child (it could not share), one clear log line."""
+    """A read-only install and home: a compile in the child could not be shared."""
     monkeypatch.setattr(_backend, 'cache_dir', lambda: None)
+    monkeypatch.setattr(warm_cache.os, 'nice', lambda n: 0)
+    monkeypatch.setattr(_backend, 'warmup', lambda scope: pytest.fail('compiled'))
+    assert warm_cache.main(['control']) == 1
+    assert 'NUMBA_CACHE_DIR' in capsys.readouterr().err or _backend.unavailable()
+
+
+def test_a_child_that_cannot_cache_keeps_the_plain_path_and_says_why(
+    restored_backend, monkeypatch, tmp_path
+):
+    """The node's side: the child's last line in one warning, the plain path stays."""
     monkeypatch.setattr(_backend, 'cache_ready', lambda scope='control': False)
-    monkeypatch.setattr(_backend, 'unavailable', lambda: None)
-    started = []
-    monkeypatch.setattr(backend_switch.subprocess, 'Popen', lambda *a, **k: started.append(a))
+    monkeypatch.delenv('NEWTON_EULER_JIT', raising=False)
+    child = tmp_path / 'child'
+    child.write_text(
+        '#!/bin/sh\necho "warm_cache: no writable cache folder for the compiled kernels '
+        '(set NUMBA_CACHE_DIR to a writable folder)" >&2\nexit 1\n'
+    )
+    child.chmod(0o755)
     info, warnings = [], []
-    switch = backend_switch.BackendSwitch(threading.Lock(), info.append, warnings.append)
+    switch = backend_switch.BackendSwitch(
+        threading.Lock(), info.append, warnings.append, python=str(child)
+    )
     switch.start()
-    switch._thread.join(10.0)
+    assert _backend.backend_state() == 'compiling' and _backend.compiled() is None
+    switch._thread.join(30.0)
     switch.stop()
-    assert started == [] and info == []
+    assert len(info) == 1 and 'child process' in info[0], info
     assert len(warnings) == 1 and 'NUMBA_CACHE_DIR' in warnings[0], warnings
     assert _backend.backend_state() == 'plain' and _backend.compiled() is None
     assert 'NUMBA_CACHE_DIR' in _backend.jit_status()
