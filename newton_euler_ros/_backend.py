@@ -3,12 +3,16 @@ Choose how the kernels of the package :mod:`newton_euler_ros._kernels` run.
 
 * ``plain``: the package itself on Python floats (always available).
 * ``compiled``: a second copy of the same source files, every function they define
-  ``numba.njit``-ed (optional extra ``jit``); the entry points with the signatures stated
+  ``numba.njit``-ed (numba: a runtime dependency); the entry points with the signatures stated
   beside them (:func:`newton_euler_ros._kernels.signature.entry`). Compiled code is cached on
   disk (``NUMBA_CACHE_DIR``, else numba's default: ``__pycache__`` beside the source, or
   ``~/.cache/numba`` for a read-only install; with no writable location at all it compiles in
   memory, in every process's ``warmup()``), and the cache is fresh only while every kernel
   file is unchanged (:func:`kernel_stamp`). Set ``NEWTON_EULER_JIT=0`` to disable.
+
+A running process switches from the plain to the compiled path with :func:`use_plain`,
+:func:`load_compiled` and :func:`use_compiled` (the node, while a child fills a cold cache:
+:func:`cache_ready`, :mod:`newton_euler_ros.warm_cache`).
 """
 
 from __future__ import annotations
