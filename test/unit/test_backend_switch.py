@@ -138,3 +138,16 @@ def test_the_child_refuses_a_bad_scope():
         env=env, capture_output=True, text=True, timeout=120,
     )
     assert done.returncode == 2 and "got 'everything'" in done.stderr
+
+
+def test_without_numba_the_plain_path_is_said_once_in_the_log(
+    restored_backend, monkeypatch, caplog
+):
+    monkeypatch.setattr(_backend, 'unavailable', lambda: 'numba not installed (test)')
+    monkeypatch.setitem(_backend._state, 'warned', False)
+    with caplog.at_level('WARNING', logger=_backend.__name__):
+        first, second = _backend._load(), _backend._load()
+    assert first == second == (None, 'numba not installed (test)', None)
+    lines = [r.getMessage() for r in caplog.records if r.name == _backend.__name__]
+    assert lines == ['newton_euler_ros: the plain-Python path serves the dynamics '
+                     '(numba not installed (test))']
