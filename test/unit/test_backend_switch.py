@@ -15,6 +15,7 @@ import threading
 from helpers import load
 from helpers import ROOT
 from newton_euler_ros import _backend
+from newton_euler_ros import _kernels
 from newton_euler_ros import dynamics
 from newton_euler_ros import warm_cache
 from newton_euler_ros.node import backend_switch
@@ -151,3 +152,36 @@ def test_without_numba_the_plain_path_is_said_once_in_the_log(
     lines = [r.getMessage() for r in caplog.records if r.name == _backend.__name__]
     assert lines == ['newton_euler_ros: the plain-Python path serves the dynamics '
                      '(numba not installed (test))']
+
+
+@needs_jit
+def test_the_node_logic_built_on_the_plain_path_switches_with_its_observer(restored_backend):
+    """Built plain (the observer's compiled step not looked up), switched: the same numbers."""
+    from helpers import CONFIG_DIR
+    from newton_euler_ros.node import InverseDynamicsLogic
+    from newton_euler_ros.parameters import flatten
+    from newton_euler_ros.parameters import load_params_file
+
+    flat = flatten(load_params_file(CONFIG_DIR / 'panda.yaml'))
+    rng = np.random.default_rng(5)
+    states = rng.uniform(-1.0, 1.0, (40, 3, 7))
+    module, _ = _backend.load_compiled('control')
+
+    def run(switch_at):
+        _backend.use_plain('test', compiling=True)
+        logic = InverseDynamicsLogic(flat)
+        names, seen = list(logic.model.joint_names), []
+        for k, (q, qd, e) in enumerate(states):
+            if k == switch_at:
+                _backend.use_compiled(module)
+            t = 1.0 + 1e-3 * k
+            out = logic.on_joint_state(names, q, qd, t, t, effort=e)
+            seen.append(np.concatenate([out.tau, out.gravity]))
+        observer = logic.effort.observer
+        residual = observer._state[_kernels.OBS_R]  # the external-torque estimate r
+        return np.append(seen, residual), observer.samples, observer._entry is not None
+
+    switched, samples, stepped = run(20)
+    plain, plain_samples, _ = run(len(states))
+    assert stepped and samples == plain_samples > 30
+    assert np.max(np.abs(switched - plain) / (1.0 + np.abs(plain))) <= TOL
