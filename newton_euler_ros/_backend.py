@@ -3,20 +3,26 @@ Choose how the kernels of the package :mod:`newton_euler_ros._kernels` run.
 
 * ``plain``: the package itself on Python floats (always available).
 * ``compiled``: a second copy of the same source files, every function they define
-  ``numba.njit``-ed (optional extra ``jit``); the entry points with the signatures stated
+  ``numba.njit``-ed (numba: a runtime dependency); the entry points with the signatures stated
   beside them (:func:`newton_euler_ros._kernels.signature.entry`). Compiled code is cached on
   disk (``NUMBA_CACHE_DIR``, else numba's default: ``__pycache__`` beside the source, or
   ``~/.cache/numba`` for a read-only install; with no writable location at all it compiles in
   memory, in every process's ``warmup()``), and the cache is fresh only while every kernel
   file is unchanged (:func:`kernel_stamp`). Set ``NEWTON_EULER_JIT=0`` to disable.
+
+A running process switches from the plain to the compiled path with :func:`use_plain`,
+:func:`load_compiled` and :func:`use_compiled` (the node, while a child fills a cold cache:
+:func:`cache_ready`, :mod:`newton_euler_ros.warm_cache`).
 """
 
 from __future__ import annotations
 
 import contextlib
 import hashlib
+import importlib.metadata
 import importlib.util
 import inspect
+import logging
 import os
 import sys
 import threading
@@ -25,35 +31,79 @@ import numpy as np
 
 from . import _kernels
 
-__all__ = ['compiled', 'jit_available', 'warmup']
+__all__ = [
+    'backend_state',
+    'cache_dir',
+    'cache_ready',
+    'compiled',
+    'disabled',
+    'jit_available',
+    'unavailable',
+    'load_compiled',
+    'use_compiled',
+    'use_plain',
+    'warmup',
+]
 
 _lock = threading.Lock()
-_state = {'loaded': False, 'module': None, 'error': None, 'uncached': None}
+_state = {
+    'loaded': False,
+    'module': None,
+    'error': None,
+    'uncached': None,
+    'compiling': False,
+    'warned': False,
+}
 
 
-def _load():
+def disabled() -> str | None:
+    """Return ``'disabled by NEWTON_EULER_JIT=0'`` where that is set (cheap), else None."""
     if os.environ.get('NEWTON_EULER_JIT', '1').strip().lower() in ('0', 'false', 'off', 'no'):
-        _state['error'] = 'disabled by NEWTON_EULER_JIT=0'
-        return None
+        return 'disabled by NEWTON_EULER_JIT=0'
+    return None
+
+
+def unavailable() -> str | None:
+    """Return why there is no compiled path (``NEWTON_EULER_JIT=0``, no numba), else None."""
+    if disabled() is not None:
+        return disabled()
     try:
-        import numba
-    except ImportError as exc:  # optional extra not installed
-        _state['error'] = f'numba not installed ({exc})'
-        return None
+        import numba  # noqa: F401
+    except ImportError as exc:  # not installed (a runtime dependency, yet the fallback stays)
+        return f'numba not installed ({exc})'
+    return None
+
+
+def _load() -> tuple:
+    """Build the compiled kernel module: ``(module or None, why not, why not cached)``."""
+    why = unavailable()
+    if why is not None:
+        return (None, why, None) if why.startswith('disabled') else _fallback(why)
+    import numba
     try:
         with _scipy_hidden():
-            return _compile(numba, cache=True)
+            return _compile(numba, cache=True), None, None
     except (
         RuntimeError
     ) as exc:  # no writable cache location (read-only install and read-only HOME)
         if 'cannot cache' not in str(exc):
             raise
-        _state['uncached'] = (
-            'not cached: no writable cache folder (__pycache__ beside the package, '
-            '~/.cache/numba); set NUMBA_CACHE_DIR, else every process compiles in warmup()'
+    uncached = (
+        'not cached: no writable cache folder (__pycache__ beside the package, '
+        '~/.cache/numba); set NUMBA_CACHE_DIR, else every process compiles in warmup()'
+    )
+    with _scipy_hidden():
+        return _compile(numba, cache=False), None, uncached
+
+
+def _fallback(reason: str) -> tuple:
+    """Say once in the log that the plain path serves (numba missing): ``_load``'s result."""
+    if not _state['warned']:
+        _state['warned'] = True
+        logging.getLogger(__name__).warning(
+            'newton_euler_ros: the plain-Python path serves the dynamics (%s)', reason
         )
-        with _scipy_hidden():
-            return _compile(numba, cache=False)
+    return None, reason, None
 
 
 #: what numba's BLAS probe imports (``numba.np.linalg.ensure_blas``); ``import numba`` itself
@@ -127,6 +177,7 @@ def _compile(numba, cache: bool):
         fn.__name__: (fn, _signature(numba.types, fn.entry_signature)) for fn in entries.values()
     }
     _install_entries(numba, mod, signatures, stamp)
+    mod.CACHED = cache
     return mod
 
 
@@ -286,7 +337,7 @@ def compiled():
     if not _state['loaded']:
         with _lock:
             if not _state['loaded']:
-                _state['module'] = _load()
+                _state['module'], _state['error'], _state['uncached'] = _load()
                 _state['loaded'] = True
     return _state['module']
 
@@ -302,6 +353,134 @@ def jit_status() -> str:
     return 'compiled (numba)' + (f", {_state['uncached']}" if _state['uncached'] else '')
 
 
+def backend_state() -> str:
+    """
+    Return which path serves the dynamics now: ``'plain'``, ``'compiling'`` or ``'compiled'``.
+
+    ``'compiling'``: the plain path, while the compiled kernels are being compiled or loaded to
+    replace it (:func:`use_plain` with ``compiling``).
+    """
+    if _state['loaded'] and _state['module'] is not None:
+        return 'compiled'
+    return 'compiling' if _state['compiling'] else 'plain'
+
+
+def use_plain(reason: str, compiling: bool = False) -> None:
+    """
+    Serve the plain path from now on: :func:`compiled` returns ``None``, nothing is compiled.
+
+    ``reason`` is what :func:`jit_status` names; ``compiling``: the compiled kernels are on
+    their way (:func:`backend_state`), for :func:`use_compiled` to put in place.
+    """
+    with _lock:
+        _state.update(loaded=True, module=None, error=reason, uncached=None, compiling=compiling)
+
+
+def load_compiled(scope: str = 'control') -> tuple:
+    """
+    Build the compiled kernel module and load ``scope``'s kernels, without using it yet.
+
+    Returns ``(module, None)``, or ``(None, why)`` where there is no compiled path. From a
+    warm cache this costs the import of numba and about 10 ms a kernel; the calls in this
+    process go on meanwhile on the path they use. :func:`use_compiled` puts it in place.
+    """
+    _check_scope(scope)
+    module, error, uncached = _load()
+    if module is not None:
+        module.UNCACHED = uncached
+        _warm(module, scope)
+    return module, error
+
+
+def use_compiled(module) -> None:
+    """Serve the compiled path of ``module`` (from :func:`load_compiled`) from the next call."""
+    with _lock:
+        _state.update(
+            loaded=True, module=module, error=None, uncached=module.UNCACHED, compiling=False
+        )
+
+
+def cache_dir() -> str | None:
+    """
+    Return the folder numba caches the kernels in, or ``None`` where it has none.
+
+    numba's choice: ``NUMBA_CACHE_DIR``, else ``__pycache__`` beside the kernel files where
+    that is writable, else the user's cache (``$XDG_CACHE_HOME/numba``, ``~/.cache/numba``).
+    ``None``: numba missing, or no writable folder (the compiled kernels then live in memory
+    only, in the process that compiles them).
+    """
+    try:
+        from numba.core.caching import FunctionCache
+    except ImportError:
+        return None
+    try:
+        return FunctionCache(_kernels.output_checks).cache_path
+    except RuntimeError:  # 'cannot cache ...': no writable location
+        return None
+
+
+def _marker(scope: str) -> str | None:
+    """
+    Return the file that says ``scope``'s kernels of these kernel files are cached.
+
+    In ``NUMBA_CACHE_DIR``, else ``$XDG_CACHE_HOME/newton_euler_ros`` (``~/.cache``), named
+    with the kernel folder, :func:`kernel_stamp` and numba's version: found without importing
+    numba (0.5-1 s of a node start). ``None``: no numba.
+    """
+    try:
+        version = importlib.metadata.version('numba')
+    except importlib.metadata.PackageNotFoundError:
+        return None
+    folder = os.environ.get('NUMBA_CACHE_DIR') or os.path.join(
+        os.environ.get('XDG_CACHE_HOME') or os.path.join(os.path.expanduser('~'), '.cache'),
+        'newton_euler_ros',
+    )
+    source = hashlib.sha256(os.path.dirname(_kernels.__file__).encode()).hexdigest()[:16]
+    stamp = kernel_stamp().hex()[:24]
+    return os.path.join(folder, f'newton_euler_ros-{scope}-{source}-{stamp}-numba{version}.ok')
+
+
+def _mark_cached(scope: str) -> None:
+    """Write :func:`_marker`: numba's cache folder and how many index files it has."""
+    folder, marker = cache_dir(), _marker(scope)
+    if folder is None or marker is None:
+        return
+    indexes = len([f for f in os.listdir(folder) if f.endswith('.nbi')])
+    try:
+        os.makedirs(os.path.dirname(marker), exist_ok=True)
+        with open(marker, 'w') as f:
+            f.write(f'{folder}\n{indexes}\n')
+    except OSError:  # nowhere to write it: the next start takes the cache as cold
+        pass
+
+
+def _marked(scope: str) -> bool:
+    marker = _marker(scope)
+    try:
+        with open(marker) as f:
+            folder, indexes = f.read().split('\n')[:2]
+        return len([f for f in os.listdir(folder) if f.endswith('.nbi')]) >= int(indexes)
+    except (OSError, TypeError, ValueError):  # none, or numba's cache folder emptied since
+        return False
+
+
+def cache_ready(scope: str = 'control') -> bool:
+    """
+    Tell whether ``scope``'s compiled kernels are in the disk cache (loading them is quick).
+
+    Cheap, without importing numba: the file :func:`_marker` that :func:`warmup` writes after
+    it has loaded or compiled ``scope`` with a disk cache, and numba's index files still in
+    the folder it names. A change of any kernel file or of numba's version: not ready.
+    ``'all'`` covers ``'control'``.
+    """
+    _check_scope(scope)
+    if disabled() is not None:
+        return False
+    return any(_marked(s) for s in (('all',) if scope == 'all' else ('all', scope)))
+
+
+#: what :func:`warmup` loads: every kernel, or those of the node's control path
+SCOPES = ('all', 'control')
 #: the compiled entries the node's control path calls: per joint state (arrays and packed
 #: lists, the observer's step and its checked path, the tip wrench, the payload window, the
 #: output checks), per trajectory (the batch inverse dynamics)
@@ -329,14 +508,29 @@ def warmup(scope: str = 'all') -> None:
     warm cache), and 19 s instead of 33 s to compile on a cold one. Any other kernel then
     loads at its first call (about 10 ms from the cache).
     """
-    if scope not in ('all', 'control'):
-        raise ValueError(f"scope: expected 'all' or 'control', got {scope!r}")
+    _check_scope(scope)
     mod = compiled()
-    if mod is None:
-        return
+    if mod is not None:
+        _warm(mod, scope)
+
+
+def _check_scope(scope: str) -> None:
+    if scope not in SCOPES:
+        raise ValueError(f"scope: expected 'all' or 'control', got {scope!r}")
+
+
+def _warm(mod, scope: str) -> None:
+    """Load ``scope``'s kernels of ``mod``; with a disk cache, mark them cached."""
     if scope == 'control':
         _warm_control(mod)
-        return
+    else:
+        _warm_all(mod)
+    if mod.CACHED:
+        _mark_cached(scope)
+
+
+def _warm_all(mod) -> None:
+    """Load every kernel (:func:`warmup` ``'all'``)."""
     k = np.zeros((3, mod.KERNEL_WIDTH))
     k[:, mod.R00] = k[:, mod.R11] = k[:, mod.R22] = 1.0
     k[1, mod.PRISMATIC] = 1.0
