@@ -80,6 +80,7 @@ def _load() -> tuple:
     if why is not None:
         return (None, why, None) if why.startswith('disabled') else _fallback(why)
     import numba
+    _say_if_cold()
     try:
         with _scipy_hidden():
             return _compile(numba, cache=True), None, None
@@ -94,6 +95,21 @@ def _load() -> tuple:
     )
     with _scipy_hidden():
         return _compile(numba, cache=False), None, uncached
+
+
+def _say_if_cold() -> None:
+    """
+    Say once that the kernels compile now, when no warmup has filled the disk cache yet.
+
+    A first use after an install or an upgrade is otherwise a silence of seconds to a minute
+    (``warmup('control')``: 19 s on a quiet 2-core machine, 33 s for every kernel).
+    """
+    if not (cache_ready('all') or cache_ready('control')):
+        logging.getLogger(__name__).warning(
+            'newton_euler_ros: compiling the numba kernels at their first use after an install '
+            'or upgrade (seconds each, up to a minute in all on a 2-core machine; cached '
+            'afterwards; NEWTON_EULER_JIT=0 runs the plain path instead)'
+        )
 
 
 def _fallback(reason: str) -> tuple:

@@ -110,6 +110,7 @@ def test_a_child_that_cannot_cache_keeps_the_plain_path_and_says_why(
     restored_backend, monkeypatch, tmp_path
 ):
     """The node's side: the child's last line in one warning, the plain path stays."""
+    _backend.use_plain('as a fresh process starts')  # an earlier test may have compiled
     monkeypatch.setattr(_backend, 'cache_ready', lambda scope='control': False)
     monkeypatch.delenv('NEWTON_EULER_JIT', raising=False)
     child = tmp_path / 'child'
@@ -185,3 +186,20 @@ def test_the_node_logic_built_on_the_plain_path_switches_with_its_observer(resto
     plain, plain_samples, _ = run(len(states))
     assert stepped and samples == plain_samples > 30
     assert np.max(np.abs(switched - plain) / (1.0 + np.abs(plain))) <= TOL
+
+
+def test_a_cold_cache_is_said_in_the_log_before_the_kernels_compile(tmp_path):
+    """A first use after an install says that it compiles (a silence of up to a minute)."""
+    code = (
+        'from newton_euler_ros import _backend\n'
+        'print("module", _backend.compiled() is not None)\n'
+    )
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / 'cache'),
+               XDG_CACHE_HOME=str(tmp_path / 'xdg'), HOME=str(tmp_path))
+    env.pop('NEWTON_EULER_JIT', None)
+    run = subprocess.run([sys.executable, '-c', code], env=env, capture_output=True, text=True,
+                         timeout=120, cwd=str(ROOT))
+    assert run.returncode == 0, run.stderr
+    if 'module True' not in run.stdout:
+        pytest.skip(f'no compiled path here: {run.stderr.strip()[-200:]}')
+    assert 'compiling the numba kernels at their first use' in run.stderr
