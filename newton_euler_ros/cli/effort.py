@@ -16,28 +16,10 @@ def _effort_data(args, model):
     Load the measured effort data of ``--data``.
 
     ``(t, q, qd, effort)`` of ``--data`` (CSV with ``effort_<joint>`` or rosbag2), all
-    chunks joined; ``qd`` differentiated from ``q`` when the data has none.
+    chunks of :func:`_effort_stream` joined (its checks, its differentiated ``qd``).
     """
-    from ..identification.sources import data_chunks
-    from ..identification.sources import SourceError
-    from ..trajectory_io import differentiate
-
-    try:
-        chunks = list(data_chunks(args.data, model.joint_names, topic=args.topic))
-    except (SourceError, OSError) as exc:
-        raise CliError(f'--data {args.data}: {exc}') from None
-    if not chunks or not sum(len(c) for c in chunks):
-        raise CliError(f'--data {args.data}: no samples with effort for every model joint')
-    t = np.concatenate([c.t for c in chunks])
-    q = np.concatenate([c.q for c in chunks])
-    effort = np.concatenate([c.effort for c in chunks])
-    if any(c.qd is None for c in chunks):
-        qd = differentiate(t, q)
-    else:
-        qd = np.concatenate([c.qd for c in chunks])
-    if not np.all(np.diff(t) > 0.0):
-        raise CliError(f'--data {args.data}: times must increase strictly')
-    return t, q, qd, effort
+    parts = list(_effort_stream(args, model))
+    return tuple(np.concatenate(arrays) for arrays in zip(*parts))
 
 
 def _effort_stream(args, model, progress=None):
@@ -55,7 +37,8 @@ def _effort_stream(args, model, progress=None):
     held, pending = None, 0  # the last samples (arrays), of which `pending` not given out
     read = 0
     try:
-        first, last = time_span(args.data, model.joint_names, topic=args.topic)
+        if progress is not None:  # the span costs a read of the data's ends: only for progress
+            first, last = time_span(args.data, model.joint_names, topic=args.topic)
         for chunk in data_chunks(args.data, model.joint_names, topic=args.topic):
             part = (chunk.t, chunk.q, chunk.qd, chunk.effort)
             read += len(chunk)
