@@ -9,6 +9,7 @@ fails here, not in a new user's terminal.
 
 from __future__ import annotations
 
+import functools
 import glob
 from pathlib import Path
 import re
@@ -87,11 +88,12 @@ _RCLPY_SERVICES = {
 }
 
 
-def _node_topics() -> set[str]:
+@functools.lru_cache(maxsize=None)
+def _node_topics() -> frozenset[str]:
     topics = set(_RCLPY_SERVICES)
     for source in (_PACKAGE / 'node').rglob('*.py'):
         topics.update(re.findall(r"'~/([A-Za-z0-9_/]+)'", source.read_text()))
-    return topics
+    return frozenset(topics)
 
 
 @pytest.mark.parametrize('page', PAGES, ids=lambda p: p.name)
@@ -107,12 +109,13 @@ def test_every_private_topic_is_one_the_node_creates(page):
 _FILE_ENDINGS = ('.urdf', '.xacro', '.yaml', '.py', '.md', '.csv', '.db3', '.mcap')
 
 
-def _code_names() -> set[str]:
+@functools.lru_cache(maxsize=None)
+def _code_names() -> frozenset[str]:
     """Every dotted name quoted in the package's source: rejection reasons, keys."""
     names = set()
     for source in _PACKAGE.rglob('*.py'):
         names.update(re.findall(r"'([a-z_]+(?:\.[a-z_0-9]+)+)'", source.read_text()))
-    return names
+    return frozenset(names)
 
 
 def _is_known(name: str) -> bool:
