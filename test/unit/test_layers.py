@@ -20,7 +20,7 @@ PACKAGE = 'newton_euler_ros'
 #: ``__init__`` is the package's own ``__init__.py``. A module may import its own layer and the
 #: layers before it.
 LAYERS = (
-    ('kernels', ('_kernels', '_backend', 'warm_cache')),
+    ('kernels', ('_kernels', '_jit', '_backend', 'warm_cache')),
     ('foundations', ('__init__', 'inertia', 'transforms', 'configs', 'bounded_text')),
     ('model', ('model',)),
     ('urdf', ('urdf', 'xacro_child')),
