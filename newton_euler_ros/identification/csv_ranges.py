@@ -25,14 +25,14 @@ from typing import Iterator
 
 import numpy as np
 
-from .sources import check_time_increases
-from .sources import columns_of
-from .sources import csv_columns
-from .sources import data_lines
-from .sources import join_chunks
-from .sources import parse_rows
-from .sources import SampleChunk
-from .sources import SourceError
+from .bag_errors import SourceError
+from .csv_source import check_time_increases
+from .csv_source import columns_of
+from .csv_source import csv_columns
+from .csv_source import data_lines
+from .csv_source import parse_rows
+from .samples import join_chunks
+from .samples import SampleChunk
 
 __all__ = ['CsvRange', 'csv_ranges']
 
