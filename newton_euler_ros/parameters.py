@@ -139,93 +139,20 @@ def model_from_parameters(params: Mapping[str, Any]) -> RobotModel:
         raise ModelError('ros__parameters', f'expected a mapping, got {type(params).__name__}')
     flat = {k: v for k, v in flatten(params).items() if k.split('.', 1)[0] in MODEL_SECTIONS}
     tree = nest(flat)
-    robot = tree.get('robot')
-    if not isinstance(robot, Mapping):
-        raise ModelError('robot', 'missing robot section')
-    source = robot.get('source', DEFAULT_SOURCE)
-    if source == 'urdf':
-        raise ModelError(
-            'robot.source', 'urdf: build the model with RobotModel.from_urdf (the node does this)'
-        )
-    if source != 'parameters':
-        raise ModelError(
-            'robot.source', f'unknown source {source!r} (expected parameters or urdf)'
-        )
-    if 'joints' not in robot:
-        raise ModelError('robot.joints', 'missing: list the joint names base to tip')
-    names = [_string('robot.joints', n) for n in _list(robot['joints'])]
-    if not names:
-        raise ModelError('robot.joints', 'empty list')
-    if len(set(names)) != len(names):
-        raise ModelError('robot.joints', f'duplicate joint names in {names}')
-    clash = sorted(set(names) & ROBOT_KEYS)
-    if clash:
-        raise ModelError(f'robot.{clash[0]}', 'a joint may not be named like a robot key')
-    for key in robot:
-        if key not in ROBOT_KEYS and key not in names:
-            raise ModelError(
-                f'robot.{key}',
-                'unknown key: neither a robot setting nor a joint listed in robot.joints',
-            )
+    robot = _robot_section(tree)
+    names = _joint_names(robot)
     convention = robot.get('convention', DH_CONVENTIONS[0])
     if convention not in DH_CONVENTIONS:
         raise ModelError(
             'robot.convention',
             f'unknown convention {convention!r} (expected modified or standard)',
         )
-    links = []
-    for name in names:
-        key = f'robot.{name}'
-        sec = robot.get(name)
-        if not isinstance(sec, Mapping):
-            raise ModelError(key, 'missing joint section')
-        unknown = sorted(set(sec) - JOINT_KEYS)
-        if unknown:
-            raise ModelError(
-                f'{key}.{unknown[0]}', f"unknown key (allowed: {', '.join(sorted(JOINT_KEYS))})"
-            )
-        jtype = sec.get('type', 'revolute')
-        if jtype not in JOINT_TYPES:
-            raise ModelError(
-                f'{key}.type', f'unknown joint type {jtype!r} (expected revolute or prismatic)'
-            )
-        row = {'name': name, 'type': jtype}
-        for k in ('a', 'alpha', 'd', 'theta', 'mass', 'effort_limit'):
-            row[k] = finite_float(f'{key}.{k}', sec.get(k, 0.0))
-        if row['mass'] < 0.0:
-            raise ModelError(f'{key}.mass', f"negative mass {row['mass']}")
-        if row['effort_limit'] < 0.0:
-            raise ModelError(f'{key}.effort_limit', f"negative limit {row['effort_limit']}")
-        row['com'] = finite_vec(f'{key}.com', _list(sec.get('com', [0.0] * 3)), 3)
-        six = finite_vec(f'{key}.inertia', _list(sec.get('inertia', [0.0] * 6)), 6)
-        try:
-            row['inertia'], _ = _inertia.check(six, name=f'{key}.inertia')
-        except ValueError as exc:
-            raise ModelError(f'{key}.inertia', str(exc).split(': ', 1)[-1]) from None
-        links.append(row)
-    tool = robot.get('tool', {})
-    if not isinstance(tool, Mapping):
-        raise ModelError('robot.tool', 'expected {xyz: [..], rpy: [..]}')
-    unknown = sorted(set(tool) - {'xyz', 'rpy'})
-    if unknown:
-        raise ModelError(f'robot.tool.{unknown[0]}', 'unknown key (allowed: rpy, xyz)')
-    tool_xyz = finite_vec('robot.tool.xyz', _list(tool.get('xyz', [0.0] * 3)), 3)
-    tool_rpy = finite_vec('robot.tool.rpy', _list(tool.get('rpy', [0.0] * 3)), 3)
+    links = [_link_row(robot, name) for name in names]
+    tool_xyz, tool_rpy = _tool(robot)
     joints, tool_r, tool_p = joints_from_dh(convention, links, tool_xyz, tool_rpy)
     gravity = finite_vec('robot.gravity', _list(robot.get('gravity', DEFAULT_GRAVITY)), 3)
-    n = len(names)
-    friction = friction_from_section(_section(tree, 'friction', FRICTION_KEYS), n)
-    pay = _section(tree, 'payload', PAYLOAD_KEYS)
-    payload = Payload(
-        finite_float('payload.mass', pay.get('mass', 0.0)),
-        finite_vec('payload.com', _list(pay.get('com', [0.0] * 3)), 3),
-        _inertia.tensor(finite_vec('payload.inertia', _list(pay.get('inertia', [0.0] * 6)), 6)),
-    )
-    con = _section(tree, 'contact', CONTACT_KEYS)
-    contact = Contact(
-        finite_vec('contact.force', _list(con.get('force', [0.0] * 3)), 3),
-        finite_vec('contact.torque', _list(con.get('torque', [0.0] * 3)), 3),
-    )
+    friction = friction_from_section(_section(tree, 'friction', FRICTION_KEYS), len(names))
+    payload, contact = _payload(tree), _contact(tree)
     armature = tree.get('armature')
     if isinstance(armature, Mapping):
         raise ModelError('armature', 'expected a list of numbers (one per joint), not a section')
@@ -248,6 +175,108 @@ def model_from_parameters(params: Mapping[str, Any]) -> RobotModel:
         contact=contact,
         description=description,
         armature=None if armature is None else finite_vec('armature', _list(armature)),
+    )
+
+
+def _robot_section(tree: Mapping[str, Any]) -> Mapping[str, Any]:
+    """Return the ``robot`` section of a model described by parameters (``robot.source``)."""
+    robot = tree.get('robot')
+    if not isinstance(robot, Mapping):
+        raise ModelError('robot', 'missing robot section')
+    source = robot.get('source', DEFAULT_SOURCE)
+    if source == 'urdf':
+        raise ModelError(
+            'robot.source', 'urdf: build the model with RobotModel.from_urdf (the node does this)'
+        )
+    if source != 'parameters':
+        raise ModelError(
+            'robot.source', f'unknown source {source!r} (expected parameters or urdf)'
+        )
+    return robot
+
+
+def _joint_names(robot: Mapping[str, Any]) -> list[str]:
+    """Return ``robot.joints``, checked, and check that every other key of ``robot`` is known."""
+    if 'joints' not in robot:
+        raise ModelError('robot.joints', 'missing: list the joint names base to tip')
+    names = [_string('robot.joints', n) for n in _list(robot['joints'])]
+    if not names:
+        raise ModelError('robot.joints', 'empty list')
+    if len(set(names)) != len(names):
+        raise ModelError('robot.joints', f'duplicate joint names in {names}')
+    clash = sorted(set(names) & ROBOT_KEYS)
+    if clash:
+        raise ModelError(f'robot.{clash[0]}', 'a joint may not be named like a robot key')
+    for key in robot:
+        if key not in ROBOT_KEYS and key not in names:
+            raise ModelError(
+                f'robot.{key}',
+                'unknown key: neither a robot setting nor a joint listed in robot.joints',
+            )
+    return names
+
+
+def _link_row(robot: Mapping[str, Any], name: str) -> dict:
+    """Return the checked DH row of joint ``name`` (its section ``robot.<name>``)."""
+    key = f'robot.{name}'
+    sec = robot.get(name)
+    if not isinstance(sec, Mapping):
+        raise ModelError(key, 'missing joint section')
+    unknown = sorted(set(sec) - JOINT_KEYS)
+    if unknown:
+        raise ModelError(
+            f'{key}.{unknown[0]}', f"unknown key (allowed: {', '.join(sorted(JOINT_KEYS))})"
+        )
+    jtype = sec.get('type', 'revolute')
+    if jtype not in JOINT_TYPES:
+        raise ModelError(
+            f'{key}.type', f'unknown joint type {jtype!r} (expected revolute or prismatic)'
+        )
+    row = {'name': name, 'type': jtype}
+    for k in ('a', 'alpha', 'd', 'theta', 'mass', 'effort_limit'):
+        row[k] = finite_float(f'{key}.{k}', sec.get(k, 0.0))
+    if row['mass'] < 0.0:
+        raise ModelError(f'{key}.mass', f"negative mass {row['mass']}")
+    if row['effort_limit'] < 0.0:
+        raise ModelError(f'{key}.effort_limit', f"negative limit {row['effort_limit']}")
+    row['com'] = finite_vec(f'{key}.com', _list(sec.get('com', [0.0] * 3)), 3)
+    six = finite_vec(f'{key}.inertia', _list(sec.get('inertia', [0.0] * 6)), 6)
+    try:
+        row['inertia'], _ = _inertia.check(six, name=f'{key}.inertia')
+    except ValueError as exc:
+        raise ModelError(f'{key}.inertia', str(exc).split(': ', 1)[-1]) from None
+    return row
+
+
+def _tool(robot: Mapping[str, Any]) -> tuple[np.ndarray, np.ndarray]:
+    """Return ``robot.tool``'s ``xyz`` and ``rpy`` (zeros where not given)."""
+    tool = robot.get('tool', {})
+    if not isinstance(tool, Mapping):
+        raise ModelError('robot.tool', 'expected {xyz: [..], rpy: [..]}')
+    unknown = sorted(set(tool) - {'xyz', 'rpy'})
+    if unknown:
+        raise ModelError(f'robot.tool.{unknown[0]}', 'unknown key (allowed: rpy, xyz)')
+    tool_xyz = finite_vec('robot.tool.xyz', _list(tool.get('xyz', [0.0] * 3)), 3)
+    tool_rpy = finite_vec('robot.tool.rpy', _list(tool.get('rpy', [0.0] * 3)), 3)
+    return tool_xyz, tool_rpy
+
+
+def _payload(tree: Mapping[str, Any]) -> Payload:
+    """Return the ``payload`` section as a :class:`Payload` (none where not given)."""
+    pay = _section(tree, 'payload', PAYLOAD_KEYS)
+    return Payload(
+        finite_float('payload.mass', pay.get('mass', 0.0)),
+        finite_vec('payload.com', _list(pay.get('com', [0.0] * 3)), 3),
+        _inertia.tensor(finite_vec('payload.inertia', _list(pay.get('inertia', [0.0] * 6)), 6)),
+    )
+
+
+def _contact(tree: Mapping[str, Any]) -> Contact:
+    """Return the ``contact`` section as a :class:`Contact` (none where not given)."""
+    con = _section(tree, 'contact', CONTACT_KEYS)
+    return Contact(
+        finite_vec('contact.force', _list(con.get('force', [0.0] * 3)), 3),
+        finite_vec('contact.torque', _list(con.get('torque', [0.0] * 3)), 3),
     )
 
 

@@ -92,35 +92,8 @@ def plot_torques(
         head = f'{names[i]}: peak |τ| = {peak:.3g} {unit}'
         if math.isfinite(lim[i]):
             any_limit = True
-            ax.axhline(lim[i], color='red', ls='--', lw=1.2)
-            ax.axhline(-lim[i], color='red', ls='--', lw=1.2)
-            over = np.abs(tot) > lim[i]
             part_peak = max([peak] + [float(np.max(np.abs(parts[p][:, i]))) for p in shown])
-            head += f' ({100.0 * peak / lim[i]:.0f} % of limit {lim[i]:g})'
-            if np.any(over):
-                any_exceed = True
-                for a, b in _runs(over):
-                    ax.axvspan(t[a], t[b] if b > a else t[a] + 1e-9, color='red', alpha=0.15, lw=0)
-                ax.plot(t[over], tot[over], 'x', color='red', ms=4, mew=1.2)
-                head += f' — EXCEEDED at {int(over.sum())} samples'
-                ax.set_title(head, fontsize=9.5, color='darkred', loc='left')
-            else:
-                ax.set_title(head, fontsize=9.5, loc='left')
-            if part_peak >= 0.25 * lim[i]:
-                top = max(part_peak, lim[i]) * 1.12
-            else:  # zoom on the torques; the limit lines are off scale
-                top = max(part_peak, 1e-9) * 1.25
-                ax.text(
-                    0.99,
-                    0.04,
-                    f'limit ±{lim[i]:g} {unit} off scale',
-                    transform=ax.transAxes,
-                    ha='right',
-                    va='bottom',
-                    fontsize=8,
-                    color='red',
-                )
-            ax.set_ylim(-top, top)
+            any_exceed |= _limit_lines(ax, t, tot, lim[i], head, peak, part_peak, unit)
         else:
             ax.set_title(head + ' (no effort limit known)', fontsize=9.5, loc='left')
         ax.set_ylabel(f'τ [{unit}]')
@@ -128,6 +101,54 @@ def plot_torques(
         ax.axhline(0.0, color='grey', lw=0.6)
         if i >= n - ncols:
             ax.set_xlabel('time [s]')
+    handles = _torque_legend(shown, zero, any_limit, any_exceed)
+    fig.legend(handles=handles, loc='outside lower center', ncol=min(4, len(handles)), fontsize=9)
+    fig.suptitle(title or 'feed-forward joint torques', fontsize=12)
+    return fig
+
+
+def _limit_lines(ax, t, tot, limit: float, head: str, peak: float, part_peak: float,
+                 unit: str) -> bool:
+    """
+    Draw a panel's effort limit ``±limit``, the samples beyond it, and the panel's title.
+
+    Returns whether the total torque ``tot`` exceeds the limit anywhere. The scale shows the
+    limit lines where the torques reach a quarter of it; otherwise it zooms on the torques
+    and says that the limit is off scale.
+    """
+    ax.axhline(limit, color='red', ls='--', lw=1.2)
+    ax.axhline(-limit, color='red', ls='--', lw=1.2)
+    over = np.abs(tot) > limit
+    head += f' ({100.0 * peak / limit:.0f} % of limit {limit:g})'
+    exceeded = bool(np.any(over))
+    if exceeded:
+        for a, b in _runs(over):
+            ax.axvspan(t[a], t[b] if b > a else t[a] + 1e-9, color='red', alpha=0.15, lw=0)
+        ax.plot(t[over], tot[over], 'x', color='red', ms=4, mew=1.2)
+        head += f' — EXCEEDED at {int(over.sum())} samples'
+        ax.set_title(head, fontsize=9.5, color='darkred', loc='left')
+    else:
+        ax.set_title(head, fontsize=9.5, loc='left')
+    if part_peak >= 0.25 * limit:
+        top = max(part_peak, limit) * 1.12
+    else:  # zoom on the torques; the limit lines are off scale
+        top = max(part_peak, 1e-9) * 1.25
+        ax.text(
+            0.99,
+            0.04,
+            f'limit ±{limit:g} {unit} off scale',
+            transform=ax.transAxes,
+            ha='right',
+            va='bottom',
+            fontsize=8,
+            color='red',
+        )
+    ax.set_ylim(-top, top)
+    return exceeded
+
+
+def _torque_legend(shown, zero, any_limit: bool, any_exceed: bool) -> list:
+    """Return the legend of :func:`plot_torques`: the total, each part, the limit marks."""
     handles = [Line2D([], [], color='black', lw=2.2, label='total feed-forward τ')]
     for p in shown:
         label, colour, style = PART_STYLE[p]
@@ -141,9 +162,7 @@ def plot_torques(
         handles.append(Line2D([], [], color='red', ls='--', lw=1.2, label='effort limit ±τ_max'))
     if any_exceed:
         handles.append(Line2D([], [], color='red', marker='x', ls='none', label='limit exceeded'))
-    fig.legend(handles=handles, loc='outside lower center', ncol=min(4, len(handles)), fontsize=9)
-    fig.suptitle(title or 'feed-forward joint torques', fontsize=12)
-    return fig
+    return handles
 
 
 def save_figure(fig: Figure, path, dpi: int = 100) -> None:

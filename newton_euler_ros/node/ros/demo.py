@@ -57,7 +57,7 @@ def _wait_for(path: Path, text: str, proc, timeout: float) -> bool:
     return False
 
 
-def main(argv=None) -> int:
+def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog='newton_euler_ros.node.ros.demo', description=__doc__.split('\n\n')[0]
     )
@@ -76,15 +76,15 @@ def main(argv=None) -> int:
     parser.add_argument(
         '--print-hz', type=float, default=3.0, help='table refreshes per second (default 3)'
     )
-    args = parser.parse_args(argv)
+    return parser
 
-    from diagnostic_msgs.msg import DiagnosticArray
+
+def main(argv=None) -> int:
+    args = _parser().parse_args(argv)
+
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
-    from rclpy.qos import qos_profile_sensor_data
     from rclpy.signals import SignalHandlerOptions
-    from sensor_msgs.msg import JointState
-    from std_msgs.msg import Float64MultiArray
 
     from ...configs import config_path
 
@@ -120,53 +120,8 @@ def main(argv=None) -> int:
         probe = rclpy.create_node(f'newton_euler_demo_{os.getpid()}')
         ex = SingleThreadedExecutor()
         ex.add_node(probe)
-        data = {
-            'ff': [],
-            'g': None,
-            'cond': None,
-            'js': 0,
-            'gn': 0,
-            'mm': 0,
-            'lat': [],
-            'diag': 0,
-            'level': {},
-            'backend': 'unknown',  # the node's dynamics_backend
-            'switched': False,  # to compiled while the figures were taken: taken anew since
-            'since': 0.0,  # monotonic time of that switch
-        }
-
-        def on_ff(m):
-            data['lat'].append(time.time() - (m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec))
-            data['ff'].append(m)
-
-        def on_g(m):
-            data['g'] = m
-            data['gn'] += 1
-
-        def on_mm(m):
-            n = m.layout.dim[0].size
-            data['cond'] = float(np.linalg.cond(np.reshape(m.data, (n, n))))
-            data['mm'] += 1
-
-        def on_js(m):
-            data['js'] += 1
-            data['q'] = dict(zip(m.name, m.position))
-
-        def on_diag(m):
-            data['diag'] += 1
-            for s in m.status:
-                if s.name.startswith('inverse_dynamics:'):
-                    data['level'][s.name.split(': ', 1)[1]] = (
-                        s.level[0] if isinstance(s.level, bytes) else s.level,
-                        s.message,
-                    )
-                    _note_backend(data, s.values)
-
-        probe.create_subscription(JointState, '/inverse_dynamics/feedforward', on_ff, 50)
-        probe.create_subscription(JointState, '/inverse_dynamics/gravity_compensation', on_g, 50)
-        probe.create_subscription(Float64MultiArray, '/inverse_dynamics/mass_matrix', on_mm, 50)
-        probe.create_subscription(JointState, '/joint_states', on_js, qos_profile_sensor_data)
-        probe.create_subscription(DiagnosticArray, '/diagnostics', on_diag, 10)
+        data = _new_data()
+        _subscribe(probe, data)
         rc = 1
         try:
             if not _wait_for(node_log, 'ready', node_proc, 60):
@@ -177,54 +132,10 @@ def main(argv=None) -> int:
                 'torques',
                 flush=True,
             )
-            traj_proc = _start(
-                [
-                    sys.executable,
-                    '-m',
-                    'newton_euler_ros.node.ros.trajectory_demo',
-                    '--robot',
-                    robot,
-                    '--rate',
-                    str(args.rate),
-                ],
-                tl,
-            )
-            t_start = None
-            t_end = time.monotonic() + args.duration + 10.0  # start-up allowance
-            next_print = 0.0
-            tty = sys.stdout.isatty()
-            lines_printed = 0
-            while time.monotonic() < t_end:
-                ex.spin_once(timeout_sec=0.01)
-                now = time.monotonic()
-                if t_start is None and data['ff']:
-                    t_start = now
-                    t_end = now + args.duration
-                    data['lat'].clear()
-                    data['js'] = data['gn'] = data['mm'] = 0
-                    data['ff'] = data['ff'][-1:]
-                if t_start is not None and now >= next_print and _complete(data, now - t_start):
-                    next_print = now + 1.0 / args.print_hz
-                    table = _table(data, now - t_start)
-                    if tty and lines_printed:
-                        sys.stdout.write(f'\x1b[{lines_printed}F\x1b[J')
-                    sys.stdout.write(table + '\n')
-                    sys.stdout.flush()
-                    lines_printed = table.count('\n') + 1
-                    data['ff'] = data['ff'][-1:]
-            elapsed = (time.monotonic() - max(t_start, data['since'])) if t_start else 0.0
-            ok = t_start is not None and data['gn'] > 0
-            print(_summary(data, elapsed, args.rate))
-            for name, (lvl, msg) in sorted(data['level'].items()):
-                print(
-                    f'  diagnostics {name:<14} '
-                    f"{['OK', 'WARN', 'ERROR', 'STALE'][min(int(lvl), 3)]:<5} {msg}"
-                )
-            rc = 0 if ok else 1
-            if not ok:
-                print(
-                    'demo: no torques received\n' + node_log.read_text()[-3000:], file=sys.stderr
-                )
+            traj_argv = [sys.executable, '-m', 'newton_euler_ros.node.ros.trajectory_demo',
+                         '--robot', robot, '--rate', str(args.rate)]
+            traj_proc = _start(traj_argv, tl)
+            rc = _report(data, _stream(ex, data, args), args.rate, node_log)
         except KeyboardInterrupt:
             rc = 0
         finally:
@@ -241,6 +152,113 @@ def main(argv=None) -> int:
             print(f'demo: unclean exit {bad}\n' + node_log.read_text()[-2000:], file=sys.stderr)
             rc = 1
     return rc
+
+
+def _new_data() -> dict:
+    """Return an empty record of what the probe receives (the table and the summary)."""
+    return {
+        'ff': [],
+        'g': None,
+        'cond': None,
+        'js': 0,
+        'gn': 0,
+        'mm': 0,
+        'lat': [],
+        'diag': 0,
+        'level': {},
+        'backend': 'unknown',  # the node's dynamics_backend
+        'switched': False,  # to compiled while the figures were taken: taken anew since
+        'since': 0.0,  # monotonic time of that switch
+    }
+
+
+def _subscribe(probe, data: dict) -> None:
+    """Subscribe ``probe`` to the node's outputs, the joint states and the diagnostics."""
+    from diagnostic_msgs.msg import DiagnosticArray
+    from rclpy.qos import qos_profile_sensor_data
+    from sensor_msgs.msg import JointState
+    from std_msgs.msg import Float64MultiArray
+
+    def on_ff(m):
+        data['lat'].append(time.time() - (m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec))
+        data['ff'].append(m)
+
+    def on_g(m):
+        data['g'] = m
+        data['gn'] += 1
+
+    def on_mm(m):
+        n = m.layout.dim[0].size
+        data['cond'] = float(np.linalg.cond(np.reshape(m.data, (n, n))))
+        data['mm'] += 1
+
+    def on_js(m):
+        data['js'] += 1
+        data['q'] = dict(zip(m.name, m.position))
+
+    def on_diag(m):
+        data['diag'] += 1
+        for s in m.status:
+            if s.name.startswith('inverse_dynamics:'):
+                data['level'][s.name.split(': ', 1)[1]] = (
+                    s.level[0] if isinstance(s.level, bytes) else s.level,
+                    s.message,
+                )
+                _note_backend(data, s.values)
+
+    probe.create_subscription(JointState, '/inverse_dynamics/feedforward', on_ff, 50)
+    probe.create_subscription(JointState, '/inverse_dynamics/gravity_compensation', on_g, 50)
+    probe.create_subscription(Float64MultiArray, '/inverse_dynamics/mass_matrix', on_mm, 50)
+    probe.create_subscription(JointState, '/joint_states', on_js, qos_profile_sensor_data)
+    probe.create_subscription(DiagnosticArray, '/diagnostics', on_diag, 10)
+
+
+def _stream(ex, data: dict, args) -> float | None:
+    """
+    Spin until ``args.duration`` seconds after the first torques, printing the table.
+
+    Returns the monotonic time of the first torques (``None``: none came within the
+    duration and a start-up allowance of 10 s); the figures are counted from then on.
+    """
+    t_start = None
+    t_end = time.monotonic() + args.duration + 10.0  # start-up allowance
+    next_print = 0.0
+    tty = sys.stdout.isatty()
+    lines_printed = 0
+    while time.monotonic() < t_end:
+        ex.spin_once(timeout_sec=0.01)
+        now = time.monotonic()
+        if t_start is None and data['ff']:
+            t_start = now
+            t_end = now + args.duration
+            data['lat'].clear()
+            data['js'] = data['gn'] = data['mm'] = 0
+            data['ff'] = data['ff'][-1:]
+        if t_start is not None and now >= next_print and _complete(data, now - t_start):
+            next_print = now + 1.0 / args.print_hz
+            table = _table(data, now - t_start)
+            if tty and lines_printed:
+                sys.stdout.write(f'\x1b[{lines_printed}F\x1b[J')
+            sys.stdout.write(table + '\n')
+            sys.stdout.flush()
+            lines_printed = table.count('\n') + 1
+            data['ff'] = data['ff'][-1:]
+    return t_start
+
+
+def _report(data: dict, t_start: float | None, rate: float, node_log: Path) -> int:
+    """Print the summary and the diagnostics; 0 if torques came, else 1 and the node's log."""
+    elapsed = (time.monotonic() - max(t_start, data['since'])) if t_start else 0.0
+    ok = t_start is not None and data['gn'] > 0
+    print(_summary(data, elapsed, rate))
+    for name, (lvl, msg) in sorted(data['level'].items()):
+        print(
+            f'  diagnostics {name:<14} '
+            f"{['OK', 'WARN', 'ERROR', 'STALE'][min(int(lvl), 3)]:<5} {msg}"
+        )
+    if not ok:
+        print('demo: no torques received\n' + node_log.read_text()[-3000:], file=sys.stderr)
+    return 0 if ok else 1
 
 
 def _note_backend(data, values) -> None:
