@@ -23,6 +23,14 @@ for path in (HERE.parent, HERE):  # the package under test, and the helpers pack
     if str(path) not in sys.path:
         sys.path.insert(0, str(path))
 
+#: one BLAS thread in the tests and in every process they start, as the identification
+#: workers get (``newton_euler_ros.identification.mapreduce.ONE_BLAS_THREAD``; set before numpy
+#: is first imported): OpenBLAS's default of a thread per core only spins on a 2-core machine
+#: that runs anything else. test_regressor.py and test_identification_consistent.py took 15.5 s
+#: of CPU (27.8 s of wall time) with it, 4.7 s (9.2 s) with one thread, at load average ~6
+for _name in ('OPENBLAS_NUM_THREADS', 'OMP_NUM_THREADS', 'MKL_NUM_THREADS'):
+    os.environ.setdefault(_name, '1')
+
 _tmp = tempfile.mkdtemp(prefix='ner_test_')
 os.environ.setdefault('ROS_DOMAIN_ID', str(10 + os.getpid() % 90))
 os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
@@ -37,12 +45,18 @@ from helpers.processes import pytest_sessionfinish  # noqa: E402, F401
 #: tests ``make check`` leaves out (``-m "not slow"``) to stay under 2 minutes on 2 cores, by
 #: function name (test_symbolic, test_cli, test_identification, test_identification_io), each
 #: with its wall time in a full check-tier run on a 2-core machine at load average ~8 (about 3x
-#: its CPU time): 8 min 5 s for the whole tier, 166 s of CPU, of which these took about half
-#: (without them and at 10 hypothesis examples: 3 min 44 s at load average ~11, 80 s of CPU)
+#: its CPU time): 8 min 5 s for the whole tier, 166 s of CPU, of which these took about half.
+#: What is left (make check, numba cache warm, one BLAS thread): 67 s of CPU spread over 1,150
+#: tests (the 10 costliest 16 s, start-up and collection 6 s); with a cold cache the numba
+#: compile of the kernels adds about 57 s at their first use
 SLOW = {
     'test_generated_functions_agree_with_numeric_library': 'sympy code generation: 16-29 s each',
     'test_identify_from_csv_writes_a_model_that_predicts_the_robot': '23 s',
     'test_closed_form_text_latex_python': '16 s',
+    'test_worked_example_cartesian_identity': (
+        'sympy simplification of the Cartesian closed form: 2.6 s of CPU, the costliest test '
+        'left (its numbers stay in make check: test_cartesian_matches_numeric_library)'
+    ),
     'test_excitation_writes_a_trajectory_starting_and_ending_at_rest': '11 s',
     'test_excitation_search_lowers_the_condition_number': '11 s',
     'test_excitation_rests_at_both_ends_inside_the_limits': 'its Panda excitation search: 28 s',

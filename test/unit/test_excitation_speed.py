@@ -55,7 +55,6 @@ def _assert_inside_limits(trajectory, rate, q_lim, qd_lim, qdd_lim):
         assert np.max(np.abs(qd[end])) <= 1e-12 and np.max(np.abs(qdd[end])) <= 1e-12
 
 
-@pytest.mark.timing
 def test_default_design_is_better_conditioned_for_a_bounded_amount_of_work(
     panda_and_base, monkeypatch
 ):
