@@ -73,9 +73,9 @@ def write_bag(path: Path, samples: int, rate: float) -> None:
     from rosbags.rosbag2 import StoragePlugin
     from rosbags.rosbag2 import Writer
 
-    from newton_euler_ros.identification.sources import _typestore
+    from newton_euler_ros.identification.bag_source import typestore
 
-    store = _typestore()
+    store = typestore()
     js = store.types['sensor_msgs/msg/JointState']
     header, stamp = store.types['std_msgs/msg/Header'], store.types['builtin_interfaces/msg/Time']
     with Writer(path, version=9, storage_plugin=StoragePlugin.MCAP) as writer:

@@ -69,10 +69,6 @@ __all__ = [
     'windows',
 ]
 
-#: the type store under its earlier name (``benchmarks/identify_scale.py`` imports it so)
-_typestore = typestore
-
-
 def is_bag(path) -> bool:
     """
     Tell whether ``path`` is a bag.
