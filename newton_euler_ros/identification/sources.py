@@ -37,7 +37,7 @@ from .bag_source import bag_time_span
 from .bag_source import BagStats
 from .bag_source import DEFAULT_TOPIC
 from .bag_source import EffortMerger  # noqa: F401 (re-exported)
-from .bag_source import typestore
+from .bag_source import typestore  # noqa: F401 (re-exported)
 from .bag_source import write_joint_state_bag
 from .csv_source import check_time_increases  # noqa: F401 (re-exported)
 from .csv_source import columns_of  # noqa: F401 (re-exported)
@@ -68,6 +68,7 @@ __all__ = [
     'time_span',
     'windows',
 ]
+
 
 def is_bag(path) -> bool:
     """
