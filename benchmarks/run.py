@@ -50,6 +50,7 @@ from bench.machine import section_machine  # noqa: E402
 from bench.node import section_effort  # noqa: E402
 from bench.node import section_no_node  # noqa: E402
 from bench.node import section_node  # noqa: E402
+from bench.node_cpu import section_node_cpu  # noqa: E402
 from bench.other_functions import section_batch_ii  # noqa: E402
 from bench.other_functions import section_single_ii  # noqa: E402
 from bench.regressor import IDENT_SAMPLES  # noqa: E402
@@ -83,13 +84,14 @@ SECTIONS = (
     ('scaling', 'growth with n', lambda rep, a, plain: section_scaling(
         rep, max(3, a.rounds // 2))),
     ('node', 'node latency', lambda rep, a, plain: section_node(rep, a.quick)),
+    ('node_cpu', 'node CPU per message', lambda rep, a, plain: section_node_cpu(rep, a.quick)),
     ('effort', 'measured effort', lambda rep, a, plain: section_effort(rep, a.quick)),
     ('no_node', 'observer in the node', lambda rep, a, plain: section_no_node(rep)),
     ('startup', 'startup', lambda rep, a, plain: section_startup(rep)),
     ('jit_cost', 'jit cost', lambda rep, a, plain: section_jit_cost(rep)),
 )
 #: sections that need the node (``--no-node`` runs ``no_node`` instead)
-NODE_SECTIONS = ('node', 'effort')
+NODE_SECTIONS = ('node', 'node_cpu', 'effort')
 
 
 def run_plain(rep: Report, args, plain: dict) -> None:

@@ -17,10 +17,14 @@ def section_node(rep: Report, quick: bool):
 
 
 def section_no_node(rep: Report):
-    """Add the node-level observer rows as n/a (``--no-node``)."""
+    """Add the node-level observer and CPU rows as n/a (``--no-node``)."""
     import node_latency
 
+    from . import node_cpu
+
     node_latency.observer_targets(rep, None)
+    for rate in node_cpu.RATES:
+        rep.target(node_cpu.row_name(rate), 'not measured', f'<= {node_cpu.LIMIT:g}x', None)
 
 
 def section_effort(rep: Report, quick: bool):
