@@ -2,10 +2,17 @@
 The first start with no kernel cache: the node answers at once and switches to compiled.
 
 With an empty ``NUMBA_CACHE_DIR`` and joint states streaming at 200 Hz, the node's first
-``~/feedforward`` comes within 1.5 times a bare rclpy echo node's first answer plus 0.5 s
+``~/feedforward`` comes within 1.5 times a bare rclpy node's first answer plus 0.5 s
 (measured in the same test), its ``dynamics_backend`` goes ``compiling`` -> ``compiled``
 while a child fills the cache, the switch leaves no gap in the outputs, and every output
 equals the library's value before and after it.
+
+The first answers are timed by a streamer process (``benchmarks/streamer.py``) started just
+before the node, not by the test's long-lived probe: a participant that has run for a while
+makes itself known to a new one only in its periodic announcements (every 3 s in Fast DDS),
+which made the probe see a bare rclpy node's first answer after 2.07-2.82 s in 6 of 8 starts
+(0.49-0.60 s in the other 2). The streamer, a new participant announcing itself every 0.1 s
+for 4 s, is found by the node at once (its docstring has the measurements).
 """
 
 import math
@@ -22,6 +29,7 @@ from helpers.ros import joint_state
 from helpers.ros import NodeProcess
 from helpers.ros import Probe
 from helpers.ros import PYTHON
+from helpers.ros import ROOT
 from helpers.ros import stamp_of
 from helpers.ros import unique_name
 from newton_euler_ros import dynamics
@@ -50,6 +58,9 @@ pub = node.create_publisher(JointState, '~/feedforward', 10)
 node.create_subscription(JointState, '~/joint_states', pub.publish, 10)
 rclpy.spin(node)
 """
+
+#: times a node's first answer (a process of its own, see the module docstring)
+STREAMER = ROOT / 'benchmarks' / 'streamer.py'
 
 
 class Stream:
@@ -90,49 +101,62 @@ class Stream:
         return bool(until())
 
 
-def _first_answer(argv_proc, probe, name) -> float:
-    """Start the process (a callable), stream states; seconds until its first answer."""
-    stream = Stream(probe, name)
-    t0 = time.monotonic()
-    proc = argv_proc()
+def first_answer(start, name: str) -> tuple[float, NodeProcess]:
+    """
+    Start the process serving ``name`` (``start()``); return (seconds to its first answer, it).
+
+    The states come from a :data:`STREAMER` process started (and announcing itself) first;
+    the caller closes the process.
+    """
+    streamer = NodeProcess([PYTHON, str(STREAMER), name, '60'])
+    proc, answered = None, False
     try:
-        assert stream.run(lambda: stream.answers, 60.0), proc.output()[-2000:]
-        return stream.answers[0][0] - t0
+        assert streamer.wait_for_output('streaming', 30.0), streamer.output()
+        t0 = time.monotonic()
+        proc = start()
+        assert streamer.wait_for_output('first ', 60.0), streamer.output() + proc.output()
+        answered = True
+        return float(streamer.output().split('first ')[1].split()[0]) - t0, proc
     finally:
-        proc.close()
+        streamer.close()
+        if proc is not None and not answered:
+            proc.close()
 
 
-# make soak only, until its harness is understood: in about half the runs on a quiet 2-core
-# machine the probe sees the node's first answer after 2.8 s (twice in a row, each start on a
-# cache of its own), where a bare probe script publishing the same states sees 0.5-0.6 s from
-# the same cold start, and the other half of the runs pass at 0.5-0.6 s
-@pytest.mark.soak
+def bare_first_answer(script) -> float:
+    """Seconds from the start of a bare rclpy node (:data:`BARE_NODE`) to its first answer."""
+    name = unique_name('bare')
+    seconds, proc = first_answer(lambda: NodeProcess([PYTHON, str(script), name]), name)
+    proc.close()
+    return seconds
+
+
 @pytest.mark.timing
 def test_cold_cache_first_answer_at_once_then_compiled_without_a_gap(tmp_path):
     script = tmp_path / 'bare_node.py'
     script.write_text(BARE_NODE)
+    bare = min(bare_first_answer(script) for _ in range(2))
+    name = unique_name('idn')
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / 'numba'))
+    env.pop('NEWTON_EULER_JIT', None)
     probe = Probe(unique_name('probe'))
     try:
-        bare = min(  # twice: the first may include the probe's own discovery
-            _first_answer(lambda n=n: NodeProcess([PYTHON, str(script), n]), probe, n)
-            for n in (unique_name('bare'), unique_name('bare'))
+        first, proc = first_answer(
+            lambda: NodeProcess.inverse_dynamics(
+                name, CONFIG_DIR / 'planar_rr.yaml',
+                (f'robot.joint2.mass:={M2}', f'friction.viscous:={VISCOUS}',
+                 'diagnostics_period:=0.2'),
+                env=env,
+            ),
+            name,
         )
-        name = unique_name('idn')
-        env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / 'numba'))
-        env.pop('NEWTON_EULER_JIT', None)
+        t0 = time.monotonic() - first  # about the node's start
         stream = Stream(probe, name)
-        t0 = time.monotonic()
-        proc = NodeProcess.inverse_dynamics(
-            name, CONFIG_DIR / 'planar_rr.yaml',
-            (f'robot.joint2.mass:={M2}', f'friction.viscous:={VISCOUS}',
-             'diagnostics_period:=0.2'),
-            env=env,
-        )
         try:
-            assert stream.run(lambda: stream.answers, 60.0), proc.output()[-2000:]
-            first = stream.answers[0][0] - t0
             print(f'\nfirst answer: node {first:.2f} s, bare rclpy node {bare:.2f} s')
             assert first <= FACTOR * bare + SLACK, proc.output()[-2000:]
+            # the probe's own discovery (up to the 3 s of a periodic announcement): not timed
+            assert stream.run(lambda: stream.answers, 30.0), proc.output()[-2000:]
 
             def compiled_or_stays():
                 return any(v == 'compiled' for _, v in stream.backend) or (
@@ -162,6 +186,8 @@ def test_cold_cache_first_answer_at_once_then_compiled_without_a_gap(tmp_path):
         assert any(t > switched + 0.5 for t, _ in stream.answers)
         model = library_model()
         for _, msg in stream.answers:
+            if round(stamp_of(msg), 6) not in stream.sent:  # the streamer's (not checked)
+                continue
             q, qd = stream.sent[round(stamp_of(msg), 6)]
             want = dynamics.inverse_dynamics(model, q, qd, [0.0, 0.0])
             assert np.max(np.abs(np.array(msg.effort) - want) / (1 + np.abs(want))) <= TOL
