@@ -43,6 +43,8 @@ for p in (str(ROOT / 'test'), str(HERE)):
         sys.path.append(p)
 
 from bench.batch import section_batch  # noqa: E402 (the paths above come first)
+from bench.excitation import section_excitation  # noqa: E402
+from bench.first_answer import section_first_answer  # noqa: E402
 from bench.identify_workers import section_workers  # noqa: E402
 from bench.identify_workers import WORKERS_SAMPLES  # noqa: E402
 from bench.jit_cost import section_jit_cost  # noqa: E402
@@ -89,9 +91,11 @@ SECTIONS = (
     ('no_node', 'observer in the node', lambda rep, a, plain: section_no_node(rep)),
     ('startup', 'startup', lambda rep, a, plain: section_startup(rep)),
     ('jit_cost', 'jit cost', lambda rep, a, plain: section_jit_cost(rep)),
+    ('first_answer', 'first answer', lambda rep, a, plain: section_first_answer(rep)),
+    ('excitation', 'excitation', lambda rep, a, plain: section_excitation(rep)),
 )
 #: sections that need the node (``--no-node`` runs ``no_node`` instead)
-NODE_SECTIONS = ('node', 'node_cpu', 'effort')
+NODE_SECTIONS = ('node', 'node_cpu', 'effort', 'first_answer')
 
 
 def run_plain(rep: Report, args, plain: dict) -> None:
