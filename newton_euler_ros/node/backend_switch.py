@@ -1,14 +1,17 @@
 """
-The node's dynamics path: compiled from a warm cache, else plain at once and compiled later.
+The node's dynamics path: plain at once, compiled as soon as the kernels are loaded.
 
-:class:`BackendSwitch` runs before the model is built. With the control path's kernels in
-the disk cache (:func:`newton_euler_ros._backend.cache_ready`) it loads them then; with a
-cold cache it puts the plain path in place (nothing waits for a compile) and, on a thread
-of its own, fills the cache in a child process (``python -m newton_euler_ros.warm_cache
-control``, niceness 19, its own process group, stopped by :meth:`BackendSwitch.stop`), then
-loads the compiled kernels in this process. They replace the plain path under the node's
-lock, between two messages; the messages meanwhile are served on the plain path, with the
-same results (``doc/performance.md``).
+:class:`BackendSwitch` runs before the model is built and puts the plain path in place:
+nothing waits for the compiled kernels. On a thread of its own it then loads them from the
+disk cache (:func:`newton_euler_ros._backend.cache_ready`) once the node is configured
+(:meth:`BackendSwitch.release`); with a cold cache it first fills the cache in a child process
+(``python -m newton_euler_ros.warm_cache control``, niceness 19, its own process group,
+stopped by :meth:`BackendSwitch.stop`). Loading from a warm cache costs 0.65-0.7 s of CPU
+(2.2 s wall on a loaded 2-core machine, measured): done before the node was ready it made a
+warm start's first answer later than a cold start's (2.9 s against 1.7 s, ``make bench``).
+The compiled kernels replace the plain path under the node's lock, between two messages; the
+messages meanwhile are served on the plain path, with the same results
+(``doc/performance.md``).
 """
 
 from __future__ import annotations
@@ -29,6 +32,9 @@ SCOPE = 'control'
 #: what the log says to expect of a cold compile (``warmup('control')``: 19 s on a quiet
 #: 2-core machine, 100 s while the machine is busy, measured)
 COLD_WAIT = '20-100 s'
+#: the longest a warm load waits for :meth:`BackendSwitch.release` [s] (a node whose
+#: configure failed never releases it; its plain path still switches)
+RELEASE_TIMEOUT = 10.0
 
 
 class BackendSwitch:
@@ -44,14 +50,15 @@ class BackendSwitch:
         self._thread: threading.Thread | None = None
         self._child: subprocess.Popen | None = None
         self._stopping = threading.Event()
+        self._released = threading.Event()
         self.load_seconds: float | None = None  # the in-process load of the compiled kernels
 
     def start(self) -> None:
         """
-        Put the compiled path in place from a warm cache, else the plain one (once a process).
+        Put the plain path in place and start the thread of the switch-over (once a process).
 
-        Warm: the control path's kernels load now (``warmup('control')``: about 0.5 s, 1.1 s
-        on a loaded machine). Cold: the plain path now and a thread for the switch-over.
+        Warm cache: the thread loads the control path's kernels after :meth:`release`. Cold:
+        it compiles them in a child first (:meth:`_fill_cache`).
         """
         if self._thread is not None or _backend.backend_state() == 'compiled':
             return
@@ -59,26 +66,36 @@ class BackendSwitch:
         if why is not None:
             self._stay_plain(why)
             return
-        if _backend.cache_ready(SCOPE):  # cheap: numba is imported only to load
-            _backend.warmup(SCOPE)
-            return
+        warm = _backend.cache_ready(SCOPE)  # cheap: numba is imported only to load
         _backend.use_plain('until the compiled kernels are loaded', compiling=True)
-        self._thread = threading.Thread(target=self._run, name='dynamics_backend', daemon=True)
+        self._thread = threading.Thread(
+            target=self._run, args=(warm,), name='dynamics_backend', daemon=True
+        )
         self._thread.start()
+
+    def release(self) -> None:
+        """Say that the node is configured: a load from a warm cache may start now."""
+        self._released.set()
 
     def stop(self) -> None:
         """Stop the child (and its group) and the thread; the path in use stays."""
         self._stopping.set()
+        self._released.set()  # a thread waiting to load: stop waiting
         child = self._child
         if child is not None:
             stop_process_group(child, timeout=2.0, new_session=True)
         if self._thread is not None and self._thread is not threading.current_thread():
             self._thread.join(5.0)
 
-    def _run(self) -> None:
-        why = self._fill_cache()
+    def _run(self, warm: bool) -> None:
+        why = None if warm else self._fill_cache()
         if why is not None:
             self._stay_plain(why)
+            return
+        # the load holds the GIL for most of its 0.7 s of CPU: not while the node starts
+        self._released.wait(RELEASE_TIMEOUT)
+        if self._stopping.is_set():
+            self._stay_plain('stopped')
             return
         t0 = time.perf_counter()
         module, why = _backend.load_compiled(SCOPE)

@@ -203,3 +203,46 @@ def test_a_cold_cache_is_said_in_the_log_before_the_kernels_compile(tmp_path):
     if 'module True' not in run.stdout:
         pytest.skip(f'no compiled path here: {run.stderr.strip()[-200:]}')
     assert 'compiling the numba kernels at their first use' in run.stderr
+
+
+@needs_jit
+def test_a_warm_cache_loads_on_the_thread_only_after_the_node_is_configured(
+    restored_backend, monkeypatch
+):
+    """The node serves plain at once; the warm load waits for release(), then switches."""
+    _backend.use_plain('as a fresh process starts')
+    monkeypatch.setattr(_backend, 'cache_ready', lambda scope='control': True)
+    monkeypatch.delenv('NEWTON_EULER_JIT', raising=False)
+    loads = []
+    real_load = _backend.load_compiled
+
+    def counted_load(scope):
+        loads.append(scope)
+        return real_load(scope)
+
+    monkeypatch.setattr(_backend, 'load_compiled', counted_load)
+    info, warnings = [], []
+    switch = backend_switch.BackendSwitch(threading.Lock(), info.append, warnings.append)
+    switch.start()
+    try:
+        assert _backend.backend_state() == 'compiling' and _backend.compiled() is None
+        switch._thread.join(0.5)
+        assert switch._thread.is_alive() and loads == []  # waits for the node
+        switch.release()
+        switch._thread.join(60.0)
+        assert loads == ['control'] and _backend.backend_state() == 'compiled'
+        assert len(info) == 1 and 'compiled path in use' in info[0] and not warnings
+    finally:
+        switch.stop()
+
+
+def test_a_node_stopped_before_it_is_configured_does_not_load(restored_backend, monkeypatch):
+    """stop() ends a thread still waiting for release(): nothing loads, the plain path stays."""
+    _backend.use_plain('as a fresh process starts')
+    monkeypatch.setattr(_backend, 'cache_ready', lambda scope='control': True)
+    monkeypatch.setattr(_backend, 'disabled', lambda: None)
+    monkeypatch.setattr(_backend, 'load_compiled', lambda scope: pytest.fail('loaded'))
+    switch = backend_switch.BackendSwitch(threading.Lock(), print, print)
+    switch.start()
+    switch.stop()
+    assert not switch._thread.is_alive() and _backend.backend_state() == 'plain'

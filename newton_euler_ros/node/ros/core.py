@@ -161,7 +161,10 @@ class InverseDynamicsCore:
         up to ``robot_description_timeout`` for a valid description, else fail.
         """
         with self.lock:
-            return self._configure(wait_for_description)
+            error = self._configure(wait_for_description)
+        if self.backend is not None and error is None:
+            self.backend.release()  # the compiled kernels may load now
+        return error
 
     def _configure(self, wait_for_description: bool) -> str | None:
         if self.backend is not None:
