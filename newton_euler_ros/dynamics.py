@@ -40,6 +40,7 @@ from .joint_space import velocity_torques
 from .kernel_inputs import checked_array  # noqa: F401 (called as dynamics.<name>)
 from .kernel_inputs import checked_state  # noqa: F401 (called as dynamics.<name>)
 from .kernel_inputs import compiled_batch_args  # noqa: F401 (called as dynamics.<name>)
+from .kernel_inputs import FRICTION_ID_ROW  # noqa: F401 (called as dynamics.<name>)
 from .kernel_inputs import ID_ROW  # noqa: F401 (called as dynamics.<name>)
 from .kernel_inputs import plain_args  # noqa: F401 (called as dynamics.<name>)
 from .kernel_inputs import vector_args  # noqa: F401 (called as dynamics.<name>)

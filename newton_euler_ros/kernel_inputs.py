@@ -21,9 +21,23 @@ NDARRAY = np.ndarray
 SEQUENCES = (list, tuple)
 #: what struct.pack raises for values that are not numbers
 NOT_NUMBERS = (struct.error, TypeError, ValueError, OverflowError)
-#: the ``ext`` rows of a model pack: inverse dynamics with and without gravity
+#: the ``ext`` rows of a model pack: inverse dynamics with and without gravity, rigid body
+#: alone and with the model's friction
 ID_ROW = _kernels.PACK_ID
 NO_GRAVITY_ROW = _kernels.PACK_ID_NO_GRAVITY
+FRICTION_ID_ROW = _kernels.PACK_FRICTION_ID
+FRICTION_NO_GRAVITY_ROW = _kernels.PACK_FRICTION_ID_NO_GRAVITY
+
+
+def id_row(gravity, friction) -> int:
+    """
+    Return the model pack's ``ext`` row of inverse dynamics with or without gravity, friction.
+
+    The friction rows of a model without friction hold no band: ``rnea`` adds nothing.
+    """
+    if friction:
+        return FRICTION_ID_ROW if gravity else FRICTION_NO_GRAVITY_ROW
+    return ID_ROW if gravity else NO_GRAVITY_ROW
 
 
 def checked_array(model: RobotModel, name: str, x, *, batch_ok: bool = True) -> np.ndarray:
@@ -112,12 +126,13 @@ def checked_base_part(name: str, x, samples: int | None) -> np.ndarray:
     return a
 
 
-def ext_row(gravity, force, torque, base=None) -> np.ndarray:
+def ext_row(gravity, force, torque, base=None, friction=None) -> np.ndarray:
     """
     Build the ``ext`` argument of the kernels: ``(EXT_WIDTH,)``, or ``(N, EXT_WIDTH)`` rows.
 
     ``base``: None (a fixed base: the base columns +0.0) or :func:`checked_base`'s parts;
-    a part of shape ``(N, 3)`` makes one row per sample.
+    a part of shape ``(N, 3)`` makes one row per sample. ``friction``: the model's
+    ``Friction`` for ``rnea`` to add (its band and look-ahead), or None (none).
     """
     rows = () if base is None else max((p.shape[:-1] for p in base), key=len)
     ext = np.zeros(rows + (_kernels.EXT_WIDTH,))
@@ -127,7 +142,14 @@ def ext_row(gravity, force, torque, base=None) -> np.ndarray:
     if base is not None:
         for column, part in zip(BASE_COLUMNS, base):
             ext[..., column:column + 3] = part
+    if friction is not None:
+        ext[..., _kernels.FRICTION_BAND] = friction.velocity_threshold
+        ext[..., _kernels.FRICTION_LOOKAHEAD] = friction.breakaway_lookahead
     return ext
+
+
+#: the columns of ``ext`` that are the same in every row (model constants the kernels test)
+CONSTANT_COLUMNS = (_kernels.FRICTION_BAND, _kernels.FRICTION_LOOKAHEAD)
 
 
 def kernel_ext(ext: np.ndarray):
@@ -135,9 +157,15 @@ def kernel_ext(ext: np.ndarray):
     Give ``ext`` as the plain kernels take it: a list of floats, or a list of columns.
 
     ``(N, EXT_WIDTH)`` rows become their ``(N,)`` columns: the vectorized path, where every
-    per-joint value is such an array.
+    per-joint value is such an array; the friction columns (:data:`CONSTANT_COLUMNS`) stay
+    floats, as ``rnea``'s test of the band needs.
     """
-    return ext.tolist() if ext.ndim == 1 else list(ext.T)
+    if ext.ndim == 1:
+        return ext.tolist()
+    columns = list(ext.T)
+    for column in CONSTANT_COLUMNS:
+        columns[column] = float(ext[0, column])
+    return columns
 
 
 def as_floats(x):

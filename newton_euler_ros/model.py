@@ -442,6 +442,8 @@ class RobotModel:
             k[i, _k.IXX:_k.IYZ + 1] = _inertia.entries(j.inertia)
             k[i, _k.PRISMATIC] = 1.0 if j.is_prismatic else 0.0
         k[:n, _k.ARMATURE] = self.armature
+        f = self.friction
+        k[:n, _k.VISCOUS], k[:n, _k.COULOMB], k[:n, _k.STATIC] = f.viscous, f.coulomb, f.static
         m, c, ic = self.effective_last_link()
         k[n - 1, _k.MASS] = m
         k[n - 1, _k.CX:_k.CZ + 1] = c
@@ -464,13 +466,20 @@ class RobotModel:
             (_k.PACK_ID, (self.gravity, force, torque)),
             (_k.PACK_ID_NO_GRAVITY, (zero, force, torque)),
             (_k.PACK_GRAVITY, (self.gravity, zero, zero)),
+            (_k.PACK_FRICTION_ID, (self.gravity, force, torque)),
+            (_k.PACK_FRICTION_ID_NO_GRAVITY, (zero, force, torque)),
         ):
             pack[n + row, _k.G_X:_k.G_Z + 1] = gravity
             pack[n + row, _k.F_X:_k.F_Z + 1] = f
             pack[n + row, _k.N_X:_k.N_Z + 1] = t
+        friction = not self.friction.is_zero
+        if friction:  # a band of 0.0 (no friction) otherwise
+            for row in (_k.PACK_FRICTION_ID, _k.PACK_FRICTION_ID_NO_GRAVITY):
+                pack[n + row, _k.FRICTION_BAND] = self.friction.velocity_threshold
+                pack[n + row, _k.FRICTION_LOOKAHEAD] = self.friction.breakaway_lookahead
         pack.setflags(write=False)
         packers = tuple(struct.Struct(f'{k * n}d') for k in range(4))
-        return KernelPack(pack, not self.friction.is_zero, n, (n, n), packers)
+        return KernelPack(pack, friction, n, (n, n), packers)
 
     # ------------------------------------------------------------------ reporting
     def summary(self) -> dict:

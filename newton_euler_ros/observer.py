@@ -83,7 +83,6 @@ class MomentumObserver:
         jit = _backend.compiled()
         self._entry = None if jit is None else jit.observer_window_entry
         self._pack = model.kernel_pack.data
-        self._friction = model.kernel_pack.has_friction
         self._no_limits = np.zeros(model.dof)  # no collision thresholds: top ratio 0
         self.reset()
 
@@ -231,12 +230,9 @@ class MomentumObserver:
             if jit is None:
                 return _NOT_STEPPED
             entry = self._entry = jit.observer_window_entry
-        observed = tau
-        if self._friction:
-            observed = tau - dynamics.friction_of(self.model, qd, None)  # F(q̇), inputs checked
-        fixed, horizon = window
+        fixed, horizon = window  # the kernel takes F(q̇) out of tau itself
         out = _STEP_RESULT(_kernels.StepResult, entry(
-            self._pack, q, qd, observed, h, self._state, *estimate, *checks, *fixed, t, horizon,
+            self._pack, q, qd, tau, h, self._state, *estimate, *checks, *fixed, t, horizon,
             tau, *(_NO_FEEDFORWARD if outputs is None else outputs),
         ))
         if out.done > 0:
@@ -272,9 +268,7 @@ class MomentumObserver:
             return False
         if type(tau) is not _NDARRAY:
             return False
-        pack = self.model.kernel_pack
-        if pack.has_friction:
-            tau = tau - dynamics.friction_of(self.model, qd, None)
+        pack = self.model.kernel_pack  # the kernels take F(q̇) out of tau themselves
         try:
             state, n = self._state, self.model.dof
             if terms is None:

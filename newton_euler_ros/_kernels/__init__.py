@@ -19,6 +19,7 @@ module             what
 =================  =======================================================================
 layout             the named columns of a kernel row, an ``ext`` vector, a model pack
 spatial            cross products, joint rotations, world-frame spatial vectors
+friction           joint friction: viscous, Coulomb, static with the velocity band
 newton_euler       RNEA: the outward recursion (forward pass), the inward recursion
                    (backward pass), ``rnea``
 mass_matrix        CRBA: composite bodies, ``crba``; the ``L D Lᵀ`` solve, forward dynamics
@@ -40,6 +41,7 @@ Inside the package, modules import each other's public names only.
 from . import batch
 from . import coriolis_energy
 from . import entries
+from . import friction
 from . import kinematics
 from . import layout
 from . import mass_matrix
@@ -52,7 +54,7 @@ from . import window
 
 #: the kernel modules, in the order of the table above (``signature`` holds no kernel)
 MODULES = (
-    layout, spatial, newton_euler, mass_matrix, kinematics, regression, coriolis_energy,
+    layout, spatial, friction, newton_euler, mass_matrix, kinematics, regression, coriolis_energy,
     observer, window, node_step, entries, batch,
 )
 

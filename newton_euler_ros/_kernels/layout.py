@@ -20,8 +20,11 @@ PRISMATIC = 22
 #: reflected rotor inertia ("armature") of the joint [kg·m² | kg]: adds ``armature·q̈`` to
 #: ``τ`` and to the diagonal of ``M`` (doc/equations.md §11.1)
 ARMATURE = 23
+#: joint friction (doc/equations.md §9): viscous coefficient [N·m·s/rad | N·s/m], dynamic
+#: Coulomb level and static (breakaway) level [N·m | N]
+VISCOUS, COULOMB, STATIC = 24, 25, 26
 #: number of columns of a kernel row
-KERNEL_WIDTH = 24
+KERNEL_WIDTH = 27
 #: entries of a frame row of :func:`forward_kinematics`: ``R`` (R00..R22) then the origin
 FRAME_WIDTH = 12
 #: columns of an ``ext`` vector: gravity in {0} [m/s²], then Craig's ``f_{n+1}`` [N] and
@@ -31,7 +34,11 @@ G_X, G_Y, G_Z, F_X, F_Y, F_Z, N_X, N_Y, N_Z = range(9)
 #: velocity ``ω_0`` [rad/s], angular acceleration ``ω̇_0`` [rad/s²] and the linear
 #: acceleration of its origin with gravity excluded [m/s²] (all zero: a fixed base)
 W0_X, W0_Y, W0_Z, DW0_X, DW0_Y, DW0_Z, A0_X, A0_Y, A0_Z = range(9, 18)
-EXT_WIDTH = 18
+#: then the joint friction ``rnea`` adds (doc/equations.md §9): the velocity band's half-width
+#: ε [rad/s | m/s] (``velocity_threshold``; 0.0: no friction) and the breakaway look-ahead λ
+#: [s]. A model constant, as gravity is: the same in every row of a batch
+FRICTION_BAND, FRICTION_LOOKAHEAD = 18, 19
+EXT_WIDTH = 20
 #: columns of one link's block of the regressor (:func:`regressor`): mass, first moment
 #: ``m·c`` and the inertia about the origin of {i} (the order of Pinocchio's
 #: ``Inertia.toDynamicParameters``)
@@ -43,8 +50,12 @@ J_ARMATURE, J_VISCOUS, J_COULOMB = 10, 11, 12
 JOINT_PARAMETERS = 3
 #: rows of a model pack (:attr:`RobotModel.kernel_pack`) after the ``n + 1`` kernel rows,
 #: each an ``ext`` vector (columns G_X..N_Z): inverse dynamics with gravity, inverse dynamics
-#: without gravity (both with the model's contact wrench), gravity torques (gravity only)
+#: without gravity (both with the model's contact wrench), gravity torques (gravity only);
+#: then the two inverse dynamics rows again with the model's friction (FRICTION_BAND,
+#: FRICTION_LOOKAHEAD; a band of 0.0 when the model has none)
 PACK_ID = 1
 PACK_ID_NO_GRAVITY = 2
 PACK_GRAVITY = 3
-PACK_EXTRA = 3
+PACK_FRICTION_ID = 4
+PACK_FRICTION_ID_NO_GRAVITY = 5
+PACK_EXTRA = 5

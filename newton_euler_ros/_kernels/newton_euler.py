@@ -32,6 +32,7 @@ from .layout import DW0_Z
 from .layout import F_X
 from .layout import F_Y
 from .layout import F_Z
+from .layout import FRICTION_BAND
 from .layout import G_X
 from .layout import G_Y
 from .layout import G_Z
@@ -43,6 +44,7 @@ from .layout import PRISMATIC
 from .layout import W0_X
 from .layout import W0_Y
 from .layout import W0_Z
+from .friction import add_friction
 from .signature import inline
 from .spatial import cross
 from .spatial import inertia_times
@@ -230,7 +232,10 @@ def rnea(K, c, s, q, qd, qdd, ext, tau):
 
     :func:`outward`, then :func:`inward`. ``ext`` (columns of ``layout``): gravity in {0},
     Craig's ``f_{n+1}``, ``n_{n+1}`` in the tool frame, the base's ``ω_0``, ``ω̇_0`` and
-    linear acceleration (gravity excluded; together ``^0v̇_0 = a_0 − g``, :func:`base_motion`).
-    Writes ``τ_i`` into ``tau[i]``.
+    linear acceleration (gravity excluded; together ``^0v̇_0 = a_0 − g``, :func:`base_motion`),
+    the friction band. Writes ``τ_i`` into ``tau[i]``, plus the joint friction (§9,
+    :func:`add_friction`) when ``ext``'s FRICTION_BAND is > 0.
     """
     inward(K, c, s, q, qdd, outward(K, c, s, q, qd, qdd, ext), ext, tau)
+    if ext[FRICTION_BAND] > 0.0:
+        add_friction(K, qd, qdd, ext, tau)

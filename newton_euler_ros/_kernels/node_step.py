@@ -14,11 +14,13 @@ import numpy as np
 from .entries import finite
 from .entries import rnea_entry
 from .entries import trig
+from .friction import minus_friction
 from .kinematics import forward_kinematics
 from .kinematics import jacobian_columns
 from .kinematics import jacobian_to_tool
 from .layout import FRAME_WIDTH
 from .layout import PACK_EXTRA
+from .layout import PACK_FRICTION_ID
 from .layout import PACK_GRAVITY
 from .mass_matrix import crba
 from .newton_euler import rnea
@@ -50,7 +52,9 @@ def observer_terms_entry(P, q, qd, tau, h, state, M, G):
     kept for the tip wrench), then ``M`` (:func:`crba`) into ``M`` and ``G`` (:func:`rnea`,
     the pack's gravity row) into ``G``, :func:`momentum_terms` (same frames; no Coriolis
     matrix), and :func:`momentum_step` over ``h`` [s] with the OBS_GAIN row
-    (:func:`momentum_start` when ``h`` is 0). ``tau``: measured effort minus friction. ``M``
+    (:func:`momentum_start` when ``h`` is 0). ``tau``: the measured effort; the model's
+    friction (the pack's PACK_FRICTION_ID row, no look-ahead) is taken out of it here
+    (:func:`minus_friction`). ``M``
     and ``G`` are what :func:`crba_entry` and :func:`gravity_entry` give (the same calls on
     the same trig): the node publishes them instead of computing them again. Returns False
     (nothing written) as :func:`rnea_entry` does.
@@ -80,7 +84,9 @@ def observer_terms_entry(P, q, qd, tau, h, state, M, G):
     rnea(P, cs[0], cs[1], q, cs[2], cs[2], P[n + PACK_GRAVITY], G)
     p = np.empty(n)
     beta = np.empty(n)
-    momentum_terms(P, qd, frames, G, tau, p, beta)
+    observed = np.empty(n)
+    minus_friction(P, qd, P[n + PACK_FRICTION_ID], tau, observed)
+    momentum_terms(P, qd, frames, G, observed, p, beta)
     if h > 0.0:
         decay = np.empty(n)
         for i in range(n):
@@ -119,8 +125,9 @@ def observer_window_entry(
     First the measured effort ``tau_m``: not finite, or above ``bound`` in magnitude, and
     ``done`` is STEP_REFUSED with ``peak`` its largest magnitude (NaN when not finite), nothing
     written. With ``e`` > 0, :func:`rnea_entry` ``(P, e, qf, qdf, qddf, T)``: the node's
-    feedforward torques. Then :func:`observer_terms_entry` (``tau``: ``tau_m`` minus
-    friction; ``M`` and ``G`` too) and :func:`_estimate_into` (``R``, ``F``, ``peak``,
+    feedforward torques (``e`` a friction row: friction included). Then
+    :func:`observer_terms_entry` (``tau``: the measured effort, as ``tau_m``; ``M`` and ``G``
+    too) and :func:`_estimate_into` (``R``, ``F``, ``peak``,
     ``top``); with ``check``, :func:`output_checks` of ``T``, ``G``, ``M`` against ``bound``
     (``outcome``, ``out_peak``; else ``outcome`` -1); last :func:`window_reserve` and
     :func:`window_entry` on the ring ``W``, ``ring`` of the arm pack ``A``. A call whose

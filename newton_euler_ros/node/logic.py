@@ -515,8 +515,6 @@ class InverseDynamicsLogic:
                 mass = dynamics.mass_matrix(model, q) if mass_due else None
             if tau is None:
                 tau = dynamics.inverse_dynamics(model, qf, qdf, qddf, contact=contact)
-            elif pm.friction:  # the step's rigid-body torques: friction as inverse_dynamics adds
-                tau += dynamics.friction_of(model, qdf, qddf)
             mass = mass if mass_due else None
             if checked is None:
                 checked = output_checks(
@@ -568,13 +566,13 @@ class InverseDynamicsLogic:
         """
         Return the outputs the observer's step computes too (``None``: none).
 
-        The feedforward torques when the inputs are float arrays, and their checks unless
-        friction is added after the step.
+        The feedforward torques (friction included, as ``inverse_dynamics`` adds it) when the
+        inputs are float arrays, and their checks.
         """
         if not type(qf) is type(qdf) is type(qddf) is np.ndarray:
             return None
         return (
-            dynamics.ID_ROW, qf, qdf, qddf, np.empty(qf.shape[0]), not pm.friction, mass_due,
+            dynamics.FRICTION_ID_ROW, qf, qdf, qddf, np.empty(qf.shape[0]), True, mass_due,
             pm.inverse_limits, self.max_effort_ratio, self.exceed_counts,
         )
 

@@ -145,3 +145,37 @@ def test_coriolis_matrix_on_random_robots(case):
     pm, pd, _ = pinocchio_model(model)
     ref = np.asarray(pin.computeCoriolisMatrix(pm, pd, q, qd)).reshape(model.dof, model.dof)
     np.testing.assert_allclose(c, ref, rtol=0, atol=1e-10 * _scale(ref))
+
+
+@SETTINGS
+@given(
+    robot_and_state(max_joints=8),
+    st.floats(1e-4, 0.1),
+    st.floats(0.0, 0.2),
+    st.lists(st.sampled_from([1.0, 1e-3, 1e-6, 0.0]), min_size=8, max_size=8),
+)
+def test_friction_in_the_kernels_is_the_friction_rule(case, band, lookahead, scales):
+    """
+    ``inverse_dynamics`` adds, inside its kernel, exactly the §9 friction of ``friction_of``.
+
+    Velocities scaled into the band (and to zero) as often as out of it; the rule written with
+    numpy's ``where``/``sign``/``clip`` is the reference, bit for bit (up to the sign of a zero).
+    """
+    model, q, qd, qdd = case
+    n = model.dof
+    model = model.with_friction(
+        viscous=np.linspace(0.0, 1.0, n), coulomb=np.linspace(0.5, 2.0, n),
+        static=np.linspace(2.5, 1.0, n), velocity_threshold=band, breakaway_lookahead=lookahead,
+    )
+    qd = qd * np.array(scales[:n])
+    f = model.friction
+    u = qd + lookahead * qdd if lookahead != 0.0 else qd
+    rule = np.where(
+        np.abs(qd) > band, f.coulomb * np.sign(qd), f.static * np.clip(u / band, -1.0, 1.0)
+    ) + f.viscous * qd
+    np.testing.assert_array_equal(dyn.friction_of(model, qd, qdd), rule)
+    rigid = dyn.inverse_dynamics(model, q, qd, qdd, friction=False)
+    np.testing.assert_array_equal(dyn.inverse_dynamics(model, q, qd, qdd), rigid + rule)
+    batch = dyn.inverse_dynamics(model, np.tile(q, (3, 1)), np.tile(qd, (3, 1)),
+                                 np.tile(qdd, (3, 1)))
+    np.testing.assert_array_equal(batch, np.tile(rigid + rule, (3, 1)))
