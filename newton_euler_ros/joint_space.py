@@ -3,19 +3,19 @@ The joint-space dynamics: ``τ``, ``G``, ``V``, ``M``, friction, Coriolis, the e
 
 Also contact torques and forward dynamics (doc/equations.md §3-§6, §9, §12.1).
 
-The public names are those of :mod:`newton_euler_ros.dynamics`. The single-state fast paths
-are written out in each function on purpose: a shared helper call doubles the Python wrapper's
-cost (0.3 -> 0.6 us, measured with make bench) and ``G(q)`` is held to 2x Pinocchio's 0.7 us.
+The public names are those of :mod:`newton_euler_ros.dynamics`. A function marked
+``@fast_path`` is its general path (the checks that name the argument and the joint, batches,
+the plain kernels); its single-state fast path, one compiled call, is written out in front of
+it from its row of :data:`newton_euler_ros.fast_paths.FAST_PATHS`.
 """
 
 from __future__ import annotations
-
-import math
 
 import numpy as np
 
 from . import _backend
 from . import _kernels
+from .fast_paths import fast_path
 from .kernel_inputs import as_floats
 from .kernel_inputs import checked_array
 from .kernel_inputs import checked_base
@@ -23,12 +23,9 @@ from .kernel_inputs import checked_contact
 from .kernel_inputs import checked_state
 from .kernel_inputs import compiled_batch_args
 from .kernel_inputs import ext_row
-from .kernel_inputs import ID_ROW
+from .kernel_inputs import id_row
 from .kernel_inputs import kernel_ext
 from .kernel_inputs import NDARRAY
-from .kernel_inputs import NO_GRAVITY_ROW
-from .kernel_inputs import NOT_NUMBERS
-from .kernel_inputs import packed
 from .kernel_inputs import plain_args
 from .kernel_inputs import SEQUENCES
 from .kernel_inputs import vector_args
@@ -127,6 +124,7 @@ def forward_call(model: RobotModel, q, qd, tau, ext) -> np.ndarray:
     return np.array(qdd)
 
 
+@fast_path
 def inverse_dynamics(
     model: RobotModel,
     q,
@@ -148,7 +146,7 @@ def inverse_dynamics(
     drops it). The payload is part of the last link. ``contact = (force, torque)``: Craig's
     ``f_{n+1}``, ``n_{n+1}`` (what the end effector exerts on the environment, tool frame,
     moment about the tool origin) overriding the model's contact wrench. ``friction`` adds
-    :func:`friction_torques` (``qdd`` drives its breakaway look-ahead).
+    :func:`friction_torques` (``qdd`` drives its breakaway look-ahead), in the same kernel.
 
     ``base = (angular_velocity, angular_acceleration, linear_acceleration)``: the motion of
     the root frame {0} (a mobile, tilting or shaking mount), each a 3-vector in {0}'s
@@ -160,73 +158,20 @@ def inverse_dynamics(
     ``q, qd, qdd``: shape ``(n,)`` or ``(N, n)``. Returns ``τ`` of the same shape.
     """
     jit = _backend.compiled()
-    # fast path: one compiled call, checks included. Only 1-D arrays try it (the compiled entry
-    # rejects other array types with a TypeError that costs ~50 us); lists and tuples take the
-    # packed entry (see packed).
-    # Written out here and in gravity_torques / mass_matrix on purpose: a shared helper call
-    # doubles the Python wrapper's cost (0.3 -> 0.6 us, measured with make bench) and G(q) is
-    # held to 2x Pinocchio's 0.7 us.
-    if (
-        jit is not None
-        and contact is None
-        and base is None
-        and type(q) is NDARRAY
-        and type(qd) is NDARRAY
-        and type(qdd) is NDARRAY
-        and q.ndim == 1
-    ):
-        pack = model.kernel_pack
-        tau = np.empty(pack.dof)
-        try:
-            ok = jit.rnea_entry(pack.data, ID_ROW if gravity else NO_GRAVITY_ROW, q, qd, qdd, tau)
-        except TypeError:  # not 1-D float arrays: the general path below
-            ok = False
-        if ok:
-            if friction and pack.has_friction:
-                tau += friction_of(model, qd, qdd)
-            return tau
-    elif jit is not None and contact is None and base is None:
-        # lists and tuples: packed as by packed, written out (lists took 1.45x the arrays' time
-        # through the helper, 1.36x so; measured)
-        pack = model.kernel_pack
-        n = pack.dof
-        if (
-            type(q) in SEQUENCES
-            and type(qd) in SEQUENCES
-            and type(qdd) in SEQUENCES
-            and len(q) == n
-            and len(qd) == n
-            and len(qdd) == n
-        ):
-            tau = np.empty(n)
-            try:
-                b = pack.packers[3].pack(*q, *qd, *qdd)
-            except NOT_NUMBERS:
-                b = None
-            if b is not None and jit.rnea_packed_entry(
-                pack.data, ID_ROW if gravity else NO_GRAVITY_ROW, b, tau
-            ):
-                if friction and pack.has_friction:
-                    qd, qdd = np.frombuffer(b)[n:].reshape(2, n)
-                    tau += friction_of(model, qd, qdd)
-                return tau
-    elif jit is not None and contact is None:
-        tau = moving_base_rnea(jit, model, q, qd, qdd, gravity, base)
+    if jit is not None and contact is None and base is not None:
+        tau = moving_base_rnea(jit, model, q, qd, qdd, id_row(gravity, friction), base)
         if tau is not None:
-            if friction and model.kernel_pack.has_friction:
-                tau += friction_of(model, qd, qdd)
             return tau
+    rubbing = friction and model.kernel_pack.has_friction
     q, qd, qdd = checked_state(model, q=q, qd=qd, qdd=qdd)
     force, torque = checked_contact(model, contact)
     moving = checked_base(base, q.shape[0] if q.ndim == 2 else None)
-    ext = ext_row(model.gravity if gravity else ZERO3, force, torque, moving)
-    tau = rnea_call(model, q, qd, qdd, ext)
-    if friction and model.kernel_pack.has_friction:
-        tau += friction_of(model, qd, qdd)
-    return tau
+    g = model.gravity if gravity else ZERO3
+    ext = ext_row(g, force, torque, moving, model.friction if rubbing else None)
+    return rnea_call(model, q, qd, qdd, ext)
 
 
-def moving_base_rnea(jit, model: RobotModel, q, qd, qdd, gravity: bool, base):
+def moving_base_rnea(jit, model: RobotModel, q, qd, qdd, row: int, base):
     """
     ``τ`` of a moving base in one compiled call, or None for the general path to check.
 
@@ -243,7 +188,6 @@ def moving_base_rnea(jit, model: RobotModel, q, qd, qdd, gravity: bool, base):
         return None
     pack = model.kernel_pack
     tau = np.empty(pack.dof)
-    row = ID_ROW if gravity else NO_GRAVITY_ROW
     try:
         ok = jit.rnea_moving_entry(pack.data, row, q, qd, qdd, w, dw, a, tau)
     except TypeError:  # not 1-D float arrays
@@ -251,47 +195,21 @@ def moving_base_rnea(jit, model: RobotModel, q, qd, qdd, gravity: bool, base):
     return tau if ok else None
 
 
+@fast_path
 def gravity_torques(model: RobotModel, q) -> np.ndarray:
     """
     ``G(Θ)``: RNEA with ``Θ̇ = Θ̈ = 0`` and gravity on.
 
     Payload included, no contact, no friction.
     """
-    jit = _backend.compiled()
-    if jit is not None and type(q) is not NDARRAY:
-        q = as_floats(q)
-    if jit is not None and type(q) is NDARRAY and q.ndim == 1:  # fast path (see inverse_dynamics)
-        pack = model.kernel_pack
-        tau = np.empty(pack.dof)
-        try:
-            ok = jit.gravity_entry(pack.data, q, tau)
-        except TypeError:
-            ok = False
-        if ok:
-            return tau
     (q,) = checked_state(model, q=q)
     z = np.zeros_like(q)
     return rnea_call(model, q, z, z, ext_row(model.gravity, ZERO3, ZERO3))
 
 
+@fast_path
 def velocity_torques(model: RobotModel, q, qd) -> np.ndarray:
     """``V(Θ, Θ̇)``: Coriolis and centrifugal torques, RNEA with ``Θ̈ = 0`` and gravity off."""
-    jit = _backend.compiled()
-    if jit is not None:  # fast path (see inverse_dynamics)
-        pack = model.kernel_pack
-        tau = np.empty(pack.dof)
-        if type(q) is not NDARRAY or type(qd) is not NDARRAY:
-            b = packed(pack, q, qd)
-            if b is not None and jit.velocity_packed_entry(pack.data, b, tau):
-                return tau
-            q, qd = as_floats(q), as_floats(qd)
-        if type(q) is NDARRAY and type(qd) is NDARRAY and q.ndim == 1:
-            try:
-                ok = jit.velocity_entry(pack.data, q, qd, tau)
-            except TypeError:
-                ok = False
-            if ok:
-                return tau
     q, qd = checked_state(model, q=q, qd=qd)
     return rnea_call(model, q, qd, np.zeros_like(q), ext_row(ZERO3, ZERO3, ZERO3))
 
@@ -304,6 +222,7 @@ def contact_torques(model: RobotModel, q, contact=None) -> np.ndarray:
     return rnea_call(model, q, z, z, ext_row(ZERO3, force, torque))
 
 
+@fast_path
 def mass_matrix(model: RobotModel, q) -> np.ndarray:
     """
     ``M(Θ)``, n×n symmetric positive definite, by the composite-rigid-body method.
@@ -311,29 +230,20 @@ def mass_matrix(model: RobotModel, q) -> np.ndarray:
     Column j equals RNEA with ``Θ̇ = 0``, gravity off, ``Θ̈ = e_j`` (doc/equations.md §6.2); the
     tests check both. ``q`` of shape ``(N, n)`` gives ``(N, n, n)``.
     """
-    jit = _backend.compiled()
-    if jit is not None and type(q) is not NDARRAY:
-        q = as_floats(q)
-    if jit is not None and type(q) is NDARRAY and q.ndim == 1:  # fast path (see inverse_dynamics)
-        pack = model.kernel_pack
-        m = np.empty(pack.square)
-        try:
-            ok = jit.crba_entry(pack.data, q, m)
-        except TypeError:
-            ok = False
-        if ok:
-            return m
     (q,) = checked_state(model, q=q)
     return crba_call(model, q)
 
 
 def friction_of(model: RobotModel, qd: np.ndarray, qdd) -> np.ndarray:
+    """
+    :func:`_kernels.joint_friction` of checked ``(n,)`` or ``(N, n)`` arrays, every joint at once.
+
+    ``qdd`` None: no look-ahead (``θ̈ = 0``).
+    """
     f = model.friction
-    vt = f.velocity_threshold
-    u = qd if (qdd is None or f.breakaway_lookahead == 0.0) else qd + f.breakaway_lookahead * qdd
-    moving = np.abs(qd) > vt
-    coulomb = np.where(moving, f.coulomb * np.sign(qd), f.static * np.clip(u / vt, -1.0, 1.0))
-    return coulomb + f.viscous * qd
+    columns = model.kernel_data()[:model.dof].T  # the coefficients of every joint as rows
+    qdd = 0.0 if qdd is None else qdd
+    return _kernels.joint_friction(columns, qd, qdd, f.velocity_threshold, f.breakaway_lookahead)
 
 
 def friction_torques(model: RobotModel, q, qd, qdd=None) -> np.ndarray:
@@ -379,6 +289,7 @@ def coriolis_centrifugal(model: RobotModel, q) -> tuple[np.ndarray, np.ndarray]:
     return b, c
 
 
+@fast_path
 def coriolis_matrix(model: RobotModel, q, qd) -> np.ndarray:
     """
     ``C(Θ, Θ̇)``, n×n: ``C Θ̇ = V(Θ, Θ̇)`` and ``Ṁ = C + Cᵀ`` (``Ṁ − 2C`` skew-symmetric).
@@ -389,21 +300,6 @@ def coriolis_matrix(model: RobotModel, q, qd) -> np.ndarray:
     ``(N, n)`` inputs give ``(N, n, n)``.
     """
     jit = _backend.compiled()
-    if jit is not None:  # fast path (see inverse_dynamics)
-        pack = model.kernel_pack
-        c = np.empty(pack.square)
-        if type(q) is not NDARRAY or type(qd) is not NDARRAY:
-            b = packed(pack, q, qd)
-            if b is not None and jit.coriolis_packed_entry(pack.data, b, c):
-                return c
-            q, qd = as_floats(q), as_floats(qd)
-        if type(q) is NDARRAY and type(qd) is NDARRAY and q.ndim == 1:
-            try:
-                ok = jit.coriolis_entry(pack.data, q, qd, c)
-            except TypeError:
-                ok = False
-            if ok:
-                return c
     q, qd = checked_state(model, q=q, qd=qd)
     n = model.dof
     if jit is not None:
@@ -425,6 +321,7 @@ def coriolis_matrix(model: RobotModel, q, qd) -> np.ndarray:
     return np.array(c)
 
 
+@fast_path
 def forward_dynamics(
     model: RobotModel, q, qd, tau, *, contact=None, friction: bool = True, base=None
 ) -> np.ndarray:
@@ -438,32 +335,6 @@ def forward_dynamics(
     ``base``: the root frame's motion as for :func:`inverse_dynamics`; it changes the bias
     (``V + G`` become those of the moving base), never ``M``.
     """
-    jit = _backend.compiled()
-    pack = model.kernel_pack
-    if (
-        jit is not None
-        and contact is None
-        and base is None
-        and not (friction and pack.has_friction)
-    ):  # fast path (see inverse_dynamics)
-        qdd = np.empty(pack.dof)
-        if type(q) is not NDARRAY or type(qd) is not NDARRAY or type(tau) is not NDARRAY:
-            b = packed(pack, q, qd, tau)
-            if b is not None and jit.forward_dynamics_packed_entry(pack.data, b, qdd):
-                return qdd
-            q, qd, tau = as_floats(q), as_floats(qd), as_floats(tau)
-        if (
-            type(q) is NDARRAY
-            and type(qd) is NDARRAY
-            and type(tau) is NDARRAY
-            and q.ndim == 1
-        ):
-            try:
-                ok = jit.forward_dynamics_entry(pack.data, q, qd, tau, qdd)
-            except TypeError:
-                ok = False
-            if ok:
-                return qdd
     q, qd, tau = checked_state(model, q=q, qd=qd, tau=tau)
     force, torque = checked_contact(model, contact)
     if friction and model.kernel_pack.has_friction:
@@ -472,30 +343,10 @@ def forward_dynamics(
     return forward_call(model, q, qd, tau, ext_row(model.gravity, force, torque, moving))
 
 
+@fast_path
 def kinetic_energy(model: RobotModel, q, qd):
     """``½ Θ̇ᵀ M(Θ) Θ̇`` [J], one outward pass over the links (``(N, n)`` gives ``(N,)``)."""
     jit = _backend.compiled()
-    if jit is not None:  # fast path (see inverse_dynamics)
-        if type(q) is not NDARRAY or type(qd) is not NDARRAY:
-            # packed written out: the cheapest call (0.8 us) would take 1.47x as long with
-            # lists through the helper, 1.38x so (measured)
-            pack = model.kernel_pack
-            n = pack.dof
-            if type(q) in SEQUENCES and type(qd) in SEQUENCES and len(q) == n and len(qd) == n:
-                try:
-                    e = jit.kinetic_energy_packed_entry(pack.data, pack.packers[2].pack(*q, *qd))
-                except NOT_NUMBERS:
-                    e = math.nan
-                if e == e:  # not NaN: the inputs passed the entry's checks
-                    return e
-            q, qd = as_floats(q), as_floats(qd)
-        if type(q) is NDARRAY and type(qd) is NDARRAY and q.ndim == 1:
-            try:
-                e = jit.kinetic_energy_entry(model.kernel_pack.data, q, qd)
-            except TypeError:
-                e = math.nan
-            if e == e:  # not NaN: the inputs passed the entry's checks
-                return e
     q, qd = checked_state(model, q=q, qd=qd)
     if jit is not None:
         if q.ndim == 1:

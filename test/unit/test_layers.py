@@ -25,8 +25,8 @@ LAYERS = (
     ('model', ('model',)),
     ('urdf', ('urdf', 'xacro_child')),
     ('parameters', ('parameters',)),
-    ('dynamics', ('kernel_inputs', 'kinematics', 'joint_space', 'cartesian', 'dynamics',
-                  'joint_states', 'base_motion')),
+    ('dynamics', ('kernel_inputs', 'fast_paths', 'kinematics', 'joint_space', 'cartesian',
+                  'dynamics', 'joint_states', 'base_motion')),
     (
         'offline',
         (
