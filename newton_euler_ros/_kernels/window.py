@@ -11,7 +11,7 @@ from .layout import FRAME_WIDTH
 from .layout import LINK_PARAMETERS
 from .layout import PACK_EXTRA
 from .layout import PACK_GRAVITY
-from .layout import PACK_ID
+from .layout import PACK_FRICTION_ID
 from .layout import R00
 from .layout import R01
 from .layout import R02
@@ -103,8 +103,8 @@ def window_entry(P, g, W, t, q, qd, tau, k, first, count):
     neighbours in the window: ``Θ̈`` (numpy.gradient's central difference of ``Θ̇`` over the
     times), the last link's block of :func:`regressor` (the payload's regressor before the
     map from tool-frame parameters, which the service applies to the sums), the target
-    (``τ_m`` minus :func:`rnea` of the arm pack ``P``: gravity, its zero contact; friction is
-    the caller's), the unit gravity ``g`` in the tool frame and WIN_STORED = 1 (0 when a value
+    (``τ_m`` minus :func:`rnea` of the arm pack ``P``'s friction row: gravity, its zero
+    contact, the arm's friction), the unit gravity ``g`` in the tool frame and WIN_STORED = 1 (0 when a value
     is not finite). False (nothing written) on wrong shapes.
     """
     n = q.shape[0]
@@ -155,7 +155,7 @@ def _window_rows(P, g, before, row, after, n):
     if not trig(q, cs):
         return False
     tau = np.empty(n)
-    rnea(P, cs[0], cs[1], q, qd, qdd, P[n + PACK_ID], tau)
+    rnea(P, cs[0], cs[1], q, qd, qdd, P[n + PACK_FRICTION_ID], tau)
     for i in range(n):
         row[ctarget + i] = row[ctau + i] - tau[i]
     motions = outward(P, cs[0], cs[1], q, qd, qdd, P[n + PACK_GRAVITY])

@@ -236,15 +236,12 @@ class EffortPipeline(ExternalTorqueMonitor):
             t, h, q, qd, tau, (m, g, r, wrench), self._checks,
             (window.entry_args, t - self.settings.window), outputs,
         )
-        if done == _kernels.STEP_DONE:
-            if window.friction:
-                window.entered()
-        elif done == _kernels.STEP_NO_WINDOW:  # the ring was full: it grows first
+        if done == _kernels.STEP_NO_WINDOW:  # the ring was full: it grows first
             window.append(t, q, qd, tau, t - self.settings.window)
         elif done == _kernels.STEP_REFUSED:
             self._refuse(tau.tolist(), peak, bound)
             return None
-        else:
+        elif done != _kernels.STEP_DONE:
             return self._checked_step(t, self._stamped, q, qd, tau, bound)
         if self._lam2 == 0.0:
             # the kernel's wrench is the damped one only: the pseudo-inverse of the step's

@@ -20,7 +20,6 @@ import numpy as np
 
 from .. import _backend
 from .. import _kernels
-from .. import dynamics
 from ..identification.normal import Samples
 from ..identification.payload import arm_model
 from ..identification.payload import distinct_directions
@@ -61,8 +60,6 @@ class PayloadWindow:
         self._arm = arm_model(model)
         self._map = np.ascontiguousarray(tool_to_link(model))
         self._gravity = model.gravity / max(float(np.linalg.norm(model.gravity)), 1e-300)
-        #: the arm has friction (taken out of the targets after the compiled call)
-        self.friction = self._arm.kernel_pack.has_friction
         n = model.dof
         q, qd, tau, qdd, target, rows, self._width = _kernels.window_columns(n)
         self._cols = {
@@ -105,8 +102,8 @@ class PayloadWindow:
 
         Samples get their rows once they have both neighbours, :data:`ROWS_BATCH` at a time in
         one compiled call (without the JIT the service computes them). The node makes that
-        call together with the observer's (:attr:`entry_args`, then :meth:`entered` when it has
-        :attr:`friction`).
+        call together with the observer's (:attr:`entry_args`); the compiled rows' targets
+        have the arm's friction taken out in the kernel (the pack's friction row).
         """
         slot = self.reserve(t, horizon)
         jit = _backend.compiled()
@@ -145,11 +142,6 @@ class PayloadWindow:
             self.data.shape[0] < MAX_WINDOW_SAMPLES,
         )
 
-    def entered(self) -> None:
-        """Finish the compiled call that stored a sample and its rows (friction out)."""
-        k, first, due = self._reservation()
-        self._subtract_friction(first, due)
-
     def commit(self, slot: tuple[int, int, int], stored: bool, t: float, q, qd, tau) -> None:
         """Finish :meth:`reserve` (``stored``: the compiled call wrote the sample and rows)."""
         k, first, due = slot
@@ -157,16 +149,6 @@ class PayloadWindow:
             self._store(k, t, q, qd, tau)
             return
         self.ring[_kernels.RING_TODO] -= due
-        self._subtract_friction(first, due)
-
-    def _subtract_friction(self, first: int, due: int) -> None:
-        """Take the arm's friction out of the targets of the ``due`` rows from ``first``."""
-        if not (self.friction and due):
-            return
-        slots = (first + np.arange(due)) % self.capacity
-        slots = slots[self.data[slots, _kernels.WIN_STORED] > 0.5]
-        qd, qdd = self.column('qd', slots), self.column('qdd', slots)
-        self.data[slots, self._cols['target']] -= dynamics.friction_of(self._arm, qd, qdd)
 
     def _store(self, k: int, t: float, q, qd, tau) -> None:
         """Store a sample without its rows (no JIT): the service computes them."""
