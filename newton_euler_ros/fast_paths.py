@@ -127,8 +127,11 @@ def _source(name: str, row: FastPath, params: str, call: str) -> str:
     """Write the source of ``name``: the fast path of ``row``, then the general path's ``call``."""
     arrays = row.arrays
     names = ', '.join(arrays)
+    # without a packed entry, lists and tuples become arrays first (an array: one type test)
+    test = '(type({0}) is NDARRAY or type({0} := as_floats({0})) is NDARRAY)' if (
+        row.packed is None) else 'type({0}) is NDARRAY'
     is_array = ' and '.join(
-        f'type({a}) is NDARRAY and {a}.dtype is F8 and {a}.ndim == 1' for a in arrays
+        f'{test.format(a)} and {a}.dtype is F8 and {a}.ndim == 1' for a in arrays
     )
     guard = f' and {row.guard}' if row.guard else ''
     lines = [
@@ -137,9 +140,6 @@ def _source(name: str, row: FastPath, params: str, call: str) -> str:
         f'    if jit is not None{guard}:',
         '        pack = model.kernel_pack',
     ]
-    if row.packed is None:  # lists and tuples as arrays
-        for a in arrays:
-            lines += [f'        if type({a}) is not NDARRAY:', f'            {a} = as_floats({a})']
     lines.append(f'        if {is_array}:')
     lines += ['    ' + x for x in _call(row, row.entry, names, _OUTPUTS[row.result])]
     if row.packed is not None:
