@@ -25,7 +25,6 @@ OVER_THE_LIMIT = {
     'urdf.py': 'being split in parallel work (URDF in and out)',
     'node/logic.py': "being split in parallel work (the node's state machine)",
     'urdf.py::model_from_urdf': 'being split in parallel work (URDF in and out)',
-    'joint_space.py::inverse_dynamics': 'being split in parallel work (the τ/M/G/V family)',
     'node/logic.py::InverseDynamicsLogic.on_joint_state': (
         "being split in parallel work (the node's state machine)"
     ),
