@@ -27,6 +27,8 @@ import math
 
 import numpy as np
 
+from . import _backend
+from . import _kernels
 from . import dynamics
 from . import inertia as _inertia
 from .identification.payload import distinct_directions
@@ -35,6 +37,7 @@ from .identification.payload import MAX_CONDITION
 from .identification.payload import orientation_subsample
 from .identification.payload import PayloadError
 from .identification.payload import significance
+from .kernel_inputs import checked_base
 from .model import finite_float
 from .model import finite_vec
 from .model import ModelError
@@ -111,6 +114,7 @@ class Tool:
     #: ``com`` and ``inertia`` as floats (derived; the per-message arithmetic uses them)
     com_components: tuple = field(init=False, repr=False)
     inertia_components: tuple = field(init=False, repr=False)
+    _row: tuple | None = field(init=False, repr=False, default=None)  # (mount, sensor_row)
 
     def __post_init__(self):
         m = finite_float('tool.mass', self.mass)
@@ -125,6 +129,14 @@ class Tool:
         object.__setattr__(self, 'inertia', _read_only(tensor))
         object.__setattr__(self, 'com_components', tuple(self.com.tolist()))
         object.__setattr__(self, 'inertia_components', tuple(map(tuple, tensor.tolist())))
+
+    def sensor_row(self, mount: SensorMount) -> np.ndarray:
+        """Return :func:`sensor_row` of this tool beyond ``mount`` (kept for the last mount)."""
+        kept = self._row
+        if kept is None or kept[0] is not mount:
+            kept = (mount, sensor_row(mount, self))
+            object.__setattr__(self, '_row', kept)
+        return kept[1]
 
     @classmethod
     def from_payload(cls, model: RobotModel, mount: SensorMount) -> 'Tool':
@@ -264,6 +276,64 @@ def _times(matrix, a) -> tuple:
     return tuple(row[0] * a[0] + row[1] * a[1] + row[2] * a[2] for row in matrix)
 
 
+_ZERO3 = np.zeros(3)
+_ZERO3.setflags(write=False)
+
+
+def sensor_row(mount: SensorMount, tool: Tool) -> np.ndarray:
+    """Return the kernels' row of ``tool`` beyond ``mount`` (layout ``S_*``, read-only)."""
+    row = np.zeros(_kernels.SENSOR_WIDTH)
+    row[_kernels.S_R00:_kernels.S_R22 + 1] = mount.rotation.reshape(-1)
+    row[_kernels.S_RX:_kernels.S_RZ + 1] = mount.offset
+    row[_kernels.S_MASS] = tool.mass
+    row[_kernels.S_CX:_kernels.S_CZ + 1] = tool.com
+    i = tool.inertia
+    row[_kernels.S_IXX:_kernels.S_IYZ + 1] = (
+        i[0, 0], i[1, 1], i[2, 2], i[0, 1], i[0, 2], i[1, 2]
+    )
+    row.setflags(write=False)
+    return row
+
+
+def _base(base):
+    """Return ``base`` as three float 3-vectors (None: zeros); ModelError naming the part."""
+    if base is None:
+        return _ZERO3, _ZERO3, _ZERO3
+    if type(base) in (tuple, list) and len(base) == 3 and all(
+        type(x) is np.ndarray and x.shape == (3,) and x.dtype == np.float64 for x in base
+    ):
+        return base  # checked for finite values by the kernel (False: the checks below)
+    try:
+        return checked_base(base, None)
+    except ValueError as exc:
+        raise ModelError('base', str(exc)) from None
+
+
+def _one_load(model: RobotModel, row: np.ndarray, q, qd, qdd, base) -> np.ndarray | None:
+    """
+    :func:`tool_load` of one state in one kernel call (``tool_load_entry``), None: not so.
+
+    The outward recursion's motion of the tool frame and the tool's Newton-Euler in scalar
+    arithmetic: 3.4 us (compiled) against 37-45 us for the forward kinematics, ``J`` and
+    ``J̇`` of the general form and 11 us for its finiteness check alone (the kernel checks)
+    (Panda, loaded 2-core machine, timeit). Only float64 1-D arrays of the model's length
+    take it; anything else (or a non-finite value) takes the general path, whose checks
+    name the input.
+    """
+    n = model.dof
+    for x in (q, qd, qdd):
+        if type(x) is not np.ndarray or x.shape != (n,) or x.dtype != np.float64:
+            return None
+    w, dw, a = _base(base)
+    jit = _backend.compiled()
+    kernels = _kernels if jit is None else jit
+    wrench = np.empty(6)
+    ok = kernels.tool_load_entry(
+        model.kernel_pack.data, dynamics.ID_ROW, q, qd, qdd, w, dw, a, row, wrench
+    )
+    return wrench if ok else None
+
+
 def _motion(model: RobotModel, mount: SensorMount, q, qd, qdd) -> list:
     """
     ``[g, ω, ω̇, v̇_S]`` in sensor axes, each 3 components (floats, or ``(N,)`` for a batch).
@@ -338,7 +408,9 @@ def _load(tool: Tool, motion: list) -> tuple:
     return force + _sub(_cross(c, force), spin)
 
 
-def tool_load(model: RobotModel, mount: SensorMount, tool: Tool, q, qd=None, qdd=None):
+def tool_load(
+    model: RobotModel, mount: SensorMount, tool: Tool, q, qd=None, qdd=None, base=None
+):
     """
     Return the wrench the tool exerts on the sensor: its weight and its inertial wrench.
 
@@ -350,8 +422,19 @@ def tool_load(model: RobotModel, mount: SensorMount, tool: Tool, q, qd=None, qdd
 
     ``q``, ``qd``, ``qdd``: ``(n,)`` gives ``(6,)``, ``(N, n)`` gives ``(N, 6)``;
     ``qd``/``qdd`` ``None``: a static pose (weight only). With nothing touching the tool, a
-    bias-free sensor reads exactly this.
+    bias-free sensor reads exactly this. ``base``: the root frame's motion for one state, as
+    :func:`~.dynamics.inverse_dynamics` takes it (a mobile base; None: fixed).
     """
+    if qd is not None or qdd is not None or base is not None:
+        fast = _one_load(model, tool.sensor_row(mount), q, qd, qdd, base)
+        if fast is not None:
+            return fast
+        if base is not None:
+            _state(model, q, qd, qdd)  # names a bad q, q̇ or q̈
+            if np.ndim(q) != 1:
+                raise ModelError('base', 'a moving base is taken for one state, not a batch')
+            _base(base)  # names a bad part
+            raise ModelError('base', 'non-finite value')
     wrench = np.array(_load(tool, _motion(model, mount, q, qd, qdd)))
     return wrench.T
 

@@ -26,6 +26,7 @@ kinematics         forward kinematics, the Jacobian and its rate
 regression         the joint-torque regressor ``τ = Y π``
 coriolis_energy    the Coriolis matrix, the kinetic energy
 observer           the momentum observer, the tip wrench
+tool_load          a wrist force/torque sensor's tool load from the tool frame's motion
 window             the node's payload window ring
 node_step          the node's fused per-message step, its output checks
 entries            the compiled single-call entry points of the dynamics functions
@@ -48,12 +49,13 @@ from . import node_step
 from . import observer
 from . import regression
 from . import spatial
+from . import tool_load
 from . import window
 
 #: the kernel modules, in the order of the table above (``signature`` holds no kernel)
 MODULES = (
     layout, spatial, newton_euler, mass_matrix, kinematics, regression, coriolis_energy,
-    observer, window, node_step, entries, batch,
+    observer, tool_load, window, node_step, entries, batch,
 )
 
 

@@ -30,15 +30,19 @@ from .layout import LINK_PARAMETERS
 from .layout import PACK_EXTRA
 from .layout import PACK_GRAVITY
 from .layout import PACK_ID
+from .layout import SENSOR_WIDTH
 from .layout import W0_X
 from .layout import W0_Y
 from .layout import W0_Z
 from .mass_matrix import crba
 from .mass_matrix import forward_dynamics
+from .newton_euler import base_motion
+from .newton_euler import outward_step
 from .newton_euler import rnea
 from .regression import coulomb_signal
 from .regression import joint_columns
 from .regression import regressor
+from .tool_load import sensor_load
 from .signature import entry
 
 
@@ -125,6 +129,56 @@ def rnea_moving_entry(P, e, q, qd, qdd, w, dw, a, tau):
     if not trig(q, cs):
         return False
     rnea(P, cs[0], cs[1], q, qd, qdd, moving_ext(P[n + e], w, dw, a), tau)
+    return True
+
+
+@entry('bool(pack, int, vec, vec, vec, vec, vec, vec, out)')
+def tool_motion_entry(P, e, q, qd, qdd, w, dw, a, motion):
+    """
+    The tool frame's motion ``(ω, ω̇, v̇)`` in its own axes, into ``motion`` (9 values).
+
+    The outward recursion of :func:`rnea` alone (doc/equations.md §4) from the base motion of
+    the pack's ``ext`` row ``n + e`` with the base columns ``w``, ``dw``, ``a``
+    (:func:`moving_ext`), then one fixed step to the tool frame {n+1} (the tool row: no joint
+    motion). ``v̇`` is Craig's, gravity included (``a_T − g``). False (``motion`` untouched)
+    as :func:`rnea_moving_entry`.
+    """
+    n = q.shape[0]
+    if w.shape[0] != 3 or dw.shape[0] != 3 or a.shape[0] != 3 or motion.shape[0] != 9:
+        return False
+    if P.shape[0] != n + 1 + PACK_EXTRA or e < 1 or e > PACK_EXTRA:
+        return False
+    if qd.shape[0] != n or qdd.shape[0] != n:
+        return False
+    if not (finite(qd) and finite(qdd) and finite(w) and finite(dw) and finite(a)):
+        return False
+    cs = np.empty((2, n))
+    if not trig(q, cs):
+        return False
+    link = base_motion(moving_ext(P[n + e], w, dw, a))
+    for i in range(n):
+        link = outward_step(P[i], cs[0, i], cs[1, i], q[i], qd[i], qdd[i], link)
+    tool = outward_step(P[n], 1.0, 0.0, 0.0, 0.0, 0.0, link)
+    for i in range(9):
+        motion[i] = tool[i]
+    return True
+
+
+@entry('bool(pack, int, vec, vec, vec, vec, vec, vec, vec, out)')
+def tool_load_entry(P, e, q, qd, qdd, w, dw, a, S, wrench):
+    """
+    A wrist sensor's tool load (:func:`sensor_load`) into ``wrench`` (6 values).
+
+    The tool frame's motion of :func:`tool_motion_entry` (same arguments, same refusals),
+    the tool's row ``S`` (:data:`SENSOR_WIDTH` values); False (``wrench`` untouched) when a
+    check fails.
+    """
+    if S.shape[0] != SENSOR_WIDTH or wrench.shape[0] != 6 or not finite(S):
+        return False
+    motion = np.empty(9)
+    if not tool_motion_entry(P, e, q, qd, qdd, w, dw, a, motion):
+        return False
+    sensor_load(S, motion, wrench)
     return True
 
 

@@ -48,3 +48,12 @@ PACK_ID = 1
 PACK_ID_NO_GRAVITY = 2
 PACK_GRAVITY = 3
 PACK_EXTRA = 3
+#: a wrist force/torque sensor's tool (:func:`~.tool_load.sensor_load`): ``^TR_S`` (the
+#: sensor frame in the tool frame, row-major), the sensor origin from the tool origin in sensor
+#: axes [m], the tool's mass [kg], centre of mass [m] and inertia about it [kg·m²], sensor axes
+S_R00, S_R01, S_R02, S_R10, S_R11, S_R12, S_R20, S_R21, S_R22 = range(9)
+S_RX, S_RY, S_RZ = 9, 10, 11
+S_MASS = 12
+S_CX, S_CY, S_CZ = 13, 14, 15
+S_IXX, S_IYY, S_IZZ, S_IXY, S_IXZ, S_IYZ = 16, 17, 18, 19, 20, 21
+SENSOR_WIDTH = 22

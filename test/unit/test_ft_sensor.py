@@ -153,6 +153,29 @@ def test_motion_load_matches_the_torques_the_tool_adds_to_the_arm(arm):
         np.testing.assert_allclose(added, expected, atol=1e-10)
 
 
+@pytest.mark.parametrize('backend', ['compiled', 'plain'])
+def test_moving_base_load_matches_the_torques_the_tool_adds(arm, backend, monkeypatch):
+    """On a turning, accelerating base too (``base=``), compiled and plain kernels alike."""
+    if backend == 'plain':
+        monkeypatch.setattr(ft._backend, 'compiled', lambda: None)
+    r, p = MOUNT.rotation, MOUNT.translation
+    loaded = arm.with_payload(TOOL.mass, r @ TOOL.com + p, r @ TOOL.inertia @ r.T)
+    tool = ft.Tool.from_payload(loaded, MOUNT)
+    rng = np.random.default_rng(15)
+    for _ in range(5):
+        q, qd, qdd = rng.uniform(-2.0, 2.0, (3, arm.dof))
+        base = tuple(rng.uniform(-3.0, 3.0, (3, 3)))
+        added = dynamics.inverse_dynamics(
+            loaded, q, qd, qdd, base=base
+        ) - dynamics.inverse_dynamics(arm, q, qd, qdd, base=base)
+        f, n = _flange_wrench(ft.tool_load(arm, MOUNT, tool, q, qd, qdd, base=base))
+        np.testing.assert_allclose(added, dynamics.contact_torques(arm, q, (-f, -n)), atol=1e-10)
+    with pytest.raises(ModelError, match='base'):
+        ft.tool_load(arm, MOUNT, tool, q, qd, qdd, base=(np.zeros(3), np.full(3, np.nan), q[:3]))
+    with pytest.raises(ModelError, match='one state'):
+        ft.tool_load(arm, MOUNT, tool, q[None], qd[None], qdd[None], base=base)
+
+
 def test_contact_at_another_pose_is_recovered_after_biasing(arm):
     rng = np.random.default_rng(6)
     # bias window: 0.5 s at 500 Hz, the arm held at a tilted pose, sensor noise
