@@ -109,6 +109,8 @@ def diagnostics(logic, now: float) -> list[tuple[str, int, str, dict]]:
         mass_matrix_status(logic.last_mass_stats),
         model_status(logic),
         effort_limit_status(logic),
+        logic.imu.status(now),
+        logic.ft.status(now),
         logic.effort.status(),
     ]
 
@@ -130,6 +132,7 @@ def input_status(logic, now: float, rates: dict) -> tuple:
     values['desired_accelerations.active'] = str(logic.fresh(logic.accel, now))
     values['reference.active'] = str(logic.fresh(logic.reference, now))
     values['contact_wrench.active'] = str(logic.fresh(logic.wrench, now))
+    values['base_imu.active'] = str(logic.imu.enabled and logic.imu.fresh(now))
     values['rejected.total'] = str(logic.rejected_total)
     for k in sorted(logic.rejections):
         values[f'rejected.{k}'] = str(logic.rejections[k])

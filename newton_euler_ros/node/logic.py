@@ -9,10 +9,14 @@ decides something lives in this package and is tested without ROS
 * :mod:`.settings` -- the settings table and its validation;
 * :mod:`.inputs` -- the joint-state merger and the validation of every input message, with a
   reason for every rejection (counted by ``<input>.<reason>``);
-* this module -- the state machine: inputs in, outputs out; parameter sets -> a new model and
-  new settings, validated first and swapped as one object (:meth:`InverseDynamicsLogic.
-  propose` / :meth:`InverseDynamicsLogic.apply`); the model itself is built by
+* this module -- the state machine: inputs in, outputs out;
+* :mod:`.output_rules` -- what is derived once per model, the checks of every output,
+  ``feedforward_gravity``;
+* :mod:`.proposal` -- parameter sets -> a new model and new settings, validated first and
+  swapped as one object (:meth:`InverseDynamicsLogic.propose` / :meth:`InverseDynamicsLogic.
+  apply`); the model itself is built by
   :func:`newton_euler_ros.parameters.model_from_node_parameters`;
+* :mod:`.base_imu`, :mod:`.ft_input` -- the base IMU and the wrist force/torque sensor;
 * :mod:`.diagnostics` -- statistics and ``/diagnostics``.
 
 Times: ``now`` arguments are monotonic seconds (freshness, rates); ``stamp`` arguments are
@@ -22,11 +26,11 @@ message header stamps in seconds (``0`` = not stamped).
 from __future__ import annotations
 
 from dataclasses import dataclass
-import math
 from typing import Any, Mapping, NamedTuple
 
 import numpy as np
 
+from .base_imu import BaseImuInput
 from .diagnostics import diagnostics
 from .diagnostics import mass_matrix_stats
 from .diagnostics import MassMatrixStats
@@ -34,6 +38,7 @@ from .diagnostics import RateCounter
 from .diagnostics import RateLimiter
 from .effort import EffortEstimate
 from .effort import EffortPipeline
+from .ft_input import FtSensorInput
 from .inputs import check_stamp_future
 from .inputs import JointStateMerger
 from .inputs import Rejected
@@ -41,70 +46,41 @@ from .inputs import stamp_ok
 from .inputs import validate_accelerations
 from .inputs import validate_reference
 from .inputs import validate_wrench
+from .output_rules import check_outputs
+from .output_rules import held_still
+from .output_rules import internal_model
+from .output_rules import NO_INTERNAL
+from .output_rules import output_bound
+from .output_rules import output_checks
+from .output_rules import per_model
+from .output_rules import PerModel
+from .output_rules import without_gravity
+from .proposal import parameter_reason
+from .proposal import Proposal
+from .proposal import propose
+from .proposal import RUNTIME_ROBOT_PARAMETERS
 from .reference_cdr import reference_of
-from .settings import check_parameter
+from .sensor_inputs import SensorInputs
 from .settings import check_parameters
-from .settings import closest_parameter
-from .settings import READONLY_SETTINGS
-from .settings import ROS_PARAMETERS
 from .settings import Settings
 from .settings import settings_from_parameters
-from .settings import WRITABLE_SECTIONS
-from .settings import WRITABLE_SETTINGS
-from .settings import WRITABLE_VALUES
 from .stack import command_order
 from .trajectory import annotate_serialized
 from .trajectory import trajectory_efforts
-from .. import _backend
-from .. import _kernels
 from .. import dynamics
-from ..external_torque import plausibility_bound
 from ..model import ModelError
 from ..model import RobotModel
 from ..parameters import check_urdf_source
 from ..parameters import description_from_file
 from ..parameters import model_from_node_parameters
-from ..parameters import MODEL_SECTIONS
 
-__all__ = ['InverseDynamicsLogic', 'Outputs', 'Proposal']
-
-
-_NO_MASS = np.zeros((0, 0))
-#: the ``robot.*`` parameters a running node accepts: gravity (the model rebuilt with it, as
-#: for payload.*) and the internal gravity of feedforward_gravity difference (a setting)
-RUNTIME_ROBOT_PARAMETERS = ('robot.gravity', 'robot.internal_gravity')
-
-
-class _PerModel(NamedTuple):
-    """What the per-message path derives from the model and the settings, once."""
-
-    model: RobotModel | None
-    zeros: np.ndarray | None  #: q̈ = 0 (never written)
-    settings: Settings | None  #: derived for these settings (a parameter set makes new ones)
-    bound: float | None  #: :func:`output_bound`
-    inverse_limits: np.ndarray | None  #: :func:`_inverse_limits` of the effort limits
-    friction: bool  #: the model has friction (added to the observer step's feedforward)
-    internal: _Internal  #: feedforward_gravity difference: the robot's own gravity model
-
-
-class _Internal(NamedTuple):
-    """The model with ``robot.internal_gravity`` (``feedforward_gravity`` difference)."""
-
-    model: RobotModel | None  #: derived from this model
-    how: str  #: for this feedforward_gravity
-    gravity: tuple  #: and this robot.internal_gravity
-    internal: RobotModel | None  #: None: not difference, or the same gravity as the model's
-
-    def fits(self, model: RobotModel | None, st: Settings) -> bool:
-        """Tell whether it was derived from ``model`` and the settings ``st``."""
-        return (
-            self.model is model
-            and self.how == st.feedforward_gravity
-            and self.gravity == st.internal_gravity
-        )
-
-
-_NO_INTERNAL = _Internal(None, '', (), None)
+__all__ = [
+    'InverseDynamicsLogic',
+    'Outputs',
+    'Proposal',
+    'RUNTIME_ROBOT_PARAMETERS',
+    'output_bound',
+]
 
 
 @dataclass(frozen=True)
@@ -112,117 +88,25 @@ class Outputs:
     """Everything published for one joint_states message (all finite)."""
 
     tau: np.ndarray  # feed-forward as published (feedforward_gravity), model order [N·m | N]
-    gravity: np.ndarray  # G(q) measured, payload included
+    gravity: np.ndarray  # G(q) measured, payload included (a fresh base IMU: on its base)
     mass_matrix: np.ndarray | None  # M(q) measured (every mass_matrix_decimation-th message)
     mode: str  # "measured" | "reference"
     contact: str  # "parameters" | "topic"
 
 
-@dataclass(frozen=True)
-class Proposal:
-    """A validated parameter set: the complete new state, swapped in one assignment."""
+class _Inputs(NamedTuple):
+    """What one joint state is answered with (:meth:`InverseDynamicsLogic._inputs_now`)."""
 
-    flat: dict
-    settings: Settings
-    model: RobotModel | None
-    description: str | None
-    internal: _Internal = _NO_INTERNAL  #: the robot's gravity model of ``model``, ``settings``
-
-
-#: the node's plausibility bound (``output_limit``), the offline tools' too
-output_bound = plausibility_bound
+    qf: Any  #: the feed-forward's q, q̇, q̈ (measured or the reference's)
+    qdf: Any
+    qddf: Any
+    mode: str  #: "measured" | "reference"
+    contact: Any  #: the contact wrench of the topic, or None (the parameters')
+    csrc: str  #: "parameters" | "topic"
+    base: tuple | None  #: a fresh base IMU's (ω₀, ω̇₀, v̇₀), or None (robot.gravity)
 
 
-def output_checks(tau, grav, mass, bound: float, limits, top, exceed) -> tuple[int, float]:
-    """
-    Run ``_kernels.output_checks``: ``(outcome, peak)``; the statistics when published.
-
-    ``mass`` ``None``: not checked (not published). ``limits``: the inverse effort limits;
-    ``top``, ``exceed``: the running maximum of ``|τ| / limit`` and the exceedance counts,
-    updated in place. Compiled on the arrays; else the same kernel on Python floats (no
-    numpy warning either way). In the node a call whose code is not in the cache costs
-    microseconds: 15 us per message for this check on Python floats, 7 us compiled (measured
-    in the node on a loaded machine).
-    """
-    jit = _backend.compiled()
-    if jit is not None:
-        try:
-            found = jit.output_checks_entry(
-                tau, grav, _NO_MASS if mass is None else mass, mass is not None, bound, limits,
-                top, exceed,
-            )
-        except TypeError:  # not float arrays: the plain path below
-            found = (-1, math.nan)
-        if found[0] >= 0:
-            return found
-    m = [] if mass is None else mass.tolist()
-    return _kernels.output_checks(
-        tau.tolist(), grav.tolist(), m, mass is not None, bound, limits, top, exceed
-    )
-
-
-def check_outputs(outcome: int, peak: float, bound: float, mode: str, contact: str) -> None:
-    """
-    Raise :class:`Rejected` for what :func:`output_checks` found.
-
-    ``output.non_finite`` / ``output.implausible`` (|τ| or |G| above ``bound``): such outputs
-    are never published. ``mode``/``contact`` name the inputs used.
-    """
-    if outcome == _kernels.OUTPUT_OK:
-        return
-    if outcome == _kernels.OUTPUT_IMPLAUSIBLE:
-        raise Rejected(
-            'output.implausible',
-            f'computed |torque| {peak:.6g} above the bound {bound:.6g} (output_limit) '
-            f'{_inputs(mode, contact)}',
-        )
-    what = 'torques' if outcome == _kernels.OUTPUT_TAU_NON_FINITE else 'gravity torques or M(q)'
-    raise Rejected('output.non_finite', f'computed {what} not finite {_inputs(mode, contact)}')
-
-
-def _inputs(mode: str, contact: str) -> str:
-    return f'(mode {mode}, contact from {contact}; nothing published)'
-
-
-def _inverse_limits(limits: np.ndarray) -> np.ndarray:
-    """``1 / limit`` per joint (0 for an unknown, infinite, limit)."""
-    values = limits.tolist()
-    return np.array([0.0 if x == math.inf else (1.0 / x if x > 0.0 else math.inf) for x in values])
-
-
-def _internal_model(model: RobotModel | None, st: Settings) -> _Internal:
-    """
-    Derive :class:`_Internal` of ``model`` and ``st``.
-
-    Building a model with another gravity takes about 1 ms (7 joints): done when a parameter
-    set is proposed, off the per-message path, and only for ``difference`` with another
-    gravity than the model's.
-    """
-    g = st.internal_gravity
-    other = (
-        model is not None
-        and st.feedforward_gravity == 'difference'
-        and g != tuple(model.gravity.tolist())
-    )
-    return _Internal(
-        model, st.feedforward_gravity, g, model.with_gravity(np.array(g)) if other else None
-    )
-
-
-def _per_model(model: RobotModel, st: Settings, internal: _Internal) -> _PerModel:
-    """Derive :class:`_PerModel` of ``model`` and ``st`` (``internal``: if it fits)."""
-    return _PerModel(
-        model,
-        np.zeros(model.dof),  # never written
-        st,
-        output_bound(model, st.output_limit),
-        _inverse_limits(model.effort_limits),
-        model.kernel_pack.has_friction,
-        internal if internal.fits(model, st) else _internal_model(model, st),
-    )
-
-
-class InverseDynamicsLogic:
+class InverseDynamicsLogic(SensorInputs):
     """The node's state machine: inputs in, outputs and diagnostics out (no ROS)."""
 
     INPUTS = (
@@ -232,6 +116,8 @@ class InverseDynamicsLogic:
         'contact_wrench',
         'robot_description',
         'trajectory',
+        'base_imu',
+        'wrench_in',
     )
 
     def __init__(self, flat: Mapping[str, Any], *, description: str | None = None):
@@ -273,8 +159,8 @@ class InverseDynamicsLogic:
         self.last: Outputs | None = None
         self._last_mass: np.ndarray | None = None  # last computed M(q)
         self._mass_stats: MassMatrixStats | None = None  # its statistics, computed when asked
-        self._per_model = _PerModel(None, None, None, None, None, False, _NO_INTERNAL)
-        self._internal = _internal_model(self.model, self.settings)  # of the next model
+        self._per_model = PerModel(None, None, None, None, None, False, NO_INTERNAL)
+        self._internal = internal_model(self.model, self.settings)  # of the next model
         self._annotation = None  # (model, settings, annotation_model of them)
         self.exceed_counts = None
         self.max_effort_ratio = None
@@ -285,6 +171,8 @@ class InverseDynamicsLogic:
         self._reset_effort_stats()
         self.effort = EffortPipeline(self.model, self.settings)  # measured effort (effort.py)
         self.effort_estimate: EffortEstimate | None = None  # of the last joint state
+        self.imu = BaseImuInput(self.settings)  # ~/base_imu (base_imu.py)
+        self.ft = FtSensorInput(self.model, self.settings)  # ~/wrench_in (ft_input.py)
 
     @property
     def last_mass_stats(self) -> MassMatrixStats | None:
@@ -327,6 +215,7 @@ class InverseDynamicsLogic:
         together, so no reader sees old and new lengths mixed.
         """
         self.effort.set_model(model)
+        self.ft.configure(model, self.settings)
         old = self.model
         command_index = command_order(model.joint_names, self.settings.command_joints)
         if old is not None and old.joint_names == model.joint_names:
@@ -480,91 +369,115 @@ class InverseDynamicsLogic:
         m = self.merger
         if not m.complete or m.is_stale(now, st.state_timeout):
             return None
-        model = self.model
         pm = self._per_model
-        if pm.model is not model or pm.settings is not st:  # two identity tests per message
-            pm = self._per_model = _per_model(model, st, self._internal)
-        q, qd = m.q, m.qd  # read only below (the dynamics functions do not keep them)
-        mode = 'measured'
+        if pm.model is not self.model or pm.settings is not st:  # two identity tests a message
+            pm = self._per_model = per_model(self.model, st, self._internal)
+        used = self._inputs_now(pm, now)
+        mass_due = self._mass_counter + 1 >= st.mass_matrix_decimation or self._last_mass is None
+        measured = m.take_effort(now, st.state_timeout) if eff.enabled else None
+        if measured is not None:  # NaN/Inf effort is checked without numpy warnings
+            self.effort_estimate = self._observe(pm, used, measured, stamp, now, mass_due)
+        # the observer's step computed M(q), G(q), the rigid-body feedforward and its checks:
+        # one compiled call fewer each (a call whose code is not in the cache costs ~10 us in
+        # the node); on a moving base only M(q) is the same
+        terms = eff.terms if measured is not None else None
+        terms = (None,) * 4 if terms is None else terms
+        if used.base is not None:
+            terms = (terms[0], None, None, None)
+        tau, grav, mass = self._torques(pm, used, terms, mass_due)
+        return self._finish(pm, used, tau, grav, mass, mass_due)
+
+    def _inputs_now(self, pm: PerModel, now: float) -> _Inputs:
+        """Pick the feed-forward's state, the contact wrench and the base motion for ``now``."""
+        m = self.merger
         if self.fresh(self.reference, now):
             qf, qdf, qddf = self.reference[0]
             mode = 'reference'
         else:
-            qf, qdf = q, qd
+            qf, qdf = m.q, m.qd  # read only (the dynamics functions do not keep them)
             qddf = self.accel[0] if self.fresh(self.accel, now) else pm.zeros
+            mode = 'measured'
         contact, csrc = None, 'parameters'
         if self.fresh(self.wrench, now):
             contact, csrc = self.wrench[0], 'topic'
-        mass_due = self._mass_counter + 1 >= st.mass_matrix_decimation or self._last_mass is None
-        measured = m.take_effort(now, st.state_timeout) if eff.enabled else None
-        if measured is not None:  # NaN/Inf effort is checked without numpy warnings
-            self.effort_estimate = eff.update(
-                measured, q, qd, stamp, now, pm.bound,
-                self._outputs(pm, qf, qdf, qddf, mass_due) if contact is None else None,
-            )
-        # the observer's step computed M(q), G(q), the rigid-body feedforward and its checks:
-        # one compiled call fewer each (a call whose code is not in the cache costs ~10 us in
-        # the node)
-        terms = eff.terms if measured is not None else None
-        mass, grav, tau, checked = (None, None, None, None) if terms is None else terms
+        base = self.imu.base(now) if self.imu.enabled else None
+        return _Inputs(qf, qdf, qddf, mode, contact, csrc, base)
+
+    def _observe(self, pm: PerModel, used: _Inputs, measured, stamp, now, mass_due: bool):
+        """
+        Feed the observer (and the payload window) one sample; return its estimate.
+
+        On a base IMU's moving base the measured effort enters with the base's own torques
+        taken out, ``τ − (h(q, q̇; base) − h(q, q̇))`` (``h``: RNEA at ``q̈ = 0``, friction
+        off): exactly the fixed-base arm the observer models (the payload window's rows too,
+        with the model's payload in that correction).
+        """
+        q, qd = self.merger.q, self.merger.qd
+        feedforward = None
+        if used.base is not None:
+            with np.errstate(all='ignore'):  # absurd effort: checked by the observer's rules
+                moving = dynamics.inverse_dynamics(
+                    pm.model, q, qd, pm.zeros, gravity=False, friction=False, base=used.base
+                )
+                fixed = dynamics.inverse_dynamics(pm.model, q, qd, pm.zeros, friction=False)
+                measured = measured - (moving - fixed)
+        elif used.contact is None:
+            feedforward = self._outputs(pm, used.qf, used.qdf, used.qddf, mass_due)
+        return self.effort.update(measured, q, qd, stamp, now, pm.bound, feedforward)
+
+    def _torques(self, pm: PerModel, used: _Inputs, terms: tuple, mass_due: bool) -> tuple:
+        """
+        ``(τ, G, M or None)`` of this message and their checks (``output.*`` raised).
+
+        ``terms``: the observer step's ``(M, G, τ, checked)`` (``None`` where not computed).
+        """
+        mass, grav, tau, checked = terms
+        model, q = pm.model, self.merger.q
         # absurd but finite inputs overflow inside the kernels: no numpy warning on stderr, the
         # result is checked below
         with np.errstate(all='ignore'):
             if grav is None:
-                grav = dynamics.gravity_torques(model, q)
-                mass = dynamics.mass_matrix(model, q) if mass_due else None
+                base = used.base
+                grav = dynamics.gravity_torques(model, q) if base is None else held_still(
+                    pm, q, base
+                )
+                mass = mass if mass is not None else (
+                    dynamics.mass_matrix(model, q) if mass_due else None
+                )
             if tau is None:
-                tau = dynamics.inverse_dynamics(model, qf, qdf, qddf, contact=contact)
+                tau = dynamics.inverse_dynamics(
+                    model, used.qf, used.qdf, used.qddf, contact=used.contact,
+                    **({} if used.base is None else {'gravity': False, 'base': used.base}),
+                )
             elif pm.friction:  # the step's rigid-body torques: friction as inverse_dynamics adds
-                tau += dynamics.friction_of(model, qdf, qddf)
+                tau += dynamics.friction_of(model, used.qdf, used.qddf)
             mass = mass if mass_due else None
             if checked is None:
                 checked = output_checks(
                     tau, grav, mass, pm.bound, pm.inverse_limits, self.max_effort_ratio,
                     self.exceed_counts,
                 )
-        self._guard(check_outputs, *checked, pm.bound, mode, csrc)
+        self._guard(check_outputs, *checked, pm.bound, used.mode, used.csrc)
+        return tau, grav, mass
+
+    def _finish(self, pm: PerModel, used: _Inputs, tau, grav, mass, mass_due: bool) -> Outputs:
+        """Apply ``feedforward_gravity``, keep M(q) and the statistics; the outputs."""
+        st = self.settings
         if st.feedforward_gravity != 'include':
-            tau = self._without_gravity(pm, tau, grav, q, qf, mode, csrc)
+            tau = self._guard(
+                without_gravity, pm, tau, grav, self.merger.q, used.qf, used.mode, used.csrc,
+                used.base,
+            )
         self._mass_counter = 0 if mass_due else self._mass_counter + 1
         if mass is not None:
             self._last_mass, self._mass_stats = mass, None
-        out = Outputs(tau, grav, mass if st.publish_mass_matrix else None, mode, csrc)
+        out = Outputs(tau, grav, mass if st.publish_mass_matrix else None, used.mode, used.csrc)
         self.last = out
         self.outputs += 1
         self.rates['outputs'].tick()
         return out
 
-    def _without_gravity(self, pm: _PerModel, tau, grav, q, qf, mode: str, csrc: str):
-        """
-        Return ``tau`` minus the gravity torques the robot adds itself (feedforward_gravity).
-
-        ``exclude``: G(qf) of the model's gravity -- ``grav`` (G at the measured q, computed
-        for ~/gravity_compensation) when ``qf`` is ``q``, else one gravity call;
-        ``difference``: G(qf) of ``robot.internal_gravity``, one gravity call (none more
-        when it equals the model's gravity: as ``exclude``). The difference is checked like
-        every output (|tau - G| may reach twice the bound).
-        """
-        # no errstate needed: tau and grav are finite and below the bound (checked), G for
-        # the internal gravity is bounded by its magnitude (<= 100 m/s^2); the peak on Python
-        # floats: 2.5 us for 7 joints where np.max(np.abs(.)) costs 10 us (loaded machine)
-        if pm.internal.internal is not None:  # difference, another gravity than the model's
-            removed = dynamics.gravity_torques(pm.internal.internal, qf)
-        elif qf is q:
-            removed = grav
-        else:
-            removed = dynamics.gravity_torques(pm.model, qf)
-        ff = tau - removed
-        values = ff.tolist()
-        peak = max(map(abs, values), default=0.0)
-        if not math.isfinite(sum(values)):  # NaN or Inf anywhere makes the sum so
-            outcome = _kernels.OUTPUT_TAU_NON_FINITE
-        else:
-            outcome = _kernels.OUTPUT_OK if peak <= pm.bound else _kernels.OUTPUT_IMPLAUSIBLE
-        self._guard(check_outputs, outcome, peak, pm.bound, mode, csrc)
-        return ff
-
-    def _outputs(self, pm: _PerModel, qf, qdf, qddf, mass_due: bool) -> tuple:
+    def _outputs(self, pm: PerModel, qf, qdf, qddf, mass_due: bool) -> tuple:
         """
         Return the outputs the observer's step computes too (``None``: none).
 
@@ -583,89 +496,14 @@ class InverseDynamicsLogic:
         self, changes: Mapping[str, Any], *, structure_writable: bool = False,
         lifecycle: bool = False,
     ) -> Proposal:
-        """
-        Validate a set of parameter changes; the new model is built before anything changes.
-
-        Raises :class:`ModelError` naming the parameter. ``structure_writable``: allow
-        ``robot.*`` (an unconfigured lifecycle node). ``lifecycle``: a refused ``robot.*``
-        says how to change it on the lifecycle node (cleanup, set, configure).
-        """
-        for name, value in changes.items():
-            section = name.split('.', 1)[0]
-            if value is None:
-                raise ModelError(name, 'parameters cannot be undeclared')
-            if name in ROS_PARAMETERS:
-                continue
-            check_parameter(name, value)
-            if section == 'robot':
-                if not structure_writable and name not in RUNTIME_ROBOT_PARAMETERS:
-                    raise ModelError(
-                        name,
-                        'read-only at runtime: the robot structure is fixed while the node '
-                        + (
-                            'is configured (cleanup, set it, configure again); '
-                            if lifecycle
-                            else 'runs (restart it with another params file); '
-                        )
-                        + 'friction.*, payload.*, contact.*, armature, '
-                        + ', '.join(RUNTIME_ROBOT_PARAMETERS)
-                        + ' are writable',
-                    )
-            elif section in WRITABLE_SECTIONS:
-                if '.' not in name and name not in WRITABLE_VALUES:
-                    raise ModelError(name, 'expected a key like friction.viscous')
-            elif name in READONLY_SETTINGS:
-                raise ModelError(name, 'read-only at runtime (fixed when the node starts)')
-            elif name not in WRITABLE_SETTINGS:
-                close = closest_parameter(name)
-                raise ModelError(
-                    name,
-                    'unknown parameter (not a node setting nor in robot/friction/payload/contact)'
-                    + (f"; did you mean '{close}'?" if close else ''),
-                )
-        flat = dict(self.flat)
-        flat.update(
-            {
-                k: (list(v) if isinstance(v, (list, tuple)) or hasattr(v, 'typecode') else v)
-                for k, v in changes.items()
-            }
+        """Validate a set of parameter changes (:func:`.proposal.propose`)."""
+        return propose(
+            self, changes, self._build, structure_writable=structure_writable,
+            lifecycle=lifecycle,
         )
-        settings = settings_from_parameters(flat)
-        description = self.description
-        if 'robot_description' in changes and settings.source == 'urdf':
-            description = changes['robot_description'] or description
-        model_changed = any(
-            (k.split('.', 1)[0] in MODEL_SECTIONS and k not in WRITABLE_SETTINGS)
-            or k == 'robot_description'
-            for k in changes
-        )
-        model = self.model
-        if model_changed:
-            try:
-                model = self._build(flat, description, settings)
-            except ModelError as exc:
-                if not (
-                    settings.source == 'urdf'
-                    and exc.key == 'robot_description'
-                    and not description
-                ):
-                    raise
-                model = None
-        EffortPipeline.check(model, settings)
-        return Proposal(flat, settings, model, description, _internal_model(model, settings))
 
-    @staticmethod
-    def parameter_reason(key: str) -> str:
-        """
-        Return the rate-limiter key of a rejected parameter set.
-
-        The rate-limiter key of a rejected parameter set naming ``key``: its section or
-        setting (a bounded set, whatever names the rejected sets carry).
-        """
-        section = key.split('.', 1)[0]
-        if section in MODEL_SECTIONS or key in WRITABLE_SETTINGS or key in READONLY_SETTINGS:
-            return f'parameters.{section}'
-        return 'parameters.other'
+    #: the rate-limiter key of a rejected parameter set (:func:`.proposal.parameter_reason`)
+    parameter_reason = staticmethod(parameter_reason)
 
     def apply(self, p: Proposal) -> None:
         self._internal = p.internal
@@ -675,6 +513,8 @@ class InverseDynamicsLogic:
         if p.model is not None and p.model is not self.model:
             self._set_model(p.model)
         self.effort.configure(self.model, p.settings)
+        self.imu.configure(p.settings)
+        self.ft.configure(self.model, p.settings)
 
     # -- control stack
     def command_expired(self, now: float) -> bool:

@@ -31,11 +31,12 @@ class Setting:
     maximum: float | None = None
     choices: tuple = ()  #: allowed strings (empty: any)
     length: int | None = None  #: None: a scalar; 0: an array of any length; n: exactly n items
+    attribute: str = ''  #: the attribute in :class:`Settings` when the last part is taken
 
     @property
     def field(self) -> str:
         """Attribute name in :class:`Settings` (``robot.root_link`` -> ``root_link``)."""
-        return self.name.rsplit('.', 1)[-1]
+        return self.attribute or self.name.rsplit('.', 1)[-1]
 
     @property
     def type_name(self) -> str:

@@ -38,6 +38,7 @@ from .parameters_doc import parameters_page
 from .setting_type import numeric_list_from_text
 from .setting_type import Setting
 from .setting_type import type_of
+from ..base_motion import MAX_MOUNT_DISTANCE
 from ..external_torque import DEFAULT_DAMPING
 from ..external_torque import DEFAULT_GAIN
 from ..model import DEFAULT_GRAVITY
@@ -267,6 +268,97 @@ SETTINGS: tuple[Setting, ...] = (
         # the most a 2 GB message could hold at 7 joints
         minimum=1,
         maximum=10_000_000,
+    ),
+    Setting(
+        'base_imu.enabled',
+        False,
+        bool,
+        False,
+        'take the base motion from ~/base_imu (sensor_msgs/Imu): its specific force replaces '
+        'robot.gravity while fresh (state_timeout), else robot.gravity and a fixed base',
+        attribute='imu_enabled',
+    ),
+    Setting(
+        'base_imu.xyz',
+        (0.0, 0.0, 0.0),
+        float,
+        True,
+        '[m] the IMU frame origin in the root frame (base frame of the model)',
+        # per component: the norm stays within the library's MAX_MOUNT_DISTANCE
+        minimum=-MAX_MOUNT_DISTANCE / 2.0,
+        maximum=MAX_MOUNT_DISTANCE / 2.0,
+        length=3,
+        attribute='imu_xyz',
+    ),
+    Setting(
+        'base_imu.rpy',
+        (0.0, 0.0, 0.0),
+        float,
+        True,
+        '[rad] the IMU frame orientation in the root frame (URDF roll, pitch, yaw)',
+        minimum=-10.0,
+        maximum=10.0,
+        length=3,
+        attribute='imu_rpy',
+    ),
+    Setting(
+        'base_imu.derivative_window',
+        0.02,
+        float,
+        True,
+        '[s] the angular acceleration is the least-squares slope of the angular velocity over '
+        'this window (delay: half of it)',
+        minimum=1e-3,
+        maximum=1.0,
+        attribute='imu_window',
+    ),
+    Setting(
+        'ft_sensor.enabled',
+        False,
+        bool,
+        False,
+        'compensate a wrist force/torque sensor: ~/wrench_in (geometry_msgs/WrenchStamped) '
+        'minus bias and tool load on ~/wrench_compensated; service ~/bias_ft_sensor',
+        attribute='ft_enabled',
+    ),
+    Setting(
+        'ft_sensor.link',
+        '',
+        str,
+        False,
+        "the link the sensor is mounted on: the chain's tip (robot.tip_link, tool for the DH "
+        'schema); empty: the tip',
+        attribute='ft_link',
+    ),
+    Setting(
+        'ft_sensor.xyz',
+        (0.0, 0.0, 0.0),
+        float,
+        True,
+        '[m] the sensor frame origin in the tool frame; the tool beyond it is the payload',
+        minimum=-10.0,
+        maximum=10.0,
+        length=3,
+        attribute='ft_xyz',
+    ),
+    Setting(
+        'ft_sensor.rpy',
+        (0.0, 0.0, 0.0),
+        float,
+        True,
+        '[rad] the sensor frame orientation in the tool frame (URDF roll, pitch, yaw)',
+        minimum=-10.0,
+        maximum=10.0,
+        length=3,
+        attribute='ft_rpy',
+    ),
+    Setting(
+        'ft_sensor.frame_id',
+        'ft_sensor',
+        str,
+        True,
+        "header.frame_id accepted on ~/wrench_in besides ''; ~/wrench_compensated carries it",
+        attribute='ft_frame_id',
     ),
     Setting('robot.root_link', '', str, False, 'URDF source: first link of the chain'),
     Setting('robot.tip_link', '', str, False, 'URDF source: last link of the chain (tool frame)'),

@@ -65,10 +65,25 @@ class CommandGate:
 
 
 def input_warnings(logic, now: float) -> list[tuple[str, str]]:
-    """``[(key, text)]`` of the console warnings due about joint_states (key: for throttling)."""
-    merger = logic.merger
-    if logic.model is None or merger is None:
+    """``[(key, text)]`` of the console warnings due about the input (key: for throttling)."""
+    if logic.model is None or logic.merger is None:
         return []
+    warnings = _joint_state_warnings(logic, now)
+    imu = logic.imu
+    if imu.enabled and not imu.fresh(now):
+        timeout = logic.settings.state_timeout
+        what = 'no ~/base_imu sample yet' if imu.imu.motion is None else (
+            f'~/base_imu stale (no accepted sample for more than {timeout:g} s, state_timeout)'
+        )
+        warnings.append(
+            ('stale_base_imu', f'{what}: robot.gravity on a fixed base instead of the IMU')
+        )
+    return warnings
+
+
+def _joint_state_warnings(logic, now: float) -> list[tuple[str, str]]:
+    """Return the :func:`input_warnings` about joint_states."""
+    merger = logic.merger
     timeout = logic.settings.state_timeout
     missing = merger.missing()
     if missing and merger.seen.any():
@@ -105,6 +120,7 @@ class InputEdges:
     ENDED = {
         'stale_joint_states': 'joint_states fresh again: publishing torques',
         'waiting_for_joints': 'every model joint received on joint_states: publishing torques',
+        'stale_base_imu': '~/base_imu fresh again: the base motion comes from the IMU',
     }
 
     def __init__(self):

@@ -1,0 +1,210 @@
+"""
+The rules of the node's outputs, without ROS.
+
+What is derived once per model and settings, the plausibility and finiteness checks of every
+published torque, and ``feedforward_gravity``.
+
+:class:`PerModel` holds what the per-message path derives from the model and the settings once
+(:func:`per_model`); :func:`output_checks` / :func:`check_outputs` refuse a non-finite or
+implausible output (``output.*``); :func:`without_gravity` takes out the gravity torques a
+robot adds itself (``feedforward_gravity``). Used by :mod:`.logic`.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+
+from .inputs import Rejected
+from .settings import Settings
+from .. import _backend
+from .. import _kernels
+from .. import dynamics
+from ..external_torque import plausibility_bound
+from ..model import RobotModel
+
+__all__ = [
+    'Internal',
+    'NO_INTERNAL',
+    'PerModel',
+    'check_outputs',
+    'internal_model',
+    'output_bound',
+    'output_checks',
+    'per_model',
+    'without_gravity',
+]
+
+NO_MASS = np.zeros((0, 0))
+
+
+class PerModel(NamedTuple):
+    """What the per-message path derives from the model and the settings, once."""
+
+    model: RobotModel | None
+    zeros: np.ndarray | None  #: q̈ = 0 (never written)
+    settings: Settings | None  #: derived for these settings (a parameter set makes new ones)
+    bound: float | None  #: :func:`output_bound`
+    inverse_limits: np.ndarray | None  #: :func:`inverse_limits` of the effort limits
+    friction: bool  #: the model has friction (added to the observer step's feedforward)
+    internal: Internal  #: feedforward_gravity difference: the robot's own gravity model
+
+
+class Internal(NamedTuple):
+    """The model with ``robot.internal_gravity`` (``feedforward_gravity`` difference)."""
+
+    model: RobotModel | None  #: derived from this model
+    how: str  #: for this feedforward_gravity
+    gravity: tuple  #: and this robot.internal_gravity
+    internal: RobotModel | None  #: None: not difference, or the same gravity as the model's
+
+    def fits(self, model: RobotModel | None, st: Settings) -> bool:
+        """Tell whether it was derived from ``model`` and the settings ``st``."""
+        return (
+            self.model is model
+            and self.how == st.feedforward_gravity
+            and self.gravity == st.internal_gravity
+        )
+
+
+NO_INTERNAL = Internal(None, '', (), None)
+
+
+#: the node's plausibility bound (``output_limit``), the offline tools' too
+output_bound = plausibility_bound
+
+
+def output_checks(tau, grav, mass, bound: float, limits, top, exceed) -> tuple[int, float]:
+    """
+    Run ``_kernels.output_checks``: ``(outcome, peak)``; the statistics when published.
+
+    ``mass`` ``None``: not checked (not published). ``limits``: the inverse effort limits;
+    ``top``, ``exceed``: the running maximum of ``|τ| / limit`` and the exceedance counts,
+    updated in place. Compiled on the arrays; else the same kernel on Python floats (no
+    numpy warning either way). In the node a call whose code is not in the cache costs
+    microseconds: 15 us per message for this check on Python floats, 7 us compiled (measured
+    in the node on a loaded machine).
+    """
+    jit = _backend.compiled()
+    if jit is not None:
+        try:
+            found = jit.output_checks_entry(
+                tau, grav, NO_MASS if mass is None else mass, mass is not None, bound, limits,
+                top, exceed,
+            )
+        except TypeError:  # not float arrays: the plain path below
+            found = (-1, math.nan)
+        if found[0] >= 0:
+            return found
+    m = [] if mass is None else mass.tolist()
+    return _kernels.output_checks(
+        tau.tolist(), grav.tolist(), m, mass is not None, bound, limits, top, exceed
+    )
+
+
+def check_outputs(outcome: int, peak: float, bound: float, mode: str, contact: str) -> None:
+    """
+    Raise :class:`Rejected` for what :func:`output_checks` found.
+
+    ``output.non_finite`` / ``output.implausible`` (|τ| or |G| above ``bound``): such outputs
+    are never published. ``mode``/``contact`` name the inputs used.
+    """
+    if outcome == _kernels.OUTPUT_OK:
+        return
+    if outcome == _kernels.OUTPUT_IMPLAUSIBLE:
+        raise Rejected(
+            'output.implausible',
+            f'computed |torque| {peak:.6g} above the bound {bound:.6g} (output_limit) '
+            f'{_inputs(mode, contact)}',
+        )
+    what = 'torques' if outcome == _kernels.OUTPUT_TAU_NON_FINITE else 'gravity torques or M(q)'
+    raise Rejected('output.non_finite', f'computed {what} not finite {_inputs(mode, contact)}')
+
+
+def _inputs(mode: str, contact: str) -> str:
+    return f'(mode {mode}, contact from {contact}; nothing published)'
+
+
+def inverse_limits(limits: np.ndarray) -> np.ndarray:
+    """``1 / limit`` per joint (0 for an unknown, infinite, limit)."""
+    values = limits.tolist()
+    return np.array([0.0 if x == math.inf else (1.0 / x if x > 0.0 else math.inf) for x in values])
+
+
+def internal_model(model: RobotModel | None, st: Settings) -> Internal:
+    """
+    Derive :class:`Internal` of ``model`` and ``st``.
+
+    Building a model with another gravity takes about 1 ms (7 joints): done when a parameter
+    set is proposed, off the per-message path, and only for ``difference`` with another
+    gravity than the model's.
+    """
+    g = st.internal_gravity
+    other = (
+        model is not None
+        and st.feedforward_gravity == 'difference'
+        and g != tuple(model.gravity.tolist())
+    )
+    return Internal(
+        model, st.feedforward_gravity, g, model.with_gravity(np.array(g)) if other else None
+    )
+
+
+def per_model(model: RobotModel, st: Settings, internal: Internal) -> PerModel:
+    """Derive :class:`PerModel` of ``model`` and ``st`` (``internal``: if it fits)."""
+    return PerModel(
+        model,
+        np.zeros(model.dof),  # never written
+        st,
+        output_bound(model, st.output_limit),
+        inverse_limits(model.effort_limits),
+        model.kernel_pack.has_friction,
+        internal if internal.fits(model, st) else internal_model(model, st),
+    )
+
+
+def without_gravity(pm: PerModel, tau, grav, q, qf, mode: str, csrc: str, base=None):
+    """
+    Return ``tau`` minus the gravity torques the robot adds itself (feedforward_gravity).
+
+    ``exclude``: G(qf) of the model's gravity -- ``grav`` (G at the measured q, computed
+    for ~/gravity_compensation) when ``qf`` is ``q``, else one gravity call (with a base
+    IMU's ``base``: the torques holding the arm still on that base, as ``grav``);
+    ``difference``: G(qf) of ``robot.internal_gravity``, one gravity call (none more
+    when it equals the model's gravity: as ``exclude``). The difference is checked like
+    every output (|tau - G| may reach twice the bound): :class:`Rejected` ``output.*``.
+    """
+    # no errstate needed: tau and grav are finite and below the bound (checked), G for
+    # the internal gravity is bounded by its magnitude (<= 100 m/s^2); the peak on Python
+    # floats: 2.5 us for 7 joints where np.max(np.abs(.)) costs 10 us (loaded machine)
+    if pm.internal.internal is not None:  # difference, another gravity than the model's
+        removed = dynamics.gravity_torques(pm.internal.internal, qf)
+    elif qf is q:
+        removed = grav
+    elif base is not None:
+        removed = held_still(pm, qf, base)
+    else:
+        removed = dynamics.gravity_torques(pm.model, qf)
+    ff = tau - removed
+    values = ff.tolist()
+    peak = max(map(abs, values), default=0.0)
+    if not math.isfinite(sum(values)):  # NaN or Inf anywhere makes the sum so
+        outcome = _kernels.OUTPUT_TAU_NON_FINITE
+    else:
+        outcome = _kernels.OUTPUT_OK if peak <= pm.bound else _kernels.OUTPUT_IMPLAUSIBLE
+    check_outputs(outcome, peak, pm.bound, mode, csrc)
+    return ff
+
+
+def held_still(pm: PerModel, q, base) -> np.ndarray:
+    """
+    Return the torques that hold the arm still at ``q`` on a base moving by ``base``.
+
+    ``base``: Craig's ``(ω₀, ω̇₀, v̇₀)`` of a base IMU (gravity in ``v̇₀``): the node's
+    gravity compensation while the IMU is fresh (the base's rotation included).
+    """
+    return dynamics.inverse_dynamics(
+        pm.model, q, pm.zeros, pm.zeros, gravity=False, friction=False, base=base
+    )
