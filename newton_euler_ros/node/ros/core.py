@@ -36,6 +36,7 @@ from .outputs import Outputs
 from .parameters_io import as_declared_types
 from .parameters_io import descriptor
 from .parameters_io import ParameterIO
+from .sensors_io import SensorsIO
 from ..backend_switch import BackendSwitch
 from ..command_watch import CommandWatch
 from ..command_watch import Watchdog
@@ -97,6 +98,7 @@ class InverseDynamicsCore:
         self.lock = threading.RLock()
         self.hot = HotPath(node) if isinstance(node, Node) else SameNode(node)
         self.effort_io: EffortIO | None = None
+        self.sensors_io: SensorsIO | None = None
         self.callback_error: Exception | None = None
         #: torque and zero commands: their own lock, and a thread of their own for the stale
         #: check, so a stall of the main lock (a rebuild, a payload estimate) still ends in the
@@ -224,6 +226,7 @@ class InverseDynamicsCore:
         self.outputs.create()
         self._timer = node.create_timer(st.diagnostics_period, self._cb(self._publish_diagnostics))
         self.effort_io = EffortIO(self)
+        self.sensors_io = SensorsIO(self)  # base IMU, F/T sensor (when enabled)
         if self.backend is None:
             # the control path's compiled kernels (cached on disk) now, not on the first
             # control message; the others (services, offline tools) load at their first call
@@ -276,8 +279,10 @@ class InverseDynamicsCore:
                 self.hot.destroy_subscription(self._joint_state_sub)
             if self.effort_io is not None:
                 self.effort_io.destroy()
+            if self.sensors_io is not None:
+                self.sensors_io.destroy()
             self._subs, self._timer, self._joint_state_sub = [], None, None
-            self.effort_io = None
+            self.effort_io = self.sensors_io = None
 
     def _log_model(self, what: str) -> None:
         m = self.logic.model
@@ -348,6 +353,14 @@ class InverseDynamicsCore:
                 self.busy = False
 
         return callback
+
+    def callback(self, fn):
+        """Return ``fn`` as a locked executor callback of this node (:meth:`_cb`)."""
+        return self._cb(fn)
+
+    def rejected(self, exc: Rejected, now: float) -> None:
+        """Log a rejected input at most once a second per reason (:meth:`_rejected`)."""
+        self._rejected(exc, now)
 
     def _rejected(self, exc: Rejected, now: float) -> None:
         ok, suppressed = self.logic.limiter.allow(exc.reason, now)
