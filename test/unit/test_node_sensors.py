@@ -72,7 +72,7 @@ def _state(lg, q, qd, now, stamp=0.0):
 
 
 def _reference_base(t):
-    """The base in the library's convention: ω₀, ω̇₀ and a₀ with the world's gravity."""
+    """Return the base in the library's convention: ω₀, ω̇₀ and a₀ (the world's gravity)."""
     return OMEGA0 + ALPHA * t, ALPHA, A0
 
 
@@ -192,7 +192,7 @@ def _sensor_rotation(model, q):
 
 
 def _weight_wrench(model, q):
-    """The tool's static load on the sensor: its weight in sensor axes and its moment."""
+    """Return the tool's static load: its weight in sensor axes and its moment."""
     weight = TOOL_MASS * _sensor_rotation(model, q).T @ model.gravity
     return np.concatenate([weight, np.cross(TOOL_COM, weight)])
 
@@ -205,7 +205,7 @@ def _motion(t):
 
 
 def _moving_load(model, t, h=1e-3):
-    """The tool's load in motion from 5-point differences of the com's position and R."""
+    """Return the tool's load in motion from 5-point differences of its com's position."""
     steps = np.arange(-2, 3) * h
     second = np.array([-1.0, 16.0, -30.0, 16.0, -1.0]) / (12.0 * h * h)
     poses = []

@@ -1,5 +1,5 @@
 """
-The ROS side of the base IMU and the wrist force/torque sensor (:mod:`..base_imu`, :mod:`..ft_input`).
+The ROS side of the base IMU and the wrist F/T sensor (:mod:`..base_imu`, :mod:`..ft_input`).
 
 ``base_imu.enabled``: the subscription ``~/base_imu`` (``sensor_msgs/Imu``). ``ft_sensor.enabled``:
 the subscription ``~/wrench_in`` (``geometry_msgs/WrenchStamped``), the publisher
