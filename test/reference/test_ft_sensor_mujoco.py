@@ -1,23 +1,16 @@
 """
 Wrist force/torque sensor against MuJoCo (test-only dependency): a weld-mounted tool body.
 
-The arm is test/helpers/effort.py's MJCF of a shipped config; a body ``payload`` without joints
-(welded) hangs under the tool frame at the sensor mount, carries the tool's inertia and the
-site of a ``force`` and a ``torque`` sensor. ``mj_inverse`` at set ``qpos``, ``qvel``, ``qacc``
-gives the sensor data; the simulator never calls this library.
-
-MuJoCo's force/torque sensors report the interaction wrench between the site's body and its
-parent in the site frame, moment about the site: what the parent (the sensor's arm side)
-exerts on the child (the tool), gravity included. F/T drivers publish the opposite (what the
-tool side exerts on the sensor), so ``measured = −sensordata``: a tool at rest under gravity
-``−z`` reads ``+m g`` upward in MuJoCo, and ``m g`` downward (its weight) here.
+The scene is test/helpers/ft_reference.py's (the arm's MJCF with a welded tool body and the
+F/T site); ``measured = −sensordata``: a tool at rest under gravity ``−z`` reads ``+m g``
+upward in MuJoCo, and ``m g`` downward (its weight) here.
 """
 
 from helpers import load
-from helpers.effort import _fmt
-from helpers.effort import _quat
-from helpers.effort import mjcf
 from helpers.effort import mujoco_ready
+from helpers.ft_reference import applied
+from helpers.ft_reference import measure
+from helpers.ft_reference import scene
 from helpers.reference import random_states
 from newton_euler_ros import ft_sensor as ft
 import numpy as np
@@ -32,30 +25,10 @@ RELATIVE = 1e-9
 
 
 def _scene(model):
-    """Return the MuJoCo model and data of the arm with the welded tool and its F/T sensor."""
-    i = TOOL.inertia
-    full = _fmt([i[0, 0], i[1, 1], i[2, 2], i[0, 1], i[0, 2], i[1, 2]])
-    payload = (
-        f'<body name="payload" pos="{_fmt(MOUNT.translation)}" '
-        f'quat="{_fmt(_quat(MOUNT.rotation))}">'
-        f'<inertial pos="{_fmt(TOOL.com)}" mass="{TOOL.mass!r}" fullinertia="{full}"/>'
-        '<site name="ft"/></body>'
-    )
-    xml = mjcf(model, 1e-3)
-    start = xml.index('<body name="tool"')
-    end = xml.index('/>', start)
-    xml = xml[:end] + '>' + payload + '</body>' + xml[end + 2:]
-    sensors = '<sensor><force site="ft"/><torque site="ft"/></sensor>'
-    xml = xml.replace('</mujoco>', sensors + '</mujoco>')
-    mm = mujoco.MjModel.from_xml_string(xml)
-    return mm, mujoco.MjData(mm)
+    return scene(model, MOUNT, TOOL)
 
 
-def _measure(mm, d, q, qd, qdd):
-    """Return the F/T driver's reading (the tool's wrench on the sensor) from MuJoCo."""
-    d.qpos[:], d.qvel[:], d.qacc[:] = q, qd, qdd
-    mujoco.mj_inverse(mm, d)
-    return -np.array(d.sensordata)
+_measure = measure
 
 
 def _close(ours, reference):
@@ -94,17 +67,11 @@ def test_applied_wrench_is_recovered_by_compensation():
     """A wrench applied to the tool body in MuJoCo is what compensation leaves, in motion."""
     model = mujoco_ready(load('panda'))
     mm, d = _scene(model)
-    body, site = mm.body('payload').id, mm.site('ft').id
     force, torque = np.array([6.0, -3.5, 9.0]), np.array([0.4, -0.7, 0.25])  # world axes
     q, qd, qdd = random_states(model, 'ft-contact', 5)
     for state in zip(q, qd, qdd):
-        d.xfrc_applied[body] = np.concatenate([force, torque])  # at the tool's centre of mass
+        expected = applied(mm, d, force, torque)  # at the tool's centre of mass
         measured = _measure(mm, d, *state)
-        rotation = d.site_xmat[site].reshape(3, 3)
-        lever = d.xipos[body] - d.site_xpos[site]
-        expected = np.concatenate(
-            [rotation.T @ force, rotation.T @ (torque + np.cross(lever, force))]
-        )
         load_ = ft.tool_load(model, MOUNT, TOOL, *state)
         compensated = ft.compensate(measured, np.zeros(6), load_)
-        _close(compensated, expected)
+        _close(compensated, expected())

@@ -14,6 +14,9 @@ the bias taken at one pose and a contact wrench recovered at another. Every reje
 from __future__ import annotations
 
 from helpers import CONFIG_DIR
+from helpers.ft_reference import motion
+from helpers.ft_reference import moving_load
+from helpers.ft_reference import weight_wrench
 from newton_euler_ros import dynamics
 from newton_euler_ros.model import ModelError
 from newton_euler_ros.node import InverseDynamicsLogic
@@ -37,6 +40,7 @@ FT_XYZ, FT_RPY = [0.01, -0.02, 0.035], [0.3, -0.2, 1.1]
 TOOL_MASS, TOOL_COM = 1.4, np.array([0.012, -0.025, 0.07])
 BIAS = np.array([3.1, -1.7, 0.8, 0.12, -0.05, 0.21])
 POSE = np.array([0.4, -0.9, 0.3, -2.0, 0.5, 1.1, -0.4])
+MOUNT = (FT_XYZ, FT_RPY)
 
 
 def _flat(**changes):
@@ -186,38 +190,12 @@ def _ft_logic(**changes):
     return InverseDynamicsLogic(flat)
 
 
-def _sensor_rotation(model, q):
-    """``^0R_S`` from forward kinematics and the mount (not from the library's F/T module)."""
-    return dynamics.forward_kinematics(model, q)[-1][:3, :3] @ rpy_matrix(FT_RPY)
-
-
 def _weight_wrench(model, q):
-    """Return the tool's static load: its weight in sensor axes and its moment."""
-    weight = TOOL_MASS * _sensor_rotation(model, q).T @ model.gravity
-    return np.concatenate([weight, np.cross(TOOL_COM, weight)])
+    return weight_wrench(model, q, MOUNT, TOOL_MASS, TOOL_COM)
 
 
-def _motion(t):
-    centre = np.array([0.1, -0.3, 0.2, -1.8, 0.2, 1.6, 0.5])
-    w = np.linspace(1.0, 2.2, 7)
-    s, c = np.sin(w * t + np.arange(7)), np.cos(w * t + np.arange(7))
-    return centre + 0.6 * s, 0.6 * w * c, -0.6 * w * w * s
-
-
-def _moving_load(model, t, h=1e-3):
-    """Return the tool's load in motion from 5-point differences of its com's position."""
-    steps = np.arange(-2, 3) * h
-    second = np.array([-1.0, 16.0, -30.0, 16.0, -1.0]) / (12.0 * h * h)
-    poses = []
-    for s in steps:
-        tf = dynamics.forward_kinematics(model, _motion(t + s)[0])[-1]
-        rotation = _sensor_rotation(model, _motion(t + s)[0])
-        origin = tf[:3, 3] + tf[:3, :3] @ np.array(FT_XYZ)
-        poses.append((rotation, origin + rotation @ TOOL_COM))
-    rotation = poses[2][0]
-    com_acceleration = rotation.T @ np.tensordot(second, np.array([c for _, c in poses]), 1)
-    force = TOOL_MASS * (rotation.T @ model.gravity - com_acceleration)
-    return np.concatenate([force, np.cross(TOOL_COM, force)])  # a point mass: no spin term
+def _moving_load(model, t):
+    return moving_load(model, motion, t, MOUNT, TOOL_MASS, TOOL_COM)
 
 
 def _wrench(lg, wrench, now, frame='ft_link'):
@@ -241,7 +219,7 @@ def test_bias_at_one_pose_then_a_contact_at_another_static_and_moving():
     got = _wrench(lg, BIAS + _weight_wrench(lg.model, other) + contact, now=2.0)
     np.testing.assert_allclose(got, contact, atol=0.01)
     for t in (0.3, 1.1):  # moving, with the desired accelerations
-        q, qd, qdd = _motion(t)
+        q, qd, qdd = motion(t)
         lg.on_accelerations(list(qdd), now=3.0 + t)
         _state(lg, q, qd, now=3.0 + t)
         got = _wrench(lg, BIAS + _moving_load(lg.model, t) + contact, now=3.0 + t)
