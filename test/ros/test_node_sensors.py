@@ -74,14 +74,15 @@ def _list(v) -> str:
 
 @pytest.fixture(scope='module')
 def urdfs(tmp_path_factory):
-    """``(the node's URDF, Pinocchio's: the same with the tool as a link under the tip)``."""
+    """Return the node's URDF and Pinocchio's (the same, the tool a link under the tip)."""
     folder = tmp_path_factory.mktemp('sensors')
     text = MODEL.to_urdf()
     node_urdf = folder / 'panda.urdf'
     node_urdf.write_text(text)
     com = MOUNT.rotation @ TOOL.com + MOUNT.translation
+    xyz = _list(com)[1:-1].replace(',', '')
     tool_link = (
-        '<link name="tool_body"><inertial><origin xyz="' + _list(com)[1:-1].replace(',', '') + '"/>'
+        f'<link name="tool_body"><inertial><origin xyz="{xyz}"/>'
         f'<mass value="{TOOL.mass!r}"/>'
         '<inertia ixx="0" iyy="0" izz="0" ixy="0" ixz="0" iyz="0"/></inertial></link>'
         '<joint name="tool_body_joint" type="fixed"><parent link="tool0"/>'
@@ -131,7 +132,7 @@ def node(urdfs):
 
 @pytest.fixture()
 def ros(node):
-    """The node with every latched input of an earlier test expired."""
+    """Return the node with every latched input of an earlier test expired."""
     node.probe.spin_for(TIMEOUT + 0.1)
     return node
 
