@@ -58,6 +58,7 @@ from bench.regressor import worker_ident  # noqa: E402
 from bench.report import Report  # noqa: E402
 from bench.report import table  # noqa: E402
 from bench.scaling import section_scaling  # noqa: E402
+from bench.sensors import section_sensors  # noqa: E402
 from bench.single import section_single  # noqa: E402
 from bench.startup import section_startup  # noqa: E402
 from bench.timing import load_avg  # noqa: E402
@@ -85,6 +86,7 @@ SECTIONS = (
     ('node', 'node latency', lambda rep, a, plain: section_node(rep, a.quick)),
     ('effort', 'measured effort', lambda rep, a, plain: section_effort(rep, a.quick)),
     ('no_node', 'observer in the node', lambda rep, a, plain: section_no_node(rep)),
+    ('sensors', 'sensors in the node', lambda rep, a, plain: section_sensors(rep, a.rounds)),
     ('startup', 'startup', lambda rep, a, plain: section_startup(rep)),
     ('jit_cost', 'jit cost', lambda rep, a, plain: section_jit_cost(rep)),
 )

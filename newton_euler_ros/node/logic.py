@@ -50,6 +50,7 @@ from .output_rules import check_outputs
 from .output_rules import held_still
 from .output_rules import internal_model
 from .output_rules import NO_INTERNAL
+from .output_rules import on_base
 from .output_rules import output_bound
 from .output_rules import output_checks
 from .output_rules import per_model
@@ -375,15 +376,16 @@ class InverseDynamicsLogic(SensorInputs):
         used = self._inputs_now(pm, now)
         mass_due = self._mass_counter + 1 >= st.mass_matrix_decimation or self._last_mass is None
         measured = m.take_effort(now, st.state_timeout) if eff.enabled else None
+        delta = None
         if measured is not None:  # NaN/Inf effort is checked without numpy warnings
-            self.effort_estimate = self._observe(pm, used, measured, stamp, now, mass_due)
+            self.effort_estimate, delta = self._observe(pm, used, measured, stamp, now, mass_due)
         # the observer's step computed M(q), G(q), the rigid-body feedforward and its checks:
         # one compiled call fewer each (a call whose code is not in the cache costs ~10 us in
-        # the node); on a moving base only M(q) is the same
+        # the node)
         terms = eff.terms if measured is not None else None
         terms = (None,) * 4 if terms is None else terms
         if used.base is not None:
-            terms = (terms[0], None, None, None)
+            terms = self._base_terms(terms, delta, used)
         tau, grav, mass = self._torques(pm, used, terms, mass_due)
         return self._finish(pm, used, tau, grav, mass, mass_due)
 
@@ -405,25 +407,42 @@ class InverseDynamicsLogic(SensorInputs):
 
     def _observe(self, pm: PerModel, used: _Inputs, measured, stamp, now, mass_due: bool):
         """
-        Feed the observer (and the payload window) one sample; return its estimate.
+        Feed the observer (and the payload window) one sample: ``(estimate, delta)``.
 
         On a base IMU's moving base the measured effort enters with the base's own torques
         taken out, ``τ − (h(q, q̇; base) − h(q, q̇))`` (``h``: RNEA at ``q̈ = 0``, friction
         off): exactly the fixed-base arm the observer models (the payload window's rows too,
-        with the model's payload in that correction).
+        with the model's payload in that correction); ``delta`` is that correction (None on a
+        fixed base).
         """
         q, qd = self.merger.q, self.merger.qd
-        feedforward = None
+        delta = None
         if used.base is not None:
             with np.errstate(all='ignore'):  # absurd effort: checked by the observer's rules
-                moving = dynamics.inverse_dynamics(
-                    pm.model, q, qd, pm.zeros, gravity=False, friction=False, base=used.base
+                delta = on_base(pm, q, qd, pm.zeros, used.base) - dynamics.inverse_dynamics(
+                    pm.model, q, qd, pm.zeros, friction=False
                 )
-                fixed = dynamics.inverse_dynamics(pm.model, q, qd, pm.zeros, friction=False)
-                measured = measured - (moving - fixed)
-        elif used.contact is None:
+                measured = measured - delta
+        feedforward = None
+        if used.contact is None:
             feedforward = self._outputs(pm, used.qf, used.qdf, used.qddf, mass_due)
-        return self.effort.update(measured, q, qd, stamp, now, pm.bound, feedforward)
+        estimate = self.effort.update(measured, q, qd, stamp, now, pm.bound, feedforward)
+        return estimate, delta
+
+    def _base_terms(self, terms: tuple, delta, used: _Inputs) -> tuple:
+        """
+        Return the observer step's ``(M, G, τ, checked)`` for a moving base.
+
+        M(q) as it is; the step's fixed-base feed-forward plus ``delta`` (the base's own
+        torques at the measured q, q̇, which do not depend on q̈: τ(q̈; base) − τ(q̈) =
+        h(base) − h) when it was computed at the measured state, else none; G and the
+        checks computed again. One compiled call fewer than a moving-base τ of its own:
+        28 -> 20 us added per message with effort (Panda, make bench's sensors section).
+        """
+        mass, _, tau, _ = terms
+        if tau is None or delta is None or used.qf is not self.merger.q:
+            return mass, None, None, None
+        return mass, None, tau + delta, None
 
     def _torques(self, pm: PerModel, used: _Inputs, terms: tuple, mass_due: bool) -> tuple:
         """
@@ -445,10 +464,15 @@ class InverseDynamicsLogic(SensorInputs):
                     dynamics.mass_matrix(model, q) if mass_due else None
                 )
             if tau is None:
-                tau = dynamics.inverse_dynamics(
-                    model, used.qf, used.qdf, used.qddf, contact=used.contact,
-                    **({} if used.base is None else {'gravity': False, 'base': used.base}),
-                )
+                if used.base is None or used.contact is not None:
+                    tau = dynamics.inverse_dynamics(
+                        model, used.qf, used.qdf, used.qddf, contact=used.contact,
+                        **({} if used.base is None else {'gravity': False, 'base': used.base}),
+                    )
+                else:  # friction added below, as inverse_dynamics adds it
+                    tau = on_base(pm, used.qf, used.qdf, used.qddf, used.base)
+                    if pm.friction:
+                        tau += dynamics.friction_of(model, used.qdf, used.qddf)
             elif pm.friction:  # the step's rigid-body torques: friction as inverse_dynamics adds
                 tau += dynamics.friction_of(model, used.qdf, used.qddf)
             mass = mass if mass_due else None

@@ -23,6 +23,7 @@ from .. import _backend
 from .. import _kernels
 from .. import dynamics
 from ..external_torque import plausibility_bound
+from ..kernel_inputs import NO_GRAVITY_ROW
 from ..model import RobotModel
 
 __all__ = [
@@ -30,8 +31,10 @@ __all__ = [
     'NO_INTERNAL',
     'PerModel',
     'check_outputs',
+    'held_still',
     'internal_model',
     'output_bound',
+    'on_base',
     'output_checks',
     'per_model',
     'without_gravity',
@@ -205,6 +208,28 @@ def held_still(pm: PerModel, q, base) -> np.ndarray:
     ``base``: Craig's ``(ω₀, ω̇₀, v̇₀)`` of a base IMU (gravity in ``v̇₀``): the node's
     gravity compensation while the IMU is fresh (the base's rotation included).
     """
+    return on_base(pm, q, pm.zeros, pm.zeros, base)
+
+
+def on_base(pm: PerModel, q, qd, qdd, base) -> np.ndarray:
+    """
+    Return the rigid-body ``τ`` (no friction) on a base IMU's base ``(ω₀, ω̇₀, v̇₀)``.
+
+    The compiled entry called directly for float arrays (the general wrapper's checks of
+    ``base`` cost as much as the kernel, 3.3 us on the Panda), else
+    :func:`~newton_euler_ros.dynamics.inverse_dynamics` with ``gravity=False``.
+    """
+    jit = _backend.compiled()
+    if jit is not None:
+        w, dw, a = base
+        tau = np.empty(pm.zeros.shape[0])
+        try:
+            if jit.rnea_moving_entry(
+                pm.model.kernel_pack.data, NO_GRAVITY_ROW, q, qd, qdd, w, dw, a, tau
+            ):
+                return tau
+        except TypeError:  # not float arrays: the general path
+            pass
     return dynamics.inverse_dynamics(
-        pm.model, q, pm.zeros, pm.zeros, gravity=False, friction=False, base=base
+        pm.model, q, qd, qdd, gravity=False, friction=False, base=base
     )

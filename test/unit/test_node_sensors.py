@@ -99,6 +99,29 @@ def test_imu_off_centre_and_turned_gives_the_turning_base_to_every_output():
     assert (name, level) == ('base_imu', 0) and values['samples'] == '31'
 
 
+def test_the_observer_sees_no_external_torque_on_the_moving_base():
+    """Effort equal to the arm's torques on the turning base: r stays near zero."""
+    lg = _imu_logic(**{'external_torque.gain': 50.0})
+    model = lg.model.with_gravity(GRAVITY)
+    rng = np.random.default_rng(2)
+    q0, qd = rng.uniform(-1.0, 1.0, (2, 7))
+    estimates, fixed = [], []
+    for k in range(60):  # 1 kHz, q̇ constant, the base turning and accelerating
+        t, now = 0.5 + 0.001 * k, 1.0 + 0.001 * k
+        q = q0 + qd * 0.001 * k
+        _feed_imu(lg, t, now=now, span=0.0 if k else 0.03)
+        effort = dynamics.inverse_dynamics(model, q, qd, np.zeros(7), base=_reference_base(t))
+        lg.on_joint_state(list(lg.model.joint_names), list(q), list(qd), 0.0, now=now,
+                          effort=list(effort))
+        if lg.effort_estimate is not None:
+            estimates.append(np.abs(lg.effort_estimate.residual).max())
+        fixed.append(np.abs(effort - dynamics.inverse_dynamics(model, q, qd, np.zeros(7))).max())
+    assert len(estimates) > 50
+    # the rectangle rule of the observer's integral: O(h) of the torques' rate, far below
+    # what the base's own torques would show as external torque without the correction
+    assert max(estimates) < 0.01 * min(fixed), (max(estimates), min(fixed))
+
+
 def test_tilted_imu_at_rest_needs_no_gravity_setting():
     """A wall mount: the IMU's specific force alone turns gravity; robot.gravity is not used."""
     lg = _imu_logic(**{'robot.gravity': [0.0, 0.0, -9.81]})
