@@ -499,12 +499,14 @@ def cache_ready(scope: str = 'control') -> bool:
 SCOPES = ('all', 'control')
 #: the compiled entries the node's control path calls: per joint state (arrays and packed
 #: lists, the observer's step and its checked path, the tip wrench, the payload window, the
-#: output checks; a base IMU's moving base), per wrench of an F/T sensor (the tool's load
-#: from the tool frame's motion), per trajectory (the batch inverse dynamics)
+#: output checks; a base IMU's moving base and its differentiator), per wrench of an F/T
+#: sensor (the tool's load from the tool frame's motion), per trajectory (the batch inverse
+#: dynamics)
 CONTROL_ENTRIES = (
     'rnea_entry',
     'rnea_moving_entry',
     'tool_load_entry',
+    'window_slope',
     'rnea_packed_entry',
     'gravity_entry',
     'crba_entry',
@@ -563,6 +565,7 @@ def _warm_all(mod) -> None:
     mod.tool_motion_entry(p, 1, z, z, z, np.zeros(3), np.zeros(3), np.zeros(3), np.empty(9))
     z3, sensor = np.zeros(3), np.zeros(mod.SENSOR_WIDTH)
     mod.tool_load_entry(p, 1, z, z, z, z3, z3, z3, sensor, np.empty(6))
+    mod.window_slope(z, np.zeros((2, 3)), 0, 2, np.empty(3))
     b = bytes(8 * 6)  # the float64 zeros of three 2-joint lists, packed
     mod.rnea_packed_entry(p, 1, b, np.empty(2))
     mod.gravity_entry(p, z, np.empty(2))

@@ -33,6 +33,8 @@ import typing
 
 import numpy as np
 
+from . import _backend
+from . import _kernels
 from .transforms import rpy_matrix
 
 __all__ = [
@@ -140,13 +142,6 @@ def _vector(field: str, value, bound: float) -> np.ndarray:
     return np.array((x, y, z))
 
 
-def _cross(a, b) -> np.ndarray:
-    """Return ``a × b`` of two 3-vectors (np.cross costs ~10x more on 3-vectors)."""
-    ax, ay, az = a.tolist()  # Python floats: ~3x faster arithmetic than numpy scalars
-    bx, by, bz = b.tolist()
-    return np.array((ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx))
-
-
 def check_imu_sample(specific_force, angular_velocity) -> tuple:
     """
     ``(f, ω)`` as float 3-vectors, or :class:`ImuRejected` naming the field.
@@ -184,13 +179,38 @@ def base_motion_from_imu(
 
     ``ω₀ = R ω``; ``v̇₀ = f₀ = R f − ω̇₀ × r − ω₀ × (ω₀ × r)``.
     """
+    # on Python floats: 5 us against 17 us for numpy's products and cross products on
+    # 3-vectors (measured); the same operations in the same order
     rotation, position = mount
-    omega = rotation @ np.asarray(angular_velocity, dtype=float)
-    omega_dot = np.asarray(angular_acceleration, dtype=float)
-    at_imu = rotation @ np.asarray(specific_force, dtype=float)
-    tangential = _cross(omega_dot, position)
-    centripetal = _cross(omega, _cross(omega, position))
-    return ImuBaseMotion(omega, omega_dot, at_imu - tangential - centripetal)
+    rows = rotation.tolist()
+    r = position.tolist()
+    omega = _rotated(rows, angular_velocity)
+    omega_dot = _floats(angular_acceleration)
+    at_imu = _rotated(rows, specific_force)
+    tangential = _cross(omega_dot, r)
+    centripetal = _cross(omega, _cross(omega, r))
+    f0 = [a - t - c for a, t, c in zip(at_imu, tangential, centripetal)]
+    return ImuBaseMotion(np.array(omega), np.array(omega_dot), np.array(f0))
+
+
+def _floats(v) -> tuple:
+    """Return the 3-vector ``v`` as three Python floats."""
+    x, y, z = v.tolist() if type(v) is np.ndarray else (float(c) for c in v)
+    return x, y, z
+
+
+def _rotated(rows, v) -> tuple:
+    """Return ``R v`` for ``R`` as nested floats."""
+    x, y, z = _floats(v)
+    (a, b, c), (d, e, f), (g, h, i) = rows
+    return a * x + b * y + c * z, d * x + e * y + f * z, g * x + h * y + i * z
+
+
+def _cross(a, b) -> tuple:
+    """Return ``a × b`` of two float 3-tuples."""
+    ax, ay, az = a
+    bx, by, bz = b
+    return (ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx)
 
 
 class ImuDifferentiator:
@@ -320,10 +340,13 @@ class ImuDifferentiator:
         return stamps - stamps.sum() / (end - start)  # sum/n: ndarray.mean costs 2x more
 
     def _slope(self, start: int, end: int) -> np.ndarray:
-        t = self._centred_stamps(start, end)
-        omegas = self._omegas[start:end]
-        # Σ t is zero only to rounding: the first ω taken off, its offset cannot leak in
-        return (t @ (omegas - omegas[0])) / (t @ t)
+        # one kernel call (compiled: about 1 us; numpy's six calls on 21 samples took 22 us)
+        jit = _backend.compiled()
+        slope = np.zeros(3)
+        (_kernels if jit is None else jit).window_slope(
+            self._stamps, self._omegas, start, end, slope
+        )
+        return slope
 
     def noise_gain(self) -> float:
         """Slope std per unit ω std [1/s] for the current window (inf when not settled)."""

@@ -27,6 +27,7 @@ regression         the joint-torque regressor ``τ = Y π``
 coriolis_energy    the Coriolis matrix, the kinetic energy
 observer           the momentum observer, the tip wrench
 tool_load          a wrist force/torque sensor's tool load from the tool frame's motion
+imu                a base IMU's differentiator: the least-squares slope of ω
 window             the node's payload window ring
 node_step          the node's fused per-message step, its output checks
 entries            the compiled single-call entry points of the dynamics functions
@@ -41,6 +42,7 @@ Inside the package, modules import each other's public names only.
 from . import batch
 from . import coriolis_energy
 from . import entries
+from . import imu
 from . import kinematics
 from . import layout
 from . import mass_matrix
@@ -55,7 +57,7 @@ from . import window
 #: the kernel modules, in the order of the table above (``signature`` holds no kernel)
 MODULES = (
     layout, spatial, newton_euler, mass_matrix, kinematics, regression, coriolis_energy,
-    observer, tool_load, window, node_step, entries, batch,
+    observer, tool_load, imu, window, node_step, entries, batch,
 )
 
 
