@@ -16,6 +16,7 @@ Subcommands::
         [--validate 0.2] --out identified.yaml [--plot fit.png] [--workers N]
     newton_euler external-torque --config panda --data run.csv --out r.csv [--plot r.png]
     newton_euler identify-payload --config panda --data poses.mcap [--inertia auto]
+    newton_euler identify-tool --config panda --data ft_poses.csv --xyz 0 0 0.02 --rpy 0 0 0
 
 ``--config`` takes a params-file path, a shipped robot name (``planar_rr``, ``puma560``,
 ``panda``, ``stanford``) or a ``.urdf`` / ``.xacro`` file with ``--root`` and ``--tip``
@@ -25,7 +26,7 @@ missing ``qd``/``qdd``: :mod:`newton_euler_ros.trajectory_io`.
 Each verb group is one module with its own ``add_parser(subparsers)``: :mod:`.info`,
 :mod:`.trajectories` (example-trajectory, torques, annotate), :mod:`.closed_form`,
 :mod:`.excitation`, :mod:`.synthetic` (synthetic-data), :mod:`.identify`, :mod:`.effort`
-(external-torque, identify-payload);
+(external-torque, identify-payload), :mod:`.ft_tool` (identify-tool);
 :mod:`.common` holds the exit codes, :class:`CliError` and ``--config``; :mod:`.outputs`
 checks and writes the output files (``--force``, atomic).
 
@@ -43,6 +44,7 @@ import threading
 from . import closed_form
 from . import effort
 from . import excitation
+from . import ft_tool
 from . import identify
 from . import info
 from . import synthetic
@@ -56,6 +58,7 @@ from .common import load_model
 from .effort import cmd_external_torque
 from .effort import cmd_identify_payload
 from .excitation import cmd_excitation
+from .ft_tool import cmd_identify_tool
 from .identify import cmd_identify
 from .info import cmd_info
 from .outputs import add_force_options
@@ -76,6 +79,7 @@ __all__ = [
     'cmd_external_torque',
     'cmd_identify',
     'cmd_identify_payload',
+    'cmd_identify_tool',
     'cmd_info',
     'cmd_synthetic_data',
     'cmd_torques',
@@ -86,7 +90,9 @@ __all__ = [
 ]
 
 # the verb groups in the order of ``newton_euler --help``
-_VERB_GROUPS = (info, trajectories, closed_form, excitation, synthetic, identify, effort)
+_VERB_GROUPS = (
+    info, trajectories, closed_form, excitation, synthetic, identify, effort, ft_tool,
+)
 
 
 def build_parser() -> argparse.ArgumentParser:
