@@ -25,8 +25,7 @@ message header stamps in seconds (``0`` = not stamped).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-from typing import Any, Mapping, NamedTuple
+from typing import Any, Mapping
 
 import numpy as np
 
@@ -49,10 +48,12 @@ from .inputs import validate_wrench
 from .output_rules import check_outputs
 from .output_rules import held_still
 from .output_rules import internal_model
+from .output_rules import MessageInputs
 from .output_rules import NO_INTERNAL
 from .output_rules import on_base
 from .output_rules import output_bound
 from .output_rules import output_checks
+from .output_rules import Outputs
 from .output_rules import per_model
 from .output_rules import PerModel
 from .output_rules import without_gravity
@@ -82,29 +83,6 @@ __all__ = [
     'RUNTIME_ROBOT_PARAMETERS',
     'output_bound',
 ]
-
-
-@dataclass(frozen=True)
-class Outputs:
-    """Everything published for one joint_states message (all finite)."""
-
-    tau: np.ndarray  # feed-forward as published (feedforward_gravity), model order [N·m | N]
-    gravity: np.ndarray  # G(q) measured, payload included (a fresh base IMU: on its base)
-    mass_matrix: np.ndarray | None  # M(q) measured (every mass_matrix_decimation-th message)
-    mode: str  # "measured" | "reference"
-    contact: str  # "parameters" | "topic"
-
-
-class _Inputs(NamedTuple):
-    """What one joint state is answered with (:meth:`InverseDynamicsLogic._inputs_now`)."""
-
-    qf: Any  #: the feed-forward's q, q̇, q̈ (measured or the reference's)
-    qdf: Any
-    qddf: Any
-    mode: str  #: "measured" | "reference"
-    contact: Any  #: the contact wrench of the topic, or None (the parameters')
-    csrc: str  #: "parameters" | "topic"
-    base: tuple | None  #: a fresh base IMU's (ω₀, ω̇₀, v̇₀), or None (robot.gravity)
 
 
 class InverseDynamicsLogic(SensorInputs):
@@ -389,7 +367,7 @@ class InverseDynamicsLogic(SensorInputs):
         tau, grav, mass = self._torques(pm, used, terms, mass_due)
         return self._finish(pm, used, tau, grav, mass, mass_due)
 
-    def _inputs_now(self, pm: PerModel, now: float) -> _Inputs:
+    def _inputs_now(self, pm: PerModel, now: float) -> MessageInputs:
         """Pick the feed-forward's state, the contact wrench and the base motion for ``now``."""
         m = self.merger
         if self.fresh(self.reference, now):
@@ -403,9 +381,9 @@ class InverseDynamicsLogic(SensorInputs):
         if self.fresh(self.wrench, now):
             contact, csrc = self.wrench[0], 'topic'
         base = self.imu.base(now) if self.imu.enabled else None
-        return _Inputs(qf, qdf, qddf, mode, contact, csrc, base)
+        return MessageInputs(qf, qdf, qddf, mode, contact, csrc, base)
 
-    def _observe(self, pm: PerModel, used: _Inputs, measured, stamp, now, mass_due: bool):
+    def _observe(self, pm: PerModel, used: MessageInputs, measured, stamp, now, mass_due: bool):
         """
         Feed the observer (and the payload window) one sample: ``(estimate, delta)``.
 
@@ -429,7 +407,7 @@ class InverseDynamicsLogic(SensorInputs):
         estimate = self.effort.update(measured, q, qd, stamp, now, pm.bound, feedforward)
         return estimate, delta
 
-    def _base_terms(self, terms: tuple, delta, used: _Inputs) -> tuple:
+    def _base_terms(self, terms: tuple, delta, used: MessageInputs) -> tuple:
         """
         Return the observer step's ``(M, G, τ, checked)`` for a moving base.
 
@@ -444,7 +422,7 @@ class InverseDynamicsLogic(SensorInputs):
             return mass, None, None, None
         return mass, None, tau + delta, None
 
-    def _torques(self, pm: PerModel, used: _Inputs, terms: tuple, mass_due: bool) -> tuple:
+    def _torques(self, pm: PerModel, used: MessageInputs, terms: tuple, mass_due: bool) -> tuple:
         """
         ``(τ, G, M or None)`` of this message and their checks (``output.*`` raised).
 
@@ -484,7 +462,9 @@ class InverseDynamicsLogic(SensorInputs):
         self._guard(check_outputs, *checked, pm.bound, used.mode, used.csrc)
         return tau, grav, mass
 
-    def _finish(self, pm: PerModel, used: _Inputs, tau, grav, mass, mass_due: bool) -> Outputs:
+    def _finish(
+        self, pm: PerModel, used: MessageInputs, tau, grav, mass, mass_due: bool
+    ) -> Outputs:
         """Apply ``feedforward_gravity``, keep M(q) and the statistics; the outputs."""
         st = self.settings
         if st.feedforward_gravity != 'include':

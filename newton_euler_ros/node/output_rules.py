@@ -4,16 +4,19 @@ The rules of the node's outputs, without ROS.
 What is derived once per model and settings, the plausibility and finiteness checks of every
 published torque, and ``feedforward_gravity``.
 
-:class:`PerModel` holds what the per-message path derives from the model and the settings once
-(:func:`per_model`); :func:`output_checks` / :func:`check_outputs` refuse a non-finite or
-implausible output (``output.*``); :func:`without_gravity` takes out the gravity torques a
-robot adds itself (``feedforward_gravity``). Used by :mod:`.logic`.
+:class:`Outputs` is what one joint state publishes, :class:`MessageInputs` what it is answered
+with; :class:`PerModel` holds what the per-message path derives from the model and the
+settings once (:func:`per_model`); :func:`output_checks` / :func:`check_outputs` refuse a
+non-finite or implausible output (``output.*``); :func:`without_gravity` takes out the gravity
+torques a robot adds itself (``feedforward_gravity``); :func:`on_base` is the torque on a base
+IMU's moving base. Used by :mod:`.logic`.
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 import math
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -28,7 +31,9 @@ from ..model import RobotModel
 
 __all__ = [
     'Internal',
+    'MessageInputs',
     'NO_INTERNAL',
+    'Outputs',
     'PerModel',
     'check_outputs',
     'held_still',
@@ -41,6 +46,29 @@ __all__ = [
 ]
 
 NO_MASS = np.zeros((0, 0))
+
+
+@dataclass(frozen=True)
+class Outputs:
+    """Everything published for one joint_states message (all finite)."""
+
+    tau: np.ndarray  # feed-forward as published (feedforward_gravity), model order [N·m | N]
+    gravity: np.ndarray  # G(q) measured, payload included (a fresh base IMU: on its base)
+    mass_matrix: np.ndarray | None  # M(q) measured (every mass_matrix_decimation-th message)
+    mode: str  # "measured" | "reference"
+    contact: str  # "parameters" | "topic"
+
+
+class MessageInputs(NamedTuple):
+    """What one joint state is answered with (``InverseDynamicsLogic._inputs_now``)."""
+
+    qf: Any  #: the feed-forward's q, q̇, q̈ (measured or the reference's)
+    qdf: Any
+    qddf: Any
+    mode: str  #: "measured" | "reference"
+    contact: Any  #: the contact wrench of the topic, or None (the parameters')
+    csrc: str  #: "parameters" | "topic"
+    base: tuple | None  #: a fresh base IMU's (ω₀, ω̇₀, v̇₀), or None (robot.gravity)
 
 
 class PerModel(NamedTuple):
