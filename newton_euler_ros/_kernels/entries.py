@@ -117,19 +117,30 @@ def rnea_moving_entry(P, e, q, qd, qdd, w, dw, a, tau):
     untouched) as :func:`rnea_entry`, or when a base part is not 3 finite values.
     """
     n = q.shape[0]
+    cs = np.empty((2, n))
+    if tau.shape[0] != n or not moving_ready(P, e, q, qd, qdd, w, dw, a, cs):
+        return False
+    rnea(P, cs[0], cs[1], q, qd, qdd, moving_ext(P[n + e], w, dw, a), tau)
+    return True
+
+
+def moving_ready(P, e, q, qd, qdd, w, dw, a, cs):
+    """
+    Check a moving-base entry's arguments; ``cs`` = cos, sin of ``q``.
+
+    False (a check failed): a length is not ``n`` (or 3 for a base part), ``e`` is not an
+    ``ext`` row of the pack, or a value is non-finite.
+    """
+    n = q.shape[0]
     if w.shape[0] != 3 or dw.shape[0] != 3 or a.shape[0] != 3:
         return False
     if P.shape[0] != n + 1 + PACK_EXTRA or e < 1 or e > PACK_EXTRA:
         return False
-    if qd.shape[0] != n or qdd.shape[0] != n or tau.shape[0] != n:
+    if qd.shape[0] != n or qdd.shape[0] != n:
         return False
     if not (finite(qd) and finite(qdd) and finite(w) and finite(dw) and finite(a)):
         return False
-    cs = np.empty((2, n))
-    if not trig(q, cs):
-        return False
-    rnea(P, cs[0], cs[1], q, qd, qdd, moving_ext(P[n + e], w, dw, a), tau)
-    return True
+    return trig(q, cs)
 
 
 @entry('bool(pack, int, vec, vec, vec, vec, vec, vec, out)')
@@ -144,16 +155,8 @@ def tool_motion_entry(P, e, q, qd, qdd, w, dw, a, motion):
     as :func:`rnea_moving_entry`.
     """
     n = q.shape[0]
-    if w.shape[0] != 3 or dw.shape[0] != 3 or a.shape[0] != 3 or motion.shape[0] != 9:
-        return False
-    if P.shape[0] != n + 1 + PACK_EXTRA or e < 1 or e > PACK_EXTRA:
-        return False
-    if qd.shape[0] != n or qdd.shape[0] != n:
-        return False
-    if not (finite(qd) and finite(qdd) and finite(w) and finite(dw) and finite(a)):
-        return False
     cs = np.empty((2, n))
-    if not trig(q, cs):
+    if motion.shape[0] != 9 or not moving_ready(P, e, q, qd, qdd, w, dw, a, cs):
         return False
     link = base_motion(moving_ext(P[n + e], w, dw, a))
     for i in range(n):
