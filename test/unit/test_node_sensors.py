@@ -313,3 +313,20 @@ def test_a_new_payload_is_the_new_tool():
     lg = _ft_logic()
     lg.apply(lg.propose({'payload.mass': 2.8}))
     assert lg.ft.tool.mass == 2.8 and lg.ft.model is lg.model
+
+
+def test_the_tool_load_follows_a_fresh_imu():
+    """A wall mount seen by the IMU alone: the tool's weight along the IMU's gravity."""
+    lg = _ft_logic(**{'base_imu.enabled': True, 'base_imu.xyz': IMU_XYZ,
+                      'base_imu.rpy': IMU_RPY})
+    wall = np.array([-9.81, 0.0, 0.0])
+    rotation = rpy_matrix(IMU_RPY)
+    for k in range(30):
+        lg.on_imu(rotation.T @ -wall, np.zeros(3), 10.0 + 0.001 * k, 1.0)
+    _state(lg, POSE, np.zeros(7), now=1.0)
+    weight = _weight_wrench(lg.model.with_gravity(wall), POSE)
+    np.testing.assert_allclose(_wrench(lg, weight, now=1.0), np.zeros(6), atol=1e-9)
+    upright = _weight_wrench(lg.model, POSE)  # the IMU stale: robot.gravity again
+    _state(lg, POSE, np.zeros(7), now=1.0 + 2 * TIMEOUT)
+    np.testing.assert_allclose(_wrench(lg, upright, now=1.0 + 2 * TIMEOUT), np.zeros(6),
+                               atol=1e-9)
