@@ -27,6 +27,8 @@ kinematics         forward kinematics, the Jacobian and its rate
 regression         the joint-torque regressor ``τ = Y π``
 coriolis_energy    the Coriolis matrix, the kinetic energy
 observer           the momentum observer, the tip wrench
+tool_load          a wrist force/torque sensor's tool load from the tool frame's motion
+imu                a base IMU's differentiator: the least-squares slope of ω
 window             the node's payload window ring
 node_step          the node's fused per-message step, its output checks
 entries            the compiled single-call entry points of the dynamics functions
@@ -42,6 +44,7 @@ from . import batch
 from . import coriolis_energy
 from . import entries
 from . import friction
+from . import imu
 from . import kinematics
 from . import layout
 from . import mass_matrix
@@ -50,12 +53,13 @@ from . import node_step
 from . import observer
 from . import regression
 from . import spatial
+from . import tool_load
 from . import window
 
 #: the kernel modules, in the order of the table above (``signature`` holds no kernel)
 MODULES = (
-    layout, spatial, friction, newton_euler, mass_matrix, kinematics, regression, coriolis_energy,
-    observer, window, node_step, entries, batch,
+    layout, spatial, friction, newton_euler, mass_matrix, kinematics, regression,
+    coriolis_energy, observer, tool_load, imu, window, node_step, entries, batch,
 )
 
 
