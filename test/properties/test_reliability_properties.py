@@ -40,6 +40,8 @@ from newton_euler_ros.model import RobotModel
 from newton_euler_ros.node import InverseDynamicsLogic
 from newton_euler_ros.node import Rejected
 from newton_euler_ros.node import REJECTION_REASONS
+from newton_euler_ros.node.base_imu import IMU_REASONS
+from newton_euler_ros.node.ft_input import FT_REASONS
 from newton_euler_ros.parameters import nest
 import numpy as np
 import pytest
@@ -726,7 +728,9 @@ def test_failure_doc_lists_every_rejection_reason():
             cells = [c.strip() for c in line.strip('|').split('|')]
             rows[cells[0].strip('`')] = cells
     documented = set(rows)
-    assert documented == set(REJECTION_REASONS), documented ^ set(REJECTION_REASONS)
+    # the sensors' inputs count their rejections too (node/base_imu.py, node/ft_input.py)
+    reasons = set(REJECTION_REASONS) | set(IMU_REASONS) | set(FT_REASONS)
+    assert documented == reasons, documented ^ reasons
     for reason, cells in rows.items():
         assert len(cells) == 3 and cells[1] and cells[2], reason  # when / what the node does
     for topic in ('Stale input', 'Parameters', 'Shutdown', 'Lifecycle', 'Flood'):

@@ -80,7 +80,7 @@ def test_bag_rejects_like_the_node_and_waits_for_every_joint(tmp_path):
     pytest.importorskip('rosbags')
     from rosbags.rosbag2 import Writer
 
-    store = sources._typestore()
+    store = sources.typestore()
     js = store.types['sensor_msgs/msg/JointState']
     header, stamp = store.types['std_msgs/msg/Header'], store.types['builtin_interfaces/msg/Time']
 

@@ -23,11 +23,7 @@ MAX_FUNCTION_LINES = 80
 OVER_THE_LIMIT = {
     'model.py': 'being split in parallel work (the RobotModel and its loaders)',
     'urdf.py': 'being split in parallel work (URDF in and out)',
-    'node/logic.py': "being split in parallel work (the node's state machine)",
     'urdf.py::model_from_urdf': 'being split in parallel work (URDF in and out)',
-    'node/logic.py::InverseDynamicsLogic.on_joint_state': (
-        "being split in parallel work (the node's state machine)"
-    ),
 }
 
 
