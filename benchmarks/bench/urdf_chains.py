@@ -118,6 +118,65 @@ def _single_rows(rep: Report, times: dict, models: dict) -> list:
     return rows
 
 
+#: the node's message with friction / without (the same within noise)
+NODE_FRICTION_TARGET = 1.1
+#: friction of the node rows (viscous, Coulomb, static per joint of the Panda config)
+NODE_FRICTION = {
+    'friction.viscous': [0.3] * 7, 'friction.coulomb': [0.2] * 7, 'friction.static': [0.25] * 7
+}
+
+
+def _node_messages(rounds: int) -> dict:
+    """
+    Return the node logic's seconds per joint state with effort, without and with friction.
+
+    ``InverseDynamicsLogic.on_joint_state`` on the Panda config (feedforward, observer, payload
+    window: the fused step), 200 messages a round, velocities partly inside the friction band.
+    """
+    from newton_euler_ros import configs
+    from newton_euler_ros.node import InverseDynamicsLogic
+    from newton_euler_ros.parameters import flatten
+    from newton_euler_ros.parameters import load_params_file
+
+    flat = flatten(load_params_file(configs.config_path('panda')))
+    logics = {
+        'no friction': InverseDynamicsLogic(flat),
+        'friction': InverseDynamicsLogic({**flat, **NODE_FRICTION}),
+    }
+    names = list(logics['friction'].model.joint_names)
+    rng = np.random.default_rng(0)
+    count = 200
+    q, qd, effort = rng.uniform(-1.0, 1.0, (3, count, 7))
+    qd *= rng.choice([1.0, 1e-4], (count, 7))
+    clock = {name: [1.0] for name in logics}
+
+    def messages(name):
+        logic, t = logics[name], clock[name]
+
+        def run():
+            for i in range(count):
+                t[0] += 1e-3
+                logic.on_joint_state(names, q[i], qd[i], t[0], t[0], effort=effort[i])
+
+        return run
+
+    times = interleaved({name: messages(name) for name in logics}, rounds, 0.0)
+    return {name: [x / count for x in v] for name, v in times.items()}
+
+
+def _node_rows(rep: Report, t: dict) -> list:
+    r = ratio(t['friction'], t['no friction'])
+    ok = r <= NODE_FRICTION_TARGET
+    rep.target(
+        "the node's joint state with friction / without (fused step)", f'{r:.2f}x',
+        f'<= {NODE_FRICTION_TARGET:g}x', ok,
+    )
+    return [[
+        us(med(t['no friction'])), us(med(t['friction'])), f'{r:.2f}x',
+        f'<= {NODE_FRICTION_TARGET:g}x', 'PASS' if ok else 'FAIL',
+    ]]
+
+
 def section_urdf_chains(rep: Report, rounds: int):
     from newton_euler_ros import dynamics as dyn
 
@@ -151,5 +210,15 @@ def section_urdf_chains(rep: Report, rounds: int):
         ['chain', 'n', 'function', 'ours [us]', 'Pinocchio [us]', 'entry, dispatched [us]',
          'entry, bare [us]', 'wrapper share', 'ours / Pinocchio', 'target', 'result'],
         _single_rows(rep, times, models),
+    ), '')
+    rep.add(
+        "The node's cost of friction: `InverseDynamicsLogic.on_joint_state` per joint state "
+        'with effort on the Panda config (feedforward, observer and payload window in one '
+        'compiled step), without friction and with viscous, Coulomb and static friction on '
+        'every joint.', '',
+    )
+    rep.add(*table(
+        ['without friction [us]', 'with friction [us]', 'with / without', 'target', 'result'],
+        _node_rows(rep, _node_messages(rounds)),
     ), '')
     return times
