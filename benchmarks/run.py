@@ -62,6 +62,7 @@ from bench.single import section_single  # noqa: E402
 from bench.startup import section_startup  # noqa: E402
 from bench.timing import load_avg  # noqa: E402
 from bench.timing import run_worker  # noqa: E402
+from bench.trees import section_trees  # noqa: E402
 from bench.workers import worker_plain  # noqa: E402
 from bench.workers import worker_startup  # noqa: E402
 
@@ -73,6 +74,7 @@ SECTIONS = (
     ('single', 'single calls', lambda rep, a, plain: section_single(
         rep, a.rounds, plain.get('v'))),
     ('batch', 'batch', lambda rep, a, plain: section_batch(rep, a.rounds, plain.get('v'))),
+    ('trees', 'kinematic trees', lambda rep, a, plain: section_trees(rep, a.rounds)),
     ('single_ii', 'single calls, other functions', lambda rep, a, plain: section_single_ii(
         rep, a.rounds)),
     ('batch_ii', 'batch, other functions', lambda rep, a, plain: section_batch_ii(rep, a.rounds)),

@@ -17,6 +17,7 @@ from .joint_space import velocity_torques
 from .kernel_inputs import checked_state
 from .kernel_inputs import NDARRAY
 from .kinematics import jacobians
+from .kinematics import tip_of
 from .model import RobotModel
 
 
@@ -29,6 +30,7 @@ def cartesian_dynamics(
     frame: str = 'tool',
     rows: Sequence[int] | None = None,
     rcond: float = 1e-9,
+    tip=None,
 ):
     """
     Cartesian-space dynamics ``(M_X, V_X, G_X)`` (doc/equations.md §8).
@@ -41,13 +43,17 @@ def cartesian_dynamics(
     ``rows`` selects task rows of the 6×n Jacobian (e.g. ``(0, 1)`` for planar x, y); the
     selected Jacobian must be square and non-singular (``ValueError`` otherwise, with its
     shape or condition number). ``(N, n)`` inputs give stacks ``(N, k, k)``, ``(N, k)``.
+    ``tip``: the tip whose tool frame is the task frame (None: the only tip; on a tree the
+    other branches' zero columns make ``J`` singular, so select rows of a model whose tip
+    path holds every joint).
     """
     if form not in ('force', 'torque'):
         raise ValueError(f"form: expected 'force' or 'torque', got {form!r}")
-    terms = _cartesian_terms_fast(model, q, qd, frame)
+    t = tip_of(model, tip)
+    terms = _cartesian_terms_fast(model, q, qd, frame, t)
     if terms is None:
         q, qd = checked_state(model, q=q, qd=qd)
-        j, jd = jacobians(model, q, qd, frame)
+        j, jd = jacobians(model, q, qd, frame, t)
         m, v, g = crba_call(model, q), velocity_torques(model, q, qd), gravity_torques(model, q)
     else:
         j, jd, m, v, g = terms
@@ -82,7 +88,7 @@ def cartesian_dynamics(
     return j_inv_t @ m_jinv, _times(j_inv_t, vx), _times(j_inv_t, g)
 
 
-def _cartesian_terms_fast(model: RobotModel, q, qd, frame: str):
+def _cartesian_terms_fast(model: RobotModel, q, qd, frame: str, tip: int):
     """
     Return the Cartesian terms of one state from the compiled entry points.
 
@@ -103,7 +109,7 @@ def _cartesian_terms_fast(model: RobotModel, q, qd, frame: str):
     p = pack.data
     try:
         ok = (
-            jit.jacobian_entry(p, q, qd, frame == 'tool', True, j, jd)
+            jit.jacobian_entry(p, q, qd, tip, frame == 'tool', True, j, jd)
             and jit.crba_entry(p, q, m)
             and jit.velocity_entry(p, q, qd, v)
             and jit.gravity_entry(p, q, g)

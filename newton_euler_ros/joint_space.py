@@ -26,6 +26,7 @@ from .kernel_inputs import ext_row
 from .kernel_inputs import ID_ROW
 from .kernel_inputs import kernel_ext
 from .kernel_inputs import NDARRAY
+from .kernel_inputs import no_contact
 from .kernel_inputs import NO_GRAVITY_ROW
 from .kernel_inputs import NOT_NUMBERS
 from .kernel_inputs import packed
@@ -217,9 +218,9 @@ def inverse_dynamics(
                 tau += friction_of(model, qd, qdd)
             return tau
     q, qd, qdd = checked_state(model, q=q, qd=qd, qdd=qdd)
-    force, torque = checked_contact(model, contact)
+    force, torque, more = checked_contact(model, contact)
     moving = checked_base(base, q.shape[0] if q.ndim == 2 else None)
-    ext = ext_row(model.gravity if gravity else ZERO3, force, torque, moving)
+    ext = ext_row(model.gravity if gravity else ZERO3, force, torque, moving, more)
     tau = rnea_call(model, q, qd, qdd, ext)
     if friction and model.kernel_pack.has_friction:
         tau += friction_of(model, qd, qdd)
@@ -271,7 +272,8 @@ def gravity_torques(model: RobotModel, q) -> np.ndarray:
             return tau
     (q,) = checked_state(model, q=q)
     z = np.zeros_like(q)
-    return rnea_call(model, q, z, z, ext_row(model.gravity, ZERO3, ZERO3))
+    ext = ext_row(model.gravity, ZERO3, ZERO3, None, no_contact(model))
+    return rnea_call(model, q, z, z, ext)
 
 
 def velocity_torques(model: RobotModel, q, qd) -> np.ndarray:
@@ -293,15 +295,16 @@ def velocity_torques(model: RobotModel, q, qd) -> np.ndarray:
             if ok:
                 return tau
     q, qd = checked_state(model, q=q, qd=qd)
-    return rnea_call(model, q, qd, np.zeros_like(q), ext_row(ZERO3, ZERO3, ZERO3))
+    ext = ext_row(ZERO3, ZERO3, ZERO3, None, no_contact(model))
+    return rnea_call(model, q, qd, np.zeros_like(q), ext)
 
 
 def contact_torques(model: RobotModel, q, contact=None) -> np.ndarray:
     """Joint torques that hold the contact wrench: ``τ = Jᵀ F`` (tool-frame J, F = [f; n])."""
     (q,) = checked_state(model, q=q)
-    force, torque = checked_contact(model, contact)
+    force, torque, more = checked_contact(model, contact)
     z = np.zeros_like(q)
-    return rnea_call(model, q, z, z, ext_row(ZERO3, force, torque))
+    return rnea_call(model, q, z, z, ext_row(ZERO3, force, torque, None, more))
 
 
 def mass_matrix(model: RobotModel, q) -> np.ndarray:
@@ -415,7 +418,7 @@ def coriolis_matrix(model: RobotModel, q, qd) -> np.ndarray:
         return c
     if q.ndim == 2:
         K, cq, sq, qt, qdt = vector_args(model, q, qd)
-        f = np.zeros((n + 1, _kernels.FRAME_WIDTH, q.shape[0]))
+        f = np.zeros((len(K), _kernels.FRAME_WIDTH, q.shape[0]))
         c = np.empty((n, n, q.shape[0]))
         _kernels.forward_kinematics(K, cq, sq, qt, f)
         _kernels.coriolis(K, cq, sq, qt, qdt, f, c)
@@ -465,11 +468,11 @@ def forward_dynamics(
             if ok:
                 return qdd
     q, qd, tau = checked_state(model, q=q, qd=qd, tau=tau)
-    force, torque = checked_contact(model, contact)
+    force, torque, more = checked_contact(model, contact)
     if friction and model.kernel_pack.has_friction:
         tau = tau - friction_of(model, qd, None)
     moving = checked_base(base, q.shape[0] if q.ndim == 2 else None)
-    return forward_call(model, q, qd, tau, ext_row(model.gravity, force, torque, moving))
+    return forward_call(model, q, qd, tau, ext_row(model.gravity, force, torque, moving, more))
 
 
 def kinetic_energy(model: RobotModel, q, qd):

@@ -57,18 +57,56 @@ def checked_state(model: RobotModel, **arrays) -> list[np.ndarray]:
     return out
 
 
-def checked_contact(model: RobotModel, contact) -> tuple[np.ndarray, np.ndarray]:
+def checked_contact(model: RobotModel, contact) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """
+    ``(force, torque, more)``: the first tip's contact wrench and the other tips' (T−1, 6).
+
+    ``contact``: None (the model's), ``(force, torque)`` (the only tip's; a tree needs the
+    mapping) or ``{tip: (force, torque), ...}`` (the tips named; the others exert nothing).
+    Each in its tip's tool frame. ``ValueError`` naming ``contact`` (and the tip).
+    """
     if contact is None:
-        return model.contact.force, model.contact.torque
+        w = model.contact_entries()
+        return w[_kernels.F_X:_kernels.F_Z + 1], w[_kernels.N_X:_kernels.N_Z + 1], more_of(w)
+    tips = model.tips
+    wrenches = np.zeros((len(tips), 6))
+    if not isinstance(contact, dict):
+        if len(tips) > 1:
+            raise ValueError(
+                f'contact: the model has several tips {list(tips)}: give {{tip: (force, torque)}}'
+            )
+        wrenches[0] = checked_wrench('contact', contact)
+    else:
+        for tip, wrench in contact.items():
+            if tip not in tips:
+                raise ValueError(
+                    f'contact: {tip!r} is not a tip of the model (tips: {list(tips)})'
+                )
+            wrenches[tips.index(tip)] = checked_wrench(f'contact[{tip!r}]', wrench)
+    return wrenches[0, :3], wrenches[0, 3:], wrenches[1:]
+
+
+def checked_wrench(name: str, wrench) -> np.ndarray:
+    """``(force[3], torque[3])`` as 6 finite floats; ``ValueError`` naming ``name``."""
     try:
-        force, torque = contact
+        force, torque = wrench
         f = np.asarray(force, dtype=float).reshape(3)
         t = np.asarray(torque, dtype=float).reshape(3)
     except (TypeError, ValueError):
-        raise ValueError('contact: expected (force[3], torque[3]) in the tool frame') from None
+        raise ValueError(f'{name}: expected (force[3], torque[3]) in the tool frame') from None
     if not (np.isfinite(f).all() and np.isfinite(t).all()):
-        raise ValueError('contact: non-finite value')
-    return f, t
+        raise ValueError(f'{name}: non-finite value')
+    return np.concatenate([f, t])
+
+
+def more_of(ext: np.ndarray) -> np.ndarray:
+    """Return the wrenches of the tips after the first in ``ext`` entries, as ``(T−1, 6)``."""
+    return ext[_kernels.EXT_WIDTH:].reshape(-1, _kernels.TIP_WRENCH)
+
+
+def no_contact(model: RobotModel) -> np.ndarray:
+    """Return the ``more`` of :func:`ext_row` for no contact on the tips after the first."""
+    return np.zeros((len(model.more_tips), _kernels.TIP_WRENCH))
 
 
 #: the parts of a ``base`` argument, in order (:func:`checked_base`)
@@ -112,18 +150,23 @@ def checked_base_part(name: str, x, samples: int | None) -> np.ndarray:
     return a
 
 
-def ext_row(gravity, force, torque, base=None) -> np.ndarray:
+def ext_row(gravity, force, torque, base=None, more=None) -> np.ndarray:
     """
-    Build the ``ext`` argument of the kernels: ``(EXT_WIDTH,)``, or ``(N, EXT_WIDTH)`` rows.
+    Build the ``ext`` argument of the kernels: ``(W,)``, or ``(N, W)`` rows.
 
     ``base``: None (a fixed base: the base columns +0.0) or :func:`checked_base`'s parts;
-    a part of shape ``(N, 3)`` makes one row per sample.
+    a part of shape ``(N, 3)`` makes one row per sample. ``more``: the ``(T−1, 6)`` wrenches
+    of a tree's other tips (:func:`checked_contact`, :func:`no_contact`; None: none), after
+    the EXT_WIDTH columns (``W = EXT_WIDTH + 6 (T−1)``).
     """
     rows = () if base is None else max((p.shape[:-1] for p in base), key=len)
-    ext = np.zeros(rows + (_kernels.EXT_WIDTH,))
+    extra = 0 if more is None else more.size
+    ext = np.zeros(rows + (_kernels.EXT_WIDTH + extra,))
     ext[..., _kernels.G_X:_kernels.G_Z + 1] = gravity
     ext[..., _kernels.F_X:_kernels.F_Z + 1] = force
     ext[..., _kernels.N_X:_kernels.N_Z + 1] = torque
+    if extra:
+        ext[..., _kernels.EXT_WIDTH:] = more.reshape(-1)
     if base is not None:
         for column, part in zip(BASE_COLUMNS, base):
             ext[..., column:column + 3] = part

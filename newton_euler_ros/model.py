@@ -18,6 +18,16 @@ Frames and units
 * The tool frame {n+1} is fixed in {n}: ``tool_rotation = ^nR_{n+1}``, ``tool_translation
   = ^nP_{n+1}``. Payload and contact are expressed in it.
 * ``gravity``: gravity vector in the base frame {0} [m/s²] (e.g. ``[0, 0, -9.81]``).
+
+Trees
+-----
+A model may be a kinematic tree (two arms on a torso, a hand's fingers): ``parents[i]`` is
+the index of the joint whose link joint i hangs from (−1: the base), parents before children;
+``^{i-1}R_i`` and ``^{i-1}P_i`` then read ``^{λ(i)}R_i``, ``^{λ(i)}P_i``. Each tip has a tool
+frame in the frame of the joint it hangs from: the first tip's is ``tool_rotation`` /
+``tool_translation`` on joint ``tool_joint`` (the last joint of a chain), with ``payload`` and
+``contact``; the others are :class:`Tip` objects in ``more_tips``. ``tips`` names them all. A
+serial chain is the tree with ``parents = (−1, 0, 1, …)`` and one tip.
 """
 
 from __future__ import annotations
@@ -26,19 +36,32 @@ import dataclasses
 from dataclasses import dataclass
 from dataclasses import field
 import functools
-import math
 import struct
 import typing
-from typing import Any, Mapping, Sequence
+from typing import Any, Mapping
 
 import numpy as np
 
 from . import _kernels as _k
 from . import inertia as _inertia
 from ._kernels import KERNEL_WIDTH
-from .transforms import modified_dh_placement
-from .transforms import rpy_matrix
-from .transforms import standard_dh_parts
+from .model_parts import checked_armature
+from .model_parts import checked_rotation
+from .model_parts import Contact
+from .model_parts import DEFAULT_VELOCITY_THRESHOLD
+from .model_parts import finite_float
+from .model_parts import finite_vec
+from .model_parts import Friction
+from .model_parts import Joint
+from .model_parts import JOINT_TYPES
+from .model_parts import joints_from_dh
+from .model_parts import ModelError
+from .model_parts import Payload
+from .model_parts import payload_tensor
+from .model_parts import PRISMATIC
+from .model_parts import read_only
+from .model_parts import REVOLUTE
+from .model_parts import Tip
 
 __all__ = [
     'ModelError',
@@ -46,218 +69,32 @@ __all__ = [
     'Friction',
     'Payload',
     'Contact',
+    'Tip',
     'RobotModel',
     'KERNEL_WIDTH',
     'DEFAULT_GRAVITY',
     'DEFAULT_ROBOT_NAME',
     'DEFAULT_VELOCITY_THRESHOLD',
+    'DEFAULT_TIP',
     'DH_CONVENTIONS',
+    # the parts' names, re-exported (model_parts)
+    'JOINT_TYPES', 'PRISMATIC', 'REVOLUTE', 'finite_float', 'finite_vec', 'joints_from_dh',
 ]
 
-REVOLUTE = 'revolute'
-PRISMATIC = 'prismatic'
-#: the joint types, the default first
-JOINT_TYPES = (REVOLUTE, PRISMATIC)
 #: the DH conventions: modified (Craig), the default, and standard
 DH_CONVENTIONS = ('modified', 'standard')
 #: gravity in the base frame [m/s²] when none is given: down the base z axis, 9.81 m/s²
 DEFAULT_GRAVITY = (0.0, 0.0, -9.81)
 #: a model's name when none is given
 DEFAULT_ROBOT_NAME = 'robot'
-#: [rad/s | m/s] half-width of the friction band where the Coulomb term ramps through zero
-DEFAULT_VELOCITY_THRESHOLD = 1e-3
-
-
-class ModelError(ValueError):
-    """Invalid robot description. ``key`` names the offending parameter, ``reason`` says why."""
-
-    def __init__(self, key: str, reason: str):
-        self.key = key
-        self.reason = reason
-        super().__init__(f'{key}: {reason}')
-
-
-def _ro(a) -> np.ndarray:
-    arr = np.array(a, dtype=float)
-    arr.setflags(write=False)
-    return arr
-
-
-def finite_vec(key: str, value, n: int | None = None) -> np.ndarray:
-    """Return ``value`` as a finite float vector (``n`` values); ModelError naming ``key``."""
-    if isinstance(value, (str, bytes)) or isinstance(value, Mapping):
-        raise ModelError(key, f'expected a list of numbers, got {type(value).__name__}')
-    try:
-        arr = np.array(value, dtype=float).reshape(-1)
-    except (TypeError, ValueError):
-        raise ModelError(key, f'expected a list of numbers, got {value!r}') from None
-    if n is not None and arr.shape != (n,):
-        raise ModelError(key, f'expected {n} values, got {arr.size}')
-    if not np.all(np.isfinite(arr)):
-        raise ModelError(key, 'non-finite value')
-    return arr
-
-
-def finite_float(key: str, value) -> float:
-    """Return ``value`` as a finite float (not a bool); :class:`ModelError` naming ``key``."""
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
-        raise ModelError(key, f'expected a number, got {value!r}')
-    v = float(value)
-    if not math.isfinite(v):
-        raise ModelError(key, 'non-finite value')
-    return v
-
-
-def _rotation(key: str, value) -> np.ndarray:
-    r = np.array(value, dtype=float)
-    if r.shape != (3, 3) or not np.all(np.isfinite(r)):
-        raise ModelError(key, 'expected a finite 3x3 rotation matrix')
-    if np.max(np.abs(r @ r.T - np.eye(3))) > 1e-9 or np.linalg.det(r) < 0.0:
-        raise ModelError(key, 'not a proper rotation (R Rᵀ ≠ I or det < 0)')
-    return r
-
-
-@dataclass(frozen=True, eq=False)
-class Joint:
-    """One joint and the link it moves (see the module docstring for frames and units)."""
-
-    name: str
-    type: str = REVOLUTE  # noqa: A003 (public API field, as in URDF <joint type>)
-    rotation: np.ndarray = field(default_factory=lambda: np.eye(3))
-    translation: np.ndarray = field(default_factory=lambda: np.zeros(3))
-    mass: float = 0.0
-    com: np.ndarray = field(default_factory=lambda: np.zeros(3))
-    inertia: np.ndarray = field(default_factory=lambda: np.zeros((3, 3)))
-    effort_limit: float = 0.0  #: [N·m or N]; 0 = unknown
-
-    def __post_init__(self):
-        key = f'robot.{self.name}'
-        if not isinstance(self.name, str) or not self.name:
-            raise ModelError(
-                'robot.joints', f'joint name must be a non-empty string, got {self.name!r}'
-            )
-        if self.type not in JOINT_TYPES:
-            raise ModelError(
-                f'{key}.type', f'unknown joint type {self.type!r} (expected revolute or prismatic)'
-            )
-        set_ = object.__setattr__
-        set_(self, 'rotation', _ro(_rotation(f'{key}.rotation', self.rotation)))
-        set_(self, 'translation', _ro(finite_vec(f'{key}.translation', self.translation, 3)))
-        mass = finite_float(f'{key}.mass', self.mass)
-        if mass < 0.0:
-            raise ModelError(f'{key}.mass', f'negative mass {mass}')
-        set_(self, 'mass', mass)
-        set_(self, 'com', _ro(finite_vec(f'{key}.com', self.com, 3)))
-        try:
-            tensor, _ = _inertia.check(self.inertia, name=f'{key}.inertia')
-        except ModelError:
-            raise
-        except ValueError as exc:
-            raise ModelError(f'{key}.inertia', str(exc).split(': ', 1)[-1]) from None
-        set_(self, 'inertia', _ro(tensor))
-        limit = finite_float(f'{key}.effort_limit', self.effort_limit)
-        if limit < 0.0:
-            raise ModelError(f'{key}.effort_limit', f'negative limit {limit}')
-        set_(self, 'effort_limit', limit)
-
-    @property
-    def is_prismatic(self) -> bool:
-        return self.type == PRISMATIC
-
-    def replace(self, **changes) -> 'Joint':
-        return dataclasses.replace(self, **changes)
-
-
-@dataclass(frozen=True, eq=False)
-class Friction:
-    """
-    Per-joint friction, added to the rigid-body torque (doc/equations.md §9).
-
-    ``tau_f = coulomb·sgn(qd) + viscous·qd`` when ``|qd| > velocity_threshold``; inside the
-    band the Coulomb term is replaced by ``static·clip(u/velocity_threshold, -1, 1)`` with
-    ``u = qd + breakaway_lookahead·qdd`` — a ramp through zero that never chatters
-    (:func:`newton_euler_ros.dynamics.friction_torques`).
-    """
-
-    viscous: np.ndarray
-    coulomb: np.ndarray
-    static: np.ndarray
-    velocity_threshold: float = DEFAULT_VELOCITY_THRESHOLD
-    breakaway_lookahead: float = 0.0
-
-    def __post_init__(self):
-        set_ = object.__setattr__
-        n = np.asarray(self.viscous).size
-        for name in ('viscous', 'coulomb', 'static'):
-            v = finite_vec(f'friction.{name}', getattr(self, name), n)
-            if np.any(v < 0.0):
-                raise ModelError(f'friction.{name}', 'coefficients must be >= 0')
-            set_(self, name, _ro(v))
-        vt = finite_float('friction.velocity_threshold', self.velocity_threshold)
-        if vt <= 0.0:
-            raise ModelError('friction.velocity_threshold', 'must be > 0')
-        set_(self, 'velocity_threshold', vt)
-        la = finite_float('friction.breakaway_lookahead', self.breakaway_lookahead)
-        if la < 0.0:
-            raise ModelError('friction.breakaway_lookahead', 'must be >= 0')
-        set_(self, 'breakaway_lookahead', la)
-
-    @classmethod
-    def zero(cls, n: int) -> 'Friction':
-        return cls(np.zeros(n), np.zeros(n), np.zeros(n))
-
-    @property
-    def is_zero(self) -> bool:
-        return not (np.any(self.viscous) or np.any(self.coulomb) or np.any(self.static))
-
-
-@dataclass(frozen=True, eq=False)
-class Payload:
-    """
-    Rigid body fixed to the tool frame: mass [kg], com [m], inertia about the com.
-
-    All in tool axes.
-    """
-
-    mass: float = 0.0
-    com: np.ndarray = field(default_factory=lambda: np.zeros(3))
-    inertia: np.ndarray = field(default_factory=lambda: np.zeros((3, 3)))
-
-    def __post_init__(self):
-        set_ = object.__setattr__
-        m = finite_float('payload.mass', self.mass)
-        if m < 0.0:
-            raise ModelError('payload.mass', f'negative mass {m}')
-        set_(self, 'mass', m)
-        set_(self, 'com', _ro(finite_vec('payload.com', self.com, 3)))
-        try:
-            tensor, _ = _inertia.check(self.inertia, name='payload.inertia')
-        except ValueError as exc:
-            raise ModelError('payload.inertia', str(exc).split(': ', 1)[-1]) from None
-        set_(self, 'inertia', _ro(tensor))
-
-
-@dataclass(frozen=True, eq=False)
-class Contact:
-    """
-    Craig's ``f_{n+1}``, ``n_{n+1}``: the end effector's wrench on the environment.
-
-    The force [N] and moment [N·m] the end effector exerts on the environment, in the tool
-    frame, moment about the tool-frame origin.
-    """
-
-    force: np.ndarray = field(default_factory=lambda: np.zeros(3))
-    torque: np.ndarray = field(default_factory=lambda: np.zeros(3))
-
-    def __post_init__(self):
-        object.__setattr__(self, 'force', _ro(finite_vec('contact.force', self.force, 3)))
-        object.__setattr__(self, 'torque', _ro(finite_vec('contact.torque', self.torque, 3)))
+#: the name of a model's (first) tip when none is given
+DEFAULT_TIP = 'tool'
 
 
 @dataclass(frozen=True, eq=False)
 class RobotModel:
     """
-    An immutable serial-chain robot (see the module docstring for frames and units).
+    An immutable robot: a serial chain or a kinematic tree (module docstring: frames, units).
 
     Build it with :meth:`from_parameters`, :meth:`from_yaml` or :meth:`from_urdf`, or directly
     from :class:`Joint` objects.
@@ -279,6 +116,13 @@ class RobotModel:
     notes: tuple = ()
     #: reflected rotor inertia per joint [kg·m² | kg], >= 0 (None: zeros): ``τ_i += a_i q̈_i``
     armature: Any = None
+    #: each joint's parent joint index, −1 at the base (None: a chain, ``(−1, 0, 1, …)``)
+    parents: Any = None
+    #: the first tip's name and the joint it hangs from (None: the last joint)
+    tip: str = DEFAULT_TIP
+    tool_joint: Any = None
+    #: the other tips (:class:`Tip`), in order
+    more_tips: tuple = ()
 
     def __post_init__(self):
         set_ = object.__setattr__
@@ -293,11 +137,11 @@ class RobotModel:
         if dup:
             raise ModelError('robot.joints', f'duplicate joint names {dup}')
         set_(self, 'joints', joints)
-        set_(self, 'tool_rotation', _ro(_rotation('robot.tool.rpy', self.tool_rotation)))
-        set_(
-            self, 'tool_translation', _ro(finite_vec('robot.tool.xyz', self.tool_translation, 3))
-        )
-        set_(self, 'gravity', _ro(finite_vec('robot.gravity', self.gravity, 3)))
+        set_(self, 'tool_rotation', read_only(
+            checked_rotation('robot.tool.rpy', self.tool_rotation)))
+        set_(self, 'tool_translation', read_only(
+            finite_vec('robot.tool.xyz', self.tool_translation, 3)))
+        set_(self, 'gravity', read_only(finite_vec('robot.gravity', self.gravity, 3)))
         n = len(joints)
         friction = self.friction if self.friction is not None else Friction.zero(n)
         if friction.viscous.size != n:
@@ -306,7 +150,8 @@ class RobotModel:
                 f'expected {n} values (one per joint), got {friction.viscous.size}',
             )
         set_(self, 'friction', friction)
-        set_(self, 'armature', _armature(self.armature, n))
+        set_(self, 'armature', checked_armature(self.armature, n))
+        self._check_tree(n)
         warnings = list(self.warnings)
         for j in joints:
             for w in _inertia.triangle_violations(j.inertia):
@@ -316,6 +161,35 @@ class RobotModel:
         set_(self, 'warnings', tuple(warnings))
         set_(self, 'notes', tuple(self.notes))
 
+    def _check_tree(self, n: int) -> None:
+        """Check and normalise ``parents``, ``tip``, ``tool_joint`` and ``more_tips``."""
+        set_ = object.__setattr__
+        parents = tuple(range(-1, n - 1)) if self.parents is None else tuple(self.parents)
+        if len(parents) != n:
+            raise ModelError('robot.parents', f'expected {n} values (one per joint)')
+        for i, p in enumerate(parents):
+            if isinstance(p, bool) or not isinstance(p, (int, np.integer)) or not -1 <= p < i:
+                raise ModelError(
+                    'robot.parents',
+                    f'joint {self.joints[i].name!r}: parent {p!r} is not -1 or an earlier joint',
+                )
+        set_(self, 'parents', tuple(int(p) for p in parents))
+        tool_joint = n - 1 if self.tool_joint is None else self.tool_joint
+        if isinstance(tool_joint, bool) or tool_joint not in range(n):
+            raise ModelError('robot.tool_joint', f'expected a joint index 0..{n - 1}')
+        set_(self, 'tool_joint', int(tool_joint))
+        more = tuple(self.more_tips)
+        for t in more:
+            if not isinstance(t, Tip) or t.joint not in range(n):
+                raise ModelError('robot.tips', f'expected Tip objects on joints 0..{n - 1}')
+        if not isinstance(self.tip, str) or not self.tip:
+            raise ModelError('robot.tip', f'expected a tip name, got {self.tip!r}')
+        set_(self, 'more_tips', more)
+        names = self.tips
+        dup = sorted({x for x in names if names.count(x) > 1})
+        if dup:
+            raise ModelError('robot.tips', f'duplicate tip names {dup}')
+
     # ------------------------------------------------------------------ properties
     @property
     def dof(self) -> int:
@@ -324,12 +198,48 @@ class RobotModel:
 
     @property
     def joint_names(self) -> tuple:
-        """Joint names in chain order (base to tip): the order of every q, qd, qdd, tau."""
+        """Joint names, parents before children: the order of every q, qd, qdd, tau."""
         return tuple(j.name for j in self.joints)
 
     @property
     def joint_types(self) -> tuple:
         return tuple(j.type for j in self.joints)
+
+    @property
+    def tips(self) -> tuple:
+        """Return the tips' names (tip link names for a URDF model), the first tip first."""
+        return (self.tip,) + tuple(t.link for t in self.more_tips)
+
+    @property
+    def is_tree(self) -> bool:
+        """Return True unless the model is a serial chain with one tip on its last joint."""
+        return bool(self.more_tips) or self.parents != tuple(range(-1, self.dof - 1)) or (
+            self.tool_joint != self.dof - 1
+        )
+
+    def tip_index(self, tip=None) -> int:
+        """
+        Return the index of tip ``tip`` in :attr:`tips` (None: the only tip).
+
+        :class:`ModelError` naming ``tip`` when it is not one of the tips, or None for a
+        model with several.
+        """
+        names = self.tips
+        if tip is None:
+            if len(names) > 1:
+                raise ModelError('tip', f'the model has several tips {list(names)}: name one')
+            return 0
+        if not isinstance(tip, str) or tip not in names:
+            raise ModelError('tip', f'{tip!r} is not a tip of the model (tips: {list(names)})')
+        return names.index(tip)
+
+    def tip_frames(self) -> tuple:
+        """Each tip's ``(joint, rotation, translation, payload, contact)``, the first first."""
+        first = (self.tool_joint, self.tool_rotation, self.tool_translation, self.payload,
+                 self.contact)
+        return (first,) + tuple(
+            (t.joint, t.rotation, t.translation, t.payload, t.contact) for t in self.more_tips
+        )
 
     @property
     def effort_limits(self) -> np.ndarray:
@@ -338,8 +248,8 @@ class RobotModel:
 
     @property
     def total_mass(self) -> float:
-        """Mass of all links plus the payload [kg]."""
-        return float(sum(j.mass for j in self.joints) + self.payload.mass)
+        """Mass of all links plus the payloads [kg]."""
+        return float(sum(j.mass for j in self.joints) + sum(f[3].mass for f in self.tip_frames()))
 
     def index(self, joint_name: str) -> int:
         return self.joint_names.index(joint_name)
@@ -383,44 +293,64 @@ class RobotModel:
         """
         return dataclasses.replace(self, armature=values)
 
-    def with_payload(self, mass=0.0, com=(0.0, 0.0, 0.0), inertia=(0.0,) * 6) -> 'RobotModel':
+    def with_payload(
+        self, mass=0.0, com=(0.0, 0.0, 0.0), inertia=(0.0,) * 6, tip=None
+    ) -> 'RobotModel':
         """
-        Return a new model carrying a rigid payload fixed to the tool frame.
+        Return a new model carrying a rigid payload fixed to tip ``tip``'s tool frame.
 
-        ``com``, ``inertia`` in tool axes.
+        ``com``, ``inertia`` in tool axes; ``tip``: a name of :attr:`tips` (None: the only
+        tip, :meth:`tip_index`).
         """
-        return dataclasses.replace(self, payload=Payload(mass, com, _payload_tensor(inertia)))
+        payload = Payload(mass, com, payload_tensor(inertia))
+        return self._with_tip_part(tip, 'payload', payload)
 
-    def with_contact(self, force=(0.0, 0.0, 0.0), torque=(0.0, 0.0, 0.0)) -> 'RobotModel':
+    def with_contact(
+        self, force=(0.0, 0.0, 0.0), torque=(0.0, 0.0, 0.0), tip=None
+    ) -> 'RobotModel':
         """
-        Return a new model whose end effector exerts ``force``/``torque`` on the environment.
+        Return a new model whose tip ``tip`` exerts ``force``/``torque`` on the environment.
 
-        Both in the tool frame.
+        Both in that tip's tool frame (None: the only tip, :meth:`tip_index`).
         """
-        return dataclasses.replace(self, contact=Contact(force, torque))
+        return self._with_tip_part(tip, 'contact', Contact(force, torque))
+
+    def _with_tip_part(self, tip, part: str, value) -> 'RobotModel':
+        t = self.tip_index(tip)
+        if t == 0:
+            return dataclasses.replace(self, **{part: value})
+        more = list(self.more_tips)
+        more[t - 1] = more[t - 1].replace(**{part: value})
+        return dataclasses.replace(self, more_tips=tuple(more))
 
     def with_gravity(self, gravity) -> 'RobotModel':
         """Return a new model with another gravity vector (base frame, m/s²)."""
         return dataclasses.replace(self, gravity=gravity)
 
     # ------------------------------------------------------------------ kernel data
+    def loaded_link(self, i: int) -> tuple[float, np.ndarray, np.ndarray]:
+        """(mass, com, inertia about com) of link i with its tips' payloads merged, frame {i}."""
+        j = self.joints[i]
+        bodies = [(j.mass, j.com, j.inertia)]
+        for joint, r, p, payload, _ in self.tip_frames():
+            if joint == i and (payload.mass != 0.0 or np.any(payload.inertia)):
+                bodies.append((payload.mass, r @ payload.com + p, r @ payload.inertia @ r.T))
+        if len(bodies) == 1:
+            return j.mass, np.array(j.com), np.array(j.inertia)
+        return _inertia.combine(bodies)
+
     def effective_last_link(self) -> tuple[float, np.ndarray, np.ndarray]:
-        """(mass, com, inertia about com) of link n with the payload merged in, frame {n}."""
-        last = self.joints[-1]
-        if self.payload.mass == 0.0 and not np.any(self.payload.inertia):
-            return last.mass, np.array(last.com), np.array(last.inertia)
-        r, p = self.tool_rotation, self.tool_translation
-        pay = (self.payload.mass, r @ self.payload.com + p, r @ self.payload.inertia @ r.T)
-        return _inertia.combine([(last.mass, last.com, last.inertia), pay])
+        """:meth:`loaded_link` of the first tip's joint (the last link of a chain)."""
+        return self.loaded_link(self.tool_joint)
 
     def kernel_data(self) -> np.ndarray:
         """
-        Return the model packed for the algorithms: an ``(n+1, KERNEL_WIDTH)`` read-only array.
+        Return the model packed for the algorithms: an ``(n+T, KERNEL_WIDTH)`` read-only array.
 
         Row i < n (joint i+1 in Craig's numbering): placement, mass, centre of mass, inertia
-        about the centre of mass and joint type, in the columns named in
-        :mod:`newton_euler_ros._kernels`; the payload is merged into the last link. Row n: the
-        tool frame's ``R`` and ``p``.
+        about the centre of mass, joint type and parent, in the columns named in
+        :mod:`newton_euler_ros._kernels`; the payloads are merged into their links. Rows
+        n .. n+T−1: the tips' tool frames ``R`` and ``p`` and the joints they hang from.
         """
         return self._kernel_tables[0]
 
@@ -433,41 +363,56 @@ class RobotModel:
         # cached_property stores into the instance __dict__, bypassing the frozen __setattr__:
         # the model's fields never change, this is derived data computed once
         n = self.dof
-        k = np.zeros((n + 1, KERNEL_WIDTH))
+        frames = self.tip_frames()
+        k = np.zeros((n + len(frames), KERNEL_WIDTH))
         for i, j in enumerate(self.joints):
             k[i, _k.R00:_k.R22 + 1] = j.rotation.reshape(9)
             k[i, _k.PX:_k.PZ + 1] = j.translation
-            k[i, _k.MASS] = j.mass
-            k[i, _k.CX:_k.CZ + 1] = j.com
-            k[i, _k.IXX:_k.IYZ + 1] = _inertia.entries(j.inertia)
+            m, c, ic = self.loaded_link(i)
+            k[i, _k.MASS] = m
+            k[i, _k.CX:_k.CZ + 1] = c
+            k[i, _k.IXX:_k.IYZ + 1] = _inertia.entries(ic)
             k[i, _k.PRISMATIC] = 1.0 if j.is_prismatic else 0.0
+            k[i, _k.PARENT] = i - 1 - self.parents[i]  # _kernels.parent_of reads it back
         k[:n, _k.ARMATURE] = self.armature
-        m, c, ic = self.effective_last_link()
-        k[n - 1, _k.MASS] = m
-        k[n - 1, _k.CX:_k.CZ + 1] = c
-        k[n - 1, _k.IXX:_k.IYZ + 1] = _inertia.entries(ic)
-        k[n, _k.R00:_k.R22 + 1] = self.tool_rotation.reshape(9)
-        k[n, _k.PX:_k.PZ + 1] = self.tool_translation
+        for t, (joint, r, p, _, _) in enumerate(frames):
+            k[n + t, _k.R00:_k.R22 + 1] = r.reshape(9)
+            k[n + t, _k.PX:_k.PZ + 1] = p
+            k[n + t, _k.PARENT] = n + t - 1 - joint
         k.setflags(write=False)
         return k, k.tolist()
+
+    def ext_width(self) -> int:
+        """Entries of this model's ``ext`` vectors: the first tip's wrench and the others'."""
+        return _k.EXT_WIDTH + _k.TIP_WRENCH * len(self.more_tips)
+
+    def contact_entries(self) -> np.ndarray:
+        """Return the tips' contact wrenches as the entries of an ``ext`` vector (rest zero)."""
+        ext = np.zeros(self.ext_width())
+        for t, (_, _, _, _, contact) in enumerate(self.tip_frames()):
+            o = _k.F_X if t == 0 else _k.EXT_WIDTH + _k.TIP_WRENCH * (t - 1)
+            ext[o:o + 3] = contact.force
+            ext[o + 3:o + 6] = contact.torque
+        return ext
 
     @functools.cached_property
     def kernel_pack(self) -> 'KernelPack':
         """Per-model constants of the compiled single-call path (:class:`KernelPack`)."""
         n = self.dof
         k = self.kernel_data()
-        pack = np.zeros((n + 1 + _k.PACK_EXTRA, KERNEL_WIDTH))
-        pack[: n + 1] = k
-        force, torque = self.contact.force, self.contact.torque
-        zero = np.zeros(3)
-        for row, (gravity, f, t) in (
-            (_k.PACK_ID, (self.gravity, force, torque)),
-            (_k.PACK_ID_NO_GRAVITY, (zero, force, torque)),
-            (_k.PACK_GRAVITY, (self.gravity, zero, zero)),
+        rows = k.shape[0]
+        pack = np.zeros((rows + _k.PACK_EXTRA, max(KERNEL_WIDTH, self.ext_width())))
+        pack[:rows, :KERNEL_WIDTH] = k
+        contact = self.contact_entries()
+        for row, gravity, with_contact in (
+            (_k.PACK_ID, self.gravity, True),
+            (_k.PACK_ID_NO_GRAVITY, np.zeros(3), True),
+            (_k.PACK_GRAVITY, self.gravity, False),
         ):
-            pack[n + row, _k.G_X:_k.G_Z + 1] = gravity
-            pack[n + row, _k.F_X:_k.F_Z + 1] = f
-            pack[n + row, _k.N_X:_k.N_Z + 1] = t
+            ext = pack[rows - 1 + row]
+            if with_contact:
+                ext[:contact.size] = contact
+            ext[_k.G_X:_k.G_Z + 1] = gravity
         pack.setflags(write=False)
         packers = tuple(struct.Struct(f'{k * n}d') for k in range(4))
         return KernelPack(pack, not self.friction.is_zero, n, (n, n), packers)
@@ -488,6 +433,7 @@ class RobotModel:
             'effort_limits': [j.effort_limit for j in self.joints],
             'warnings': list(self.warnings),
             'notes': list(self.notes),
+            **({'parents': list(self.parents), 'tips': list(self.tips)} if self.is_tree else {}),
         }
 
     def __repr__(self) -> str:
@@ -526,15 +472,16 @@ class RobotModel:
         cls,
         urdf_xml: str,
         root_link: str,
-        tip_link: str,
+        tip_link,
         *,
         locked_joints=None,
         gravity=DEFAULT_GRAVITY,
     ) -> 'RobotModel':
         """
-        Build the chain ``root_link`` → ``tip_link`` of a URDF.
+        Build the chain ``root_link`` → ``tip_link`` of a URDF, or the tree to several tips.
 
-        See :mod:`newton_euler_ros.urdf`.
+        ``tip_link``: a link name (a chain) or a sequence of link names (the tree of the paths
+        from ``root_link`` to each). See :mod:`newton_euler_ros.urdf`.
         """
         from .urdf import model_from_urdf
 
@@ -547,14 +494,14 @@ class RobotModel:
         cls,
         path,
         root_link: str,
-        tip_link: str,
+        tip_link,
         *,
         xacro_args=None,
         locked_joints=None,
         gravity=DEFAULT_GRAVITY,
     ) -> 'RobotModel':
         """
-        Build the chain of a ``.urdf`` file, or of a ``.xacro`` file expanded first.
+        Build the chain (or tree) of a ``.urdf`` file, or of a ``.xacro`` file expanded first.
 
         :meth:`from_urdf` of the file's text; ``xacro_args`` (``{name: value}``) go to xacro
         (needs the ``xacro`` package).
@@ -571,7 +518,7 @@ class RobotModel:
         )
 
     def to_urdf(self) -> str:
-        """URDF text of this chain (fixed base ``base_link``, one link per joint, tool link)."""
+        """URDF text of this model (fixed base ``base_link``, one link per joint, tool links)."""
         from .urdf import model_to_urdf
 
         return model_to_urdf(self)
@@ -590,73 +537,3 @@ class KernelPack(typing.NamedTuple):
     #: ``packers[k]`` packs ``k n`` floats (k lists or tuples of n) into the bytes the
     #: ``_kernels.*_packed_entry`` functions take
     packers: tuple
-
-
-def _armature(values, n: int) -> np.ndarray:
-    if values is None:
-        return _ro(np.zeros(n))
-    a = finite_vec('armature', values, n)
-    if np.any(a < 0.0):
-        raise ModelError('armature', 'reflected rotor inertias must be >= 0')
-    return _ro(a)
-
-
-def _payload_tensor(inertia) -> np.ndarray:
-    try:
-        return _inertia.tensor(inertia)
-    except ValueError as exc:
-        raise ModelError('payload.inertia', str(exc).split(': ', 1)[-1]) from None
-
-
-def joints_from_dh(convention: str, links: Sequence[Mapping[str, Any]], tool_xyz, tool_rpy):
-    """
-    Build the joints and tool placement from DH rows.
-
-    The rows are dicts with name, type, a, alpha, d, theta, mass, com, inertia, effort_limit;
-    com/inertia in DH link frame {i}.
-
-    Returns ``(joints, tool_rotation, tool_translation)`` in joint-frame form.
-    """
-    tool_r = rpy_matrix(tool_rpy)
-    tool_p = np.asarray(tool_xyz, dtype=float)
-    joints = []
-    if convention == 'modified':
-        for row in links:
-            r, p = modified_dh_placement(row['a'], row['alpha'], row['d'], row['theta'])
-            joints.append(
-                Joint(
-                    row['name'],
-                    row['type'],
-                    r,
-                    p,
-                    row['mass'],
-                    row['com'],
-                    row['inertia'],
-                    row.get('effort_limit', 0.0),
-                )
-            )
-        return joints, tool_r, tool_p
-    if convention == 'standard':
-        prev_r, prev_p = np.eye(3), np.zeros(3)
-        for row in links:
-            # joint frame {i} = DH frame {i-1} moved by joint i: placement = previous link part
-            fr, fp = standard_dh_parts(row['a'], row['alpha'], row['d'], row['theta'])
-            com = fr @ np.asarray(row['com'], dtype=float) + fp
-            inertia = fr @ _inertia.tensor(row['inertia']) @ fr.T
-            joints.append(
-                Joint(
-                    row['name'],
-                    row['type'],
-                    prev_r,
-                    prev_p,
-                    row['mass'],
-                    com,
-                    inertia,
-                    row.get('effort_limit', 0.0),
-                )
-            )
-            prev_r, prev_p = fr, fp
-        return joints, prev_r @ tool_r, prev_r @ tool_p + prev_p
-    raise ModelError(
-        'robot.convention', f'unknown convention {convention!r} (expected modified or standard)'
-    )

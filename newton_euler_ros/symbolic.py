@@ -118,6 +118,11 @@ def _symbolic_inputs(
     """Kernel rows, ``ext`` (gravity, contact), friction coefficients and the symbol values."""
     if parameters not in ('symbols', 'numeric'):
         raise ValueError(f"parameters: expected 'symbols' or 'numeric', got {parameters!r}")
+    if model.is_tree:
+        raise ValueError(
+            f'model: closed forms are for serial chains; {model.name!r} is a tree with tips '
+            f'{list(model.tips)} (load one tip for a chain)'
+        )
     rows = model.kernel_rows()
     n = model.dof
     values: dict = {}
@@ -158,6 +163,7 @@ def _symbolic_inputs(
             k.append(float(row[kk.PRISMATIC]))
             a = row[kk.ARMATURE]
             k.append(param(f'Ia{idx}', a, nonnegative=True) if sym else _clean(a))
+        k += [0.0] * (kk.KERNEL_WIDTH - len(k))  # a chain: the PARENT column is 0
         K.append(k)
     grav = model.gravity
     if sym:
@@ -434,7 +440,7 @@ class ClosedForm:
         _kernels.forward_kinematics(self._K, self._c, self._s, q, frames)
         J = [[sp.Integer(0)] * n for _ in range(6)]
         Jd = [[sp.Integer(0)] * n for _ in range(6)]
-        _kernels.jacobian(self._K, self._c, self._s, q, list(self.qd), frames, J, Jd)
+        _kernels.jacobian(self._K, self._c, self._s, q, list(self.qd), frames, 0, J, Jd)
         J, Jd = sp.Matrix(J), sp.Matrix(Jd)
         if frame == 'tool':
             # J_T = diag(Rᵀ, Rᵀ) J_0 ;  J̇_T = diag(Rᵀ, Rᵀ) (J̇_0 − [ω_T]× J_0)

@@ -1,5 +1,5 @@
 """
-URDF in and out: the serial chain ``root_link`` → ``tip_link`` of a URDF as a :class:`RobotModel`.
+URDF in and out: the chain ``root_link`` → ``tip_link`` (or a tree) of a URDF as a model.
 
 Reading (:func:`model_from_urdf`)
 --------------------------------
@@ -9,8 +9,13 @@ and kept in ``model.description["parser_messages"]``.
 
 * The movable joints (``revolute``, ``continuous``, ``prismatic``) on the path from
   ``root_link`` to ``tip_link`` become the model's joints, in path order, named as in the
-  URDF. ``continuous`` is a revolute joint without position limits. A missing ``<axis>``
-  means ``(1, 0, 0)`` (URDF spec); the axis is normalised.
+  URDF. ``tip_link`` may be a sequence of link names: the joints on the paths to each tip
+  then become the model's joints (a joint the paths share, once), parents before children
+  (depth first, children in URDF order), ``model.parents`` giving each joint's parent and
+  ``model.tips`` the tips in the order given; each tip's tool frame is its link's frame in
+  the frame of the joint it hangs from. Everything else is locked and merged as below
+  ("the chain" reads "the tree"). ``continuous`` is a revolute joint without position
+  limits. A missing ``<axis>`` means ``(1, 0, 0)`` (URDF spec); the axis is normalised.
 * Joint frame {i} = parent link frame · ``<origin>`` · ``align_z(axis)``, so the joint turns
   about / slides along its local ``Ẑ`` exactly like a DH joint (the kernel is the same).
   ``fixed`` joints on the path are folded into the next placement (or the tool frame).
@@ -32,7 +37,9 @@ and kept in ``model.description["parser_messages"]``.
 
 Errors are :class:`~newton_euler_ros.model.ModelError` whose key names the offending URDF
 element: ``urdf.joint.<name>``, ``urdf.link.<name>``, ``robot.root_link``, ``robot.tip_link``,
-``robot.locked_joints.<name>`` or ``robot_description`` (unparsable text).
+``robot.locked_joints.<name>`` or ``robot_description`` (unparsable text). Parsing and
+the URDF's tree are :mod:`newton_euler_ros.urdf_tree`; description files and xacro
+:mod:`newton_euler_ros.description_file`.
 
 Writing (:func:`model_to_urdf`)
 ------------------------------
@@ -47,17 +54,17 @@ value, so the static level comes back equal to Coulomb).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-import importlib.util
 import math
-from pathlib import Path
-import threading
-from typing import Mapping
+from typing import Mapping, Sequence
 from xml.sax.saxutils import quoteattr
 
 import numpy as np
 
 from . import inertia as _inertia
+from .description_file import expand_xacro
+from .description_file import parse_xacro_args
+from .description_file import read_description_file
+from .description_file import XacroLimits
 from .model import DEFAULT_GRAVITY
 from .model import DEFAULT_ROBOT_NAME
 from .model import Friction
@@ -66,9 +73,17 @@ from .model import ModelError
 from .model import PRISMATIC
 from .model import REVOLUTE
 from .model import RobotModel
+from .model import Tip
 from .transforms import align_z
 from .transforms import matrix_rpy
-from .transforms import rpy_matrix
+from .urdf_tree import joint_axis
+from .urdf_tree import link_body
+from .urdf_tree import locked_positions
+from .urdf_tree import MOVABLE
+from .urdf_tree import moved
+from .urdf_tree import parse_urdf
+from .urdf_tree import pose
+from .urdf_tree import UrdfTree
 
 __all__ = [
     'model_from_urdf',
@@ -81,334 +96,168 @@ __all__ = [
     'XacroLimits',
 ]
 
-MOVABLE = ('revolute', 'continuous', 'prismatic')
-_PARSE_LOCK = threading.Lock()
-#: bytes of the child's stderr kept for the error message
-_MESSAGE_BYTES = 2000
-_FILE_KEY = 'robot.description_file'
-
-
-# ---------------------------------------------------------------------------- parsing
-def parse_urdf(urdf_xml: str):
-    """
-    Parse URDF text with urdf_parser_py, without its stderr chatter.
-
-    Returns ``(robot, messages)``: the ``urdf_parser_py.urdf.Robot`` and the parser's
-    messages (unknown tags/attributes). Raises ``ModelError("robot_description", ...)``.
-    """
-    if isinstance(urdf_xml, bytes):
-        urdf_xml = urdf_xml.decode('utf-8')
-    if not isinstance(urdf_xml, str) or not urdf_xml.strip():
-        raise ModelError('robot_description', 'empty URDF text')
-    from urdf_parser_py import urdf as _urdf
-    from urdf_parser_py.xml_reflection import core as _core
-
-    messages: list[str] = []
-    with _PARSE_LOCK:
-        saved = _core.on_error
-        _core.on_error = messages.append
-        try:
-            robot = _urdf.URDF.from_xml_string(urdf_xml.encode('utf-8'))
-        except Exception as exc:  # the parser raises many types (lxml, Assertion, Value, Key...)
-            raise ModelError(
-                'robot_description', f'cannot parse URDF: {type(exc).__name__}: {exc}'
-            ) from None
-        finally:
-            _core.on_error = saved
-    return robot, messages
-
-
-def _pose(origin) -> tuple[np.ndarray, np.ndarray]:
-    if origin is None:
-        return np.eye(3), np.zeros(3)
-    xyz = origin.xyz if origin.xyz is not None else (0.0, 0.0, 0.0)
-    rpy = origin.rpy if origin.rpy is not None else (0.0, 0.0, 0.0)
-    return rpy_matrix(rpy), np.array(xyz, dtype=float)
-
-
-def _axis(joint) -> np.ndarray:
-    a = np.array(joint.axis if joint.axis is not None else (1.0, 0.0, 0.0), dtype=float)
-    key = f'urdf.joint.{joint.name}'
-    if a.shape != (3,) or not np.all(np.isfinite(a)):
-        raise ModelError(
-            key, f'joint {joint.name!r}: <axis xyz> must be 3 finite numbers, got {joint.axis!r}'
-        )
-    norm = float(np.linalg.norm(a))
-    if norm < 1e-12:
-        raise ModelError(key, f'joint {joint.name!r}: <axis xyz> is the zero vector')
-    return a / norm
-
-
-def _link_body(link) -> tuple[float, np.ndarray, np.ndarray]:
-    """(mass, com, inertia about com) of a URDF link in its own link frame."""
-    inertial = link.inertial
-    if inertial is None:
-        return 0.0, np.zeros(3), np.zeros((3, 3))
-    key = f'urdf.link.{link.name}'
-    mass = float(inertial.mass if inertial.mass is not None else 0.0)
-    if not math.isfinite(mass) or mass < 0.0:
-        raise ModelError(
-            f'{key}.mass', f'link {link.name!r}: mass must be finite and >= 0, got {mass}'
-        )
-    r, p = _pose(inertial.origin)
-    i = inertial.inertia
-    six = [0.0] * 6 if i is None else [i.ixx, i.iyy, i.izz, i.ixy, i.ixz, i.iyz]
-    try:
-        local, _ = _inertia.check(six, name=f'{key}.inertia')
-    except ValueError as exc:
-        raise ModelError(
-            f'{key}.inertia', f"link {link.name!r}: {str(exc).split(': ', 1)[-1]}"
-        ) from None
-    return mass, p, r @ local @ r.T
-
-
-def _moved(joint, position: float) -> tuple[np.ndarray, np.ndarray]:
-    """Child link frame in the parent link frame for a (locked) joint at ``position``."""
-    r0, p0 = _pose(joint.origin)
-    if joint.type == 'fixed' or position == 0.0:
-        return r0, p0
-    a = _axis(joint)
-    if joint.type == 'prismatic':
-        return r0, p0 + r0 @ (a * position)
-    kx = np.array([[0.0, -a[2], a[1]], [a[2], 0.0, -a[0]], [-a[1], a[0], 0.0]])
-    rot = np.eye(3) + math.sin(position) * kx + (1.0 - math.cos(position)) * (kx @ kx)
-    return r0 @ rot, p0
-
-
-class _Tree:
-    """Parent/child maps of a parsed URDF with loop and dangling-reference checks."""
-
-    def __init__(self, robot):
-        self.robot = robot
-        self.links = {}
-        for link in robot.links:
-            if link.name in self.links:
-                raise ModelError(f'urdf.link.{link.name}', f'link {link.name!r} is defined twice')
-            self.links[link.name] = link
-        self.joints = {}
-        self.parent_joint = {}  # child link -> joint
-        self.children = {}  # link -> [joints]
-        for j in robot.joints:
-            key = f'urdf.joint.{j.name}'
-            if j.name in self.joints:
-                raise ModelError(key, f'joint {j.name!r} is defined twice')
-            self.joints[j.name] = j
-            for role, link in (('parent', j.parent), ('child', j.child)):
-                if link not in self.links:
-                    raise ModelError(key, f'joint {j.name!r}: {role} link {link!r} does not exist')
-            if j.child in self.parent_joint:
-                other = self.parent_joint[j.child].name
-                raise ModelError(
-                    key,
-                    f'closed loop: link {j.child!r} is the child of joints {other!r} and '
-                    f'{j.name!r} (a URDF must be a tree)',
-                )
-            self.parent_joint[j.child] = j
-            self.children.setdefault(j.parent, []).append(j)
-        self._check_no_cycle()
-
-    def _check_no_cycle(self) -> None:
-        """
-        Reject a cycle without a double parent: a chain of parents that never reaches a root.
-
-        Every link has at most one parent here, so walking up from each link once and
-        marking what is known to reach a root makes this O(links) (walking up from every
-        link anew took 16 s for a 15,000-link chain).
-        """
-        rooted = set()  # links whose chain of parents ends at a root
-        for start in self.links:
-            walk = []
-            on_walk = set()
-            link = start
-            while link in self.parent_joint and link not in rooted:
-                if link in on_walk:
-                    raise ModelError(
-                        f'urdf.joint.{self.parent_joint[link].name}',
-                        f'closed loop through link {link!r} (a URDF must be a tree)',
-                    )
-                walk.append(link)
-                on_walk.add(link)
-                link = self.parent_joint[link].parent
-            rooted.update(walk)
-
-    def path(self, root: str, tip: str) -> list:
-        """Joints from root to tip (tip must lie below root)."""
-        for key, name in (('robot.root_link', root), ('robot.tip_link', tip)):
-            if not isinstance(name, str) or name not in self.links:
-                raise ModelError(
-                    key, f'link {name!r} is not in the URDF (links: {sorted(self.links)})'
-                )
-        joints = []
-        link = tip
-        while link != root:
-            j = self.parent_joint.get(link)
-            if j is None:
-                raise ModelError('robot.tip_link', f'link {tip!r} is not below root link {root!r}')
-            joints.append(j)
-            link = j.parent
-        joints.reverse()
-        return joints
-
-
-def _locked_positions(tree: _Tree, chain_names: set, locked_joints) -> dict:
-    given = {}
-    if locked_joints:
-        if not isinstance(locked_joints, Mapping):
-            raise ModelError(
-                'robot.locked_joints',
-                f'expected a mapping joint name -> position, '
-                f'got {type(locked_joints).__name__}',
-            )
-        for name, value in locked_joints.items():
-            key = f'robot.locked_joints.{name}'
-            j = tree.joints.get(name)
-            if j is None:
-                raise ModelError(key, f'joint {name!r} is not in the URDF')
-            if name in chain_names:
-                raise ModelError(
-                    key,
-                    f'joint {name!r} is on the chain between root and tip; it cannot be locked',
-                )
-            if j.type not in MOVABLE:
-                raise ModelError(
-                    key,
-                    f'joint {name!r} is {j.type}; only revolute, continuous and prismatic '
-                    'joints can be locked at a position',
-                )
-            if (
-                isinstance(value, bool)
-                or not isinstance(value, (int, float, np.integer, np.floating))
-                or not math.isfinite(float(value))
-            ):
-                raise ModelError(key, f'expected a finite number, got {value!r}')
-            given[name] = float(value)
-    return given
-
 
 # ---------------------------------------------------------------------------- URDF -> model
-def model_from_urdf(
-    urdf_xml: str, root_link: str, tip_link: str, *, locked_joints=None, gravity=DEFAULT_GRAVITY
-) -> RobotModel:
-    """
-    Build the serial chain ``root_link`` → ``tip_link`` of a URDF (see the module docstring).
-
-    ``locked_joints``: positions [rad | m] for off-chain movable joints (others are locked
-    at 0). ``gravity``: gravity vector in the ``root_link`` frame [m/s²].
-    """
-    robot, messages = parse_urdf(urdf_xml)
-    tree = _Tree(robot)
-    path = tree.path(root_link, tip_link)
-    chain_names = {j.name for j in path}
-    given = _locked_positions(tree, chain_names, locked_joints)
-
-    notes: list[str] = []
-    for j in path:
-        key = f'urdf.joint.{j.name}'
-        if j.type in MOVABLE and j.mimic is not None:
-            raise ModelError(
-                key,
-                f'joint {j.name!r} mimics {j.mimic.joint!r} and lies between root '
-                f'{root_link!r} and tip {tip_link!r}: coupled joints are not supported '
-                '(lock it off the chain or choose another tip)',
-            )
-        if j.type not in MOVABLE and j.type != 'fixed':
-            raise ModelError(
-                key,
-                f'joint {j.name!r} of type {j.type!r} between root and tip: only revolute, '
-                'continuous, prismatic and fixed joints are supported on the chain',
-            )
-    movable = [j for j in path if j.type in MOVABLE]
-    if not movable:
+def tip_links(tip_link) -> list:
+    """``tip_link`` as a list of distinct link names (one for a chain); ModelError naming it."""
+    if isinstance(tip_link, str):
+        return [tip_link]
+    if not isinstance(tip_link, Sequence) or not tip_link:
         raise ModelError(
-            'robot.tip_link', f'no movable joint between root {root_link!r} and tip {tip_link!r}'
+            'robot.tip_link', f'expected a link name or a list of link names, got {tip_link!r}'
+        )
+    tips = list(tip_link)
+    for t in tips:
+        if not isinstance(t, str) or not t:
+            raise ModelError('robot.tip_link', f'expected link names, got {t!r}')
+    dup = sorted({t for t in tips if tips.count(t) > 1})
+    if dup:
+        raise ModelError('robot.tip_link', f'tip links given twice: {dup}')
+    return tips
+
+
+def spanned_joints(tree: UrdfTree, root_link: str, tips: list) -> dict:
+    """
+    Return the joints on the paths ``root_link`` → each tip, by name (checked: no coupled joint).
+
+    :class:`ModelError` naming the joint (a mimic or unsupported joint on a path) or
+    ``robot.tip_link`` (a tip with no movable joint before it).
+    """
+    spanned = {}
+    for tip in tips:
+        path = tree.path(root_link, tip)
+        for j in path:
+            check_path_joint(j, root_link, tip)
+            spanned[j.name] = j
+        if not any(j.type in MOVABLE for j in path):
+            raise ModelError(
+                'robot.tip_link', f'no movable joint between root {root_link!r} and tip {tip!r}'
+            )
+    return spanned
+
+
+def check_path_joint(j, root_link: str, tip: str) -> None:
+    """Refuse a coupled (mimic) or unsupported joint between root and a tip."""
+    key = f'urdf.joint.{j.name}'
+    if j.type in MOVABLE and j.mimic is not None:
+        raise ModelError(
+            key,
+            f'joint {j.name!r} mimics {j.mimic.joint!r} and lies between root '
+            f'{root_link!r} and tip {tip!r}: coupled joints are not supported '
+            '(lock it off the chain or choose another tip)',
+        )
+    if j.type not in MOVABLE and j.type != 'fixed':
+        raise ModelError(
+            key,
+            f'joint {j.name!r} of type {j.type!r} between root and tip: only revolute, '
+            'continuous, prismatic and fixed joints are supported on the chain',
         )
 
-    # positions of locked joints: explicit, else mimic of a locked leader, else 0
-    locked_at: dict = {}
 
-    def position_of(j) -> float:
-        if j.name in locked_at:
-            return locked_at[j.name]
-        if j.name in given:
-            value = given[j.name]
+class LockedAt:
+    """The positions of the locked joints: given, else a mimic of a locked leader, else 0."""
+
+    def __init__(self, tree: UrdfTree, spanned: dict, given: dict, notes: list):
+        self.tree, self.spanned, self.given, self.notes = tree, spanned, given, notes
+        self.at: dict = {}
+
+    def of(self, j) -> float:
+        """Joint ``j``'s locked position [rad | m] (recorded in ``at``)."""
+        if j.name in self.at:
+            return self.at[j.name]
+        mimic = j.mimic
+        if j.name in self.given:
+            value = self.given[j.name]
         elif (
-            j.mimic is not None
-            and j.mimic.joint in tree.joints
-            and j.mimic.joint not in chain_names
-            and j.mimic.joint != j.name
+            mimic is not None
+            and mimic.joint in self.tree.joints
+            and mimic.joint not in self.spanned
+            and mimic.joint != j.name
         ):
-            leader = tree.joints[j.mimic.joint]
-            locked_at[j.name] = 0.0  # guards mimic cycles
-            mult = 1.0 if j.mimic.multiplier is None else float(j.mimic.multiplier)
-            off = 0.0 if j.mimic.offset is None else float(j.mimic.offset)
-            value = mult * position_of(leader) + off
+            self.at[j.name] = 0.0  # guards mimic cycles
+            mult = 1.0 if mimic.multiplier is None else float(mimic.multiplier)
+            off = 0.0 if mimic.offset is None else float(mimic.offset)
+            value = mult * self.of(self.tree.joints[mimic.joint]) + off
         else:
             value = 0.0
-            if j.mimic is not None and j.mimic.joint in chain_names:
-                notes.append(
-                    f'joint {j.name!r} mimics chain joint {j.mimic.joint!r} but is off the chain: '
+            if mimic is not None and mimic.joint in self.spanned:
+                self.notes.append(
+                    f'joint {j.name!r} mimics chain joint {mimic.joint!r} but is off the chain: '
                     f'locked at 0'
                 )
-        locked_at[j.name] = value
+        self.at[j.name] = value
         return value
 
-    # rigid bodies per segment: segment 0 = fixed base, segment i = moved by chain joint i
-    bodies: list[list] = [[] for _ in range(len(movable) + 1)]
-    members: list[list] = [[] for _ in range(len(movable) + 1)]
 
-    def attach(link_name: str, seg: int, r: np.ndarray, p: np.ndarray, skip: str | None, how: str):
-        """
-        Add link ``link_name`` (frame (r, p) in the segment frame) and what hangs from it.
+class TreeWalk:
+    """
+    The model's segments from a depth-first walk of the URDF from ``root_link``.
 
-        Everything hanging from it is added too, except the child joint ``skip`` (the next chain
-        joint).
-        """
-        m, c, i = _link_body(tree.links[link_name])
-        bodies[seg].append((m, r @ c + p, r @ i @ r.T))
+    Segment 0 is the fixed base, segment ``i + 1`` the rigid body joint i moves: its
+    ``bodies`` (mass, com, inertia in the segment frame) and ``members`` (notes); the joints
+    (``movable``, ``placements``, ``parents``) in the order met (parents first) and the
+    tips' ``tools`` (segment, R, p). A stack, not recursion: a URDF may be 15,000 links deep.
+    """
+
+    def __init__(self, tree: UrdfTree, spanned: dict, locked: LockedAt, tips: list):
+        self.tree, self.spanned, self.locked, self.tips = tree, spanned, locked, set(tips)
+        self.bodies, self.members = [[]], [[]]
+        self.movable, self.placements, self.parents = [], [], []
+        self.tools: dict = {}
+
+    def run(self, root_link: str) -> 'TreeWalk':
+        stack = [('link', root_link, 0, np.eye(3), np.zeros(3), '')]
+        while stack:
+            kind, item, seg, r, p, how = stack.pop()
+            if kind == 'joint':
+                stack.append(self.joint(item, seg, r, p))
+            else:
+                stack.extend(reversed(self.link(item, seg, r, p, how)))
+        return self
+
+    def joint(self, j, seg: int, r: np.ndarray, p: np.ndarray) -> tuple:
+        """Make ``j`` the next model joint; the stack item of the link it moves."""
+        r0, p0 = pose(j.origin)
+        a = align_z(joint_axis(j))
+        self.placements.append((r @ r0 @ a, r @ p0 + p))
+        self.movable.append(j)
+        self.parents.append(seg - 1)
+        self.bodies.append([])
+        self.members.append([])
+        return ('link', j.child, len(self.movable), a.T, np.zeros(3), '')
+
+    def link(self, name: str, seg: int, r: np.ndarray, p: np.ndarray, how: str) -> list:
+        """Add link ``name`` (frame (r, p) in segment ``seg``); the stack items of its children."""
+        m, c, i = link_body(self.tree.links[name])
+        self.bodies[seg].append((m, r @ c + p, r @ i @ r.T))
         if how:
-            members[seg].append(f'{link_name!r} ({how}, {m:g} kg)')
-        for cj in tree.children.get(link_name, []):
-            if cj.name == skip:
+            self.members[seg].append(f'{name!r} ({how}, {m:g} kg)')
+        if name in self.tips:
+            self.tools[name] = (seg, r, p)
+        items = []
+        for cj in self.tree.children.get(name, []):
+            if cj.name in self.spanned and cj.type in MOVABLE:
+                items.append(('joint', cj, seg, r, p, ''))
                 continue
-            if cj.type == 'fixed':
-                why = f'fixed joint {cj.name!r}'
-                pos = 0.0
+            if cj.name in self.spanned:  # a fixed joint between root and a tip
+                pos, why = 0.0, f'chain fixed joint {cj.name!r}'
+            elif cj.type == 'fixed':
+                pos, why = 0.0, f'fixed joint {cj.name!r}'
             elif cj.type in MOVABLE:
-                pos = position_of(cj)
+                pos = self.locked.of(cj)
                 why = f'joint {cj.name!r} locked at {pos:g}'
             else:  # floating / planar off the chain: locked at its origin
-                pos = 0.0
-                why = f'{cj.type} joint {cj.name!r} locked at its origin'
-            rj, pj = _moved(cj, pos)
-            attach(cj.child, seg, r @ rj, r @ pj + p, None, why)
+                pos, why = 0.0, f'{cj.type} joint {cj.name!r} locked at its origin'
+            rj, pj = moved(cj, pos)
+            items.append(('link', cj.child, seg, r @ rj, r @ pj + p, why))
+        return items
 
-    # walk the path: (r, p) = current link frame in the current segment frame
-    r, p = np.eye(3), np.zeros(3)
-    seg = 0
-    placements = []
-    link = root_link
-    how = ''
-    for j in path:
-        attach(link, seg, r, p, j.name, how)
-        if j.type == 'fixed':
-            r0, p0 = _pose(j.origin)
-            r, p = r @ r0, r @ p0 + p
-            how = f'chain fixed joint {j.name!r}'
-        else:
-            how = ''
-            r0, p0 = _pose(j.origin)
-            a = align_z(_axis(j))
-            placements.append((r @ r0 @ a, r @ p0 + p))
-            seg += 1
-            r, p = a.T, np.zeros(3)
-        link = j.child
-    attach(link, seg, r, p, None, how)
-    tool_r, tool_p = r, p
 
-    joints = []
-    damping, coulomb = [], []
-    for k, (j, (jr, jp)) in enumerate(zip(movable, placements)):
-        m, c, i = _inertia.combine(bodies[k + 1])
+def model_joints(walk: TreeWalk, notes: list) -> tuple[list, Friction | None]:
+    """Return the model's :class:`Joint` objects and the URDF's friction (None when all zero)."""
+    joints, damping, coulomb = [], [], []
+    for k, (j, (jr, jp)) in enumerate(zip(walk.movable, walk.placements)):
+        m, c, i = _inertia.combine(walk.bodies[k + 1])
         effort = 0.0
         if j.limit is not None and j.limit.effort is not None:
             effort = float(j.limit.effort)
@@ -417,11 +266,8 @@ def model_from_urdf(
                     f'urdf.joint.{j.name}.limit.effort',
                     f'joint {j.name!r}: effort limit must be finite and >= 0, got {effort}',
                 )
-        joints.append(
-            Joint(
-                j.name, PRISMATIC if j.type == 'prismatic' else REVOLUTE, jr, jp, m, c, i, effort
-            )
-        )
+        kind = PRISMATIC if j.type == 'prismatic' else REVOLUTE
+        joints.append(Joint(j.name, kind, jr, jp, m, c, i, effort))
         dyn = j.dynamics
         dv = float(dyn.damping) if dyn is not None and dyn.damping is not None else 0.0
         dc = float(dyn.friction) if dyn is not None and dyn.friction is not None else 0.0
@@ -433,39 +279,61 @@ def model_from_urdf(
                 )
         damping.append(dv)
         coulomb.append(dc)
-        merged = list(members[k + 1])
-        if merged:
-            notes.append(f'merged into the link of joint {j.name!r}: ' + ', '.join(merged))
+        if walk.members[k + 1]:
+            notes.append(
+                f'merged into the link of joint {j.name!r}: ' + ', '.join(walk.members[k + 1])
+            )
+    friction = Friction(damping, coulomb, coulomb) if any(damping) or any(coulomb) else None
+    return joints, friction
 
-    base_mass = sum(b[0] for b in bodies[0])
+
+def model_from_urdf(
+    urdf_xml: str, root_link: str, tip_link, *, locked_joints=None, gravity=DEFAULT_GRAVITY
+) -> RobotModel:
+    """
+    Build the chain ``root_link`` → ``tip_link`` of a URDF, or the tree to several tips.
+
+    ``tip_link``: a link name, or a sequence of link names (see the module docstring).
+    ``locked_joints``: positions [rad | m] for off-chain movable joints (others are locked
+    at 0). ``gravity``: gravity vector in the ``root_link`` frame [m/s²].
+    """
+    tips = tip_links(tip_link)
+    robot, messages = parse_urdf(urdf_xml)
+    tree = UrdfTree(robot)
+    spanned = spanned_joints(tree, root_link, tips)
+    given = locked_positions(tree, set(spanned), locked_joints)
+    notes: list[str] = []
+    locked = LockedAt(tree, spanned, given, notes)
+    walk = TreeWalk(tree, spanned, locked, tips).run(root_link)
+    joints, friction = model_joints(walk, notes)
+    base_mass = sum(b[0] for b in walk.bodies[0])
+    members = walk.members[0]
     notes.insert(
         0,
         f'root link {root_link!r} is the fixed base: its inertia and that of the links rigidly '
         f'fixed to it are ignored ({base_mass:g} kg'
-        + (': ' + ', '.join(members[0]) if members[0] else '')
+        + (': ' + ', '.join(members) if members else '')
         + ')',
     )
-    for name, v in sorted(locked_at.items()):
+    for name, v in sorted(locked.at.items()):
         notes.append(f'off-chain joint {name!r} locked at {v:g}')
     for name in given:
-        if name not in locked_at:
+        if name not in locked.at:
             notes.append(f'locked joint {name!r} does not hang from the chain: ignored')
     if messages:
         notes.append(f'URDF parser ignored {len(messages)} unknown element(s)/attribute(s)')
-
-    friction = None
-    if any(damping) or any(coulomb):
-        friction = Friction(damping, coulomb, coulomb)
     description = {
         'source': 'urdf',
         'robot_name': robot.name,
         'root_link': root_link,
-        'tip_link': tip_link,
-        'joints': [j.name for j in movable],
-        'locked_joints': dict(sorted(locked_at.items())),
-        'fixed_joints': [j.name for j in path if j.type == 'fixed'],
+        'tip_link': tip_link if isinstance(tip_link, str) else list(tips),
+        'joints': [j.name for j in walk.movable],
+        'locked_joints': dict(sorted(locked.at.items())),
+        'fixed_joints': [j.name for j in spanned.values() if j.type == 'fixed'],
         'parser_messages': list(messages),
     }
+    seg, tool_r, tool_p = walk.tools[tips[0]]
+    more = tuple(Tip(t, walk.tools[t][0] - 1, *walk.tools[t][1:]) for t in tips[1:])
     return RobotModel(
         tuple(joints),
         name=robot.name or DEFAULT_ROBOT_NAME,
@@ -475,140 +343,17 @@ def model_from_urdf(
         friction=friction,
         description=description,
         notes=tuple(notes),
+        parents=tuple(walk.parents),
+        tip=tips[0],
+        tool_joint=seg - 1,
+        more_tips=more,
     )
-
-
-# ---------------------------------------------------------------------------- files and xacro
-def parse_xacro_args(items) -> dict[str, str]:
-    """
-    Turn ``['name:=value', ...]`` into ``{name: value}``.
-
-    The xacro command-line form, as the node's ``robot.xacro_args``; :class:`ModelError` for
-    a malformed item.
-    """
-    args = {}
-    for item in items:
-        name, sep, value = str(item).partition(':=')
-        if not sep or not name.strip():
-            raise ModelError('robot.xacro_args', f'expected name:=value, got {item!r}')
-        args[name.strip()] = value
-    return args
-
-
-def read_description_file(
-    path,
-    xacro_args: Mapping[str, str] | None = None,
-    *,
-    limits: XacroLimits | None = None,
-) -> str:
-    """
-    Read the URDF text of a ``.urdf`` file, or of an expanded ``.xacro`` file.
-
-    A ``.xacro`` (``.urdf.xacro``) file is expanded by the ``xacro`` package with
-    ``xacro_args`` (``$(arg name)``, literal strings) in a child process
-    (:func:`expand_xacro`, bounded by ``limits``). Errors are
-    ``ModelError("robot.description_file", ...)`` naming the file.
-    """
-    p = Path(path)
-    if not p.is_file():
-        raise ModelError(_FILE_KEY, f'no such file: {str(p)!r}')
-    if p.suffix != '.xacro':
-        if xacro_args:
-            raise ModelError('robot.xacro_args', f'given for {p.name}, which is not a .xacro file')
-        try:
-            return p.read_text()
-        except (OSError, UnicodeDecodeError) as exc:
-            raise ModelError(_FILE_KEY, f'cannot read {str(p)!r}: {exc}') from None
-    return expand_xacro(p, xacro_args, limits or XacroLimits())
-
-
-@dataclass(frozen=True)
-class XacroLimits:
-    """What one xacro expansion may cost before it is refused (:func:`expand_xacro`)."""
-
-    #: [s] wall time of the child process; the 2-joint test arm takes 0.34-0.44 s (Python
-    #: start and the xacro import included) on the shared 2-core test machine at load 10
-    timeout: float = 30.0
-    #: [bytes] address space of the child: an interpreter with xacro uses about 40 MB
-    memory: int = 1 << 30
-    #: [bytes] the expanded URDF (and the child's messages); 64 MiB is about 500,000 links
-    output: int = 64 << 20
-    #: macro expansions: a real arm's xacro expands a few hundred; xacro's cost per expansion
-    #: grows with the document, 20,000 took 5.3 s on the shared 2-core test machine
-    macro_calls: int = 20_000
-
-
-def expand_xacro(path, xacro_args: Mapping[str, str] | None, limits: XacroLimits) -> str:
-    """
-    Expand a xacro file in a child process (``newton_euler_ros/xacro_child.py``).
-
-    A xacro file is code, run with the rights of this process: only a file the operator
-    chose may be given (the node takes it from its command line or params file only). The
-    child keeps a runaway file from taking the caller with it: it is killed after
-    ``limits.timeout``, its memory and output are bounded, and it refuses includes from
-    outside the file's folder (and the ROS packages' share folders), recursive includes and
-    more than ``limits.macro_calls`` macro expansions. ``xacro_args`` values are handed to
-    xacro as literal strings. Raises ``ModelError("robot.description_file", ...)``.
-    """
-    import subprocess
-    import sys
-    import tempfile
-
-    p = Path(path)
-    where = str(p)
-    if importlib.util.find_spec('xacro') is None:  # the child needs it: say so in one line
-        raise ModelError(_FILE_KEY, f'{p.name}: install the xacro package to expand it')
-    items = [f'{k}:={v}' for k, v in (xacro_args or {}).items()]
-    with tempfile.TemporaryDirectory(prefix='xacro-') as tmp:
-        out, err = Path(tmp) / 'urdf', Path(tmp) / 'stderr'
-        # -P (3.11+): the package folder does not go on the child's sys.path (its model.py,
-        # urdf.py, ... would shadow modules of the same name)
-        isolated = ['-P'] if sys.version_info >= (3, 11) else []
-        command = [sys.executable, *isolated, str(Path(__file__).with_name('xacro_child.py')),
-                   str(p.resolve()), str(out), str(limits.macro_calls), str(limits.output),
-                   str(limits.memory), str(math.ceil(limits.timeout) + 1), *items]
-        with open(err, 'wb') as stderr:
-            try:
-                done = subprocess.run(
-                    command, stdin=subprocess.DEVNULL, stdout=stderr, stderr=stderr,
-                    timeout=limits.timeout, start_new_session=True, check=False,
-                )
-            except subprocess.TimeoutExpired:
-                raise ModelError(
-                    _FILE_KEY,
-                    f'{where!r}: xacro expansion took longer than {limits.timeout:g} s: refused '
-                    '(a macro that expands without bound?)',
-                ) from None
-        if done.returncode != 0:
-            raise ModelError(_FILE_KEY, f'{where!r}: {_child_failure(err, done.returncode)}')
-        if out.stat().st_size > limits.output:  # the child checks it: a second guard
-            raise ModelError(
-                _FILE_KEY, f'{where!r}: the expanded URDF exceeds {limits.output} bytes: refused'
-            )
-        return out.read_text(encoding='utf-8')
-
-
-def _child_failure(err: Path, returncode: int) -> str:
-    """Say why the child failed: its last message (bounded), or what killed it."""
-    import signal
-
-    with open(err, 'rb') as f:
-        f.seek(max(0, err.stat().st_size - _MESSAGE_BYTES))
-        lines = f.read().decode('utf-8', 'replace').strip().splitlines()
-    if returncode < 0:
-        name = signal.Signals(-returncode).name
-        why = {'SIGXCPU': 'CPU time limit', 'SIGXFSZ': 'output size limit',
-               'SIGKILL': 'killed'}.get(name, name)
-        return f'xacro expansion stopped ({why}): refused'
-    if lines and 'MemoryError' in lines[-1]:
-        return 'xacro expansion ran out of its memory limit: refused'
-    return lines[-1] if lines else f'xacro exited with code {returncode}'
 
 
 def model_from_description_file(
     path,
     root_link: str,
-    tip_link: str,
+    tip_link,
     *,
     xacro_args: Mapping[str, str] | None = None,
     locked_joints=None,
@@ -635,7 +380,8 @@ def model_to_urdf(model: RobotModel) -> str:
     """
     Return the URDF text of ``model`` (see the module docstring).
 
-    ``base_link`` → ``<joint>_link`` … → ``tool0``.
+    ``base_link`` → ``<joint>_link`` … → ``tool0``; a tree's joints hang from their parents'
+    links and its tool links are named after its tips.
     """
     q = quoteattr
     out = [
@@ -646,10 +392,10 @@ def model_to_urdf(model: RobotModel) -> str:
         f'<robot name={q(model.name)}>',
         '  <link name="base_link"/>',
     ]
-    parent = 'base_link'
     f = model.friction
     for k, j in enumerate(model.joints):
         link = f'{j.name}_link'
+        parent = link_of(model, model.parents[k])
         out.append(f'  <link name={q(link)}>')
         if j.mass > 0.0 or np.any(j.inertia):
             e = _inertia.entries(j.inertia)
@@ -683,16 +429,20 @@ def model_to_urdf(model: RobotModel) -> str:
                 f'    <dynamics damping="{_num(f.viscous[k])}" friction="{_num(f.coulomb[k])}"/>'
             )
         out.append('  </joint>')
-        parent = link
-    out += [
-        '  <link name="tool0"/>',
-        '  <joint name="tool0_joint" type="fixed">',
-        f'    <parent link={q(parent)}/>',
-        '    <child link="tool0"/>',
-        f'    <origin xyz="{_vec(model.tool_translation)}" '
-        f'rpy="{_vec(matrix_rpy(model.tool_rotation))}"/>',
-        '  </joint>',
-        '</robot>',
-        '',
-    ]
+    names = model.tips if model.is_tree else ('tool0',)
+    for name, (joint, r, p, _, _) in zip(names, model.tip_frames()):
+        out += [
+            f'  <link name={q(name)}/>',
+            f'  <joint name={q(name + "_joint")} type="fixed">',
+            f'    <parent link={q(link_of(model, joint))}/>',
+            f'    <child link={q(name)}/>',
+            f'    <origin xyz="{_vec(p)}" rpy="{_vec(matrix_rpy(r))}"/>',
+            '  </joint>',
+        ]
+    out += ['</robot>', '']
     return '\n'.join(out)
+
+
+def link_of(model: RobotModel, joint: int) -> str:
+    """Return the written URDF's link of joint ``joint`` (``base_link`` for −1)."""
+    return 'base_link' if joint < 0 else f'{model.joints[joint].name}_link'

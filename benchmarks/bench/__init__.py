@@ -8,7 +8,7 @@ The parts of ``make bench`` (``benchmarks/run.py``): timing helpers and one modu
   rows to the report: :mod:`.machine`, :mod:`.single`, :mod:`.batch`, :mod:`.other_functions`,
   :mod:`.regressor`, :mod:`.identify_workers`, :mod:`.scaling`, :mod:`.node` (node latency and
   measured effort, from ``node_latency.py`` and ``effort.py``), :mod:`.startup`,
-  :mod:`.jit_cost`.
+  :mod:`.jit_cost`, :mod:`.trees` (kinematic trees against Pinocchio).
 """
 
 from pathlib import Path

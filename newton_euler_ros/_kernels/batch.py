@@ -81,24 +81,24 @@ def forward_dynamics_batch_rows(K, c, s, q, qd, tau, ext, qdd):
     return True
 
 
-def jacobian_batch(K, c, s, q, qd, tool, J, Jdot):
+def jacobian_batch(K, c, s, q, qd, tip, tool, J, Jdot):
     """
     Run :func:`jacobian` on a batch.
 
-    :func:`jacobian` (tool-frame components if ``tool``) for every row of ``(N, n)``
-    inputs into ``J``, ``Jdot`` of shape ``(N, 6, n)``.
+    :func:`jacobian` of tip ``tip`` (tool-frame components if ``tool``) for every row of
+    ``(N, n)`` inputs into ``J``, ``Jdot`` of shape ``(N, 6, n)``.
     """
-    frames = np.empty((q.shape[1] + 1, FRAME_WIDTH))
+    frames = np.empty((K.shape[0], FRAME_WIDTH))
     for b in range(q.shape[0]):
         forward_kinematics(K, c[b], s[b], q[b], frames)
-        jacobian(K, c[b], s[b], q[b], qd[b], frames, J[b], Jdot[b])
+        jacobian(K, c[b], s[b], q[b], qd[b], frames, tip, J[b], Jdot[b])
         if tool:
-            jacobian_to_tool(frames, qd[b], True, J[b], Jdot[b])
+            jacobian_to_tool(frames, qd[b], tip, True, J[b], Jdot[b])
 
 
 def coriolis_batch(K, c, s, q, qd, C):
     """:func:`coriolis` for every row of ``(N, n)`` inputs into ``C`` of shape ``(N, n, n)``."""
-    frames = np.empty((q.shape[1] + 1, FRAME_WIDTH))
+    frames = np.empty((K.shape[0], FRAME_WIDTH))
     for b in range(q.shape[0]):
         forward_kinematics(K, c[b], s[b], q[b], frames)
         coriolis(K, c[b], s[b], q[b], qd[b], frames, C[b])

@@ -23,7 +23,6 @@ from .layout import A0_Z
 from .layout import DW0_X
 from .layout import DW0_Y
 from .layout import DW0_Z
-from .layout import EXT_WIDTH
 from .layout import FRAME_WIDTH
 from .layout import JOINT_PARAMETERS
 from .layout import LINK_PARAMETERS
@@ -40,6 +39,19 @@ from .regression import coulomb_signal
 from .regression import joint_columns
 from .regression import regressor
 from .signature import entry
+
+
+def pack_split(P, n):
+    """
+    ``(K, E)``: a pack's ``n + T`` kernel rows and its ``ext`` rows as ``E[PACK_ID]``...
+
+    Both empty when ``P`` has too few rows for ``n`` joints and a tip (a caller checks
+    ``K.shape[0]``).
+    """
+    tips = P.shape[0] - n - PACK_EXTRA
+    if tips < 1:
+        return P[:0], P[:0]
+    return P[:n + tips], P[n + tips - 1:]
 
 
 def finite(q):
@@ -72,8 +84,9 @@ def rnea_entry(P, e, q, qd, qdd, tau):
     caller then runs its own checks, which name the argument and the joint.
     """
     n = q.shape[0]
+    K, E = pack_split(P, n)
     if (
-        P.shape[0] != n + 1 + PACK_EXTRA
+        K.shape[0] == 0
         or qd.shape[0] != n
         or qdd.shape[0] != n
         or tau.shape[0] != n
@@ -85,7 +98,7 @@ def rnea_entry(P, e, q, qd, qdd, tau):
     cs = np.empty((2, n))
     if not trig(q, cs):
         return False
-    rnea(P, cs[0], cs[1], q, qd, qdd, P[n + e], tau)
+    rnea(K, cs[0], cs[1], q, qd, qdd, E[e], tau)
     return True
 
 
@@ -95,8 +108,8 @@ def moving_ext(row, w, dw, a):
 
     ``w``, ``dw``, ``a``: 3-vectors, the columns W0_X..W0_Z, DW0_X..DW0_Z, A0_X..A0_Z.
     """
-    ext = np.empty(EXT_WIDTH)
-    for i in range(EXT_WIDTH):
+    ext = np.empty(row.shape[0])
+    for i in range(row.shape[0]):
         ext[i] = row[i]
     ext[W0_X], ext[W0_Y], ext[W0_Z] = w[0], w[1], w[2]
     ext[DW0_X], ext[DW0_Y], ext[DW0_Z] = dw[0], dw[1], dw[2]
@@ -115,7 +128,8 @@ def rnea_moving_entry(P, e, q, qd, qdd, w, dw, a, tau):
     n = q.shape[0]
     if w.shape[0] != 3 or dw.shape[0] != 3 or a.shape[0] != 3:
         return False
-    if P.shape[0] != n + 1 + PACK_EXTRA or e < 1 or e > PACK_EXTRA:
+    K, E = pack_split(P, n)
+    if K.shape[0] == 0 or e < 1 or e > PACK_EXTRA:
         return False
     if qd.shape[0] != n or qdd.shape[0] != n or tau.shape[0] != n:
         return False
@@ -124,7 +138,7 @@ def rnea_moving_entry(P, e, q, qd, qdd, w, dw, a, tau):
     cs = np.empty((2, n))
     if not trig(q, cs):
         return False
-    rnea(P, cs[0], cs[1], q, qd, qdd, moving_ext(P[n + e], w, dw, a), tau)
+    rnea(K, cs[0], cs[1], q, qd, qdd, moving_ext(E[e], w, dw, a), tau)
     return True
 
 
@@ -150,12 +164,13 @@ def gravity_entry(P, q, tau):
     :func:`rnea_entry` does).
     """
     n = q.shape[0]
-    if P.shape[0] != n + 1 + PACK_EXTRA or tau.shape[0] != n:
+    K, E = pack_split(P, n)
+    if K.shape[0] == 0 or tau.shape[0] != n:
         return False
     cs = np.zeros((3, n))
     if not trig(q, cs):
         return False
-    rnea(P, cs[0], cs[1], q, cs[2], cs[2], P[n + PACK_GRAVITY], tau)
+    rnea(K, cs[0], cs[1], q, cs[2], cs[2], E[PACK_GRAVITY], tau)
     return True
 
 
@@ -163,12 +178,13 @@ def gravity_entry(P, q, tau):
 def crba_entry(P, q, M):
     """One :func:`crba` call into ``M`` (n×n; returns False as :func:`rnea_entry` does)."""
     n = q.shape[0]
-    if P.shape[0] != n + 1 + PACK_EXTRA or M.shape[0] != n or M.shape[1] != n:
+    K, E = pack_split(P, n)
+    if K.shape[0] == 0 or M.shape[0] != n or M.shape[1] != n:
         return False
     cs = np.empty((2, n))
     if not trig(q, cs):
         return False
-    crba(P, cs[0], cs[1], q, M)
+    crba(K, cs[0], cs[1], q, M)
     return True
 
 
@@ -181,14 +197,15 @@ def velocity_entry(P, q, qd, tau):
     (returns False as :func:`rnea_entry` does).
     """
     n = q.shape[0]
-    if P.shape[0] != n + 1 + PACK_EXTRA or qd.shape[0] != n or tau.shape[0] != n:
+    K, E = pack_split(P, n)
+    if K.shape[0] == 0 or qd.shape[0] != n or tau.shape[0] != n:
         return False
     if not finite(qd):
         return False
     cs = np.zeros((3, n))
     if not trig(q, cs):
         return False
-    rnea(P, cs[0], cs[1], q, qd, cs[2], np.zeros(EXT_WIDTH), tau)
+    rnea(K, cs[0], cs[1], q, qd, cs[2], np.zeros(E.shape[1]), tau)
     return True
 
 
@@ -210,7 +227,8 @@ def forward_dynamics_entry(P, q, qd, tau, qdd):
     definite.
     """
     n = q.shape[0]
-    if P.shape[0] != n + 1 + PACK_EXTRA or qd.shape[0] != n or tau.shape[0] != n:
+    K, E = pack_split(P, n)
+    if K.shape[0] == 0 or qd.shape[0] != n or tau.shape[0] != n:
         return False
     if qdd.shape[0] != n or not (finite(qd) and finite(tau)):
         return False
@@ -218,7 +236,7 @@ def forward_dynamics_entry(P, q, qd, tau, qdd):
     if not trig(q, cs):
         return False
     M = np.empty((n, n))
-    forward_dynamics(P, cs[0], cs[1], q, qd, cs[2], tau, P[n + PACK_ID], M, qdd)
+    forward_dynamics(K, cs[0], cs[1], q, qd, cs[2], tau, E[PACK_ID], M, qdd)
     for i in range(n):
         if not M[i, i] > 0.0:
             return False
@@ -235,56 +253,58 @@ def forward_dynamics_packed_entry(P, b, qdd):
     return forward_dynamics_entry(P, x[:n], x[n:2 * n], x[2 * n:], qdd)
 
 
-@entry('bool(pack, vec, vec, bool, bool, out2, out2)')
-def jacobian_entry(P, q, qd, tool, rates, J, Jdot):
+@entry('bool(pack, vec, vec, int, bool, bool, out2, out2)')
+def jacobian_entry(P, q, qd, tip, tool, rates, J, Jdot):
     """
-    Compute the Jacobian (and its rate) from a pack.
+    Compute tip ``tip``'s Jacobian (and its rate) from a pack.
 
     :func:`jacobian` (``rates``: with ``J̇`` along ``qd``, else ``J`` alone), in tool-frame
     components if ``tool`` (:func:`jacobian_to_tool`), into ``J`` and ``Jdot`` (returns False
-    as :func:`rnea_entry` does).
+    as :func:`rnea_entry` does, or for a tip the pack does not have).
     """
     n = q.shape[0]
-    if P.shape[0] != n + 1 + PACK_EXTRA or qd.shape[0] != n:
+    K, E = pack_split(P, n)
+    if K.shape[0] == 0 or qd.shape[0] != n or tip < 0 or tip >= K.shape[0] - n:
         return False
     if J.shape[1] != n or Jdot.shape[1] != n or (rates and not finite(qd)):
         return False
     cs = np.zeros((3, n))
     if not trig(q, cs):
         return False
-    frames = np.empty((n + 1, FRAME_WIDTH))
-    forward_kinematics(P, cs[0], cs[1], q, frames)
+    frames = np.empty((K.shape[0], FRAME_WIDTH))
+    forward_kinematics(K, cs[0], cs[1], q, frames)
     if rates:
-        jacobian(P, cs[0], cs[1], q, qd, frames, J, Jdot)
+        jacobian(K, cs[0], cs[1], q, qd, frames, tip, J, Jdot)
     else:  # J alone (Jdot untouched): jacobian() 1.74 -> 1.35 us a call, measured
-        jacobian_columns(P, frames, n, J)
+        jacobian_columns(K, frames, n, tip, J)
     if tool:
-        jacobian_to_tool(frames, qd, rates, J, Jdot)
+        jacobian_to_tool(frames, qd, tip, rates, J, Jdot)
     return True
 
 
-@entry('bool(pack, bytes, bool, out2, out2)')
-def jacobian_packed_entry(P, b, tool, J, Jdot):
+@entry('bool(pack, bytes, int, bool, out2, out2)')
+def jacobian_packed_entry(P, b, tip, tool, J, Jdot):
     """:func:`jacobian_entry` with its rate, ``q, qd`` packed in ``b`` (2n values)."""
     n = J.shape[1]
     x = np.frombuffer(b, np.float64)
-    return x.shape[0] == 2 * n and jacobian_entry(P, x[:n], x[n:], tool, True, J, Jdot)
+    return x.shape[0] == 2 * n and jacobian_entry(P, x[:n], x[n:], tip, tool, True, J, Jdot)
 
 
 @entry('bool(pack, vec, vec, out2)')
 def coriolis_entry(P, q, qd, C):
     """One :func:`coriolis` call into ``C`` (n×n; returns False as :func:`rnea_entry` does)."""
     n = q.shape[0]
-    if P.shape[0] != n + 1 + PACK_EXTRA or qd.shape[0] != n or C.shape[0] != n:
+    K, E = pack_split(P, n)
+    if K.shape[0] == 0 or qd.shape[0] != n or C.shape[0] != n:
         return False
     if C.shape[1] != n or not finite(qd):
         return False
     cs = np.empty((2, n))
     if not trig(q, cs):
         return False
-    frames = np.empty((n + 1, FRAME_WIDTH))
-    forward_kinematics(P, cs[0], cs[1], q, frames)
-    coriolis(P, cs[0], cs[1], q, qd, frames, C)
+    frames = np.empty((K.shape[0], FRAME_WIDTH))
+    forward_kinematics(K, cs[0], cs[1], q, frames)
+    coriolis(K, cs[0], cs[1], q, qd, frames, C)
     return True
 
 
@@ -300,19 +320,20 @@ def coriolis_packed_entry(P, b, C):
 def kinetic_energy_entry(P, q, qd):
     """:func:`kinetic_energy`, or NaN where :func:`rnea_entry` returns False."""
     n = q.shape[0]
-    if P.shape[0] != n + 1 + PACK_EXTRA or qd.shape[0] != n or not finite(qd):
+    K, E = pack_split(P, n)
+    if K.shape[0] == 0 or qd.shape[0] != n or not finite(qd):
         return math.nan
     cs = np.empty((2, n))
     if not trig(q, cs):
         return math.nan
-    return kinetic_energy(P, cs[0], cs[1], q, qd)
+    return kinetic_energy(K, cs[0], cs[1], q, qd)
 
 
 @entry('float(pack, bytes)')
 def kinetic_energy_packed_entry(P, b):
     """:func:`kinetic_energy_entry` on ``q, qd`` packed in ``b`` (2n values)."""
-    n = P.shape[0] - 1 - PACK_EXTRA
     x = np.frombuffer(b, np.float64)
+    n = x.shape[0] // 2
     if x.shape[0] != 2 * n:
         return math.nan
     return kinetic_energy_entry(P, x[:n], x[n:])
@@ -327,7 +348,8 @@ def regressor_entry(P, q, qd, qdd, velocity_threshold, lookahead, Y):
     :func:`joint_columns` (returns False as :func:`rnea_entry` does).
     """
     n = q.shape[0]
-    if P.shape[0] != n + 1 + PACK_EXTRA or qd.shape[0] != n or qdd.shape[0] != n:
+    K, E = pack_split(P, n)
+    if K.shape[0] == 0 or qd.shape[0] != n or qdd.shape[0] != n:
         return False
     width = (LINK_PARAMETERS + JOINT_PARAMETERS) * n
     if Y.shape[0] != n or Y.shape[1] != width or not (finite(qd) and finite(qdd)):
@@ -335,6 +357,6 @@ def regressor_entry(P, q, qd, qdd, velocity_threshold, lookahead, Y):
     cs = np.empty((2, n))
     if not trig(q, cs):
         return False
-    regressor(P, cs[0], cs[1], q, qd, qdd, P[n + PACK_GRAVITY], Y)
+    regressor(K, cs[0], cs[1], q, qd, qdd, E[PACK_GRAVITY], Y)
     joint_columns(qd, qdd, coulomb_signal(qd, qdd, velocity_threshold, lookahead), Y)
     return True

@@ -3,8 +3,10 @@ The kernels' packed layouts: the named columns of a kernel row, an ``ext`` vecto
 block and a model pack.
 
 ``K`` is :attr:`RobotModel.kernel_data` (or its nested-list form): row ``i < n`` describes
-joint ``i+1`` and the link it moves, row ``n`` the tool frame. numba freezes module globals
-into the compiled code, so a name costs no more than a literal index.
+joint ``i+1`` and the link it moves, rows ``n .. n + T − 1`` the tool frames of the model's
+``T`` tips (one for a chain). Joints come parents before children; each row names the row of
+the joint it hangs from in its PARENT column (:func:`~.spatial.parent_of`). numba freezes
+module globals into the compiled code, so a name costs no more than a literal index.
 """
 
 #: joint row: ``^{i-1}R_i`` at ``q_i = 0``, row-major (the tool row: ``^nR_{n+1}``)
@@ -20,8 +22,12 @@ PRISMATIC = 22
 #: reflected rotor inertia ("armature") of the joint [kg·m² | kg]: adds ``armature·q̈`` to
 #: ``τ`` and to the diagonal of ``M`` (doc/equations.md §11.1)
 ARMATURE = 23
-#: number of columns of a kernel row
-KERNEL_WIDTH = 24
+#: where the row's parent is: ``λ(i) = i − 1 − K[i][PARENT]`` (joint rows: the parent joint's
+#: row, −1 for the base; tool rows: the joint the tip hangs from). 0 for the row just above,
+#: so a zero column is a serial chain with its tool on the last joint
+PARENT = 27
+#: number of columns of a kernel row (columns 24..26 are reserved)
+KERNEL_WIDTH = 28
 #: entries of a frame row of :func:`forward_kinematics`: ``R`` (R00..R22) then the origin
 FRAME_WIDTH = 12
 #: columns of an ``ext`` vector: gravity in {0} [m/s²], then Craig's ``f_{n+1}`` [N] and
@@ -32,6 +38,9 @@ G_X, G_Y, G_Z, F_X, F_Y, F_Z, N_X, N_Y, N_Z = range(9)
 #: acceleration of its origin with gravity excluded [m/s²] (all zero: a fixed base)
 W0_X, W0_Y, W0_Z, DW0_X, DW0_Y, DW0_Z, A0_X, A0_Y, A0_Z = range(9, 18)
 EXT_WIDTH = 18
+#: the wrench of tip ``t >= 1`` (the tips after the first) follows at
+#: ``EXT_WIDTH + TIP_WRENCH·(t−1)``: ``f`` then ``n``, as F_X..N_Z for the first tip
+TIP_WRENCH = 6
 #: columns of one link's block of the regressor (:func:`regressor`): mass, first moment
 #: ``m·c`` and the inertia about the origin of {i} (the order of Pinocchio's
 #: ``Inertia.toDynamicParameters``)
@@ -41,7 +50,7 @@ LINK_PARAMETERS = 10
 #: and Coulomb entries are ``Y[i][n·J_ARMATURE + i]``, ``Y[i][n·J_VISCOUS + i]``, ...
 J_ARMATURE, J_VISCOUS, J_COULOMB = 10, 11, 12
 JOINT_PARAMETERS = 3
-#: rows of a model pack (:attr:`RobotModel.kernel_pack`) after the ``n + 1`` kernel rows,
+#: rows of a model pack (:attr:`RobotModel.kernel_pack`) after the ``n + T`` kernel rows,
 #: each an ``ext`` vector (columns G_X..N_Z): inverse dynamics with gravity, inverse dynamics
 #: without gravity (both with the model's contact wrench), gravity torques (gravity only)
 PACK_ID = 1

@@ -14,6 +14,8 @@ from .layout import IYZ
 from .layout import IZZ
 from .layout import MASS
 from .layout import PRISMATIC
+from .newton_euler import is_chain
+from .newton_euler import parent_of
 from .newton_euler import rnea
 from .newton_euler import wrench_to_parent
 from .signature import inline
@@ -106,21 +108,33 @@ def add_link(k, body):
 
 def composites(K, c, s, q):
     """
-    The composite bodies of links i..n, each in frame {i}, tip first (an inward pass).
+    The composite bodies of the subtrees, each in the frame of its first joint (inward pass).
 
-    ``composites(...)[j]`` is the composite of links ``n − 1 − j`` .. n−1 (:func:`add_link`,
-    then :func:`composite_to_parent` into the next frame in).
+    ``composites(...)[i]`` is the composite of link i and every link beyond it, in {i}
+    (:func:`add_link`; each composite carried into its parent's frame by
+    :func:`composite_to_parent` and added there, :func:`add_bodies`). For a chain, links
+    i..n−1.
     """
     n = len(q)
-    body = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)  # as floats on every path
-    out = []
+    zero = 0.0 * c[0]
+    bodies = [(zero, zero, zero, zero, zero, zero, zero, zero, zero, zero)] * n
     for j in range(n):
         i = n - 1 - j
-        if j > 0:
-            body = composite_to_parent(K[i + 1], c[i + 1], s[i + 1], q[i + 1], body)
-        body = add_link(K[i], body)
-        out.append(body)
-    return out
+        body = add_link(K[i], bodies[i])
+        bodies[i] = body
+        p = parent_of(K, i)
+        if p >= 0:
+            bodies[p] = add_bodies(bodies[p], composite_to_parent(K[i], c[i], s[i], q[i], body))
+    return bodies
+
+
+@inline
+def add_bodies(a, b):
+    """The sum of two composite bodies ``(m, h, I)`` in the same frame (entry by entry)."""
+    return (
+        a[0] + b[0], a[1] + b[1], a[2] + b[2], a[3] + b[3], a[4] + b[4],
+        a[5] + b[5], a[6] + b[6], a[7] + b[7], a[8] + b[8], a[9] + b[9],
+    )
 
 
 @inline
@@ -140,29 +154,38 @@ def unit_wrench(k, body):
 
 def crba(K, c, s, q, M):
     """
-    Composite-rigid-body mass matrix ``M(Θ)`` (O(n²)).
+    Composite-rigid-body mass matrix ``M(Θ)`` (O(n·depth)).
 
-    Composite bodies are accumulated tip to base (:func:`composites`, the parallel-axis
-    theorem of doc/equations.md §2.2); the wrench that a unit joint acceleration of joint i
-    needs (``Θ̇ = 0``, gravity off: column i of ``M``, doc/equations.md §6.2,
-    :func:`unit_wrench`) is then carried inwards with the inward recursion's transform
-    (:func:`~newton_euler_ros._kernels.newton_euler.wrench_to_parent`). Writes the full
-    symmetric matrix into ``M[i][j]``.
+    Composite bodies are accumulated over the subtrees (:func:`composites`, the
+    parallel-axis theorem of doc/equations.md §2.2); the wrench that a unit joint acceleration
+    of joint i needs (``Θ̇ = 0``, gravity off: column i of ``M``, doc/equations.md §6.2,
+    :func:`unit_wrench`) is then carried inwards through i's ancestors with the inward
+    recursion's transform (:func:`~newton_euler_ros._kernels.newton_euler.wrench_to_parent`).
+    Entries of two joints on different branches are zero. Writes the full symmetric matrix
+    into ``M[i][j]``.
     """
     n = len(q)
     bodies = composites(K, c, s, q)
+    zero = 0.0 * c[0]
+    if not is_chain(K, n):  # a tree: the entries of unrelated joints stay zero
+        for i in range(n):
+            for j in range(n):
+                M[i][j] = zero
     for j in range(n):
         i = n - 1 - j
         k = K[i]
-        w = unit_wrench(k, bodies[j])
+        w = unit_wrench(k, bodies[i])
         M[i][i] = (w[2] if k[PRISMATIC] > 0.5 else w[5]) + k[ARMATURE]
-        for b in range(i):
-            a = i - 1 - b  # carry from frame a+1 to frame a
-            kn = K[a + 1]
-            w = wrench_to_parent(kn, c[a + 1], s[a + 1], q[a + 1], kn[PRISMATIC] > 0.5, w)
+        child = i
+        a = parent_of(K, i)
+        while a >= 0:  # carry from the frame of ``child`` into that of its parent ``a``
+            kn = K[child]
+            w = wrench_to_parent(kn, c[child], s[child], q[child], kn[PRISMATIC] > 0.5, w)
             axis = w[2] if K[a][PRISMATIC] > 0.5 else w[5]
             M[a][i] = axis
             M[i][a] = axis
+            child = a
+            a = parent_of(K, a)
 
 
 def ldl_solve(M, x):

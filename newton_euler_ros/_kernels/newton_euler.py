@@ -11,8 +11,10 @@ The two passes are the ones Pinocchio and the Robotics Toolbox call the *forward
   (:func:`carried_parts`, :func:`wrench_to_parent`), from the tool in, and the joint torques.
 
 Every pass takes a link's motion or wrench from one neighbour through one function of the joint
-row: a kinematic tree would change only the neighbour (the parent ``λ(i)`` instead of ``i − 1``
-outward, a sum over the children inward), never these step functions.
+row. On a kinematic tree the neighbour is the parent ``λ(i)`` (:func:`parent_of`, the PARENT
+column) outward and the sum over the children inward; a serial chain is the case
+``λ(i) = i − 1`` with one child per link (doc/equations.md §5.3). The tool rows, one per tip,
+carry each tip's contact wrench into the link it hangs from.
 
 A *motion* is the 9-tuple ``(ωx, ωy, ωz, ω̇x, ω̇y, ω̇z, v̇x, v̇y, v̇z)`` of a link in its own frame
 {i}; a *wrench* the 6-tuple ``(fx, fy, fz, nx, ny, nz)``, the moment about the origin of the
@@ -29,17 +31,15 @@ from .layout import CZ
 from .layout import DW0_X
 from .layout import DW0_Y
 from .layout import DW0_Z
+from .layout import EXT_WIDTH
 from .layout import F_X
-from .layout import F_Y
-from .layout import F_Z
 from .layout import G_X
 from .layout import G_Y
 from .layout import G_Z
 from .layout import MASS
-from .layout import N_X
-from .layout import N_Y
-from .layout import N_Z
+from .layout import PARENT
 from .layout import PRISMATIC
+from .layout import TIP_WRENCH
 from .layout import W0_X
 from .layout import W0_Y
 from .layout import W0_Z
@@ -47,8 +47,26 @@ from .signature import inline
 from .spatial import cross
 from .spatial import inertia_times
 from .spatial import origin
+from .spatial import parent_of
 from .spatial import rot
 from .spatial import rot_t
+
+
+def is_chain(K, n):
+    """True if the ``n`` joints and the tool rows of ``K`` form a serial chain with one tip."""
+    if len(K) != n + 1:
+        return False
+    for i in range(n + 1):
+        if K[i][PARENT] != 0.0:
+            return False
+    return True
+
+
+@inline
+def tip_wrench(ext, t):
+    """Tip ``t``'s contact wrench ``(f, n)`` of ``ext`` (F_X..N_Z for the first tip)."""
+    o = F_X if t == 0 else EXT_WIDTH + TIP_WRENCH * (t - 1)
+    return ext[o], ext[o + 1], ext[o + 2], ext[o + 3], ext[o + 4], ext[o + 5]
 
 
 @inline
@@ -108,15 +126,16 @@ def outward(K, c, s, q, qd, qdd, ext):
     The outward recursion (forward pass) of Newton-Euler, doc/equations.md §4.
 
     From the base's motion (:func:`base_motion`: the base columns and gravity of ``ext``) out,
-    one
-    :func:`outward_step` per joint: returns the list of every link's motion, ``motions[i]``
-    that of the link joint i+1 moves, in its own frame {i+1}.
+    one :func:`outward_step` per joint from its parent's motion (:func:`parent_of`): returns
+    the list of every link's motion, ``motions[i]`` that of the link joint i+1 moves, in its
+    own frame {i+1}.
     """
-    motion = base_motion(ext)
-    motions = []
+    base = base_motion(ext)
+    motions = [base][:0]
     for i in range(len(q)):
-        motion = outward_step(K[i], c[i], s[i], q[i], qd[i], qdd[i], motion)
-        motions.append(motion)
+        p = parent_of(K, i)
+        motions.append(outward_step(K[i], c[i], s[i], q[i], qd[i], qdd[i],
+                                    base if p < 0 else motions[p]))
     return motions
 
 
@@ -206,22 +225,39 @@ def inward(K, c, s, q, qdd, motions, ext, tau):
     """
     The inward recursion (backward pass) of Newton-Euler, doc/equations.md §5.
 
-    From the wrench the end effector exerts on the environment (``ext``'s F_X..N_Z in the tool
-    frame, §5.2) in: link i's wrench is :func:`inward_step` of its motion ``motions[i]``
-    (:func:`outward`) and the wrench of link i+1 carried into {i} (:func:`carried_parts`, the
-    tool row for the last link). Writes ``τ_i`` (:func:`joint_torque`) into ``tau[i]``.
+    From the wrenches the tips exert on the environment (:func:`tip_wrench` of ``ext``, each
+    in its tool frame, §5.2) in: link i's wrench is :func:`inward_step` of its motion
+    ``motions[i]`` (:func:`outward`) and the sum of its children's wrenches carried into {i}
+    (:func:`carried_parts`, the tool rows for the tips; :func:`add_parts`), which is then
+    carried on into its parent. Writes ``τ_i`` (:func:`joint_torque`) into ``tau[i]``.
     """
     n = len(q)
-    w = (ext[F_X], ext[F_Y], ext[F_Z], ext[N_X], ext[N_Y], ext[N_Z])
+    zero = 0.0 * ext[G_X]
+    z3 = (zero, zero, zero)
+    sums = [(z3, z3, z3)] * n  # the children's carried wrenches, per link
+    for t in range(len(K) - n):
+        p = parent_of(K, n + t)
+        w = tip_wrench(ext, t)
+        sums[p] = add_parts(sums[p], carried_parts(K[n + t], 1.0, 0.0, 0.0, True, w))
     for j in range(n):
         i = n - 1 - j
-        if i == n - 1:  # the tool frame: its fixed R and P
-            carried = carried_parts(K[n], 1.0, 0.0, 0.0, True, w)
-        else:
-            kn = K[i + 1]
-            carried = carried_parts(kn, c[i + 1], s[i + 1], q[i + 1], kn[PRISMATIC] > 0.5, w)
-        w = inward_step(K[i], motions[i], carried)
-        tau[i] = joint_torque(K[i], w, qdd[i])
+        k = K[i]
+        w = inward_step(k, motions[i], sums[i])
+        tau[i] = joint_torque(k, w, qdd[i])
+        p = parent_of(K, i)
+        if p >= 0:
+            carried = carried_parts(k, c[i], s[i], q[i], k[PRISMATIC] > 0.5, w)
+            sums[p] = add_parts(sums[p], carried)
+
+
+@inline
+def add_parts(a, b):
+    """The sum of two :func:`carried_parts` results, part by part."""
+    return (
+        (a[0][0] + b[0][0], a[0][1] + b[0][1], a[0][2] + b[0][2]),
+        (a[1][0] + b[1][0], a[1][1] + b[1][1], a[1][2] + b[1][2]),
+        (a[2][0] + b[2][0], a[2][1] + b[2][1], a[2][2] + b[2][2]),
+    )
 
 
 def rnea(K, c, s, q, qd, qdd, ext, tau):
@@ -229,8 +265,9 @@ def rnea(K, c, s, q, qd, qdd, ext, tau):
     Recursive Newton-Euler inverse dynamics (doc/equations.md §3-§5).
 
     :func:`outward`, then :func:`inward`. ``ext`` (columns of ``layout``): gravity in {0},
-    Craig's ``f_{n+1}``, ``n_{n+1}`` in the tool frame, the base's ``ω_0``, ``ω̇_0`` and
-    linear acceleration (gravity excluded; together ``^0v̇_0 = a_0 − g``, :func:`base_motion`).
+    Craig's ``f_{n+1}``, ``n_{n+1}`` in the tool frame (of every tip: :func:`tip_wrench`), the
+    base's ``ω_0``, ``ω̇_0`` and linear acceleration (gravity excluded; together
+    ``^0v̇_0 = a_0 − g``, :func:`base_motion`).
     Writes ``τ_i`` into ``tau[i]``.
     """
     inward(K, c, s, q, qdd, outward(K, c, s, q, qd, qdd, ext), ext, tau)

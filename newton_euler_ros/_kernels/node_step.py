@@ -12,13 +12,13 @@ import math
 import numpy as np
 
 from .entries import finite
+from .entries import pack_split
 from .entries import rnea_entry
 from .entries import trig
 from .kinematics import forward_kinematics
 from .kinematics import jacobian_columns
 from .kinematics import jacobian_to_tool
 from .layout import FRAME_WIDTH
-from .layout import PACK_EXTRA
 from .layout import PACK_GRAVITY
 from .mass_matrix import crba
 from .newton_euler import rnea
@@ -56,8 +56,9 @@ def observer_terms_entry(P, q, qd, tau, h, state, M, G):
     (nothing written) as :func:`rnea_entry` does.
     """
     n = q.shape[0]
+    K, E = pack_split(P, n)
     if (
-        P.shape[0] != n + 1 + PACK_EXTRA
+        K.shape[0] == 0
         or qd.shape[0] != n
         or tau.shape[0] != n
         or state.shape[0] != OBS_ROWS
@@ -71,16 +72,16 @@ def observer_terms_entry(P, q, qd, tau, h, state, M, G):
     cs = np.zeros((3, n))
     if not trig(q, cs):
         return False
-    frames = np.empty((n + 1, FRAME_WIDTH))
-    forward_kinematics(P, cs[0], cs[1], q, frames)
+    frames = np.empty((K.shape[0], FRAME_WIDTH))
+    forward_kinematics(K, cs[0], cs[1], q, frames)
     J = state[OBS_JACOBIAN:]
-    jacobian_columns(P, frames, n, J)
-    jacobian_to_tool(frames, qd, False, J, J)
-    crba(P, cs[0], cs[1], q, M)
-    rnea(P, cs[0], cs[1], q, cs[2], cs[2], P[n + PACK_GRAVITY], G)
+    jacobian_columns(K, frames, n, 0, J)  # the first tip's
+    jacobian_to_tool(frames, qd, 0, False, J, J)
+    crba(K, cs[0], cs[1], q, M)
+    rnea(K, cs[0], cs[1], q, cs[2], cs[2], E[PACK_GRAVITY], G)
     p = np.empty(n)
     beta = np.empty(n)
-    momentum_terms(P, qd, frames, G, tau, p, beta)
+    momentum_terms(K, qd, frames, G, tau, p, beta)
     if h > 0.0:
         decay = np.empty(n)
         for i in range(n):

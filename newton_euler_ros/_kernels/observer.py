@@ -4,6 +4,7 @@ The momentum observer's kernels and the tip wrench (doc/equations.md §12.2, §1
 
 from .layout import ARMATURE
 from .mass_matrix import ldl_solve
+from .newton_euler import parent_of
 from .spatial import add6
 from .spatial import dot6
 from .spatial import inertia_apply
@@ -49,7 +50,7 @@ def momentum_terms(K, qd, frames, G, tau, p, beta):
 
     ``frames`` of :func:`forward_kinematics`, ``G`` of :func:`rnea` with gravity only,
     ``tau`` the measured effort minus friction; world-frame spatial vectors as in
-    :func:`coriolis`. With the link momenta ``μ_k = I_k v_k`` summed over links j.. into
+    :func:`coriolis`. With the link momenta ``μ_k = I_k v_k`` summed over j's subtree into
     ``μ^C_j``: ``p_j = S_j · μ^C_j + a_j Θ̇_j`` (``a_j`` the armature), and, ``C`` being the
     Christoffel factorisation, ``(Cᵀ Θ̇)_j = ∂T/∂Θ_j = Ṡ_j · μ^C_j`` with ``Ṡ_j = v_j × S_j``
     (turning joint j carries links j.. rigidly about ``S_j``; doc/effort.md). No Coriolis
@@ -59,12 +60,16 @@ def momentum_terms(K, qd, frames, G, tau, p, beta):
     n = len(qd)
     zero = 0.0 * qd[0]
     axes, rates, velocities = world_motions(K, qd, frames)
-    mu = (zero, zero, zero, zero, zero, zero)
+    subtree = [(zero, zero, zero, zero, zero, zero)] * n  # μ^C_j, summed over j's subtree
     for b in range(n):
         j = n - 1 - b
         m, com, ic, io = world_inertia(K[j], frames[j])
         h = (m * com[0], m * com[1], m * com[2])
-        mu = add6(mu, inertia_apply(m, h, io, velocities[j]))  # + link j's momentum μ_j
+        mu = add6(subtree[j], inertia_apply(m, h, io, velocities[j]))  # + link j's μ_j
+        subtree[j] = mu
+        a = parent_of(K, j)
+        if a >= 0:
+            subtree[a] = add6(subtree[a], mu)
         p[j] = dot6(axes[j], mu) + K[j][ARMATURE] * qd[j]
         beta[j] = tau[j] + dot6(rates[j], mu) - G[j]
 

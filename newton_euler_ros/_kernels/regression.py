@@ -24,6 +24,7 @@ from .layout import P_MCY
 from .layout import P_MCZ
 from .layout import PRISMATIC
 from .newton_euler import outward
+from .newton_euler import parent_of
 from .spatial import cross
 from .spatial import origin
 from .spatial import rot_t
@@ -108,14 +109,21 @@ def regressor(K, c, s, q, qd, qdd, ext, Y):
     (frame {j}) is ``u·n + v·f``, ``(u, v)`` joint i's axis carried out to {j}
     (:func:`axis_to_child`): n(n−1)/2 axis transforms instead of carrying each of the 10 n
     columns inwards (2.0 -> 1.3 us per Panda sample in the compiled batch loop, measured side
-    by side). ``Y`` must be zero on entry (entries with ``i > j`` are not written).
+    by side). On a tree the axes are those of j's ancestors (:func:`path_axes` at each new
+    branch). ``Y`` must be zero on entry (entries with ``i`` not an ancestor of ``j`` or ``j``
+    itself are not written).
     """
     motions = outward(K, c, s, q, qd, qdd, ext)
     zero = 0.0 * ext[G_X]
     axes = no_axes(zero)
+    rows = [0][:0]
     for j in range(len(q)):
+        p = parent_of(K, j)
+        if p != j - 1:  # a new branch: the axes of j's ancestors, from the base out
+            axes, rows = path_axes(K, c, s, q, p, zero)
         axes.append(carry_axes(K[j], c[j], s[j], q[j], zero, axes))
-        link_block(axes, motions[j], Y, LINK_PARAMETERS * j)
+        rows.append(j)
+        link_block(axes, rows, motions[j], Y, LINK_PARAMETERS * j)
 
 
 def no_axes(zero):
@@ -123,9 +131,30 @@ def no_axes(zero):
     return [joint_axis(False, zero)][:0]
 
 
+def path_axes(K, c, s, q, j, zero):
+    """
+    ``(axes, rows)``: the axes of the joints from the base to ``j`` (inclusive) in frame {j}.
+
+    :func:`carry_axes` joint by joint along the path; ``rows``: those joints' indices (empty
+    for ``j = −1``, the base).
+    """
+    path = [0][:0]
+    a = j
+    while a >= 0:
+        path.append(a)
+        a = parent_of(K, a)
+    axes = no_axes(zero)
+    rows = [0][:0]
+    for b in range(len(path)):
+        m = path[len(path) - 1 - b]
+        axes.append(carry_axes(K[m], c[m], s[m], q[m], zero, axes))
+        rows.append(m)
+    return axes, rows
+
+
 def carry_axes(k, c, s, q, zero, axes):
     """
-    Carry the axes of joints 0..j−1 out into frame {j} (joint row ``k``).
+    Carry the axes of joint j's ancestors out into frame {j} (joint row ``k``).
 
     Returns joint j's own axis, for the caller to append.
     """
@@ -136,12 +165,13 @@ def carry_axes(k, c, s, q, zero, axes):
     return joint_axis(pr, zero)
 
 
-def link_block(axes, motion, Y, col0):
+def link_block(axes, rows, motion, Y, col0):
     """
     Write one link's 10 columns ``col0 .. col0 + 9`` of the regressor into ``Y``.
 
-    ``axes``: the axes of joints 0..j in the link's frame {j} (:func:`carry_axes`);
-    ``motion``: its ``(ω, ω̇, v̇)`` from :func:`outward`. Rows 0..j are written.
+    ``axes``: the axes of the joints ``rows`` (j and its ancestors) in the link's frame {j}
+    (:func:`carry_axes`); ``motion``: its ``(ω, ω̇, v̇)`` from :func:`outward`. Rows ``rows``
+    are written.
     """
     wx, wy, wz, dwx, dwy, dwz, ax, ay, az = motion
     for p in range(LINK_PARAMETERS):
@@ -149,21 +179,18 @@ def link_block(axes, motion, Y, col0):
         col = col0 + p
         for i in range(len(axes)):
             a = axes[i]
-            Y[i][col] = a[0] * n0 + a[1] * n1 + a[2] * n2 + a[3] * f0 + a[4] * f1 + a[5] * f2
+            Y[rows[i]][col] = a[0] * n0 + a[1] * n1 + a[2] * n2 + a[3] * f0 + a[4] * f1 + a[5] * f2
 
 
 def link_regressor(K, c, s, q, motion, j, Y, col0):
     """
     Link ``j``'s block of :func:`regressor` alone, into the columns ``col0 .. col0 + 9``.
 
-    The payload's regressor (``node/payload_window.py``): :func:`carry_axes` up to {j},
-    then :func:`link_block`. Rows ``0 .. j`` are written, the others not.
+    The payload's regressor (``node/payload_window.py``): :func:`path_axes` up to {j},
+    then :func:`link_block`. The rows of j and its ancestors are written, the others not.
     """
-    zero = 0.0 * q[0]
-    axes = no_axes(zero)
-    for m in range(j + 1):
-        axes.append(carry_axes(K[m], c[m], s[m], q[m], zero, axes))
-    link_block(axes, motion, Y, col0)
+    axes, rows = path_axes(K, c, s, q, j, 0.0 * q[0])
+    link_block(axes, rows, motion, Y, col0)
 
 
 def coulomb_signal(qd, qdd, velocity_threshold, lookahead):

@@ -15,6 +15,7 @@ from .layout import IYY
 from .layout import IYZ
 from .layout import IZZ
 from .layout import MASS
+from .layout import PARENT
 from .layout import PRISMATIC
 from .layout import PX
 from .layout import PY
@@ -29,6 +30,12 @@ from .layout import R20
 from .layout import R21
 from .layout import R22
 from .signature import inline
+
+
+@inline
+def parent_of(K, i):
+    """``λ(i)``: the row of the joint that row ``i`` hangs from (−1: the base), its PARENT."""
+    return i - 1 - int(K[i][PARENT])
 
 
 def cross(ax, ay, az, bx, by, bz):
@@ -227,18 +234,19 @@ def world_motions(K, qd, frames):
     The world-frame outward pass of velocities: ``(axes, rates, velocities)`` per joint.
 
     ``frames`` of :func:`~newton_euler_ros._kernels.kinematics.forward_kinematics`: joint i's
-    motion axis ``S_i`` (:func:`world_axis`), the velocity ``v_i = Σ_{k≤i} S_k θ̇_k`` of the
+    motion axis ``S_i`` (:func:`world_axis`), the velocity ``v_i = v_{λ(i)} + S_i θ̇_i`` of the
     link it moves and the axis rate ``Ṡ_i = v_i × S_i``, all spatial 6-tuples in world axes
     (angular first; what the Coriolis matrix and the momentum observer sum over).
     """
     zero = 0.0 * qd[0]
-    v = (zero, zero, zero, zero, zero, zero)
+    base = (zero, zero, zero, zero, zero, zero)
     axes = []
     rates = []
     velocities = []
     for i in range(len(qd)):
         a = world_axis(K[i], frames[i], zero)
-        v = add6(v, scale6(qd[i], a))
+        p = parent_of(K, i)
+        v = add6(base if p < 0 else velocities[p], scale6(qd[i], a))
         axes.append(a)
         rates.append(motion_cross(v, a))
         velocities.append(v)

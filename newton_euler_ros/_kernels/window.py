@@ -5,11 +5,11 @@ The node's payload window ring (``node.payload_window``): reservation and the pa
 import numpy as np
 
 from .entries import finite
+from .entries import pack_split
 from .entries import trig
 from .kinematics import forward_kinematics
 from .layout import FRAME_WIDTH
 from .layout import LINK_PARAMETERS
-from .layout import PACK_EXTRA
 from .layout import PACK_GRAVITY
 from .layout import PACK_ID
 from .layout import R00
@@ -110,7 +110,7 @@ def window_entry(P, g, W, t, q, qd, tau, k, first, count):
     n = q.shape[0]
     cq, cqd, ctau, cqdd, ctarget, crows, width = window_columns(n)
     if (
-        P.shape[0] != n + 1 + PACK_EXTRA
+        pack_split(P, n)[0].shape[0] == 0
         or qd.shape[0] != n
         or tau.shape[0] != n
         or W.shape[1] != width
@@ -155,14 +155,15 @@ def _window_rows(P, g, before, row, after, n):
     if not trig(q, cs):
         return False
     tau = np.empty(n)
-    rnea(P, cs[0], cs[1], q, qd, qdd, P[n + PACK_ID], tau)
+    K, E = pack_split(P, n)
+    rnea(K, cs[0], cs[1], q, qd, qdd, E[PACK_ID], tau)
     for i in range(n):
         row[ctarget + i] = row[ctau + i] - tau[i]
-    motions = outward(P, cs[0], cs[1], q, qd, qdd, P[n + PACK_GRAVITY])
+    motions = outward(K, cs[0], cs[1], q, qd, qdd, E[PACK_GRAVITY])
     Y = row[crows:width].reshape((n, LINK_PARAMETERS))
-    link_regressor(P, cs[0], cs[1], q, motions[n - 1], n - 1, Y, 0)
-    frames = np.empty((n + 1, FRAME_WIDTH))
-    forward_kinematics(P, cs[0], cs[1], q, frames)
+    link_regressor(K, cs[0], cs[1], q, motions[n - 1], n - 1, Y, 0)
+    frames = np.empty((K.shape[0], FRAME_WIDTH))
+    forward_kinematics(K, cs[0], cs[1], q, frames)
     f = frames[n]
     row[WIN_GX] = f[R00] * g[0] + f[R10] * g[1] + f[R20] * g[2]
     row[WIN_GY] = f[R01] * g[0] + f[R11] * g[1] + f[R21] * g[2]
@@ -175,7 +176,7 @@ def window_step(A, g, W, ring, batch, may_grow, t, horizon, q, qd, tau_m):
     n = q.shape[0]
     if (
         W.shape[1] != window_columns(n)[-1]
-        or A.shape[0] != n + 1 + PACK_EXTRA
+        or pack_split(A, n)[0].shape[0] == 0
         or tau_m.shape[0] != n
         or g.shape[0] != 3
         or ring.shape[0] != RING_FIELDS

@@ -9,6 +9,8 @@ into the last link), then ``armature`` (n), ``viscous`` (n) and ``coulomb`` (n).
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 
 from .. import _backend
@@ -120,15 +122,17 @@ def _body(key: str, values: np.ndarray) -> tuple[float, np.ndarray, np.ndarray]:
     return m, c, i_o - (h @ h * np.eye(3) - np.outer(h, h)) / m
 
 
-def _payload_parameters(model: RobotModel) -> np.ndarray:
+def _payload_parameters(model: RobotModel, i: int) -> np.ndarray:
     """
-    Return the payload's ``[m, m·c, I_o]`` in frame {n}.
+    Return the ``[m, m·c, I_o]`` in frame {i} of the payloads of the tips on joint i.
 
-    That is what the last link's entries include.
+    That is what link i's entries include (zero when no tip's payload is on it).
     """
-    r, p = model.tool_rotation, model.tool_translation
-    pay = model.payload
-    return link_parameters(pay.mass, r @ pay.com + p, r @ pay.inertia @ r.T)
+    out = np.zeros(10)
+    for joint, r, p, pay, _ in model.tip_frames():
+        if joint == i:
+            out += link_parameters(pay.mass, r @ pay.com + p, r @ pay.inertia @ r.T)
+    return out
 
 
 def parameter_vector(model: RobotModel) -> np.ndarray:
@@ -183,23 +187,15 @@ def model_from_parameter_vector(model: RobotModel, pi) -> RobotModel:
         raise ModelError('pi', 'non-finite value')
     joints = []
     for i, joint in enumerate(model.joints):
-        values = pi[link_columns(n, i)]
-        if i == n - 1:
-            values = values - _payload_parameters(model)
+        values = pi[link_columns(n, i)] - _payload_parameters(model, i)
         mass, com, inertia = _body(f'robot.{joint.name}', values)
         joints.append(joint.replace(mass=mass, com=com, inertia=inertia))
     coulomb = pi[coulomb_columns(n)]
-    new = RobotModel(
+    new = dataclasses.replace(  # tool, payloads, contacts, tips and the tree kept
+        model,
         joints=tuple(joints),
-        name=model.name,
-        tool_rotation=model.tool_rotation,
-        tool_translation=model.tool_translation,
-        gravity=model.gravity,
-        friction=model.friction,
-        payload=model.payload,
-        contact=model.contact,
         description=_description(model.description, joints),
-        notes=model.notes,
+        warnings=(),
         armature=pi[armature_columns(n)],
     )
     return new.with_friction(viscous=pi[viscous_columns(n)], coulomb=coulomb, static=coulomb)

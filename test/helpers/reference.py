@@ -187,6 +187,84 @@ def kdl_to_numpy(x, rows=None, cols=None):
     return np.array([[x[r, c] for c in range(cols)] for r in range(rows)])
 
 
+class PinocchioTree:
+    """
+    Pinocchio's model of a URDF as ``model`` spans it, and our joints' places in its q, v.
+
+    ``pin.buildModelFromXML`` of the same text, reduced (``pin.buildReducedModel``) by the
+    joints ``model`` locks, at its positions (``model.description["locked_joints"]``, else
+    0); joints are matched by name, a continuous joint being ``(cos, sin)`` in Pinocchio's q.
+    """
+
+    def __init__(self, xml: str, model):
+        import pinocchio as pin
+
+        full = pin.buildModelFromXML(xml)
+        locked = model.description['locked_joints']
+        q_ref = pin.neutral(full)
+        lock_ids = []
+        for jid in range(1, full.njoints):
+            name = full.names[jid]
+            if name in model.joint_names:
+                continue
+            lock_ids.append(jid)
+            _set_q(full, jid, q_ref, locked.get(name, 0.0))
+        self.pm = pin.buildReducedModel(full, lock_ids, q_ref)
+        self.pd = self.pm.createData()
+        self.model = model
+        self.jids = [self.pm.getJointId(name) for name in model.joint_names]
+        self.v_index = np.array([self.pm.joints[j].idx_v for j in self.jids])
+        self.frames = [self.pm.getFrameId(tip) for tip in model.tips]
+
+    def q(self, x):
+        import pinocchio as pin
+
+        out = pin.neutral(self.pm)
+        for jid, value in zip(self.jids, x):
+            _set_q(self.pm, jid, out, value)
+        return out
+
+    def v(self, x):
+        out = np.zeros(self.pm.nv)
+        out[self.v_index] = x
+        return out
+
+    def ours(self, y):
+        """Return a Pinocchio vector (or matrix columns / both axes) in our joint order."""
+        y = np.asarray(y)
+        return y[self.v_index] if y.ndim == 1 else y[np.ix_(self.v_index, self.v_index)]
+
+    def fext(self, contacts):
+        """Our per-tip contact wrenches (what each tip exerts) as Pinocchio's ``fext``."""
+        import pinocchio as pin
+
+        fext = [pin.Force.Zero() for _ in range(self.pm.njoints)]
+        for tip, (force, torque) in contacts.items():
+            frame = self.pm.frames[self.pm.getFrameId(tip)]
+            on_body = pin.Force(-np.asarray(force, float), -np.asarray(torque, float))
+            fext[frame.parentJoint] += frame.placement.act(on_body)
+        return fext
+
+    def add_payload(self, tip, mass, com, inertia):
+        """Add a payload (``inertia``: 6 entries about the com) at tip ``tip``'s frame."""
+        import pinocchio as pin
+
+        frame = self.pm.frames[self.pm.getFrameId(tip)]
+        xx, yy, zz, xy, xz, yz = inertia
+        tensor = np.array([[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]])
+        body = pin.Inertia(mass, np.asarray(com, float), tensor)
+        self.pm.inertias[frame.parentJoint] += frame.placement.act(body)
+        self.pd = self.pm.createData()
+
+
+def _set_q(pm, jid, q, value):
+    joint = pm.joints[jid]
+    if joint.nq == 2:  # continuous: (cos, sin)
+        q[joint.idx_q:joint.idx_q + 2] = np.cos(value), np.sin(value)
+    else:
+        q[joint.idx_q] = value
+
+
 def random_states(model, seed: str, count: int):
     """
     Return ``count`` random states ``(q, qd, qdd)``, each ``(count, n)``.

@@ -29,8 +29,8 @@ from newton_euler_ros.node.report import clip
 from newton_euler_ros.node.report import clip_items
 from newton_euler_ros.parameters import flatten
 from newton_euler_ros.parameters import load_params_file
-from newton_euler_ros.urdf import _Tree
 from newton_euler_ros.urdf import parse_urdf
+from newton_euler_ros.urdf_tree import UrdfTree
 import numpy as np
 import pytest
 
@@ -218,7 +218,7 @@ class CountingDict(dict):
 def test_urdf_loop_check_is_linear_and_still_finds_loops():
     pytest.importorskip('urdf_parser_py')
     n = 3000
-    tree = _Tree(parse_urdf(with_disconnected_chain(planar_chain(2), n))[0])
+    tree = UrdfTree(parse_urdf(with_disconnected_chain(planar_chain(2), n))[0])
     tree.parent_joint = CountingDict(tree.parent_joint)
     CountingDict.lookups[0] = 0
     tree._check_no_cycle()
@@ -228,7 +228,7 @@ def test_urdf_loop_check_is_linear_and_still_finds_loops():
     loop = planar_chain(2).replace('<joint name="joint1" type="revolute"><parent link="base"/>',
                                    '<joint name="joint1" type="revolute"><parent link="tip"/>')
     with pytest.raises(ModelError, match='closed loop'):
-        _Tree(parse_urdf(loop)[0])
+        UrdfTree(parse_urdf(loop)[0])
 
 
 # ------------------------------------------------------------------ 3: future stamps

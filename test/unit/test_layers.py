@@ -22,8 +22,8 @@ PACKAGE = 'newton_euler_ros'
 LAYERS = (
     ('kernels', ('_kernels', '_backend', 'warm_cache')),
     ('foundations', ('__init__', 'inertia', 'transforms', 'configs', 'bounded_text')),
-    ('model', ('model',)),
-    ('urdf', ('urdf', 'xacro_child')),
+    ('model', ('model_parts', 'model')),
+    ('urdf', ('urdf_tree', 'description_file', 'urdf', 'xacro_child')),
     ('parameters', ('parameters',)),
     ('dynamics', ('kernel_inputs', 'kinematics', 'joint_space', 'cartesian', 'dynamics',
                   'joint_states', 'base_motion')),
