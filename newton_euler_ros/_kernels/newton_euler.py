@@ -131,11 +131,14 @@ def outward(K, c, s, q, qd, qdd, ext):
     own frame {i+1}.
     """
     base = base_motion(ext)
-    motions = [base][:0]
+    motion = base  # the motion of the link of row i − 1, kept at hand for a chain
+    motions = []
     for i in range(len(q)):
         p = parent_of(K, i)
-        motions.append(outward_step(K[i], c[i], s[i], q[i], qd[i], qdd[i],
-                                    base if p < 0 else motions[p]))
+        if p != i - 1:  # a branch: its parent's motion (or the base's)
+            motion = base if p < 0 else motions[p]
+        motion = outward_step(K[i], c[i], s[i], q[i], qd[i], qdd[i], motion)
+        motions.append(motion)
     return motions
 
 
@@ -233,30 +236,51 @@ def inward(K, c, s, q, qdd, motions, ext, tau):
     """
     n = len(q)
     zero = 0.0 * ext[G_X]
-    z3 = (zero, zero, zero)
-    sums = [(z3, z3, z3)] * n  # the children's carried wrenches, per link
-    for t in range(len(K) - n):
-        p = parent_of(K, n + t)
-        w = tip_wrench(ext, t)
-        sums[p] = add_parts(sums[p], carried_parts(K[n + t], 1.0, 0.0, 0.0, True, w))
+    # Every wrench goes from row i + 1 (the first tool row for i = n − 1) straight into row i
+    # when that is its parent, as on a chain; a tree's other tips and children add theirs into
+    # its link's sum, kept after the motions (``motions[n + i]``, flat). A list of sums for
+    # every link cost a chain's compiled rnea 0.45 -> 0.6 us per Panda sample; this 0.5 us
+    # (measured side by side with the chain-only kernel)
+    tree = not is_chain(K, n)
+    if tree:
+        for i in range(n):
+            motions.append((zero, zero, zero, zero, zero, zero, zero, zero, zero))
+        for t in range(len(K) - n):
+            p = parent_of(K, n + t)
+            if t > 0 or p != n - 1:
+                carried = carried_parts(K[n + t], 1.0, 0.0, 0.0, True, tip_wrench(ext, t))
+                motions[n + p] = add_parts(motions[n + p], carried)
+    w = tip_wrench(ext, 0)
     for j in range(n):
         i = n - 1 - j
-        k = K[i]
-        w = inward_step(k, motions[i], sums[i])
-        tau[i] = joint_torque(k, w, qdd[i])
+        if i == n - 1:  # the tool frame: its fixed R and P
+            carried = carried_parts(K[n], 1.0, 0.0, 0.0, True, w)
+            adjacent = parent_of(K, n) == i
+        else:
+            kn = K[i + 1]
+            carried = carried_parts(kn, c[i + 1], s[i + 1], q[i + 1], kn[PRISMATIC] > 0.5, w)
+            adjacent = parent_of(K, i + 1) == i
+        if tree:
+            u = motions[n + i]
+            if adjacent:
+                u = add_parts(u, carried)
+            carried = ((u[0], u[1], u[2]), (u[3], u[4], u[5]), (u[6], u[7], u[8]))
+        w = inward_step(K[i], motions[i], carried)
+        tau[i] = joint_torque(K[i], w, qdd[i])
         p = parent_of(K, i)
-        if p >= 0:
+        if tree and p >= 0 and p != i - 1:  # a branch: into its parent's sum
+            k = K[i]
             carried = carried_parts(k, c[i], s[i], q[i], k[PRISMATIC] > 0.5, w)
-            sums[p] = add_parts(sums[p], carried)
+            motions[n + p] = add_parts(motions[n + p], carried)
 
 
 @inline
-def add_parts(a, b):
-    """The sum of two :func:`carried_parts` results, part by part."""
+def add_parts(u, b):
+    """A flat sum (9 values) plus :func:`carried_parts` ``b``, part by part."""
     return (
-        (a[0][0] + b[0][0], a[0][1] + b[0][1], a[0][2] + b[0][2]),
-        (a[1][0] + b[1][0], a[1][1] + b[1][1], a[1][2] + b[1][2]),
-        (a[2][0] + b[2][0], a[2][1] + b[2][1], a[2][2] + b[2][2]),
+        u[0] + b[0][0], u[1] + b[0][1], u[2] + b[0][2],
+        u[3] + b[1][0], u[4] + b[1][1], u[5] + b[1][2],
+        u[6] + b[2][0], u[7] + b[2][1], u[8] + b[2][2],
     )
 
 

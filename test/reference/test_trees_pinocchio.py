@@ -205,3 +205,17 @@ def test_bad_tips_are_refused_by_name():
         dyn.inverse_dynamics(tree, x, x, x, contact=((1, 0, 0), (0, 0, 0)))
     with pytest.raises(ValueError, match=r"contact: 'head' is not a tip"):
         dyn.inverse_dynamics(tree, x, x, x, contact={'head': ((1, 0, 0), (0, 0, 0))})
+
+
+def test_tree_written_as_urdf_reads_back_the_same():
+    """``to_urdf()`` of a tree: its tips as tool links, the same dynamics when read back."""
+    xml = (URDF / 'tree_hand.urdf').read_text()
+    tips = [f'finger{k}_tip' for k in range(4)]
+    model = RobotModel.from_urdf(xml, 'base_link', tips)
+    back = RobotModel.from_urdf(model.to_urdf(), 'base_link', tips)
+    assert back.parents == model.parents and back.tips == model.tips
+    x = np.linspace(-1.0, 1.0, model.dof)
+    _check('hand to_urdf rnea', dyn.inverse_dynamics(back, x, x, x),
+           dyn.inverse_dynamics(model, x, x, x))
+    _check('hand to_urdf jacobian', dyn.jacobian(back, x, tip=tips[2]),
+           dyn.jacobian(model, x, tip=tips[2]))
