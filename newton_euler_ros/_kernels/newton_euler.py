@@ -255,23 +255,22 @@ def inward(K, c, s, q, qdd, motions, ext, tau):
         i = n - 1 - j
         if i == n - 1:  # the tool frame: its fixed R and P
             carried = carried_parts(K[n], 1.0, 0.0, 0.0, True, w)
-            adjacent = parent_of(K, n) == i
         else:
             kn = K[i + 1]
             carried = carried_parts(kn, c[i + 1], s[i + 1], q[i + 1], kn[PRISMATIC] > 0.5, w)
-            adjacent = parent_of(K, i + 1) == i
-        if tree:
+        if tree:  # row i + 1 (a joint or the first tool row) adds in only if i is its parent
             u = motions[n + i]
-            if adjacent:
+            if parent_of(K, i + 1) == i:
                 u = add_parts(u, carried)
             carried = ((u[0], u[1], u[2]), (u[3], u[4], u[5]), (u[6], u[7], u[8]))
         w = inward_step(K[i], motions[i], carried)
         tau[i] = joint_torque(K[i], w, qdd[i])
-        p = parent_of(K, i)
-        if tree and p >= 0 and p != i - 1:  # a branch: into its parent's sum
-            k = K[i]
-            carried = carried_parts(k, c[i], s[i], q[i], k[PRISMATIC] > 0.5, w)
-            motions[n + p] = add_parts(motions[n + p], carried)
+        if tree:
+            p = parent_of(K, i)
+            if p >= 0 and p != i - 1:  # a branch: into its parent's sum
+                k = K[i]
+                carried = carried_parts(k, c[i], s[i], q[i], k[PRISMATIC] > 0.5, w)
+                motions[n + p] = add_parts(motions[n + p], carried)
 
 
 @inline
