@@ -204,7 +204,7 @@ class ClosedForm:
         _kernels.forward_kinematics(self._K, cos, sin, q, frames)
         J = [[sp.Integer(0)] * n for _ in range(6)]
         Jd = [[sp.Integer(0)] * n for _ in range(6)]
-        _kernels.jacobian(self._K, cos, sin, q, list(self.qd), frames, J, Jd)
+        _kernels.jacobian(self._K, cos, sin, q, list(self.qd), frames, 0, J, Jd)
         J, Jd = sp.Matrix(J), sp.Matrix(Jd)
         if frame == 'tool':
             # J_T = diag(Rᵀ, Rᵀ) J_0 ;  J̇_T = diag(Rᵀ, Rᵀ) (J̇_0 − [ω_T]× J_0)

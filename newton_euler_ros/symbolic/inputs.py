@@ -55,6 +55,11 @@ def symbolic_inputs(
     """Kernel rows, ``ext`` (gravity, contact), friction coefficients and the symbol values."""
     if parameters not in ('symbols', 'numeric'):
         raise ValueError(f"parameters: expected 'symbols' or 'numeric', got {parameters!r}")
+    if model.is_tree:
+        raise ValueError(
+            f'model: closed forms are for serial chains; {model.name!r} is a tree with tips '
+            f'{list(model.tips)} (load one tip for a chain)'
+        )
     rows = model.kernel_rows()
     n = model.dof
     values: dict = {}
@@ -95,6 +100,7 @@ def symbolic_inputs(
             k.append(float(row[kk.PRISMATIC]))
             a = row[kk.ARMATURE]
             k.append(param(f'Ia{idx}', a, nonnegative=True) if sym else clean(a))
+        k += [0.0] * (kk.KERNEL_WIDTH - len(k))  # no friction columns; a chain: PARENT 0
         K.append(k)
     grav = model.gravity
     if sym:
