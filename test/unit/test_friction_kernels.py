@@ -60,7 +60,7 @@ def test_the_kernel_row_and_pack_carry_the_friction():
     m = allegro_finger(**LOOKAHEAD)
     k, p, n = m.kernel_data(), m.kernel_pack.data, m.dof
     f = m.friction
-    assert k.shape[1] == _kernels.KERNEL_WIDTH == 27
+    assert k.shape[1] == _kernels.KERNEL_WIDTH == 28  # then the PARENT column
     np.testing.assert_array_equal(k[:n, _kernels.VISCOUS], f.viscous)
     np.testing.assert_array_equal(k[:n, _kernels.COULOMB], f.coulomb)
     np.testing.assert_array_equal(k[:n, _kernels.STATIC], f.static)
@@ -95,8 +95,8 @@ def test_the_plain_kernel_adds_the_friction_of_an_ext_with_a_band():
     for q, qd, qdd in zip(*states(n, 20, seed=1)):
         tau, rigid = [0.0] * n, [0.0] * n
         args = plain_args(m, q, qd, qdd)
-        _kernels.rnea(*args, ext_row(m.gravity, (0, 0, 0), (0, 0, 0), None, m.friction).tolist(),
-                      tau)
+        with_band = ext_row(m.gravity, (0, 0, 0), (0, 0, 0), friction=m.friction)
+        _kernels.rnea(*args, with_band.tolist(), tau)
         _kernels.rnea(*args, ext_row(m.gravity, (0, 0, 0), (0, 0, 0)).tolist(), rigid)
         np.testing.assert_array_equal(
             tau, np.array(rigid) + reference_friction(m.friction, qd, qdd)

@@ -16,15 +16,10 @@ PACKAGE = ROOT / 'newton_euler_ros'
 MAX_FILE_LINES = 600
 #: the longest function [lines, from ``def`` to its last line]
 MAX_FUNCTION_LINES = 80
-#: files and functions still longer, path (or ``path::qualified.name``) -> why; each is in a
-#: module being reorganized in parallel work. Remove an entry when it fits (the test fails on
-#: an entry that no longer exceeds its limit, so the list only shrinks). The kernels'
-#: unrolled arithmetic (``_kernels/``) needs no entry: its longest function has 64 lines.
-OVER_THE_LIMIT = {
-    'model.py': 'being split in parallel work (the RobotModel and its loaders)',
-    'urdf.py': 'being split in parallel work (URDF in and out)',
-    'urdf.py::model_from_urdf': 'being split in parallel work (URDF in and out)',
-}
+#: files and functions allowed to be longer, path (or ``path::qualified.name``) -> why (none
+#: now). The test fails on an entry that no longer exceeds its limit, so the list only
+#: shrinks. The kernels' unrolled arithmetic (``_kernels/``) needs no entry.
+OVER_THE_LIMIT: dict = {}
 
 
 def _functions(tree: ast.AST, prefix: str = ''):
