@@ -505,6 +505,7 @@ SCOPES = ('all', 'control')
 CONTROL_ENTRIES = (
     'rnea_entry',
     'rnea_moving_entry',
+    'base_terms_entry',
     'tool_load_entry',
     'window_slope',
     'rnea_packed_entry',
@@ -566,6 +567,7 @@ def _warm_all(mod) -> None:
     z3, sensor = np.zeros(3), np.zeros(mod.SENSOR_WIDTH)
     mod.tool_load_entry(p, 1, z, z, z, z3, z3, z3, sensor, np.empty(6))
     mod.window_slope(z, np.zeros((2, 3)), 0, 2, np.empty(3))
+    mod.base_terms_entry(p, z, z, z3, z3, z3, True, np.empty(2), np.empty(2))
     b = bytes(8 * 6)  # the float64 zeros of three 2-joint lists, packed
     mod.rnea_packed_entry(p, 1, b, np.empty(2))
     mod.gravity_entry(p, z, np.empty(2))

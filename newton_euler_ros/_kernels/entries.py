@@ -25,11 +25,15 @@ from .layout import DW0_Y
 from .layout import DW0_Z
 from .layout import EXT_WIDTH
 from .layout import FRAME_WIDTH
+from .layout import G_X
+from .layout import G_Y
+from .layout import G_Z
 from .layout import JOINT_PARAMETERS
 from .layout import LINK_PARAMETERS
 from .layout import PACK_EXTRA
 from .layout import PACK_GRAVITY
 from .layout import PACK_ID
+from .layout import PACK_ID_NO_GRAVITY
 from .layout import SENSOR_WIDTH
 from .layout import W0_X
 from .layout import W0_Y
@@ -141,6 +145,37 @@ def moving_ready(P, e, q, qd, qdd, w, dw, a, cs):
     if not (finite(qd) and finite(qdd) and finite(w) and finite(dw) and finite(a)):
         return False
     return trig(q, cs)
+
+
+@entry('bool(pack, vec, vec, vec, vec, vec, bool, out, out)')
+def base_terms_entry(P, q, qd, w, dw, a, with_delta, held, delta):
+    """
+    A base IMU's terms: the torques holding the arm still on its base, and the base's own.
+
+    ``w``, ``dw``, ``a``: Craig's ``ω_0``, ``ω̇_0``, ``v̇_0`` (gravity in ``v̇_0``, the model's
+    gravity not used). ``held = τ(q, 0, 0; base)`` (no contact wrench, as the gravity
+    torques); with ``with_delta`` also ``delta = h(q, q̇; base) − h(q, q̇)`` (RNEA at
+    ``q̈ = 0``, the model's gravity and contact wrench for ``h``: the contact cancels). One
+    call for what took three. False as :func:`rnea_moving_entry`.
+    """
+    n = q.shape[0]
+    cs = np.empty((2, n))
+    if held.shape[0] != n or delta.shape[0] != n:
+        return False
+    if not moving_ready(P, PACK_ID_NO_GRAVITY, q, qd, qd, w, dw, a, cs):
+        return False
+    zero = np.zeros(n)
+    still = moving_ext(P[n + PACK_GRAVITY], w, dw, a)
+    still[G_X], still[G_Y], still[G_Z] = 0.0, 0.0, 0.0  # gravity is in v̇_0
+    rnea(P, cs[0], cs[1], q, zero, zero, still, held)
+    if with_delta:
+        fixed = np.empty(n)
+        moving = moving_ext(P[n + PACK_ID_NO_GRAVITY], w, dw, a)
+        rnea(P, cs[0], cs[1], q, qd, zero, moving, delta)
+        rnea(P, cs[0], cs[1], q, qd, zero, P[n + PACK_ID], fixed)
+        for i in range(n):
+            delta[i] = delta[i] - fixed[i]
+    return True
 
 
 @entry('bool(pack, int, vec, vec, vec, vec, vec, vec, out)')

@@ -45,6 +45,7 @@ from .inputs import stamp_ok
 from .inputs import validate_accelerations
 from .inputs import validate_reference
 from .inputs import validate_wrench
+from .output_rules import base_terms
 from .output_rules import check_outputs
 from .output_rules import held_still
 from .output_rules import internal_model
@@ -354,16 +355,18 @@ class InverseDynamicsLogic(SensorInputs):
         used = self._inputs_now(pm, now)
         mass_due = self._mass_counter + 1 >= st.mass_matrix_decimation or self._last_mass is None
         measured = m.take_effort(now, st.state_timeout) if eff.enabled else None
-        delta = None
+        base_terms = None
         if measured is not None:  # NaN/Inf effort is checked without numpy warnings
-            self.effort_estimate, delta = self._observe(pm, used, measured, stamp, now, mass_due)
+            self.effort_estimate, base_terms = self._observe(
+                pm, used, measured, stamp, now, mass_due
+            )
         # the observer's step computed M(q), G(q), the rigid-body feedforward and its checks:
         # one compiled call fewer each (a call whose code is not in the cache costs ~10 us in
         # the node)
         terms = eff.terms if measured is not None else None
         terms = (None,) * 4 if terms is None else terms
         if used.base is not None:
-            terms = self._base_terms(terms, delta, used)
+            terms = self._base_terms(terms, base_terms, used)
         tau, grav, mass = self._torques(pm, used, terms, mass_due)
         return self._finish(pm, used, tau, grav, mass, mass_due)
 
@@ -385,42 +388,44 @@ class InverseDynamicsLogic(SensorInputs):
 
     def _observe(self, pm: PerModel, used: MessageInputs, measured, stamp, now, mass_due: bool):
         """
-        Feed the observer (and the payload window) one sample: ``(estimate, delta)``.
+        Feed the observer (and the payload window) one sample: ``(estimate, base terms)``.
 
         On a base IMU's moving base the measured effort enters with the base's own torques
         taken out, ``τ − (h(q, q̇; base) − h(q, q̇))`` (``h``: RNEA at ``q̈ = 0``, friction
         off): exactly the fixed-base arm the observer models (the payload window's rows too,
-        with the model's payload in that correction); ``delta`` is that correction (None on a
-        fixed base).
+        with the model's payload in that correction); the base terms are
+        :func:`~.output_rules.base_terms`' ``(held, delta)`` (None on a fixed base).
         """
         q, qd = self.merger.q, self.merger.qd
-        delta = None
+        terms = None
         if used.base is not None:
             with np.errstate(all='ignore'):  # absurd effort: checked by the observer's rules
-                delta = on_base(pm, q, qd, pm.zeros, used.base) - dynamics.inverse_dynamics(
-                    pm.model, q, qd, pm.zeros, friction=False
-                )
-                measured = measured - delta
+                terms = base_terms(pm, q, qd, used.base, True)
+                measured = measured - terms[1]
         feedforward = None
         if used.contact is None:
             feedforward = self._outputs(pm, used.qf, used.qdf, used.qddf, mass_due)
         estimate = self.effort.update(measured, q, qd, stamp, now, pm.bound, feedforward)
-        return estimate, delta
+        return estimate, terms
 
-    def _base_terms(self, terms: tuple, delta, used: MessageInputs) -> tuple:
+    def _base_terms(self, terms: tuple, base: tuple | None, used: MessageInputs) -> tuple:
         """
         Return the observer step's ``(M, G, τ, checked)`` for a moving base.
 
-        M(q) as it is; the step's fixed-base feed-forward plus ``delta`` (the base's own
-        torques at the measured q, q̇, which do not depend on q̈: τ(q̈; base) − τ(q̈) =
-        h(base) − h) when it was computed at the measured state, else none; G and the
-        checks computed again. One compiled call fewer than a moving-base τ of its own:
-        28 -> 20 us added per message with effort (Panda, make bench's sensors section).
+        ``base``: :func:`~.output_rules.base_terms`' ``(held, delta)`` of the observer's
+        sample (None: none). M(q) as it is; G the torques holding the arm still on the base;
+        the step's fixed-base feed-forward plus ``delta`` (the base's own torques at the
+        measured q, q̇, which do not depend on q̈: τ(q̈; base) − τ(q̈) = h(base) − h) when it
+        was computed at the measured state, else none; the checks again. A moving-base τ of
+        its own would be one more compiled call.
         """
         mass, _, tau, _ = terms
-        if tau is None or delta is None or used.qf is not self.merger.q:
+        if base is None:
             return mass, None, None, None
-        return mass, None, tau + delta, None
+        held, delta = base
+        if tau is None or used.qf is not self.merger.q:
+            return mass, held, None, None
+        return mass, held, tau + delta, None
 
     def _torques(self, pm: PerModel, used: MessageInputs, terms: tuple, mass_due: bool) -> tuple:
         """
@@ -438,9 +443,8 @@ class InverseDynamicsLogic(SensorInputs):
                 grav = dynamics.gravity_torques(model, q) if base is None else held_still(
                     pm, q, base
                 )
-                mass = mass if mass is not None else (
-                    dynamics.mass_matrix(model, q) if mass_due else None
-                )
+            if mass is None and mass_due:
+                mass = dynamics.mass_matrix(model, q)
             if tau is None:
                 if used.base is None or used.contact is not None:
                     tau = dynamics.inverse_dynamics(

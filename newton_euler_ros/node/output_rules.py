@@ -35,6 +35,7 @@ __all__ = [
     'NO_INTERNAL',
     'Outputs',
     'PerModel',
+    'base_terms',
     'check_outputs',
     'held_still',
     'internal_model',
@@ -234,9 +235,46 @@ def held_still(pm: PerModel, q, base) -> np.ndarray:
     Return the torques that hold the arm still at ``q`` on a base moving by ``base``.
 
     ``base``: Craig's ``(ω₀, ω̇₀, v̇₀)`` of a base IMU (gravity in ``v̇₀``): the node's
-    gravity compensation while the IMU is fresh (the base's rotation included).
+    gravity compensation while the IMU is fresh (the base's rotation included; no contact
+    wrench, as the gravity torques).
     """
-    return on_base(pm, q, pm.zeros, pm.zeros, base)
+    return base_terms(pm, q, pm.zeros, base, False)[0]
+
+
+def base_terms(pm: PerModel, q, qd, base, with_delta: bool) -> tuple:
+    """
+    Return ``(held, delta)`` on a base IMU's base: :func:`held_still` and the base's torques.
+
+    ``delta = h(q, q̇; base) − h(q, q̇)`` (RNEA at ``q̈ = 0``, no friction; ``None`` unless
+    ``with_delta``): what a moving base adds to the arm's torques at any ``q̈``. One compiled
+    call (``base_terms_entry``) for float arrays: 16 us added per message with effort
+    against 23.5 us for three calls through the wrappers (Panda, make bench's sensors
+    section, loaded machine); else the general path.
+    """
+    jit = _backend.compiled()
+    n = pm.zeros.shape[0]
+    if jit is not None:
+        held, delta = np.empty(n), np.empty(n)
+        w, dw, a = base
+        try:
+            if jit.base_terms_entry(
+                pm.model.kernel_pack.data, q, qd, w, dw, a, with_delta, held, delta
+            ):
+                return held, (delta if with_delta else None)
+        except TypeError:  # not float arrays: the general path
+            pass
+    model, zeros = pm.model, pm.zeros
+    held = dynamics.inverse_dynamics(
+        model, q, zeros, zeros, gravity=False, friction=False, base=base,
+        contact=(_ZERO3, _ZERO3),
+    )
+    if not with_delta:
+        return held, None
+    moving = on_base(pm, q, qd, zeros, base)
+    return held, moving - dynamics.inverse_dynamics(model, q, qd, zeros, friction=False)
+
+
+_ZERO3 = np.zeros(3)
 
 
 def on_base(pm: PerModel, q, qd, qdd, base) -> np.ndarray:

@@ -17,6 +17,7 @@ from helpers import CONFIG_DIR
 from helpers.ft_reference import motion
 from helpers.ft_reference import moving_load
 from helpers.ft_reference import weight_wrench
+from newton_euler_ros import _backend
 from newton_euler_ros import dynamics
 from newton_euler_ros.model import ModelError
 from newton_euler_ros.node import InverseDynamicsLogic
@@ -80,21 +81,37 @@ def _reference_base(t):
     return OMEGA0 + ALPHA * t, ALPHA, A0
 
 
-def test_imu_off_centre_and_turned_gives_the_turning_base_to_every_output():
-    lg = _imu_logic()
+@pytest.mark.parametrize('backend', ['compiled', 'plain'])
+@pytest.mark.parametrize('effort', [False, True])
+def test_imu_off_centre_and_turned_gives_the_turning_base_to_every_output(
+    backend, effort, monkeypatch
+):
+    if backend == 'plain':
+        monkeypatch.setattr(_backend, 'compiled', lambda: None)
+    # a contact wrench of the parameters: in the feed-forward, not in the gravity compensation
+    lg = _imu_logic(**{'contact.force': [1.0, -2.0, 3.0]})
     rng = np.random.default_rng(1)
     q, qd = rng.uniform(-1.5, 1.5, (2, 7))
     _feed_imu(lg, 0.5, now=1.0)
-    out = _state(lg, q, qd, now=1.0)
+    if effort:  # the observer's step first (its sample only starts the observer)
+        lg.on_joint_state(list(lg.model.joint_names), list(q), list(qd), 0.0, now=0.999,
+                          effort=[1.0] * 7)
+        lg.on_joint_state(list(lg.model.joint_names), list(q), list(qd), 0.0, now=1.0,
+                          effort=[1.0] * 7)
+        out = lg.last
+    else:
+        out = _state(lg, q, qd, now=1.0)
     model = lg.model.with_gravity(GRAVITY)
     base = _reference_base(0.5)
     expect = dynamics.inverse_dynamics(model, q, qd, np.zeros(7), base=base)
     np.testing.assert_allclose(out.tau, expect, rtol=0, atol=1e-9)
-    held = dynamics.inverse_dynamics(model, q, np.zeros(7), np.zeros(7), base=base, friction=False)
+    zero = np.zeros(7)
+    held = dynamics.inverse_dynamics(model, q, zero, zero, base=base, friction=False,
+                                     contact=(np.zeros(3), np.zeros(3)))
     np.testing.assert_allclose(out.gravity, held, rtol=0, atol=1e-9)
     fixed = dynamics.inverse_dynamics(lg.model, q, qd, np.zeros(7))
     assert np.max(np.abs(out.tau - fixed)) > 0.1  # the base's motion is visible
-    assert lg.imu.fallbacks == 0
+    assert lg.imu.fallbacks == 0 and (lg.effort_estimate is not None) == effort
     name, level, _, values = lg.imu.status(1.0)
     assert (name, level) == ('base_imu', 0) and values['samples'] == '31'
 
