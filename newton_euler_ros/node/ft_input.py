@@ -5,7 +5,8 @@ With ``ft_sensor.enabled``, every accepted ``geometry_msgs/WrenchStamped`` (the 
 side exerts on the sensor, sensor frame) becomes ``~/wrench_compensated`` = measurement − bias −
 the tool's load (:func:`~newton_euler_ros.ft_sensor.tool_load`: the payload beyond the sensor,
 its weight and its inertial wrench from the arm's motion at the last joint state: ``q``, ``q̇``
-and the desired accelerations while fresh, else ``q̈ = 0``; with a fresh base IMU its base
+and the desired accelerations while fresh, else ``q̈`` differentiated from the last two joint
+states (:meth:`FtSensorInput.joint_state`), else ``q̈ = 0``; with a fresh base IMU its base
 motion). :meth:`FtSensorInput.set_bias` (``~/bias_ft_sensor``) sets the bias from the samples of
 the last :data:`BIAS_WINDOW` seconds with each sample's tool load taken out, so the sensor can
 be zeroed at any pose, nothing touching the tool.
@@ -71,6 +72,9 @@ class FtSensorInput:
         self.bias = np.zeros(6)
         self.bias_at: float | None = None  #: arrival time (monotonic) of the last bias set
         self.samples: deque = deque(maxlen=_MAX_SAMPLES)  #: (now, measured, load)
+        #: q̈ differentiated from the last two joint states (None: not known)
+        self.acceleration: np.ndarray | None = None
+        self._last_rate = None  # (time, q̇) of the last joint state
         self.settings = None
         self.model = None
         self.configure(model, settings)
@@ -90,6 +94,25 @@ class FtSensorInput:
             self.model = model
             self.tool = None if model is None else Tool.from_payload(model, self.mount)
             self.samples.clear()
+            self.acceleration = self._last_rate = None
+
+    def joint_state(self, qd: np.ndarray, t: float) -> None:
+        """
+        Take the merged q̇ of a joint state at ``t`` [s]: :attr:`acceleration` differentiated.
+
+        The backward difference of the last two joint states with different times, at most
+        ``state_timeout`` apart (else not known): for a wrench without desired accelerations.
+        Its delay is half a joint-state period; noise σ on q̇ gives σ·√2/Δt on q̈.
+        """
+        last = self._last_rate
+        if last is not None and t == last[0]:
+            return  # the same instant (a message merged into it): nothing new
+        h = None if last is None else t - last[0]
+        if h is not None and 0.0 < h <= self.settings.state_timeout:
+            self.acceleration = (qd - last[1]) / h
+        else:
+            self.acceleration = None
+        self._last_rate = (t, qd.copy())
 
     def on_wrench(self, force, torque, frame_id: str, now: float, state) -> np.ndarray:
         """

@@ -33,7 +33,8 @@ class SensorInputs:
         Compensate a ``~/wrench_in`` measurement at the arm's state now (None: disabled).
 
         The state: the merged joint state when complete and fresh, the desired accelerations
-        while fresh (else ``q̈ = 0``), a fresh base IMU's motion. Raises :class:`Rejected`.
+        while fresh (else q̈ differentiated from the joint states, else ``q̈ = 0``), a fresh
+        base IMU's motion. Raises :class:`Rejected`.
         """
         self.rates['wrench_in'].tick()
         if not self.ft.enabled:
@@ -41,7 +42,8 @@ class SensorInputs:
         state = None
         m, st = self.merger, self.settings
         if m is not None and m.complete and not m.is_stale(now, st.state_timeout):
-            qdd = self.accel[0] if self.fresh(self.accel, now) else np.zeros(m.q.shape[0])
+            qdd = self.accel[0] if self.fresh(self.accel, now) else self.ft.acceleration
+            qdd = np.zeros(m.q.shape[0]) if qdd is None else qdd
             state = (m.q, m.qd, qdd, self._ft_base(now))
         return self._guard(self.ft.on_wrench, force, torque, frame_id, now, state)
 

@@ -347,3 +347,19 @@ def test_the_tool_load_follows_a_fresh_imu():
     _state(lg, POSE, np.zeros(7), now=1.0 + 2 * TIMEOUT)
     np.testing.assert_allclose(_wrench(lg, upright, now=1.0 + 2 * TIMEOUT), np.zeros(6),
                                atol=1e-9)
+
+
+def test_without_desired_accelerations_the_joint_states_are_differentiated():
+    """A smooth motion at 1 kHz, no ~/desired_accelerations: the contact within 0.05 N."""
+    lg = _ft_logic()
+    contact = np.array([4.0, -2.5, 7.0, 0.3, -0.6, 0.15])
+    names = list(lg.model.joint_names)
+    errors = []
+    for k in range(5):
+        t = 0.7 + 0.001 * k
+        q, qd, _ = motion(t)
+        lg.on_joint_state(names, list(q), list(qd), 50.0 + t, now=1.0 + 0.001 * k)
+        got = _wrench(lg, _moving_load(lg.model, t) + contact, now=1.0 + 0.001 * k)
+        errors.append(np.abs(got - contact).max())
+    assert lg.ft.acceleration is not None
+    assert max(errors[1:]) < 0.05 < errors[0]  # the first has no q̈ yet (zero)
