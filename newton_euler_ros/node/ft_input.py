@@ -74,7 +74,7 @@ class FtSensorInput:
         self.samples: deque = deque(maxlen=_MAX_SAMPLES)  #: (now, measured, load)
         #: q̈ differentiated from the last two joint states (None: not known)
         self.acceleration: np.ndarray | None = None
-        self._last_rate = None  # (time, q̇) of the last joint state
+        self._last_rate = None  # (time, q̇, arrival) of the last joint state
         self.settings = None
         self.model = None
         self.configure(model, settings)
@@ -96,23 +96,26 @@ class FtSensorInput:
             self.samples.clear()
             self.acceleration = self._last_rate = None
 
-    def joint_state(self, qd: np.ndarray, t: float) -> None:
+    def joint_state(self, qd: np.ndarray, t: float, now: float) -> None:
         """
         Take the merged q̇ of a joint state at ``t`` [s]: :attr:`acceleration` differentiated.
 
-        The backward difference of the last two joint states with different times, at most
-        ``state_timeout`` apart (else not known): for a wrench without desired accelerations.
-        Its delay is half a joint-state period; noise σ on q̇ gives σ·√2/Δt on q̈.
+        The backward difference of the last two joint states with different times ``t``
+        (stamps, or arrival times), at most ``state_timeout`` apart and arrived at most
+        ``state_timeout`` apart (``now``, monotonic: a stream that paused starts over), else
+        not known: for a wrench without desired accelerations. Its delay is half a
+        joint-state period; noise σ on q̇ gives σ·√2/Δt on q̈.
         """
         last = self._last_rate
         if last is not None and t == last[0]:
             return  # the same instant (a message merged into it): nothing new
+        timeout = self.settings.state_timeout
         h = None if last is None else t - last[0]
-        if h is not None and 0.0 < h <= self.settings.state_timeout:
+        if h is not None and 0.0 < h <= timeout and now - last[2] <= timeout:
             self.acceleration = (qd - last[1]) / h
         else:
             self.acceleration = None
-        self._last_rate = (t, qd.copy())
+        self._last_rate = (t, qd.copy(), now)
 
     def on_wrench(self, force, torque, frame_id: str, now: float, state) -> np.ndarray:
         """

@@ -350,7 +350,7 @@ class InverseDynamicsLogic(SensorInputs):
         if not m.complete or m.is_stale(now, st.state_timeout):
             return None
         if self.ft.enabled:  # q̈ for the F/T sensor's tool load, when none is desired
-            self.ft.joint_state(m.qd, stamp if stamp_ok(stamp) else now)
+            self.ft.joint_state(m.qd, stamp if stamp_ok(stamp) else now, now)
         pm = self._per_model
         if pm.model is not self.model or pm.settings is not st:  # two identity tests a message
             pm = self._per_model = per_model(self.model, st, self._internal)

@@ -363,3 +363,6 @@ def test_without_desired_accelerations_the_joint_states_are_differentiated():
         errors.append(np.abs(got - contact).max())
     assert lg.ft.acceleration is not None
     assert max(errors[1:]) < 0.05 < errors[0]  # the first has no q̈ yet (zero)
+    # a pause longer than state_timeout (the stamps 1 ms apart): not differentiated across it
+    lg.on_joint_state(names, list(POSE), [0.0] * 7, 50.706, now=2.0)
+    assert lg.ft.acceleration is None
