@@ -24,6 +24,11 @@ ROOT = Path(__file__).resolve().parents[2]
 PYTHON = sys.executable
 _counter = [0]
 
+#: what the node logs once its dynamics path is settled (node/backend_switch.py, _backend)
+BACKEND_SETTLED = (
+    'dynamics: compiled path in use', 'dynamics: the plain path stays', 'plain-Python path serves'
+)
+
 
 def unique_name(prefix: str) -> str:
     _counter[0] += 1
@@ -129,6 +134,20 @@ class NodeProcess:
 
     def alive(self) -> bool:
         return self.proc.poll() is None
+
+    def wait_for_backend(self, timeout: float = 120.0) -> bool:
+        """
+        Wait until the node's dynamics path is settled: compiled, or plain for good.
+
+        The node serves on the plain path at once and loads the compiled kernels on a thread
+        (about 75 MB): a memory baseline is taken after that, not during it.
+        """
+        end = time.monotonic() + timeout
+        while time.monotonic() < end:
+            if any(text in self.output() for text in BACKEND_SETTLED):
+                return True
+            time.sleep(0.1)
+        return False
 
     def stop(self, sig=signal.SIGINT, timeout: float = 5.0) -> tuple[int | None, float]:
         """

@@ -296,6 +296,7 @@ def test_absurd_values_are_not_published_and_are_logged(panda):
 # ------------------------------------------------------------------ 5: memory
 def test_many_huge_name_lists_leave_rss_bounded(panda):
     """64 JointStates of 10^5 names each (different lists): +250 MB that stayed, before."""
+    panda.proc.wait_for_backend()  # the compiled kernels' one-time load is not a leak
     panda.probe.spin_for(1.0)
     before = rss(panda.proc.proc.pid)
 
@@ -328,6 +329,7 @@ def test_references_of_many_points_cost_their_bytes_only(panda, panda_model):
     deserialized by rclpy, +116 MB before the depth-1 queue); the first point is the one
     used; bytes that are no JointTrajectory are rejected as ``reference.malformed``.
     """
+    panda.proc.wait_for_backend()  # the compiled kernels' one-time load is not a leak
     panda.probe.spin_for(1.0)
     before = rss(panda.proc.proc.pid)
     q_ref = Q + 0.2

@@ -432,15 +432,6 @@ def _threads(pid: int) -> int:
     return 0
 
 
-def _wait_for_the_backend(proc) -> None:
-    """Wait until the node's dynamics path is settled: compiled, or plain for good."""
-    settled = ('dynamics: compiled path in use', 'dynamics: the plain path stays',
-               'plain-Python path serves')
-    end = time.monotonic() + 120.0
-    while time.monotonic() < end and not any(t in proc.output() for t in settled):
-        time.sleep(0.1)
-
-
 def _rapid_transitions(started, cycles: int):
     """``cycles`` x configure/activate/deactivate/cleanup under a 1 kHz stream."""
     name = unique_name('stall_lc')
@@ -482,7 +473,7 @@ def _rapid_transitions(started, cycles: int):
             if cycle == cycles // 5:
                 # the baseline after the one-time load of the compiled kernels (about 75 MB,
                 # on the node's thread after its first configure), not during it
-                _wait_for_the_backend(proc)
+                proc.wait_for_backend()
             if cycle in (cycles // 5, cycles - 1):
                 figures.append((rss(proc.proc.pid), _threads(proc.proc.pid)))
             assert proc.alive(), proc.output()[-2000:]

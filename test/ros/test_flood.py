@@ -385,6 +385,7 @@ def run_flood(rate: float, duration: float, malformed: float):
     try:
         assert node.wait_for_output('ready', 60), node.output()
         assert "embedded default robot 'panda'" in node.output()
+        node.wait_for_backend()  # the flood meets the compiled path, as a running node's
         pid = node.proc.pid
         model = RobotModel.from_yaml(config_path('panda'))
         probe = Probe(unique_name('flood_probe'))
