@@ -28,6 +28,7 @@ from . import _kernels
 from .model import ModelError
 from .model import RobotModel
 from .observer import MomentumObserver
+from .observer import tips_wrench
 
 __all__ = [
     'DEFAULT_GAIN',
@@ -68,7 +69,9 @@ class EffortEstimate(NamedTuple):
     """
 
     residual: np.ndarray  #: r, model joint order [N·m | N]
-    wrench: np.ndarray  #: [f; n] the end effector exerts, tool frame (6,)
+    #: [f; n] the end effector exerts, tool frame (6,); a tree's: every tip's, 6 per tip in
+    #: the order of ``model.tips`` (:func:`~newton_euler_ros.observer.tips_wrench`)
+    wrench: np.ndarray
     collision: bool
     time: float  #: the sample's time [s]
 
@@ -204,6 +207,8 @@ class ExternalTorqueMonitor:
         self.computed_terms = terms if done else None
         if obs.samples < 2:
             return None
+        if self.model.more_tips:  # a tree: every tip's wrench
+            wrench = tips_wrench(self.model, q, r, self.damping)
         peaks = _kernels.estimate_peaks(r.tolist(), wrench.tolist(), self._inverse_thresholds)
         return self._estimate(r, wrench, t, bound, *peaks)
 

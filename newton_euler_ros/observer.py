@@ -24,7 +24,9 @@ from . import dynamics
 from .model import ModelError
 from .model import RobotModel
 
-__all__ = ['MomentumObserver', 'external_wrench', 'observer_gain', 'wrench_from_jacobian']
+__all__ = [
+    'MomentumObserver', 'external_wrench', 'observer_gain', 'tips_wrench', 'wrench_from_jacobian',
+]
 
 _NDARRAY = np.ndarray
 #: no payload window for ``_kernels.observer_window_entry`` (a ring of another width)
@@ -338,3 +340,21 @@ def wrench_from_jacobian(j: np.ndarray, r: np.ndarray, damping: float) -> np.nda
     keep = s > 1e-12 * max(s[0], 1.0)
     inv = np.where(keep, 1.0 / np.where(keep, s, 1.0), 0.0)
     return -(u @ (inv * (vt @ r)))
+
+
+def tips_wrench(model: RobotModel, q, r, damping: float) -> np.ndarray:
+    """
+    Return every tip's wrench from ``τ_ext = r``: ``[f_1; n_1; f_2; n_2; …]`` (6 per tip).
+
+    One damped least-squares solve over the stacked tool-frame Jacobians, ``r = −Σ_t J_tᵀ F_t``
+    (``J`` of 6T rows, ``F = −(J Jᵀ + λ² 1)⁻¹ J r``; the pseudo-inverse for ``λ = 0``), not
+    one solve per tip: a joint two tips share (a torso) carries both tips' torques, and a
+    per-tip solve would put the other arm's share on each tip (doc/effort.md). For one tip
+    it is :func:`external_wrench`. Tip ``t``'s wrench is entries ``6t .. 6t+5``, in its tool
+    frame, moment about its origin.
+    """
+    jacobian = np.vstack([dynamics.jacobian(model, q, frame='tool', tip=t) for t in model.tips])
+    if damping > 0.0:
+        gram = jacobian @ jacobian.T + damping * damping * np.eye(jacobian.shape[0])
+        return -np.linalg.solve(gram, jacobian @ r)
+    return wrench_from_jacobian(jacobian, r, 0.0)

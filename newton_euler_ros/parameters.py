@@ -16,6 +16,7 @@ from . import inertia as _inertia
 from .model import Contact
 from .model import DEFAULT_GRAVITY
 from .model import DEFAULT_ROBOT_NAME
+from .model import DEFAULT_TIP
 from .model import DEFAULT_VELOCITY_THRESHOLD
 from .model import DH_CONVENTIONS
 from .model import finite_float
@@ -26,6 +27,8 @@ from .model import joints_from_dh
 from .model import ModelError
 from .model import Payload
 from .model import RobotModel
+from .tip_parameters import urdf_tips
+from .tip_parameters import with_tip_payload
 
 __all__ = [
     'flatten',
@@ -60,6 +63,7 @@ ROBOT_KEYS = {
     'source',
     'root_link',
     'tip_link',
+    'tip_links',
     'locked_joints',
     'description',
     'description_file',
@@ -67,7 +71,7 @@ ROBOT_KEYS = {
 }
 JOINT_KEYS = {'type', 'a', 'alpha', 'd', 'theta', 'mass', 'com', 'inertia', 'effort_limit'}
 FRICTION_KEYS = {'viscous', 'coulomb', 'static', 'velocity_threshold', 'breakaway_lookahead'}
-PAYLOAD_KEYS = {'mass', 'com', 'inertia'}
+PAYLOAD_KEYS = {'mass', 'com', 'inertia', 'link'}
 CONTACT_KEYS = {'force', 'torque'}
 
 
@@ -264,6 +268,11 @@ def _tool(robot: Mapping[str, Any]) -> tuple[np.ndarray, np.ndarray]:
 def _payload(tree: Mapping[str, Any]) -> Payload:
     """Return the ``payload`` section as a :class:`Payload` (none where not given)."""
     pay = _section(tree, 'payload', PAYLOAD_KEYS)
+    link = pay.get('link', '')
+    if link not in ('', DEFAULT_TIP):
+        raise ModelError(
+            'payload.link', f'{str(link)[:80]!r}: a DH model has one tip, {DEFAULT_TIP!r}'
+        )
     return Payload(
         finite_float('payload.mass', pay.get('mass', 0.0)),
         finite_vec('payload.com', _list(pay.get('com', [0.0] * 3)), 3),
@@ -422,18 +431,15 @@ def check_urdf_source(flat: Mapping[str, Any]) -> None:
     """Check the URDF-source parameters that can be checked before any description exists."""
     if flat.get('robot.source', DEFAULT_SOURCE) != 'urdf':
         return
-    for key in ('robot.root_link', 'robot.tip_link'):
-        value = flat.get(key, '')
-        if not isinstance(value, str) or not value:
-            raise ModelError(key, 'required with robot.source: urdf')
+    root = flat.get('robot.root_link', '')
+    if not isinstance(root, str) or not root:
+        raise ModelError('robot.root_link', 'required with robot.source: urdf')
+    urdf_tips(flat)
 
 
 def _urdf_model(flat: Mapping[str, Any], xml: str) -> RobotModel:
-    root, tip = flat.get('robot.root_link', ''), flat.get('robot.tip_link', '')
-    if not isinstance(root, str) or not root:
-        raise ModelError('robot.root_link', 'required with robot.source: urdf')
-    if not isinstance(tip, str) or not tip:
-        raise ModelError('robot.tip_link', 'required with robot.source: urdf')
+    check_urdf_source(flat)
+    root, tip = flat['robot.root_link'], urdf_tips(flat)
     locked = {}
     for k, v in flat.items():
         if k.startswith('robot.locked_joints.'):
@@ -476,17 +482,14 @@ def _with_overrides(model: RobotModel, params: Mapping[str, Any]) -> RobotModel:
         )
     pay = _subsection(params, 'payload', PAYLOAD_KEYS)
     if pay:
-        p = model.payload
-        model = model.with_payload(
-            pay.get('mass', p.mass),
-            _plain_list(pay.get('com', p.com)),
-            _plain_list(pay.get('inertia', _inertia.entries(p.inertia))),
-        )
+        model = with_tip_payload(model, pay)
     con = _subsection(params, 'contact', CONTACT_KEYS)
     if con:
+        first = model.tips[0]  # a tree's contact parameters: its first tip (doc/node.md)
         model = model.with_contact(
             _plain_list(con.get('force', model.contact.force)),
             _plain_list(con.get('torque', model.contact.torque)),
+            tip=first,
         )
     if 'armature' in params:
         armature = params['armature']

@@ -132,13 +132,24 @@ def _tensor(six) -> np.ndarray:
     return np.array([[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]])
 
 
-def _tool_to_link_vector(model: RobotModel, pi_tool: np.ndarray) -> np.ndarray:
+def tip_frame(model: RobotModel, tip=None) -> tuple[int, np.ndarray, np.ndarray]:
+    """
+    Return tip ``tip``'s ``(joint, R, p)``: the joint it hangs from and its tool frame there.
+
+    ``tip``: a name of ``model.tips`` (None: the only tip; :class:`ModelError` naming the tips
+    on a tree).
+    """
+    joint, r, p, _, _ = model.tip_frames()[model.tip_index(tip)]
+    return joint, r, p
+
+
+def _tool_to_link_vector(frame: tuple, pi_tool: np.ndarray) -> np.ndarray:
     """
     Return ``π`` in frame {n} about its origin of a body with ``π_T`` in the tool frame.
 
     ``h = R h_T + m p``, ``I_O = R I_T Rᵀ − m [p]×² − [p]×[R h_T]× − [R h_T]×[p]×``.
     """
-    r, p = model.tool_rotation, model.tool_translation
+    _, r, p = frame
     m = pi_tool[0]
     rh = r @ pi_tool[1:4]
     px, rhx = _skew(p), _skew(rh)
@@ -146,37 +157,45 @@ def _tool_to_link_vector(model: RobotModel, pi_tool: np.ndarray) -> np.ndarray:
     return np.concatenate([[m], rh + m * p, _six(i_o)])
 
 
-def tool_to_link(model: RobotModel) -> np.ndarray:
-    """Return the 10×10 matrix ``A`` with ``π_n = A π_T`` (the map is linear in ``π_T``)."""
-    return np.column_stack([_tool_to_link_vector(model, e) for e in np.eye(10)])
+def tool_to_link(model: RobotModel, tip=None) -> np.ndarray:
+    """
+    Return the 10×10 matrix ``A`` with ``π_n = A π_T`` (the map is linear in ``π_T``).
+
+    ``π_n``: about the origin of the frame of the joint tip ``tip`` hangs from (:func:`tip_frame`).
+    """
+    frame = tip_frame(model, tip)
+    return np.column_stack([_tool_to_link_vector(frame, e) for e in np.eye(10)])
 
 
 def arm_model(model: RobotModel) -> RobotModel:
     """Return ``model`` without payload and contact (the arm the payload is measured on)."""
-    return model.with_payload().with_contact()
+    for tip in model.tips:  # every tip's (a tree's too)
+        model = model.with_payload(tip=tip).with_contact(tip=tip)
+    return model
 
 
-def payload_rows(model: RobotModel, samples, arm=None, link_map=None):
+def payload_rows(model: RobotModel, samples, arm=None, link_map=None, tip=None):
     """
     Return the payload regressor ``Y`` (N, n, 10) and the target ``effort − τ_arm`` (N, n).
 
     ``Y π_T`` is the payload's joint torque (tool-frame parameters ``π_T``); ``τ_arm``: the
     inverse dynamics of the arm without payload and contact (friction included). ``arm``,
     ``link_map``: that arm model and :func:`tool_to_link` when the caller keeps them (each
-    costs about 1 ms to build).
+    costs about 1 ms to build). ``tip``: the tip carrying the payload (None: the only tip).
     """
     arm = arm_model(model) if arm is None else arm
-    link_map = tool_to_link(model) if link_map is None else link_map
+    link_map = tool_to_link(model, tip) if link_map is None else link_map
+    joint = tip_frame(model, tip)[0]
     q, qd, qdd = samples.q, samples.qd, samples.qdd
-    y = regressor(arm, q, qd, qdd)[..., link_columns(model.dof, model.dof - 1)] @ link_map
+    y = regressor(arm, q, qd, qdd)[..., link_columns(model.dof, joint)] @ link_map
     return y, samples.effort - dynamics.inverse_dynamics(arm, q, qd, qdd)
 
 
-def _payload_rows(model: RobotModel, samples) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def _payload_rows(model: RobotModel, samples, tip=None) -> tuple:
     """Sum the normal equations ``(YᵀY, Yᵀy, yᵀy)`` of the payload parameters."""
     gram, moment, square = np.zeros((10, 10)), np.zeros(10), 0.0
     for start in range(0, len(samples), CHUNK):
-        y, target = payload_rows(model, samples.select(slice(start, start + CHUNK)))
+        y, target = payload_rows(model, samples.select(slice(start, start + CHUNK)), tip=tip)
         y, target = y.reshape(-1, 10), target.reshape(-1)
         gram += y.T @ y
         moment += y.T @ target
@@ -192,10 +211,11 @@ def _scaled_condition(gram: np.ndarray) -> float:
     return float(np.sqrt(ev[-1] / ev[0])) if ev[0] > 0.0 else float('inf')
 
 
-def gravity_directions(model: RobotModel, q: np.ndarray) -> np.ndarray:
-    """Return the unit direction of gravity in the tool frame at every ``q`` (N, 3)."""
+def gravity_directions(model: RobotModel, q: np.ndarray, tip=None) -> np.ndarray:
+    """Return the unit direction of gravity in tip ``tip``'s tool frame at every ``q`` (N, 3)."""
     g = model.gravity / max(np.linalg.norm(model.gravity), 1e-300)
-    return np.array([dynamics.forward_kinematics(model, qi)[-1, :3, :3].T @ g for qi in q])
+    row = model.dof + model.tip_index(tip)  # forward_kinematics: the joints', then the tips'
+    return np.array([dynamics.forward_kinematics(model, qi)[row, :3, :3].T @ g for qi in q])
 
 
 def distinct_directions(directions: np.ndarray) -> int:
@@ -228,9 +248,10 @@ def orientation_subsample(count: int, limit: int = 400) -> slice:
     return slice(None, None, max(1, count // limit))
 
 
-def orientations(model: RobotModel, q: np.ndarray, limit: int = 400) -> int:
+def orientations(model: RobotModel, q: np.ndarray, limit: int = 400, tip=None) -> int:
     """Distinct directions of gravity in the tool frame among (at most ``limit``) samples."""
-    return distinct_directions(gravity_directions(model, q[orientation_subsample(len(q), limit)]))
+    sub = q[orientation_subsample(len(q), limit)]
+    return distinct_directions(gravity_directions(model, sub, tip))
 
 
 def _body(pi: np.ndarray) -> np.ndarray:
@@ -317,7 +338,9 @@ def _inertia_determined(pi: np.ndarray, std: np.ndarray) -> bool:
     return trace > 0.0 and spread <= INERTIA_RELATIVE_ERROR * trace
 
 
-def identify_payload(model: RobotModel, samples, *, inertia='auto') -> PayloadEstimate:
+def identify_payload(
+    model: RobotModel, samples, *, inertia='auto', tip=None
+) -> PayloadEstimate:
     """
     Estimate the payload from ``samples``.
 
@@ -328,16 +351,17 @@ def identify_payload(model: RobotModel, samples, *, inertia='auto') -> PayloadEs
     are used). ``inertia``: ``'auto'`` (estimate it when the motion excites it), ``True`` or
     ``False`` (mass and centre of mass only, the inertia left at a point mass). Raises
     :class:`PayloadError` (with the condition number) when the samples cannot determine the
-    estimate.
+    estimate. ``tip``: the tip carrying the payload, in whose tool frame it is estimated
+    (None: the only tip; a tree names one).
     """
     samples = as_samples(samples)
     if len(samples) == 0:
         raise PayloadError('no samples')
     if inertia not in ('auto', True, False):
         raise ValueError(f"inertia: expected 'auto', True or False, got {inertia!r}")
-    sums = _payload_rows(model, samples)
+    sums = _payload_rows(model, samples, tip)
     return payload_from_sums(
-        model, sums, len(samples), lambda: orientations(model, samples.q), inertia=inertia
+        model, sums, len(samples), lambda: orientations(model, samples.q, tip=tip), inertia=inertia
     )
 
 

@@ -178,11 +178,15 @@ def model_status(logic) -> tuple:
         'joints': clip(','.join(model.joint_names)),
         'total_mass_kg': f'{model.total_mass:.6g}',
         'payload_mass_kg': f'{model.payload.mass:.6g}',
+        'tips': clip(','.join(model.tips)),
         'generation': str(logic.model_generation),
         'jit': dynamics.jit_status(),
         'dynamics_backend': _backend.backend_state(),  # plain, compiling or compiled
         'warnings': str(len(model.warnings)),
     }
+    if len(model.tips) > 1:  # a tree: each tip's payload (the first's is payload_mass_kg)
+        for tip, frame in zip(model.tips, model.tip_frames()):
+            values[f'{clip(tip, ITEM_CHARS)}.payload_mass_kg'] = f'{frame[3].mass:.6g}'
     for i, w in enumerate(model.warnings[:MODEL_TEXTS]):
         values[f'warning.{i}'] = clip(w)
     for i, nt in enumerate(model.notes[:MODEL_TEXTS]):

@@ -36,9 +36,12 @@ from ..external_torque import THRESHOLD_FRACTION
 from ..identification.payload import payload_parameters
 from ..identification.payload import PayloadError
 from ..identification.payload import PayloadEstimate
+from ..model import ModelError
 from ..model import RobotModel
 from ..observer import MomentumObserver
+from ..observer import tips_wrench
 from ..observer import wrench_from_jacobian
+from ..tip_parameters import payload_tip
 
 __all__ = [
     'EffortEstimate',
@@ -250,6 +253,11 @@ class EffortPipeline(ExternalTorqueMonitor):
             wrench_peak = float(np.abs(wrench).max())  # NaN stays NaN
             if not wrench_peak <= peak:
                 peak = wrench_peak
+        if self.model.more_tips:  # a tree: every tip's wrench (the kernel's is the first's)
+            wrench = tips_wrench(self.model, q, r, self.damping)
+            wrench_peak = float(np.abs(wrench).max())  # NaN stays NaN: refused below
+            if not wrench_peak <= peak:
+                peak = wrench_peak
         tau_ff = outputs[_FEEDFORWARD_TAU] if outputs is not None and outputs[0] else None
         self.terms = (m, g, tau_ff, (outcome, out_peak) if outcome >= 0 else None)
         return self._estimate(r, wrench, t, bound, peak, top)
@@ -266,16 +274,29 @@ class EffortPipeline(ExternalTorqueMonitor):
         return estimate
 
     # -- payload
-    def estimate_payload(self) -> PayloadEstimate:
-        """Estimate the payload from the window (:class:`PayloadError` with the reason)."""
+    def estimate_payload(self, link: str = '') -> PayloadEstimate:
+        """
+        Estimate the payload of tip ``link`` from the window (``payload.link``; '' the only tip).
+
+        :class:`PayloadError` with the reason (a tree's ``link`` not naming one of its tips).
+        """
         if self.model is None:
             raise PayloadError('no model yet')
+        try:
+            tip = payload_tip(self.model, link)
+        except ModelError as exc:
+            raise PayloadError(str(exc)) from None
+        if tip is None:
+            raise PayloadError(
+                f'payload.link: the model has several tips {list(self.model.tips)}: name the '
+                'one carrying the payload'
+            )
         if len(self.window) < 3:
             raise PayloadError(
                 'no joint states with effort for every model joint in the window '
                 f'(payload_estimation.window = {self.settings.window:g} s)'
             )
-        return self.window.estimate()
+        return self.window.estimate(tip)
 
     # -- diagnostics
     def status(self) -> tuple[str, int, str, dict]:

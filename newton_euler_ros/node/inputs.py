@@ -62,7 +62,8 @@ REJECTION_REASONS = {
     'reference.non_finite': 'NaN/Inf in points[0]',
     'reference.malformed': 'bytes that are not a serialized JointTrajectory',
     'contact_wrench.non_finite': 'NaN/Inf in force or torque',
-    'contact_wrench.wrong_frame': 'header.frame_id is neither empty nor the contact frame',
+    'contact_wrench.wrong_frame': 'header.frame_id is neither empty nor the contact frame '
+    '(a tree: not one of its tips)',
     'contact_wrench.stamp_backwards': 'header stamp older than the last accepted wrench',
     'contact_wrench.stamp_future': 'header stamp ahead of the node clock by more than '
     'stamp_future_tolerance',
@@ -184,12 +185,27 @@ def validate_reference(
 
 
 def validate_wrench(
-    force: Sequence[float], torque: Sequence[float], frame_id: str, contact_frame: str
+    force: Sequence[float], torque: Sequence[float], frame_id: str, contact_frame: str,
+    tips: Sequence[str] = (),
 ):
+    """
+    Return the wrench as float arrays ``(f, t)``; :class:`Rejected` naming the reason.
+
+    ``tips``: a tree's tip links (several): ``frame_id`` must then name one of them (the tip
+    the wrench acts at); else ``frame_id`` is empty or ``contact_frame``.
+    """
     f = np.asarray(force, dtype=float).reshape(3)
     t = np.asarray(torque, dtype=float).reshape(3)
     if not (np.isfinite(f).all() and np.isfinite(t).all()):
         raise Rejected('contact_wrench.non_finite', 'wrench.force/torque: non-finite value')
+    if len(tips) > 1:
+        if frame_id not in tips:
+            raise Rejected(
+                'contact_wrench.wrong_frame',
+                f'header.frame_id {clip_items([frame_id])}: expected one of the tips '
+                f'{clip_items(list(tips))} (a tree: the frame names the tip)',
+            )
+        return f, t
     if frame_id not in ('', contact_frame):
         raise Rejected(
             'contact_wrench.wrong_frame',
@@ -197,3 +213,17 @@ def validate_wrench(
             '(the tool frame) or empty',
         )
     return f, t
+
+
+def check_wrench_stamp(last, stamp: float, now: float, timeout: float) -> None:
+    """
+    Refuse a contact wrench stamped before ``last``, the fresh one it would replace.
+
+    ``last``: ``((f, t), received, stamp)`` or None; :class:`Rejected`
+    ``contact_wrench.stamp_backwards``.
+    """
+    if last is not None and stamp_ok(stamp) and now - last[1] <= timeout and last[2] > stamp:
+        raise Rejected(
+            'contact_wrench.stamp_backwards',
+            f'header.stamp {stamp:.9f} s is older than the last accepted {last[2]:.9f} s',
+        )

@@ -39,6 +39,7 @@ from .effort import EffortEstimate
 from .effort import EffortPipeline
 from .ft_input import FtSensorInput
 from .inputs import check_stamp_future
+from .inputs import check_wrench_stamp
 from .inputs import JointStateMerger
 from .inputs import Rejected
 from .inputs import stamp_ok
@@ -136,6 +137,7 @@ class InverseDynamicsLogic(SensorInputs):
         self.accel: tuple[np.ndarray, float] | None = None
         self.reference: tuple[tuple, float] | None = None
         self.wrench: tuple[tuple, float, float] | None = None  # (f, t), now, stamp
+        self.tip_wrenches: dict[str, tuple] = {}  # a tree's: tip -> the last (f, t), now, stamp
         self.last: Outputs | None = None
         self._last_mass: np.ndarray | None = None  # last computed M(q)
         self._mass_stats: MassMatrixStats | None = None  # its statistics, computed when asked
@@ -254,27 +256,21 @@ class InverseDynamicsLogic(SensorInputs):
     def on_wrench(
         self, force, torque, frame_id: str, stamp: float, now: float, clock: float | None = None
     ) -> None:
-        """``clock``: the node's ROS clock [s], as in :meth:`on_joint_state`."""
+        """
+        Take a contact wrench (``clock``: as in :meth:`on_joint_state`).
+
+        A tree's ``frame_id`` names its tip; each tip keeps its own last wrench and stamp.
+        """
         self.rates['contact_wrench'].tick()
-        f, t = self._guard(
-            validate_wrench, force, torque, frame_id, self.settings.effective_contact_frame
-        )
-        tolerance = self.settings.stamp_future_tolerance
-        self._guard(check_stamp_future, 'contact_wrench', stamp, clock, tolerance)
-        if (
-            self.wrench is not None
-            and stamp_ok(stamp)
-            and now - self.wrench[1] <= self.settings.state_timeout
-            and self.wrench[2] > stamp
-        ):
-            exc = Rejected(
-                'contact_wrench.stamp_backwards',
-                f'header.stamp {stamp:.9f} s is older than the last accepted '
-                f'{self.wrench[2]:.9f} s',
-            )
-            self.reject(exc)
-            raise exc
+        st, tips = self.settings, (self.model.tips if self.model is not None else ())
+        frame = st.effective_contact_frame
+        f, t = self._guard(validate_wrench, force, torque, frame_id, frame, tips)
+        self._guard(check_stamp_future, 'contact_wrench', stamp, clock, st.stamp_future_tolerance)
+        last = self.tip_wrenches.get(frame_id) if len(tips) > 1 else self.wrench
+        self._guard(check_wrench_stamp, last, stamp, now, st.state_timeout)
         self.wrench = ((f, t), now, stamp)
+        if len(tips) > 1:
+            self.tip_wrenches[frame_id] = self.wrench
 
     def on_description(self, xml: str) -> RobotModel:
         """
@@ -385,8 +381,15 @@ class InverseDynamicsLogic(SensorInputs):
         contact, csrc = None, 'parameters'
         if self.fresh(self.wrench, now):
             contact, csrc = self.wrench[0], 'topic'
+            if self.tip_wrenches:  # a tree: the fresh tips' wrenches (the others exert none)
+                contact = self._tip_contact(pm.model, now)
         base = self.imu.base(now) if self.imu.enabled else None
         return MessageInputs(qf, qdf, qddf, mode, contact, csrc, base)
+
+    def _tip_contact(self, model: RobotModel, now: float) -> dict:
+        """Return the fresh per-tip wrenches of a tree's tips (``{tip: (f, t)}``)."""
+        held = self.tip_wrenches.items()
+        return {k: v[0] for k, v in held if k in model.tips and self.fresh(v, now)}
 
     def _observe(self, pm: PerModel, used: MessageInputs, measured, stamp, now, mass_due: bool):
         """

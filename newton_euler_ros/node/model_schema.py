@@ -233,6 +233,14 @@ MODEL_PARAMETERS: tuple[Setting, ...] = (
         length=3,
     ),
     Setting(
+        'payload.link',
+        '',
+        str,
+        True,
+        'the tip link carrying the payload (robot.tip_links for a tree; tool for the DH '
+        'schema); empty: the only tip (a tree with a payload must name one)',
+    ),
+    Setting(
         'payload.inertia',
         (0.0,) * 6,
         float,

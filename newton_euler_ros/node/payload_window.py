@@ -58,7 +58,8 @@ class PayloadWindow:
     def __init__(self, model: RobotModel, capacity: int = _START_CAPACITY):
         self.model = model
         self._arm = arm_model(model)
-        self._map = np.ascontiguousarray(tool_to_link(model))
+        # a chain's (the compiled rows' map); a tree's per estimate, for its tip
+        self._map = np.ascontiguousarray(tool_to_link(model, model.tips[0]))
         self._gravity = model.gravity / max(float(np.linalg.norm(model.gravity)), 1e-300)
         n = model.dof
         q, qd, tau, qdd, target, rows, self._width = _kernels.window_columns(n)
@@ -171,11 +172,14 @@ class PayloadWindow:
         self.entry_args = self._entry_args()
 
     # -- the service
-    def estimate(self) -> PayloadEstimate:
+    def estimate(self, tip=None) -> PayloadEstimate:
         """
         :func:`~newton_euler_ros.identification.identify_payload` on the window.
 
-        :class:`PayloadError` with the reason when it cannot determine the payload.
+        ``tip``: the tip carrying the payload (None: the only tip). The compiled rows are
+        those of a chain's last link; a tree's are all computed here (about 3 ms per 100
+        samples of a 15-joint tree). :class:`PayloadError` with the reason when it cannot
+        determine the payload.
         """
         if len(self) < 3:
             raise PayloadError('fewer than 3 samples')
@@ -183,10 +187,13 @@ class PayloadWindow:
         t, qd = self.data[order, _kernels.WIN_T], self.column('qd', order)
         stored = self.data[order, _kernels.WIN_STORED] > 0.5
         stored[0] = stored[-1] = False  # one-sided differences there (numpy.gradient)
+        chain = not self.model.is_tree
+        if not chain:
+            stored[:] = False
         kept = order[stored]
         y = self.column('rows', kept).reshape(-1, _PARAMETERS)
         target = self.column('target', kept).reshape(-1)
-        a = self._map  # the stored rows are Y_n; the payload's are Y_n A
+        a = self._map if chain else tool_to_link(self.model, tip)  # the stored rows: Y_n
         gram, moment, square = a.T @ (y.T @ y) @ a, a.T @ (y.T @ target), float(target @ target)
         rest = ~stored
         samples = Samples(
@@ -196,20 +203,23 @@ class PayloadWindow:
             np.gradient(qd, t, axis=0)[rest],
             self.column('tau', order[rest]),
         )
-        y2, target2 = payload_rows(self.model, samples, self._arm, self._map)
+        y2, target2 = payload_rows(self.model, samples, self._arm, a, tip)
         y2, target2 = y2.reshape(-1, _PARAMETERS), target2.reshape(-1)
         gram += y2.T @ y2
         moment += y2.T @ target2
         square += float(target2 @ target2)
         return payload_from_sums(
-            self.model, (gram, moment, square), len(order), lambda: self._orientations(order)
+            self.model, (gram, moment, square), len(order),
+            lambda: self._orientations(order, chain, tip),
         )
 
-    def _orientations(self, order: np.ndarray) -> int:
+    def _orientations(self, order: np.ndarray, chain: bool = True, tip=None) -> int:
         """:func:`~newton_euler_ros.identification.payload.orientations` from stored rows."""
         sub = order[orientation_subsample(len(order))]
         d = self.data[sub, self._cols['direction']]
         missing = self.data[sub, _kernels.WIN_STORED] < 0.5
+        if not chain:
+            missing[:] = True
         if missing.any():
-            d[missing] = gravity_directions(self.model, self.column('q', sub[missing]))
+            d[missing] = gravity_directions(self.model, self.column('q', sub[missing]), tip)
         return distinct_directions(d)

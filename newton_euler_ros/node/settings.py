@@ -183,7 +183,7 @@ SETTINGS: tuple[Setting, ...] = (
         str,
         True,
         "frame_id accepted on ~/contact_wrench besides ''; empty: robot.tip_link (URDF) "
-        'or tool',
+        'or tool; a tree (robot.tip_links) takes one of its tip links, never empty',
     ),
     Setting(
         'robot_description',
@@ -362,6 +362,16 @@ SETTINGS: tuple[Setting, ...] = (
     ),
     Setting('robot.root_link', '', str, False, 'URDF source: first link of the chain'),
     Setting('robot.tip_link', '', str, False, 'URDF source: last link of the chain (tool frame)'),
+    Setting(
+        'robot.tip_links',
+        (),
+        str,
+        False,
+        'URDF source: the tip links of a kinematic tree (two arms, fingers), set instead of '
+        'robot.tip_link: the model spans the paths from robot.root_link to each; the first '
+        'is the tip of ~/external_wrench',
+        length=0,
+    ),
     Setting(
         'robot.description_file',
         '',

@@ -24,7 +24,7 @@ LAYERS = (
     ('foundations', ('__init__', 'inertia', 'transforms', 'configs', 'bounded_text')),
     ('model', ('model_parts', 'model')),
     ('urdf', ('urdf_tree', 'description_file', 'urdf', 'xacro_child')),
-    ('parameters', ('parameters',)),
+    ('parameters', ('parameters', 'tip_parameters')),
     ('dynamics', ('kernel_inputs', 'fast_paths', 'kinematics', 'joint_space', 'cartesian',
                   'dynamics', 'joint_states', 'base_motion')),
     (

@@ -5,7 +5,9 @@ Publishers ``~/external_torque`` (JointState, effort = r), ``~/external_wrench``
 (WrenchStamped in the contact frame), ``~/collision`` (Bool), and the Trigger services
 ``~/reset_external_torque`` and ``~/estimate_payload``. The estimate sets ``payload.*``
 through the node's own parameter path (one atomic set: validated, swapped as one model, seen
-on ``/parameter_events``).
+on ``/parameter_events``). A tree (``robot.tip_links``) has one topic per tip besides,
+``~/external_wrench/<tip link>`` (frame_id the tip link; RViz's WrenchStamped display shows
+one topic's last message), and ``~/external_wrench`` carries the first tip's.
 
 The three messages go out per joint state with effort, so they are published serialized
 (:mod:`.serialized`): the message of the current model and contact frame is
@@ -19,6 +21,7 @@ subscriber is skipped (:class:`.entities.Audience`).
 from __future__ import annotations
 
 import copy
+import re
 import time
 
 from geometry_msgs.msg import WrenchStamped
@@ -41,7 +44,13 @@ from ...identification.payload import NoPayload
 from ...identification.payload import payload_parameters
 from ...identification.payload import PayloadError
 
-__all__ = ['EffortIO', 'wrench_template']
+__all__ = ['EffortIO', 'wrench_template', 'tip_topic']
+
+
+def tip_topic(tip: str) -> str:
+    """``~/external_wrench/<tip>``: a tip's topic (characters a ROS name refuses become _)."""
+    token = re.sub(r'[^A-Za-z0-9_]', '_', tip)
+    return '~/external_wrench/' + (token if token[:1].isalpha() else 'tip_' + token)
 
 
 def wrench_template(frame_id: str) -> SerializedTemplate:
@@ -66,6 +75,10 @@ class EffortIO:
             'wrench': publisher(node, WrenchStamped, '~/external_wrench', 10),
             'collision': publisher(node, Bool, '~/collision', 10),
         }
+        tips = tuple(core.logic.settings.tip_links) if core.logic is not None else ()
+        self.tips = tips if len(tips) > 1 else ()  # a tree's: one more topic per tip
+        for tip in self.tips:
+            self.pubs['wrench/' + tip] = publisher(node, WrenchStamped, tip_topic(tip), 10)
         self.audience = Audience(self.pubs)
         self.services = [
             node.create_service(
@@ -94,10 +107,18 @@ class EffortIO:
         key = (logic.model.joint_names, logic.settings.effective_contact_frame)
         if self._templates[0] != key:
             try:
-                self._templates = (key, joint_state_template(key[0]), wrench_template(key[1]))
+                frames = self._frames(key[1])
+                self._templates = (
+                    key, joint_state_template(key[0]), [wrench_template(f) for f in frames]
+                )
             except ValueError:
                 self._templates = (key, None, None)
-        return self._templates[1], self._templates[2]
+        wrenches = self._templates[2]
+        return self._templates[1], None if wrenches is None else wrenches[0], wrenches
+
+    def _frames(self, contact_frame: str) -> list:
+        """Return the frame of ``~/external_wrench``, then a tree's tips' (their topics)."""
+        return [self.tips[0], *self.tips] if self.tips else [contact_frame]
 
     def publish(self, estimate, stamp, now: float | None = None) -> None:
         """
@@ -109,7 +130,7 @@ class EffortIO:
         listened.refresh(time.monotonic() if now is None else now)
         if not listened.any:  # nothing more to do (11 us per message in the node otherwise)
             return
-        torque, wrench = self._current()
+        torque, wrench, wrenches = self._current()
         if torque is None:
             self._publish_messages(estimate, stamp)
             return
@@ -122,8 +143,22 @@ class EffortIO:
             self.pubs['torque'].publish(torque.serialized())
         if listened['wrench']:
             wrench.write('stamp', sec, nanosec)
-            wrench.write('values', *estimate.wrench.tolist())
+            values = estimate.wrench  # a tree's: 6 per tip, the first tip's first
+            wrench.write('values', *(values[:6] if self.tips else values).tolist())
             self.pubs['wrench'].publish(wrench.serialized())
+        if self.tips:
+            self._publish_tips(estimate.wrench, wrenches, sec, nanosec)
+
+    def _publish_tips(self, values, templates, sec: int, nanosec: int) -> None:
+        """Publish a tree's ``~/external_wrench/<tip>`` topics (6 values per tip)."""
+        for t, tip in enumerate(self.tips):
+            key = 'wrench/' + tip
+            if not self.audience[key] or values.shape[0] < 6 * t + 6:
+                continue
+            template = templates[t + 1]
+            template.write('stamp', sec, nanosec)
+            template.write('values', *values[6 * t:6 * t + 6].tolist())
+            self.pubs[key].publish(template.serialized())
 
     def _publish_messages(self, estimate, stamp) -> None:
         logic = self.core.logic
@@ -131,13 +166,17 @@ class EffortIO:
         js.header.stamp = stamp
         js.name = list(logic.model.joint_names)
         js.effort = estimate.residual.tolist()
-        ws = WrenchStamped()
-        ws.header.stamp = stamp
-        ws.header.frame_id = logic.settings.effective_contact_frame
-        f, n = estimate.wrench[:3].tolist(), estimate.wrench[3:].tolist()
-        ws.wrench.force.x, ws.wrench.force.y, ws.wrench.force.z = f
-        ws.wrench.torque.x, ws.wrench.torque.y, ws.wrench.torque.z = n
-        messages = {'collision': Bool(data=estimate.collision), 'torque': js, 'wrench': ws}
+        frames = self._frames(logic.settings.effective_contact_frame)
+        messages = {'collision': Bool(data=estimate.collision), 'torque': js}
+        for t, key in enumerate(['wrench'] + ['wrench/' + tip for tip in self.tips]):
+            ws = WrenchStamped()
+            ws.header.stamp = stamp
+            ws.header.frame_id = frames[t]
+            o = 6 * max(t - 1, 0)  # the first tip's on ~/external_wrench and on its own
+            f, n = estimate.wrench[o:o + 3].tolist(), estimate.wrench[o + 3:o + 6].tolist()
+            ws.wrench.force.x, ws.wrench.force.y, ws.wrench.force.z = f
+            ws.wrench.torque.x, ws.wrench.torque.y, ws.wrench.torque.z = n
+            messages[key] = ws
         for key, msg in messages.items():
             if self.audience[key]:
                 self.pubs[key].publish(msg)
@@ -173,10 +212,11 @@ class EffortIO:
         with self.core.lock:
             logic = self.core.logic
             effort = None if logic is None else _detached(logic.effort)
+            link = '' if logic is None else logic.flat.get('payload.link', '')
         try:
             if effort is None:
                 raise PayloadError('node not configured')
-            estimate = effort.estimate_payload()
+            estimate = effort.estimate_payload(link)
         except NoPayload as exc:  # nothing to apply: the noise of a zero mass is no payload
             response.success = False
             response.message = clip(f'{exc.reason}; payload.* unchanged')
