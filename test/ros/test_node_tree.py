@@ -118,7 +118,7 @@ def test_tree_node_feedforward_contact_and_tip_wrench(tmp_path):
 
 
 def _check_tip_wrench(probe, name, model, q, topics):
-    """Static effort of a push at the right tip: its topic carries the wrench, the left's 0."""
+    """Push at the right tip (static effort): its topic carries the wrench, the left's is 0."""
     pushed = np.array([3.0, -2.0, 5.0, 0.3, 0.1, -0.2])
     jac = dynamics.jacobian(model, q, frame='tool', tip='right_tool')
     effort = dynamics.gravity_torques(model, q) + jac.T @ pushed
