@@ -257,7 +257,7 @@ class Replay(NamedTuple):
 
     time: np.ndarray  #: (N,) [s]
     residual: np.ndarray  #: (N, n) r [N·m | N]
-    wrench: np.ndarray  #: (N, 6) [f; n], tool frame
+    wrench: np.ndarray  #: (N, 6) [f; n], tool frame (a tree: (N, 6T), each tip's)
     collision: np.ndarray  #: (N,) bool
     samples: int  #: samples replayed
     resets: int
@@ -287,11 +287,16 @@ def replay_chunk(monitor: ExternalTorqueMonitor, bound: float, t, q, qd, effort,
 
 
 def rows_as_arrays(rows: list, n: int) -> tuple:
-    """:func:`replay_chunk`'s rows as ``(t (N,), r (N, n), wrench (N, 6), collision (N,))``."""
+    """
+    :func:`replay_chunk`'s rows as ``(t (N,), r (N, n), wrench (N, 6T), collision (N,))``.
+
+    ``T`` tips: 6 wrench columns per tip (:attr:`EffortEstimate.wrench`).
+    """
+    width = len(rows[0][2]) if rows else 6
     return (
         np.array([x[0] for x in rows], dtype=float),
         np.array([x[1] for x in rows], dtype=float).reshape(-1, n),
-        np.array([x[2] for x in rows], dtype=float).reshape(-1, 6),
+        np.array([x[2] for x in rows], dtype=float).reshape(len(rows), width),
         np.array([x[3] for x in rows], dtype=bool),
     )
 

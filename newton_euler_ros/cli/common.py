@@ -17,11 +17,12 @@ def error(msg: str) -> None:
     print(f'newton_euler: error: {msg}', file=sys.stderr)
 
 
-def load_model(config: str, *, root: str | None = None, tip: str | None = None, xacro_args=()):
+def load_model(config: str, *, root: str | None = None, tip=None, xacro_args=()):
     """
     Load a RobotModel from a params file, a shipped robot name, or a URDF/xacro file.
 
-    URDF/xacro: the chain ``root`` -> ``tip``; ``xacro_args``: ``name:=value`` items.
+    URDF/xacro: the chain ``root`` -> ``tip``, or the tree to each tip of a list;
+    ``xacro_args``: ``name:=value`` items.
     """
     from ..configs import config_path
     from ..model import ModelError
@@ -72,13 +73,18 @@ def config_arguments(parser) -> None:
         'script with your rights, so give only files you trust',
     )
     parser.add_argument('--root', help='URDF/xacro --config: first link of the chain')
-    parser.add_argument('--tip', help='URDF/xacro --config: last link (tool frame)')
+    parser.add_argument(
+        '--tip', action='append',
+        help='URDF/xacro --config: last link (tool frame); again for a tree (each tip link)',
+    )
     parser.add_argument(
         '--xacro-arg', action='append', metavar='NAME:=VALUE', help='xacro argument'
     )
 
 
 def model_of(args):
+    tips = args.tip or []  # one --tip: a chain; several: the tree to each
     return load_model(
-        args.config, root=args.root, tip=args.tip, xacro_args=args.xacro_arg or ()
+        args.config, root=args.root, tip=tips[0] if len(tips) == 1 else tips,
+        xacro_args=args.xacro_arg or (),
     )

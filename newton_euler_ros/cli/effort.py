@@ -7,7 +7,8 @@ import sys
 import numpy as np
 
 from .common import CliError
-from .common import load_model
+from .common import config_arguments
+from .common import model_of
 from .outputs import atomic_output
 
 
@@ -99,7 +100,7 @@ def cmd_external_torque(args) -> int:
     from ..node.settings import SETTINGS_DEFAULTS
     from ..trajectory_io import write_csv_rows
 
-    model = load_model(args.config)
+    model = model_of(args)
     _check_damping(args.damping)
     try:  # the node's rules: bound, resets, non-finite effort, hysteresis
         monitor = ExternalTorqueMonitor(
@@ -111,7 +112,10 @@ def cmd_external_torque(args) -> int:
     bound = plausibility_bound(model, SETTINGS_DEFAULTS['output_limit'])
     names = list(model.joint_names)
     header = ['t'] + [f'r_{j}' for j in names]
-    header += ['f_x', 'f_y', 'f_z', 'n_x', 'n_y', 'n_z', 'collision']
+    axes = ['f_x', 'f_y', 'f_z', 'n_x', 'n_y', 'n_z']
+    if model.more_tips:  # a tree: every tip's wrench, <tip>.f_x ...
+        axes = [f'{tip}.{a}' for tip in model.tips for a in axes]
+    header += axes + ['collision']
     summary = _Summary(model.dof, keep=bool(args.plot))
     progress = progress_printer('external-torque: reading')
     reasons: list = []
@@ -191,14 +195,17 @@ def cmd_identify_payload(args) -> int:
     from ..identification.payload import identify_payload
     from ..identification.payload import PayloadError
     from ..identification.payload import payload_parameters
+    from ..model import ModelError
 
-    model = load_model(args.config)
+    model = model_of(args)
     t, q, qd, effort = _effort_data(args, model)
     qdd = np.gradient(qd, t, axis=0)
     samples = {'t': t, 'q': q, 'qd': qd, 'qdd': qdd, 'effort': effort}
     inertia = {'auto': 'auto', 'yes': True, 'no': False}[args.inertia]
     try:
-        est = identify_payload(model, samples, inertia=inertia)
+        est = identify_payload(model, samples, inertia=inertia, tip=args.payload_link)
+    except ModelError as exc:  # a tree's tip not named, or not one of its tips
+        raise CliError(f'--payload-link: {exc}') from None
     except PayloadError as exc:
         cond = exc.condition_number
         raise CliError(f'payload not determined: {exc} (condition number {cond:.3g})') from None
@@ -225,10 +232,13 @@ def add_parser(sub) -> None:
     s = sub.add_parser(
         'external-torque', help='external torques, tip wrench and collision from recorded effort'
     )
-    s.add_argument('--config', required=True, help='params file path or shipped robot name')
+    config_arguments(s)
     s.add_argument('--data', **data)
     s.add_argument('--topic', **topic)
-    s.add_argument('--out', required=True, help='CSV to write (t, r_<joint>, f_*, n_*, collision)')
+    s.add_argument(
+        '--out', required=True,
+        help='CSV to write (t, r_<joint>, f_*, n_*, collision; a tree: <tip>.f_* ... per tip)',
+    )
     s.add_argument('--plot', help='PNG of r per joint')
     s.add_argument(
         '--gain', type=float, default=DEFAULT_GAIN, help=f'[1/s] observer gain ({DEFAULT_GAIN:g})'
@@ -242,7 +252,7 @@ def add_parser(sub) -> None:
     )
     s.set_defaults(func=cmd_external_torque)
     s = sub.add_parser('identify-payload', help='payload mass, COM and inertia from effort')
-    s.add_argument('--config', required=True, help='params file path or shipped robot name')
+    config_arguments(s)
     s.add_argument('--data', **data)
     s.add_argument('--topic', **topic)
     s.add_argument(
@@ -250,5 +260,9 @@ def add_parser(sub) -> None:
         choices=('auto', 'yes', 'no'),
         default='auto',
         help='estimate the inertia: auto (when the motion excites it), yes, no',
+    )
+    s.add_argument(
+        '--payload-link', help='the tip carrying the payload (a tree: one of --tip; default: '
+        'the only tip)',
     )
     s.set_defaults(func=cmd_identify_payload)

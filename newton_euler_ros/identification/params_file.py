@@ -7,8 +7,9 @@ single entry is ``/**``, so every node name finds it.
 * A DH model (built from the parameter schema, or identified from such a prior) is written
   by :func:`newton_euler_ros.parameters.model_parameters`: its DH rows with the model's
   masses, centres of mass and inertias.
-* Any other model (a URDF chain) is written as ``robot.source: urdf`` with the chain's URDF
-  (:meth:`RobotModel.to_urdf`, joint frames as links ``base_link`` … ``tool0``) in
+* Any other model (a URDF chain or tree) is written as ``robot.source: urdf`` with its URDF
+  (:meth:`RobotModel.to_urdf`, joint frames as links ``base_link`` … ``tool0``, a tree's
+  tool links named after its tips, listed in ``robot.tip_links``) in
   ``robot_description``; the URDF has no rotor inertia and no static friction level, so
   ``armature`` and ``friction`` are written as parameters next to it.
 """
@@ -46,7 +47,7 @@ def _urdf_parameters(model: RobotModel) -> dict:
         'robot': {
             'source': 'urdf',
             'root_link': URDF_ROOT,
-            'tip_link': URDF_TIP,
+            **({'tip_links': list(model.tips)} if model.is_tree else {'tip_link': URDF_TIP}),
             'gravity': _floats(model.gravity),
         },
         'robot_description': model.to_urdf(),
@@ -59,11 +60,15 @@ def _urdf_parameters(model: RobotModel) -> dict:
         },
         'armature': _floats(model.armature),
     }
-    if model.payload.mass or np.any(model.payload.inertia):
+    loaded = [(tip, f[3]) for tip, f in zip(model.tips, model.tip_frames())
+              if f[3].mass or np.any(f[3].inertia)]
+    if loaded:  # the schema holds one payload: a tree's first loaded tip's, named
+        tip, payload = loaded[0]
         params['payload'] = {
-            'mass': float(model.payload.mass),
-            'com': _floats(model.payload.com),
-            'inertia': _floats(_inertia.entries(model.payload.inertia)),
+            'mass': float(payload.mass),
+            'com': _floats(payload.com),
+            'inertia': _floats(_inertia.entries(payload.inertia)),
+            **({'link': tip} if model.is_tree else {}),
         }
     if np.any(model.contact.force) or np.any(model.contact.torque):
         params['contact'] = {
