@@ -28,6 +28,7 @@ from . import _kernels
 from .model import ModelError
 from .model import RobotModel
 from .observer import MomentumObserver
+from .observer import tips_wrench
 
 __all__ = [
     'DEFAULT_GAIN',
@@ -68,7 +69,9 @@ class EffortEstimate(NamedTuple):
     """
 
     residual: np.ndarray  #: r, model joint order [N·m | N]
-    wrench: np.ndarray  #: [f; n] the end effector exerts, tool frame (6,)
+    #: [f; n] the end effector exerts, tool frame (6,); a tree's: every tip's, 6 per tip in
+    #: the order of ``model.tips`` (:func:`~newton_euler_ros.observer.tips_wrench`)
+    wrench: np.ndarray
     collision: bool
     time: float  #: the sample's time [s]
 
@@ -204,6 +207,8 @@ class ExternalTorqueMonitor:
         self.computed_terms = terms if done else None
         if obs.samples < 2:
             return None
+        if self.model.more_tips:  # a tree: every tip's wrench
+            wrench = tips_wrench(self.model, q, r, self.damping)
         peaks = _kernels.estimate_peaks(r.tolist(), wrench.tolist(), self._inverse_thresholds)
         return self._estimate(r, wrench, t, bound, *peaks)
 
@@ -252,7 +257,7 @@ class Replay(NamedTuple):
 
     time: np.ndarray  #: (N,) [s]
     residual: np.ndarray  #: (N, n) r [N·m | N]
-    wrench: np.ndarray  #: (N, 6) [f; n], tool frame
+    wrench: np.ndarray  #: (N, 6) [f; n], tool frame (a tree: (N, 6T), each tip's)
     collision: np.ndarray  #: (N,) bool
     samples: int  #: samples replayed
     resets: int
@@ -282,11 +287,16 @@ def replay_chunk(monitor: ExternalTorqueMonitor, bound: float, t, q, qd, effort,
 
 
 def rows_as_arrays(rows: list, n: int) -> tuple:
-    """:func:`replay_chunk`'s rows as ``(t (N,), r (N, n), wrench (N, 6), collision (N,))``."""
+    """
+    :func:`replay_chunk`'s rows as ``(t (N,), r (N, n), wrench (N, 6T), collision (N,))``.
+
+    ``T`` tips: 6 wrench columns per tip (:attr:`EffortEstimate.wrench`).
+    """
+    width = len(rows[0][2]) if rows else 6
     return (
         np.array([x[0] for x in rows], dtype=float),
         np.array([x[1] for x in rows], dtype=float).reshape(-1, n),
-        np.array([x[2] for x in rows], dtype=float).reshape(-1, 6),
+        np.array([x[2] for x in rows], dtype=float).reshape(len(rows), width),
         np.array([x[3] for x in rows], dtype=bool),
     )
 
