@@ -118,7 +118,9 @@ class MomentumObserver:
         """
         jacobian = self._state[_kernels.OBS_JACOBIAN:]
         if self._q is not None:
-            jacobian[:] = dynamics.jacobian(self.model, self._q, frame='tool')
+            # the first tip's on a tree, as the compiled update's (its ~/external_wrench)
+            model = self.model
+            jacobian[:] = dynamics.jacobian(model, self._q, frame='tool', tip=model.tips[0])
             self._q = None
         return jacobian
 
@@ -303,7 +305,9 @@ class MomentumObserver:
         self._q = q
 
 
-def external_wrench(model: RobotModel, q, r, *, damping: float = 0.0) -> np.ndarray:
+def external_wrench(
+    model: RobotModel, q, r, *, damping: float = 0.0, tip: str | None = None
+) -> np.ndarray:
     """
     Return the wrench ``[f; n]`` the end effector exerts on the environment, from ``τ_ext``.
 
@@ -314,13 +318,15 @@ def external_wrench(model: RobotModel, q, r, *, damping: float = 0.0) -> np.ndar
     for the force rows). ``λ = 0``: the pseudo-inverse (exact for 6 joints away from
     singularities, and for more joints when ``τ_ext`` comes from a tip wrench; the
     least-squares wrench otherwise); ``λ > 0`` bounds the wrench near singularities and
-    biases it by about ``λ² / σ_min²``.
+    biases it by about ``λ² / σ_min²``. ``tip``: the tip of a tree, as for
+    :func:`~newton_euler_ros.dynamics.jacobian` (the other tips taken to exert nothing; for
+    every tip's wrench at once :func:`tips_wrench`).
     """
     damping = float(damping)
     if not (math.isfinite(damping) and damping >= 0.0):
         raise ValueError(f'damping: expected a finite value >= 0, got {damping!r}')
     r = dynamics.checked_array(model, 'r', r, batch_ok=False)
-    return wrench_from_jacobian(dynamics.jacobian(model, q, frame='tool'), r, damping)
+    return wrench_from_jacobian(dynamics.jacobian(model, q, frame='tool', tip=tip), r, damping)
 
 
 def wrench_from_jacobian(j: np.ndarray, r: np.ndarray, damping: float) -> np.ndarray:

@@ -181,15 +181,16 @@ def base_terms_entry(P, q, qd, w, dw, a, with_delta, held, delta):
         return False
     if not moving_ready(P, PACK_ID_NO_GRAVITY, q, qd, qd, w, dw, a, cs):
         return False
+    K, E = pack_split(P, n)  # the kernel rows only: rnea reads every row as a joint or tip
     zero = np.zeros(n)
-    still = moving_ext(P[n + PACK_GRAVITY], w, dw, a)
+    still = moving_ext(E[PACK_GRAVITY], w, dw, a)
     still[G_X], still[G_Y], still[G_Z] = 0.0, 0.0, 0.0  # gravity is in v̇_0
-    rnea(P, cs[0], cs[1], q, zero, zero, still, held)
+    rnea(K, cs[0], cs[1], q, zero, zero, still, held)
     if with_delta:
         fixed = np.empty(n)
-        moving = moving_ext(P[n + PACK_ID_NO_GRAVITY], w, dw, a)
-        rnea(P, cs[0], cs[1], q, qd, zero, moving, delta)
-        rnea(P, cs[0], cs[1], q, qd, zero, P[n + PACK_ID], fixed)
+        moving = moving_ext(E[PACK_ID_NO_GRAVITY], w, dw, a)
+        rnea(K, cs[0], cs[1], q, qd, zero, moving, delta)
+        rnea(K, cs[0], cs[1], q, qd, zero, E[PACK_ID], fixed)
         for i in range(n):
             delta[i] = delta[i] - fixed[i]
     return True

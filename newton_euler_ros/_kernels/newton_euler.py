@@ -123,6 +123,7 @@ def outward_step(k, c, s, q, qd, qdd, parent):
     return rwx, rwy, rwz + qd, rdx + rwy * qd, rdy - rwx * qd, rdz + qdd, ax, ay, az
 
 
+@inline
 def outward(K, c, s, q, qd, qdd, ext):
     """
     The outward recursion (forward pass) of Newton-Euler, doc/equations.md §4.
@@ -131,16 +132,22 @@ def outward(K, c, s, q, qd, qdd, ext):
     one :func:`outward_step` per joint from its parent's motion (:func:`parent_of`): returns
     the list of every link's motion, ``motions[i]`` that of the link joint i+1 moves, in its
     own frame {i+1}.
+
+    Compiled into :func:`rnea` with :func:`inward` (:func:`~.signature.inline`): a compiled
+    kernel that allocates or calls keeps numba's reference counts of its array arguments (a
+    call each on entry and exit), and the two passes as calls of their own paid them twice;
+    the list is allocated at its length once instead of grown by appends. Both together: the
+    compiled Panda ``rnea`` 0.50-0.51 -> 0.47-0.48 us a batch sample (measured side by side).
     """
     base = base_motion(ext)
     motion = base  # the motion of the link of row i − 1, kept at hand for a chain
-    motions = []
+    motions = [base] * len(q)
     for i in range(len(q)):
         p = parent_of(K, i)
         if p != i - 1:  # a branch: its parent's motion (or the base's)
             motion = base if p < 0 else motions[p]
         motion = outward_step(K[i], c[i], s[i], q[i], qd[i], qdd[i], motion)
-        motions.append(motion)
+        motions[i] = motion
     return motions
 
 
@@ -226,6 +233,7 @@ def joint_torque(k, w, qdd):
     return w[5] + k[ARMATURE] * qdd
 
 
+@inline
 def inward(K, c, s, q, qdd, motions, ext, tau):
     """
     The inward recursion (backward pass) of Newton-Euler, doc/equations.md §5.

@@ -55,8 +55,14 @@ def sensor_link_of(settings) -> str:
 
 
 def check_link(settings) -> None:
-    """Refuse an ``ft_sensor.link`` other than the tip: :class:`ModelError` naming it."""
+    """Refuse a sensor off a chain's tip or on a tree: :class:`ModelError` naming why."""
     link, tip = settings.ft_link, sensor_link_of(settings)
+    if settings.ft_enabled and len(settings.tip_links) > 1:
+        raise ModelError(
+            'ft_sensor.enabled',
+            'a tree (robot.tip_links): the F/T sensor compensation is for a chain; run it on '
+            "the arm's chain (robot.tip_link = the sensor's arm tip)",
+        )
     if settings.ft_enabled and link not in ('', tip):
         raise ModelError(
             'ft_sensor.link',

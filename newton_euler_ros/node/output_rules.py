@@ -266,15 +266,12 @@ def base_terms(pm: PerModel, q, qd, base, with_delta: bool) -> tuple:
     model, zeros = pm.model, pm.zeros
     held = dynamics.inverse_dynamics(
         model, q, zeros, zeros, gravity=False, friction=False, base=base,
-        contact=(_ZERO3, _ZERO3),
+        contact={},  # no tip exerts a wrench (a chain's or a tree's)
     )
     if not with_delta:
         return held, None
     moving = on_base(pm, q, qd, zeros, base)
     return held, moving - dynamics.inverse_dynamics(model, q, qd, zeros, friction=False)
-
-
-_ZERO3 = np.zeros(3)
 
 
 def on_base(pm: PerModel, q, qd, qdd, base) -> np.ndarray:

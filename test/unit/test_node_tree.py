@@ -9,6 +9,7 @@ external wrench per tip; bad tip names rejected with the parameter or reason nam
 from __future__ import annotations
 
 from helpers import ROOT
+from newton_euler_ros import _backend
 from newton_euler_ros import dynamics
 from newton_euler_ros.model import ModelError
 from newton_euler_ros.model import RobotModel
@@ -36,6 +37,12 @@ def tree_flat(**extra):
 @pytest.fixture(scope='module')
 def tree():
     return RobotModel.from_urdf(TREE_URDF, 'base_link', TIPS)
+
+
+def _use(backend, monkeypatch):
+    """Serve the node's logic on the plain path (no compiled kernels) for ``'plain'``."""
+    if backend == 'plain':
+        monkeypatch.setattr(_backend, 'compiled', lambda: None)
 
 
 def _state(model, seed=0):
@@ -134,8 +141,10 @@ def test_stamps_go_back_per_tip_only(tree):
         lg.on_wrench(*w, 'left_tool', 3.0, now=0.02)
 
 
+@pytest.mark.parametrize('backend', ['compiled', 'plain'])
 @pytest.mark.parametrize('damping', [0.0, 1e-3])
-def test_observer_estimates_the_wrench_of_each_tip(tree, damping):
+def test_observer_estimates_the_wrench_of_each_tip(tree, damping, backend, monkeypatch):
+    _use(backend, monkeypatch)
     lg = InverseDynamicsLogic(tree_flat(**{
         'external_torque.enabled': True, 'external_torque.damping': damping,
     }))
@@ -155,8 +164,11 @@ def test_observer_estimates_the_wrench_of_each_tip(tree, damping):
     np.testing.assert_allclose(est.wrench[6:], force['right_tool'], atol=tol)
 
 
-def test_payload_estimate_per_tip(tree):
+@pytest.mark.parametrize('backend', ['compiled', 'plain'])
+def test_payload_estimate_per_tip(tree, backend, monkeypatch):
     from newton_euler_ros.identification.payload import PayloadError
+
+    _use(backend, monkeypatch)
 
     held = tree.with_payload(2.0, com=(0.01, 0.02, 0.05), tip='left_tool')
     lg = InverseDynamicsLogic(tree_flat(**{
@@ -174,3 +186,28 @@ def test_payload_estimate_per_tip(tree):
     est = lg.effort.estimate_payload('left_tool')
     assert est.mass == pytest.approx(2.0, abs=1e-6)
     np.testing.assert_allclose(est.com, [0.01, 0.02, 0.05], atol=1e-6)
+
+
+def test_a_wrist_ft_sensor_on_a_tree_is_refused_naming_the_parameter():
+    with pytest.raises(ModelError, match='ft_sensor.enabled'):
+        InverseDynamicsLogic(tree_flat(**{'ft_sensor.enabled': True}))
+
+
+@pytest.mark.parametrize('backend', ['compiled', 'plain'])
+def test_a_base_imu_moves_the_base_of_every_joint_of_the_tree(tree, backend, monkeypatch):
+    """The compiled base entry reads a tree's tips, not its pack's ext rows, as tool rows."""
+    _use(backend, monkeypatch)
+    lg = InverseDynamicsLogic(tree_flat(**{'base_imu.enabled': True, 'state_timeout': 0.5}))
+    omega, alpha, a0 = np.array([0.3, -0.5, 0.8]), np.array([1.5, 0.7, -2.0]), np.zeros(3)
+    gravity = np.array([0.0, 0.0, -9.81])
+    for t in np.arange(0.47, 0.5005, 0.001):  # the IMU at the root origin, its axes the root's
+        lg.on_imu(a0 - gravity, omega + alpha * t, 100.0 + t, 1.0)
+    q, qd = _state(tree, seed=3)
+    out = lg.on_joint_state(list(tree.joint_names), list(q), list(qd), 0.0, now=1.0)
+    base = (omega + alpha * 0.5, alpha, a0)
+    zero = np.zeros(tree.dof)
+    expect = dynamics.inverse_dynamics(tree, q, qd, zero, base=base)
+    np.testing.assert_allclose(out.tau, expect, rtol=0, atol=1e-9)
+    held = dynamics.inverse_dynamics(tree, q, zero, zero, base=base, friction=False)
+    np.testing.assert_allclose(out.gravity, held, rtol=0, atol=1e-9)
+    assert np.max(np.abs(out.tau - dynamics.inverse_dynamics(tree, q, qd, zero))) > 0.1
