@@ -51,6 +51,10 @@ def model(request):
         breakaway_lookahead=0.01,
     )
 
+#: a hang guard, not a time limit: a child with an empty kernel cache compiles every kernel
+#: (75 s alone on a 2-core machine, measured; longer beside another compiling process)
+HANG_GUARD_S = 600
+
 
 def _states(model, count=6, seed=1):
     rng = np.random.default_rng(seed)
@@ -426,7 +430,7 @@ def test_jit_status_and_disable_flag_in_a_subprocess():
             env=env,
             capture_output=True,
             text=True,
-            timeout=120,
+            timeout=HANG_GUARD_S,
         )
         assert proc.returncode == 0, proc.stderr
         results[flag] = json.loads(proc.stdout.strip().splitlines()[-1])
@@ -452,7 +456,8 @@ def test_loading_the_jit_does_not_import_scipy_linalg_and_leaves_it_importable()
         "  'dot': float(dot(np.ones(3), np.arange(3.0)))}))\n"
     )
     proc = subprocess.run(
-        [sys.executable, '-c', code], cwd=ROOT, capture_output=True, text=True, timeout=120
+        [sys.executable, '-c', code], cwd=ROOT, capture_output=True, text=True,
+        timeout=HANG_GUARD_S,
     )
     assert proc.returncode == 0, proc.stderr
     out = json.loads(proc.stdout.strip().splitlines()[-1])
