@@ -51,6 +51,7 @@ def model(request):
         breakaway_lookahead=0.01,
     )
 
+
 #: a hang guard, not a time limit: a child with an empty kernel cache compiles every kernel
 #: (75 s alone on a 2-core machine, measured; longer beside another compiling process)
 HANG_GUARD_S = 600
