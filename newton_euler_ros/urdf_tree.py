@@ -14,6 +14,8 @@ from typing import Mapping
 import numpy as np
 
 from . import inertia as _inertia
+from .bounded_text import clip
+from .bounded_text import clip_items
 from .model import ModelError
 from .transforms import rpy_matrix
 
@@ -169,15 +171,21 @@ class UrdfTree:
         """Joints from root to tip (tip must lie below root; an iterative walk up)."""
         for key, name in (('robot.root_link', root), ('robot.tip_link', tip)):
             if not isinstance(name, str) or name not in self.links:
+                shown = clip(name, 80) if isinstance(name, str) else name
                 raise ModelError(
-                    key, f'link {name!r} is not in the URDF (links: {sorted(self.links)})'
+                    key,
+                    f'link {shown!r} is not in the URDF '
+                    f'(links: {clip_items(sorted(self.links), len(self.links), 40)})',
                 )
         joints = []
         link = tip
         while link != root:
             j = self.parent_joint.get(link)
             if j is None:
-                raise ModelError('robot.tip_link', f'link {tip!r} is not below root link {root!r}')
+                raise ModelError(
+                    'robot.tip_link',
+                    f'link {clip(tip, 80)!r} is not below root link {clip(root, 80)!r}',
+                )
             joints.append(j)
             link = j.parent
         joints.reverse()

@@ -193,6 +193,11 @@ def test_bad_tips_are_refused_by_name():
         RobotModel.from_urdf(xml, 'base_link', [])
     with pytest.raises(ModelError, match='robot.tip_link: no movable joint'):
         RobotModel.from_urdf(xml, 'base_link', ['left_tool', 'base_link'])
+    # names an attacker may choose (a lifecycle node's parameters): clipped details
+    for tips in (['x' * 100_000], ['left_tool'] + [f'l{i % 5000}' for i in range(20_000)]):
+        with pytest.raises(ModelError, match='robot.tip_link') as exc:
+            RobotModel.from_urdf(xml, 'base_link', tips)
+        assert len(str(exc.value)) < 1500
     tree = RobotModel.from_urdf(xml, 'base_link', ['left_tool', 'right_tool'])
     x = np.zeros(tree.dof)
     with pytest.raises(ModelError, match=r'tip: the model has several tips'):

@@ -211,3 +211,18 @@ def test_a_base_imu_moves_the_base_of_every_joint_of_the_tree(tree, backend, mon
     held = dynamics.inverse_dynamics(tree, q, zero, zero, base=base, friction=False)
     np.testing.assert_allclose(out.gravity, held, rtol=0, atol=1e-9)
     assert np.max(np.abs(out.tau - dynamics.inverse_dynamics(tree, q, qd, zero))) > 0.1
+
+
+@pytest.mark.parametrize('tip, topic', [
+    ('left_tool', '~/external_wrench/left_tool'),
+    ('left-tool.1', '~/external_wrench/left_tool_1'),
+    ('9tool', '~/external_wrench/tip_9tool'),
+])
+def test_each_tip_has_a_valid_topic_of_bounded_length(tip, topic):
+    from newton_euler_ros.node.ros.effort_io import tip_topic
+    from rclpy.validate_topic_name import validate_topic_name
+
+    assert tip_topic(tip) == topic
+    long_name = tip_topic('l' * 1000)
+    validate_topic_name(long_name)
+    assert len(long_name) < 130

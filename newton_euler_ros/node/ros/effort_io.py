@@ -47,9 +47,18 @@ from ...identification.payload import PayloadError
 __all__ = ['EffortIO', 'wrench_template', 'tip_topic']
 
 
+#: characters of a tip link's name kept in its topic's name
+TIP_TOKEN_CHARS = 100
+
+
 def tip_topic(tip: str) -> str:
-    """``~/external_wrench/<tip>``: a tip's topic (characters a ROS name refuses become _)."""
-    token = re.sub(r'[^A-Za-z0-9_]', '_', tip)
+    """
+    ``~/external_wrench/<tip>``: a tip's topic (characters a ROS name refuses become _).
+
+    At most :data:`TIP_TOKEN_CHARS` characters of the name: a topic name over 255 characters
+    in all is refused when the publisher is created.
+    """
+    token = re.sub(r'[^A-Za-z0-9_]', '_', tip[:TIP_TOKEN_CHARS])
     return '~/external_wrench/' + (token if token[:1].isalpha() else 'tip_' + token)
 
 
@@ -77,8 +86,13 @@ class EffortIO:
         }
         tips = tuple(core.logic.settings.tip_links) if core.logic is not None else ()
         self.tips = tips if len(tips) > 1 else ()  # a tree's: one more topic per tip
-        for tip in self.tips:
-            self.pubs['wrench/' + tip] = publisher(node, WrenchStamped, tip_topic(tip), 10)
+        topics = set()
+        for tip in self.tips:  # two names made the same (left-tool, left_tool): one more _
+            topic = tip_topic(tip)
+            while topic in topics:
+                topic += '_'
+            topics.add(topic)
+            self.pubs['wrench/' + tip] = publisher(node, WrenchStamped, topic, 10)
         self.audience = Audience(self.pubs)
         self.services = [
             node.create_service(
