@@ -95,26 +95,50 @@ def test_tree_node_feedforward_contact_and_tip_wrench(tmp_path):
         # a contact wrench on the second tip
         force, torque = (2.0, -1.0, 3.0), (0.1, 0.0, -0.2)
         assert probe.wait_connected(f'/{name}/contact_wrench', WrenchStamped)
-        contact = wrench_message(force, torque, frame='right_tool')
-        state = joint_state(names, q[::-1], qd[::-1], 11.0)
-
-        def send():
-            probe.publish(f'/{name}/contact_wrench', contact)
-            probe.publish(f'/{name}/js', state)
-
-        ff = _wait_stamped(probe, topics['feedforward'], 11.0, send=send)
-        assert ff is not None, proc.output()
         with_contact = dynamics.inverse_dynamics(
             model, q, qd, zero, contact={'right_tool': (force, torque)}
         )
-        by_name = dict(zip(ff.name, ff.effort))
-        np.testing.assert_allclose(
-            [by_name[n] for n in model.joint_names], with_contact, atol=1e-12
-        )
+        _check_contact(probe, name, model, (q, qd, names), (force, torque), (expect, with_contact))
         _check_tip_wrench(probe, name, model, q, topics)
     finally:
         rc, out = finish_after(proc, probe)
     assert rc == 0 and 'Traceback' not in out, out
+
+
+def _check_contact(probe, name, model, state, wrench, answers):
+    """
+    Send the right tip's contact wrench and joint states: each answer is one of ``answers``.
+
+    The wrench and the joint states travel on two topics (no order between them): the
+    answers before the wrench arrived are without it (``answers[0]``), those after with it
+    (``answers[1]``, to 1e-12), never anything else; the last one is with it.
+    """
+    q, qd, names = state
+    contact = wrench_message(*wrench, frame='right_tool')
+    topic = f'/{name}/feedforward'
+
+    def answered():  # the feedforwards of the joint states of this check (stamps 11.0 on)
+        return [m for m in probe.received[topic] if stamp_of(m) >= 11.0 - 1e-9]
+
+    def efforts(m):
+        by_name = dict(zip(m.name, m.effort))
+        return np.array([by_name[n] for n in model.joint_names])
+
+    def with_contact(m):
+        return np.allclose(efforts(m), answers[1], rtol=0.0, atol=1e-12)
+
+    k = 0
+    probe.publish(f'/{name}/contact_wrench', contact)
+    while not any(with_contact(m) for m in answered()) and k < 200:
+        if k % 20 == 19:  # a wrench lost on the way (best effort): again
+            probe.publish(f'/{name}/contact_wrench', contact)
+        probe.publish(f'/{name}/js', joint_state(names, q[::-1], qd[::-1], 11.0 + 0.01 * k))
+        probe.spin_for(0.05)
+        k += 1
+    got = answered()
+    assert got and with_contact(got[-1]), [list(efforts(m)) for m in got[-3:]]
+    for m in got:
+        assert with_contact(m) or np.allclose(efforts(m), answers[0], rtol=0.0, atol=1e-12)
 
 
 def _check_tip_wrench(probe, name, model, q, topics):
