@@ -13,6 +13,7 @@ from typing import Any, Mapping
 import numpy as np
 
 from . import inertia as _inertia
+from .bounded_text import clip
 from .model import Contact
 from .model import DEFAULT_GRAVITY
 from .model import DEFAULT_ROBOT_NAME
@@ -27,6 +28,7 @@ from .model import joints_from_dh
 from .model import ModelError
 from .model import Payload
 from .model import RobotModel
+from .tip_parameters import plain_list
 from .tip_parameters import urdf_tips
 from .tip_parameters import with_tip_payload
 
@@ -271,7 +273,7 @@ def _payload(tree: Mapping[str, Any]) -> Payload:
     link = pay.get('link', '')
     if link not in ('', DEFAULT_TIP):
         raise ModelError(
-            'payload.link', f'{str(link)[:80]!r}: a DH model has one tip, {DEFAULT_TIP!r}'
+            'payload.link', f'{clip(str(link), 80)!r}: a DH model has one tip, {DEFAULT_TIP!r}'
         )
     return Payload(
         finite_float('payload.mass', pay.get('mass', 0.0)),
@@ -381,10 +383,6 @@ def _model_keys(flat: Mapping[str, Any]) -> dict[str, Any]:
     return {k: v for k, v in flat.items() if k.split('.', 1)[0] in MODEL_SECTIONS}
 
 
-def _plain_list(v):
-    return list(v) if not isinstance(v, (str, bytes)) else v
-
-
 def model_from_node_parameters(
     flat: Mapping[str, Any], description: str | None = None
 ) -> RobotModel:
@@ -423,7 +421,7 @@ def description_from_file(flat: Mapping[str, Any]) -> str:
             'robot.description_file',
             'give either robot.description_file or the robot_description parameter, not both',
         )
-    args = parse_xacro_args(_plain_list(flat.get('robot.xacro_args', [])))
+    args = parse_xacro_args(plain_list(flat.get('robot.xacro_args', [])))
     return read_description_file(flat['robot.description_file'], args)
 
 
@@ -447,7 +445,7 @@ def _urdf_model(flat: Mapping[str, Any], xml: str) -> RobotModel:
     gravity = flat.get('robot.gravity', DEFAULT_GRAVITY)
     try:
         return RobotModel.from_urdf(
-            xml, root, tip, locked_joints=locked or None, gravity=_plain_list(gravity)
+            xml, root, tip, locked_joints=locked or None, gravity=plain_list(gravity)
         )
     except ModelError:
         raise
@@ -476,7 +474,7 @@ def _with_overrides(model: RobotModel, params: Mapping[str, Any]) -> RobotModel:
     if fr:
         model = model.with_friction(
             **{
-                k: (_plain_list(v) if k in ('viscous', 'coulomb', 'static') else v)
+                k: (plain_list(v) if k in ('viscous', 'coulomb', 'static') else v)
                 for k, v in fr.items()
             }
         )
@@ -487,15 +485,15 @@ def _with_overrides(model: RobotModel, params: Mapping[str, Any]) -> RobotModel:
     if con:
         first = model.tips[0]  # a tree's contact parameters: its first tip (doc/node.md)
         model = model.with_contact(
-            _plain_list(con.get('force', model.contact.force)),
-            _plain_list(con.get('torque', model.contact.torque)),
+            plain_list(con.get('force', model.contact.force)),
+            plain_list(con.get('torque', model.contact.torque)),
             tip=first,
         )
     if 'armature' in params:
         armature = params['armature']
         if isinstance(armature, Mapping):
             raise ModelError('armature', 'expected a list of numbers (one per joint)')
-        model = model.with_armature(finite_vec('armature', _plain_list(armature)))
+        model = model.with_armature(finite_vec('armature', plain_list(armature)))
     return model
 
 

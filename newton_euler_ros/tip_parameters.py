@@ -12,15 +12,17 @@ from typing import Any, Mapping
 import numpy as np
 
 from . import inertia as _inertia
+from .bounded_text import clip
 from .model import finite_float
 from .model import finite_vec
 from .model import ModelError
 from .model import RobotModel
 
-__all__ = ['urdf_tips', 'payload_tip', 'with_tip_payload']
+__all__ = ['urdf_tips', 'payload_tip', 'plain_list', 'with_tip_payload']
 
 
-def _plain_list(v):
+def plain_list(v):
+    """Return a parameter's array value (a tuple, an ``array.array``) as a list; a string as is."""
     return list(v) if not isinstance(v, (str, bytes)) else v
 
 
@@ -31,7 +33,7 @@ def urdf_tips(flat: Mapping[str, Any]):
     :class:`ModelError` naming the parameter when neither or both are set, or a tip link
     is not a non-empty string.
     """
-    tip, tips = flat.get('robot.tip_link', ''), _plain_list(flat.get('robot.tip_links', []))
+    tip, tips = flat.get('robot.tip_link', ''), plain_list(flat.get('robot.tip_links', []))
     if isinstance(tips, (str, bytes)):
         raise ModelError('robot.tip_links', 'expected a list of link names')
     if tip and tips:
@@ -63,7 +65,7 @@ def payload_tip(model: RobotModel, link) -> str | None:
     if link not in model.tips:
         raise ModelError(
             'payload.link',
-            f'{link[:80]!r} is not a tip of the model (tips: {list(model.tips)})',
+            f'{clip(link, 80)!r} is not a tip of the model (tips: {list(model.tips)})',
         )
     return link
 
@@ -74,8 +76,8 @@ def with_tip_payload(model: RobotModel, pay: Mapping[str, Any]) -> RobotModel:
     t = 0 if tip is None else model.tips.index(tip)
     p = model.tip_frames()[t][3]
     mass = pay.get('mass', p.mass)
-    com = _plain_list(pay.get('com', p.com))
-    inertia = _plain_list(pay.get('inertia', _inertia.entries(p.inertia)))
+    com = plain_list(pay.get('com', p.com))
+    inertia = plain_list(pay.get('inertia', _inertia.entries(p.inertia)))
     if tip is None:
         if finite_float('payload.mass', mass) == 0.0 and not np.any(
             finite_vec('payload.inertia', inertia, 6)
